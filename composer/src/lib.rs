@@ -1,0 +1,1 @@
+//! PF/TF composition (work in progress).

@@ -1,0 +1,48 @@
+//! The `pfnav` command line: one module per subcommand.
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+pub mod compose;
+pub mod map;
+pub mod run;
+
+/// pfnav: a multi-process robot runtime that composes behaviour modules as potential functions
+/// (Oikawa et al., 2007).
+#[derive(Debug, Parser)]
+#[command(name = "pfnav", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Compose module PFs and TFs by hand and show every stage (F, F̄, F*, G*, θ, φ).
+    Compose(compose::ComposeArgs),
+    /// Check or render a map drawing or scenario.
+    #[command(subcommand)]
+    Map(map::MapCommand),
+    /// List the built-in scenarios.
+    Scenarios(map::ScenariosArgs),
+    /// Run a scenario (in one process with --in-process).
+    Run(run::RunArgs),
+}
+
+/// Parses the command line, runs the subcommand, and turns an error into a message and exit 2.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Compose(args) => compose::run(args),
+        Command::Map(command) => map::run(command),
+        Command::Scenarios(args) => map::scenarios(args),
+        Command::Run(args) => run::run(args),
+    };
+    match result {
+        Ok(code) => code,
+        Err(error) => {
+            eprintln!("pfnav: error: {error:#}");
+            ExitCode::from(2)
+        }
+    }
+}

@@ -1,0 +1,1 @@
+//! Behaviour modules (work in progress).

@@ -1,0 +1,616 @@
+//! The frame types: fixed-size `#[repr(C)]` payloads for iceoryx2 shared memory.
+//!
+//! Enumerations are stored as plain integers (a foreign process could write any bit pattern, and
+//! an invalid Rust enum value is undefined behaviour); typed accessors convert them.
+
+use crate::grid::{DirectionGrid, MAX_DIRECTIONS};
+use crate::time::Tick;
+use iceoryx2_bb_derive_macros::ZeroCopySend;
+use iceoryx2_bb_elementary_traits::zero_copy_send::ZeroCopySend;
+
+/// How many module slots a frame mask and the gain table can hold.
+pub const MAX_MODULES: usize = 8;
+
+/// Capacity of a landmark path carried in [`ModuleControlFrame`].
+pub const MAX_PATH: usize = 32;
+
+/// Header carried by every frame.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ZeroCopySend)]
+pub struct FrameHeader {
+    /// The tick this frame belongs to (for a module: the sensor tick it answers).
+    pub tick: Tick,
+    /// Frames sent by this writer generation so far, starting at 0.
+    pub sequence: u64,
+    /// Writer's CLOCK_MONOTONIC in ns when it sent the frame; in lockstep runs the tick's nominal
+    /// time, so that records are reproducible.
+    pub stamp_ns: u64,
+    /// Writer generation: 0 for the first start, incremented by the supervisor on every restart.
+    pub generation: u32,
+    /// Reserved, zero.
+    pub reserved: u32,
+}
+
+impl FrameHeader {
+    /// A header for `tick` with everything else zero.
+    pub const fn at(tick: Tick) -> Self {
+        Self {
+            tick,
+            sequence: 0,
+            stamp_ns: 0,
+            generation: 0,
+            reserved: 0,
+        }
+    }
+}
+
+/// A behaviour module's slot number: its bit in masks, its index in gain tables.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash, ZeroCopySend)]
+pub struct ModuleId(pub u8);
+
+impl ModuleId {
+    /// Obstacle avoidance (paper 5.4.1); the top SA layer.
+    pub const AVOID: Self = Self(0);
+    /// Corridor traversal by compass heading (paper 5.4.2).
+    pub const COMPASS: Self = Self(1);
+    /// Landmark navigation over the graph map (paper 5.4.3); the bottom SA layer.
+    pub const MAPNAVI: Self = Self(2);
+    /// The three built-in modules, in SA layer order (highest priority first).
+    pub const BUILT_IN: [Self; 3] = [Self::AVOID, Self::COMPASS, Self::MAPNAVI];
+
+    /// This module's bit in a module mask.
+    pub const fn bit(self) -> u32 {
+        1 << self.0
+    }
+
+    /// Index into per-module tables.
+    pub const fn index(self) -> usize {
+        self.0 as usize
+    }
+
+    /// The built-in module's name, or `module<N>` for others.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::AVOID => "avoid",
+            Self::COMPASS => "compass",
+            Self::MAPNAVI => "mapnavi",
+            _ => "module",
+        }
+    }
+}
+
+/// A set of modules as a bit mask over [`ModuleId`].
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, ZeroCopySend)]
+pub struct ModuleMask(pub u32);
+
+impl ModuleMask {
+    /// No module.
+    pub const EMPTY: Self = Self(0);
+
+    /// The set of the given modules.
+    pub fn of(modules: &[ModuleId]) -> Self {
+        Self(modules.iter().fold(0, |mask, m| mask | m.bit()))
+    }
+
+    /// Whether `module` is in the set.
+    pub const fn contains(self, module: ModuleId) -> bool {
+        self.0 & module.bit() != 0
+    }
+
+    /// The set with `module` added.
+    pub const fn with(self, module: ModuleId) -> Self {
+        Self(self.0 | module.bit())
+    }
+
+    /// Members in ascending id order (which is SA layer order for the built-in modules).
+    pub fn iter(self) -> impl Iterator<Item = ModuleId> {
+        (0..MAX_MODULES as u8)
+            .map(ModuleId)
+            .filter(move |m| self.contains(*m))
+    }
+
+    /// Number of members.
+    pub const fn len(self) -> u32 {
+        self.0.count_ones()
+    }
+
+    /// Whether the set is empty.
+    pub const fn is_empty(self) -> bool {
+        self.0 == 0
+    }
+}
+
+/// A landmark's ID as drawn on the map (a hex digit, 0x0-0xF in drawings; up to 0xFE in frames).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, ZeroCopySend)]
+pub struct LandmarkId(pub u8);
+
+impl LandmarkId {
+    /// "No landmark" in frames.
+    pub const NONE: Self = Self(0xFF);
+
+    /// `Some(self)` unless this is [`LandmarkId::NONE`].
+    pub const fn get(self) -> Option<Self> {
+        if self.0 == Self::NONE.0 {
+            None
+        } else {
+            Some(self)
+        }
+    }
+}
+
+impl Default for LandmarkId {
+    fn default() -> Self {
+        Self::NONE
+    }
+}
+
+impl std::fmt::Display for LandmarkId {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{:X}", self.0)
+    }
+}
+
+/// What the landmark sensor reports: the infrared ID received, from which of its receivers.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ZeroCopySend)]
+pub struct LandmarkReading {
+    /// The ID received, or [`LandmarkId::NONE`] when no landmark is observable.
+    pub id: LandmarkId,
+    /// Horizontal receiver 0..6 that heard it: receiver k faces k·60° clockwise from the front,
+    /// and covers ±30° around that. [`LandmarkReading::SECTOR_ABOVE`] when only the upward
+    /// receiver hears it (the robot is in the near zone, under the landmark).
+    pub sector: u8,
+    /// 1 when the robot is inside the landmark's near zone.
+    pub near: u8,
+    /// Reserved, zero.
+    pub reserved: [u8; 5],
+}
+
+impl LandmarkReading {
+    /// Number of horizontal receivers.
+    pub const HORIZONTAL_SECTORS: u8 = 6;
+    /// The sector value of the upward receiver.
+    pub const SECTOR_ABOVE: u8 = 6;
+
+    /// Nothing received.
+    pub const NOTHING: Self = Self {
+        id: LandmarkId::NONE,
+        sector: 0,
+        near: 0,
+        reserved: [0; 5],
+    };
+
+    /// The landmark heard, if any.
+    pub const fn landmark(&self) -> Option<LandmarkId> {
+        self.id.get()
+    }
+
+    /// Whether the robot is in the heard landmark's near zone.
+    pub const fn is_near(&self) -> bool {
+        self.near != 0 && self.id.get().is_some()
+    }
+
+    /// Centre bearing of the horizontal receiver that heard the landmark, relative to the front,
+    /// clockwise-positive, in [-π, π); `None` when nothing is heard or it is heard from above.
+    pub fn bearing_rad(&self) -> Option<f64> {
+        if self.id.get().is_none() || self.sector >= Self::HORIZONTAL_SECTORS {
+            return None;
+        }
+        Some(crate::grid::wrap_angle(
+            self.sector as f64 * std::f64::consts::PI / 3.0,
+        ))
+    }
+}
+
+/// The robot's sensors at one tick, published by the driver (the simulator or real hardware).
+/// There is no odometry: the robot never knows its position.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
+#[type_name("pfnav.SensorFrame.v1")]
+pub struct SensorFrame {
+    /// Tick, sequence, generation, stamp.
+    pub header: FrameHeader,
+    /// Number N of PSDs (= grid directions) in use.
+    pub direction_count: u32,
+    /// Reserved, zero.
+    pub reserved: u32,
+    /// PSD range in cm toward θ_i; the sensor's maximum range when nothing is in reach.
+    pub ranges_cm: [f64; MAX_DIRECTIONS],
+    /// Electronic compass: heading of the robot's front, clockwise from north, in [-π, π).
+    pub compass_rad: f64,
+    /// The landmark sensor.
+    pub landmark: LandmarkReading,
+}
+
+impl SensorFrame {
+    /// A frame for `grid` with every range at `max_range_cm`, heading 0, no landmark.
+    pub fn empty(grid: DirectionGrid, max_range_cm: f64) -> Self {
+        Self {
+            header: FrameHeader::default(),
+            direction_count: grid.len() as u32,
+            reserved: 0,
+            ranges_cm: [max_range_cm; MAX_DIRECTIONS],
+            compass_rad: 0.0,
+            landmark: LandmarkReading::NOTHING,
+        }
+    }
+
+    /// The ranges in use, in grid order.
+    pub fn ranges(&self) -> &[f64] {
+        &self.ranges_cm[..self.count()]
+    }
+
+    /// The ranges in use, mutable.
+    pub fn ranges_mut(&mut self) -> &mut [f64] {
+        let n = self.count();
+        &mut self.ranges_cm[..n]
+    }
+
+    /// The grid these ranges are on. A frame from a foreign writer with a bad count falls back to
+    /// the paper's grid rather than indexing out of bounds.
+    pub fn grid(&self) -> DirectionGrid {
+        DirectionGrid::new(self.direction_count as usize).unwrap_or_default()
+    }
+
+    fn count(&self) -> usize {
+        (self.direction_count as usize).min(MAX_DIRECTIONS)
+    }
+}
+
+/// Events MapNavi raises for the mission supervisor (paper Fig. 7 and Fig. 9).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum MissionEventKind {
+    /// Reached a landmark (or finished a recovery re-plan there): rotate toward the next arc.
+    Arrival,
+    /// Facing the next arc: start travelling to the next landmark.
+    Next,
+    /// Entered the next landmark's observable area.
+    Found,
+    /// Lost the landmark for too long while approaching it.
+    Lost,
+    /// Reached the final landmark.
+    Goal,
+}
+
+impl MissionEventKind {
+    /// Every kind, in code order.
+    pub const ALL: [Self; 5] = [Self::Arrival, Self::Next, Self::Found, Self::Lost, Self::Goal];
+
+    /// The code stored in frames (0 means "no event").
+    pub const fn code(self) -> u8 {
+        match self {
+            Self::Arrival => 1,
+            Self::Next => 2,
+            Self::Found => 3,
+            Self::Lost => 4,
+            Self::Goal => 5,
+        }
+    }
+
+    /// The kind for a frame code; `None` for 0 and unknown codes.
+    pub const fn from_code(code: u8) -> Option<Self> {
+        match code {
+            1 => Some(Self::Arrival),
+            2 => Some(Self::Next),
+            3 => Some(Self::Found),
+            4 => Some(Self::Lost),
+            5 => Some(Self::Goal),
+            _ => None,
+        }
+    }
+
+    /// Upper-case name as in the paper.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::Arrival => "ARRIVAL",
+            Self::Next => "NEXT",
+            Self::Found => "FOUND",
+            Self::Lost => "LOST",
+            Self::Goal => "GOAL",
+        }
+    }
+}
+
+/// A module's answer to one sensor tick: its potential function (PF) and transform function (TF)
+/// over the direction grid, its state and an optional mission event.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
+#[type_name("pfnav.PotentialFrame.v1")]
+pub struct PotentialFrame {
+    /// `tick` is the sensor tick answered.
+    pub header: FrameHeader,
+    /// Which module wrote this.
+    pub module: ModuleId,
+    /// The module's own state code (see each module's `State` enum).
+    pub state: u8,
+    /// A [`MissionEventKind`] code, or 0.
+    pub event: u8,
+    /// The landmark the event is about, or [`LandmarkId::NONE`].
+    pub event_landmark: LandmarkId,
+    /// 1 when this module claims control under the subsumption architecture (SA): the highest
+    /// active layer that claims decides alone. Ignored by PF and PMF.
+    pub claims_control: u8,
+    /// Reserved, zero.
+    pub reserved: [u8; 3],
+    /// Number N of grid directions in use.
+    pub direction_count: u32,
+    /// f(θ_i) in [-1, 1]: positive is priority (activation), ≤ 0 restraint with ratio 1 - |f|.
+    pub pf: [f64; MAX_DIRECTIONS],
+    /// g(θ_i) ≥ 0: the module's transform function, the free distance it deems safe toward θ_i,
+    /// in cm. The composer takes the minimum over modules (G*) and drives at v = K_v · G*(θ).
+    pub tf: [f64; MAX_DIRECTIONS],
+}
+
+impl PotentialFrame {
+    /// All-zero PF (no opinion), all-zero TF, no event, for `module` on `grid`.
+    pub fn empty(module: ModuleId, grid: DirectionGrid) -> Self {
+        Self {
+            header: FrameHeader::default(),
+            module,
+            state: 0,
+            event: 0,
+            event_landmark: LandmarkId::NONE,
+            claims_control: 0,
+            reserved: [0; 3],
+            direction_count: grid.len() as u32,
+            pf: [0.0; MAX_DIRECTIONS],
+            tf: [0.0; MAX_DIRECTIONS],
+        }
+    }
+
+    /// f(θ_i) in grid order.
+    pub fn pf(&self) -> &[f64] {
+        &self.pf[..self.count()]
+    }
+
+    /// f(θ_i), mutable.
+    pub fn pf_mut(&mut self) -> &mut [f64] {
+        let n = self.count();
+        &mut self.pf[..n]
+    }
+
+    /// g(θ_i) in grid order.
+    pub fn tf(&self) -> &[f64] {
+        &self.tf[..self.count()]
+    }
+
+    /// g(θ_i), mutable.
+    pub fn tf_mut(&mut self) -> &mut [f64] {
+        let n = self.count();
+        &mut self.tf[..n]
+    }
+
+    /// The event raised with this frame, if any.
+    pub fn event(&self) -> Option<MissionEventKind> {
+        MissionEventKind::from_code(self.event)
+    }
+
+    /// Raises `kind` about `landmark` with this frame.
+    pub fn set_event(&mut self, kind: MissionEventKind, landmark: LandmarkId) {
+        self.event = kind.code();
+        self.event_landmark = landmark;
+    }
+
+    /// Whether the module claims control under SA.
+    pub fn claims(&self) -> bool {
+        self.claims_control != 0
+    }
+
+    fn count(&self) -> usize {
+        (self.direction_count as usize).min(MAX_DIRECTIONS)
+    }
+}
+
+/// The composer's decision for one tick, sent to the driver.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+#[type_name("pfnav.MotorCommand.v1")]
+pub struct MotorCommand {
+    /// `tick` is the tick composed.
+    pub header: FrameHeader,
+    /// Forward speed in cm/s, v = K_v φ clamped to the robot's limits.
+    pub v_cm_s: f64,
+    /// Turning rate in rad/s, clockwise-positive, ω = K_ω θ clamped.
+    pub omega_rad_s: f64,
+    /// Chosen direction θ in radians relative to the front.
+    pub theta_rad: f64,
+    /// φ: the composed transform G* at θ, in the TF's unit (cm).
+    pub phi: f64,
+    /// Modules whose frames were composed this tick.
+    pub composed: ModuleMask,
+    /// Active modules whose frame was missing or too old this tick.
+    pub stale: ModuleMask,
+    /// Epoch of the active set used.
+    pub active_epoch: u64,
+    /// 1 when some direction was admissible (F* > 0 somewhere); 0 means "stop and rotate".
+    pub admissible: u8,
+    /// 1 when the composer forbade forward motion because a fail-safe module (Avoid) was stale.
+    pub fail_safe: u8,
+    /// Reserved, zero.
+    pub reserved: [u8; 6],
+}
+
+/// Which modules the composer takes, from which tick: published by the supervisor.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+#[type_name("pfnav.ActiveSetFrame.v1")]
+pub struct ActiveSetFrame {
+    /// `tick` is when the supervisor decided.
+    pub header: FrameHeader,
+    /// Modules to compose.
+    pub modules: ModuleMask,
+    /// The mission state that chose this set (the mission crate's state code).
+    pub mission_state: u8,
+    /// 1 when the run has ended (goal reached or stopped): the composer commands a stop.
+    pub finished: u8,
+    /// Reserved, zero.
+    pub reserved: [u8; 2],
+    /// Per-module activation gain (1.0 = as the paper).
+    pub gains: [f64; MAX_MODULES],
+    /// The first tick this set holds for.
+    pub effective_tick: Tick,
+    /// Incremented on every change; the composer reports the epoch it used.
+    pub epoch: u64,
+    /// How many mission events the supervisor had handled when it published this set; lockstep
+    /// uses it to know the supervisor has answered an event before composing the next tick.
+    pub events_handled: u64,
+}
+
+/// What the supervisor tells the modules: the goal of the current leg of the mission.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
+#[type_name("pfnav.ModuleControlFrame.v1")]
+pub struct ModuleControlFrame {
+    /// `tick` is when the supervisor decided.
+    pub header: FrameHeader,
+    /// Incremented on every change.
+    pub epoch: u64,
+    /// Compass bearing (clockwise from north, radians) of the current arc on the map: Compass's
+    /// desired direction, and MapNavi's direction to turn to in Arrival.
+    pub desired_heading_rad: f64,
+    /// The landmark the robot is heading for.
+    pub next_landmark: LandmarkId,
+    /// 1 when `next_landmark` is the final one.
+    pub next_is_goal: u8,
+    /// 1 asks modules to drop their state and start over.
+    pub reset: u8,
+    /// The mission state code.
+    pub mission_state: u8,
+    /// Number of valid entries in `path`.
+    pub path_len: u8,
+    /// Index in `path` of `next_landmark`.
+    pub path_index: u8,
+    /// Reserved, zero.
+    pub reserved: [u8; 2],
+    /// The planned landmark path, start first; lets a restarted module resume.
+    pub path: [LandmarkId; MAX_PATH],
+}
+
+impl Default for ModuleControlFrame {
+    fn default() -> Self {
+        Self {
+            header: FrameHeader::default(),
+            epoch: 0,
+            desired_heading_rad: 0.0,
+            next_landmark: LandmarkId::NONE,
+            next_is_goal: 0,
+            reset: 0,
+            mission_state: 0,
+            path_len: 0,
+            path_index: 0,
+            reserved: [0; 2],
+            path: [LandmarkId::NONE; MAX_PATH],
+        }
+    }
+}
+
+impl ModuleControlFrame {
+    /// The planned path in use.
+    pub fn path(&self) -> &[LandmarkId] {
+        &self.path[..(self.path_len as usize).min(MAX_PATH)]
+    }
+}
+
+/// A mission event as the supervisor handled it, for observers and records.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ZeroCopySend)]
+#[type_name("pfnav.MissionEventFrame.v1")]
+pub struct MissionEventFrame {
+    /// `tick` is the tick of the module frame that raised the event.
+    pub header: FrameHeader,
+    /// The [`MissionEventKind`] code.
+    pub kind: u8,
+    /// The landmark concerned.
+    pub landmark: LandmarkId,
+    /// The mission state entered.
+    pub new_state: u8,
+    /// Reserved, zero.
+    pub reserved: [u8; 5],
+}
+
+/// The simulator's ground truth, for records and viewers only: no module reads it.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+#[type_name("pfnav.PoseFrame.v1")]
+pub struct PoseFrame {
+    /// `tick` is the tick at whose start this pose held.
+    pub header: FrameHeader,
+    /// World position in cm (x east, y north).
+    pub x_cm: f64,
+    /// World position in cm (x east, y north).
+    pub y_cm: f64,
+    /// True heading, clockwise from north, radians.
+    pub heading_rad: f64,
+    /// Collisions so far.
+    pub collisions: u64,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn type_name_of<T: ZeroCopySend>() -> &'static str {
+        // SAFETY: type_name only returns the static name the derive attached.
+        unsafe { <T as ZeroCopySend>::type_name() }
+    }
+
+    #[test]
+    fn every_frame_has_a_versioned_type_name() {
+        for name in [
+            type_name_of::<SensorFrame>(),
+            type_name_of::<PotentialFrame>(),
+            type_name_of::<MotorCommand>(),
+            type_name_of::<ActiveSetFrame>(),
+            type_name_of::<ModuleControlFrame>(),
+            type_name_of::<MissionEventFrame>(),
+            type_name_of::<PoseFrame>(),
+        ] {
+            assert!(name.starts_with("pfnav."), "{name}");
+            assert!(name.contains(".v"), "{name} has no version");
+        }
+    }
+
+    #[test]
+    fn event_codes_round_trip_and_zero_means_none() {
+        for kind in MissionEventKind::ALL {
+            assert_eq!(MissionEventKind::from_code(kind.code()), Some(kind));
+        }
+        assert_eq!(MissionEventKind::from_code(0), None);
+        assert_eq!(MissionEventKind::from_code(200), None);
+    }
+
+    #[test]
+    fn module_mask_iterates_in_layer_order() {
+        let mask = ModuleMask::of(&[ModuleId::MAPNAVI, ModuleId::AVOID]);
+        assert_eq!(
+            mask.iter().collect::<Vec<_>>(),
+            [ModuleId::AVOID, ModuleId::MAPNAVI]
+        );
+        assert!(!mask.contains(ModuleId::COMPASS));
+        assert_eq!(mask.len(), 2);
+    }
+
+    #[test]
+    fn landmark_sectors_face_clockwise_from_the_front() {
+        let mut reading = LandmarkReading {
+            id: LandmarkId(3),
+            ..LandmarkReading::NOTHING
+        };
+        reading.sector = 1;
+        assert!((reading.bearing_rad().unwrap() - std::f64::consts::FRAC_PI_3).abs() < 1e-12);
+        reading.sector = 5;
+        assert!((reading.bearing_rad().unwrap() + std::f64::consts::FRAC_PI_3).abs() < 1e-12);
+        reading.sector = LandmarkReading::SECTOR_ABOVE;
+        assert_eq!(reading.bearing_rad(), None);
+    }
+
+    #[test]
+    fn a_foreign_direction_count_never_indexes_out_of_bounds() {
+        let mut frame = PotentialFrame::empty(ModuleId::AVOID, DirectionGrid::paper());
+        frame.direction_count = 1000;
+        assert_eq!(frame.pf().len(), MAX_DIRECTIONS);
+    }
+}

@@ -1,0 +1,1 @@
+//! pfnav iceoryx2 layer (work in progress).

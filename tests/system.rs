@@ -1,0 +1,1 @@
+//! System tests: they spawn the real `pfnav` binary.

@@ -20,6 +20,16 @@ pub struct Wall {
     pub b: Point2<f64>,
 }
 
+impl Wall {
+    /// The wall from (ax, ay) to (bx, by), in cm.
+    pub fn new(ax_cm: f64, ay_cm: f64, bx_cm: f64, by_cm: f64) -> Self {
+        Self {
+            a: Point2::new(ax_cm, ay_cm),
+            b: Point2::new(bx_cm, by_cm),
+        }
+    }
+}
+
 /// A landmark emitting its infrared ID.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Landmark {
@@ -43,6 +53,14 @@ pub struct Pose {
 }
 
 impl Pose {
+    /// The pose at (x, y) cm with compass heading `heading_rad`.
+    pub fn new(x_cm: f64, y_cm: f64, heading_rad: f64) -> Self {
+        Self {
+            position: Point2::new(x_cm, y_cm),
+            heading_rad,
+        }
+    }
+
     /// Unit vector the front faces.
     pub fn forward(&self) -> Vector2<f64> {
         Vector2::new(self.heading_rad.sin(), self.heading_rad.cos())

@@ -277,7 +277,13 @@ pub enum MissionEventKind {
 
 impl MissionEventKind {
     /// Every kind, in code order.
-    pub const ALL: [Self; 5] = [Self::Arrival, Self::Next, Self::Found, Self::Lost, Self::Goal];
+    pub const ALL: [Self; 5] = [
+        Self::Arrival,
+        Self::Next,
+        Self::Found,
+        Self::Lost,
+        Self::Goal,
+    ];
 
     /// The code stored in frames (0 means "no event").
     pub const fn code(self) -> u8 {

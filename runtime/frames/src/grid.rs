@@ -44,7 +44,7 @@ impl DirectionGrid {
     /// A grid of `count` directions. The count must be even (so 0 rad is on the grid) and lie in
     /// 4..=[`MAX_DIRECTIONS`].
     pub const fn new(count: usize) -> Result<Self, GridError> {
-        if count < 4 || count > MAX_DIRECTIONS || count % 2 != 0 {
+        if count < 4 || count > MAX_DIRECTIONS || !count.is_multiple_of(2) {
             return Err(GridError { requested: count });
         }
         Ok(Self { count: count as u8 })
@@ -100,12 +100,17 @@ impl Default for DirectionGrid {
 
 /// Wraps an angle into [-π, π). Non-finite input is returned unchanged.
 pub fn wrap_angle(angle_rad: f64) -> f64 {
-    if !angle_rad.is_finite() {
+    if !angle_rad.is_finite() || (-PI..PI).contains(&angle_rad) {
+        // In-range angles come back bit for bit: wrapping must not perturb them.
         return angle_rad;
     }
     let wrapped = (angle_rad + PI).rem_euclid(2.0 * PI) - PI;
     // rem_euclid can round up to exactly 2π for tiny negative inputs.
-    if wrapped >= PI { wrapped - 2.0 * PI } else { wrapped }
+    if wrapped >= PI {
+        wrapped - 2.0 * PI
+    } else {
+        wrapped
+    }
 }
 
 /// Smallest signed difference `to - from`, in [-π, π).
@@ -164,5 +169,6 @@ mod tests {
             assert!((-PI..PI).contains(&w), "{a} -> {w}");
         }
         assert!((angle_difference(3.0, -3.0) - (2.0 * PI - 6.0)).abs() < 1e-12);
+        assert_eq!(wrap_angle(0.2).to_bits(), 0.2f64.to_bits());
     }
 }

@@ -1,1 +1,71 @@
-//! pfnav iceoryx2 layer (work in progress).
+//! pfnav's iceoryx2 layer and real-time helpers: every process of a run talks through this crate.
+//!
+//! It names services (`pfnav/<run-id>/<topic>`, one function: [`service_name`]), isolates each
+//! run's shared-memory files under its own iceoryx2 prefix ([`run_config`]), opens every service
+//! with one "latest frame only" QoS for both sides ([`QOS`]), and wraps the ports in typed
+//! helpers: [`Publisher::publish`] writes a frame and wakes readers, [`Subscriber::latest`] copies
+//! out the newest frame, [`Waiter`] blocks on new frames of several topics and ends on SIGTERM. It
+//! also cleans up after dead processes ([`cleanup_dead_nodes`], [`remove_run_resources`]) and sets
+//! up real-time execution ([`set_fifo_priority`], [`lock_memory`], [`set_affinity`],
+//! [`PeriodicTimer`]).
+//!
+//! This crate knows frames only as `Copy` payloads and topics only by name: it knows nothing of
+//! behaviours, composition or the mission.
+//!
+//! # Examples
+//!
+//! A publisher and a subscriber in one process, under a run of their own:
+//!
+//! ```
+//! use frames::{DirectionGrid, ModuleId, PotentialFrame};
+//! use ipc::{IpcNode, RunId, Topic, WaitOutcome};
+//! use std::time::Duration;
+//!
+//! let run = RunId::fresh();
+//! {
+//!     let node = IpcNode::create(&run, "doc-example").unwrap();
+//!     let topic = Topic::Potential(ModuleId::AVOID);
+//!     let publisher = node.publisher::<PotentialFrame>(topic).unwrap();
+//!     let subscriber = node.subscriber::<PotentialFrame>(topic).unwrap();
+//!     let waiter = node.waiter(&[topic]).unwrap();
+//!
+//!     let mut frame = PotentialFrame::empty(ModuleId::AVOID, DirectionGrid::paper());
+//!     frame.header.tick = 7;
+//!     publisher.publish(&frame).unwrap();
+//!
+//!     assert!(matches!(waiter.wait(Duration::from_secs(5)).unwrap(), WaitOutcome::Ready(_)));
+//!     assert_eq!(subscriber.latest().map(|f| f.header.tick), Some(7));
+//!     assert_eq!(subscriber.latest(), None);
+//! }
+//! // Every process of the run has ended: remove what is left of it.
+//! ipc::remove_run_resources(&run).unwrap();
+//! assert!(ipc::run_files(&run).is_empty());
+//! ```
+
+mod cleanup;
+mod error;
+mod isolation;
+mod names;
+mod node;
+mod port;
+mod rt;
+mod run_id;
+mod timer;
+mod waiter;
+
+pub use cleanup::{RemovedResources, SHM_DIR, cleanup_dead_nodes, remove_run_resources, run_files};
+pub use error::{CleanupError, NodeError, OpenError, PublishError, WaitError};
+pub use isolation::{resource_prefix, run_config};
+pub use names::{EVENT_SUFFIX, SERVICE_PREFIX, ServiceKind, Topic, service_name};
+pub use node::IpcNode;
+pub use port::{Frame, Publisher, QOS, Qos, Subscriber, open_data_service, open_event_service};
+pub use rt::{
+    RtError, lock_memory, monotonic_ns, realtime_ns, set_affinity, set_fifo_priority,
+    set_parent_death_signal,
+};
+pub use run_id::{MAX_RUN_ID_LEN, RunId, RunIdError};
+pub use timer::{PeriodicTimer, Wake, grid_step, sleep_until_ns};
+pub use waiter::{MAX_WAIT_TOPICS, ReadySet, WaitOutcome, Waiter, termination_requested};
+
+/// The iceoryx2 config type, for callers of [`cleanup_dead_nodes`].
+pub use iceoryx2::config::Config;

@@ -1,0 +1,146 @@
+//! Service names: the one place that turns a run id and a topic into an iceoryx2 service name.
+//!
+//! Every topic has two services: the publish-subscribe service carrying the frames
+//! (`pfnav/<run-id>/<topic>`) and the event service a writer notifies after each frame so that
+//! readers can block instead of polling (`pfnav/<run-id>/<topic>/notify`).
+
+use crate::run_id::RunId;
+use frames::ModuleId;
+
+/// First segment of every service name of pfnav.
+pub const SERVICE_PREFIX: &str = "pfnav";
+
+/// Last segment appended to a topic's path to name its event service.
+pub const EVENT_SUFFIX: &str = "notify";
+
+/// What flows on a service: the frames of one writer role.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Topic {
+    /// `SensorFrame`s from the driver.
+    Sensors,
+    /// One behaviour module's `PotentialFrame`s.
+    Potential(ModuleId),
+    /// The composer's `MotorCommand`s.
+    Command,
+    /// The supervisor's `ActiveSetFrame`s.
+    ActiveSet,
+    /// The supervisor's `ModuleControlFrame`s.
+    Control,
+    /// `MissionEventFrame`s.
+    Events,
+    /// The simulated robot's true `PoseFrame`s (driver-sim only).
+    Pose,
+}
+
+impl Topic {
+    /// The topic's path below the run, e.g. `sensors` or `module/avoid/potential`.
+    pub fn path(self) -> String {
+        match self {
+            Self::Sensors => "sensors".to_owned(),
+            Self::Potential(module) => match module.name() {
+                // ModuleId::name() gives "module" for every non-built-in id: add the number.
+                "module" => format!("module/module{}/potential", module.0),
+                name => format!("module/{name}/potential"),
+            },
+            Self::Command => "command".to_owned(),
+            Self::ActiveSet => "active-set".to_owned(),
+            Self::Control => "control".to_owned(),
+            Self::Events => "events".to_owned(),
+            Self::Pose => "pose".to_owned(),
+        }
+    }
+}
+
+/// Which of a topic's two services.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum ServiceKind {
+    /// The publish-subscribe service carrying the frames.
+    Data,
+    /// The event service notified after every frame.
+    Event,
+}
+
+/// The iceoryx2 service name of `topic`'s `kind` service in run `run`:
+/// `pfnav/<run-id>/<topic>` or `pfnav/<run-id>/<topic>/notify`.
+pub fn service_name(run: &RunId, topic: Topic, kind: ServiceKind) -> String {
+    let data = format!("{SERVICE_PREFIX}/{run}/{}", topic.path());
+    match kind {
+        ServiceKind::Data => data,
+        ServiceKind::Event => format!("{data}/{EVENT_SUFFIX}"),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn all_topics() -> Vec<Topic> {
+        let mut topics = vec![
+            Topic::Sensors,
+            Topic::Command,
+            Topic::ActiveSet,
+            Topic::Control,
+            Topic::Events,
+            Topic::Pose,
+        ];
+        topics.extend((0..8).map(|m| Topic::Potential(ModuleId(m))));
+        topics
+    }
+
+    #[test]
+    fn service_names_follow_prefix_run_topic() {
+        let run = RunId::new("r42").unwrap();
+        let cases = [
+            (Topic::Sensors, ServiceKind::Data, "pfnav/r42/sensors"),
+            (
+                Topic::Sensors,
+                ServiceKind::Event,
+                "pfnav/r42/sensors/notify",
+            ),
+            (
+                Topic::Potential(ModuleId::AVOID),
+                ServiceKind::Data,
+                "pfnav/r42/module/avoid/potential",
+            ),
+            (
+                Topic::Potential(ModuleId::MAPNAVI),
+                ServiceKind::Event,
+                "pfnav/r42/module/mapnavi/potential/notify",
+            ),
+            (
+                Topic::Potential(ModuleId(5)),
+                ServiceKind::Data,
+                "pfnav/r42/module/module5/potential",
+            ),
+            (Topic::Command, ServiceKind::Data, "pfnav/r42/command"),
+            (Topic::ActiveSet, ServiceKind::Data, "pfnav/r42/active-set"),
+            (Topic::Control, ServiceKind::Data, "pfnav/r42/control"),
+            (Topic::Events, ServiceKind::Data, "pfnav/r42/events"),
+            (Topic::Pose, ServiceKind::Event, "pfnav/r42/pose/notify"),
+        ];
+        for (topic, kind, expected) in cases {
+            assert_eq!(service_name(&run, topic, kind), expected);
+        }
+    }
+
+    #[test]
+    fn every_topic_and_kind_has_its_own_name() {
+        let run = RunId::new("r").unwrap();
+        let mut names = std::collections::HashSet::new();
+        for topic in all_topics() {
+            for kind in [ServiceKind::Data, ServiceKind::Event] {
+                assert!(names.insert(service_name(&run, topic, kind)));
+            }
+        }
+        assert_eq!(names.len(), 2 * all_topics().len());
+    }
+
+    #[test]
+    fn the_longest_run_id_still_gives_a_valid_iceoryx2_service_name() {
+        let run = RunId::new(&"x".repeat(crate::run_id::MAX_RUN_ID_LEN)).unwrap();
+        for topic in all_topics() {
+            let name = service_name(&run, topic, ServiceKind::Event);
+            assert!(iceoryx2::prelude::ServiceName::new(&name).is_ok(), "{name}");
+        }
+    }
+}

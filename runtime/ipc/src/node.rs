@@ -1,0 +1,91 @@
+//! A process's iceoryx2 node inside one run, and the factory of its ports.
+
+use crate::error::{NodeError, OpenError};
+use crate::isolation::run_config;
+use crate::names::Topic;
+use crate::port::{Frame, Publisher, Subscriber};
+use crate::run_id::RunId;
+use crate::waiter::{Waiter, note_termination, termination_requested};
+use iceoryx2::node::{Node, NodeBuilder};
+use iceoryx2::prelude::{NodeName, SignalHandlingMode, ipc};
+use std::time::Duration;
+
+/// One process's membership in a run: an iceoryx2 node created with the run's config
+/// ([`run_config`]), which every port of the process is opened from.
+///
+/// Creating a node also removes the resources of the run's dead nodes (iceoryx2 does this on node
+/// creation), so a restarted process cleans up after its dead predecessor.
+#[derive(Debug)]
+pub struct IpcNode {
+    node: Node<ipc::Service>,
+    run: RunId,
+}
+
+impl IpcNode {
+    /// Creates the node `name` (for example the process role, `composer`) in run `run`.
+    pub fn create(run: &RunId, name: &str) -> Result<Self, NodeError> {
+        let node_name = NodeName::new(name).map_err(|_| NodeError::InvalidName(name.to_owned()))?;
+        let node = NodeBuilder::new()
+            .name(&node_name)
+            .config(&run_config(run))
+            .signal_handling_mode(SignalHandlingMode::HandleTerminationRequests)
+            .create::<ipc::Service>()
+            .map_err(|source| NodeError::Create {
+                name: name.to_owned(),
+                source,
+            })?;
+        Ok(Self {
+            node,
+            run: run.clone(),
+        })
+    }
+
+    /// The run this node belongs to.
+    pub fn run(&self) -> &RunId {
+        &self.run
+    }
+
+    /// The iceoryx2 node, for what this layer does not wrap.
+    pub fn node(&self) -> &Node<ipc::Service> {
+        &self.node
+    }
+
+    /// A publisher of `T` frames on `topic`.
+    pub fn publisher<T: Frame>(&self, topic: Topic) -> Result<Publisher<T>, OpenError> {
+        Publisher::open(&self.node, &self.run, topic)
+    }
+
+    /// A subscriber to `T` frames on `topic`.
+    pub fn subscriber<T: Frame>(&self, topic: Topic) -> Result<Subscriber<T>, OpenError> {
+        Subscriber::open(&self.node, &self.run, topic)
+    }
+
+    /// A waiter that blocks until a frame arrives on any of `topics`.
+    pub fn waiter(&self, topics: &[Topic]) -> Result<Waiter, OpenError> {
+        Waiter::open(&self.node, &self.run, topics)
+    }
+
+    /// Removes the resources of the run's dead nodes; returns how many nodes were removed.
+    pub fn cleanup_dead_nodes(&self) -> usize {
+        crate::cleanup::cleanup_dead_nodes(self.node.config())
+    }
+
+    /// Whether SIGTERM or SIGINT was received, for loops that never block in a [`Waiter`] (such
+    /// as a [`crate::PeriodicTimer`] loop).
+    ///
+    /// The first call installs iceoryx2's handler for those signals: from then on they no longer
+    /// end the process, so the loop must call this every cycle and end when it returns true.
+    pub fn termination_requested(&self) -> bool {
+        if termination_requested() {
+            return true;
+        }
+        // A zero-length wait only checks iceoryx2's record of a termination signal.
+        match self.node.wait(Duration::ZERO) {
+            Ok(()) => false,
+            Err(_) => {
+                note_termination();
+                true
+            }
+        }
+    }
+}

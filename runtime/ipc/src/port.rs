@@ -1,0 +1,272 @@
+//! Typed ports over one topic: [`Publisher`] writes a frame and wakes the topic's readers,
+//! [`Subscriber`] reads the newest frame. Both sides open their services through
+//! [`open_data_service`] and [`open_event_service`], the only place that states the QoS.
+//!
+//! QoS, "latest frame only": a subscriber buffers one frame per publisher and the publisher
+//! overwrites it (safe overflow), so a slow or dead reader never blocks a writer; a history of one
+//! frame lets a restarted reader get the last frame as soon as the writer sends or calls
+//! [`Publisher::update_connections`].
+
+use crate::error::{OpenError, PublishError};
+use crate::names::{ServiceKind, Topic, service_name};
+use crate::run_id::RunId;
+use iceoryx2::node::Node;
+use iceoryx2::port::ReceiveError;
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::update_connections::{ConnectionFailure, UpdateConnections};
+use iceoryx2::prelude::{ServiceName, ZeroCopySend, ipc};
+use iceoryx2::service::port_factory::{event, publish_subscribe};
+use std::cell::Cell;
+use std::fmt::Debug;
+
+/// What a frame type must be to travel on a topic: a self-contained `Copy` value iceoryx2 may
+/// place in shared memory. Every `frames::*Frame` is one.
+pub trait Frame: ZeroCopySend + Copy + Debug + 'static {}
+
+impl<T: ZeroCopySend + Copy + Debug + 'static> Frame for T {}
+
+/// The QoS every process requests on every topic. Limits only grow the shared-memory segments
+/// slightly; they are generous because dead ports count until cleaned up.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Qos {
+    /// Publishers per topic: the writer, its restarted successor before the dead one is cleaned,
+    /// and a spare.
+    pub max_publishers: usize,
+    /// Subscribers per topic (composer, modules, supervisor, recorder, tools, restarts).
+    pub max_subscribers: usize,
+    /// Nodes that may open one service at once.
+    pub max_nodes: usize,
+    /// Frames a subscriber buffers per publisher: only the latest.
+    pub subscriber_max_buffer_size: usize,
+    /// Frames a subscriber may hold at once (we copy out and release at once).
+    pub subscriber_max_borrowed_samples: usize,
+    /// Frames a publisher keeps for subscribers that connect later.
+    pub history_size: usize,
+    /// A full subscriber buffer is overwritten instead of blocking the publisher.
+    pub safe_overflow: bool,
+    /// Notifiers per event service (one per publisher).
+    pub max_notifiers: usize,
+    /// Listeners per event service (one per waiting reader).
+    pub max_listeners: usize,
+}
+
+/// The one QoS of pfnav's topics.
+pub const QOS: Qos = Qos {
+    max_publishers: 4,
+    max_subscribers: 16,
+    max_nodes: 32,
+    subscriber_max_buffer_size: 1,
+    subscriber_max_borrowed_samples: 2,
+    history_size: 1,
+    safe_overflow: true,
+    max_notifiers: 4,
+    max_listeners: 16,
+};
+
+fn checked_service_name(name: String) -> Result<ServiceName, OpenError> {
+    ServiceName::new(&name).map_err(|_| OpenError::InvalidServiceName(name))
+}
+
+/// Opens (or creates) the publish-subscribe service of `topic` in run `run` for frames `T`, with
+/// [`QOS`].
+pub fn open_data_service<T: Frame>(
+    node: &Node<ipc::Service>,
+    run: &RunId,
+    topic: Topic,
+) -> Result<publish_subscribe::PortFactory<ipc::Service, T, ()>, OpenError> {
+    let name = service_name(run, topic, ServiceKind::Data);
+    let service = checked_service_name(name.clone())?;
+    node.service_builder(&service)
+        .publish_subscribe::<T>()
+        .max_publishers(QOS.max_publishers)
+        .max_subscribers(QOS.max_subscribers)
+        .max_nodes(QOS.max_nodes)
+        .subscriber_max_buffer_size(QOS.subscriber_max_buffer_size)
+        .subscriber_max_borrowed_samples(QOS.subscriber_max_borrowed_samples)
+        .history_size(QOS.history_size)
+        .enable_safe_overflow(QOS.safe_overflow)
+        .open_or_create()
+        .map_err(|source| OpenError::PublishSubscribe {
+            service: name,
+            source,
+        })
+}
+
+/// Opens (or creates) the event service of `topic` in run `run`, with [`QOS`].
+pub fn open_event_service(
+    node: &Node<ipc::Service>,
+    run: &RunId,
+    topic: Topic,
+) -> Result<event::PortFactory<ipc::Service>, OpenError> {
+    let name = service_name(run, topic, ServiceKind::Event);
+    let service = checked_service_name(name.clone())?;
+    node.service_builder(&service)
+        .event()
+        .max_notifiers(QOS.max_notifiers)
+        .max_listeners(QOS.max_listeners)
+        .max_nodes(QOS.max_nodes)
+        .open_or_create()
+        .map_err(|source| OpenError::Event {
+            service: name,
+            source,
+        })
+}
+
+/// Creates a listener on `topic`'s event service: it is notified after every frame.
+pub(crate) fn open_listener(
+    node: &Node<ipc::Service>,
+    run: &RunId,
+    topic: Topic,
+) -> Result<Listener<ipc::Service>, OpenError> {
+    let events = open_event_service(node, run, topic)?;
+    events
+        .listener_builder()
+        .create()
+        .map_err(|source| OpenError::Listener {
+            service: service_name(run, topic, ServiceKind::Event),
+            source,
+        })
+}
+
+/// Writes frames of type `T` on one topic and notifies its readers after each.
+#[derive(Debug)]
+pub struct Publisher<T: Frame> {
+    port: iceoryx2::port::publisher::Publisher<ipc::Service, T, ()>,
+    notifier: Notifier<ipc::Service>,
+    topic: Topic,
+}
+
+impl<T: Frame> Publisher<T> {
+    /// Opens `topic`'s services and creates the ports.
+    pub fn open(node: &Node<ipc::Service>, run: &RunId, topic: Topic) -> Result<Self, OpenError> {
+        let data = open_data_service::<T>(node, run, topic)?;
+        let port = data
+            .publisher_builder()
+            .create()
+            .map_err(|source| OpenError::Publisher {
+                service: service_name(run, topic, ServiceKind::Data),
+                source,
+            })?;
+        let events = open_event_service(node, run, topic)?;
+        let notifier =
+            events
+                .notifier_builder()
+                .create()
+                .map_err(|source| OpenError::Notifier {
+                    service: service_name(run, topic, ServiceKind::Event),
+                    source,
+                })?;
+        Ok(Self {
+            port,
+            notifier,
+            topic,
+        })
+    }
+
+    /// Copies `frame` into shared memory, delivers it to every subscriber (overwriting a frame a
+    /// subscriber has not read yet) and wakes the topic's waiters. Does not allocate.
+    pub fn publish(&self, frame: &T) -> Result<(), PublishError> {
+        let sample = self.port.loan_uninit().map_err(PublishError::Loan)?;
+        sample
+            .write_payload(*frame)
+            .send()
+            .map_err(PublishError::Send)?;
+        self.notifier.notify().map_err(PublishError::Notify)?;
+        Ok(())
+    }
+
+    /// Connects subscribers that appeared since the last send and hands them the history frame,
+    /// without sending a new one. [`Publisher::publish`] does this implicitly.
+    pub fn update_connections(&self) -> Result<(), ConnectionFailure> {
+        self.port.update_connections()
+    }
+
+    /// The topic written.
+    pub fn topic(&self) -> Topic {
+        self.topic
+    }
+}
+
+/// Reads the newest frame of type `T` on one topic.
+///
+/// Receive failures are counted rather than returned, so that a periodic loop does not handle an
+/// error value per tick: see [`Subscriber::error_count`] and [`Subscriber::last_error`].
+#[derive(Debug)]
+pub struct Subscriber<T: Frame> {
+    port: iceoryx2::port::subscriber::Subscriber<ipc::Service, T, ()>,
+    topic: Topic,
+    errors: Cell<u64>,
+    last_error: Cell<Option<ReceiveError>>,
+}
+
+impl<T: Frame> Subscriber<T> {
+    /// Opens `topic`'s data service and creates the port.
+    pub fn open(node: &Node<ipc::Service>, run: &RunId, topic: Topic) -> Result<Self, OpenError> {
+        let data = open_data_service::<T>(node, run, topic)?;
+        let port = data
+            .subscriber_builder()
+            .create()
+            .map_err(|source| OpenError::Subscriber {
+                service: service_name(run, topic, ServiceKind::Data),
+                source,
+            })?;
+        Ok(Self {
+            port,
+            topic,
+            errors: Cell::new(0),
+            last_error: Cell::new(None),
+        })
+    }
+
+    /// Drains every frame received since the last call and returns a copy of the newest, or
+    /// `None` when nothing new arrived. With several live publishers on one topic (a writer and
+    /// its restarted successor) "newest" is the last one drained: frames carry their writer's
+    /// generation and tick for the reader to judge.
+    pub fn latest(&self) -> Option<T> {
+        let mut newest = None;
+        self.drain(|frame| newest = Some(*frame));
+        newest
+    }
+
+    /// Like [`Subscriber::latest`], writing into `out`; returns whether a new frame arrived
+    /// (`out` is untouched otherwise).
+    pub fn latest_into(&self, out: &mut T) -> bool {
+        let mut fresh = false;
+        self.drain(|frame| {
+            *out = *frame;
+            fresh = true;
+        });
+        fresh
+    }
+
+    /// Calls `each` with every frame received since the last call, oldest first.
+    pub fn drain(&self, mut each: impl FnMut(&T)) {
+        loop {
+            match self.port.receive() {
+                Ok(Some(sample)) => each(sample.payload()),
+                Ok(None) => return,
+                Err(error) => {
+                    self.errors.set(self.errors.get() + 1);
+                    self.last_error.set(Some(error));
+                    return;
+                }
+            }
+        }
+    }
+
+    /// How many receive calls have failed so far.
+    pub fn error_count(&self) -> u64 {
+        self.errors.get()
+    }
+
+    /// The most recent receive failure.
+    pub fn last_error(&self) -> Option<ReceiveError> {
+        self.last_error.get()
+    }
+
+    /// The topic read.
+    pub fn topic(&self) -> Topic {
+        self.topic
+    }
+}

@@ -1,0 +1,175 @@
+//! Real-time process setup (SCHED_FIFO, locked memory, CPU affinity, parent-death signal) and the
+//! clocks, over libc.
+//!
+//! Each setup call returns an error instead of failing the process: without root (or
+//! `CAP_SYS_NICE`, `RLIMIT_MEMLOCK`) the kernel refuses, and the process should go on with a clear
+//! warning, e.g.
+//! `if let Err(e) = ipc::set_fifo_priority(80) { eprintln!("warning: {e}; running without real-time priority") }`.
+
+/// Why a real-time setup call failed.
+#[derive(Debug, thiserror::Error)]
+pub enum RtError {
+    /// The kernel refused the call (typically `EPERM`: no privilege, or a resource limit).
+    #[error("{call} was refused: {source}")]
+    Refused {
+        /// The system call, e.g. `sched_setscheduler(SCHED_FIFO, 80)`.
+        call: String,
+        /// The operating system's reason.
+        source: std::io::Error,
+    },
+    /// The priority is outside the SCHED_FIFO range of this kernel.
+    #[error("SCHED_FIFO priority {requested} is outside {min}..={max}")]
+    PriorityOutOfRange {
+        /// The priority asked for.
+        requested: i32,
+        /// Lowest SCHED_FIFO priority.
+        min: i32,
+        /// Highest SCHED_FIFO priority.
+        max: i32,
+    },
+    /// The CPU list is empty or names a CPU beyond the affinity mask.
+    #[error("invalid CPU list {0:?}")]
+    InvalidCpuList(Vec<usize>),
+}
+
+fn refused(call: String) -> RtError {
+    RtError::Refused {
+        call,
+        source: std::io::Error::last_os_error(),
+    }
+}
+
+/// Runs the calling thread (the main thread: the whole process, unless other threads exist) under
+/// SCHED_FIFO at `priority` (1..=99 on Linux).
+pub fn set_fifo_priority(priority: i32) -> Result<(), RtError> {
+    // SAFETY: plain queries without pointers.
+    let (min, max) = unsafe {
+        (
+            libc::sched_get_priority_min(libc::SCHED_FIFO),
+            libc::sched_get_priority_max(libc::SCHED_FIFO),
+        )
+    };
+    if !(min..=max).contains(&priority) {
+        return Err(RtError::PriorityOutOfRange {
+            requested: priority,
+            min,
+            max,
+        });
+    }
+    let param = libc::sched_param {
+        sched_priority: priority,
+    };
+    // SAFETY: `param` is a valid sched_param that outlives the call; pid 0 is the caller.
+    if unsafe { libc::sched_setscheduler(0, libc::SCHED_FIFO, &param) } != 0 {
+        return Err(refused(format!(
+            "sched_setscheduler(SCHED_FIFO, {priority})"
+        )));
+    }
+    Ok(())
+}
+
+/// Locks every present and future page of the process in RAM (`mlockall(MCL_CURRENT |
+/// MCL_FUTURE)`), so that no page fault stalls the loop.
+pub fn lock_memory() -> Result<(), RtError> {
+    // SAFETY: mlockall takes flags only.
+    if unsafe { libc::mlockall(libc::MCL_CURRENT | libc::MCL_FUTURE) } != 0 {
+        return Err(refused("mlockall(MCL_CURRENT | MCL_FUTURE)".to_owned()));
+    }
+    Ok(())
+}
+
+/// Pins the calling thread to `cpus` (CPU numbers from 0).
+pub fn set_affinity(cpus: &[usize]) -> Result<(), RtError> {
+    let capacity = 8 * std::mem::size_of::<libc::cpu_set_t>();
+    if cpus.is_empty() || cpus.iter().any(|cpu| *cpu >= capacity) {
+        return Err(RtError::InvalidCpuList(cpus.to_vec()));
+    }
+    // SAFETY: cpu_set_t is plain data for which all-zero is the empty set; CPU_SET is given
+    // indices below the set's capacity (checked above).
+    let mut set: libc::cpu_set_t = unsafe { std::mem::zeroed() };
+    for cpu in cpus {
+        unsafe { libc::CPU_SET(*cpu, &mut set) };
+    }
+    // SAFETY: `set` is a valid cpu_set_t of the size passed; pid 0 is the caller.
+    if unsafe { libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set) } != 0 {
+        return Err(refused(format!("sched_setaffinity({cpus:?})")));
+    }
+    Ok(())
+}
+
+/// Asks the kernel to send `signal` (normally `libc::SIGKILL`) to this process when its parent
+/// thread dies, so that children of a killed supervisor do not live on.
+///
+/// Call it first thing in the child. If the parent died before the call the signal never comes:
+/// a child that knows its parent's pid should compare it with `getppid()` afterwards.
+pub fn set_parent_death_signal(signal: i32) -> Result<(), RtError> {
+    // SAFETY: PR_SET_PDEATHSIG takes a signal number as its only argument.
+    if unsafe { libc::prctl(libc::PR_SET_PDEATHSIG, signal as libc::c_ulong, 0, 0, 0) } != 0 {
+        return Err(refused(format!("prctl(PR_SET_PDEATHSIG, {signal})")));
+    }
+    Ok(())
+}
+
+fn clock_ns(clock: libc::clockid_t) -> u64 {
+    let mut now = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: `now` is a valid timespec; clock_gettime cannot fail for these clock ids.
+    unsafe { libc::clock_gettime(clock, &mut now) };
+    now.tv_sec as u64 * 1_000_000_000 + now.tv_nsec as u64
+}
+
+/// CLOCK_MONOTONIC in ns: the clock of frame stamps and of [`crate::PeriodicTimer`]. Shared by
+/// every process on the machine, so stamps of different processes compare.
+pub fn monotonic_ns() -> u64 {
+    clock_ns(libc::CLOCK_MONOTONIC)
+}
+
+/// CLOCK_REALTIME in ns since the Unix epoch (for run ids and records, never for intervals).
+pub fn realtime_ns() -> u64 {
+    clock_ns(libc::CLOCK_REALTIME)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fifo_priority_outside_the_kernel_range_is_refused_before_any_call() {
+        assert!(matches!(
+            set_fifo_priority(1000),
+            Err(RtError::PriorityOutOfRange {
+                requested: 1000,
+                ..
+            })
+        ));
+    }
+
+    #[test]
+    fn affinity_rejects_empty_and_impossible_cpu_lists() {
+        assert!(matches!(set_affinity(&[]), Err(RtError::InvalidCpuList(_))));
+        assert!(matches!(
+            set_affinity(&[1 << 20]),
+            Err(RtError::InvalidCpuList(_))
+        ));
+    }
+
+    #[test]
+    fn affinity_to_every_current_cpu_is_accepted() {
+        // Pinning a test thread to all CPUs changes nothing for the other tests.
+        let all: Vec<usize> = (0..std::thread::available_parallelism().unwrap().get()).collect();
+        std::thread::spawn(move || set_affinity(&all).map_err(|e| e.to_string()))
+            .join()
+            .unwrap()
+            .unwrap();
+    }
+
+    #[test]
+    fn monotonic_clock_never_goes_back() {
+        let a = monotonic_ns();
+        let b = monotonic_ns();
+        assert!(b >= a);
+        assert!(realtime_ns() > 1_600_000_000 * 1_000_000_000);
+    }
+}

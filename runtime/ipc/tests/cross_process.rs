@@ -1,0 +1,254 @@
+//! Cross-process behaviour: a writer killed with SIGKILL and restarted, and a waiting process
+//! ended by SIGTERM or SIGINT. The test binary spawns itself as the child processes (the variable
+//! `PFNAV_IPC_TEST_CHILD` selects the child's role), so it runs without libtest's harness.
+
+mod common;
+
+use common::{potential, remove_and_check};
+use frames::{ModuleId, PotentialFrame};
+use ipc::{IpcNode, RunId, Topic, WaitOutcome};
+use std::path::PathBuf;
+use std::process::{Child, Command, ExitStatus};
+use std::time::{Duration, Instant};
+
+const AVOID: Topic = Topic::Potential(ModuleId::AVOID);
+/// Where a waiting child announces it is ready.
+const READY: Topic = Topic::Events;
+const ROLE: &str = "PFNAV_IPC_TEST_CHILD";
+const RUN: &str = "PFNAV_IPC_TEST_RUN";
+const GENERATION: &str = "PFNAV_IPC_TEST_GENERATION";
+/// Exit code of a waiting child that saw a termination request.
+const TERMINATED: i32 = 42;
+const PATIENCE: Duration = Duration::from_secs(10);
+
+fn main() {
+    if let Ok(role) = std::env::var(ROLE) {
+        let run = RunId::new(&std::env::var(RUN).unwrap()).unwrap();
+        match role.as_str() {
+            "publisher" => child_publisher(&run),
+            "waiter" => child_waiter(&run),
+            other => panic!("unknown child role {other:?}"),
+        }
+        return;
+    }
+    // A hung case must not hang the test run; the children die with us (PR_SET_PDEATHSIG).
+    std::thread::spawn(|| {
+        std::thread::sleep(Duration::from_secs(120));
+        eprintln!("cross_process: watchdog expired after 120 s");
+        std::process::exit(3);
+    });
+    let cases: [(&str, fn()); 3] = [
+        (
+            "a_killed_writer_is_cleaned_up_and_its_restart_reaches_the_same_subscriber",
+            a_killed_writer_is_cleaned_up_and_its_restart_reaches_the_same_subscriber,
+        ),
+        (
+            "sigterm_and_sigint_end_a_process_blocked_in_a_waiter",
+            sigterm_and_sigint_end_a_process_blocked_in_a_waiter,
+        ),
+        (
+            "another_signal_does_not_end_a_waiter",
+            another_signal_does_not_end_a_waiter,
+        ),
+    ];
+    println!("\nrunning {} tests", cases.len());
+    for (name, case) in cases {
+        case();
+        println!("test {name} ... ok");
+    }
+    println!("\ntest result: ok. {} passed\n", cases.len());
+}
+
+/// Publishes a frame of the given generation every 5 ms until killed (30 s at most).
+fn child_publisher(run: &RunId) {
+    ipc::set_parent_death_signal(libc::SIGKILL).unwrap();
+    let generation: u32 = std::env::var(GENERATION).unwrap().parse().unwrap();
+    let node = IpcNode::create(run, &format!("child-publisher-{generation}")).unwrap();
+    let publisher = node.publisher::<PotentialFrame>(AVOID).unwrap();
+    let mut timer = ipc::PeriodicTimer::new(5_000_000);
+    for tick in 0..6000 {
+        timer.wait();
+        let mut frame = potential(tick);
+        frame.header.generation = generation;
+        publisher.publish(&frame).unwrap();
+    }
+}
+
+/// Blocks in a waiter until termination is requested; exits with [`TERMINATED`] then.
+fn child_waiter(run: &RunId) {
+    ipc::set_parent_death_signal(libc::SIGKILL).unwrap();
+    let node = IpcNode::create(run, "child-waiter").unwrap();
+    let waiter = node.waiter(&[Topic::Command]).unwrap();
+    // The first wait installs iceoryx2's signal handling: only announce readiness after it.
+    assert_eq!(waiter.wait(Duration::ZERO).unwrap(), WaitOutcome::TimedOut);
+    let ready = node.publisher::<PotentialFrame>(READY).unwrap();
+    ready.publish(&potential(0)).unwrap();
+    loop {
+        match waiter.wait(Duration::from_secs(60)).unwrap() {
+            WaitOutcome::Ready(_) => continue,
+            WaitOutcome::TimedOut => std::process::exit(2),
+            WaitOutcome::TerminationRequested => std::process::exit(TERMINATED),
+        }
+    }
+}
+
+/// Kills the child on drop, so a failing case leaves no process behind.
+struct ChildGuard(Child);
+
+impl ChildGuard {
+    fn spawn(role: &str, run: &RunId, generation: u32) -> Self {
+        let child = Command::new(std::env::current_exe().unwrap())
+            .env(ROLE, role)
+            .env(RUN, run.as_str())
+            .env(GENERATION, generation.to_string())
+            .spawn()
+            .unwrap();
+        Self(child)
+    }
+
+    fn signal(&self, signal: i32) {
+        // SAFETY: kill with a pid this process spawned and has not reaped yet.
+        let result = unsafe { libc::kill(self.0.id() as libc::pid_t, signal) };
+        assert_eq!(result, 0, "kill({}, {signal})", self.0.id());
+    }
+
+    fn wait_exit(&mut self, patience: Duration) -> ExitStatus {
+        let deadline = Instant::now() + patience;
+        loop {
+            if let Some(status) = self.0.try_wait().unwrap() {
+                return status;
+            }
+            assert!(
+                Instant::now() < deadline,
+                "child did not exit in {patience:?}"
+            );
+            std::thread::sleep(Duration::from_millis(10));
+        }
+    }
+
+    fn is_running(&mut self) -> bool {
+        self.0.try_wait().unwrap().is_none()
+    }
+}
+
+impl Drop for ChildGuard {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+/// Waits until a frame satisfying `accept` arrives; returns it.
+fn await_frame(
+    waiter: &ipc::Waiter,
+    subscriber: &ipc::Subscriber<PotentialFrame>,
+    accept: impl Fn(&PotentialFrame) -> bool,
+) -> PotentialFrame {
+    let deadline = Instant::now() + PATIENCE;
+    loop {
+        if let Some(frame) = subscriber.latest().filter(|f| accept(f)) {
+            return frame;
+        }
+        assert!(
+            Instant::now() < deadline,
+            "no matching frame in {PATIENCE:?}"
+        );
+        assert_ne!(
+            waiter.wait(Duration::from_millis(200)).unwrap(),
+            WaitOutcome::TerminationRequested
+        );
+    }
+}
+
+/// The node directories (named by node id, without the run prefix) holding files of `run`.
+fn node_dirs(run: &RunId) -> Vec<PathBuf> {
+    let mut dirs: Vec<PathBuf> = ipc::run_files(run)
+        .into_iter()
+        .filter_map(|f| f.parent().map(PathBuf::from))
+        .filter(|d| d.parent() == Some(std::path::Path::new("/tmp/iceoryx2/nodes")))
+        .collect();
+    dirs.sort();
+    dirs.dedup();
+    dirs
+}
+
+fn a_killed_writer_is_cleaned_up_and_its_restart_reaches_the_same_subscriber() {
+    let run = RunId::fresh();
+    {
+        let node = IpcNode::create(&run, "parent").unwrap();
+        let subscriber = node.subscriber::<PotentialFrame>(AVOID).unwrap();
+        let waiter = node.waiter(&[AVOID]).unwrap();
+        let dirs_before = node_dirs(&run);
+
+        let mut first = ChildGuard::spawn("publisher", &run, 0);
+        await_frame(&waiter, &subscriber, |f| f.header.generation == 0);
+        let child_dirs: Vec<PathBuf> = node_dirs(&run)
+            .into_iter()
+            .filter(|d| !dirs_before.contains(d))
+            .collect();
+        assert_eq!(child_dirs.len(), 1, "{child_dirs:?}");
+
+        first.signal(libc::SIGKILL);
+        first.wait_exit(PATIENCE);
+        // The reader notices nothing: no error, just no frames.
+        assert_ne!(
+            waiter.wait(Duration::from_millis(50)).unwrap(),
+            WaitOutcome::TerminationRequested
+        );
+        subscriber.latest();
+        assert_eq!(
+            waiter.wait(Duration::from_millis(50)).unwrap(),
+            WaitOutcome::TimedOut
+        );
+        assert_eq!(subscriber.latest(), None);
+
+        assert_eq!(node.cleanup_dead_nodes(), 1);
+        assert!(!child_dirs[0].exists(), "{:?} left behind", child_dirs[0]);
+
+        let _second = ChildGuard::spawn("publisher", &run, 1);
+        let frame = await_frame(&waiter, &subscriber, |f| f.header.generation == 1);
+        assert_eq!(frame.module, ModuleId::AVOID);
+        assert_eq!(subscriber.error_count(), 0, "{:?}", subscriber.last_error());
+    }
+    remove_and_check(&run);
+}
+
+fn blocked_waiter_child(run: &RunId) -> ChildGuard {
+    let node = IpcNode::create(run, "parent").unwrap();
+    let subscriber = node.subscriber::<PotentialFrame>(READY).unwrap();
+    let waiter = node.waiter(&[READY]).unwrap();
+    let child = ChildGuard::spawn("waiter", run, 0);
+    await_frame(&waiter, &subscriber, |_| true);
+    child
+}
+
+fn sigterm_and_sigint_end_a_process_blocked_in_a_waiter() {
+    for signal in [libc::SIGTERM, libc::SIGINT] {
+        let run = RunId::fresh();
+        let mut child = blocked_waiter_child(&run);
+        // Let it enter its long wait.
+        std::thread::sleep(Duration::from_millis(50));
+        child.signal(signal);
+        let status = child.wait_exit(PATIENCE);
+        assert_eq!(
+            status.code(),
+            Some(TERMINATED),
+            "signal {signal}: {status:?}"
+        );
+        drop(child);
+        remove_and_check(&run);
+    }
+}
+
+fn another_signal_does_not_end_a_waiter() {
+    let run = RunId::fresh();
+    let mut child = blocked_waiter_child(&run);
+    std::thread::sleep(Duration::from_millis(50));
+    child.signal(libc::SIGUSR1);
+    std::thread::sleep(Duration::from_millis(300));
+    assert!(child.is_running(), "SIGUSR1 ended the waiter");
+    child.signal(libc::SIGTERM);
+    assert_eq!(child.wait_exit(PATIENCE).code(), Some(TERMINATED));
+    drop(child);
+    remove_and_check(&run);
+}

@@ -446,12 +446,16 @@ impl Plant {
 
     /// The ground truth for records and viewers, stamped for `tick`.
     pub fn pose_frame(&self, tick: Tick) -> PoseFrame {
+        // The trajectory hash and the corridor metric are the mission's: its adapter fills them.
         PoseFrame {
             header: header_at(tick),
             x_cm: self.pose.position.x,
             y_cm: self.pose.position.y,
             heading_rad: self.pose.heading_rad,
             collisions: self.collisions,
+            path_length_cm: self.path_length_cm(),
+            min_clearance_cm: self.min_clearance_cm(),
+            ..PoseFrame::default()
         }
     }
 

@@ -552,6 +552,86 @@ pub struct PoseFrame {
     pub heading_rad: f64,
     /// Collisions so far.
     pub collisions: u64,
+    /// True distance travelled so far, cm.
+    pub path_length_cm: f64,
+    /// Smallest distance from the robot's boundary to a wall so far, cm.
+    pub min_clearance_cm: f64,
+    /// Running hash of the poses of ticks 0..=tick (see the mission crate's `TrajectoryHash`).
+    pub trajectory_hash: u64,
+    /// Entries into corridors off the current leg so far.
+    pub wrong_corridor_entries: u32,
+    /// Reserved, zero.
+    pub reserved: u32,
+}
+
+/// What a process of the run is doing; each process publishes its status on start, when ready,
+/// about once a second while it runs, and when it ends.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ZeroCopySend)]
+#[type_name("pfnav.NodeStatusFrame.v1")]
+pub struct NodeStatusFrame {
+    /// `tick` is the last tick the process worked on.
+    pub header: FrameHeader,
+    /// The process's role code (the mission crate's launch roles).
+    pub role: u8,
+    /// A [`NodeState`] code.
+    pub state: u8,
+    /// For module processes: the module's slot; otherwise 0xFF.
+    pub module: u8,
+    /// Reserved, zero.
+    pub reserved: [u8; 1],
+    /// The process id.
+    pub pid: u32,
+    /// Ticks worked so far.
+    pub ticks: u64,
+    /// Deadline misses so far (composer and driver in real time).
+    pub deadline_misses: u64,
+    /// Periods skipped after overruns so far.
+    pub skipped_periods: u64,
+    /// Worst wake-up lateness against the tick grid so far, ns.
+    pub max_lateness_ns: u64,
+    /// Faults so far (lockstep timeouts, refused frames).
+    pub faults: u64,
+}
+
+/// The state a process reports in its [`NodeStatusFrame`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum NodeState {
+    /// Opening its ports.
+    Starting,
+    /// Ports open, initial inputs received: ready to work.
+    Ready,
+    /// Working.
+    Running,
+    /// Ending normally.
+    Exiting,
+    /// Ending on an error.
+    Failed,
+}
+
+impl NodeState {
+    /// The code stored in frames.
+    pub const fn code(self) -> u8 {
+        match self {
+            Self::Starting => 0,
+            Self::Ready => 1,
+            Self::Running => 2,
+            Self::Exiting => 3,
+            Self::Failed => 4,
+        }
+    }
+
+    /// The state for a code.
+    pub const fn from_code(code: u8) -> Option<Self> {
+        match code {
+            0 => Some(Self::Starting),
+            1 => Some(Self::Ready),
+            2 => Some(Self::Running),
+            3 => Some(Self::Exiting),
+            4 => Some(Self::Failed),
+            _ => None,
+        }
+    }
 }
 
 #[cfg(test)]
@@ -573,6 +653,7 @@ mod tests {
             type_name_of::<ModuleControlFrame>(),
             type_name_of::<MissionEventFrame>(),
             type_name_of::<PoseFrame>(),
+            type_name_of::<NodeStatusFrame>(),
         ] {
             assert!(name.starts_with("pfnav."), "{name}");
             assert!(name.contains(".v"), "{name} has no version");

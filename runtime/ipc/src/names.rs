@@ -30,6 +30,8 @@ pub enum Topic {
     Events,
     /// The simulated robot's true `PoseFrame`s (driver-sim only).
     Pose,
+    /// Every process's `NodeStatusFrame`s, read by the supervisor.
+    Status,
 }
 
 impl Topic {
@@ -47,6 +49,7 @@ impl Topic {
             Self::Control => "control".to_owned(),
             Self::Events => "events".to_owned(),
             Self::Pose => "pose".to_owned(),
+            Self::Status => "status".to_owned(),
         }
     }
 }
@@ -82,6 +85,7 @@ mod tests {
             Topic::Control,
             Topic::Events,
             Topic::Pose,
+            Topic::Status,
         ];
         topics.extend((0..8).map(|m| Topic::Potential(ModuleId(m))));
         topics

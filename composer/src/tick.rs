@@ -1,0 +1,406 @@
+//! The composer's per-tick state, shared by the composer process and the in-process engine: the
+//! latest frame of each module, staleness judged by tick (and, in real time, by timestamp), the
+//! active set in force, and the fail-safe rule.
+//!
+//! Pure and allocation-free: the caller passes the tick and, in real time, the clock reading.
+
+use crate::compose::{Composition, ModuleInput, compose};
+use crate::config::ComposerConfig;
+use frames::{
+    ActiveSetFrame, DirectionGrid, FrameHeader, MAX_MODULES, ModuleMask, MotorCommand,
+    PotentialFrame, TICK_PERIOD_NS, Tick,
+};
+
+/// What the composer does when an active module's frame is missing or too old.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum OnStale {
+    /// Compose without it.
+    Drop,
+    /// Forbid forward motion (turning on the spot stays allowed): the module is a safety one.
+    Stop,
+}
+
+/// A module's staleness policy, from the launch description.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct StalenessPolicy {
+    /// A frame answering tick t still counts at tick t + `max_age_ticks`.
+    pub max_age_ticks: u64,
+    /// What happens past that.
+    pub on_stale: OnStale,
+}
+
+impl StalenessPolicy {
+    /// Drop after `max_age_ticks`.
+    pub const fn drop_after(max_age_ticks: u64) -> Self {
+        Self {
+            max_age_ticks,
+            on_stale: OnStale::Drop,
+        }
+    }
+
+    /// Stop forward motion after `max_age_ticks`.
+    pub const fn stop_after(max_age_ticks: u64) -> Self {
+        Self {
+            max_age_ticks,
+            on_stale: OnStale::Stop,
+        }
+    }
+}
+
+/// The policies of the built-in modules: Avoid fails safe, Compass and MapNavi are dropped. Two
+/// ticks of age are tolerated (a frame one tick late is normal in real time).
+pub const DEFAULT_POLICIES: [StalenessPolicy; MAX_MODULES] = {
+    let mut policies = [StalenessPolicy::drop_after(2); MAX_MODULES];
+    policies[0] = StalenessPolicy::stop_after(2);
+    policies
+};
+
+/// How many active sets can wait for their effective tick at once.
+const PENDING_SETS: usize = 4;
+
+/// Counters the composer reports.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct TickCounters {
+    /// Ticks composed.
+    pub ticks: u64,
+    /// Frames refused because they came from an older generation than one already seen.
+    pub old_generation_frames: u64,
+    /// Ticks where some active module was stale.
+    pub stale_ticks: u64,
+    /// Ticks where forward motion was forbidden by a fail-safe module being stale.
+    pub fail_safe_ticks: u64,
+}
+
+/// The latest frame per module and the active set; composes one tick at a time.
+#[derive(Clone, Debug)]
+pub struct TickComposer {
+    config: ComposerConfig,
+    grid: DirectionGrid,
+    policies: [StalenessPolicy; MAX_MODULES],
+    latest: [Option<PotentialFrame>; MAX_MODULES],
+    generation: [u32; MAX_MODULES],
+    active: ActiveSetFrame,
+    /// Sets received but not yet in force, oldest epoch first.
+    pending: [Option<ActiveSetFrame>; PENDING_SETS],
+    composition: Composition,
+    sequence: u64,
+    counters: TickCounters,
+}
+
+impl TickComposer {
+    /// A composer with no frame and no active module yet.
+    pub fn new(
+        config: ComposerConfig,
+        grid: DirectionGrid,
+        policies: [StalenessPolicy; MAX_MODULES],
+    ) -> Self {
+        Self {
+            config,
+            grid,
+            policies,
+            latest: [None; MAX_MODULES],
+            generation: [0; MAX_MODULES],
+            active: ActiveSetFrame::default(),
+            pending: [None; PENDING_SETS],
+            composition: Composition::new(),
+            sequence: 0,
+            counters: TickCounters::default(),
+        }
+    }
+
+    /// Keeps `frame` as its module's latest, unless it comes from an older generation than a
+    /// frame already kept (a dead writer's frame never mixes into a tick after its restart) or
+    /// is older than the one kept. Returns whether it was kept.
+    pub fn offer(&mut self, frame: &PotentialFrame) -> bool {
+        let slot = frame.module.index();
+        if slot >= MAX_MODULES {
+            return false;
+        }
+        let generation = frame.header.generation;
+        if generation < self.generation[slot] {
+            self.counters.old_generation_frames += 1;
+            return false;
+        }
+        if generation > self.generation[slot] {
+            self.generation[slot] = generation;
+        } else if let Some(kept) = &self.latest[slot]
+            && kept.header.tick > frame.header.tick
+        {
+            return false;
+        }
+        self.latest[slot] = Some(*frame);
+        true
+    }
+
+    /// Takes a new active set; one whose `effective_tick` lies ahead waits until that tick (the
+    /// set in force until then stays). A set not newer than the newest known is ignored; newer
+    /// means a higher epoch, or the same epoch with more events handled.
+    pub fn offer_active_set(&mut self, set: &ActiveSetFrame) {
+        let newest = self
+            .pending
+            .iter()
+            .rev()
+            .flatten()
+            .next()
+            .unwrap_or(&self.active);
+        let is_newer = (set.epoch, set.events_handled) > (newest.epoch, newest.events_handled);
+        if !is_newer {
+            return;
+        }
+        if let Some(free) = self.pending.iter_mut().find(|p| p.is_none()) {
+            *free = Some(*set);
+        } else {
+            // Full: the oldest pending set is superseded anyway; keep the order.
+            self.pending.rotate_left(1);
+            self.pending[PENDING_SETS - 1] = Some(*set);
+        }
+    }
+
+    /// Puts in force the newest pending set whose effective tick has come; drops older ones.
+    fn promote(&mut self, tick: Tick) {
+        let Some(last_due) = self
+            .pending
+            .iter()
+            .rposition(|p| p.is_some_and(|set| set.effective_tick <= tick))
+        else {
+            return;
+        };
+        self.active = self.pending[last_due].expect("found above");
+        self.pending.rotate_left(last_due + 1);
+        for slot in &mut self.pending[PENDING_SETS - last_due - 1..] {
+            *slot = None;
+        }
+    }
+
+    /// The active set in force.
+    pub fn active_set(&self) -> &ActiveSetFrame {
+        &self.active
+    }
+
+    /// The latest frame kept for `slot`, if any.
+    pub fn latest(&self, slot: usize) -> Option<&PotentialFrame> {
+        self.latest.get(slot).and_then(Option::as_ref)
+    }
+
+    /// Composes `tick` from the latest frames of the active modules. `now_ns` is the clock in
+    /// real time (frames older than their policy's age in time are stale too); `None` in lockstep,
+    /// where only ticks count.
+    pub fn compose(&mut self, tick: Tick, now_ns: Option<u64>) -> MotorCommand {
+        self.promote(tick);
+        let active = self.active.modules;
+        let mut stale = ModuleMask::EMPTY;
+        let mut fail_safe = false;
+        let mut fresh = ModuleMask::EMPTY;
+        for module in active.iter() {
+            let slot = module.index();
+            let policy = self.policies[slot];
+            let is_fresh = self.latest[slot]
+                .as_ref()
+                .is_some_and(|frame| is_fresh(&frame.header, tick, now_ns, policy));
+            if is_fresh {
+                fresh = fresh.with(module);
+            } else {
+                stale = stale.with(module);
+                fail_safe |= policy.on_stale == OnStale::Stop;
+            }
+        }
+        let gains = self.active.gains;
+        let latest = &self.latest;
+        let inputs = fresh.iter().filter_map(|module| {
+            latest[module.index()]
+                .as_ref()
+                .map(|frame| ModuleInput::from_frame(frame, gains[module.index()]))
+        });
+        compose(&self.config, self.grid, inputs, &mut self.composition);
+
+        let mut command = MotorCommand {
+            header: FrameHeader {
+                tick,
+                sequence: self.sequence,
+                ..FrameHeader::default()
+            },
+            ..MotorCommand::default()
+        };
+        self.composition.steering().write_to(&mut command);
+        command.stale = stale;
+        command.active_epoch = self.active.epoch;
+        if fail_safe {
+            command.v_cm_s = 0.0;
+            command.fail_safe = 1;
+            self.counters.fail_safe_ticks += 1;
+        }
+        if self.active.finished != 0 {
+            command.v_cm_s = 0.0;
+            command.omega_rad_s = 0.0;
+        }
+        if !stale.is_empty() {
+            self.counters.stale_ticks += 1;
+        }
+        self.sequence += 1;
+        self.counters.ticks += 1;
+        command
+    }
+
+    /// Every stage of the last composition.
+    pub fn composition(&self) -> &Composition {
+        &self.composition
+    }
+
+    /// Counters so far.
+    pub fn counters(&self) -> TickCounters {
+        self.counters
+    }
+}
+
+fn is_fresh(
+    header: &FrameHeader,
+    tick: Tick,
+    now_ns: Option<u64>,
+    policy: StalenessPolicy,
+) -> bool {
+    let young_in_ticks = header.tick <= tick && tick - header.tick <= policy.max_age_ticks;
+    let young_in_time = now_ns.is_none_or(|now| {
+        now.saturating_sub(header.stamp_ns) <= (policy.max_age_ticks + 1) * TICK_PERIOD_NS
+    });
+    young_in_ticks && young_in_time
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use frames::ModuleId;
+
+    fn grid() -> DirectionGrid {
+        DirectionGrid::paper()
+    }
+
+    /// A frame that wants straight ahead with a generous TF.
+    fn ahead(module: ModuleId, tick: Tick, generation: u32) -> PotentialFrame {
+        let mut frame = PotentialFrame::empty(module, grid());
+        frame.header.tick = tick;
+        frame.header.generation = generation;
+        frame.pf_mut()[grid().front()] = 1.0;
+        frame.tf_mut().fill(100.0);
+        frame
+    }
+
+    fn active(modules: &[ModuleId], epoch: u64, effective_tick: Tick) -> ActiveSetFrame {
+        ActiveSetFrame {
+            modules: ModuleMask::of(modules),
+            gains: [1.0; MAX_MODULES],
+            epoch,
+            effective_tick,
+            ..ActiveSetFrame::default()
+        }
+    }
+
+    fn composer() -> TickComposer {
+        TickComposer::new(ComposerConfig::DEFAULT, grid(), DEFAULT_POLICIES)
+    }
+
+    #[test]
+    fn composer_drives_forward_on_fresh_frames_of_the_active_modules() {
+        let mut c = composer();
+        c.offer_active_set(&active(&[ModuleId::AVOID, ModuleId::COMPASS], 1, 0));
+        c.offer(&ahead(ModuleId::AVOID, 5, 0));
+        c.offer(&ahead(ModuleId::COMPASS, 5, 0));
+        let command = c.compose(5, None);
+        assert!(command.v_cm_s > 0.0);
+        assert_eq!(
+            command.composed,
+            ModuleMask::of(&[ModuleId::AVOID, ModuleId::COMPASS])
+        );
+        assert!(command.stale.is_empty());
+        assert_eq!(command.active_epoch, 1);
+    }
+
+    #[test]
+    fn composer_drops_frames_older_than_their_staleness_limit() {
+        let mut c = composer();
+        c.offer_active_set(&active(&[ModuleId::AVOID, ModuleId::COMPASS], 1, 0));
+        c.offer(&ahead(ModuleId::AVOID, 10, 0));
+        c.offer(&ahead(ModuleId::COMPASS, 7, 0));
+        let command = c.compose(10, None);
+        assert_eq!(command.composed, ModuleMask::of(&[ModuleId::AVOID]));
+        assert_eq!(command.stale, ModuleMask::of(&[ModuleId::COMPASS]));
+        assert_eq!(command.fail_safe, 0);
+        assert!(command.v_cm_s > 0.0);
+    }
+
+    #[test]
+    fn a_stale_avoid_frame_forbids_forward_motion() {
+        let mut c = composer();
+        c.offer_active_set(&active(&[ModuleId::AVOID, ModuleId::COMPASS], 1, 0));
+        c.offer(&ahead(ModuleId::AVOID, 1, 0));
+        c.offer(&ahead(ModuleId::COMPASS, 10, 0));
+        let command = c.compose(10, None);
+        assert_eq!(command.v_cm_s, 0.0);
+        assert_eq!(command.fail_safe, 1);
+        assert_eq!(c.counters().fail_safe_ticks, 1);
+    }
+
+    #[test]
+    fn a_missing_avoid_frame_forbids_forward_motion() {
+        let mut c = composer();
+        c.offer_active_set(&active(&[ModuleId::AVOID, ModuleId::COMPASS], 1, 0));
+        c.offer(&ahead(ModuleId::COMPASS, 0, 0));
+        let command = c.compose(0, None);
+        assert_eq!(command.v_cm_s, 0.0);
+        assert_eq!(command.fail_safe, 1);
+    }
+
+    #[test]
+    fn frames_are_stale_by_timestamp_in_real_time() {
+        let mut c = composer();
+        c.offer_active_set(&active(&[ModuleId::COMPASS], 1, 0));
+        let mut frame = ahead(ModuleId::COMPASS, 3, 0);
+        frame.header.stamp_ns = 1_000_000_000;
+        c.offer(&frame);
+        let young = c.compose(3, Some(1_000_000_000 + TICK_PERIOD_NS));
+        assert!(young.stale.is_empty());
+        let old = c.compose(3, Some(1_000_000_000 + 10 * TICK_PERIOD_NS));
+        assert_eq!(old.stale, ModuleMask::of(&[ModuleId::COMPASS]));
+    }
+
+    #[test]
+    fn a_dead_generations_frame_never_mixes_in_after_a_restart() {
+        let mut c = composer();
+        assert!(c.offer(&ahead(ModuleId::AVOID, 20, 1)));
+        assert!(!c.offer(&ahead(ModuleId::AVOID, 21, 0)));
+        assert_eq!(c.latest(0).unwrap().header.generation, 1);
+        assert_eq!(c.counters().old_generation_frames, 1);
+        // A new generation is accepted even if it answers an older tick than the last kept.
+        assert!(c.offer(&ahead(ModuleId::AVOID, 19, 2)));
+    }
+
+    #[test]
+    fn an_active_set_holds_from_its_effective_tick() {
+        let mut c = composer();
+        c.offer_active_set(&active(&[ModuleId::COMPASS], 1, 0));
+        c.offer_active_set(&active(&[ModuleId::MAPNAVI], 2, 8));
+        c.offer(&ahead(ModuleId::COMPASS, 7, 0));
+        c.offer(&ahead(ModuleId::MAPNAVI, 7, 0));
+        assert_eq!(
+            c.compose(7, None).composed,
+            ModuleMask::of(&[ModuleId::COMPASS])
+        );
+        c.offer(&ahead(ModuleId::MAPNAVI, 8, 0));
+        let at_eight = c.compose(8, None);
+        assert_eq!(at_eight.composed, ModuleMask::of(&[ModuleId::MAPNAVI]));
+        assert_eq!(at_eight.active_epoch, 2);
+        // An older epoch arriving late changes nothing.
+        c.offer_active_set(&active(&[ModuleId::COMPASS], 1, 0));
+        assert_eq!(c.compose(8, None).active_epoch, 2);
+    }
+
+    #[test]
+    fn a_finished_mission_stops_the_robot() {
+        let mut c = composer();
+        let mut set = active(&[ModuleId::COMPASS], 1, 0);
+        set.finished = 1;
+        c.offer_active_set(&set);
+        c.offer(&ahead(ModuleId::COMPASS, 0, 0));
+        let command = c.compose(0, None);
+        assert_eq!((command.v_cm_s, command.omega_rad_s), (0.0, 0.0));
+    }
+}

@@ -2,3 +2,11 @@
 //! the in-process lockstep engine, and the `pfnav` command line.
 
 pub mod cli;
+pub mod drawing;
+pub mod engine;
+pub mod experiment;
+pub mod graph;
+pub mod metrics;
+pub mod mission;
+pub mod render;
+pub mod scenario;

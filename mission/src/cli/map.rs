@@ -1,21 +1,466 @@
-//! `pfnav map` and `pfnav scenarios` (being built).
+//! `pfnav map check`, `pfnav map render` and `pfnav scenarios`: validate a map drawing or a
+//! scenario and show its graph map, draw it as SVG, list the built-in scenarios.
 
+use crate::drawing::{DrawingOptions, MapLayout};
+use crate::render::{self, Overlays};
+use crate::scenario::{self, Scenario, ScenarioError};
+use anyhow::Context;
+use serde_json::json;
+use std::fmt::Write;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 /// `pfnav map` subcommands.
 #[derive(Debug, clap::Subcommand)]
-pub enum MapCommand {}
+pub enum MapCommand {
+    /// Validate a map drawing or scenario; print its landmarks, arcs and walls.
+    ///
+    /// Prints each landmark (position in cm, neighbours), each arc (from → to, map direction as a
+    /// compass bearing in degrees, east = 90°, length in cm), the wall and obstacle counts, the
+    /// start and, for a scenario, the landmark path. Exits 0 when valid; when not, prints the
+    /// error (file, line, column, what is wrong) and exits 1.
+    Check(CheckArgs),
+    /// Draw a map drawing or scenario as an SVG picture.
+    ///
+    /// Shows free space, walls, obstacles, landmarks with their IDs, observable areas (shaded
+    /// circles) and near zones, the graph's arcs (dashed), the scenario's path (shaded) and the
+    /// start (a triangle pointing along its heading). North is up.
+    Render(RenderArgs),
+}
+
+/// Arguments of `pfnav map check`.
+#[derive(Debug, clap::Args)]
+pub struct CheckArgs {
+    /// A built-in scenario name (see `pfnav scenarios`), a scenario file (.toml) or a plain
+    /// drawing file (any other name, e.g. .txt or .map; read with the default sizes: 50 cm
+    /// cells, 90 cm corridors).
+    #[arg(value_name = "SCENARIO_OR_DRAWING")]
+    pub source: String,
+    /// Print JSON (keys: valid, source, nodes, arcs, walls, ...) instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Arguments of `pfnav map render`.
+#[derive(Debug, clap::Args)]
+pub struct RenderArgs {
+    /// A built-in scenario name, a scenario file (.toml) or a plain drawing file.
+    #[arg(value_name = "SCENARIO_OR_DRAWING")]
+    pub source: String,
+    /// Where to write the SVG.
+    #[arg(long, value_name = "FILE")]
+    pub svg: PathBuf,
+}
 
 /// Arguments of `pfnav scenarios`.
 #[derive(Debug, clap::Args)]
-pub struct ScenariosArgs {}
+pub struct ScenariosArgs {
+    /// Print each scenario's drawing under its description.
+    #[arg(long)]
+    pub drawings: bool,
+}
 
 /// Runs a `pfnav map` subcommand.
 pub fn run(command: MapCommand) -> anyhow::Result<ExitCode> {
-    match command {}
+    match command {
+        MapCommand::Check(args) => {
+            let loaded = load_source(&args.source);
+            match (loaded, args.json) {
+                (Ok(loaded), false) => print!("{}", check_report(&loaded)),
+                (Ok(loaded), true) => println!("{:#}", check_json(&loaded)),
+                (Err(error), false) => {
+                    eprintln!("pfnav: error: {error}");
+                    return Ok(ExitCode::from(1));
+                }
+                (Err(error), true) => {
+                    let report = json!({
+                        "valid": false,
+                        "source": args.source,
+                        "error": error.to_string(),
+                    });
+                    println!("{report:#}");
+                    return Ok(ExitCode::from(1));
+                }
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        MapCommand::Render(args) => {
+            let loaded = load_source(&args.source)?;
+            let picture = render::svg(loaded.layout(), &overlays(&loaded));
+            std::fs::write(&args.svg, picture)
+                .with_context(|| format!("writing {}", args.svg.display()))?;
+            let layout = loaded.layout();
+            println!(
+                "wrote {}: {} landmarks, {} arcs, {} walls",
+                args.svg.display(),
+                layout.graph.nodes().len(),
+                layout.graph.arcs().len(),
+                layout.world.walls.len()
+            );
+            Ok(ExitCode::SUCCESS)
+        }
+    }
 }
 
 /// Runs `pfnav scenarios`.
-pub fn scenarios(_args: ScenariosArgs) -> anyhow::Result<ExitCode> {
-    anyhow::bail!("pfnav scenarios is not built yet")
+pub fn scenarios(args: ScenariosArgs) -> anyhow::Result<ExitCode> {
+    print!("{}", scenarios_report(args.drawings));
+    Ok(ExitCode::SUCCESS)
+}
+
+/// What `map check` and `map render` read.
+#[derive(Debug)]
+enum Loaded {
+    /// A scenario (built-in or file).
+    Scenario(Box<Scenario>),
+    /// A plain drawing file.
+    Drawing {
+        /// The file.
+        origin: String,
+        /// Its layout at the default sizes.
+        layout: Box<MapLayout>,
+    },
+}
+
+impl Loaded {
+    fn layout(&self) -> &MapLayout {
+        match self {
+            Loaded::Scenario(scenario) => &scenario.layout,
+            Loaded::Drawing { layout, .. } => layout,
+        }
+    }
+
+    fn origin(&self) -> &str {
+        match self {
+            Loaded::Scenario(scenario) => &scenario.origin,
+            Loaded::Drawing { origin, .. } => origin,
+        }
+    }
+}
+
+/// A built-in name or a `.toml` file is a scenario; any other existing file is a drawing.
+fn load_source(source: &str) -> Result<Loaded, ScenarioError> {
+    let path = Path::new(source);
+    let is_toml = path
+        .extension()
+        .is_some_and(|extension| extension.eq_ignore_ascii_case("toml"));
+    if scenario::find_builtin(source).is_some() || is_toml || !path.is_file() {
+        return scenario::load(source).map(|s| Loaded::Scenario(Box::new(s)));
+    }
+    let layout = scenario::load_drawing(path, &DrawingOptions::default())?;
+    Ok(Loaded::Drawing {
+        origin: source.to_owned(),
+        layout: Box::new(layout),
+    })
+}
+
+fn overlays(loaded: &Loaded) -> Overlays {
+    match loaded {
+        Loaded::Scenario(scenario) => Overlays {
+            title: Some(format!("{}: {}", scenario.name, path_text(&scenario.path))),
+            start: Some(scenario.start),
+            path: scenario.path.clone(),
+            trajectories: Vec::new(),
+        },
+        Loaded::Drawing { origin, .. } => Overlays {
+            title: Some(origin.clone()),
+            ..Overlays::default()
+        },
+    }
+}
+
+/// A compass bearing in radians as degrees in [0, 360).
+fn degrees(bearing_rad: f64) -> f64 {
+    let degrees = bearing_rad.to_degrees().rem_euclid(360.0);
+    // Round away float dust so that 90° prints as 90.0, and 359.99999 as 0.0.
+    let rounded = (degrees * 1e6).round() / 1e6;
+    if rounded >= 360.0 { 0.0 } else { rounded }
+}
+
+fn path_text(path: &[frames::LandmarkId]) -> String {
+    path.iter()
+        .map(ToString::to_string)
+        .collect::<Vec<_>>()
+        .join(" → ")
+}
+
+/// The text `map check` prints for a valid source.
+fn check_report(loaded: &Loaded) -> String {
+    let layout = loaded.layout();
+    let graph = &layout.graph;
+    let options = &layout.options;
+    let mut out = String::new();
+    let _ = writeln!(out, "{}: valid", loaded.origin());
+    if let Loaded::Scenario(scenario) = loaded
+        && !scenario.description.is_empty()
+    {
+        let _ = writeln!(out, "  {}", scenario.description);
+    }
+    let _ = writeln!(
+        out,
+        "  drawing {} × {} cells of {} cm; corridors {} cm wide; obstacles {} cm",
+        layout.columns,
+        layout.rows,
+        options.cell_cm,
+        options.corridor_width_cm,
+        options.obstacle_cm
+    );
+    let _ = writeln!(
+        out,
+        "  {} landmarks (observable within {} cm, near within {} cm), {} arcs, {} walls, {} obstacles",
+        graph.nodes().len(),
+        options.landmark_observable_cm,
+        options.landmark_near_cm,
+        graph.arcs().len(),
+        layout.world.walls.len(),
+        layout.obstacles.len()
+    );
+    let start = &layout.start;
+    let heading = match loaded {
+        Loaded::Scenario(scenario) => Some(scenario.start.heading_rad),
+        Loaded::Drawing { .. } => start.heading_rad,
+    };
+    let _ = writeln!(
+        out,
+        "  start at ({}, {}) cm, heading {}, between {} ({} cm) and {} ({} cm)",
+        start.position.x,
+        start.position.y,
+        heading.map_or("not drawn".to_owned(), |h| format!("{}°", degrees(h))),
+        start.between[0].0,
+        start.between[0].1,
+        start.between[1].0,
+        start.between[1].1
+    );
+    out.push_str("landmarks:\n  id      x_cm     y_cm  neighbours\n");
+    for node in graph.nodes() {
+        let neighbours: Vec<String> = graph
+            .neighbours(node.id)
+            .iter()
+            .map(ToString::to_string)
+            .collect();
+        let _ = writeln!(
+            out,
+            "  {:<3} {:>8.0} {:>8.0}  {}",
+            node.id.to_string(),
+            node.position.x,
+            node.position.y,
+            neighbours.join(" ")
+        );
+    }
+    out.push_str("arcs (map direction as a compass bearing, east = 90°):\n");
+    for arc in graph.arcs() {
+        let _ = writeln!(
+            out,
+            "  {} → {}  {:>6.1}°  {:>6.0} cm",
+            arc.from,
+            arc.to,
+            degrees(arc.heading_rad),
+            arc.length_cm
+        );
+    }
+    if let Loaded::Scenario(scenario) = loaded {
+        let length = graph.path_length(&scenario.path).unwrap_or(0.0);
+        let _ = writeln!(
+            out,
+            "path: {} ({} arcs, {} cm)",
+            path_text(&scenario.path),
+            scenario.path.len().saturating_sub(1),
+            length
+        );
+        if scenario.map_rotation_rad != 0.0 {
+            let _ = writeln!(
+                out,
+                "the robot's map is turned {}° clockwise from the world",
+                scenario.map_rotation_rad.to_degrees()
+            );
+        }
+        let _ = writeln!(out, "max steps: {}", scenario.max_steps);
+    }
+    out
+}
+
+/// The JSON `map check --json` prints for a valid source.
+fn check_json(loaded: &Loaded) -> serde_json::Value {
+    let layout = loaded.layout();
+    let graph = &layout.graph;
+    let nodes: Vec<_> = graph
+        .nodes()
+        .iter()
+        .map(|node| {
+            json!({
+                "id": node.id.to_string(),
+                "x_cm": node.position.x,
+                "y_cm": node.position.y,
+                "neighbours": graph.neighbours(node.id).iter().map(ToString::to_string).collect::<Vec<_>>(),
+            })
+        })
+        .collect();
+    let arcs: Vec<_> = graph
+        .arcs()
+        .iter()
+        .map(|arc| {
+            json!({
+                "from": arc.from.to_string(),
+                "to": arc.to.to_string(),
+                "heading_deg": degrees(arc.heading_rad),
+                "length_cm": arc.length_cm,
+            })
+        })
+        .collect();
+    let mut report = json!({
+        "valid": true,
+        "source": loaded.origin(),
+        "cell_cm": layout.options.cell_cm,
+        "corridor_width_cm": layout.options.corridor_width_cm,
+        "nodes": nodes,
+        "arcs": arcs,
+        "walls": layout.world.walls.len(),
+        "obstacles": layout.obstacles.len(),
+        "start": {
+            "x_cm": layout.start.position.x,
+            "y_cm": layout.start.position.y,
+            "heading_deg": layout.start.heading_rad.map(degrees),
+        },
+    });
+    if let Loaded::Scenario(scenario) = loaded {
+        report["name"] = json!(scenario.name);
+        report["start"]["heading_deg"] = json!(degrees(scenario.start.heading_rad));
+        report["path"] = json!(
+            scenario
+                .path
+                .iter()
+                .map(ToString::to_string)
+                .collect::<Vec<_>>()
+        );
+        report["path_length_cm"] = json!(graph.path_length(&scenario.path));
+        report["map_rotation_deg"] = json!(scenario.map_rotation_rad.to_degrees());
+        report["max_steps"] = json!(scenario.max_steps);
+    }
+    report
+}
+
+/// The text `pfnav scenarios` prints.
+fn scenarios_report(drawings: bool) -> String {
+    let builtins = scenario::builtin();
+    let width = builtins.iter().map(|b| b.name.len()).max().unwrap_or(0);
+    let mut out = String::new();
+    for (index, builtin) in builtins.iter().enumerate() {
+        let default = if index == 0 { " (default)" } else { "" };
+        let _ = writeln!(
+            out,
+            "{:<width$}  {}{default}",
+            builtin.name, builtin.description
+        );
+        if drawings
+            && let Ok(table) = builtin.source.parse::<toml::Table>()
+            && let Some(drawing) = table.get("drawing").and_then(|v| v.as_str())
+        {
+            for line in drawing.lines() {
+                let _ = writeln!(out, "    {line}");
+            }
+            out.push('\n');
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Debug, Parser)]
+    struct TestCli {
+        #[command(subcommand)]
+        command: MapCommand,
+    }
+
+    #[test]
+    fn check_and_render_parse_their_arguments() {
+        let cli = TestCli::try_parse_from(["pfnav", "check", "corridor", "--json"]).unwrap();
+        assert!(matches!(
+            cli.command,
+            MapCommand::Check(CheckArgs { json: true, .. })
+        ));
+        let cli =
+            TestCli::try_parse_from(["pfnav", "render", "small", "--svg", "/tmp/x.svg"]).unwrap();
+        assert!(
+            matches!(cli.command, MapCommand::Render(RenderArgs { svg, .. }) if svg == Path::new("/tmp/x.svg"))
+        );
+        assert!(TestCli::try_parse_from(["pfnav", "render", "small"]).is_err());
+    }
+
+    #[test]
+    fn the_check_report_lists_landmarks_arcs_and_the_path() {
+        let loaded = load_source("small").unwrap();
+        let report = check_report(&loaded);
+        assert!(
+            report.starts_with("built-in scenario small: valid\n"),
+            "{report}"
+        );
+        assert!(report.contains("3 landmarks"), "{report}");
+        assert!(report.contains("2 arcs, 6 walls, 0 obstacles"), "{report}");
+        assert!(report.contains("  1 → 2    90.0°     250 cm\n"), "{report}");
+        assert!(report.contains("  2 → 3   180.0°     150 cm\n"), "{report}");
+        assert!(
+            report.contains("path: 1 → 2 → 3 (2 arcs, 400 cm)"),
+            "{report}"
+        );
+        assert!(report.contains("heading 90°"), "{report}");
+    }
+
+    #[test]
+    fn the_check_json_has_nodes_arcs_and_walls() {
+        let loaded = load_source("rotated-map").unwrap();
+        let report = check_json(&loaded);
+        assert_eq!(report["valid"], true);
+        assert_eq!(report["nodes"].as_array().unwrap().len(), 6);
+        assert_eq!(report["arcs"].as_array().unwrap().len(), 5);
+        assert_eq!(report["arcs"][0]["from"], "1");
+        assert_eq!(report["arcs"][0]["heading_deg"], 90.0);
+        assert_eq!(report["map_rotation_deg"], 10.0);
+        assert_eq!(report["path"], json!(["1", "2", "3", "5", "6"]));
+        assert!(report["walls"].as_u64().unwrap() > 4);
+    }
+
+    #[test]
+    fn a_plain_drawing_file_is_checked_with_default_sizes_and_errors_name_it() {
+        let dir = std::env::temp_dir().join(format!("pfnav-map-cli-test-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let good = dir.join("good.map");
+        let bad = dir.join("bad.txt");
+        std::fs::write(&good, "1>--2\n").unwrap();
+        std::fs::write(&bad, "1>--+\n    |\n    2\n").unwrap();
+        let loaded = load_source(good.to_str().unwrap()).unwrap();
+        assert!(matches!(loaded, Loaded::Drawing { .. }));
+        assert!(check_report(&loaded).contains("heading 90°"));
+        let message = load_source(bad.to_str().unwrap()).unwrap_err().to_string();
+        assert_eq!(
+            message,
+            format!(
+                "{}: line 1, column 5: corner carries no landmark (write a landmark ID there)",
+                bad.display()
+            )
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn scenarios_lists_every_builtin_with_its_description() {
+        let report = scenarios_report(false);
+        for builtin in scenario::builtin() {
+            assert!(report.contains(builtin.name));
+            assert!(report.contains(builtin.description));
+        }
+        assert!(report.lines().next().unwrap().ends_with("(default)"));
+        let with_drawings = scenarios_report(true);
+        assert!(with_drawings.contains("    1>---2\n"), "{with_drawings}");
+    }
+
+    #[test]
+    fn degrees_are_compass_bearings_from_zero_to_360() {
+        assert_eq!(degrees(-std::f64::consts::PI), 180.0);
+        assert_eq!(degrees(-std::f64::consts::FRAC_PI_2), 270.0);
+        assert_eq!(degrees(-1e-12), 0.0);
+    }
 }

@@ -3,6 +3,7 @@
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+pub mod bench;
 pub mod compose;
 pub mod map;
 pub mod run;
@@ -27,6 +28,11 @@ enum Command {
     Scenarios(map::ScenariosArgs),
     /// Run a scenario (in one process with --in-process).
     Run(run::RunArgs),
+    /// Measure latency, jitter, throughput and restart time against baselines in the same run.
+    Bench(bench::BenchArgs),
+    /// Internal: the peer process of a `pfnav bench` measurement.
+    #[command(hide = true)]
+    BenchPeer(bench::BenchPeerArgs),
 }
 
 /// Parses the command line, runs the subcommand, and turns an error into a message and exit 2.
@@ -37,6 +43,8 @@ pub fn main() -> ExitCode {
         Command::Map(command) => map::run(command),
         Command::Scenarios(args) => map::scenarios(args),
         Command::Run(args) => run::run(args),
+        Command::Bench(args) => bench::run(args),
+        Command::BenchPeer(args) => bench::peer(args),
     };
     match result {
         Ok(code) => code,

@@ -1,0 +1,1233 @@
+//! The handwriting map interface as text (paper 6.2): a plain-text line drawing of corridors with
+//! landmark IDs on it, converted into both the simulated world and the robot's graph map.
+//!
+//! # The drawing
+//!
+//! | character | meaning |
+//! |---|---|
+//! | `-` | a horizontal corridor |
+//! | `\|` | a vertical corridor |
+//! | `0`-`9`, `A`-`F` (or `a`-`f`) | a landmark, by its hex ID, on a corridor |
+//! | `+` | a place where lines meet; only valid where the line runs straight through it |
+//! | `o` | an obstacle on a corridor: the line continues through it |
+//! | `S` | the robot's start, on a corridor (its heading comes from the scenario) |
+//! | `>` `<` `^` `v` | the start, facing east, west, north or south |
+//! | space | rock |
+//! | `#` | a comment to the end of the line; a line that is only a comment is no row |
+//!
+//! Each character is a square cell `cell_cm` wide and high. Cell (column c, row r), counted from
+//! 0 at the top left, has its centre at world (c · cell, (rows - 1 - r) · cell): x east, y north,
+//! the bottom row at y = 0. North is up.
+//!
+//! Rules. Every junction (three or four lines meet), corner (a line turns) and dead end carries
+//! a landmark, so every arc of the graph is one straight line between two landmarks. Two cells
+//! that touch along a line connect when both accept the direction: `-` connects only east and
+//! west, `|` only north and south, everything else in all four directions (so two adjacent
+//! landmarks are joined by a zero-dash line). Obstacles and the start sit on straight corridor
+//! cells. Parallel corridors must be far enough apart that their free space does not merge:
+//! their centre lines more than `corridor_width_cm` apart.
+//!
+//! # The world
+//!
+//! Free space is the union of one rectangle per arc (its centre line widened to the corridor
+//! width) and a square of corridor width at each landmark; the boundary of that union becomes the
+//! walls, collinear pieces merged (computed exactly on the rectangles' own coordinates, not on a
+//! raster). An obstacle is a square block `obstacle_cm` on a side, centred on its cell, four
+//! walls. A landmark sits at its cell centre.
+
+use crate::graph::{GraphArc, GraphMap, Node};
+use driver_sim::{Landmark, Wall, World};
+use frames::{LandmarkId, wrap_angle};
+use nalgebra::Point2;
+use std::collections::VecDeque;
+use std::f64::consts::PI;
+use std::fmt;
+
+/// Sizes that turn a drawing into a world, in cm.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DrawingOptions {
+    /// Width and height of one character cell, cm.
+    pub cell_cm: f64,
+    /// Free width of every corridor, cm.
+    pub corridor_width_cm: f64,
+    /// Side of an obstacle's square block, cm.
+    pub obstacle_cm: f64,
+    /// Landmark observable radius, cm (paper: observable only from its neighbourhood).
+    pub landmark_observable_cm: f64,
+    /// Landmark near-zone radius, cm.
+    pub landmark_near_cm: f64,
+}
+
+impl Default for DrawingOptions {
+    fn default() -> Self {
+        Self {
+            cell_cm: 50.0,
+            corridor_width_cm: 90.0,
+            obstacle_cm: 20.0,
+            landmark_observable_cm: 150.0,
+            landmark_near_cm: 20.0,
+        }
+    }
+}
+
+/// What is wrong with a drawing.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum DrawingErrorKind {
+    /// A character that means nothing in a drawing.
+    #[error(
+        "unknown character '{0}' (draw corridors with - and |, landmarks with 0-9 A-F, \
+         obstacles with o, the start with S > < ^ v)"
+    )]
+    UnknownCharacter(char),
+    /// A tab: its width is ambiguous.
+    #[error("tab character (draw with spaces)")]
+    Tab,
+    /// Three or four lines meet at a cell with no landmark.
+    #[error("junction carries no landmark (write a landmark ID there)")]
+    JunctionWithoutLandmark,
+    /// A line turns at a cell with no landmark.
+    #[error("corner carries no landmark (write a landmark ID there)")]
+    CornerWithoutLandmark,
+    /// A line ends at a `+`, obstacle or start with no landmark.
+    #[error("dead end carries no landmark (write a landmark ID there)")]
+    DeadEndWithoutLandmark,
+    /// A `-` or `|` with nothing to connect to on one side.
+    #[error("line ends without a landmark (a dead end needs a landmark ID at its last cell)")]
+    DanglingLine,
+    /// A `-` runs into a `|`.
+    #[error("horizontal line runs into a vertical line (where lines meet, write a landmark ID)")]
+    HorizontalMeetsVertical,
+    /// A `|` runs into a `-`.
+    #[error("vertical line runs into a horizontal line (where lines meet, write a landmark ID)")]
+    VerticalMeetsHorizontal,
+    /// A `+`, obstacle or start with no line through it.
+    #[error("'{0}' stands on no corridor")]
+    OffCorridor(char),
+    /// An obstacle or start where lines meet or turn.
+    #[error("'{0}' must sit on a straight corridor cell, not where lines meet or turn")]
+    NotOnStraightCorridor(char),
+    /// A landmark with no line to it.
+    #[error("landmark {0} stands on no corridor")]
+    IsolatedLandmark(LandmarkId),
+    /// An ID drawn twice.
+    #[error("landmark {id} appears twice (first at line {first_line}, column {first_column})")]
+    DuplicateLandmark {
+        /// The ID.
+        id: LandmarkId,
+        /// Line of its first appearance, 1-based.
+        first_line: usize,
+        /// Column of its first appearance, 1-based.
+        first_column: usize,
+    },
+    /// A second start marker.
+    #[error("more than one start (the first is at line {first_line}, column {first_column})")]
+    SecondStart {
+        /// Line of the first start, 1-based.
+        first_line: usize,
+        /// Column of the first start, 1-based.
+        first_column: usize,
+    },
+    /// No start marker.
+    #[error("no start (mark the robot's start on a corridor cell with S or an arrow > < ^ v)")]
+    NoStart,
+    /// Nothing drawn.
+    #[error("the drawing has no corridors")]
+    Empty,
+    /// Two corridors so close that their free space would merge.
+    #[error(
+        "corridor too close to the one at line {other_line}, column {other_column}: at \
+         corridor_width_cm {corridor_width_cm} their centre lines must be more than \
+         {corridor_width_cm} cm apart (leave more blank cells between them)"
+    )]
+    CorridorsTooClose {
+        /// Line of the other corridor's cell, 1-based.
+        other_line: usize,
+        /// Column of the other corridor's cell, 1-based.
+        other_column: usize,
+        /// The corridor width in use, cm.
+        corridor_width_cm: f64,
+    },
+}
+
+/// A drawing error at a 1-based line and column (columns count characters).
+#[derive(Clone, Debug, PartialEq)]
+pub struct DrawingError {
+    /// Line in the drawing text, 1-based.
+    pub line: usize,
+    /// Column, 1-based, in characters.
+    pub column: usize,
+    /// What is wrong.
+    pub kind: DrawingErrorKind,
+}
+
+impl fmt::Display for DrawingError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "line {}, column {}: {}",
+            self.line, self.column, self.kind
+        )
+    }
+}
+
+impl std::error::Error for DrawingError {}
+
+impl DrawingError {
+    /// The same error with every line number moved down by `lines`: for a drawing that starts
+    /// after `lines` lines of a larger file.
+    pub fn shifted(self, lines: usize) -> DrawingError {
+        let kind = match self.kind {
+            DrawingErrorKind::DuplicateLandmark {
+                id,
+                first_line,
+                first_column,
+            } => DrawingErrorKind::DuplicateLandmark {
+                id,
+                first_line: first_line + lines,
+                first_column,
+            },
+            DrawingErrorKind::SecondStart {
+                first_line,
+                first_column,
+            } => DrawingErrorKind::SecondStart {
+                first_line: first_line + lines,
+                first_column,
+            },
+            DrawingErrorKind::CorridorsTooClose {
+                other_line,
+                other_column,
+                corridor_width_cm,
+            } => DrawingErrorKind::CorridorsTooClose {
+                other_line: other_line + lines,
+                other_column,
+                corridor_width_cm,
+            },
+            other => other,
+        };
+        DrawingError {
+            line: self.line + lines,
+            column: self.column,
+            kind,
+        }
+    }
+}
+
+/// The free rectangle of one arc, for telling which corridor the robot is in. It runs from the
+/// centre of one landmark's cell to the other's and is `corridor_width_cm` wide, so it overlaps
+/// the junction squares at its ends by half a corridor width.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Corridor {
+    /// The smaller landmark ID of the arc.
+    pub from: LandmarkId,
+    /// The larger landmark ID of the arc.
+    pub to: LandmarkId,
+    /// Lower left corner, world cm.
+    pub min: Point2<f64>,
+    /// Upper right corner, world cm.
+    pub max: Point2<f64>,
+}
+
+impl Corridor {
+    /// Whether `point` (world cm) lies in the rectangle, edges included.
+    pub fn contains(&self, point: Point2<f64>) -> bool {
+        (self.min.x..=self.max.x).contains(&point.x) && (self.min.y..=self.max.y).contains(&point.y)
+    }
+}
+
+/// An obstacle block as drawn.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Obstacle {
+    /// Centre, world cm.
+    pub centre: Point2<f64>,
+    /// Side of the square, cm.
+    pub size_cm: f64,
+}
+
+/// Where the robot starts, as drawn.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DrawnStart {
+    /// Centre of the start cell, world cm.
+    pub position: Point2<f64>,
+    /// Compass bearing of an arrow marker, radians; `None` for `S`.
+    pub heading_rad: Option<f64>,
+    /// The two landmarks at the ends of the start's corridor, each with its distance (cm) from
+    /// the start, nearer first (ties: smaller ID first).
+    pub between: [(LandmarkId, f64); 2],
+    /// 1-based line of the marker in the drawing.
+    pub line: usize,
+    /// 1-based column of the marker.
+    pub column: usize,
+}
+
+/// A drawing converted: the simulated world, the robot's map, and what the engine and renderer
+/// need besides.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MapLayout {
+    /// Walls, obstacle edges and landmarks for the simulator.
+    pub world: World,
+    /// The true graph map (map directions as drawn).
+    pub graph: GraphMap,
+    /// The free rectangle of every arc, in the order of `graph.arcs()`.
+    pub corridors: Vec<Corridor>,
+    /// Every obstacle block (their edges are in `world.walls` too).
+    pub obstacles: Vec<Obstacle>,
+    /// The start marker.
+    pub start: DrawnStart,
+    /// The options the layout was built with.
+    pub options: DrawingOptions,
+    /// Rows of the drawing (after blank rows at top and bottom are dropped).
+    pub rows: usize,
+    /// Columns of the drawing (its widest row).
+    pub columns: usize,
+}
+
+/// Converts a drawing into a world, a graph map and corridor rectangles. `options` must hold
+/// positive finite sizes (the scenario loader checks them); errors name the drawing's own line
+/// and column.
+pub fn parse_drawing(text: &str, options: &DrawingOptions) -> Result<MapLayout, DrawingError> {
+    let grid = Grid::read(text)?;
+    grid.check_connections()?;
+    grid.check_spacing(options)?;
+    let start_cell = grid.start.ok_or(DrawingError {
+        line: 1,
+        column: 1,
+        kind: DrawingErrorKind::NoStart,
+    })?;
+    Ok(grid.build(start_cell, options))
+}
+
+/// The four directions in the drawing, north up.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Direction {
+    North,
+    East,
+    South,
+    West,
+}
+
+impl Direction {
+    const ALL: [Direction; 4] = [
+        Direction::North,
+        Direction::East,
+        Direction::South,
+        Direction::West,
+    ];
+
+    /// Column and row step (rows grow downward).
+    fn step(self) -> (isize, isize) {
+        match self {
+            Direction::North => (0, -1),
+            Direction::East => (1, 0),
+            Direction::South => (0, 1),
+            Direction::West => (-1, 0),
+        }
+    }
+
+    fn opposite(self) -> Direction {
+        match self {
+            Direction::North => Direction::South,
+            Direction::East => Direction::West,
+            Direction::South => Direction::North,
+            Direction::West => Direction::East,
+        }
+    }
+
+    fn bit(self) -> u8 {
+        1 << (self as u8)
+    }
+
+    /// Compass bearing, radians, in [-π, π).
+    fn bearing_rad(self) -> f64 {
+        wrap_angle(f64::from(self as u8) * PI / 2.0)
+    }
+}
+
+/// One drawn cell.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Glyph {
+    Horizontal,
+    Vertical,
+    Plus,
+    Landmark(LandmarkId),
+    Obstacle,
+    /// The start, with an arrow's bearing.
+    Start(char, Option<f64>),
+}
+
+impl Glyph {
+    fn from_char(c: char) -> Result<Option<Glyph>, DrawingErrorKind> {
+        Ok(Some(match c {
+            ' ' => return Ok(None),
+            '-' => Glyph::Horizontal,
+            '|' => Glyph::Vertical,
+            '+' => Glyph::Plus,
+            'o' => Glyph::Obstacle,
+            'S' => Glyph::Start('S', None),
+            '^' => Glyph::Start('^', Some(Direction::North.bearing_rad())),
+            '>' => Glyph::Start('>', Some(Direction::East.bearing_rad())),
+            'v' => Glyph::Start('v', Some(Direction::South.bearing_rad())),
+            '<' => Glyph::Start('<', Some(Direction::West.bearing_rad())),
+            '\t' => return Err(DrawingErrorKind::Tab),
+            _ => match c.to_digit(16) {
+                Some(digit) => Glyph::Landmark(LandmarkId(digit as u8)),
+                None => return Err(DrawingErrorKind::UnknownCharacter(c)),
+            },
+        }))
+    }
+
+    fn accepts(self, direction: Direction) -> bool {
+        match self {
+            Glyph::Horizontal => matches!(direction, Direction::East | Direction::West),
+            Glyph::Vertical => matches!(direction, Direction::North | Direction::South),
+            _ => true,
+        }
+    }
+
+    fn symbol(self) -> char {
+        match self {
+            Glyph::Horizontal => '-',
+            Glyph::Vertical => '|',
+            Glyph::Plus => '+',
+            Glyph::Obstacle => 'o',
+            Glyph::Start(c, _) => c,
+            Glyph::Landmark(id) => char::from_digit(u32::from(id.0), 16)
+                .unwrap_or('?')
+                .to_ascii_uppercase(),
+        }
+    }
+}
+
+/// A cell position: column, row (from the top).
+type Cell = (usize, usize);
+
+/// The drawing as a grid of glyphs.
+struct Grid {
+    rows: usize,
+    columns: usize,
+    glyphs: Vec<Option<Glyph>>,
+    /// The text line (1-based) of each row.
+    lines: Vec<usize>,
+    start: Option<Cell>,
+}
+
+impl Grid {
+    /// Reads the characters: unknown characters, duplicate IDs and extra starts fail here.
+    fn read(text: &str) -> Result<Grid, DrawingError> {
+        let mut rows: Vec<(usize, Vec<char>)> = Vec::new();
+        for (index, raw) in text.lines().enumerate() {
+            let (content, comment) = match raw.find('#') {
+                Some(at) => (&raw[..at], true),
+                None => (raw, false),
+            };
+            let content = content.trim_end();
+            if comment && content.is_empty() {
+                continue;
+            }
+            rows.push((index + 1, content.chars().collect()));
+        }
+        // Blank rows above and below the drawing carry nothing.
+        while rows.last().is_some_and(|(_, chars)| chars.is_empty()) {
+            rows.pop();
+        }
+        let leading = rows
+            .iter()
+            .take_while(|(_, chars)| chars.is_empty())
+            .count();
+        rows.drain(..leading);
+
+        let columns = rows.iter().map(|(_, chars)| chars.len()).max().unwrap_or(0);
+        let mut grid = Grid {
+            rows: rows.len(),
+            columns,
+            glyphs: vec![None; rows.len() * columns],
+            lines: rows.iter().map(|(line, _)| *line).collect(),
+            start: None,
+        };
+        let mut landmarks: [Option<Cell>; 16] = [None; 16];
+        for (row, (_, chars)) in rows.iter().enumerate() {
+            for (column, &c) in chars.iter().enumerate() {
+                let glyph = Glyph::from_char(c).map_err(|kind| grid.error((column, row), kind))?;
+                match glyph {
+                    Some(Glyph::Landmark(id)) => {
+                        if let Some(first) = landmarks[usize::from(id.0)] {
+                            let (first_line, first_column) = grid.position(first);
+                            return Err(grid.error(
+                                (column, row),
+                                DrawingErrorKind::DuplicateLandmark {
+                                    id,
+                                    first_line,
+                                    first_column,
+                                },
+                            ));
+                        }
+                        landmarks[usize::from(id.0)] = Some((column, row));
+                    }
+                    Some(Glyph::Start(..)) => {
+                        if let Some(first) = grid.start {
+                            let (first_line, first_column) = grid.position(first);
+                            return Err(grid.error(
+                                (column, row),
+                                DrawingErrorKind::SecondStart {
+                                    first_line,
+                                    first_column,
+                                },
+                            ));
+                        }
+                        grid.start = Some((column, row));
+                    }
+                    _ => {}
+                }
+                grid.glyphs[row * columns + column] = glyph;
+            }
+        }
+        if grid.glyphs.iter().all(Option::is_none) {
+            return Err(DrawingError {
+                line: 1,
+                column: 1,
+                kind: DrawingErrorKind::Empty,
+            });
+        }
+        Ok(grid)
+    }
+
+    fn glyph(&self, (column, row): Cell) -> Option<Glyph> {
+        self.glyphs[row * self.columns + column]
+    }
+
+    /// 1-based line and column of a cell.
+    fn position(&self, (column, row): Cell) -> (usize, usize) {
+        (self.lines[row], column + 1)
+    }
+
+    fn error(&self, cell: Cell, kind: DrawingErrorKind) -> DrawingError {
+        let (line, column) = self.position(cell);
+        DrawingError { line, column, kind }
+    }
+
+    fn neighbour(&self, (column, row): Cell, direction: Direction) -> Option<Cell> {
+        let (dc, dr) = direction.step();
+        let column = column.checked_add_signed(dc)?;
+        let row = row.checked_add_signed(dr)?;
+        (column < self.columns && row < self.rows).then_some((column, row))
+    }
+
+    /// Whether `cell` connects to its neighbour in `direction`.
+    fn connects(&self, cell: Cell, direction: Direction) -> bool {
+        let (Some(glyph), Some(next)) = (self.glyph(cell), self.neighbour(cell, direction)) else {
+            return false;
+        };
+        glyph.accepts(direction)
+            && self
+                .glyph(next)
+                .is_some_and(|other| other.accepts(direction.opposite()))
+    }
+
+    /// The directions `cell` connects in, as bits.
+    fn connections(&self, cell: Cell) -> u8 {
+        Direction::ALL
+            .into_iter()
+            .filter(|&direction| self.connects(cell, direction))
+            .fold(0, |bits, direction| bits | direction.bit())
+    }
+
+    fn cells(&self) -> impl Iterator<Item = (Cell, Glyph)> + '_ {
+        (0..self.rows).flat_map(move |row| {
+            (0..self.columns)
+                .filter_map(move |column| self.glyph((column, row)).map(|g| ((column, row), g)))
+        })
+    }
+
+    /// Every line continues, every meeting, turn and end carries a landmark.
+    fn check_connections(&self) -> Result<(), DrawingError> {
+        let straight = [
+            Direction::East.bit() | Direction::West.bit(),
+            Direction::North.bit() | Direction::South.bit(),
+        ];
+        for (cell, glyph) in self.cells() {
+            let bits = self.connections(cell);
+            let degree = bits.count_ones();
+            let kind = match glyph {
+                Glyph::Horizontal | Glyph::Vertical => {
+                    let (along, crossing, meets) = if glyph == Glyph::Horizontal {
+                        (
+                            [Direction::West, Direction::East],
+                            Glyph::Vertical,
+                            DrawingErrorKind::HorizontalMeetsVertical,
+                        )
+                    } else {
+                        (
+                            [Direction::North, Direction::South],
+                            Glyph::Horizontal,
+                            DrawingErrorKind::VerticalMeetsHorizontal,
+                        )
+                    };
+                    along
+                        .into_iter()
+                        .find(|&d| bits & d.bit() == 0)
+                        .map(|open| {
+                            let next = self.neighbour(cell, open).and_then(|n| self.glyph(n));
+                            if next == Some(crossing) {
+                                meets
+                            } else {
+                                DrawingErrorKind::DanglingLine
+                            }
+                        })
+                }
+                Glyph::Landmark(id) => {
+                    (degree == 0).then_some(DrawingErrorKind::IsolatedLandmark(id))
+                }
+                Glyph::Plus => match degree {
+                    0 => Some(DrawingErrorKind::OffCorridor('+')),
+                    1 => Some(DrawingErrorKind::DeadEndWithoutLandmark),
+                    2 if !straight.contains(&bits) => Some(DrawingErrorKind::CornerWithoutLandmark),
+                    2 => None,
+                    _ => Some(DrawingErrorKind::JunctionWithoutLandmark),
+                },
+                Glyph::Obstacle | Glyph::Start(..) => match degree {
+                    0 => Some(DrawingErrorKind::OffCorridor(glyph.symbol())),
+                    1 => Some(DrawingErrorKind::DeadEndWithoutLandmark),
+                    2 if straight.contains(&bits) => None,
+                    _ => Some(DrawingErrorKind::NotOnStraightCorridor(glyph.symbol())),
+                },
+            };
+            if let Some(kind) = kind {
+                return Err(self.error(cell, kind));
+            }
+        }
+        Ok(())
+    }
+
+    /// Parallel corridors stay more than a corridor width apart: two drawn cells whose widened
+    /// squares touch must be joined by a line no longer than their Manhattan distance (as at a
+    /// junction or corner); otherwise their free space would merge.
+    fn check_spacing(&self, options: &DrawingOptions) -> Result<(), DrawingError> {
+        let width_cells = options.corridor_width_cm / options.cell_cm;
+        // Cells this many apart (or fewer) on both axes have touching free squares. A NaN or
+        // infinite ratio (options not checked) is clamped to the drawing's size.
+        let reach =
+            ((width_cells + 1e-9).floor().max(0.0) as usize).min(self.rows.max(self.columns));
+        if reach == 0 {
+            return Ok(());
+        }
+        for (cell, _) in self.cells() {
+            let near = self.distances_within(cell, 2 * reach);
+            let (column, row) = cell;
+            for other_row in row.saturating_sub(reach)..(row + reach + 1).min(self.rows) {
+                for other_column in
+                    column.saturating_sub(reach)..(column + reach + 1).min(self.columns)
+                {
+                    let other = (other_column, other_row);
+                    // Each pair once: only cells after this one in reading order.
+                    if (other_row, other_column) <= (row, column) || self.glyph(other).is_none() {
+                        continue;
+                    }
+                    let manhattan = column.abs_diff(other_column) + row.abs_diff(other_row);
+                    let joined = near
+                        .iter()
+                        .any(|&(reached, steps)| reached == other && steps == manhattan);
+                    if !joined {
+                        let (other_line, other_column) = self.position(cell);
+                        return Err(self.error(
+                            other,
+                            DrawingErrorKind::CorridorsTooClose {
+                                other_line,
+                                other_column,
+                                corridor_width_cm: options.corridor_width_cm,
+                            },
+                        ));
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Cells reachable from `from` along lines within `limit` steps, with their distance.
+    fn distances_within(&self, from: Cell, limit: usize) -> Vec<(Cell, usize)> {
+        let mut seen = vec![(from, 0)];
+        let mut queue = VecDeque::from([(from, 0)]);
+        while let Some((cell, steps)) = queue.pop_front() {
+            if steps == limit {
+                continue;
+            }
+            for direction in Direction::ALL {
+                if !self.connects(cell, direction) {
+                    continue;
+                }
+                let Some(next) = self.neighbour(cell, direction) else {
+                    continue;
+                };
+                if seen.iter().all(|&(known, _)| known != next) {
+                    seen.push((next, steps + 1));
+                    queue.push_back((next, steps + 1));
+                }
+            }
+        }
+        seen
+    }
+
+    /// World position of a cell's centre, cm.
+    fn world(&self, (column, row): Cell, cell_cm: f64) -> Point2<f64> {
+        Point2::new(
+            column as f64 * cell_cm,
+            (self.rows - 1 - row) as f64 * cell_cm,
+        )
+    }
+
+    /// From a landmark, follows the line in `direction` to the next landmark: (its ID and cell,
+    /// the cells passed, steps).
+    fn follow(&self, from: Cell, direction: Direction) -> (LandmarkId, Cell, Vec<Cell>, usize) {
+        let mut cell = from;
+        let mut passed = Vec::new();
+        let mut steps = 0;
+        loop {
+            cell = self
+                .neighbour(cell, direction)
+                .expect("checked lines continue to a landmark");
+            steps += 1;
+            match self.glyph(cell) {
+                Some(Glyph::Landmark(id)) => return (id, cell, passed, steps),
+                _ => passed.push(cell),
+            }
+        }
+    }
+
+    /// Builds the layout of a checked grid.
+    fn build(&self, start_cell: Cell, options: &DrawingOptions) -> MapLayout {
+        let cell_cm = options.cell_cm;
+        let half_width = options.corridor_width_cm / 2.0;
+        let mut nodes = Vec::new();
+        let mut arcs = Vec::new();
+        let mut corridors = Vec::new();
+        let mut free = Vec::new();
+        let mut start_between = None;
+        for (cell, glyph) in self.cells() {
+            let Glyph::Landmark(id) = glyph else { continue };
+            let position = self.world(cell, cell_cm);
+            nodes.push(Node { id, position });
+            free.push(Rect::around(position, half_width, half_width));
+            // Follow only east and south, so every arc is met once.
+            for direction in [Direction::East, Direction::South] {
+                if !self.connects(cell, direction) {
+                    continue;
+                }
+                let (to, to_cell, passed, steps) = self.follow(cell, direction);
+                let end = self.world(to_cell, cell_cm);
+                if passed.contains(&start_cell) {
+                    let start = self.world(start_cell, cell_cm);
+                    let mut ends = [(id, (start - position).norm()), (to, (start - end).norm())];
+                    ends.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
+                    start_between = Some(ends);
+                }
+                let rect = Rect::spanning(position, end, half_width);
+                arcs.push(GraphArc {
+                    from: id,
+                    to,
+                    heading_rad: direction.bearing_rad(),
+                    length_cm: steps as f64 * cell_cm,
+                });
+                corridors.push((id.min(to), id.max(to), rect));
+                free.push(rect);
+            }
+        }
+        let graph = GraphMap::new(nodes, arcs).expect("a checked drawing makes a valid graph");
+        corridors.sort_by_key(|&(from, to, _)| (from, to));
+        let corridors = corridors
+            .into_iter()
+            .map(|(from, to, rect)| Corridor {
+                from,
+                to,
+                min: rect.min,
+                max: rect.max,
+            })
+            .collect();
+
+        let mut walls = boundary_walls(&free);
+        let mut obstacles = Vec::new();
+        for (cell, glyph) in self.cells() {
+            if glyph == Glyph::Obstacle {
+                let obstacle = Obstacle {
+                    centre: self.world(cell, cell_cm),
+                    size_cm: options.obstacle_cm,
+                };
+                walls.extend(obstacle_walls(&obstacle));
+                obstacles.push(obstacle);
+            }
+        }
+        let landmarks = graph
+            .nodes()
+            .iter()
+            .map(|node| Landmark {
+                id: node.id,
+                position: node.position,
+                observable_radius_cm: options.landmark_observable_cm,
+                near_radius_cm: options.landmark_near_cm,
+            })
+            .collect();
+        let (line, column) = self.position(start_cell);
+        let heading_rad = match self.glyph(start_cell) {
+            Some(Glyph::Start(_, heading)) => heading,
+            _ => None,
+        };
+        MapLayout {
+            world: World { walls, landmarks },
+            graph,
+            corridors,
+            obstacles,
+            start: DrawnStart {
+                position: self.world(start_cell, cell_cm),
+                heading_rad,
+                between: start_between.expect("a checked start lies on an arc"),
+                line,
+                column,
+            },
+            options: *options,
+            rows: self.rows,
+            columns: self.columns,
+        }
+    }
+}
+
+/// An axis-aligned rectangle, world cm.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Rect {
+    min: Point2<f64>,
+    max: Point2<f64>,
+}
+
+impl Rect {
+    fn around(centre: Point2<f64>, half_x: f64, half_y: f64) -> Rect {
+        Rect {
+            min: Point2::new(centre.x - half_x, centre.y - half_y),
+            max: Point2::new(centre.x + half_x, centre.y + half_y),
+        }
+    }
+
+    /// The segment from `a` to `b` (axis-aligned) widened by `half_width` on each side.
+    fn spanning(a: Point2<f64>, b: Point2<f64>, half_width: f64) -> Rect {
+        let horizontal = (a.y - b.y).abs() < (a.x - b.x).abs();
+        let (pad_x, pad_y) = if horizontal {
+            (0.0, half_width)
+        } else {
+            (half_width, 0.0)
+        };
+        Rect {
+            min: Point2::new(a.x.min(b.x) - pad_x, a.y.min(b.y) - pad_y),
+            max: Point2::new(a.x.max(b.x) + pad_x, a.y.max(b.y) + pad_y),
+        }
+    }
+}
+
+/// The four walls of an obstacle block, counter-clockwise.
+fn obstacle_walls(obstacle: &Obstacle) -> [Wall; 4] {
+    let half = obstacle.size_cm / 2.0;
+    let c = obstacle.centre;
+    let corners = [
+        Point2::new(c.x - half, c.y - half),
+        Point2::new(c.x + half, c.y - half),
+        Point2::new(c.x + half, c.y + half),
+        Point2::new(c.x - half, c.y + half),
+    ];
+    std::array::from_fn(|i| Wall {
+        a: corners[i],
+        b: corners[(i + 1) % 4],
+    })
+}
+
+/// Sorted distinct values (closer than a micrometre counts as equal).
+fn distinct(mut values: Vec<f64>) -> Vec<f64> {
+    values.sort_by(f64::total_cmp);
+    values.dedup_by(|a, b| (*a - *b).abs() < 1e-6);
+    values
+}
+
+/// The boundary of a union of rectangles as wall segments, collinear pieces merged. Exact: the
+/// plane is cut along every rectangle edge, each piece is free or not, and a wall runs wherever
+/// a free piece meets a non-free one.
+fn boundary_walls(rects: &[Rect]) -> Vec<Wall> {
+    let xs = distinct(rects.iter().flat_map(|r| [r.min.x, r.max.x]).collect());
+    let ys = distinct(rects.iter().flat_map(|r| [r.min.y, r.max.y]).collect());
+    if xs.len() < 2 || ys.len() < 2 {
+        return Vec::new();
+    }
+    let (nx, ny) = (xs.len() - 1, ys.len() - 1);
+    let mut covered = vec![false; nx * ny];
+    for i in 0..nx {
+        for j in 0..ny {
+            let centre = Point2::new((xs[i] + xs[i + 1]) / 2.0, (ys[j] + ys[j + 1]) / 2.0);
+            covered[i * ny + j] = rects.iter().any(|r| {
+                (r.min.x..=r.max.x).contains(&centre.x) && (r.min.y..=r.max.y).contains(&centre.y)
+            });
+        }
+    }
+    let free = |i: isize, j: isize| {
+        i >= 0
+            && j >= 0
+            && (i as usize) < nx
+            && (j as usize) < ny
+            && covered[i as usize * ny + j as usize]
+    };
+    let mut walls = Vec::new();
+    // Vertical walls on x = xs[i]: a run of pieces along y with the same free side.
+    for (i, &x) in xs.iter().enumerate() {
+        let mut run: Option<(usize, bool)> = None;
+        for j in 0..=ny {
+            let side = (j < ny)
+                .then(|| {
+                    let (left, right) = (
+                        free(i as isize - 1, j as isize),
+                        free(i as isize, j as isize),
+                    );
+                    (left != right).then_some(right)
+                })
+                .flatten();
+            if run.map(|(_, s)| s) != side {
+                if let Some((from, _)) = run.take() {
+                    walls.push(Wall {
+                        a: Point2::new(x, ys[from]),
+                        b: Point2::new(x, ys[j]),
+                    });
+                }
+                run = side.map(|s| (j, s));
+            }
+        }
+    }
+    // Horizontal walls on y = ys[j].
+    for (j, &y) in ys.iter().enumerate() {
+        let mut run: Option<(usize, bool)> = None;
+        for i in 0..=nx {
+            let side = (i < nx)
+                .then(|| {
+                    let (below, above) = (
+                        free(i as isize, j as isize - 1),
+                        free(i as isize, j as isize),
+                    );
+                    (below != above).then_some(above)
+                })
+                .flatten();
+            if run.map(|(_, s)| s) != side {
+                if let Some((from, _)) = run.take() {
+                    walls.push(Wall {
+                        a: Point2::new(xs[from], y),
+                        b: Point2::new(xs[i], y),
+                    });
+                }
+                run = side.map(|s| (i, s));
+            }
+        }
+    }
+    walls
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn parse(text: &str) -> Result<MapLayout, DrawingError> {
+        parse_drawing(text, &DrawingOptions::default())
+    }
+
+    fn id(c: char) -> LandmarkId {
+        LandmarkId(c.to_digit(16).unwrap() as u8)
+    }
+
+    const L_SHAPE: &str = "\
+1S---2
+     |
+     |
+     3
+";
+
+    #[test]
+    fn an_l_drawing_becomes_two_arcs_with_compass_bearings_and_lengths() {
+        let layout = parse(L_SHAPE).unwrap();
+        let graph = &layout.graph;
+        assert_eq!(graph.nodes().len(), 3);
+        assert_eq!(graph.arcs().len(), 2);
+        assert_eq!(graph.heading(id('1'), id('2')), Some(PI / 2.0));
+        assert_eq!(graph.heading(id('2'), id('3')), Some(-PI));
+        assert_eq!(graph.heading(id('3'), id('2')), Some(0.0));
+        assert_eq!(graph.length(id('1'), id('2')), Some(250.0));
+        assert_eq!(graph.length(id('2'), id('3')), Some(150.0));
+        // Four rows: the top row is y = 150 cm.
+        assert_eq!(
+            graph.node(id('1')).unwrap().position,
+            Point2::new(0.0, 150.0)
+        );
+        assert_eq!(
+            graph.node(id('3')).unwrap().position,
+            Point2::new(250.0, 0.0)
+        );
+        assert_eq!(layout.start.position, Point2::new(50.0, 150.0));
+        assert_eq!(layout.start.heading_rad, None);
+        assert_eq!(layout.start.between, [(id('1'), 50.0), (id('2'), 200.0)]);
+    }
+
+    #[test]
+    fn an_l_corridor_has_six_walls_around_it() {
+        let layout = parse(L_SHAPE).unwrap();
+        // The outline of an L is a hexagon.
+        assert_eq!(layout.world.walls.len(), 6);
+        let horizontal_top = layout
+            .world
+            .walls
+            .iter()
+            .find(|w| w.a.y == 195.0 && w.b.y == 195.0)
+            .unwrap();
+        assert_eq!(horizontal_top.a.x.min(horizontal_top.b.x), -45.0);
+        assert_eq!(horizontal_top.a.x.max(horizontal_top.b.x), 295.0);
+        assert_eq!(layout.world.landmarks.len(), 3);
+        assert_eq!(layout.world.landmarks[0].observable_radius_cm, 150.0);
+        assert_eq!(layout.world.landmarks[0].near_radius_cm, 20.0);
+    }
+
+    #[test]
+    fn corridors_are_the_free_rectangles_of_the_arcs() {
+        let layout = parse(L_SHAPE).unwrap();
+        assert_eq!(
+            layout.corridors,
+            vec![
+                Corridor {
+                    from: id('1'),
+                    to: id('2'),
+                    min: Point2::new(0.0, 105.0),
+                    max: Point2::new(250.0, 195.0),
+                },
+                Corridor {
+                    from: id('2'),
+                    to: id('3'),
+                    min: Point2::new(205.0, 0.0),
+                    max: Point2::new(295.0, 150.0),
+                },
+            ]
+        );
+        assert!(layout.corridors[0].contains(layout.start.position));
+        assert!(!layout.corridors[1].contains(layout.start.position));
+    }
+
+    #[test]
+    fn obstacles_are_square_blocks_of_four_walls() {
+        let layout = parse("1>-o--2").unwrap();
+        assert_eq!(layout.obstacles.len(), 1);
+        assert_eq!(layout.obstacles[0].centre, Point2::new(150.0, 0.0));
+        // A straight corridor is a rectangle: 4 walls, plus 4 for the block.
+        assert_eq!(layout.world.walls.len(), 8);
+        assert_eq!(layout.start.heading_rad, Some(PI / 2.0));
+        assert_eq!(layout.graph.length(id('1'), id('2')), Some(300.0));
+    }
+
+    #[test]
+    fn a_crossroads_has_twelve_walls_and_four_arcs() {
+        let layout = parse("    1\n    |\n    |\n2---5---3\n    |\n    S\n    |\n    4\n").unwrap();
+        assert_eq!(layout.graph.arcs().len(), 4);
+        assert_eq!(layout.graph.neighbours(id('5')).len(), 4);
+        assert_eq!(layout.world.walls.len(), 12);
+    }
+
+    #[test]
+    fn comments_and_lowercase_ids_are_read() {
+        let layout = parse(
+            "# a comment line\n\n  a---b # trailing comment\n  |   |\n  ^   |\n  |   |\n  c---d\n",
+        )
+        .unwrap();
+        assert_eq!(layout.graph.arcs().len(), 4);
+        assert!(layout.graph.contains(LandmarkId(0xA)));
+        assert_eq!(layout.start.line, 5);
+        assert_eq!(layout.start.column, 3);
+        assert_eq!(layout.start.heading_rad, Some(0.0));
+        assert_eq!(layout.rows, 5);
+    }
+
+    /// Each bad drawing and the message it must give.
+    #[test]
+    fn bad_drawings_give_the_line_column_and_what_is_wrong() {
+        let cases: &[(&str, &str)] = &[
+            (
+                "1-S-+\n    |\n    2",
+                "line 1, column 5: corner carries no landmark (write a landmark ID there)",
+            ),
+            (
+                "1-S-+-2\n    |\n    3",
+                "line 1, column 5: junction carries no landmark (write a landmark ID there)",
+            ),
+            (
+                "1-S-2-+",
+                "line 1, column 7: dead end carries no landmark (write a landmark ID there)",
+            ),
+            (
+                "1-S-2--",
+                "line 1, column 7: line ends without a landmark (a dead end needs a landmark ID at its last cell)",
+            ),
+            (
+                "1-S-2\n\n\n|\n3",
+                "line 4, column 1: line ends without a landmark (a dead end needs a landmark ID at its last cell)",
+            ),
+            (
+                "1-S--|\n     |\n     2",
+                "line 1, column 5: horizontal line runs into a vertical line (where lines meet, write a landmark ID)",
+            ),
+            (
+                "1-S---2\n   |\n   3",
+                "line 2, column 4: vertical line runs into a horizontal line (where lines meet, write a landmark ID)",
+            ),
+            (
+                "1-S-2\n\n\n\n1---3",
+                "line 5, column 1: landmark 1 appears twice (first at line 1, column 1)",
+            ),
+            (
+                "1-S-x-2",
+                "line 1, column 5: unknown character 'x' (draw corridors with - and |, landmarks with 0-9 A-F, obstacles with o, the start with S > < ^ v)",
+            ),
+            (
+                "1-S-\t-2",
+                "line 1, column 5: tab character (draw with spaces)",
+            ),
+            (
+                "1-S-2\n\n\n\n3-S-4",
+                "line 5, column 3: more than one start (the first is at line 1, column 3)",
+            ),
+            (
+                "1---2",
+                "line 1, column 1: no start (mark the robot's start on a corridor cell with S or an arrow > < ^ v)",
+            ),
+            (
+                "# only a comment\n\n",
+                "line 1, column 1: the drawing has no corridors",
+            ),
+            (
+                "1-S-2\n\n\n    7",
+                "line 4, column 5: landmark 7 stands on no corridor",
+            ),
+            (
+                "1-S-2\n\n\n  o",
+                "line 4, column 3: 'o' stands on no corridor",
+            ),
+            (
+                "1-o-2\n  |\n  S\n  |\n  3",
+                "line 1, column 3: 'o' must sit on a straight corridor cell, not where lines meet or turn",
+            ),
+            (
+                "1-S-o",
+                "line 1, column 5: dead end carries no landmark (write a landmark ID there)",
+            ),
+            (
+                "1-S-2\n3---4",
+                "line 2, column 2: corridor too close to the one at line 1, column 2: at corridor_width_cm 90 their centre lines must be more than 90 cm apart (leave more blank cells between them)",
+            ),
+        ];
+        for (drawing, message) in cases {
+            let error = parse(drawing).unwrap_err();
+            assert_eq!(error.to_string(), *message, "drawing:\n{drawing}");
+        }
+    }
+
+    #[test]
+    fn corridors_two_rows_apart_are_far_enough_at_ninety_centimetres() {
+        assert!(parse("1-S-2\n\n3---4").is_ok());
+        let wide = DrawingOptions {
+            corridor_width_cm: 100.0,
+            ..DrawingOptions::default()
+        };
+        // Exactly one corridor width apart: their free space would touch.
+        assert!(matches!(
+            parse_drawing("1-S-2\n\n3---4", &wide).map_err(|e| e.kind),
+            Err(DrawingErrorKind::CorridorsTooClose { .. })
+        ));
+    }
+
+    #[test]
+    fn a_plus_where_the_line_runs_straight_is_just_a_line() {
+        let layout = parse("1-S-+-2").unwrap();
+        assert_eq!(layout.graph.length(id('1'), id('2')), Some(300.0));
+    }
+
+    /// Draws landmarks on a 4×4 lattice, `spacing` cells apart, joined where `edges` says, and
+    /// the start on the first drawn arc. `None` when no arc is drawn.
+    fn lattice_drawing(edges: &[bool], spacing: usize) -> Option<(String, usize)> {
+        let size = 3 * spacing + 1;
+        let mut grid = vec![vec![' '; size]; size];
+        let mut count = 0;
+        let mut k = 0;
+        let mut used = [false; 16];
+        for i in 0..16usize {
+            let (c, r) = ((i % 4) * spacing, (i / 4) * spacing);
+            if i % 4 < 3 {
+                if edges[k] {
+                    for step in 1..spacing {
+                        grid[r][c + step] = '-';
+                    }
+                    used[i] = true;
+                    used[i + 1] = true;
+                    count += 1;
+                }
+                k += 1;
+            }
+            if i / 4 < 3 {
+                if edges[k] {
+                    for step in 1..spacing {
+                        grid[r + step][c] = '|';
+                    }
+                    used[i] = true;
+                    used[i + 4] = true;
+                    count += 1;
+                }
+                k += 1;
+            }
+        }
+        for (i, &is_used) in used.iter().enumerate() {
+            if is_used {
+                let (c, r) = ((i % 4) * spacing, (i / 4) * spacing);
+                grid[r][c] = char::from_digit(i as u32, 16).unwrap().to_ascii_uppercase();
+            }
+        }
+        let first = grid
+            .iter_mut()
+            .flat_map(|row| row.iter_mut())
+            .find(|c| **c == '-' || **c == '|')?;
+        *first = 'S';
+        let text = grid
+            .iter()
+            .map(|row| row.iter().collect::<String>())
+            .collect::<Vec<_>>()
+            .join("\n");
+        Some((text, count))
+    }
+
+    proptest! {
+        #[test]
+        fn every_lattice_drawing_converts_into_closed_walls_clear_of_its_landmarks(
+            edges in proptest::collection::vec(any::<bool>(), 24),
+            spacing in 3usize..6,
+        ) {
+            let Some((text, count)) = lattice_drawing(&edges, spacing) else { return Ok(()) };
+            let layout = parse(&text).map_err(|e| TestCaseError::fail(format!("{e}\n{text}")))?;
+            prop_assert_eq!(layout.graph.arcs().len(), count);
+            prop_assert_eq!(layout.corridors.len(), count);
+            for arc in layout.graph.arcs() {
+                prop_assert!((arc.length_cm - spacing as f64 * 50.0).abs() < 1e-9);
+            }
+            // The boundary is closed: every wall end is shared by exactly two walls.
+            let walls = &layout.world.walls;
+            for wall in walls {
+                for end in [wall.a, wall.b] {
+                    let sharing = walls.iter().filter(|w| w.a == end || w.b == end).count();
+                    prop_assert_eq!(sharing, 2, "{:?}\n{}", end, text);
+                }
+            }
+            // Every landmark has half a corridor width of free space around it.
+            for node in layout.graph.nodes() {
+                for wall in walls {
+                    let distance = segment_distance(node.position, wall);
+                    prop_assert!(distance >= 45.0 - 1e-9, "{:?} {:?}", node, wall);
+                }
+            }
+        }
+    }
+
+    fn segment_distance(p: Point2<f64>, wall: &Wall) -> f64 {
+        let ab = wall.b - wall.a;
+        let t = ((p - wall.a).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0);
+        (p - (wall.a + ab * t)).norm()
+    }
+}

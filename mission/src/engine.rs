@@ -1,0 +1,405 @@
+//! The in-process lockstep engine: the plant, the three modules, the composer and the mission
+//! state machine wired together in one process, one tick at a time.
+//!
+//! Each tick k runs, in this order (the multi-process lockstep run keeps the same order, which is
+//! what makes both give the same trajectory):
+//! 1. the plant senses: `SensorFrame` k (and the ground-truth metrics see pose k);
+//! 2. every module steps on it with the module control in force;
+//! 3. the composer composes tick k from the active modules' frames, with the active set in force;
+//! 4. the mission handles the events raised with frames k (its switches hold from tick k + 1);
+//! 5. the plant moves under command k for one 50 ms step.
+//!
+//! A run ends at tick k when MapNavi raises GOAL with its frame k (the summary then describes the
+//! robot at the start of tick k: k + 1 steps), or when the step limit is reached.
+//!
+//! Pure: no clock, no I/O. Everything comes from the scenario and the seed.
+
+use crate::drawing::MapLayout;
+use crate::metrics::{CorridorTracker, TrajectoryHash};
+use crate::mission::{Mission, MissionError, MissionState};
+use crate::scenario::Scenario;
+use composer::{ComposerConfig, Defuzz, Method, TickComposer};
+use driver_sim::{Plant, PlantError, Pose};
+use frames::{
+    LandmarkId, MissionEventKind, ModuleControlFrame, MotorCommand, PotentialFrame, SensorFrame,
+    TICK_SECONDS, Tick,
+};
+use modules::{Avoid, Behaviour, Compass, MapNavi, ModuleInput};
+use serde::Serialize;
+use std::fmt;
+use std::str::FromStr;
+
+/// A decision-making method as the experiments name it: a composition method and a defuzzifier.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum RunMethod {
+    /// The paper's potential functions, BADD (λ = 20).
+    Pf,
+    /// PF with mean-of-maxima defuzzification (Table 6).
+    PfMom,
+    /// Fuzzy PMF, activations by algebraic sum (Table 5).
+    Pmf,
+    /// PMF with logical OR.
+    PmfOr,
+    /// PMF with the limiting sum.
+    PmfLimit,
+    /// Subsumption: the highest claiming layer decides alone (Table 5).
+    Sa,
+}
+
+impl RunMethod {
+    /// Every method.
+    pub const ALL: [Self; 6] = [
+        Self::Pf,
+        Self::Pmf,
+        Self::Sa,
+        Self::PfMom,
+        Self::PmfOr,
+        Self::PmfLimit,
+    ];
+
+    /// Short name: `pf`, `pf-mom`, `pmf`, `pmf-or`, `pmf-limit`, `sa`.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::Pf => "pf",
+            Self::PfMom => "pf-mom",
+            Self::Pmf => "pmf",
+            Self::PmfOr => "pmf-or",
+            Self::PmfLimit => "pmf-limit",
+            Self::Sa => "sa",
+        }
+    }
+
+    /// The composer configuration for this method, with the robot's speed limits.
+    pub fn composer_config(self, scenario: &Scenario) -> ComposerConfig {
+        let (method, defuzz) = match self {
+            Self::Pf => (Method::Pf, Defuzz::paper()),
+            Self::PfMom => (Method::Pf, Defuzz::Mom),
+            Self::Pmf => (Method::PmfAlgebraic, Defuzz::paper()),
+            Self::PmfOr => (Method::PmfOr, Defuzz::paper()),
+            Self::PmfLimit => (Method::PmfLimit, Defuzz::paper()),
+            Self::Sa => (Method::Subsumption, Defuzz::paper()),
+        };
+        ComposerConfig {
+            method,
+            defuzz,
+            max_speed_cm_s: scenario.robot.max_speed_cm_s,
+            max_turn_rad_s: scenario.robot.max_turn_rad_s,
+            ..ComposerConfig::DEFAULT
+        }
+    }
+}
+
+impl fmt::Display for RunMethod {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for RunMethod {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Self::ALL
+            .into_iter()
+            .find(|m| m.name() == s)
+            .ok_or_else(|| {
+                format!(
+                    "unknown method {s:?}: expected one of pf, pmf, sa, pf-mom, pmf-or, pmf-limit"
+                )
+            })
+    }
+}
+
+/// Why a run could not start.
+#[derive(Debug, thiserror::Error)]
+pub enum EngineError {
+    /// The plant refused the scenario's robot or start.
+    #[error("the simulator refused the scenario: {0}")]
+    Plant(#[from] PlantError),
+    /// The mission refused the path.
+    #[error("the mission refused the path: {0}")]
+    Mission(#[from] MissionError),
+}
+
+/// One event as the mission handled it.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct EventRecord {
+    /// The tick of the frame that raised it.
+    pub tick: Tick,
+    /// `ARRIVAL`, `NEXT`, ...
+    pub event: &'static str,
+    /// The landmark it concerns, as hex.
+    #[serde(serialize_with = "serialize_landmark")]
+    pub landmark: LandmarkId,
+    /// The mission state entered.
+    pub state: &'static str,
+}
+
+fn serialize_landmark<S: serde::Serializer>(id: &LandmarkId, s: S) -> Result<S::Ok, S::Error> {
+    s.collect_str(id)
+}
+
+/// What a run did. The names of the serialised fields are an interface: scripts read them.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RunSummary {
+    /// Scenario name.
+    pub scenario: String,
+    /// Method name.
+    pub method: &'static str,
+    /// The seed.
+    pub seed: u64,
+    /// Whether MapNavi raised GOAL.
+    pub reached_goal: bool,
+    /// Steps of 50 ms until the goal (or until the limit).
+    pub steps: u64,
+    /// Collisions with walls or obstacles.
+    pub collisions: u64,
+    /// True distance travelled, cm.
+    pub path_length_cm: f64,
+    /// Entries into corridors off the current leg.
+    pub wrong_corridor_entries: u32,
+    /// Smallest distance from the robot's boundary to a wall over the run, cm.
+    pub min_clearance_cm: f64,
+    /// Landmarks reached, in order, as hex IDs.
+    pub landmarks_visited: Vec<String>,
+    /// Times the mission re-planned after an unintended landmark.
+    pub replans: u32,
+    /// Hash of the pose sequence (ticks 0..steps): equal hashes, equal trajectories.
+    pub trajectory_hash: String,
+    /// Every mission event handled.
+    pub events: Vec<EventRecord>,
+}
+
+/// Options of one run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RunOptions {
+    /// The method.
+    pub method: RunMethod,
+    /// The seed of all noise.
+    pub seed: u64,
+    /// Keep every pose (for pictures); off for experiments that only need the summary.
+    pub keep_trajectory: bool,
+}
+
+/// The modules, one of each, as the engine and the module processes build them.
+#[derive(Debug)]
+pub struct ModuleSet {
+    /// Obstacle avoidance.
+    pub avoid: Avoid,
+    /// Corridor traversal by compass.
+    pub compass: Compass,
+    /// Landmark navigation.
+    pub mapnavi: MapNavi,
+}
+
+impl Default for ModuleSet {
+    fn default() -> Self {
+        Self {
+            avoid: Avoid::new(modules::AvoidConfig::DEFAULT),
+            compass: Compass::new(modules::CompassConfig::DEFAULT),
+            mapnavi: MapNavi::new(modules::MapNaviConfig::DEFAULT),
+        }
+    }
+}
+
+impl ModuleSet {
+    /// Steps every module on `sensors` under `control`.
+    pub fn step(
+        &mut self,
+        sensors: &SensorFrame,
+        control: &ModuleControlFrame,
+    ) -> [PotentialFrame; 3] {
+        let input = ModuleInput { sensors, control };
+        [
+            self.avoid.step(&input),
+            self.compass.step(&input),
+            self.mapnavi.step(&input),
+        ]
+    }
+}
+
+/// A run in progress.
+#[derive(Debug)]
+pub struct Engine {
+    scenario_name: String,
+    options: RunOptions,
+    plant: Plant,
+    modules: ModuleSet,
+    composer: TickComposer,
+    mission: Mission,
+    tracker: CorridorTracker,
+    hash: TrajectoryHash,
+    tick: Tick,
+    max_steps: u64,
+    trajectory: Vec<Pose>,
+    events: Vec<EventRecord>,
+    reached_goal: bool,
+    last_command: MotorCommand,
+    frames: [PotentialFrame; 3],
+}
+
+impl Engine {
+    /// Sets up a run of `scenario`.
+    pub fn new(scenario: &Scenario, options: RunOptions) -> Result<Self, EngineError> {
+        let plant = Plant::new(
+            scenario.layout.world.clone(),
+            scenario.robot,
+            scenario.noise,
+            scenario.start,
+            options.seed,
+        )?;
+        let mission = Mission::new(scenario.robot_map.clone(), scenario.path.clone())?;
+        let grid = plant.grid();
+        let composer = TickComposer::new(
+            options.method.composer_config(scenario),
+            grid,
+            composer::DEFAULT_POLICIES,
+        );
+        let empty = |id| PotentialFrame::empty(id, grid);
+        Ok(Self {
+            scenario_name: scenario.name.clone(),
+            options,
+            plant,
+            modules: ModuleSet::default(),
+            composer,
+            mission,
+            tracker: tracker_for(&scenario.layout),
+            hash: TrajectoryHash::default(),
+            tick: 0,
+            max_steps: scenario.max_steps,
+            trajectory: Vec::new(),
+            events: Vec::new(),
+            reached_goal: false,
+            last_command: MotorCommand::default(),
+            frames: [
+                empty(frames::ModuleId::AVOID),
+                empty(frames::ModuleId::COMPASS),
+                empty(frames::ModuleId::MAPNAVI),
+            ],
+        })
+    }
+
+    /// Whether the run is over (goal reached or step limit).
+    pub fn is_done(&self) -> bool {
+        self.reached_goal || self.tick >= self.max_steps
+    }
+
+    /// The next tick to run.
+    pub fn tick(&self) -> Tick {
+        self.tick
+    }
+
+    /// The mission's state.
+    pub fn mission(&self) -> &Mission {
+        &self.mission
+    }
+
+    /// The plant (true pose, collisions).
+    pub fn plant(&self) -> &Plant {
+        &self.plant
+    }
+
+    /// The command of the last tick.
+    pub fn last_command(&self) -> &MotorCommand {
+        &self.last_command
+    }
+
+    /// The module frames of the last tick (Avoid, Compass, MapNavi).
+    pub fn last_frames(&self) -> &[PotentialFrame; 3] {
+        &self.frames
+    }
+
+    /// Runs one tick. Does nothing once the run is over.
+    pub fn step(&mut self) {
+        if self.is_done() {
+            return;
+        }
+        let tick = self.tick;
+        let pose = self.plant.pose();
+        self.hash
+            .push(pose.position.x, pose.position.y, pose.heading_rad);
+        self.tracker.update(pose.position, self.mission.leg());
+        if self.options.keep_trajectory {
+            self.trajectory.push(pose);
+        }
+
+        let sensors = self.plant.sense(tick);
+        self.frames = self.modules.step(&sensors, self.mission.control());
+        self.composer.offer_active_set(self.mission.active_set());
+        for frame in &self.frames {
+            self.composer.offer(frame);
+        }
+        let command = self.composer.compose(tick, None);
+        self.last_command = command;
+
+        for frame in &self.frames {
+            if let Some(event) = frame.event() {
+                let transition = self.mission.handle(event, frame.event_landmark, tick);
+                self.events.push(EventRecord {
+                    tick,
+                    event: event.name(),
+                    landmark: frame.event_landmark,
+                    state: transition.to.name(),
+                });
+                if event == MissionEventKind::Goal {
+                    self.reached_goal = true;
+                }
+            }
+        }
+        self.tick += 1;
+        if !self.reached_goal {
+            self.plant.step(&command, TICK_SECONDS);
+        }
+    }
+
+    /// Runs to the end and summarises.
+    pub fn run_to_end(mut self) -> (RunSummary, Vec<Pose>) {
+        while !self.is_done() {
+            self.step();
+        }
+        self.finish()
+    }
+
+    /// The summary of the run so far, and the poses kept.
+    pub fn finish(self) -> (RunSummary, Vec<Pose>) {
+        let summary = RunSummary {
+            scenario: self.scenario_name,
+            method: self.options.method.name(),
+            seed: self.options.seed,
+            reached_goal: self.reached_goal,
+            steps: self.tick,
+            collisions: self.plant.collisions(),
+            path_length_cm: self.plant.path_length_cm(),
+            wrong_corridor_entries: self.tracker.wrong_entries(),
+            min_clearance_cm: self.plant.min_clearance_cm(),
+            landmarks_visited: self
+                .mission
+                .visited()
+                .iter()
+                .map(ToString::to_string)
+                .collect(),
+            replans: self.mission.replans(),
+            trajectory_hash: format!("{:016x}", self.hash.value()),
+            events: self.events,
+        };
+        (summary, self.trajectory)
+    }
+
+    /// The mission state name, for progress displays.
+    pub fn state_name(&self) -> &'static str {
+        MissionState::name(self.mission.state())
+    }
+}
+
+/// The corridor tracker for a layout.
+pub fn tracker_for(layout: &MapLayout) -> CorridorTracker {
+    CorridorTracker::new(layout.corridors.clone(), layout.options.corridor_width_cm)
+}
+
+/// Runs `scenario` once, in process.
+pub fn run(
+    scenario: &Scenario,
+    options: RunOptions,
+) -> Result<(RunSummary, Vec<Pose>), EngineError> {
+    Ok(Engine::new(scenario, options)?.run_to_end())
+}

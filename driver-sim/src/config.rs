@@ -32,7 +32,7 @@ impl Default for RobotConfig {
             radius_cm: 12.0,
             wheel_base_cm: 20.0,
             max_speed_cm_s: 30.0,
-            max_accel_cm_s2: 60.0,
+            max_accel_cm_s2: 120.0,
             max_turn_rad_s: 2.0,
             max_turn_accel_rad_s2: 10.0,
             directions: frames::DEFAULT_DIRECTIONS,

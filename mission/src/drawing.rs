@@ -62,7 +62,7 @@ impl Default for DrawingOptions {
     fn default() -> Self {
         Self {
             cell_cm: 50.0,
-            corridor_width_cm: 90.0,
+            corridor_width_cm: 100.0,
             obstacle_cm: 20.0,
             landmark_observable_cm: 150.0,
             landmark_near_cm: 20.0,
@@ -924,8 +924,14 @@ mod tests {
     use super::*;
     use proptest::prelude::*;
 
+    /// Parses with 90 cm corridors: the geometry these tests were written for (the default is
+    /// wider; corridors two rows apart need a width of at most one row spacing, 100 cm).
     fn parse(text: &str) -> Result<MapLayout, DrawingError> {
-        parse_drawing(text, &DrawingOptions::default())
+        let options = DrawingOptions {
+            corridor_width_cm: 90.0,
+            ..DrawingOptions::default()
+        };
+        parse_drawing(text, &options)
     }
 
     fn id(c: char) -> LandmarkId {

@@ -235,6 +235,7 @@ pub struct Engine {
     events: Vec<EventRecord>,
     reached_goal: bool,
     last_command: MotorCommand,
+    last_sensors: SensorFrame,
     frames: [PotentialFrame; 3],
 }
 
@@ -271,6 +272,7 @@ impl Engine {
             events: Vec::new(),
             reached_goal: false,
             last_command: MotorCommand::default(),
+            last_sensors: SensorFrame::empty(grid, scenario.robot.psd_max_range_cm),
             frames: [
                 empty(frames::ModuleId::AVOID),
                 empty(frames::ModuleId::COMPASS),
@@ -304,6 +306,11 @@ impl Engine {
         &self.last_command
     }
 
+    /// The sensor frame of the last tick.
+    pub fn last_sensors(&self) -> &SensorFrame {
+        &self.last_sensors
+    }
+
     /// The module frames of the last tick (Avoid, Compass, MapNavi).
     pub fn last_frames(&self) -> &[PotentialFrame; 3] {
         &self.frames
@@ -324,6 +331,7 @@ impl Engine {
         }
 
         let sensors = self.plant.sense(tick);
+        self.last_sensors = sensors;
         self.frames = self.modules.step(&sensors, self.mission.control());
         self.composer.offer_active_set(self.mission.active_set());
         for frame in &self.frames {

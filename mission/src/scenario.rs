@@ -714,7 +714,7 @@ drawing = '''
             ),
             (
                 with("obstacle_cm = 60"),
-                "test.toml: obstacle_cm: a 60 cm obstacle in a 90 cm corridor leaves 15 cm",
+                "test.toml: obstacle_cm: a 60 cm obstacle in a 100 cm corridor leaves 20 cm",
             ),
             (
                 "path = [\"1\", \"2\"]\ncorridor_width_cm = 150\ndrawing = '''\n1S--2\n\n\n3---4\n'''\n"

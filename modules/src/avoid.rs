@@ -3,8 +3,13 @@
 //!
 //! # PF
 //!
-//! - **Avoid**: each PSD range x (cm) becomes a potential by Eq. 16: -1 below 20 cm, rising
-//!   linearly to 0 at 25 cm, to 1 at 40 cm and beyond. *Rule for directions behind the robot*:
+//! - **Avoid**: the distance x (cm) the robot's body can travel toward each θ_i before it meets
+//!   an echo (the *clear distance*, see TF below; at most the PSD range of θ_i itself) becomes a
+//!   potential by Eq. 16: -1 below 20 cm, rising linearly to 0 at 25 cm, to 1 at 40 cm and
+//!   beyond. The paper applies Eq. 16 to "the distance to an obstacle" and says the PF "is
+//!   processed based on the environment"; taking the swept distance rather than the bare range
+//!   matters with only 8 PSDs: an obstacle read at π/2 beside the robot also forbids π/4, which
+//!   the body would sweep into, instead of letting the robot turn onto it. *Rule for directions behind the robot*:
 //!   a direction farther than [`AvoidConfig::attract_within_rad`] (π/2) from the front keeps only
 //!   the restraint part, min(p, 0): open space behind never attracts, a wall behind still
 //!   restrains. This is what the paper's Table 2 row shows: 0 at -π and 3π/4 (open), -1 at -3π/4
@@ -104,7 +109,7 @@ impl AvoidConfig {
         attract_within_rad: FRAC_PI_2,
         max_range_cm: 80.0,
         stop_margin_cm: 15.0,
-        body_half_width_cm: 14.0,
+        body_half_width_cm: 18.0,
         weight: AngularProfile([1.0, 0.75, 0.5, 0.25, 0.0]),
         rotate_enter_front_cm: 20.0,
         rotate_exit_front_cm: 40.0,
@@ -289,6 +294,10 @@ impl Readings {
         &self.ranges[..self.grid.len()]
     }
 
+    fn clear(&self) -> &[f64] {
+        &self.clear[..self.grid.len()]
+    }
+
     /// The more open side: -π/2 (left) or π/2 (right), by the sum of ranges on each side
     /// (straight ahead and straight behind excluded); a tie turns left.
     fn more_open_side(&self) -> f64 {
@@ -410,7 +419,7 @@ impl Avoid {
         let c = &self.config;
         let grid = readings.grid;
         match self.state {
-            State::Avoid => self.avoid_potential(grid, readings.ranges(), pf),
+            State::Avoid => self.avoid_potential(grid, readings.clear(), pf),
             State::Rotate => {
                 for (i, (p, &x)) in pf.iter_mut().zip(readings.ranges()).enumerate() {
                     let restraint = c.range_potential(x);

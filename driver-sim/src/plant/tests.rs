@@ -392,7 +392,13 @@ fn a_clockwise_arc_curves_to_the_right_exactly() {
 
 #[test]
 fn acceleration_and_speed_limits_shape_the_velocity() {
-    let robot = RobotConfig::default(); // 30 cm/s, 60 cm/s², 2 rad/s, 10 rad/s²
+    let robot = RobotConfig {
+        max_speed_cm_s: 30.0,
+        max_accel_cm_s2: 60.0,
+        max_turn_rad_s: 2.0,
+        max_turn_accel_rad_s2: 10.0,
+        ..RobotConfig::default()
+    };
     let mut plant = quiet_plant(corridor(), robot, Pose::new(0.0, 0.0, 0.0));
     let flat_out = command(100.0, 100.0);
     plant.step(&flat_out, TICK_SECONDS);

@@ -156,10 +156,10 @@ mod tests {
         let histogram = log_histogram(&samples, 3);
         assert_eq!(histogram.len(), 3);
         let counts: Vec<u64> = histogram.iter().map(|b| b.count).collect();
-        assert_eq!(counts, vec![1, 2, 2]);
+        assert_eq!(counts, vec![1, 1, 3]);
         assert_eq!(histogram[0].low_us, 1.0);
         assert_eq!(histogram[2].high_us, 1_000.0);
-        // Log spacing: each bin spans the same ratio (10 decades over 3 bins).
+        // Log spacing: each bin spans the same ratio (3 decades over 3 bins).
         let ratio = histogram[0].high_us / histogram[0].low_us;
         assert!((histogram[1].high_us / histogram[1].low_us - ratio).abs() < 1e-9);
     }

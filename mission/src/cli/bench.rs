@@ -1,21 +1,100 @@
-//! `pfnav bench` (being built).
+//! `pfnav bench`: the benchmark of the runtime on this machine (see [`crate::bench`]), and the
+//! hidden `pfnav bench-peer`, the peer process a measurement spawns.
 
+use crate::bench::peer::{PeerRole, parent_alive, start_peer};
+use crate::bench::report::{BenchReport, render_text};
+use crate::bench::{BenchOptions, run_all, tick, transport, write_out};
+use anyhow::Context as _;
+use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// Arguments of `pfnav bench`.
 #[derive(Debug, clap::Args)]
-pub struct BenchArgs {}
+pub struct BenchArgs {
+    /// Fewer samples: 2,000 round trips per transport cell, 200 composer ticks (under a minute).
+    #[arg(long)]
+    pub quick: bool,
+    /// Print one JSON object on stdout instead of the table.
+    #[arg(long)]
+    pub json: bool,
+    /// Write report.md and SVG plots into this directory.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+}
 
-/// Arguments of the hidden peer process.
+/// Arguments of the hidden peer process (see `crate::bench::peer::PeerSpec`).
 #[derive(Debug, clap::Args)]
-pub struct BenchPeerArgs {}
+pub struct BenchPeerArgs {
+    /// What to do.
+    #[arg(long, value_enum)]
+    pub role: PeerRole,
+    /// The run whose services to open.
+    #[arg(long)]
+    pub run: Option<String>,
+    /// The Unix socket to connect to.
+    #[arg(long)]
+    pub socket: Option<PathBuf>,
+    /// The CPU to pin to.
+    #[arg(long)]
+    pub cpu: Option<usize>,
+    /// Origin of the 50 ms grid, CLOCK_MONOTONIC ns.
+    #[arg(long)]
+    pub grid_start_ns: Option<u64>,
+    /// The benchmark's pid.
+    #[arg(long)]
+    pub parent_pid: u32,
+}
 
 /// Runs `pfnav bench`.
-pub fn run(_args: BenchArgs) -> anyhow::Result<ExitCode> {
-    anyhow::bail!("pfnav bench is not built yet")
+pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
+    let options = if args.quick {
+        BenchOptions::QUICK
+    } else {
+        BenchOptions::FULL
+    };
+    let program = std::env::current_exe().context("finding the pfnav binary to spawn as peer")?;
+    let data = run_all(options, &program);
+    let report = BenchReport::from_data(&data);
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        print!("{}", render_text(&report, &data));
+    }
+    if let Some(dir) = &args.out {
+        let written = write_out(dir, &report, &data)?;
+        eprintln!(
+            "bench: wrote {} files into {}",
+            written.len(),
+            dir.display()
+        );
+    }
+    Ok(ExitCode::SUCCESS)
 }
 
 /// Runs the peer side of a measurement.
-pub fn peer(_args: BenchPeerArgs) -> anyhow::Result<ExitCode> {
-    anyhow::bail!("pfnav bench peer is not built yet")
+pub fn peer(args: BenchPeerArgs) -> anyhow::Result<ExitCode> {
+    start_peer(args.parent_pid, args.cpu)?;
+    let run = || -> anyhow::Result<ipc::RunId> {
+        let run = args
+            .run
+            .as_deref()
+            .context("--run is required for this role")?;
+        Ok(ipc::RunId::new(run)?)
+    };
+    let keep_going = || parent_alive(args.parent_pid);
+    match args.role {
+        PeerRole::IceoryxPong => {
+            transport::iceoryx2_pong(&run()?, keep_going)?;
+        }
+        PeerRole::UnixSocketPong => {
+            let socket = args.socket.as_deref().context("--socket is required")?;
+            transport::unix_socket_pong(socket)
+                .with_context(|| format!("answering on {}", socket.display()))?;
+        }
+        PeerRole::ModuleFeed => {
+            let start = args.grid_start_ns.context("--grid-start-ns is required")?;
+            tick::module_feed(&run()?, start, keep_going)?;
+        }
+    }
+    Ok(ExitCode::SUCCESS)
 }

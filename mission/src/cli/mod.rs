@@ -5,6 +5,7 @@ use std::process::ExitCode;
 
 pub mod bench;
 pub mod compose;
+pub mod experiment;
 pub mod map;
 pub mod run;
 
@@ -28,8 +29,13 @@ enum Command {
     Scenarios(map::ScenariosArgs),
     /// Run a scenario (in one process with --in-process).
     Run(run::RunArgs),
+    /// Run the paper's experiment: every method on the same seeded trials, Table 5 and t-tests.
+    Experiment(experiment::ExperimentArgs),
     /// Measure latency, jitter, throughput and restart time against baselines in the same run.
     Bench(bench::BenchArgs),
+    /// Internal: one process of a run, started by the supervisor.
+    #[command(hide = true)]
+    Node(crate::node::NodeArgs),
     /// Internal: the peer process of a `pfnav bench` measurement.
     #[command(hide = true)]
     BenchPeer(bench::BenchPeerArgs),
@@ -43,6 +49,8 @@ pub fn main() -> ExitCode {
         Command::Map(command) => map::run(command),
         Command::Scenarios(args) => map::scenarios(args),
         Command::Run(args) => run::run(args),
+        Command::Experiment(args) => experiment::run(args),
+        Command::Node(args) => crate::node::main(args),
         Command::Bench(args) => bench::run(args),
         Command::BenchPeer(args) => bench::peer(args),
     };

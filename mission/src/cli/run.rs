@@ -1,11 +1,15 @@
 //! `pfnav run`: one run of a scenario, in one process (`--in-process`) or as the real process set
 //! over shared memory (`--lockstep`, `--realtime`).
 
-use crate::engine::{self, RunMethod, RunOptions, RunSummary};
+use crate::engine::{Engine, RunMethod, RunOptions, RunSummary};
+use crate::launch::Launch;
+use crate::node::Mode;
 use crate::render::{self, Overlays, Trajectory};
 use crate::scenario::{self, Scenario};
+use crate::supervisor::{self, SuperviseOptions};
 use anyhow::Context;
 use driver_sim::Pose;
+use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -19,8 +23,19 @@ pub struct RunArgs {
     #[arg(default_value = "corridor")]
     pub scenario: String,
     /// Run every part in this one process, in lockstep, as fast as possible: the reference run.
-    #[arg(long)]
+    #[arg(long, conflicts_with_all = ["lockstep", "realtime"])]
     pub in_process: bool,
+    /// Run the real process set over shared memory, each tick as soon as every module has
+    /// answered it: as fast as possible, and tick for tick the same as --in-process.
+    #[arg(long, conflicts_with = "realtime")]
+    pub lockstep: bool,
+    /// Run the real process set on 50 ms wall-clock ticks (the default).
+    #[arg(long)]
+    pub realtime: bool,
+    /// A launch description (TOML) instead of the built-in one: the processes, their CPUs,
+    /// priorities, staleness and restart policies.
+    #[arg(long, value_name = "FILE")]
+    pub launch: Option<PathBuf>,
     /// Decision making: pf (potential functions, BADD), pf-mom (PF with mean of maxima), pmf
     /// (fuzzy algebraic sum), pmf-or, pmf-limit, or sa (subsumption).
     #[arg(long, default_value = "pf")]
@@ -31,6 +46,9 @@ pub struct RunArgs {
     /// Draw the world, the landmarks and the robot's pose every 5 steps to this SVG file.
     #[arg(long, value_name = "FILE")]
     pub svg: Option<PathBuf>,
+    /// Write one CSV row per tick (true pose, sensors, module states, command) to this file.
+    #[arg(long, value_name = "FILE")]
+    pub trace: Option<PathBuf>,
     /// Print the summary as one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
@@ -40,18 +58,78 @@ pub struct RunArgs {
 pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
     let scenario = scenario::load(&args.scenario)
         .with_context(|| format!("loading scenario {:?}", args.scenario))?;
+    if !args.in_process {
+        return run_processes(&args, &scenario);
+    }
     let options = RunOptions {
         method: args.method,
         seed: args.seed,
         keep_trajectory: args.svg.is_some(),
     };
-    let (summary, trajectory) = engine::run(&scenario, options)
+    let mut engine = Engine::new(&scenario, options)
         .with_context(|| format!("starting a run of scenario {:?}", scenario.name))?;
+    match &args.trace {
+        Some(path) => trace_run(&mut engine, path)?,
+        None => {
+            while !engine.is_done() {
+                engine.step();
+            }
+        }
+    }
+    let (summary, trajectory) = engine.finish();
     if let Some(path) = &args.svg {
         write_svg(path, &scenario, &summary, trajectory)?;
     }
     print_summary(&summary, args.json, "in-process lockstep")?;
     Ok(if summary.reached_goal {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
+}
+
+/// Runs the process set under the supervisor.
+fn run_processes(args: &RunArgs, scenario: &Scenario) -> anyhow::Result<ExitCode> {
+    let launch = match &args.launch {
+        Some(path) => {
+            let source = std::fs::read_to_string(path)
+                .with_context(|| format!("reading {}", path.display()))?;
+            Launch::parse(&source).with_context(|| format!("in {}", path.display()))?
+        }
+        None => Launch::builtin(),
+    };
+    let mode = if args.lockstep {
+        Mode::Lockstep
+    } else {
+        Mode::Realtime
+    };
+    let options = SuperviseOptions {
+        scenario_spec: args.scenario.clone(),
+        method: args.method,
+        seed: args.seed,
+        mode,
+        progress: !args.json,
+    };
+    let run = supervisor::supervise(scenario, &launch, &options)?;
+    if args.svg.is_some() {
+        eprintln!("pfnav: note: --svg draws in-process runs only; add --in-process");
+    }
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&run)?);
+    } else {
+        print_summary(&run.summary, false, run.mode)?;
+        println!("wall time           {:.2} s", run.wall_s);
+        println!("run id              {}", run.run_id);
+        println!();
+        println!("process     pid      restarts   ticks   misses   worst late   faults");
+        for p in &run.processes {
+            println!(
+                "{:<10} {:>7} {:>9} {:>7} {:>8} {:>9.2} ms {:>8}",
+                p.name, p.pid, p.restarts, p.ticks, p.deadline_misses, p.max_lateness_ms, p.faults
+            );
+        }
+    }
+    Ok(if run.summary.reached_goal {
         ExitCode::SUCCESS
     } else {
         ExitCode::from(1)
@@ -113,5 +191,64 @@ pub fn print_summary(summary: &RunSummary, json: bool, mode: &str) -> anyhow::Re
     println!("landmarks visited   {}", s.landmarks_visited.join(" → "));
     println!("re-plans            {}", s.replans);
     println!("trajectory hash     {}", s.trajectory_hash);
+    Ok(())
+}
+
+/// Runs `engine` to the end, writing one CSV row per tick to `path`.
+fn trace_run(engine: &mut Engine, path: &PathBuf) -> anyhow::Result<()> {
+    let file =
+        std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?;
+    let mut out = std::io::BufWriter::new(file);
+    let n = engine.plant().grid().len();
+    write!(
+        out,
+        "tick,x_cm,y_cm,heading_deg,mission,avoid,mapnavi,event"
+    )?;
+    for i in 0..n {
+        write!(out, ",range{i}")?;
+    }
+    writeln!(
+        out,
+        ",compass_deg,landmark,sector,near,theta_deg,phi,v_cm_s,omega_rad_s,admissible,composed,stale,collisions"
+    )?;
+    while !engine.is_done() {
+        let tick = engine.tick();
+        let pose = engine.plant().pose();
+        let state = engine.state_name();
+        engine.step();
+        let s = engine.last_sensors();
+        let [avoid, _, mapnavi] = engine.last_frames();
+        let c = engine.last_command();
+        let event = mapnavi.event().map_or("", |e| e.name());
+        write!(
+            out,
+            "{tick},{:.2},{:.2},{:.1},{state},{},{},{event}",
+            pose.position.x,
+            pose.position.y,
+            pose.heading_rad.to_degrees(),
+            avoid.state,
+            mapnavi.state
+        )?;
+        for r in s.ranges() {
+            write!(out, ",{r:.1}")?;
+        }
+        writeln!(
+            out,
+            ",{:.1},{},{},{},{:.1},{:.1},{:.2},{:.3},{},{:b},{:b},{}",
+            s.compass_rad.to_degrees(),
+            s.landmark.id,
+            s.landmark.sector,
+            s.landmark.near,
+            c.theta_rad.to_degrees(),
+            c.phi,
+            c.v_cm_s,
+            c.omega_rad_s,
+            c.admissible,
+            c.composed.0,
+            c.stale.0,
+            engine.plant().collisions()
+        )?;
+    }
+    out.flush()?;
     Ok(())
 }

@@ -1062,19 +1062,6 @@ mod tests {
     #[test]
     fn box_plot_is_svg_with_every_method_label() {
         let svg = report().box_plot_svg().unwrap();
-        std::fs::write("/tmp/boxplot_debug.svg", &svg).unwrap();
-        std::fs::write(
-            "/tmp/report_debug.txt",
-            format!(
-                "{}\n{}\n{}\n{}\n{}",
-                report(),
-                report().to_markdown(),
-                report().to_csv(),
-                report().trials_csv(),
-                serde_json::to_string_pretty(&report().to_json()).unwrap()
-            ),
-        )
-        .unwrap();
         assert!(svg.contains("<svg"));
         assert!(svg.trim_end().ends_with("</svg>"));
         for method in METHODS {

@@ -439,7 +439,9 @@ pub struct MotorCommand {
     pub reserved: [u8; 6],
 }
 
-/// Which modules the composer takes, from which tick: published by the supervisor.
+/// Which modules the composer takes, from which tick: published by the supervisor. In real
+/// time its `header.stamp_ns` is the run's tick 0 (CLOCK_MONOTONIC), which the driver and the
+/// composer put their tick grids on; 0 in lockstep.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
 #[type_name("pfnav.ActiveSetFrame.v1")]

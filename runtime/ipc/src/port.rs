@@ -30,8 +30,8 @@ impl<T: ZeroCopySend + Copy + Debug + 'static> Frame for T {}
 /// slightly; they are generous because dead ports count until cleaned up.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Qos {
-    /// Publishers per topic: the writer, its restarted successor before the dead one is cleaned,
-    /// and a spare.
+    /// Publishers per topic: shared topics (status, events) have one writer per process, and a
+    /// restarted writer may open before its dead predecessor is cleaned.
     pub max_publishers: usize,
     /// Subscribers per topic (composer, modules, supervisor, recorder, tools, restarts).
     pub max_subscribers: usize,
@@ -53,14 +53,14 @@ pub struct Qos {
 
 /// The one QoS of pfnav's topics.
 pub const QOS: Qos = Qos {
-    max_publishers: 4,
+    max_publishers: 16,
     max_subscribers: 16,
     max_nodes: 32,
     subscriber_max_buffer_size: 1,
     subscriber_max_borrowed_samples: 2,
     history_size: 1,
     safe_overflow: true,
-    max_notifiers: 4,
+    max_notifiers: 16,
     max_listeners: 16,
 };
 

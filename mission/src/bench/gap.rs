@@ -1,0 +1,217 @@
+//! The gap probe: how much of a measurement window the machine itself was gone.
+//!
+//! One thread per CPU, pinned to it, at a SCHED_FIFO priority above the composer's, sleeps 1 ms
+//! at a time (`clock_nanosleep`, absolute) and records every wake-up more than 2 ms late as a
+//! [`Stall`] from the time it should have woken to the time it did. At the highest priority on an
+//! otherwise CFS-loaded CPU, such a thread wakes within tens of µs of its timer whenever the vCPU
+//! runs; a 2 ms oversleep means the vCPU was not running (the hypervisor took it) for nearly all
+//! of that interval. Stalls shorter than 2 ms go unseen, which is below the 5 ms deadline budget.
+//!
+//! Why a sleeper, not a spinner: a spinner reading the clock sees every gap to the µs, but it
+//! takes its whole CPU. At SCHED_FIFO that starves the loads the measurement needs (the CPU hog),
+//! triggers the kernel's RT throttling (sched_rt_runtime_us = 950000: 50 ms of every second go to
+//! other classes), and those 50 ms would be recorded as the machine's stalls although they are
+//! the kernel's, not the hypervisor's. The sleeper costs about 1 % of a CPU and measures only
+//! what it claims. Without SCHED_FIFO (not root) it still runs, but then a late wake may be CFS
+//! scheduling, and the report says the probe was not real-time.
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::thread::JoinHandle;
+
+/// Sleep of each probe cycle, in ns.
+pub const PROBE_PERIOD_NS: u64 = 1_000_000;
+/// Lateness of a probe wake-up from which it counts as a stall of the machine, in ns.
+pub const STALL_THRESHOLD_NS: u64 = 2_000_000;
+/// SCHED_FIFO priority of the probe threads: above the composer's
+/// ([`super::tick::COMPOSER_PRIORITY`]).
+pub const PROBE_PRIORITY: i32 = 90;
+/// Stalls kept per CPU; more are counted but not stored (the probe does not allocate while it
+/// runs).
+pub const MAX_STALLS_PER_CPU: usize = 16_384;
+
+/// An interval in which one CPU was gone: its probe should have woken at `from_ns` and woke at
+/// `to_ns` (CLOCK_MONOTONIC ns).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Stall {
+    /// The CPU whose probe saw it.
+    pub cpu: usize,
+    /// When the probe should have woken, in CLOCK_MONOTONIC ns.
+    pub from_ns: u64,
+    /// When it woke, in CLOCK_MONOTONIC ns.
+    pub to_ns: u64,
+}
+
+impl Stall {
+    /// How long the CPU was gone at least, in ns.
+    pub fn length_ns(&self) -> u64 {
+        self.to_ns.saturating_sub(self.from_ns)
+    }
+
+    /// Whether the stall overlaps the closed interval `[from_ns, to_ns]`.
+    pub fn overlaps(&self, from_ns: u64, to_ns: u64) -> bool {
+        self.from_ns <= to_ns && from_ns <= self.to_ns
+    }
+}
+
+/// What one CPU's probe saw over its window.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CpuProbe {
+    /// The CPU probed.
+    pub cpu: usize,
+    /// Whether the probe ran under SCHED_FIFO (its stalls are then the machine's).
+    pub fifo: bool,
+    /// Whether it was pinned to its CPU.
+    pub pinned: bool,
+    /// Start and end of the window, in CLOCK_MONOTONIC ns.
+    pub window_ns: (u64, u64),
+    /// Wake-ups.
+    pub wakes: u64,
+    /// Stalls found, including those not stored.
+    pub stall_count: u64,
+    /// The stalls, oldest first (at most [`MAX_STALLS_PER_CPU`]).
+    pub stalls: Vec<Stall>,
+    /// Sum of all stall lengths, in ns.
+    pub stalled_ns: u64,
+    /// The latest wake-up of all, stall or not, in ns.
+    pub max_lateness_ns: u64,
+}
+
+impl CpuProbe {
+    /// Share of the window the CPU was seen gone, in [0, 1].
+    pub fn stalled_share(&self) -> f64 {
+        let window = self.window_ns.1.saturating_sub(self.window_ns.0);
+        if window == 0 {
+            0.0
+        } else {
+            self.stalled_ns as f64 / window as f64
+        }
+    }
+}
+
+/// Probe threads running on a set of CPUs until [`GapProbe::stop`].
+#[derive(Debug)]
+pub struct GapProbe {
+    stop: Arc<AtomicBool>,
+    threads: Vec<JoinHandle<CpuProbe>>,
+}
+
+impl GapProbe {
+    /// Starts one probe per CPU of `cpus`.
+    pub fn start(cpus: &[usize]) -> std::io::Result<Self> {
+        let stop = Arc::new(AtomicBool::new(false));
+        let threads = cpus
+            .iter()
+            .map(|&cpu| {
+                let stop = Arc::clone(&stop);
+                std::thread::Builder::new()
+                    .name(format!("gap-probe-{cpu}"))
+                    .spawn(move || probe(cpu, &stop))
+            })
+            .collect::<Result<_, _>>()?;
+        Ok(Self { stop, threads })
+    }
+
+    /// Stops every probe and returns what each saw, in the order of the CPUs given.
+    pub fn stop(mut self) -> Vec<CpuProbe> {
+        self.stop.store(true, Ordering::Relaxed);
+        std::mem::take(&mut self.threads)
+            .into_iter()
+            .filter_map(|thread| thread.join().ok())
+            .collect()
+    }
+}
+
+impl Drop for GapProbe {
+    /// Stops the threads if [`GapProbe::stop`] was not called (an early return on error): they
+    /// must not outlive the measurement.
+    fn drop(&mut self) {
+        self.stop.store(true, Ordering::Relaxed);
+    }
+}
+
+fn probe(cpu: usize, stop: &AtomicBool) -> CpuProbe {
+    let pinned = ipc::set_affinity(&[cpu]).is_ok();
+    let fifo = ipc::set_fifo_priority(PROBE_PRIORITY).is_ok();
+    let mut stalls = Vec::with_capacity(MAX_STALLS_PER_CPU);
+    let (mut wakes, mut stall_count, mut stalled_ns, mut max_lateness_ns) = (0, 0, 0, 0);
+    let start_ns = ipc::monotonic_ns();
+    let mut next_ns = start_ns + PROBE_PERIOD_NS;
+    while !stop.load(Ordering::Relaxed) {
+        ipc::sleep_until_ns(next_ns);
+        let woke_ns = ipc::monotonic_ns();
+        wakes += 1;
+        let lateness_ns = woke_ns.saturating_sub(next_ns);
+        max_lateness_ns = lateness_ns.max(max_lateness_ns);
+        if lateness_ns > STALL_THRESHOLD_NS {
+            stall_count += 1;
+            stalled_ns += lateness_ns;
+            if stalls.len() < MAX_STALLS_PER_CPU {
+                stalls.push(Stall {
+                    cpu,
+                    from_ns: next_ns,
+                    to_ns: woke_ns,
+                });
+            }
+        }
+        next_ns = woke_ns + PROBE_PERIOD_NS;
+    }
+    CpuProbe {
+        cpu,
+        fifo,
+        pinned,
+        window_ns: (start_ns, ipc::monotonic_ns()),
+        wakes,
+        stall_count,
+        stalls,
+        stalled_ns,
+        max_lateness_ns,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn stalls_overlap_intervals_that_share_a_point_with_them() {
+        let stall = Stall {
+            cpu: 0,
+            from_ns: 100,
+            to_ns: 200,
+        };
+        // (interval, overlaps)
+        let cases = [
+            ((0, 99), false),
+            ((0, 100), true),
+            ((150, 160), true),
+            ((50, 250), true),
+            ((200, 300), true),
+            ((201, 300), false),
+        ];
+        for ((from, to), expected) in cases {
+            assert_eq!(stall.overlaps(from, to), expected, "[{from}, {to}]");
+        }
+        assert_eq!(stall.length_ns(), 100);
+    }
+
+    #[test]
+    fn a_probe_wakes_about_once_per_millisecond_and_reports_its_window() {
+        let probe = GapProbe::start(&[0]).unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(60));
+        let seen = probe.stop();
+        assert_eq!(seen.len(), 1);
+        let cpu = &seen[0];
+        assert_eq!(cpu.cpu, 0);
+        assert!(cpu.wakes >= 5, "{cpu:?}");
+        assert!(cpu.wakes <= 61, "{cpu:?}");
+        assert!(cpu.window_ns.1 > cpu.window_ns.0);
+        assert_eq!(cpu.stall_count as usize, cpu.stalls.len());
+        assert!((0.0..=1.0).contains(&cpu.stalled_share()));
+        assert!(
+            cpu.stalls
+                .iter()
+                .all(|s| s.length_ns() > STALL_THRESHOLD_NS)
+        );
+    }
+}

@@ -1,0 +1,114 @@
+//! The CPU hog: one busy thread per CPU, at SCHED_OTHER nice 19, so that the measured real-time
+//! threads (SCHED_FIFO) preempt it at once while every CPU stays loaded. Started and stopped by
+//! the benchmark itself.
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::thread::JoinHandle;
+
+/// Nice value of the hog threads: the lowest CFS weight.
+pub const HOG_NICE: i32 = 19;
+
+/// Busy threads loading the CPUs until [`CpuHog::stop`].
+#[derive(Debug)]
+pub struct CpuHog {
+    stop: Arc<AtomicBool>,
+    threads: Vec<JoinHandle<HogThread>>,
+}
+
+/// What one hog thread did.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct HogThread {
+    /// The CPU it was pinned to.
+    pub cpu: usize,
+    /// Whether pinning and renicing succeeded.
+    pub pinned: bool,
+    /// Whether the nice value was applied.
+    pub niced: bool,
+    /// Rounds of busy work done (each about a µs): proof that it ran.
+    pub rounds: u64,
+}
+
+impl CpuHog {
+    /// Starts one hog thread per CPU of `cpus`.
+    pub fn start(cpus: &[usize]) -> std::io::Result<Self> {
+        let stop = Arc::new(AtomicBool::new(false));
+        let threads = cpus
+            .iter()
+            .map(|&cpu| {
+                let stop = Arc::clone(&stop);
+                std::thread::Builder::new()
+                    .name(format!("cpu-hog-{cpu}"))
+                    .spawn(move || hog(cpu, &stop))
+            })
+            .collect::<Result<_, _>>()?;
+        Ok(Self { stop, threads })
+    }
+
+    /// Stops and joins every hog thread.
+    pub fn stop(mut self) -> Vec<HogThread> {
+        self.stop.store(true, Ordering::Relaxed);
+        std::mem::take(&mut self.threads)
+            .into_iter()
+            .filter_map(|thread| thread.join().ok())
+            .collect()
+    }
+}
+
+impl Drop for CpuHog {
+    /// Stops the threads if [`CpuHog::stop`] was not called (an early return on error): they
+    /// must not outlive the measurement.
+    fn drop(&mut self) {
+        self.stop.store(true, Ordering::Relaxed);
+    }
+}
+
+/// Lowers the calling thread's CFS weight to `nice` (Linux applies nice per thread).
+pub fn nice_current_thread(nice: i32) -> std::io::Result<()> {
+    // SAFETY: gettid has no preconditions.
+    let tid = unsafe { libc::gettid() };
+    // SAFETY: setpriority takes plain integers.
+    if unsafe { libc::setpriority(libc::PRIO_PROCESS, tid as libc::id_t, nice) } != 0 {
+        return Err(std::io::Error::last_os_error());
+    }
+    Ok(())
+}
+
+fn hog(cpu: usize, stop: &AtomicBool) -> HogThread {
+    let pinned = ipc::set_affinity(&[cpu]).is_ok();
+    let niced = nice_current_thread(HOG_NICE).is_ok();
+    let mut state: u64 = 0x9E37_79B9_7F4A_7C15 ^ cpu as u64;
+    let mut rounds = 0;
+    while !stop.load(Ordering::Relaxed) {
+        // xorshift64: work the optimiser cannot remove, no memory traffic.
+        for _ in 0..256 {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+        }
+        std::hint::black_box(state);
+        rounds += 1;
+    }
+    HogThread {
+        cpu,
+        pinned,
+        niced,
+        rounds,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_hog_thread_runs_niced_until_stopped() {
+        let hog = CpuHog::start(&[0]).unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(30));
+        let threads = hog.stop();
+        assert_eq!(threads.len(), 1);
+        assert_eq!(threads[0].cpu, 0);
+        assert!(threads[0].niced);
+        assert!(threads[0].rounds > 0);
+    }
+}

@@ -1,0 +1,240 @@
+//! The composer process. In real time: a 50 ms loop on an absolute-time grid (SCHED_FIFO and
+//! locked memory when the launch description asks and the OS allows), which at each tick samples
+//! the latest frame of every module, composes with `composer::TickComposer` and publishes the
+//! command; no allocation, lock, blocking call or log line inside the loop. In lockstep: tick k
+//! is composed once every module has answered sensor tick k and the supervisor has answered
+//! every event raised so far (so a switch caused at tick k is known before tick k + 1).
+
+use super::{Mode, NodeArgs, POLL, Status};
+use crate::scenario::Scenario;
+use anyhow::Context;
+use composer::{DEFAULT_POLICIES, OnStale, StalenessPolicy, TickComposer};
+use frames::{
+    ActiveSetFrame, DirectionGrid, MAX_MODULES, ModuleId, ModuleMask, MotorCommand, NodeState,
+    PotentialFrame, TICK_PERIOD_NS, Tick,
+};
+use ipc::{IpcNode, PeriodicTimer, Publisher, Subscriber, Topic, WaitOutcome, Waiter};
+use std::str::FromStr;
+use std::time::Instant;
+
+/// Real time: the composer's grid is offset from the driver's by this much, so that tick k is
+/// composed about 25 ms after sensor frame k was published: the modules' time to answer.
+pub const COMPOSE_OFFSET_NS: u64 = TICK_PERIOD_NS / 2;
+
+/// Real time: a wake-up later than this after its grid point is a deadline miss.
+pub const LATE_NS: u64 = 5_000_000;
+
+/// A module of the launch as the composer sees it: `SLOT:MAX_AGE_TICKS:drop|stop`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ModulePolicyArg {
+    /// The module's slot.
+    pub module: ModuleId,
+    /// Its staleness policy.
+    pub policy: StalenessPolicy,
+}
+
+impl FromStr for ModulePolicyArg {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let parts: Vec<&str> = s.split(':').collect();
+        let [slot, age, action] = parts[..] else {
+            return Err(format!("{s:?}: expected SLOT:MAX_AGE_TICKS:drop|stop"));
+        };
+        let slot: u8 = slot
+            .parse()
+            .ok()
+            .filter(|&n| (n as usize) < MAX_MODULES)
+            .ok_or_else(|| format!("{s:?}: the slot must be 0 to {}", MAX_MODULES - 1))?;
+        let max_age_ticks = age
+            .parse()
+            .map_err(|_| format!("{s:?}: {age:?} is not a tick count"))?;
+        let on_stale = match action {
+            "drop" => OnStale::Drop,
+            "stop" => OnStale::Stop,
+            other => return Err(format!("{s:?}: {other:?} is neither drop nor stop")),
+        };
+        Ok(Self {
+            module: ModuleId(slot),
+            policy: StalenessPolicy {
+                max_age_ticks,
+                on_stale,
+            },
+        })
+    }
+}
+
+impl std::fmt::Display for ModulePolicyArg {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let action = match self.policy.on_stale {
+            OnStale::Drop => "drop",
+            OnStale::Stop => "stop",
+        };
+        write!(
+            f,
+            "{}:{}:{action}",
+            self.module.0, self.policy.max_age_ticks
+        )
+    }
+}
+
+struct Inputs {
+    present: ModuleMask,
+    potentials: Vec<(ModuleId, Subscriber<PotentialFrame>)>,
+    active: Subscriber<ActiveSetFrame>,
+    frame: PotentialFrame,
+    set: ActiveSetFrame,
+    events_handled: u64,
+}
+
+impl Inputs {
+    /// Offers every new frame and active set to `composer`. Returns the modules whose frame for
+    /// `tick` arrived, and how many of those frames raised an event.
+    fn drain(&mut self, composer: &mut TickComposer, tick: Tick) -> (ModuleMask, u64) {
+        let mut answered = ModuleMask::EMPTY;
+        let mut events = 0;
+        for (module, subscriber) in &self.potentials {
+            if subscriber.latest_into(&mut self.frame)
+                && composer.offer(&self.frame)
+                && self.frame.header.tick == tick
+            {
+                answered = answered.with(*module);
+                events += u64::from(self.frame.event != 0);
+            }
+        }
+        if self.active.latest_into(&mut self.set) {
+            self.events_handled = self.events_handled.max(self.set.events_handled);
+            composer.offer_active_set(&self.set);
+        }
+        (answered, events)
+    }
+}
+
+pub(super) fn run(
+    node: &IpcNode,
+    args: &NodeArgs,
+    scenario: &Scenario,
+    status: &mut Status,
+) -> anyhow::Result<()> {
+    let grid = DirectionGrid::new(scenario.robot.directions).context("robot.directions")?;
+    let mut policies = DEFAULT_POLICIES;
+    let mut present = ModuleMask::EMPTY;
+    for m in &args.modules {
+        policies[m.module.index()] = m.policy;
+        present = present.with(m.module);
+    }
+    if present.is_empty() {
+        present = ModuleMask::of(&ModuleId::BUILT_IN);
+    }
+    let mut composer = TickComposer::new(args.method.composer_config(scenario), grid, policies);
+    let mut potentials = Vec::new();
+    let mut topics = vec![Topic::ActiveSet];
+    for module in present.iter() {
+        potentials.push((module, node.subscriber(Topic::Potential(module))?));
+        topics.push(Topic::Potential(module));
+    }
+    let mut inputs = Inputs {
+        present,
+        potentials,
+        active: node.subscriber(Topic::ActiveSet)?,
+        frame: PotentialFrame::empty(ModuleId::AVOID, grid),
+        set: ActiveSetFrame::default(),
+        events_handled: 0,
+    };
+    let commands = node.publisher::<MotorCommand>(Topic::Command)?;
+    let waiter = node.waiter(&topics)?;
+    status.publish(NodeState::Ready);
+    let Some(go) = super::wait_for_go(&inputs.active, &waiter, status)? else {
+        return Ok(());
+    };
+    inputs.events_handled = go.events_handled;
+    composer.offer_active_set(&go);
+    status.publish(NodeState::Running);
+    match args.mode {
+        Mode::Lockstep => lockstep(args, &mut composer, &mut inputs, &commands, &waiter, status),
+        Mode::Realtime => {
+            let start_ns = super::start_ns(args, &go);
+            realtime(
+                args,
+                start_ns,
+                node,
+                &mut composer,
+                &mut inputs,
+                &commands,
+                status,
+            )
+        }
+    }
+}
+
+fn lockstep(
+    args: &NodeArgs,
+    composer: &mut TickComposer,
+    inputs: &mut Inputs,
+    commands: &Publisher<MotorCommand>,
+    waiter: &Waiter,
+    status: &mut Status,
+) -> anyhow::Result<()> {
+    let timeout = std::time::Duration::from_millis(args.timeout_ms);
+    let mut events_seen = 0;
+    for tick in 0.. {
+        let mut answered = ModuleMask::EMPTY;
+        let asked = Instant::now();
+        let mut fault_counted = false;
+        loop {
+            let (now_answered, events) = inputs.drain(composer, tick);
+            answered = ModuleMask(answered.0 | now_answered.0);
+            events_seen += events;
+            if answered == inputs.present && inputs.events_handled >= events_seen {
+                break;
+            }
+            if let WaitOutcome::TerminationRequested = waiter.wait(POLL)? {
+                return Ok(());
+            }
+            if !fault_counted && asked.elapsed() > timeout {
+                status.counters().faults += 1;
+                fault_counted = true;
+            }
+        }
+        let mut command = composer.compose(tick, None);
+        command.header.generation = args.generation;
+        command.header.stamp_ns = tick * TICK_PERIOD_NS;
+        commands.publish(&command).context("publishing a command")?;
+        status.tick(tick);
+    }
+    Ok(())
+}
+
+fn realtime(
+    args: &NodeArgs,
+    start_ns: u64,
+    node: &IpcNode,
+    composer: &mut TickComposer,
+    inputs: &mut Inputs,
+    commands: &Publisher<MotorCommand>,
+    status: &mut Status,
+) -> anyhow::Result<()> {
+    let mut timer = PeriodicTimer::starting_at(start_ns + COMPOSE_OFFSET_NS, TICK_PERIOD_NS);
+    let mut publish_errors = 0u64;
+    loop {
+        let wake = timer.wait();
+        if node.termination_requested() {
+            return Ok(());
+        }
+        let tick = wake.index;
+        inputs.drain(composer, tick);
+        let mut command = composer.compose(tick, Some(wake.woke_ns));
+        command.header.generation = args.generation;
+        command.header.stamp_ns = ipc::monotonic_ns();
+        // Counted, never logged here: the loop does no I/O besides shared memory.
+        publish_errors += u64::from(commands.publish(&command).is_err());
+        let counters = status.counters();
+        counters.skipped_periods += wake.skipped;
+        counters.max_lateness_ns = counters.max_lateness_ns.max(wake.lateness_ns);
+        counters.faults = publish_errors;
+        if wake.lateness_ns > LATE_NS {
+            counters.deadline_misses += 1;
+        }
+        status.tick(tick);
+    }
+}

@@ -1,0 +1,193 @@
+//! The driver process: the simulated robot. It publishes the sensors and the ground truth of
+//! every tick and applies the composer's commands, in lockstep (the next tick once the command
+//! of this one has arrived) or in real time (every 50 ms on an absolute grid, with a deadman that
+//! stops the robot when commands stop coming).
+//!
+//! The ground-truth metrics (trajectory hash, wrong-corridor entries) are computed here, from the
+//! true pose, exactly as the in-process engine computes them, and travel in the `PoseFrame`.
+
+use super::{Mode, NodeArgs, POLL, Status};
+use crate::engine::tracker_for;
+use crate::metrics::{CorridorTracker, TrajectoryHash};
+use crate::scenario::Scenario;
+use anyhow::Context;
+use driver_sim::Plant;
+use frames::{
+    ActiveSetFrame, LandmarkId, ModuleControlFrame, MotorCommand, NodeState, PoseFrame,
+    SensorFrame, TICK_PERIOD_NS, TICK_SECONDS, Tick,
+};
+use ipc::{IpcNode, PeriodicTimer, Publisher, Subscriber, Topic, WaitOutcome, Waiter};
+use std::time::Instant;
+
+/// Real time: with no command newer than this many ticks, the robot stops (deadman).
+pub const DEADMAN_TICKS: u64 = 3;
+
+/// Real time: a wake-up later than this after its grid point is a deadline miss.
+pub const LATE_NS: u64 = 5_000_000;
+
+struct Driver {
+    plant: Plant,
+    tracker: CorridorTracker,
+    hash: TrajectoryHash,
+    sensors: Publisher<SensorFrame>,
+    pose: Publisher<PoseFrame>,
+    commands: Subscriber<MotorCommand>,
+    control_sub: Subscriber<ModuleControlFrame>,
+    control: ModuleControlFrame,
+    waiter: Waiter,
+    generation: u32,
+    sequence: u64,
+}
+
+pub(super) fn run(
+    node: &IpcNode,
+    args: &NodeArgs,
+    scenario: &Scenario,
+    status: &mut Status,
+) -> anyhow::Result<()> {
+    let plant = Plant::new(
+        scenario.layout.world.clone(),
+        scenario.robot,
+        scenario.noise,
+        scenario.start,
+        args.seed,
+    )
+    .context("building the simulated robot")?;
+    let active = node.subscriber::<ActiveSetFrame>(Topic::ActiveSet)?;
+    let mut driver = Driver {
+        plant,
+        tracker: tracker_for(&scenario.layout),
+        hash: TrajectoryHash::default(),
+        sensors: node.publisher(Topic::Sensors)?,
+        pose: node.publisher(Topic::Pose)?,
+        commands: node.subscriber(Topic::Command)?,
+        control_sub: node.subscriber(Topic::Control)?,
+        control: ModuleControlFrame::default(),
+        waiter: node.waiter(&[Topic::Command, Topic::ActiveSet, Topic::Control])?,
+        generation: args.generation,
+        sequence: 0,
+    };
+    status.publish(NodeState::Ready);
+    // The supervisor's first active set is the go: every process is up by then. In real time
+    // its stamp is the run's tick 0.
+    let Some(go) = super::wait_for_go(&active, &driver.waiter, status)? else {
+        return Ok(());
+    };
+    status.publish(NodeState::Running);
+    match args.mode {
+        Mode::Lockstep => driver.lockstep(args, scenario.max_steps, status),
+        Mode::Realtime => driver.realtime(super::start_ns(args, &go), node, status),
+    }
+}
+
+impl Driver {
+    /// Records the true pose of `tick` and publishes the ground truth, then the sensors.
+    fn observe(&mut self, tick: Tick, stamp_ns: u64) -> anyhow::Result<()> {
+        self.control_sub.latest_into(&mut self.control);
+        let pose = self.plant.pose();
+        self.hash
+            .push(pose.position.x, pose.position.y, pose.heading_rad);
+        self.tracker.update(pose.position, leg(&self.control));
+        let mut truth = self.plant.pose_frame(tick);
+        truth.trajectory_hash = self.hash.value();
+        truth.wrong_corridor_entries = self.tracker.wrong_entries();
+        let mut sensors = self.plant.sense(tick);
+        for header in [&mut truth.header, &mut sensors.header] {
+            header.generation = self.generation;
+            header.sequence = self.sequence;
+            header.stamp_ns = stamp_ns;
+        }
+        self.sequence += 1;
+        self.pose.publish(&truth).context("publishing the pose")?;
+        self.sensors
+            .publish(&sensors)
+            .context("publishing the sensors")?;
+        Ok(())
+    }
+
+    /// Lockstep: observe tick k, wait for command k, step; after the step limit, observe the
+    /// last pose and idle until stopped (so the supervisor reads exactly that pose).
+    fn lockstep(
+        &mut self,
+        args: &NodeArgs,
+        max_steps: u64,
+        status: &mut Status,
+    ) -> anyhow::Result<()> {
+        let timeout = std::time::Duration::from_millis(args.timeout_ms);
+        let mut command = MotorCommand::default();
+        let mut received = false;
+        for tick in 0.. {
+            self.observe(tick, tick * TICK_PERIOD_NS)?;
+            if tick >= max_steps {
+                while !matches!(self.waiter.wait(POLL)?, WaitOutcome::TerminationRequested) {}
+                return Ok(());
+            }
+            let asked = Instant::now();
+            let mut fault_counted = false;
+            loop {
+                received |= self.commands.latest_into(&mut command);
+                if received && command.header.tick == tick {
+                    break;
+                }
+                if let WaitOutcome::TerminationRequested = self.waiter.wait(POLL)? {
+                    return Ok(());
+                }
+                if !fault_counted && asked.elapsed() > timeout {
+                    status.counters().faults += 1;
+                    fault_counted = true;
+                }
+            }
+            self.plant.step(&command, TICK_SECONDS);
+            status.tick(tick);
+        }
+        Ok(())
+    }
+
+    fn realtime(
+        &mut self,
+        start_ns: u64,
+        node: &IpcNode,
+        status: &mut Status,
+    ) -> anyhow::Result<()> {
+        let mut timer = PeriodicTimer::starting_at(start_ns, TICK_PERIOD_NS);
+        let mut command = MotorCommand::default();
+        let mut have_command = false;
+        loop {
+            let wake = timer.wait();
+            if node.termination_requested() {
+                return Ok(());
+            }
+            let tick = wake.index;
+            if tick > 0 {
+                have_command |= self.commands.latest_into(&mut command);
+                let fresh = have_command && command.header.tick + DEADMAN_TICKS >= tick;
+                let applied = if fresh {
+                    command
+                } else {
+                    MotorCommand::default()
+                };
+                let dt = (wake.skipped + 1) as f64 * TICK_SECONDS;
+                self.plant.step(&applied, dt);
+            }
+            self.observe(tick, ipc::monotonic_ns())?;
+            let counters = status.counters();
+            counters.skipped_periods += wake.skipped;
+            counters.max_lateness_ns = counters.max_lateness_ns.max(wake.lateness_ns);
+            if wake.lateness_ns > LATE_NS {
+                counters.deadline_misses += 1;
+            }
+            status.tick(tick);
+        }
+    }
+}
+
+/// The leg the mission is on, from its module control: (the landmark left, the one aimed at).
+fn leg(control: &ModuleControlFrame) -> (LandmarkId, LandmarkId) {
+    let index = control.path_index as usize;
+    let from = control
+        .path()
+        .get(index.wrapping_sub(1))
+        .copied()
+        .unwrap_or(LandmarkId::NONE);
+    (from, control.next_landmark)
+}

@@ -1,0 +1,270 @@
+//! The process roles of a run: `pfnav node driver|avoid|compass|mapnavi|composer ...`, each a
+//! thin loop over the pure libraries (driver-sim's plant, the modules, the composer's
+//! `TickComposer`) and the `ipc` crate. The supervisor (`crate::supervisor`) starts them.
+//!
+//! Every role loads the same scenario from the same spec (a built-in name or a file), so every
+//! process of a run works on identical inputs; the seed, the method and the timing mode come on
+//! the command line.
+
+use crate::engine::RunMethod;
+use crate::scenario;
+use anyhow::Context;
+use frames::{FrameHeader, NodeState, NodeStatusFrame, Tick};
+use ipc::{IpcNode, Publisher, RunId, Topic};
+use std::process::ExitCode;
+use std::time::Duration;
+
+mod composer;
+mod driver;
+mod module;
+
+pub use composer::ModulePolicyArg;
+
+/// How a run keeps time.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Mode {
+    /// Each tick advances as soon as every module has answered it: reproducible, full speed.
+    Lockstep,
+    /// 50 ms wall-clock ticks on an absolute-time grid.
+    Realtime,
+}
+
+/// The role a `pfnav node` process plays.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Role {
+    /// The simulated robot: plant, sensors, ground-truth metrics.
+    Driver,
+    /// The Avoid module.
+    Avoid,
+    /// The Compass module.
+    Compass,
+    /// The MapNavi module.
+    Mapnavi,
+    /// The composer.
+    Composer,
+}
+
+impl Role {
+    /// The role's code in status frames.
+    pub const fn code(self) -> u8 {
+        match self {
+            Self::Driver => 0,
+            Self::Avoid => 1,
+            Self::Compass => 2,
+            Self::Mapnavi => 3,
+            Self::Composer => 4,
+        }
+    }
+
+    /// The role's name as on the command line.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::Driver => "driver",
+            Self::Avoid => "avoid",
+            Self::Compass => "compass",
+            Self::Mapnavi => "mapnavi",
+            Self::Composer => "composer",
+        }
+    }
+
+    /// The role with `code`.
+    pub fn from_code(code: u8) -> Option<Self> {
+        [
+            Self::Driver,
+            Self::Avoid,
+            Self::Compass,
+            Self::Mapnavi,
+            Self::Composer,
+        ]
+        .into_iter()
+        .find(|r| r.code() == code)
+    }
+}
+
+/// Arguments every role takes (the supervisor writes them).
+#[derive(Debug, Clone, clap::Args)]
+pub struct NodeArgs {
+    /// The role to play.
+    #[arg(value_enum)]
+    pub role: Role,
+    /// The run's id: every service name and shared-memory file of the run carries it.
+    #[arg(long)]
+    pub run_id: String,
+    /// The scenario, as given to `pfnav run`.
+    #[arg(long)]
+    pub scenario: String,
+    /// Seed of every noise source.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Decision-making method (the composer uses it).
+    #[arg(long, default_value = "pf")]
+    pub method: RunMethod,
+    /// Timing mode.
+    #[arg(long, value_enum, default_value = "lockstep")]
+    pub mode: Mode,
+    /// This process's generation: 0 on the first start, +1 on each restart.
+    #[arg(long, default_value_t = 0)]
+    pub generation: u32,
+    /// Real time: CLOCK_MONOTONIC ns of tick 0 (the supervisor's choice, shared by all roles).
+    #[arg(long, default_value_t = 0)]
+    pub start_ns: u64,
+    /// CPUs to pin this process to.
+    #[arg(long, value_delimiter = ',')]
+    pub cpus: Vec<usize>,
+    /// SCHED_FIFO priority (1-99); 0 keeps the normal scheduler.
+    #[arg(long, default_value_t = 0)]
+    pub priority: i32,
+    /// Composer only: one module's staleness policy, `SLOT:MAX_AGE_TICKS:drop|stop`.
+    #[arg(long = "module")]
+    pub modules: Vec<ModulePolicyArg>,
+    /// Lockstep: how long to wait for an input before counting a fault, ms.
+    #[arg(long, default_value_t = 2000)]
+    pub timeout_ms: u64,
+}
+
+/// Runs `pfnav node ...`.
+pub fn main(args: NodeArgs) -> anyhow::Result<ExitCode> {
+    // A node never outlives its supervisor.
+    if let Err(error) = ipc::set_parent_death_signal(libc::SIGKILL) {
+        eprintln!("pfnav node {}: warning: {error}", args.role.name());
+    }
+    apply_scheduling(&args);
+    let scenario = scenario::load(&args.scenario)
+        .with_context(|| format!("loading scenario {:?}", args.scenario))?;
+    let run = RunId::new(&args.run_id).context("--run-id")?;
+    let node = IpcNode::create(&run, &format!("{}-{}", args.role.name(), args.generation))
+        .context("creating the iceoryx2 node")?;
+    let mut status = Status::open(&node, &args)?;
+    let result = match args.role {
+        Role::Driver => driver::run(&node, &args, &scenario, &mut status),
+        Role::Composer => composer::run(&node, &args, &scenario, &mut status),
+        Role::Avoid | Role::Compass | Role::Mapnavi => {
+            module::run(&node, &args, &scenario, &mut status)
+        }
+    };
+    match result {
+        Ok(()) => {
+            status.publish(NodeState::Exiting);
+            Ok(ExitCode::SUCCESS)
+        }
+        Err(error) => {
+            status.publish(NodeState::Failed);
+            Err(error)
+        }
+    }
+}
+
+fn apply_scheduling(args: &NodeArgs) {
+    let who = args.role.name();
+    if !args.cpus.is_empty()
+        && let Err(error) = ipc::set_affinity(&args.cpus)
+    {
+        eprintln!(
+            "pfnav node {who}: warning: CPU affinity {:?} refused: {error}",
+            args.cpus
+        );
+    }
+    if args.priority > 0 {
+        if let Err(error) = ipc::set_fifo_priority(args.priority) {
+            eprintln!(
+                "pfnav node {who}: warning: SCHED_FIFO priority {} refused ({error}); running \
+                 under the normal scheduler",
+                args.priority
+            );
+        }
+        if let Err(error) = ipc::lock_memory() {
+            eprintln!("pfnav node {who}: warning: mlockall refused ({error})");
+        }
+    }
+}
+
+/// A process's status reports to the supervisor.
+pub(crate) struct Status {
+    publisher: Publisher<NodeStatusFrame>,
+    frame: NodeStatusFrame,
+    last_publish_ns: u64,
+}
+
+impl Status {
+    fn open(node: &IpcNode, args: &NodeArgs) -> anyhow::Result<Self> {
+        let publisher = node
+            .publisher::<NodeStatusFrame>(Topic::Status)
+            .context("opening the status topic")?;
+        let module = match args.role {
+            Role::Avoid => 0,
+            Role::Compass => 1,
+            Role::Mapnavi => 2,
+            _ => 0xFF,
+        };
+        let mut status = Self {
+            publisher,
+            frame: NodeStatusFrame {
+                header: FrameHeader {
+                    generation: args.generation,
+                    ..FrameHeader::default()
+                },
+                role: args.role.code(),
+                module,
+                pid: std::process::id(),
+                ..NodeStatusFrame::default()
+            },
+            last_publish_ns: 0,
+        };
+        status.publish(NodeState::Starting);
+        Ok(status)
+    }
+
+    /// Publishes `state` now.
+    pub(crate) fn publish(&mut self, state: NodeState) {
+        self.frame.state = state.code();
+        self.frame.header.stamp_ns = ipc::monotonic_ns();
+        self.frame.header.sequence += 1;
+        self.last_publish_ns = self.frame.header.stamp_ns;
+        // A lost status report is harmless: the next one says the same and more.
+        let _ = self.publisher.publish(&self.frame);
+    }
+
+    /// Publishes `Running` with the counters if the last report is older than 200 ms.
+    pub(crate) fn tick(&mut self, tick: Tick) {
+        self.frame.header.tick = tick;
+        self.frame.ticks += 1;
+        if ipc::monotonic_ns().saturating_sub(self.last_publish_ns) > 200_000_000 {
+            self.publish(NodeState::Running);
+        }
+    }
+
+    /// The counters, to update.
+    pub(crate) fn counters(&mut self) -> &mut NodeStatusFrame {
+        &mut self.frame
+    }
+}
+
+/// How long lockstep roles wait in one call before re-checking for termination.
+pub(crate) const POLL: Duration = Duration::from_millis(100);
+
+/// Waits for the supervisor's first active set, the go of the run, republishing `Ready` while
+/// waiting. `None` when termination was requested first.
+pub(crate) fn wait_for_go(
+    active: &ipc::Subscriber<frames::ActiveSetFrame>,
+    waiter: &ipc::Waiter,
+    status: &mut Status,
+) -> anyhow::Result<Option<frames::ActiveSetFrame>> {
+    loop {
+        if let Some(set) = active.latest() {
+            return Ok(Some(set));
+        }
+        if let ipc::WaitOutcome::TerminationRequested = waiter.wait(POLL)? {
+            return Ok(None);
+        }
+        status.publish(NodeState::Ready);
+    }
+}
+
+/// Real time: tick 0 of the run, from the command line (a restarted process) or from the go.
+pub(crate) fn start_ns(args: &NodeArgs, go: &frames::ActiveSetFrame) -> u64 {
+    if args.start_ns != 0 {
+        args.start_ns
+    } else {
+        go.header.stamp_ns
+    }
+}

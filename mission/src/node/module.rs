@@ -1,0 +1,92 @@
+//! A behaviour module's process: wakes on each new sensor frame, steps the pure module with the
+//! latest module control, publishes its `PotentialFrame` (and MapNavi's events on the events
+//! topic, so the supervisor never misses one). The same loop serves lockstep and real time.
+
+use super::{NodeArgs, POLL, Role, Status};
+use crate::scenario::Scenario;
+use anyhow::Context;
+use frames::{
+    MissionEventFrame, ModuleControlFrame, ModuleId, NodeState, PotentialFrame, SensorFrame,
+};
+use ipc::{IpcNode, Topic, WaitOutcome};
+use modules::{
+    Avoid, AvoidConfig, Behaviour, Compass, CompassConfig, MapNavi, MapNaviConfig, ModuleInput,
+};
+
+pub(super) fn run(
+    node: &IpcNode,
+    args: &NodeArgs,
+    _scenario: &Scenario,
+    status: &mut Status,
+) -> anyhow::Result<()> {
+    let (id, mut behaviour): (ModuleId, Box<dyn Behaviour>) = match args.role {
+        Role::Avoid => (ModuleId::AVOID, Box::new(Avoid::new(AvoidConfig::DEFAULT))),
+        Role::Compass => (
+            ModuleId::COMPASS,
+            Box::new(Compass::new(CompassConfig::DEFAULT)),
+        ),
+        _ => (
+            ModuleId::MAPNAVI,
+            Box::new(MapNavi::new(MapNaviConfig::DEFAULT)),
+        ),
+    };
+    let sensors = node.subscriber::<SensorFrame>(Topic::Sensors)?;
+    let control_sub = node.subscriber::<ModuleControlFrame>(Topic::Control)?;
+    let potential = node.publisher::<PotentialFrame>(Topic::Potential(id))?;
+    let events = node.publisher::<MissionEventFrame>(Topic::Events)?;
+    let waiter = node.waiter(&[Topic::Sensors, Topic::Control])?;
+    status.publish(NodeState::Ready);
+
+    let mut control = ModuleControlFrame::default();
+    let mut sensor = SensorFrame::empty(frames::DirectionGrid::paper(), 0.0);
+    let mut answered: Option<frames::Tick> = None;
+    let mut sequence = 0;
+    loop {
+        match waiter.wait(POLL).context("waiting for sensors")? {
+            WaitOutcome::TerminationRequested => return Ok(()),
+            WaitOutcome::TimedOut => {
+                status.publish(NodeState::Ready);
+                continue;
+            }
+            WaitOutcome::Ready(_) => {}
+        }
+        control_sub.latest_into(&mut control);
+        if !sensors.latest_into(&mut sensor) {
+            continue;
+        }
+        let tick = sensor.header.tick;
+        if answered.is_some_and(|done| done >= tick) {
+            continue;
+        }
+        let mut frame = behaviour.step(&ModuleInput {
+            sensors: &sensor,
+            control: &control,
+        });
+        frame.header.tick = tick;
+        frame.header.sequence = sequence;
+        frame.header.generation = args.generation;
+        frame.header.stamp_ns = stamp(args, &sensor);
+        if let Some(kind) = frame.event() {
+            let event = MissionEventFrame {
+                header: frame.header,
+                kind: kind.code(),
+                landmark: frame.event_landmark,
+                ..MissionEventFrame::default()
+            };
+            events.publish(&event).context("publishing an event")?;
+        }
+        potential.publish(&frame).context("publishing a frame")?;
+        sequence += 1;
+        answered = Some(tick);
+        status.tick(tick);
+    }
+}
+
+/// The frame's timestamp: the clock in real time; in lockstep the sensor's nominal time, so that
+/// records of a lockstep run are reproducible.
+fn stamp(args: &NodeArgs, sensor: &SensorFrame) -> u64 {
+    match args.mode {
+        super::Mode::Realtime => ipc::monotonic_ns(),
+        super::Mode::Lockstep => sensor.header.stamp_ns,
+    }
+}

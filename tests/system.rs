@@ -1,1 +1,181 @@
-//! System tests: they spawn the real `pfnav` binary.
+//! System tests: they spawn the real `pfnav` process set (supervisor, driver, three modules,
+//! composer) over iceoryx2 shared memory. Each run has its own run id, hence its own service
+//! names and shared-memory prefix, so tests run in parallel without crossing; a guard kills the
+//! supervisor (and with it, by the parent-death signal, its children) if a test fails midway.
+
+use serde_json::Value;
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+const PFNAV: &str = env!("CARGO_BIN_EXE_pfnav-system");
+
+/// Kills the child on drop, so a failing test leaves no process behind.
+struct ChildGuard(Option<Child>);
+
+impl ChildGuard {
+    fn wait_with_timeout(mut self, timeout: Duration) -> Output {
+        let deadline = Instant::now() + timeout;
+        let child = self.0.as_mut().expect("a running child");
+        while child.try_wait().expect("polling the child").is_none() {
+            assert!(
+                Instant::now() < deadline,
+                "pfnav did not finish within {timeout:?}"
+            );
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        self.0
+            .take()
+            .unwrap()
+            .wait_with_output()
+            .expect("collecting output")
+    }
+}
+
+impl Drop for ChildGuard {
+    fn drop(&mut self) {
+        if let Some(child) = &mut self.0 {
+            let _ = child.kill();
+            let _ = child.wait();
+        }
+    }
+}
+
+fn pfnav(args: &[&str]) -> ChildGuard {
+    let child = Command::new(PFNAV)
+        .args(args)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("starting pfnav");
+    ChildGuard(Some(child))
+}
+
+/// Runs pfnav with `--json` and returns the summary object.
+fn run_json(args: &[&str]) -> Value {
+    let mut all = args.to_vec();
+    all.push("--json");
+    let output = pfnav(&all).wait_with_timeout(Duration::from_secs(240));
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    serde_json::from_str(&stdout).unwrap_or_else(|e| {
+        panic!(
+            "pfnav {args:?} printed no JSON ({e}); status {}, stderr:\n{}",
+            output.status,
+            String::from_utf8_lossy(&output.stderr)
+        )
+    })
+}
+
+fn shm_files_of(run_id: &str) -> Vec<String> {
+    let prefix = format!("pfnav.{run_id}.");
+    std::fs::read_dir("/dev/shm")
+        .map(|dir| {
+            dir.filter_map(|e| e.ok())
+                .map(|e| e.file_name().to_string_lossy().into_owned())
+                .filter(|name| name.starts_with(&prefix))
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
+#[test]
+fn lockstep_process_runs_match_in_process_runs_tick_for_tick() {
+    for scenario in ["corridor", "small", "loop", "dead-ends", "rotated-map"] {
+        for method in ["pf", "sa"] {
+            let args = ["run", scenario, "--method", method, "--seed", "3"];
+            let reference = run_json(&[&args[..], &["--in-process"]].concat());
+            let processes = run_json(&[&args[..], &["--lockstep"]].concat());
+            for key in [
+                "trajectory_hash",
+                "steps",
+                "collisions",
+                "reached_goal",
+                "landmarks_visited",
+            ] {
+                assert_eq!(
+                    processes[key], reference[key],
+                    "{scenario}/{method}: {key} differs between --lockstep and --in-process"
+                );
+            }
+            assert_eq!(processes["mode"], "lockstep");
+            let run_id = processes["run_id"].as_str().unwrap();
+            assert!(
+                shm_files_of(run_id).is_empty(),
+                "{scenario}/{method}: the run left shared memory behind: {:?}",
+                shm_files_of(run_id)
+            );
+        }
+    }
+}
+
+#[test]
+fn the_composer_takes_the_modules_of_each_mission_state() {
+    let run = run_json(&["run", "corridor", "--lockstep", "--seed", "1"]);
+    assert_eq!(run["reached_goal"], true);
+    let checks = run["mode_checks"].as_array().unwrap();
+    let mut states_seen = std::collections::BTreeSet::new();
+    for check in checks {
+        assert_eq!(
+            check["commanded"], check["expected"],
+            "the command of tick {} composed other modules than state {} asks for",
+            check["tick"], check["state"]
+        );
+        states_seen.insert(check["state"].as_str().unwrap().to_owned());
+    }
+    for state in ["Next LM", "Found", "Arrival"] {
+        assert!(
+            states_seen.contains(state),
+            "no check in state {state}: {states_seen:?}"
+        );
+    }
+    // And the switches follow Fig. 9: MapNavi alone in Arrival, Compass out in Found.
+    let arrival = checks.iter().find(|c| c["state"] == "Arrival").unwrap();
+    assert_eq!(arrival["commanded"], serde_json::json!(["mapnavi"]));
+    let found = checks.iter().find(|c| c["state"] == "Found").unwrap();
+    assert_eq!(found["commanded"], serde_json::json!(["avoid", "mapnavi"]));
+}
+
+#[test]
+fn a_real_time_run_reaches_the_goal_with_every_role_its_own_process() {
+    let run = run_json(&["run", "small", "--realtime", "--seed", "2"]);
+    assert_eq!(run["reached_goal"], true, "{run}");
+    assert_eq!(run["collisions"], 0);
+    let processes = run["processes"].as_array().unwrap();
+    let names: Vec<&str> = processes
+        .iter()
+        .map(|p| p["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, ["driver", "avoid", "compass", "mapnavi", "composer"]);
+    let mut pids: Vec<u64> = processes
+        .iter()
+        .map(|p| p["pid"].as_u64().unwrap())
+        .collect();
+    pids.sort_unstable();
+    pids.dedup();
+    assert_eq!(pids.len(), 5, "each role has a process of its own");
+    // Real time took wall-clock time: 50 ms per tick.
+    let steps = run["steps"].as_f64().unwrap();
+    assert!(run["wall_s"].as_f64().unwrap() >= steps * 0.05 * 0.9);
+    assert!(shm_files_of(run["run_id"].as_str().unwrap()).is_empty());
+}
+
+#[test]
+fn a_bad_launch_description_is_refused_before_anything_starts() {
+    let dir = std::env::temp_dir().join(format!("pfnav-launch-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("bad.toml");
+    std::fs::write(&file, "[[process]]\nname = \"driver\"\nrole = \"driver\"\n").unwrap();
+    let output = pfnav(&[
+        "run",
+        "small",
+        "--lockstep",
+        "--launch",
+        file.to_str().unwrap(),
+    ])
+    .wait_with_timeout(Duration::from_secs(30));
+    assert_eq!(output.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(stderr.contains("bad.toml"), "{stderr}");
+    assert!(stderr.contains("no process has role composer"), "{stderr}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -10,7 +10,8 @@
 //! 5. the plant moves under command k for one 50 ms step.
 //!
 //! A run ends at tick k when MapNavi raises GOAL with its frame k (the summary then describes the
-//! robot at the start of tick k: k + 1 steps), or when the step limit is reached.
+//! robot at the start of tick k: k + 1 steps), or when the step limit L is reached (the summary
+//! describes the robot after L steps, and the trajectory hash covers poses 0..=L).
 //!
 //! Pure: no clock, no I/O. Everything comes from the scenario and the seed.
 
@@ -322,13 +323,7 @@ impl Engine {
             return;
         }
         let tick = self.tick;
-        let pose = self.plant.pose();
-        self.hash
-            .push(pose.position.x, pose.position.y, pose.heading_rad);
-        self.tracker.update(pose.position, self.mission.leg());
-        if self.options.keep_trajectory {
-            self.trajectory.push(pose);
-        }
+        self.observe_pose();
 
         let sensors = self.plant.sense(tick);
         self.last_sensors = sensors;
@@ -357,6 +352,21 @@ impl Engine {
         self.tick += 1;
         if !self.reached_goal {
             self.plant.step(&command, TICK_SECONDS);
+            if self.tick == self.max_steps {
+                // The step limit: the run ends on the pose reached, as the driver process ends.
+                self.observe_pose();
+            }
+        }
+    }
+
+    /// Folds the true pose into the ground-truth metrics (and the kept trajectory).
+    fn observe_pose(&mut self) {
+        let pose = self.plant.pose();
+        self.hash
+            .push(pose.position.x, pose.position.y, pose.heading_rad);
+        self.tracker.update(pose.position, self.mission.leg());
+        if self.options.keep_trajectory {
+            self.trajectory.push(pose);
         }
     }
 

@@ -81,6 +81,24 @@ pub struct ProcessReport {
     pub faults: u64,
 }
 
+/// One check that the composer took the modules the mission asked for: at each event, the last
+/// command (of the tick before the event's) against the active set of the state then in force.
+#[derive(Clone, Debug, PartialEq, Eq, serde::Serialize)]
+pub struct ModeCheck {
+    /// The tick of the command checked.
+    pub tick: u64,
+    /// The mission state in force.
+    pub state: &'static str,
+    /// The modules of that state, as names.
+    pub expected: Vec<&'static str>,
+    /// The modules the command says were composed or stale (active), as names.
+    pub commanded: Vec<&'static str>,
+}
+
+fn module_names(mask: frames::ModuleMask) -> Vec<&'static str> {
+    mask.iter().map(frames::ModuleId::name).collect()
+}
+
 /// A supervised run's result.
 #[derive(Debug, serde::Serialize)]
 pub struct SupervisedRun {
@@ -95,6 +113,8 @@ pub struct SupervisedRun {
     pub wall_s: f64,
     /// The processes.
     pub processes: Vec<ProcessReport>,
+    /// Lockstep: the active-set checks made at each event (see [`ModeCheck`]).
+    pub mode_checks: Vec<ModeCheck>,
 }
 
 struct Ports {
@@ -212,6 +232,7 @@ fn supervise_run(
                 faults: p.status.faults,
             })
             .collect(),
+        mode_checks: outcome.mode_checks,
     })
 }
 
@@ -219,6 +240,7 @@ struct Outcome {
     reached_goal: bool,
     pose: PoseFrame,
     events: Vec<EventRecord>,
+    mode_checks: Vec<ModeCheck>,
 }
 
 /// Starts one process of the launch.
@@ -368,6 +390,8 @@ fn follow(
     start_ns: u64,
 ) -> anyhow::Result<Outcome> {
     let mut events = Vec::new();
+    let mut mode_checks = Vec::new();
+    let mut last_event_tick: Option<u64> = None;
     let mut pose = PoseFrame::default();
     let mut command = MotorCommand::default();
     let mut last_progress = Instant::now();
@@ -383,6 +407,7 @@ fn follow(
                 reached_goal: false,
                 pose,
                 events,
+                mode_checks,
             });
         }
         let mut goal = false;
@@ -393,6 +418,26 @@ fn follow(
             }
             // The pose of the event's tick: the driver cannot move on before this is answered.
             ports.pose.latest_into(&mut pose);
+            // In lockstep the latest command is the one of the tick before the event's: the
+            // composer waits for this event's answer before composing the event's tick.
+            // The state was in force then only if it was entered before that tick.
+            let in_force = last_event_tick.is_some_and(|t| t + 1 < event.header.tick);
+            last_event_tick = Some(event.header.tick);
+            if options.mode == Mode::Lockstep
+                && in_force
+                && ports.command.latest_into(&mut command)
+                && command.header.tick + 1 == event.header.tick
+            {
+                let state = mission.state();
+                mode_checks.push(ModeCheck {
+                    tick: command.header.tick,
+                    state: state.name(),
+                    expected: module_names(state.modules()),
+                    commanded: module_names(frames::ModuleMask(
+                        command.composed.0 | command.stale.0,
+                    )),
+                });
+            }
             let Some(kind) = MissionEventKind::from_code(event.kind) else {
                 failure = Some(format!("unknown event code {}", event.kind));
                 return;
@@ -417,6 +462,7 @@ fn follow(
                 reached_goal: true,
                 pose,
                 events,
+                mode_checks,
             });
         }
         take_status(processes, ports);
@@ -427,6 +473,7 @@ fn follow(
                 reached_goal: false,
                 pose,
                 events,
+                mode_checks,
             });
         }
         if options.progress && last_progress.elapsed() > Duration::from_millis(250) {

@@ -179,3 +179,39 @@ fn a_bad_launch_description_is_refused_before_anything_starts() {
     assert!(stderr.contains("no process has role composer"), "{stderr}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn killed_modules_and_composer_are_restarted_and_the_robot_stays_safe() {
+    let run = run_json(&[
+        "run",
+        "small",
+        "--lockstep",
+        "--seed",
+        "4",
+        "--chaos",
+        "kill:avoid:40",
+        "--chaos",
+        "kill:mapnavi:60",
+        "--chaos",
+        "kill:composer:100",
+    ]);
+    assert_eq!(run["reached_goal"], true, "{run}");
+    assert_eq!(run["collisions"], 0);
+    assert_eq!(run["unsafe_commands"], 0);
+    let restarts = |name: &str| {
+        run["processes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|p| p["name"] == name)
+            .unwrap()["restarts"]
+            .as_u64()
+            .unwrap()
+    };
+    for name in ["avoid", "mapnavi", "composer"] {
+        assert!(restarts(name) >= 1, "{name} was never restarted: {run}");
+    }
+    assert_eq!(restarts("driver"), 0);
+    assert!(run["restart_ms"]["samples"].as_u64().unwrap() >= 3);
+    assert!(shm_files_of(run["run_id"].as_str().unwrap()).is_empty());
+}

@@ -77,6 +77,9 @@ pub struct TickComposer {
     config: ComposerConfig,
     grid: DirectionGrid,
     policies: [StalenessPolicy; MAX_MODULES],
+    /// The modules of the launch: a fail-safe one among them stops forward motion when stale,
+    /// whether it is in the active set or not.
+    present: ModuleMask,
     latest: [Option<PotentialFrame>; MAX_MODULES],
     generation: [u32; MAX_MODULES],
     active: ActiveSetFrame,
@@ -98,6 +101,7 @@ impl TickComposer {
             config,
             grid,
             policies,
+            present: ModuleMask::of(&frames::ModuleId::BUILT_IN),
             latest: [None; MAX_MODULES],
             generation: [0; MAX_MODULES],
             active: ActiveSetFrame::default(),
@@ -106,6 +110,11 @@ impl TickComposer {
             sequence: 0,
             counters: TickCounters::default(),
         }
+    }
+
+    /// Sets the modules of the launch (the three built-in ones by default).
+    pub fn set_present(&mut self, present: ModuleMask) {
+        self.present = present;
     }
 
     /// Keeps `frame` as its module's latest, unless it comes from an older generation than a
@@ -191,17 +200,21 @@ impl TickComposer {
         let mut stale = ModuleMask::EMPTY;
         let mut fail_safe = false;
         let mut fresh = ModuleMask::EMPTY;
-        for module in active.iter() {
+        for module in ModuleMask(active.0 | self.present.0).iter() {
             let slot = module.index();
             let policy = self.policies[slot];
             let is_fresh = self.latest[slot]
                 .as_ref()
                 .is_some_and(|frame| is_fresh(&frame.header, tick, now_ns, policy));
-            if is_fresh {
+            let is_active = active.contains(module);
+            if is_fresh && is_active {
                 fresh = fresh.with(module);
-            } else {
-                stale = stale.with(module);
-                fail_safe |= policy.on_stale == OnStale::Stop;
+            } else if !is_fresh {
+                if is_active {
+                    stale = stale.with(module);
+                }
+                // A fail-safe module guards the robot whether it takes part or not.
+                fail_safe |= policy.on_stale == OnStale::Stop && self.present.contains(module);
             }
         }
         let gains = self.active.gains;
@@ -391,6 +404,26 @@ mod tests {
         // An older epoch arriving late changes nothing.
         c.offer_active_set(&active(&[ModuleId::COMPASS], 1, 0));
         assert_eq!(c.compose(8, None).active_epoch, 2);
+    }
+
+    #[test]
+    fn a_stale_avoid_forbids_forward_motion_even_when_it_is_not_active() {
+        let mut c = composer();
+        c.offer_active_set(&active(&[ModuleId::MAPNAVI], 1, 0));
+        c.offer(&ahead(ModuleId::AVOID, 1, 0));
+        c.offer(&ahead(ModuleId::MAPNAVI, 10, 0));
+        let command = c.compose(10, None);
+        assert_eq!(command.v_cm_s, 0.0);
+        assert_eq!(command.fail_safe, 1);
+        assert!(
+            command.stale.is_empty(),
+            "only active modules are reported stale"
+        );
+        c.set_present(ModuleMask::of(&[ModuleId::MAPNAVI]));
+        assert!(
+            c.compose(10, None).v_cm_s > 0.0,
+            "a launch without Avoid is not held back"
+        );
     }
 
     #[test]

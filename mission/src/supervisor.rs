@@ -41,6 +41,42 @@ pub struct SuperviseOptions {
     pub mode: Mode,
     /// Show progress on stderr.
     pub progress: bool,
+    /// Faults to inject.
+    pub chaos: Vec<Chaos>,
+}
+
+/// A fault to inject: `kill:NAME:EVERY_TICKS` kills process NAME with SIGKILL every EVERY_TICKS
+/// ticks of the run.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Chaos {
+    /// The launch name of the process to kill.
+    pub name: String,
+    /// Ticks between kills.
+    pub every_ticks: u64,
+}
+
+impl std::str::FromStr for Chaos {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let parts: Vec<&str> = s.split(':').collect();
+        match parts[..] {
+            ["kill", name, every] if !name.is_empty() => {
+                let every_ticks = every
+                    .parse::<u64>()
+                    .ok()
+                    .filter(|&n| n > 0)
+                    .ok_or_else(|| format!("{s:?}: {every:?} is not a positive tick count"))?;
+                Ok(Self {
+                    name: name.to_owned(),
+                    every_ticks,
+                })
+            }
+            _ => Err(format!(
+                "{s:?}: expected kill:PROCESS:EVERY_TICKS, e.g. kill:avoid:100"
+            )),
+        }
+    }
 }
 
 /// One process of the run, as the supervisor keeps it.
@@ -58,6 +94,18 @@ pub struct Process {
     pub restarts: u32,
     /// Its last status report.
     pub status: NodeStatusFrame,
+    /// Restart times within the policy's window.
+    recent_restarts: std::collections::VecDeque<Instant>,
+    /// A restart under way: when the old generation was killed (or found dead), and whether
+    /// the new one's first frame has been seen (at which tick).
+    pending: Option<PendingRestart>,
+}
+
+#[derive(Clone, Copy, Debug)]
+struct PendingRestart {
+    since: Instant,
+    announced: bool,
+    frame_tick: Option<u64>,
 }
 
 /// What the supervisor reports besides the common run summary.
@@ -115,6 +163,13 @@ pub struct SupervisedRun {
     pub processes: Vec<ProcessReport>,
     /// Lockstep: the active-set checks made at each event (see [`ModeCheck`]).
     pub mode_checks: Vec<ModeCheck>,
+    /// Restarts of all processes.
+    pub restarts: u32,
+    /// Commands that asked for forward motion while Avoid's frame was missing or stale (judged
+    /// by the driver).
+    pub unsafe_commands: u32,
+    /// Restart times.
+    pub restart_ms: RestartFigures,
 }
 
 struct Ports {
@@ -124,6 +179,7 @@ struct Ports {
     command: Subscriber<MotorCommand>,
     control: Publisher<ModuleControlFrame>,
     active: Publisher<ActiveSetFrame>,
+    potentials: Vec<(frames::ModuleId, Subscriber<frames::PotentialFrame>)>,
 }
 
 /// Runs the scenario as a process set and returns its summary.
@@ -132,6 +188,10 @@ pub fn supervise(
     launch: &Launch,
     options: &SuperviseOptions,
 ) -> anyhow::Result<SupervisedRun> {
+    let cleaned = clean_leftovers();
+    if cleaned > 0 && options.progress {
+        eprintln!("pfnav: removed the shared memory of {cleaned} earlier run(s) that had crashed");
+    }
     let run = RunId::fresh();
     let result = supervise_run(&run, scenario, launch, options);
     // Every process of the run has ended (or been killed): remove what is left of it.
@@ -156,37 +216,60 @@ fn supervise_run(
         command: node.subscriber(Topic::Command)?,
         control: node.publisher(Topic::Control)?,
         active: node.publisher(Topic::ActiveSet)?,
+        potentials: frames::ModuleId::BUILT_IN
+            .iter()
+            .map(|&m| Ok((m, node.subscriber(Topic::Potential(m))?)))
+            .collect::<anyhow::Result<_>>()?,
     };
     let waiter = node.waiter(&[Topic::Events, Topic::Status])?;
+    // While a process restarts (or chaos is on) the supervisor also wakes on frames and commands,
+    // to time the restart; otherwise it stays out of the per-tick traffic.
+    let mut watched = vec![Topic::Events, Topic::Status, Topic::Command];
+    watched.extend(
+        frames::ModuleId::BUILT_IN
+            .iter()
+            .map(|&m| Topic::Potential(m)),
+    );
+    let watchful = node.waiter(&watched)?;
     let mut mission = Mission::new(scenario.robot_map.clone(), scenario.path.clone())
         .context("setting up the mission")?;
     ports.control.publish(mission.control())?;
 
     let mut processes = Vec::new();
-    let outcome = (|| -> anyhow::Result<Outcome> {
+    let outcome = (|| -> anyhow::Result<(Outcome, Vec<f64>)> {
         for spec in &launch.process {
             processes.push(spawn(run, spec, launch, options, 0)?);
         }
         wait_ready(&mut processes, &ports, &waiter)?;
         let start_ns = ipc::monotonic_ns() + REALTIME_LEAD_NS;
         publish_mission(&ports, &mission, options.mode, start_ns)?;
-        follow(
+        let mut ctx = Supervision {
+            run,
+            node: &node,
+            launch,
+            options,
+            start_ns,
+            restart_ms: Vec::new(),
+        };
+        let outcome = follow(
             &mut processes,
             &ports,
             &waiter,
+            &watchful,
             &mut mission,
             scenario,
-            options,
-            start_ns,
-        )
+            &mut ctx,
+        )?;
+        Ok((outcome, ctx.restart_ms))
     })();
     stop_all(&mut processes);
     // Their last reports (sent as they exited) carry the final counters.
     take_status(&mut processes, &ports);
     drop(ports);
     drop(waiter);
+    drop(watchful);
     drop(node);
-    let outcome = outcome?;
+    let (outcome, restart_ms) = outcome?;
     if options.progress {
         eprintln!();
     }
@@ -233,7 +316,48 @@ fn supervise_run(
             })
             .collect(),
         mode_checks: outcome.mode_checks,
+        restarts: processes.iter().map(|p| p.restarts).sum(),
+        unsafe_commands: pose.unsafe_commands,
+        restart_ms: RestartFigures::of(&restart_ms),
     })
+}
+
+/// Restart times: kill (or death) of a process to its new generation's first frame composed
+/// (lockstep: its first frame, which the waiting composer composes at once; real time: the first
+/// command composed after that frame), in ms.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
+pub struct RestartFigures {
+    /// Restarts timed.
+    pub samples: usize,
+    /// Median, ms.
+    pub p50: Option<f64>,
+    /// Worst, ms.
+    pub max: Option<f64>,
+    /// Every restart, ms, in order.
+    pub all: Vec<f64>,
+}
+
+impl RestartFigures {
+    fn of(times: &[f64]) -> Self {
+        let mut sorted = times.to_vec();
+        sorted.sort_by(f64::total_cmp);
+        Self {
+            samples: times.len(),
+            p50: sorted.get(sorted.len().saturating_sub(1) / 2).copied(),
+            max: sorted.last().copied(),
+            all: times.to_vec(),
+        }
+    }
+}
+
+/// What the supervision loop needs besides the ports.
+struct Supervision<'a> {
+    run: &'a RunId,
+    node: &'a IpcNode,
+    launch: &'a Launch,
+    options: &'a SuperviseOptions,
+    start_ns: u64,
+    restart_ms: Vec<f64>,
 }
 
 struct Outcome {
@@ -250,6 +374,17 @@ fn spawn(
     launch: &Launch,
     options: &SuperviseOptions,
     generation: u32,
+) -> anyhow::Result<Process> {
+    spawn_at(run, spec, launch, options, generation, 0)
+}
+
+fn spawn_at(
+    run: &RunId,
+    spec: &ProcessSpec,
+    launch: &Launch,
+    options: &SuperviseOptions,
+    generation: u32,
+    start_ns: u64,
 ) -> anyhow::Result<Process> {
     let exe = std::env::current_exe().context("finding the pfnav binary")?;
     let mut command = if spec.command.is_empty() {
@@ -282,7 +417,9 @@ fn spawn(
         .arg("--generation")
         .arg(generation.to_string())
         .arg("--priority")
-        .arg(spec.priority.to_string());
+        .arg(spec.priority.to_string())
+        .arg("--start-ns")
+        .arg(start_ns.to_string());
     if !spec.cpus.is_empty() {
         let cpus: Vec<String> = spec.cpus.iter().map(ToString::to_string).collect();
         command.arg("--cpus").arg(cpus.join(","));
@@ -303,6 +440,8 @@ fn spawn(
         generation,
         restarts: 0,
         status: NodeStatusFrame::default(),
+        recent_restarts: std::collections::VecDeque::new(),
+        pending: None,
     })
 }
 
@@ -379,16 +518,18 @@ fn publish_mission(
     Ok(())
 }
 
-#[allow(clippy::too_many_arguments)]
 fn follow(
     processes: &mut [Process],
     ports: &Ports,
-    waiter: &ipc::Waiter,
+    calm: &ipc::Waiter,
+    watchful: &ipc::Waiter,
     mission: &mut Mission,
     scenario: &Scenario,
-    options: &SuperviseOptions,
-    start_ns: u64,
+    ctx: &mut Supervision<'_>,
 ) -> anyhow::Result<Outcome> {
+    let options = ctx.options;
+    let start_ns = ctx.start_ns;
+    let mut next_kill: Vec<u64> = options.chaos.iter().map(|c| c.every_ticks).collect();
     let mut events = Vec::new();
     let mut mode_checks = Vec::new();
     let mut last_event_tick: Option<u64> = None;
@@ -397,6 +538,12 @@ fn follow(
     let mut last_progress = Instant::now();
     let tty = std::io::stderr().is_terminal();
     loop {
+        let restarting = processes.iter().any(|p| p.pending.is_some());
+        let waiter = if restarting || !options.chaos.is_empty() {
+            watchful
+        } else {
+            calm
+        };
         let outcome = waiter.wait(Duration::from_millis(50))?;
         if let WaitOutcome::TerminationRequested = outcome {
             if options.progress {
@@ -466,8 +613,10 @@ fn follow(
             });
         }
         take_status(processes, ports);
-        check_alive(processes)?;
         ports.pose.latest_into(&mut pose);
+        inject_chaos(processes, &options.chaos, &mut next_kill, pose.header.tick);
+        restart_dead(processes, ctx)?;
+        track_restarts(processes, ports, mission, ctx)?;
         if pose.header.tick >= scenario.max_steps {
             return Ok(Outcome {
                 reached_goal: false,
@@ -496,6 +645,206 @@ fn follow(
             let _ = std::io::stderr().flush();
         }
     }
+}
+
+/// Restarts every process that has died, by its launch policy; fails the run when the policy
+/// says so (the driver is the robot: its death ends the run).
+fn restart_dead(processes: &mut [Process], ctx: &mut Supervision<'_>) -> anyhow::Result<()> {
+    use crate::launch::{RestartPolicy, RoleName};
+    for p in processes.iter_mut() {
+        let Some(child) = &mut p.child else { continue };
+        let Some(exit) = child.try_wait()? else {
+            continue;
+        };
+        p.child = None;
+        if p.spec.role == RoleName::Driver {
+            bail!(
+                "the driver (pid {}) ended: {exit}. It is the robot: the run ends here",
+                p.pid
+            );
+        }
+        let restart = match p.spec.restart {
+            RestartPolicy::Never => false,
+            RestartPolicy::OnFailure => !exit.success(),
+            RestartPolicy::Always => true,
+        };
+        if !restart {
+            bail!(
+                "process {:?} (pid {}) ended: {exit}; its restart policy is {:?}",
+                p.spec.name,
+                p.pid,
+                p.spec.restart
+            );
+        }
+        let now = Instant::now();
+        let window = Duration::from_secs(p.spec.window_s);
+        while p
+            .recent_restarts
+            .front()
+            .is_some_and(|&t| now.duration_since(t) > window)
+        {
+            p.recent_restarts.pop_front();
+        }
+        if p.recent_restarts.len() >= p.spec.max_restarts as usize {
+            bail!(
+                "process {:?} died {} times within {} s: giving up",
+                p.spec.name,
+                p.recent_restarts.len() + 1,
+                p.spec.window_s
+            );
+        }
+        // Its ports are dead but still count until someone removes them.
+        ctx.node.cleanup_dead_nodes();
+        let backoff = p.spec.backoff_ms << p.recent_restarts.len().min(10);
+        if backoff > 0 {
+            std::thread::sleep(Duration::from_millis(backoff));
+        }
+        let since = p.pending.map_or(now, |pending| pending.since);
+        let next = spawn_at(
+            ctx.run,
+            &p.spec,
+            ctx.launch,
+            ctx.options,
+            p.generation + 1,
+            ctx.start_ns,
+        )?;
+        p.child = next.child;
+        p.pid = next.pid;
+        p.generation = next.generation;
+        p.restarts += 1;
+        p.recent_restarts.push_back(now);
+        p.pending = Some(PendingRestart {
+            since,
+            announced: false,
+            frame_tick: None,
+        });
+        if std::env::var_os("PFNAV_DEBUG_RESTART").is_some() {
+            eprintln!(
+                "\n{} respawned after {:.1} ms",
+                p.spec.name,
+                since.elapsed().as_secs_f64() * 1e3
+            );
+        }
+    }
+    Ok(())
+}
+
+/// Follows restarts under way: re-publishes the mission to a restarted process once it is ready
+/// (it gets the last control and active set from that), and times the restart until its new
+/// generation's first frame is composed.
+fn track_restarts(
+    processes: &mut [Process],
+    ports: &Ports,
+    mission: &Mission,
+    ctx: &mut Supervision<'_>,
+) -> anyhow::Result<()> {
+    let mut republish = false;
+    let mut command = MotorCommand::default();
+    let have_command = ports.command.latest_into(&mut command);
+    let mut frame =
+        frames::PotentialFrame::empty(frames::ModuleId::AVOID, frames::DirectionGrid::paper());
+    for p in processes.iter_mut() {
+        let Some(mut pending) = p.pending else {
+            continue;
+        };
+        if !pending.announced && p.status.pid == p.pid && p.status.state >= NodeState::Ready.code()
+        {
+            pending.announced = true;
+            republish = true;
+            if std::env::var_os("PFNAV_DEBUG_RESTART").is_some() {
+                eprintln!(
+                    "\n{} ready after {:.1} ms",
+                    p.spec.name,
+                    pending.since.elapsed().as_secs_f64() * 1e3
+                );
+            }
+        }
+        let done = match ctx.launch.slot(&p.spec) {
+            Some(slot) => {
+                if pending.frame_tick.is_none()
+                    && let Some((_, sub)) = ports.potentials.iter().find(|(m, _)| m.0 == slot)
+                    && sub.latest_into(&mut frame)
+                    && frame.header.generation == p.generation
+                {
+                    pending.frame_tick = Some(frame.header.tick);
+                    if std::env::var_os("PFNAV_DEBUG_RESTART").is_some() {
+                        eprintln!(
+                            "\n{} frame after {:.1} ms",
+                            p.spec.name,
+                            pending.since.elapsed().as_secs_f64() * 1e3
+                        );
+                    }
+                }
+                match (pending.frame_tick, ctx.options.mode) {
+                    (Some(_), Mode::Lockstep) => true,
+                    (Some(tick), Mode::Realtime) => have_command && command.header.tick >= tick,
+                    (None, _) => false,
+                }
+            }
+            // The composer: its new generation's first command.
+            None => have_command && command.header.generation == p.generation,
+        };
+        if done {
+            ctx.restart_ms
+                .push(pending.since.elapsed().as_secs_f64() * 1e3);
+            p.pending = None;
+        } else {
+            p.pending = Some(pending);
+        }
+    }
+    if republish {
+        publish_mission(ports, mission, ctx.options.mode, ctx.start_ns)?;
+    }
+    Ok(())
+}
+
+/// Kills processes as `--chaos` asks, once the run has reached each kill's tick.
+fn inject_chaos(processes: &mut [Process], chaos: &[Chaos], next_kill: &mut [u64], tick: u64) {
+    for (fault, next) in chaos.iter().zip(next_kill.iter_mut()) {
+        if tick < *next {
+            continue;
+        }
+        *next = tick + fault.every_ticks;
+        if let Some(p) = processes.iter_mut().find(|p| p.spec.name == fault.name)
+            && p.child.is_some()
+            && p.pending.is_none()
+        {
+            // SAFETY: kill(2) on a child we spawned and have not reaped.
+            unsafe {
+                libc::kill(p.pid as libc::pid_t, libc::SIGKILL);
+            }
+            // SIGKILL is final: reap it now, so that the restart follows at once.
+            if let Some(child) = &mut p.child {
+                let _ = child.wait();
+            }
+            p.pending = Some(PendingRestart {
+                since: Instant::now(),
+                announced: false,
+                frame_tick: None,
+            });
+        }
+    }
+}
+
+/// Removes what crashed earlier runs left in shared memory: every run whose supervisor (the pid
+/// its run id begins with) is gone. Returns how many runs were cleaned.
+pub fn clean_leftovers() -> usize {
+    ipc::runs_with_files()
+        .into_iter()
+        .filter(|run| {
+            let pid = run
+                .as_str()
+                .split('-')
+                .next()
+                .and_then(|p| p.parse::<i32>().ok());
+            // SAFETY: kill with signal 0 only asks whether the process exists.
+            pid.is_some_and(|pid| {
+                let status = unsafe { libc::kill(pid, 0) };
+                status != 0 && std::io::Error::last_os_error().raw_os_error() == Some(libc::ESRCH)
+            })
+        })
+        .filter(|run| ipc::remove_run_resources(run).is_ok())
+        .count()
 }
 
 /// Stops every process: SIGTERM, then SIGKILL after a grace period.

@@ -4,6 +4,7 @@
 use crate::engine::{Engine, RunMethod, RunOptions, RunSummary};
 use crate::launch::Launch;
 use crate::node::Mode;
+use crate::record::EngineRecording;
 use crate::render::{self, Overlays, Trajectory};
 use crate::scenario::{self, Scenario};
 use crate::supervisor::{self, SuperviseOptions};
@@ -32,6 +33,11 @@ pub struct RunArgs {
     /// Run the real process set on 50 ms wall-clock ticks (the default).
     #[arg(long)]
     pub realtime: bool,
+    /// Inject a fault: `kill:PROCESS:EVERY_TICKS` kills PROCESS (a launch name: avoid, compass,
+    /// mapnavi, composer) with SIGKILL every EVERY_TICKS ticks; the supervisor restarts it.
+    /// Repeatable.
+    #[arg(long, value_name = "kill:PROCESS:EVERY_TICKS")]
+    pub chaos: Vec<crate::supervisor::Chaos>,
     /// A launch description (TOML) instead of the built-in one: the processes, their CPUs,
     /// priorities, staleness and restart policies.
     #[arg(long, value_name = "FILE")]
@@ -49,6 +55,10 @@ pub struct RunArgs {
     /// Write one CSV row per tick (true pose, sensors, module states, command) to this file.
     #[arg(long, value_name = "FILE")]
     pub trace: Option<PathBuf>,
+    /// Record every tick (frames read, active set, command, sensors, pose, events) to this
+    /// file, for `pfnav replay`, `inspect` and `export`. In-process runs only, for now.
+    #[arg(long, value_name = "FILE")]
+    pub record: Option<PathBuf>,
     /// Print the summary as one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
@@ -58,8 +68,16 @@ pub struct RunArgs {
 pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
     let scenario = scenario::load(&args.scenario)
         .with_context(|| format!("loading scenario {:?}", args.scenario))?;
+    if args.record.is_some() && !args.in_process {
+        anyhow::bail!("--record records in-process runs for now: add --in-process");
+    }
     if !args.in_process {
         return run_processes(&args, &scenario);
+    }
+    if !args.chaos.is_empty() {
+        anyhow::bail!(
+            "--chaos kills processes: it needs --lockstep or --realtime, not --in-process"
+        );
     }
     let options = RunOptions {
         method: args.method,
@@ -68,15 +86,31 @@ pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
     };
     let mut engine = Engine::new(&scenario, options)
         .with_context(|| format!("starting a run of scenario {:?}", scenario.name))?;
+    let mut recording = match &args.record {
+        Some(path) => Some(
+            EngineRecording::create(path, &scenario, &args.scenario, args.method, args.seed)
+                .with_context(|| format!("creating record {}", path.display()))?,
+        ),
+        None => None,
+    };
+    let mut step = |engine: &mut Engine| match recording.as_mut() {
+        Some(recording) => recording.step(engine),
+        None => engine.step(),
+    };
     match &args.trace {
-        Some(path) => trace_run(&mut engine, path)?,
+        Some(path) => trace_run(&mut engine, path, &mut step)?,
         None => {
             while !engine.is_done() {
-                engine.step();
+                step(&mut engine);
             }
         }
     }
     let (summary, trajectory) = engine.finish();
+    if let (Some(recording), Some(path)) = (recording, &args.record) {
+        recording
+            .finish(&summary)
+            .with_context(|| format!("writing record {}", path.display()))?;
+    }
     if let Some(path) = &args.svg {
         write_svg(path, &scenario, &summary, trajectory)?;
     }
@@ -109,6 +143,7 @@ fn run_processes(args: &RunArgs, scenario: &Scenario) -> anyhow::Result<ExitCode
         seed: args.seed,
         mode,
         progress: !args.json,
+        chaos: args.chaos.clone(),
     };
     let run = supervisor::supervise(scenario, &launch, &options)?;
     if args.svg.is_some() {
@@ -118,6 +153,13 @@ fn run_processes(args: &RunArgs, scenario: &Scenario) -> anyhow::Result<ExitCode
         println!("{}", serde_json::to_string_pretty(&run)?);
     } else {
         print_summary(&run.summary, false, run.mode)?;
+        println!("unsafe commands     {}", run.unsafe_commands);
+        if let (Some(p50), Some(max)) = (run.restart_ms.p50, run.restart_ms.max) {
+            println!(
+                "restart time        p50 {p50:.1} ms, worst {max:.1} ms over {} restarts",
+                run.restart_ms.samples
+            );
+        }
         println!("wall time           {:.2} s", run.wall_s);
         println!("run id              {}", run.run_id);
         println!();
@@ -195,7 +237,11 @@ pub fn print_summary(summary: &RunSummary, json: bool, mode: &str) -> anyhow::Re
 }
 
 /// Runs `engine` to the end, writing one CSV row per tick to `path`.
-fn trace_run(engine: &mut Engine, path: &PathBuf) -> anyhow::Result<()> {
+fn trace_run(
+    engine: &mut Engine,
+    path: &PathBuf,
+    step: &mut dyn FnMut(&mut Engine),
+) -> anyhow::Result<()> {
     let file =
         std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?;
     let mut out = std::io::BufWriter::new(file);
@@ -215,7 +261,7 @@ fn trace_run(engine: &mut Engine, path: &PathBuf) -> anyhow::Result<()> {
         let tick = engine.tick();
         let pose = engine.plant().pose();
         let state = engine.state_name();
-        engine.step();
+        step(engine);
         let s = engine.last_sensors();
         let [avoid, _, mapnavi] = engine.last_frames();
         let c = engine.last_command();

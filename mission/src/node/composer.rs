@@ -88,23 +88,30 @@ struct Inputs {
 }
 
 impl Inputs {
-    /// Offers every new frame and active set to `composer`. Returns the modules whose frame for
-    /// `tick` arrived, and how many of those frames raised an event.
-    fn drain(&mut self, composer: &mut TickComposer, tick: Tick) -> (ModuleMask, u64) {
-        let mut answered = ModuleMask::EMPTY;
-        let mut events = 0;
-        for (module, subscriber) in &self.potentials {
-            if subscriber.latest_into(&mut self.frame)
-                && composer.offer(&self.frame)
-                && self.frame.header.tick == tick
-            {
-                answered = answered.with(*module);
-                events += u64::from(self.frame.event != 0);
+    /// Offers every new frame and active set to `composer`.
+    fn drain(&mut self, composer: &mut TickComposer) {
+        for (_, subscriber) in &self.potentials {
+            if subscriber.latest_into(&mut self.frame) {
+                composer.offer(&self.frame);
             }
         }
         if self.active.latest_into(&mut self.set) {
             self.events_handled = self.events_handled.max(self.set.events_handled);
             composer.offer_active_set(&self.set);
+        }
+    }
+
+    /// The modules whose kept frame answers `tick`, and how many of those frames raise an event.
+    fn answered(&self, composer: &TickComposer, tick: Tick) -> (ModuleMask, u64) {
+        let mut answered = ModuleMask::EMPTY;
+        let mut events = 0;
+        for module in self.present.iter() {
+            if let Some(frame) = composer.latest(module.index())
+                && frame.header.tick == tick
+            {
+                answered = answered.with(module);
+                events += u64::from(frame.event != 0);
+            }
         }
         (answered, events)
     }
@@ -127,6 +134,7 @@ pub(super) fn run(
         present = ModuleMask::of(&ModuleId::BUILT_IN);
     }
     let mut composer = TickComposer::new(args.method.composer_config(scenario), grid, policies);
+    composer.set_present(present);
     let mut potentials = Vec::new();
     let mut topics = vec![Topic::ActiveSet];
     for module in present.iter() {
@@ -177,20 +185,27 @@ fn lockstep(
 ) -> anyhow::Result<()> {
     let timeout = std::time::Duration::from_millis(args.timeout_ms);
     let mut events_seen = 0;
-    for tick in 0.. {
-        let mut answered = ModuleMask::EMPTY;
+    let first = if args.generation == 0 {
+        0
+    } else {
+        resume_tick(composer, inputs, waiter)?
+    };
+    for tick in first.. {
         let asked = Instant::now();
         let mut fault_counted = false;
         loop {
-            let (now_answered, events) = inputs.drain(composer, tick);
-            answered = ModuleMask(answered.0 | now_answered.0);
-            events_seen += events;
-            if answered == inputs.present && inputs.events_handled >= events_seen {
+            inputs.drain(composer);
+            let (answered, events) = inputs.answered(composer, tick);
+            if answered == inputs.present && inputs.events_handled >= events_seen + events {
+                events_seen += events;
                 break;
             }
             if let WaitOutcome::TerminationRequested = waiter.wait(POLL)? {
                 return Ok(());
             }
+            // A restarted driver only gets the last command once the composer sends again or
+            // updates its connections; in lockstep nothing is sent while we wait.
+            let _ = commands.update_connections();
             if !fault_counted && asked.elapsed() > timeout {
                 status.counters().faults += 1;
                 fault_counted = true;
@@ -203,6 +218,29 @@ fn lockstep(
         status.tick(tick);
     }
     Ok(())
+}
+
+/// A restarted composer in lockstep: the tick to resume at is the newest tick the modules have
+/// answered (the run stood still at it while the composer was gone).
+fn resume_tick(
+    composer: &mut TickComposer,
+    inputs: &mut Inputs,
+    waiter: &Waiter,
+) -> anyhow::Result<Tick> {
+    loop {
+        inputs.drain(composer);
+        let newest = inputs
+            .present
+            .iter()
+            .filter_map(|m| composer.latest(m.index()).map(|f| f.header.tick))
+            .max();
+        if let Some(tick) = newest {
+            return Ok(tick);
+        }
+        if let WaitOutcome::TerminationRequested = waiter.wait(POLL)? {
+            return Ok(0);
+        }
+    }
 }
 
 fn realtime(
@@ -222,7 +260,7 @@ fn realtime(
             return Ok(());
         }
         let tick = wake.index;
-        inputs.drain(composer, tick);
+        inputs.drain(composer);
         let mut command = composer.compose(tick, Some(wake.woke_ns));
         command.header.generation = args.generation;
         command.header.stamp_ns = ipc::monotonic_ns();

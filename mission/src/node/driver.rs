@@ -25,6 +25,9 @@ pub const DEADMAN_TICKS: u64 = 3;
 /// Real time: a wake-up later than this after its grid point is a deadline miss.
 pub const LATE_NS: u64 = 5_000_000;
 
+/// Forward motion with an Avoid frame older than this (ticks) is an unsafe command.
+pub const AVOID_MAX_AGE_TICKS: u64 = 2;
+
 struct Driver {
     plant: Plant,
     tracker: CorridorTracker,
@@ -34,6 +37,9 @@ struct Driver {
     commands: Subscriber<MotorCommand>,
     control_sub: Subscriber<ModuleControlFrame>,
     control: ModuleControlFrame,
+    avoid: Subscriber<frames::PotentialFrame>,
+    avoid_tick: Option<Tick>,
+    unsafe_commands: u32,
     waiter: Waiter,
     generation: u32,
     sequence: u64,
@@ -63,6 +69,9 @@ pub(super) fn run(
         commands: node.subscriber(Topic::Command)?,
         control_sub: node.subscriber(Topic::Control)?,
         control: ModuleControlFrame::default(),
+        avoid: node.subscriber(Topic::Potential(frames::ModuleId::AVOID))?,
+        avoid_tick: None,
+        unsafe_commands: 0,
         waiter: node.waiter(&[Topic::Command, Topic::ActiveSet, Topic::Control])?,
         generation: args.generation,
         sequence: 0,
@@ -81,6 +90,23 @@ pub(super) fn run(
 }
 
 impl Driver {
+    /// Applies `command` for `dt_s`, judging it first: forward motion while Avoid's latest frame
+    /// is missing or more than two ticks old is an unsafe command (the composer should never
+    /// send one; this checks it independently).
+    fn apply(&mut self, command: &MotorCommand, dt_s: f64) {
+        let mut frame = frames::PotentialFrame::empty(frames::ModuleId::AVOID, self.plant.grid());
+        if self.avoid.latest_into(&mut frame) {
+            self.avoid_tick = Some(frame.header.tick);
+        }
+        let avoid_fresh = self
+            .avoid_tick
+            .is_some_and(|t| t + AVOID_MAX_AGE_TICKS >= command.header.tick);
+        if command.v_cm_s > 0.0 && !avoid_fresh {
+            self.unsafe_commands += 1;
+        }
+        self.plant.step(command, dt_s);
+    }
+
     /// Records the true pose of `tick` and publishes the ground truth, then the sensors.
     fn observe(&mut self, tick: Tick, stamp_ns: u64) -> anyhow::Result<()> {
         self.control_sub.latest_into(&mut self.control);
@@ -91,6 +117,7 @@ impl Driver {
         let mut truth = self.plant.pose_frame(tick);
         truth.trajectory_hash = self.hash.value();
         truth.wrong_corridor_entries = self.tracker.wrong_entries();
+        truth.unsafe_commands = self.unsafe_commands;
         let mut sensors = self.plant.sense(tick);
         for header in [&mut truth.header, &mut sensors.header] {
             header.generation = self.generation;
@@ -132,12 +159,15 @@ impl Driver {
                 if let WaitOutcome::TerminationRequested = self.waiter.wait(POLL)? {
                     return Ok(());
                 }
+                // Restarted modules get this tick's sensors only once we send again or update
+                // our connections: in lockstep nothing is sent while we wait.
+                let _ = self.sensors.update_connections();
                 if !fault_counted && asked.elapsed() > timeout {
                     status.counters().faults += 1;
                     fault_counted = true;
                 }
             }
-            self.plant.step(&command, TICK_SECONDS);
+            self.apply(&command, TICK_SECONDS);
             status.tick(tick);
         }
         Ok(())
@@ -167,7 +197,7 @@ impl Driver {
                     MotorCommand::default()
                 };
                 let dt = (wake.skipped + 1) as f64 * TICK_SECONDS;
-                self.plant.step(&applied, dt);
+                self.apply(&applied, dt);
             }
             self.observe(tick, ipc::monotonic_ns())?;
             let counters = status.counters();

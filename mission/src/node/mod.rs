@@ -239,8 +239,10 @@ impl Status {
     }
 }
 
-/// How long lockstep roles wait in one call before re-checking for termination.
-pub(crate) const POLL: Duration = Duration::from_millis(100);
+/// How long roles wait in one call before re-checking: for termination, and in lockstep for
+/// frames a restarted peer receives without a notification (history), which bounds how long a
+/// lockstep restart stalls the run.
+pub(crate) const POLL: Duration = Duration::from_millis(20);
 
 /// Waits for the supervisor's first active set, the go of the run, republishing `Ready` while
 /// waiting. `None` when termination was requested first.

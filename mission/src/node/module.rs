@@ -46,12 +46,18 @@ pub(super) fn run(
             WaitOutcome::TerminationRequested => return Ok(()),
             WaitOutcome::TimedOut => {
                 status.publish(NodeState::Ready);
-                continue;
+                // A restarted composer only gets our last frame once we send again or update
+                // our connections; in lockstep nothing is sent while the run waits for it.
+                let _ = potential.update_connections();
+                // Then read anyway: a history frame delivered to us (after our own restart)
+                // comes without a notification.
             }
             WaitOutcome::Ready(_) => {}
         }
         control_sub.latest_into(&mut control);
-        if !sensors.latest_into(&mut sensor) {
+        // Without the supervisor's control a module cannot know the mission (a restarted MapNavi
+        // resumes from it): wait for it.
+        if control.epoch == 0 || !sensors.latest_into(&mut sensor) {
             continue;
         }
         let tick = sensor.header.tick;

@@ -562,8 +562,9 @@ pub struct PoseFrame {
     pub trajectory_hash: u64,
     /// Entries into corridors off the current leg so far.
     pub wrong_corridor_entries: u32,
-    /// Reserved, zero.
-    pub reserved: u32,
+    /// Commands so far that asked for forward motion while Avoid's frame was missing or stale,
+    /// as the driver judged them independently of the composer.
+    pub unsafe_commands: u32,
 }
 
 /// What a process of the run is doing; each process publishes its status on start, when ready,

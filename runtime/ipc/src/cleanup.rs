@@ -81,6 +81,30 @@ pub fn run_files(run: &RunId) -> Vec<PathBuf> {
     found
 }
 
+/// Every run with files in `/dev/shm` or iceoryx2's root directory, alive or not (the caller
+/// decides which are leftovers), in id order.
+pub fn runs_with_files() -> Vec<RunId> {
+    let mut found = Vec::new();
+    collect_prefixed(Path::new(SHM_DIR), "pfnav.", false, &mut found);
+    collect_prefixed(
+        &iceoryx_root(&Config::default()),
+        "pfnav.",
+        true,
+        &mut found,
+    );
+    let mut runs: Vec<RunId> = found
+        .iter()
+        .filter_map(|path| {
+            let name = path.file_name()?.to_string_lossy().into_owned();
+            let id = name.strip_prefix("pfnav.")?.split('.').next()?.to_owned();
+            RunId::new(&id).ok()
+        })
+        .collect();
+    runs.sort_by(|a, b| a.as_str().cmp(b.as_str()));
+    runs.dedup();
+    runs
+}
+
 fn iceoryx_root(config: &Config) -> PathBuf {
     PathBuf::from(config.global.root_path().to_string())
 }

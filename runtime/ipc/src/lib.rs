@@ -53,7 +53,9 @@ mod run_id;
 mod timer;
 mod waiter;
 
-pub use cleanup::{RemovedResources, SHM_DIR, cleanup_dead_nodes, remove_run_resources, run_files};
+pub use cleanup::{
+    RemovedResources, SHM_DIR, cleanup_dead_nodes, remove_run_resources, run_files, runs_with_files,
+};
 pub use error::{CleanupError, NodeError, OpenError, PublishError, WaitError};
 pub use isolation::{resource_prefix, run_config};
 pub use names::{EVENT_SUFFIX, SERVICE_PREFIX, ServiceKind, Topic, service_name};

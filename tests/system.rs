@@ -215,3 +215,58 @@ fn killed_modules_and_composer_are_restarted_and_the_robot_stays_safe() {
     assert!(run["restart_ms"]["samples"].as_u64().unwrap() >= 3);
     assert!(shm_files_of(run["run_id"].as_str().unwrap()).is_empty());
 }
+
+fn files_of_runs_starting(prefix: &str) -> usize {
+    let prefix = format!("pfnav.{prefix}");
+    std::fs::read_dir("/dev/shm")
+        .map(|dir| {
+            dir.filter_map(|e| e.ok())
+                .filter(|e| e.file_name().to_string_lossy().starts_with(&prefix))
+                .count()
+        })
+        .unwrap_or(0)
+}
+
+fn wait_until(what: &str, timeout: Duration, mut done: impl FnMut() -> bool) {
+    let deadline = Instant::now() + timeout;
+    while !done() {
+        assert!(Instant::now() < deadline, "timed out waiting until {what}");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+#[test]
+fn a_killed_supervisor_takes_its_children_down_and_the_next_run_cleans_up() {
+    let mut guard = pfnav(&["run", "corridor", "--realtime", "--seed", "5"]);
+    let supervisor = guard.0.as_ref().unwrap().id();
+    // Run ids begin with the supervisor's pid.
+    let run_prefix = format!("{supervisor}-");
+    let children = || {
+        mission::cli::restart::node_processes()
+            .into_iter()
+            .filter(|n| n.run_id.starts_with(&run_prefix))
+            .count()
+    };
+    wait_until("the five processes run", Duration::from_secs(30), || {
+        children() == 5
+    });
+    let child = guard.0.as_mut().unwrap();
+    child.kill().unwrap();
+    child.wait().unwrap();
+    wait_until(
+        "the children have died with their supervisor",
+        Duration::from_secs(5),
+        || children() == 0,
+    );
+    assert!(
+        files_of_runs_starting(&run_prefix) > 0,
+        "a SIGKILLed run leaves its shared memory (nobody could clean it)"
+    );
+    let next = run_json(&["run", "small", "--lockstep"]);
+    assert_eq!(next["reached_goal"], true);
+    assert_eq!(
+        files_of_runs_starting(&run_prefix),
+        0,
+        "the next run removes what the crashed one left"
+    );
+}

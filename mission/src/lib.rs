@@ -11,6 +11,7 @@ pub mod launch;
 pub mod metrics;
 pub mod mission;
 pub mod node;
+pub mod record;
 pub mod render;
 pub mod scenario;
 pub mod supervisor;

@@ -2,7 +2,8 @@
 //! cannot install one in `pfnav`): `TickWork::tick` (read the latest frame of three module topics
 //! over iceoryx2, compose, publish the command) must allocate exactly
 //! `mission::bench::report::ALLOCATIONS_PER_TICK` times per tick, the figure `pfnav bench`
-//! reports; of those, the composition itself (offer and compose) must make none.
+//! reports; of those, the composition itself (offer and compose) must make none, and the one
+//! left is iceoryx2's, inside each publish (a read allocates nothing).
 
 use composer::{ComposerConfig, DEFAULT_POLICIES, TickComposer};
 use frames::{DirectionGrid, PotentialFrame};
@@ -155,6 +156,36 @@ fn offering_frames_and_composing_a_tick_allocate_nothing() {
     });
     assert_eq!(allocations, 0);
     assert!(moving > 0, "the compositions drove somewhere");
+}
+
+#[test]
+fn a_publish_allocates_once_inside_iceoryx2_and_a_read_never() {
+    let run = RunGuard(RunId::fresh());
+    {
+        let node = IpcNode::create(&run.0, "bench-alloc-port").unwrap();
+        let topic = Topic::Potential(MODULES[0]);
+        let publisher = node.publisher::<PotentialFrame>(topic).unwrap();
+        let subscriber = node.subscriber::<PotentialFrame>(topic).unwrap();
+        let mut frame = feed_frame(MODULES[0], DirectionGrid::paper(), 0, 0);
+        // First connections outside the count.
+        publisher.publish(&frame).unwrap();
+        assert!(subscriber.latest_into(&mut frame));
+        let publishes = allocations_of(|| {
+            for _ in 0..100 {
+                publisher.publish(&frame).unwrap();
+            }
+        });
+        assert_eq!(publishes, 100, "one allocation per publish");
+        let mut read = 0;
+        let mut reads = 0;
+        for _ in 0..100 {
+            publisher.publish(&frame).unwrap();
+            reads += allocations_of(|| read += u32::from(subscriber.latest_into(&mut frame)));
+        }
+        assert_eq!(read, 100, "every read found its frame");
+        assert_eq!(reads, 0);
+    }
+    ipc::remove_run_resources(&run.0).unwrap();
 }
 
 #[test]

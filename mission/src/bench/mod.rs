@@ -1,21 +1,28 @@
 //! `pfnav bench`: measurements of the runtime on this machine, each printed with p50, p99, p99.9,
 //! max and its sample count, beside the steal the VM reported meanwhile.
 //!
-//! Sections of this build: the transport floor ([`transport`]: iceoryx2 against a Unix socket,
-//! one core and two), the composer tick under a CPU hog with the machine's own stalls measured
-//! alongside ([`tick`], [`gap`], [`hog`]), the in-process engine's throughput ([`throughput`]),
-//! and the composer's allocations per tick (a figure of `mission/tests/bench_alloc.rs`, see
-//! [`report::ALLOCATIONS_PER_TICK`]). Module reaction, lockstep throughput, restart time and
-//! per-process RSS need the full process set; their fields in [`report::BenchData`] stay `None`
-//! and every rendering says "not measured in this build".
+//! Sections: the transport floor ([`transport`]: iceoryx2 against a Unix socket, one core, two
+//! cores and unpinned), the real module processes' reaction to sensor frames ([`reaction`],
+//! through the driver-side [`harness`]), the composer tick under a CPU hog with the machine's own
+//! stalls measured alongside ([`tick`], [`gap`], [`hog`]), lockstep throughput of the full process
+//! set ([`lockstep`]) beside the in-process engine's ([`throughput`]), restart after kill -9
+//! ([`restart`]), resident memory per process of a run ([`rss`]), and the composer's allocations
+//! per tick (a figure of `mission/tests/bench_alloc.rs`, see [`report::ALLOCATIONS_PER_TICK`]).
 //!
-//! The benchmark spawns its own binary as the peer process (`pfnav bench-peer`, [`peer`]).
+//! The benchmark spawns its own binary as every peer: `pfnav bench-peer` ([`peer`]),
+//! `pfnav node <role>` (the harness, the supervisor) and `pfnav run` (the RSS section).
 
 pub mod gap;
+pub mod harness;
 pub mod hog;
+pub mod lockstep;
+pub mod machine;
 pub mod peer;
 pub mod plot;
+pub mod reaction;
 pub mod report;
+pub mod restart;
+pub mod rss;
 pub mod stats;
 pub mod steal;
 pub mod throughput;
@@ -36,40 +43,90 @@ pub struct BenchOptions {
     pub ticks: u64,
     /// In-process engine runs.
     pub in_process_runs: u32,
+    /// Supervised lockstep runs of [`SCENARIO`] (and as many of the short scenario).
+    pub lockstep_runs: u32,
+    /// Measured sensor frames of the module-reaction section.
+    pub reaction_frames: usize,
+    /// Their period, in ns.
+    pub reaction_period_ns: u64,
+    /// Kills of the restart section.
+    pub restart_kills: usize,
 }
 
 impl BenchOptions {
-    /// `--quick`: well under a minute.
+    /// `--quick`: about a minute.
     pub const QUICK: Self = Self {
         round_trips: 2_000,
         ticks: 200,
         in_process_runs: 2,
+        lockstep_runs: 3,
+        reaction_frames: 1_000,
+        reaction_period_ns: 5_000_000,
+        restart_kills: 20,
     };
-    /// The full benchmark: 2,400 ticks are two minutes of composer loop.
+    /// The full benchmark: 2,400 ticks are two minutes of composer loop, and 2,400 sensor frames
+    /// at the real 50 ms period two minutes of module reaction.
     pub const FULL: Self = Self {
         round_trips: 20_000,
         ticks: 2_400,
         in_process_runs: 5,
+        lockstep_runs: 5,
+        reaction_frames: 2_400,
+        reaction_period_ns: 50_000_000,
+        restart_kills: 50,
     };
 }
 
-/// The scenario of the throughput figures.
+/// A section of the benchmark, for `pfnav bench --only`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Section {
+    /// The transport floor: iceoryx2 and a Unix socket, per placement.
+    Transport,
+    /// The module processes' reaction to sensor frames.
+    Reaction,
+    /// The composer tick under load, with deadline misses.
+    Tick,
+    /// In-process and lockstep throughput.
+    Throughput,
+    /// Restart after kill -9 of a module.
+    Restart,
+    /// Resident memory per process.
+    Rss,
+}
+
+impl Section {
+    /// Every section, in the order they run.
+    pub const ALL: [Self; 6] = [
+        Self::Transport,
+        Self::Reaction,
+        Self::Tick,
+        Self::Throughput,
+        Self::Restart,
+        Self::Rss,
+    ];
+}
+
+/// The scenario of the throughput, reaction, restart and memory figures: the default one.
 pub const SCENARIO: &str = "corridor";
 
-/// Runs every section of this build, with `program` (normally `std::env::current_exe()`) as the
-/// peer, and progress lines on stderr. A section that fails is reported on stderr and left out
-/// (`None`), so one refused measurement does not cost the others.
-pub fn run_all(options: BenchOptions, program: &Path) -> BenchData {
-    let mut data = BenchData::default();
+/// Runs the `sections` asked for, with `program` (normally `std::env::current_exe()`) as the
+/// peer and the process binary, and progress lines on stderr. A section that fails is reported
+/// on stderr and left out (`None`), so one refused measurement does not cost the others.
+pub fn run_all(options: BenchOptions, sections: &[Section], program: &Path) -> BenchData {
+    let mut data = BenchData {
+        machine: Some(machine::Machine::now()),
+        ..BenchData::default()
+    };
+    let wanted = |section| sections.contains(&section);
     let cpus = std::thread::available_parallelism().map_or(1, |n| n.get());
     let placements: &[Placement] = if cpus >= 2 {
-        &[Placement::OneCore, Placement::TwoCores]
+        &[Placement::OneCore, Placement::TwoCores, Placement::Unpinned]
     } else {
         eprintln!("bench: one CPU only: the two-core cells are left out");
-        &[Placement::OneCore]
+        &[Placement::OneCore, Placement::Unpinned]
     };
     for transport in [Transport::Iceoryx2, Transport::UnixSocket] {
-        for &placement in placements {
+        for &placement in placements.iter().filter(|_| wanted(Section::Transport)) {
             eprintln!(
                 "bench: transport {} {}: {} round trips ...",
                 transport.name(),
@@ -82,30 +139,85 @@ pub fn run_all(options: BenchOptions, program: &Path) -> BenchData {
             }
         }
     }
-    eprintln!(
-        "bench: composer tick: {} ticks of 50 ms ({:.0} s) under a CPU hog, gap probe on {cpus} \
-         CPUs ...",
-        options.ticks,
-        options.ticks as f64 * 0.05
-    );
-    match tick::measure(program, options.ticks) {
-        Ok(run) => data.composer_tick = Some(run),
-        Err(error) => eprintln!("bench: composer tick failed: {error:#}"),
-    }
-    eprintln!(
-        "bench: in-process engine: {} runs of {SCENARIO} ...",
-        options.in_process_runs
-    );
-    let window = steal::StealWindow::open();
-    let throughput = crate::scenario::load(SCENARIO)
-        .map_err(anyhow::Error::from)
-        .and_then(|scenario| throughput::in_process(&scenario, options.in_process_runs));
-    match throughput {
-        Ok(figures) => {
-            data.in_process_steps_per_s = Some(figures.steps_per_s());
-            data.in_process_steal_ms = window.steal_ms();
+    let scenario = match crate::scenario::load(SCENARIO) {
+        Ok(scenario) => Some(scenario),
+        Err(error) => {
+            eprintln!("bench: cannot load {SCENARIO}: {error}");
+            None
         }
-        Err(error) => eprintln!("bench: in-process throughput failed: {error:#}"),
+    };
+    if let Some(scenario) = scenario.as_ref().filter(|_| wanted(Section::Reaction)) {
+        eprintln!(
+            "bench: module reaction: {} sensor frames of {SCENARIO} every {} ms to the three \
+             module processes ...",
+            options.reaction_frames,
+            options.reaction_period_ns / 1_000_000
+        );
+        let reaction_options = reaction::ReactionOptions {
+            frames: options.reaction_frames,
+            period_ns: options.reaction_period_ns,
+        };
+        match reaction::measure(program, SCENARIO, scenario, reaction_options) {
+            Ok(run) => data.reaction = Some(run),
+            Err(error) => eprintln!("bench: module reaction failed: {error:#}"),
+        }
+    }
+    if wanted(Section::Tick) {
+        eprintln!(
+            "bench: composer tick: {} ticks of 50 ms ({:.0} s) under a CPU hog, gap probe on \
+             {cpus} CPUs ...",
+            options.ticks,
+            options.ticks as f64 * 0.05
+        );
+        match tick::measure(program, options.ticks) {
+            Ok(run) => data.composer_tick = Some(run),
+            Err(error) => eprintln!("bench: composer tick failed: {error:#}"),
+        }
+    }
+    if let Some(scenario) = scenario.as_ref().filter(|_| wanted(Section::Throughput)) {
+        eprintln!(
+            "bench: in-process engine: {} runs of {SCENARIO} ...",
+            options.in_process_runs
+        );
+        let window = steal::StealWindow::open();
+        match throughput::in_process(scenario, options.in_process_runs) {
+            Ok(figures) => {
+                data.in_process_steps_per_s = Some(figures.steps_per_s());
+                data.in_process_steal_ms = window.steal_ms();
+            }
+            Err(error) => eprintln!("bench: in-process throughput failed: {error:#}"),
+        }
+    }
+    if wanted(Section::Throughput) {
+        eprintln!(
+            "bench: lockstep process set: {} runs each of {SCENARIO} and {} ...",
+            options.lockstep_runs,
+            lockstep::SHORT_SCENARIO
+        );
+        match lockstep::measure(SCENARIO, options.lockstep_runs) {
+            Ok(figures) => data.lockstep = Some(figures),
+            Err(error) => eprintln!("bench: lockstep throughput failed: {error:#}"),
+        }
+    }
+    if let Some(scenario) = scenario.as_ref().filter(|_| wanted(Section::Restart)) {
+        eprintln!(
+            "bench: restart: {} kills of a module process ...",
+            options.restart_kills
+        );
+        match restart::measure(program, SCENARIO, scenario, options.restart_kills) {
+            Ok(run) => data.restart = Some(run),
+            Err(error) => eprintln!("bench: restart failed: {error:#}"),
+        }
+    }
+    if wanted(Section::Rss) {
+        eprintln!("bench: resident memory of a lockstep run of {SCENARIO} ...");
+        match rss::measure(program, SCENARIO) {
+            Ok(run) => data.rss = Some(run),
+            Err(error) => eprintln!("bench: rss failed: {error:#}"),
+        }
+    }
+    if let Some(machine) = &mut data.machine {
+        machine.load_at_end = machine::load_now();
     }
     data
 }
@@ -141,6 +253,23 @@ pub fn write_out(
                 plots.push(PlotFile { title, file });
             }
             Err(error) => eprintln!("bench: no plot for {key}: {error}"),
+        }
+    }
+    if let Some(run) = &data.reaction {
+        for module in &run.modules {
+            let title = format!(
+                "module reaction {}: sensor frame published → its frame received, every {} ms",
+                module.module,
+                run.period_ns / 1_000_000
+            );
+            match plot::histogram_svg(&title, &module.received_ns) {
+                Ok(svg) => {
+                    let file = format!("reaction_{}.svg", module.module);
+                    write(&file, &svg)?;
+                    plots.push(PlotFile { title, file });
+                }
+                Err(error) => eprintln!("bench: no plot for {}: {error}", module.module),
+            }
         }
     }
     if let Some(run) = &data.composer_tick {

@@ -1,11 +1,15 @@
 //! The benchmark's results: the JSON object of `pfnav bench --json` ([`BenchReport`], built from
 //! the raw measurements in [`BenchData`]), the human table, and the Markdown report of `--out`.
 //!
-//! Sections this build does not measure yet (module reaction, lockstep throughput, restart, RSS
-//! per process) are `None`: `null` in JSON, "not measured in this build" in text. Never a guess.
-//! Pure: data in, strings out.
+//! A section that was not measured (it failed, or the machine refused it) is `None`: `null` in
+//! JSON, "not measured in this run" in text. Never a guess. Pure: data in, strings out.
 
 use super::gap::CpuProbe;
+use super::lockstep::LockstepThroughput;
+use super::machine::Machine;
+use super::reaction::ReactionRun;
+use super::restart::RestartRun;
+use super::rss::RssRun;
 use super::stats::{LatencyStats, ns_to_us};
 use super::tick::{ComposerTickRun, DEADLINE_BUDGET_NS, DeadlineMisses, MissCause};
 use super::transport::{FRAME_BYTES, TransportCell};
@@ -13,28 +17,35 @@ use serde::Serialize;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
-/// What the text says for a section this build leaves out.
-pub const NOT_MEASURED: &str = "not measured in this build";
+/// What the text says for a section that was not measured.
+pub const NOT_MEASURED: &str = "not measured in this run";
 
 /// Allocations of one composer tick (read the latest frames, compose, publish), as measured by
 /// `mission/tests/bench_alloc.rs` with a counting global allocator; that test asserts this
 /// figure, so the two cannot drift apart. A library cannot install a global allocator in the
 /// `pfnav` binary, so the benchmark reports the test's figure instead of counting at run time.
 ///
-/// The one allocation is iceoryx2 0.10's: `Publisher::loan_uninit` creates a 48-byte shared-state
-/// `Arc` per sample (`ChunkMutSharedState::new`), so every published frame allocates once. The
-/// composition itself (`TickComposer::offer` and `compose`) and the reads allocate nothing; the
-/// test checks that too.
+/// The one allocation is iceoryx2 0.10's, inside every publish: `Publisher::loan_uninit` (and
+/// `loan`, `send_copy`, `loan_slice*`, which all go through it) builds the sample's
+/// `ChunkMutSharedState` with `Service::ArcThreadSafetyPolicy::new`, which for `ipc::Service` is
+/// `SingleThreaded`, an `Rc::new` of 48 bytes (for `ipc_threadsafe::Service` an `Arc<Mutex>`:
+/// no better). No publisher option avoids it. The composition itself (`TickComposer::offer` and
+/// `compose`), the reads (`Subscriber::receive`) and the notification make none; the tests
+/// check that too. iceoryx2's blackboard (`EntryHandleMut::update_with_copy`) writes without
+/// allocating: see BENCHMARKS.md.
 pub const ALLOCATIONS_PER_TICK: u64 = 1;
 
 /// How [`ALLOCATIONS_PER_TICK`] was measured, for the reports.
 pub const ALLOCATIONS_METHOD: &str = "counted by a global allocator around TickWork::tick over \
-     999 ticks in mission/tests/bench_alloc.rs; the one is iceoryx2 0.10's loan_uninit (a 48-byte \
-     Arc per published sample), compose and the reads make none";
+     999 ticks in mission/tests/bench_alloc.rs; the one is iceoryx2 0.10's loan_uninit (a \
+     48-byte Rc per published sample, on every publish path of 0.10), compose, the reads and the \
+     notification make none";
 
 /// The raw measurements of one `pfnav bench` run.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct BenchData {
+    /// The machine, if read.
+    pub machine: Option<Machine>,
     /// Transport cells measured, in table order.
     pub transport: Vec<TransportCell>,
     /// The composer-tick section, if it ran.
@@ -43,16 +54,14 @@ pub struct BenchData {
     pub in_process_steps_per_s: Option<f64>,
     /// Steal reported during the in-process throughput runs, in ms.
     pub in_process_steal_ms: Option<f64>,
-    /// Module reaction per module process (sensor frame published → module frame published).
-    /// Filled by the process-set build.
-    pub module_reaction_ns: Option<BTreeMap<String, Vec<u64>>>,
-    /// Lockstep ticks per second through the full process set. Filled by the process-set build.
-    pub lockstep_ticks_per_s: Option<f64>,
-    /// kill -9 of a module to its first frame composed again, per kill, in ns. Filled by the
-    /// process-set build.
-    pub restart_ns: Option<Vec<u64>>,
-    /// Resident memory per process of a run, in KiB. Filled by the process-set build.
-    pub rss_kib: Option<BTreeMap<String, u64>>,
+    /// The module processes' reaction to sensor frames, if measured.
+    pub reaction: Option<ReactionRun>,
+    /// Supervised lockstep runs of the full process set, if measured.
+    pub lockstep: Option<LockstepThroughput>,
+    /// kill -9 of a module process to its successor's first frame, if measured.
+    pub restart: Option<RestartRun>,
+    /// Resident memory per process of a lockstep run, if measured.
+    pub rss: Option<RssRun>,
 }
 
 /// A latency figure with the steal the VM reported while it was measured.
@@ -131,11 +140,69 @@ pub struct ComposerTickSection {
     pub machine_stalls: BTreeMap<String, StallSummary>,
 }
 
-/// The `throughput` section.
+/// One module process's reaction figures.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct ModuleReaction {
+    /// Sensor frame published → the module's frame stamped at its publish (one hop + work).
+    pub published: LatencyStats,
+    /// Sensor frame published → the module's frame received by the harness (round trip + work).
+    pub received: LatencyStats,
+    /// The module's `step` alone on the same frames, timed in the benchmark's process.
+    pub work: Option<LatencyStats>,
+    /// Sensor frames it did not answer within a second.
+    pub missed: u64,
+}
+
+/// Module reaction set beside the iceoryx2 floor of the same run.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct FloorComparison {
+    /// The transport cell used as the floor (`iceoryx2_unpinned` when measured: the modules
+    /// run unpinned).
+    pub cell: String,
+    /// Its one-way p50, in µs.
+    pub one_way_p50_us: f64,
+    /// Its round-trip p50 (twice the one-way one, since one-way = round trip / 2), in µs.
+    pub round_trip_p50_us: f64,
+    /// The slowest module's published p50 over the one-way p50.
+    pub published_p50_ratio: f64,
+    /// The slowest module's received p50 over the round-trip p50.
+    pub received_p50_ratio: f64,
+}
+
+/// The `module_reaction` section.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ReactionSection {
+    /// Period of the sensor frames, in ms.
+    pub period_ms: f64,
+    /// Measured sensor frames.
+    pub frames: usize,
+    /// Steal reported over the section, in ms summed over CPUs.
+    pub steal_ms: Option<f64>,
+    /// Per module process.
+    pub modules: BTreeMap<String, ModuleReaction>,
+    /// The iceoryx2 floor paced like the sensor frames (one-way = round trip / 2, unpinned).
+    pub paced_floor: Option<LatencyStats>,
+    /// The comparison with the back-to-back iceoryx2 floor of the transport section.
+    pub floor: Option<FloorComparison>,
+    /// The comparison with the paced floor.
+    pub paced_comparison: Option<FloorComparison>,
+}
+
+/// The `throughput` section.
+#[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct ThroughputSection {
-    /// Lockstep ticks per second through the full process set.
+    /// The scenario of these figures.
+    pub scenario: String,
+    /// Lockstep ticks per second through the full process set: steps / wall time of supervised
+    /// runs, start and stop of the processes included.
     pub lockstep_ticks_per_s: Option<f64>,
+    /// The same without start and stop: the slope of wall time over steps, fitted over runs of
+    /// this scenario and a short one.
+    pub lockstep_startup_free_ticks_per_s: Option<f64>,
+    /// The fitted fixed cost of a supervised run (start and stop), in s.
+    pub lockstep_startup_s: Option<f64>,
+    /// Supervised runs of the scenario behind the lockstep figures.
+    pub lockstep_runs: Option<usize>,
     /// The in-process engine's steps per second on the same scenario.
     pub in_process_steps_per_s: Option<f64>,
 }
@@ -143,21 +210,38 @@ pub struct ThroughputSection {
 /// The `restart_ms` section.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct RestartSection {
-    /// Median, in ms.
+    /// Median kill → successor's first frame, in ms.
     pub p50: f64,
     /// Longest, in ms.
     pub max: f64,
     /// Kills measured.
     pub samples: u64,
+    /// Median kill → killed process reaped, in ms.
+    pub reaped_p50: f64,
+    /// Median kill → the dead node's resources removed, in ms.
+    pub cleaned_p50: f64,
+    /// Longest kill → resources removed, in ms.
+    pub cleaned_max: f64,
+    /// Median kill → successor started (`spawn` returned), in ms.
+    pub spawned_p50: f64,
+    /// Median kill → successor's ready report, in ms.
+    pub ready_p50: Option<f64>,
+    /// Longest kill → ready, in ms.
+    pub ready_max: Option<f64>,
+    /// Sensor period during the section (the wait for the next frame is part of a restart),
+    /// in ms.
+    pub period_ms: f64,
 }
 
 /// The object `pfnav bench --json` prints.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct BenchReport {
+    /// The machine and its load at the start and the end.
+    pub machine: Option<Machine>,
     /// One-way latency of one frame between two processes.
     pub transport: Option<TransportSection>,
-    /// Sensor frame published → module frame published, per module process.
-    pub module_reaction: Option<BTreeMap<String, LatencyStats>>,
+    /// Sensor frame published → module frame published and received, per module process.
+    pub module_reaction: Option<ReactionSection>,
     /// The composer's tick under load.
     pub composer_tick: Option<ComposerTickSection>,
     /// Missed deadlines of the composer-tick section, and whose they are.
@@ -193,32 +277,53 @@ impl BenchReport {
         });
         let composer_tick = data.composer_tick.as_ref().and_then(composer_section);
         let deadline_misses = data.composer_tick.as_ref().map(|run| run.misses().0);
-        let restart_ms = data.restart_ns.as_ref().and_then(|samples| {
-            let stats = LatencyStats::from_ns(samples)?;
+        let restart_ms = data.restart.as_ref().and_then(|run| {
+            let stats = LatencyStats::from_ns(&run.restart_ns())?;
+            let ready = LatencyStats::from_ns(&run.ready_ns());
+            let phase = |pick: fn(&super::restart::RestartSample) -> u64| {
+                let samples: Vec<u64> = run.samples.iter().map(pick).collect();
+                LatencyStats::from_ns(&samples)
+            };
+            let reaped = phase(|s| s.reaped_ns)?;
+            let cleaned = phase(|s| s.cleaned_ns)?;
+            let spawned = phase(|s| s.spawned_ns)?;
             Some(RestartSection {
                 p50: stats.p50_us / 1e3,
                 max: stats.max_us / 1e3,
                 samples: stats.samples,
+                reaped_p50: reaped.p50_us / 1e3,
+                cleaned_p50: cleaned.p50_us / 1e3,
+                cleaned_max: cleaned.max_us / 1e3,
+                spawned_p50: spawned.p50_us / 1e3,
+                ready_p50: ready.map(|r| r.p50_us / 1e3),
+                ready_max: ready.map(|r| r.max_us / 1e3),
+                period_ms: run.period_ns as f64 / 1e6,
             })
         });
+        let module_reaction = data
+            .reaction
+            .as_ref()
+            .map(|run| reaction_section(run, transport.as_ref()));
+        let fit = data.lockstep.as_ref().and_then(LockstepThroughput::fit);
         Self {
+            machine: data.machine.clone(),
             transport,
-            module_reaction: data.module_reaction_ns.as_ref().map(|modules| {
-                modules
-                    .iter()
-                    .filter_map(|(name, samples)| {
-                        Some((name.clone(), LatencyStats::from_ns(samples)?))
-                    })
-                    .collect()
-            }),
+            module_reaction,
             composer_tick,
             deadline_misses,
             throughput: ThroughputSection {
-                lockstep_ticks_per_s: data.lockstep_ticks_per_s,
+                scenario: super::SCENARIO.to_owned(),
+                lockstep_ticks_per_s: data
+                    .lockstep
+                    .as_ref()
+                    .and_then(LockstepThroughput::ticks_per_s),
+                lockstep_startup_free_ticks_per_s: fit.map(|f| f.ticks_per_s),
+                lockstep_startup_s: fit.map(|f| f.startup_s),
+                lockstep_runs: data.lockstep.as_ref().map(LockstepThroughput::main_runs),
                 in_process_steps_per_s: data.in_process_steps_per_s,
             },
             restart_ms,
-            rss_kib: data.rss_kib.clone(),
+            rss_kib: data.rss.as_ref().map(RssRun::vm_rss_kib),
             allocations_per_tick: Some(ALLOCATIONS_PER_TICK),
         }
     }
@@ -227,6 +332,73 @@ impl BenchReport {
 /// The key of a transport cell, `<transport>_<placement>`.
 pub fn cell_key(cell: &TransportCell) -> String {
     format!("{}_{}", cell.transport.name(), cell.placement.name())
+}
+
+/// The transport cells the module reaction may be compared with, best match first.
+pub const FLOOR_CELLS: [&str; 3] = [
+    "iceoryx2_unpinned",
+    "iceoryx2_two_cores",
+    "iceoryx2_one_core",
+];
+
+fn reaction_section(run: &ReactionRun, transport: Option<&TransportSection>) -> ReactionSection {
+    let modules: BTreeMap<String, ModuleReaction> = super::reaction::module_stats(run)
+        .into_iter()
+        .map(|m| {
+            (
+                m.module,
+                ModuleReaction {
+                    published: m.published,
+                    received: m.received,
+                    work: m.work,
+                    missed: m.missed,
+                },
+            )
+        })
+        .collect();
+    let paced_floor = LatencyStats::from_ns(&run.paced_floor_one_way_ns);
+    let paced_comparison = paced_floor.and_then(|floor| {
+        let cell = format!("iceoryx2_unpinned_paced_{}ms", run.period_ns / 1_000_000);
+        floor_comparison(&cell, floor.p50_us, &modules)
+    });
+    let floor = transport.and_then(|section| {
+        let (cell, measured) = FLOOR_CELLS
+            .iter()
+            .find_map(|key| Some((*key, section.cells.get(*key)?)))?;
+        floor_comparison(cell, measured.stats.p50_us, &modules)
+    });
+    ReactionSection {
+        period_ms: run.period_ns as f64 / 1e6,
+        frames: run.frames,
+        steal_ms: run.steal_ms,
+        modules,
+        paced_floor,
+        floor,
+        paced_comparison,
+    }
+}
+
+/// Sets the slowest module's p50s beside a floor whose one-way p50 is `one_way_p50_us`; `None`
+/// without modules or with a zero floor.
+pub fn floor_comparison(
+    cell: &str,
+    one_way_p50_us: f64,
+    modules: &BTreeMap<String, ModuleReaction>,
+) -> Option<FloorComparison> {
+    if one_way_p50_us <= 0.0 || modules.is_empty() {
+        return None;
+    }
+    let worst = |pick: fn(&ModuleReaction) -> f64| {
+        modules.values().map(pick).fold(f64::NEG_INFINITY, f64::max)
+    };
+    let round_trip_p50_us = 2.0 * one_way_p50_us;
+    Some(FloorComparison {
+        cell: cell.to_owned(),
+        one_way_p50_us,
+        round_trip_p50_us,
+        published_p50_ratio: worst(|m| m.published.p50_us) / one_way_p50_us,
+        received_p50_ratio: worst(|m| m.received.p50_us) / round_trip_p50_us,
+    })
 }
 
 fn composer_section(run: &ComposerTickRun) -> Option<ComposerTickSection> {
@@ -293,9 +465,24 @@ pub fn render_text(report: &BenchReport, data: &BenchData) -> String {
         }
     }
     match &report.module_reaction {
-        Some(modules) => {
-            for (name, stats) in modules {
-                row(&mut out, &format!("module reaction {name}"), stats, None);
+        Some(section) => {
+            for (name, m) in &section.modules {
+                let published = format!("module reaction {name} published");
+                row(&mut out, &published, &m.published, section.steal_ms);
+                let received = format!("module reaction {name} received");
+                row(&mut out, &received, &m.received, section.steal_ms);
+                if let Some(work) = &m.work {
+                    row(
+                        &mut out,
+                        &format!("module work {name} (step alone)"),
+                        work,
+                        None,
+                    );
+                }
+            }
+            if let Some(floor) = &section.paced_floor {
+                let name = format!("iceoryx2 floor paced {:.0} ms", section.period_ms);
+                row(&mut out, &name, floor, section.steal_ms);
             }
         }
         None => {
@@ -317,11 +504,76 @@ pub fn render_text(report: &BenchReport, data: &BenchData) -> String {
         }
     }
     let _ = writeln!(out);
+    if let Some(m) = &report.machine {
+        let load = |l: Option<[f64; 3]>| {
+            l.map_or_else(
+                || "?".to_owned(),
+                |[one, five, _]| format!("{one:.2} (5 min {five:.2})"),
+            )
+        };
+        let _ = writeln!(
+            out,
+            "machine: {} CPUs, {}, kernel {}; load average at start {}, at end {}",
+            m.cpus,
+            m.model.as_deref().unwrap_or("unknown model"),
+            m.kernel.as_deref().unwrap_or("?"),
+            load(m.load_at_start),
+            load(m.load_at_end)
+        );
+    }
     let _ = writeln!(
         out,
         "one-way latency = round trip / 2 of a {FRAME_BYTES}-byte frame, blocking wake-up on both \
          sides, SCHED_OTHER, no load of ours (others may be running)"
     );
+    if let Some(section) = &report.module_reaction {
+        let missed: Vec<String> = section
+            .modules
+            .iter()
+            .filter(|(_, m)| m.missed > 0)
+            .map(|(name, m)| format!("{name} {}", m.missed))
+            .collect();
+        let _ = writeln!(
+            out,
+            "module reaction: {} real sensor frames of {} every {:.0} ms to the three module \
+             processes (SCHED_OTHER, unpinned); published = sensor publish → module's stamp at its \
+             publish, received = → frame in the harness's hands; unanswered: {}",
+            section.frames,
+            report.throughput.scenario,
+            section.period_ms,
+            if missed.is_empty() {
+                "none".to_owned()
+            } else {
+                missed.join(", ")
+            }
+        );
+        for (what, comparison) in [
+            ("back to back", &section.floor),
+            ("paced", &section.paced_comparison),
+        ] {
+            match comparison {
+                Some(floor) => {
+                    let _ = writeln!(
+                        out,
+                        "module reaction against the iceoryx2 floor, {what} ({}: one-way p50 \
+                         {:.1} µs, round trip p50 {:.1} µs): slowest published p50 {:.2}x the \
+                         one-way, slowest received p50 {:.2}x the round trip",
+                        floor.cell,
+                        floor.one_way_p50_us,
+                        floor.round_trip_p50_us,
+                        floor.published_p50_ratio,
+                        floor.received_p50_ratio
+                    );
+                }
+                None => {
+                    let _ = writeln!(
+                        out,
+                        "module reaction against the iceoryx2 floor, {what}: {NOT_MEASURED}"
+                    );
+                }
+            }
+        }
+    }
     if let Some(tick) = &report.composer_tick {
         let _ = writeln!(
             out,
@@ -361,38 +613,64 @@ pub fn render_text(report: &BenchReport, data: &BenchData) -> String {
             let _ = writeln!(out, "deadline misses: {NOT_MEASURED}");
         }
     }
+    let t = &report.throughput;
+    let per_s = |v: Option<f64>| v.map_or_else(|| NOT_MEASURED.to_owned(), |v| format!("{v:.0}"));
     let _ = writeln!(
         out,
-        "throughput: lockstep ticks/s {}; in-process steps/s {} (steal {} ms)",
-        report
-            .throughput
-            .lockstep_ticks_per_s
-            .map_or_else(|| NOT_MEASURED.to_owned(), |v| format!("{v:.0}")),
-        report
-            .throughput
-            .in_process_steps_per_s
-            .map_or_else(|| NOT_MEASURED.to_owned(), |v| format!("{v:.0}")),
+        "throughput on {}: lockstep process set {} ticks/s over {} supervised runs, start and \
+         stop included (steal {} ms); start-up-free {} ticks/s with {} of start and stop per run \
+         (least squares of wall time over steps, runs of {} and {} interleaved); in-process {} \
+         steps/s (steal {} ms)",
+        t.scenario,
+        per_s(t.lockstep_ticks_per_s),
+        t.lockstep_runs.unwrap_or(0),
+        fmt_steal(data.lockstep.as_ref().and_then(|l| l.steal_ms)),
+        per_s(t.lockstep_startup_free_ticks_per_s),
+        t.lockstep_startup_s
+            .map_or_else(|| "?".to_owned(), |s| format!("{:.0} ms", s * 1e3)),
+        t.scenario,
+        super::lockstep::SHORT_SCENARIO,
+        per_s(t.in_process_steps_per_s),
         fmt_steal(data.in_process_steal_ms)
     );
-    let _ = writeln!(
+    let _ =
+        writeln!(
         out,
-        "restart (kill -9 → first frame composed): {}",
+        "restart (kill -9, reap, cleanup_dead_nodes, start generation g+1 → its first frame \
+         received): {}",
         report.restart_ms.map_or_else(
             || NOT_MEASURED.to_owned(),
             |r| format!(
-                "p50 {:.1} ms, max {:.1} ms, {} kills",
-                r.p50, r.max, r.samples
+                "p50 {:.1} ms, max {:.1} ms, {} kills; kill → reaped p50 {:.2} ms, → cleaned p50 \
+                 {:.2} ms (max {:.2}), → spawned p50 {:.2} ms, → successor ready p50 {} ms (max \
+                 {} ms); sensors every {:.0} ms; steal {} ms",
+                r.p50,
+                r.max,
+                r.samples,
+                r.reaped_p50,
+                r.cleaned_p50,
+                r.cleaned_max,
+                r.spawned_p50,
+                r.ready_p50.map_or_else(|| "?".to_owned(), |v| format!("{v:.1}")),
+                r.ready_max.map_or_else(|| "?".to_owned(), |v| format!("{v:.1}")),
+                r.period_ms,
+                fmt_steal(data.restart.as_ref().and_then(|r| r.steal_ms))
             )
         )
     );
     let _ = writeln!(
         out,
-        "rss per process: {}",
-        report.rss_kib.as_ref().map_or_else(
+        "rss per process (largest VmRSS sampled during a lockstep run of {}; anon = RssAnon): {}",
+        t.scenario,
+        data.rss.as_ref().map_or_else(
             || NOT_MEASURED.to_owned(),
             |rss| rss
+                .processes
                 .iter()
-                .map(|(name, kib)| format!("{name} {kib} KiB"))
+                .map(|p| format!(
+                    "{} {} KiB (anon {})",
+                    p.name, p.peak.vm_rss_kib, p.peak.rss_anon_kib
+                ))
                 .collect::<Vec<_>>()
                 .join(", ")
         )
@@ -426,9 +704,10 @@ pub fn render_markdown(report: &BenchReport, data: &BenchData, plots: &[PlotFile
     let _ = writeln!(out, "# pfnav bench\n");
     let _ = writeln!(
         out,
-        "On a 2-vCPU VM whose hypervisor takes a vCPU away for up to 90 ms at a time. Latencies \
-         are nearest-rank percentiles of every sample; steal is the VM's own counter \
-         (`/proc/stat`), which under-reports, hence the gap probe.\n"
+        "On a VM whose hypervisor takes vCPUs away now and then (the gap probe lines below say \
+         how much during the composer-tick section). Latencies are nearest-rank percentiles of \
+         every sample; steal is the VM's own counter (`/proc/stat`), which under-reports, hence \
+         the gap probe.\n"
     );
     let _ = writeln!(
         out,
@@ -452,9 +731,25 @@ pub fn render_markdown(report: &BenchReport, data: &BenchData, plots: &[PlotFile
             md_row(&format!("transport `{key}`"), &cell.stats, cell.steal_ms);
         }
     }
-    if let Some(modules) = &report.module_reaction {
-        for (name, stats) in modules {
-            md_row(&format!("module reaction `{name}`"), stats, None);
+    if let Some(section) = &report.module_reaction {
+        for (name, m) in &section.modules {
+            md_row(
+                &format!("module reaction `{name}` published"),
+                &m.published,
+                section.steal_ms,
+            );
+            md_row(
+                &format!("module reaction `{name}` received"),
+                &m.received,
+                section.steal_ms,
+            );
+            if let Some(work) = &m.work {
+                md_row(&format!("module work `{name}` (step alone)"), work, None);
+            }
+        }
+        if let Some(floor) = &section.paced_floor {
+            let name = format!("iceoryx2 floor paced {:.0} ms", section.period_ms);
+            md_row(&name, floor, section.steal_ms);
         }
     }
     if let Some(tick) = &report.composer_tick {
@@ -576,6 +871,7 @@ mod tests {
             .map(String::as_str)
             .collect();
         let mut expected = vec![
+            "machine",
             "transport",
             "module_reaction",
             "composer_tick",
@@ -628,6 +924,123 @@ mod tests {
             markdown.contains("| 4 | 1 | 30.0 | 50.0 | 29.0 | machine |"),
             "{markdown}"
         );
+    }
+
+    fn filled() -> BenchData {
+        use crate::bench::lockstep::LockstepRun;
+        use crate::bench::reaction::ModuleSamples;
+        use crate::bench::restart::RestartSample;
+        use crate::bench::rss::{MemoryStatus, ProcessMemory};
+        let lockstep_run = |scenario: &str, steps: u64| LockstepRun {
+            scenario: scenario.to_owned(),
+            steps,
+            // 0.1 s of start and stop, 5,000 ticks/s.
+            wall_s: 0.1 + steps as f64 / 5_000.0,
+            reached_goal: true,
+        };
+        let kill = |frame_ms: u64| RestartSample {
+            module: "avoid".to_owned(),
+            reaped_ns: 1_000_000,
+            cleaned_ns: 10_000_000,
+            spawned_ns: 11_000_000,
+            ready_ns: Some((frame_ms - 2) * 1_000_000),
+            frame_ns: frame_ms * 1_000_000,
+            nodes_removed: 1,
+        };
+        BenchData {
+            reaction: Some(ReactionRun {
+                period_ns: 5_000_000,
+                frames: 3,
+                modules: vec![ModuleSamples {
+                    module: "avoid".to_owned(),
+                    published_ns: vec![60_000, 82_000, 90_000],
+                    received_ns: vec![100_000, 164_000, 170_000],
+                    missed: 1,
+                    work_ns: vec![500, 600, 700],
+                }],
+                paced_floor_one_way_ns: vec![30_000, 41_000, 50_000],
+                steal_ms: Some(0.0),
+            }),
+            lockstep: Some(LockstepThroughput {
+                scenario: "corridor".to_owned(),
+                runs: vec![lockstep_run("corridor", 2_500), lockstep_run("small", 250)],
+                steal_ms: Some(0.0),
+            }),
+            restart: Some(RestartRun {
+                samples: vec![kill(40), kill(60), kill(90)],
+                period_ns: 5_000_000,
+                steal_ms: None,
+            }),
+            rss: Some(RssRun {
+                scenario: "corridor".to_owned(),
+                processes: vec![ProcessMemory {
+                    name: "driver".to_owned(),
+                    pid: 7,
+                    peak: MemoryStatus {
+                        vm_rss_kib: 9_000,
+                        rss_anon_kib: 3_000,
+                        ..MemoryStatus::default()
+                    },
+                    samples: 10,
+                }],
+                rounds: 10,
+            }),
+            ..data()
+        }
+    }
+
+    #[test]
+    fn module_reaction_is_set_beside_the_floor_one_way_and_round_trip() {
+        let report = BenchReport::from_data(&filled());
+        let section = report.module_reaction.unwrap();
+        let avoid = &section.modules["avoid"];
+        assert_eq!(avoid.published.p50_us, 82.0);
+        assert_eq!(avoid.received.p50_us, 164.0);
+        assert_eq!(avoid.work.map(|w| w.p50_us), Some(0.6));
+        assert_eq!(avoid.missed, 1);
+        // No unpinned cell in the data: the two-core one is the floor (p50 41 µs).
+        let floor = section.floor.unwrap();
+        assert_eq!(floor.cell, "iceoryx2_two_cores");
+        assert_eq!(floor.round_trip_p50_us, 82.0);
+        assert_eq!(floor.published_p50_ratio, 2.0);
+        assert_eq!(floor.received_p50_ratio, 2.0);
+        let paced = section.paced_comparison.unwrap();
+        assert_eq!(paced.cell, "iceoryx2_unpinned_paced_5ms");
+        assert_eq!(paced.published_p50_ratio, 2.0);
+    }
+
+    #[test]
+    fn throughput_restart_and_memory_figures_come_from_their_runs() {
+        let data = filled();
+        let report = BenchReport::from_data(&data);
+        let t = &report.throughput;
+        let startup_free = t.lockstep_startup_free_ticks_per_s.unwrap();
+        assert!((startup_free - 5_000.0).abs() < 1e-6, "{startup_free}");
+        assert!((t.lockstep_startup_s.unwrap() - 0.1).abs() < 1e-9);
+        assert!((t.lockstep_ticks_per_s.unwrap() - 2_500.0 / 0.6).abs() < 1e-6);
+        assert_eq!(t.lockstep_runs, Some(1));
+        let restart = report.restart_ms.unwrap();
+        assert_eq!((restart.p50, restart.max, restart.samples), (60.0, 90.0, 3));
+        assert_eq!(restart.ready_max, Some(88.0));
+        assert_eq!(restart.cleaned_p50, 10.0);
+        assert_eq!(report.rss_kib.as_ref().unwrap()["driver"], 9_000);
+        let json = serde_json::to_value(&report).unwrap();
+        for measured in ["module_reaction", "restart_ms", "rss_kib"] {
+            assert!(!json[measured].is_null(), "{measured}");
+        }
+        let text = render_text(&report, &data);
+        for expected in [
+            "module reaction avoid published",
+            "module work avoid (step alone)",
+            "iceoryx2 floor paced 5 ms",
+            "start-up-free 5000 ticks/s with 100 ms of start and stop",
+            "p50 60.0 ms, max 90.0 ms, 3 kills",
+            "driver 9000 KiB (anon 3000)",
+            "unanswered: avoid 1",
+        ] {
+            assert!(text.contains(expected), "{expected:?} missing from\n{text}");
+        }
+        assert!(!text.contains(NOT_MEASURED), "{text}");
     }
 
     #[test]

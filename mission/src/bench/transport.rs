@@ -30,6 +30,8 @@ pub const READY: u64 = u64::MAX - 1;
 pub const QUIT: u64 = u64::MAX;
 /// Round trips run and discarded before measuring (caches, page faults, first connections).
 pub const WARMUP_ROUND_TRIPS: usize = 200;
+/// Paced round trips run and discarded before measuring (fewer: each costs a period).
+pub const PACED_WARMUP_ROUND_TRIPS: usize = 20;
 /// How long either side waits for the other before giving up.
 pub const PATIENCE: Duration = Duration::from_secs(10);
 
@@ -137,19 +139,35 @@ impl IceoryxPing {
         })
     }
 
-    /// Runs [`WARMUP_ROUND_TRIPS`] unmeasured, then `count` measured round trips; returns each
-    /// one-way latency (round trip / 2) in ns.
+    /// Runs [`WARMUP_ROUND_TRIPS`] unmeasured, then `count` measured round trips back to back;
+    /// returns each one-way latency (round trip / 2) in ns.
     pub fn round_trips(&self, count: usize) -> Result<Vec<u64>, PingError> {
+        self.paced_round_trips(count, 0)
+    }
+
+    /// Like [`IceoryxPing::round_trips`], but each ping leaves on an absolute grid of
+    /// `period_ns` (0: back to back), so both sides sleep between round trips as the runtime's
+    /// processes sleep between ticks.
+    pub fn paced_round_trips(&self, count: usize, period_ns: u64) -> Result<Vec<u64>, PingError> {
         let mut one_way_ns = Vec::with_capacity(count);
         let mut frame = ping_frame(0);
-        for i in 0..WARMUP_ROUND_TRIPS + count {
+        let start_ns = ipc::monotonic_ns() + period_ns;
+        let warmup = if period_ns > 0 {
+            PACED_WARMUP_ROUND_TRIPS
+        } else {
+            WARMUP_ROUND_TRIPS
+        };
+        for i in 0..warmup + count {
+            if period_ns > 0 {
+                ipc::sleep_until_ns(start_ns + i as u64 * period_ns);
+            }
             frame.header.sequence = i as u64;
             let sent_ns = ipc::monotonic_ns();
             frame.header.stamp_ns = sent_ns;
             self.send(&frame)?;
             self.expect(i as u64)?;
             let back_ns = ipc::monotonic_ns();
-            if i >= WARMUP_ROUND_TRIPS {
+            if i >= warmup {
                 one_way_ns.push((back_ns - sent_ns) / 2);
             }
         }
@@ -349,6 +367,9 @@ pub enum Placement {
     OneCore,
     /// The benchmark on CPU 0, the peer on CPU 1: every wake-up crosses cores.
     TwoCores,
+    /// Neither pinned: the scheduler places both, as it places the module processes of the
+    /// built-in launch (the floor the module-reaction figures are compared with).
+    Unpinned,
 }
 
 impl Placement {
@@ -357,14 +378,16 @@ impl Placement {
         match self {
             Self::OneCore => "one_core",
             Self::TwoCores => "two_cores",
+            Self::Unpinned => "unpinned",
         }
     }
 
-    /// The CPU of the benchmark's side and of the peer.
-    pub fn cpus(self) -> (usize, usize) {
+    /// The CPU of the benchmark's side and of the peer; `None` leaves the scheduler free.
+    pub fn cpus(self) -> (Option<usize>, Option<usize>) {
         match self {
-            Self::OneCore => (0, 0),
-            Self::TwoCores => (0, 1),
+            Self::OneCore => (Some(0), Some(0)),
+            Self::TwoCores => (Some(0), Some(1)),
+            Self::Unpinned => (None, None),
         }
     }
 }
@@ -382,9 +405,42 @@ pub struct TransportCell {
     pub steal_ms: Option<f64>,
 }
 
+/// The paced iceoryx2 floor: `round_trips` round trips on a grid of `period_ns`, neither side
+/// pinned, against a `bench-peer` pong process under a run of its own (removed afterwards).
+/// Returns the one-way latencies (round trip / 2) in ns.
+pub fn measure_paced_iceoryx2(
+    program: &Path,
+    round_trips: usize,
+    period_ns: u64,
+) -> anyhow::Result<Vec<u64>> {
+    use super::peer::{PeerProcess, PeerRole, PeerSpec};
+    use anyhow::Context as _;
+    let run = RunId::fresh();
+    let spec = PeerSpec {
+        role: PeerRole::IceoryxPong,
+        run: Some(run.to_string()),
+        socket: None,
+        cpu: None,
+        grid_start_ns: None,
+        parent_pid: std::process::id(),
+    };
+    let measured = (|| -> anyhow::Result<Vec<u64>> {
+        let ping = IceoryxPing::open(&run)?;
+        let peer = PeerProcess::spawn(program, &spec).context("starting the pong process")?;
+        ping.wait_ready()?;
+        let samples = ping.paced_round_trips(round_trips, period_ns)?;
+        ping.quit()?;
+        peer.finish(PATIENCE);
+        Ok(samples)
+    })();
+    ipc::remove_run_resources(&run)
+        .with_context(|| format!("removing the resources of run {run}"))?;
+    measured
+}
+
 /// Measures one cell: starts the peer (`program bench-peer ...`, normally the running `pfnav`),
-/// runs `round_trips` measured round trips from a thread pinned to the placement's CPU, ends the
-/// peer and removes the cell's iceoryx2 run or socket.
+/// runs `round_trips` measured round trips from a thread pinned to the placement's CPU (if it
+/// names one), ends the peer and removes the cell's iceoryx2 run or socket.
 pub fn measure_cell(
     program: &Path,
     transport: Transport,
@@ -404,7 +460,7 @@ pub fn measure_cell(
         },
         run: Some(run.to_string()),
         socket: Some(socket.display().to_string()),
-        cpu: Some(peer_cpu),
+        cpu: peer_cpu,
         grid_start_ns: None,
         parent_pid: std::process::id(),
     };
@@ -412,7 +468,9 @@ pub fn measure_cell(
     let measured = std::thread::scope(|scope| {
         scope
             .spawn(|| -> anyhow::Result<Vec<u64>> {
-                ipc::set_affinity(&[own_cpu]).context("pinning the benchmark side")?;
+                if let Some(cpu) = own_cpu {
+                    ipc::set_affinity(&[cpu]).context("pinning the benchmark side")?;
+                }
                 match transport {
                     Transport::Iceoryx2 => {
                         let ping = IceoryxPing::open(&run)?;

@@ -3,7 +3,7 @@
 
 use crate::bench::peer::{PeerRole, parent_alive, start_peer};
 use crate::bench::report::{BenchReport, render_text};
-use crate::bench::{BenchOptions, run_all, tick, transport, write_out};
+use crate::bench::{BenchOptions, Section, run_all, tick, transport, write_out};
 use anyhow::Context as _;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -11,9 +11,15 @@ use std::process::ExitCode;
 /// Arguments of `pfnav bench`.
 #[derive(Debug, clap::Args)]
 pub struct BenchArgs {
-    /// Fewer samples: 2,000 round trips per transport cell, 200 composer ticks (under a minute).
+    /// Fewer samples (about half a minute): 2,000 round trips per transport cell, 1,000 sensor
+    /// frames every 5 ms, 200 composer ticks, 3 lockstep runs, 20 kills. The full run takes
+    /// about six minutes: 20,000 round trips, 2,400 sensor frames every 50 ms, 2,400 composer
+    /// ticks, 5 lockstep runs, 50 kills.
     #[arg(long)]
     pub quick: bool,
+    /// Run only these sections (comma-separated); all by default.
+    #[arg(long, value_enum, value_delimiter = ',')]
+    pub only: Vec<Section>,
     /// Print one JSON object on stdout instead of the table.
     #[arg(long)]
     pub json: bool,
@@ -53,7 +59,12 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
         BenchOptions::FULL
     };
     let program = std::env::current_exe().context("finding the pfnav binary to spawn as peer")?;
-    let data = run_all(options, &program);
+    let sections = if args.only.is_empty() {
+        Section::ALL.to_vec()
+    } else {
+        args.only.clone()
+    };
+    let data = run_all(options, &sections, &program);
     let report = BenchReport::from_data(&data);
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report)?);

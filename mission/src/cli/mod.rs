@@ -6,7 +6,11 @@ use std::process::ExitCode;
 pub mod bench;
 pub mod compose;
 pub mod experiment;
+pub mod export;
+pub mod inspect;
 pub mod map;
+pub mod replay;
+pub mod restart;
 pub mod run;
 
 /// pfnav: a multi-process robot runtime that composes behaviour modules as potential functions
@@ -33,6 +37,14 @@ enum Command {
     Experiment(experiment::ExperimentArgs),
     /// Measure latency, jitter, throughput and restart time against baselines in the same run.
     Bench(bench::BenchArgs),
+    /// Compose a run record again; with --verify, check every command bit for bit.
+    Replay(replay::ReplayArgs),
+    /// Summarise a run record: scenario, duration, restarts, switches, deadline misses.
+    Inspect(inspect::InspectArgs),
+    /// Export a run record for robotics viewers (MCAP for Foxglove).
+    Export(export::ExportArgs),
+    /// Hot-restart one process (avoid, compass, mapnavi, composer) of a running system.
+    Restart(restart::RestartArgs),
     /// Internal: one process of a run, started by the supervisor.
     #[command(hide = true)]
     Node(crate::node::NodeArgs),
@@ -51,7 +63,11 @@ pub fn main() -> ExitCode {
         Command::Run(args) => run::run(args),
         Command::Experiment(args) => experiment::run(args),
         Command::Node(args) => crate::node::main(args),
+        Command::Restart(args) => restart::run(args),
         Command::Bench(args) => bench::run(args),
+        Command::Replay(args) => replay::run(args),
+        Command::Inspect(args) => inspect::run(args),
+        Command::Export(args) => export::run(args),
         Command::BenchPeer(args) => bench::peer(args),
     };
     match result {

@@ -1,0 +1,372 @@
+//! A bench harness that plays the driver (and the supervisor) for the three real module
+//! processes: under a run of its own it starts `pfnav node avoid|compass|mapnavi --mode realtime`,
+//! waits for their `Ready` status, publishes module control and sensor frames, and reads back
+//! every module's `PotentialFrame`. The module-reaction and restart sections use it.
+//!
+//! The sensor frames are real ones: [`SensorScript`] records, tick by tick, what
+//! `driver_sim::Plant::sense` gave in an in-process run of the scenario, with the module control
+//! in force at each tick, so the modules compute on the inputs of a real mission.
+//!
+//! Whatever happens, the harness leaves nothing behind: dropping it kills (SIGKILL) and reaps
+//! every module process it started, then removes the run's shared memory.
+
+use crate::engine::{Engine, RunMethod, RunOptions};
+use crate::node::Role;
+use crate::scenario::Scenario;
+use anyhow::{Context as _, bail};
+use frames::{
+    ModuleControlFrame, ModuleId, NodeState, NodeStatusFrame, PotentialFrame, SensorFrame, Tick,
+};
+use ipc::{IpcNode, Publisher, RunId, Subscriber, Topic, WaitOutcome, Waiter};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+/// The module processes the harness starts, in the order of its slots.
+pub const MODULE_ROLES: [Role; 3] = [Role::Avoid, Role::Compass, Role::Mapnavi];
+
+/// The module slot of each of [`MODULE_ROLES`].
+pub const MODULE_IDS: [ModuleId; 3] = [ModuleId::AVOID, ModuleId::COMPASS, ModuleId::MAPNAVI];
+
+/// How long the module processes have to report ready.
+pub const READY_PATIENCE: Duration = Duration::from_secs(10);
+
+/// The seed of the sensor script's run and of the module processes.
+pub const SEED: u64 = 1;
+
+/// The inputs of an in-process run of a scenario, tick by tick: the sensor frame the plant gave
+/// and the module control in force.
+#[derive(Clone, Debug)]
+pub struct SensorScript {
+    ticks: Vec<(SensorFrame, ModuleControlFrame)>,
+}
+
+impl SensorScript {
+    /// Runs `scenario` in process (PF, [`SEED`]) for at most `ticks` ticks (it may end sooner, at
+    /// the goal) and keeps each tick's sensors and control.
+    pub fn record(scenario: &Scenario, ticks: usize) -> anyhow::Result<Self> {
+        let options = RunOptions {
+            method: RunMethod::Pf,
+            seed: SEED,
+            keep_trajectory: false,
+        };
+        let mut engine = Engine::new(scenario, options).context("starting the in-process run")?;
+        let mut recorded = Vec::with_capacity(ticks.min(scenario.max_steps as usize));
+        while !engine.is_done() && recorded.len() < ticks {
+            let control = *engine.mission().control();
+            engine.step();
+            recorded.push((*engine.last_sensors(), control));
+        }
+        if recorded.is_empty() {
+            bail!("scenario {:?} ran no tick", scenario.name);
+        }
+        Ok(Self { ticks: recorded })
+    }
+
+    /// Ticks recorded.
+    pub fn len(&self) -> usize {
+        self.ticks.len()
+    }
+
+    /// Whether no tick was recorded (never, for a script made by [`SensorScript::record`]).
+    pub fn is_empty(&self) -> bool {
+        self.ticks.is_empty()
+    }
+
+    /// The inputs for harness tick `tick`: recorded tick `tick mod len`, its sensor frame
+    /// renumbered to `tick` (modules answer each tick once, so ticks must keep increasing).
+    pub fn at(&self, tick: Tick) -> (SensorFrame, &ModuleControlFrame) {
+        let (sensors, control) = &self.ticks[(tick % self.ticks.len() as u64) as usize];
+        let mut sensors = *sensors;
+        sensors.header.tick = tick;
+        sensors.header.sequence = tick;
+        (sensors, control)
+    }
+}
+
+/// One started module process.
+#[derive(Debug)]
+struct ModuleChild {
+    child: Child,
+    generation: u32,
+}
+
+/// The harness's ports, dropped before its run is removed (the node last).
+#[derive(Debug)]
+struct Ports {
+    sensors: Publisher<SensorFrame>,
+    control: Publisher<ModuleControlFrame>,
+    potentials: [Subscriber<PotentialFrame>; 3],
+    status: Subscriber<NodeStatusFrame>,
+    /// Wakes on the three potential topics.
+    potential_waiter: Waiter,
+    /// Wakes on the three potential topics and the status topic.
+    any_waiter: Waiter,
+    node: IpcNode,
+}
+
+/// The driver's side of a run of the three module processes; see the module doc.
+#[derive(Debug)]
+pub struct ModuleHarness {
+    run: RunId,
+    program: PathBuf,
+    scenario_spec: String,
+    ports: Option<Ports>,
+    /// Slot i runs `MODULE_ROLES[i]`; `None` between a kill and the restart.
+    children: [Option<ModuleChild>; 3],
+}
+
+impl ModuleHarness {
+    /// Under a fresh run: opens the ports, publishes `control`, starts the three module
+    /// processes (`program node <role> ... --mode realtime --generation 0`) and waits until each
+    /// has reported ready.
+    pub fn start(
+        program: &Path,
+        scenario_spec: &str,
+        control: &ModuleControlFrame,
+    ) -> anyhow::Result<Self> {
+        let run = RunId::fresh();
+        let mut harness = Self {
+            run: run.clone(),
+            program: program.to_owned(),
+            scenario_spec: scenario_spec.to_owned(),
+            ports: None,
+            children: [None, None, None],
+        };
+        let node = IpcNode::create(&run, "bench-driver").context("creating the harness node")?;
+        let potential = |i: usize| node.subscriber(Topic::Potential(MODULE_IDS[i]));
+        let mut potential_topics: Vec<Topic> = MODULE_IDS.map(Topic::Potential).to_vec();
+        let potential_waiter = node.waiter(&potential_topics)?;
+        potential_topics.push(Topic::Status);
+        let ports = Ports {
+            sensors: node.publisher(Topic::Sensors)?,
+            control: node.publisher(Topic::Control)?,
+            potentials: [potential(0)?, potential(1)?, potential(2)?],
+            status: node.subscriber(Topic::Status)?,
+            potential_waiter,
+            any_waiter: node.waiter(&potential_topics)?,
+            node,
+        };
+        ports.control.publish(control)?;
+        harness.ports = Some(ports);
+        for slot in 0..MODULE_ROLES.len() {
+            harness.spawn(slot, 0)?;
+        }
+        harness.wait_ready()?;
+        Ok(harness)
+    }
+
+    fn ports(&self) -> &Ports {
+        self.ports.as_ref().expect("the ports live until drop")
+    }
+
+    /// Starts slot `slot`'s module with `generation`.
+    fn spawn(&mut self, slot: usize, generation: u32) -> anyhow::Result<()> {
+        let role = MODULE_ROLES[slot];
+        let child = Command::new(&self.program)
+            .arg("node")
+            .arg(role.name())
+            .arg("--run-id")
+            .arg(self.run.as_str())
+            .arg("--scenario")
+            .arg(&self.scenario_spec)
+            .arg("--seed")
+            .arg(SEED.to_string())
+            .arg("--mode")
+            .arg("realtime")
+            .arg("--generation")
+            .arg(generation.to_string())
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::inherit())
+            .spawn()
+            .with_context(|| format!("starting pfnav node {}", role.name()))?;
+        self.children[slot] = Some(ModuleChild { child, generation });
+        Ok(())
+    }
+
+    /// Waits until every started module has reported `Ready` (or a later state) under its pid.
+    fn wait_ready(&mut self) -> anyhow::Result<()> {
+        let deadline = Instant::now() + READY_PATIENCE;
+        let mut ready = [false; 3];
+        loop {
+            self.ports().status.drain(|status| {
+                if status.state >= NodeState::Ready.code()
+                    && let Some(slot) = self.slot_of_pid(status.pid)
+                {
+                    ready[slot] = true;
+                }
+            });
+            if ready.iter().all(|r| *r) {
+                return Ok(());
+            }
+            for (slot, child) in self.children.iter_mut().enumerate() {
+                if let Some(module) = child
+                    && let Some(exit) = module.child.try_wait()?
+                {
+                    bail!(
+                        "pfnav node {} ended at start: {exit}",
+                        MODULE_ROLES[slot].name()
+                    );
+                }
+            }
+            if Instant::now() > deadline {
+                bail!("the module processes did not report ready within {READY_PATIENCE:?}");
+            }
+            if let WaitOutcome::TerminationRequested =
+                self.ports().any_waiter.wait(Duration::from_millis(20))?
+            {
+                bail!("interrupted while the modules started");
+            }
+        }
+    }
+
+    /// The slot whose current process has `pid`.
+    pub fn slot_of_pid(&self, pid: u32) -> Option<usize> {
+        self.children
+            .iter()
+            .position(|c| c.as_ref().is_some_and(|m| m.child.id() == pid))
+    }
+
+    /// The pid of slot `slot`'s process, if it runs.
+    pub fn pid(&self, slot: usize) -> Option<u32> {
+        self.children[slot].as_ref().map(|m| m.child.id())
+    }
+
+    /// The generation of slot `slot`'s last started process.
+    pub fn generation(&self, slot: usize) -> Option<u32> {
+        self.children[slot].as_ref().map(|m| m.generation)
+    }
+
+    /// Publishes `frame` with its stamp set to CLOCK_MONOTONIC now, which it returns (ns): the
+    /// instant the publish began.
+    pub fn publish_sensors(&self, frame: &mut SensorFrame) -> anyhow::Result<u64> {
+        let now = ipc::monotonic_ns();
+        frame.header.stamp_ns = now;
+        self.ports()
+            .sensors
+            .publish(frame)
+            .context("publishing sensors")?;
+        Ok(now)
+    }
+
+    /// Publishes module control.
+    pub fn publish_control(&self, control: &ModuleControlFrame) -> anyhow::Result<()> {
+        self.ports()
+            .control
+            .publish(control)
+            .context("publishing module control")
+    }
+
+    /// Hands the last module control to subscribers that connected since (a restarted module).
+    pub fn refresh_control(&self) -> anyhow::Result<()> {
+        self.ports()
+            .control
+            .update_connections()
+            .map_err(|e| anyhow::anyhow!("connecting module control: {e:?}"))
+    }
+
+    /// Blocks until a potential frame arrives (or `timeout`). With `status`, a status report
+    /// wakes it too.
+    pub fn wait(&self, timeout: Duration, status: bool) -> anyhow::Result<WaitOutcome> {
+        let ports = self.ports();
+        let waiter = if status {
+            &ports.any_waiter
+        } else {
+            &ports.potential_waiter
+        };
+        Ok(waiter.wait(timeout)?)
+    }
+
+    /// Calls `each(slot, frame)` for every potential frame received since the last call.
+    pub fn drain_potentials(&self, mut each: impl FnMut(usize, &PotentialFrame)) {
+        for (slot, subscriber) in self.ports().potentials.iter().enumerate() {
+            subscriber.drain(|frame| each(slot, frame));
+        }
+    }
+
+    /// Calls `each` for every status report received since the last call.
+    pub fn drain_status(&self, each: impl FnMut(&NodeStatusFrame)) {
+        self.ports().status.drain(each);
+    }
+
+    /// kill -9 of slot `slot`'s process, then reaps it.
+    pub fn kill(&mut self, slot: usize) -> anyhow::Result<()> {
+        let Some(mut module) = self.children[slot].take() else {
+            bail!("slot {slot} runs no process");
+        };
+        // SAFETY: kill(2) takes plain integers; the pid is our own child, not yet reaped.
+        let sent = unsafe { libc::kill(module.child.id() as libc::pid_t, libc::SIGKILL) };
+        if sent != 0 {
+            bail!(
+                "kill -9 {}: {}",
+                module.child.id(),
+                std::io::Error::last_os_error()
+            );
+        }
+        module.child.wait().context("reaping the killed module")?;
+        Ok(())
+    }
+
+    /// Removes the resources of the run's dead nodes, as a supervisor does after a death;
+    /// returns how many nodes were removed.
+    pub fn cleanup_dead_nodes(&self) -> usize {
+        self.ports().node.cleanup_dead_nodes()
+    }
+
+    /// Starts slot `slot`'s module again with `generation` (after [`ModuleHarness::kill`]).
+    pub fn restart(&mut self, slot: usize, generation: u32) -> anyhow::Result<()> {
+        if self.children[slot].is_some() {
+            bail!("slot {slot} still runs a process");
+        }
+        self.spawn(slot, generation)
+    }
+}
+
+impl Drop for ModuleHarness {
+    fn drop(&mut self) {
+        for module in self.children.iter_mut().filter_map(Option::take) {
+            let mut child = module.child;
+            let _ = child.kill();
+            let _ = child.wait();
+        }
+        // Every process of the run is gone once our own node is: remove what is left.
+        self.ports = None;
+        if let Err(error) = ipc::remove_run_resources(&self.run) {
+            eprintln!(
+                "bench: warning: removing the resources of run {}: {error}",
+                self.run
+            );
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_script_renumbers_ticks_and_wraps_around_the_recorded_run() {
+        let scenario = crate::scenario::load("small").unwrap();
+        let script = SensorScript::record(&scenario, 40).unwrap();
+        assert_eq!(script.len(), 40);
+        let (first, _) = script.at(0);
+        let (again, _) = script.at(40);
+        assert_eq!(again.header.tick, 40);
+        assert_eq!(again.header.sequence, 40);
+        assert_eq!(first.header.tick, 0);
+        // Same recorded tick, so the same readings.
+        assert_eq!(first.ranges(), again.ranges());
+        // The robot moves: later ticks see other ranges.
+        let (later, _) = script.at(39);
+        assert_ne!(first.ranges(), later.ranges());
+    }
+
+    #[test]
+    fn a_short_scenario_ends_the_script_at_its_goal() {
+        let scenario = crate::scenario::load("small").unwrap();
+        let script = SensorScript::record(&scenario, 100_000).unwrap();
+        assert!(!script.is_empty());
+        assert!(script.len() < 100_000);
+    }
+}

@@ -1,0 +1,213 @@
+//! The bytes of a record: the magic, the version, and sealed COBS frames (see the module doc of
+//! [`super`]); the synchronous [`RecordWriter`] and the errors of reading and writing.
+
+use super::wire::{EndRecord, RecordEntry, RecordHeader};
+use serde::{Deserialize, Serialize};
+use std::io::Write;
+
+/// The first 8 bytes of every record.
+pub const MAGIC: [u8; 8] = *b"PFNAVREC";
+
+/// The format version this build writes and the newest it reads.
+pub const FORMAT_VERSION: u16 = 1;
+
+/// The largest frame a reader accepts, bytes. A tick of 64 directions and 8 modules encodes
+/// to about 10 KiB; anything near this limit is corruption, not a tick.
+pub const MAX_FRAME_BYTES: usize = 1 << 20;
+
+/// Bytes before the header frame: the magic and the version.
+pub(super) const PREAMBLE_BYTES: usize = MAGIC.len() + 2;
+
+/// One frame's content before COBS: the postcard body and its checksum.
+#[derive(Serialize, Deserialize)]
+struct Sealed {
+    body: Vec<u8>,
+    crc32: u32,
+}
+
+/// Why a frame of a record is corrupt.
+#[derive(Debug, thiserror::Error)]
+pub enum CorruptReason {
+    /// The COBS framing or the seal around the body does not decode.
+    #[error("bad framing")]
+    Framing,
+    /// The body does not match its checksum.
+    #[error("checksum mismatch (stored {stored:08x}, computed {computed:08x})")]
+    Checksum {
+        /// The checksum stored in the frame.
+        stored: u32,
+        /// The checksum of the body read.
+        computed: u32,
+    },
+    /// The body passes its checksum but is not a valid entry of this format version.
+    #[error("the entry does not decode: {0}")]
+    Decode(postcard::Error),
+    /// The body has bytes left after the entry.
+    #[error("{0} bytes follow the entry inside its frame")]
+    TrailingBytes(usize),
+    /// No frame end within [`MAX_FRAME_BYTES`].
+    #[error("no frame end within {MAX_FRAME_BYTES} bytes")]
+    TooLong,
+    /// Bytes follow the end entry.
+    #[error("data follows the end entry")]
+    AfterEnd,
+}
+
+/// Why a record could not be written or read.
+#[derive(Debug, thiserror::Error)]
+pub enum RecordError {
+    /// The bytes do not start with [`MAGIC`]: not a pfnav record.
+    #[error("not a pfnav record (it does not start with the magic bytes \"PFNAVREC\")")]
+    Foreign,
+    /// The record ends before its header is whole: nothing in it can be read.
+    #[error("the record is cut short inside its header ({bytes} bytes in all)")]
+    CutHeader {
+        /// The record's length, bytes.
+        bytes: u64,
+    },
+    /// The record is of a format version newer than this build reads.
+    #[error(
+        "record format version {found} is newer than this pfnav reads (up to {FORMAT_VERSION}): \
+         read it with a newer pfnav"
+    )]
+    NewerVersion {
+        /// The version in the file.
+        found: u16,
+    },
+    /// The record says it is of version 0, which never existed.
+    #[error("record format version 0 does not exist: the file is corrupt")]
+    VersionZero,
+    /// The header frame is corrupt.
+    #[error("corrupt record header: {reason}")]
+    CorruptHeader {
+        /// What is wrong.
+        reason: CorruptReason,
+    },
+    /// An entry frame is corrupt: the record is refused.
+    #[error("corrupt record: entry {index} at byte {offset}: {reason}")]
+    Corrupt {
+        /// The entry's index, 0 for the first after the header.
+        index: usize,
+        /// Where its frame starts, bytes from the start of the file.
+        offset: u64,
+        /// What is wrong.
+        reason: CorruptReason,
+    },
+    /// The header names a composer that cannot be built.
+    #[error("the record header is unusable: {0}")]
+    InvalidHeader(String),
+    /// An entry could not be encoded.
+    #[error("cannot encode an entry: {0}")]
+    Encode(postcard::Error),
+    /// Reading or writing failed.
+    #[error("i/o error: {0}")]
+    Io(#[from] std::io::Error),
+    /// The recorder's writer thread died.
+    #[error("the record writer thread panicked")]
+    WriterPanicked,
+}
+
+/// The bytes of one frame holding `value`: sealed with its checksum and COBS-framed, ending
+/// with its only zero byte.
+pub fn encode_frame<T: Serialize>(value: &T) -> Result<Vec<u8>, RecordError> {
+    let body = postcard::to_stdvec(value).map_err(RecordError::Encode)?;
+    let crc32 = crc32fast::hash(&body);
+    postcard::to_stdvec_cobs(&Sealed { body, crc32 }).map_err(RecordError::Encode)
+}
+
+/// Decodes one whole frame (its bytes up to and including its zero) into `T`. `scratch` is
+/// reused between calls.
+pub(super) fn decode_frame<T: for<'de> Deserialize<'de>>(
+    frame: &[u8],
+    scratch: &mut Vec<u8>,
+) -> Result<T, CorruptReason> {
+    scratch.clear();
+    scratch.extend_from_slice(frame);
+    let sealed: Sealed = postcard::from_bytes_cobs(scratch).map_err(|_| CorruptReason::Framing)?;
+    // The frame must be exactly the encoding of what it decodes to: decoding stops after the
+    // seal, so without this a frame whose terminator was changed would swallow the next one.
+    let canonical = postcard::to_stdvec_cobs(&sealed).map_err(|_| CorruptReason::Framing)?;
+    if canonical != frame {
+        return Err(CorruptReason::Framing);
+    }
+    let computed = crc32fast::hash(&sealed.body);
+    if computed != sealed.crc32 {
+        return Err(CorruptReason::Checksum {
+            stored: sealed.crc32,
+            computed,
+        });
+    }
+    let (value, rest) = postcard::take_from_bytes(&sealed.body).map_err(CorruptReason::Decode)?;
+    if !rest.is_empty() {
+        return Err(CorruptReason::TrailingBytes(rest.len()));
+    }
+    Ok(value)
+}
+
+/// The preamble: magic and version.
+pub(super) fn preamble() -> [u8; PREAMBLE_BYTES] {
+    let mut bytes = [0; PREAMBLE_BYTES];
+    bytes[..MAGIC.len()].copy_from_slice(&MAGIC);
+    bytes[MAGIC.len()..].copy_from_slice(&FORMAT_VERSION.to_le_bytes());
+    bytes
+}
+
+/// Writes a record synchronously: the preamble and header on creation, then entries, then the
+/// end entry. Each entry is written whole with one `write_all`; wrap files in a `BufWriter`.
+#[derive(Debug)]
+pub struct RecordWriter<W: Write> {
+    out: W,
+    entries: u64,
+    bytes: u64,
+}
+
+impl<W: Write> RecordWriter<W> {
+    /// Starts a record on `out` with `header`.
+    pub fn new(mut out: W, header: &RecordHeader) -> Result<Self, RecordError> {
+        let header_frame = encode_frame(header)?;
+        out.write_all(&preamble())?;
+        out.write_all(&header_frame)?;
+        Ok(Self {
+            out,
+            entries: 0,
+            bytes: (PREAMBLE_BYTES + header_frame.len()) as u64,
+        })
+    }
+
+    /// Appends `entry`.
+    pub fn write(&mut self, entry: &RecordEntry) -> Result<(), RecordError> {
+        let frame = encode_frame(entry)?;
+        self.out.write_all(&frame)?;
+        self.entries += 1;
+        self.bytes += frame.len() as u64;
+        Ok(())
+    }
+
+    /// Flushes what was written to the underlying writer.
+    pub fn flush(&mut self) -> Result<(), RecordError> {
+        Ok(self.out.flush()?)
+    }
+
+    /// Entries written so far (the end entry included once written).
+    pub fn entries(&self) -> u64 {
+        self.entries
+    }
+
+    /// Bytes written so far, preamble and header included.
+    pub fn bytes(&self) -> u64 {
+        self.bytes
+    }
+
+    /// Hands back the writer without writing an end entry (the record then reads as cut short
+    /// unless an end entry was written with [`Self::write`]).
+    pub fn into_inner(self) -> W {
+        self.out
+    }
+
+    /// Writes the end entry, flushes, and hands back the writer.
+    pub fn finish(mut self, end: EndRecord) -> Result<W, RecordError> {
+        self.write(&RecordEntry::End(end))?;
+        self.flush()?;
+        Ok(self.out)
+    }
+}

@@ -1,0 +1,76 @@
+//! Run records: every tick of a run, as the composer saw it, in an append-only file that
+//! `pfnav replay` re-composes bit for bit, `pfnav inspect` summarises and `pfnav export` turns
+//! into MCAP for robotics viewers (Foxglove).
+//!
+//! # The file format (version 1)
+//!
+//! ```text
+//! "PFNAVREC"              8 bytes of magic
+//! format version          u16, little-endian (FORMAT_VERSION); read before anything else, so a
+//!                         newer file is refused by version and never misread
+//! header frame            a RecordHeader: scenario spec and name, method, seed, grid size, mode,
+//!                         the composer configuration and staleness policies
+//! entry frame ...         one RecordEntry each: Tick, Event, Restart, DeadlineMiss, Dropped
+//! end frame               RecordEntry::End, written when the run closes its record
+//! ```
+//!
+//! Every frame is one `Sealed { body, crc32 }` value, COBS-encoded by postcard
+//! (`to_stdvec_cobs`) and so terminated by the only zero byte it contains; `body` is the
+//! postcard encoding of the header or entry and `crc32` its checksum (CRC-32/ISO-HDLC). A reader
+//! therefore finds each frame's end without decoding it: a record cut at any byte (a crash, a
+//! kill) is read up to its last whole entry, and the bytes of the cut one are reported, never
+//! misread. A frame whose checksum or encoding is wrong is corruption: the record is refused.
+//! A record without its end frame was cut short; one with data after its end frame is corrupt.
+//!
+//! Postcard's wire format is frozen (1.x), so a version-1 record means the same bytes forever.
+//! Any change to [`RecordHeader`] or [`RecordEntry`] bumps [`FORMAT_VERSION`].
+//!
+//! # Where the work happens
+//!
+//! The composer's loop only copies a fixed-size [`TickEntry`] (the frames it read, the active
+//! set in force, the command) into a preallocated lock-free queue ([`Recorder::push`]), without
+//! allocating, locking or blocking; a full queue counts a drop. A writer thread converts entries
+//! to their serde form ([`TickRecord`] and friends), encodes and writes them.
+//!
+//! # Examples
+//!
+//! ```
+//! use mission::record::{EndRecord, Record, RecordEntry, RecordHeader, RecordWriter};
+//!
+//! let header = RecordHeader::example();
+//! let mut writer = RecordWriter::new(Vec::new(), &header).unwrap();
+//! let bytes = writer.finish(EndRecord::default()).unwrap();
+//! let record = Record::from_bytes(&bytes).unwrap();
+//! assert_eq!(record.header, header);
+//! assert!(record.ending.is_complete());
+//! assert!(matches!(record.entries.last(), Some(RecordEntry::End(_))));
+//! ```
+
+mod entry;
+mod export;
+mod format;
+mod inspect;
+mod reader;
+mod recorder;
+mod replay;
+mod tap;
+mod wire;
+
+#[cfg(test)]
+mod tests;
+
+pub use entry::{DeadlineMissEntry, Entry, EventEntry, ProcessRole, RestartEntry, TickEntry};
+pub use export::{ExportError, ExportStats, TOPIC_PREFIX_MODULES, export_mcap, topics_for};
+pub use format::{
+    CorruptReason, FORMAT_VERSION, MAGIC, MAX_FRAME_BYTES, RecordError, RecordWriter, encode_frame,
+};
+pub use inspect::{Inspection, inspect};
+pub use reader::{Ending, Reader, Record};
+pub use recorder::{Recorder, RecorderStats};
+pub use replay::{Mismatch, ReplayReport, replay};
+pub use tap::{EngineRecording, header_for};
+pub use wire::{
+    ActiveSetRecord, CommandRecord, ComposerRecord, DeadlineMissRecord, DefuzzRecord, DropRecord,
+    EndRecord, FrameRecord, MeanRecord, MethodRecord, MissionEventRecord, PolicyRecord, PoseRecord,
+    RecordEntry, RecordHeader, RecordMode, RestartRecord, SensorRecord, TickRecord,
+};

@@ -1,0 +1,114 @@
+//! Replay: compose every recorded tick again with a fresh `TickComposer` built from the header,
+//! from the frames and active set the composer held, and compare each command with the
+//! recorded one bit for bit.
+//!
+//! Offering the recorded frames and the active set in force reproduces the composer's state
+//! exactly: the frames are the latest it kept (each offer is accepted again), and the set in
+//! force is put in force at once (its effective tick has come). The command's generation and
+//! stamp are written by the process after composing, so they are taken from the record; every
+//! other field, the composer's sequence number included, must match. Ticks the recorder dropped
+//! are composed and discarded, so the sequence stays aligned. A composer restart starts a fresh
+//! composer, as the restarted process did.
+
+use super::entry::ProcessRole;
+use super::format::RecordError;
+use super::reader::Record;
+use super::wire::{CommandRecord, RecordEntry, RecordHeader};
+use composer::TickComposer;
+use frames::{DirectionGrid, Tick};
+use serde::Serialize;
+
+/// The longest run of dropped ticks replay steps over: a day of 50 ms ticks.
+const MAX_GAP_TICKS: u64 = 24 * 3600 * 20;
+
+/// The first tick whose replayed command differs from the recorded one.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Mismatch {
+    /// The tick.
+    pub tick: Tick,
+    /// The fields that differ.
+    pub fields: Vec<&'static str>,
+    /// The command in the record.
+    pub recorded: CommandRecord,
+    /// The command composed again.
+    pub replayed: CommandRecord,
+}
+
+/// What a replay found. The names of the serialised fields are an interface.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ReplayReport {
+    /// Ticks composed again.
+    pub ticks: u64,
+    /// Ticks whose command differs from the record.
+    pub mismatches: u64,
+    /// The first of them.
+    pub first_mismatch: Option<Mismatch>,
+    /// Ticks composed and discarded to step over entries the recorder dropped.
+    pub skipped_ticks: u64,
+    /// Composer restarts replayed.
+    pub composer_restarts: u64,
+}
+
+/// The composer a record's header describes.
+pub(super) fn composer_for(header: &RecordHeader) -> Result<TickComposer, RecordError> {
+    let grid = DirectionGrid::new(header.directions as usize)
+        .map_err(|error| RecordError::InvalidHeader(format!("directions: {error}")))?;
+    let config = header.composer.to_config();
+    config
+        .validate()
+        .map_err(|error| RecordError::InvalidHeader(format!("composer: {error}")))?;
+    Ok(TickComposer::new(config, grid, header.policies()))
+}
+
+/// Composes every tick of `record` again and compares the commands.
+pub fn replay(record: &Record) -> Result<ReplayReport, RecordError> {
+    let mut composer = composer_for(&record.header)?;
+    let mut report = ReplayReport {
+        ticks: 0,
+        mismatches: 0,
+        first_mismatch: None,
+        skipped_ticks: 0,
+        composer_restarts: 0,
+    };
+    for entry in &record.entries {
+        match entry {
+            RecordEntry::Tick(tick) => {
+                let behind = tick
+                    .command
+                    .header
+                    .sequence
+                    .saturating_sub(composer.counters().ticks);
+                // A gap beyond any run's length is not a drop: let the mismatch show it.
+                for _ in 0..if behind <= MAX_GAP_TICKS { behind } else { 0 } {
+                    composer.compose(tick.tick, tick.now_ns);
+                    report.skipped_ticks += 1;
+                }
+                for frame in &tick.frames {
+                    composer.offer(&frame.to_frame());
+                }
+                composer.offer_active_set(&tick.active.to_frame());
+                let mut command = composer.compose(tick.tick, tick.now_ns);
+                command.header.generation = tick.command.header.generation;
+                command.header.stamp_ns = tick.command.header.stamp_ns;
+                let replayed = CommandRecord::from(&command);
+                let fields = tick.command.differing_fields(&replayed);
+                report.ticks += 1;
+                if !fields.is_empty() {
+                    report.mismatches += 1;
+                    report.first_mismatch.get_or_insert(Mismatch {
+                        tick: tick.tick,
+                        fields,
+                        recorded: tick.command,
+                        replayed,
+                    });
+                }
+            }
+            RecordEntry::Restart(restart) if restart.process == ProcessRole::Composer => {
+                composer = composer_for(&record.header)?;
+                report.composer_restarts += 1;
+            }
+            _ => {}
+        }
+    }
+    Ok(report)
+}

@@ -1,0 +1,715 @@
+//! The serde form of a record: the header and the entries as they are stored (postcard) and
+//! exported (JSON). The frames are `#[repr(C)]` and not serde; these structs mirror them, keep
+//! only the directions in use, and convert back exactly (the reserved fields are zero).
+
+use super::entry::{Entry, ProcessRole, TickEntry};
+use composer::{AngleMean, ComposerConfig, Defuzz, Method, OnStale, StalenessPolicy};
+use frames::{
+    ActiveSetFrame, FrameHeader, LandmarkId, LandmarkReading, MAX_DIRECTIONS, MAX_MODULES,
+    ModuleId, ModuleMask, MotorCommand, PoseFrame, PotentialFrame, SensorFrame, Tick,
+};
+use serde::{Deserialize, Serialize};
+
+/// How the recorded run was driven.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum RecordMode {
+    /// One process, lockstep (`pfnav run --in-process`).
+    InProcess,
+    /// The process set, lockstep.
+    Lockstep,
+    /// The process set on 50 ms wall-clock ticks.
+    Realtime,
+}
+
+impl RecordMode {
+    /// `in-process`, `lockstep` or `realtime`.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::InProcess => "in-process",
+            Self::Lockstep => "lockstep",
+            Self::Realtime => "realtime",
+        }
+    }
+}
+
+/// [`composer::Method`], stored.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum MethodRecord {
+    /// Potential functions.
+    Pf,
+    /// PMF, algebraic sum.
+    PmfAlgebraic,
+    /// PMF, logical OR.
+    PmfOr,
+    /// PMF, limiting sum.
+    PmfLimit,
+    /// Subsumption.
+    Subsumption,
+}
+
+/// [`composer::Defuzz`], stored.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub enum DefuzzRecord {
+    /// BADD with exponent λ.
+    Badd {
+        /// λ, dimensionless.
+        lambda: f64,
+    },
+    /// Mean of maxima.
+    Mom,
+}
+
+/// [`composer::AngleMean`], stored.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum MeanRecord {
+    /// The paper's linear mean.
+    Linear,
+    /// The circular mean.
+    Circular,
+}
+
+/// The composer configuration of the run: replay composes with exactly this, whatever the
+/// scenario file says today.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ComposerRecord {
+    /// How activations combine.
+    pub method: MethodRecord,
+    /// How θ is read off F*.
+    pub defuzz: DefuzzRecord,
+    /// How directions are averaged.
+    pub mean: MeanRecord,
+    /// K_v, 1/s.
+    pub k_v: f64,
+    /// K_ω, 1/s.
+    pub k_omega: f64,
+    /// Forward speed limit, cm/s.
+    pub max_speed_cm_s: f64,
+    /// Turning rate limit, rad/s.
+    pub max_turn_rad_s: f64,
+}
+
+impl From<&ComposerConfig> for ComposerRecord {
+    fn from(c: &ComposerConfig) -> Self {
+        Self {
+            method: match c.method {
+                Method::Pf => MethodRecord::Pf,
+                Method::PmfAlgebraic => MethodRecord::PmfAlgebraic,
+                Method::PmfOr => MethodRecord::PmfOr,
+                Method::PmfLimit => MethodRecord::PmfLimit,
+                Method::Subsumption => MethodRecord::Subsumption,
+            },
+            defuzz: match c.defuzz {
+                Defuzz::Badd { lambda } => DefuzzRecord::Badd { lambda },
+                Defuzz::Mom => DefuzzRecord::Mom,
+            },
+            mean: match c.mean {
+                AngleMean::Linear => MeanRecord::Linear,
+                AngleMean::Circular => MeanRecord::Circular,
+            },
+            k_v: c.k_v,
+            k_omega: c.k_omega,
+            max_speed_cm_s: c.max_speed_cm_s,
+            max_turn_rad_s: c.max_turn_rad_s,
+        }
+    }
+}
+
+impl ComposerRecord {
+    /// The configuration recorded.
+    pub fn to_config(&self) -> ComposerConfig {
+        ComposerConfig {
+            method: match self.method {
+                MethodRecord::Pf => Method::Pf,
+                MethodRecord::PmfAlgebraic => Method::PmfAlgebraic,
+                MethodRecord::PmfOr => Method::PmfOr,
+                MethodRecord::PmfLimit => Method::PmfLimit,
+                MethodRecord::Subsumption => Method::Subsumption,
+            },
+            defuzz: match self.defuzz {
+                DefuzzRecord::Badd { lambda } => Defuzz::Badd { lambda },
+                DefuzzRecord::Mom => Defuzz::Mom,
+            },
+            mean: match self.mean {
+                MeanRecord::Linear => AngleMean::Linear,
+                MeanRecord::Circular => AngleMean::Circular,
+            },
+            k_v: self.k_v,
+            k_omega: self.k_omega,
+            max_speed_cm_s: self.max_speed_cm_s,
+            max_turn_rad_s: self.max_turn_rad_s,
+        }
+    }
+}
+
+/// A module slot's staleness policy, stored.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct PolicyRecord {
+    /// A frame answering tick t still counts at tick t + this.
+    pub max_age_ticks: u64,
+    /// true: stop forward motion past that (fail safe); false: drop the module.
+    pub stop: bool,
+}
+
+impl From<&StalenessPolicy> for PolicyRecord {
+    fn from(p: &StalenessPolicy) -> Self {
+        Self {
+            max_age_ticks: p.max_age_ticks,
+            stop: p.on_stale == OnStale::Stop,
+        }
+    }
+}
+
+impl PolicyRecord {
+    /// The policy recorded.
+    pub fn to_policy(self) -> StalenessPolicy {
+        StalenessPolicy {
+            max_age_ticks: self.max_age_ticks,
+            on_stale: if self.stop {
+                OnStale::Stop
+            } else {
+                OnStale::Drop
+            },
+        }
+    }
+}
+
+/// What a record is of: enough to re-create the composer and to find the scenario again.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RecordHeader {
+    /// The pfnav version that wrote it.
+    pub pfnav_version: String,
+    /// The scenario as given on the command line (a built-in name or a file path).
+    pub scenario_spec: String,
+    /// The scenario's name.
+    pub scenario_name: String,
+    /// The method's short name (`pf`, `sa`, ...).
+    pub method: String,
+    /// The seed of every noise source.
+    pub seed: u64,
+    /// N, the number of grid directions.
+    pub directions: u32,
+    /// How the run was driven.
+    pub mode: RecordMode,
+    /// The scenario's step limit.
+    pub max_steps: u64,
+    /// The composer's configuration.
+    pub composer: ComposerRecord,
+    /// The staleness policy of every module slot, slot 0 first ([`MAX_MODULES`] of them).
+    pub policies: Vec<PolicyRecord>,
+}
+
+impl RecordHeader {
+    /// A header with made-up but valid values, for examples and tests.
+    pub fn example() -> Self {
+        Self {
+            pfnav_version: env!("CARGO_PKG_VERSION").to_owned(),
+            scenario_spec: "small".to_owned(),
+            scenario_name: "small".to_owned(),
+            method: "pf".to_owned(),
+            seed: 1,
+            directions: 8,
+            mode: RecordMode::InProcess,
+            max_steps: 6000,
+            composer: ComposerRecord::from(&ComposerConfig::DEFAULT),
+            policies: composer::DEFAULT_POLICIES
+                .iter()
+                .map(PolicyRecord::from)
+                .collect(),
+        }
+    }
+
+    /// The policies as the composer takes them; slots the header lacks keep the defaults.
+    pub fn policies(&self) -> [StalenessPolicy; MAX_MODULES] {
+        let mut policies = composer::DEFAULT_POLICIES;
+        for (slot, policy) in policies.iter_mut().zip(&self.policies) {
+            *slot = policy.to_policy();
+        }
+        policies
+    }
+}
+
+/// One stored entry of a record.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum RecordEntry {
+    /// One composed tick (boxed: the other entries are small).
+    Tick(Box<TickRecord>),
+    /// A mission event as the mission handled it.
+    Event(MissionEventRecord),
+    /// A process was restarted.
+    Restart(RestartRecord),
+    /// A periodic process woke too late.
+    DeadlineMiss(DeadlineMissRecord),
+    /// The writer fell behind: entries were lost before this point.
+    Dropped(DropRecord),
+    /// The run closed its record; always the last entry.
+    End(EndRecord),
+}
+
+/// The header fields of a frame.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct HeaderRecord {
+    /// The tick the frame belongs to.
+    pub tick: Tick,
+    /// The writer's sequence number.
+    pub sequence: u64,
+    /// The writer's stamp, ns (the nominal tick time in lockstep).
+    pub stamp_ns: u64,
+    /// The writer's generation (restarts so far).
+    pub generation: u32,
+}
+
+impl From<&FrameHeader> for HeaderRecord {
+    fn from(h: &FrameHeader) -> Self {
+        Self {
+            tick: h.tick,
+            sequence: h.sequence,
+            stamp_ns: h.stamp_ns,
+            generation: h.generation,
+        }
+    }
+}
+
+impl HeaderRecord {
+    /// The frame header (reserved zero).
+    pub fn to_header(self) -> FrameHeader {
+        FrameHeader {
+            tick: self.tick,
+            sequence: self.sequence,
+            stamp_ns: self.stamp_ns,
+            generation: self.generation,
+            reserved: 0,
+        }
+    }
+}
+
+/// One composed tick: what the composer read and what it decided.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TickRecord {
+    /// The tick composed.
+    pub tick: Tick,
+    /// The clock the composer composed with, ns (real time); `None` in lockstep.
+    pub now_ns: Option<u64>,
+    /// The latest frame the composer held for each module slot that had one, by slot.
+    pub frames: Vec<FrameRecord>,
+    /// The active set in force for this tick.
+    pub active: ActiveSetRecord,
+    /// The command composed.
+    pub command: CommandRecord,
+    /// The sensor frame of this tick, where the recording process has it.
+    pub sensors: Option<SensorRecord>,
+    /// The true pose at the start of this tick, where the recording process has it.
+    pub pose: Option<PoseRecord>,
+}
+
+/// A module's frame as the composer held it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FrameRecord {
+    /// The module's slot.
+    pub module: u8,
+    /// Tick answered, sequence, stamp, generation.
+    pub header: HeaderRecord,
+    /// Ticks between the frame's tick and the tick composed (0: fresh).
+    pub age_ticks: u64,
+    /// The module's state code.
+    pub state: u8,
+    /// A mission event code, or 0.
+    pub event: u8,
+    /// The event's landmark, 0xFF for none.
+    pub event_landmark: u8,
+    /// 1 when the module claims control under SA.
+    pub claims_control: u8,
+    /// The frame's direction count as written.
+    pub direction_count: u32,
+    /// f(θ_i), the directions in use.
+    pub pf: Vec<f64>,
+    /// g(θ_i), cm, the directions in use.
+    pub tf: Vec<f64>,
+}
+
+impl FrameRecord {
+    /// The record of `frame` held at `tick`.
+    pub fn from_frame(frame: &PotentialFrame, tick: Tick) -> Self {
+        Self {
+            module: frame.module.0,
+            header: HeaderRecord::from(&frame.header),
+            age_ticks: tick.saturating_sub(frame.header.tick),
+            state: frame.state,
+            event: frame.event,
+            event_landmark: frame.event_landmark.0,
+            claims_control: frame.claims_control,
+            direction_count: frame.direction_count,
+            pf: frame.pf().to_vec(),
+            tf: frame.tf().to_vec(),
+        }
+    }
+
+    /// The frame recorded (directions past those in use are zero).
+    pub fn to_frame(&self) -> PotentialFrame {
+        let mut pf = [0.0; MAX_DIRECTIONS];
+        let mut tf = [0.0; MAX_DIRECTIONS];
+        for (slot, value) in pf.iter_mut().zip(&self.pf) {
+            *slot = *value;
+        }
+        for (slot, value) in tf.iter_mut().zip(&self.tf) {
+            *slot = *value;
+        }
+        PotentialFrame {
+            header: self.header.to_header(),
+            module: ModuleId(self.module),
+            state: self.state,
+            event: self.event,
+            event_landmark: LandmarkId(self.event_landmark),
+            claims_control: self.claims_control,
+            reserved: [0; 3],
+            direction_count: self.direction_count,
+            pf,
+            tf,
+        }
+    }
+}
+
+/// An active set, stored.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ActiveSetRecord {
+    /// When the supervisor decided.
+    pub header: HeaderRecord,
+    /// The module mask.
+    pub modules: u32,
+    /// The mission state code that chose it.
+    pub mission_state: u8,
+    /// 1 once the run has ended.
+    pub finished: u8,
+    /// Per-slot activation gains.
+    pub gains: [f64; MAX_MODULES],
+    /// The first tick it holds for.
+    pub effective_tick: Tick,
+    /// Its epoch.
+    pub epoch: u64,
+    /// Mission events handled when it was published.
+    pub events_handled: u64,
+}
+
+impl From<&ActiveSetFrame> for ActiveSetRecord {
+    fn from(s: &ActiveSetFrame) -> Self {
+        Self {
+            header: HeaderRecord::from(&s.header),
+            modules: s.modules.0,
+            mission_state: s.mission_state,
+            finished: s.finished,
+            gains: s.gains,
+            effective_tick: s.effective_tick,
+            epoch: s.epoch,
+            events_handled: s.events_handled,
+        }
+    }
+}
+
+impl ActiveSetRecord {
+    /// The frame recorded.
+    pub fn to_frame(&self) -> ActiveSetFrame {
+        ActiveSetFrame {
+            header: self.header.to_header(),
+            modules: ModuleMask(self.modules),
+            mission_state: self.mission_state,
+            finished: self.finished,
+            reserved: [0; 2],
+            gains: self.gains,
+            effective_tick: self.effective_tick,
+            epoch: self.epoch,
+            events_handled: self.events_handled,
+        }
+    }
+}
+
+/// A motor command, stored.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CommandRecord {
+    /// Tick composed, the composer's sequence, the process's stamp and generation.
+    pub header: HeaderRecord,
+    /// v, cm/s.
+    pub v_cm_s: f64,
+    /// ω, rad/s, clockwise-positive.
+    pub omega_rad_s: f64,
+    /// θ, rad relative to the front.
+    pub theta_rad: f64,
+    /// φ, cm.
+    pub phi: f64,
+    /// Modules composed.
+    pub composed: u32,
+    /// Active modules found stale.
+    pub stale: u32,
+    /// The active set's epoch.
+    pub active_epoch: u64,
+    /// 1 when some direction was admissible.
+    pub admissible: u8,
+    /// 1 when a fail-safe module was stale.
+    pub fail_safe: u8,
+}
+
+impl From<&MotorCommand> for CommandRecord {
+    fn from(c: &MotorCommand) -> Self {
+        Self {
+            header: HeaderRecord::from(&c.header),
+            v_cm_s: c.v_cm_s,
+            omega_rad_s: c.omega_rad_s,
+            theta_rad: c.theta_rad,
+            phi: c.phi,
+            composed: c.composed.0,
+            stale: c.stale.0,
+            active_epoch: c.active_epoch,
+            admissible: c.admissible,
+            fail_safe: c.fail_safe,
+        }
+    }
+}
+
+impl CommandRecord {
+    /// The names of the fields whose bits differ between `self` and `other` (floats compared
+    /// by their bits: a NaN equals the same NaN, and 0.0 differs from -0.0).
+    pub fn differing_fields(&self, other: &Self) -> Vec<&'static str> {
+        let floats = [
+            ("v_cm_s", self.v_cm_s, other.v_cm_s),
+            ("omega_rad_s", self.omega_rad_s, other.omega_rad_s),
+            ("theta_rad", self.theta_rad, other.theta_rad),
+            ("phi", self.phi, other.phi),
+        ];
+        let integers = [
+            ("tick", self.header.tick, other.header.tick),
+            ("sequence", self.header.sequence, other.header.sequence),
+            ("stamp_ns", self.header.stamp_ns, other.header.stamp_ns),
+            (
+                "generation",
+                u64::from(self.header.generation),
+                u64::from(other.header.generation),
+            ),
+            (
+                "composed",
+                u64::from(self.composed),
+                u64::from(other.composed),
+            ),
+            ("stale", u64::from(self.stale), u64::from(other.stale)),
+            ("active_epoch", self.active_epoch, other.active_epoch),
+            (
+                "admissible",
+                u64::from(self.admissible),
+                u64::from(other.admissible),
+            ),
+            (
+                "fail_safe",
+                u64::from(self.fail_safe),
+                u64::from(other.fail_safe),
+            ),
+        ];
+        let mut fields = Vec::new();
+        for (name, a, b) in integers {
+            if a != b {
+                fields.push(name);
+            }
+        }
+        for (name, a, b) in floats {
+            if a.to_bits() != b.to_bits() {
+                fields.push(name);
+            }
+        }
+        fields
+    }
+}
+
+/// A sensor frame, stored.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SensorRecord {
+    /// Tick, sequence, stamp, generation.
+    pub header: HeaderRecord,
+    /// PSD ranges toward θ_i, cm.
+    pub ranges_cm: Vec<f64>,
+    /// Compass heading, clockwise from north, rad.
+    pub compass_rad: f64,
+    /// Landmark heard, 0xFF for none.
+    pub landmark: u8,
+    /// Receiver sector 0..6, 6 for above.
+    pub sector: u8,
+    /// 1 in the near zone.
+    pub near: u8,
+}
+
+impl From<&SensorFrame> for SensorRecord {
+    fn from(s: &SensorFrame) -> Self {
+        Self {
+            header: HeaderRecord::from(&s.header),
+            ranges_cm: s.ranges().to_vec(),
+            compass_rad: s.compass_rad,
+            landmark: s.landmark.id.0,
+            sector: s.landmark.sector,
+            near: s.landmark.near,
+        }
+    }
+}
+
+impl SensorRecord {
+    /// The frame recorded (ranges past those in use are 0).
+    pub fn to_frame(&self) -> SensorFrame {
+        let mut ranges_cm = [0.0; MAX_DIRECTIONS];
+        for (slot, value) in ranges_cm.iter_mut().zip(&self.ranges_cm) {
+            *slot = *value;
+        }
+        SensorFrame {
+            header: self.header.to_header(),
+            direction_count: self.ranges_cm.len().min(MAX_DIRECTIONS) as u32,
+            reserved: 0,
+            ranges_cm,
+            compass_rad: self.compass_rad,
+            landmark: LandmarkReading {
+                id: LandmarkId(self.landmark),
+                sector: self.sector,
+                near: self.near,
+                reserved: [0; 5],
+            },
+        }
+    }
+}
+
+/// The simulator's ground truth, stored.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PoseRecord {
+    /// The tick at whose start it held.
+    pub header: HeaderRecord,
+    /// World x, cm (east).
+    pub x_cm: f64,
+    /// World y, cm (north).
+    pub y_cm: f64,
+    /// Heading, clockwise from north, rad.
+    pub heading_rad: f64,
+    /// Collisions so far.
+    pub collisions: u64,
+    /// Distance travelled so far, cm.
+    pub path_length_cm: f64,
+    /// Smallest clearance so far, cm.
+    pub min_clearance_cm: f64,
+    /// Trajectory hash over ticks 0..=tick.
+    pub trajectory_hash: u64,
+    /// Wrong-corridor entries so far.
+    pub wrong_corridor_entries: u32,
+}
+
+impl From<&PoseFrame> for PoseRecord {
+    fn from(p: &PoseFrame) -> Self {
+        Self {
+            header: HeaderRecord::from(&p.header),
+            x_cm: p.x_cm,
+            y_cm: p.y_cm,
+            heading_rad: p.heading_rad,
+            collisions: p.collisions,
+            path_length_cm: p.path_length_cm,
+            min_clearance_cm: p.min_clearance_cm,
+            trajectory_hash: p.trajectory_hash,
+            wrong_corridor_entries: p.wrong_corridor_entries,
+        }
+    }
+}
+
+/// A mission event and the state change it caused.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct MissionEventRecord {
+    /// The tick of the frame that raised it.
+    pub tick: Tick,
+    /// The [`frames::MissionEventKind`] code.
+    pub kind: u8,
+    /// The landmark concerned, 0xFF for none.
+    pub landmark: u8,
+    /// The mission state code before.
+    pub from_state: u8,
+    /// The mission state code after.
+    pub to_state: u8,
+}
+
+/// A restart of a process.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct RestartRecord {
+    /// The tick the run was at.
+    pub tick: Tick,
+    /// Which process.
+    pub process: ProcessRole,
+    /// Its new generation.
+    pub generation: u32,
+}
+
+/// A deadline miss of a periodic process.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct DeadlineMissRecord {
+    /// The tick that woke late.
+    pub tick: Tick,
+    /// Which process.
+    pub process: ProcessRole,
+    /// How late it woke against its grid, ns.
+    pub lateness_ns: u64,
+    /// Periods skipped to catch up.
+    pub skipped_periods: u64,
+}
+
+/// Entries lost because the writer fell behind.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct DropRecord {
+    /// Entries dropped since the recorder started, this one's count included.
+    pub total_dropped: u64,
+}
+
+/// How the run ended.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct EndRecord {
+    /// Whether MapNavi raised GOAL.
+    pub reached_goal: bool,
+    /// Steps of 50 ms run.
+    pub steps: u64,
+    /// Collisions.
+    pub collisions: u64,
+    /// The run's trajectory hash, hex.
+    pub trajectory_hash: String,
+    /// Entries the recorder dropped over the run.
+    pub dropped_entries: u64,
+}
+
+impl RecordEntry {
+    /// The stored form of a queued entry.
+    pub fn from_entry(entry: &Entry) -> Self {
+        match entry {
+            Entry::Tick(tick) => Self::Tick(Box::new(TickRecord::from(tick))),
+            Entry::Event(e) => Self::Event(MissionEventRecord {
+                tick: e.tick,
+                kind: e.kind,
+                landmark: e.landmark.0,
+                from_state: e.from_state,
+                to_state: e.to_state,
+            }),
+            Entry::Restart(r) => Self::Restart(RestartRecord {
+                tick: r.tick,
+                process: r.process,
+                generation: r.generation,
+            }),
+            Entry::DeadlineMiss(m) => Self::DeadlineMiss(DeadlineMissRecord {
+                tick: m.tick,
+                process: m.process,
+                lateness_ns: m.lateness_ns,
+                skipped_periods: m.skipped_periods,
+            }),
+        }
+    }
+}
+
+impl From<&TickEntry> for TickRecord {
+    fn from(t: &TickEntry) -> Self {
+        Self {
+            tick: t.tick,
+            now_ns: t.now_ns,
+            frames: t
+                .frames
+                .iter()
+                .flatten()
+                .map(|frame| FrameRecord::from_frame(frame, t.tick))
+                .collect(),
+            active: ActiveSetRecord::from(&t.active),
+            command: CommandRecord::from(&t.command),
+            sensors: t.sensors.as_ref().map(SensorRecord::from),
+            pose: t.pose.as_ref().map(PoseRecord::from),
+        }
+    }
+}

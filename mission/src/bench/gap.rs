@@ -15,9 +15,8 @@
 //! what it claims. Without SCHED_FIFO (not root) it still runs, but then a late wake may be CFS
 //! scheduling, and the report says the probe was not real-time.
 
-use std::sync::Arc;
+use super::per_cpu::PerCpu;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::thread::JoinHandle;
 
 /// Sleep of each probe cycle, in ns.
 pub const PROBE_PERIOD_NS: u64 = 1_000_000;
@@ -91,42 +90,17 @@ impl CpuProbe {
 
 /// Probe threads running on a set of CPUs until [`GapProbe::stop`].
 #[derive(Debug)]
-pub struct GapProbe {
-    stop: Arc<AtomicBool>,
-    threads: Vec<JoinHandle<CpuProbe>>,
-}
+pub struct GapProbe(PerCpu<CpuProbe>);
 
 impl GapProbe {
-    /// Starts one probe per CPU of `cpus`.
+    /// Starts one thread per CPU of `cpus`.
     pub fn start(cpus: &[usize]) -> std::io::Result<Self> {
-        let stop = Arc::new(AtomicBool::new(false));
-        let threads = cpus
-            .iter()
-            .map(|&cpu| {
-                let stop = Arc::clone(&stop);
-                std::thread::Builder::new()
-                    .name(format!("gap-probe-{cpu}"))
-                    .spawn(move || probe(cpu, &stop))
-            })
-            .collect::<Result<_, _>>()?;
-        Ok(Self { stop, threads })
+        PerCpu::start("gap-probe", cpus, probe).map(Self)
     }
 
-    /// Stops every probe and returns what each saw, in the order of the CPUs given.
-    pub fn stop(mut self) -> Vec<CpuProbe> {
-        self.stop.store(true, Ordering::Relaxed);
-        std::mem::take(&mut self.threads)
-            .into_iter()
-            .filter_map(|thread| thread.join().ok())
-            .collect()
-    }
-}
-
-impl Drop for GapProbe {
-    /// Stops the threads if [`GapProbe::stop`] was not called (an early return on error): they
-    /// must not outlive the measurement.
-    fn drop(&mut self) {
-        self.stop.store(true, Ordering::Relaxed);
+    /// Stops and joins every thread; what each saw, in the order of the CPUs given.
+    pub fn stop(self) -> Vec<CpuProbe> {
+        self.0.stop()
     }
 }
 

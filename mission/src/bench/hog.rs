@@ -2,19 +2,15 @@
 //! threads (SCHED_FIFO) preempt it at once while every CPU stays loaded. Started and stopped by
 //! the benchmark itself.
 
-use std::sync::Arc;
+use super::per_cpu::PerCpu;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::thread::JoinHandle;
 
 /// Nice value of the hog threads: the lowest CFS weight.
 pub const HOG_NICE: i32 = 19;
 
 /// Busy threads loading the CPUs until [`CpuHog::stop`].
 #[derive(Debug)]
-pub struct CpuHog {
-    stop: Arc<AtomicBool>,
-    threads: Vec<JoinHandle<HogThread>>,
-}
+pub struct CpuHog(PerCpu<HogThread>);
 
 /// What one hog thread did.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -30,36 +26,14 @@ pub struct HogThread {
 }
 
 impl CpuHog {
-    /// Starts one hog thread per CPU of `cpus`.
+    /// Starts one thread per CPU of `cpus`.
     pub fn start(cpus: &[usize]) -> std::io::Result<Self> {
-        let stop = Arc::new(AtomicBool::new(false));
-        let threads = cpus
-            .iter()
-            .map(|&cpu| {
-                let stop = Arc::clone(&stop);
-                std::thread::Builder::new()
-                    .name(format!("cpu-hog-{cpu}"))
-                    .spawn(move || hog(cpu, &stop))
-            })
-            .collect::<Result<_, _>>()?;
-        Ok(Self { stop, threads })
+        PerCpu::start("cpu-hog", cpus, hog).map(Self)
     }
 
-    /// Stops and joins every hog thread.
-    pub fn stop(mut self) -> Vec<HogThread> {
-        self.stop.store(true, Ordering::Relaxed);
-        std::mem::take(&mut self.threads)
-            .into_iter()
-            .filter_map(|thread| thread.join().ok())
-            .collect()
-    }
-}
-
-impl Drop for CpuHog {
-    /// Stops the threads if [`CpuHog::stop`] was not called (an early return on error): they
-    /// must not outlive the measurement.
-    fn drop(&mut self) {
-        self.stop.store(true, Ordering::Relaxed);
+    /// Stops and joins every thread; what each saw, in the order of the CPUs given.
+    pub fn stop(self) -> Vec<HogThread> {
+        self.0.stop()
     }
 }
 

@@ -18,6 +18,7 @@ pub mod hog;
 pub mod lockstep;
 pub mod machine;
 pub mod peer;
+pub mod per_cpu;
 pub mod plot;
 pub mod reaction;
 pub mod report;

@@ -693,8 +693,6 @@ fn restart_dead(processes: &mut [Process], ctx: &mut Supervision<'_>) -> anyhow:
                 p.spec.window_s
             );
         }
-        // Its ports are dead but still count until someone removes them.
-        ctx.node.cleanup_dead_nodes();
         let backoff = p.spec.backoff_ms << p.recent_restarts.len().min(10);
         if backoff > 0 {
             std::thread::sleep(Duration::from_millis(backoff));
@@ -708,6 +706,9 @@ fn restart_dead(processes: &mut [Process], ctx: &mut Supervision<'_>) -> anyhow:
             p.generation + 1,
             ctx.start_ns,
         )?;
+        // Its ports are dead but still count until someone removes them. Cleaning after the
+        // spawn keeps it off the restart's critical path (the limits leave room for both).
+        ctx.node.cleanup_dead_nodes();
         p.child = next.child;
         p.pid = next.pid;
         p.generation = next.generation;

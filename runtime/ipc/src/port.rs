@@ -165,7 +165,8 @@ impl<T: Frame> Publisher<T> {
     }
 
     /// Copies `frame` into shared memory, delivers it to every subscriber (overwriting a frame a
-    /// subscriber has not read yet) and wakes the topic's waiters. Does not allocate.
+    /// subscriber has not read yet) and wakes the topic's waiters. Allocates once, inside iceoryx2
+    /// 0.10: every loan creates a 48-byte shared-state `Rc` (see BENCHMARKS.md); nothing else.
     pub fn publish(&self, frame: &T) -> Result<(), PublishError> {
         let sample = self.port.loan_uninit().map_err(PublishError::Loan)?;
         sample

@@ -270,3 +270,40 @@ fn a_killed_supervisor_takes_its_children_down_and_the_next_run_cleans_up() {
         "the next run removes what the crashed one left"
     );
 }
+
+#[test]
+fn a_lockstep_run_recorded_through_composer_kills_replays_bit_for_bit() {
+    let dir = std::env::temp_dir().join(format!("pfnav-record-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let record = dir.join("run.pfrec");
+    let record = record.to_str().unwrap();
+    let run = run_json(&[
+        "run",
+        "small",
+        "--lockstep",
+        "--seed",
+        "6",
+        "--record",
+        record,
+        "--chaos",
+        "kill:composer:70",
+        "--chaos",
+        "kill:avoid:50",
+    ]);
+    assert_eq!(run["reached_goal"], true, "{run}");
+    let output =
+        pfnav(&["replay", record, "--verify", "--json"]).wait_with_timeout(Duration::from_secs(60));
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let replay: Value = serde_json::from_slice(&output.stdout).unwrap();
+    assert_eq!(replay["mismatches"], 0, "{replay}");
+    assert!(replay["ticks"].as_u64().unwrap() > 100, "{replay}");
+    assert!(
+        replay["composer_restarts"].as_u64().unwrap() >= 1,
+        "{replay}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -43,6 +43,8 @@ pub struct SuperviseOptions {
     pub progress: bool,
     /// Faults to inject.
     pub chaos: Vec<Chaos>,
+    /// Record every tick the composer composes to this file.
+    pub record: Option<std::path::PathBuf>,
 }
 
 /// A fault to inject: `kill:NAME:EVERY_TICKS` kills process NAME with SIGKILL every EVERY_TICKS
@@ -427,6 +429,9 @@ fn spawn_at(
     if spec.role == crate::launch::RoleName::Composer {
         for policy in launch.module_policies() {
             command.arg("--module").arg(policy.to_string());
+        }
+        if let Some(path) = &options.record {
+            command.arg("--record").arg(path);
         }
     }
     command.stdin(Stdio::null()).stdout(Stdio::null());

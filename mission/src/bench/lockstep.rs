@@ -120,6 +120,7 @@ pub fn measure(scenario_spec: &str, runs: u32) -> anyhow::Result<LockstepThrough
                 mode: Mode::Lockstep,
                 progress: false,
                 chaos: Vec::new(),
+                record: None,
             };
             let run = supervise(&scenario, &launch, &options)
                 .with_context(|| format!("supervised lockstep run of {spec}, seed {seed}"))?;

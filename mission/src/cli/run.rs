@@ -56,7 +56,8 @@ pub struct RunArgs {
     #[arg(long, value_name = "FILE")]
     pub trace: Option<PathBuf>,
     /// Record every tick (frames read, active set, command, sensors, pose, events) to this
-    /// file, for `pfnav replay`, `inspect` and `export`. In-process runs only, for now.
+    /// file, for `pfnav replay`, `inspect` and `export`. In a process run the composer records
+    /// what it read and composed (a restarted composer continues the file).
     #[arg(long, value_name = "FILE")]
     pub record: Option<PathBuf>,
     /// Print the summary as one JSON object instead of a table.
@@ -68,9 +69,6 @@ pub struct RunArgs {
 pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
     let scenario = scenario::load(&args.scenario)
         .with_context(|| format!("loading scenario {:?}", args.scenario))?;
-    if args.record.is_some() && !args.in_process {
-        anyhow::bail!("--record records in-process runs for now: add --in-process");
-    }
     if !args.in_process {
         return run_processes(&args, &scenario);
     }
@@ -144,6 +142,7 @@ fn run_processes(args: &RunArgs, scenario: &Scenario) -> anyhow::Result<ExitCode
         mode,
         progress: !args.json,
         chaos: args.chaos.clone(),
+        record: args.record.clone(),
     };
     let run = supervisor::supervise(scenario, &launch, &options)?;
     if args.svg.is_some() {

@@ -6,6 +6,9 @@
 //! every event raised so far (so a switch caused at tick k is known before tick k + 1).
 
 use super::{Mode, NodeArgs, POLL, Status};
+use crate::record::{
+    EndRecord, Entry, ProcessRole, RecordMode, Recorder, RestartEntry, TickEntry, header_for,
+};
 use crate::scenario::Scenario;
 use anyhow::Context;
 use composer::{DEFAULT_POLICIES, OnStale, StalenessPolicy, TickComposer};
@@ -151,6 +154,10 @@ pub(super) fn run(
     };
     let commands = node.publisher::<MotorCommand>(Topic::Command)?;
     let waiter = node.waiter(&topics)?;
+    let mut recording = match &args.record {
+        Some(path) => Some(Recording::open(path, args, scenario, node)?),
+        None => None,
+    };
     status.publish(NodeState::Ready);
     let Some(go) = super::wait_for_go(&inputs.active, &waiter, status)? else {
         return Ok(());
@@ -158,8 +165,16 @@ pub(super) fn run(
     inputs.events_handled = go.events_handled;
     composer.offer_active_set(&go);
     status.publish(NodeState::Running);
-    match args.mode {
-        Mode::Lockstep => lockstep(args, &mut composer, &mut inputs, &commands, &waiter, status),
+    let result = match args.mode {
+        Mode::Lockstep => lockstep(
+            args,
+            &mut composer,
+            &mut inputs,
+            &commands,
+            &waiter,
+            status,
+            recording.as_mut(),
+        ),
         Mode::Realtime => {
             let start_ns = super::start_ns(args, &go);
             realtime(
@@ -170,9 +185,14 @@ pub(super) fn run(
                 &mut inputs,
                 &commands,
                 status,
+                recording.as_mut(),
             )
         }
+    };
+    if let Some(recording) = recording {
+        recording.finish(&composer)?;
     }
+    result
 }
 
 fn lockstep(
@@ -182,6 +202,7 @@ fn lockstep(
     commands: &Publisher<MotorCommand>,
     waiter: &Waiter,
     status: &mut Status,
+    mut recording: Option<&mut Recording>,
 ) -> anyhow::Result<()> {
     let timeout = std::time::Duration::from_millis(args.timeout_ms);
     let mut events_seen = 0;
@@ -190,6 +211,9 @@ fn lockstep(
     } else {
         resume_tick(composer, inputs, waiter)?
     };
+    if let Some(recording) = recording.as_deref_mut() {
+        recording.restarted(args.generation, first);
+    }
     for tick in first.. {
         let asked = Instant::now();
         let mut fault_counted = false;
@@ -215,6 +239,15 @@ fn lockstep(
         command.header.generation = args.generation;
         command.header.stamp_ns = tick * TICK_PERIOD_NS;
         commands.publish(&command).context("publishing a command")?;
+        if let Some(recording) = recording.as_deref_mut() {
+            // Lockstep may wait for the disk rather than lose a tick.
+            recording
+                .recorder
+                .push_waiting(&Entry::Tick(TickEntry::from_composer(
+                    tick, None, composer, &command,
+                )));
+            recording.last_tick = tick;
+        }
         status.tick(tick);
     }
     Ok(())
@@ -243,6 +276,7 @@ fn resume_tick(
     }
 }
 
+#[allow(clippy::too_many_arguments)]
 fn realtime(
     args: &NodeArgs,
     start_ns: u64,
@@ -251,7 +285,11 @@ fn realtime(
     inputs: &mut Inputs,
     commands: &Publisher<MotorCommand>,
     status: &mut Status,
+    mut recording: Option<&mut Recording>,
 ) -> anyhow::Result<()> {
+    if let Some(recording) = recording.as_deref_mut() {
+        recording.restarted(args.generation, 0);
+    }
     let mut timer = PeriodicTimer::starting_at(start_ns + COMPOSE_OFFSET_NS, TICK_PERIOD_NS);
     let mut publish_errors = 0u64;
     loop {
@@ -266,6 +304,13 @@ fn realtime(
         command.header.stamp_ns = ipc::monotonic_ns();
         // Counted, never logged here: the loop does no I/O besides shared memory.
         publish_errors += u64::from(commands.publish(&command).is_err());
+        if let Some(recording) = recording.as_deref_mut() {
+            // One copy into the recorder's preallocated queue; a full queue drops and counts.
+            recording
+                .recorder
+                .push_composed(tick, Some(wake.woke_ns), composer, &command);
+            recording.last_tick = tick;
+        }
         let counters = status.counters();
         counters.skipped_periods += wake.skipped;
         counters.max_lateness_ns = counters.max_lateness_ns.max(wake.lateness_ns);
@@ -274,5 +319,68 @@ fn realtime(
             counters.deadline_misses += 1;
         }
         status.tick(tick);
+    }
+}
+
+/// The composer's record of a run: every tick composed, written by the recorder's own thread.
+struct Recording {
+    recorder: Recorder,
+    pose: Subscriber<frames::PoseFrame>,
+    last_tick: Tick,
+}
+
+impl Recording {
+    /// Creates the record (generation 0) or continues the one a killed predecessor left.
+    fn open(
+        path: &std::path::Path,
+        args: &NodeArgs,
+        scenario: &Scenario,
+        node: &IpcNode,
+    ) -> anyhow::Result<Self> {
+        let recorder = if args.generation == 0 {
+            let mode = match args.mode {
+                Mode::Lockstep => RecordMode::Lockstep,
+                Mode::Realtime => RecordMode::Realtime,
+            };
+            let header = header_for(scenario, &args.scenario, args.method, args.seed, mode);
+            Recorder::create(path, &header, Recorder::DEFAULT_CAPACITY)
+                .with_context(|| format!("creating the record {}", path.display()))?
+        } else {
+            Recorder::append(path, Recorder::DEFAULT_CAPACITY)
+                .with_context(|| format!("continuing the record {}", path.display()))?
+                .0
+        };
+        Ok(Self {
+            recorder,
+            pose: node.subscriber(Topic::Pose)?,
+            last_tick: 0,
+        })
+    }
+
+    /// Notes this generation's start (a restart, when the generation is not the first).
+    fn restarted(&mut self, generation: u32, tick: Tick) {
+        if generation > 0 {
+            self.recorder.push_waiting(&Entry::Restart(RestartEntry {
+                tick,
+                process: ProcessRole::Composer,
+                generation,
+            }));
+        }
+    }
+
+    /// Ends the record with what the run came to (the latest ground truth).
+    fn finish(self, composer: &TickComposer) -> anyhow::Result<()> {
+        let pose = self.pose.latest().unwrap_or_default();
+        let dropped = self.recorder.dropped();
+        self.recorder
+            .finish(EndRecord {
+                reached_goal: composer.active_set().finished != 0,
+                steps: self.last_tick + 1,
+                collisions: pose.collisions,
+                trajectory_hash: format!("{:016x}", pose.trajectory_hash),
+                dropped_entries: dropped,
+            })
+            .context("finishing the record")?;
+        Ok(())
     }
 }

@@ -117,6 +117,9 @@ pub struct NodeArgs {
     /// Composer only: one module's staleness policy, `SLOT:MAX_AGE_TICKS:drop|stop`.
     #[arg(long = "module")]
     pub modules: Vec<ModulePolicyArg>,
+    /// Composer only: record every tick to this file (a restarted composer appends to it).
+    #[arg(long, value_name = "FILE")]
+    pub record: Option<std::path::PathBuf>,
     /// Lockstep: how long to wait for an input before counting a fault, ms.
     #[arg(long, default_value_t = 2000)]
     pub timeout_ms: u64,

@@ -174,6 +174,16 @@ impl<W: Write> RecordWriter<W> {
         })
     }
 
+    /// Continues a record whose first `bytes` bytes (preamble, header and whole entries) are
+    /// already in `out`, positioned at their end: for a restarted writer.
+    pub fn resume(out: W, bytes: u64) -> Self {
+        Self {
+            out,
+            entries: 0,
+            bytes,
+        }
+    }
+
     /// Appends `entry`.
     pub fn write(&mut self, entry: &RecordEntry) -> Result<(), RecordError> {
         let frame = encode_frame(entry)?;

@@ -64,6 +64,30 @@ impl Recorder {
         let file = std::fs::File::create(path)?;
         Self::spawn(BufWriter::new(file), header, capacity)
     }
+
+    /// Continues the record at `path` that a killed writer left cut short (a restarted
+    /// composer): drops the cut tail after its last whole entry, then appends. A complete record
+    /// (with its end entry) is refused. Returns the recorder and the record's header.
+    pub fn append(path: &Path, capacity: usize) -> Result<(Self, RecordHeader), RecordError> {
+        let bytes = std::fs::read(path)?;
+        let mut reader = super::reader::Reader::new(&bytes)?;
+        while reader.next_entry()?.is_some() {}
+        let header = reader.header().clone();
+        let valid = match reader.ending() {
+            Some(super::reader::Ending::Cut { valid_bytes, .. }) => valid_bytes,
+            _ => {
+                return Err(RecordError::Io(std::io::Error::other(
+                    "the record is complete (it has its end entry): nothing can be appended",
+                )));
+            }
+        };
+        let file = std::fs::OpenOptions::new().write(true).open(path)?;
+        file.set_len(valid)?;
+        let mut file = file;
+        std::io::Seek::seek(&mut file, std::io::SeekFrom::End(0))?;
+        let writer = RecordWriter::resume(BufWriter::new(file), valid);
+        Ok((Self::start(writer, capacity)?, header))
+    }
 }
 
 impl<W: Write + Send + 'static> Recorder<W> {
@@ -72,6 +96,11 @@ impl<W: Write + Send + 'static> Recorder<W> {
     pub fn spawn(out: W, header: &RecordHeader, capacity: usize) -> Result<Self, RecordError> {
         let mut writer = RecordWriter::new(out, header)?;
         writer.flush()?;
+        Self::start(writer, capacity)
+    }
+
+    /// Starts the writer thread over `writer` with a queue of `capacity` entries.
+    fn start(writer: RecordWriter<W>, capacity: usize) -> Result<Self, RecordError> {
         let shared = Arc::new(Shared {
             queue: ArrayQueue::new(capacity.max(1)),
             dropped: AtomicU64::new(0),

@@ -435,6 +435,21 @@ fn spawn_at(
         }
     }
     command.stdin(Stdio::null()).stdout(Stdio::null());
+    // The child dies with the supervisor. Set before exec (the setting survives it), so that
+    // there is no window in which a SIGKILLed supervisor leaves an orphan behind; and if the
+    // supervisor died between fork and here, the child ends at once.
+    let supervisor = std::process::id() as libc::pid_t;
+    // SAFETY: between fork and exec only async-signal-safe calls (prctl, getppid, _exit).
+    unsafe {
+        use std::os::unix::process::CommandExt;
+        command.pre_exec(move || {
+            libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL as libc::c_ulong);
+            if libc::getppid() != supervisor {
+                libc::_exit(1);
+            }
+            Ok(())
+        });
+    }
     let child = command
         .spawn()
         .with_context(|| format!("starting process {:?}", spec.name))?;

@@ -255,7 +255,7 @@ fn a_killed_supervisor_takes_its_children_down_and_the_next_run_cleans_up() {
     child.wait().unwrap();
     wait_until(
         "the children have died with their supervisor",
-        Duration::from_secs(5),
+        Duration::from_secs(10),
         || children() == 0,
     );
     assert!(

@@ -243,13 +243,7 @@ pub struct Engine {
 impl Engine {
     /// Sets up a run of `scenario`.
     pub fn new(scenario: &Scenario, options: RunOptions) -> Result<Self, EngineError> {
-        let plant = Plant::new(
-            scenario.layout.world.clone(),
-            scenario.robot,
-            scenario.noise,
-            scenario.start,
-            options.seed,
-        )?;
+        let plant = scenario.plant(options.seed)?;
         let mission = Mission::new(scenario.robot_map.clone(), scenario.path.clone())?;
         let grid = plant.grid();
         let composer = TickComposer::new(

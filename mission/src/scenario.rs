@@ -121,6 +121,20 @@ pub struct Scenario {
     pub max_steps: u64,
 }
 
+impl Scenario {
+    /// The simulated robot of this scenario for `seed`: the one constructor the in-process engine
+    /// and the driver process share, so both simulate the same robot (the determinism contract).
+    pub fn plant(&self, seed: u64) -> Result<driver_sim::Plant, driver_sim::PlantError> {
+        driver_sim::Plant::new(
+            self.layout.world.clone(),
+            self.robot,
+            self.noise,
+            self.start,
+            seed,
+        )
+    }
+}
+
 /// Why a scenario could not be loaded.
 #[derive(Debug, thiserror::Error)]
 pub enum ScenarioError {

@@ -739,13 +739,6 @@ fn restart_dead(processes: &mut [Process], ctx: &mut Supervision<'_>) -> anyhow:
             announced: false,
             frame_tick: None,
         });
-        if std::env::var_os("PFNAV_DEBUG_RESTART").is_some() {
-            eprintln!(
-                "\n{} respawned after {:.1} ms",
-                p.spec.name,
-                since.elapsed().as_secs_f64() * 1e3
-            );
-        }
     }
     Ok(())
 }
@@ -772,13 +765,6 @@ fn track_restarts(
         {
             pending.announced = true;
             republish = true;
-            if std::env::var_os("PFNAV_DEBUG_RESTART").is_some() {
-                eprintln!(
-                    "\n{} ready after {:.1} ms",
-                    p.spec.name,
-                    pending.since.elapsed().as_secs_f64() * 1e3
-                );
-            }
         }
         let done = match ctx.launch.slot(&p.spec) {
             Some(slot) => {
@@ -788,13 +774,6 @@ fn track_restarts(
                     && frame.header.generation == p.generation
                 {
                     pending.frame_tick = Some(frame.header.tick);
-                    if std::env::var_os("PFNAV_DEBUG_RESTART").is_some() {
-                        eprintln!(
-                            "\n{} frame after {:.1} ms",
-                            p.spec.name,
-                            pending.since.elapsed().as_secs_f64() * 1e3
-                        );
-                    }
                 }
                 match (pending.frame_tick, ctx.options.mode) {
                     (Some(_), Mode::Lockstep) => true,

@@ -51,14 +51,9 @@ pub(super) fn run(
     scenario: &Scenario,
     status: &mut Status,
 ) -> anyhow::Result<()> {
-    let plant = Plant::new(
-        scenario.layout.world.clone(),
-        scenario.robot,
-        scenario.noise,
-        scenario.start,
-        args.seed,
-    )
-    .context("building the simulated robot")?;
+    let plant = scenario
+        .plant(args.seed)
+        .context("building the simulated robot")?;
     let active = node.subscriber::<ActiveSetFrame>(Topic::ActiveSet)?;
     let mut driver = Driver {
         plant,

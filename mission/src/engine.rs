@@ -15,16 +15,16 @@
 //!
 //! Pure: no clock, no I/O. Everything comes from the scenario and the seed.
 
-use crate::drawing::MapLayout;
 use crate::metrics::{CorridorTracker, TrajectoryHash};
 use crate::mission::{Mission, MissionError, MissionState};
-use crate::scenario::Scenario;
 use composer::{ComposerConfig, Defuzz, Method, TickComposer};
 use driver_sim::{Plant, PlantError, Pose};
 use frames::{
     LandmarkId, MissionEventKind, ModuleControlFrame, MotorCommand, PotentialFrame, SensorFrame,
     TICK_SECONDS, Tick,
 };
+use map::drawing::MapLayout;
+use map::scenario::Scenario;
 use modules::{Avoid, Behaviour, Compass, MapNavi, ModuleInput};
 use serde::Serialize;
 use std::fmt;

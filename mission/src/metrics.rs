@@ -1,8 +1,8 @@
 //! Ground-truth metrics of a run, computed from the simulator's true poses: the trajectory hash
 //! and wrong-corridor entries. The robot never sees these; they are for judging it.
 
-use crate::drawing::Corridor;
 use frames::LandmarkId;
+use map::drawing::Corridor;
 use nalgebra::Point2;
 
 /// A running FNV-1a hash of a pose sequence: two runs with the same hash drove the same

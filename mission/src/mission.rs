@@ -9,11 +9,11 @@
 //! (`ActiveSetFrame::effective_tick`): the composer of tick k has already composed with the old
 //! set, and in lockstep it composes tick k + 1 only once the supervisor has answered.
 
-use crate::graph::GraphMap;
 use frames::{
     ActiveSetFrame, FrameHeader, LandmarkId, MAX_MODULES, MAX_PATH, MissionEventKind,
     ModuleControlFrame, ModuleId, ModuleMask, Tick,
 };
+use map::graph::GraphMap;
 
 /// The supervisor's states (Fig. 9).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]

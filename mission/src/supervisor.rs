@@ -11,13 +11,13 @@ use crate::engine::{EventRecord, RunMethod, RunSummary};
 use crate::launch::{Launch, ProcessSpec};
 use crate::mission::Mission;
 use crate::node::Mode;
-use crate::scenario::Scenario;
 use anyhow::{Context, bail};
 use frames::{
     ActiveSetFrame, MissionEventFrame, MissionEventKind, ModuleControlFrame, MotorCommand,
     NodeState, NodeStatusFrame, PoseFrame,
 };
 use ipc::{IpcNode, Publisher, RunId, Subscriber, Topic, WaitOutcome};
+use map::scenario::Scenario;
 use std::io::{IsTerminal, Write};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};

@@ -12,12 +12,12 @@
 
 use crate::engine::{Engine, RunMethod, RunOptions};
 use crate::node::Role;
-use crate::scenario::Scenario;
 use anyhow::{Context as _, bail};
 use frames::{
     ModuleControlFrame, ModuleId, NodeState, NodeStatusFrame, PotentialFrame, SensorFrame, Tick,
 };
 use ipc::{IpcNode, Publisher, RunId, Subscriber, Topic, WaitOutcome, Waiter};
+use map::scenario::Scenario;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
@@ -347,7 +347,7 @@ mod tests {
 
     #[test]
     fn the_script_renumbers_ticks_and_wraps_around_the_recorded_run() {
-        let scenario = crate::scenario::load("small").unwrap();
+        let scenario = map::scenario::load("small").unwrap();
         let script = SensorScript::record(&scenario, 40).unwrap();
         assert_eq!(script.len(), 40);
         let (first, _) = script.at(0);
@@ -364,7 +364,7 @@ mod tests {
 
     #[test]
     fn a_short_scenario_ends_the_script_at_its_goal() {
-        let scenario = crate::scenario::load("small").unwrap();
+        let scenario = map::scenario::load("small").unwrap();
         let script = SensorScript::record(&scenario, 100_000).unwrap();
         assert!(!script.is_empty());
         assert!(script.len() < 100_000);

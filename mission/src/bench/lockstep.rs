@@ -112,7 +112,7 @@ pub fn measure(scenario_spec: &str, runs: u32) -> anyhow::Result<LockstepThrough
     let mut measured = Vec::new();
     for seed in 1..=u64::from(runs) {
         for spec in [scenario_spec, SHORT_SCENARIO] {
-            let scenario = crate::scenario::load(spec)?;
+            let scenario = map::scenario::load(spec)?;
             let options = SuperviseOptions {
                 scenario_spec: spec.to_owned(),
                 method: RunMethod::Pf,

@@ -140,7 +140,7 @@ pub fn run_all(options: BenchOptions, sections: &[Section], program: &Path) -> B
             }
         }
     }
-    let scenario = match crate::scenario::load(SCENARIO) {
+    let scenario = match map::scenario::load(SCENARIO) {
         Ok(scenario) => Some(scenario),
         Err(error) => {
             eprintln!("bench: cannot load {SCENARIO}: {error}");

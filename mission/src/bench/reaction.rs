@@ -20,10 +20,10 @@
 
 use super::harness::{MODULE_ROLES, ModuleHarness, SensorScript};
 use super::stats::LatencyStats;
-use crate::scenario::Scenario;
 use anyhow::Context as _;
 use frames::ModuleControlFrame;
 use ipc::WaitOutcome;
+use map::scenario::Scenario;
 use modules::{
     Avoid, AvoidConfig, Behaviour, Compass, CompassConfig, MapNavi, MapNaviConfig, ModuleInput,
 };

@@ -9,10 +9,10 @@
 //! the successor is ready. The phases (reaped, cleaned, spawned, ready) are kept too.
 
 use super::harness::{MODULE_ROLES, ModuleHarness, SensorScript};
-use crate::scenario::Scenario;
 use anyhow::{Context as _, bail};
 use frames::{ModuleControlFrame, NodeState};
 use ipc::WaitOutcome;
+use map::scenario::Scenario;
 use std::path::Path;
 use std::time::Duration;
 

@@ -2,7 +2,7 @@
 //! scenario (the ceiling the multi-process lockstep run is compared against).
 
 use crate::engine::{RunMethod, RunOptions};
-use crate::scenario::Scenario;
+use map::scenario::Scenario;
 use std::time::Instant;
 
 /// Steps and wall time of a few in-process runs.
@@ -72,7 +72,7 @@ mod tests {
 
     #[test]
     fn the_corridor_scenario_runs_in_process_and_counts_its_steps() {
-        let scenario = crate::scenario::load("corridor").unwrap();
+        let scenario = map::scenario::load("corridor").unwrap();
         let figures = in_process(&scenario, 1).unwrap();
         assert_eq!(figures.runs, 1);
         assert!(figures.steps > 0);

@@ -7,11 +7,11 @@
 use crate::engine::RunMethod;
 use crate::experiment::report::{Report, paper_figures};
 use crate::experiment::runner::{self, WorstRun};
-use crate::render::{self, Overlays, Trajectory};
-use crate::scenario::{self, Scenario};
 use anyhow::Context;
 use frames::DirectionGrid;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use map::render::{self, Overlays, Trajectory};
+use map::scenario::{self, Scenario};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;

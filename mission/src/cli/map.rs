@@ -1,10 +1,10 @@
 //! `pfnav map check`, `pfnav map render` and `pfnav scenarios`: validate a map drawing or a
 //! scenario and show its graph map, draw it as SVG, list the built-in scenarios.
 
-use crate::drawing::{DrawingOptions, MapLayout};
-use crate::render::{self, Overlays};
-use crate::scenario::{self, Scenario, ScenarioError};
 use anyhow::Context;
+use map::drawing::{DrawingOptions, MapLayout};
+use map::render::{self, Overlays};
+use map::scenario::{self, Scenario, ScenarioError};
 use serde_json::json;
 use std::fmt::Write;
 use std::path::{Path, PathBuf};

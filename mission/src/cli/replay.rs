@@ -3,10 +3,10 @@
 //! redraws the recorded trajectory.
 
 use crate::record::{self, Record};
-use crate::render::{self, Overlays, Trajectory};
-use crate::scenario;
 use anyhow::Context;
 use driver_sim::Pose;
+use map::render::{self, Overlays, Trajectory};
+use map::scenario;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 

@@ -17,7 +17,7 @@ use driver_sim::Pose;
 
 use super::stats::{TrialResult, counted_steps};
 use crate::engine::{self, EngineError, RunMethod, RunOptions, RunSummary};
-use crate::scenario::Scenario;
+use map::scenario::Scenario;
 
 /// Why an experiment could not run.
 #[derive(Debug, thiserror::Error)]
@@ -264,7 +264,7 @@ fn trial_result(summary: &RunSummary, trial: u32) -> TrialResult {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scenario;
+    use map::scenario;
     use std::sync::Mutex;
 
     /// The short built-in scenario, so a test runs in well under a second.

@@ -9,7 +9,6 @@ use super::{Mode, NodeArgs, POLL, Status};
 use crate::record::{
     EndRecord, Entry, ProcessRole, RecordMode, Recorder, RestartEntry, TickEntry, header_for,
 };
-use crate::scenario::Scenario;
 use anyhow::Context;
 use composer::{DEFAULT_POLICIES, OnStale, StalenessPolicy, TickComposer};
 use frames::{
@@ -17,6 +16,7 @@ use frames::{
     PotentialFrame, TICK_PERIOD_NS, Tick,
 };
 use ipc::{IpcNode, PeriodicTimer, Publisher, Subscriber, Topic, WaitOutcome, Waiter};
+use map::scenario::Scenario;
 use std::str::FromStr;
 use std::time::Instant;
 

@@ -9,7 +9,6 @@
 use super::{Mode, NodeArgs, POLL, Status};
 use crate::engine::tracker_for;
 use crate::metrics::{CorridorTracker, TrajectoryHash};
-use crate::scenario::Scenario;
 use anyhow::Context;
 use driver_sim::Plant;
 use frames::{
@@ -17,6 +16,7 @@ use frames::{
     SensorFrame, TICK_PERIOD_NS, TICK_SECONDS, Tick,
 };
 use ipc::{IpcNode, PeriodicTimer, Publisher, Subscriber, Topic, WaitOutcome, Waiter};
+use map::scenario::Scenario;
 use std::time::Instant;
 
 /// Real time: with no command newer than this many ticks, the robot stops (deadman).

@@ -7,10 +7,10 @@
 //! the command line.
 
 use crate::engine::RunMethod;
-use crate::scenario;
 use anyhow::Context;
 use frames::{FrameHeader, NodeState, NodeStatusFrame, Tick};
 use ipc::{IpcNode, Publisher, RunId, Topic};
+use map::scenario;
 use std::process::ExitCode;
 use std::time::Duration;
 

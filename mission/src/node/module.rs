@@ -3,12 +3,12 @@
 //! topic, so the supervisor never misses one). The same loop serves lockstep and real time.
 
 use super::{NodeArgs, POLL, Role, Status};
-use crate::scenario::Scenario;
 use anyhow::Context;
 use frames::{
     MissionEventFrame, ModuleControlFrame, ModuleId, NodeState, PotentialFrame, SensorFrame,
 };
 use ipc::{IpcNode, Topic, WaitOutcome};
+use map::scenario::Scenario;
 use modules::{
     Avoid, AvoidConfig, Behaviour, Compass, CompassConfig, MapNavi, MapNaviConfig, ModuleInput,
 };

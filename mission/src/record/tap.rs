@@ -7,8 +7,8 @@ use super::recorder::{Recorder, RecorderStats};
 use super::wire::{ComposerRecord, EndRecord, PolicyRecord, RecordHeader, RecordMode};
 use crate::engine::{Engine, RunMethod, RunSummary, tracker_for};
 use crate::metrics::{CorridorTracker, TrajectoryHash};
-use crate::scenario::Scenario;
 use frames::MAX_MODULES;
+use map::scenario::Scenario;
 use std::path::Path;
 
 /// The header of a record of `scenario` (as given by `spec`) run with `method` and `seed`,

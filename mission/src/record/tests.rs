@@ -25,7 +25,7 @@ fn temp_path(name: &str) -> PathBuf {
 fn small_run() -> &'static (Vec<u8>, RunSummary) {
     static RUN: OnceLock<(Vec<u8>, RunSummary)> = OnceLock::new();
     RUN.get_or_init(|| {
-        let scenario = crate::scenario::load("small").unwrap();
+        let scenario = map::scenario::load("small").unwrap();
         let options = RunOptions {
             method: RunMethod::Pf,
             seed: 1,

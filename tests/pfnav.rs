@@ -1,7 +1,7 @@
-//! The `pfnav` binary as the system tests spawn it: the same thin main over `mission::cli`.
+//! The `pfnav` binary as the system tests spawn it: the same thin main over `pfnav::cli`.
 
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
-    mission::cli::main()
+    pfnav::cli::main()
 }

@@ -242,7 +242,7 @@ fn a_killed_supervisor_takes_its_children_down_and_the_next_run_cleans_up() {
     // Run ids begin with the supervisor's pid.
     let run_prefix = format!("{supervisor}-");
     let children = || {
-        mission::cli::restart::node_processes()
+        pfnav::cli::restart::node_processes()
             .into_iter()
             .filter(|n| n.run_id.starts_with(&run_prefix))
             .count()

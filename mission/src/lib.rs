@@ -1,8 +1,7 @@
-//! The mission: the event-driven mission state machine, the in-process lockstep engine, and the
-//! `pfnav` command line. The map drawings, graph map and scenarios are the `map` crate's.
+//! The mission: the event-driven mission state machine and the in-process lockstep engine. The map
+//! drawings, graph map and scenarios are the `map` crate's; the `pfnav` command line is `pfnav`'s.
 
 pub mod bench;
-pub mod cli;
 pub mod engine;
 pub mod experiment;
 pub mod launch;

@@ -2,11 +2,11 @@
 //! read and, with `--verify`, check that each command comes out bit for bit the same; `--svg`
 //! redraws the recorded trajectory.
 
-use crate::record::{self, Record};
 use anyhow::Context;
 use driver_sim::Pose;
 use map::render::{self, Overlays, Trajectory};
 use map::scenario;
+use mission::record::{self, Record};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 

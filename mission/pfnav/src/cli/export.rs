@@ -2,8 +2,8 @@
 //! (Foxglove): sensors, each module's PF/TF, commands, the active set, mission events, pose.
 
 use super::replay::read_record;
-use crate::record;
 use anyhow::Context;
+use mission::record;
 use std::path::PathBuf;
 use std::process::ExitCode;
 

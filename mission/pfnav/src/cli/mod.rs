@@ -3,15 +3,15 @@
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
-pub mod bench;
-pub mod compose;
-pub mod experiment;
-pub mod export;
-pub mod inspect;
-pub mod map;
-pub mod replay;
+mod bench;
+mod compose;
+mod experiment;
+mod export;
+mod inspect;
+mod map;
+mod replay;
 pub mod restart;
-pub mod run;
+mod run;
 
 /// pfnav: a multi-process robot runtime that composes behaviour modules as potential functions
 /// (Oikawa et al., 2007).
@@ -47,7 +47,7 @@ enum Command {
     Restart(restart::RestartArgs),
     /// Internal: one process of a run, started by the supervisor.
     #[command(hide = true)]
-    Node(crate::node::NodeArgs),
+    Node(mission::node::NodeArgs),
     /// Internal: the peer process of a `pfnav bench` measurement.
     #[command(hide = true)]
     BenchPeer(bench::BenchPeerArgs),
@@ -62,7 +62,7 @@ pub fn main() -> ExitCode {
         Command::Scenarios(args) => map::scenarios(args),
         Command::Run(args) => run::run(args),
         Command::Experiment(args) => experiment::run(args),
-        Command::Node(args) => crate::node::main(args),
+        Command::Node(args) => mission::node::main(args),
         Command::Restart(args) => restart::run(args),
         Command::Bench(args) => bench::run(args),
         Command::Replay(args) => replay::run(args),

@@ -4,14 +4,14 @@
 //! speed, and with `--out` writes the tables, the per-trial CSV, a box plot and the worst run of
 //! each method drawn like the paper's Figs. 12-14.
 
-use crate::engine::RunMethod;
-use crate::experiment::report::{Report, paper_figures};
-use crate::experiment::runner::{self, WorstRun};
 use anyhow::Context;
 use frames::DirectionGrid;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use map::render::{self, Overlays, Trajectory};
 use map::scenario::{self, Scenario};
+use mission::engine::RunMethod;
+use mission::experiment::report::{Report, paper_figures};
+use mission::experiment::runner::{self, WorstRun};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;

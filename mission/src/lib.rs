@@ -1,7 +1,6 @@
 //! The mission: the event-driven mission state machine and the in-process lockstep engine. The map
 //! drawings, graph map and scenarios are the `map` crate's; the `pfnav` command line is `pfnav`'s.
 
-pub mod bench;
 pub mod engine;
 pub mod experiment;
 pub mod launch;

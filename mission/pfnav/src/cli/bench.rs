@@ -1,10 +1,10 @@
-//! `pfnav bench`: the benchmark of the runtime on this machine (see [`mission::bench`]), and the
+//! `pfnav bench`: the benchmark of the runtime on this machine (see [`bench`]), and the
 //! hidden `pfnav bench-peer`, the peer process a measurement spawns.
 
 use anyhow::Context as _;
-use mission::bench::peer::{PeerRole, parent_alive, start_peer};
-use mission::bench::report::{BenchReport, render_text};
-use mission::bench::{BenchOptions, Section, run_all, tick, transport, write_out};
+use bench::peer::{PeerRole, parent_alive, start_peer};
+use bench::report::{BenchReport, render_text};
+use bench::{BenchOptions, Section, run_all, tick, transport, write_out};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -28,7 +28,7 @@ pub struct BenchArgs {
     pub out: Option<PathBuf>,
 }
 
-/// Arguments of the hidden peer process (see `mission::bench::peer::PeerSpec`).
+/// Arguments of the hidden peer process (see `bench::peer::PeerSpec`).
 #[derive(Debug, clap::Args)]
 pub struct BenchPeerArgs {
     /// What to do.

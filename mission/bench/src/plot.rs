@@ -195,8 +195,8 @@ fn draw_stalls(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::bench::gap::Stall;
-    use crate::bench::tick::{LoopRun, TickRecord};
+    use crate::gap::Stall;
+    use crate::tick::{LoopRun, TickRecord};
 
     #[test]
     fn a_histogram_is_an_svg_with_its_title() {

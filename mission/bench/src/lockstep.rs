@@ -1,5 +1,5 @@
 //! Lockstep throughput through the full process set: supervised lockstep runs
-//! ([`crate::supervisor::supervise`], the built-in launch) of the default scenario, ticks per
+//! ([`mission::supervisor::supervise`], the built-in launch) of the default scenario, ticks per
 //! second of wall time.
 //!
 //! A run's wall time includes starting the six processes and stopping them (about 0.1-0.2 s),
@@ -8,11 +8,11 @@
 //! by least squares ([`fit_wall`]): the slope is the start-up-free rate, the intercept the fixed
 //! cost of a run.
 
-use crate::engine::RunMethod;
-use crate::launch::Launch;
-use crate::node::Mode;
-use crate::supervisor::{SuperviseOptions, supervise};
 use anyhow::Context as _;
+use mission::engine::RunMethod;
+use mission::launch::Launch;
+use mission::node::Mode;
+use mission::supervisor::{SuperviseOptions, supervise};
 
 /// The short scenario whose runs separate the fixed cost from the per-tick one.
 pub const SHORT_SCENARIO: &str = "small";

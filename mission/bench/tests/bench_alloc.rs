@@ -1,16 +1,16 @@
 //! Allocations of one composer tick, counted by a global allocator of this test binary (a library
 //! cannot install one in `pfnav`): `TickWork::tick` (read the latest frame of three module topics
 //! over iceoryx2, compose, publish the command) must allocate exactly
-//! `mission::bench::report::ALLOCATIONS_PER_TICK` times per tick, the figure `pfnav bench`
+//! `bench::report::ALLOCATIONS_PER_TICK` times per tick, the figure `pfnav bench`
 //! reports; of those, the composition itself (offer and compose) must make none, and the one
 //! left is iceoryx2's, inside each publish (a read allocates nothing).
 
+use bench::report::ALLOCATIONS_PER_TICK;
+use bench::tick::bench_active_set;
+use bench::tick::{MODULES, TickWork, feed_frame};
 use composer::{ComposerConfig, DEFAULT_POLICIES, TickComposer};
 use frames::{DirectionGrid, PotentialFrame};
 use ipc::{IpcNode, RunId, Topic};
-use mission::bench::report::ALLOCATIONS_PER_TICK;
-use mission::bench::tick::bench_active_set;
-use mission::bench::tick::{MODULES, TickWork, feed_frame};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 

@@ -21,7 +21,7 @@ use std::fmt::Write as _;
 pub const NOT_MEASURED: &str = "not measured in this run";
 
 /// Allocations of one composer tick (read the latest frames, compose, publish), as measured by
-/// `mission/tests/bench_alloc.rs` with a counting global allocator; that test asserts this
+/// `mission/bench/tests/bench_alloc.rs` with a counting global allocator; that test asserts this
 /// figure, so the two cannot drift apart. A library cannot install a global allocator in the
 /// `pfnav` binary, so the benchmark reports the test's figure instead of counting at run time.
 ///
@@ -37,9 +37,9 @@ pub const ALLOCATIONS_PER_TICK: u64 = 1;
 
 /// How [`ALLOCATIONS_PER_TICK`] was measured, for the reports.
 pub const ALLOCATIONS_METHOD: &str = "counted by a global allocator around TickWork::tick over \
-     999 ticks in mission/tests/bench_alloc.rs; the one is iceoryx2 0.10's loan_uninit (a \
-     48-byte Rc per published sample, on every publish path of 0.10), compose, the reads and the \
-     notification make none";
+     999 ticks in mission/bench/tests/bench_alloc.rs; the one is iceoryx2 0.10's loan_uninit \
+     (a 48-byte Rc per published sample, on every publish path of 0.10), compose, the reads and \
+     the notification make none";
 
 /// The raw measurements of one `pfnav bench` run.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -806,9 +806,9 @@ pub fn render_markdown(report: &BenchReport, data: &BenchData, plots: &[PlotFile
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::bench::gap::Stall;
-    use crate::bench::tick::{LoopRun, TickRecord};
-    use crate::bench::transport::{Placement, Transport};
+    use crate::gap::Stall;
+    use crate::tick::{LoopRun, TickRecord};
+    use crate::transport::{Placement, Transport};
 
     fn data() -> BenchData {
         let records: Vec<TickRecord> = (0..10)
@@ -927,10 +927,10 @@ mod tests {
     }
 
     fn filled() -> BenchData {
-        use crate::bench::lockstep::LockstepRun;
-        use crate::bench::reaction::ModuleSamples;
-        use crate::bench::restart::RestartSample;
-        use crate::bench::rss::{MemoryStatus, ProcessMemory};
+        use crate::lockstep::LockstepRun;
+        use crate::reaction::ModuleSamples;
+        use crate::restart::RestartSample;
+        use crate::rss::{MemoryStatus, ProcessMemory};
         let lockstep_run = |scenario: &str, steps: u64| LockstepRun {
             scenario: scenario.to_owned(),
             steps,

@@ -103,7 +103,7 @@ impl TickWork {
 
     /// One tick: take the newest frame of each module topic, compose `tick` at clock `now_ns`,
     /// publish the command. Allocates once, inside iceoryx2's loan of the command's sample; the
-    /// reads and the composition allocate nothing (see `mission/tests/bench_alloc.rs`).
+    /// reads and the composition allocate nothing (see `mission/bench/tests/bench_alloc.rs`).
     pub fn tick(&mut self, tick: Tick, now_ns: u64) -> Result<MotorCommand, PublishError> {
         for subscriber in &self.subscribers {
             if subscriber.latest_into(&mut self.scratch) {

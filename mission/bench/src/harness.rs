@@ -10,14 +10,14 @@
 //! Whatever happens, the harness leaves nothing behind: dropping it kills (SIGKILL) and reaps
 //! every module process it started, then removes the run's shared memory.
 
-use crate::engine::{Engine, RunMethod, RunOptions};
-use crate::node::Role;
 use anyhow::{Context as _, bail};
 use frames::{
     ModuleControlFrame, ModuleId, NodeState, NodeStatusFrame, PotentialFrame, SensorFrame, Tick,
 };
 use ipc::{IpcNode, Publisher, RunId, Subscriber, Topic, WaitOutcome, Waiter};
 use map::scenario::Scenario;
+use mission::engine::{Engine, RunMethod, RunOptions};
+use mission::node::Role;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
@@ -64,11 +64,13 @@ impl SensorScript {
     }
 
     /// Ticks recorded.
+    #[cfg(test)]
     pub fn len(&self) -> usize {
         self.ticks.len()
     }
 
     /// Whether no tick was recorded (never, for a script made by [`SensorScript::record`]).
+    #[cfg(test)]
     pub fn is_empty(&self) -> bool {
         self.ticks.is_empty()
     }

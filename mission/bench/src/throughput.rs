@@ -1,8 +1,8 @@
 //! In-process throughput: how many lockstep steps per second the in-process engine runs on one
 //! scenario (the ceiling the multi-process lockstep run is compared against).
 
-use crate::engine::{RunMethod, RunOptions};
 use map::scenario::Scenario;
+use mission::engine::{RunMethod, RunOptions};
 use std::time::Instant;
 
 /// Steps and wall time of a few in-process runs.
@@ -38,7 +38,7 @@ pub fn in_process(scenario: &Scenario, runs: u32) -> anyhow::Result<InProcessThr
             seed,
             keep_trajectory: false,
         };
-        let (summary, _) = crate::engine::run(scenario, options)?;
+        let (summary, _) = mission::engine::run(scenario, options)?;
         steps += summary.steps;
     }
     Ok(InProcessThroughput {

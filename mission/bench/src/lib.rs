@@ -1,32 +1,35 @@
 //! `pfnav bench`: measurements of the runtime on this machine, each printed with p50, p99, p99.9,
-//! max and its sample count, beside the steal the VM reported meanwhile.
+//! max and its sample count, beside the steal the VM reported meanwhile. It measures the runtime's
+//! own code (the process roles, the supervisor, `TickComposer`, iceoryx2 through `ipc`) as a run
+//! uses it and changes nothing in it: no runtime crate depends on this one, and it adds no hook
+//! to their real-time loops.
 //!
 //! Sections: the transport floor ([`transport`]: iceoryx2 against a Unix socket, one core, two
-//! cores and unpinned), the real module processes' reaction to sensor frames ([`reaction`],
-//! through the driver-side [`harness`]), the composer tick under a CPU hog with the machine's own
-//! stalls measured alongside ([`tick`], [`gap`], [`hog`]), lockstep throughput of the full process
-//! set ([`lockstep`]) beside the in-process engine's ([`throughput`]), restart after kill -9
-//! ([`restart`]), resident memory per process of a run ([`rss`]), and the composer's allocations
-//! per tick (a figure of `mission/tests/bench_alloc.rs`, see [`report::ALLOCATIONS_PER_TICK`]).
+//! cores and unpinned), the real module processes' reaction to sensor frames (`reaction`,
+//! through the driver-side `harness`), the composer tick under a CPU hog with the machine's own
+//! stalls measured alongside ([`tick`], `gap`, `hog`), lockstep throughput of the full process
+//! set (`lockstep`) beside the in-process engine's (`throughput`), restart after kill -9
+//! (`restart`), resident memory per process of a run (`rss`), and the composer's allocations
+//! per tick (a figure of `mission/bench/tests/bench_alloc.rs`, see [`report::ALLOCATIONS_PER_TICK`]).
 //!
 //! The benchmark spawns its own binary as every peer: `pfnav bench-peer` ([`peer`]),
 //! `pfnav node <role>` (the harness, the supervisor) and `pfnav run` (the RSS section).
 
-pub mod gap;
-pub mod harness;
-pub mod hog;
-pub mod lockstep;
-pub mod machine;
+mod gap;
+mod harness;
+mod hog;
+mod lockstep;
+mod machine;
 pub mod peer;
-pub mod per_cpu;
-pub mod plot;
-pub mod reaction;
+mod per_cpu;
+mod plot;
+mod reaction;
 pub mod report;
-pub mod restart;
-pub mod rss;
-pub mod stats;
-pub mod steal;
-pub mod throughput;
+mod restart;
+mod rss;
+mod stats;
+mod steal;
+mod throughput;
 pub mod tick;
 pub mod transport;
 

@@ -2,7 +2,6 @@
 //! drawings, graph map and scenarios are the `map` crate's; the `pfnav` command line is `pfnav`'s.
 
 pub mod engine;
-pub mod experiment;
 pub mod launch;
 pub mod metrics;
 pub mod mission;

@@ -5,13 +5,13 @@
 //! each method drawn like the paper's Figs. 12-14.
 
 use anyhow::Context;
+use experiment::report::{Report, paper_figures};
+use experiment::runner::{self, WorstRun};
 use frames::DirectionGrid;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use map::render::{self, Overlays, Trajectory};
 use map::scenario::{self, Scenario};
 use mission::engine::RunMethod;
-use mission::experiment::report::{Report, paper_figures};
-use mission::experiment::runner::{self, WorstRun};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;

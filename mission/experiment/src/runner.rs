@@ -16,8 +16,8 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use driver_sim::Pose;
 
 use super::stats::{TrialResult, counted_steps};
-use crate::engine::{self, EngineError, RunMethod, RunOptions, RunSummary};
 use map::scenario::Scenario;
+use mission::engine::{self, EngineError, RunMethod, RunOptions, RunSummary};
 
 /// Why an experiment could not run.
 #[derive(Debug, thiserror::Error)]

@@ -2,9 +2,6 @@
 //! drawings, graph map and scenarios are the `map` crate's; the `pfnav` command line is `pfnav`'s.
 
 pub mod engine;
-pub mod launch;
 pub mod metrics;
 pub mod mission;
-pub mod node;
 pub mod record;
-pub mod supervisor;

@@ -15,9 +15,9 @@ use frames::{
     ModuleControlFrame, ModuleId, NodeState, NodeStatusFrame, PotentialFrame, SensorFrame, Tick,
 };
 use ipc::{IpcNode, Publisher, RunId, Subscriber, Topic, WaitOutcome, Waiter};
+use launch::node::Role;
 use map::scenario::Scenario;
 use mission::engine::{Engine, RunMethod, RunOptions};
-use mission::node::Role;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};

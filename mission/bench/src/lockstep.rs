@@ -1,5 +1,5 @@
 //! Lockstep throughput through the full process set: supervised lockstep runs
-//! ([`mission::supervisor::supervise`], the built-in launch) of the default scenario, ticks per
+//! ([`launch::supervisor::supervise`], the built-in launch) of the default scenario, ticks per
 //! second of wall time.
 //!
 //! A run's wall time includes starting the six processes and stopping them (about 0.1-0.2 s),
@@ -9,10 +9,10 @@
 //! cost of a run.
 
 use anyhow::Context as _;
+use launch::launch::Launch;
+use launch::node::Mode;
+use launch::supervisor::{SuperviseOptions, supervise};
 use mission::engine::RunMethod;
-use mission::launch::Launch;
-use mission::node::Mode;
-use mission::supervisor::{SuperviseOptions, supervise};
 
 /// The short scenario whose runs separate the fixed cost from the per-tick one.
 pub const SHORT_SCENARIO: &str = "small";

@@ -47,7 +47,7 @@ enum Command {
     Restart(restart::RestartArgs),
     /// Internal: one process of a run, started by the supervisor.
     #[command(hide = true)]
-    Node(mission::node::NodeArgs),
+    Node(launch::node::NodeArgs),
     /// Internal: the peer process of a `pfnav bench` measurement.
     #[command(hide = true)]
     BenchPeer(bench::BenchPeerArgs),
@@ -62,7 +62,7 @@ pub fn main() -> ExitCode {
         Command::Scenarios(args) => map::scenarios(args),
         Command::Run(args) => run::run(args),
         Command::Experiment(args) => experiment::run(args),
-        Command::Node(args) => mission::node::main(args),
+        Command::Node(args) => launch::node::main(args),
         Command::Restart(args) => restart::run(args),
         Command::Bench(args) => bench::run(args),
         Command::Replay(args) => replay::run(args),

@@ -3,13 +3,13 @@
 
 use anyhow::Context;
 use driver_sim::Pose;
+use launch::launch::Launch;
+use launch::node::Mode;
+use launch::supervisor::{self, SuperviseOptions};
 use map::render::{self, Overlays, Trajectory};
 use map::scenario::{self, Scenario};
 use mission::engine::{Engine, RunMethod, RunOptions, RunSummary};
-use mission::launch::Launch;
-use mission::node::Mode;
 use mission::record::EngineRecording;
-use mission::supervisor::{self, SuperviseOptions};
 use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -37,7 +37,7 @@ pub struct RunArgs {
     /// mapnavi, composer) with SIGKILL every EVERY_TICKS ticks; the supervisor restarts it.
     /// Repeatable.
     #[arg(long, value_name = "kill:PROCESS:EVERY_TICKS")]
-    pub chaos: Vec<mission::supervisor::Chaos>,
+    pub chaos: Vec<launch::supervisor::Chaos>,
     /// A launch description (TOML) instead of the built-in one: the processes, their CPUs,
     /// priorities, staleness and restart policies.
     #[arg(long, value_name = "FILE")]

@@ -7,9 +7,7 @@
 //! The supervisor is the only process that starts or stops processes and the only one that
 //! decides the active set.
 
-use crate::engine::{EventRecord, RunMethod, RunSummary};
 use crate::launch::{Launch, ProcessSpec};
-use crate::mission::Mission;
 use crate::node::Mode;
 use anyhow::{Context, bail};
 use frames::{
@@ -18,6 +16,8 @@ use frames::{
 };
 use ipc::{IpcNode, Publisher, RunId, Subscriber, Topic, WaitOutcome};
 use map::scenario::Scenario;
+use mission::engine::{EventRecord, RunMethod, RunSummary};
+use mission::mission::Mission;
 use std::io::{IsTerminal, Write};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};

@@ -7,8 +7,6 @@
 //! true pose, exactly as the in-process engine computes them, and travel in the `PoseFrame`.
 
 use super::{Mode, NodeArgs, POLL, Status};
-use crate::engine::tracker_for;
-use crate::metrics::{CorridorTracker, TrajectoryHash};
 use anyhow::Context;
 use driver_sim::Plant;
 use frames::{
@@ -17,6 +15,8 @@ use frames::{
 };
 use ipc::{IpcNode, PeriodicTimer, Publisher, Subscriber, Topic, WaitOutcome, Waiter};
 use map::scenario::Scenario;
+use mission::engine::tracker_for;
+use mission::metrics::{CorridorTracker, TrajectoryHash};
 use std::time::Instant;
 
 /// Real time: with no command newer than this many ticks, the robot stops (deadman).

@@ -6,9 +6,6 @@
 //! every event raised so far (so a switch caused at tick k is known before tick k + 1).
 
 use super::{Mode, NodeArgs, POLL, Status};
-use crate::record::{
-    EndRecord, Entry, ProcessRole, RecordMode, Recorder, RestartEntry, TickEntry, header_for,
-};
 use anyhow::Context;
 use composer::{DEFAULT_POLICIES, OnStale, StalenessPolicy, TickComposer};
 use frames::{
@@ -17,6 +14,9 @@ use frames::{
 };
 use ipc::{IpcNode, PeriodicTimer, Publisher, Subscriber, Topic, WaitOutcome, Waiter};
 use map::scenario::Scenario;
+use mission::record::{
+    EndRecord, Entry, ProcessRole, RecordMode, Recorder, RestartEntry, TickEntry, header_for,
+};
 use std::str::FromStr;
 use std::time::Instant;
 

@@ -6,11 +6,11 @@
 //! process of a run works on identical inputs; the seed, the method and the timing mode come on
 //! the command line.
 
-use crate::engine::RunMethod;
 use anyhow::Context;
 use frames::{FrameHeader, NodeState, NodeStatusFrame, Tick};
 use ipc::{IpcNode, Publisher, RunId, Topic};
 use map::scenario;
+use mission::engine::RunMethod;
 use std::process::ExitCode;
 use std::time::Duration;
 

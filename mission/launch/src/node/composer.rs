@@ -14,7 +14,7 @@ use frames::{
 };
 use ipc::{IpcNode, PeriodicTimer, Publisher, Subscriber, Topic, WaitOutcome, Waiter};
 use map::scenario::Scenario;
-use mission::record::{
+use record::{
     EndRecord, Entry, ProcessRole, RecordMode, Recorder, RestartEntry, TickEntry, header_for,
 };
 use std::str::FromStr;

@@ -3,7 +3,6 @@
 
 use super::replay::read_record;
 use anyhow::Context;
-use mission::record;
 use std::path::PathBuf;
 use std::process::ExitCode;
 

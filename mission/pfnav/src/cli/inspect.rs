@@ -2,7 +2,6 @@
 //! deadline misses, events, whether it is whole).
 
 use super::replay::read_record;
-use mission::record;
 use std::path::PathBuf;
 use std::process::ExitCode;
 

@@ -6,7 +6,7 @@ use anyhow::Context;
 use driver_sim::Pose;
 use map::render::{self, Overlays, Trajectory};
 use map::scenario;
-use mission::record::{self, Record};
+use record::Record;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 

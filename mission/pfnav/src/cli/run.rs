@@ -9,7 +9,7 @@ use launch::supervisor::{self, SuperviseOptions};
 use map::render::{self, Overlays, Trajectory};
 use map::scenario::{self, Scenario};
 use mission::engine::{Engine, RunMethod, RunOptions, RunSummary};
-use mission::record::EngineRecording;
+use record::EngineRecording;
 use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;

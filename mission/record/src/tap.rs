@@ -5,10 +5,10 @@ use super::entry::{Entry, EventEntry, TickEntry};
 use super::format::RecordError;
 use super::recorder::{Recorder, RecorderStats};
 use super::wire::{ComposerRecord, EndRecord, PolicyRecord, RecordHeader, RecordMode};
-use crate::engine::{Engine, RunMethod, RunSummary, tracker_for};
-use crate::metrics::{CorridorTracker, TrajectoryHash};
 use frames::MAX_MODULES;
 use map::scenario::Scenario;
+use mission::engine::{Engine, RunMethod, RunSummary, tracker_for};
+use mission::metrics::{CorridorTracker, TrajectoryHash};
 use std::path::Path;
 
 /// The header of a record of `scenario` (as given by `spec`) run with `method` and `seed`,

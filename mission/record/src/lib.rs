@@ -1,6 +1,9 @@
 //! Run records: every tick of a run, as the composer saw it, in an append-only file that
 //! `pfnav replay` re-composes bit for bit, `pfnav inspect` summarises and `pfnav export` turns
-//! into MCAP for robotics viewers (Foxglove).
+//! into MCAP for robotics viewers (Foxglove). The format, reader, replay, inspection and export
+//! know no clock and no iceoryx2: a record replays from its bytes alone. The recorder's writer
+//! thread is the only thread the crate starts, and the composer's side of it
+//! ([`Recorder::push`]) never allocates, locks or blocks.
 //!
 //! # The file format (version 1)
 //!
@@ -35,7 +38,7 @@
 //! # Examples
 //!
 //! ```
-//! use mission::record::{EndRecord, Record, RecordEntry, RecordHeader, RecordWriter};
+//! use record::{EndRecord, Record, RecordEntry, RecordHeader, RecordWriter};
 //!
 //! let header = RecordHeader::example();
 //! let mut writer = RecordWriter::new(Vec::new(), &header).unwrap();

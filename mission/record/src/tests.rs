@@ -3,12 +3,12 @@
 //! recorder drops rather than blocks, and the MCAP export reads back with the mcap crate.
 
 use super::*;
-use crate::engine::{Engine, RunMethod, RunOptions, RunSummary};
 use composer::{ComposerConfig, TickComposer};
 use frames::{
     ActiveSetFrame, DirectionGrid, MAX_MODULES, ModuleId, ModuleMask, PotentialFrame,
     TICK_PERIOD_NS,
 };
+use mission::engine::{Engine, RunMethod, RunOptions, RunSummary};
 use proptest::prelude::*;
 use std::collections::BTreeMap;
 use std::io::Write;

@@ -19,11 +19,11 @@
 use super::entry::module_name;
 use super::reader::Record;
 use super::wire::{FrameRecord, RecordEntry, TickRecord};
-use crate::mission::MissionState;
 use frames::{
     DirectionGrid, LandmarkId, MAX_MODULES, MissionEventKind, ModuleId, ModuleMask, TICK_PERIOD_NS,
     Tick,
 };
+use mission::mission::MissionState;
 use serde_json::{Value, json};
 use std::collections::BTreeMap;
 use std::io::{Seek, Write};

@@ -3,8 +3,8 @@
 
 use super::reader::Record;
 use super::wire::{MissionEventRecord, RecordEntry};
-use crate::mission::MissionState;
 use frames::{MissionEventKind, TICK_SECONDS, Tick};
+use mission::mission::MissionState;
 use serde::Serialize;
 use std::collections::BTreeMap;
 

@@ -205,7 +205,7 @@ pub fn worst_runs(
 }
 
 /// The trial of `method` with the most counted steps; on a tie the one with the lowest index.
-pub fn worst_trial<'a>(
+pub(crate) fn worst_trial<'a>(
     results: &'a [TrialResult],
     method: &str,
     step_limit: u64,

@@ -10,7 +10,7 @@ use serde::Deserialize;
 use std::collections::BTreeSet;
 
 /// The built-in launch description.
-pub const DEFAULT_LAUNCH: &str = include_str!("../default.toml");
+pub(crate) const DEFAULT_LAUNCH: &str = include_str!("../default.toml");
 
 /// When a dead process is started again.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize)]

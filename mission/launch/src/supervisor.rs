@@ -828,7 +828,7 @@ fn inject_chaos(processes: &mut [Process], chaos: &[Chaos], next_kill: &mut [u64
 
 /// Removes what crashed earlier runs left in shared memory: every run whose supervisor (the pid
 /// its run id begins with) is gone. Returns how many runs were cleaned.
-pub fn clean_leftovers() -> usize {
+pub(crate) fn clean_leftovers() -> usize {
     ipc::runs_with_files()
         .into_iter()
         .filter(|run| {

@@ -175,7 +175,7 @@ impl std::error::Error for DrawingError {}
 impl DrawingError {
     /// The same error with every line number moved down by `lines`: for a drawing that starts
     /// after `lines` lines of a larger file.
-    pub fn shifted(self, lines: usize) -> DrawingError {
+    pub(crate) fn shifted(self, lines: usize) -> DrawingError {
         let kind = match self.kind {
             DrawingErrorKind::DuplicateLandmark {
                 id,

@@ -40,7 +40,7 @@ use serde::Deserialize;
 use std::path::Path;
 
 /// Steps (of 50 ms) a run gets when the scenario does not say.
-pub const DEFAULT_MAX_STEPS: u64 = 6000;
+pub(crate) const DEFAULT_MAX_STEPS: u64 = 6000;
 
 /// A built-in scenario, embedded in the binary.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -270,7 +270,7 @@ fn read(path: &Path) -> Result<String, ScenarioError> {
 /// Parses and checks a scenario's TOML text. `origin` names it in errors; `base_dir` is where a
 /// `drawing_file` is looked for (`None`: inline drawings only). The name is empty when the file
 /// gives none.
-pub fn from_toml_str(
+pub(crate) fn from_toml_str(
     source: &str,
     origin: &str,
     base_dir: Option<&Path>,

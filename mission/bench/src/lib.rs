@@ -1,0 +1,294 @@
+//! `pfnav bench`: measurements of the runtime on this machine, each printed with p50, p99, p99.9,
+//! max and its sample count, beside the steal the VM reported meanwhile. It measures the runtime's
+//! own code (the process roles, the supervisor, `TickComposer`, iceoryx2 through `ipc`) as a run
+//! uses it and changes nothing in it: no runtime crate depends on this one, and it adds no hook
+//! to their real-time loops.
+//!
+//! Sections: the transport floor ([`transport`]: iceoryx2 against a Unix socket, one core, two
+//! cores and unpinned), the real module processes' reaction to sensor frames (`reaction`,
+//! through the driver-side `harness`), the composer tick under a CPU hog with the machine's own
+//! stalls measured alongside ([`tick`], `gap`, `hog`), lockstep throughput of the full process
+//! set (`lockstep`) beside the in-process engine's (`throughput`), restart after kill -9
+//! (`restart`), resident memory per process of a run (`rss`), and the composer's allocations
+//! per tick (a figure of `mission/bench/tests/bench_alloc.rs`, see [`report::ALLOCATIONS_PER_TICK`]).
+//!
+//! The benchmark spawns its own binary as every peer: `pfnav bench-peer` ([`peer`]),
+//! `pfnav node <role>` (the harness, the supervisor) and `pfnav run` (the RSS section).
+
+mod gap;
+mod harness;
+mod hog;
+mod lockstep;
+mod machine;
+pub mod peer;
+mod per_cpu;
+mod plot;
+mod reaction;
+pub mod report;
+mod restart;
+mod rss;
+mod stats;
+mod steal;
+mod throughput;
+pub mod tick;
+pub mod transport;
+
+use anyhow::Context as _;
+use report::{BenchData, BenchReport, PlotFile};
+use std::path::{Path, PathBuf};
+use transport::{Placement, Transport};
+
+/// How much to measure.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct BenchOptions {
+    /// Measured round trips per transport cell.
+    pub round_trips: usize,
+    /// Grid points of the composer-tick section (50 ms each).
+    pub ticks: u64,
+    /// In-process engine runs.
+    pub in_process_runs: u32,
+    /// Supervised lockstep runs of [`SCENARIO`] (and as many of the short scenario).
+    pub lockstep_runs: u32,
+    /// Measured sensor frames of the module-reaction section.
+    pub reaction_frames: usize,
+    /// Their period, in ns.
+    pub reaction_period_ns: u64,
+    /// Kills of the restart section.
+    pub restart_kills: usize,
+}
+
+impl BenchOptions {
+    /// `--quick`: about a minute.
+    pub const QUICK: Self = Self {
+        round_trips: 2_000,
+        ticks: 200,
+        in_process_runs: 2,
+        lockstep_runs: 3,
+        reaction_frames: 1_000,
+        reaction_period_ns: 5_000_000,
+        restart_kills: 20,
+    };
+    /// The full benchmark: 2,400 ticks are two minutes of composer loop, and 2,400 sensor frames
+    /// at the real 50 ms period two minutes of module reaction.
+    pub const FULL: Self = Self {
+        round_trips: 20_000,
+        ticks: 2_400,
+        in_process_runs: 5,
+        lockstep_runs: 5,
+        reaction_frames: 2_400,
+        reaction_period_ns: 50_000_000,
+        restart_kills: 50,
+    };
+}
+
+/// A section of the benchmark, for `pfnav bench --only`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Section {
+    /// The transport floor: iceoryx2 and a Unix socket, per placement.
+    Transport,
+    /// The module processes' reaction to sensor frames.
+    Reaction,
+    /// The composer tick under load, with deadline misses.
+    Tick,
+    /// In-process and lockstep throughput.
+    Throughput,
+    /// Restart after kill -9 of a module.
+    Restart,
+    /// Resident memory per process.
+    Rss,
+}
+
+impl Section {
+    /// Every section, in the order they run.
+    pub const ALL: [Self; 6] = [
+        Self::Transport,
+        Self::Reaction,
+        Self::Tick,
+        Self::Throughput,
+        Self::Restart,
+        Self::Rss,
+    ];
+}
+
+/// The scenario of the throughput, reaction, restart and memory figures: the default one.
+pub const SCENARIO: &str = "corridor";
+
+/// Runs the `sections` asked for, with `program` (normally `std::env::current_exe()`) as the
+/// peer and the process binary, and progress lines on stderr. A section that fails is reported
+/// on stderr and left out (`None`), so one refused measurement does not cost the others.
+pub fn run_all(options: BenchOptions, sections: &[Section], program: &Path) -> BenchData {
+    let mut data = BenchData {
+        machine: Some(machine::Machine::now()),
+        ..BenchData::default()
+    };
+    let wanted = |section| sections.contains(&section);
+    let cpus = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let placements: &[Placement] = if cpus >= 2 {
+        &[Placement::OneCore, Placement::TwoCores, Placement::Unpinned]
+    } else {
+        eprintln!("bench: one CPU only: the two-core cells are left out");
+        &[Placement::OneCore, Placement::Unpinned]
+    };
+    for transport in [Transport::Iceoryx2, Transport::UnixSocket] {
+        for &placement in placements.iter().filter(|_| wanted(Section::Transport)) {
+            eprintln!(
+                "bench: transport {} {}: {} round trips ...",
+                transport.name(),
+                placement.name(),
+                options.round_trips
+            );
+            match transport::measure_cell(program, transport, placement, options.round_trips) {
+                Ok(cell) => data.transport.push(cell),
+                Err(error) => eprintln!("bench: transport cell failed: {error:#}"),
+            }
+        }
+    }
+    let scenario = match map::scenario::load(SCENARIO) {
+        Ok(scenario) => Some(scenario),
+        Err(error) => {
+            eprintln!("bench: cannot load {SCENARIO}: {error}");
+            None
+        }
+    };
+    if let Some(scenario) = scenario.as_ref().filter(|_| wanted(Section::Reaction)) {
+        eprintln!(
+            "bench: module reaction: {} sensor frames of {SCENARIO} every {} ms to the three \
+             module processes ...",
+            options.reaction_frames,
+            options.reaction_period_ns / 1_000_000
+        );
+        let reaction_options = reaction::ReactionOptions {
+            frames: options.reaction_frames,
+            period_ns: options.reaction_period_ns,
+        };
+        match reaction::measure(program, SCENARIO, scenario, reaction_options) {
+            Ok(run) => data.reaction = Some(run),
+            Err(error) => eprintln!("bench: module reaction failed: {error:#}"),
+        }
+    }
+    if wanted(Section::Tick) {
+        eprintln!(
+            "bench: composer tick: {} ticks of 50 ms ({:.0} s) under a CPU hog, gap probe on \
+             {cpus} CPUs ...",
+            options.ticks,
+            options.ticks as f64 * 0.05
+        );
+        match tick::measure(program, options.ticks) {
+            Ok(run) => data.composer_tick = Some(run),
+            Err(error) => eprintln!("bench: composer tick failed: {error:#}"),
+        }
+    }
+    if let Some(scenario) = scenario.as_ref().filter(|_| wanted(Section::Throughput)) {
+        eprintln!(
+            "bench: in-process engine: {} runs of {SCENARIO} ...",
+            options.in_process_runs
+        );
+        let window = steal::StealWindow::open();
+        match throughput::in_process(scenario, options.in_process_runs) {
+            Ok(figures) => {
+                data.in_process_steps_per_s = Some(figures.steps_per_s());
+                data.in_process_steal_ms = window.steal_ms();
+            }
+            Err(error) => eprintln!("bench: in-process throughput failed: {error:#}"),
+        }
+    }
+    if wanted(Section::Throughput) {
+        eprintln!(
+            "bench: lockstep process set: {} runs each of {SCENARIO} and {} ...",
+            options.lockstep_runs,
+            lockstep::SHORT_SCENARIO
+        );
+        match lockstep::measure(SCENARIO, options.lockstep_runs) {
+            Ok(figures) => data.lockstep = Some(figures),
+            Err(error) => eprintln!("bench: lockstep throughput failed: {error:#}"),
+        }
+    }
+    if let Some(scenario) = scenario.as_ref().filter(|_| wanted(Section::Restart)) {
+        eprintln!(
+            "bench: restart: {} kills of a module process ...",
+            options.restart_kills
+        );
+        match restart::measure(program, SCENARIO, scenario, options.restart_kills) {
+            Ok(run) => data.restart = Some(run),
+            Err(error) => eprintln!("bench: restart failed: {error:#}"),
+        }
+    }
+    if wanted(Section::Rss) {
+        eprintln!("bench: resident memory of a lockstep run of {SCENARIO} ...");
+        match rss::measure(program, SCENARIO) {
+            Ok(run) => data.rss = Some(run),
+            Err(error) => eprintln!("bench: rss failed: {error:#}"),
+        }
+    }
+    if let Some(machine) = &mut data.machine {
+        machine.load_at_end = machine::load_now();
+    }
+    data
+}
+
+/// Writes `report.md` and its SVG plots into `dir` (created if missing); returns the files
+/// written.
+pub fn write_out(
+    dir: &Path,
+    report: &BenchReport,
+    data: &BenchData,
+) -> anyhow::Result<Vec<PathBuf>> {
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let mut plots = Vec::new();
+    let mut written = Vec::new();
+    let mut write = |name: &str, text: &str| -> anyhow::Result<()> {
+        let path = dir.join(name);
+        std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))?;
+        written.push(path);
+        Ok(())
+    };
+    for cell in &data.transport {
+        let key = report::cell_key(cell);
+        let title = format!(
+            "{} {}: one-way latency of a {}-byte frame",
+            cell.transport.name(),
+            cell.placement.name().replace('_', " "),
+            transport::FRAME_BYTES
+        );
+        match plot::histogram_svg(&title, &cell.one_way_ns) {
+            Ok(svg) => {
+                let file = format!("transport_{key}.svg");
+                write(&file, &svg)?;
+                plots.push(PlotFile { title, file });
+            }
+            Err(error) => eprintln!("bench: no plot for {key}: {error}"),
+        }
+    }
+    if let Some(run) = &data.reaction {
+        for module in &run.modules {
+            let title = format!(
+                "module reaction {}: sensor frame published → its frame received, every {} ms",
+                module.module,
+                run.period_ns / 1_000_000
+            );
+            match plot::histogram_svg(&title, &module.received_ns) {
+                Ok(svg) => {
+                    let file = format!("reaction_{}.svg", module.module);
+                    write(&file, &svg)?;
+                    plots.push(PlotFile { title, file });
+                }
+                Err(error) => eprintln!("bench: no plot for {}: {error}", module.module),
+            }
+        }
+    }
+    if let Some(run) = &data.composer_tick {
+        match plot::lateness_svg(run, tick::COMPOSER_CPU) {
+            Ok(svg) => {
+                let file = "composer_lateness.svg".to_owned();
+                write(&file, &svg)?;
+                plots.push(PlotFile {
+                    title: "Composer wake-up lateness and the machine's stalls".to_owned(),
+                    file,
+                });
+            }
+            Err(error) => eprintln!("bench: no lateness plot: {error}"),
+        }
+    }
+    write("report.md", &report::render_markdown(report, data, &plots))?;
+    Ok(written)
+}

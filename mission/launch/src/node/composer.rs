@@ -1,0 +1,386 @@
+//! The composer process. In real time: a 50 ms loop on an absolute-time grid (SCHED_FIFO and
+//! locked memory when the launch description asks and the OS allows), which at each tick samples
+//! the latest frame of every module, composes with `composer::TickComposer` and publishes the
+//! command; no allocation, lock, blocking call or log line inside the loop. In lockstep: tick k
+//! is composed once every module has answered sensor tick k and the supervisor has answered
+//! every event raised so far (so a switch caused at tick k is known before tick k + 1).
+
+use super::{Mode, NodeArgs, POLL, Status};
+use anyhow::Context;
+use composer::{DEFAULT_POLICIES, OnStale, StalenessPolicy, TickComposer};
+use frames::{
+    ActiveSetFrame, DirectionGrid, MAX_MODULES, ModuleId, ModuleMask, MotorCommand, NodeState,
+    PotentialFrame, TICK_PERIOD_NS, Tick,
+};
+use ipc::{IpcNode, PeriodicTimer, Publisher, Subscriber, Topic, WaitOutcome, Waiter};
+use map::scenario::Scenario;
+use record::{
+    EndRecord, Entry, ProcessRole, RecordMode, Recorder, RestartEntry, TickEntry, header_for,
+};
+use std::str::FromStr;
+use std::time::Instant;
+
+/// Real time: the composer's grid is offset from the driver's by this much, so that tick k is
+/// composed about 25 ms after sensor frame k was published: the modules' time to answer.
+pub const COMPOSE_OFFSET_NS: u64 = TICK_PERIOD_NS / 2;
+
+/// Real time: a wake-up later than this after its grid point is a deadline miss.
+pub const LATE_NS: u64 = 5_000_000;
+
+/// A module of the launch as the composer sees it: `SLOT:MAX_AGE_TICKS:drop|stop`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ModulePolicyArg {
+    /// The module's slot.
+    pub module: ModuleId,
+    /// Its staleness policy.
+    pub policy: StalenessPolicy,
+}
+
+impl FromStr for ModulePolicyArg {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let parts: Vec<&str> = s.split(':').collect();
+        let [slot, age, action] = parts[..] else {
+            return Err(format!("{s:?}: expected SLOT:MAX_AGE_TICKS:drop|stop"));
+        };
+        let slot: u8 = slot
+            .parse()
+            .ok()
+            .filter(|&n| (n as usize) < MAX_MODULES)
+            .ok_or_else(|| format!("{s:?}: the slot must be 0 to {}", MAX_MODULES - 1))?;
+        let max_age_ticks = age
+            .parse()
+            .map_err(|_| format!("{s:?}: {age:?} is not a tick count"))?;
+        let on_stale = match action {
+            "drop" => OnStale::Drop,
+            "stop" => OnStale::Stop,
+            other => return Err(format!("{s:?}: {other:?} is neither drop nor stop")),
+        };
+        Ok(Self {
+            module: ModuleId(slot),
+            policy: StalenessPolicy {
+                max_age_ticks,
+                on_stale,
+            },
+        })
+    }
+}
+
+impl std::fmt::Display for ModulePolicyArg {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let action = match self.policy.on_stale {
+            OnStale::Drop => "drop",
+            OnStale::Stop => "stop",
+        };
+        write!(
+            f,
+            "{}:{}:{action}",
+            self.module.0, self.policy.max_age_ticks
+        )
+    }
+}
+
+struct Inputs {
+    present: ModuleMask,
+    potentials: Vec<(ModuleId, Subscriber<PotentialFrame>)>,
+    active: Subscriber<ActiveSetFrame>,
+    frame: PotentialFrame,
+    set: ActiveSetFrame,
+    events_handled: u64,
+}
+
+impl Inputs {
+    /// Offers every new frame and active set to `composer`.
+    fn drain(&mut self, composer: &mut TickComposer) {
+        for (_, subscriber) in &self.potentials {
+            if subscriber.latest_into(&mut self.frame) {
+                composer.offer(&self.frame);
+            }
+        }
+        if self.active.latest_into(&mut self.set) {
+            self.events_handled = self.events_handled.max(self.set.events_handled);
+            composer.offer_active_set(&self.set);
+        }
+    }
+
+    /// The modules whose kept frame answers `tick`, and how many of those frames raise an event.
+    fn answered(&self, composer: &TickComposer, tick: Tick) -> (ModuleMask, u64) {
+        let mut answered = ModuleMask::EMPTY;
+        let mut events = 0;
+        for module in self.present.iter() {
+            if let Some(frame) = composer.latest(module.index())
+                && frame.header.tick == tick
+            {
+                answered = answered.with(module);
+                events += u64::from(frame.event != 0);
+            }
+        }
+        (answered, events)
+    }
+}
+
+pub(super) fn run(
+    node: &IpcNode,
+    args: &NodeArgs,
+    scenario: &Scenario,
+    status: &mut Status,
+) -> anyhow::Result<()> {
+    let grid = DirectionGrid::new(scenario.robot.directions).context("robot.directions")?;
+    let mut policies = DEFAULT_POLICIES;
+    let mut present = ModuleMask::EMPTY;
+    for m in &args.modules {
+        policies[m.module.index()] = m.policy;
+        present = present.with(m.module);
+    }
+    if present.is_empty() {
+        present = ModuleMask::of(&ModuleId::BUILT_IN);
+    }
+    let mut composer = TickComposer::new(args.method.composer_config(scenario), grid, policies);
+    composer.set_present(present);
+    let mut potentials = Vec::new();
+    let mut topics = vec![Topic::ActiveSet];
+    for module in present.iter() {
+        potentials.push((module, node.subscriber(Topic::Potential(module))?));
+        topics.push(Topic::Potential(module));
+    }
+    let mut inputs = Inputs {
+        present,
+        potentials,
+        active: node.subscriber(Topic::ActiveSet)?,
+        frame: PotentialFrame::empty(ModuleId::AVOID, grid),
+        set: ActiveSetFrame::default(),
+        events_handled: 0,
+    };
+    let commands = node.publisher::<MotorCommand>(Topic::Command)?;
+    let waiter = node.waiter(&topics)?;
+    let mut recording = match &args.record {
+        Some(path) => Some(Recording::open(path, args, scenario, node)?),
+        None => None,
+    };
+    status.publish(NodeState::Ready);
+    let Some(go) = super::wait_for_go(&inputs.active, &waiter, status)? else {
+        return Ok(());
+    };
+    inputs.events_handled = go.events_handled;
+    composer.offer_active_set(&go);
+    status.publish(NodeState::Running);
+    let result = match args.mode {
+        Mode::Lockstep => lockstep(
+            args,
+            &mut composer,
+            &mut inputs,
+            &commands,
+            &waiter,
+            status,
+            recording.as_mut(),
+        ),
+        Mode::Realtime => {
+            let start_ns = super::start_ns(args, &go);
+            realtime(
+                args,
+                start_ns,
+                node,
+                &mut composer,
+                &mut inputs,
+                &commands,
+                status,
+                recording.as_mut(),
+            )
+        }
+    };
+    if let Some(recording) = recording {
+        recording.finish(&composer)?;
+    }
+    result
+}
+
+fn lockstep(
+    args: &NodeArgs,
+    composer: &mut TickComposer,
+    inputs: &mut Inputs,
+    commands: &Publisher<MotorCommand>,
+    waiter: &Waiter,
+    status: &mut Status,
+    mut recording: Option<&mut Recording>,
+) -> anyhow::Result<()> {
+    let timeout = std::time::Duration::from_millis(args.timeout_ms);
+    let mut events_seen = 0;
+    let first = if args.generation == 0 {
+        0
+    } else {
+        resume_tick(composer, inputs, waiter)?
+    };
+    if let Some(recording) = recording.as_deref_mut() {
+        recording.restarted(args.generation, first);
+    }
+    for tick in first.. {
+        let asked = Instant::now();
+        let mut fault_counted = false;
+        loop {
+            inputs.drain(composer);
+            let (answered, events) = inputs.answered(composer, tick);
+            if answered == inputs.present && inputs.events_handled >= events_seen + events {
+                events_seen += events;
+                break;
+            }
+            if let WaitOutcome::TerminationRequested = waiter.wait(POLL)? {
+                return Ok(());
+            }
+            // A restarted driver only gets the last command once the composer sends again or
+            // updates its connections; in lockstep nothing is sent while we wait.
+            let _ = commands.update_connections();
+            if !fault_counted && asked.elapsed() > timeout {
+                status.counters().faults += 1;
+                fault_counted = true;
+            }
+        }
+        let mut command = composer.compose(tick, None);
+        command.header.generation = args.generation;
+        command.header.stamp_ns = tick * TICK_PERIOD_NS;
+        commands.publish(&command).context("publishing a command")?;
+        if let Some(recording) = recording.as_deref_mut() {
+            // Lockstep may wait for the disk rather than lose a tick.
+            recording
+                .recorder
+                .push_waiting(&Entry::Tick(TickEntry::from_composer(
+                    tick, None, composer, &command,
+                )));
+            recording.last_tick = tick;
+        }
+        status.tick(tick);
+    }
+    Ok(())
+}
+
+/// A restarted composer in lockstep: the tick to resume at is the newest tick the modules have
+/// answered (the run stood still at it while the composer was gone).
+fn resume_tick(
+    composer: &mut TickComposer,
+    inputs: &mut Inputs,
+    waiter: &Waiter,
+) -> anyhow::Result<Tick> {
+    loop {
+        inputs.drain(composer);
+        let newest = inputs
+            .present
+            .iter()
+            .filter_map(|m| composer.latest(m.index()).map(|f| f.header.tick))
+            .max();
+        if let Some(tick) = newest {
+            return Ok(tick);
+        }
+        if let WaitOutcome::TerminationRequested = waiter.wait(POLL)? {
+            return Ok(0);
+        }
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn realtime(
+    args: &NodeArgs,
+    start_ns: u64,
+    node: &IpcNode,
+    composer: &mut TickComposer,
+    inputs: &mut Inputs,
+    commands: &Publisher<MotorCommand>,
+    status: &mut Status,
+    mut recording: Option<&mut Recording>,
+) -> anyhow::Result<()> {
+    if let Some(recording) = recording.as_deref_mut() {
+        recording.restarted(args.generation, 0);
+    }
+    let mut timer = PeriodicTimer::starting_at(start_ns + COMPOSE_OFFSET_NS, TICK_PERIOD_NS);
+    let mut publish_errors = 0u64;
+    loop {
+        let wake = timer.wait();
+        if node.termination_requested() {
+            return Ok(());
+        }
+        let tick = wake.index;
+        inputs.drain(composer);
+        let mut command = composer.compose(tick, Some(wake.woke_ns));
+        command.header.generation = args.generation;
+        command.header.stamp_ns = ipc::monotonic_ns();
+        // Counted, never logged here: the loop does no I/O besides shared memory.
+        publish_errors += u64::from(commands.publish(&command).is_err());
+        if let Some(recording) = recording.as_deref_mut() {
+            // One copy into the recorder's preallocated queue; a full queue drops and counts.
+            recording
+                .recorder
+                .push_composed(tick, Some(wake.woke_ns), composer, &command);
+            recording.last_tick = tick;
+        }
+        let counters = status.counters();
+        counters.skipped_periods += wake.skipped;
+        counters.max_lateness_ns = counters.max_lateness_ns.max(wake.lateness_ns);
+        counters.faults = publish_errors;
+        if wake.lateness_ns > LATE_NS {
+            counters.deadline_misses += 1;
+        }
+        status.tick(tick);
+    }
+}
+
+/// The composer's record of a run: every tick composed, written by the recorder's own thread.
+struct Recording {
+    recorder: Recorder,
+    pose: Subscriber<frames::PoseFrame>,
+    last_tick: Tick,
+}
+
+impl Recording {
+    /// Creates the record (generation 0) or continues the one a killed predecessor left.
+    fn open(
+        path: &std::path::Path,
+        args: &NodeArgs,
+        scenario: &Scenario,
+        node: &IpcNode,
+    ) -> anyhow::Result<Self> {
+        let recorder = if args.generation == 0 {
+            let mode = match args.mode {
+                Mode::Lockstep => RecordMode::Lockstep,
+                Mode::Realtime => RecordMode::Realtime,
+            };
+            let header = header_for(scenario, &args.scenario, args.method, args.seed, mode);
+            Recorder::create(path, &header, Recorder::DEFAULT_CAPACITY)
+                .with_context(|| format!("creating the record {}", path.display()))?
+        } else {
+            Recorder::append(path, Recorder::DEFAULT_CAPACITY)
+                .with_context(|| format!("continuing the record {}", path.display()))?
+                .0
+        };
+        Ok(Self {
+            recorder,
+            pose: node.subscriber(Topic::Pose)?,
+            last_tick: 0,
+        })
+    }
+
+    /// Notes this generation's start (a restart, when the generation is not the first).
+    fn restarted(&mut self, generation: u32, tick: Tick) {
+        if generation > 0 {
+            self.recorder.push_waiting(&Entry::Restart(RestartEntry {
+                tick,
+                process: ProcessRole::Composer,
+                generation,
+            }));
+        }
+    }
+
+    /// Ends the record with what the run came to (the latest ground truth).
+    fn finish(self, composer: &TickComposer) -> anyhow::Result<()> {
+        let pose = self.pose.latest().unwrap_or_default();
+        let dropped = self.recorder.dropped();
+        self.recorder
+            .finish(EndRecord {
+                reached_goal: composer.active_set().finished != 0,
+                steps: self.last_tick + 1,
+                collisions: pose.collisions,
+                trajectory_hash: format!("{:016x}", pose.trajectory_hash),
+                dropped_entries: dropped,
+            })
+            .context("finishing the record")?;
+        Ok(())
+    }
+}

@@ -1,0 +1,80 @@
+//! The `pfnav` command line: one module per subcommand.
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+mod bench;
+mod compose;
+mod experiment;
+mod export;
+mod inspect;
+mod map;
+mod replay;
+pub mod restart;
+mod run;
+
+/// pfnav: a multi-process robot runtime that composes behaviour modules as potential functions
+/// (Oikawa et al., 2007).
+#[derive(Debug, Parser)]
+#[command(name = "pfnav", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Compose module PFs and TFs by hand and show every stage (F, F̄, F*, G*, θ, φ).
+    Compose(compose::ComposeArgs),
+    /// Check or render a map drawing or scenario.
+    #[command(subcommand)]
+    Map(map::MapCommand),
+    /// List the built-in scenarios.
+    Scenarios(map::ScenariosArgs),
+    /// Run a scenario (in one process with --in-process).
+    Run(run::RunArgs),
+    /// Run the paper's experiment: every method on the same seeded trials, Table 5 and t-tests.
+    Experiment(experiment::ExperimentArgs),
+    /// Measure latency, jitter, throughput and restart time against baselines in the same run.
+    Bench(bench::BenchArgs),
+    /// Compose a run record again; with --verify, check every command bit for bit.
+    Replay(replay::ReplayArgs),
+    /// Summarise a run record: scenario, duration, restarts, switches, deadline misses.
+    Inspect(inspect::InspectArgs),
+    /// Export a run record for robotics viewers (MCAP for Foxglove).
+    Export(export::ExportArgs),
+    /// Hot-restart one process (avoid, compass, mapnavi, composer) of a running system.
+    Restart(restart::RestartArgs),
+    /// Internal: one process of a run, started by the supervisor.
+    #[command(hide = true)]
+    Node(launch::node::NodeArgs),
+    /// Internal: the peer process of a `pfnav bench` measurement.
+    #[command(hide = true)]
+    BenchPeer(bench::BenchPeerArgs),
+}
+
+/// Parses the command line, runs the subcommand, and turns an error into a message and exit 2.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Compose(args) => compose::run(args),
+        Command::Map(command) => map::run(command),
+        Command::Scenarios(args) => map::scenarios(args),
+        Command::Run(args) => run::run(args),
+        Command::Experiment(args) => experiment::run(args),
+        Command::Node(args) => launch::node::main(args),
+        Command::Restart(args) => restart::run(args),
+        Command::Bench(args) => bench::run(args),
+        Command::Replay(args) => replay::run(args),
+        Command::Inspect(args) => inspect::run(args),
+        Command::Export(args) => export::run(args),
+        Command::BenchPeer(args) => bench::peer(args),
+    };
+    match result {
+        Ok(code) => code,
+        Err(error) => {
+            eprintln!("pfnav: error: {error:#}");
+            ExitCode::from(2)
+        }
+    }
+}

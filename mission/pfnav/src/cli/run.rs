@@ -1,0 +1,299 @@
+//! `pfnav run`: one run of a scenario, in one process (`--in-process`) or as the real process set
+//! over shared memory (`--lockstep`, `--realtime`).
+
+use anyhow::Context;
+use driver_sim::Pose;
+use launch::launch::Launch;
+use launch::node::Mode;
+use launch::supervisor::{self, SuperviseOptions};
+use map::render::{self, Overlays, Trajectory};
+use map::scenario::{self, Scenario};
+use mission::engine::{Engine, RunMethod, RunOptions, RunSummary};
+use record::EngineRecording;
+use std::io::Write;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Arguments of `pfnav run`.
+#[derive(Debug, clap::Args)]
+#[command(
+    after_help = "Exit status: 0 when the robot reached the goal, 1 when it did not, 2 on an error."
+)]
+pub struct RunArgs {
+    /// A built-in scenario name (see `pfnav scenarios`) or a scenario file (.toml).
+    #[arg(default_value = "corridor")]
+    pub scenario: String,
+    /// Run every part in this one process, in lockstep, as fast as possible: the reference run.
+    #[arg(long, conflicts_with_all = ["lockstep", "realtime"])]
+    pub in_process: bool,
+    /// Run the real process set over shared memory, each tick as soon as every module has
+    /// answered it: as fast as possible, and tick for tick the same as --in-process.
+    #[arg(long, conflicts_with = "realtime")]
+    pub lockstep: bool,
+    /// Run the real process set on 50 ms wall-clock ticks (the default).
+    #[arg(long)]
+    pub realtime: bool,
+    /// Inject a fault: `kill:PROCESS:EVERY_TICKS` kills PROCESS (a launch name: avoid, compass,
+    /// mapnavi, composer) with SIGKILL every EVERY_TICKS ticks; the supervisor restarts it.
+    /// Repeatable.
+    #[arg(long, value_name = "kill:PROCESS:EVERY_TICKS")]
+    pub chaos: Vec<launch::supervisor::Chaos>,
+    /// A launch description (TOML) instead of the built-in one: the processes, their CPUs,
+    /// priorities, staleness and restart policies.
+    #[arg(long, value_name = "FILE")]
+    pub launch: Option<PathBuf>,
+    /// Decision making: pf (potential functions, BADD), pf-mom (PF with mean of maxima), pmf
+    /// (fuzzy algebraic sum), pmf-or, pmf-limit, or sa (subsumption).
+    #[arg(long, default_value = "pf")]
+    pub method: RunMethod,
+    /// Seed of every noise source (sensors, compass, start pose, wheel slip).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Draw the world, the landmarks and the robot's pose every 5 steps to this SVG file.
+    #[arg(long, value_name = "FILE")]
+    pub svg: Option<PathBuf>,
+    /// Write one CSV row per tick (true pose, sensors, module states, command) to this file.
+    #[arg(long, value_name = "FILE")]
+    pub trace: Option<PathBuf>,
+    /// Record every tick (frames read, active set, command, sensors, pose, events) to this
+    /// file, for `pfnav replay`, `inspect` and `export`. In a process run the composer records
+    /// what it read and composed (a restarted composer continues the file).
+    #[arg(long, value_name = "FILE")]
+    pub record: Option<PathBuf>,
+    /// Print the summary as one JSON object instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Runs `pfnav run`.
+pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
+    let scenario = scenario::load(&args.scenario)
+        .with_context(|| format!("loading scenario {:?}", args.scenario))?;
+    if !args.in_process {
+        return run_processes(&args, &scenario);
+    }
+    if !args.chaos.is_empty() {
+        anyhow::bail!(
+            "--chaos kills processes: it needs --lockstep or --realtime, not --in-process"
+        );
+    }
+    let options = RunOptions {
+        method: args.method,
+        seed: args.seed,
+        keep_trajectory: args.svg.is_some(),
+    };
+    let mut engine = Engine::new(&scenario, options)
+        .with_context(|| format!("starting a run of scenario {:?}", scenario.name))?;
+    let mut recording = match &args.record {
+        Some(path) => Some(
+            EngineRecording::create(path, &scenario, &args.scenario, args.method, args.seed)
+                .with_context(|| format!("creating record {}", path.display()))?,
+        ),
+        None => None,
+    };
+    let mut step = |engine: &mut Engine| match recording.as_mut() {
+        Some(recording) => recording.step(engine),
+        None => engine.step(),
+    };
+    match &args.trace {
+        Some(path) => trace_run(&mut engine, path, &mut step)?,
+        None => {
+            while !engine.is_done() {
+                step(&mut engine);
+            }
+        }
+    }
+    let (summary, trajectory) = engine.finish();
+    if let (Some(recording), Some(path)) = (recording, &args.record) {
+        recording
+            .finish(&summary)
+            .with_context(|| format!("writing record {}", path.display()))?;
+    }
+    if let Some(path) = &args.svg {
+        write_svg(path, &scenario, &summary, trajectory)?;
+    }
+    print_summary(&summary, args.json, "in-process lockstep")?;
+    Ok(if summary.reached_goal {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
+}
+
+/// Runs the process set under the supervisor.
+fn run_processes(args: &RunArgs, scenario: &Scenario) -> anyhow::Result<ExitCode> {
+    let launch = match &args.launch {
+        Some(path) => {
+            let source = std::fs::read_to_string(path)
+                .with_context(|| format!("reading {}", path.display()))?;
+            Launch::parse(&source).with_context(|| format!("in {}", path.display()))?
+        }
+        None => Launch::builtin(),
+    };
+    let mode = if args.lockstep {
+        Mode::Lockstep
+    } else {
+        Mode::Realtime
+    };
+    let options = SuperviseOptions {
+        scenario_spec: args.scenario.clone(),
+        method: args.method,
+        seed: args.seed,
+        mode,
+        progress: !args.json,
+        chaos: args.chaos.clone(),
+        record: args.record.clone(),
+    };
+    let run = supervisor::supervise(scenario, &launch, &options)?;
+    if args.svg.is_some() {
+        eprintln!("pfnav: note: --svg draws in-process runs only; add --in-process");
+    }
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&run)?);
+    } else {
+        print_summary(&run.summary, false, run.mode)?;
+        println!("unsafe commands     {}", run.unsafe_commands);
+        if let (Some(p50), Some(max)) = (run.restart_ms.p50, run.restart_ms.max) {
+            println!(
+                "restart time        p50 {p50:.1} ms, worst {max:.1} ms over {} restarts",
+                run.restart_ms.samples
+            );
+        }
+        println!("wall time           {:.2} s", run.wall_s);
+        println!("run id              {}", run.run_id);
+        println!();
+        println!("process     pid      restarts   ticks   misses   worst late   faults");
+        for p in &run.processes {
+            println!(
+                "{:<10} {:>7} {:>9} {:>7} {:>8} {:>9.2} ms {:>8}",
+                p.name, p.pid, p.restarts, p.ticks, p.deadline_misses, p.max_lateness_ms, p.faults
+            );
+        }
+    }
+    Ok(if run.summary.reached_goal {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
+}
+
+/// Writes the run's picture: the world and the pose every 5 steps (the paper's Figs. 12-14).
+pub fn write_svg(
+    path: &PathBuf,
+    scenario: &Scenario,
+    summary: &RunSummary,
+    trajectory: Vec<Pose>,
+) -> anyhow::Result<()> {
+    let overlays = Overlays {
+        title: Some(format!(
+            "{} · {} · seed {} · {} steps{}",
+            scenario.name,
+            summary.method,
+            summary.seed,
+            summary.steps,
+            if summary.reached_goal {
+                ""
+            } else {
+                " (goal not reached)"
+            }
+        )),
+        start: Some(scenario.start),
+        path: scenario.path.clone(),
+        trajectories: vec![Trajectory::new(summary.method, trajectory)],
+    };
+    std::fs::write(path, render::svg(&scenario.layout, &overlays))
+        .with_context(|| format!("writing {}", path.display()))
+}
+
+/// Prints a run summary as a table or as JSON.
+pub fn print_summary(summary: &RunSummary, json: bool, mode: &str) -> anyhow::Result<()> {
+    if json {
+        println!("{}", serde_json::to_string_pretty(summary)?);
+        return Ok(());
+    }
+    let s = summary;
+    println!("scenario            {}", s.scenario);
+    println!("mode                {mode}");
+    println!("method              {}", s.method);
+    println!("seed                {}", s.seed);
+    println!(
+        "reached goal        {}",
+        if s.reached_goal { "yes" } else { "no" }
+    );
+    println!(
+        "steps               {} ({:.1} s of robot time)",
+        s.steps,
+        s.steps as f64 * frames::TICK_SECONDS
+    );
+    println!("collisions          {}", s.collisions);
+    println!("path length         {:.2} m", s.path_length_cm / 100.0);
+    println!("wrong corridors     {}", s.wrong_corridor_entries);
+    println!("min clearance       {:.1} cm", s.min_clearance_cm);
+    println!("landmarks visited   {}", s.landmarks_visited.join(" → "));
+    println!("re-plans            {}", s.replans);
+    println!("trajectory hash     {}", s.trajectory_hash);
+    Ok(())
+}
+
+/// Runs `engine` to the end, writing one CSV row per tick to `path`.
+fn trace_run(
+    engine: &mut Engine,
+    path: &PathBuf,
+    step: &mut dyn FnMut(&mut Engine),
+) -> anyhow::Result<()> {
+    let file =
+        std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?;
+    let mut out = std::io::BufWriter::new(file);
+    let n = engine.plant().grid().len();
+    write!(
+        out,
+        "tick,x_cm,y_cm,heading_deg,mission,avoid,mapnavi,event"
+    )?;
+    for i in 0..n {
+        write!(out, ",range{i}")?;
+    }
+    writeln!(
+        out,
+        ",compass_deg,landmark,sector,near,theta_deg,phi,v_cm_s,omega_rad_s,admissible,composed,stale,collisions"
+    )?;
+    while !engine.is_done() {
+        let tick = engine.tick();
+        let pose = engine.plant().pose();
+        let state = engine.state_name();
+        step(engine);
+        let s = engine.last_sensors();
+        let [avoid, _, mapnavi] = engine.last_frames();
+        let c = engine.last_command();
+        let event = mapnavi.event().map_or("", |e| e.name());
+        write!(
+            out,
+            "{tick},{:.2},{:.2},{:.1},{state},{},{},{event}",
+            pose.position.x,
+            pose.position.y,
+            pose.heading_rad.to_degrees(),
+            avoid.state,
+            mapnavi.state
+        )?;
+        for r in s.ranges() {
+            write!(out, ",{r:.1}")?;
+        }
+        writeln!(
+            out,
+            ",{:.1},{},{},{},{:.1},{:.1},{:.2},{:.3},{},{:b},{:b},{}",
+            s.compass_rad.to_degrees(),
+            s.landmark.id,
+            s.landmark.sector,
+            s.landmark.near,
+            c.theta_rad.to_degrees(),
+            c.phi,
+            c.v_cm_s,
+            c.omega_rad_s,
+            c.admissible,
+            c.composed.0,
+            c.stale.0,
+            engine.plant().collisions()
+        )?;
+    }
+    out.flush()?;
+    Ok(())
+}

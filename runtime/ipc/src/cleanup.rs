@@ -4,9 +4,10 @@
 use crate::error::CleanupError;
 use crate::isolation::{resource_prefix, run_config};
 use crate::run_id::RunId;
+use crate::service::PrivateIpc;
 use iceoryx2::config::Config;
 use iceoryx2::node::{Node, NodeState};
-use iceoryx2::prelude::{CallbackProgression, ipc};
+use iceoryx2::prelude::CallbackProgression;
 use std::path::{Path, PathBuf};
 
 /// Where POSIX shared memory objects appear as files on Linux.
@@ -17,7 +18,7 @@ pub const SHM_DIR: &str = "/dev/shm";
 /// missing permissions) are skipped with a warning. Takes 1-4 ms per dead node on this machine.
 pub fn cleanup_dead_nodes(config: &Config) -> usize {
     let mut dead = Vec::new();
-    let listed = Node::<ipc::Service>::list(config, |state| {
+    let listed = Node::<PrivateIpc>::list(config, |state| {
         if let NodeState::Dead(view) = state {
             dead.push(view);
         }
@@ -55,7 +56,7 @@ pub struct RemovedResources {
 pub fn remove_run_resources(run: &RunId) -> Result<RemovedResources, CleanupError> {
     let config = run_config(run);
     let mut alive = 0;
-    Node::<ipc::Service>::list(&config, |state| {
+    Node::<PrivateIpc>::list(&config, |state| {
         if let NodeState::Alive(_) = state {
             alive += 1;
         }

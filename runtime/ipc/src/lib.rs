@@ -50,6 +50,7 @@ mod node;
 mod port;
 mod rt;
 mod run_id;
+mod service;
 mod timer;
 mod waiter;
 
@@ -66,6 +67,7 @@ pub use rt::{
     set_parent_death_signal,
 };
 pub use run_id::{MAX_RUN_ID_LEN, RunId, RunIdError};
+pub use service::PrivateIpc;
 pub use timer::{PeriodicTimer, Wake, grid_step, sleep_until_ns};
 pub use waiter::{MAX_WAIT_TOPICS, ReadySet, WaitOutcome, Waiter, termination_requested};
 

@@ -5,9 +5,10 @@ use crate::isolation::run_config;
 use crate::names::Topic;
 use crate::port::{Frame, Publisher, Subscriber};
 use crate::run_id::RunId;
+use crate::service::PrivateIpc;
 use crate::waiter::{Waiter, note_termination, termination_requested};
 use iceoryx2::node::{Node, NodeBuilder};
-use iceoryx2::prelude::{NodeName, SignalHandlingMode, ipc};
+use iceoryx2::prelude::{NodeName, SignalHandlingMode};
 use std::time::Duration;
 
 /// One process's membership in a run: an iceoryx2 node created with the run's config
@@ -17,7 +18,7 @@ use std::time::Duration;
 /// creation), so a restarted process cleans up after its dead predecessor.
 #[derive(Debug)]
 pub struct IpcNode {
-    node: Node<ipc::Service>,
+    node: Node<PrivateIpc>,
     run: RunId,
 }
 
@@ -29,7 +30,7 @@ impl IpcNode {
             .name(&node_name)
             .config(&run_config(run))
             .signal_handling_mode(SignalHandlingMode::HandleTerminationRequests)
-            .create::<ipc::Service>()
+            .create::<PrivateIpc>()
             .map_err(|source| NodeError::Create {
                 name: name.to_owned(),
                 source,
@@ -46,7 +47,7 @@ impl IpcNode {
     }
 
     /// The iceoryx2 node, for what this layer does not wrap.
-    pub fn node(&self) -> &Node<ipc::Service> {
+    pub fn node(&self) -> &Node<PrivateIpc> {
         &self.node
     }
 

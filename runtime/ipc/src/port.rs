@@ -10,12 +10,13 @@
 use crate::error::{OpenError, PublishError};
 use crate::names::{ServiceKind, Topic, service_name};
 use crate::run_id::RunId;
+use crate::service::PrivateIpc;
 use iceoryx2::node::Node;
 use iceoryx2::port::ReceiveError;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::update_connections::{ConnectionFailure, UpdateConnections};
-use iceoryx2::prelude::{ServiceName, ZeroCopySend, ipc};
+use iceoryx2::prelude::{ServiceName, ZeroCopySend};
 use iceoryx2::service::port_factory::{event, publish_subscribe};
 use std::cell::Cell;
 use std::fmt::Debug;
@@ -71,10 +72,10 @@ fn checked_service_name(name: String) -> Result<ServiceName, OpenError> {
 /// Opens (or creates) the publish-subscribe service of `topic` in run `run` for frames `T`, with
 /// [`QOS`].
 pub fn open_data_service<T: Frame>(
-    node: &Node<ipc::Service>,
+    node: &Node<PrivateIpc>,
     run: &RunId,
     topic: Topic,
-) -> Result<publish_subscribe::PortFactory<ipc::Service, T, ()>, OpenError> {
+) -> Result<publish_subscribe::PortFactory<PrivateIpc, T, ()>, OpenError> {
     let name = service_name(run, topic, ServiceKind::Data);
     let service = checked_service_name(name.clone())?;
     node.service_builder(&service)
@@ -95,10 +96,10 @@ pub fn open_data_service<T: Frame>(
 
 /// Opens (or creates) the event service of `topic` in run `run`, with [`QOS`].
 pub fn open_event_service(
-    node: &Node<ipc::Service>,
+    node: &Node<PrivateIpc>,
     run: &RunId,
     topic: Topic,
-) -> Result<event::PortFactory<ipc::Service>, OpenError> {
+) -> Result<event::PortFactory<PrivateIpc>, OpenError> {
     let name = service_name(run, topic, ServiceKind::Event);
     let service = checked_service_name(name.clone())?;
     node.service_builder(&service)
@@ -115,10 +116,10 @@ pub fn open_event_service(
 
 /// Creates a listener on `topic`'s event service: it is notified after every frame.
 pub(crate) fn open_listener(
-    node: &Node<ipc::Service>,
+    node: &Node<PrivateIpc>,
     run: &RunId,
     topic: Topic,
-) -> Result<Listener<ipc::Service>, OpenError> {
+) -> Result<Listener<PrivateIpc>, OpenError> {
     let events = open_event_service(node, run, topic)?;
     events
         .listener_builder()
@@ -132,14 +133,14 @@ pub(crate) fn open_listener(
 /// Writes frames of type `T` on one topic and notifies its readers after each.
 #[derive(Debug)]
 pub struct Publisher<T: Frame> {
-    port: iceoryx2::port::publisher::Publisher<ipc::Service, T, ()>,
-    notifier: Notifier<ipc::Service>,
+    port: iceoryx2::port::publisher::Publisher<PrivateIpc, T, ()>,
+    notifier: Notifier<PrivateIpc>,
     topic: Topic,
 }
 
 impl<T: Frame> Publisher<T> {
     /// Opens `topic`'s services and creates the ports.
-    pub fn open(node: &Node<ipc::Service>, run: &RunId, topic: Topic) -> Result<Self, OpenError> {
+    pub fn open(node: &Node<PrivateIpc>, run: &RunId, topic: Topic) -> Result<Self, OpenError> {
         let data = open_data_service::<T>(node, run, topic)?;
         let port = data
             .publisher_builder()
@@ -195,7 +196,7 @@ impl<T: Frame> Publisher<T> {
 /// error value per tick: see [`Subscriber::error_count`] and [`Subscriber::last_error`].
 #[derive(Debug)]
 pub struct Subscriber<T: Frame> {
-    port: iceoryx2::port::subscriber::Subscriber<ipc::Service, T, ()>,
+    port: iceoryx2::port::subscriber::Subscriber<PrivateIpc, T, ()>,
     topic: Topic,
     errors: Cell<u64>,
     last_error: Cell<Option<ReceiveError>>,
@@ -203,7 +204,7 @@ pub struct Subscriber<T: Frame> {
 
 impl<T: Frame> Subscriber<T> {
     /// Opens `topic`'s data service and creates the port.
-    pub fn open(node: &Node<ipc::Service>, run: &RunId, topic: Topic) -> Result<Self, OpenError> {
+    pub fn open(node: &Node<PrivateIpc>, run: &RunId, topic: Topic) -> Result<Self, OpenError> {
         let data = open_data_service::<T>(node, run, topic)?;
         let port = data
             .subscriber_builder()

@@ -12,10 +12,11 @@ use crate::names::Topic;
 use crate::port::open_listener;
 use crate::rt::monotonic_ns;
 use crate::run_id::RunId;
+use crate::service::PrivateIpc;
 use iceoryx2::node::Node;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::prelude::{
-    CallbackProgression, SignalHandlingMode, WaitSet, WaitSetBuilder, WaitSetGuard, ipc,
+    CallbackProgression, SignalHandlingMode, WaitSet, WaitSetBuilder, WaitSetGuard,
 };
 use iceoryx2::waitset::WaitSetRunResult;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -79,18 +80,14 @@ pub enum WaitOutcome {
 /// requested.
 #[derive(Debug)]
 pub struct Waiter {
-    waitset: WaitSet<ipc::Service>,
-    listeners: Vec<Listener<ipc::Service>>,
+    waitset: WaitSet<PrivateIpc>,
+    listeners: Vec<Listener<PrivateIpc>>,
     topics: Vec<Topic>,
 }
 
 impl Waiter {
     /// A waiter on `topics` (1 to [`MAX_WAIT_TOPICS`]).
-    pub fn open(
-        node: &Node<ipc::Service>,
-        run: &RunId,
-        topics: &[Topic],
-    ) -> Result<Self, OpenError> {
+    pub fn open(node: &Node<PrivateIpc>, run: &RunId, topics: &[Topic]) -> Result<Self, OpenError> {
         if topics.is_empty() || topics.len() > MAX_WAIT_TOPICS {
             return Err(OpenError::WaitTopicCount {
                 requested: topics.len(),
@@ -102,7 +99,7 @@ impl Waiter {
             .collect::<Result<Vec<_>, _>>()?;
         let waitset = WaitSetBuilder::new()
             .signal_handling_mode(SignalHandlingMode::HandleTerminationRequests)
-            .create::<ipc::Service>()
+            .create::<PrivateIpc>()
             .map_err(OpenError::WaitSet)?;
         Ok(Self {
             waitset,
@@ -140,7 +137,7 @@ impl Waiter {
                     .listeners
                     .iter()
                     .map(|listener| self.waitset.attach_notification(listener))
-                    .collect::<Result<Vec<WaitSetGuard<'_, '_, ipc::Service>>, _>>()
+                    .collect::<Result<Vec<WaitSetGuard<'_, '_, PrivateIpc>>, _>>()
                     .map_err(WaitError::Attach)?;
                 self.waitset
                     .wait_and_process_once_with_timeout(

@@ -1,13 +1,21 @@
 //! Removing what dead processes leave behind: the resources of one dead node (after a crash or
 //! kill -9, during a run) and every file of a whole run (after it ends).
+//!
+//! A user's runs keep their files in `/dev/shm` and in the user's private roots
+//! ([`crate::private_roots`]); whole-run cleanup looks in exactly those places, and touches
+//! only what belongs to this process's user: another user's runs in `/dev/shm` are neither
+//! listed nor removed (root could remove them, and would break that user's live run), and a
+//! root directory that is not the user's own is never entered.
 
 use crate::error::CleanupError;
-use crate::isolation::{resource_prefix, run_config};
+use crate::isolation::{resource_prefix, run_config_in};
+use crate::root_dir::{effective_uid, private_roots, root_of};
 use crate::run_id::RunId;
 use crate::service::PrivateIpc;
 use iceoryx2::config::Config;
 use iceoryx2::node::{Node, NodeState};
 use iceoryx2::prelude::CallbackProgression;
+use std::os::unix::fs::MetadataExt;
 use std::path::{Path, PathBuf};
 
 /// Where POSIX shared memory objects appear as files on Linux.
@@ -47,52 +55,63 @@ pub struct RemovedResources {
 }
 
 /// Removes every iceoryx2 resource of run `run` once all its processes have ended, so that
-/// `/dev/shm` and iceoryx2's root directory hold nothing of it.
+/// `/dev/shm` and the user's private roots hold nothing of it.
 ///
-/// Dead nodes are cleaned through iceoryx2 first; then every file whose name begins with the
-/// run's [`resource_prefix`] is deleted (this includes the per-prefix management segment that
-/// iceoryx2 never removes itself), with the node directories this leaves empty. Refuses with [`CleanupError::RunStillAlive`] while a node of
-/// the run is alive, since removing its files would break it.
+/// Dead nodes are cleaned through iceoryx2 first; then every file of this user whose name begins
+/// with the run's [`resource_prefix`] is deleted (this includes the run's management segment,
+/// which iceoryx2 never removes itself), with the node directories this leaves empty. Looks in
+/// every private root of the user ([`crate::private_roots`]) that exists and is theirs. Refuses
+/// with [`CleanupError::RunStillAlive`] while a node of the run is alive in any of them, since
+/// removing its files would break it.
 pub fn remove_run_resources(run: &RunId) -> Result<RemovedResources, CleanupError> {
-    let config = run_config(run);
+    let configs: Vec<Config> = own_roots()
+        .iter()
+        .map(|root| run_config_in(run, root))
+        .collect();
     let mut alive = 0;
-    Node::<PrivateIpc>::list(&config, |state| {
-        if let NodeState::Alive(_) = state {
-            alive += 1;
-        }
-        CallbackProgression::Continue
-    })
-    .map_err(CleanupError::ListNodes)?;
+    for config in &configs {
+        Node::<PrivateIpc>::list(config, |state| {
+            if let NodeState::Alive(_) = state {
+                alive += 1;
+            }
+            CallbackProgression::Continue
+        })
+        .map_err(CleanupError::ListNodes)?;
+    }
     if alive > 0 {
         return Err(CleanupError::RunStillAlive { alive });
     }
-    let dead_nodes = cleanup_dead_nodes(&config);
+    let dead_nodes = configs.iter().map(cleanup_dead_nodes).sum();
     let prefix = resource_prefix(run);
-    let mut files = remove_prefixed_files(Path::new(SHM_DIR), &prefix, false)?;
-    files += remove_prefixed_files(&iceoryx_root(&config), &prefix, true)?;
+    let uid = effective_uid();
+    let mut files = remove_prefixed_files(Path::new(SHM_DIR), &prefix, false, uid)?;
+    for config in &configs {
+        files += remove_prefixed_files(&root_of(config), &prefix, true, uid)?;
+    }
     Ok(RemovedResources { dead_nodes, files })
 }
 
-/// Every file of run `run` still present in `/dev/shm` and iceoryx2's root directory.
+/// Every file of run `run` still present in `/dev/shm` (whoever owns it) and in the user's
+/// private roots.
 pub fn run_files(run: &RunId) -> Vec<PathBuf> {
     let prefix = resource_prefix(run);
     let mut found = Vec::new();
-    collect_prefixed(Path::new(SHM_DIR), &prefix, false, &mut found);
-    collect_prefixed(&iceoryx_root(&run_config(run)), &prefix, true, &mut found);
+    collect_prefixed(Path::new(SHM_DIR), &prefix, false, None, &mut found);
+    for root in own_roots() {
+        collect_prefixed(&root, &prefix, true, None, &mut found);
+    }
     found
 }
 
-/// Every run with files in `/dev/shm` or iceoryx2's root directory, alive or not (the caller
-/// decides which are leftovers), in id order.
+/// Every run of this user with files in `/dev/shm` or the user's private roots, alive or not
+/// (the caller decides which are leftovers), in id order. Other users' runs are not listed.
 pub fn runs_with_files() -> Vec<RunId> {
+    let uid = effective_uid();
     let mut found = Vec::new();
-    collect_prefixed(Path::new(SHM_DIR), "pfnav.", false, &mut found);
-    collect_prefixed(
-        &iceoryx_root(&Config::default()),
-        "pfnav.",
-        true,
-        &mut found,
-    );
+    collect_prefixed(Path::new(SHM_DIR), "pfnav.", false, Some(uid), &mut found);
+    for root in own_roots() {
+        collect_prefixed(&root, "pfnav.", true, Some(uid), &mut found);
+    }
     let mut runs: Vec<RunId> = found
         .iter()
         .filter_map(|path| {
@@ -106,30 +125,58 @@ pub fn runs_with_files() -> Vec<RunId> {
     runs
 }
 
-fn iceoryx_root(config: &Config) -> PathBuf {
-    PathBuf::from(config.global.root_path().to_string())
+/// The user's private roots that exist and are theirs, not writable by others: cleanup never
+/// makes a root, and never enters one it would refuse to run in.
+fn own_roots() -> Vec<PathBuf> {
+    let uid = effective_uid();
+    private_roots()
+        .into_iter()
+        .filter(|root| {
+            std::fs::symlink_metadata(root)
+                .is_ok_and(|meta| meta.is_dir() && meta.uid() == uid && meta.mode() & 0o022 == 0)
+        })
+        .collect()
 }
 
-fn collect_prefixed(dir: &Path, prefix: &str, recursive: bool, found: &mut Vec<PathBuf>) {
+/// Collects the entries of `dir` (and, if `recursive`, of its subdirectories) whose names begin
+/// with `prefix`, and, if `owner` is given, that belong to that uid.
+fn collect_prefixed(
+    dir: &Path,
+    prefix: &str,
+    recursive: bool,
+    owner: Option<u32>,
+    found: &mut Vec<PathBuf>,
+) {
     let Ok(entries) = std::fs::read_dir(dir) else {
         return;
     };
     for entry in entries.flatten() {
         let path = entry.path();
-        let is_dir = entry.file_type().is_ok_and(|t| t.is_dir());
+        // Not followed: a symbolic link is an entry like any other.
+        let Ok(meta) = entry.metadata() else {
+            continue;
+        };
         if entry.file_name().to_string_lossy().starts_with(prefix) {
-            found.push(path);
-        } else if recursive && is_dir {
-            collect_prefixed(&path, prefix, recursive, found);
+            if owner.is_none_or(|uid| meta.uid() == uid) {
+                found.push(path);
+            }
+        } else if recursive && meta.is_dir() {
+            collect_prefixed(&path, prefix, recursive, owner, found);
         }
     }
 }
 
-fn remove_prefixed_files(dir: &Path, prefix: &str, recursive: bool) -> Result<usize, CleanupError> {
+fn remove_prefixed_files(
+    dir: &Path,
+    prefix: &str,
+    recursive: bool,
+    owner: u32,
+) -> Result<usize, CleanupError> {
     let mut found = Vec::new();
-    collect_prefixed(dir, prefix, recursive, &mut found);
+    collect_prefixed(dir, prefix, recursive, Some(owner), &mut found);
     for path in &found {
-        let result = if path.is_dir() {
+        let is_dir = std::fs::symlink_metadata(path).is_ok_and(|meta| meta.is_dir());
+        let result = if is_dir {
             std::fs::remove_dir_all(path)
         } else {
             std::fs::remove_file(path)

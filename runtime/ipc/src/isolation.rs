@@ -1,18 +1,22 @@
 //! Per-run isolation of iceoryx2's machine-wide resources.
 //!
-//! iceoryx2 keeps its state in files shared by every process on the machine: shared memory under
-//! `/dev/shm` and service, node and event files under its root path (`/tmp/iceoryx2`). Every file
-//! name starts with the `global.prefix` of the [`Config`] (default `iox2_`). A run gets its own
-//! prefix, `pfnav.<run-id>.`, so its files are told apart from every other run's by name alone:
-//! the run id has no `.`, so no run's prefix is the beginning of another's.
+//! iceoryx2 keeps its state in files: shared memory under `/dev/shm` and service, node and event
+//! files under its root path. Every file name starts with the `global.prefix` of the [`Config`]
+//! (default `iox2_`). A run gets its own prefix, `pfnav.<run-id>.`, so its files are told apart
+//! from every other run's by name alone: the run id has no `.`, so no run's prefix is the
+//! beginning of another's. And a user gets a root path of their own
+//! ([`crate::private_root`]) instead of iceoryx2's machine-wide `/tmp/iceoryx2`.
 //!
 //! Every process of a run must use the same config, hence [`run_config`] derives it from the run
-//! id only (and ignores any iceoryx2 config file, which also avoids the "No config file was
-//! loaded" warning).
+//! id and the user's private root only (and ignores any iceoryx2 config file, which also avoids
+//! the "No config file was loaded" warning).
 
+use crate::root_dir::private_root;
 use crate::run_id::RunId;
 use iceoryx2::config::Config;
 use iceoryx2::prelude::{FileName, SemanticString};
+use std::os::unix::ffi::OsStrExt;
+use std::path::Path;
 
 /// The iceoryx2 file-name prefix of run `run`: `pfnav.<run-id>.`.
 pub fn resource_prefix(run: &RunId) -> String {
@@ -20,13 +24,24 @@ pub fn resource_prefix(run: &RunId) -> String {
 }
 
 /// The iceoryx2 config every process of run `run` uses: defaults, with the run's own
-/// [`resource_prefix`].
+/// [`resource_prefix`] and this user's [`private_root`] as root path.
+///
+/// Only chooses the root; [`crate::IpcNode::create`] makes and checks it before iceoryx2 uses it.
 pub fn run_config(run: &RunId) -> Config {
+    run_config_in(run, &private_root())
+}
+
+/// [`run_config`] with the root path `root` (for cleanup, which looks in every root the user may
+/// have used). `root` must be a valid iceoryx2 path, as every [`crate::private_root`] is.
+pub(crate) fn run_config_in(run: &RunId, root: &Path) -> Config {
     let mut config = Config::default();
     // A RunId is at most 40 characters of [A-Za-z0-9_-], so the prefix is always a valid file
     // name far inside the 255-byte limit.
     config.global.prefix = FileName::new(resource_prefix(run).as_bytes())
         .expect("a run prefix is always a valid file name");
+    let root = iceoryx2::prelude::Path::new(root.as_os_str().as_bytes())
+        .expect("a private root is always a valid iceoryx2 path");
+    config.global.set_root_path(&root);
     config
 }
 
@@ -48,5 +63,15 @@ mod tests {
         let config = run_config(&run);
         assert_eq!(config.global.prefix.as_bytes(), b"pfnav.cfg-test.");
         assert_eq!(config, run_config(&run));
+    }
+
+    #[test]
+    fn run_config_roots_the_run_in_the_users_private_root() {
+        let config = run_config(&RunId::new("cfg-root").unwrap());
+        assert_eq!(crate::root_dir::root_of(&config), crate::private_root());
+        assert_ne!(
+            config.global.root_path(),
+            Config::default().global.root_path()
+        );
     }
 }

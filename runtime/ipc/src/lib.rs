@@ -1,8 +1,10 @@
 //! pfnav's iceoryx2 layer and real-time helpers: every process of a run talks through this crate.
 //!
 //! It names services (`pfnav/<run-id>/<topic>`, one function: [`service_name`]), isolates each
-//! run's shared-memory files under its own iceoryx2 prefix ([`run_config`]), opens every service
-//! with one "latest frame only" QoS for both sides ([`QOS`]), and wraps the ports in typed
+//! run's shared-memory files under its own iceoryx2 prefix ([`run_config`]) and each user's in a
+//! private root directory (0700, [`private_root`]) with every file 0600 or 0400 ([`PrivateIpc`]:
+//! no world-writable management segment in `/dev/shm`), opens every service with one "latest
+//! frame only" QoS for both sides ([`QOS`]), and wraps the ports in typed
 //! helpers: [`Publisher::publish`] writes a frame and wakes readers, [`Subscriber::latest`] copies
 //! out the newest frame, [`Waiter`] blocks on new frames of several topics and ends on SIGTERM. It
 //! also cleans up after dead processes ([`cleanup_dead_nodes`], [`remove_run_resources`]) and sets
@@ -48,6 +50,7 @@ mod isolation;
 mod names;
 mod node;
 mod port;
+mod root_dir;
 mod rt;
 mod run_id;
 mod service;
@@ -57,11 +60,15 @@ mod waiter;
 pub use cleanup::{
     RemovedResources, SHM_DIR, cleanup_dead_nodes, remove_run_resources, run_files, runs_with_files,
 };
-pub use error::{CleanupError, NodeError, OpenError, PublishError, WaitError};
+pub use error::{CleanupError, NodeError, OpenError, PrivateRootError, PublishError, WaitError};
 pub use isolation::{resource_prefix, run_config};
 pub use names::{EVENT_SUFFIX, SERVICE_PREFIX, ServiceKind, Topic, service_name};
 pub use node::IpcNode;
 pub use port::{Frame, Publisher, QOS, Qos, Subscriber, open_data_service, open_event_service};
+pub use root_dir::{
+    FALLBACK_PARENT, ROOT_IN_RUNTIME_DIR, ensure_private_dir, fallback_root, private_root,
+    private_roots, root_for,
+};
 pub use rt::{
     RtError, lock_memory, monotonic_ns, realtime_ns, set_affinity, set_fifo_priority,
     set_parent_death_signal,

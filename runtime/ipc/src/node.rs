@@ -16,6 +16,9 @@ use std::time::Duration;
 ///
 /// Creating a node also removes the resources of the run's dead nodes (iceoryx2 does this on node
 /// creation), so a restarted process cleans up after its dead predecessor.
+///
+/// Every file the node makes is its user's alone: the node is a [`PrivateIpc`] node in the
+/// user's private root directory, which [`IpcNode::create`] makes (0700) and checks first.
 #[derive(Debug)]
 pub struct IpcNode {
     node: Node<PrivateIpc>,
@@ -24,17 +27,26 @@ pub struct IpcNode {
 
 impl IpcNode {
     /// Creates the node `name` (for example the process role, `composer`) in run `run`.
+    ///
+    /// First makes the user's private root directory (see [`crate::private_root`]) and refuses
+    /// with [`NodeError::PrivateRoot`] (naming the directory, its owner and its mode) when it is
+    /// another user's or others can write it. After iceoryx2 has made the node, takes the group
+    /// and other bits off the two things iceoryx2 makes with them: the run's management
+    /// segment and the node's directory (both already unreachable inside the private root).
     pub fn create(run: &RunId, name: &str) -> Result<Self, NodeError> {
         let node_name = NodeName::new(name).map_err(|_| NodeError::InvalidName(name.to_owned()))?;
+        let config = run_config(run);
+        crate::root_dir::prepare(&config)?;
         let node = NodeBuilder::new()
             .name(&node_name)
-            .config(&run_config(run))
+            .config(&config)
             .signal_handling_mode(SignalHandlingMode::HandleTerminationRequests)
             .create::<PrivateIpc>()
             .map_err(|source| NodeError::Create {
                 name: name.to_owned(),
                 source,
             })?;
+        crate::root_dir::tighten_after_node_creation(&config, node.id().value());
         Ok(Self {
             node,
             run: run.clone(),

@@ -1,14 +1,16 @@
-//! Cross-process behaviour: a writer killed with SIGKILL and restarted, and a waiting process
-//! ended by SIGTERM or SIGINT. The test binary spawns itself as the child processes (the variable
-//! `PFNAV_IPC_TEST_CHILD` selects the child's role), so it runs without libtest's harness.
+//! Cross-process behaviour: a writer killed with SIGKILL and restarted, a waiting process ended
+//! by SIGTERM or SIGINT, and the private root directory a process's environment gives it. The
+//! test binary spawns itself as the child processes (the variable `PFNAV_IPC_TEST_CHILD` selects
+//! the child's role), so it runs without libtest's harness.
 
 mod common;
 
 use common::{potential, remove_and_check};
 use frames::{ModuleId, PotentialFrame};
 use ipc::{IpcNode, RunId, Topic, WaitOutcome};
-use std::path::PathBuf;
-use std::process::{Child, Command, ExitStatus};
+use std::os::unix::fs::{MetadataExt, PermissionsExt};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, ExitStatus, Output};
 use std::time::{Duration, Instant};
 
 const AVOID: Topic = Topic::Potential(ModuleId::AVOID);
@@ -27,6 +29,7 @@ fn main() {
         match role.as_str() {
             "publisher" => child_publisher(&run),
             "waiter" => child_waiter(&run),
+            "node" => child_node(&run),
             other => panic!("unknown child role {other:?}"),
         }
         return;
@@ -37,7 +40,7 @@ fn main() {
         eprintln!("cross_process: watchdog expired after 120 s");
         std::process::exit(3);
     });
-    let cases: [(&str, fn()); 3] = [
+    let cases: [(&str, fn()); 5] = [
         (
             "a_killed_writer_is_cleaned_up_and_its_restart_reaches_the_same_subscriber",
             a_killed_writer_is_cleaned_up_and_its_restart_reaches_the_same_subscriber,
@@ -49,6 +52,14 @@ fn main() {
         (
             "another_signal_does_not_end_a_waiter",
             another_signal_does_not_end_a_waiter,
+        ),
+        (
+            "a_node_lives_in_the_users_own_runtime_dir",
+            a_node_lives_in_the_users_own_runtime_dir,
+        ),
+        (
+            "a_node_refuses_a_root_that_is_not_private",
+            a_node_refuses_a_root_that_is_not_private,
         ),
     ];
     println!("\nrunning {} tests", cases.len());
@@ -88,6 +99,31 @@ fn child_waiter(run: &RunId) {
             WaitOutcome::Ready(_) => continue,
             WaitOutcome::TimedOut => std::process::exit(2),
             WaitOutcome::TerminationRequested => std::process::exit(TERMINATED),
+        }
+    }
+}
+
+/// Creates a node and publishes a frame in the private root its environment gives it. Prints
+/// `root <path>` and one `file <mode> <path>` line per file of the run, then removes the run and
+/// exits 0; or prints `refused: <error>` and exits 1.
+fn child_node(run: &RunId) {
+    ipc::set_parent_death_signal(libc::SIGKILL).unwrap();
+    match IpcNode::create(run, "child-node") {
+        Ok(node) => {
+            let publisher = node.publisher::<PotentialFrame>(AVOID).unwrap();
+            publisher.publish(&potential(1)).unwrap();
+            println!("root {}", ipc::private_root().display());
+            for file in ipc::run_files(run) {
+                let mode = std::fs::symlink_metadata(&file).unwrap().mode() & 0o7777;
+                println!("file {mode:o} {}", file.display());
+            }
+            drop(publisher);
+            drop(node);
+            remove_and_check(run);
+        }
+        Err(error) => {
+            println!("refused: {error}");
+            std::process::exit(1);
         }
     }
 }
@@ -165,7 +201,7 @@ fn node_dirs(run: &RunId) -> Vec<PathBuf> {
     let mut dirs: Vec<PathBuf> = ipc::run_files(run)
         .into_iter()
         .filter_map(|f| f.parent().map(PathBuf::from))
-        .filter(|d| d.parent() == Some(std::path::Path::new("/tmp/iceoryx2/nodes")))
+        .filter(|d| d.parent() == Some(ipc::private_root().join("nodes").as_path()))
         .collect();
     dirs.sort();
     dirs.dedup();
@@ -251,4 +287,117 @@ fn another_signal_does_not_end_a_waiter() {
     assert_eq!(child.wait_exit(PATIENCE).code(), Some(TERMINATED));
     drop(child);
     remove_and_check(&run);
+}
+
+/// A fresh 0700 directory to serve as a child's `XDG_RUNTIME_DIR`, removed on drop.
+struct RuntimeDir(PathBuf);
+
+impl RuntimeDir {
+    fn new(name: &str) -> Self {
+        let dir = std::env::temp_dir().join(format!(
+            "pfnav-ipc-xdg-{name}-{}-{:x}",
+            std::process::id(),
+            ipc::realtime_ns()
+        ));
+        std::fs::create_dir(&dir).unwrap();
+        std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o700)).unwrap();
+        Self(dir)
+    }
+}
+
+impl Drop for RuntimeDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+/// Runs the `node` role in run `run` with `XDG_RUNTIME_DIR` = `runtime_dir`.
+fn node_child(run: &RunId, runtime_dir: &Path) -> Output {
+    Command::new(std::env::current_exe().unwrap())
+        .env(ROLE, "node")
+        .env(RUN, run.as_str())
+        .env("XDG_RUNTIME_DIR", runtime_dir)
+        .output()
+        .unwrap()
+}
+
+fn shm_files_of(run: &RunId) -> Vec<String> {
+    let prefix = ipc::resource_prefix(run);
+    std::fs::read_dir(ipc::SHM_DIR)
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|name| name.starts_with(&prefix))
+        .collect()
+}
+
+fn a_node_lives_in_the_users_own_runtime_dir() {
+    let runtime_dir = RuntimeDir::new("own");
+    let root = runtime_dir.0.join("iceoryx2");
+    let run = RunId::fresh();
+    let output = node_child(&run, &runtime_dir.0);
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert!(
+        output.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    assert!(
+        stdout.contains(&format!("root {}", root.display())),
+        "{stdout}"
+    );
+    let files: Vec<&str> = stdout.lines().filter(|l| l.starts_with("file ")).collect();
+    assert!(files.len() >= 10, "{stdout}");
+    for line in files {
+        let mut parts = line.splitn(3, ' ').skip(1);
+        let mode = u32::from_str_radix(parts.next().unwrap(), 8).unwrap();
+        let path = Path::new(parts.next().unwrap());
+        assert!(mode == 0o600 || mode == 0o400, "{line}");
+        assert!(
+            path.starts_with(ipc::SHM_DIR) || path.starts_with(&root),
+            "{line}: outside /dev/shm and the runtime dir"
+        );
+    }
+    let mode = std::fs::metadata(&root).unwrap().mode() & 0o7777;
+    assert_eq!(mode, 0o700, "{root:?}");
+    assert_eq!(shm_files_of(&run), Vec::<String>::new());
+}
+
+fn a_node_refuses_a_root_that_is_not_private() {
+    let runtime_dir = RuntimeDir::new("refused");
+    let root = runtime_dir.0.join("iceoryx2");
+    std::fs::create_dir(&root).unwrap();
+    let refusal = |expected: &[&str]| {
+        let run = RunId::fresh();
+        let output = node_child(&run, &runtime_dir.0);
+        let stdout = String::from_utf8_lossy(&output.stdout);
+        assert_eq!(output.status.code(), Some(1), "{stdout}");
+        assert!(stdout.starts_with("refused: "), "{stdout}");
+        assert!(stdout.contains(&root.display().to_string()), "{stdout}");
+        for part in expected {
+            assert!(stdout.contains(part), "no {part:?} in {stdout}");
+        }
+        // Refused before iceoryx2 made anything.
+        assert_eq!(shm_files_of(&run), Vec::<String>::new());
+    };
+
+    std::fs::set_permissions(&root, std::fs::Permissions::from_mode(0o777)).unwrap();
+    refusal(&["writable by everyone", "mode 0777"]);
+    assert_eq!(std::fs::read_dir(&root).unwrap().count(), 0);
+
+    // SAFETY: geteuid has no preconditions and cannot fail.
+    if unsafe { libc::geteuid() } == 0 {
+        // A real foreign directory: nobody's, private to nobody.
+        std::fs::set_permissions(&root, std::fs::Permissions::from_mode(0o700)).unwrap();
+        std::os::unix::fs::chown(&root, Some(65534), Some(65534)).unwrap();
+        refusal(&["belongs to uid 65534", "mode 0700", "runs as uid 0 (root)"]);
+    } else {
+        // Without root no foreign directory can be made (the unit tests check the rule with
+        // another uid); a symbolic link to a directory of ours is refused all the same.
+        std::fs::remove_dir(&root).unwrap();
+        let target = runtime_dir.0.join("elsewhere");
+        std::fs::create_dir(&target).unwrap();
+        std::os::unix::fs::symlink(&target, &root).unwrap();
+        refusal(&["symbolic link"]);
+    }
 }

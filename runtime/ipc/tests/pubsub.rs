@@ -192,7 +192,7 @@ fn cleanup_removes_every_file_of_the_run_and_only_after_it_ended() {
             "{files:?}"
         );
         assert!(
-            files.iter().any(|f| f.starts_with("/tmp/iceoryx2")),
+            files.iter().any(|f| f.starts_with(ipc::private_root())),
             "{files:?}"
         );
         assert!(matches!(

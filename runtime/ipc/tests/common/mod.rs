@@ -1,5 +1,5 @@
 //! Shared helpers of the ipc integration tests: a run of its own per test, removed afterwards
-//! with a check that nothing of it is left in /dev/shm or /tmp/iceoryx2.
+//! with a check that nothing of it is left in /dev/shm or the private root.
 
 #![allow(dead_code)]
 

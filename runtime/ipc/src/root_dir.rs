@@ -1,0 +1,469 @@
+//! The user's private iceoryx2 root directory: where iceoryx2 keeps a run's node, service and
+//! event files and (with [`crate::PrivateIpc`]) the run's management segment.
+//!
+//! iceoryx2's default root, `/tmp/iceoryx2`, is one directory for every user of the machine: the
+//! first user to run creates it (0750) and from then on no other user can run at all (node
+//! creation fails with an unexplained `InternalError`). pfnav gives every user a root of their
+//! own ([`private_root`]):
+//!
+//! - `$XDG_RUNTIME_DIR/iceoryx2` when `XDG_RUNTIME_DIR` is an absolute directory that belongs to
+//!   this process's effective uid and that neither its group nor others can write (what
+//!   systemd-logind makes, 0700);
+//! - else `/tmp/iceoryx2-<uid>`.
+//!
+//! Before every node creation, [`ensure_private_dir`] makes the root (and its `nodes` and
+//! `services` directories) 0700 if it is missing, and refuses it unless it is a real directory
+//! (not a symbolic link) of this uid that neither its group nor others can write. A directory of
+//! ours that others can merely read or enter is made 0700. In `/tmp` (sticky) nobody else can
+//! rename or remove our directory once it is checked, so the check cannot be raced; a directory
+//! somebody else made first under our name is refused with its owner and mode, never used.
+//!
+//! Every process of a run chooses the same root: the supervisor's children inherit its
+//! environment and its uid. Cleanup looks in every root this user may have used
+//! ([`private_roots`]).
+
+use crate::error::PrivateRootError;
+use iceoryx2::config::Config;
+use iceoryx2::prelude::SemanticString;
+use std::ffi::CStr;
+use std::fs::{DirBuilder, OpenOptions, Permissions};
+use std::os::unix::ffi::OsStrExt;
+use std::os::unix::fs::{DirBuilderExt, FileTypeExt, MetadataExt, OpenOptionsExt, PermissionsExt};
+use std::path::{Path, PathBuf};
+
+/// Where per-user roots go when `XDG_RUNTIME_DIR` is not usable.
+pub const FALLBACK_PARENT: &str = "/tmp";
+
+/// The root's name inside `XDG_RUNTIME_DIR`.
+pub const ROOT_IN_RUNTIME_DIR: &str = "iceoryx2";
+
+/// Longest root path accepted, in bytes. iceoryx2 paths are at most 255 bytes and it appends
+/// `nodes/<node id>/<prefix><hash>.port_tag` (about 120 bytes with a run prefix) to the root.
+const MAX_ROOT_LEN: usize = 100;
+
+/// This process's effective uid: the owner of every file it creates.
+pub(crate) fn effective_uid() -> u32 {
+    // SAFETY: geteuid has no preconditions and cannot fail.
+    unsafe { libc::geteuid() }
+}
+
+/// This process's private iceoryx2 root: [`root_for`] this process's `XDG_RUNTIME_DIR` and
+/// effective uid. Chooses only; [`ensure_private_dir`] makes and checks it.
+pub fn private_root() -> PathBuf {
+    let runtime_dir = std::env::var_os("XDG_RUNTIME_DIR");
+    root_for(runtime_dir.as_deref().map(Path::new), effective_uid())
+}
+
+/// The private root of user `uid` given `XDG_RUNTIME_DIR` = `runtime_dir`:
+/// `<runtime_dir>/iceoryx2` when `runtime_dir` is an absolute directory owned by `uid` that
+/// neither its group nor others can write (and short enough for iceoryx2's paths), else
+/// [`fallback_root`].
+pub fn root_for(runtime_dir: Option<&Path>, uid: u32) -> PathBuf {
+    match runtime_dir {
+        Some(dir) if is_users_runtime_dir(dir, uid) => dir.join(ROOT_IN_RUNTIME_DIR),
+        _ => fallback_root(uid),
+    }
+}
+
+/// `/tmp/iceoryx2-<uid>`: the private root of user `uid` without a usable `XDG_RUNTIME_DIR`.
+pub fn fallback_root(uid: u32) -> PathBuf {
+    Path::new(FALLBACK_PARENT).join(format!("iceoryx2-{uid}"))
+}
+
+/// Every root where runs of this process's user may have files: [`private_root`], then
+/// [`fallback_root`] when that is another one (a run started from a shell without
+/// `XDG_RUNTIME_DIR`, such as under sudo, used it).
+pub fn private_roots() -> Vec<PathBuf> {
+    let mut roots = vec![private_root()];
+    let fallback = fallback_root(effective_uid());
+    if roots[0] != fallback {
+        roots.push(fallback);
+    }
+    roots
+}
+
+fn is_users_runtime_dir(dir: &Path, uid: u32) -> bool {
+    let root = dir.join(ROOT_IN_RUNTIME_DIR);
+    dir.is_absolute()
+        && root.as_os_str().len() <= MAX_ROOT_LEN
+        && iceoryx2::prelude::Path::new(root.as_os_str().as_bytes()).is_ok()
+        && std::fs::metadata(dir)
+            .is_ok_and(|meta| meta.is_dir() && meta.uid() == uid && meta.mode() & 0o022 == 0)
+}
+
+/// Makes `path` a private directory of user `uid`, or says why it cannot be one.
+///
+/// Creates it 0700 when it is missing (its parent must exist). Refuses it when it is not a
+/// directory (a symbolic link is refused, never followed), belongs to another uid, or is
+/// writable by its group or others. Otherwise sets its mode to 0700 when it is anything else
+/// (a directory of ours that others could read or enter). Checks and changes the directory
+/// through one file descriptor, so what is checked is what is changed.
+pub fn ensure_private_dir(path: &Path, uid: u32) -> Result<(), PrivateRootError> {
+    let io = |action, source| PrivateRootError::Io {
+        action,
+        path: path.to_path_buf(),
+        source,
+    };
+    match DirBuilder::new().mode(0o700).create(path) {
+        Ok(()) => {}
+        Err(error) if error.kind() == std::io::ErrorKind::AlreadyExists => {}
+        Err(source) => return Err(io("create", source)),
+    }
+    let dir = match OpenOptions::new()
+        .read(true)
+        .custom_flags(libc::O_DIRECTORY | libc::O_NOFOLLOW)
+        .open(path)
+    {
+        Ok(dir) => dir,
+        Err(error) if matches!(error.raw_os_error(), Some(libc::ELOOP | libc::ENOTDIR)) => {
+            return Err(not_a_directory(path).unwrap_or_else(|source| io("open", source)));
+        }
+        Err(source) => return Err(io("open", source)),
+    };
+    let meta = dir.metadata().map_err(|source| io("open", source))?;
+    let mode = meta.mode() & 0o7777;
+    if meta.uid() != uid {
+        return Err(PrivateRootError::Foreign {
+            path: path.to_path_buf(),
+            owner: meta.uid(),
+            mode,
+            uid,
+        });
+    }
+    if mode & 0o022 != 0 {
+        return Err(PrivateRootError::OpenToOthers {
+            path: path.to_path_buf(),
+            owner: meta.uid(),
+            mode,
+        });
+    }
+    if mode != 0o700 {
+        dir.set_permissions(Permissions::from_mode(0o700))
+            .map_err(|source| io("make private", source))?;
+    }
+    Ok(())
+}
+
+fn not_a_directory(path: &Path) -> std::io::Result<PrivateRootError> {
+    let meta = std::fs::symlink_metadata(path)?;
+    let file_type = meta.file_type();
+    let kind = if file_type.is_symlink() {
+        "symbolic link"
+    } else if file_type.is_file() {
+        "regular file"
+    } else if file_type.is_socket() {
+        "socket"
+    } else if file_type.is_fifo() {
+        "FIFO"
+    } else {
+        "device"
+    };
+    Ok(PrivateRootError::NotADirectory {
+        path: path.to_path_buf(),
+        kind,
+        owner: meta.uid(),
+        mode: meta.mode() & 0o7777,
+    })
+}
+
+/// The root directory of `config`.
+pub(crate) fn root_of(config: &Config) -> PathBuf {
+    PathBuf::from(config.global.root_path().to_string())
+}
+
+/// Makes the root of `config` and its `services` and `nodes` directories private directories
+/// of this process's user (see [`ensure_private_dir`]). iceoryx2 skips directories that exist,
+/// so it never makes these 0750 itself.
+pub(crate) fn prepare(config: &Config) -> Result<(), PrivateRootError> {
+    let uid = effective_uid();
+    ensure_private_dir(&root_of(config), uid)?;
+    ensure_private_dir(Path::new(&config.global.service_dir().to_string()), uid)?;
+    ensure_private_dir(Path::new(&config.global.node_dir().to_string()), uid)
+}
+
+/// Takes the group and other permission bits off what iceoryx2 has just made for the node
+/// `node_id` of `config`'s run: the run's management segment (which iceoryx2 always makes 0666,
+/// see [`crate::PrivateIpc`]) and the node's directory `nodes/<node id>` (made 0750). Both lie
+/// inside the private root, which no one else can enter, so this is for the mode bits to say
+/// what is true rather than a protection of its own. Failures are logged, not returned: the
+/// root's mode already protects the files.
+pub(crate) fn tighten_after_node_creation(config: &Config, node_id: u128) {
+    let root = root_of(config);
+    let prefix = config.global.prefix.as_bytes();
+    let suffix = config.global.node.global_mgmt_suffix.as_bytes();
+    if let Ok(entries) = std::fs::read_dir(&root) {
+        for entry in entries.flatten() {
+            let name = entry.file_name();
+            let name = name.as_bytes();
+            if name.starts_with(prefix) && name.ends_with(suffix) {
+                remove_group_and_other_bits(&entry.path());
+            }
+        }
+    }
+    let node_dir = PathBuf::from(config.global.node_dir().to_string()).join(node_id.to_string());
+    remove_group_and_other_bits(&node_dir);
+}
+
+fn remove_group_and_other_bits(path: &Path) {
+    let result = std::fs::symlink_metadata(path).and_then(|meta| {
+        let mode = meta.mode() & 0o7777;
+        if mode & 0o077 == 0 || meta.file_type().is_symlink() {
+            return Ok(());
+        }
+        std::fs::set_permissions(path, Permissions::from_mode(mode & 0o700))
+    });
+    match result {
+        Ok(()) => {}
+        // Removed meanwhile (a node that ended at once): nothing to tighten.
+        Err(error) if error.kind() == std::io::ErrorKind::NotFound => {}
+        Err(error) => {
+            tracing::warn!(path = %path.display(), %error, "cannot make an iceoryx2 file private")
+        }
+    }
+}
+
+/// The user database's name of `uid`, for error messages.
+pub(crate) fn user_name(uid: u32) -> Option<String> {
+    let mut buffer = vec![0 as libc::c_char; 1024];
+    loop {
+        // SAFETY: all-zero is a valid passwd (null pointers, zero ids); getpwuid_r fills it.
+        let mut entry: libc::passwd = unsafe { std::mem::zeroed() };
+        let mut found: *mut libc::passwd = std::ptr::null_mut();
+        // SAFETY: every pointer is valid for the call and `buffer.len()` is the buffer's size;
+        // getpwuid_r writes only into `entry`, `buffer` and `found`.
+        let status = unsafe {
+            libc::getpwuid_r(
+                uid,
+                &mut entry,
+                buffer.as_mut_ptr(),
+                buffer.len(),
+                &mut found,
+            )
+        };
+        if status == libc::ERANGE && buffer.len() < 1 << 16 {
+            buffer.resize(buffer.len() * 2, 0);
+            continue;
+        }
+        if status != 0 || found.is_null() || entry.pw_name.is_null() {
+            return None;
+        }
+        // SAFETY: on success pw_name points to a NUL-terminated string inside `buffer`, which
+        // outlives this borrow.
+        let name = unsafe { CStr::from_ptr(entry.pw_name) };
+        return Some(name.to_string_lossy().into_owned());
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::os::unix::fs::symlink;
+
+    /// A fresh directory of this test process to build cases in, removed on drop.
+    struct Scratch(PathBuf);
+
+    impl Scratch {
+        fn new(name: &str) -> Self {
+            let dir = std::env::temp_dir().join(format!(
+                "pfnav-private-root-{name}-{}-{:x}",
+                std::process::id(),
+                crate::rt::realtime_ns()
+            ));
+            std::fs::create_dir(&dir).unwrap();
+            Self(dir)
+        }
+    }
+
+    impl Drop for Scratch {
+        fn drop(&mut self) {
+            let _ = std::fs::remove_dir_all(&self.0);
+        }
+    }
+
+    fn mode_of(path: &Path) -> u32 {
+        std::fs::symlink_metadata(path).unwrap().mode() & 0o7777
+    }
+
+    fn chmod(path: &Path, mode: u32) {
+        std::fs::set_permissions(path, Permissions::from_mode(mode)).unwrap();
+    }
+
+    #[test]
+    fn a_missing_root_is_made_0700() {
+        let scratch = Scratch::new("missing");
+        let root = scratch.0.join("iceoryx2");
+        ensure_private_dir(&root, effective_uid()).unwrap();
+        assert_eq!(mode_of(&root), 0o700);
+        // Made again: nothing changes, nothing fails.
+        ensure_private_dir(&root, effective_uid()).unwrap();
+        assert_eq!(mode_of(&root), 0o700);
+    }
+
+    #[test]
+    fn a_root_of_ours_that_others_can_read_is_made_0700() {
+        let scratch = Scratch::new("readable");
+        for mode in [0o755, 0o750, 0o711, 0o2700] {
+            chmod(&scratch.0, mode);
+            ensure_private_dir(&scratch.0, effective_uid()).unwrap();
+            assert_eq!(mode_of(&scratch.0), 0o700, "from {mode:o}");
+        }
+    }
+
+    #[test]
+    fn a_world_or_group_writable_root_is_refused_with_path_owner_and_mode() {
+        let scratch = Scratch::new("writable");
+        for (mode, who) in [
+            (0o777, "everyone"),
+            (0o1777, "everyone"),
+            (0o770, "its group"),
+        ] {
+            chmod(&scratch.0, mode);
+            let error = ensure_private_dir(&scratch.0, effective_uid()).unwrap_err();
+            assert!(
+                matches!(error, PrivateRootError::OpenToOthers { mode: m, .. } if m == mode),
+                "{error:?}"
+            );
+            let message = error.to_string();
+            assert!(
+                message.contains(&scratch.0.display().to_string()),
+                "{message}"
+            );
+            assert!(message.contains(&format!("{mode:04o}")), "{message}");
+            assert!(
+                message.contains(&format!("uid {}", effective_uid())),
+                "{message}"
+            );
+            assert!(message.contains(who), "{message}");
+            // Refused, not repaired: the mode is left as it was.
+            assert_eq!(mode_of(&scratch.0), mode);
+        }
+    }
+
+    #[test]
+    fn someone_elses_root_is_refused_with_path_owner_and_mode() {
+        let scratch = Scratch::new("foreign");
+        chmod(&scratch.0, 0o700);
+        let me = effective_uid();
+        // The directory is ours; to the check it is foreign when we claim to be another uid
+        // (the system test makes a real one: root's root as seen by nobody).
+        let other = if me == 0 { 65534 } else { me + 1 };
+        let error = ensure_private_dir(&scratch.0, other).unwrap_err();
+        match &error {
+            PrivateRootError::Foreign {
+                path,
+                owner,
+                mode,
+                uid,
+            } => {
+                assert_eq!((path, *owner, *mode, *uid), (&scratch.0, me, 0o700, other));
+            }
+            other => panic!("{other:?}"),
+        }
+        let message = error.to_string();
+        assert!(
+            message.contains(&scratch.0.display().to_string()),
+            "{message}"
+        );
+        assert!(
+            message.contains(&format!("belongs to uid {me}")),
+            "{message}"
+        );
+        assert!(message.contains("mode 0700"), "{message}");
+        assert!(
+            message.contains(&format!("runs as uid {other}")),
+            "{message}"
+        );
+        if me == 0 {
+            // The user database names root.
+            assert!(message.contains("uid 0 (root)"), "{message}");
+        }
+    }
+
+    #[test]
+    fn a_symbolic_link_or_a_file_is_refused_never_followed() {
+        let scratch = Scratch::new("link");
+        let target = scratch.0.join("target");
+        std::fs::create_dir(&target).unwrap();
+        chmod(&target, 0o755);
+        let link = scratch.0.join("iceoryx2");
+        symlink(&target, &link).unwrap();
+        let error = ensure_private_dir(&link, effective_uid()).unwrap_err();
+        assert!(
+            matches!(
+                error,
+                PrivateRootError::NotADirectory {
+                    kind: "symbolic link",
+                    ..
+                }
+            ),
+            "{error:?}"
+        );
+        assert!(error.to_string().contains("symbolic link"), "{error}");
+        // The link's target was not touched.
+        assert_eq!(mode_of(&target), 0o755);
+
+        let file = scratch.0.join("file");
+        std::fs::write(&file, b"").unwrap();
+        let error = ensure_private_dir(&file, effective_uid()).unwrap_err();
+        assert!(
+            matches!(
+                error,
+                PrivateRootError::NotADirectory {
+                    kind: "regular file",
+                    ..
+                }
+            ),
+            "{error:?}"
+        );
+    }
+
+    #[test]
+    fn the_root_is_in_the_runtime_dir_only_when_that_is_the_users_own() {
+        let me = effective_uid();
+        let scratch = Scratch::new("xdg");
+        chmod(&scratch.0, 0o700);
+        assert_eq!(
+            root_for(Some(&scratch.0), me),
+            scratch.0.join("iceoryx2"),
+            "the user's own 0700 runtime dir"
+        );
+        assert_eq!(root_for(None, me), fallback_root(me), "unset");
+        assert_eq!(
+            fallback_root(me),
+            PathBuf::from(format!("/tmp/iceoryx2-{me}"))
+        );
+        let other = if me == 0 { 65534 } else { me + 1 };
+        assert_eq!(
+            root_for(Some(&scratch.0), other),
+            fallback_root(other),
+            "someone else's runtime dir"
+        );
+        assert_eq!(
+            root_for(Some(Path::new("relative/dir")), me),
+            fallback_root(me),
+            "a relative path"
+        );
+        assert_eq!(
+            root_for(Some(&scratch.0.join("missing")), me),
+            fallback_root(me),
+            "a missing directory"
+        );
+        chmod(&scratch.0, 0o777);
+        assert_eq!(
+            root_for(Some(&scratch.0), me),
+            fallback_root(me),
+            "a world-writable runtime dir"
+        );
+        chmod(&scratch.0, 0o700);
+        let long = scratch.0.join("x".repeat(MAX_ROOT_LEN));
+        std::fs::create_dir(&long).unwrap();
+        assert_eq!(root_for(Some(&long), me), fallback_root(me), "too long");
+    }
+
+    #[test]
+    fn the_fallback_root_is_among_the_places_cleanup_looks() {
+        let roots = private_roots();
+        assert_eq!(roots[0], private_root());
+        assert!(roots.contains(&fallback_root(effective_uid())));
+    }
+}

@@ -6,6 +6,7 @@
 use serde_json::Value;
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
+mod private_ipc;
 
 const PFNAV: &str = env!("CARGO_BIN_EXE_pfnav-system");
 

@@ -19,6 +19,10 @@ use std::f64::consts::{FRAC_PI_2, PI};
 /// The largest per-module activation gain; larger gains are clamped to it.
 pub const MAX_GAIN: f64 = 1000.0;
 
+/// When θ admits no forward speed (φ = 0) and lies closer to straight ahead than this, the robot
+/// turns a quarter (±π/2) instead: see [`compose`].
+pub const MIN_IN_PLACE_TURN_RAD: f64 = 0.1;
+
 /// MOM takes every direction whose F* is within this relative distance of the maximum, so that
 /// sums that differ only by rounding count as equal.
 pub const MOM_RELATIVE_TOLERANCE: f64 = 1e-9;
@@ -270,6 +274,11 @@ impl Steering {
 ///   between behind and ahead) are least restrained (larger Σ F̄), then the side with more
 ///   activation Σ F, then, on a full tie, right (clockwise). ω = K_ω θ is then clamped as usual.
 /// - **No TF** from any module: G* and φ are `None` and v = 0: nothing vouched for a safe speed.
+/// - **No forward motion along θ** (φ = 0, or no TF) while some direction is admissible: the
+///   robot turns on the spot toward θ. When θ lies within [`MIN_IN_PLACE_TURN_RAD`] of straight
+///   ahead that turn would never end, so θ becomes ±π/2 toward the side holding more F* (then
+///   less restrained, then right). A wish that stays ahead while the way ahead stays shut (Avoid
+///   in Rotate, a module that allows no speed) turns the robot instead of freezing it.
 ///
 /// Allocation-free; `inputs` is typically an array or a filtered iterator over frames.
 pub fn compose<'a, I>(
@@ -317,6 +326,19 @@ pub fn compose<'a, I>(
             rotate_direction(grid, out.activation(), out.restraint()),
             false,
         ),
+    };
+    let phi = out
+        .speed_cap()
+        .map(|speed_cap| interpolate(grid, speed_cap, theta));
+    // A direction the robot may turn toward but not drive along: it turns on the spot. Nearly
+    // straight ahead that turn would never end (the wish stays ahead, the way stays shut), so
+    // the robot turns a quarter toward the side that holds more of the wish.
+    let theta = if admissible && phi.is_none_or(|phi| phi <= 0.0) && theta.abs() < MIN_IN_PLACE_TURN_RAD
+    {
+        let side = side_of_more(grid, out.composed(), out.restraint());
+        side * FRAC_PI_2
+    } else {
+        theta
     };
     out.theta_rad = theta;
     out.admissible = admissible;
@@ -424,20 +446,26 @@ fn rotate_direction(grid: DirectionGrid, activation: &[f64], restraint: &[f64]) 
     if activation.iter().all(|&a| a <= 0.0) {
         return 0.0;
     }
+    side_of_more(grid, restraint, activation) * FRAC_PI_2
+}
+
+/// -1 (left) or 1 (right): the side whose directions (strictly between behind and ahead) hold
+/// more of `first`, then of `second`; on a full tie, right.
+fn side_of_more(grid: DirectionGrid, first: &[f64], second: &[f64]) -> f64 {
     let front = grid.front();
     let side_sums = |values: &[f64]| -> (f64, f64) {
         let left = values[1..front].iter().sum();
         let right = values[front + 1..].iter().sum();
         (left, right)
     };
-    let (free_left, free_right) = side_sums(restraint);
-    let (want_left, want_right) = side_sums(activation);
-    let turn_left = if (free_left - free_right).abs() > 1e-12 {
-        free_left > free_right
+    let (first_left, first_right) = side_sums(first);
+    let (second_left, second_right) = side_sums(second);
+    let left = if (first_left - first_right).abs() > 1e-12 {
+        first_left > first_right
     } else {
-        want_left > want_right + 1e-12
+        second_left > second_right + 1e-12
     };
-    if turn_left { -FRAC_PI_2 } else { FRAC_PI_2 }
+    if left { -1.0 } else { 1.0 }
 }
 
 /// `values` (one per grid direction) at `angle_rad`, interpolated linearly between the two

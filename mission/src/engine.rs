@@ -241,8 +241,17 @@ pub struct Engine {
 }
 
 impl Engine {
-    /// Sets up a run of `scenario`.
+    /// Sets up a run of `scenario` with the default modules.
     pub fn new(scenario: &Scenario, options: RunOptions) -> Result<Self, EngineError> {
+        Self::with_modules(scenario, options, ModuleSet::default())
+    }
+
+    /// Sets up a run of `scenario` with the given modules (for example with tuned configurations).
+    pub fn with_modules(
+        scenario: &Scenario,
+        options: RunOptions,
+        modules: ModuleSet,
+    ) -> Result<Self, EngineError> {
         let plant = scenario.plant(options.seed)?;
         let mission = Mission::new(scenario.robot_map.clone(), scenario.path.clone())?;
         let grid = plant.grid();
@@ -256,7 +265,7 @@ impl Engine {
             scenario_name: scenario.name.clone(),
             options,
             plant,
-            modules: ModuleSet::default(),
+            modules,
             composer,
             mission,
             tracker: tracker_for(&scenario.layout),
@@ -304,6 +313,16 @@ impl Engine {
     /// The sensor frame of the last tick.
     pub fn last_sensors(&self) -> &SensorFrame {
         &self.last_sensors
+    }
+
+    /// The modules, in the state the last tick left them.
+    pub fn modules(&self) -> &ModuleSet {
+        &self.modules
+    }
+
+    /// Every stage of the last tick's composition (F, F̄, F*, G*, θ, φ).
+    pub fn composition(&self) -> &composer::Composition {
+        self.composer.composition()
     }
 
     /// The module frames of the last tick (Avoid, Compass, MapNavi).

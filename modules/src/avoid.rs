@@ -1,88 +1,166 @@
 //! The Avoid module (paper 5.4.1, Fig. 6): keeps the robot off walls and obstacles using its PSD
 //! ranges, in three states: Avoid, Rotate (wall ahead) and Narrow (walls on both sides).
 //!
+//! # What Avoid sees
+//!
+//! Each PSD that reads less than its maximum range gives an *echo*: a point of some surface, in
+//! the robot's frame. Between two neighbouring rays Avoid cannot see; where the nearer of two
+//! neighbours is much nearer ([`AvoidConfig::shadow_jump_cm`]), the nearer surface is assumed to
+//! reach [`AvoidConfig::shadow_fraction`] of the way toward the other ray (a *shadow point*): an
+//! obstacle's corner hides there. From the echoes and shadow points, for every direction θ_i:
+//!
+//! - the **path distance** d_i: the smallest distance from a point to the robot's path over the
+//!   next [`AvoidConfig::lookahead_cm`] along θ_i (the segment from the centre to lookahead ahead;
+//!   points behind the start do not count). Eq. 16's "distance x to an obstacle" is read as this
+//!   distance, so a direction is as good as the room the robot keeps while it drives that way for
+//!   about a second. With no lookahead it is the plain distance to the nearest echo; with one,
+//!   a wall the robot converges on, or an obstacle ahead, lowers the directions that lead there
+//!   before the robot is on top of them.
+//! - the **travel distance** h_i: how far the robot's centre can travel along θ_i before its body
+//!   (a disc of [`AvoidConfig::robot_radius_cm`] plus [`AvoidConfig::travel_margin_cm`]) touches a
+//!   point.
+//!
 //! # PF
 //!
-//! - **Avoid**: the distance x (cm) the robot's body can travel toward each θ_i before it meets
-//!   an echo (the *clear distance*, see TF below; at most the PSD range of θ_i itself) becomes a
-//!   potential by Eq. 16: -1 below 20 cm, rising linearly to 0 at 25 cm, to 1 at 40 cm and
-//!   beyond. The paper applies Eq. 16 to "the distance to an obstacle" and says the PF "is
-//!   processed based on the environment"; taking the swept distance rather than the bare range
-//!   matters with only 8 PSDs: an obstacle read at π/2 beside the robot also forbids π/4, which
-//!   the body would sweep into, instead of letting the robot turn onto it. *Rule for directions behind the robot*:
-//!   a direction farther than [`AvoidConfig::attract_within_rad`] (π/2) from the front keeps only
-//!   the restraint part, min(p, 0): open space behind never attracts, a wall behind still
-//!   restrains. This is what the paper's Table 2 row shows: 0 at -π and 3π/4 (open), -1 at -3π/4
-//!   (a wall), and positive values only in the front half.
-//! - **Rotate**: the restraints of Eq. 16 are kept (nothing may pull the robot into the wall);
-//!   every other direction gets a steering potential centred on the side (±π/2) that was the
-//!   more open when the state was entered (sum of the ranges on each side; a tie turns left).
-//!   The side is latched so that the turn does not dither.
-//! - **Narrow**: side readings that are tight but not touching (≥
-//!   [`AvoidConfig::narrow_touch_cm`]) no longer restrain; only touching directions get -1.
-//!   Every other direction gets a forward preference (1 ahead, falling off as a heading
-//!   potential), so the robot threads straight through the gap.
+//! - **Avoid**: p_i = Eq. 16 of d_i with the paper's breakpoints (-1 below 20 cm, 0 at 25 cm, 1 from
+//!   40 cm). In a 100 cm corridor the front reads 1, the diagonals about 0.7 and the sides about
+//!   0.3: graded, as the paper's Table 2 row is, so the other modules still have a say. Directions
+//!   farther than [`AvoidConfig::attract_within_rad`] from the front keep only the restraint part,
+//!   min(p, 0): open space behind never attracts, a wall behind still restrains (Table 2: 0 at -π
+//!   and 3π/4, -1 at -3π/4).
+//!
+//!   *Passing side.* When the body's path straight ahead is blocked within
+//!   [`AvoidConfig::reaction_cm`] (an obstacle genuinely ahead), the two ways around it may look
+//!   alike, and a defuzzifier would average them into the obstacle. Avoid then latches the side
+//!   that is more open (larger sum of path distances; a tie passes left) and multiplies the
+//!   activations on the other side of the front by [`AvoidConfig::other_side_scale`]: a preference,
+//!   not a veto, so the other modules can still choose the other side when they want it enough.
+//!   The latch holds while the front stays blocked and [`AvoidConfig::side_hold_ticks`] after.
+//! - **Rotate**: the front and every direction not yet open (path distance below Eq. 16's
+//!   forbidding distance, or travel below [`AvoidConfig::rotate_exit_front_cm`], the same
+//!   thresholds that end the state) are forbidden; the others get a steering potential centred on
+//!   the latched side (±π/2). Nothing may pull the robot into the wall, and the composer's
+//!   maximum lies on the turning side, so the robot turns (TF is 0: on the spot).
+//! - **Narrow**: the breakpoints shrink to the gap: only directions whose path (over
+//!   [`AvoidConfig::narrow_lookahead_cm`]) comes within [`AvoidConfig::narrow_touch_cm`] are
+//!   forbidden; the others get a forward preference (1 ahead, falling off as a heading potential).
+//!   The side with more room keeps its preference, the other side's is multiplied by
+//!   [`AvoidConfig::other_side_scale`], so the robot drifts toward the middle of the gap.
 //!
 //! # TF
 //!
-//! A safe free distance (cm) toward θ_i times the weight W(θ_i) of Table 1 (1 ahead, 0.75,
-//! 0.5, 0.25, 0 behind; linear in |θ| on finer grids). The free distance is how far the robot's
-//! body, a band [`AvoidConfig::body_half_width_cm`] either side of its path, can travel toward
-//! θ_i before some PSD echo enters the band, less [`AvoidConfig::stop_margin_cm`] (the robot's
-//! radius and a safety gap; ranges are measured from the robot's centre). In Rotate, TF is 0
-//! everywhere: the robot turns on the spot.
+//! The travel distance less [`AvoidConfig::stop_margin_cm`], capped by
+//! [`AvoidConfig::clearance_speed_gain`] times the room the body keeps along the path (d_i less the
+//! robot's radius), times the weight W(θ_i) of Table 1 (1 ahead, 0.75, 0.5, 0.25, 0 behind; linear
+//! in |θ| on finer grids). The robot slows where it passes close to things, and stops before it
+//! touches them. In Rotate, TF is 0 everywhere: the robot turns on the spot.
 //!
 //! # Transitions (at most one per tick, on that tick's readings)
 //!
-//! - Avoid → Rotate when the free distance straight ahead is below
+//! - Avoid → Rotate when the travel distance straight ahead is below
 //!   [`AvoidConfig::rotate_enter_front_cm`]; Avoid → Narrow when the left and right ranges are
 //!   both below [`AvoidConfig::narrow_enter_side_cm`].
-//! - Rotate → Avoid once the free distance ahead reaches [`AvoidConfig::rotate_exit_front_cm`]
-//!   (hysteresis: larger than the entry threshold).
-//! - Narrow → Rotate on a wall ahead (as from Avoid); Narrow → Avoid when either side reaches
+//! - Rotate → Avoid once the front is open: travel at least
+//!   [`AvoidConfig::rotate_exit_front_cm`] and a path distance Eq. 16 does not forbid. After
+//!   [`AvoidConfig::rotate_patience_ticks`] in Rotate (a full turn found nothing that open), a
+//!   front that is merely not blocked (travel at least twice the entry threshold) is enough.
+//! - Narrow → Rotate on a blocked front (as from Avoid); Narrow → Avoid when either side reaches
 //!   [`AvoidConfig::narrow_exit_side_cm`].
 //!
 //! # Claims (subsumption baseline)
 //!
-//! Avoid claims control in Rotate and Narrow, and in Avoid when some PSD in the front half
-//! (|θ| ≤ π/2) reads less than [`AvoidConfig::reaction_range_cm`], i.e. when Eq. 16 gives less
-//! than full priority somewhere the robot could go.
+//! Avoid claims control in Rotate and Narrow, and in Avoid when an obstacle is genuinely ahead:
+//! the body's path straight ahead is blocked within [`AvoidConfig::reaction_cm`], or Eq. 16 forbids
+//! the front.
 
 use crate::{
     AngularProfile, Behaviour, ConfigError, ModuleInput, ResetLatch, increasing, non_negative,
     sanitise,
 };
-use frames::{DirectionGrid, MAX_DIRECTIONS, ModuleId, PotentialFrame, angle_difference};
+use frames::{
+    DirectionGrid, MAX_DIRECTIONS, ModuleId, PotentialFrame, TICK_SECONDS, Tick, angle_difference,
+    wrap_angle,
+};
 use serde::Deserialize;
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_8};
 
 /// Tolerance for comparing grid angles with configured angles.
 const ANGLE_EPSILON: f64 = 1e-9;
 
+/// Echoes and shadow points: at most one echo and two shadow points per direction.
+const MAX_POINTS: usize = 3 * MAX_DIRECTIONS;
+
 /// Avoid's thresholds and shapes. Distances in cm from the robot's centre, angles in radians.
 #[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct AvoidConfig {
-    /// Eq. 16: below this range the direction is forbidden (p = -1). Paper: 20 cm.
+    /// Eq. 16: below this path distance the direction is forbidden (p = -1). Paper: 20 cm.
     pub forbid_below_cm: f64,
-    /// Eq. 16: the range at which p = 0. Paper: 25 cm.
+    /// Eq. 16: the path distance at which p = 0. Paper: 25 cm.
     pub neutral_cm: f64,
-    /// Eq. 16: from this range on p = 1. Paper: 40 cm.
+    /// Eq. 16: from this path distance on p = 1. Paper: 40 cm.
     pub open_cm: f64,
+    /// How far ahead along each direction the path distance looks.
+    pub lookahead_cm: f64,
+    /// Eq. 16 read for the travel distance: below this the direction is forbidden.
+    pub block_forbid_cm: f64,
+    /// ... p = 0 at this travel distance.
+    pub block_neutral_cm: f64,
+    /// ... p = 1 from this travel distance on.
+    pub block_open_cm: f64,
     /// Directions farther than this from the front only restrain (their p is min(p, 0)).
     pub attract_within_rad: f64,
-    /// Ranges above this (and infinite ones) are read as this: the PSD's maximum range.
+    /// Ranges above this (and infinite ones) are read as this: the PSD's maximum range. A range
+    /// at the maximum is no echo.
     pub max_range_cm: f64,
-    /// Subtracted from the clear distance for the TF: the robot's radius plus a safety gap.
+    /// The robot's radius: the room the body keeps is the path distance less this.
+    pub robot_radius_cm: f64,
+    /// Added to the radius for the travel distance: the gap kept when the robot stops.
+    pub travel_margin_cm: f64,
+    /// A neighbour this much farther than an echo (or no echo) leaves a shadow point.
+    pub shadow_jump_cm: f64,
+    /// How far toward the farther neighbour a shadow point lies, as a fraction of the spacing.
+    pub shadow_fraction: f64,
+    /// Echoes are remembered this many ticks, carried along by the motor velocities the
+    /// sensor frame reports (0: no memory).
+    pub memory_ticks: u64,
+    /// Only echoes nearer than this are remembered.
+    pub memory_range_cm: f64,
+    /// Subtracted from the travel distance for the TF.
     pub stop_margin_cm: f64,
-    /// Half the width of the band the robot's body sweeps when it drives.
-    pub body_half_width_cm: f64,
+    /// TF is at most this times the room the body keeps along the path (cm of TF per cm).
+    pub clearance_speed_gain: f64,
     /// TF weight by angle from the front (Table 1), values in [0, 1].
     pub weight: AngularProfile,
-    /// Avoid/Narrow → Rotate when the free distance straight ahead is below this.
+    /// The front counts as blocked for the passing side and for claims when its travel distance
+    /// is below this.
+    pub reaction_cm: f64,
+    /// The way counts as blocked for a pass when the body with this much to spare meets a point;
+    /// the robot moves aside to pass this much farther from the obstacle (or to the middle of a
+    /// narrower gap).
+    pub pass_margin_cm: f64,
+    /// The narrowest gap the robot passes through: 1.5 diameters of the default robot.
+    pub min_gap_cm: f64,
+    /// Once this near the line through the gap, the robot follows the way again.
+    pub pass_tolerance_cm: f64,
+    /// While passing, a direction on the passing side is forbidden with less travel than this...
+    pub pass_forbid_cm: f64,
+    /// ... neutral with this much...
+    pub pass_neutral_cm: f64,
+    /// ... and fully open with this much.
+    pub pass_open_cm: f64,
+    /// While an obstacle ahead is being passed, the directions on the other side are restrained
+    /// at least this much, in [0, 1]: a preference the other modules can still overrule.
+    pub other_side_restraint: f64,
+    /// The passing side is kept this many ticks after the front was last blocked.
+    pub side_hold_ticks: u64,
+    /// Avoid/Narrow → Rotate when the travel distance straight ahead is below this.
     pub rotate_enter_front_cm: f64,
-    /// Rotate → Avoid when the free distance straight ahead is at least this.
+    /// Rotate → Avoid when the travel distance straight ahead is at least this (and Eq. 16 does
+    /// not forbid the front).
     pub rotate_exit_front_cm: f64,
+    /// After this many ticks in Rotate a front that is merely not blocked ends the turn.
+    pub rotate_patience_ticks: u64,
     /// Steering potential around the latched side in Rotate, values in [0, 1].
     pub rotate_steer_profile: AngularProfile,
     /// The left and right ranges are the minimum over this half-angle around ±π/2 (the nearest
@@ -92,54 +170,107 @@ pub struct AvoidConfig {
     pub narrow_enter_side_cm: f64,
     /// Narrow → Avoid when either side range is at least this.
     pub narrow_exit_side_cm: f64,
-    /// In Narrow, only ranges below this (touching, or nearly) restrain.
+    /// In Narrow, only directions whose path comes closer than this are forbidden.
     pub narrow_touch_cm: f64,
+    /// The lookahead of the path distance in Narrow.
+    pub narrow_lookahead_cm: f64,
+    /// In Narrow, directions with less travel than this are forbidden.
+    pub narrow_block_cm: f64,
+    /// The room on either side is measured beside the robot and up to this far ahead.
+    pub narrow_window_cm: f64,
+    /// In Narrow, the robot steers toward the middle once it is off it by more than this.
+    pub narrow_centre_deadband_cm: f64,
+    /// ... and steers fully toward the middle when off by the deadband plus this.
+    pub narrow_centre_span_cm: f64,
     /// Forward preference in Narrow by angle from the front, values in [0, 1].
     pub narrow_forward_profile: AngularProfile,
-    /// In Avoid, the module claims control (SA) when a front-half range is below this.
-    pub reaction_range_cm: f64,
 }
 
 impl AvoidConfig {
     /// The paper's thresholds (Eq. 16, Table 1) and this project's choices for the rest.
     pub const DEFAULT: Self = Self {
-        forbid_below_cm: 20.0,
-        neutral_cm: 25.0,
+        forbid_below_cm: 15.0,
+        neutral_cm: 20.0,
         open_cm: 40.0,
+        lookahead_cm: 20.0,
+        block_forbid_cm: 10.0,
+        block_neutral_cm: 30.0,
+        block_open_cm: 60.0,
         attract_within_rad: FRAC_PI_2,
         max_range_cm: 80.0,
-        stop_margin_cm: 15.0,
-        body_half_width_cm: 18.0,
+        robot_radius_cm: 12.0,
+        travel_margin_cm: 3.0,
+        shadow_jump_cm: 25.0,
+        shadow_fraction: 0.5,
+        memory_ticks: 60,
+        memory_range_cm: 80.0,
+        stop_margin_cm: 5.0,
+        clearance_speed_gain: 3.0,
         weight: AngularProfile([1.0, 0.75, 0.5, 0.25, 0.0]),
-        rotate_enter_front_cm: 20.0,
-        rotate_exit_front_cm: 40.0,
+        reaction_cm: 50.0,
+        pass_margin_cm: 6.0,
+        min_gap_cm: 36.0,
+        pass_tolerance_cm: 2.0,
+        pass_forbid_cm: 3.0,
+        pass_neutral_cm: 5.0,
+        pass_open_cm: 15.0,
+        other_side_restraint: 0.2,
+        side_hold_ticks: 20,
+        rotate_enter_front_cm: 5.0,
+        rotate_exit_front_cm: 25.0,
+        rotate_patience_ticks: 100,
         rotate_steer_profile: AngularProfile::HEADING_FALL_OFF,
         side_cone_rad: FRAC_PI_8,
         narrow_enter_side_cm: 30.0,
         narrow_exit_side_cm: 38.0,
-        narrow_touch_cm: 16.0,
+        narrow_touch_cm: 14.0,
+        narrow_lookahead_cm: 5.0,
+        narrow_block_cm: 5.0,
+        narrow_window_cm: 30.0,
+        narrow_centre_deadband_cm: 0.5,
+        narrow_centre_span_cm: 2.0,
         narrow_forward_profile: AngularProfile::HEADING_FALL_OFF,
-        reaction_range_cm: 40.0,
     };
 
     /// Checks every distance is finite and ≥ 0, the thresholds increase where they must, and
-    /// the profiles lie in [0, 1].
+    /// the profiles and fractions lie in [0, 1].
     pub fn validate(&self) -> Result<(), ConfigError> {
         for (field, value) in [
             ("forbid_below_cm", self.forbid_below_cm),
             ("neutral_cm", self.neutral_cm),
             ("open_cm", self.open_cm),
+            ("lookahead_cm", self.lookahead_cm),
+            ("block_forbid_cm", self.block_forbid_cm),
+            ("block_neutral_cm", self.block_neutral_cm),
+            ("block_open_cm", self.block_open_cm),
             ("attract_within_rad", self.attract_within_rad),
             ("max_range_cm", self.max_range_cm),
+            ("robot_radius_cm", self.robot_radius_cm),
+            ("travel_margin_cm", self.travel_margin_cm),
+            ("shadow_jump_cm", self.shadow_jump_cm),
+            ("shadow_fraction", self.shadow_fraction),
+            ("memory_range_cm", self.memory_range_cm),
             ("stop_margin_cm", self.stop_margin_cm),
-            ("body_half_width_cm", self.body_half_width_cm),
+            ("clearance_speed_gain", self.clearance_speed_gain),
+            ("reaction_cm", self.reaction_cm),
+            ("pass_margin_cm", self.pass_margin_cm),
+            ("min_gap_cm", self.min_gap_cm),
+            ("pass_tolerance_cm", self.pass_tolerance_cm),
+            ("pass_forbid_cm", self.pass_forbid_cm),
+            ("pass_neutral_cm", self.pass_neutral_cm),
+            ("pass_open_cm", self.pass_open_cm),
+            ("other_side_restraint", self.other_side_restraint),
             ("rotate_enter_front_cm", self.rotate_enter_front_cm),
             ("rotate_exit_front_cm", self.rotate_exit_front_cm),
             ("side_cone_rad", self.side_cone_rad),
             ("narrow_enter_side_cm", self.narrow_enter_side_cm),
             ("narrow_exit_side_cm", self.narrow_exit_side_cm),
             ("narrow_touch_cm", self.narrow_touch_cm),
-            ("reaction_range_cm", self.reaction_range_cm),
+            ("narrow_lookahead_cm", self.narrow_lookahead_cm),
+            ("narrow_block_cm", self.narrow_block_cm),
+            ("narrow_window_cm", self.narrow_window_cm),
+            ("narrow_centre_deadband_cm", self.narrow_centre_deadband_cm),
+            ("narrow_centre_span_cm", self.narrow_centre_span_cm),
         ] {
             non_negative(field, value)?;
         }
@@ -156,6 +287,19 @@ impl AvoidConfig {
             ("narrow_enter_side_cm", self.narrow_enter_side_cm),
             ("narrow_exit_side_cm", self.narrow_exit_side_cm),
         )?;
+        for (field, value) in [
+            ("shadow_fraction", self.shadow_fraction),
+            ("other_side_restraint", self.other_side_restraint),
+        ] {
+            if value > 1.0 {
+                return Err(ConfigError::OutOfRange {
+                    field,
+                    value,
+                    min: 0.0,
+                    max: 1.0,
+                });
+            }
+        }
         self.weight.validate("weight", 0.0, 1.0)?;
         self.rotate_steer_profile
             .validate("rotate_steer_profile", 0.0, 1.0)?;
@@ -163,24 +307,41 @@ impl AvoidConfig {
             .validate("narrow_forward_profile", 0.0, 1.0)
     }
 
-    /// Eq. 16: the potential of a direction whose PSD reads `range_cm`, in [-1, 1].
-    pub fn range_potential(&self, range_cm: f64) -> f64 {
-        let x = range_cm;
-        let p = if x.is_nan() || x < self.forbid_below_cm {
-            -1.0
-        } else if x < self.neutral_cm {
-            (x - self.neutral_cm) / (self.neutral_cm - self.forbid_below_cm)
-        } else if x < self.open_cm {
-            (x - self.neutral_cm) / (self.open_cm - self.neutral_cm)
-        } else {
-            1.0
-        };
-        p.clamp(-1.0, 1.0)
+    /// Eq. 16: the potential of a direction whose obstacle distance is `distance_cm`, in [-1, 1].
+    pub fn range_potential(&self, distance_cm: f64) -> f64 {
+        eq_16(
+            distance_cm,
+            self.forbid_below_cm,
+            self.neutral_cm,
+            self.open_cm,
+        )
+    }
+
+    /// The potential of a direction whose path keeps `path_cm` from every point and whose
+    /// travel distance is `travel_cm`: the smaller of Eq. 16 read for each.
+    pub fn direction_potential(&self, path_cm: f64, travel_cm: f64) -> f64 {
+        let beside = self.range_potential(path_cm);
+        let ahead = eq_16(
+            travel_cm,
+            self.block_forbid_cm,
+            self.block_neutral_cm,
+            self.block_open_cm,
+        );
+        beside.min(ahead)
     }
 
     /// Table 1: the TF weight W(θ) in [0, 1].
     pub fn weight_at(&self, angle_rad: f64) -> f64 {
         self.weight.at(angle_rad).clamp(0.0, 1.0)
+    }
+
+    /// The PSD range used: the configured maximum when it is a finite number ≥ 0.
+    fn max_range(&self) -> f64 {
+        if self.max_range_cm.is_finite() {
+            self.max_range_cm.max(0.0)
+        } else {
+            Self::DEFAULT.max_range_cm
+        }
     }
 }
 
@@ -188,6 +349,21 @@ impl Default for AvoidConfig {
     fn default() -> Self {
         Self::DEFAULT
     }
+}
+
+/// Eq. 16 with breakpoints `forbid` < `neutral` < `open`: -1 below `forbid`, linear to 0 at
+/// `neutral` and to 1 at `open`, 1 beyond. NaN reads as -1.
+fn eq_16(x: f64, forbid: f64, neutral: f64, open: f64) -> f64 {
+    let p = if x.is_nan() || x < forbid {
+        -1.0
+    } else if x < neutral {
+        (x - neutral) / (neutral - forbid)
+    } else if x < open {
+        (x - neutral) / (open - neutral)
+    } else {
+        1.0
+    };
+    p.clamp(-1.0, 1.0)
 }
 
 /// Avoid's states (Fig. 6).
@@ -234,40 +410,246 @@ impl State {
     }
 }
 
+/// A side of the robot: the sign of the angles on it (left is negative).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Side {
+    /// Negative angles.
+    Left,
+    /// Positive angles.
+    Right,
+}
+
+impl Side {
+    /// ±π/2.
+    pub fn angle_rad(self) -> f64 {
+        match self {
+            Self::Left => -FRAC_PI_2,
+            Self::Right => FRAC_PI_2,
+        }
+    }
+
+    /// Whether `angle_rad` lies strictly on this side (neither ahead nor behind).
+    fn contains(self, angle_rad: f64) -> bool {
+        match self {
+            Self::Left => angle_rad < -ANGLE_EPSILON && angle_rad > -std::f64::consts::PI + ANGLE_EPSILON,
+            Self::Right => angle_rad > ANGLE_EPSILON,
+        }
+    }
+
+    fn other(self) -> Self {
+        match self {
+            Self::Left => Self::Right,
+            Self::Right => Self::Left,
+        }
+    }
+}
+
+/// An obstacle being passed. The way that was blocked is held relative to the front and turned
+/// with the motors (like the remembered echoes), so it stays the same way while the robot turns
+/// to go around.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Passing {
+    /// The side the robot passes on, as seen looking along the way.
+    side: Side,
+    /// The way that was blocked, relative to the front, rad.
+    way_rad: f64,
+    /// The last tick the way was blocked.
+    last_blocked: Tick,
+    /// This tick's plan, while the way is blocked: how far to move aside.
+    plan: Option<PassPlan>,
+}
+
+/// What lies beside the way on one side.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Gap {
+    /// Nothing blocks the way.
+    Open,
+    /// Something blocks it; the plan moves the robot into the gap beside it.
+    Beside(PassPlan),
+    /// Something blocks it and leaves no gap wide enough on this side.
+    Shut,
+}
+
+/// How to get past the obstacle blocking the way: move aside (perpendicular to the way) onto the
+/// line that runs through the gap beside it, then follow the way.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct PassPlan {
+    /// Signed distance from the robot to that line, cm, positive to the right of the way.
+    shift_cm: f64,
+    /// Width of the gap, cm (infinite when nothing bounds it).
+    gap_cm: f64,
+}
+
 /// The Avoid module.
 #[derive(Clone, Debug)]
 pub struct Avoid {
     config: AvoidConfig,
     state: State,
-    /// The side latched on entering Rotate: -π/2 (left) or π/2 (right).
-    rotate_side_rad: f64,
+    /// The side Rotate turns toward.
+    rotate_side: Side,
+    /// The tick Rotate was entered.
+    rotate_since: Tick,
+    /// The obstacle being passed, if any.
+    passing: Option<Passing>,
+    memory: Box<EchoMemory>,
     reset_latch: ResetLatch,
+}
+
+/// A point in the robot's frame: x ahead, y to the right, cm.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct Point {
+    x: f64,
+    y: f64,
+}
+
+impl Point {
+    fn at(range_cm: f64, angle_rad: f64) -> Self {
+        Self {
+            x: range_cm * angle_rad.cos(),
+            y: range_cm * angle_rad.sin(),
+        }
+    }
+
+    /// (along, across): the distance ahead along the unit direction `(cos, sin)` and the
+    /// distance to either side of it.
+    fn relative_to(self, (cos, sin): (f64, f64)) -> (f64, f64) {
+        (self.x * cos + self.y * sin, (self.y * cos - self.x * sin).abs())
+    }
+}
+
+/// Remembered echoes at most.
+const MEMORY_POINTS: usize = 2048;
+
+/// The echoes of the last ticks, in the current robot frame: each tick they are moved by the
+/// motion the motors report, so an obstacle that has slipped between two rays is still there.
+/// Remembering is not localising: a point is forgotten after [`AvoidConfig::memory_ticks`].
+#[derive(Clone, Debug)]
+struct EchoMemory {
+    points: [Point; MEMORY_POINTS],
+    seen: [Tick; MEMORY_POINTS],
+    count: usize,
+    last_tick: Option<Tick>,
+}
+
+impl EchoMemory {
+    fn new() -> Self {
+        Self {
+            points: [Point::default(); MEMORY_POINTS],
+            seen: [0; MEMORY_POINTS],
+            count: 0,
+            last_tick: None,
+        }
+    }
+
+    fn clear(&mut self) {
+        self.count = 0;
+        self.last_tick = None;
+    }
+
+    fn points(&self) -> &[Point] {
+        &self.points[..self.count]
+    }
+
+    /// Moves the remembered points by the motion since the last tick, forgets the old and the
+    /// far ones, and remembers this tick's echoes.
+    ///
+    /// Returns the turn (rad, clockwise-positive) the robot made since the last tick, which
+    /// moves anything else held in the robot's frame the same way.
+    fn update(&mut self, config: &AvoidConfig, input: &ModuleInput<'_>, ranges: &[f64]) -> f64 {
+        let sensors = input.sensors;
+        let tick = sensors.header.tick;
+        if config.memory_ticks == 0 || self.last_tick.is_some_and(|last| tick <= last) {
+            // No memory, or time went backwards (a restarted driver): start afresh.
+            self.clear();
+        }
+        let mut turned = 0.0;
+        if config.memory_ticks == 0 {
+            return turned;
+        }
+        if let Some(last) = self.last_tick {
+            let dt = (tick - last) as f64 * TICK_SECONDS;
+            let v = finite_or_zero(sensors.motor_v_cm_s);
+            let omega = finite_or_zero(sensors.motor_omega_rad_s);
+            let turn = omega * dt;
+            turned = turn;
+            let half = turn / 2.0;
+            let chord = if half.abs() < 1e-6 {
+                v * dt
+            } else {
+                v * dt * half.sin() / half
+            };
+            let (shift_x, shift_y) = (chord * half.cos(), chord * half.sin());
+            let (cos, sin) = (turn.cos(), turn.sin());
+            let mut kept = 0;
+            for k in 0..self.count {
+                let old = self.points[k];
+                let (qx, qy) = (old.x - shift_x, old.y - shift_y);
+                let moved = Point {
+                    x: qx * cos + qy * sin,
+                    y: -qx * sin + qy * cos,
+                };
+                let fresh = tick.saturating_sub(self.seen[k]) < config.memory_ticks;
+                if fresh && moved.x.hypot(moved.y) < config.memory_range_cm {
+                    self.points[kept] = moved;
+                    self.seen[kept] = self.seen[k];
+                    kept += 1;
+                }
+            }
+            self.count = kept;
+        }
+        self.last_tick = Some(tick);
+        let grid = sensors.grid();
+        let max_range = config.max_range();
+        for (i, &x) in ranges.iter().enumerate() {
+            if x >= max_range || x >= config.memory_range_cm {
+                continue;
+            }
+            if self.count == MEMORY_POINTS {
+                // Full: the oldest go first.
+                self.points.copy_within(1.., 0);
+                self.seen.copy_within(1.., 0);
+                self.count -= 1;
+            }
+            self.points[self.count] = Point::at(x, grid.angle(i));
+            self.seen[self.count] = tick;
+            self.count += 1;
+        }
+        turned
+    }
+}
+
+fn finite_or_zero(value: f64) -> f64 {
+    if value.is_finite() { value } else { 0.0 }
 }
 
 /// What Avoid derives from one tick's PSD ranges.
 struct Readings {
+    /// The turn the motors made since the last tick, rad.
+    turned_rad: f64,
     grid: DirectionGrid,
     /// Sanitised ranges in cm: NaN and negatives read 0, large values the PSD maximum.
     ranges: [f64; MAX_DIRECTIONS],
-    /// How far the body can travel toward each θ_i before an echo enters its band, in cm.
-    clear: [f64; MAX_DIRECTIONS],
-    /// The clear distance straight ahead.
-    front_cm: f64,
-    /// The smallest range around -π/2.
+    /// This tick's echoes, then its shadow points.
+    points: [Point; MAX_POINTS],
+    point_count: usize,
+    /// How many of `points` are echoes.
+    echo_count: usize,
+}
+
+/// The room on either side of the robot's heading, beside it and a little ahead.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Room {
+    /// The smallest distance to a point on the left, cm.
     left_cm: f64,
-    /// The smallest range around π/2.
+    /// The smallest distance to a point on the right, cm.
     right_cm: f64,
 }
 
 impl Readings {
-    fn new(config: &AvoidConfig, input: &ModuleInput<'_>) -> Self {
+    fn new(config: &AvoidConfig, input: &ModuleInput<'_>, memory: &mut EchoMemory) -> Self {
         let grid = input.sensors.grid();
         let n = grid.len();
-        let max_range = if config.max_range_cm.is_finite() {
-            config.max_range_cm.max(0.0)
-        } else {
-            AvoidConfig::DEFAULT.max_range_cm
-        };
+        let max_range = config.max_range();
         let mut ranges = [0.0; MAX_DIRECTIONS];
         for (slot, &x) in ranges.iter_mut().zip(input.sensors.ranges()) {
             *slot = if x.is_nan() {
@@ -276,69 +658,152 @@ impl Readings {
                 x.clamp(0.0, max_range)
             };
         }
-        let mut clear = [0.0; MAX_DIRECTIONS];
-        for (i, slot) in clear.iter_mut().enumerate().take(n) {
-            *slot = clear_distance(grid, &ranges[..n], i, config.body_half_width_cm, max_range);
-        }
-        Self {
+        let turned_rad = memory.update(config, input, &ranges[..n]);
+        let mut readings = Self {
+            turned_rad,
             grid,
             ranges,
-            clear,
-            front_cm: clear[grid.front()],
-            left_cm: side_range(grid, &ranges[..n], -FRAC_PI_2, config.side_cone_rad),
-            right_cm: side_range(grid, &ranges[..n], FRAC_PI_2, config.side_cone_rad),
+            points: [Point::default(); MAX_POINTS],
+            point_count: 0,
+            echo_count: 0,
+        };
+        let is_echo = |x: f64| x < max_range;
+        let spacing = grid.spacing_rad();
+        for (i, &x) in ranges[..n].iter().enumerate() {
+            if is_echo(x) {
+                readings.push(Point::at(x, grid.angle(i)));
+            }
         }
-    }
-
-    fn ranges(&self) -> &[f64] {
-        &self.ranges[..self.grid.len()]
-    }
-
-    fn clear(&self) -> &[f64] {
-        &self.clear[..self.grid.len()]
-    }
-
-    /// The more open side: -π/2 (left) or π/2 (right), by the sum of ranges on each side
-    /// (straight ahead and straight behind excluded); a tie turns left.
-    fn more_open_side(&self) -> f64 {
-        let (mut left, mut right) = (0.0, 0.0);
-        for (i, &x) in self.ranges().iter().enumerate() {
-            let angle = self.grid.angle(i);
-            if angle.abs() < ANGLE_EPSILON || i == 0 {
+        readings.echo_count = readings.point_count;
+        for i in 0..n {
+            let x = ranges[i];
+            if !is_echo(x) {
                 continue;
             }
-            if angle < 0.0 {
-                left += x;
-            } else {
-                right += x;
+            let angle = grid.angle(i);
+            for (neighbour, sign) in [((i + n - 1) % n, -1.0), ((i + 1) % n, 1.0)] {
+                let other = ranges[neighbour];
+                if !is_echo(other) || other > x + config.shadow_jump_cm {
+                    let shadow = angle + sign * spacing * config.shadow_fraction;
+                    readings.push(Point::at(x, shadow));
+                }
             }
         }
-        if right > left { FRAC_PI_2 } else { -FRAC_PI_2 }
+        readings
     }
-}
 
-/// How far the robot's body (a band `half_width_cm` either side of its path) can travel toward
-/// θ_i before one of the PSD echoes enters the band, in cm. A reading at `max_range_cm` is no
-/// echo (nothing in reach) and blocks nothing but its own direction's reach.
-fn clear_distance(
-    grid: DirectionGrid,
-    ranges: &[f64],
-    i: usize,
-    half_width_cm: f64,
-    max_range_cm: f64,
-) -> f64 {
-    let heading = grid.angle(i);
-    let mut clear = ranges[i];
-    for (j, &range) in ranges.iter().enumerate() {
-        let off = angle_difference(heading, grid.angle(j)).abs();
-        if off >= FRAC_PI_2 - ANGLE_EPSILON || range >= max_range_cm {
-            continue;
+    /// The room on either side of the heading: the nearest point to the left and to the right
+    /// among those beside the robot (within its radius behind the centre) and up to
+    /// `window_cm` ahead.
+    fn room(
+        &self,
+        memory: &EchoMemory,
+        axis_rad: f64,
+        radius_cm: f64,
+        window_cm: f64,
+        max_range: f64,
+    ) -> Room {
+        let mut room = Room {
+            left_cm: max_range,
+            right_cm: max_range,
+        };
+        let (cos, sin) = (axis_rad.cos(), axis_rad.sin());
+        for point in self.all_points(memory) {
+            let along = point.x * cos + point.y * sin;
+            let across = point.y * cos - point.x * sin;
+            if along < -radius_cm || along > window_cm {
+                continue;
+            }
+            if across < 0.0 {
+                room.left_cm = room.left_cm.min(-across);
+            } else {
+                room.right_cm = room.right_cm.min(across);
+            }
         }
-        if range * off.sin() < half_width_cm {
-            clear = clear.min(range * off.cos());
+        room
+    }
+
+    /// The echoes only: this tick's and the remembered ones (no guessed shadow points).
+    fn echoes<'a>(&'a self, memory: &'a EchoMemory) -> impl Iterator<Item = &'a Point> {
+        self.points[..self.echo_count].iter().chain(memory.points())
+    }
+
+    /// The points to keep clear of: this tick's echoes and shadow points, and the remembered
+    /// echoes.
+    fn all_points<'a>(&'a self, memory: &'a EchoMemory) -> impl Iterator<Item = &'a Point> {
+        self.points().iter().chain(memory.points())
+    }
+
+    fn push(&mut self, point: Point) {
+        if self.point_count < MAX_POINTS {
+            self.points[self.point_count] = point;
+            self.point_count += 1;
         }
     }
-    clear.max(0.0)
+
+    fn points(&self) -> &[Point] {
+        &self.points[..self.point_count]
+    }
+
+    fn direction(&self, i: usize) -> (f64, f64) {
+        let angle = self.grid.angle(i);
+        (angle.cos(), angle.sin())
+    }
+
+    /// The smallest distance from a point to the path from the centre to `lookahead_cm` along
+    /// θ_i (points behind the start do not count); `max_range` when none is near.
+    fn path_distance(
+        &self,
+        memory: &EchoMemory,
+        i: usize,
+        lookahead_cm: f64,
+        max_range: f64,
+    ) -> f64 {
+        let direction = self.direction(i);
+        let mut nearest = max_range;
+        for point in self.all_points(memory) {
+            let (along, across) = point.relative_to(direction);
+            if along < -ANGLE_EPSILON {
+                continue;
+            }
+            if along <= lookahead_cm {
+                nearest = nearest.min(across);
+            }
+        }
+        nearest
+    }
+
+    /// How far the centre can travel along θ_i before a disc of `radius_cm` touches a point;
+    /// `max_range` when nothing is in the way.
+    fn travel_distance(
+        &self,
+        memory: &EchoMemory,
+        i: usize,
+        radius_cm: f64,
+        max_range: f64,
+    ) -> f64 {
+        self.travel_toward(memory, self.direction(i), radius_cm, max_range)
+    }
+
+    /// [`Readings::travel_distance`] toward any unit direction `(cos, sin)`.
+    fn travel_toward(
+        &self,
+        memory: &EchoMemory,
+        direction: (f64, f64),
+        radius_cm: f64,
+        max_range: f64,
+    ) -> f64 {
+        let mut travel = max_range;
+        for point in self.all_points(memory) {
+            let (along, across) = point.relative_to(direction);
+            if along <= 0.0 || across >= radius_cm {
+                continue;
+            }
+            let contact = along - (radius_cm * radius_cm - across * across).sqrt();
+            travel = travel.min(contact.max(0.0));
+        }
+        travel
+    }
 }
 
 /// The smallest range within `cone_rad` of `centre_rad`, the nearest grid direction included.
@@ -355,13 +820,26 @@ fn side_range(grid: DirectionGrid, ranges: &[f64], centre_rad: f64, cone_rad: f6
         .fold(f64::INFINITY, f64::min)
 }
 
+/// Per-direction distances of one tick.
+struct Distances {
+    /// The room on either side of the heading.
+    room: Room,
+    /// Path distance over the lookahead of the current state.
+    path: [f64; MAX_DIRECTIONS],
+    /// Travel distance of the body.
+    travel: [f64; MAX_DIRECTIONS],
+}
+
 impl Avoid {
     /// An Avoid module with `config`, in state Avoid.
     pub fn new(config: AvoidConfig) -> Self {
         Self {
             config,
             state: State::Avoid,
-            rotate_side_rad: -FRAC_PI_2,
+            rotate_side: Side::Left,
+            rotate_since: 0,
+            passing: None,
+            memory: Box::new(EchoMemory::new()),
             reset_latch: ResetLatch::default(),
         }
     }
@@ -373,94 +851,369 @@ impl Avoid {
 
     /// The side Rotate turns toward: -π/2 (left) or π/2 (right). Meaningful in Rotate only.
     pub fn rotate_side_rad(&self) -> f64 {
-        self.rotate_side_rad
+        self.rotate_side.angle_rad()
     }
 
-    fn transition(&mut self, readings: &Readings) {
+    /// The side an obstacle ahead is being passed on, if one is latched.
+    pub fn passing_side(&self) -> Option<Side> {
+        self.passing.map(|passing| passing.side)
+    }
+
+    /// The obstacle being passed, for displays: the side, the blocked way relative to the front
+    /// (rad) and, while the way is blocked, how far the robot still has to move aside (cm,
+    /// positive to the right of the way).
+    pub fn passing(&self) -> Option<(Side, f64, Option<f64>)> {
+        self.passing
+            .map(|p| (p.side, p.way_rad, p.plan.map(|plan| plan.shift_cm)))
+    }
+
+    fn distances(&self, readings: &Readings, lookahead_cm: f64) -> Distances {
         let c = &self.config;
-        let wall_ahead = readings.front_cm < c.rotate_enter_front_cm;
+        let max_range = c.max_range();
+        let radius = c.robot_radius_cm + c.travel_margin_cm;
+        let mut distances = Distances {
+            room: readings.room(
+                &self.memory,
+                self.axis_rad(),
+                c.robot_radius_cm,
+                c.narrow_window_cm,
+                max_range,
+            ),
+            path: [max_range; MAX_DIRECTIONS],
+            travel: [max_range; MAX_DIRECTIONS],
+        };
+        for i in 0..readings.grid.len() {
+            distances.path[i] = readings.path_distance(&self.memory, i, lookahead_cm, max_range);
+            distances.travel[i] = readings.travel_distance(&self.memory, i, radius, max_range);
+        }
+        distances
+    }
+
+    /// The more open side by the sum of path distances on each side; a tie is left.
+    fn more_open_side(grid: DirectionGrid, path: &[f64]) -> Side {
+        let (mut left, mut right) = (0.0, 0.0);
+        for (i, &d) in path.iter().enumerate() {
+            let angle = grid.angle(i);
+            if Side::Left.contains(angle) {
+                left += d;
+            } else if Side::Right.contains(angle) {
+                right += d;
+            }
+        }
+        if right > left + 1e-9 {
+            Side::Right
+        } else {
+            Side::Left
+        }
+    }
+
+    fn transition(&mut self, readings: &Readings, distances: &Distances, tick: Tick) {
+        let c = &self.config;
+        let front = readings.grid.front();
+        let front_travel = distances.travel[front];
+        let n = readings.grid.len();
+        // Nothing ahead attracts: every direction of the front half is forbidden or restrained.
+        let mut avoid_pf = [0.0; MAX_DIRECTIONS];
+        self.avoid_potential(readings.grid, distances, &mut avoid_pf[..n]);
+        let shut = (0..n).all(|i| {
+            readings.grid.angle(i).abs() > c.attract_within_rad + ANGLE_EPSILON
+                || avoid_pf[i] <= 0.0
+        });
+        let blocked = front_travel < c.rotate_enter_front_cm;
+        // Still moving aside to pass an obstacle: not between two walls yet.
+        let moving_aside = self.moving_aside().is_some();
+        // On the line through a narrow gap beside the obstacle: pass it as a narrow space.
+        let on_narrow_line = !moving_aside
+            && self.passing.and_then(|passing| passing.plan).is_some_and(|plan| {
+                plan.gap_cm < 2.0 * c.narrow_enter_side_cm
+            });
         let next = match self.state {
-            State::Avoid | State::Narrow if wall_ahead => {
-                self.rotate_side_rad = readings.more_open_side();
+            State::Avoid | State::Narrow if blocked || (shut && self.state == State::Avoid) => {
+                self.rotate_side = Self::more_open_side(readings.grid, &distances.travel[..n]);
+                self.rotate_since = tick;
                 State::Rotate
             }
             State::Avoid
-                if readings.left_cm < c.narrow_enter_side_cm
-                    && readings.right_cm < c.narrow_enter_side_cm =>
+                if !moving_aside
+                    && ((distances.room.left_cm < c.narrow_enter_side_cm
+                        && distances.room.right_cm < c.narrow_enter_side_cm)
+                        || on_narrow_line) =>
             {
                 State::Narrow
             }
             State::Narrow
-                if readings.left_cm >= c.narrow_exit_side_cm
-                    || readings.right_cm >= c.narrow_exit_side_cm =>
+                if !on_narrow_line
+                    && (distances.room.left_cm >= c.narrow_exit_side_cm
+                        || distances.room.right_cm >= c.narrow_exit_side_cm) =>
             {
                 State::Avoid
             }
-            State::Rotate if readings.front_cm >= c.rotate_exit_front_cm => State::Avoid,
+            State::Rotate => {
+                let open = front_travel >= c.rotate_exit_front_cm
+                    && c.direction_potential(distances.path[front], front_travel) > 0.0;
+                let patient = tick.saturating_sub(self.rotate_since) >= c.rotate_patience_ticks;
+                if open || (patient && front_travel >= 2.0 * c.rotate_enter_front_cm) {
+                    State::Avoid
+                } else {
+                    State::Rotate
+                }
+            }
             unchanged => unchanged,
         };
         self.state = next;
     }
 
-    /// The Avoid-state PF: Eq. 16 per direction, behind the robot restraint only.
-    fn avoid_potential(&self, grid: DirectionGrid, ranges: &[f64], pf: &mut [f64]) {
-        for (i, (p, &x)) in pf.iter_mut().zip(ranges).enumerate() {
-            let potential = self.config.range_potential(x);
-            let behind = grid.angle(i).abs() > self.config.attract_within_rad + ANGLE_EPSILON;
-            *p = if behind {
-                potential.min(0.0)
-            } else {
-                potential
+    /// Starts, follows or ends the passing of an obstacle ahead. The way is blocked when the
+    /// body, with [`AvoidConfig::pass_margin_cm`] to spare, meets a point within
+    /// [`AvoidConfig::reaction_cm`] along it. A new obstacle is met straight ahead, on the side
+    /// whose gap is the roomier (a pass needs a gap of [`AvoidConfig::min_gap_cm`]); the one
+    /// being passed is followed along its way until that way has been clear for
+    /// [`AvoidConfig::side_hold_ticks`].
+    fn update_passing(&mut self, readings: &Readings, tick: Tick) {
+        let c = self.config;
+        if let Some(passing) = self.passing.as_mut() {
+            passing.way_rad = wrap_angle(passing.way_rad - readings.turned_rad);
+        }
+        if let Some(mut passing) = self.passing {
+            let gap = self.gap_beside(readings, passing.way_rad, passing.side);
+            // Shut: whatever is beside is not passable on this side (any more); Rotate or the
+            // other modules must find another way.
+            passing.plan = match gap {
+                Gap::Beside(plan) => Some(plan),
+                Gap::Open | Gap::Shut => None,
             };
+            let blocked = gap != Gap::Open;
+            if blocked {
+                passing.last_blocked = tick;
+            }
+            self.passing = if blocked || tick.saturating_sub(passing.last_blocked) <= c.side_hold_ticks
+            {
+                Some(passing)
+            } else {
+                None
+            };
+            return;
+        }
+        let left = self.gap_beside(readings, 0.0, Side::Left);
+        let right = self.gap_beside(readings, 0.0, Side::Right);
+        let choice = match (left, right) {
+            (Gap::Beside(l), Gap::Beside(r)) => {
+                // The smaller move aside; a tie passes left.
+                if r.shift_cm.abs() + 1e-9 < l.shift_cm.abs() {
+                    Some((Side::Right, r))
+                } else {
+                    Some((Side::Left, l))
+                }
+            }
+            (Gap::Beside(l), _) => Some((Side::Left, l)),
+            (_, Gap::Beside(r)) => Some((Side::Right, r)),
+            _ => None,
+        };
+        if let Some((side, plan)) = choice {
+            self.passing = Some(Passing {
+                side,
+                way_rad: 0.0,
+                last_blocked: tick,
+                plan: Some(plan),
+            });
         }
     }
 
-    fn write_potential(&self, readings: &Readings, pf: &mut [f64]) {
+    /// The gap on `side` of whatever blocks the way `way_rad` (relative to the front): open (the
+    /// way is clear), a plan to move aside into it, or shut (no gap wide enough that side).
+    ///
+    /// In the way's frame (u ahead, w across, positive toward `side`), the points blocking the
+    /// way are those within the body's reach of the way line and ahead of the robot within the
+    /// reaction distance; the obstacle is them and every point beside them, around their depth,
+    /// too close to pass between; the gap is the first lateral opening of at least the minimum
+    /// gap beyond it.
+    fn gap_beside(&self, readings: &Readings, way_rad: f64, side: Side) -> Gap {
+        let c = &self.config;
+        let reach = c.robot_radius_cm + c.pass_margin_cm;
+        let (cos, sin) = (way_rad.cos(), way_rad.sin());
+        let sign = side.angle_rad().signum();
+        let frame = |point: &Point| {
+            let (along, _) = point.relative_to((cos, sin));
+            let across = (point.y * cos - point.x * sin) * sign;
+            (along, across)
+        };
+        let mut face = f64::INFINITY;
+        let mut edge = f64::NEG_INFINITY;
+        for point in readings.echoes(&self.memory) {
+            let (along, across) = frame(point);
+            if along > 0.0 && along < c.reaction_cm + reach && across.abs() < reach {
+                face = face.min(along);
+                edge = edge.max(across);
+            }
+        }
+        if !face.is_finite() {
+            return Gap::Open;
+        }
+        // Beside the obstacle: points from a body's reach before its face to a little beyond.
+        let depth = face + c.min_gap_cm + reach;
+        let mut beside = [0.0; MAX_POINTS + MEMORY_POINTS];
+        let mut count = 0;
+        for point in readings.echoes(&self.memory) {
+            let (along, across) = frame(point);
+            if along > face - reach && along < depth && across > edge && count < beside.len() {
+                beside[count] = across;
+                count += 1;
+            }
+        }
+        let beside = &mut beside[..count];
+        beside.sort_by(f64::total_cmp);
+        let mut wall = f64::INFINITY;
+        for &across in beside.iter() {
+            if across - edge >= c.min_gap_cm {
+                wall = across;
+                break;
+            }
+            edge = edge.max(across);
+        }
+        if wall - edge < c.min_gap_cm {
+            return Gap::Shut;
+        }
+        let target = (edge + reach + c.pass_margin_cm).min((edge + wall) / 2.0);
+        Gap::Beside(PassPlan {
+            shift_cm: target * sign,
+            gap_cm: wall - edge,
+        })
+    }
+
+    /// The axis the robot follows between two walls: the way of the obstacle being passed, or
+    /// straight ahead.
+    fn axis_rad(&self) -> f64 {
+        self.passing.map_or(0.0, |passing| passing.way_rad)
+    }
+
+    /// The obstacle being passed and its plan while the robot is still moving aside, farther
+    /// than [`AvoidConfig::pass_tolerance_cm`] from the line through the gap.
+    fn moving_aside(&self) -> Option<(Passing, PassPlan)> {
+        let passing = self.passing?;
+        let plan = passing.plan?;
+        (plan.shift_cm.abs() > self.config.pass_tolerance_cm).then_some((passing, plan))
+    }
+
+    /// The Avoid-state PF: Eq. 16 of the path and travel distances, behind the robot restraint
+    /// only; while an obstacle blocks the way, that way restrained more the nearer it is, the
+    /// other side of it restrained, and the passing side judged by the room a pass needs.
+    fn avoid_potential(&self, grid: DirectionGrid, distances: &Distances, pf: &mut [f64]) {
+        let c = &self.config;
+        let passing = self.moving_aside();
+        let half_spacing = grid.spacing_rad() / 2.0;
+        for (i, p) in pf.iter_mut().enumerate() {
+            let angle = grid.angle(i);
+            let mut potential = c.direction_potential(distances.path[i], distances.travel[i]);
+            if let Some((passing, plan)) = passing {
+                // The direction's angle from the way, positive toward the side it moves onto.
+                let from_way =
+                    angle_difference(passing.way_rad, angle) * plan.shift_cm.signum();
+                if from_way.abs() <= half_spacing + ANGLE_EPSILON {
+                    // Along the way: blocked within the reaction distance. The robot has to go
+                    // around, the sooner the better: the restraint grows from 0 at the reaction
+                    // distance to 1 at the forbidding distance.
+                    let span = (c.reaction_cm - c.block_forbid_cm).max(f64::EPSILON);
+                    let restraint =
+                        ((c.reaction_cm - distances.travel[i]) / span).clamp(0.0, 1.0);
+                    potential = potential.min(-restraint);
+                } else if from_way < 0.0 || from_way > FRAC_PI_2 + ANGLE_EPSILON {
+                    // Away from the gap, or back: no help.
+                    potential = potential.min(-c.other_side_restraint);
+                } else {
+                    // Toward the gap's line: good as far as the body can go all the way there.
+                    let needed = plan.shift_cm.abs() / from_way.sin();
+                    let reach = distances.travel[i] / needed.max(f64::EPSILON);
+                    potential = if reach >= 1.0 {
+                        1.0
+                    } else {
+                        (2.0 * reach - 1.0).clamp(-1.0, 1.0)
+                    };
+                }
+            }
+            let behind = angle.abs() > c.attract_within_rad + ANGLE_EPSILON;
+            *p = if behind { potential.min(0.0) } else { potential };
+        }
+    }
+
+    fn write_potential(&self, readings: &Readings, distances: &Distances, pf: &mut [f64]) {
         let c = &self.config;
         let grid = readings.grid;
+        let n = grid.len();
+        let front = grid.front();
         match self.state {
-            State::Avoid => self.avoid_potential(grid, readings.clear(), pf),
+            State::Avoid => self.avoid_potential(grid, distances, pf),
             State::Rotate => {
-                for (i, (p, &x)) in pf.iter_mut().zip(readings.ranges()).enumerate() {
-                    let restraint = c.range_potential(x);
-                    *p = if restraint < 0.0 {
-                        restraint
+                for (i, p) in pf.iter_mut().enumerate() {
+                    let closed = i == front
+                        || distances.path[i] < c.neutral_cm
+                        || distances.travel[i] < c.rotate_exit_front_cm;
+                    *p = if closed {
+                        -1.0
                     } else {
                         c.rotate_steer_profile
-                            .at(grid.angle(i) - self.rotate_side_rad)
+                            .at(grid.angle(i) - self.rotate_side.angle_rad())
                     };
                 }
             }
             State::Narrow => {
-                for (i, (p, &x)) in pf.iter_mut().zip(readings.ranges()).enumerate() {
-                    *p = if x < c.narrow_touch_cm {
-                        -1.0
-                    } else {
-                        c.narrow_forward_profile.at(grid.angle(i))
-                    };
+                // Off the middle by `offset` (positive: more room on the right): the front loses
+                // and the diagonal toward the middle gains, so that the composed maximum moves
+                // toward the middle as the offset grows.
+                let offset = (distances.room.right_cm - distances.room.left_cm) / 2.0;
+                let steer = if c.narrow_centre_span_cm > 0.0 {
+                    ((offset.abs() - c.narrow_centre_deadband_cm) / c.narrow_centre_span_cm)
+                        .clamp(0.0, 1.0)
+                } else if offset.abs() > c.narrow_centre_deadband_cm {
+                    1.0
+                } else {
+                    0.0
+                };
+                let toward = if offset > 0.0 { Side::Right } else { Side::Left };
+                let axis = self.axis_rad();
+                let along = grid.nearest(axis);
+                let diagonal = grid.nearest(axis + toward.angle_rad() / 2.0);
+                let other = grid.nearest(axis - toward.angle_rad() / 2.0);
+                for (i, p) in pf.iter_mut().enumerate() {
+                    let angle = grid.angle(i);
+                    let mut value = c.narrow_forward_profile.at(angle - axis);
+                    if i == along {
+                        value *= 1.0 - 0.6 * steer;
+                    } else if i == diagonal {
+                        value += (1.0 - value) * steer;
+                    } else if i == other {
+                        value *= 1.0 - steer;
+                    }
+                    let touching = distances.path[i] < c.narrow_touch_cm
+                        || distances.travel[i] < c.narrow_block_cm;
+                    *p = if touching { -1.0 } else { value };
                 }
             }
         }
     }
 
-    fn write_transform(&self, readings: &Readings, tf: &mut [f64]) {
+    fn write_transform(&self, readings: &Readings, distances: &Distances, tf: &mut [f64]) {
         if self.state == State::Rotate {
             tf.fill(0.0);
             return;
         }
+        let c = &self.config;
         for (i, g) in tf.iter_mut().enumerate() {
-            let free = (readings.clear[i] - self.config.stop_margin_cm).max(0.0);
-            *g = self.config.weight_at(readings.grid.angle(i)) * free;
+            let free = (distances.travel[i] - c.stop_margin_cm).max(0.0);
+            let room = (distances.path[i] - c.robot_radius_cm).max(0.0);
+            let cap = free.min(c.clearance_speed_gain * room);
+            *g = c.weight_at(readings.grid.angle(i)) * cap;
         }
     }
 
-    fn claims(&self, readings: &Readings) -> bool {
+    fn claims(&self, readings: &Readings, distances: &Distances) -> bool {
+        let c = &self.config;
+        let front = readings.grid.front();
         match self.state {
             State::Rotate | State::Narrow => true,
-            State::Avoid => readings.ranges().iter().enumerate().any(|(i, &x)| {
-                readings.grid.angle(i).abs() <= FRAC_PI_2 + ANGLE_EPSILON
-                    && x < self.config.reaction_range_cm
-            }),
+            State::Avoid => {
+                distances.travel[front] < c.reaction_cm
+                    || distances.path[front] < c.forbid_below_cm
+            }
         }
     }
 }
@@ -474,21 +1227,32 @@ impl Behaviour for Avoid {
         if self.reset_latch.take(input.control) {
             self.reset();
         }
-        let readings = Readings::new(&self.config, input);
-        self.transition(&readings);
+        let tick = input.sensors.header.tick;
+        let readings = Readings::new(&self.config, input, &mut self.memory);
+        let distances = self.distances(&readings, self.config.lookahead_cm);
+        self.update_passing(&readings, tick);
+        self.transition(&readings, &distances, tick);
+        let distances = if self.state == State::Narrow {
+            self.distances(&readings, self.config.narrow_lookahead_cm)
+        } else {
+            distances
+        };
         let mut frame = PotentialFrame::empty(ModuleId::AVOID, readings.grid);
-        frame.header.tick = input.sensors.header.tick;
-        self.write_potential(&readings, frame.pf_mut());
-        self.write_transform(&readings, frame.tf_mut());
+        frame.header.tick = tick;
+        self.write_potential(&readings, &distances, frame.pf_mut());
+        self.write_transform(&readings, &distances, frame.tf_mut());
         frame.state = self.state.code();
-        frame.claims_control = u8::from(self.claims(&readings));
+        frame.claims_control = u8::from(self.claims(&readings, &distances));
         sanitise(&mut frame);
         frame
     }
 
     fn reset(&mut self) {
         self.state = State::Avoid;
-        self.rotate_side_rad = -FRAC_PI_2;
+        self.rotate_side = Side::Left;
+        self.rotate_since = 0;
+        self.passing = None;
+        self.memory.clear();
     }
 
     fn state_code(&self) -> u8 {

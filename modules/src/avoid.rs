@@ -141,6 +141,25 @@ pub struct AvoidConfig {
     pub pass_margin_cm: f64,
     /// The narrowest gap the robot passes through: 1.5 diameters of the default robot.
     pub min_gap_cm: f64,
+    /// A gap that reads this much narrower than the minimum still counts as one (echo noise).
+    pub gap_slack_cm: f64,
+    /// Moving aside, the robot drives only along directions at least this far from the way.
+    pub aside_min_rad: f64,
+    /// Moving aside, the speed cap is this times the distance left to the line (plus the
+    /// tolerance), so the robot slows onto it.
+    pub aside_speed_gain: f64,
+    /// On the line, the robot turns on the spot until it faces the way within this.
+    pub align_tolerance_rad: f64,
+    /// A pass begins only while the robot drives at least this fast...
+    pub pass_min_speed_cm_s: f64,
+    /// ... and turns no faster than this.
+    pub pass_max_turn_rad_s: f64,
+    /// Facing the way takes at most this many ticks; then the pass goes on as it is.
+    pub align_patience_ticks: u64,
+    /// A pass ends once its way lies farther than this from the front.
+    pub pass_abandon_rad: f64,
+    /// A pass ends after this many ticks, whatever it has achieved.
+    pub pass_max_ticks: u64,
     /// Once this near the line through the gap, the robot follows the way again.
     pub pass_tolerance_cm: f64,
     /// While passing, a direction on the passing side is forbidden with less travel than this...
@@ -210,6 +229,15 @@ impl AvoidConfig {
         reaction_cm: 50.0,
         pass_margin_cm: 6.0,
         min_gap_cm: 36.0,
+        gap_slack_cm: 4.0,
+        aside_min_rad: 30.0 * std::f64::consts::PI / 180.0,
+        aside_speed_gain: 2.0,
+        align_tolerance_rad: 8.0 * std::f64::consts::PI / 180.0,
+        pass_min_speed_cm_s: 5.0,
+        pass_max_turn_rad_s: 0.5,
+        align_patience_ticks: 40,
+        pass_abandon_rad: 110.0 * std::f64::consts::PI / 180.0,
+        pass_max_ticks: 300,
         pass_tolerance_cm: 2.0,
         pass_forbid_cm: 3.0,
         pass_neutral_cm: 5.0,
@@ -255,6 +283,13 @@ impl AvoidConfig {
             ("reaction_cm", self.reaction_cm),
             ("pass_margin_cm", self.pass_margin_cm),
             ("min_gap_cm", self.min_gap_cm),
+            ("gap_slack_cm", self.gap_slack_cm),
+            ("aside_min_rad", self.aside_min_rad),
+            ("aside_speed_gain", self.aside_speed_gain),
+            ("align_tolerance_rad", self.align_tolerance_rad),
+            ("pass_min_speed_cm_s", self.pass_min_speed_cm_s),
+            ("pass_max_turn_rad_s", self.pass_max_turn_rad_s),
+            ("pass_abandon_rad", self.pass_abandon_rad),
             ("pass_tolerance_cm", self.pass_tolerance_cm),
             ("pass_forbid_cm", self.pass_forbid_cm),
             ("pass_neutral_cm", self.pass_neutral_cm),
@@ -455,8 +490,28 @@ struct Passing {
     way_rad: f64,
     /// The last tick the way was blocked.
     last_blocked: Tick,
+    /// The tick the pass began.
+    started: Tick,
+    /// The tick the current phase began.
+    phase_since: Tick,
     /// This tick's plan, while the way is blocked: how far to move aside.
     plan: Option<PassPlan>,
+    /// The last plan seen, kept over a tick or two in which noise hides the gap.
+    last_plan: PassPlan,
+    /// Where the pass stands.
+    phase: PassPhase,
+}
+
+/// The steps of a pass.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PassPhase {
+    /// Moving aside (state Avoid): onto the line through the gap, at a good angle, stopping on
+    /// it.
+    Aside,
+    /// Turning on the spot (state Rotate) to face the way again, on the line.
+    Align,
+    /// Following the way past the obstacle (state Narrow in a narrow gap, else Avoid).
+    Through,
 }
 
 /// What lies beside the way on one side.
@@ -626,6 +681,9 @@ fn finite_or_zero(value: f64) -> f64 {
 struct Readings {
     /// The turn the motors made since the last tick, rad.
     turned_rad: f64,
+    /// The motor velocities of the last step.
+    motor_v_cm_s: f64,
+    motor_omega_rad_s: f64,
     grid: DirectionGrid,
     /// Sanitised ranges in cm: NaN and negatives read 0, large values the PSD maximum.
     ranges: [f64; MAX_DIRECTIONS],
@@ -661,6 +719,8 @@ impl Readings {
         let turned_rad = memory.update(config, input, &ranges[..n]);
         let mut readings = Self {
             turned_rad,
+            motor_v_cm_s: finite_or_zero(input.sensors.motor_v_cm_s),
+            motor_omega_rad_s: finite_or_zero(input.sensors.motor_omega_rad_s),
             grid,
             ranges,
             points: [Point::default(); MAX_POINTS],
@@ -721,6 +781,16 @@ impl Readings {
             }
         }
         room
+    }
+
+    /// Whether this tick's ray nearest `point`'s bearing (within half a spacing) reached past it.
+    fn sees_through(&self, point: Point) -> bool {
+        let distance = point.x.hypot(point.y);
+        let bearing = point.y.atan2(point.x);
+        let i = self.grid.nearest(bearing);
+        angle_difference(self.grid.angle(i), bearing).abs()
+            <= self.grid.spacing_rad() / 2.0 + ANGLE_EPSILON
+            && self.ranges[i] > distance
     }
 
     /// The echoes only: this tick's and the remembered ones (no guessed shadow points).
@@ -854,17 +924,17 @@ impl Avoid {
         self.rotate_side.angle_rad()
     }
 
-    /// The side an obstacle ahead is being passed on, if one is latched.
+    /// The side an obstacle ahead is being passed on, if one is.
     pub fn passing_side(&self) -> Option<Side> {
         self.passing.map(|passing| passing.side)
     }
 
-    /// The obstacle being passed, for displays: the side, the blocked way relative to the front
+    /// The obstacle being passed, for displays: the phase, the blocked way relative to the front
     /// (rad) and, while the way is blocked, how far the robot still has to move aside (cm,
     /// positive to the right of the way).
-    pub fn passing(&self) -> Option<(Side, f64, Option<f64>)> {
+    pub fn passing(&self) -> Option<(PassPhase, f64, Option<f64>)> {
         self.passing
-            .map(|p| (p.side, p.way_rad, p.plan.map(|plan| plan.shift_cm)))
+            .map(|p| (p.phase, p.way_rad, p.plan.map(|plan| plan.shift_cm)))
     }
 
     fn distances(&self, readings: &Readings, lookahead_cm: f64) -> Distances {
@@ -889,10 +959,10 @@ impl Avoid {
         distances
     }
 
-    /// The more open side by the sum of path distances on each side; a tie is left.
-    fn more_open_side(grid: DirectionGrid, path: &[f64]) -> Side {
+    /// The more open side by the sum of travel distances on each side; a tie is left.
+    fn more_open_side(grid: DirectionGrid, travel: &[f64]) -> Side {
         let (mut left, mut right) = (0.0, 0.0);
-        for (i, &d) in path.iter().enumerate() {
+        for (i, &d) in travel.iter().enumerate() {
             let angle = grid.angle(i);
             if Side::Left.contains(angle) {
                 left += d;
@@ -907,91 +977,102 @@ impl Avoid {
         }
     }
 
-    fn transition(&mut self, readings: &Readings, distances: &Distances, tick: Tick) {
-        let c = &self.config;
-        let front = readings.grid.front();
-        let front_travel = distances.travel[front];
-        let n = readings.grid.len();
-        // Nothing ahead attracts: every direction of the front half is forbidden or restrained.
-        let mut avoid_pf = [0.0; MAX_DIRECTIONS];
-        self.avoid_potential(readings.grid, distances, &mut avoid_pf[..n]);
-        let shut = (0..n).all(|i| {
-            readings.grid.angle(i).abs() > c.attract_within_rad + ANGLE_EPSILON
-                || avoid_pf[i] <= 0.0
-        });
-        let blocked = front_travel < c.rotate_enter_front_cm;
-        // Still moving aside to pass an obstacle: not between two walls yet.
-        let moving_aside = self.moving_aside().is_some();
-        // On the line through a narrow gap beside the obstacle: pass it as a narrow space.
-        let on_narrow_line = !moving_aside
-            && self.passing.and_then(|passing| passing.plan).is_some_and(|plan| {
-                plan.gap_cm < 2.0 * c.narrow_enter_side_cm
-            });
-        let next = match self.state {
-            State::Avoid | State::Narrow if blocked || (shut && self.state == State::Avoid) => {
-                self.rotate_side = Self::more_open_side(readings.grid, &distances.travel[..n]);
-                self.rotate_since = tick;
-                State::Rotate
-            }
-            State::Avoid
-                if !moving_aside
-                    && ((distances.room.left_cm < c.narrow_enter_side_cm
-                        && distances.room.right_cm < c.narrow_enter_side_cm)
-                        || on_narrow_line) =>
-            {
-                State::Narrow
-            }
-            State::Narrow
-                if !on_narrow_line
-                    && (distances.room.left_cm >= c.narrow_exit_side_cm
-                        || distances.room.right_cm >= c.narrow_exit_side_cm) =>
-            {
-                State::Avoid
-            }
-            State::Rotate => {
-                let open = front_travel >= c.rotate_exit_front_cm
-                    && c.direction_potential(distances.path[front], front_travel) > 0.0;
-                let patient = tick.saturating_sub(self.rotate_since) >= c.rotate_patience_ticks;
-                if open || (patient && front_travel >= 2.0 * c.rotate_enter_front_cm) {
-                    State::Avoid
-                } else {
-                    State::Rotate
-                }
-            }
-            unchanged => unchanged,
-        };
-        self.state = next;
+    /// The axis the robot follows between two walls: the way of the obstacle being passed, or
+    /// straight ahead.
+    fn axis_rad(&self) -> f64 {
+        self.passing.map_or(0.0, |passing| passing.way_rad)
     }
 
-    /// Starts, follows or ends the passing of an obstacle ahead. The way is blocked when the
-    /// body, with [`AvoidConfig::pass_margin_cm`] to spare, meets a point within
-    /// [`AvoidConfig::reaction_cm`] along it. A new obstacle is met straight ahead, on the side
-    /// whose gap is the roomier (a pass needs a gap of [`AvoidConfig::min_gap_cm`]); the one
-    /// being passed is followed along its way until that way has been clear for
+    /// Whether direction `i` is passable by Narrow's measure: its path keeps the touching
+    /// distance and the body can travel [`AvoidConfig::rotate_exit_front_cm`].
+    fn narrow_open(&self, distances: &Distances, i: usize) -> bool {
+        let c = &self.config;
+        distances.path[i] >= c.narrow_touch_cm && distances.travel[i] >= c.rotate_exit_front_cm
+    }
+
+    /// The pass being made and its plan while it moves aside.
+    fn aside(&self) -> Option<(Passing, PassPlan)> {
+        let passing = self.passing?;
+        (passing.phase == PassPhase::Aside).then_some((passing, passing.last_plan))
+    }
+
+    /// The angle of `angle_rad` (relative to the front) from the pass's way, positive toward the
+    /// side the pass moves onto.
+    fn from_way(passing: &Passing, plan: &PassPlan, angle_rad: f64) -> f64 {
+        angle_difference(passing.way_rad, angle_rad) * plan.shift_cm.signum()
+    }
+
+    /// Whether direction `angle_rad` moves onto the pass's line at a workable angle.
+    fn is_aside(&self, passing: &Passing, plan: &PassPlan, angle_rad: f64) -> bool {
+        let from_way = Self::from_way(passing, plan, angle_rad);
+        from_way >= self.config.aside_min_rad - ANGLE_EPSILON
+            && from_way <= FRAC_PI_2 + ANGLE_EPSILON
+    }
+
+    /// How far along `angle_rad` the robot must drive to reach the pass's line, cm.
+    fn distance_to_line(passing: &Passing, plan: &PassPlan, angle_rad: f64) -> f64 {
+        let from_way = Self::from_way(passing, plan, angle_rad);
+        plan.shift_cm.abs() / from_way.sin().max(1e-6)
+    }
+
+    /// Starts, follows or ends the passing of an obstacle ahead (see [`PassPhase`]). The way is
+    /// blocked when the body, with [`AvoidConfig::pass_margin_cm`] to spare, meets an echo
+    /// within [`AvoidConfig::reaction_cm`] along it. A new obstacle is met straight ahead, passed
+    /// on the side with the smaller move aside (a pass needs a gap of
+    /// [`AvoidConfig::min_gap_cm`]); a pass ends once its way has been clear for
     /// [`AvoidConfig::side_hold_ticks`].
     fn update_passing(&mut self, readings: &Readings, tick: Tick) {
         let c = self.config;
-        if let Some(passing) = self.passing.as_mut() {
-            passing.way_rad = wrap_angle(passing.way_rad - readings.turned_rad);
-        }
         if let Some(mut passing) = self.passing {
+            passing.way_rad = wrap_angle(passing.way_rad - readings.turned_rad);
             let gap = self.gap_beside(readings, passing.way_rad, passing.side);
-            // Shut: whatever is beside is not passable on this side (any more); Rotate or the
-            // other modules must find another way.
             passing.plan = match gap {
                 Gap::Beside(plan) => Some(plan),
                 Gap::Open | Gap::Shut => None,
             };
-            let blocked = gap != Gap::Open;
-            if blocked {
+            if let Some(plan) = passing.plan {
+                passing.last_plan = plan;
+            }
+            if gap != Gap::Open {
                 passing.last_blocked = tick;
             }
-            self.passing = if blocked || tick.saturating_sub(passing.last_blocked) <= c.side_hold_ticks
-            {
-                Some(passing)
-            } else {
-                None
-            };
+            // Over: the way has been clear a while, or the robot has turned away from it (a
+            // corner, a turn at a landmark), or the pass has gone on too long to be one.
+            let lost = tick.saturating_sub(passing.last_blocked) > c.side_hold_ticks
+                || passing.way_rad.abs() > c.pass_abandon_rad
+                || tick.saturating_sub(passing.started) > c.pass_max_ticks;
+            // The gap vanished while moving aside (the echoes no longer show it): give up the
+            // pass and let the states find another way.
+            let hopeless = passing.phase == PassPhase::Aside && gap == Gap::Shut;
+            self.passing = (!lost && !hopeless).then_some(passing);
+            if let Some(passing) = self.passing.as_mut() {
+                let before = passing.phase;
+                passing.phase = match passing.phase {
+                    PassPhase::Aside
+                        if passing.last_plan.shift_cm.abs() <= c.pass_tolerance_cm
+                            || gap == Gap::Open =>
+                    {
+                        PassPhase::Align
+                    }
+                    PassPhase::Align
+                        if passing.way_rad.abs() <= c.align_tolerance_rad
+                            || tick.saturating_sub(passing.phase_since) > c.align_patience_ticks =>
+                    {
+                        PassPhase::Through
+                    }
+                    phase => phase,
+                };
+                if passing.phase != before {
+                    passing.phase_since = tick;
+                }
+            }
+            return;
+        }
+        // A pass begins only while driving ahead: turning on the spot (at a landmark, in Rotate)
+        // the front sweeps over walls that are nothing to pass.
+        if !(readings.motor_v_cm_s >= c.pass_min_speed_cm_s
+            && readings.motor_omega_rad_s.abs() <= c.pass_max_turn_rad_s)
+        {
             return;
         }
         let left = self.gap_beside(readings, 0.0, Side::Left);
@@ -1014,7 +1095,15 @@ impl Avoid {
                 side,
                 way_rad: 0.0,
                 last_blocked: tick,
+                started: tick,
+                phase_since: tick,
                 plan: Some(plan),
+                last_plan: plan,
+                phase: if plan.shift_cm.abs() <= c.pass_tolerance_cm {
+                    PassPhase::Through
+                } else {
+                    PassPhase::Aside
+                },
             });
         }
     }
@@ -1022,20 +1111,27 @@ impl Avoid {
     /// The gap on `side` of whatever blocks the way `way_rad` (relative to the front): open (the
     /// way is clear), a plan to move aside into it, or shut (no gap wide enough that side).
     ///
-    /// In the way's frame (u ahead, w across, positive toward `side`), the points blocking the
-    /// way are those within the body's reach of the way line and ahead of the robot within the
-    /// reaction distance; the obstacle is them and every point beside them, around their depth,
-    /// too close to pass between; the gap is the first lateral opening of at least the minimum
-    /// gap beyond it.
+    /// In the way's frame (along it, and across it positive toward `side`), the echoes blocking
+    /// the way are those within the body's reach of the way line, ahead within the reaction
+    /// distance; the obstacle is them and every echo beside them, around their depth, too close
+    /// to pass between; the gap is the first lateral opening of at least the minimum gap beyond
+    /// it. Shadow points are left out: they are guesses, and would close real gaps.
     fn gap_beside(&self, readings: &Readings, way_rad: f64, side: Side) -> Gap {
         let c = &self.config;
         let reach = c.robot_radius_cm + c.pass_margin_cm;
         let (cos, sin) = (way_rad.cos(), way_rad.sin());
         let sign = side.angle_rad().signum();
         let frame = |point: &Point| {
-            let (along, _) = point.relative_to((cos, sin));
+            let along = point.x * cos + point.y * sin;
             let across = (point.y * cos - point.x * sin) * sign;
             (along, across)
+        };
+        let to_robot = |along: f64, across: f64| {
+            let across = across * sign;
+            Point {
+                x: along * cos - across * sin,
+                y: along * sin + across * cos,
+            }
         };
         let mut face = f64::INFINITY;
         let mut edge = f64::NEG_INFINITY;
@@ -1049,7 +1145,7 @@ impl Avoid {
         if !face.is_finite() {
             return Gap::Open;
         }
-        // Beside the obstacle: points from a body's reach before its face to a little beyond.
+        // Beside the obstacle: echoes from a body's reach before its face to a little beyond.
         let depth = face + c.min_gap_cm + reach;
         let mut beside = [0.0; MAX_POINTS + MEMORY_POINTS];
         let mut count = 0;
@@ -1062,15 +1158,24 @@ impl Avoid {
         }
         let beside = &mut beside[..count];
         beside.sort_by(f64::total_cmp);
+        // Echoes are noisy: a gap the map allows (at least the minimum) may read a little
+        // narrower.
+        let passable = c.min_gap_cm - c.gap_slack_cm;
         let mut wall = f64::INFINITY;
         for &across in beside.iter() {
-            if across - edge >= c.min_gap_cm {
+            if across - edge >= passable {
                 wall = across;
                 break;
             }
             edge = edge.max(across);
         }
-        if wall - edge < c.min_gap_cm {
+        if wall - edge < passable || edge > c.max_range() {
+            return Gap::Shut;
+        }
+        if !wall.is_finite() && !readings.sees_through(to_robot(face, edge + passable / 2.0)) {
+            // Nothing seen beyond the obstacle on this side may only mean that a wall hides
+            // what lies there (the end of a corridor, seen from inside): a gap is only one if a
+            // ray has looked into it.
             return Gap::Shut;
         }
         let target = (edge + reach + c.pass_margin_cm).min((edge + wall) / 2.0);
@@ -1080,55 +1185,89 @@ impl Avoid {
         })
     }
 
-    /// The axis the robot follows between two walls: the way of the obstacle being passed, or
-    /// straight ahead.
-    fn axis_rad(&self) -> f64 {
-        self.passing.map_or(0.0, |passing| passing.way_rad)
-    }
-
-    /// The obstacle being passed and its plan while the robot is still moving aside, farther
-    /// than [`AvoidConfig::pass_tolerance_cm`] from the line through the gap.
-    fn moving_aside(&self) -> Option<(Passing, PassPlan)> {
-        let passing = self.passing?;
-        let plan = passing.plan?;
-        (plan.shift_cm.abs() > self.config.pass_tolerance_cm).then_some((passing, plan))
+    fn transition(&mut self, readings: &Readings, distances: &Distances, tick: Tick) {
+        let c = self.config;
+        let grid = readings.grid;
+        let n = grid.len();
+        let front = grid.front();
+        let front_travel = distances.travel[front];
+        let between_walls = distances.room.left_cm < c.narrow_enter_side_cm
+            && distances.room.right_cm < c.narrow_enter_side_cm;
+        // A pass decides the state for as long as it lasts.
+        if let Some(passing) = self.passing {
+            let narrow_gap = passing.last_plan.gap_cm < 2.0 * c.narrow_enter_side_cm;
+            self.state = match passing.phase {
+                PassPhase::Aside => State::Avoid,
+                PassPhase::Align => State::Rotate,
+                PassPhase::Through if narrow_gap || between_walls => State::Narrow,
+                PassPhase::Through => State::Avoid,
+            };
+            self.rotate_since = tick;
+            return;
+        }
+        let mut avoid_pf = [0.0; MAX_DIRECTIONS];
+        self.avoid_potential(grid, distances, &mut avoid_pf[..n]);
+        // Nothing ahead attracts: every direction of the front half is forbidden or restrained.
+        let shut = (0..n).all(|i| {
+            grid.angle(i).abs() > c.attract_within_rad + ANGLE_EPSILON || avoid_pf[i] <= 0.0
+        });
+        let blocked = front_travel < c.rotate_enter_front_cm;
+        self.state = match self.state {
+            State::Avoid | State::Narrow if blocked || (shut && self.state == State::Avoid) => {
+                self.rotate_side = Self::more_open_side(grid, &distances.travel[..n]);
+                self.rotate_since = tick;
+                State::Rotate
+            }
+            State::Avoid if between_walls => State::Narrow,
+            State::Narrow
+                if distances.room.left_cm >= c.narrow_exit_side_cm
+                    || distances.room.right_cm >= c.narrow_exit_side_cm =>
+            {
+                State::Avoid
+            }
+            State::Rotate => {
+                let open = front_travel >= c.rotate_exit_front_cm && avoid_pf[front] > 0.0;
+                let patient = tick.saturating_sub(self.rotate_since) >= c.rotate_patience_ticks;
+                if open || (patient && front_travel >= 2.0 * c.rotate_enter_front_cm) {
+                    State::Avoid
+                } else if between_walls && self.narrow_open(distances, front) {
+                    State::Narrow
+                } else {
+                    State::Rotate
+                }
+            }
+            unchanged => unchanged,
+        };
     }
 
     /// The Avoid-state PF: Eq. 16 of the path and travel distances, behind the robot restraint
-    /// only; while an obstacle blocks the way, that way restrained more the nearer it is, the
-    /// other side of it restrained, and the passing side judged by the room a pass needs.
+    /// only. While moving aside to pass an obstacle: the directions that reach the line through
+    /// its gap at a workable angle, with room, are wanted; the way itself is restrained the more
+    /// the nearer the obstacle; the rest is restrained.
     fn avoid_potential(&self, grid: DirectionGrid, distances: &Distances, pf: &mut [f64]) {
         let c = &self.config;
-        let passing = self.moving_aside();
+        let aside = self.aside();
         let half_spacing = grid.spacing_rad() / 2.0;
         for (i, p) in pf.iter_mut().enumerate() {
             let angle = grid.angle(i);
             let mut potential = c.direction_potential(distances.path[i], distances.travel[i]);
-            if let Some((passing, plan)) = passing {
-                // The direction's angle from the way, positive toward the side it moves onto.
-                let from_way =
-                    angle_difference(passing.way_rad, angle) * plan.shift_cm.signum();
-                if from_way.abs() <= half_spacing + ANGLE_EPSILON {
-                    // Along the way: blocked within the reaction distance. The robot has to go
-                    // around, the sooner the better: the restraint grows from 0 at the reaction
+            if let Some((passing, plan)) = aside {
+                let from_way = Self::from_way(&passing, &plan, angle);
+                potential = if self.is_aside(&passing, &plan, angle) {
+                    // Good as far as the body can go all the way to the line.
+                    let needed = Self::distance_to_line(&passing, &plan, angle);
+                    let reach = distances.travel[i] / needed.max(f64::EPSILON);
+                    (2.0 * reach - 1.0).clamp(-1.0, 1.0)
+                } else if from_way.abs() <= half_spacing + ANGLE_EPSILON {
+                    // Along the way, blocked: the restraint grows from 0 at the reaction
                     // distance to 1 at the forbidding distance.
                     let span = (c.reaction_cm - c.block_forbid_cm).max(f64::EPSILON);
                     let restraint =
                         ((c.reaction_cm - distances.travel[i]) / span).clamp(0.0, 1.0);
-                    potential = potential.min(-restraint);
-                } else if from_way < 0.0 || from_way > FRAC_PI_2 + ANGLE_EPSILON {
-                    // Away from the gap, or back: no help.
-                    potential = potential.min(-c.other_side_restraint);
+                    potential.min(-restraint.max(c.other_side_restraint))
                 } else {
-                    // Toward the gap's line: good as far as the body can go all the way there.
-                    let needed = plan.shift_cm.abs() / from_way.sin();
-                    let reach = distances.travel[i] / needed.max(f64::EPSILON);
-                    potential = if reach >= 1.0 {
-                        1.0
-                    } else {
-                        (2.0 * reach - 1.0).clamp(-1.0, 1.0)
-                    };
-                }
+                    potential.min(-c.other_side_restraint)
+                };
             }
             let behind = angle.abs() > c.attract_within_rad + ANGLE_EPSILON;
             *p = if behind { potential.min(0.0) } else { potential };
@@ -1138,15 +1277,34 @@ impl Avoid {
     fn write_potential(&self, readings: &Readings, distances: &Distances, pf: &mut [f64]) {
         let c = &self.config;
         let grid = readings.grid;
-        let n = grid.len();
         let front = grid.front();
         match self.state {
             State::Avoid => self.avoid_potential(grid, distances, pf),
             State::Rotate => {
+                if let Some(passing) = self.passing.filter(|p| p.phase == PassPhase::Align) {
+                    // Turning to face the way on the line through the gap: a heading potential
+                    // on the way, nothing forbidden but what the body touches.
+                    for (i, p) in pf.iter_mut().enumerate() {
+                        let touching = distances.path[i] < c.narrow_touch_cm
+                            && distances.travel[i] < c.narrow_block_cm;
+                        *p = if touching {
+                            -1.0
+                        } else {
+                            c.rotate_steer_profile.at(grid.angle(i) - passing.way_rad)
+                        };
+                    }
+                    return;
+                }
+                let between_walls = distances.room.left_cm < c.narrow_enter_side_cm
+                    && distances.room.right_cm < c.narrow_enter_side_cm;
                 for (i, p) in pf.iter_mut().enumerate() {
                     let closed = i == front
-                        || distances.path[i] < c.neutral_cm
-                        || distances.travel[i] < c.rotate_exit_front_cm;
+                        || if between_walls {
+                            !self.narrow_open(distances, i)
+                        } else {
+                            distances.path[i] < c.neutral_cm
+                                || distances.travel[i] < c.rotate_exit_front_cm
+                        };
                     *p = if closed {
                         -1.0
                     } else {
@@ -1156,7 +1314,7 @@ impl Avoid {
                 }
             }
             State::Narrow => {
-                // Off the middle by `offset` (positive: more room on the right): the front loses
+                // Off the middle by `offset` (positive: more room on the right): the axis loses
                 // and the diagonal toward the middle gains, so that the composed maximum moves
                 // toward the middle as the offset grows.
                 let offset = (distances.room.right_cm - distances.room.left_cm) / 2.0;
@@ -1197,11 +1355,24 @@ impl Avoid {
             return;
         }
         let c = &self.config;
+        let grid = readings.grid;
+        let aside = self.aside();
         for (i, g) in tf.iter_mut().enumerate() {
+            let angle = grid.angle(i);
             let free = (distances.travel[i] - c.stop_margin_cm).max(0.0);
             let room = (distances.path[i] - c.robot_radius_cm).max(0.0);
-            let cap = free.min(c.clearance_speed_gain * room);
-            *g = c.weight_at(readings.grid.angle(i)) * cap;
+            let mut cap = free.min(c.clearance_speed_gain * room);
+            if let Some((passing, plan)) = aside {
+                // Moving aside: drive only when facing the line at a workable angle, and stop on
+                // it; otherwise turn on the spot first.
+                cap = if i == grid.front() && self.is_aside(&passing, &plan, angle) {
+                    let to_line = Self::distance_to_line(&passing, &plan, angle);
+                    cap.min(c.aside_speed_gain * to_line + c.pass_tolerance_cm)
+                } else {
+                    0.0
+                };
+            }
+            *g = c.weight_at(angle) * cap;
         }
     }
 
@@ -1211,7 +1382,8 @@ impl Avoid {
         match self.state {
             State::Rotate | State::Narrow => true,
             State::Avoid => {
-                distances.travel[front] < c.reaction_cm
+                self.passing.is_some()
+                    || distances.travel[front] < c.reaction_cm
                     || distances.path[front] < c.forbid_below_cm
             }
         }

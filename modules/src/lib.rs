@@ -43,7 +43,7 @@ mod profile;
 
 use frames::{ModuleControlFrame, ModuleId, PotentialFrame, SensorFrame};
 
-pub use avoid::{Avoid, AvoidConfig, State as AvoidState};
+pub use avoid::{Avoid, AvoidConfig, PassPhase, State as AvoidState};
 pub use compass::{Compass, CompassConfig, State as CompassState};
 pub use mapnavi::{MapNavi, MapNaviConfig, MissionStateCodes, State as MapNaviState};
 pub use profile::AngularProfile;

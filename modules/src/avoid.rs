@@ -143,6 +143,14 @@ pub struct AvoidConfig {
     pub min_gap_cm: f64,
     /// A gap that reads this much narrower than the minimum still counts as one (echo noise).
     pub gap_slack_cm: f64,
+    /// A gap shows as a jump at least this wide between neighbouring echoes across the way.
+    pub gap_jump_cm: f64,
+    /// ... even with this many stray echoes inside it.
+    pub gap_stray_echoes: usize,
+    /// A blockage is at least this many echoes in the body's band...
+    pub block_min_echoes: usize,
+    /// ... within this much of each other along the way.
+    pub block_window_cm: f64,
     /// Moving aside, the robot drives only along directions at least this far from the way.
     pub aside_min_rad: f64,
     /// Moving aside, the speed cap is this times the distance left to the line (plus the
@@ -154,12 +162,19 @@ pub struct AvoidConfig {
     pub pass_min_speed_cm_s: f64,
     /// ... and turns no faster than this.
     pub pass_max_turn_rad_s: f64,
+    /// Moving aside, a pass is given up once its gap has not shown for this many ticks.
+    pub pass_shut_patience_ticks: u64,
     /// Facing the way takes at most this many ticks; then the pass goes on as it is.
     pub align_patience_ticks: u64,
     /// A pass ends once its way lies farther than this from the front.
     pub pass_abandon_rad: f64,
     /// A pass ends after this many ticks, whatever it has achieved.
     pub pass_max_ticks: u64,
+    /// A new reading of the line through the gap counts only within this of where the line is
+    /// expected.
+    pub line_gate_cm: f64,
+    /// ... and moves the line this fraction of the way toward it.
+    pub line_gain: f64,
     /// Once this near the line through the gap, the robot follows the way again.
     pub pass_tolerance_cm: f64,
     /// While passing, a direction on the passing side is forbidden with less travel than this...
@@ -221,7 +236,7 @@ impl AvoidConfig {
         travel_margin_cm: 3.0,
         shadow_jump_cm: 25.0,
         shadow_fraction: 0.5,
-        memory_ticks: 60,
+        memory_ticks: 200,
         memory_range_cm: 80.0,
         stop_margin_cm: 5.0,
         clearance_speed_gain: 3.0,
@@ -230,14 +245,21 @@ impl AvoidConfig {
         pass_margin_cm: 6.0,
         min_gap_cm: 36.0,
         gap_slack_cm: 4.0,
+        gap_jump_cm: 16.0,
+        gap_stray_echoes: 2,
+        block_min_echoes: 3,
+        block_window_cm: 15.0,
         aside_min_rad: 30.0 * std::f64::consts::PI / 180.0,
         aside_speed_gain: 2.0,
         align_tolerance_rad: 8.0 * std::f64::consts::PI / 180.0,
         pass_min_speed_cm_s: 5.0,
         pass_max_turn_rad_s: 0.5,
         align_patience_ticks: 40,
+        pass_shut_patience_ticks: 10,
         pass_abandon_rad: 110.0 * std::f64::consts::PI / 180.0,
         pass_max_ticks: 300,
+        line_gate_cm: 8.0,
+        line_gain: 0.3,
         pass_tolerance_cm: 2.0,
         pass_forbid_cm: 3.0,
         pass_neutral_cm: 5.0,
@@ -284,12 +306,16 @@ impl AvoidConfig {
             ("pass_margin_cm", self.pass_margin_cm),
             ("min_gap_cm", self.min_gap_cm),
             ("gap_slack_cm", self.gap_slack_cm),
+            ("gap_jump_cm", self.gap_jump_cm),
+            ("block_window_cm", self.block_window_cm),
             ("aside_min_rad", self.aside_min_rad),
             ("aside_speed_gain", self.aside_speed_gain),
             ("align_tolerance_rad", self.align_tolerance_rad),
             ("pass_min_speed_cm_s", self.pass_min_speed_cm_s),
             ("pass_max_turn_rad_s", self.pass_max_turn_rad_s),
             ("pass_abandon_rad", self.pass_abandon_rad),
+            ("line_gate_cm", self.line_gate_cm),
+            ("line_gain", self.line_gain),
             ("pass_tolerance_cm", self.pass_tolerance_cm),
             ("pass_forbid_cm", self.pass_forbid_cm),
             ("pass_neutral_cm", self.pass_neutral_cm),
@@ -494,6 +520,8 @@ struct Passing {
     started: Tick,
     /// The tick the current phase began.
     phase_since: Tick,
+    /// Consecutive ticks the gap has not shown (noise hides it now and then).
+    shut_ticks: u64,
     /// This tick's plan, while the way is blocked: how far to move aside.
     plan: Option<PassPlan>,
     /// The last plan seen, kept over a tick or two in which noise hides the gap.
@@ -673,14 +701,35 @@ impl EchoMemory {
     }
 }
 
+/// The median of at most a few hundred values (the middle one of an odd count, the mean of the
+/// two middle ones of an even count); NaN when there are none.
+fn median(values: impl Iterator<Item = f64>) -> f64 {
+    let mut sorted = [0.0; 256];
+    let mut count = 0;
+    for value in values {
+        if count < sorted.len() {
+            sorted[count] = value;
+            count += 1;
+        }
+    }
+    let sorted = &mut sorted[..count];
+    sorted.sort_by(f64::total_cmp);
+    match count {
+        0 => f64::NAN,
+        n if n % 2 == 1 => sorted[n / 2],
+        n => (sorted[n / 2 - 1] + sorted[n / 2]) / 2.0,
+    }
+}
+
 fn finite_or_zero(value: f64) -> f64 {
     if value.is_finite() { value } else { 0.0 }
 }
 
 /// What Avoid derives from one tick's PSD ranges.
 struct Readings {
-    /// The turn the motors made since the last tick, rad.
+    /// The turn the motors made since the last tick, rad, and the time since it, s.
     turned_rad: f64,
+    dt_s: f64,
     /// The motor velocities of the last step.
     motor_v_cm_s: f64,
     motor_omega_rad_s: f64,
@@ -716,9 +765,14 @@ impl Readings {
                 x.clamp(0.0, max_range)
             };
         }
+        let dt_s = memory
+            .last_tick
+            .map_or(0.0, |last| input.sensors.header.tick.saturating_sub(last) as f64)
+            * TICK_SECONDS;
         let turned_rad = memory.update(config, input, &ranges[..n]);
         let mut readings = Self {
             turned_rad,
+            dt_s,
             motor_v_cm_s: finite_or_zero(input.sensors.motor_v_cm_s),
             motor_omega_rad_s: finite_or_zero(input.sensors.motor_omega_rad_s),
             grid,
@@ -1024,6 +1078,10 @@ impl Avoid {
     fn update_passing(&mut self, readings: &Readings, tick: Tick) {
         let c = self.config;
         if let Some(mut passing) = self.passing {
+            // The line through the gap, carried along: the robot's own move across the way
+            // since the last tick comes off the distance to it.
+            let moved = readings.motor_v_cm_s * readings.dt_s;
+            passing.last_plan.shift_cm += moved * passing.way_rad.sin();
             passing.way_rad = wrap_angle(passing.way_rad - readings.turned_rad);
             let gap = self.gap_beside(readings, passing.way_rad, passing.side);
             passing.plan = match gap {
@@ -1031,7 +1089,17 @@ impl Avoid {
                 Gap::Open | Gap::Shut => None,
             };
             if let Some(plan) = passing.plan {
-                passing.last_plan = plan;
+                // A reading near where the line is expected refines it; one far off is noise
+                // (a stray echo in the gap, a gap beyond a wall) and is ignored.
+                let expected = passing.last_plan.shift_cm;
+                if (plan.shift_cm - expected).abs() <= c.line_gate_cm {
+                    passing.last_plan = PassPlan {
+                        shift_cm: expected + c.line_gain * (plan.shift_cm - expected),
+                        gap_cm: plan.gap_cm,
+                    };
+                } else {
+                    passing.plan = None;
+                }
             }
             if gap != Gap::Open {
                 passing.last_blocked = tick;
@@ -1043,7 +1111,13 @@ impl Avoid {
                 || tick.saturating_sub(passing.started) > c.pass_max_ticks;
             // The gap vanished while moving aside (the echoes no longer show it): give up the
             // pass and let the states find another way.
-            let hopeless = passing.phase == PassPhase::Aside && gap == Gap::Shut;
+            passing.shut_ticks = if gap == Gap::Shut {
+                passing.shut_ticks.saturating_add(1)
+            } else {
+                0
+            };
+            let hopeless =
+                passing.phase == PassPhase::Aside && passing.shut_ticks > c.pass_shut_patience_ticks;
             self.passing = (!lost && !hopeless).then_some(passing);
             if let Some(passing) = self.passing.as_mut() {
                 let before = passing.phase;
@@ -1097,6 +1171,7 @@ impl Avoid {
                 last_blocked: tick,
                 started: tick,
                 phase_since: tick,
+                shut_ticks: 0,
                 plan: Some(plan),
                 last_plan: plan,
                 phase: if plan.shift_cm.abs() <= c.pass_tolerance_cm {
@@ -1133,49 +1208,93 @@ impl Avoid {
                 y: along * sin + across * cos,
             }
         };
-        let mut face = f64::INFINITY;
-        let mut edge = f64::NEG_INFINITY;
+        // The echoes in the body's band along the way, nearest first. A blockage is a cluster of
+        // them (a noisy echo of a wall beside the way may stray into the band; a thing in the way
+        // returns many).
+        let mut band = [(0.0, 0.0); 512];
+        let mut in_band = 0;
         for point in readings.echoes(&self.memory) {
             let (along, across) = frame(point);
             if along > 0.0 && along < c.reaction_cm + reach && across.abs() < reach {
-                face = face.min(along);
-                edge = edge.max(across);
+                if in_band < band.len() {
+                    band[in_band] = (along, across);
+                    in_band += 1;
+                }
             }
         }
+        let band = &mut band[..in_band];
+        band.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let cluster = c.block_min_echoes.max(1);
+        let face = band
+            .windows(cluster)
+            .find(|w| w[cluster - 1].0 - w[0].0 <= c.block_window_cm)
+            .map_or(f64::INFINITY, |w| w[0].0);
         if !face.is_finite() {
             return Gap::Open;
         }
-        // Beside the obstacle: echoes from a body's reach before its face to a little beyond.
+        // How far the blockage reaches toward the side, read robustly: the echoes of the band
+        // around the face, the one a few in from the outermost.
+        let mut reaching = [0.0; 512];
+        let mut near_face = 0;
+        for &(along, across) in band.iter() {
+            if along <= face + c.min_gap_cm && near_face < reaching.len() {
+                reaching[near_face] = across;
+                near_face += 1;
+            }
+        }
+        let reaching = &mut reaching[..near_face];
+        reaching.sort_by(f64::total_cmp);
+        let blocking = reaching[reaching.len().saturating_sub(cluster)];
+        // Beside the obstacle: echoes from a body's reach before its face to a little beyond,
+        // from the way line outward.
         let depth = face + c.min_gap_cm + reach;
         let mut beside = [0.0; MAX_POINTS + MEMORY_POINTS];
         let mut count = 0;
         for point in readings.echoes(&self.memory) {
             let (along, across) = frame(point);
-            if along > face - reach && along < depth && across > edge && count < beside.len() {
+            if along > face - reach && along < depth && across > -reach && count < beside.len() {
                 beside[count] = across;
                 count += 1;
             }
         }
         let beside = &mut beside[..count];
         beside.sort_by(f64::total_cmp);
-        // Echoes are noisy: a gap the map allows (at least the minimum) may read a little
-        // narrower.
-        let passable = c.min_gap_cm - c.gap_slack_cm;
-        let mut wall = f64::INFINITY;
-        for &across in beside.iter() {
-            if across - edge >= passable {
-                wall = across;
-                break;
+        // The gap is the first opening beyond the blocking echoes: a jump between neighbouring
+        // echoes (across the way) wide enough for a noisy reading of the narrowest gap. Its
+        // sides are read as the medians of the echoes just below and just above it, so that
+        // noise on single echoes neither closes nor invents a gap.
+        let start = beside.partition_point(|&across| across < blocking);
+        let mut jump = None;
+        'search: for k in start..beside.len() {
+            // A few stray echoes (noise) inside an opening do not close it.
+            for skip in 0..=c.gap_stray_echoes {
+                let next = beside.get(k + 1 + skip).copied().unwrap_or(f64::INFINITY);
+                if next - beside[k] >= c.gap_jump_cm + skip as f64 * c.gap_jump_cm / 2.0 {
+                    jump = Some((k, k + 1 + skip));
+                    break 'search;
+                }
             }
-            edge = edge.max(across);
         }
-        if wall - edge < passable || edge > c.max_range() {
+        let Some((k, above)) = jump else {
+            if std::env::var("AVOID_DEBUG").is_ok() { eprintln!("shut nojump blocking {blocking:.1} face {face:.1} beside {:?}", beside.iter().map(|a| (a*10.0).round()/10.0).collect::<Vec<_>>()); }
+            return Gap::Shut;
+        };
+        let band = c.gap_jump_cm / 2.0;
+        let low = beside[k];
+        let edge = median(beside.iter().copied().filter(|&a| a <= low && a >= low - band));
+        let wall = beside.get(above).map_or(f64::INFINITY, |&high| {
+            median(beside.iter().copied().filter(|&a| a >= high && a <= high + band))
+        });
+        if wall - edge < c.min_gap_cm - c.gap_slack_cm || edge > c.max_range() {
+            if std::env::var("AVOID_DEBUG").is_ok() { eprintln!("shut narrow edge {edge:.1} wall {wall:.1} blocking {blocking:.1} beside {:?}", beside.iter().map(|a| (a*10.0).round()/10.0).collect::<Vec<_>>()); }
             return Gap::Shut;
         }
+        let passable = c.min_gap_cm - c.gap_slack_cm;
         if !wall.is_finite() && !readings.sees_through(to_robot(face, edge + passable / 2.0)) {
             // Nothing seen beyond the obstacle on this side may only mean that a wall hides
             // what lies there (the end of a corridor, seen from inside): a gap is only one if a
             // ray has looked into it.
+            if std::env::var("AVOID_DEBUG").is_ok() { eprintln!("shut unseen edge {edge:.1} blocking {blocking:.1}"); }
             return Gap::Shut;
         }
         let target = (edge + reach + c.pass_margin_cm).min((edge + wall) / 2.0);

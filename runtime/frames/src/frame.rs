@@ -122,7 +122,9 @@ impl ModuleMask {
     }
 }
 
-/// A landmark's ID as drawn on the map (a hex digit, 0x0-0xF in drawings; up to 0xFE in frames).
+/// A landmark's ID. IDs 0-35 are named by one character, in base 36: `0`-`9`, then `A`-`Z`
+/// (so 0-15 read as the hex digits older drawings used, and 16 is `G`); frames may carry up to
+/// 0xFE, printed in hex.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, ZeroCopySend)]
 pub struct LandmarkId(pub u8);
@@ -130,6 +132,29 @@ pub struct LandmarkId(pub u8);
 impl LandmarkId {
     /// "No landmark" in frames.
     pub const NONE: Self = Self(0xFF);
+
+    /// How many IDs have a one-character name (`0`-`9`, `A`-`Z`).
+    pub const NAMED: u8 = 36;
+
+    /// The landmark named `name`: a digit or a capital letter (base 36). `None` for anything
+    /// else, lowercase included.
+    pub const fn from_name(name: char) -> Option<Self> {
+        match name {
+            '0'..='9' => Some(Self(name as u8 - b'0')),
+            'A'..='Z' => Some(Self(name as u8 - b'A' + 10)),
+            _ => None,
+        }
+    }
+
+    /// Its one-character name; `None` from [`LandmarkId::NAMED`] up (and for
+    /// [`LandmarkId::NONE`]).
+    pub const fn name(self) -> Option<char> {
+        match self.0 {
+            0..=9 => Some((b'0' + self.0) as char),
+            10..=35 => Some((b'A' + self.0 - 10) as char),
+            _ => None,
+        }
+    }
 
     /// `Some(self)` unless this is [`LandmarkId::NONE`].
     pub const fn get(self) -> Option<Self> {
@@ -149,7 +174,10 @@ impl Default for LandmarkId {
 
 impl std::fmt::Display for LandmarkId {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{:X}", self.0)
+        match self.name() {
+            Some(name) => write!(f, "{name}"),
+            None => write!(f, "{:X}", self.0),
+        }
     }
 }
 
@@ -681,6 +709,25 @@ mod tests {
         );
         assert!(!mask.contains(ModuleId::COMPASS));
         assert_eq!(mask.len(), 2);
+    }
+
+    #[test]
+    fn landmark_names_are_base_36_and_the_old_hex_digits_print_as_before() {
+        for value in 0..LandmarkId::NAMED {
+            let id = LandmarkId(value);
+            let name = id.name().unwrap();
+            assert_eq!(LandmarkId::from_name(name), Some(id));
+            assert_eq!(id.to_string(), name.to_string());
+        }
+        assert_eq!(LandmarkId(0xA).to_string(), "A");
+        assert_eq!(LandmarkId(0xF).to_string(), "F");
+        assert_eq!(LandmarkId(16).to_string(), "G");
+        assert_eq!(LandmarkId(35).to_string(), "Z");
+        assert_eq!(LandmarkId(36).to_string(), "24");
+        assert_eq!(LandmarkId::NONE.to_string(), "FF");
+        assert_eq!(LandmarkId::NONE.name(), None);
+        assert_eq!(LandmarkId::from_name('g'), None);
+        assert_eq!(LandmarkId::from_name('-'), None);
     }
 
     #[test]

@@ -7,7 +7,7 @@
 //! |---|---|
 //! | `-` | a horizontal corridor |
 //! | `\|` | a vertical corridor |
-//! | `0`-`9`, `A`-`F` (or `a`-`f`) | a landmark, by its hex ID, on a corridor |
+//! | `0`-`9`, `A`-`Z` except `S` | a landmark, named by that character, on a corridor (lowercase `a`-`f` read as `A`-`F`, as in older drawings) |
 //! | `+` | a place where lines meet; only valid where the line runs straight through it |
 //! | `o` | an obstacle on a corridor: the line continues through it |
 //! | `S` | the robot's start, on a corridor (its heading comes from the scenario) |
@@ -75,10 +75,16 @@ impl Default for DrawingOptions {
 pub enum DrawingErrorKind {
     /// A character that means nothing in a drawing.
     #[error(
-        "unknown character '{0}' (draw corridors with - and |, landmarks with 0-9 A-F, \
-         obstacles with o, the start with S > < ^ v)"
+        "unknown character '{0}' (draw corridors with - and |, landmarks with 0-9 and A-Z \
+         except S, obstacles with o, the start with S > < ^ v)"
     )]
     UnknownCharacter(char),
+    /// A lowercase letter other than `a`-`f` (landmarks) and `o`, `v` (obstacle, start).
+    #[error(
+        "lowercase '{0}' (name landmarks with capitals: only a-f are read as A-F; o is an \
+         obstacle and v a start)"
+    )]
+    LowercaseLandmark(char),
     /// A tab: its width is ambiguous.
     #[error("tab character (draw with spaces)")]
     Tab,
@@ -234,13 +240,121 @@ impl Corridor {
     }
 }
 
-/// An obstacle block as drawn.
+/// An obstacle block: an axis-aligned rectangle, four walls.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Obstacle {
     /// Centre, world cm.
     pub centre: Point2<f64>,
-    /// Side of the square, cm.
-    pub size_cm: f64,
+    /// Extent east-west, cm.
+    pub width_cm: f64,
+    /// Extent north-south, cm.
+    pub height_cm: f64,
+    /// Where it was given, for messages.
+    pub place: ObstaclePlace,
+}
+
+impl Obstacle {
+    /// Lower left (south-west) corner, world cm.
+    pub fn min(&self) -> Point2<f64> {
+        Point2::new(
+            self.centre.x - self.width_cm / 2.0,
+            self.centre.y - self.height_cm / 2.0,
+        )
+    }
+
+    /// Upper right (north-east) corner, world cm.
+    pub fn max(&self) -> Point2<f64> {
+        Point2::new(
+            self.centre.x + self.width_cm / 2.0,
+            self.centre.y + self.height_cm / 2.0,
+        )
+    }
+
+    /// Its four walls, counter-clockwise from the south-west corner.
+    pub fn walls(&self) -> [Wall; 4] {
+        let (min, max) = (self.min(), self.max());
+        let corners = [
+            min,
+            Point2::new(max.x, min.y),
+            max,
+            Point2::new(min.x, max.y),
+        ];
+        std::array::from_fn(|i| Wall {
+            a: corners[i],
+            b: corners[(i + 1) % 4],
+        })
+    }
+}
+
+/// Where an obstacle was given: what its messages name.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ObstaclePlace {
+    /// An `o` in the drawing.
+    Drawn {
+        /// 1-based line in the file that holds the drawing (the scenario file when the drawing
+        /// is inline).
+        line: usize,
+        /// 1-based column, in characters.
+        column: usize,
+    },
+    /// An entry of a scenario's `[[obstacles]]`.
+    Listed {
+        /// 1-based index among the entries.
+        entry: usize,
+        /// 1-based line of the scenario file where the entry starts.
+        line: usize,
+    },
+}
+
+impl ObstaclePlace {
+    /// The obstacle as another message refers to it: "the obstacle drawn at line 5, column 9"
+    /// or "the obstacle of [[obstacles]] entry 2 (line 30)".
+    pub fn reference(&self) -> String {
+        match self {
+            ObstaclePlace::Drawn { line, column } => {
+                format!("the obstacle drawn at line {line}, column {column}")
+            }
+            ObstaclePlace::Listed { entry, line } => {
+                format!("the obstacle of [[obstacles]] entry {entry} (line {line})")
+            }
+        }
+    }
+}
+
+/// The start of a message about the obstacle: "line 5, column 9" or "line 30: [[obstacles]]
+/// entry 2".
+impl fmt::Display for ObstaclePlace {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ObstaclePlace::Drawn { line, column } => write!(f, "line {line}, column {column}"),
+            ObstaclePlace::Listed { entry, line } => {
+                write!(f, "line {line}: [[obstacles]] entry {entry}")
+            }
+        }
+    }
+}
+
+/// One row of the drawing as read, comments cut: what a cell named by line and column is.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct DrawnRow {
+    /// 1-based line in the file that holds the drawing.
+    pub line: usize,
+    /// Its characters, one per cell from column 1.
+    pub cells: Vec<char>,
+}
+
+/// Why a line and column name no drawn cell.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum NoCell {
+    /// The line is no row of the drawing (before it, after it, or a comment line).
+    NotARow {
+        /// The drawing's first row's line.
+        first_line: usize,
+        /// The drawing's last row's line.
+        last_line: usize,
+    },
+    /// The cell is blank (rock), or past the end of its line.
+    Blank,
 }
 
 /// Where the robot starts, as drawn.
@@ -253,7 +367,7 @@ pub struct DrawnStart {
     /// The two landmarks at the ends of the start's corridor, each with its distance (cm) from
     /// the start, nearer first (ties: smaller ID first).
     pub between: [(LandmarkId, f64); 2],
-    /// 1-based line of the marker in the drawing.
+    /// 1-based line of the marker in the file that holds the drawing.
     pub line: usize,
     /// 1-based column of the marker.
     pub column: usize,
@@ -269,7 +383,8 @@ pub struct MapLayout {
     pub graph: GraphMap,
     /// The free rectangle of every arc, in the order of `graph.arcs()`.
     pub corridors: Vec<Corridor>,
-    /// Every obstacle block (their edges are in `world.walls` too).
+    /// Every obstacle block (their edges are in `world.walls` too): the drawn ones in reading
+    /// order, then a scenario's listed ones.
     pub obstacles: Vec<Obstacle>,
     /// The start marker.
     pub start: DrawnStart,
@@ -279,6 +394,55 @@ pub struct MapLayout {
     pub rows: usize,
     /// Columns of the drawing (its widest row).
     pub columns: usize,
+    /// The drawing's rows as read, top first.
+    pub drawn_rows: Vec<DrawnRow>,
+}
+
+impl MapLayout {
+    /// World position (cm) of the centre of the cell at a 1-based `line` (as in `drawn_rows`)
+    /// and `column`, if something is drawn there.
+    pub fn cell_centre(&self, line: usize, column: usize) -> Result<Point2<f64>, NoCell> {
+        let not_a_row = NoCell::NotARow {
+            first_line: self.drawn_rows.first().map_or(1, |row| row.line),
+            last_line: self.drawn_rows.last().map_or(1, |row| row.line),
+        };
+        let row = self
+            .drawn_rows
+            .iter()
+            .position(|row| row.line == line)
+            .ok_or(not_a_row)?;
+        let drawn = column
+            .checked_sub(1)
+            .and_then(|index| self.drawn_rows[row].cells.get(index))
+            .is_some_and(|&c| c != ' ');
+        if !drawn {
+            return Err(NoCell::Blank);
+        }
+        Ok(Point2::new(
+            (column - 1) as f64 * self.options.cell_cm,
+            (self.rows - 1 - row) as f64 * self.options.cell_cm,
+        ))
+    }
+
+    /// Adds an obstacle and its walls.
+    pub(crate) fn add_obstacle(&mut self, obstacle: Obstacle) {
+        self.world.walls.extend(obstacle.walls());
+        self.obstacles.push(obstacle);
+    }
+
+    /// The same layout with every line moved down by `lines`: for a drawing that starts after
+    /// `lines` lines of a larger file.
+    pub(crate) fn shift_lines(&mut self, lines: usize) {
+        self.start.line += lines;
+        for row in &mut self.drawn_rows {
+            row.line += lines;
+        }
+        for obstacle in &mut self.obstacles {
+            if let ObstaclePlace::Drawn { line, .. } = &mut obstacle.place {
+                *line += lines;
+            }
+        }
+    }
 }
 
 /// Converts a drawing into a world, a graph map and corridor rectangles. `options` must hold
@@ -368,8 +532,12 @@ impl Glyph {
             'v' => Glyph::Start('v', Some(Direction::South.bearing_rad())),
             '<' => Glyph::Start('<', Some(Direction::West.bearing_rad())),
             '\t' => return Err(DrawingErrorKind::Tab),
-            _ => match c.to_digit(16) {
-                Some(digit) => Glyph::Landmark(LandmarkId(digit as u8)),
+            'a'..='f' => Glyph::Landmark(
+                LandmarkId::from_name(c.to_ascii_uppercase()).expect("a-f name landmarks"),
+            ),
+            'a'..='z' => return Err(DrawingErrorKind::LowercaseLandmark(c)),
+            _ => match LandmarkId::from_name(c) {
+                Some(id) => Glyph::Landmark(id),
                 None => return Err(DrawingErrorKind::UnknownCharacter(c)),
             },
         }))
@@ -390,9 +558,7 @@ impl Glyph {
             Glyph::Plus => '+',
             Glyph::Obstacle => 'o',
             Glyph::Start(c, _) => c,
-            Glyph::Landmark(id) => char::from_digit(u32::from(id.0), 16)
-                .unwrap_or('?')
-                .to_ascii_uppercase(),
+            Glyph::Landmark(id) => id.name().unwrap_or('?'),
         }
     }
 }
@@ -407,6 +573,8 @@ struct Grid {
     glyphs: Vec<Option<Glyph>>,
     /// The text line (1-based) of each row.
     lines: Vec<usize>,
+    /// The characters of each row.
+    text: Vec<Vec<char>>,
     start: Option<Cell>,
 }
 
@@ -441,9 +609,10 @@ impl Grid {
             columns,
             glyphs: vec![None; rows.len() * columns],
             lines: rows.iter().map(|(line, _)| *line).collect(),
+            text: rows.iter().map(|(_, chars)| chars.clone()).collect(),
             start: None,
         };
-        let mut landmarks: [Option<Cell>; 16] = [None; 16];
+        let mut landmarks = [None::<Cell>; LandmarkId::NAMED as usize];
         for (row, (_, chars)) in rows.iter().enumerate() {
             for (column, &c) in chars.iter().enumerate() {
                 let glyph = Glyph::from_char(c).map_err(|kind| grid.error((column, row), kind))?;
@@ -746,11 +915,14 @@ impl Grid {
         let mut obstacles = Vec::new();
         for (cell, glyph) in self.cells() {
             if glyph == Glyph::Obstacle {
+                let (line, column) = self.position(cell);
                 let obstacle = Obstacle {
                     centre: self.world(cell, cell_cm),
-                    size_cm: options.obstacle_cm,
+                    width_cm: options.obstacle_cm,
+                    height_cm: options.obstacle_cm,
+                    place: ObstaclePlace::Drawn { line, column },
                 };
-                walls.extend(obstacle_walls(&obstacle));
+                walls.extend(obstacle.walls());
                 obstacles.push(obstacle);
             }
         }
@@ -784,19 +956,28 @@ impl Grid {
             options: *options,
             rows: self.rows,
             columns: self.columns,
+            drawn_rows: self
+                .lines
+                .iter()
+                .zip(&self.text)
+                .map(|(&line, cells)| DrawnRow {
+                    line,
+                    cells: cells.clone(),
+                })
+                .collect(),
         }
     }
 }
 
 /// An axis-aligned rectangle, world cm.
 #[derive(Clone, Copy, Debug, PartialEq)]
-struct Rect {
-    min: Point2<f64>,
-    max: Point2<f64>,
+pub(crate) struct Rect {
+    pub(crate) min: Point2<f64>,
+    pub(crate) max: Point2<f64>,
 }
 
 impl Rect {
-    fn around(centre: Point2<f64>, half_x: f64, half_y: f64) -> Rect {
+    pub(crate) fn around(centre: Point2<f64>, half_x: f64, half_y: f64) -> Rect {
         Rect {
             min: Point2::new(centre.x - half_x, centre.y - half_y),
             max: Point2::new(centre.x + half_x, centre.y + half_y),
@@ -816,22 +997,6 @@ impl Rect {
             max: Point2::new(a.x.max(b.x) + pad_x, a.y.max(b.y) + pad_y),
         }
     }
-}
-
-/// The four walls of an obstacle block, counter-clockwise.
-fn obstacle_walls(obstacle: &Obstacle) -> [Wall; 4] {
-    let half = obstacle.size_cm / 2.0;
-    let c = obstacle.centre;
-    let corners = [
-        Point2::new(c.x - half, c.y - half),
-        Point2::new(c.x + half, c.y - half),
-        Point2::new(c.x + half, c.y + half),
-        Point2::new(c.x - half, c.y + half),
-    ];
-    std::array::from_fn(|i| Wall {
-        a: corners[i],
-        b: corners[(i + 1) % 4],
-    })
 }
 
 /// Sorted distinct values (closer than a micrometre counts as equal).
@@ -935,7 +1100,7 @@ mod tests {
     }
 
     fn id(c: char) -> LandmarkId {
-        LandmarkId(c.to_digit(16).unwrap() as u8)
+        LandmarkId::from_name(c).unwrap()
     }
 
     const L_SHAPE: &str = "\
@@ -1082,8 +1247,20 @@ mod tests {
                 "line 5, column 1: landmark 1 appears twice (first at line 1, column 1)",
             ),
             (
+                "1-S-*-2",
+                "line 1, column 5: unknown character '*' (draw corridors with - and |, landmarks with 0-9 and A-Z except S, obstacles with o, the start with S > < ^ v)",
+            ),
+            (
                 "1-S-x-2",
-                "line 1, column 5: unknown character 'x' (draw corridors with - and |, landmarks with 0-9 A-F, obstacles with o, the start with S > < ^ v)",
+                "line 1, column 5: lowercase 'x' (name landmarks with capitals: only a-f are read as A-F; o is an obstacle and v a start)",
+            ),
+            (
+                "G-S-2\n\n\n\nG---3",
+                "line 5, column 1: landmark G appears twice (first at line 1, column 1)",
+            ),
+            (
+                "1-S-Z\n\n\n    Y",
+                "line 4, column 5: landmark Y stands on no corridor",
             ),
             (
                 "1-S-\t-2",

@@ -17,5 +17,6 @@
 
 pub mod drawing;
 pub mod graph;
+pub mod obstacle;
 pub mod render;
 pub mod scenario;

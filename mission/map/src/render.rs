@@ -124,8 +124,7 @@ pub fn svg(layout: &MapLayout, overlays: &Overlays) -> String {
     }
     out.push_str("</g>\n<g fill=\"#555\">\n");
     for obstacle in &layout.obstacles {
-        let h = nalgebra::Vector2::new(obstacle.size_cm / 2.0, obstacle.size_cm / 2.0);
-        rect(&mut out, at, obstacle.centre - h, obstacle.centre + h, "");
+        rect(&mut out, at, obstacle.min(), obstacle.max(), "");
     }
     out.push_str("</g>\n");
 

@@ -1,5 +1,6 @@
 //! Scenario files: a map drawing, the start, the landmark path (or a goal to plan to), the
-//! map's error against the world, robot and noise parameters; plus the built-in scenarios.
+//! obstacles, the map's error against the world, robot and noise parameters; plus the built-in
+//! scenarios.
 //!
 //! A scenario is TOML, unknown keys refused:
 //!
@@ -7,20 +8,31 @@
 //! name = "small"                      # default: the file's stem
 //! description = "a short L route"
 //! cell_cm = 50                        # a drawing cell, cm (default 50)
-//! corridor_width_cm = 90              # default 90
-//! obstacle_cm = 20                    # side of an obstacle block (default 20)
+//! corridor_width_cm = 100             # default 100
+//! obstacle_cm = 20                    # side of an obstacle o, and of a listed one (default 20)
 //! landmark_observable_cm = 150        # default 150
 //! landmark_near_cm = 20               # default 20
-//! path = ["1", "2", "3"]              # landmark IDs as hex digits, or instead:
+//! path = ["1", "2", "3"]              # landmark names, or instead:
 //! # goal = "3"                        # plan the shortest path from the landmark nearest the start
 //! map_rotation_deg = 0                # the robot's map is turned by this against the world
 //! max_steps = 6000                    # steps of 50 ms before a run gives up (default 6000)
 //! drawing = '''
-//! 1>---2
-//!      |
-//!      |
-//!      3
+//! 1>-o--2
+//!       |
+//!       |
+//!       3
 //! '''                                 # or drawing_file = "small.map", relative to this file
+//!
+//! [[obstacles]]                       # one more obstacle; as many entries as wanted
+//! line = 13                           # on the drawn cell at this line and column: here the
+//! column = 6                          #   second - after the o
+//! offset_cm = [0, 25]                 # moved from the cell's centre, x east, y north (default 0)
+//! size_cm = [30, 20]                  # [width east-west, height], or a side (default obstacle_cm)
+//!
+//! [[obstacles]]
+//! at = "2"                            # or at a landmark's position
+//! offset_cm = [30, -30]               # (not on the landmark itself)
+//!
 //! [start]
 //! heading_deg = 90                    # compass; default: the arrow, else the first arc's bearing
 //! [robot]                             # driver_sim::RobotConfig, every key optional
@@ -30,12 +42,50 @@
 //! The path's first landmark is where the mission starts: it must be an end of the corridor the
 //! start lies on, within the landmark's observable radius. Errors name the file, and the line and
 //! column for syntax and drawing errors (a drawing's lines are counted in the scenario file when
-//! it is inline), or the key for impossible values.
+//! it is inline), for landmark names in `path` and `goal`, and for obstacles; or the key for
+//! impossible values.
+//!
+//! # Landmarks
+//!
+//! A landmark is named by one character, a digit `0`-`9` or a capital `A`-`Z` except `S` (the
+//! start): 35 landmarks at most on a map. In a drawing `a`-`f` are read as `A`-`F`, as older
+//! drawings wrote them; in `path`, `goal` and `at` any lowercase letter is read as its capital.
+//! A name prints the same everywhere: `map check`, run summaries, events, pictures (`0`-`F` are
+//! the hex digits they always were, and `G` is ID 16). A path, given or planned, carries at most
+//! 32 landmarks (`frames::MAX_PATH`, the path of a `ModuleControlFrame`); landmarks may repeat.
+//!
+//! # Obstacles
+//!
+//! An `o` in the drawing is a square of `obstacle_cm` centred on its cell, which must be a
+//! straight corridor cell. Each `[[obstacles]]` entry adds a rectangle anywhere in free space:
+//!
+//! - where: `line` and `column` of a drawn cell, 1-based and counted as error messages count
+//!   them (lines of the scenario file for an inline drawing, of the drawing file for a
+//!   `drawing_file`); or `at`, a landmark's name, for its position;
+//! - `offset_cm = [x, y]`: moved from there by this, x east, y north (default `[0, 0]`);
+//! - `size_cm`: a square's side, or `[width, height]` (east-west, north-south; default
+//!   `obstacle_cm`).
+//!
+//! The inline form works too: `obstacles = [{ at = "5", offset_cm = [30, -20], size_cm = 20 }]`.
+//! Every obstacle, drawn or listed, must lie inside the corridors and junctions, overlap no
+//! other obstacle, cover no landmark, stand clear of the robot at its start, and leave a way
+//! past it at least 1.5 robot diameters wide (36 cm for the default 12 cm robot); the gaps are
+//! defined in [`crate::obstacle`]. A refused obstacle is named by its line and column when
+//! drawn, by its line and entry when listed:
+//!
+//! ```text
+//! scenario.toml: line 14, column 9: the obstacle leaves gaps of 30 cm (north) and 30 cm (south) beside it in the corridor 8-9; the robot (24 cm across) needs at least 36 cm (1.5 diameters)
+//! scenario.toml: line 31: [[obstacles]] entry 2: the obstacle covers landmark 5
+//! ```
 
-use crate::drawing::{DrawingError, DrawingOptions, MapLayout, parse_drawing};
+use crate::drawing::{
+    DrawingError, DrawingOptions, MapLayout, NoCell, Obstacle, ObstaclePlace, parse_drawing,
+};
 use crate::graph::GraphMap;
+use crate::obstacle::{self, ObstacleError, ObstacleErrorKind};
 use driver_sim::{NoiseConfig, Pose, RobotConfig};
-use frames::{LandmarkId, wrap_angle};
+use frames::{LandmarkId, MAX_PATH, wrap_angle};
+use nalgebra::Vector2;
 use serde::Deserialize;
 use std::path::Path;
 
@@ -176,6 +226,20 @@ pub enum ScenarioError {
         /// What is wrong with it.
         message: String,
     },
+    /// A value at a place in the file is impossible (a landmark name in `path` or `goal`).
+    #[error("{origin}: line {line}, column {column}: {key}: {message}")]
+    InvalidAt {
+        /// The file.
+        origin: String,
+        /// 1-based line of the value.
+        line: usize,
+        /// 1-based column of the value.
+        column: usize,
+        /// The key at fault.
+        key: &'static str,
+        /// What is wrong with it.
+        message: String,
+    },
     /// The drawing is wrong.
     #[error("{origin}: {error}")]
     Drawing {
@@ -183,6 +247,14 @@ pub enum ScenarioError {
         origin: String,
         /// The error, its line counted in that file.
         error: DrawingError,
+    },
+    /// An obstacle, drawn or listed, cannot stand where it is given, or closes the way.
+    #[error("{origin}: {error}")]
+    Obstacle {
+        /// The file that gives the obstacle: the drawing's for a drawn one.
+        origin: String,
+        /// The error, with the obstacle's line (and column, or `[[obstacles]]` entry).
+        error: ObstacleError,
     },
 }
 
@@ -200,9 +272,11 @@ struct ScenarioFile {
     landmark_observable_cm: Option<f64>,
     landmark_near_cm: Option<f64>,
     #[serde(default)]
+    obstacles: Vec<toml::Spanned<ObstacleFile>>,
+    #[serde(default)]
     start: StartFile,
-    path: Option<Vec<String>>,
-    goal: Option<String>,
+    path: Option<Vec<toml::Spanned<String>>>,
+    goal: Option<toml::Spanned<String>>,
     #[serde(default)]
     map_rotation_deg: f64,
     max_steps: Option<u64>,
@@ -216,6 +290,65 @@ struct ScenarioFile {
 #[serde(deny_unknown_fields)]
 struct StartFile {
     heading_deg: Option<f64>,
+}
+
+/// One `[[obstacles]]` entry.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ObstacleFile {
+    line: Option<usize>,
+    column: Option<usize>,
+    at: Option<String>,
+    #[serde(default)]
+    offset_cm: [f64; 2],
+    size_cm: Option<SizeFile>,
+}
+
+/// `size_cm = 20` (a square's side) or `size_cm = [30, 20]` (width east-west, height
+/// north-south), cm.
+#[derive(Debug)]
+struct SizeFile([f64; 2]);
+
+impl<'de> Deserialize<'de> for SizeFile {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct Visitor;
+        impl<'de> serde::de::Visitor<'de> for Visitor {
+            type Value = SizeFile;
+
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a square's side in cm (20) or [width, height] in cm ([30, 20])")
+            }
+
+            fn visit_f64<E: serde::de::Error>(self, side: f64) -> Result<SizeFile, E> {
+                Ok(SizeFile([side, side]))
+            }
+
+            fn visit_i64<E: serde::de::Error>(self, side: i64) -> Result<SizeFile, E> {
+                self.visit_f64(side as f64)
+            }
+
+            fn visit_u64<E: serde::de::Error>(self, side: u64) -> Result<SizeFile, E> {
+                self.visit_f64(side as f64)
+            }
+
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(
+                self,
+                mut seq: A,
+            ) -> Result<SizeFile, A::Error> {
+                let width = seq
+                    .next_element::<f64>()?
+                    .ok_or_else(|| serde::de::Error::invalid_length(0, &self))?;
+                let height = seq
+                    .next_element::<f64>()?
+                    .ok_or_else(|| serde::de::Error::invalid_length(1, &self))?;
+                if seq.next_element::<f64>()?.is_some() {
+                    return Err(serde::de::Error::invalid_length(3, &self));
+                }
+                Ok(SizeFile([width, height]))
+            }
+        }
+        deserializer.deserialize_any(Visitor)
+    }
 }
 
 /// Loads a built-in scenario by name, or a scenario file by path.
@@ -251,12 +384,80 @@ pub fn load(spec: &str) -> Result<Scenario, ScenarioError> {
     Ok(scenario)
 }
 
-/// Loads a plain drawing file (no scenario) with `options`; errors name the file.
+/// Loads a plain drawing file (no scenario) with `options`, its obstacles checked for the
+/// default robot ([`RobotConfig::default`]); errors name the file.
 pub fn load_drawing(path: &Path, options: &DrawingOptions) -> Result<MapLayout, ScenarioError> {
+    let layout = read_drawing(path, options)?;
+    obstacle::check(&layout, RobotConfig::default().radius_cm).map_err(|error| {
+        ScenarioError::Obstacle {
+            origin: path.display().to_string(),
+            error,
+        }
+    })?;
+    Ok(layout)
+}
+
+/// Reads and parses a drawing file, obstacles not yet checked.
+fn read_drawing(path: &Path, options: &DrawingOptions) -> Result<MapLayout, ScenarioError> {
     let text = read(path)?;
     parse_drawing(&text, options).map_err(|error| ScenarioError::Drawing {
         origin: path.display().to_string(),
         error,
+    })
+}
+
+/// Places one `[[obstacles]]` entry on the map.
+fn listed_obstacle(
+    layout: &MapLayout,
+    entry: &ObstacleFile,
+    place: ObstaclePlace,
+) -> Result<Obstacle, ObstacleErrorKind> {
+    let base = match (entry.line, entry.column, &entry.at) {
+        (Some(line), Some(column), None) => {
+            layout
+                .cell_centre(line, column)
+                .map_err(|no_cell| match no_cell {
+                    NoCell::NotARow {
+                        first_line,
+                        last_line,
+                    } => ObstacleErrorKind::NotADrawingRow {
+                        line,
+                        first_line,
+                        last_line,
+                    },
+                    NoCell::Blank => ObstacleErrorKind::BlankCell { line, column },
+                })?
+        }
+        (None, None, Some(name)) => {
+            let id =
+                landmark_on_map(name, &layout.graph).map_err(ObstacleErrorKind::BadLandmark)?;
+            layout
+                .graph
+                .node(id)
+                .map(|node| node.position)
+                .expect("a landmark on the map has a node")
+        }
+        (Some(_), None, None) | (None, Some(_), None) => {
+            return Err(ObstacleErrorKind::HalfACell);
+        }
+        _ => return Err(ObstacleErrorKind::CellOrLandmark),
+    };
+    let side = layout.options.obstacle_cm;
+    let [width_cm, height_cm] = entry.size_cm.as_ref().map_or([side, side], |size| size.0);
+    if !(width_cm.is_finite() && width_cm > 0.0 && height_cm.is_finite() && height_cm > 0.0) {
+        return Err(ObstacleErrorKind::BadSize(format!(
+            "[{width_cm}, {height_cm}]"
+        )));
+    }
+    let [dx, dy] = entry.offset_cm;
+    if !(dx.is_finite() && dy.is_finite()) {
+        return Err(ObstacleErrorKind::BadOffset(format!("[{dx}, {dy}]")));
+    }
+    Ok(Obstacle {
+        centre: base + Vector2::new(dx, dy),
+        width_cm,
+        height_cm,
+        place,
     })
 }
 
@@ -338,17 +539,6 @@ pub(crate) fn from_toml_str(
             ),
         ));
     }
-    let beside = (options.corridor_width_cm - options.obstacle_cm) / 2.0;
-    if beside <= diameter {
-        return Err(invalid(
-            "obstacle_cm",
-            format!(
-                "a {} cm obstacle in a {} cm corridor leaves {beside} cm on each side, not \
-                 enough for the robot ({diameter} cm across)",
-                options.obstacle_cm, options.corridor_width_cm
-            ),
-        ));
-    }
     if options.landmark_near_cm >= options.landmark_observable_cm {
         return Err(invalid(
             "landmark_near_cm",
@@ -367,15 +557,21 @@ pub(crate) fn from_toml_str(
         return Err(invalid("max_steps", "must be at least 1".to_owned()));
     }
 
-    // Lines of the scenario file before the drawing's first line (0 for a drawing file).
-    let mut line_offset = 0;
-    let layout = match (&file.drawing, &file.drawing_file) {
+    // The file that holds the drawing: this one, or the drawing file. Lines in the layout are
+    // that file's.
+    let mut drawing_origin = origin.to_owned();
+    let mut layout = match (&file.drawing, &file.drawing_file) {
         (Some(drawing), None) => {
-            line_offset = drawing_line_offset(source, drawing.span().start);
-            parse_drawing(drawing.get_ref(), &options).map_err(|error| ScenarioError::Drawing {
-                origin: origin.to_owned(),
-                error: error.shifted(line_offset),
-            })?
+            // Lines of the scenario file before the drawing's first line.
+            let line_offset = drawing_line_offset(source, drawing.span().start);
+            let mut layout = parse_drawing(drawing.get_ref(), &options).map_err(|error| {
+                ScenarioError::Drawing {
+                    origin: origin.to_owned(),
+                    error: error.shifted(line_offset),
+                }
+            })?;
+            layout.shift_lines(line_offset);
+            layout
         }
         (None, Some(relative)) => {
             let Some(base_dir) = base_dir else {
@@ -386,7 +582,9 @@ pub(crate) fn from_toml_str(
                         .to_owned(),
                 ));
             };
-            load_drawing(&base_dir.join(relative), &options)?
+            let path = base_dir.join(relative);
+            drawing_origin = path.display().to_string();
+            read_drawing(&path, &options)?
         }
         (Some(_), Some(_)) => {
             return Err(invalid(
@@ -402,34 +600,81 @@ pub(crate) fn from_toml_str(
         }
     };
 
+    for (index, entry) in file.obstacles.iter().enumerate() {
+        let place = ObstaclePlace::Listed {
+            entry: index + 1,
+            line: line_and_column(source, entry.span().start).0,
+        };
+        let obstacle = listed_obstacle(&layout, entry.get_ref(), place).map_err(|kind| {
+            ScenarioError::Obstacle {
+                origin: origin.to_owned(),
+                error: ObstacleError { place, kind },
+            }
+        })?;
+        layout.add_obstacle(obstacle);
+    }
+    obstacle::check(&layout, robot.radius_cm).map_err(|error| ScenarioError::Obstacle {
+        origin: match error.place {
+            ObstaclePlace::Drawn { .. } => drawing_origin.clone(),
+            ObstaclePlace::Listed { .. } => origin.to_owned(),
+        },
+        error,
+    })?;
+
     let graph = &layout.graph;
+    // A landmark name at its place in the file.
+    let name_on_map = |key: &'static str, name: &toml::Spanned<String>| {
+        landmark_on_map(name.get_ref(), graph).map_err(|message| {
+            let (line, column) = line_and_column(source, name.span().start);
+            ScenarioError::InvalidAt {
+                origin: origin.to_owned(),
+                line,
+                column,
+                key,
+                message,
+            }
+        })
+    };
     let path = match (&file.path, &file.goal) {
-        (Some(path), None) => {
-            if path.is_empty() {
+        (Some(names), None) => {
+            if names.is_empty() {
                 return Err(invalid("path", "is empty".to_owned()));
             }
-            let path = path
+            let path = names
                 .iter()
-                .map(|text| landmark_on_map(text, graph).map_err(|m| invalid("path", m)))
+                .map(|name| name_on_map("path", name))
                 .collect::<Result<Vec<_>, _>>()?;
-            if let Some(pair) = path
-                .windows(2)
-                .find(|pair| graph.arc(pair[0], pair[1]).is_none())
+            if let Some(index) =
+                (1..path.len()).find(|&i| graph.arc(path[i - 1], path[i]).is_none())
             {
+                let (line, column) = line_and_column(source, names[index].span().start);
+                return Err(ScenarioError::InvalidAt {
+                    origin: origin.to_owned(),
+                    line,
+                    column,
+                    key: "path",
+                    message: format!(
+                        "landmarks {} and {} are not joined by a corridor",
+                        path[index - 1],
+                        path[index]
+                    ),
+                });
+            }
+            if path.len() > MAX_PATH {
                 return Err(invalid(
                     "path",
                     format!(
-                        "landmarks {} and {} are not joined by a corridor",
-                        pair[0], pair[1]
+                        "has {} landmarks; a run carries at most {MAX_PATH}",
+                        path.len()
                     ),
                 ));
             }
             path
         }
         (None, Some(goal)) => {
-            let goal = landmark_on_map(goal, graph).map_err(|m| invalid("goal", m))?;
+            let goal = name_on_map("goal", goal)?;
             let nearest = layout.start.between[0].0;
-            graph.shortest_path(nearest, goal).ok_or_else(|| {
+            let path = graph.shortest_path(nearest, goal).ok_or_else(|| {
                 invalid(
                     "goal",
                     format!(
@@ -437,7 +682,18 @@ pub(crate) fn from_toml_str(
                          landmark nearest the start"
                     ),
                 )
-            })?
+            })?;
+            if path.len() > MAX_PATH {
+                return Err(invalid(
+                    "goal",
+                    format!(
+                        "the shortest path from landmark {nearest} to {goal} has {} landmarks; \
+                         a run carries at most {MAX_PATH}",
+                        path.len()
+                    ),
+                ));
+            }
+            path
         }
         (Some(_), Some(_)) => {
             return Err(invalid("path", "give path or goal, not both".to_owned()));
@@ -458,10 +714,7 @@ pub(crate) fn from_toml_str(
             format!(
                 "the path starts at landmark {first}, but the start at line {}, column {} of the \
                  drawing is on the corridor between {} and {}: begin the path at one of them",
-                start.line + line_offset,
-                start.column,
-                start.between[0].0,
-                start.between[1].0
+                start.line, start.column, start.between[0].0, start.between[1].0
             ),
         ));
     };
@@ -529,16 +782,20 @@ fn positive(
     }
 }
 
-/// Parses a landmark ID written as one hex digit and checks it is on the map.
+/// Parses a landmark's name (one character, 0-9 or A-Z except S; lowercase is read as
+/// capitals) and checks it is on the map.
 fn landmark_on_map(text: &str, graph: &GraphMap) -> Result<LandmarkId, String> {
     let mut chars = text.trim().chars();
-    let id = match (chars.next().and_then(|c| c.to_digit(16)), chars.next()) {
-        (Some(digit), None) => LandmarkId(digit as u8),
-        _ => {
-            return Err(format!(
-                "'{text}' is not a landmark ID (one hex digit, 0-9 or A-F)"
-            ));
+    let id = match (chars.next(), chars.next()) {
+        (Some(c), None) if !c.eq_ignore_ascii_case(&'S') => {
+            LandmarkId::from_name(c.to_ascii_uppercase())
         }
+        _ => None,
+    };
+    let Some(id) = id else {
+        return Err(format!(
+            "'{text}' is not a landmark name (one character: 0-9, or A-Z except S)"
+        ));
     };
     if graph.contains(id) {
         Ok(id)
@@ -579,7 +836,7 @@ mod tests {
     use std::f64::consts::PI;
 
     fn id(c: char) -> LandmarkId {
-        LandmarkId(c.to_digit(16).unwrap() as u8)
+        LandmarkId::from_name(c).unwrap()
     }
 
     fn ids(text: &str) -> Vec<LandmarkId> {
@@ -727,8 +984,9 @@ drawing = '''
                 "test.toml: corridor_width_cm: a 20 cm corridor leaves no room for the robot",
             ),
             (
-                with("obstacle_cm = 60"),
-                "test.toml: obstacle_cm: a 60 cm obstacle in a 100 cm corridor leaves 20 cm",
+                "path = [\"1\", \"2\"]\nobstacle_cm = 60\ndrawing = '''\n1S-o-2\n'''\n".to_owned(),
+                "test.toml: line 4, column 4: the obstacle leaves gaps of 20 cm (north) and 20 cm \
+                 (south) beside it in the corridor 1-2",
             ),
             (
                 "path = [\"1\", \"2\"]\ncorridor_width_cm = 150\ndrawing = '''\n1S--2\n\n\n3---4\n'''\n"
@@ -746,15 +1004,17 @@ drawing = '''
             ),
             (
                 "path = [\"1\", \"7\"]\ndrawing = '''\n1S---2\n'''\n".to_owned(),
-                "test.toml: path: landmark 7 is not on the map",
+                "test.toml: line 1, column 14: path: landmark 7 is not on the map",
             ),
             (
-                "path = [\"1\", \"x\"]\ndrawing = '''\n1S---2\n'''\n".to_owned(),
-                "test.toml: path: 'x' is not a landmark ID",
+                "path = [\"1\", \"10\"]\ndrawing = '''\n1S---2\n'''\n".to_owned(),
+                "test.toml: line 1, column 14: path: '10' is not a landmark name (one character: \
+                 0-9, or A-Z except S)",
             ),
             (
                 SMALL_BODY.replace("\"2\", \"3\"", "\"3\""),
-                "test.toml: path: landmarks 1 and 3 are not joined by a corridor",
+                "test.toml: line 1, column 14: path: landmarks 1 and 3 are not joined by a \
+                 corridor",
             ),
             (
                 SMALL_BODY.replace("\"1\", \"2\", \"3\"", "\"3\", \"2\""),
@@ -843,6 +1103,336 @@ drawing = '''
             message,
             "no built-in scenario and no file named 'no-such-scenario' (built-in: corridor, \
              small, loop, dead-ends, rotated-map)"
+        );
+    }
+
+    /// A straight corridor 1-2 of 500 cm along y = 0 with the start at x = 50 and an obstacle
+    /// `o` at x = 400 (line 3, column 9); entries appended after line 4.
+    const LINE_BODY: &str = "\
+path = [\"1\", \"2\"]
+drawing = '''
+1>------o-2
+'''
+";
+
+    /// The message for `LINE_BODY` followed by `extra`.
+    fn line_error(extra: &str) -> String {
+        match parse(&format!("{LINE_BODY}{extra}")) {
+            Ok(_) => "accepted".to_owned(),
+            Err(error) => error.to_string(),
+        }
+    }
+
+    /// Each obstacle that cannot stand where it is given and the exact message it must give.
+    #[test]
+    fn bad_obstacles_name_the_file_the_entry_or_the_cell_and_what_is_wrong() {
+        let closing = "the robot (24 cm across) needs at least 36 cm (1.5 diameters)";
+        let cases: Vec<(&str, String)> = vec![
+            (
+                "[[obstacles]]\nline = 3\ncolumn = 5\noffset_cm = [0, 45]\n",
+                "test.toml: line 5: [[obstacles]] entry 1: the obstacle (20 × 20 cm, centred at \
+                 x 200, y 45 cm) sticks out of the corridor: it must lie inside the corridors \
+                 and junctions"
+                    .to_owned(),
+            ),
+            (
+                "[[obstacles]]\nat = \"2\"\noffset_cm = [45, 0]\nsize_cm = [20, 10]\n",
+                "test.toml: line 5: [[obstacles]] entry 1: the obstacle (20 × 10 cm, centred at \
+                 x 545, y 0 cm) sticks out of the corridor: it must lie inside the corridors \
+                 and junctions"
+                    .to_owned(),
+            ),
+            (
+                "[[obstacles]]\nline = 3\ncolumn = 5\n\n[[obstacles]]\nline = 3\ncolumn = 9\n\
+                 offset_cm = [5, 5]\n",
+                "test.toml: line 9: [[obstacles]] entry 2: the obstacle overlaps the obstacle \
+                 drawn at line 3, column 9"
+                    .to_owned(),
+            ),
+            (
+                "[[obstacles]]\nline = 3\ncolumn = 5\n\n[[obstacles]]\nline = 3\ncolumn = 5\n\
+                 offset_cm = [-15, 0]\n",
+                "test.toml: line 9: [[obstacles]] entry 2: the obstacle overlaps the obstacle of \
+                 [[obstacles]] entry 1 (line 5)"
+                    .to_owned(),
+            ),
+            (
+                "[[obstacles]]\nat = \"2\"\noffset_cm = [0, 5]\n",
+                "test.toml: line 5: [[obstacles]] entry 1: the obstacle covers landmark 2"
+                    .to_owned(),
+            ),
+            (
+                "[[obstacles]]\nline = 3\ncolumn = 2\n",
+                "test.toml: line 5: [[obstacles]] entry 1: the obstacle covers the start at line \
+                 3, column 2: the robot standing there (24 cm across) would touch it"
+                    .to_owned(),
+            ),
+            (
+                "[[obstacles]]\nline = 3\ncolumn = 3\noffset_cm = [-30, 0]\n",
+                "test.toml: line 5: [[obstacles]] entry 1: the obstacle covers the start at line \
+                 3, column 2: the robot standing there (24 cm across) would touch it"
+                    .to_owned(),
+            ),
+            (
+                "[[obstacles]]\nline = 3\ncolumn = 5\nsize_cm = [20, 30]\n",
+                format!(
+                    "test.toml: line 5: [[obstacles]] entry 1: the obstacle leaves gaps of 35 cm \
+                     (north) and 35 cm (south) beside it in the corridor 1-2; {closing}"
+                ),
+            ),
+            (
+                // Two blocks from opposite walls, 5 cm apart along the corridor and 20 cm across:
+                // the diagonal between them is 20.6 cm.
+                "[[obstacles]]\nline = 3\ncolumn = 5\noffset_cm = [0, 30]\nsize_cm = [20, 40]\n\n\
+                 [[obstacles]]\nline = 3\ncolumn = 5\noffset_cm = [25, -30]\nsize_cm = [20, 40]\n",
+                format!(
+                    "test.toml: line 5: [[obstacles]] entry 1: the obstacle leaves gaps of 0 cm \
+                     (north) and 20.6 cm (south) beside it in the corridor 1-2; {closing}"
+                ),
+            ),
+            (
+                "obstacles = [{ line = 3, column = 5, size_cm = 70 }]\n",
+                format!(
+                    "test.toml: line 5: [[obstacles]] entry 1: the obstacle leaves gaps of 15 cm \
+                     (north) and 15 cm (south) beside it in the corridor 1-2; {closing}"
+                ),
+            ),
+            (
+                "[[obstacles]]\nline = 1\ncolumn = 5\n",
+                "test.toml: line 5: [[obstacles]] entry 1: line 1 is no row of the drawing (its \
+                 rows are lines 3 to 3, as error messages count them)"
+                    .to_owned(),
+            ),
+            (
+                "[[obstacles]]\nline = 3\ncolumn = 12\n",
+                "test.toml: line 5: [[obstacles]] entry 1: line 3, column 12 of the drawing is \
+                 blank: name a drawn cell"
+                    .to_owned(),
+            ),
+            (
+                "[[obstacles]]\nline = 3\n",
+                "test.toml: line 5: [[obstacles]] entry 1: give both line and column (a cell of \
+                 the drawing)"
+                    .to_owned(),
+            ),
+            (
+                "[[obstacles]]\nline = 3\ncolumn = 5\nat = \"1\"\n",
+                "test.toml: line 5: [[obstacles]] entry 1: give either line and column (a cell \
+                 of the drawing) or at (a landmark's name), exactly one of them"
+                    .to_owned(),
+            ),
+            (
+                "[[obstacles]]\noffset_cm = [10, 0]\n",
+                "test.toml: line 5: [[obstacles]] entry 1: give either line and column (a cell \
+                 of the drawing) or at (a landmark's name), exactly one of them"
+                    .to_owned(),
+            ),
+            (
+                "[[obstacles]]\nat = \"7\"\n",
+                "test.toml: line 5: [[obstacles]] entry 1: at: landmark 7 is not on the map"
+                    .to_owned(),
+            ),
+            (
+                "[[obstacles]]\nat = \"S\"\n",
+                "test.toml: line 5: [[obstacles]] entry 1: at: 'S' is not a landmark name (one \
+                 character: 0-9, or A-Z except S)"
+                    .to_owned(),
+            ),
+            (
+                "[[obstacles]]\nline = 3\ncolumn = 5\nsize_cm = [20, 0]\n",
+                "test.toml: line 5: [[obstacles]] entry 1: size_cm: must be positive numbers of \
+                 cm, got [20, 0]"
+                    .to_owned(),
+            ),
+            (
+                "[[obstacles]]\nline = 3\ncolumn = 5\nsize_cm = [20, 20, 20]\n",
+                "test.toml: line 8, column 11: invalid length 3, expected a square's side in cm \
+                 (20) or [width, height] in cm ([30, 20])"
+                    .to_owned(),
+            ),
+            (
+                "[[obstacles]]\nline = 3\ncolumn = 5\nsize_cm = \"big\"\n",
+                "test.toml: line 8, column 11: invalid type: string \"big\", expected a square's \
+                 side in cm (20) or [width, height] in cm ([30, 20])"
+                    .to_owned(),
+            ),
+            (
+                "[[obstacles]]\nline = 3\ncolumn = 5\ncolour = 1\n",
+                "test.toml: line 8, column 1: unknown field `colour`, expected one of `line`, \
+                 `column`, `at`, `offset_cm`, `size_cm`"
+                    .to_owned(),
+            ),
+            (
+                "obstacle_cm = 30\n",
+                format!(
+                    "test.toml: line 3, column 9: the obstacle leaves gaps of 35 cm (north) and \
+                     35 cm (south) beside it in the corridor 1-2; {closing}"
+                ),
+            ),
+        ];
+        for (extra, expected) in cases {
+            assert_eq!(line_error(extra), expected, "extra:\n{extra}");
+        }
+    }
+
+    #[test]
+    fn an_obstacle_off_the_centre_line_becomes_four_walls_where_the_entry_says() {
+        let scenario = parse(&format!(
+            "{LINE_BODY}[[obstacles]]\nline = 3\ncolumn = 5\noffset_cm = [10, -25]\n\
+             size_cm = [30, 20]\n"
+        ))
+        .unwrap();
+        let obstacle = scenario.layout.obstacles[1];
+        assert_eq!(obstacle.centre, nalgebra::Point2::new(210.0, -25.0));
+        assert_eq!(obstacle.place, ObstaclePlace::Listed { entry: 1, line: 5 });
+        let walls = &scenario.layout.world.walls;
+        // The corridor's 4 walls, the drawn block's 4, then the listed block's 4.
+        assert_eq!(walls.len(), 12);
+        let corners: Vec<(f64, f64)> = walls[8..].iter().map(|w| (w.a.x, w.a.y)).collect();
+        assert_eq!(
+            corners,
+            [
+                (195.0, -35.0),
+                (225.0, -35.0),
+                (225.0, -15.0),
+                (195.0, -15.0)
+            ]
+        );
+        for (i, wall) in walls[8..].iter().enumerate() {
+            assert_eq!(wall.b, walls[8 + (i + 1) % 4].a);
+        }
+    }
+
+    #[test]
+    fn a_gap_of_one_and_a_half_diameters_passes_and_one_centimetre_less_does_not() {
+        // A block flush with the south wall, `height` tall: the gap north of it is 100 - height.
+        let block = |height: f64, radius: &str| {
+            parse(&format!(
+                "{LINE_BODY}[[obstacles]]\nline = 3\ncolumn = 5\noffset_cm = [0, {}]\n\
+                 size_cm = [20, {height}]\n{radius}",
+                height / 2.0 - 50.0
+            ))
+        };
+        assert!(block(64.0, "").is_ok(), "a 36 cm gap");
+        let message = block(65.0, "").unwrap_err().to_string();
+        assert!(
+            message.ends_with(
+                "gaps of 35 cm (north) and 0 cm (south) beside it in the corridor 1-2; the robot \
+                 (24 cm across) needs at least 36 cm (1.5 diameters)"
+            ),
+            "{message}"
+        );
+        let small = "[robot]\nradius_cm = 10\n";
+        assert!(block(70.0, small).is_ok(), "a 30 cm gap for a 10 cm robot");
+        let message = block(70.5, small).unwrap_err().to_string();
+        assert!(
+            message.ends_with(
+                "gaps of 29.5 cm (north) and 0 cm (south) beside it in the corridor 1-2; the \
+                 robot (20 cm across) needs at least 30 cm (1.5 diameters)"
+            ),
+            "{message}"
+        );
+    }
+
+    #[test]
+    fn an_obstacle_in_a_junction_is_checked_in_every_corridor_it_stands_in() {
+        use crate::obstacle::{Gaps, Side};
+        // A crossroads at 5 (x 200, y 200); the block stands north-east of its centre.
+        let source = "path = [\"2\", \"5\", \"3\"]\ndrawing = '''\n    1\n    |\n    |\n\
+                      2>--5---3\n    |\n    |\n    |\n    4\n'''\n[[obstacles]]\nat = \"5\"\n\
+                      offset_cm = [25, 25]\n";
+        let scenario = parse(source).unwrap();
+        let gaps = crate::obstacle::gaps(&scenario.layout);
+        assert_eq!(
+            gaps[0],
+            [
+                Gaps {
+                    from: id('1'),
+                    to: id('5'),
+                    sides: [(Side::West, 65.0), (Side::East, 15.0)],
+                },
+                Gaps {
+                    from: id('3'),
+                    to: id('5'),
+                    sides: [(Side::North, 15.0), (Side::South, 65.0)],
+                },
+            ]
+        );
+        // Centred across the west arm's mouth, 70 cm tall, it closes 2-5.
+        let closed = source.replace(
+            "offset_cm = [25, 25]\n",
+            "offset_cm = [-40, 0]\nsize_cm = [20, 70]\n",
+        );
+        let message = parse(&closed).unwrap_err().to_string();
+        assert!(
+            message
+                .contains("gaps of 15 cm (north) and 15 cm (south) beside it in the corridor 2-5"),
+            "{message}"
+        );
+    }
+
+    #[test]
+    fn the_documented_example_scenario_loads() {
+        let doc = include_str!("scenario.rs");
+        let start = doc.find("//! ```toml\n").unwrap() + "//! ```toml\n".len();
+        let end = start + doc[start..].find("//! ```\n").unwrap();
+        let example: String = doc[start..end]
+            .lines()
+            .map(|line| {
+                line.strip_prefix("//! ")
+                    .unwrap_or(line.trim_start_matches("//!"))
+            })
+            .map(|line| format!("{line}\n"))
+            .collect();
+        let scenario = parse(&example).unwrap_or_else(|e| panic!("{e}\n{example}"));
+        assert_eq!(scenario.layout.obstacles.len(), 3);
+        assert_eq!(scenario.path, ids("123"));
+    }
+
+    /// Twenty landmarks, 0-9 and A-J, in a loop: the names go in, the graph and the planned path
+    /// use them, and they come out the same.
+    #[test]
+    fn a_twenty_landmark_map_keeps_its_names_from_drawing_to_path_to_print() {
+        let drawing = "drawing = '''\n\
+                       0>-1-2-3-4-5-6-7-8-9\n\
+                       |                  |\n\
+                       |                  |\n\
+                       J--I-H-G-F-E-D-C-B-A\n\
+                       '''\n";
+        let scenario = parse(&format!("goal = \"g\"\n{drawing}")).unwrap();
+        assert_eq!(scenario.layout.graph.nodes().len(), 20);
+        let names: Vec<String> = scenario.path.iter().map(ToString::to_string).collect();
+        assert_eq!(names.concat(), "0JIHG");
+        assert_eq!(
+            scenario.layout.graph.heading(id('G'), id('F')),
+            Some(PI / 2.0)
+        );
+        let svg = crate::render::svg(&scenario.layout, &crate::render::Overlays::default());
+        for name in ["G", "H", "I", "J"] {
+            assert!(svg.contains(&format!(">{name}</text>")), "{name}");
+        }
+        // The whole loop given as a path, lowercase accepted, comes back in capitals.
+        let all = "0123456789abcdefghij0";
+        let path = all
+            .chars()
+            .map(|c| format!("\"{c}\""))
+            .collect::<Vec<_>>()
+            .join(", ");
+        let scenario = parse(&format!("path = [{path}]\n{drawing}")).unwrap();
+        let names: Vec<String> = scenario.path.iter().map(ToString::to_string).collect();
+        assert_eq!(names.concat(), all.to_uppercase());
+        assert!(scenario.layout.graph.is_path(&scenario.path));
+    }
+
+    #[test]
+    fn a_path_longer_than_a_frame_carries_is_refused() {
+        let pairs = vec!["\"1\", \"2\""; 17].join(", ");
+        let message = parse(&format!("path = [{pairs}]\ndrawing = '''\n1S---2\n'''\n"))
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            message,
+            "test.toml: path: has 34 landmarks; a run carries at most 32"
         );
     }
 }

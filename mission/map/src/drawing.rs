@@ -1085,7 +1085,7 @@ fn boundary_walls(rects: &[Rect]) -> Vec<Wall> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use proptest::prelude::*;
 
@@ -1320,6 +1320,51 @@ mod tests {
     }
 
     #[test]
+    fn a_cell_is_named_by_its_line_and_column_as_error_messages_count_them() {
+        let layout = parse("# a comment\n\n1S-o2\n    |\n    3\n").unwrap();
+        assert_eq!(layout.cell_centre(3, 1), Ok(Point2::new(0.0, 100.0)));
+        assert_eq!(layout.cell_centre(5, 5), Ok(Point2::new(200.0, 0.0)));
+        assert_eq!(layout.cell_centre(4, 1), Err(NoCell::Blank));
+        assert_eq!(layout.cell_centre(3, 6), Err(NoCell::Blank));
+        assert_eq!(layout.cell_centre(3, 0), Err(NoCell::Blank));
+        let not_a_row = Err(NoCell::NotARow {
+            first_line: 3,
+            last_line: 5,
+        });
+        assert_eq!(layout.cell_centre(1, 1), not_a_row);
+        assert_eq!(layout.cell_centre(6, 1), not_a_row);
+        assert_eq!(
+            layout.obstacles[0].place,
+            ObstaclePlace::Drawn { line: 3, column: 4 }
+        );
+        let mut shifted = layout.clone();
+        shifted.shift_lines(10);
+        assert_eq!(shifted.cell_centre(13, 1), Ok(Point2::new(0.0, 100.0)));
+        assert_eq!(shifted.start.line, 13);
+        assert_eq!(
+            shifted.obstacles[0].place,
+            ObstaclePlace::Drawn {
+                line: 13,
+                column: 4
+            }
+        );
+    }
+
+    #[test]
+    fn landmarks_beyond_f_are_capital_letters_and_keep_their_names() {
+        let layout = parse("G>-H-Z\n|\n|\nR---0").unwrap();
+        let names: Vec<String> = layout
+            .graph
+            .nodes()
+            .iter()
+            .map(|node| node.id.to_string())
+            .collect();
+        assert_eq!(names, ["0", "G", "H", "R", "Z"]);
+        assert_eq!(layout.graph.length(id('G'), id('R')), Some(150.0));
+        assert_eq!(layout.start.between[0].0, id('G'));
+    }
+
+    #[test]
     fn a_plus_where_the_line_runs_straight_is_just_a_line() {
         let layout = parse("1-S-+-2").unwrap();
         assert_eq!(layout.graph.length(id('1'), id('2')), Some(300.0));
@@ -1327,7 +1372,7 @@ mod tests {
 
     /// Draws landmarks on a 4×4 lattice, `spacing` cells apart, joined where `edges` says, and
     /// the start on the first drawn arc. `None` when no arc is drawn.
-    fn lattice_drawing(edges: &[bool], spacing: usize) -> Option<(String, usize)> {
+    pub(crate) fn lattice_drawing(edges: &[bool], spacing: usize) -> Option<(String, usize)> {
         let size = 3 * spacing + 1;
         let mut grid = vec![vec![' '; size]; size];
         let mut count = 0;

@@ -462,3 +462,269 @@ fn point_distance(rect: Rect, point: Point2<f64>) -> f64 {
         },
     )
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::drawing::{DrawingOptions, parse_drawing};
+    use proptest::prelude::*;
+
+    fn layout(text: &str) -> MapLayout {
+        parse_drawing(text, &DrawingOptions::default()).unwrap()
+    }
+
+    /// Adds a `width` × `height` block centred at (`x`, `y`) cm as listed entry `entry`.
+    fn add(layout: &mut MapLayout, entry: usize, x: f64, y: f64, width: f64, height: f64) {
+        layout.add_obstacle(Obstacle {
+            centre: Point2::new(x, y),
+            width_cm: width,
+            height_cm: height,
+            place: ObstaclePlace::Listed { entry, line: 1 },
+        });
+    }
+
+    fn id(name: char) -> LandmarkId {
+        LandmarkId::from_name(name).unwrap()
+    }
+
+    /// A corridor 1-2 along y = 0 from x = 0 to 600, the start at x = 50.
+    const LINE: &str = "1>----------2";
+
+    #[test]
+    fn a_lone_obstacle_has_its_distances_to_the_walls_as_gaps() {
+        let mut layout = layout(LINE);
+        add(&mut layout, 1, 300.0, 20.0, 20.0, 30.0);
+        assert_eq!(
+            gaps(&layout),
+            [vec![Gaps {
+                from: id('1'),
+                to: id('2'),
+                sides: [(Side::North, 15.0), (Side::South, 55.0)],
+            }]]
+        );
+        assert_eq!(check(&layout, 12.0), Ok(()));
+        // In a north-south corridor the sides are west and east.
+        let mut layout = self::layout("1\nv\n|\n|\n|\n2");
+        add(&mut layout, 1, -30.0, 100.0, 20.0, 20.0);
+        assert_eq!(
+            gaps(&layout)[0][0].sides,
+            [(Side::West, 10.0), (Side::East, 70.0)]
+        );
+    }
+
+    #[test]
+    fn touching_obstacles_act_as_one_block() {
+        let mut layout = layout(LINE);
+        // Two 20 cm blocks side by side across the corridor: one 40 cm block, gaps 30 and 30.
+        add(&mut layout, 1, 300.0, 10.0, 20.0, 20.0);
+        add(&mut layout, 2, 300.0, -10.0, 20.0, 20.0);
+        let error = check(&layout, 12.0).unwrap_err();
+        assert_eq!(error.place, ObstaclePlace::Listed { entry: 1, line: 1 });
+        assert_eq!(
+            error.to_string(),
+            "line 1: [[obstacles]] entry 1: the obstacle leaves gaps of 30 cm (north) and 30 cm \
+             (south) beside it in the corridor 1-2; the robot (24 cm across) needs at least 36 \
+             cm (1.5 diameters)"
+        );
+    }
+
+    #[test]
+    fn a_slalom_passes_when_its_obstacles_stand_far_enough_apart() {
+        // 30 cm blocks alternately flush with the north and the south wall: each leaves 70 cm
+        // on its open side, and the diagonal between neighbours is what the robot squeezes
+        // through.
+        let slalom = |spacing: f64| {
+            let mut layout = layout(LINE);
+            for k in 0..4 {
+                let y = if k % 2 == 0 { 35.0 } else { -35.0 };
+                add(
+                    &mut layout,
+                    k + 1,
+                    150.0 + spacing * k as f64,
+                    y,
+                    30.0,
+                    30.0,
+                );
+            }
+            check(&layout, 12.0)
+        };
+        // 100 cm apart: 70 cm along, 40 cm across between them.
+        assert_eq!(slalom(100.0), Ok(()));
+        // 40 cm apart: 10 cm along, 40 cm across: 41.2 cm, still wide enough.
+        assert_eq!(slalom(40.0), Ok(()));
+        // Taller blocks, 10 cm apart along and 20 cm across: a 22.4 cm diagonal closes the way.
+        let mut layout = layout(LINE);
+        add(&mut layout, 1, 150.0, 30.0, 30.0, 40.0);
+        add(&mut layout, 2, 190.0, -30.0, 30.0, 40.0);
+        let message = check(&layout, 12.0).unwrap_err().to_string();
+        assert!(
+            message.contains("gaps of 0 cm (north) and 22.3 cm (south)"),
+            "{message}"
+        );
+    }
+
+    #[test]
+    fn an_obstacle_in_a_corners_outer_quarter_closes_no_corridor() {
+        // An L: 1 east to 2, 2 south to 3. North-east of 2's centre lies outside both strips.
+        let mut layout = layout("1>---2\n     |\n     |\n     3");
+        let two = layout.graph.node(id('2')).unwrap().position;
+        add(&mut layout, 1, two.x + 30.0, two.y + 30.0, 30.0, 30.0);
+        assert_eq!(gaps(&layout), [Vec::new()]);
+        assert_eq!(check(&layout, 12.0), Ok(()));
+        // The inner corner's rock, between the arms, is no free space.
+        let mut layout = self::layout("1>---2\n     |\n     |\n     3");
+        add(&mut layout, 1, two.x - 60.0, two.y - 60.0, 10.0, 10.0);
+        assert!(matches!(
+            check(&layout, 12.0).map_err(|e| e.kind),
+            Err(ObstacleErrorKind::OutsideFreeSpace { .. })
+        ));
+    }
+
+    #[test]
+    fn an_obstacle_may_touch_a_wall_and_span_a_junction_and_its_corridor() {
+        let mut layout = layout("1>---2---3");
+        let two = layout.graph.node(id('2')).unwrap().position;
+        // Flush with the north wall, from the junction square into the corridor east of it.
+        add(&mut layout, 1, two.x + 40.0, two.y + 40.0, 40.0, 20.0);
+        assert_eq!(check(&layout, 12.0), Ok(()));
+        assert_eq!(
+            gaps(&layout)[0],
+            [Gaps {
+                from: id('2'),
+                to: id('3'),
+                sides: [(Side::North, 0.0), (Side::South, 80.0)],
+            }]
+        );
+    }
+
+    /// Whether the robot can pass along `corridor`, found another way: union-find over the
+    /// obstacles' parts in the strip, joined when closer than `minimum`, and the two walls.
+    fn strip_closed(layout: &MapLayout, corridor: &Corridor, minimum: f64) -> bool {
+        let from = layout.graph.node(corridor.from).unwrap().position;
+        let to = layout.graph.node(corridor.to).unwrap().position;
+        let east_west = from.y == to.y;
+        let strip = Rect {
+            min: corridor.min,
+            max: corridor.max,
+        };
+        let parts: Vec<Rect> = layout
+            .obstacles
+            .iter()
+            .filter_map(|o| clip(rect_of(o), strip))
+            .collect();
+        let n = parts.len();
+        let mut parent: Vec<usize> = (0..n + 2).collect();
+        fn root(parent: &mut [usize], mut i: usize) -> usize {
+            while parent[i] != i {
+                i = parent[i];
+            }
+            i
+        }
+        let join = |parent: &mut Vec<usize>, a: usize, b: usize| {
+            let (ra, rb) = (root(parent, a), root(parent, b));
+            parent[ra] = rb;
+        };
+        for (i, part) in parts.iter().enumerate() {
+            let (low, high) = if east_west {
+                (part.min.y - strip.min.y, strip.max.y - part.max.y)
+            } else {
+                (part.min.x - strip.min.x, strip.max.x - part.max.x)
+            };
+            if low < minimum - SLACK_CM {
+                join(&mut parent, i, n);
+            }
+            if high < minimum - SLACK_CM {
+                join(&mut parent, i, n + 1);
+            }
+            for (j, other) in parts.iter().enumerate().skip(i + 1) {
+                if rect_distance(*part, *other) < minimum - SLACK_CM {
+                    join(&mut parent, i, j);
+                }
+            }
+        }
+        root(&mut parent, n) == root(&mut parent, n + 1)
+    }
+
+    proptest! {
+        #[test]
+        fn random_obstacles_are_refused_or_stand_in_free_space_with_a_way_past(
+            edges in proptest::collection::vec(any::<bool>(), 24),
+            spacing in 3usize..6,
+            blocks in proptest::collection::vec(
+                (any::<usize>(), -45.0..45.0f64, -45.0..45.0f64, 2.0..60.0f64, 2.0..60.0f64),
+                0..5,
+            ),
+            radius in 8.0..16.0f64,
+        ) {
+            let Some((text, _)) = crate::drawing::tests::lattice_drawing(&edges, spacing) else {
+                return Ok(());
+            };
+            let mut layout = self::layout(&text);
+            let cells: Vec<(usize, usize)> = layout
+                .drawn_rows
+                .iter()
+                .flat_map(|row| {
+                    row.cells
+                        .iter()
+                        .enumerate()
+                        .filter(|(_, c)| **c != ' ')
+                        .map(move |(i, _)| (row.line, i + 1))
+                })
+                .collect();
+            for (entry, &(pick, dx, dy, width, height)) in blocks.iter().enumerate() {
+                let (line, column) = cells[pick % cells.len()];
+                let centre = layout.cell_centre(line, column).unwrap();
+                add(&mut layout, entry + 1, centre.x + dx, centre.y + dy, width, height);
+            }
+            let minimum = minimum_gap_cm(radius);
+            match check(&layout, radius) {
+                Ok(()) => {
+                    let free = free_rects(&layout);
+                    for (i, obstacle) in layout.obstacles.iter().enumerate() {
+                        let (min, max) = (obstacle.min(), obstacle.max());
+                        for a in 0..=8 {
+                            for b in 0..=8 {
+                                let point = Point2::new(
+                                    min.x + (max.x - min.x) * f64::from(a) / 8.0,
+                                    min.y + (max.y - min.y) * f64::from(b) / 8.0,
+                                );
+                                prop_assert!(
+                                    free.iter().any(|r| contains(*r, point)),
+                                    "{:?} sticks out at {:?}\n{}", obstacle, point, text
+                                );
+                            }
+                        }
+                        for other in &layout.obstacles[..i] {
+                            prop_assert!(!overlap(rect_of(obstacle), rect_of(other)));
+                        }
+                        for node in layout.graph.nodes() {
+                            prop_assert!(!contains(rect_of(obstacle), node.position));
+                        }
+                        prop_assert!(
+                            point_distance(rect_of(obstacle), layout.start.position)
+                                >= radius - SLACK_CM
+                        );
+                    }
+                    for corridor in &layout.corridors {
+                        prop_assert!(
+                            !strip_closed(&layout, corridor, minimum),
+                            "{:?} closed\n{}\n{:?}", corridor, text, layout.obstacles
+                        );
+                    }
+                }
+                Err(error) => {
+                    prop_assert!(!error.to_string().is_empty());
+                    if let ObstacleErrorKind::NoPassableGap { gaps, .. } = error.kind {
+                        let corridor = layout
+                            .corridors
+                            .iter()
+                            .find(|c| (c.from, c.to) == (gaps.from, gaps.to))
+                            .unwrap();
+                        prop_assert!(strip_closed(&layout, corridor, minimum));
+                        prop_assert!(gaps.widest_cm() < minimum);
+                    }
+                }
+            }
+        }
+    }
+}

@@ -3,6 +3,7 @@
 
 use anyhow::Context;
 use map::drawing::{DrawingOptions, MapLayout};
+use map::obstacle;
 use map::render::{self, Overlays};
 use map::scenario::{self, Scenario, ScenarioError};
 use serde_json::json;
@@ -16,9 +17,11 @@ pub enum MapCommand {
     /// Validate a map drawing or scenario; print its landmarks, arcs and walls.
     ///
     /// Prints each landmark (position in cm, neighbours), each arc (from → to, map direction as a
-    /// compass bearing in degrees, east = 90°, length in cm), the wall and obstacle counts, the
-    /// start and, for a scenario, the landmark path. Exits 0 when valid; when not, prints the
-    /// error (file, line, column, what is wrong) and exits 1.
+    /// compass bearing in degrees, east = 90°, length in cm), each obstacle (where it was given,
+    /// its block, the gaps beside it), the wall count, the start and, for a scenario, the landmark
+    /// path. Exits 0 when valid; when not, prints the error (file, line and column or
+    /// [[obstacles]] entry, what is wrong) and exits 1. Every obstacle must leave a way past it
+    /// at least 1.5 robot diameters wide (36 cm for the default robot of 12 cm radius).
     Check(CheckArgs),
     /// Draw a map drawing or scenario as an SVG picture.
     ///
@@ -33,7 +36,8 @@ pub enum MapCommand {
 pub struct CheckArgs {
     /// A built-in scenario name (see `pfnav scenarios`), a scenario file (.toml) or a plain
     /// drawing file (any other name, e.g. .txt or .map; read with the default sizes: 50 cm
-    /// cells, 90 cm corridors).
+    /// cells, 100 cm corridors, 20 cm obstacles, and checked for the default robot of 12 cm
+    /// radius).
     #[arg(value_name = "SCENARIO_OR_DRAWING")]
     pub source: String,
     /// Print JSON (keys: valid, source, nodes, arcs, walls, ...) instead of text.
@@ -136,6 +140,14 @@ impl Loaded {
             Loaded::Drawing { origin, .. } => origin,
         }
     }
+
+    /// The robot's radius the obstacles were checked for, cm.
+    fn robot_radius_cm(&self) -> f64 {
+        match self {
+            Loaded::Scenario(scenario) => scenario.robot.radius_cm,
+            Loaded::Drawing { .. } => driver_sim::RobotConfig::default().radius_cm,
+        }
+    }
 }
 
 /// A built-in name or a `.toml` file is a scenario; any other existing file is a drawing.
@@ -198,7 +210,7 @@ fn check_report(loaded: &Loaded) -> String {
     }
     let _ = writeln!(
         out,
-        "  drawing {} × {} cells of {} cm; corridors {} cm wide; obstacles {} cm",
+        "  drawing {} × {} cells of {} cm; corridors {} cm wide; drawn obstacles {} cm",
         layout.columns,
         layout.rows,
         options.cell_cm,
@@ -258,6 +270,37 @@ fn check_report(loaded: &Loaded) -> String {
             arc.length_cm
         );
     }
+    if !layout.obstacles.is_empty() {
+        let _ = writeln!(
+            out,
+            "obstacles (gaps beside each; the robot, {} cm across, needs {} cm):",
+            2.0 * loaded.robot_radius_cm(),
+            obstacle::minimum_gap_cm(loaded.robot_radius_cm())
+        );
+        let places: Vec<String> = layout
+            .obstacles
+            .iter()
+            .map(|o| o.place.to_string())
+            .collect();
+        let width = places.iter().map(|p| p.chars().count()).max().unwrap_or(0);
+        for ((obstacle, place), gaps) in layout
+            .obstacles
+            .iter()
+            .zip(&places)
+            .zip(obstacle::gaps(layout))
+        {
+            let gaps = if gaps.is_empty() {
+                "in no corridor's way".to_owned()
+            } else {
+                gaps.iter().map(gaps_text).collect::<Vec<_>>().join("; ")
+            };
+            let _ = writeln!(
+                out,
+                "  {place:<width$}  ({}, {}) cm, {} × {} cm, {gaps}",
+                obstacle.centre.x, obstacle.centre.y, obstacle.width_cm, obstacle.height_cm
+            );
+        }
+    }
     if let Loaded::Scenario(scenario) = loaded {
         let length = graph.path_length(&scenario.path).unwrap_or(0.0);
         let _ = writeln!(
@@ -277,6 +320,18 @@ fn check_report(loaded: &Loaded) -> String {
         let _ = writeln!(out, "max steps: {}", scenario.max_steps);
     }
     out
+}
+
+/// "gaps 15 cm north, 65 cm south in 1-2".
+fn gaps_text(gaps: &obstacle::Gaps) -> String {
+    let [(a, gap_a), (b, gap_b)] = gaps.sides;
+    format!(
+        "gaps {} cm {a}, {} cm {b} in {}-{}",
+        (gap_a * 10.0).round() / 10.0,
+        (gap_b * 10.0).round() / 10.0,
+        gaps.from,
+        gaps.to
+    )
 }
 
 /// The JSON `map check --json` prints for a valid source.
@@ -316,6 +371,34 @@ fn check_json(loaded: &Loaded) -> serde_json::Value {
         "arcs": arcs,
         "walls": layout.world.walls.len(),
         "obstacles": layout.obstacles.len(),
+        "obstacle_blocks": layout
+            .obstacles
+            .iter()
+            .zip(obstacle::gaps(layout))
+            .map(|(obstacle, gaps)| {
+                json!({
+                    "place": obstacle.place.to_string(),
+                    "x_cm": obstacle.centre.x,
+                    "y_cm": obstacle.centre.y,
+                    "width_cm": obstacle.width_cm,
+                    "height_cm": obstacle.height_cm,
+                    "gaps": gaps
+                        .iter()
+                        .map(|gaps| {
+                            let mut entry = serde_json::Map::new();
+                            entry.insert(
+                                "corridor".to_owned(),
+                                json!([gaps.from.to_string(), gaps.to.to_string()]),
+                            );
+                            for (side, gap_cm) in gaps.sides {
+                                entry.insert(format!("{side}_cm"), json!(gap_cm));
+                            }
+                            serde_json::Value::Object(entry)
+                        })
+                        .collect::<Vec<_>>(),
+                })
+            })
+            .collect::<Vec<_>>(),
         "start": {
             "x_cm": layout.start.position.x,
             "y_cm": layout.start.position.y,
@@ -443,6 +526,61 @@ mod tests {
             )
         );
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn the_check_report_lists_obstacles_with_their_gaps_and_prints_letters_as_landmarks() {
+        let dir = std::env::temp_dir().join(format!("pfnav-map-cli-obst-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let file = dir.join("g.toml");
+        std::fs::write(
+            &file,
+            "path = [\"G\", \"h\"]\ndrawing = '''\nG>-o---H\n'''\n\
+             [[obstacles]]\nline = 3\ncolumn = 6\noffset_cm = [0, 25]\n",
+        )
+        .unwrap();
+        let loaded = load_source(file.to_str().unwrap()).unwrap();
+        let report = check_report(&loaded);
+        assert!(
+            report.contains("\n  G          0        0  H\n"),
+            "{report}"
+        );
+        assert!(report.contains("  G → H    90.0°     350 cm\n"), "{report}");
+        assert!(report.contains("path: G → H (1 arcs, 350 cm)"), "{report}");
+        assert!(
+            report.contains(
+                "obstacles (gaps beside each; the robot, 24 cm across, needs 36 cm):\n\
+                 \x20 line 3, column 4               (150, 0) cm, 20 × 20 cm, gaps 40 cm north, \
+                 40 cm south in G-H\n\
+                 \x20 line 5: [[obstacles]] entry 1  (250, 25) cm, 20 × 20 cm, gaps 15 cm north, \
+                 65 cm south in G-H\n"
+            ),
+            "{report}"
+        );
+        let json = check_json(&loaded);
+        assert_eq!(json["path"], json!(["G", "H"]));
+        assert_eq!(
+            json["obstacle_blocks"][1]["place"],
+            "line 5: [[obstacles]] entry 1"
+        );
+        assert_eq!(json["obstacle_blocks"][1]["gaps"][0]["north_cm"], 15.0);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn check_help_gives_the_default_sizes_of_a_plain_drawing() {
+        use clap::CommandFactory;
+        let mut command = TestCli::command();
+        let help = command
+            .find_subcommand_mut("check")
+            .unwrap()
+            .render_long_help()
+            .to_string();
+        assert!(
+            help.contains("50 cm cells, 100 cm corridors, 20 cm obstacles"),
+            "{help}"
+        );
+        assert!(!help.contains("90 cm"), "{help}");
     }
 
     #[test]

@@ -1096,6 +1096,53 @@ drawing = '''
         std::fs::remove_dir_all(&dir).unwrap();
     }
 
+    /// The example files beside the built-ins (not built in themselves) load, and use what
+    /// they show: listed obstacles, and landmarks beyond F.
+    #[test]
+    fn every_scenario_file_in_the_scenarios_directory_loads() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+        let mut names = Vec::new();
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.extension().is_some_and(|e| e == "toml") {
+                let scenario = load(path.to_str().unwrap()).unwrap_or_else(|e| panic!("{e}"));
+                assert!(
+                    scenario.layout.graph.is_path(&scenario.path),
+                    "{}",
+                    path.display()
+                );
+                names.push(scenario.name);
+            }
+        }
+        names.sort();
+        assert_eq!(
+            names,
+            [
+                "campus",
+                "corridor",
+                "dead-ends",
+                "junction-obstacles",
+                "loop",
+                "rotated-map",
+                "slalom",
+                "small"
+            ]
+        );
+        let campus = load(dir.join("campus.toml").to_str().unwrap()).unwrap();
+        assert_eq!(campus.layout.graph.nodes().len(), 24);
+        let slalom = load(dir.join("slalom.toml").to_str().unwrap()).unwrap();
+        let sides: Vec<bool> = slalom
+            .layout
+            .obstacles
+            .iter()
+            .map(|o| o.centre.y > slalom.layout.start.position.y)
+            .collect();
+        assert_eq!(sides, [true, false, true, false, true, false]);
+        for gaps in crate::obstacle::gaps(&slalom.layout).concat() {
+            assert!(gaps.widest_cm() >= 40.0, "{gaps:?}");
+        }
+    }
+
     #[test]
     fn an_unknown_name_lists_the_builtins() {
         let message = load("no-such-scenario").unwrap_err().to_string();

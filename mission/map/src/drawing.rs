@@ -7,7 +7,7 @@
 //! |---|---|
 //! | `-` | a horizontal corridor |
 //! | `\|` | a vertical corridor |
-//! | `0`-`9`, `A`-`Z` except `S` | a landmark, named by that character, on a corridor (lowercase `a`-`f` read as `A`-`F`, as in older drawings) |
+//! | `0`-`9`, `A`-`Z` except `S` | a landmark, named by that character, on a corridor (`a`-`f` are read as `A`-`F`, as older drawings wrote them) |
 //! | `+` | a place where lines meet; only valid where the line runs straight through it |
 //! | `o` | an obstacle on a corridor: the line continues through it |
 //! | `S` | the robot's start, on a corridor (its heading comes from the scenario) |
@@ -27,13 +27,21 @@
 //! cells. Parallel corridors must be far enough apart that their free space does not merge:
 //! their centre lines more than `corridor_width_cm` apart.
 //!
+//! Landmarks. A map has at most 35: `0`-`9` and `A`-`Z` except `S`, which marks the start (`O`
+//! is a landmark, `o` an obstacle; `V` a landmark, `v` a start). Their [`LandmarkId`]s are the
+//! characters in base 36 (`A` is 10, `G` 16), so `0`-`F` mean what they meant when IDs were hex
+//! digits, and every ID prints as the character drawn.
+//!
 //! # The world
 //!
 //! Free space is the union of one rectangle per arc (its centre line widened to the corridor
 //! width) and a square of corridor width at each landmark; the boundary of that union becomes the
 //! walls, collinear pieces merged (computed exactly on the rectangles' own coordinates, not on a
-//! raster). An obstacle is a square block `obstacle_cm` on a side, centred on its cell, four
-//! walls. A landmark sits at its cell centre.
+//! raster). An obstacle `o` is a square block `obstacle_cm` on a side, centred on its cell, four
+//! walls; a scenario may add more anywhere in free space (see [`crate::scenario`]), and
+//! [`crate::obstacle::check`] says whether each stands in free space and leaves the robot a way
+//! past. Lines and columns in a layout are those of the file that holds the drawing. A landmark
+//! sits at its cell centre.
 
 use crate::graph::{GraphArc, GraphMap, Node};
 use driver_sim::{Landmark, Wall, World};

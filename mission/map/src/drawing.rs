@@ -315,8 +315,8 @@ pub enum ObstaclePlace {
 }
 
 impl ObstaclePlace {
-    /// The obstacle as another message refers to it: "the obstacle drawn at line 5, column 9"
-    /// or "the obstacle of [[obstacles]] entry 2 (line 30)".
+    /// The obstacle as another message refers to it: `the obstacle drawn at line 5, column 9`
+    /// or `the obstacle of [[obstacles]] entry 2 (line 30)`.
     pub fn reference(&self) -> String {
         match self {
             ObstaclePlace::Drawn { line, column } => {
@@ -329,8 +329,8 @@ impl ObstaclePlace {
     }
 }
 
-/// The start of a message about the obstacle: "line 5, column 9" or "line 30: [[obstacles]]
-/// entry 2".
+/// The start of a message about the obstacle: `line 5, column 9` or
+/// `line 30: [[obstacles]] entry 2`.
 impl fmt::Display for ObstaclePlace {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {

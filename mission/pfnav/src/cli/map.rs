@@ -20,7 +20,7 @@ pub enum MapCommand {
     /// compass bearing in degrees, east = 90°, length in cm), each obstacle (where it was given,
     /// its block, the gaps beside it), the wall count, the start and, for a scenario, the landmark
     /// path. Exits 0 when valid; when not, prints the error (file, line and column or
-    /// [[obstacles]] entry, what is wrong) and exits 1. Every obstacle must leave a way past it
+    /// `[[obstacles]]` entry, what is wrong) and exits 1. Every obstacle must leave a way past it
     /// at least 1.5 robot diameters wide (36 cm for the default robot of 12 cm radius).
     Check(CheckArgs),
     /// Draw a map drawing or scenario as an SVG picture.

@@ -1143,6 +1143,63 @@ drawing = '''
         }
     }
 
+    /// Obstacles drawn in a drawing file are named in that file; listed ones name the drawing
+    /// file's lines and are named in the scenario file.
+    #[test]
+    fn obstacles_of_a_drawing_file_are_named_in_the_file_that_gives_them() {
+        let dir = std::env::temp_dir().join(format!("pfnav-scenario-obst-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join("o.map"), "# a drawing\n1S--o--2\n").unwrap();
+        let write = |name: &str, extra: &str| {
+            let path = dir.join(name);
+            std::fs::write(
+                &path,
+                format!("path = [\"1\", \"2\"]\ndrawing_file = \"o.map\"\n{extra}"),
+            )
+            .unwrap();
+            path.to_str().unwrap().to_owned()
+        };
+        let wide = write("wide.toml", "obstacle_cm = 40\n");
+        assert_eq!(
+            load(&wide).unwrap_err().to_string(),
+            format!(
+                "{}: line 2, column 5: the obstacle leaves gaps of 30 cm (north) and 30 cm \
+                 (south) beside it in the corridor 1-2; the robot (24 cm across) needs at least \
+                 36 cm (1.5 diameters)",
+                dir.join("o.map").display()
+            )
+        );
+        let listed = write(
+            "listed.toml",
+            "[[obstacles]]\nline = 2\ncolumn = 6\noffset_cm = [-45, 0]\n",
+        );
+        assert_eq!(
+            load(&listed).unwrap_err().to_string(),
+            format!(
+                "{listed}: line 3: [[obstacles]] entry 1: the obstacle overlaps the obstacle \
+                 drawn at line 2, column 5"
+            )
+        );
+        let fine = write(
+            "fine.toml",
+            "[[obstacles]]\nline = 2\ncolumn = 3\noffset_cm = [0, 30]\n",
+        );
+        assert_eq!(load(&fine).unwrap().layout.obstacles.len(), 2);
+        // A plain drawing file is checked for the default robot.
+        let options = DrawingOptions {
+            obstacle_cm: 40.0,
+            ..DrawingOptions::default()
+        };
+        let message = load_drawing(&dir.join("o.map"), &options)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            message.contains("line 2, column 5: the obstacle leaves gaps of 30 cm"),
+            "{message}"
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
     #[test]
     fn an_unknown_name_lists_the_builtins() {
         let message = load("no-such-scenario").unwrap_err().to_string();

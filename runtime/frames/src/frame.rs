@@ -571,7 +571,7 @@ pub struct PoseFrame {
 /// about once a second while it runs, and when it ends.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ZeroCopySend)]
-#[type_name("pfnav.NodeStatusFrame.v1")]
+#[type_name("pfnav.NodeStatusFrame.v2")]
 pub struct NodeStatusFrame {
     /// `tick` is the last tick the process worked on.
     pub header: FrameHeader,
@@ -595,6 +595,9 @@ pub struct NodeStatusFrame {
     pub max_lateness_ns: u64,
     /// Faults so far (lockstep timeouts, refused frames).
     pub faults: u64,
+    /// Composer: ticks so far on which it forbade forward motion because a fail-safe module
+    /// (Avoid) was stale; 0 for the other roles.
+    pub fail_safe_ticks: u64,
 }
 
 /// The state a process reports in its [`NodeStatusFrame`].
@@ -637,9 +640,185 @@ impl NodeState {
     }
 }
 
+/// Longest launch name of a process, in bytes (a [`RestartRequestFrame`] carries it).
+pub const PROCESS_NAME_LEN: usize = 32;
+
+/// Room for the names of a run's processes in a [`RestartReplyFrame`], in bytes.
+pub const PROCESS_NAMES_LEN: usize = 256;
+
+/// Copies `text` into `out`, NUL-padded, cut at `out`'s length (on a character boundary).
+fn write_text(out: &mut [u8], text: &str) {
+    out.fill(0);
+    let mut end = text.len().min(out.len());
+    while !text.is_char_boundary(end) {
+        end -= 1;
+    }
+    out[..end].copy_from_slice(&text.as_bytes()[..end]);
+}
+
+/// The text of a NUL-padded field (up to its first NUL; invalid UTF-8 is replaced).
+fn read_text(field: &[u8]) -> String {
+    let end = field.iter().position(|&b| b == 0).unwrap_or(field.len());
+    String::from_utf8_lossy(&field[..end]).into_owned()
+}
+
+/// A request to a run's supervisor to restart one of its processes (`pfnav restart`): only the
+/// supervisor ends and starts processes, and only its own children.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ZeroCopySend)]
+#[type_name("pfnav.RestartRequestFrame.v1")]
+pub struct RestartRequestFrame {
+    /// Stamp of the request.
+    pub header: FrameHeader,
+    /// Chosen by the requester; the reply carries it back.
+    pub request_id: u64,
+    /// The process's launch name, UTF-8, NUL-padded.
+    pub name: [u8; PROCESS_NAME_LEN],
+}
+
+impl RestartRequestFrame {
+    /// A request to restart process `name` (cut at [`PROCESS_NAME_LEN`] bytes).
+    pub fn new(request_id: u64, name: &str) -> Self {
+        let mut frame = Self {
+            request_id,
+            ..Self::default()
+        };
+        write_text(&mut frame.name, name);
+        frame
+    }
+
+    /// The process's launch name.
+    pub fn name(&self) -> String {
+        read_text(&self.name)
+    }
+}
+
+/// What the supervisor did with a [`RestartRequestFrame`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum RestartOutcome {
+    /// It killed the process and started its next generation.
+    Restarted,
+    /// The run has no process of that name.
+    UnknownProcess,
+    /// The process may not be restarted (its restart policy is `never`: the driver).
+    NotRestartable,
+    /// The process is restarting already.
+    Busy,
+}
+
+impl RestartOutcome {
+    /// The code stored in frames.
+    pub const fn code(self) -> u8 {
+        match self {
+            Self::Restarted => 1,
+            Self::UnknownProcess => 2,
+            Self::NotRestartable => 3,
+            Self::Busy => 4,
+        }
+    }
+
+    /// The outcome for a code.
+    pub const fn from_code(code: u8) -> Option<Self> {
+        match code {
+            1 => Some(Self::Restarted),
+            2 => Some(Self::UnknownProcess),
+            3 => Some(Self::NotRestartable),
+            4 => Some(Self::Busy),
+            _ => None,
+        }
+    }
+}
+
+/// The supervisor's answer to a [`RestartRequestFrame`].
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ZeroCopySend)]
+#[type_name("pfnav.RestartReplyFrame.v1")]
+pub struct RestartReplyFrame {
+    /// Stamp of the reply.
+    pub header: FrameHeader,
+    /// The request's id.
+    pub request_id: u64,
+    /// A [`RestartOutcome`] code.
+    pub outcome: u8,
+    /// Reserved, zero.
+    pub reserved: [u8; 3],
+    /// The pid of the generation ended (0 if none).
+    pub old_pid: u32,
+    /// The pid of the generation started (0 if none).
+    pub new_pid: u32,
+    /// The generation started.
+    pub generation: u32,
+    /// The run's process names, comma-separated, NUL-padded (for an unknown name's message).
+    pub names: [u8; PROCESS_NAMES_LEN],
+}
+
+impl Default for RestartReplyFrame {
+    fn default() -> Self {
+        Self {
+            header: FrameHeader::default(),
+            request_id: 0,
+            outcome: 0,
+            reserved: [0; 3],
+            old_pid: 0,
+            new_pid: 0,
+            generation: 0,
+            names: [0; PROCESS_NAMES_LEN],
+        }
+    }
+}
+
+impl RestartReplyFrame {
+    /// Sets the run's process names (cut at [`PROCESS_NAMES_LEN`] bytes).
+    pub fn set_names(&mut self, names: &[&str]) {
+        write_text(&mut self.names, &names.join(","));
+    }
+
+    /// The run's process names.
+    pub fn names(&self) -> Vec<String> {
+        read_text(&self.names)
+            .split(',')
+            .filter(|n| !n.is_empty())
+            .map(str::to_owned)
+            .collect()
+    }
+
+    /// The outcome, if the code is known.
+    pub fn outcome(&self) -> Option<RestartOutcome> {
+        RestartOutcome::from_code(self.outcome)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn restart_frames_carry_names_and_outcomes_through_their_fixed_fields() {
+        let request = RestartRequestFrame::new(7, "avoid");
+        assert_eq!(
+            (request.request_id, request.name()),
+            (7, "avoid".to_owned())
+        );
+        let long = "x".repeat(PROCESS_NAME_LEN + 5);
+        assert_eq!(
+            RestartRequestFrame::new(1, &long).name().len(),
+            PROCESS_NAME_LEN
+        );
+        let mut reply = RestartReplyFrame::default();
+        reply.set_names(&["driver", "avoid", "composer"]);
+        assert_eq!(reply.names(), ["driver", "avoid", "composer"]);
+        for outcome in [
+            RestartOutcome::Restarted,
+            RestartOutcome::UnknownProcess,
+            RestartOutcome::NotRestartable,
+            RestartOutcome::Busy,
+        ] {
+            reply.outcome = outcome.code();
+            assert_eq!(reply.outcome(), Some(outcome));
+        }
+        reply.outcome = 0;
+        assert_eq!(reply.outcome(), None);
+    }
 
     fn type_name_of<T: ZeroCopySend>() -> &'static str {
         // SAFETY: type_name only returns the static name the derive attached.
@@ -657,6 +836,8 @@ mod tests {
             type_name_of::<MissionEventFrame>(),
             type_name_of::<PoseFrame>(),
             type_name_of::<NodeStatusFrame>(),
+            type_name_of::<RestartRequestFrame>(),
+            type_name_of::<RestartReplyFrame>(),
         ] {
             assert!(name.starts_with("pfnav."), "{name}");
             assert!(name.contains(".v"), "{name} has no version");

@@ -32,6 +32,10 @@ pub enum Topic {
     Pose,
     /// Every process's `NodeStatusFrame`s, read by the supervisor.
     Status,
+    /// `RestartRequestFrame`s to the supervisor (`pfnav restart`).
+    RestartRequests,
+    /// The supervisor's `RestartReplyFrame`s.
+    RestartReplies,
 }
 
 impl Topic {
@@ -50,6 +54,8 @@ impl Topic {
             Self::Events => "events".to_owned(),
             Self::Pose => "pose".to_owned(),
             Self::Status => "status".to_owned(),
+            Self::RestartRequests => "restart/request".to_owned(),
+            Self::RestartReplies => "restart/reply".to_owned(),
         }
     }
 }
@@ -86,6 +92,8 @@ mod tests {
             Topic::Events,
             Topic::Pose,
             Topic::Status,
+            Topic::RestartRequests,
+            Topic::RestartReplies,
         ];
         topics.extend((0..8).map(|m| Topic::Potential(ModuleId(m))));
         topics
@@ -121,6 +129,16 @@ mod tests {
             (Topic::Control, ServiceKind::Data, "pfnav/r42/control"),
             (Topic::Events, ServiceKind::Data, "pfnav/r42/events"),
             (Topic::Pose, ServiceKind::Event, "pfnav/r42/pose/notify"),
+            (
+                Topic::RestartRequests,
+                ServiceKind::Data,
+                "pfnav/r42/restart/request",
+            ),
+            (
+                Topic::RestartReplies,
+                ServiceKind::Event,
+                "pfnav/r42/restart/reply/notify",
+            ),
         ];
         for (topic, kind, expected) in cases {
             assert_eq!(service_name(&run, topic, kind), expected);

@@ -69,6 +69,18 @@ impl PeriodicTimer {
         }
     }
 
+    /// A timer on the grid that starts at `start_ns` whose first wait aims at the first grid point
+    /// not before `now_ns`: for a process that joins a grid already under way (a restarted
+    /// composer), so that its lateness counts from its own start, not from the grid's origin.
+    pub fn joining(start_ns: u64, period_ns: u64, now_ns: u64) -> Self {
+        let period_ns = period_ns.max(1);
+        Self {
+            start_ns,
+            period_ns,
+            next_index: now_ns.saturating_sub(start_ns).div_ceil(period_ns),
+        }
+    }
+
     /// The grid's origin in CLOCK_MONOTONIC ns.
     pub fn start_ns(&self) -> u64 {
         self.start_ns
@@ -181,6 +193,31 @@ mod tests {
             let wake = grid_step(start, period, scheduled, start + scheduled * period + late);
             prop_assert_eq!(wake.index, scheduled);
             prop_assert_eq!(wake.skipped, 0);
+        }
+    }
+
+    #[test]
+    fn a_timer_joining_a_grid_under_way_aims_at_the_next_grid_point_issue_15() {
+        let start = 1000 * MS;
+        // (now, first index aimed at)
+        let cases = [
+            (0, 0),
+            (start, 0),
+            (start + 1, 1),
+            (start + 50 * MS, 1),
+            (start + 7_700 * MS + 3, 155),
+        ];
+        for (now, index) in cases {
+            let timer = PeriodicTimer::joining(start, 50 * MS, now);
+            assert_eq!(
+                timer.next_deadline_ns(),
+                start + index * 50 * MS,
+                "now {now}"
+            );
+            assert!(timer.next_deadline_ns() >= now);
+            // A wake-up at that grid point is on time: no false lateness, no false miss.
+            let wake = grid_step(start, 50 * MS, index, timer.next_deadline_ns());
+            assert_eq!((wake.index, wake.lateness_ns, wake.skipped), (index, 0, 0));
         }
     }
 

@@ -209,7 +209,7 @@ fn lockstep(
     let first = if args.generation == 0 {
         0
     } else {
-        resume_tick(composer, inputs, waiter)?
+        resume_tick(composer, inputs, waiter, status)?
     };
     if let Some(recording) = recording.as_deref_mut() {
         recording.restarted(args.generation, first);
@@ -227,6 +227,7 @@ fn lockstep(
             if let WaitOutcome::TerminationRequested = waiter.wait(POLL)? {
                 return Ok(());
             }
+            status.heartbeat();
             // A restarted driver only gets the last command once the composer sends again or
             // updates its connections; in lockstep nothing is sent while we wait.
             let _ = commands.update_connections();
@@ -239,6 +240,7 @@ fn lockstep(
         command.header.generation = args.generation;
         command.header.stamp_ns = tick * TICK_PERIOD_NS;
         commands.publish(&command).context("publishing a command")?;
+        status.counters().fail_safe_ticks = composer.counters().fail_safe_ticks;
         if let Some(recording) = recording.as_deref_mut() {
             // Lockstep may wait for the disk rather than lose a tick.
             recording
@@ -259,6 +261,7 @@ fn resume_tick(
     composer: &mut TickComposer,
     inputs: &mut Inputs,
     waiter: &Waiter,
+    status: &mut Status,
 ) -> anyhow::Result<Tick> {
     loop {
         inputs.drain(composer);
@@ -273,6 +276,7 @@ fn resume_tick(
         if let WaitOutcome::TerminationRequested = waiter.wait(POLL)? {
             return Ok(0);
         }
+        status.heartbeat();
     }
 }
 
@@ -290,7 +294,13 @@ fn realtime(
     if let Some(recording) = recording.as_deref_mut() {
         recording.restarted(args.generation, 0);
     }
-    let mut timer = PeriodicTimer::starting_at(start_ns + COMPOSE_OFFSET_NS, TICK_PERIOD_NS);
+    // A restarted composer joins the grid under way: its first wake-up is the next grid point,
+    // so its lateness counts from its own start, not from the run's tick 0.
+    let mut timer = PeriodicTimer::joining(
+        start_ns + COMPOSE_OFFSET_NS,
+        TICK_PERIOD_NS,
+        ipc::monotonic_ns(),
+    );
     let mut publish_errors = 0u64;
     loop {
         let wake = timer.wait();
@@ -315,6 +325,7 @@ fn realtime(
         counters.skipped_periods += wake.skipped;
         counters.max_lateness_ns = counters.max_lateness_ns.max(wake.lateness_ns);
         counters.faults = publish_errors;
+        counters.fail_safe_ticks = composer.counters().fail_safe_ticks;
         if wake.lateness_ns > LATE_NS {
             counters.deadline_misses += 1;
         }

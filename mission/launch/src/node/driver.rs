@@ -141,7 +141,9 @@ impl Driver {
         for tick in 0.. {
             self.observe(tick, tick * TICK_PERIOD_NS)?;
             if tick >= max_steps {
-                while !matches!(self.waiter.wait(POLL)?, WaitOutcome::TerminationRequested) {}
+                while !matches!(self.waiter.wait(POLL)?, WaitOutcome::TerminationRequested) {
+                    status.heartbeat();
+                }
                 return Ok(());
             }
             let asked = Instant::now();
@@ -154,6 +156,7 @@ impl Driver {
                 if let WaitOutcome::TerminationRequested = self.waiter.wait(POLL)? {
                     return Ok(());
                 }
+                status.heartbeat();
                 // Restarted modules get this tick's sensors only once we send again or update
                 // our connections: in lockstep nothing is sent while we wait.
                 let _ = self.sensors.update_connections();

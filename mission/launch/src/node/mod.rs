@@ -19,6 +19,12 @@ mod driver;
 mod module;
 
 pub use composer::ModulePolicyArg;
+pub use driver::{AVOID_MAX_AGE_TICKS, DEADMAN_TICKS};
+
+/// Every process publishes its status at least this often while it lives, ns (a heartbeat for
+/// the supervisor's watchdog: a process silent for longer than its watchdog limit is hung or
+/// stopped).
+pub const HEARTBEAT_NS: u64 = 100_000_000;
 
 /// How a run keeps time.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -227,13 +233,27 @@ impl Status {
         let _ = self.publisher.publish(&self.frame);
     }
 
-    /// Publishes `Running` with the counters if the last report is older than 200 ms.
+    /// Publishes `Running` with the counters if the last report is older than
+    /// [`HEARTBEAT_NS`].
     pub(crate) fn tick(&mut self, tick: Tick) {
         self.frame.header.tick = tick;
         self.frame.ticks += 1;
-        if ipc::monotonic_ns().saturating_sub(self.last_publish_ns) > 200_000_000 {
+        if self.heartbeat_due() {
             self.publish(NodeState::Running);
         }
+    }
+
+    /// Publishes the current state again if the last report is older than [`HEARTBEAT_NS`]:
+    /// every wait loop calls it, so that a process that waits is told apart from a hung one.
+    pub(crate) fn heartbeat(&mut self) {
+        if self.heartbeat_due() {
+            let state = NodeState::from_code(self.frame.state).unwrap_or(NodeState::Running);
+            self.publish(state);
+        }
+    }
+
+    fn heartbeat_due(&self) -> bool {
+        ipc::monotonic_ns().saturating_sub(self.last_publish_ns) > HEARTBEAT_NS
     }
 
     /// The counters, to update.
@@ -261,7 +281,7 @@ pub(crate) fn wait_for_go(
         if let ipc::WaitOutcome::TerminationRequested = waiter.wait(POLL)? {
             return Ok(None);
         }
-        status.publish(NodeState::Ready);
+        status.heartbeat();
     }
 }
 

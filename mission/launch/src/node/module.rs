@@ -45,7 +45,6 @@ pub(super) fn run(
         match waiter.wait(POLL).context("waiting for sensors")? {
             WaitOutcome::TerminationRequested => return Ok(()),
             WaitOutcome::TimedOut => {
-                status.publish(NodeState::Ready);
                 // A restarted composer only gets our last frame once we send again or update
                 // our connections; in lockstep nothing is sent while the run waits for it.
                 let _ = potential.update_connections();
@@ -54,6 +53,8 @@ pub(super) fn run(
             }
             WaitOutcome::Ready(_) => {}
         }
+        // Whether or not there is work: a module waiting for control is not a hung one.
+        status.heartbeat();
         control_sub.latest_into(&mut control);
         // Without the supervisor's control a module cannot know the mission (a restarted MapNavi
         // resumes from it): wait for it.

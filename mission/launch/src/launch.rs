@@ -1,16 +1,61 @@
 //! The launch description: which processes a run starts, where they run, how the composer treats
-//! their frames when they are late, and what happens when one dies. A built-in default covers the
-//! five roles; a user may write their own (TOML) to pin CPUs, change priorities or add a module
-//! process of their own.
+//! their frames when they are late, what happens when one dies or falls silent. A built-in
+//! default covers the five roles; a user may write their own (TOML) to pin CPUs, change
+//! priorities or add a module process of their own.
+//!
+//! A description is safe by construction or refused: exactly one driver and one composer, the
+//! fail-safe module (Avoid) present, failing safe and active in every mission state in which the
+//! robot moves forward, restart and watchdog settings within stated bounds. A refusal names the
+//! file, the line and what is wrong ([`LaunchError`]).
 
-use crate::node::{ModulePolicyArg, Role};
+use crate::node::{AVOID_MAX_AGE_TICKS, DEADMAN_TICKS, HEARTBEAT_NS, ModulePolicyArg, Role};
 use composer::{OnStale, StalenessPolicy};
-use frames::{MAX_MODULES, ModuleId};
+use frames::{MAX_MODULES, ModuleId, ModuleMask, PROCESS_NAME_LEN, TICK_PERIOD_NS};
+use mission::mission::MissionState;
 use serde::Deserialize;
 use std::collections::BTreeSet;
+use std::fmt;
+use std::path::Path;
 
 /// The built-in launch description.
 pub(crate) const DEFAULT_LAUNCH: &str = include_str!("../default.toml");
+
+/// Where the built-in description comes from, as errors name it.
+const BUILTIN_ORIGIN: &str = "mission/launch/default.toml (built in)";
+
+/// Longest wait before a restart, ms, whatever the doubling: a run that waits longer for a
+/// process is better ended.
+pub const MAX_BACKOFF_MS: u64 = 60_000;
+
+/// The restart window's bounds, s: at least a second (a shorter one counts nothing), at most an
+/// hour.
+pub const WINDOW_S: std::ops::RangeInclusive<u64> = 1..=3_600;
+
+/// Most restarts a window may allow.
+pub const MAX_RESTARTS: u32 = 1_000;
+
+/// Most ticks a module's frame may be late before the composer treats it as stale (10 s).
+pub const MAX_AGE_TICKS: u64 = 200;
+
+/// The watchdog's default margin over a process's staleness limit, in ticks of 50 ms (1 s). It
+/// must cover a status heartbeat ([`HEARTBEAT_NS`], 100 ms) plus the stalls of a loaded 2-vCPU VM
+/// (the hypervisor takes the vCPU away for up to 90-170 ms, see IPC_NOTES), so that a healthy
+/// process is never killed.
+pub const WATCHDOG_MARGIN_TICKS: u64 = 20;
+
+/// The watchdog's bounds, in ticks of 50 ms: at least two status heartbeats plus a tick, at most
+/// a minute.
+pub const WATCHDOG_TICKS: std::ops::RangeInclusive<u64> =
+    (2 * HEARTBEAT_NS / TICK_PERIOD_NS + 1)..=1_200;
+
+/// The mission states in which the robot moves forward, where Avoid must be active. In Arrival
+/// MapNavi turns the robot on the spot (its TF is 0 there: `MapNaviConfig::arrival_tf_scale` is
+/// 0) and in Goal it stops; in the others the robot drives down corridors.
+pub const MOVING_STATES: [MissionState; 3] = [
+    MissionState::NextLm,
+    MissionState::Found,
+    MissionState::Lost,
+];
 
 /// When a dead process is started again.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize)]
@@ -39,7 +84,7 @@ pub enum OnStaleName {
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ProcessSpec {
-    /// A unique name (used by `--chaos` and in the summary).
+    /// A unique name (used by `--chaos`, `pfnav restart` and in the summary).
     pub name: String,
     /// The role it plays.
     pub role: RoleName,
@@ -56,16 +101,18 @@ pub struct ProcessSpec {
     /// Modules: how many ticks late its frame may be.
     #[serde(default = "default_max_age")]
     pub max_age_ticks: u64,
-    /// Modules: what the composer does past that.
-    #[serde(default = "default_on_stale")]
-    pub on_stale: OnStaleName,
+    /// Modules: what the composer does past that; by default Avoid stops the robot and the
+    /// others are dropped (see [`ProcessSpec::on_stale`]).
+    #[serde(default, rename = "on_stale")]
+    pub on_stale_name: Option<OnStaleName>,
     /// Modules of the user's own: the slot (3-7) its frames carry.
     #[serde(default)]
     pub module: Option<u8>,
     /// When to restart it.
     #[serde(default)]
     pub restart: RestartPolicy,
-    /// Wait before a restart, ms (doubled for each restart within the window).
+    /// Wait before a restart, ms (doubled for each restart within the window, at most
+    /// [`MAX_BACKOFF_MS`]).
     #[serde(default = "default_backoff")]
     pub backoff_ms: u64,
     /// At most this many restarts within `window_s`; one more ends the run.
@@ -74,13 +121,15 @@ pub struct ProcessSpec {
     /// The restart window, s.
     #[serde(default = "default_window")]
     pub window_s: u64,
+    /// Kill and restart the process when it has published nothing (no status, no frame) for
+    /// this many ticks of 50 ms of wall time; by default its staleness limit plus
+    /// [`WATCHDOG_MARGIN_TICKS`] (see [`ProcessSpec::watchdog_ticks`]).
+    #[serde(default, rename = "watchdog_ticks")]
+    pub watchdog_ticks_setting: Option<u64>,
 }
 
 fn default_max_age() -> u64 {
     2
-}
-fn default_on_stale() -> OnStaleName {
-    OnStaleName::Drop
 }
 fn default_backoff() -> u64 {
     0
@@ -90,6 +139,34 @@ fn default_max_restarts() -> u32 {
 }
 fn default_window() -> u64 {
     60
+}
+
+impl ProcessSpec {
+    /// What the composer does with its stale frame: as written, else `stop` for Avoid and
+    /// `drop` for the others.
+    pub fn on_stale(&self) -> OnStaleName {
+        self.on_stale_name.unwrap_or(match self.role {
+            RoleName::Avoid => OnStaleName::Stop,
+            _ => OnStaleName::Drop,
+        })
+    }
+
+    /// How long the rest of the run can do without this process's output before it notices, in
+    /// ticks: a module's `max_age_ticks`; for the composer and the driver the driver's deadman
+    /// (the robot stops when commands are older).
+    pub fn staleness_limit_ticks(&self) -> u64 {
+        match self.role {
+            RoleName::Driver | RoleName::Composer => DEADMAN_TICKS,
+            _ => self.max_age_ticks,
+        }
+    }
+
+    /// The watchdog's limit, in ticks of 50 ms: as written, else the staleness limit plus
+    /// [`WATCHDOG_MARGIN_TICKS`].
+    pub fn watchdog_ticks(&self) -> u64 {
+        self.watchdog_ticks_setting
+            .unwrap_or(self.staleness_limit_ticks() + WATCHDOG_MARGIN_TICKS)
+    }
 }
 
 /// A role as written in the file.
@@ -110,6 +187,20 @@ pub enum RoleName {
     Module,
 }
 
+impl RoleName {
+    /// The name as written in the file.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Driver => "driver",
+            Self::Avoid => "avoid",
+            Self::Compass => "compass",
+            Self::Mapnavi => "mapnavi",
+            Self::Composer => "composer",
+            Self::Module => "module",
+        }
+    }
+}
+
 /// The whole description.
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -118,96 +209,309 @@ pub struct Launch {
     pub process: Vec<ProcessSpec>,
 }
 
-/// Why a launch description was refused.
+/// Where in a launch description something is: the file and, when it is about one entry or
+/// one setting, the line (from 1).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Location {
+    /// The file, as given (or the built-in description's name).
+    pub file: String,
+    /// The line, when the problem has one.
+    pub line: Option<usize>,
+}
+
+impl fmt::Display for Location {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.line {
+            Some(line) => write!(f, "{}:{line}", self.file),
+            None => f.write_str(&self.file),
+        }
+    }
+}
+
+/// Why a launch description was refused. Every variant says where.
 #[derive(Debug, thiserror::Error)]
 pub enum LaunchError {
-    /// Not valid TOML for a launch description.
-    #[error("{0}")]
-    Toml(#[from] toml::de::Error),
-    /// A rule is broken.
-    #[error("process {name:?}: {problem}")]
+    /// The file could not be read.
+    #[error("reading {file}: {source}")]
+    Read {
+        /// The file.
+        file: String,
+        /// The operating system's reason.
+        source: std::io::Error,
+    },
+    /// Not valid TOML for a launch description (syntax, unknown field, wrong type).
+    #[error("{location}: {message}")]
+    Toml {
+        /// Where.
+        location: Location,
+        /// The parser's message.
+        message: String,
+    },
+    /// A rule about one process is broken.
+    #[error("{location}: process {name:?}: {problem}")]
     Invalid {
+        /// Where: the entry, or the setting concerned.
+        location: Location,
         /// The process concerned.
         name: String,
         /// What is wrong.
         problem: String,
     },
-    /// A role every run needs is missing.
-    #[error("no process has role {0}: every run needs a driver, a composer and mapnavi")]
-    Missing(&'static str),
+    /// A rule about the whole set is broken (a role is missing).
+    #[error("{location}: {problem}")]
+    Missing {
+        /// The file.
+        location: Location,
+        /// What is missing, and why it is needed.
+        problem: String,
+    },
+}
+
+/// A broken rule before it is located: which entry, which setting.
+struct Problem {
+    index: Option<usize>,
+    field: Option<&'static str>,
+    name: Option<String>,
+    text: String,
+}
+
+impl Problem {
+    fn at(index: usize, spec: &ProcessSpec, field: Option<&'static str>, text: String) -> Self {
+        Self {
+            index: Some(index),
+            field,
+            name: Some(spec.name.clone()),
+            text,
+        }
+    }
+
+    fn missing(text: String) -> Self {
+        Self {
+            index: None,
+            field: None,
+            name: None,
+            text,
+        }
+    }
 }
 
 impl Launch {
-    /// Parses and validates a description.
+    /// Parses and validates a description given as text (errors name it `<launch>`).
     pub fn parse(source: &str) -> Result<Self, LaunchError> {
-        let launch: Launch = toml::from_str(source)?;
-        launch.validate()?;
-        Ok(launch)
+        Self::parse_named(source, "<launch>")
+    }
+
+    /// Parses and validates a description read from `origin` (a file name, for the errors).
+    pub fn parse_named(source: &str, origin: &str) -> Result<Self, LaunchError> {
+        Self::parse_with(source, origin, MissionState::modules)
+    }
+
+    /// Reads, parses and validates the description in `path`.
+    pub fn load(path: &Path) -> Result<Self, LaunchError> {
+        let file = path.display().to_string();
+        let source = std::fs::read_to_string(path).map_err(|source| LaunchError::Read {
+            file: file.clone(),
+            source,
+        })?;
+        Self::parse_named(&source, &file)
     }
 
     /// The built-in description.
     pub fn builtin() -> Self {
-        Self::parse(DEFAULT_LAUNCH).expect("the built-in launch description is valid")
+        Self::parse_named(DEFAULT_LAUNCH, BUILTIN_ORIGIN)
+            .expect("the built-in launch description is valid")
     }
 
-    fn validate(&self) -> Result<(), LaunchError> {
+    /// Parses and validates against the active set of each mission state given by `active_set`
+    /// (the mission's own, [`MissionState::modules`], outside tests).
+    fn parse_with(
+        source: &str,
+        origin: &str,
+        active_set: impl Fn(MissionState) -> ModuleMask,
+    ) -> Result<Self, LaunchError> {
+        let launch: Launch = toml::from_str(source).map_err(|error| LaunchError::Toml {
+            location: Location {
+                file: origin.to_owned(),
+                line: error.span().map(|span| line_of(source, span.start)),
+            },
+            message: error.message().trim_end().to_owned(),
+        })?;
+        match launch.problem(&active_set) {
+            None => Ok(launch),
+            Some(problem) => Err(locate(source, origin, problem)),
+        }
+    }
+
+    /// The first rule the description breaks, if any.
+    fn problem(&self, active_set: &impl Fn(MissionState) -> ModuleMask) -> Option<Problem> {
         let mut names = BTreeSet::new();
         let mut slots = BTreeSet::new();
-        for p in &self.process {
-            let invalid = |problem: String| LaunchError::Invalid {
-                name: p.name.clone(),
-                problem,
-            };
+        let cpus = std::thread::available_parallelism().map_or(1, |n| n.get());
+        for (i, p) in self.process.iter().enumerate() {
+            let at = |field, text: String| Some(Problem::at(i, p, field, text));
             if p.name.is_empty()
                 || !p
                     .name
                     .chars()
                     .all(|c| c.is_ascii_alphanumeric() || c == '-')
             {
-                return Err(invalid("a name is letters, digits and '-'".into()));
+                return at(Some("name"), "a name is letters, digits and '-'".into());
+            }
+            if p.name.len() > PROCESS_NAME_LEN {
+                return at(
+                    Some("name"),
+                    format!("a name is at most {PROCESS_NAME_LEN} characters"),
+                );
             }
             if !names.insert(p.name.clone()) {
-                return Err(invalid("the name is used twice".into()));
+                return at(Some("name"), "the name is used twice".into());
+            }
+            if let Some(first) = self.process[..i].iter().find(|q| {
+                q.role == p.role && matches!(p.role, RoleName::Driver | RoleName::Composer)
+            }) {
+                return at(
+                    Some("role"),
+                    format!(
+                        "a second {role}: a run has exactly one {role} (the first is {:?})",
+                        first.name,
+                        role = p.role.as_str()
+                    ),
+                );
             }
             if !(0..=99).contains(&p.priority) {
-                return Err(invalid(format!("priority {} is not 0-99", p.priority)));
+                return at(
+                    Some("priority"),
+                    format!("priority {} is not 0-99", p.priority),
+                );
             }
-            let cpus = std::thread::available_parallelism().map_or(1, |n| n.get());
             if let Some(cpu) = p.cpus.iter().find(|&&c| c >= cpus) {
-                return Err(invalid(format!(
-                    "cpu {cpu} does not exist (this machine has {cpus})"
-                )));
+                return at(
+                    Some("cpus"),
+                    format!("cpu {cpu} does not exist (this machine has {cpus})"),
+                );
             }
             if let Some(slot) = self.slot(p)
                 && !slots.insert(slot)
             {
-                return Err(invalid(format!("module slot {slot} is used twice")));
+                return at(Some("role"), format!("module slot {slot} is used twice"));
             }
             if p.role == RoleName::Module {
                 match p.module {
                     Some(slot) if (3..MAX_MODULES as u8).contains(&slot) => {}
                     _ => {
-                        return Err(invalid(format!(
-                            "a user module needs `module` = 3 to {}",
-                            MAX_MODULES - 1
-                        )));
+                        return at(
+                            Some("module"),
+                            format!("a user module needs `module` = 3 to {}", MAX_MODULES - 1),
+                        );
                     }
                 }
                 if p.command.is_empty() {
-                    return Err(invalid("a user module needs a `command`".into()));
+                    return at(None, "a user module needs a `command`".into());
+                }
+            }
+            if p.max_age_ticks > MAX_AGE_TICKS {
+                return at(
+                    Some("max_age_ticks"),
+                    format!(
+                        "max_age_ticks = {} is more than {MAX_AGE_TICKS}",
+                        p.max_age_ticks
+                    ),
+                );
+            }
+            if p.backoff_ms > MAX_BACKOFF_MS {
+                return at(
+                    Some("backoff_ms"),
+                    format!(
+                        "backoff_ms = {} is more than {MAX_BACKOFF_MS} (60 s): a run that waits \
+                         longer for a process is better ended",
+                        p.backoff_ms
+                    ),
+                );
+            }
+            if !WINDOW_S.contains(&p.window_s) {
+                return at(
+                    Some("window_s"),
+                    format!(
+                        "window_s = {} is not {} to {} s",
+                        p.window_s,
+                        WINDOW_S.start(),
+                        WINDOW_S.end()
+                    ),
+                );
+            }
+            if p.max_restarts > MAX_RESTARTS {
+                return at(
+                    Some("max_restarts"),
+                    format!(
+                        "max_restarts = {} is more than {MAX_RESTARTS}",
+                        p.max_restarts
+                    ),
+                );
+            }
+            let watchdog = p.watchdog_ticks();
+            let limit = p.staleness_limit_ticks();
+            if !WATCHDOG_TICKS.contains(&watchdog) || watchdog <= limit {
+                return at(
+                    Some("watchdog_ticks"),
+                    format!(
+                        "watchdog_ticks = {watchdog} is not {} to {} ticks, or not above its \
+                         staleness limit of {limit} ticks",
+                        WATCHDOG_TICKS.start(),
+                        WATCHDOG_TICKS.end()
+                    ),
+                );
+            }
+            if p.role == RoleName::Avoid {
+                if p.on_stale() != OnStaleName::Stop {
+                    return at(
+                        Some("on_stale"),
+                        "Avoid is the fail-safe module: on_stale must be \"stop\" (no forward \
+                         motion without its frame)"
+                            .into(),
+                    );
+                }
+                if p.max_age_ticks > AVOID_MAX_AGE_TICKS {
+                    return at(
+                        Some("max_age_ticks"),
+                        format!(
+                            "Avoid is the fail-safe module: max_age_ticks = {} is more than \
+                             {AVOID_MAX_AGE_TICKS}, the age past which the driver counts forward \
+                             motion as unsafe",
+                            p.max_age_ticks
+                        ),
+                    );
+                }
+                for state in MOVING_STATES {
+                    if !active_set(state).contains(ModuleId::AVOID) {
+                        return at(
+                            None,
+                            format!(
+                                "Avoid is the fail-safe module, but mission state {:?} (in \
+                                 which the robot moves) does not take it",
+                                state.name()
+                            ),
+                        );
+                    }
                 }
             }
         }
-        for (role, name) in [
-            (RoleName::Driver, "driver"),
-            (RoleName::Composer, "composer"),
-            (RoleName::Mapnavi, "mapnavi"),
+        for (role, why) in [
+            (RoleName::Driver, "it is the robot"),
+            (RoleName::Composer, "it commands the robot"),
+            (
+                RoleName::Avoid,
+                "it is the fail-safe module: without it nothing stops the robot before a wall",
+            ),
+            (RoleName::Mapnavi, "it leads the mission"),
         ] {
             if !self.process.iter().any(|p| p.role == role) {
-                return Err(LaunchError::Missing(name));
+                return Some(Problem::missing(format!(
+                    "no process has role {}: every run needs one ({why})",
+                    role.as_str()
+                )));
             }
         }
-        Ok(())
+        None
     }
 
     /// The module slot of a module process.
@@ -231,7 +535,7 @@ impl Launch {
                     module: ModuleId(slot),
                     policy: StalenessPolicy {
                         max_age_ticks: p.max_age_ticks,
-                        on_stale: match p.on_stale {
+                        on_stale: match p.on_stale() {
                             OnStaleName::Drop => OnStale::Drop,
                             OnStaleName::Stop => OnStale::Stop,
                         },
@@ -240,6 +544,72 @@ impl Launch {
             })
             .collect()
     }
+
+    /// The names of the processes, in launch order.
+    pub fn names(&self) -> Vec<&str> {
+        self.process.iter().map(|p| p.name.as_str()).collect()
+    }
+}
+
+/// The 1-based line of byte `offset` in `source`.
+fn line_of(source: &str, offset: usize) -> usize {
+    let end = offset.min(source.len());
+    source.as_bytes()[..end]
+        .iter()
+        .filter(|&&b| b == b'\n')
+        .count()
+        + 1
+}
+
+/// Turns a problem into an error with its line: the setting's, else its entry's.
+fn locate(source: &str, origin: &str, problem: Problem) -> LaunchError {
+    let line = problem
+        .index
+        .and_then(|index| entry_offset(source, index, problem.field))
+        .map(|offset| line_of(source, offset));
+    let location = Location {
+        file: origin.to_owned(),
+        line,
+    };
+    match problem.name {
+        Some(name) => LaunchError::Invalid {
+            location,
+            name,
+            problem: problem.text,
+        },
+        None => LaunchError::Missing {
+            location,
+            problem: problem.text,
+        },
+    }
+}
+
+/// The byte offset of process entry `index` in `source`, or of its `field` when written there.
+/// For an entry, the offset of its first setting (the `[[process]]` header's own span is not
+/// kept by the parser).
+fn entry_offset(source: &str, index: usize, field: Option<&str>) -> Option<usize> {
+    let document = toml::de::DeTable::parse(source).ok()?;
+    let (_, processes) = document
+        .get_ref()
+        .iter()
+        .find(|(key, _)| key.get_ref().as_ref() == "process")?;
+    let toml::de::DeValue::Array(processes) = processes.get_ref() else {
+        return None;
+    };
+    let entry = processes.get(index)?;
+    let toml::de::DeValue::Table(table) = entry.get_ref() else {
+        return Some(entry.span().start);
+    };
+    let keyed = |name: &str| {
+        table
+            .iter()
+            .find(|(key, _)| key.get_ref().as_ref() == name)
+            .map(|(key, _)| key.span().start)
+    };
+    field
+        .and_then(keyed)
+        .or_else(|| table.iter().map(|(key, _)| key.span().start).min())
+        .or(Some(entry.span().start))
 }
 
 impl RoleName {
@@ -260,6 +630,36 @@ impl RoleName {
 mod tests {
     use super::*;
 
+    const BASE: &str = "\
+[[process]]
+name = \"driver\"
+role = \"driver\"
+
+[[process]]
+name = \"avoid\"
+role = \"avoid\"
+
+[[process]]
+name = \"mapnavi\"
+role = \"mapnavi\"
+
+[[process]]
+name = \"composer\"
+role = \"composer\"
+";
+
+    /// Asserts that `source` is refused with `expected` in the message.
+    fn check_refused(source: &str, expected: &str) {
+        let message = Launch::parse_named(source, "test.toml")
+            .map(|_| ())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            message.contains(expected),
+            "expected {expected:?} in {message:?}"
+        );
+    }
+
     #[test]
     fn the_builtin_launch_has_the_five_roles_and_avoid_fails_safe() {
         let launch = Launch::builtin();
@@ -274,46 +674,187 @@ mod tests {
     }
 
     #[test]
-    fn bad_launch_descriptions_are_refused_with_the_process_named() {
-        let base = "[[process]]\nname = \"driver\"\nrole = \"driver\"\n[[process]]\nname = \"composer\"\nrole = \"composer\"\n[[process]]\nname = \"mapnavi\"\nrole = \"mapnavi\"\n";
+    fn the_smallest_safe_launch_is_accepted_and_avoid_fails_safe_by_default() {
+        let launch = Launch::parse(BASE).unwrap();
+        let avoid = &launch.process[1];
+        assert_eq!(avoid.on_stale(), OnStaleName::Stop);
+        assert_eq!(avoid.watchdog_ticks(), 2 + WATCHDOG_MARGIN_TICKS);
+        assert_eq!(
+            launch.process[3].watchdog_ticks(),
+            3 + WATCHDOG_MARGIN_TICKS
+        );
+    }
+
+    #[test]
+    fn bad_launch_descriptions_are_refused_with_the_file_the_line_and_the_process() {
         let cases = [
             (
-                format!("{base}[[process]]\nname = \"driver\"\nrole = \"avoid\"\n"),
-                "process \"driver\": the name is used twice",
+                format!("{BASE}[[process]]\nname = \"driver\"\nrole = \"compass\"\n"),
+                "test.toml:17: process \"driver\": the name is used twice",
             ),
             (
-                format!("{base}[[process]]\nname = \"a\"\nrole = \"avoid\"\npriority = 120\n"),
-                "process \"a\": priority 120 is not 0-99",
+                format!("{BASE}[[process]]\nname = \"c\"\nrole = \"compass\"\npriority = 120\n"),
+                "test.toml:19: process \"c\": priority 120 is not 0-99",
             ),
             (
                 format!(
-                    "{base}[[process]]\nname = \"x\"\nrole = \"module\"\nmodule = 1\ncommand = [\"x\"]\n"
+                    "{BASE}[[process]]\nname = \"x\"\nrole = \"module\"\nmodule = 1\ncommand = [\"x\"]\n"
                 ),
-                "process \"x\": a user module needs `module` = 3 to 7",
+                "test.toml:19: process \"x\": a user module needs `module` = 3 to 7",
             ),
             (
-                format!("{base}[[process]]\nname = \"x\"\nrole = \"module\"\nmodule = 4\n"),
-                "process \"x\": a user module needs a `command`",
+                format!("{BASE}[[process]]\nname = \"x\"\nrole = \"module\"\nmodule = 4\n"),
+                "test.toml:17: process \"x\": a user module needs a `command`",
             ),
             (
-                format!("{base}[[process]]\nname = \"a\"\nrole = \"avoid\"\ncpus = [99]\n"),
-                "process \"a\": cpu 99 does not exist",
+                format!("{BASE}[[process]]\nname = \"c\"\nrole = \"compass\"\ncpus = [99]\n"),
+                "test.toml:19: process \"c\": cpu 99 does not exist",
             ),
             (
                 "[[process]]\nname = \"driver\"\nrole = \"driver\"\n".to_owned(),
-                "no process has role composer",
+                "test.toml: no process has role composer",
             ),
             (
-                format!("{base}[[process]]\nname = \"a\"\nrole = \"avoid\"\nspeed = 3\n"),
-                "unknown field `speed`",
+                format!("{BASE}[[process]]\nname = \"c\"\nrole = \"compass\"\nspeed = 3\n"),
+                "test.toml:19: unknown field `speed`",
+            ),
+            (
+                format!(
+                    "{BASE}[[process]]\nname = \"{}\"\nrole = \"compass\"\n",
+                    "x".repeat(33)
+                ),
+                "a name is at most 32 characters",
             ),
         ];
         for (source, expected) in cases {
-            let message = Launch::parse(&source).unwrap_err().to_string();
-            assert!(
-                message.contains(expected),
-                "expected {expected:?} in {message:?}"
-            );
+            check_refused(&source, expected);
         }
+    }
+
+    #[test]
+    fn a_launch_needs_exactly_one_driver_and_one_composer_issue_15() {
+        check_refused(
+            &format!("{BASE}\n[[process]]\nname = \"driver2\"\nrole = \"driver\"\n"),
+            "test.toml:19: process \"driver2\": a second driver: a run has exactly one driver \
+             (the first is \"driver\")",
+        );
+        check_refused(
+            &format!("{BASE}\n[[process]]\nname = \"c2\"\nrole = \"composer\"\n"),
+            "test.toml:19: process \"c2\": a second composer",
+        );
+        check_refused(
+            &BASE.replace("role = \"driver\"", "role = \"compass\""),
+            "test.toml: no process has role driver: every run needs one",
+        );
+        check_refused(
+            &BASE.replace("role = \"composer\"", "role = \"compass\""),
+            "no process has role composer",
+        );
+    }
+
+    #[test]
+    fn a_launch_without_a_fail_safe_avoid_is_refused_issue_15() {
+        check_refused(
+            &BASE.replace("role = \"avoid\"", "role = \"compass\""),
+            "test.toml: no process has role avoid: every run needs one (it is the fail-safe \
+             module",
+        );
+        check_refused(
+            &BASE.replace(
+                "role = \"avoid\"\n",
+                "role = \"avoid\"\non_stale = \"drop\"\n",
+            ),
+            "test.toml:8: process \"avoid\": Avoid is the fail-safe module: on_stale must be \
+             \"stop\"",
+        );
+        check_refused(
+            &BASE.replace(
+                "role = \"avoid\"\n",
+                "role = \"avoid\"\nmax_age_ticks = 5\n",
+            ),
+            "test.toml:8: process \"avoid\": Avoid is the fail-safe module: max_age_ticks = 5 is \
+             more than 2",
+        );
+    }
+
+    #[test]
+    fn avoid_must_be_active_in_every_state_in_which_the_robot_moves() {
+        // Today's sets pass.
+        for state in MOVING_STATES {
+            assert!(state.modules().contains(ModuleId::AVOID), "{state:?}");
+        }
+        // A set without Avoid in Found is refused, at Avoid's entry.
+        let without_avoid_in_found = |state: MissionState| match state {
+            MissionState::Found => ModuleMask::of(&[ModuleId::MAPNAVI]),
+            other => other.modules(),
+        };
+        let message = Launch::parse_with(BASE, "test.toml", without_avoid_in_found)
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            message,
+            "test.toml:6: process \"avoid\": Avoid is the fail-safe module, but mission state \
+             \"Found\" (in which the robot moves) does not take it"
+        );
+    }
+
+    #[test]
+    fn the_states_left_out_of_the_moving_ones_do_not_drive_forward() {
+        // Arrival turns on the spot only because MapNavi's TF is 0 there; Goal stops.
+        assert_eq!(modules::MapNaviConfig::DEFAULT.arrival_tf_scale, 0.0);
+        let still: Vec<MissionState> = MissionState::ALL
+            .into_iter()
+            .filter(|s| !MOVING_STATES.contains(s))
+            .collect();
+        assert_eq!(still, [MissionState::Arrival, MissionState::Goal]);
+    }
+
+    #[test]
+    fn restart_and_watchdog_settings_are_bounded_with_the_bound_in_the_message() {
+        let with = |setting: &str| {
+            BASE.replace(
+                "role = \"mapnavi\"\n",
+                &format!("role = \"mapnavi\"\n{setting}\n"),
+            )
+        };
+        let cases = [
+            (
+                with("backoff_ms = 9223372036854775807"),
+                "test.toml:12: process \"mapnavi\": backoff_ms = 9223372036854775807 is more than 60000",
+            ),
+            (with("backoff_ms = 18446744073709551615"), "test.toml:12: "),
+            (with("window_s = 0"), "window_s = 0 is not 1 to 3600 s"),
+            (
+                with("window_s = 100000"),
+                "window_s = 100000 is not 1 to 3600 s",
+            ),
+            (
+                with("max_restarts = 4000000000"),
+                "max_restarts = 4000000000 is more than 1000",
+            ),
+            (
+                with("max_age_ticks = 1000"),
+                "max_age_ticks = 1000 is more than 200",
+            ),
+            (
+                with("watchdog_ticks = 2"),
+                "test.toml:12: process \"mapnavi\": watchdog_ticks = 2 is not 5 to 1200 ticks",
+            ),
+            (
+                with("watchdog_ticks = 100000"),
+                "watchdog_ticks = 100000 is not 5 to 1200",
+            ),
+            (
+                with("max_age_ticks = 50\nwatchdog_ticks = 40"),
+                "or not above its staleness limit of 50 ticks",
+            ),
+            (with("backoff_ms = -1"), "test.toml:12: invalid value"),
+        ];
+        for (source, expected) in cases {
+            check_refused(&source, expected);
+        }
+        let bounds =
+            with("backoff_ms = 60000\nwindow_s = 3600\nmax_restarts = 1000\nwatchdog_ticks = 1200");
+        Launch::parse(&bounds).unwrap();
     }
 }

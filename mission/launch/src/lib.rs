@@ -1,11 +1,14 @@
 //! The process run: the launch description ([`launch`]: which processes a run starts, where, how
-//! the composer treats their late frames and when a dead one restarts; the built-in one is
-//! `mission/launch/default.toml`), the supervisor ([`supervisor`]) that starts, watches, switches
-//! and restarts them, and the process roles ([`node`]) that `pfnav node <role>` runs, each a thin
-//! loop over the pure crates and `ipc`. Only the supervisor starts or stops processes, and only it
-//! decides the active set; the composer role's real-time loop does no allocation of its own, no
-//! lock, no blocking call and no logging.
+//! the composer treats their late frames, when a dead or silent one restarts; the built-in one is
+//! `mission/launch/default.toml`; a description that is not safe by construction is refused), the
+//! supervisor ([`supervisor`]) that starts, watches, switches and restarts them, the request to
+//! a running supervisor to restart one of them ([`control`], for `pfnav restart`), and the
+//! process roles ([`node`]) that `pfnav node <role>` runs, each a thin loop over the pure crates
+//! and `ipc`. Only the supervisor starts or stops processes, and only it decides the active set;
+//! the composer role's real-time loop does no allocation of its own, no lock, no blocking call
+//! and no logging.
 
+pub mod control;
 pub mod launch;
 pub mod node;
 pub mod supervisor;

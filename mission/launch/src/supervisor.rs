@@ -5,21 +5,27 @@
 //! engine does.
 //!
 //! The supervisor is the only process that starts or stops processes and the only one that
-//! decides the active set.
+//! decides the active set. Its loop never blocks on anything but its event wait, which wakes on
+//! frames, on SIGINT/SIGTERM and at the next timer due (at most every 50 ms): a restart's backoff
+//! is a due time in that loop, a killed child is reaped without waiting for it, and a watchdog
+//! kills and restarts a process that is alive but has published nothing for its watchdog limit.
+//! Every child is reaped, on every path (the process records kill and reap theirs on drop).
 
-use crate::launch::{Launch, ProcessSpec};
-use crate::node::Mode;
+use crate::launch::{Launch, MAX_BACKOFF_MS, ProcessSpec, RestartPolicy, RoleName};
+use crate::node::{HEARTBEAT_NS, Mode};
 use anyhow::{Context, bail};
 use frames::{
     ActiveSetFrame, MissionEventFrame, MissionEventKind, ModuleControlFrame, MotorCommand,
-    NodeState, NodeStatusFrame, PoseFrame,
+    NodeState, NodeStatusFrame, PoseFrame, RestartOutcome, RestartReplyFrame, RestartRequestFrame,
+    TICK_PERIOD_NS,
 };
 use ipc::{IpcNode, Publisher, RunId, Subscriber, Topic, WaitOutcome};
 use map::scenario::Scenario;
 use mission::engine::{EventRecord, RunMethod, RunSummary};
 use mission::mission::Mission;
+use std::collections::VecDeque;
 use std::io::{IsTerminal, Write};
-use std::process::{Child, Command, Stdio};
+use std::process::{Child, Command, ExitStatus, Stdio};
 use std::time::{Duration, Instant};
 
 /// How long the processes have to report ready.
@@ -27,6 +33,30 @@ const READY_TIMEOUT: Duration = Duration::from_secs(30);
 
 /// Real time: tick 0 lies this far after the go, so every process is waiting for it.
 const REALTIME_LEAD_NS: u64 = 200_000_000;
+
+/// One tick of wall time: the unit of the watchdog's and the staleness limits.
+const TICK: Duration = Duration::from_nanos(TICK_PERIOD_NS);
+
+/// The event loop's longest wait: how often it looks at the watchdog, the chaos schedule and the
+/// progress line when no frame wakes it.
+const LOOP_PERIOD: Duration = Duration::from_millis(50);
+
+/// While a killed child has not been reaped yet, the loop looks again this soon (SIGKILL takes
+/// well under a millisecond to end a process; the restart follows the reap).
+const REAP_POLL: Duration = Duration::from_millis(2);
+
+/// A new generation's first status may come this much later than its watchdog limit: starting
+/// a process (exec, scenario, iceoryx2 node) on a loaded 2-vCPU machine takes tens of ms, and
+/// up to seconds when the machine is busy building.
+const STARTUP_GRACE: Duration = Duration::from_secs(10);
+
+/// A process counts as stale once silent this much longer than its staleness limit: one status
+/// heartbeat, plus four ticks for the stalls of this VM (up to 170 ms).
+const STALE_SLACK: Duration = Duration::from_millis(HEARTBEAT_NS / 1_000_000 + 200);
+
+/// At the end of a run, how long the processes have to end after SIGTERM before SIGKILL. They
+/// answer within a tick; a stopped (SIGSTOP) one cannot, and gets SIGKILL.
+const STOP_GRACE: Duration = Duration::from_secs(1);
 
 /// Options of a supervised run.
 #[derive(Clone, Debug)]
@@ -81,12 +111,74 @@ impl std::str::FromStr for Chaos {
     }
 }
 
+/// Checks that every `--chaos` fault names a process of the launch that can be restarted.
+pub fn check_chaos(launch: &Launch, chaos: &[Chaos]) -> anyhow::Result<()> {
+    for fault in chaos {
+        let Some(spec) = launch.process.iter().find(|p| p.name == fault.name) else {
+            bail!(
+                "--chaos kill:{}:{}: the launch has no process {:?}; its processes are {}",
+                fault.name,
+                fault.every_ticks,
+                fault.name,
+                launch.names().join(", ")
+            );
+        };
+        if spec.restart == RestartPolicy::Never || spec.role == RoleName::Driver {
+            bail!(
+                "--chaos kill:{}:{}: process {:?} is never restarted (restart = \"never\"{}), so \
+                 killing it would only end the run",
+                fault.name,
+                fault.every_ticks,
+                fault.name,
+                if spec.role == RoleName::Driver {
+                    ", the driver is the robot"
+                } else {
+                    ""
+                }
+            );
+        }
+    }
+    Ok(())
+}
+
+/// Why the supervisor killed a process.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum KillReason {
+    /// `--chaos`.
+    Chaos,
+    /// It was alive but silent past its watchdog limit.
+    Watchdog,
+    /// `pfnav restart` asked.
+    Operator,
+}
+
+/// Counters a process reports, summed over its generations.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+struct Totals {
+    ticks: u64,
+    deadline_misses: u64,
+    max_lateness_ns: u64,
+    faults: u64,
+    fail_safe_ticks: u64,
+}
+
+impl Totals {
+    fn add(mut self, status: &NodeStatusFrame) -> Self {
+        self.ticks += status.ticks;
+        self.deadline_misses += status.deadline_misses;
+        self.max_lateness_ns = self.max_lateness_ns.max(status.max_lateness_ns);
+        self.faults += status.faults;
+        self.fail_safe_ticks += status.fail_safe_ticks;
+        self
+    }
+}
+
 /// One process of the run, as the supervisor keeps it.
 #[derive(Debug)]
 pub struct Process {
     /// Its launch entry.
     pub spec: ProcessSpec,
-    /// The running child.
+    /// The running child (or its exit, not yet reaped); `None` once reaped.
     child: Option<Child>,
     /// Its pid.
     pub pid: u32,
@@ -94,13 +186,77 @@ pub struct Process {
     pub generation: u32,
     /// Restarts so far.
     pub restarts: u32,
-    /// Its last status report.
+    /// Restarts after the watchdog killed it.
+    pub watchdog_restarts: u32,
+    /// The current generation's last status report.
     pub status: NodeStatusFrame,
+    /// The counters of its ended generations.
+    ended: Totals,
     /// Restart times within the policy's window.
-    recent_restarts: std::collections::VecDeque<Instant>,
+    recent_restarts: VecDeque<Instant>,
     /// A restart under way: when the old generation was killed (or found dead), and whether
     /// the new one's first frame has been seen (at which tick).
     pending: Option<PendingRestart>,
+    /// Set when the supervisor has killed it and not reaped it yet.
+    killed: Option<KillReason>,
+    /// Dead and reaped: when its next generation starts (the backoff is this due time).
+    restart_due: Option<Instant>,
+    /// A `pfnav restart` request to answer once the next generation has started.
+    reply_to: Option<(u64, u32)>,
+    /// When the current generation was started.
+    spawned_at: Instant,
+    /// The last report of any generation (the start of the first one before that).
+    last_heard: Instant,
+    /// Whether the current generation has reported.
+    heard: bool,
+    /// Whether it is stale now, and since when.
+    stale_since: Option<Instant>,
+    /// Times it went stale.
+    stale_episodes: u32,
+    /// The longest time without a report, over the run.
+    longest_silence: Duration,
+}
+
+impl Drop for Process {
+    /// A child is never left behind as an orphan or a zombie, whatever path ends the run.
+    fn drop(&mut self) {
+        if let Some(child) = &mut self.child {
+            let _ = child.kill();
+            let _ = child.wait();
+        }
+    }
+}
+
+impl Process {
+    /// Its counters over every generation.
+    fn totals(&self) -> Totals {
+        self.ended.add(&self.status)
+    }
+
+    /// Time since its last report (of any generation).
+    fn silence(&self, now: Instant) -> Duration {
+        now.saturating_duration_since(self.last_heard)
+    }
+
+    /// Silent past its staleness limit (alive or not: its output is missing).
+    fn is_stale(&self, now: Instant) -> bool {
+        let limit = TICK * self.spec.staleness_limit_ticks() as u32 + STALE_SLACK;
+        self.silence(now) > limit
+    }
+
+    /// Alive, not already being killed, and silent past its watchdog limit (counted from its
+    /// start when this generation has not reported yet, with the start-up grace).
+    fn watchdog_expired(&self, now: Instant) -> bool {
+        if self.child.is_none() || self.killed.is_some() {
+            return false;
+        }
+        let mut limit = TICK * self.spec.watchdog_ticks() as u32;
+        if !self.heard {
+            limit += STARTUP_GRACE;
+        }
+        let since = self.last_heard.max(self.spawned_at);
+        now.saturating_duration_since(since) > limit
+    }
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -121,14 +277,23 @@ pub struct ProcessReport {
     pub pid: u32,
     /// Restarts.
     pub restarts: u32,
-    /// Ticks it reported working.
+    /// Restarts after the watchdog killed it (alive but silent past `watchdog_ticks`).
+    pub watchdog_restarts: u32,
+    /// Ticks it reported working, over all generations.
     pub ticks: u64,
-    /// Deadline misses it reported (real time).
+    /// Deadline misses it reported (real time), over all generations.
     pub deadline_misses: u64,
-    /// Worst wake-up lateness it reported, ms.
+    /// Worst wake-up lateness it reported, ms, over all generations (each counts from its own
+    /// start).
     pub max_lateness_ms: f64,
     /// Faults it reported (lockstep timeouts).
     pub faults: u64,
+    /// Composer: ticks on which it forbade forward motion because Avoid was stale.
+    pub fail_safe_ticks: u64,
+    /// Times it went stale (silent past its staleness limit).
+    pub stale_episodes: u32,
+    /// The longest time it was silent, ms.
+    pub longest_silence_ms: f64,
 }
 
 /// One check that the composer took the modules the mission asked for: at each event, the last
@@ -167,6 +332,12 @@ pub struct SupervisedRun {
     pub mode_checks: Vec<ModeCheck>,
     /// Restarts of all processes.
     pub restarts: u32,
+    /// Restarts after the watchdog killed a silent process.
+    pub watchdog_restarts: u32,
+    /// Ticks on which the composer forbade forward motion because Avoid was stale.
+    pub fail_safe_ticks: u64,
+    /// The processes that went stale at some point of the run.
+    pub stale_processes: Vec<String>,
     /// Commands that asked for forward motion while Avoid's frame was missing or stale (judged
     /// by the driver).
     pub unsafe_commands: u32,
@@ -182,6 +353,8 @@ struct Ports {
     control: Publisher<ModuleControlFrame>,
     active: Publisher<ActiveSetFrame>,
     potentials: Vec<(frames::ModuleId, Subscriber<frames::PotentialFrame>)>,
+    restart_requests: Subscriber<RestartRequestFrame>,
+    restart_replies: Publisher<RestartReplyFrame>,
 }
 
 /// Runs the scenario as a process set and returns its summary.
@@ -190,6 +363,7 @@ pub fn supervise(
     launch: &Launch,
     options: &SuperviseOptions,
 ) -> anyhow::Result<SupervisedRun> {
+    check_chaos(launch, &options.chaos)?;
     let cleaned = clean_leftovers();
     if cleaned > 0 && options.progress {
         eprintln!("pfnav: removed the shared memory of {cleaned} earlier run(s) that had crashed");
@@ -222,11 +396,18 @@ fn supervise_run(
             .iter()
             .map(|&m| Ok((m, node.subscriber(Topic::Potential(m))?)))
             .collect::<anyhow::Result<_>>()?,
+        restart_requests: node.subscriber(Topic::RestartRequests)?,
+        restart_replies: node.publisher(Topic::RestartReplies)?,
     };
-    let waiter = node.waiter(&[Topic::Events, Topic::Status])?;
+    let waiter = node.waiter(&[Topic::Events, Topic::Status, Topic::RestartRequests])?;
     // While a process restarts (or chaos is on) the supervisor also wakes on frames and commands,
     // to time the restart; otherwise it stays out of the per-tick traffic.
-    let mut watched = vec![Topic::Events, Topic::Status, Topic::Command];
+    let mut watched = vec![
+        Topic::Events,
+        Topic::Status,
+        Topic::RestartRequests,
+        Topic::Command,
+    ];
     watched.extend(
         frames::ModuleId::BUILT_IN
             .iter()
@@ -240,7 +421,7 @@ fn supervise_run(
     let mut processes = Vec::new();
     let outcome = (|| -> anyhow::Result<(Outcome, Vec<f64>)> {
         for spec in &launch.process {
-            processes.push(spawn(run, spec, launch, options, 0)?);
+            processes.push(spawn(run, spec, launch, options, 0, 0)?);
         }
         wait_ready(&mut processes, &ports, &waiter)?;
         let start_ns = ipc::monotonic_ns() + REALTIME_LEAD_NS;
@@ -266,7 +447,7 @@ fn supervise_run(
     })();
     stop_all(&mut processes);
     // Their last reports (sent as they exited) carry the final counters.
-    take_status(&mut processes, &ports);
+    take_status(&mut processes, &ports, Instant::now());
     drop(ports);
     drop(waiter);
     drop(watchful);
@@ -296,6 +477,26 @@ fn supervise_run(
         trajectory_hash: format!("{:016x}", pose.trajectory_hash),
         events: outcome.events,
     };
+    let reports: Vec<ProcessReport> = processes
+        .iter()
+        .map(|p| {
+            let totals = p.totals();
+            ProcessReport {
+                name: p.spec.name.clone(),
+                role: p.spec.role.as_str().to_owned(),
+                pid: p.pid,
+                restarts: p.restarts,
+                watchdog_restarts: p.watchdog_restarts,
+                ticks: totals.ticks,
+                deadline_misses: totals.deadline_misses,
+                max_lateness_ms: totals.max_lateness_ns as f64 / 1e6,
+                faults: totals.faults,
+                fail_safe_ticks: totals.fail_safe_ticks,
+                stale_episodes: p.stale_episodes,
+                longest_silence_ms: p.longest_silence.as_secs_f64() * 1e3,
+            }
+        })
+        .collect();
     Ok(SupervisedRun {
         summary,
         mode: match options.mode {
@@ -304,21 +505,16 @@ fn supervise_run(
         },
         run_id: run.to_string(),
         wall_s: started.elapsed().as_secs_f64(),
-        processes: processes
-            .iter()
-            .map(|p| ProcessReport {
-                name: p.spec.name.clone(),
-                role: format!("{:?}", p.spec.role).to_lowercase(),
-                pid: p.pid,
-                restarts: p.restarts,
-                ticks: p.status.ticks,
-                deadline_misses: p.status.deadline_misses,
-                max_lateness_ms: p.status.max_lateness_ns as f64 / 1e6,
-                faults: p.status.faults,
-            })
-            .collect(),
         mode_checks: outcome.mode_checks,
         restarts: processes.iter().map(|p| p.restarts).sum(),
+        watchdog_restarts: processes.iter().map(|p| p.watchdog_restarts).sum(),
+        fail_safe_ticks: reports.iter().map(|r| r.fail_safe_ticks).sum(),
+        stale_processes: reports
+            .iter()
+            .filter(|r| r.stale_episodes > 0)
+            .map(|r| r.name.clone())
+            .collect(),
+        processes: reports,
         unsafe_commands: pose.unsafe_commands,
         restart_ms: RestartFigures::of(&restart_ms),
     })
@@ -326,7 +522,7 @@ fn supervise_run(
 
 /// Restart times: kill (or death) of a process to its new generation's first frame composed
 /// (lockstep: its first frame, which the waiting composer composes at once; real time: the first
-/// command composed after that frame), in ms.
+/// command composed after that frame), in ms. A backoff, when the launch sets one, is included.
 #[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
 pub struct RestartFigures {
     /// Restarts timed.
@@ -369,18 +565,9 @@ struct Outcome {
     mode_checks: Vec<ModeCheck>,
 }
 
-/// Starts one process of the launch.
+/// Starts one process of the launch: generation `generation`, on the run's real-time grid
+/// `start_ns` (0 before the go).
 fn spawn(
-    run: &RunId,
-    spec: &ProcessSpec,
-    launch: &Launch,
-    options: &SuperviseOptions,
-    generation: u32,
-) -> anyhow::Result<Process> {
-    spawn_at(run, spec, launch, options, generation, 0)
-}
-
-fn spawn_at(
     run: &RunId,
     spec: &ProcessSpec,
     launch: &Launch,
@@ -426,7 +613,7 @@ fn spawn_at(
         let cpus: Vec<String> = spec.cpus.iter().map(ToString::to_string).collect();
         command.arg("--cpus").arg(cpus.join(","));
     }
-    if spec.role == crate::launch::RoleName::Composer {
+    if spec.role == RoleName::Composer {
         for policy in launch.module_policies() {
             command.arg("--module").arg(policy.to_string());
         }
@@ -453,28 +640,42 @@ fn spawn_at(
     let child = command
         .spawn()
         .with_context(|| format!("starting process {:?}", spec.name))?;
+    let now = Instant::now();
     Ok(Process {
         spec: spec.clone(),
         pid: child.id(),
         child: Some(child),
         generation,
         restarts: 0,
+        watchdog_restarts: 0,
         status: NodeStatusFrame::default(),
-        recent_restarts: std::collections::VecDeque::new(),
+        ended: Totals::default(),
+        recent_restarts: VecDeque::new(),
         pending: None,
+        killed: None,
+        restart_due: None,
+        reply_to: None,
+        spawned_at: now,
+        last_heard: now,
+        heard: false,
+        stale_since: None,
+        stale_episodes: 0,
+        longest_silence: Duration::ZERO,
     })
 }
 
-/// Takes every status report into its process's record.
-fn take_status(processes: &mut [Process], ports: &Ports) {
+/// Takes every status report into its process's record: a report is a sign of life.
+fn take_status(processes: &mut [Process], ports: &Ports, now: Instant) {
     ports.status.drain(|status| {
         if let Some(p) = processes.iter_mut().find(|p| p.pid == status.pid) {
             p.status = *status;
+            p.last_heard = now;
+            p.heard = true;
         }
     });
 }
 
-/// Fails if a process has exited.
+/// Fails if a process has exited (it is reaped).
 fn check_alive(processes: &mut [Process]) -> anyhow::Result<()> {
     for p in processes.iter_mut() {
         if let Some(child) = &mut p.child
@@ -498,7 +699,7 @@ fn wait_ready(
 ) -> anyhow::Result<()> {
     let deadline = Instant::now() + READY_TIMEOUT;
     loop {
-        take_status(processes, ports);
+        take_status(processes, ports, Instant::now());
         if processes
             .iter()
             .all(|p| p.status.state == NodeState::Ready.code() && p.status.pid == p.pid)
@@ -538,6 +739,21 @@ fn publish_mission(
     Ok(())
 }
 
+/// How long the loop may wait now: until the next restart is due, soon when a killed child
+/// awaits reaping, and at most [`LOOP_PERIOD`].
+fn next_wait(processes: &[Process], now: Instant) -> Duration {
+    processes
+        .iter()
+        .filter_map(|p| {
+            if p.killed.is_some() {
+                Some(REAP_POLL)
+            } else {
+                p.restart_due.map(|due| due.saturating_duration_since(now))
+            }
+        })
+        .fold(LOOP_PERIOD, Duration::min)
+}
+
 fn follow(
     processes: &mut [Process],
     ports: &Ports,
@@ -558,13 +774,15 @@ fn follow(
     let mut last_progress = Instant::now();
     let tty = std::io::stderr().is_terminal();
     loop {
-        let restarting = processes.iter().any(|p| p.pending.is_some());
+        let restarting = processes
+            .iter()
+            .any(|p| p.pending.is_some() || p.killed.is_some() || p.restart_due.is_some());
         let waiter = if restarting || !options.chaos.is_empty() {
             watchful
         } else {
             calm
         };
-        let outcome = waiter.wait(Duration::from_millis(50))?;
+        let outcome = waiter.wait(next_wait(processes, Instant::now()))?;
         if let WaitOutcome::TerminationRequested = outcome {
             if options.progress {
                 eprintln!("\npfnav: interrupted: stopping every process");
@@ -632,10 +850,20 @@ fn follow(
                 mode_checks,
             });
         }
-        take_status(processes, ports);
+        let now = Instant::now();
+        take_status(processes, ports, now);
         ports.pose.latest_into(&mut pose);
-        inject_chaos(processes, &options.chaos, &mut next_kill, pose.header.tick);
-        restart_dead(processes, ctx)?;
+        answer_restart_requests(processes, ports, ctx.launch, now);
+        inject_chaos(
+            processes,
+            &options.chaos,
+            &mut next_kill,
+            pose.header.tick,
+            now,
+        );
+        watch(processes, now, options.progress);
+        reap(processes, ctx, now)?;
+        start_due(processes, ports, ctx)?;
         track_restarts(processes, ports, mission, ctx)?;
         if pose.header.tick >= scenario.max_steps {
             return Ok(Outcome {
@@ -648,17 +876,9 @@ fn follow(
         if options.progress && last_progress.elapsed() > Duration::from_millis(250) {
             last_progress = Instant::now();
             ports.command.latest_into(&mut command);
-            let (from, to) = mission.leg();
-            let misses: u64 = processes.iter().map(|p| p.status.deadline_misses).sum();
-            let line = format!(
-                "tick {:>6}  {:<8} leg {from}→{to}  v {:>5.1} cm/s  ω {:>5.2} rad/s  misses {misses}",
-                pose.header.tick,
-                mission.state().name(),
-                command.v_cm_s,
-                command.omega_rad_s,
-            );
+            let line = progress_line(processes, mission, &pose, &command, last_progress);
             if tty {
-                eprint!("\r{line}");
+                eprint!("\r{line}\x1b[K");
             } else {
                 eprintln!("{line}");
             }
@@ -667,58 +887,200 @@ fn follow(
     }
 }
 
-/// Restarts every process that has died, by its launch policy; fails the run when the policy
+/// The status line: tick, mission state, leg, command, deadline misses, fail-safe ticks,
+/// watchdog restarts, and the processes stale now with how long they have been silent.
+fn progress_line(
+    processes: &[Process],
+    mission: &Mission,
+    pose: &PoseFrame,
+    command: &MotorCommand,
+    now: Instant,
+) -> String {
+    let (from, to) = mission.leg();
+    let totals: Vec<Totals> = processes.iter().map(Process::totals).collect();
+    let misses: u64 = totals.iter().map(|t| t.deadline_misses).sum();
+    let fail_safe: u64 = totals.iter().map(|t| t.fail_safe_ticks).sum();
+    let watchdog: u32 = processes.iter().map(|p| p.watchdog_restarts).sum();
+    let stale: Vec<String> = processes
+        .iter()
+        .filter(|p| p.is_stale(now))
+        .map(|p| format!("{} {:.1} s", p.spec.name, p.silence(now).as_secs_f64()))
+        .collect();
+    format!(
+        "tick {:>6}  {:<8} leg {from}→{to}  v {:>5.1} cm/s  ω {:>5.2} rad/s  misses {misses}  \
+         fail-safe {fail_safe}  watchdog {watchdog}  stale {}",
+        pose.header.tick,
+        mission.state().name(),
+        command.v_cm_s,
+        command.omega_rad_s,
+        if stale.is_empty() {
+            "none".to_owned()
+        } else {
+            stale.join(", ")
+        },
+    )
+}
+
+/// Kills `p` with SIGKILL (it is reaped by [`reap`], which restarts it) and starts timing its
+/// restart. SIGKILL also ends a stopped process.
+fn kill(p: &mut Process, reason: KillReason, now: Instant) {
+    let Some(child) = &mut p.child else { return };
+    // A child not reaped yet keeps its pid: the signal cannot reach another process.
+    let _ = child.kill();
+    p.killed = Some(reason);
+    p.pending = Some(PendingRestart {
+        since: now,
+        announced: false,
+        frame_tick: None,
+    });
+}
+
+/// The watchdog and the staleness record: kills a process that is alive but silent past its
+/// watchdog limit; notes when processes go stale and come back.
+fn watch(processes: &mut [Process], now: Instant, progress: bool) {
+    for p in processes.iter_mut() {
+        p.longest_silence = p.longest_silence.max(p.silence(now));
+        match (p.is_stale(now), p.stale_since) {
+            (true, None) => {
+                p.stale_since = Some(now);
+                p.stale_episodes += 1;
+            }
+            (false, Some(_)) => p.stale_since = None,
+            _ => {}
+        }
+        if p.watchdog_expired(now) {
+            if progress {
+                eprintln!(
+                    "\npfnav: watchdog: {} (pid {}) has published nothing for {:.1} s (limit {} \
+                     ticks): killing it",
+                    p.spec.name,
+                    p.pid,
+                    now.saturating_duration_since(p.last_heard.max(p.spawned_at))
+                        .as_secs_f64(),
+                    p.spec.watchdog_ticks()
+                );
+            }
+            p.watchdog_restarts += 1;
+            kill(p, KillReason::Watchdog, now);
+        }
+    }
+}
+
+/// Reaps every child that has ended, without waiting for any, and schedules its restart by its
+/// launch policy (the backoff is a due time, see [`start_due`]); fails the run when the policy
 /// says so (the driver is the robot: its death ends the run).
-fn restart_dead(processes: &mut [Process], ctx: &mut Supervision<'_>) -> anyhow::Result<()> {
-    use crate::launch::{RestartPolicy, RoleName};
+fn reap(processes: &mut [Process], ctx: &mut Supervision<'_>, now: Instant) -> anyhow::Result<()> {
     for p in processes.iter_mut() {
         let Some(child) = &mut p.child else { continue };
         let Some(exit) = child.try_wait()? else {
             continue;
         };
         p.child = None;
-        if p.spec.role == RoleName::Driver {
-            bail!(
-                "the driver (pid {}) ended: {exit}. It is the robot: the run ends here",
-                p.pid
-            );
+        let reason = p.killed.take();
+        if ctx.node.termination_requested() {
+            // The run is ending (Ctrl-C reaches the whole process group): no restart.
+            continue;
         }
-        let restart = match p.spec.restart {
-            RestartPolicy::Never => false,
-            RestartPolicy::OnFailure => !exit.success(),
-            RestartPolicy::Always => true,
+        schedule_restart(p, exit, reason, now)?;
+    }
+    Ok(())
+}
+
+fn schedule_restart(
+    p: &mut Process,
+    exit: ExitStatus,
+    reason: Option<KillReason>,
+    now: Instant,
+) -> anyhow::Result<()> {
+    let silent = || {
+        format!(
+            "it published nothing for more than {} ticks of 50 ms (its watchdog limit)",
+            p.spec.watchdog_ticks()
+        )
+    };
+    if p.spec.role == RoleName::Driver {
+        let why = match reason {
+            Some(KillReason::Watchdog) => format!("was killed: {}", silent()),
+            _ => format!("ended: {exit}"),
         };
-        if !restart {
-            bail!(
-                "process {:?} (pid {}) ended: {exit}; its restart policy is {:?}",
-                p.spec.name,
-                p.pid,
-                p.spec.restart
-            );
+        bail!(
+            "the driver (pid {}) {why}. It is the robot: the run ends here",
+            p.pid
+        );
+    }
+    let restart = match (reason, p.spec.restart) {
+        (_, RestartPolicy::Never) => false,
+        (Some(_), _) => true,
+        (None, RestartPolicy::OnFailure) => !exit.success(),
+        (None, RestartPolicy::Always) => true,
+    };
+    if !restart {
+        let why = match reason {
+            Some(KillReason::Watchdog) => format!("was killed: {}", silent()),
+            _ => format!("ended: {exit}"),
+        };
+        bail!(
+            "process {:?} (pid {}) {why}; its restart policy is {:?}",
+            p.spec.name,
+            p.pid,
+            p.spec.restart
+        );
+    }
+    p.ended = p.ended.add(&p.status);
+    p.status = NodeStatusFrame::default();
+    if p.pending.is_none() {
+        p.pending = Some(PendingRestart {
+            since: now,
+            announced: false,
+            frame_tick: None,
+        });
+    }
+    if reason == Some(KillReason::Operator) {
+        // Asked for by hand: at once, and not a failure counted against the window.
+        p.restart_due = Some(now);
+        return Ok(());
+    }
+    let window = Duration::from_secs(p.spec.window_s);
+    while p
+        .recent_restarts
+        .front()
+        .is_some_and(|&t| now.duration_since(t) > window)
+    {
+        p.recent_restarts.pop_front();
+    }
+    if p.recent_restarts.len() >= p.spec.max_restarts as usize {
+        bail!(
+            "process {:?} died {} times within {} s: giving up",
+            p.spec.name,
+            p.recent_restarts.len() + 1,
+            p.spec.window_s
+        );
+    }
+    p.restart_due = Some(now + backoff(p.spec.backoff_ms, p.recent_restarts.len()));
+    p.recent_restarts.push_back(now);
+    Ok(())
+}
+
+/// The wait before a restart: `backoff_ms` doubled for each restart already in the window, at
+/// most [`MAX_BACKOFF_MS`].
+fn backoff(backoff_ms: u64, recent_restarts: usize) -> Duration {
+    let doubled = backoff_ms.saturating_mul(1 << recent_restarts.min(16));
+    Duration::from_millis(doubled.min(MAX_BACKOFF_MS))
+}
+
+/// Starts the next generation of every process whose restart is due.
+fn start_due(
+    processes: &mut [Process],
+    ports: &Ports,
+    ctx: &mut Supervision<'_>,
+) -> anyhow::Result<()> {
+    let now = Instant::now();
+    for p in processes.iter_mut() {
+        if p.restart_due.is_none_or(|due| due > now) {
+            continue;
         }
-        let now = Instant::now();
-        let window = Duration::from_secs(p.spec.window_s);
-        while p
-            .recent_restarts
-            .front()
-            .is_some_and(|&t| now.duration_since(t) > window)
-        {
-            p.recent_restarts.pop_front();
-        }
-        if p.recent_restarts.len() >= p.spec.max_restarts as usize {
-            bail!(
-                "process {:?} died {} times within {} s: giving up",
-                p.spec.name,
-                p.recent_restarts.len() + 1,
-                p.spec.window_s
-            );
-        }
-        let backoff = p.spec.backoff_ms << p.recent_restarts.len().min(10);
-        if backoff > 0 {
-            std::thread::sleep(Duration::from_millis(backoff));
-        }
-        let since = p.pending.map_or(now, |pending| pending.since);
-        let next = spawn_at(
+        p.restart_due = None;
+        let mut next = spawn(
             ctx.run,
             &p.spec,
             ctx.launch,
@@ -729,18 +1091,72 @@ fn restart_dead(processes: &mut [Process], ctx: &mut Supervision<'_>) -> anyhow:
         // Its ports are dead but still count until someone removes them. Cleaning after the
         // spawn keeps it off the restart's critical path (the limits leave room for both).
         ctx.node.cleanup_dead_nodes();
-        p.child = next.child;
+        let old_pid = p.pid;
+        p.child = next.child.take();
         p.pid = next.pid;
         p.generation = next.generation;
         p.restarts += 1;
-        p.recent_restarts.push_back(now);
-        p.pending = Some(PendingRestart {
-            since,
-            announced: false,
-            frame_tick: None,
-        });
+        p.spawned_at = next.spawned_at;
+        p.heard = false;
+        if let Some((request_id, _)) = p.reply_to.take() {
+            let mut reply = RestartReplyFrame {
+                request_id,
+                outcome: RestartOutcome::Restarted.code(),
+                old_pid,
+                new_pid: p.pid,
+                generation: p.generation,
+                ..RestartReplyFrame::default()
+            };
+            reply.header.stamp_ns = ipc::monotonic_ns();
+            reply.set_names(&ctx.launch.names());
+            let _ = ports.restart_replies.publish(&reply);
+        }
     }
     Ok(())
+}
+
+/// Answers `pfnav restart`: kills the named process (its next generation starts at once, see
+/// [`schedule_restart`]) and replies once that has started; refuses an unknown name, a process
+/// that is never restarted, and one that is restarting already.
+fn answer_restart_requests(
+    processes: &mut [Process],
+    ports: &Ports,
+    launch: &Launch,
+    now: Instant,
+) {
+    ports.restart_requests.drain(|request| {
+        let name = request.name();
+        let mut reply = RestartReplyFrame {
+            request_id: request.request_id,
+            ..RestartReplyFrame::default()
+        };
+        reply.header.stamp_ns = ipc::monotonic_ns();
+        reply.set_names(&launch.names());
+        let outcome = match processes.iter_mut().find(|p| p.spec.name == name) {
+            None => RestartOutcome::UnknownProcess,
+            Some(p)
+                if p.spec.restart == RestartPolicy::Never || p.spec.role == RoleName::Driver =>
+            {
+                RestartOutcome::NotRestartable
+            }
+            Some(p)
+                if p.child.is_none()
+                    || p.killed.is_some()
+                    || p.restart_due.is_some()
+                    || p.reply_to.is_some() =>
+            {
+                RestartOutcome::Busy
+            }
+            Some(p) => {
+                p.reply_to = Some((request.request_id, p.pid));
+                kill(p, KillReason::Operator, now);
+                // Answered by start_due, with the new pid.
+                return;
+            }
+        };
+        reply.outcome = outcome.code();
+        let _ = ports.restart_replies.publish(&reply);
+    });
 }
 
 /// Follows restarts under way: re-publishes the mission to a restarted process once it is ready
@@ -761,6 +1177,10 @@ fn track_restarts(
         let Some(mut pending) = p.pending else {
             continue;
         };
+        if p.child.is_none() || p.killed.is_some() {
+            // Not started again yet.
+            continue;
+        }
         if !pending.announced && p.status.pid == p.pid && p.status.state >= NodeState::Ready.code()
         {
             pending.announced = true;
@@ -799,7 +1219,13 @@ fn track_restarts(
 }
 
 /// Kills processes as `--chaos` asks, once the run has reached each kill's tick.
-fn inject_chaos(processes: &mut [Process], chaos: &[Chaos], next_kill: &mut [u64], tick: u64) {
+fn inject_chaos(
+    processes: &mut [Process],
+    chaos: &[Chaos],
+    next_kill: &mut [u64],
+    tick: u64,
+    now: Instant,
+) {
     for (fault, next) in chaos.iter().zip(next_kill.iter_mut()) {
         if tick < *next {
             continue;
@@ -807,23 +1233,37 @@ fn inject_chaos(processes: &mut [Process], chaos: &[Chaos], next_kill: &mut [u64
         *next = tick + fault.every_ticks;
         if let Some(p) = processes.iter_mut().find(|p| p.spec.name == fault.name)
             && p.child.is_some()
+            && p.killed.is_none()
             && p.pending.is_none()
         {
-            // SAFETY: kill(2) on a child we spawned and have not reaped.
-            unsafe {
-                libc::kill(p.pid as libc::pid_t, libc::SIGKILL);
-            }
-            // SIGKILL is final: reap it now, so that the restart follows at once.
-            if let Some(child) = &mut p.child {
-                let _ = child.wait();
-            }
-            p.pending = Some(PendingRestart {
-                since: Instant::now(),
-                announced: false,
-                frame_tick: None,
-            });
+            kill(p, KillReason::Chaos, now);
         }
     }
+}
+
+/// The pid of the supervisor of `run`: run ids begin with it (see [`RunId::fresh`]).
+fn supervisor_pid(run: &RunId) -> Option<i32> {
+    run.as_str()
+        .split('-')
+        .next()
+        .and_then(|p| p.parse::<i32>().ok())
+        .filter(|&pid| pid > 0)
+}
+
+/// Whether a process `pid` exists (kill with signal 0; EPERM means it exists but is another
+/// user's).
+fn process_exists(pid: i32) -> bool {
+    // SAFETY: kill with signal 0 only asks whether the process exists.
+    let status = unsafe { libc::kill(pid, 0) };
+    status == 0 || std::io::Error::last_os_error().raw_os_error() != Some(libc::ESRCH)
+}
+
+/// The runs of this user whose supervisor is alive, in id order.
+pub fn live_runs() -> Vec<RunId> {
+    ipc::runs_with_files()
+        .into_iter()
+        .filter(|run| supervisor_pid(run).is_some_and(process_exists))
+        .collect()
 }
 
 /// Removes what crashed earlier runs left in shared memory: every run whose supervisor (the pid
@@ -831,33 +1271,32 @@ fn inject_chaos(processes: &mut [Process], chaos: &[Chaos], next_kill: &mut [u64
 pub(crate) fn clean_leftovers() -> usize {
     ipc::runs_with_files()
         .into_iter()
-        .filter(|run| {
-            let pid = run
-                .as_str()
-                .split('-')
-                .next()
-                .and_then(|p| p.parse::<i32>().ok());
-            // SAFETY: kill with signal 0 only asks whether the process exists.
-            pid.is_some_and(|pid| {
-                let status = unsafe { libc::kill(pid, 0) };
-                status != 0 && std::io::Error::last_os_error().raw_os_error() == Some(libc::ESRCH)
-            })
-        })
+        .filter(|run| supervisor_pid(run).is_some_and(|pid| !process_exists(pid)))
         .filter(|run| ipc::remove_run_resources(run).is_ok())
         .count()
 }
 
-/// Stops every process: SIGTERM, then SIGKILL after a grace period.
+/// Sends `signal` to a child that has not been reaped (so its pid is still its own).
+fn signal_child(child: &Child, signal: libc::c_int) {
+    // SAFETY: kill(2) on the pid of our own child, not yet reaped: it cannot name another
+    // process.
+    unsafe {
+        libc::kill(child.id() as libc::pid_t, signal);
+    }
+}
+
+/// Stops every process: SIGTERM, then SIGKILL after [`STOP_GRACE`]; every child is reaped.
+///
+/// No SIGCONT for a stopped child: iceoryx2 keeps only the last signal it caught, and SIGCONT
+/// is one of them, so a SIGCONT delivered after the SIGTERM (pending signals are delivered in
+/// number order: 15 before 18) would erase the termination request and the child would run on.
 fn stop_all(processes: &mut [Process]) {
     for p in processes.iter() {
-        if p.child.is_some() {
-            // SAFETY: kill(2) with a pid we spawned and still own (not yet reaped).
-            unsafe {
-                libc::kill(p.pid as libc::pid_t, libc::SIGTERM);
-            }
+        if let Some(child) = &p.child {
+            signal_child(child, libc::SIGTERM);
         }
     }
-    let deadline = Instant::now() + Duration::from_secs(2);
+    let deadline = Instant::now() + STOP_GRACE;
     for p in processes.iter_mut() {
         let Some(child) = &mut p.child else { continue };
         loop {
@@ -874,5 +1313,64 @@ fn stop_all(processes: &mut [Process]) {
             }
         }
         p.child = None;
+        p.killed = None;
+        p.restart_due = None;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn backoff_doubles_per_recent_restart_and_never_passes_the_bound() {
+        let cases = [
+            (0, 0, 0),
+            (100, 0, 100),
+            (100, 1, 200),
+            (100, 3, 800),
+            (100, 100, MAX_BACKOFF_MS),
+            (MAX_BACKOFF_MS, 5, MAX_BACKOFF_MS),
+            (u64::MAX, 0, MAX_BACKOFF_MS),
+        ];
+        for (base, recent, expected_ms) in cases {
+            assert_eq!(
+                backoff(base, recent),
+                Duration::from_millis(expected_ms),
+                "backoff({base}, {recent})"
+            );
+        }
+    }
+
+    #[test]
+    fn chaos_must_name_a_process_of_the_launch_that_restarts_issue_15() {
+        let launch = Launch::builtin();
+        let chaos = |s: &str| vec![s.parse::<Chaos>().unwrap()];
+        check_chaos(&launch, &chaos("kill:avoid:10")).unwrap();
+        let message = check_chaos(&launch, &chaos("kill:bogus:10"))
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            message,
+            "--chaos kill:bogus:10: the launch has no process \"bogus\"; its processes are \
+             driver, avoid, compass, mapnavi, composer"
+        );
+        let message = check_chaos(&launch, &chaos("kill:driver:10"))
+            .unwrap_err()
+            .to_string();
+        assert!(message.contains("is never restarted"), "{message}");
+    }
+
+    #[test]
+    fn run_ids_name_their_supervisor_and_a_dead_supervisor_is_told_apart() {
+        let own = RunId::fresh();
+        assert_eq!(supervisor_pid(&own), Some(std::process::id() as i32));
+        assert!(process_exists(std::process::id() as i32));
+        assert_eq!(supervisor_pid(&RunId::new("x-1").unwrap()), None);
+        // A child that has ended and been reaped no longer exists.
+        let mut child = Command::new("true").spawn().unwrap();
+        let pid = child.id() as i32;
+        child.wait().unwrap();
+        assert!(!process_exists(pid));
     }
 }

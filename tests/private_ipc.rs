@@ -199,7 +199,7 @@ fn run_id_once_running(guard: &ChildGuard, root: &Path) -> String {
     // Run ids begin with the supervisor's pid.
     let prefix = format!("{supervisor}-");
     let nodes = || {
-        pfnav::cli::restart::node_processes()
+        super::procs::node_processes()
             .into_iter()
             .filter(|n| n.run_id.starts_with(&prefix))
             .collect::<Vec<_>>()
@@ -240,7 +240,7 @@ fn run_id_once_running(guard: &ChildGuard, root: &Path) -> String {
 }
 
 fn running_processes_of(run_id: &str) -> usize {
-    pfnav::cli::restart::node_processes()
+    super::procs::node_processes()
         .into_iter()
         .filter(|n| n.run_id == run_id)
         .count()

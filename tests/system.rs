@@ -7,6 +7,8 @@ use serde_json::Value;
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
 mod private_ipc;
+mod procs;
+mod safety;
 
 const PFNAV: &str = env!("CARGO_BIN_EXE_pfnav-system");
 
@@ -33,8 +35,17 @@ impl ChildGuard {
 }
 
 impl Drop for ChildGuard {
+    /// SIGTERM first, so that a supervisor stops its processes and removes the run's shared
+    /// memory; SIGKILL after 5 s (its children then die of the parent-death signal, and the next
+    /// run removes the files).
     fn drop(&mut self) {
         if let Some(child) = &mut self.0 {
+            // SAFETY: kill(2) on our own child, not reaped yet.
+            unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGTERM) };
+            let deadline = Instant::now() + Duration::from_secs(5);
+            while matches!(child.try_wait(), Ok(None)) && Instant::now() < deadline {
+                std::thread::sleep(Duration::from_millis(10));
+            }
             let _ = child.kill();
             let _ = child.wait();
         }
@@ -52,31 +63,48 @@ fn pfnav(args: &[&str]) -> ChildGuard {
     ChildGuard(Some(child))
 }
 
-/// Runs pfnav with `--json` and returns the summary object.
+/// The exit status a run's summary calls for (issue 15): 3 for any collision or unsafe
+/// command, else 0 at the goal and 1 short of it.
+fn expected_exit_code(run: &Value) -> i32 {
+    let count = |key: &str| run[key].as_u64().unwrap_or(0);
+    if count("collisions") > 0 || count("unsafe_commands") > 0 {
+        3
+    } else if run["reached_goal"] == true {
+        0
+    } else {
+        1
+    }
+}
+
+/// Runs pfnav with `--json` and returns the summary object, checking that the exit status is
+/// the one the summary calls for.
 fn run_json(args: &[&str]) -> Value {
     let mut all = args.to_vec();
     all.push("--json");
     let output = pfnav(&all).wait_with_timeout(Duration::from_secs(240));
     let stdout = String::from_utf8_lossy(&output.stdout);
-    serde_json::from_str(&stdout).unwrap_or_else(|e| {
+    let run: Value = serde_json::from_str(&stdout).unwrap_or_else(|e| {
         panic!(
             "pfnav {args:?} printed no JSON ({e}); status {}, stderr:\n{}",
             output.status,
             String::from_utf8_lossy(&output.stderr)
         )
-    })
+    });
+    assert_eq!(
+        output.status.code(),
+        Some(expected_exit_code(&run)),
+        "pfnav {args:?}: the exit status does not say how the run ended: {run}"
+    );
+    run
 }
 
+/// Every file of run `run_id` left in `/dev/shm` or in the user's private iceoryx2 root.
 fn shm_files_of(run_id: &str) -> Vec<String> {
-    let prefix = format!("pfnav.{run_id}.");
-    std::fs::read_dir("/dev/shm")
-        .map(|dir| {
-            dir.filter_map(|e| e.ok())
-                .map(|e| e.file_name().to_string_lossy().into_owned())
-                .filter(|name| name.starts_with(&prefix))
-                .collect()
-        })
-        .unwrap_or_default()
+    let run = ipc::RunId::new(run_id).expect("a valid run id");
+    ipc::run_files(&run)
+        .iter()
+        .map(|path| path.display().to_string())
+        .collect()
 }
 
 #[test]
@@ -243,7 +271,7 @@ fn a_killed_supervisor_takes_its_children_down_and_the_next_run_cleans_up() {
     // Run ids begin with the supervisor's pid.
     let run_prefix = format!("{supervisor}-");
     let children = || {
-        pfnav::cli::restart::node_processes()
+        procs::node_processes()
             .into_iter()
             .filter(|n| n.run_id.starts_with(&run_prefix))
             .count()

@@ -16,9 +16,14 @@ use std::process::ExitCode;
 
 /// Arguments of `pfnav run`.
 #[derive(Debug, clap::Args)]
-#[command(
-    after_help = "Exit status: 0 when the robot reached the goal, 1 when it did not, 2 on an error."
-)]
+#[command(after_help = "\
+Exit status, in every mode (--in-process, --lockstep, real time):
+  0  the robot reached the goal safely
+  1  it did not reach the goal (step limit, or interrupted), and nothing unsafe happened
+  2  an error: bad arguments, scenario or launch description, a process that could not be
+     started or kept
+  3  unsafe: any collision, or any command the driver counted as unsafe (forward motion without
+     a fresh Avoid frame), whether the goal was reached or not")]
 pub struct RunArgs {
     /// A built-in scenario name (see `pfnav scenarios`) or a scenario file (.toml).
     #[arg(default_value = "corridor")]
@@ -113,23 +118,31 @@ pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
         write_svg(path, &scenario, &summary, trajectory)?;
     }
     print_summary(&summary, args.json, "in-process lockstep")?;
-    Ok(if summary.reached_goal {
-        ExitCode::SUCCESS
+    // The engine composes every module on every tick: Avoid's frame is never missing there, so
+    // the driver's unsafe-command count has no counterpart and only collisions can be unsafe.
+    Ok(ExitCode::from(exit_code(&summary, 0)))
+}
+
+/// The exit status of a run that ended without an error: 3 when it was unsafe (any collision,
+/// any unsafe command), else 0 when the robot reached the goal and 1 when it did not. (2 is an
+/// error, see `cli::main`.)
+pub fn exit_code(summary: &RunSummary, unsafe_commands: u32) -> u8 {
+    if summary.collisions > 0 || unsafe_commands > 0 {
+        3
+    } else if summary.reached_goal {
+        0
     } else {
-        ExitCode::from(1)
-    })
+        1
+    }
 }
 
 /// Runs the process set under the supervisor.
 fn run_processes(args: &RunArgs, scenario: &Scenario) -> anyhow::Result<ExitCode> {
     let launch = match &args.launch {
-        Some(path) => {
-            let source = std::fs::read_to_string(path)
-                .with_context(|| format!("reading {}", path.display()))?;
-            Launch::parse(&source).with_context(|| format!("in {}", path.display()))?
-        }
+        Some(path) => Launch::load(path).context("refusing the launch description")?,
         None => Launch::builtin(),
     };
+    supervisor::check_chaos(&launch, &args.chaos)?;
     let mode = if args.lockstep {
         Mode::Lockstep
     } else {
@@ -153,6 +166,16 @@ fn run_processes(args: &RunArgs, scenario: &Scenario) -> anyhow::Result<ExitCode
     } else {
         print_summary(&run.summary, false, run.mode)?;
         println!("unsafe commands     {}", run.unsafe_commands);
+        println!("fail-safe ticks     {}", run.fail_safe_ticks);
+        println!("watchdog restarts   {}", run.watchdog_restarts);
+        println!(
+            "stale processes     {}",
+            if run.stale_processes.is_empty() {
+                "none".to_owned()
+            } else {
+                run.stale_processes.join(", ")
+            }
+        );
         if let (Some(p50), Some(max)) = (run.restart_ms.p50, run.restart_ms.max) {
             println!(
                 "restart time        p50 {p50:.1} ms, worst {max:.1} ms over {} restarts",
@@ -162,19 +185,27 @@ fn run_processes(args: &RunArgs, scenario: &Scenario) -> anyhow::Result<ExitCode
         println!("wall time           {:.2} s", run.wall_s);
         println!("run id              {}", run.run_id);
         println!();
-        println!("process     pid      restarts   ticks   misses   worst late   faults");
+        println!(
+            "process     pid      restarts  watchdog   ticks   misses   worst late   faults  \
+             fail-safe  longest silence"
+        );
         for p in &run.processes {
             println!(
-                "{:<10} {:>7} {:>9} {:>7} {:>8} {:>9.2} ms {:>8}",
-                p.name, p.pid, p.restarts, p.ticks, p.deadline_misses, p.max_lateness_ms, p.faults
+                "{:<10} {:>7} {:>9} {:>9} {:>7} {:>8} {:>9.2} ms {:>8} {:>10} {:>11.0} ms",
+                p.name,
+                p.pid,
+                p.restarts,
+                p.watchdog_restarts,
+                p.ticks,
+                p.deadline_misses,
+                p.max_lateness_ms,
+                p.faults,
+                p.fail_safe_ticks,
+                p.longest_silence_ms
             );
         }
     }
-    Ok(if run.summary.reached_goal {
-        ExitCode::SUCCESS
-    } else {
-        ExitCode::from(1)
-    })
+    Ok(ExitCode::from(exit_code(&run.summary, run.unsafe_commands)))
 }
 
 /// Writes the run's picture: the world and the pose every 5 steps (the paper's Figs. 12-14).
@@ -296,4 +327,48 @@ fn trace_run(
     }
     out.flush()?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A real run's summary (so that it has every field), with the verdict's inputs set.
+    fn summary(reached_goal: bool, collisions: u64) -> RunSummary {
+        let scenario = scenario::load("small").unwrap();
+        let options = RunOptions {
+            method: RunMethod::Pf,
+            seed: 1,
+            keep_trajectory: false,
+        };
+        let mut engine = Engine::new(&scenario, options).unwrap();
+        while !engine.is_done() {
+            engine.step();
+        }
+        let mut summary = engine.finish().0;
+        summary.reached_goal = reached_goal;
+        summary.collisions = collisions;
+        summary
+    }
+
+    #[test]
+    fn the_exit_code_says_safe_goal_no_goal_or_unsafe_issue_15() {
+        // (reached goal, collisions, unsafe commands, exit code)
+        let cases = [
+            (true, 0, 0, 0),
+            (false, 0, 0, 1),
+            (true, 1, 0, 3),
+            (false, 2, 0, 3),
+            (true, 0, 5998, 3),
+            (false, 0, 1, 3),
+            (true, 3, 7, 3),
+        ];
+        for (reached, collisions, unsafe_commands, code) in cases {
+            assert_eq!(
+                exit_code(&summary(reached, collisions), unsafe_commands),
+                code,
+                "reached {reached}, collisions {collisions}, unsafe {unsafe_commands}"
+            );
+        }
+    }
 }

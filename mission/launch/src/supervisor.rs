@@ -864,7 +864,8 @@ fn follow(
         watch(processes, now, options.progress);
         reap(processes, ctx, now)?;
         start_due(processes, ports, ctx)?;
-        track_restarts(processes, ports, mission, ctx)?;
+        ports.command.latest_into(&mut command);
+        track_restarts(processes, ports, mission, &command, ctx)?;
         if pose.header.tick >= scenario.max_steps {
             return Ok(Outcome {
                 reached_goal: false,
@@ -875,7 +876,6 @@ fn follow(
         }
         if options.progress && last_progress.elapsed() > Duration::from_millis(250) {
             last_progress = Instant::now();
-            ports.command.latest_into(&mut command);
             let line = progress_line(processes, mission, &pose, &command, last_progress);
             if tty {
                 eprint!("\r{line}\x1b[K");
@@ -1162,15 +1162,16 @@ fn answer_restart_requests(
 /// Follows restarts under way: re-publishes the mission to a restarted process once it is ready
 /// (it gets the last control and active set from that), and times the restart until its new
 /// generation's first frame is composed.
+///
+/// `command` is the latest command seen (the default, tick 0 of generation 0, before any).
 fn track_restarts(
     processes: &mut [Process],
     ports: &Ports,
     mission: &Mission,
+    command: &MotorCommand,
     ctx: &mut Supervision<'_>,
 ) -> anyhow::Result<()> {
     let mut republish = false;
-    let mut command = MotorCommand::default();
-    let have_command = ports.command.latest_into(&mut command);
     let mut frame =
         frames::PotentialFrame::empty(frames::ModuleId::AVOID, frames::DirectionGrid::paper());
     for p in processes.iter_mut() {
@@ -1197,12 +1198,12 @@ fn track_restarts(
                 }
                 match (pending.frame_tick, ctx.options.mode) {
                     (Some(_), Mode::Lockstep) => true,
-                    (Some(tick), Mode::Realtime) => have_command && command.header.tick >= tick,
+                    (Some(tick), Mode::Realtime) => command.header.tick >= tick,
                     (None, _) => false,
                 }
             }
             // The composer: its new generation's first command.
-            None => have_command && command.header.generation == p.generation,
+            None => command.header.generation == p.generation,
         };
         if done {
             ctx.restart_ms

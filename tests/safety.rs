@@ -230,21 +230,30 @@ fn sigterm_ends_the_supervisor_and_every_child_within_2_s_whatever_backoff_is_pe
     // files. 2 s leaves room for a loaded 2-vCPU VM; the old supervisor took the whole
     // backoff (60 s here) or never ended.
     let bound = Duration::from_secs(2);
+    // The first child to end (a module, which ends as soon as its SIGTERM comes) tells when the
+    // supervisor answered.
+    let mut answered = None;
     while child.try_wait().unwrap().is_none() {
         assert!(
             sent.elapsed() < bound,
             "the supervisor was still running {bound:?} after SIGTERM"
         );
+        if answered.is_none() && children.iter().any(|&pid| procs::stat(pid).is_none()) {
+            answered = Some(sent.elapsed());
+        }
         std::thread::sleep(Duration::from_millis(1));
     }
     let supervisor_gone = sent.elapsed();
+    let answered = answered.unwrap_or(supervisor_gone);
     wait_until(
         "every child has ended",
         bound.saturating_sub(sent.elapsed()),
         || children.iter().all(|&pid| procs::stat(pid).is_none()),
     );
     eprintln!(
-        "SIGTERM to supervisor exit: {:.1} ms; to every child gone: {:.1} ms",
+        "SIGTERM to the first child gone (the supervisor's answer): {:.1} ms; to supervisor \
+         exit: {:.1} ms; to every child gone: {:.1} ms",
+        answered.as_secs_f64() * 1e3,
         supervisor_gone.as_secs_f64() * 1e3,
         sent.elapsed().as_secs_f64() * 1e3
     );

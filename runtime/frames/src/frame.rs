@@ -568,7 +568,8 @@ pub struct PoseFrame {
 }
 
 /// What a process of the run is doing; each process publishes its status on start, when ready,
-/// about once a second while it runs, and when it ends.
+/// at least every 100 ms while it lives (the supervisor's watchdog takes a long silence for a
+/// hung or stopped process), and when it ends.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ZeroCopySend)]
 #[type_name("pfnav.NodeStatusFrame.v2")]

@@ -43,7 +43,8 @@ enum Command {
     Inspect(inspect::InspectArgs),
     /// Export a run record for robotics viewers (MCAP for Foxglove).
     Export(export::ExportArgs),
-    /// Hot-restart one process (avoid, compass, mapnavi, composer) of a running system.
+    /// Hot-restart one process (avoid, compass, mapnavi, composer) of a running system, through
+    /// its supervisor.
     Restart(restart::RestartArgs),
     /// Internal: one process of a run, started by the supervisor.
     #[command(hide = true)]

@@ -244,7 +244,8 @@ impl Plant {
         })
     }
 
-    /// What the sensors read now, for `tick`: PSD ranges, compass, landmark sensor.
+    /// What the sensors read now, for `tick`: PSD ranges, compass, landmark sensor, and the motor
+    /// velocities of the last step ([`Plant::velocity`]).
     ///
     /// PSD i looks along bearing heading + θ_i; its range is measured from the robot's centre,
     /// perturbed by N(0, psd_sd_cm²) and then clamped to [psd_min_range_cm, psd_max_range_cm]
@@ -270,6 +271,8 @@ impl Plant {
             .sample(self.noise.compass_sd_deg.to_radians());
         frame.compass_rad = wrap_heading(self.pose.heading_rad + compass_error);
         frame.landmark = self.landmark_reading();
+        frame.motor_v_cm_s = self.velocity.v_cm_s;
+        frame.motor_omega_rad_s = self.velocity.omega_rad_s;
         frame
     }
 

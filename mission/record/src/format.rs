@@ -8,8 +8,9 @@ use std::io::Write;
 /// The first 8 bytes of every record.
 pub const MAGIC: [u8; 8] = *b"PFNAVREC";
 
-/// The format version this build writes and the newest it reads.
-pub const FORMAT_VERSION: u16 = 1;
+/// The format version this build writes and the only one it reads. Version 2 added the motor
+/// velocities to the sensor record.
+pub const FORMAT_VERSION: u16 = 2;
 
 /// The largest frame a reader accepts, bytes. A tick of 64 directions and 8 modules encodes
 /// to about 10 KiB; anything near this limit is corruption, not a tick.
@@ -71,6 +72,15 @@ pub enum RecordError {
          read it with a newer pfnav"
     )]
     NewerVersion {
+        /// The version in the file.
+        found: u16,
+    },
+    /// The record is of an older format version, whose entries this build cannot decode.
+    #[error(
+        "record format version {found} is older than this pfnav reads ({FORMAT_VERSION}): \
+         record the run again, or read it with the pfnav that wrote it"
+    )]
+    OlderVersion {
         /// The version in the file.
         found: u16,
     },

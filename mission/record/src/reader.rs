@@ -91,6 +91,9 @@ impl<'a> Reader<'a> {
         if version > FORMAT_VERSION {
             return Err(RecordError::NewerVersion { found: version });
         }
+        if version < FORMAT_VERSION {
+            return Err(RecordError::OlderVersion { found: version });
+        }
         let mut scratch = Vec::new();
         let rest = &bytes[PREAMBLE_BYTES..];
         let Some(end) = frame_end(rest) else {

@@ -269,7 +269,7 @@ fn foreign_newer_and_impossible_files_are_refused_with_clear_messages() {
         b[8..10].copy_from_slice(&version.to_le_bytes());
         b
     };
-    let cases: [(&str, Vec<u8>, &str); 4] = [
+    let cases: [(&str, Vec<u8>, &str); 5] = [
         (
             "a png",
             b"\x89PNG\r\n\x1a\n\0\0\0\rIHDR".to_vec(),
@@ -278,8 +278,14 @@ fn foreign_newer_and_impossible_files_are_refused_with_clear_messages() {
         (
             "a newer version",
             with_version(FORMAT_VERSION + 1),
-            "record format version 2 is newer than this pfnav reads (up to 1): read it with a \
+            "record format version 3 is newer than this pfnav reads (up to 2): read it with a \
              newer pfnav",
+        ),
+        (
+            "older",
+            with_version(FORMAT_VERSION - 1),
+            "record format version 1 is older than this pfnav reads (2): record the run again, \
+             or read it with the pfnav that wrote it",
         ),
         (
             "version zero",
@@ -358,7 +364,7 @@ fn data_after_the_end_entry_is_refused() {
 #[test]
 fn the_preamble_is_the_magic_and_the_little_endian_version() {
     let bytes = &small_run().0;
-    assert_eq!(&bytes[..10], b"PFNAVREC\x01\x00");
+    assert_eq!(&bytes[..10], b"PFNAVREC\x02\x00");
 }
 
 #[test]

@@ -530,6 +530,10 @@ pub struct SensorRecord {
     pub sector: u8,
     /// 1 in the near zone.
     pub near: u8,
+    /// Motor forward speed over the last step, cm/s.
+    pub motor_v_cm_s: f64,
+    /// Motor turn rate over the last step, rad/s.
+    pub motor_omega_rad_s: f64,
 }
 
 impl From<&SensorFrame> for SensorRecord {
@@ -541,6 +545,8 @@ impl From<&SensorFrame> for SensorRecord {
             landmark: s.landmark.id.0,
             sector: s.landmark.sector,
             near: s.landmark.near,
+            motor_v_cm_s: s.motor_v_cm_s,
+            motor_omega_rad_s: s.motor_omega_rad_s,
         }
     }
 }
@@ -564,6 +570,8 @@ impl SensorRecord {
                 near: self.near,
                 reserved: [0; 5],
             },
+            motor_v_cm_s: self.motor_v_cm_s,
+            motor_omega_rad_s: self.motor_omega_rad_s,
         }
     }
 }

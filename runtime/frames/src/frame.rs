@@ -234,10 +234,12 @@ impl LandmarkReading {
 }
 
 /// The robot's sensors at one tick, published by the driver (the simulator or real hardware).
-/// There is no odometry: the robot never knows its position.
+/// There is no odometry: the robot never knows its position. It knows how its own motors moved
+/// over the last step (as a motor controller does), which lets a module carry what it saw a
+/// moment ago along with it.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
-#[type_name("pfnav.SensorFrame.v1")]
+#[type_name("pfnav.SensorFrame.v2")]
 pub struct SensorFrame {
     /// Tick, sequence, generation, stamp.
     pub header: FrameHeader,
@@ -251,6 +253,12 @@ pub struct SensorFrame {
     pub compass_rad: f64,
     /// The landmark sensor.
     pub landmark: LandmarkReading,
+    /// Forward speed the motors drove at over the step that led to this reading, cm/s (0 before
+    /// the first step). Wheel slip is not in it: it is what the motors were told after their
+    /// limits, not the true motion.
+    pub motor_v_cm_s: f64,
+    /// Turn rate of the motors over that step, rad/s, clockwise-positive.
+    pub motor_omega_rad_s: f64,
 }
 
 impl SensorFrame {
@@ -263,6 +271,8 @@ impl SensorFrame {
             ranges_cm: [max_range_cm; MAX_DIRECTIONS],
             compass_rad: 0.0,
             landmark: LandmarkReading::NOTHING,
+            motor_v_cm_s: 0.0,
+            motor_omega_rad_s: 0.0,
         }
     }
 

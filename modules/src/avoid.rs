@@ -102,6 +102,9 @@ pub struct AvoidConfig {
     pub open_cm: f64,
     /// How far ahead along each direction the path distance looks.
     pub lookahead_cm: f64,
+    /// Eq. 16 read on a direction's own PSD range is fully open from this range on (the PSD's
+    /// maximum range by default).
+    pub range_open_cm: f64,
     /// Eq. 16 read for the travel distance: below this the direction is forbidden.
     pub block_forbid_cm: f64,
     /// ... p = 0 at this travel distance.
@@ -158,6 +161,9 @@ pub struct AvoidConfig {
     pub aside_speed_gain: f64,
     /// On the line, the robot turns on the spot until it faces the way within this.
     pub align_tolerance_rad: f64,
+    /// A gap counts only if the line through it runs clear at least this far past the
+    /// blockage's face.
+    pub pass_beyond_cm: f64,
     /// A pass begins only while the robot drives at least this fast...
     pub pass_min_speed_cm_s: f64,
     /// ... and turns no faster than this.
@@ -210,6 +216,14 @@ pub struct AvoidConfig {
     pub narrow_lookahead_cm: f64,
     /// In Narrow, directions with less travel than this are forbidden.
     pub narrow_block_cm: f64,
+    /// Corridor centring acts only when the walls on both sides are nearer than this.
+    pub centre_walls_within_cm: f64,
+    /// ... and the robot is off the middle by more than this.
+    pub centre_deadband_cm: f64,
+    /// ... steering fully toward the middle this far beyond the deadband.
+    pub centre_span_cm: f64,
+    /// Fully steering, the front's potential is multiplied by 1 - this.
+    pub centre_gain: f64,
     /// The room on either side is measured beside the robot and up to this far ahead.
     pub narrow_window_cm: f64,
     /// In Narrow, the robot steers toward the middle once it is off it by more than this.
@@ -227,6 +241,7 @@ impl AvoidConfig {
         neutral_cm: 20.0,
         open_cm: 40.0,
         lookahead_cm: 20.0,
+        range_open_cm: 80.0,
         block_forbid_cm: 10.0,
         block_neutral_cm: 30.0,
         block_open_cm: 60.0,
@@ -252,6 +267,7 @@ impl AvoidConfig {
         aside_min_rad: 30.0 * std::f64::consts::PI / 180.0,
         aside_speed_gain: 2.0,
         align_tolerance_rad: 8.0 * std::f64::consts::PI / 180.0,
+        pass_beyond_cm: 30.0,
         pass_min_speed_cm_s: 5.0,
         pass_max_turn_rad_s: 0.5,
         align_patience_ticks: 40,
@@ -276,6 +292,10 @@ impl AvoidConfig {
         narrow_touch_cm: 14.0,
         narrow_lookahead_cm: 5.0,
         narrow_block_cm: 5.0,
+        centre_walls_within_cm: 70.0,
+        centre_deadband_cm: 3.0,
+        centre_span_cm: 6.0,
+        centre_gain: 0.6,
         narrow_window_cm: 30.0,
         narrow_centre_deadband_cm: 0.5,
         narrow_centre_span_cm: 2.0,
@@ -290,6 +310,7 @@ impl AvoidConfig {
             ("neutral_cm", self.neutral_cm),
             ("open_cm", self.open_cm),
             ("lookahead_cm", self.lookahead_cm),
+            ("range_open_cm", self.range_open_cm),
             ("block_forbid_cm", self.block_forbid_cm),
             ("block_neutral_cm", self.block_neutral_cm),
             ("block_open_cm", self.block_open_cm),
@@ -311,6 +332,7 @@ impl AvoidConfig {
             ("aside_min_rad", self.aside_min_rad),
             ("aside_speed_gain", self.aside_speed_gain),
             ("align_tolerance_rad", self.align_tolerance_rad),
+            ("pass_beyond_cm", self.pass_beyond_cm),
             ("pass_min_speed_cm_s", self.pass_min_speed_cm_s),
             ("pass_max_turn_rad_s", self.pass_max_turn_rad_s),
             ("pass_abandon_rad", self.pass_abandon_rad),
@@ -329,6 +351,10 @@ impl AvoidConfig {
             ("narrow_touch_cm", self.narrow_touch_cm),
             ("narrow_lookahead_cm", self.narrow_lookahead_cm),
             ("narrow_block_cm", self.narrow_block_cm),
+            ("centre_walls_within_cm", self.centre_walls_within_cm),
+            ("centre_deadband_cm", self.centre_deadband_cm),
+            ("centre_span_cm", self.centre_span_cm),
+            ("centre_gain", self.centre_gain),
             ("narrow_window_cm", self.narrow_window_cm),
             ("narrow_centre_deadband_cm", self.narrow_centre_deadband_cm),
             ("narrow_centre_span_cm", self.narrow_centre_span_cm),
@@ -380,7 +406,7 @@ impl AvoidConfig {
 
     /// The potential of a direction whose path keeps `path_cm` from every point and whose
     /// travel distance is `travel_cm`: the smaller of Eq. 16 read for each.
-    pub fn direction_potential(&self, path_cm: f64, travel_cm: f64) -> f64 {
+    pub fn direction_potential(&self, path_cm: f64, travel_cm: f64, range_cm: f64) -> f64 {
         let beside = self.range_potential(path_cm);
         let ahead = eq_16(
             travel_cm,
@@ -388,7 +414,16 @@ impl AvoidConfig {
             self.block_neutral_cm,
             self.block_open_cm,
         );
-        beside.min(ahead)
+        // The paper's reading of Eq. 16, on the PSD's own range, scaled so that only nothing in
+        // reach is fully open: in a corridor the front reads 1, the diagonals less, the sides
+        // less still (Table 2's grading), and a fuzzy combination is not saturated everywhere.
+        let seen = eq_16(
+            range_cm,
+            self.forbid_below_cm,
+            self.neutral_cm,
+            self.range_open_cm.max(self.neutral_cm + 1e-9),
+        );
+        beside.min(ahead).min(seen)
     }
 
     /// Table 1: the TF weight W(θ) in [0, 1].
@@ -946,6 +981,8 @@ fn side_range(grid: DirectionGrid, ranges: &[f64], centre_rad: f64, cone_rad: f6
 
 /// Per-direction distances of one tick.
 struct Distances {
+    /// The PSD range toward each direction (sanitised).
+    range: [f64; MAX_DIRECTIONS],
     /// The room on either side of the heading.
     room: Room,
     /// Path distance over the lookahead of the current state.
@@ -1003,6 +1040,7 @@ impl Avoid {
                 c.narrow_window_cm,
                 max_range,
             ),
+            range: readings.ranges,
             path: [max_range; MAX_DIRECTIONS],
             travel: [max_range; MAX_DIRECTIONS],
         };
@@ -1298,6 +1336,20 @@ impl Avoid {
             return Gap::Shut;
         }
         let target = (edge + reach + c.pass_margin_cm).min((edge + wall) / 2.0);
+        // An obstacle has room beyond it: along the line through the gap the body gets past
+        // its face by a clear stretch. A wall met at a slant does not (the line runs into it).
+        let body = c.robot_radius_cm + c.travel_margin_cm;
+        let mut line_travel = f64::INFINITY;
+        for point in readings.echoes(&self.memory) {
+            let (along, across) = frame(point);
+            let off = (across - target).abs();
+            if along > 0.0 && off < body {
+                line_travel = line_travel.min(along - (body * body - off * off).sqrt());
+            }
+        }
+        if line_travel < face + c.pass_beyond_cm {
+            return Gap::Shut;
+        }
         Gap::Beside(PassPlan {
             shift_cm: target * sign,
             gap_cm: wall - edge,
@@ -1369,7 +1421,8 @@ impl Avoid {
         let half_spacing = grid.spacing_rad() / 2.0;
         for (i, p) in pf.iter_mut().enumerate() {
             let angle = grid.angle(i);
-            let mut potential = c.direction_potential(distances.path[i], distances.travel[i]);
+            let mut potential =
+                c.direction_potential(distances.path[i], distances.travel[i], distances.range[i]);
             if let Some((passing, plan)) = aside {
                 let from_way = Self::from_way(&passing, &plan, angle);
                 potential = if self.is_aside(&passing, &plan, angle) {
@@ -1390,6 +1443,42 @@ impl Avoid {
             }
             let behind = angle.abs() > c.attract_within_rad + ANGLE_EPSILON;
             *p = if behind { potential.min(0.0) } else { potential };
+        }
+        if aside.is_none() {
+            self.centre(grid, distances, pf);
+        }
+    }
+
+    /// Corridor centring: between two walls, off the middle by more than
+    /// [`AvoidConfig::centre_deadband_cm`], the front loses and the diagonal toward the middle
+    /// gains, fully at [`AvoidConfig::centre_span_cm`] beyond the deadband. With eight PSDs the
+    /// robot sees only a thin line straight ahead; kept near the middle of a corridor it sees
+    /// what stands in the middle (where a corridor's obstacles are drawn) long before it is near.
+    fn centre(&self, grid: DirectionGrid, distances: &Distances, pf: &mut [f64]) {
+        let c = &self.config;
+        let room = distances.room;
+        if room.left_cm >= c.centre_walls_within_cm || room.right_cm >= c.centre_walls_within_cm
+        {
+            return;
+        }
+        let offset = (room.right_cm - room.left_cm) / 2.0;
+        let steer = ((offset.abs() - c.centre_deadband_cm) / c.centre_span_cm.max(f64::EPSILON))
+            .clamp(0.0, 1.0);
+        if steer <= 0.0 {
+            return;
+        }
+        let toward = if offset > 0.0 { Side::Right } else { Side::Left };
+        let front = grid.front();
+        let diagonal = grid.nearest(toward.angle_rad() / 2.0);
+        let away = grid.nearest(-toward.angle_rad() / 2.0);
+        if pf[front] > 0.0 {
+            pf[front] *= 1.0 - c.centre_gain * steer;
+        }
+        if pf[diagonal] > 0.0 {
+            pf[diagonal] += (1.0 - pf[diagonal]) * steer;
+        }
+        if pf[away] > 0.0 {
+            pf[away] *= 1.0 - steer;
         }
     }
 

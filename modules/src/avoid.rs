@@ -82,7 +82,7 @@ use frames::{
     wrap_angle,
 };
 use serde::Deserialize;
-use std::f64::consts::{FRAC_PI_2, FRAC_PI_8};
+use std::f64::consts::{FRAC_PI_2, FRAC_PI_8, PI};
 
 /// Tolerance for comparing grid angles with configured angles.
 const ANGLE_EPSILON: f64 = 1e-9;
@@ -203,6 +203,9 @@ pub struct AvoidConfig {
     pub rotate_patience_ticks: u64,
     /// Steering potential around the latched side in Rotate, values in [0, 1].
     pub rotate_steer_profile: AngularProfile,
+    /// In Rotate, an open direction on the turning side attracts at least this much, wherever
+    /// the steering profile puts it.
+    pub rotate_open_floor: f64,
     /// The left and right ranges are the minimum over this half-angle around ±π/2 (the nearest
     /// grid directions to ±π/2 always count).
     pub side_cone_rad: f64,
@@ -264,15 +267,15 @@ impl AvoidConfig {
         gap_stray_echoes: 2,
         block_min_echoes: 3,
         block_window_cm: 15.0,
-        aside_min_rad: 30.0 * std::f64::consts::PI / 180.0,
+        aside_min_rad: 30.0 * PI / 180.0,
         aside_speed_gain: 2.0,
-        align_tolerance_rad: 8.0 * std::f64::consts::PI / 180.0,
+        align_tolerance_rad: 8.0 * PI / 180.0,
         pass_beyond_cm: 30.0,
         pass_min_speed_cm_s: 5.0,
         pass_max_turn_rad_s: 0.5,
         align_patience_ticks: 40,
         pass_shut_patience_ticks: 10,
-        pass_abandon_rad: 110.0 * std::f64::consts::PI / 180.0,
+        pass_abandon_rad: 110.0 * PI / 180.0,
         pass_max_ticks: 300,
         line_gate_cm: 8.0,
         line_gain: 0.3,
@@ -286,6 +289,7 @@ impl AvoidConfig {
         rotate_exit_front_cm: 25.0,
         rotate_patience_ticks: 100,
         rotate_steer_profile: AngularProfile::HEADING_FALL_OFF,
+        rotate_open_floor: 0.3,
         side_cone_rad: FRAC_PI_8,
         narrow_enter_side_cm: 30.0,
         narrow_exit_side_cm: 38.0,
@@ -345,6 +349,7 @@ impl AvoidConfig {
             ("other_side_restraint", self.other_side_restraint),
             ("rotate_enter_front_cm", self.rotate_enter_front_cm),
             ("rotate_exit_front_cm", self.rotate_exit_front_cm),
+            ("rotate_open_floor", self.rotate_open_floor),
             ("side_cone_rad", self.side_cone_rad),
             ("narrow_enter_side_cm", self.narrow_enter_side_cm),
             ("narrow_exit_side_cm", self.narrow_exit_side_cm),
@@ -377,6 +382,7 @@ impl AvoidConfig {
         for (field, value) in [
             ("shadow_fraction", self.shadow_fraction),
             ("other_side_restraint", self.other_side_restraint),
+            ("rotate_open_floor", self.rotate_open_floor),
         ] {
             if value > 1.0 {
                 return Err(ConfigError::OutOfRange {
@@ -527,8 +533,8 @@ impl Side {
     /// Whether `angle_rad` lies strictly on this side (neither ahead nor behind).
     fn contains(self, angle_rad: f64) -> bool {
         match self {
-            Self::Left => angle_rad < -ANGLE_EPSILON && angle_rad > -std::f64::consts::PI + ANGLE_EPSILON,
-            Self::Right => angle_rad > ANGLE_EPSILON,
+            Self::Left => angle_rad < -ANGLE_EPSILON && angle_rad > ANGLE_EPSILON - PI,
+            Self::Right => angle_rad > ANGLE_EPSILON && angle_rad < PI - ANGLE_EPSILON,
         }
     }
 
@@ -611,6 +617,8 @@ pub struct Avoid {
     passing: Option<Passing>,
     memory: Box<EchoMemory>,
     reset_latch: ResetLatch,
+    /// The room measured at the last step, for displays.
+    last_room: Room,
 }
 
 /// A point in the robot's frame: x ahead, y to the right, cm.
@@ -1002,6 +1010,10 @@ impl Avoid {
             passing: None,
             memory: Box::new(EchoMemory::new()),
             reset_latch: ResetLatch::default(),
+            last_room: Room {
+                left_cm: 0.0,
+                right_cm: 0.0,
+            },
         }
     }
 
@@ -1026,6 +1038,11 @@ impl Avoid {
     pub fn passing(&self) -> Option<(PassPhase, f64, Option<f64>)> {
         self.passing
             .map(|p| (p.phase, p.way_rad, p.plan.map(|plan| plan.shift_cm)))
+    }
+
+    /// The room to the left and right of the heading (cm) at the last step, for displays.
+    pub fn room_cm(&self) -> (f64, f64) {
+        (self.last_room.left_cm, self.last_room.right_cm)
     }
 
     fn distances(&self, readings: &Readings, lookahead_cm: f64) -> Distances {
@@ -1505,19 +1522,34 @@ impl Avoid {
                 }
                 let between_walls = distances.room.left_cm < c.narrow_enter_side_cm
                     && distances.room.right_cm < c.narrow_enter_side_cm;
-                for (i, p) in pf.iter_mut().enumerate() {
-                    let closed = i == front
+                let closed = |i: usize| {
+                    i == front
                         || if between_walls {
                             !self.narrow_open(distances, i)
                         } else {
                             distances.path[i] < c.neutral_cm
                                 || distances.travel[i] < c.rotate_exit_front_cm
-                        };
-                    *p = if closed {
+                        }
+                };
+                // The turn keeps to the latched side until the front opens: only directions on
+                // that side attract (the open ones, at least `rotate_open_floor`), so θ never
+                // flips sides and the robot never rocks between two half-open directions. With
+                // nothing open on that side yet, the turn goes on all the same: a round robot
+                // turning on the spot touches nothing.
+                let on_side = |i: usize| self.rotate_side.contains(grid.angle(i));
+                let any_open = (0..grid.len()).any(|i| on_side(i) && !closed(i));
+                for (i, p) in pf.iter_mut().enumerate() {
+                    let steer = c
+                        .rotate_steer_profile
+                        .at(grid.angle(i) - self.rotate_side.angle_rad());
+                    *p = if !on_side(i) {
+                        -1.0
+                    } else if !any_open {
+                        steer
+                    } else if closed(i) {
                         -1.0
                     } else {
-                        c.rotate_steer_profile
-                            .at(grid.angle(i) - self.rotate_side.angle_rad())
+                        steer.max(c.rotate_open_floor)
                     };
                 }
             }
@@ -1623,6 +1655,7 @@ impl Behaviour for Avoid {
         self.write_transform(&readings, &distances, frame.tf_mut());
         frame.state = self.state.code();
         frame.claims_control = u8::from(self.claims(&readings, &distances));
+        self.last_room = distances.room;
         sanitise(&mut frame);
         frame
     }

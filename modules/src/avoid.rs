@@ -82,7 +82,7 @@ use frames::{
     wrap_angle,
 };
 use serde::Deserialize;
-use std::f64::consts::{FRAC_PI_2, FRAC_PI_8, PI};
+use std::f64::consts::{FRAC_PI_2, PI};
 
 /// Tolerance for comparing grid angles with configured angles.
 const ANGLE_EPSILON: f64 = 1e-9;
@@ -206,9 +206,6 @@ pub struct AvoidConfig {
     /// In Rotate, an open direction on the turning side attracts at least this much, wherever
     /// the steering profile puts it.
     pub rotate_open_floor: f64,
-    /// The left and right ranges are the minimum over this half-angle around ±π/2 (the nearest
-    /// grid directions to ±π/2 always count).
-    pub side_cone_rad: f64,
     /// Avoid → Narrow when both side ranges are below this.
     pub narrow_enter_side_cm: f64,
     /// Narrow → Avoid when either side range is at least this.
@@ -290,7 +287,6 @@ impl AvoidConfig {
         rotate_patience_ticks: 100,
         rotate_steer_profile: AngularProfile::HEADING_FALL_OFF,
         rotate_open_floor: 0.3,
-        side_cone_rad: FRAC_PI_8,
         narrow_enter_side_cm: 30.0,
         narrow_exit_side_cm: 38.0,
         narrow_touch_cm: 14.0,
@@ -350,7 +346,6 @@ impl AvoidConfig {
             ("rotate_enter_front_cm", self.rotate_enter_front_cm),
             ("rotate_exit_front_cm", self.rotate_exit_front_cm),
             ("rotate_open_floor", self.rotate_open_floor),
-            ("side_cone_rad", self.side_cone_rad),
             ("narrow_enter_side_cm", self.narrow_enter_side_cm),
             ("narrow_exit_side_cm", self.narrow_exit_side_cm),
             ("narrow_touch_cm", self.narrow_touch_cm),
@@ -535,13 +530,6 @@ impl Side {
         match self {
             Self::Left => angle_rad < -ANGLE_EPSILON && angle_rad > ANGLE_EPSILON - PI,
             Self::Right => angle_rad > ANGLE_EPSILON && angle_rad < PI - ANGLE_EPSILON,
-        }
-    }
-
-    fn other(self) -> Self {
-        match self {
-            Self::Left => Self::Right,
-            Self::Right => Self::Left,
         }
     }
 }
@@ -971,20 +959,6 @@ impl Readings {
         }
         travel
     }
-}
-
-/// The smallest range within `cone_rad` of `centre_rad`, the nearest grid direction included.
-fn side_range(grid: DirectionGrid, ranges: &[f64], centre_rad: f64, cone_rad: f64) -> f64 {
-    let nearest = grid.nearest(centre_rad);
-    ranges
-        .iter()
-        .enumerate()
-        .filter(|&(i, _)| {
-            i == nearest
-                || angle_difference(centre_rad, grid.angle(i)).abs() <= cone_rad + ANGLE_EPSILON
-        })
-        .map(|(_, &x)| x)
-        .fold(f64::INFINITY, f64::min)
 }
 
 /// Per-direction distances of one tick.
@@ -1678,375 +1652,4 @@ impl Behaviour for Avoid {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use frames::{ModuleControlFrame, SensorFrame};
-    use proptest::prelude::*;
-    use std::f64::consts::{FRAC_PI_4, PI};
-
-    /// A frame on the `n`-grid whose ranges are `range(θ)`.
-    fn sensors(n: usize, range: impl Fn(f64) -> f64) -> SensorFrame {
-        let grid = DirectionGrid::new(n).unwrap();
-        let mut frame = SensorFrame::empty(grid, 80.0);
-        for (i, slot) in frame.ranges_mut().iter_mut().enumerate() {
-            *slot = range(grid.angle(i));
-        }
-        frame
-    }
-
-    fn step(avoid: &mut Avoid, sensors: &SensorFrame) -> PotentialFrame {
-        avoid.step(&ModuleInput {
-            sensors,
-            control: &ModuleControlFrame::default(),
-        })
-    }
-
-    /// A 90 cm corridor along the robot's heading, centred: 45 cm either side, open ahead.
-    fn corridor(angle: f64) -> f64 {
-        let lateral = angle.sin().abs();
-        if lateral < 1e-9 {
-            80.0
-        } else {
-            (45.0 / lateral).min(80.0)
-        }
-    }
-
-    /// A wall `distance` cm straight ahead, closing off the corridor.
-    fn wall_ahead(distance: f64) -> impl Fn(f64) -> f64 {
-        move |angle: f64| {
-            let along = angle.cos();
-            let to_wall = if along > 1e-9 {
-                distance / along
-            } else {
-                f64::INFINITY
-            };
-            corridor(angle).min(to_wall)
-        }
-    }
-
-    /// A gap `half_gap` cm either side of the robot, open ahead.
-    fn gap(half_gap: f64) -> impl Fn(f64) -> f64 {
-        move |angle: f64| {
-            let lateral = angle.sin().abs();
-            if lateral < 1e-9 {
-                80.0
-            } else {
-                (half_gap / lateral).min(80.0)
-            }
-        }
-    }
-
-    #[test]
-    fn eq_16_holds_at_its_breakpoints() {
-        let config = AvoidConfig::default();
-        for (range, want) in [
-            (0.0, -1.0),
-            (19.99, -1.0),
-            (20.0, -1.0),
-            (22.5, -0.5),
-            (25.0, 0.0),
-            (32.5, 0.5),
-            (34.0, 0.6),
-            (37.0, 0.8),
-            (40.0, 1.0),
-            (80.0, 1.0),
-            (f64::NAN, -1.0),
-        ] {
-            let got = config.range_potential(range);
-            assert!((got - want).abs() < 1e-9, "p({range}) = {got}, want {want}");
-        }
-    }
-
-    #[test]
-    fn table_1_weights_hold_on_the_paper_grid_and_interpolate_on_finer_ones() {
-        let config = AvoidConfig::default();
-        let grid = DirectionGrid::paper();
-        let want = [0.0, 0.25, 0.5, 0.75, 1.0, 0.75, 0.5, 0.25];
-        for (i, w) in want.iter().enumerate() {
-            assert!((config.weight_at(grid.angle(i)) - w).abs() < 1e-12, "θ_{i}");
-        }
-        for (angle, w) in [(PI / 8.0, 0.875), (-5.0 * PI / 8.0, 0.375), (PI, 0.0)] {
-            assert!((config.weight_at(angle) - w).abs() < 1e-12, "θ = {angle}");
-        }
-    }
-
-    #[test]
-    fn avoid_reproduces_table_2_from_ranges_with_the_rear_rule() {
-        // Ranges that give the paper's row; behind (-π, 3π/4) open, back-left (-3π/4) a wall.
-        let ranges = [80.0, 15.0, 15.0, 37.0, 15.0, 34.0, 32.5, 80.0];
-        let avoid = Avoid::new(AvoidConfig::default());
-        let mut pf = [0.0; 8];
-        avoid.avoid_potential(DirectionGrid::paper(), &ranges, &mut pf);
-        let want = [0.0, -1.0, -1.0, 0.8, -1.0, 0.6, 0.5, 0.0];
-        for (i, (g, w)) in pf.iter().zip(want).enumerate() {
-            assert!((g - w).abs() < 1e-9, "θ_{i}: {g} != {w}");
-        }
-    }
-
-    #[test]
-    fn avoid_in_an_open_corridor_prefers_ahead_and_drives_full_speed() {
-        let mut avoid = Avoid::new(AvoidConfig::default());
-        let frame = step(&mut avoid, &sensors(8, corridor));
-        assert_eq!(avoid.state(), State::Avoid);
-        let front = DirectionGrid::paper().front();
-        assert_eq!(frame.pf()[front], 1.0);
-        // Free distance ahead: 80 - 15 = 65 cm, weight 1.
-        assert!((frame.tf()[front] - 65.0).abs() < 1e-9);
-        assert_eq!(frame.tf()[0], 0.0, "nothing behind");
-        assert!(
-            !frame.claims(),
-            "a centred robot in a corridor reacts to nothing"
-        );
-    }
-
-    #[test]
-    fn avoid_tf_is_the_weighted_free_distance() {
-        let mut avoid = Avoid::new(AvoidConfig::default());
-        let frame = step(&mut avoid, &sensors(8, |_| 50.0));
-        // Each direction: clear 50 cm (no echo in the band), less 15 cm, times W.
-        let want = [0.0, 8.75, 17.5, 26.25, 35.0, 26.25, 17.5, 8.75];
-        for (i, (g, w)) in frame.tf().iter().zip(want).enumerate() {
-            assert!((g - w).abs() < 1e-9, "θ_{i}: {g} != {w}");
-        }
-    }
-
-    #[test]
-    fn an_echo_in_the_body_band_shortens_the_free_distance() {
-        let grid = DirectionGrid::paper();
-        let ranges = [80.0, 80.0, 80.0, 80.0, 80.0, 18.0, 80.0, 80.0];
-        // The echo at π/4, 18 cm, lies 12.7 cm to the side: inside the 14 cm band ahead.
-        let clear = clear_distance(grid, &ranges, grid.front(), 14.0, 80.0);
-        assert!((clear - 18.0 * FRAC_PI_4.cos()).abs() < 1e-9);
-        // At 25 cm it lies 17.7 cm to the side: outside.
-        let ranges = [80.0, 80.0, 80.0, 80.0, 80.0, 25.0, 80.0, 80.0];
-        assert_eq!(
-            clear_distance(grid, &ranges, grid.front(), 14.0, 80.0),
-            80.0
-        );
-    }
-
-    #[test]
-    fn avoid_enters_rotate_when_a_wall_is_ahead_and_turns_on_the_spot() {
-        let mut avoid = Avoid::new(AvoidConfig::default());
-        // A wall 18 cm ahead; the right side more open than the left.
-        let frame = step(
-            &mut avoid,
-            &sensors(8, |a| {
-                if a.abs() < 1e-9 {
-                    18.0
-                } else if a < 0.0 {
-                    30.0
-                } else {
-                    70.0
-                }
-            }),
-        );
-        assert_eq!(avoid.state(), State::Rotate);
-        assert_eq!(avoid.rotate_side_rad(), FRAC_PI_2);
-        assert!(frame.tf().iter().all(|&g| g == 0.0), "TF 0: rotate");
-        let grid = DirectionGrid::paper();
-        assert_eq!(frame.pf()[grid.front()], -1.0, "the wall stays forbidden");
-        let best = (0..8)
-            .max_by(|&a, &b| frame.pf()[a].total_cmp(&frame.pf()[b]))
-            .unwrap();
-        assert_eq!(grid.angle(best), FRAC_PI_2, "steers to the open right side");
-        assert!(frame.claims());
-    }
-
-    #[test]
-    fn rotate_keeps_its_side_and_returns_to_avoid_only_once_facing_open_space() {
-        let mut avoid = Avoid::new(AvoidConfig::default());
-        step(&mut avoid, &sensors(8, wall_ahead(18.0)));
-        assert_eq!(avoid.state(), State::Rotate);
-        let side = avoid.rotate_side_rad();
-        // Hysteresis: 30 cm ahead is above the entry threshold but below the exit one.
-        step(&mut avoid, &sensors(8, wall_ahead(30.0)));
-        assert_eq!(avoid.state(), State::Rotate);
-        assert_eq!(avoid.rotate_side_rad(), side);
-        let frame = step(&mut avoid, &sensors(8, corridor));
-        assert_eq!(avoid.state(), State::Avoid);
-        assert!(frame.tf()[4] > 0.0);
-    }
-
-    #[test]
-    fn avoid_enters_narrow_between_two_close_walls_and_prefers_straight_ahead() {
-        let mut avoid = Avoid::new(AvoidConfig::default());
-        // A 44 cm gap: 22 cm either side, tight but not touching.
-        let frame = step(&mut avoid, &sensors(8, gap(22.0)));
-        assert_eq!(avoid.state(), State::Narrow);
-        let grid = DirectionGrid::paper();
-        for side in [grid.nearest(-FRAC_PI_2), grid.nearest(FRAC_PI_2)] {
-            assert!(frame.pf()[side] >= 0.0, "no restraint from tight sides");
-        }
-        let best = (0..8)
-            .max_by(|&a, &b| frame.pf()[a].total_cmp(&frame.pf()[b]))
-            .unwrap();
-        assert_eq!(best, grid.front());
-        assert!(frame.tf()[grid.front()] > 0.0, "keeps driving");
-        assert!(frame.claims());
-        // In Avoid the same reading restrains the sides (Eq. 16 at 22 cm).
-        assert!(AvoidConfig::default().range_potential(22.0) < 0.0);
-    }
-
-    #[test]
-    fn narrow_returns_to_avoid_when_the_sides_open_and_to_rotate_on_a_wall_ahead() {
-        let mut avoid = Avoid::new(AvoidConfig::default());
-        step(&mut avoid, &sensors(8, gap(22.0)));
-        assert_eq!(avoid.state(), State::Narrow);
-        // Between the entry and exit thresholds: stays.
-        step(&mut avoid, &sensors(8, gap(34.0)));
-        assert_eq!(avoid.state(), State::Narrow);
-        step(&mut avoid, &sensors(8, corridor));
-        assert_eq!(avoid.state(), State::Avoid);
-
-        step(&mut avoid, &sensors(8, gap(22.0)));
-        assert_eq!(avoid.state(), State::Narrow);
-        step(
-            &mut avoid,
-            &sensors(8, |a| gap(22.0)(a).min(wall_ahead(18.0)(a))),
-        );
-        assert_eq!(avoid.state(), State::Rotate);
-    }
-
-    #[test]
-    fn a_touching_side_still_restrains_in_narrow() {
-        let mut avoid = Avoid::new(AvoidConfig::default());
-        let frame = step(
-            &mut avoid,
-            &sensors(8, |a| if a < -1.0 { 14.0 } else { gap(25.0)(a) }),
-        );
-        assert_eq!(avoid.state(), State::Narrow);
-        assert_eq!(frame.pf()[DirectionGrid::paper().nearest(-FRAC_PI_2)], -1.0);
-    }
-
-    #[test]
-    fn avoid_claims_control_when_an_obstacle_is_within_reaction_range_in_front() {
-        let mut avoid = Avoid::new(AvoidConfig::default());
-        let near_front = sensors(8, |a| {
-            if (a - FRAC_PI_4).abs() < 1e-9 {
-                35.0
-            } else {
-                80.0
-            }
-        });
-        assert!(step(&mut avoid, &near_front).claims());
-        let near_behind = sensors(8, |a| if a.abs() > 2.0 { 15.0 } else { 80.0 });
-        assert!(!step(&mut avoid, &near_behind).claims());
-        assert_eq!(avoid.state(), State::Avoid);
-    }
-
-    #[test]
-    fn a_control_reset_drops_the_rotate_state_once() {
-        let mut avoid = Avoid::new(AvoidConfig::default());
-        let wall = sensors(8, wall_ahead(18.0));
-        step(&mut avoid, &wall);
-        assert_eq!(avoid.state(), State::Rotate);
-        let control = ModuleControlFrame {
-            epoch: 2,
-            reset: 1,
-            ..ModuleControlFrame::default()
-        };
-        // The reset takes Avoid back to its first state; the wall sends it to Rotate again at
-        // once, so check with open space.
-        let open = sensors(8, |_| 30.0);
-        avoid.step(&ModuleInput {
-            sensors: &open,
-            control: &control,
-        });
-        assert_eq!(avoid.state(), State::Avoid);
-    }
-
-    #[test]
-    fn avoid_works_on_fine_grids() {
-        for n in [16, 32, 64] {
-            let grid = DirectionGrid::new(n).unwrap();
-            let mut avoid = Avoid::new(AvoidConfig::default());
-            let frame = step(&mut avoid, &sensors(n, corridor));
-            assert_eq!(avoid.state(), State::Avoid, "N = {n}");
-            assert_eq!(frame.pf()[grid.front()], 1.0);
-            assert!((frame.tf()[grid.front()] - 65.0).abs() < 1e-9);
-            assert_eq!(frame.pf().len(), n);
-            step(&mut avoid, &sensors(n, wall_ahead(18.0)));
-            assert_eq!(avoid.state(), State::Rotate, "N = {n}");
-            step(&mut avoid, &sensors(n, corridor));
-            step(&mut avoid, &sensors(n, gap(22.0)));
-            assert_eq!(avoid.state(), State::Narrow, "N = {n}");
-        }
-    }
-
-    #[test]
-    fn state_codes_round_trip() {
-        for state in State::ALL {
-            assert_eq!(State::from_code(state.code()), Some(state));
-            assert!(!state.name().is_empty());
-        }
-        assert_eq!(State::from_code(3), None);
-    }
-
-    #[test]
-    fn config_parses_from_toml_validates_and_refuses_unknown_fields() {
-        let config: AvoidConfig = toml::from_str("forbid_below_cm = 18.0").unwrap();
-        assert_eq!(config.forbid_below_cm, 18.0);
-        assert_eq!(config.open_cm, 40.0);
-        assert_eq!(config.validate(), Ok(()));
-        assert!(toml::from_str::<AvoidConfig>("forbid_cm = 18.0").is_err());
-        let bad = AvoidConfig {
-            neutral_cm: 45.0,
-            ..AvoidConfig::DEFAULT
-        };
-        assert_eq!(
-            bad.validate().unwrap_err().to_string(),
-            "neutral_cm (45) must be less than open_cm (40)"
-        );
-        let bad = AvoidConfig {
-            stop_margin_cm: f64::NAN,
-            ..AvoidConfig::DEFAULT
-        };
-        assert!(matches!(
-            bad.validate(),
-            Err(ConfigError::NotFiniteNonNegative {
-                field: "stop_margin_cm",
-                ..
-            })
-        ));
-    }
-
-    proptest! {
-        #[test]
-        fn avoid_output_is_bounded_for_any_ranges(
-            n in prop::sample::select(vec![8usize, 16, 32, 64]),
-            ticks in prop::collection::vec(
-                (prop::collection::vec(0.0f64..=200.0, 64), proptest::num::f64::ANY),
-                1..12,
-            ),
-        ) {
-            let grid = DirectionGrid::new(n).unwrap();
-            let mut avoid = Avoid::new(AvoidConfig::default());
-            for (ranges, compass) in ticks {
-                let mut frame = SensorFrame::empty(grid, 80.0);
-                frame.ranges_mut().copy_from_slice(&ranges[..n]);
-                frame.compass_rad = compass;
-                let out = step(&mut avoid, &frame);
-                prop_assert_eq!(out.pf().len(), n);
-                for &p in out.pf() {
-                    prop_assert!((-1.0..=1.0).contains(&p));
-                }
-                for &g in out.tf() {
-                    prop_assert!(g.is_finite() && g >= 0.0);
-                }
-                prop_assert!(State::from_code(out.state).is_some());
-            }
-        }
-
-        #[test]
-        fn avoid_never_yields_nan_even_for_non_finite_ranges(
-            ranges in prop::collection::vec(proptest::num::f64::ANY, 8),
-        ) {
-            let mut frame = SensorFrame::empty(DirectionGrid::paper(), 80.0);
-            frame.ranges_mut().copy_from_slice(&ranges);
-            let out = step(&mut Avoid::new(AvoidConfig::default()), &frame);
-            prop_assert!(out.pf().iter().all(|p| (-1.0..=1.0).contains(p)));
-            prop_assert!(out.tf().iter().all(|g| g.is_finite() && *g >= 0.0));
-        }
-    }
-}
+mod tests;

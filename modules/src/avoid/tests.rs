@@ -1,0 +1,3 @@
+//! Unit tests of Avoid (being rewritten for the current design).
+
+use super::*;

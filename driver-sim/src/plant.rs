@@ -159,6 +159,7 @@ pub struct Plant {
     path_length_cm: f64,
     clearance_cm: f64,
     min_clearance_cm: f64,
+    stall: StallTracker,
 }
 
 impl Plant {
@@ -241,6 +242,7 @@ impl Plant {
             path_length_cm: 0.0,
             clearance_cm,
             min_clearance_cm: clearance_cm,
+            stall: StallTracker::new(pose),
         })
     }
 
@@ -389,6 +391,7 @@ impl Plant {
         self.path_length_cm += distance_cm;
         self.clearance_cm = self.walls.nearest_distance(position) - robot.radius_cm;
         self.min_clearance_cm = self.min_clearance_cm.min(self.clearance_cm);
+        self.stall.step(self.pose);
 
         let mut new_collision = false;
         if blocked {
@@ -447,6 +450,14 @@ impl Plant {
         self.min_clearance_cm
     }
 
+    /// The longest stall so far: the most consecutive steps over which the robot stayed within
+    /// [`STALL_RADIUS_CM`] and [`STALL_TURN_RAD`] of where it was when the stretch began. A
+    /// deadlock shows here; a run that stops at its goal stops stepping, so waiting there never
+    /// counts.
+    pub fn longest_stall_steps(&self) -> u64 {
+        self.stall.longest
+    }
+
     /// The ground truth for records and viewers, stamped for `tick`.
     pub fn pose_frame(&self, tick: Tick) -> PoseFrame {
         // The trajectory hash and the corridor metric are the mission's: its adapter fills them.
@@ -458,6 +469,7 @@ impl Plant {
             collisions: self.collisions,
             path_length_cm: self.path_length_cm(),
             min_clearance_cm: self.min_clearance_cm(),
+            longest_stall_ticks: self.longest_stall_steps(),
             ..PoseFrame::default()
         }
     }
@@ -577,6 +589,42 @@ fn validate_noise(noise: &NoiseConfig) -> Result<(), PlantError> {
         }
     }
     Ok(())
+}
+
+
+/// A stretch shorter than this in position counts as no motion ([`Plant::longest_stall_steps`]).
+pub const STALL_RADIUS_CM: f64 = 1.0;
+/// ... and shorter than this in heading (1°).
+pub const STALL_TURN_RAD: f64 = std::f64::consts::PI / 180.0;
+
+/// The longest run of steps without motion: the pose a stretch began at, how long it has lasted.
+#[derive(Clone, Copy, Debug)]
+struct StallTracker {
+    anchor: Pose,
+    current: u64,
+    longest: u64,
+}
+
+impl StallTracker {
+    fn new(pose: Pose) -> Self {
+        Self {
+            anchor: pose,
+            current: 0,
+            longest: 0,
+        }
+    }
+
+    fn step(&mut self, pose: Pose) {
+        let moved = (pose.position - self.anchor.position).norm();
+        let turned = wrap_heading(pose.heading_rad - self.anchor.heading_rad).abs();
+        if moved < STALL_RADIUS_CM && turned < STALL_TURN_RAD {
+            self.current += 1;
+            self.longest = self.longest.max(self.current);
+        } else {
+            self.anchor = pose;
+            self.current = 0;
+        }
+    }
 }
 
 #[cfg(test)]

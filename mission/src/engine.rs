@@ -161,6 +161,9 @@ pub struct RunSummary {
     pub wrong_corridor_entries: u32,
     /// Smallest distance from the robot's boundary to a wall over the run, cm.
     pub min_clearance_cm: f64,
+    /// The longest stretch of ticks, before the goal, over which the robot moved less than 1 cm
+    /// and turned less than 1°: a deadlock shows here.
+    pub longest_stall_ticks: u64,
     /// Landmarks reached, in order, as hex IDs.
     pub landmarks_visited: Vec<String>,
     /// Times the mission re-planned after an unintended landmark.
@@ -403,6 +406,7 @@ impl Engine {
             path_length_cm: self.plant.path_length_cm(),
             wrong_corridor_entries: self.tracker.wrong_entries(),
             min_clearance_cm: self.plant.min_clearance_cm(),
+            longest_stall_ticks: self.plant.longest_stall_steps(),
             landmarks_visited: self
                 .mission
                 .visited()

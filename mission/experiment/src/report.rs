@@ -300,6 +300,11 @@ impl Report {
             summary.collisions.to_string(),
             summary.wrong_corridor_entries.to_string(),
             format!("{:.2}", summary.mean_path_length_cm / 100.0),
+            format!("{:.1}", summary.min_clearance_cm),
+            format!(
+                "{:.0} / {}",
+                summary.mean_longest_stall_ticks, summary.max_longest_stall_ticks
+            ),
             paper.map_or_else(
                 || "-".to_owned(),
                 |row| format!("{:.1} ± {:.1} ({}-{})", row.mean, row.sd, row.min, row.max),
@@ -395,6 +400,8 @@ impl Report {
                 summary.wrong_corridor_entries.to_string(),
                 summary.mean_path_length_cm.to_string(),
                 summary.min_clearance_cm.to_string(),
+                summary.mean_longest_stall_ticks.to_string(),
+                summary.max_longest_stall_ticks.to_string(),
                 optional(paper.map(|p| p.mean)),
                 optional(paper.map(|p| p.sd)),
                 paper.map_or_else(String::new, |p| p.min.to_string()),
@@ -427,6 +434,7 @@ impl Report {
                 trial.wrong_corridor_entries.to_string(),
                 trial.path_length_cm.to_string(),
                 trial.min_clearance_cm.to_string(),
+                trial.longest_stall_ticks.to_string(),
             ];
             out.push_str(&fields.join(","));
             out.push('\n');
@@ -455,6 +463,8 @@ impl Report {
                     "wrong_corridor_entries": s.wrong_corridor_entries,
                     "mean_path_length_cm": s.mean_path_length_cm,
                     "min_clearance_cm": s.min_clearance_cm,
+                    "mean_longest_stall_ticks": s.mean_longest_stall_ticks,
+                    "max_longest_stall_ticks": s.max_longest_stall_ticks,
                     "paper": paper,
                 });
                 (s.method.clone(), value)
@@ -506,7 +516,7 @@ impl fmt::Display for Report {
     }
 }
 
-const STEPS_HEADER: [&str; 10] = [
+const STEPS_HEADER: [&str; 12] = [
     "method",
     "Ave.",
     "SD",
@@ -516,12 +526,14 @@ const STEPS_HEADER: [&str; 10] = [
     "collisions",
     "wrong corridors",
     "path (m)",
+    "min clearance (cm)",
+    "longest stall: mean / max",
     "paper: Ave. ± SD (min-max)",
 ];
 
 /// Which steps columns hold text (left-aligned) rather than numbers.
-const STEPS_LEFT: [bool; 10] = [
-    true, false, false, false, false, true, false, false, false, true,
+const STEPS_LEFT: [bool; 12] = [
+    true, false, false, false, false, true, false, false, false, false, false, true,
 ];
 
 const WELCH_HEADER: [&str; 6] = ["comparison", "t", "df", "p", "reading", "paper: t, df, p"];
@@ -529,7 +541,7 @@ const WELCH_HEADER: [&str; 6] = ["comparison", "t", "df", "p", "reading", "paper
 /// Which Welch columns hold text.
 const WELCH_LEFT: [bool; 6] = [true, false, false, false, true, true];
 
-const METHOD_CSV_HEADER: [&str; 20] = [
+const METHOD_CSV_HEADER: [&str; 22] = [
     "method",
     "trials",
     "reached",
@@ -543,6 +555,8 @@ const METHOD_CSV_HEADER: [&str; 20] = [
     "wrong_corridor_entries",
     "mean_path_length_cm",
     "min_clearance_cm",
+    "mean_longest_stall_ticks",
+    "max_longest_stall_ticks",
     "paper_mean",
     "paper_sd",
     "paper_min",
@@ -552,7 +566,7 @@ const METHOD_CSV_HEADER: [&str; 20] = [
     "welch_p",
 ];
 
-const TRIAL_CSV_HEADER: [&str; 10] = [
+const TRIAL_CSV_HEADER: [&str; 11] = [
     "method",
     "trial",
     "seed",
@@ -563,6 +577,7 @@ const TRIAL_CSV_HEADER: [&str; 10] = [
     "wrong_corridor_entries",
     "path_length_cm",
     "min_clearance_cm",
+    "longest_stall_ticks",
 ];
 
 /// "20/20", or "18/20, 2 censored at 6000".
@@ -880,6 +895,7 @@ mod tests {
                 wrong_corridor_entries: u32::from(method == "sa"),
                 path_length_cm: 4000.0 + 10.0 * index as f64,
                 min_clearance_cm: 12.5,
+                longest_stall_ticks: 3 * index as u64,
             })
             .collect()
     }

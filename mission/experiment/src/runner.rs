@@ -258,6 +258,7 @@ fn trial_result(summary: &RunSummary, trial: u32) -> TrialResult {
         wrong_corridor_entries: summary.wrong_corridor_entries,
         path_length_cm: summary.path_length_cm,
         min_clearance_cm: summary.min_clearance_cm,
+        longest_stall_ticks: summary.longest_stall_ticks,
     }
 }
 
@@ -412,6 +413,7 @@ mod tests {
             wrong_corridor_entries: 0,
             path_length_cm: 0.0,
             min_clearance_cm: 0.0,
+            longest_stall_ticks: 0,
         };
         let results = [
             trial(0, true, 900),

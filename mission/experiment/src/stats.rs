@@ -38,6 +38,8 @@ pub struct TrialResult {
     pub path_length_cm: f64,
     /// The smallest distance from the robot's body to a wall over the trial, cm.
     pub min_clearance_cm: f64,
+    /// The longest stretch of ticks without motion (under 1 cm and 1°) before the goal.
+    pub longest_stall_ticks: u64,
 }
 
 /// The steps a trial counts for in every statistic and plot: its steps when it reached the goal,
@@ -89,6 +91,10 @@ pub struct Summary {
     pub mean_path_length_cm: f64,
     /// The smallest clearance of any trial, cm.
     pub min_clearance_cm: f64,
+    /// The mean over trials of each trial's longest stall, ticks.
+    pub mean_longest_stall_ticks: f64,
+    /// The longest stall of any trial, ticks: a deadlock shows here.
+    pub max_longest_stall_ticks: u64,
 }
 
 impl Summary {
@@ -104,6 +110,9 @@ impl Summary {
             .fold(OnlineVariance::default(), |acc, &s| acc.push(s as f64));
         let path = own.iter().fold(OnlineVariance::default(), |acc, t| {
             acc.push(t.path_length_cm)
+        });
+        let stall = own.iter().fold(OnlineVariance::default(), |acc, t| {
+            acc.push(t.longest_stall_ticks as f64)
         });
         Some(Self {
             method: method.to_owned(),
@@ -124,6 +133,8 @@ impl Summary {
                 .iter()
                 .map(|t| t.min_clearance_cm)
                 .fold(f64::INFINITY, f64::min),
+            mean_longest_stall_ticks: stall.mean()?,
+            max_longest_stall_ticks: own.iter().map(|t| t.longest_stall_ticks).max()?,
         })
     }
 
@@ -301,6 +312,7 @@ mod tests {
             wrong_corridor_entries: index % 3,
             path_length_cm: 100.0 * f64::from(index + 1),
             min_clearance_cm: 10.0 - f64::from(index),
+            longest_stall_ticks: 10 * u64::from(index * index),
         }
     }
 
@@ -455,6 +467,9 @@ mod tests {
         assert_eq!(summary.wrong_corridor_entries, 3);
         assert_close(summary.mean_path_length_cm, 200.0, 1e-9);
         assert_close(summary.min_clearance_cm, 8.0, 1e-12);
+        // Stalls 0, 10 and 40 ticks: mean 50 / 3, longest 40.
+        assert_close(summary.mean_longest_stall_ticks, 50.0 / 3.0, 1e-9);
+        assert_eq!(summary.max_longest_stall_ticks, 40);
     }
 
     #[test]

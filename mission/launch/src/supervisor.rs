@@ -472,6 +472,7 @@ fn supervise_run(
         path_length_cm: pose.path_length_cm,
         wrong_corridor_entries: pose.wrong_corridor_entries,
         min_clearance_cm: pose.min_clearance_cm,
+        longest_stall_ticks: pose.longest_stall_ticks,
         landmarks_visited: mission.visited().iter().map(ToString::to_string).collect(),
         replans: mission.replans(),
         trajectory_hash: format!("{:016x}", pose.trajectory_hash),

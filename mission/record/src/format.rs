@@ -9,8 +9,8 @@ use std::io::Write;
 pub const MAGIC: [u8; 8] = *b"PFNAVREC";
 
 /// The format version this build writes and the only one it reads. Version 2 added the motor
-/// velocities to the sensor record.
-pub const FORMAT_VERSION: u16 = 2;
+/// velocities to the sensor record, version 3 the longest stall to the ground truth.
+pub const FORMAT_VERSION: u16 = 3;
 
 /// The largest frame a reader accepts, bytes. A tick of 64 directions and 8 modules encodes
 /// to about 10 KiB; anything near this limit is corruption, not a tick.

@@ -597,6 +597,8 @@ pub struct PoseRecord {
     pub trajectory_hash: u64,
     /// Wrong-corridor entries so far.
     pub wrong_corridor_entries: u32,
+    /// The longest stretch so far of ticks without motion.
+    pub longest_stall_ticks: u64,
 }
 
 impl From<&PoseFrame> for PoseRecord {
@@ -611,6 +613,7 @@ impl From<&PoseFrame> for PoseRecord {
             min_clearance_cm: p.min_clearance_cm,
             trajectory_hash: p.trajectory_hash,
             wrong_corridor_entries: p.wrong_corridor_entries,
+            longest_stall_ticks: p.longest_stall_ticks,
         }
     }
 }

@@ -580,7 +580,7 @@ pub struct MissionEventFrame {
 /// The simulator's ground truth, for records and viewers only: no module reads it.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
-#[type_name("pfnav.PoseFrame.v1")]
+#[type_name("pfnav.PoseFrame.v2")]
 pub struct PoseFrame {
     /// `tick` is the tick at whose start this pose held.
     pub header: FrameHeader,
@@ -603,6 +603,8 @@ pub struct PoseFrame {
     /// Commands so far that asked for forward motion while Avoid's frame was missing or stale,
     /// as the driver judged them independently of the composer.
     pub unsafe_commands: u32,
+    /// The longest stretch so far of ticks without motion (under 1 cm and 1°): a deadlock.
+    pub longest_stall_ticks: u64,
 }
 
 /// What a process of the run is doing; each process publishes its status on start, when ready,

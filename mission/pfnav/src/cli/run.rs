@@ -260,6 +260,11 @@ pub fn print_summary(summary: &RunSummary, json: bool, mode: &str) -> anyhow::Re
     println!("path length         {:.2} m", s.path_length_cm / 100.0);
     println!("wrong corridors     {}", s.wrong_corridor_entries);
     println!("min clearance       {:.1} cm", s.min_clearance_cm);
+    println!(
+        "longest stall       {} steps ({:.1} s without moving 1 cm or turning 1°)",
+        s.longest_stall_ticks,
+        s.longest_stall_ticks as f64 * frames::TICK_SECONDS
+    );
     println!("landmarks visited   {}", s.landmarks_visited.join(" → "));
     println!("re-plans            {}", s.replans);
     println!("trajectory hash     {}", s.trajectory_hash);

@@ -13,7 +13,7 @@ use frames::{
     ActiveSetFrame, FrameHeader, LandmarkId, MAX_MODULES, MAX_PATH, MissionEventKind,
     ModuleControlFrame, ModuleId, ModuleMask, Tick,
 };
-use map::graph::GraphMap;
+use map::graph::{GraphMap, PathError};
 
 /// The supervisor's states (Fig. 9).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -100,17 +100,10 @@ impl MissionState {
 /// Why a mission could not be set up.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 pub enum MissionError {
-    /// The path has fewer than two landmarks.
-    #[error("the landmark path needs at least two landmarks, it has {0}")]
-    PathTooShort(usize),
-    /// The path is longer than a control frame can carry.
-    #[error("the landmark path has {0} landmarks, at most {MAX_PATH} are supported")]
-    PathTooLong(usize),
-    /// Two consecutive landmarks of the path are not joined by an arc of the graph map.
-    #[error(
-        "landmarks {0} and {1} are consecutive in the path but no corridor joins them on the map"
-    )]
-    NotAdjacent(LandmarkId, LandmarkId),
+    /// The path is too short, too long or not a walk on the map: the check the scenario loader
+    /// makes too ([`GraphMap::check_path`]), so a scenario that loads is a mission that starts.
+    #[error(transparent)]
+    Path(#[from] PathError),
 }
 
 /// What handling one event changed.
@@ -301,16 +294,5 @@ impl Mission {
 }
 
 fn check_path(graph: &GraphMap, path: &[LandmarkId]) -> Result<(), MissionError> {
-    if path.len() < 2 {
-        return Err(MissionError::PathTooShort(path.len()));
-    }
-    if path.len() > MAX_PATH {
-        return Err(MissionError::PathTooLong(path.len()));
-    }
-    for pair in path.windows(2) {
-        if graph.heading(pair[0], pair[1]).is_none() {
-            return Err(MissionError::NotAdjacent(pair[0], pair[1]));
-        }
-    }
-    Ok(())
+    Ok(graph.check_path(path)?)
 }

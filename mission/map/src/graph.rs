@@ -12,7 +12,7 @@
 //! Node positions come from the drawing and serve drawing, planning from the start and tests;
 //! the robot's modules use only IDs, bearings and lengths.
 
-use frames::{LandmarkId, angle_difference, wrap_angle};
+use frames::{LandmarkId, MAX_PATH, angle_difference, wrap_angle};
 use nalgebra::Point2;
 use std::f64::consts::PI;
 
@@ -69,6 +69,34 @@ pub enum GraphError {
     #[error("the arc from {0} to {1} has a non-finite bearing or a length that is not positive")]
     BadArc(LandmarkId, LandmarkId),
 }
+
+/// Why a landmark path cannot be a mission's: the one check the scenario loader and the mission
+/// share, so that a scenario that loads is a mission that starts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum PathError {
+    /// Fewer than [`MIN_PATH`] landmarks: a mission needs where it starts and where it goes.
+    #[error("the landmark path needs at least {MIN_PATH} landmarks, it has {0}")]
+    TooShort(usize),
+    /// More than a control frame carries ([`MAX_PATH`]).
+    #[error("the landmark path has {0} landmarks, at most {MAX_PATH} are supported")]
+    TooLong(usize),
+    /// Two consecutive landmarks are not joined by an arc.
+    #[error(
+        "landmarks {from} and {to} are consecutive in the path but no corridor joins them on the \
+         map"
+    )]
+    NotAdjacent {
+        /// The index in the path of `to`, the second of the two.
+        index: usize,
+        /// The landmark before.
+        from: LandmarkId,
+        /// The landmark not joined to it.
+        to: LandmarkId,
+    },
+}
+
+/// The fewest landmarks a path carries: where the mission starts and where it goes.
+pub const MIN_PATH: usize = 2;
 
 /// The graph map: nodes sorted by ID, arcs stored once each from the smaller ID to the larger.
 #[derive(Clone, Debug, PartialEq, Default)]
@@ -272,6 +300,25 @@ impl GraphMap {
                 .all(|pair| self.arc(pair[0], pair[1]).is_some())
     }
 
+    /// Whether `path` can be a mission's: [`MIN_PATH`] to [`MAX_PATH`] landmarks, consecutive
+    /// ones adjacent (so every one is on the map).
+    pub fn check_path(&self, path: &[LandmarkId]) -> Result<(), PathError> {
+        if path.len() < MIN_PATH {
+            return Err(PathError::TooShort(path.len()));
+        }
+        if path.len() > MAX_PATH {
+            return Err(PathError::TooLong(path.len()));
+        }
+        match (1..path.len()).find(|&i| self.arc(path[i - 1], path[i]).is_none()) {
+            Some(index) => Err(PathError::NotAdjacent {
+                index,
+                from: path[index - 1],
+                to: path[index],
+            }),
+            None => Ok(()),
+        }
+    }
+
     /// Total length in cm of `path`, or `None` when it is not a path.
     pub fn path_length(&self, path: &[LandmarkId]) -> Option<f64> {
         if !self.is_path(path) {
@@ -425,6 +472,34 @@ mod tests {
             assert_eq!(map.is_path(&path), *expected, "{path:?}");
         }
         assert_eq!(map.path_length(&[id(4), id(3), id(2)]), Some(250.0));
+    }
+
+    #[test]
+    fn a_mission_path_has_two_to_thirty_two_adjacent_landmarks() {
+        let map = square();
+        let cases: &[(&[u8], Result<(), PathError>)] = &[
+            (&[1, 2], Ok(())),
+            (&[1, 2, 1, 4], Ok(())),
+            (&[], Err(PathError::TooShort(0))),
+            (&[1], Err(PathError::TooShort(1))),
+            (
+                &[1, 2, 3, 4, 9],
+                Err(PathError::NotAdjacent {
+                    index: 4,
+                    from: id(4),
+                    to: id(9),
+                }),
+            ),
+            (&[1, 2].repeat(17), Err(PathError::TooLong(34))),
+        ];
+        for (path, expected) in cases {
+            let path: Vec<LandmarkId> = path.iter().map(|&i| id(i)).collect();
+            assert_eq!(map.check_path(&path), *expected, "{path:?}");
+        }
+        assert_eq!(
+            PathError::TooShort(1).to_string(),
+            "the landmark path needs at least 2 landmarks, it has 1"
+        );
     }
 
     #[test]

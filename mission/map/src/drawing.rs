@@ -27,6 +27,13 @@
 //! cells. Parallel corridors must be far enough apart that their free space does not merge:
 //! their centre lines more than `corridor_width_cm` apart.
 //!
+//! Size. A drawing has at most [`MAX_DRAWING_ROWS`] rows and [`MAX_DRAWING_COLUMNS`] columns
+//! (comment lines and the blank lines around it not counted) and at most [`MAX_OBSTACLES`]
+//! obstacles; a larger one is refused at the line where it grows too large, before the grid is
+//! built, so that parsing a drawing never holds more than about 16 bytes per cell of that
+//! limit. A character that means nothing is named by its code point when it does not print as
+//! itself: `unknown character U+00A0 (no-break space)`.
+//!
 //! Landmarks. A map has at most 35: `0`-`9` and `A`-`Z` except `S`, which marks the start (`O`
 //! is a landmark, `o` an obstacle; `V` a landmark, `v` a start). Their [`LandmarkId`]s are the
 //! characters in base 36 (`A` is 10, `G` 16), so `0`-`F` mean what they meant when IDs were hex
@@ -43,11 +50,12 @@
 //! past. Lines and columns in a layout are those of the file that holds the drawing. A landmark
 //! sits at its cell centre.
 
+use crate::bounds::{MAX_CORRIDOR_CELLS, MAX_DRAWING_COLUMNS, MAX_DRAWING_ROWS, MAX_OBSTACLES};
 use crate::graph::{GraphArc, GraphMap, Node};
 use driver_sim::{Landmark, Wall, World};
 use frames::{LandmarkId, wrap_angle};
 use nalgebra::Point2;
-use std::collections::VecDeque;
+use std::collections::{HashMap, VecDeque};
 use std::f64::consts::PI;
 use std::fmt;
 
@@ -78,15 +86,124 @@ impl Default for DrawingOptions {
     }
 }
 
+/// A character as a message shows it: `'x'` when it prints as itself; else its code point and,
+/// for the usual invisible ones, its name, `U+00A0 (no-break space)`. A printable character
+/// beyond ASCII gets its code point beside it, `'–' (U+2013)`, since a look-alike (an en dash
+/// for a `-`) is the usual mistake.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct CharName(pub char);
+
+impl CharName {
+    /// The name of an invisible or confusable character, if it has a usual one.
+    fn name(self) -> Option<&'static str> {
+        Some(match self.0 {
+            '\0' => "null",
+            '\u{7}' => "bell",
+            '\u{8}' => "backspace",
+            '\u{b}' => "vertical tab",
+            '\u{c}' => "form feed",
+            '\r' => "carriage return",
+            '\u{1b}' => "escape",
+            '\u{7f}' => "delete",
+            '\u{85}' => "next line",
+            '\u{a0}' => "no-break space",
+            '\u{ad}' => "soft hyphen",
+            '\u{2002}' => "en space",
+            '\u{2003}' => "em space",
+            '\u{2007}' => "figure space",
+            '\u{2009}' => "thin space",
+            '\u{200a}' => "hair space",
+            '\u{200b}' => "zero width space",
+            '\u{200c}' => "zero width non-joiner",
+            '\u{200d}' => "zero width joiner",
+            '\u{200e}' => "left-to-right mark",
+            '\u{200f}' => "right-to-left mark",
+            '\u{2028}' => "line separator",
+            '\u{2029}' => "paragraph separator",
+            '\u{202f}' => "narrow no-break space",
+            '\u{2060}' => "word joiner",
+            '\u{3000}' => "ideographic space",
+            '\u{feff}' => "byte order mark",
+            '\u{fffd}' => "replacement character: the file was not saved as UTF-8",
+            _ => return None,
+        })
+    }
+
+    /// Whether the character shows nothing, or nothing of its own, on a terminal: controls,
+    /// spaces other than the plain one, format characters, lone combining marks.
+    fn is_invisible(self) -> bool {
+        let c = self.0;
+        c.is_control()
+            || (c.is_whitespace() && c != ' ')
+            || matches!(
+                u32::from(c),
+                0xad | 0x300..=0x36f
+                    | 0x200b..=0x200f
+                    | 0x202a..=0x202e
+                    | 0x2060..=0x206f
+                    | 0xfe00..=0xfe0f
+                    | 0xfeff
+                    | 0xfff9..=0xfffb
+                    | 0xe0000..=0xe007f
+            )
+    }
+}
+
+impl fmt::Display for CharName {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let code = u32::from(self.0);
+        match self.name() {
+            Some(name) => write!(f, "U+{code:04X} ({name})"),
+            None if self.is_invisible() => write!(f, "U+{code:04X}"),
+            None if self.0.is_ascii() => write!(f, "'{}'", self.0),
+            None => write!(f, "'{}' (U+{code:04X})", self.0),
+        }
+    }
+}
+
+/// A text as a message shows it: in quotes, each character that does not print as itself
+/// replaced by its code point in angle brackets (`'1<U+00A0>'`).
+pub fn quoted(text: &str) -> String {
+    let mut out = String::from("'");
+    for c in text.chars() {
+        let name = CharName(c);
+        if name.is_invisible() || name.name().is_some() {
+            out.push_str(&format!("<U+{:04X}>", u32::from(c)));
+        } else {
+            out.push(c);
+        }
+    }
+    out.push('\'');
+    out
+}
+
 /// What is wrong with a drawing.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum DrawingErrorKind {
     /// A character that means nothing in a drawing.
     #[error(
-        "unknown character '{0}' (draw corridors with - and |, landmarks with 0-9 and A-Z \
-         except S, obstacles with o, the start with S > < ^ v)"
+        "unknown character {}: draw corridors with - and |, landmarks with 0-9 and A-Z \
+         except S, obstacles with o, the start with S > < ^ v",
+        CharName(*.0)
     )]
     UnknownCharacter(char),
+    /// More rows than [`MAX_DRAWING_ROWS`].
+    #[error(
+        "the drawing has more than {MAX_DRAWING_ROWS} rows (a drawing is at most \
+         {MAX_DRAWING_ROWS} rows of {MAX_DRAWING_COLUMNS} columns)"
+    )]
+    TooManyRows,
+    /// A row longer than [`MAX_DRAWING_COLUMNS`].
+    #[error(
+        "the row is longer than {MAX_DRAWING_COLUMNS} columns (a drawing is at most \
+         {MAX_DRAWING_ROWS} rows of {MAX_DRAWING_COLUMNS} columns)"
+    )]
+    TooManyColumns,
+    /// More obstacles than [`MAX_OBSTACLES`].
+    #[error(
+        "more than {MAX_OBSTACLES} obstacles: a map holds at most {MAX_OBSTACLES}, drawn and listed"
+    )]
+    TooManyObstacles,
     /// A lowercase letter other than `a`-`f` (landmarks) and `o`, `v` (obstacle, start).
     #[error(
         "lowercase '{0}' (name landmarks with capitals: only a-f are read as A-F; o is an \
@@ -522,8 +639,8 @@ enum Glyph {
     Plus,
     Landmark(LandmarkId),
     Obstacle,
-    /// The start, with an arrow's bearing.
-    Start(char, Option<f64>),
+    /// The start: `S` or an arrow.
+    Start(char),
 }
 
 impl Glyph {
@@ -534,11 +651,7 @@ impl Glyph {
             '|' => Glyph::Vertical,
             '+' => Glyph::Plus,
             'o' => Glyph::Obstacle,
-            'S' => Glyph::Start('S', None),
-            '^' => Glyph::Start('^', Some(Direction::North.bearing_rad())),
-            '>' => Glyph::Start('>', Some(Direction::East.bearing_rad())),
-            'v' => Glyph::Start('v', Some(Direction::South.bearing_rad())),
-            '<' => Glyph::Start('<', Some(Direction::West.bearing_rad())),
+            'S' | '^' | '>' | 'v' | '<' => Glyph::Start(c),
             '\t' => return Err(DrawingErrorKind::Tab),
             'a'..='f' => Glyph::Landmark(
                 LandmarkId::from_name(c.to_ascii_uppercase()).expect("a-f name landmarks"),
@@ -559,13 +672,26 @@ impl Glyph {
         }
     }
 
+    /// The compass bearing an arrow start marker points to, radians; `None` for `S` and every
+    /// other glyph.
+    fn start_heading_rad(self) -> Option<f64> {
+        let direction = match self {
+            Glyph::Start('^') => Direction::North,
+            Glyph::Start('>') => Direction::East,
+            Glyph::Start('v') => Direction::South,
+            Glyph::Start('<') => Direction::West,
+            _ => return None,
+        };
+        Some(direction.bearing_rad())
+    }
+
     fn symbol(self) -> char {
         match self {
             Glyph::Horizontal => '-',
             Glyph::Vertical => '|',
             Glyph::Plus => '+',
             Glyph::Obstacle => 'o',
-            Glyph::Start(c, _) => c,
+            Glyph::Start(c) => c,
             Glyph::Landmark(id) => id.name().unwrap_or('?'),
         }
     }
@@ -587,42 +713,57 @@ struct Grid {
 }
 
 impl Grid {
-    /// Reads the characters: unknown characters, duplicate IDs and extra starts fail here.
+    /// Reads the characters: a drawing too large, unknown characters, duplicate IDs, extra
+    /// starts and too many obstacles fail here. Nothing is allocated for a row beyond the
+    /// limits: the size is checked line by line as the text is read.
     fn read(text: &str) -> Result<Grid, DrawingError> {
         let mut rows: Vec<(usize, Vec<char>)> = Vec::new();
+        // Lines of the blank rows since the last drawn one: kept only if a drawn row follows
+        // (blank rows above and below the drawing carry nothing), and never more than the
+        // limit, so that a text of blank lines costs nothing.
+        let mut blank_lines: Vec<usize> = Vec::new();
         for (index, raw) in text.lines().enumerate() {
+            let line = index + 1;
             let (content, comment) = match raw.find('#') {
                 Some(at) => (&raw[..at], true),
                 None => (raw, false),
             };
             let content = content.trim_end();
-            if comment && content.is_empty() {
+            if content.is_empty() {
+                if !comment && !rows.is_empty() && blank_lines.len() < MAX_DRAWING_ROWS {
+                    blank_lines.push(line);
+                }
                 continue;
             }
-            rows.push((index + 1, content.chars().collect()));
+            let too_large = |column, kind| DrawingError { line, column, kind };
+            if content.chars().nth(MAX_DRAWING_COLUMNS).is_some() {
+                return Err(too_large(
+                    MAX_DRAWING_COLUMNS + 1,
+                    DrawingErrorKind::TooManyColumns,
+                ));
+            }
+            if rows.len() + blank_lines.len() >= MAX_DRAWING_ROWS {
+                return Err(too_large(1, DrawingErrorKind::TooManyRows));
+            }
+            rows.extend(blank_lines.drain(..).map(|blank| (blank, Vec::new())));
+            rows.push((line, content.chars().collect()));
         }
-        // Blank rows above and below the drawing carry nothing.
-        while rows.last().is_some_and(|(_, chars)| chars.is_empty()) {
-            rows.pop();
-        }
-        let leading = rows
-            .iter()
-            .take_while(|(_, chars)| chars.is_empty())
-            .count();
-        rows.drain(..leading);
 
         let columns = rows.iter().map(|(_, chars)| chars.len()).max().unwrap_or(0);
+        let (lines, text): (Vec<usize>, Vec<Vec<char>>) = rows.into_iter().unzip();
         let mut grid = Grid {
-            rows: rows.len(),
+            rows: lines.len(),
             columns,
-            glyphs: vec![None; rows.len() * columns],
-            lines: rows.iter().map(|(line, _)| *line).collect(),
-            text: rows.iter().map(|(_, chars)| chars.clone()).collect(),
+            glyphs: vec![None; lines.len() * columns],
+            lines,
+            text,
             start: None,
         };
         let mut landmarks = [None::<Cell>; LandmarkId::NAMED as usize];
-        for (row, (_, chars)) in rows.iter().enumerate() {
-            for (column, &c) in chars.iter().enumerate() {
+        let mut obstacles = 0;
+        for row in 0..grid.rows {
+            for column in 0..grid.text[row].len() {
+                let c = grid.text[row][column];
                 let glyph = Glyph::from_char(c).map_err(|kind| grid.error((column, row), kind))?;
                 match glyph {
                     Some(Glyph::Landmark(id)) => {
@@ -651,6 +792,14 @@ impl Grid {
                             ));
                         }
                         grid.start = Some((column, row));
+                    }
+                    Some(Glyph::Obstacle) => {
+                        obstacles += 1;
+                        if obstacles > MAX_OBSTACLES {
+                            return Err(
+                                grid.error((column, row), DrawingErrorKind::TooManyObstacles)
+                            );
+                        }
                     }
                     _ => {}
                 }
@@ -779,10 +928,12 @@ impl Grid {
     /// junction or corner); otherwise their free space would merge.
     fn check_spacing(&self, options: &DrawingOptions) -> Result<(), DrawingError> {
         let width_cells = options.corridor_width_cm / options.cell_cm;
-        // Cells this many apart (or fewer) on both axes have touching free squares. A NaN or
-        // infinite ratio (options not checked) is clamped to the drawing's size.
-        let reach =
-            ((width_cells + 1e-9).floor().max(0.0) as usize).min(self.rows.max(self.columns));
+        // Cells this many apart (or fewer) on both axes have touching free squares. Checked
+        // options keep the ratio within MAX_CORRIDOR_CELLS; a NaN or larger ratio (options not
+        // checked) is clamped to it, so the work per cell stays bounded.
+        let reach = ((width_cells + 1e-9).floor().max(0.0) as usize)
+            .min(MAX_CORRIDOR_CELLS as usize)
+            .min(self.rows.max(self.columns));
         if reach == 0 {
             return Ok(());
         }
@@ -799,9 +950,7 @@ impl Grid {
                         continue;
                     }
                     let manhattan = column.abs_diff(other_column) + row.abs_diff(other_row);
-                    let joined = near
-                        .iter()
-                        .any(|&(reached, steps)| reached == other && steps == manhattan);
+                    let joined = near.get(&other) == Some(&manhattan);
                     if !joined {
                         let (other_line, other_column) = self.position(cell);
                         return Err(self.error(
@@ -820,8 +969,8 @@ impl Grid {
     }
 
     /// Cells reachable from `from` along lines within `limit` steps, with their distance.
-    fn distances_within(&self, from: Cell, limit: usize) -> Vec<(Cell, usize)> {
-        let mut seen = vec![(from, 0)];
+    fn distances_within(&self, from: Cell, limit: usize) -> HashMap<Cell, usize> {
+        let mut seen = HashMap::from([(from, 0)]);
         let mut queue = VecDeque::from([(from, 0)]);
         while let Some((cell, steps)) = queue.pop_front() {
             if steps == limit {
@@ -834,8 +983,8 @@ impl Grid {
                 let Some(next) = self.neighbour(cell, direction) else {
                     continue;
                 };
-                if seen.iter().all(|&(known, _)| known != next) {
-                    seen.push((next, steps + 1));
+                if let std::collections::hash_map::Entry::Vacant(entry) = seen.entry(next) {
+                    entry.insert(steps + 1);
                     queue.push_back((next, steps + 1));
                 }
             }
@@ -945,10 +1094,7 @@ impl Grid {
             })
             .collect();
         let (line, column) = self.position(start_cell);
-        let heading_rad = match self.glyph(start_cell) {
-            Some(Glyph::Start(_, heading)) => heading,
-            _ => None,
-        };
+        let heading_rad = self.glyph(start_cell).and_then(Glyph::start_heading_rad);
         MapLayout {
             world: World { walls, landmarks },
             graph,
@@ -1256,7 +1402,7 @@ pub(crate) mod tests {
             ),
             (
                 "1-S-*-2",
-                "line 1, column 5: unknown character '*' (draw corridors with - and |, landmarks with 0-9 and A-Z except S, obstacles with o, the start with S > < ^ v)",
+                "line 1, column 5: unknown character '*': draw corridors with - and |, landmarks with 0-9 and A-Z except S, obstacles with o, the start with S > < ^ v",
             ),
             (
                 "1-S-x-2",
@@ -1311,6 +1457,79 @@ pub(crate) mod tests {
             let error = parse(drawing).unwrap_err();
             assert_eq!(error.to_string(), *message, "drawing:\n{drawing}");
         }
+    }
+
+    /// Each character that means nothing and how the message shows it: itself when it prints
+    /// as itself, else by code point and name (issue 15).
+    #[test]
+    fn an_unknown_character_is_shown_by_its_code_point_when_it_does_not_print_as_itself() {
+        let cases = [
+            ('*', "'*'"),
+            ('\u{a0}', "U+00A0 (no-break space)"),
+            ('\u{200b}', "U+200B (zero width space)"),
+            ('\u{feff}', "U+FEFF (byte order mark)"),
+            ('\u{1}', "U+0001"),
+            ('\r', "U+000D (carriage return)"),
+            ('\u{301}', "U+0301"),
+            ('\u{2013}', "'\u{2013}' (U+2013)"),
+            ('é', "'é' (U+00E9)"),
+            (
+                '\u{fffd}',
+                "U+FFFD (replacement character: the file was not saved as UTF-8)",
+            ),
+        ];
+        for (c, shown) in cases {
+            let drawing = format!("1-S-{c}-2");
+            assert_eq!(
+                parse(&drawing).unwrap_err().to_string(),
+                format!(
+                    "line 1, column 5: unknown character {shown}: draw corridors with - and |, \
+                     landmarks with 0-9 and A-Z except S, obstacles with o, the start with S > \
+                     < ^ v"
+                ),
+                "U+{:04X}",
+                u32::from(c)
+            );
+        }
+        assert_eq!(quoted("1\u{a0}2"), "'1<U+00A0>2'");
+        assert_eq!(quoted("É"), "'É'");
+    }
+
+    /// A drawing is refused at the line where it grows past its limits, and one at the limits
+    /// is read. Blank and comment lines around it do not count.
+    #[test]
+    fn a_drawing_beyond_its_rows_columns_or_obstacles_is_refused_where_it_grows_too_large() {
+        let error = |text: &str| parse(text).unwrap_err().to_string();
+        let long_row = format!("1S{}2", "-".repeat(MAX_DRAWING_COLUMNS - 3));
+        assert!(parse(&long_row).is_ok(), "1000 columns");
+        assert_eq!(
+            error(&format!("{long_row}-")),
+            "line 1, column 1001: the row is longer than 1000 columns (a drawing is at most 1000 \
+             rows of 1000 columns)"
+        );
+        // A vertical corridor of 1000 rows, with blank and comment lines around it.
+        let column = |rows: usize| {
+            let mut text = String::from("\n\n# a comment\n1\nS\n");
+            text.push_str(&"|\n".repeat(rows - 3));
+            text.push_str("2\n\n\n");
+            text
+        };
+        assert!(parse(&column(MAX_DRAWING_ROWS)).is_ok(), "1000 rows");
+        assert_eq!(
+            error(&column(MAX_DRAWING_ROWS + 1)),
+            "line 1004, column 1: the drawing has more than 1000 rows (a drawing is at most 1000 \
+             rows of 1000 columns)"
+        );
+        // A hundred thousand blank lines cost nothing and are not rows.
+        let padded = format!("{}1S---2{}", "\n".repeat(100_000), "\n".repeat(100_000));
+        assert_eq!(parse(&padded).unwrap().rows, 1);
+        let obstacles = |count: usize| format!("1S{}2", "-o".repeat(count));
+        assert!(parse(&obstacles(MAX_OBSTACLES)).is_ok(), "200 obstacles");
+        assert_eq!(
+            error(&obstacles(MAX_OBSTACLES + 1)),
+            "line 1, column 404: more than 200 obstacles: a map holds at most 200, drawn and \
+             listed"
+        );
     }
 
     #[test]

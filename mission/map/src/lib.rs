@@ -15,6 +15,7 @@
 //! assert!(svg.starts_with("<svg"));
 //! ```
 
+pub mod bounds;
 pub mod drawing;
 pub mod graph;
 pub mod obstacle;

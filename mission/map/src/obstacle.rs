@@ -32,6 +32,7 @@
 //! landmark) closes no corridor. Everything is computed on the rectangles' own coordinates, not
 //! on a raster.
 
+use crate::bounds::MAX_OBSTACLES;
 use crate::drawing::{Corridor, MapLayout, Obstacle, ObstaclePlace, Rect};
 use frames::LandmarkId;
 use nalgebra::Point2;
@@ -178,12 +179,15 @@ pub enum ObstacleErrorKind {
     /// A listed obstacle's landmark is not a name or not on the map.
     #[error("at: {0}")]
     BadLandmark(String),
-    /// A listed obstacle's size is not positive and finite.
-    #[error("size_cm: must be positive numbers of cm, got {0}")]
-    BadSize(String),
-    /// A listed obstacle's offset is not finite.
-    #[error("offset_cm: must be numbers of cm, got {0}")]
-    BadOffset(String),
+    /// A listed obstacle's size or offset lies outside its bound ([`crate::bounds`]): the key,
+    /// the value and the bound, as `size_cm is [20, 0]: the height must be at least 1 cm`.
+    #[error("{0}")]
+    OutOfBounds(String),
+    /// The entry would make more obstacles than a map holds.
+    #[error(
+        "more than {MAX_OBSTACLES} obstacles: a map holds at most {MAX_OBSTACLES}, drawn and listed"
+    )]
+    TooMany,
 }
 
 /// An obstacle error, and where the obstacle was given.

@@ -78,15 +78,20 @@
 //! scenario.toml: line 31: [[obstacles]] entry 2: the obstacle covers landmark 5
 //! ```
 
-use crate::drawing::{
-    DrawingError, DrawingOptions, MapLayout, NoCell, Obstacle, ObstaclePlace, parse_drawing,
+use crate::bounds::{
+    self, Bound, MAP_ROTATION_DEG, MAX_FILE_BYTES, MAX_OBSTACLES, MAX_STEPS, OBSTACLE_CM,
+    OFFSET_CM, START_HEADING_DEG,
 };
-use crate::graph::GraphMap;
+use crate::drawing::{
+    DrawingError, DrawingOptions, MapLayout, NoCell, Obstacle, ObstaclePlace, parse_drawing, quoted,
+};
+use crate::graph::{GraphMap, MIN_PATH, PathError};
 use crate::obstacle::{self, ObstacleError, ObstacleErrorKind};
-use driver_sim::{NoiseConfig, Pose, RobotConfig};
+use driver_sim::{NoiseConfig, PlantError, Pose, RobotConfig};
 use frames::{LandmarkId, MAX_PATH, wrap_angle};
 use nalgebra::Vector2;
 use serde::Deserialize;
+use std::io::Read;
 use std::path::Path;
 
 /// Steps (of 50 ms) a run gets when the scenario does not say.
@@ -185,7 +190,7 @@ impl Scenario {
     }
 }
 
-/// Why a scenario could not be loaded.
+/// Why a scenario could not be loaded. Every variant names the file; most the line too.
 #[derive(Debug, thiserror::Error)]
 pub enum ScenarioError {
     /// Neither a built-in name nor an existing file.
@@ -204,6 +209,33 @@ pub enum ScenarioError {
         /// Why.
         error: std::io::Error,
     },
+    /// A file is larger than [`MAX_FILE_BYTES`]; it is refused before it is read.
+    #[error(
+        "{path}: the file has {}: a scenario or drawing file is at most {MAX_FILE_BYTES} bytes \
+         (1 MiB)",
+        match .bytes { Some(bytes) => format!("{bytes} bytes"), None => "more".to_owned() }
+    )]
+    TooLarge {
+        /// The file.
+        path: String,
+        /// Its size, when it was known before reading (not for a pipe or a device).
+        bytes: Option<u64>,
+    },
+    /// A file is not UTF-8 text.
+    #[error(
+        "{path}: line {line}, column {column}: byte 0x{byte:02X} is not UTF-8 text: save the \
+         file as UTF-8"
+    )]
+    NotUtf8 {
+        /// The file.
+        path: String,
+        /// 1-based line of the first bad byte.
+        line: usize,
+        /// 1-based column (in characters) of the first bad byte.
+        column: usize,
+        /// The byte.
+        byte: u8,
+    },
     /// The TOML is malformed, has an unknown key or a value of the wrong type.
     #[error("{origin}: line {line}, column {column}: {message}")]
     Toml {
@@ -216,28 +248,17 @@ pub enum ScenarioError {
         /// The parser's message.
         message: String,
     },
-    /// A value is impossible.
-    #[error("{origin}: {key}: {message}")]
+    /// A value is impossible, or outside its bound ([`crate::bounds`]).
+    #[error("{origin}: {}{message}", Located(*.at))]
     Invalid {
         /// The file.
         origin: String,
-        /// The key at fault.
+        /// 1-based line and column of the value, when the file writes it (a default, or a
+        /// rule between values, has none).
+        at: Option<(usize, usize)>,
+        /// The key at fault, dotted (`noise.psd_sd_cm`).
         key: &'static str,
-        /// What is wrong with it.
-        message: String,
-    },
-    /// A value at a place in the file is impossible (a landmark name in `path` or `goal`).
-    #[error("{origin}: line {line}, column {column}: {key}: {message}")]
-    InvalidAt {
-        /// The file.
-        origin: String,
-        /// 1-based line of the value.
-        line: usize,
-        /// 1-based column of the value.
-        column: usize,
-        /// The key at fault.
-        key: &'static str,
-        /// What is wrong with it.
+        /// What is wrong, naming the key: `noise.psd_sd_cm is 1e300: it must be at most 50 cm`.
         message: String,
     },
     /// The drawing is wrong.
@@ -256,6 +277,27 @@ pub enum ScenarioError {
         /// The error, with the obstacle's line (and column, or `[[obstacles]]` entry).
         error: ObstacleError,
     },
+    /// The simulator refuses what every check above accepted. The checks are meant to refuse
+    /// everything the simulator would, so this says a check is missing.
+    #[error("{origin}: the simulator refuses the scenario: {error}")]
+    Plant {
+        /// The file.
+        origin: String,
+        /// The simulator's reason.
+        error: PlantError,
+    },
+}
+
+/// `line 3, column 7: ` before a message, or nothing.
+struct Located(Option<(usize, usize)>);
+
+impl std::fmt::Display for Located {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.0 {
+            Some((line, column)) => write!(f, "line {line}, column {column}: "),
+            None => Ok(()),
+        }
+    }
 }
 
 #[derive(Debug, Deserialize)]
@@ -384,16 +426,19 @@ pub fn load(spec: &str) -> Result<Scenario, ScenarioError> {
     Ok(scenario)
 }
 
-/// Loads a plain drawing file (no scenario) with `options`, its obstacles checked for the
-/// default robot ([`RobotConfig::default`]); errors name the file.
+/// Loads a plain drawing file (no scenario) with `options` (checked against their bounds), its
+/// obstacles checked for the default robot ([`RobotConfig::default`]); errors name the file.
 pub fn load_drawing(path: &Path, options: &DrawingOptions) -> Result<MapLayout, ScenarioError> {
-    let layout = read_drawing(path, options)?;
-    obstacle::check(&layout, RobotConfig::default().radius_cm).map_err(|error| {
-        ScenarioError::Obstacle {
-            origin: path.display().to_string(),
-            error,
-        }
+    let origin = path.display().to_string();
+    bounds::check_options(options).map_err(|(key, message)| ScenarioError::Invalid {
+        origin: origin.clone(),
+        at: None,
+        key,
+        message,
     })?;
+    let layout = read_drawing(path, options)?;
+    obstacle::check(&layout, RobotConfig::default().radius_cm)
+        .map_err(|error| ScenarioError::Obstacle { origin, error })?;
     Ok(layout)
 }
 
@@ -443,16 +488,11 @@ fn listed_obstacle(
         _ => return Err(ObstacleErrorKind::CellOrLandmark),
     };
     let side = layout.options.obstacle_cm;
-    let [width_cm, height_cm] = entry.size_cm.as_ref().map_or([side, side], |size| size.0);
-    if !(width_cm.is_finite() && width_cm > 0.0 && height_cm.is_finite() && height_cm > 0.0) {
-        return Err(ObstacleErrorKind::BadSize(format!(
-            "[{width_cm}, {height_cm}]"
-        )));
-    }
+    let size = entry.size_cm.as_ref().map_or([side, side], |size| size.0);
+    pair_within("size_cm", size, ["the width", "the height"], OBSTACLE_CM)?;
+    pair_within("offset_cm", entry.offset_cm, ["x", "y"], OFFSET_CM)?;
+    let [width_cm, height_cm] = size;
     let [dx, dy] = entry.offset_cm;
-    if !(dx.is_finite() && dy.is_finite()) {
-        return Err(ObstacleErrorKind::BadOffset(format!("[{dx}, {dy}]")));
-    }
     Ok(Obstacle {
         centre: base + Vector2::new(dx, dy),
         width_cm,
@@ -461,16 +501,80 @@ fn listed_obstacle(
     })
 }
 
+/// Whether both numbers of a pair lie within `bound`: else `size_cm is [20, 0]: the height must
+/// be at least 1 cm`.
+fn pair_within(
+    key: &str,
+    pair: [f64; 2],
+    names: [&str; 2],
+    bound: Bound,
+) -> Result<(), ObstacleErrorKind> {
+    for (value, name) in pair.into_iter().zip(names) {
+        if let Err(problem) = bound.check(value) {
+            // "is 0: it must be at least 1 cm" → "the height must be at least 1 cm".
+            let requirement = problem
+                .split_once(": it ")
+                .map_or(problem.as_str(), |(_, r)| r);
+            return Err(ObstacleErrorKind::OutOfBounds(format!(
+                "{key} is [{}, {}]: {name} {requirement}",
+                bounds::number(pair[0]),
+                bounds::number(pair[1])
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// Reads a scenario or drawing file as text. A file larger than [`MAX_FILE_BYTES`] is refused
+/// before it is read (and while it is read, for one whose size is not known ahead: a pipe, a
+/// device), one that is not UTF-8 with the line and column of its first bad byte; a leading
+/// byte order mark is dropped.
 fn read(path: &Path) -> Result<String, ScenarioError> {
-    std::fs::read_to_string(path).map_err(|error| ScenarioError::Read {
-        path: path.display().to_string(),
+    let name = || path.display().to_string();
+    let failed = |error: std::io::Error| ScenarioError::Read {
+        path: name(),
         error,
+    };
+    let file = std::fs::File::open(path).map_err(failed)?;
+    let size = file.metadata().map_err(failed)?.len();
+    if size > MAX_FILE_BYTES {
+        return Err(ScenarioError::TooLarge {
+            path: name(),
+            bytes: Some(size),
+        });
+    }
+    let mut bytes = Vec::with_capacity(size as usize);
+    file.take(MAX_FILE_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(failed)?;
+    if bytes.len() as u64 > MAX_FILE_BYTES {
+        return Err(ScenarioError::TooLarge {
+            path: name(),
+            bytes: None,
+        });
+    }
+    let text = String::from_utf8(bytes).map_err(|error| {
+        let valid = error.utf8_error().valid_up_to();
+        let bytes = error.as_bytes();
+        let before = std::str::from_utf8(&bytes[..valid]).unwrap_or_default();
+        let (line, column) = line_and_column(before, before.len());
+        ScenarioError::NotUtf8 {
+            path: name(),
+            line,
+            column,
+            byte: bytes[valid],
+        }
+    })?;
+    Ok(match text.strip_prefix('\u{feff}') {
+        Some(rest) => rest.to_owned(),
+        None => text,
     })
 }
 
-/// Parses and checks a scenario's TOML text. `origin` names it in errors; `base_dir` is where a
-/// `drawing_file` is looked for (`None`: inline drawings only). The name is empty when the file
-/// gives none.
+/// Parses and checks a scenario's TOML text: every check the simulator and the mission would
+/// make, and every bound of [`crate::bounds`], so that a scenario that loads is one that runs.
+/// `origin` names it in errors; `base_dir` is where a `drawing_file` is looked for (`None`:
+/// inline drawings only). The name is empty when the file gives none.
 pub(crate) fn from_toml_str(
     source: &str,
     origin: &str,
@@ -488,73 +592,63 @@ pub(crate) fn from_toml_str(
             message: error.message().trim_end().to_owned(),
         }
     })?;
+    // A value at fault, at the line and column where the file writes it (if it does).
     let invalid = |key: &'static str, message: String| ScenarioError::Invalid {
         origin: origin.to_owned(),
+        at: value_position(source, key),
         key,
         message,
+    };
+    let refused = |(key, message): bounds::Refusal| invalid(key, message);
+    let bounded = |key: &'static str, bound: Bound, value: f64| {
+        bound
+            .check(value)
+            .map_err(|problem| invalid(key, format!("{key} {problem}")))
     };
 
     let defaults = DrawingOptions::default();
     let options = DrawingOptions {
-        cell_cm: positive(&invalid, "cell_cm", file.cell_cm, defaults.cell_cm)?,
-        corridor_width_cm: positive(
-            &invalid,
-            "corridor_width_cm",
-            file.corridor_width_cm,
-            defaults.corridor_width_cm,
-        )?,
-        obstacle_cm: positive(
-            &invalid,
-            "obstacle_cm",
-            file.obstacle_cm,
-            defaults.obstacle_cm,
-        )?,
-        landmark_observable_cm: positive(
-            &invalid,
-            "landmark_observable_cm",
-            file.landmark_observable_cm,
-            defaults.landmark_observable_cm,
-        )?,
-        landmark_near_cm: positive(
-            &invalid,
-            "landmark_near_cm",
-            file.landmark_near_cm,
-            defaults.landmark_near_cm,
-        )?,
+        cell_cm: file.cell_cm.unwrap_or(defaults.cell_cm),
+        corridor_width_cm: file.corridor_width_cm.unwrap_or(defaults.corridor_width_cm),
+        obstacle_cm: file.obstacle_cm.unwrap_or(defaults.obstacle_cm),
+        landmark_observable_cm: file
+            .landmark_observable_cm
+            .unwrap_or(defaults.landmark_observable_cm),
+        landmark_near_cm: file.landmark_near_cm.unwrap_or(defaults.landmark_near_cm),
     };
+    bounds::check_options(&options).map_err(refused)?;
     let robot = file.robot;
-    if !(robot.radius_cm.is_finite() && robot.radius_cm > 0.0) {
-        return Err(invalid(
-            "robot.radius_cm",
-            format!("must be a positive number of cm, got {}", robot.radius_cm),
-        ));
-    }
+    bounds::check_robot(&robot).map_err(refused)?;
+    bounds::check_noise(&file.noise).map_err(refused)?;
     let diameter = 2.0 * robot.radius_cm;
     if options.corridor_width_cm <= diameter {
         return Err(invalid(
             "corridor_width_cm",
             format!(
-                "a {} cm corridor leaves no room for the robot ({diameter} cm across)",
-                options.corridor_width_cm
+                "corridor_width_cm is {}: a corridor must be wider than the robot ({} cm across, \
+                 robot.radius_cm {} cm)",
+                bounds::number(options.corridor_width_cm),
+                bounds::number(diameter),
+                bounds::number(robot.radius_cm)
             ),
         ));
     }
-    if options.landmark_near_cm >= options.landmark_observable_cm {
-        return Err(invalid(
-            "landmark_near_cm",
-            format!(
-                "the near zone ({} cm) must be smaller than the observable radius \
-                 landmark_observable_cm ({} cm)",
-                options.landmark_near_cm, options.landmark_observable_cm
-            ),
-        ));
-    }
-    if !file.map_rotation_deg.is_finite() {
-        return Err(invalid("map_rotation_deg", "must be a number".to_owned()));
-    }
+    let map_rotation_deg = bounded("map_rotation_deg", MAP_ROTATION_DEG, file.map_rotation_deg)?;
+    let heading_deg = file
+        .start
+        .heading_deg
+        .map(|degrees| bounded("start.heading_deg", START_HEADING_DEG, degrees))
+        .transpose()?;
     let max_steps = file.max_steps.unwrap_or(DEFAULT_MAX_STEPS);
-    if max_steps == 0 {
-        return Err(invalid("max_steps", "must be at least 1".to_owned()));
+    if !MAX_STEPS.contains(&max_steps) {
+        return Err(invalid(
+            "max_steps",
+            format!(
+                "max_steps is {max_steps}: it must be {} to {} (an hour of 50 ms steps)",
+                MAX_STEPS.start(),
+                MAX_STEPS.end()
+            ),
+        ));
     }
 
     // The file that holds the drawing: this one, or the drawing file. Lines in the layout are
@@ -577,8 +671,8 @@ pub(crate) fn from_toml_str(
             let Some(base_dir) = base_dir else {
                 return Err(invalid(
                     "drawing_file",
-                    "only a scenario read from a file can name a drawing file; inline the \
-                     drawing with drawing = '''...'''"
+                    "drawing_file: only a scenario read from a file can name a drawing file; \
+                     inline the drawing with drawing = '''...'''"
                         .to_owned(),
                 ));
             };
@@ -589,28 +683,32 @@ pub(crate) fn from_toml_str(
         (Some(_), Some(_)) => {
             return Err(invalid(
                 "drawing",
-                "give drawing or drawing_file, not both".to_owned(),
+                "drawing: give drawing or drawing_file, not both".to_owned(),
             ));
         }
         (None, None) => {
             return Err(invalid(
                 "drawing",
-                "missing: give the map as drawing = '''...''' or drawing_file = \"...\"".to_owned(),
+                "drawing: missing: give the map as drawing = '''...''' or drawing_file = \"...\""
+                    .to_owned(),
             ));
         }
     };
 
+    let drawn = layout.obstacles.len();
     for (index, entry) in file.obstacles.iter().enumerate() {
         let place = ObstaclePlace::Listed {
             entry: index + 1,
             line: line_and_column(source, entry.span().start).0,
         };
-        let obstacle = listed_obstacle(&layout, entry.get_ref(), place).map_err(|kind| {
-            ScenarioError::Obstacle {
-                origin: origin.to_owned(),
-                error: ObstacleError { place, kind },
-            }
-        })?;
+        let fail = |kind| ScenarioError::Obstacle {
+            origin: origin.to_owned(),
+            error: ObstacleError { place, kind },
+        };
+        if drawn + index >= MAX_OBSTACLES {
+            return Err(fail(ObstacleErrorKind::TooMany));
+        }
+        let obstacle = listed_obstacle(&layout, entry.get_ref(), place).map_err(fail)?;
         layout.add_obstacle(obstacle);
     }
     obstacle::check(&layout, robot.radius_cm).map_err(|error| ScenarioError::Obstacle {
@@ -623,85 +721,87 @@ pub(crate) fn from_toml_str(
 
     let graph = &layout.graph;
     // A landmark name at its place in the file.
+    let at = |name: &toml::Spanned<String>| Some(line_and_column(source, name.span().start));
     let name_on_map = |key: &'static str, name: &toml::Spanned<String>| {
-        landmark_on_map(name.get_ref(), graph).map_err(|message| {
-            let (line, column) = line_and_column(source, name.span().start);
-            ScenarioError::InvalidAt {
-                origin: origin.to_owned(),
-                line,
-                column,
-                key,
-                message,
-            }
+        landmark_on_map(name.get_ref(), graph).map_err(|message| ScenarioError::Invalid {
+            origin: origin.to_owned(),
+            at: at(name),
+            key,
+            message: format!("{key}: {message}"),
         })
     };
     let path = match (&file.path, &file.goal) {
         (Some(names), None) => {
-            if names.is_empty() {
-                return Err(invalid("path", "is empty".to_owned()));
-            }
             let path = names
                 .iter()
                 .map(|name| name_on_map("path", name))
                 .collect::<Result<Vec<_>, _>>()?;
-            if let Some(index) =
-                (1..path.len()).find(|&i| graph.arc(path[i - 1], path[i]).is_none())
-            {
-                let (line, column) = line_and_column(source, names[index].span().start);
-                return Err(ScenarioError::InvalidAt {
-                    origin: origin.to_owned(),
-                    line,
-                    column,
-                    key: "path",
-                    message: format!(
-                        "landmarks {} and {} are not joined by a corridor",
-                        path[index - 1],
-                        path[index]
-                    ),
-                });
-            }
-            if path.len() > MAX_PATH {
-                return Err(invalid(
+            graph.check_path(&path).map_err(|error| match error {
+                PathError::TooShort(count) => invalid(
                     "path",
                     format!(
-                        "has {} landmarks; a run carries at most {MAX_PATH}",
-                        path.len()
+                        "path: has {count} landmark{}; a run needs at least {MIN_PATH} (where the \
+                         mission starts and where it goes)",
+                        if count == 1 { "" } else { "s" }
                     ),
-                ));
-            }
+                ),
+                PathError::TooLong(count) => invalid(
+                    "path",
+                    format!("path: has {count} landmarks; a run carries at most {MAX_PATH}"),
+                ),
+                PathError::NotAdjacent { index, from, to } => ScenarioError::Invalid {
+                    origin: origin.to_owned(),
+                    at: at(&names[index]),
+                    key: "path",
+                    message: format!(
+                        "path: landmarks {from} and {to} are not joined by a corridor"
+                    ),
+                },
+            })?;
             path
         }
-        (None, Some(goal)) => {
-            let goal = name_on_map("goal", goal)?;
+        (None, Some(goal_name)) => {
+            let goal = name_on_map("goal", goal_name)?;
             let nearest = layout.start.between[0].0;
             let path = graph.shortest_path(nearest, goal).ok_or_else(|| {
                 invalid(
                     "goal",
                     format!(
-                        "landmark {goal} cannot be reached from landmark {nearest}, the \
+                        "goal: landmark {goal} cannot be reached from landmark {nearest}, the \
                          landmark nearest the start"
                     ),
                 )
             })?;
-            if path.len() > MAX_PATH {
-                return Err(invalid(
+            graph.check_path(&path).map_err(|error| {
+                invalid(
                     "goal",
-                    format!(
-                        "the shortest path from landmark {nearest} to {goal} has {} landmarks; \
-                         a run carries at most {MAX_PATH}",
-                        path.len()
-                    ),
-                ));
-            }
+                    match error {
+                        PathError::TooShort(_) => format!(
+                            "goal: landmark {goal} is the landmark nearest the start, where the \
+                             mission begins: name another, or give the path"
+                        ),
+                        PathError::TooLong(count) => format!(
+                            "goal: the shortest path from landmark {nearest} to {goal} has \
+                             {count} landmarks; a run carries at most {MAX_PATH}"
+                        ),
+                        PathError::NotAdjacent { .. } => {
+                            format!("goal: the planned path {error}")
+                        }
+                    },
+                )
+            })?;
             path
         }
         (Some(_), Some(_)) => {
-            return Err(invalid("path", "give path or goal, not both".to_owned()));
+            return Err(invalid(
+                "path",
+                "path: give path or goal, not both".to_owned(),
+            ));
         }
         (None, None) => {
             return Err(invalid(
                 "path",
-                "missing: give path = [\"1\", \"2\", ...] or goal = \"7\"".to_owned(),
+                "path: missing: give path = [\"1\", \"2\", ...] or goal = \"7\"".to_owned(),
             ));
         }
     };
@@ -712,8 +812,9 @@ pub(crate) fn from_toml_str(
         return Err(invalid(
             "path",
             format!(
-                "the path starts at landmark {first}, but the start at line {}, column {} of the \
-                 drawing is on the corridor between {} and {}: begin the path at one of them",
+                "path: the path starts at landmark {first}, but the start at line {}, column {} \
+                 of the drawing is on the corridor between {} and {}: begin the path at one of \
+                 them",
                 start.line, start.column, start.between[0].0, start.between[1].0
             ),
         ));
@@ -722,17 +823,15 @@ pub(crate) fn from_toml_str(
         return Err(invalid(
             "path",
             format!(
-                "the start is {distance} cm from landmark {first}, where the path begins, beyond \
+                "path: the start is {} cm from landmark {first}, where the path begins, beyond \
                  landmark_observable_cm ({} cm): draw the start nearer to it",
-                options.landmark_observable_cm
+                bounds::number(distance),
+                bounds::number(options.landmark_observable_cm)
             ),
         ));
     }
 
-    let heading_rad = match file.start.heading_deg {
-        Some(degrees) if !degrees.is_finite() => {
-            return Err(invalid("start.heading_deg", "must be a number".to_owned()));
-        }
+    let heading_rad = match heading_deg {
         Some(degrees) => wrap_angle(degrees.to_radians()),
         None => start.heading_rad.unwrap_or_else(|| match path.get(1) {
             Some(&second) => graph.heading(first, second).unwrap_or(0.0),
@@ -746,8 +845,8 @@ pub(crate) fn from_toml_str(
         }),
     };
 
-    let map_rotation_rad = file.map_rotation_deg.to_radians();
-    Ok(Scenario {
+    let map_rotation_rad = map_rotation_deg.to_radians();
+    let scenario = Scenario {
         name: file.name.unwrap_or_default(),
         description: file.description,
         origin: origin.to_owned(),
@@ -762,24 +861,35 @@ pub(crate) fn from_toml_str(
         noise: file.noise,
         max_steps,
         layout,
-    })
+    };
+    // The simulator's own checks, on the scenario as a run builds it (they do not depend on the
+    // seed): every check above is meant to refuse first, with a better message.
+    scenario.plant(0).map_err(|error| ScenarioError::Plant {
+        origin: origin.to_owned(),
+        error,
+    })?;
+    Ok(scenario)
 }
 
-/// A positive finite value, or the default when absent.
-fn positive(
-    invalid: &impl Fn(&'static str, String) -> ScenarioError,
-    key: &'static str,
-    value: Option<f64>,
-    default: f64,
-) -> Result<f64, ScenarioError> {
-    match value {
-        None => Ok(default),
-        Some(value) if value.is_finite() && value > 0.0 => Ok(value),
-        Some(value) => Err(invalid(
-            key,
-            format!("must be a positive number of cm, got {value}"),
-        )),
+/// 1-based line and column of the value of `key` (dotted: `noise.psd_sd_cm`) where `source`
+/// writes it; `None` when it does not (a default) or cannot be parsed.
+fn value_position(source: &str, key: &str) -> Option<(usize, usize)> {
+    let document = toml::de::DeTable::parse(source).ok()?;
+    let mut table = document.get_ref();
+    let mut parts = key.split('.').peekable();
+    while let Some(part) = parts.next() {
+        let (_, value) = table
+            .iter()
+            .find(|(name, _)| name.get_ref().as_ref() == part)?;
+        if parts.peek().is_none() {
+            return Some(line_and_column(source, value.span().start));
+        }
+        match value.get_ref() {
+            toml::de::DeValue::Table(inner) => table = inner,
+            _ => return None,
+        }
     }
+    None
 }
 
 /// Parses a landmark's name (one character, 0-9 or A-Z except S; lowercase is read as
@@ -794,7 +904,8 @@ fn landmark_on_map(text: &str, graph: &GraphMap) -> Result<LandmarkId, String> {
     };
     let Some(id) = id else {
         return Err(format!(
-            "'{text}' is not a landmark name (one character: 0-9, or A-Z except S)"
+            "{} is not a landmark name (one character: 0-9, or A-Z except S)",
+            quoted(text)
         ));
     };
     if graph.contains(id) {
@@ -804,9 +915,14 @@ fn landmark_on_map(text: &str, graph: &GraphMap) -> Result<LandmarkId, String> {
     }
 }
 
-/// 1-based line and column (in characters) of a byte offset.
+/// 1-based line and column (in characters) of a byte offset (moved back to the start of the
+/// character it falls in).
 fn line_and_column(source: &str, offset: usize) -> (usize, usize) {
-    let before = &source[..offset.min(source.len())];
+    let mut end = offset.min(source.len());
+    while !source.is_char_boundary(end) {
+        end -= 1;
+    }
+    let before = &source[..end];
     let line = before.matches('\n').count() + 1;
     let column = before
         .rsplit('\n')
@@ -820,7 +936,7 @@ fn line_and_column(source: &str, offset: usize) -> (usize, usize) {
 /// value starts. TOML drops a newline right after the opening `'''` or `"""`.
 fn drawing_line_offset(source: &str, value_start: usize) -> usize {
     let (line, _) = line_and_column(source, value_start);
-    let rest = &source[value_start.min(source.len())..];
+    let rest = source.get(value_start.min(source.len())..).unwrap_or("");
     let multiline = rest.starts_with("'''") || rest.starts_with("\"\"\"");
     let after = rest.get(3..).unwrap_or("");
     if multiline && (after.starts_with('\n') || after.starts_with("\r\n")) {
@@ -966,6 +1082,14 @@ drawing = '''
         assert!((scenario.map_rotation_rad + 5f64.to_radians()).abs() < 1e-12);
     }
 
+    /// The message for `source`, or `accepted`.
+    fn refusal(source: &str) -> String {
+        match parse(source) {
+            Ok(_) => "accepted".to_owned(),
+            Err(error) => error.to_string(),
+        }
+    }
+
     /// Each broken scenario and the message it must give.
     #[test]
     fn bad_scenarios_name_the_file_the_key_or_the_line() {
@@ -973,34 +1097,42 @@ drawing = '''
         let cases: Vec<(String, &str)> = vec![
             (
                 with("colour = 3"),
-                "test.toml: line 1, column 1: unknown field `colour`",
+                "test.toml: line 1, column 1: unknown field `colour`, expected one of `name`, \
+                 `description`, `drawing`, `drawing_file`, `cell_cm`, `corridor_width_cm`, \
+                 `obstacle_cm`, `landmark_observable_cm`, `landmark_near_cm`, `obstacles`, \
+                 `start`, `path`, `goal`, `map_rotation_deg`, `max_steps`, `robot`, `noise`",
             ),
             (
                 with("corridor_width_cm = -90"),
-                "test.toml: corridor_width_cm: must be a positive number of cm, got -90",
+                "test.toml: line 1, column 21: corridor_width_cm is -90: it must be at least 10 cm",
             ),
             (
                 with("corridor_width_cm = 20"),
-                "test.toml: corridor_width_cm: a 20 cm corridor leaves no room for the robot",
+                "test.toml: line 1, column 21: corridor_width_cm is 20: a corridor must be wider \
+                 than the robot (24 cm across, robot.radius_cm 12 cm)",
             ),
             (
                 "path = [\"1\", \"2\"]\nobstacle_cm = 60\ndrawing = '''\n1S-o-2\n'''\n".to_owned(),
                 "test.toml: line 4, column 4: the obstacle leaves gaps of 20 cm (north) and 20 cm \
-                 (south) beside it in the corridor 1-2",
+                 (south) beside it in the corridor 1-2; the robot (24 cm across) needs at least \
+                 36 cm (1.5 diameters)",
             ),
             (
                 "path = [\"1\", \"2\"]\ncorridor_width_cm = 150\ndrawing = '''\n1S--2\n\n\n3---4\n'''\n"
                     .to_owned(),
                 "test.toml: line 7, column 1: corridor too close to the one at line 4, column 1: \
-                 at corridor_width_cm 150",
+                 at corridor_width_cm 150 their centre lines must be more than 150 cm apart \
+                 (leave more blank cells between them)",
             ),
             (
                 with("landmark_near_cm = 200"),
-                "test.toml: landmark_near_cm: the near zone (200 cm) must be smaller",
+                "test.toml: line 1, column 20: landmark_near_cm is 200: the near zone must be \
+                 smaller than the observable radius landmark_observable_cm (150 cm)",
             ),
             (
                 with("max_steps = 0"),
-                "test.toml: max_steps: must be at least 1",
+                "test.toml: line 1, column 13: max_steps is 0: it must be 1 to 72000 (an hour of \
+                 50 ms steps)",
             ),
             (
                 "path = [\"1\", \"7\"]\ndrawing = '''\n1S---2\n'''\n".to_owned(),
@@ -1012,42 +1144,67 @@ drawing = '''
                  0-9, or A-Z except S)",
             ),
             (
+                "path = [\"1\", \"2\\u00a0x\"]\ndrawing = '''\n1S---2\n'''\n".to_owned(),
+                "test.toml: line 1, column 14: path: '2<U+00A0>x' is not a landmark name (one \
+                 character: 0-9, or A-Z except S)",
+            ),
+            (
                 SMALL_BODY.replace("\"2\", \"3\"", "\"3\""),
                 "test.toml: line 1, column 14: path: landmarks 1 and 3 are not joined by a \
                  corridor",
             ),
             (
                 SMALL_BODY.replace("\"1\", \"2\", \"3\"", "\"3\", \"2\""),
-                "test.toml: path: the path starts at landmark 3, but the start at line 3, column 2 \
-                 of the drawing is on the corridor between 1 and 2",
+                "test.toml: line 1, column 8: path: the path starts at landmark 3, but the start \
+                 at line 3, column 2 of the drawing is on the corridor between 1 and 2: begin the \
+                 path at one of them",
             ),
             (
                 "path = [\"1\", \"2\"]\ndrawing = '''\n1----S----2\n'''\n".to_owned(),
-                "test.toml: path: the start is 250 cm from landmark 1",
+                "test.toml: line 1, column 8: path: the start is 250 cm from landmark 1, where the \
+                 path begins, beyond landmark_observable_cm (150 cm): draw the start nearer to it",
+            ),
+            (
+                "path = [\"1\"]\ndrawing = '''\n1S---2\n'''\n".to_owned(),
+                "test.toml: line 1, column 8: path: has 1 landmark; a run needs at least 2 (where \
+                 the mission starts and where it goes)",
+            ),
+            (
+                "path = []\ndrawing = '''\n1S---2\n'''\n".to_owned(),
+                "test.toml: line 1, column 8: path: has 0 landmarks; a run needs at least 2 \
+                 (where the mission starts and where it goes)",
+            ),
+            (
+                "goal = \"1\"\ndrawing = '''\n1S---2\n'''\n".to_owned(),
+                "test.toml: line 1, column 8: goal: landmark 1 is the landmark nearest the start, \
+                 where the mission begins: name another, or give the path",
             ),
             (
                 "goal = \"3\"\ndrawing = '''\n1S---2\n\n\n3---4\n'''\n".to_owned(),
-                "test.toml: goal: landmark 3 cannot be reached from landmark 1",
+                "test.toml: line 1, column 8: goal: landmark 3 cannot be reached from landmark 1, \
+                 the landmark nearest the start",
             ),
             (
                 format!("goal = \"3\"\n{SMALL_BODY}"),
-                "test.toml: path: give path or goal, not both",
+                "test.toml: line 2, column 8: path: give path or goal, not both",
             ),
             (
                 "drawing = '''\n1S---2\n'''\n".to_owned(),
-                "test.toml: path: missing",
+                "test.toml: path: missing: give path = [\"1\", \"2\", ...] or goal = \"7\"",
             ),
             (
                 "path = [\"1\"]\n".to_owned(),
-                "test.toml: drawing: missing",
+                "test.toml: drawing: missing: give the map as drawing = '''...''' or \
+                 drawing_file = \"...\"",
             ),
             (
                 format!("drawing_file = \"x.map\"\n{SMALL_BODY}"),
-                "test.toml: drawing: give drawing or drawing_file, not both",
+                "test.toml: line 3, column 11: drawing: give drawing or drawing_file, not both",
             ),
             (
                 "path = [\"1\"]\ndrawing_file = \"x.map\"\n".to_owned(),
-                "test.toml: drawing_file: only a scenario read from a file",
+                "test.toml: line 2, column 16: drawing_file: only a scenario read from a file can \
+                 name a drawing file; inline the drawing with drawing = '''...'''",
             ),
             (
                 "path = [\"1\", \"2\"]\n\ndrawing = '''\n1S-+\n   |\n   2\n'''\n".to_owned(),
@@ -1055,15 +1212,178 @@ drawing = '''
             ),
             (
                 "max_steps = -3\n".to_owned(),
-                "test.toml: line 1, column 13: invalid value",
+                "test.toml: line 1, column 13: invalid value: integer `-3`, expected u64",
             ),
         ];
         for (source, expected) in cases {
-            let message = parse(&source).unwrap_err().to_string();
-            assert!(
-                message.starts_with(expected),
-                "expected {expected:?}\n     got {message:?}\nsource:\n{source}"
-            );
+            assert_eq!(refusal(&source), expected, "source:\n{source}");
+        }
+    }
+
+    /// Every value `pfnav run` refused while `map check` said valid (issue 15), every absurd
+    /// value that was accepted, and the exact message each gives now: one line per case.
+    #[test]
+    fn every_number_is_bounded_with_the_bound_in_the_message_issue_15() {
+        let with = |extra: &str| refusal(&format!("{SMALL_BODY}{extra}\n"));
+        let cases = [
+            (
+                "[noise]\npsd_sd_cm = -1",
+                "test.toml: line 9, column 13: noise.psd_sd_cm is -1: it must be at least 0 cm",
+            ),
+            (
+                "[noise]\npsd_sd_cm = nan",
+                "test.toml: line 9, column 13: noise.psd_sd_cm is NaN: it must be a number from \
+                 0 cm to 50 cm",
+            ),
+            (
+                "[noise]\npsd_sd_cm = 1e300",
+                "test.toml: line 9, column 13: noise.psd_sd_cm is 1e300: it must be at most 50 cm",
+            ),
+            (
+                "[noise]\ncompass_sd_deg = 1e300",
+                "test.toml: line 9, column 18: noise.compass_sd_deg is 1e300: it must be at most \
+                 45°",
+            ),
+            (
+                "[noise]\nstart_position_sd_cm = inf",
+                "test.toml: line 9, column 24: noise.start_position_sd_cm is inf: it must be a \
+                 number from 0 cm to 50 cm",
+            ),
+            (
+                "[noise]\nstart_heading_sd_deg = 720",
+                "test.toml: line 9, column 24: noise.start_heading_sd_deg is 720: it must be at \
+                 most 180°",
+            ),
+            (
+                "[noise]\nwheel_slip_sd = 1.5",
+                "test.toml: line 9, column 17: noise.wheel_slip_sd is 1.5: it must be at most 0.5",
+            ),
+            (
+                "[robot]\ndirections = 0",
+                "test.toml: line 9, column 14: robot.directions is 0: it must be an even count \
+                 from 4 to 64 (one PSD per direction of the grid, straight ahead among them)",
+            ),
+            (
+                "[robot]\ndirections = 7",
+                "test.toml: line 9, column 14: robot.directions is 7: it must be an even count \
+                 from 4 to 64 (one PSD per direction of the grid, straight ahead among them)",
+            ),
+            (
+                "[robot]\npsd_min_range_cm = 90",
+                "test.toml: line 9, column 20: robot.psd_min_range_cm is 90: it must be less \
+                 than robot.psd_max_range_cm (80 cm)",
+            ),
+            (
+                "[robot]\npsd_max_range_cm = 10\npsd_min_range_cm = 5",
+                "test.toml: line 9, column 20: robot.psd_max_range_cm is 10: it must reach \
+                 beyond the robot's body, more than robot.radius_cm (12 cm)",
+            ),
+            (
+                "[robot]\npsd_max_range_cm = 1e6",
+                "test.toml: line 9, column 20: robot.psd_max_range_cm is 1000000: it must be at \
+                 most 1000 cm",
+            ),
+            (
+                "[robot]\nradius_cm = 0",
+                "test.toml: line 9, column 13: robot.radius_cm is 0: it must be at least 2 cm",
+            ),
+            (
+                "[robot]\nwheel_base_cm = 30",
+                "test.toml: line 9, column 17: robot.wheel_base_cm is 30: the wheels are under \
+                 the robot, so it must be at most its diameter, 24 cm (robot.radius_cm 12 cm)",
+            ),
+            (
+                "[robot]\nmax_speed_cm_s = 1e300",
+                "test.toml: line 9, column 18: robot.max_speed_cm_s is 1e300: it must be at most \
+                 200 cm/s",
+            ),
+            (
+                "[robot]\nmax_accel_cm_s2 = -5",
+                "test.toml: line 9, column 19: robot.max_accel_cm_s2 is -5: it must be at least \
+                 1 cm/s²",
+            ),
+            (
+                "[robot]\nmax_turn_rad_s = 100",
+                "test.toml: line 9, column 18: robot.max_turn_rad_s is 100: it must be at most \
+                 10 rad/s",
+            ),
+            (
+                "[robot]\nmax_turn_accel_rad_s2 = 0",
+                "test.toml: line 9, column 25: robot.max_turn_accel_rad_s2 is 0: it must be at \
+                 least 0.1 rad/s²",
+            ),
+            (
+                "corridor_width_cm = 1e300",
+                "test.toml: line 8, column 21: corridor_width_cm is 1e300: it must be at most \
+                 1000 cm",
+            ),
+            (
+                "corridor_width_cm = 600",
+                "test.toml: line 8, column 21: corridor_width_cm is 600: it must be at most 10 \
+                 cells of 50 cm (cell_cm), 500 cm: corridors are drawn one character wide",
+            ),
+            (
+                "cell_cm = 1e300",
+                "test.toml: line 8, column 11: cell_cm is 1e300: it must be at most 500 cm",
+            ),
+            (
+                "cell_cm = 1",
+                "test.toml: line 8, column 11: cell_cm is 1: it must be at least 5 cm",
+            ),
+            (
+                "obstacle_cm = 0.5",
+                "test.toml: line 8, column 15: obstacle_cm is 0.5: it must be at least 1 cm",
+            ),
+            (
+                "landmark_observable_cm = 1e4",
+                "test.toml: line 8, column 26: landmark_observable_cm is 10000: it must be at \
+                 most 1000 cm",
+            ),
+            (
+                "landmark_near_cm = 0",
+                "test.toml: line 8, column 20: landmark_near_cm is 0: it must be at least 1 cm",
+            ),
+            (
+                "map_rotation_deg = 90",
+                "test.toml: line 8, column 20: map_rotation_deg is 90: it must be at most 45°",
+            ),
+            (
+                "[start]\nheading_deg = -1e9",
+                "test.toml: line 9, column 15: start.heading_deg is -1e9: it must be at least \
+                 -360°",
+            ),
+            (
+                "max_steps = 100000000",
+                "test.toml: line 8, column 13: max_steps is 100000000: it must be 1 to 72000 (an \
+                 hour of 50 ms steps)",
+            ),
+            (
+                "robot = { radius_cm = 200 }",
+                "test.toml: line 8, column 23: robot.radius_cm is 200: it must be at most 100 cm",
+            ),
+            (
+                "noise.psd_sd_cm = 60",
+                "test.toml: line 8, column 19: noise.psd_sd_cm is 60: it must be at most 50 cm",
+            ),
+            ("[noise]\npsd_sd_cm = 50\nwheel_slip_sd = 0.5", "accepted"),
+            (
+                "cell_cm = 5\ncorridor_width_cm = 50\n[robot]\nradius_cm = 2\nwheel_base_cm = 4",
+                "accepted",
+            ),
+        ];
+        for (extra, expected) in cases {
+            assert_eq!(with(extra), expected, "extra:\n{extra}");
+        }
+    }
+
+    /// The loader's last check builds the plant, so a scenario that loads always has one.
+    #[test]
+    fn a_loaded_scenario_always_builds_its_plant() {
+        for builtin in builtin() {
+            let scenario = load(builtin.name).unwrap();
+            for seed in 0..4 {
+                scenario.plant(seed).unwrap();
+            }
         }
     }
 
@@ -1092,6 +1412,59 @@ drawing = '''
         assert!(
             message.ends_with("bad.map: line 1, column 8: line ends without a landmark (a dead end needs a landmark ID at its last cell)"),
             "{message}"
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// A file too large is refused before it is read, by its size (or while it is read, for a
+    /// device that has no size); one that is not UTF-8 by the place of its first bad byte; a
+    /// byte order mark is dropped.
+    #[test]
+    fn a_file_too_large_or_not_utf8_is_refused_with_where_and_why() {
+        let dir = std::env::temp_dir().join(format!("pfnav-scenario-files-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let write = |name: &str, bytes: &[u8]| {
+            let path = dir.join(name);
+            std::fs::write(&path, bytes).unwrap();
+            path.to_str().unwrap().to_owned()
+        };
+        let drawing = |path: &str| match load_drawing(Path::new(path), &DrawingOptions::default()) {
+            Ok(_) => "accepted".to_owned(),
+            Err(error) => error.to_string(),
+        };
+        let big = write("big.map", &vec![b' '; MAX_FILE_BYTES as usize + 1]);
+        assert_eq!(
+            drawing(&big),
+            format!(
+                "{big}: the file has 1048577 bytes: a scenario or drawing file is at most 1048576 \
+                 bytes (1 MiB)"
+            )
+        );
+        assert_eq!(
+            drawing("/dev/zero"),
+            "/dev/zero: the file has more: a scenario or drawing file is at most 1048576 bytes \
+             (1 MiB)"
+        );
+        let latin1 = write("latin1.map", b"1S---2\n\n\n3-\xe9-4\n");
+        assert_eq!(
+            drawing(&latin1),
+            format!(
+                "{latin1}: line 4, column 3: byte 0xE9 is not UTF-8 text: save the file as UTF-8"
+            )
+        );
+        let bom = write("bom.map", "\u{feff}1S---2\n".as_bytes());
+        assert_eq!(drawing(&bom), "accepted");
+        let scenario = write(
+            "big.toml",
+            b"path = [\"1\", \"2\"]\ndrawing_file = \"big.map\"\n",
+        );
+        assert_eq!(
+            load(&scenario).unwrap_err().to_string(),
+            format!(
+                "{}: the file has 1048577 bytes: a scenario or drawing file is at most 1048576 \
+                 bytes (1 MiB)",
+                dir.join("big.map").display()
+            )
         );
         std::fs::remove_dir_all(&dir).unwrap();
     }
@@ -1344,8 +1717,8 @@ drawing = '''
             ),
             (
                 "[[obstacles]]\nline = 3\ncolumn = 5\nsize_cm = [20, 0]\n",
-                "test.toml: line 5: [[obstacles]] entry 1: size_cm: must be positive numbers of \
-                 cm, got [20, 0]"
+                "test.toml: line 5: [[obstacles]] entry 1: size_cm is [20, 0]: the height must \
+                 be at least 1 cm"
                     .to_owned(),
             ),
             (
@@ -1536,7 +1909,7 @@ drawing = '''
             .to_string();
         assert_eq!(
             message,
-            "test.toml: path: has 34 landmarks; a run carries at most 32"
+            "test.toml: line 1, column 8: path: has 34 landmarks; a run carries at most 32"
         );
     }
 }

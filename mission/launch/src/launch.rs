@@ -5,8 +5,10 @@
 //!
 //! A description is safe by construction or refused: exactly one driver and one composer, the
 //! fail-safe module (Avoid) present, failing safe and active in every mission state in which the
-//! robot moves forward, restart and watchdog settings within stated bounds. A refusal names the
-//! file, the line and what is wrong ([`LaunchError`]).
+//! robot moves forward, restart and watchdog settings within stated bounds, every `command` an
+//! executable program as the supervisor will run it, the file at most [`MAX_LAUNCH_BYTES`]. A
+//! refusal names the file, the line and what is wrong ([`LaunchError`]). [`Launch::load`] is the
+//! one check, made by `pfnav run --launch` before anything starts.
 
 use crate::node::{AVOID_MAX_AGE_TICKS, DEADMAN_TICKS, HEARTBEAT_NS, ModulePolicyArg, Role};
 use composer::{OnStale, StalenessPolicy};
@@ -33,6 +35,11 @@ pub const WINDOW_S: std::ops::RangeInclusive<u64> = 1..=3_600;
 
 /// Most restarts a window may allow.
 pub const MAX_RESTARTS: u32 = 1_000;
+
+/// The largest launch description read, bytes (64 KiB), checked before it is read: a
+/// description of every process a run can have (ten: a driver, a composer and eight module
+/// slots) is a few KiB.
+pub const MAX_LAUNCH_BYTES: u64 = 64 << 10;
 
 /// Most ticks a module's frame may be late before the composer treats it as stale (10 s).
 pub const MAX_AGE_TICKS: u64 = 200;
@@ -90,6 +97,7 @@ pub struct ProcessSpec {
     pub role: RoleName,
     /// Optional program and arguments replacing `pfnav node <role>`; the run's arguments
     /// (`--run-id`, `--scenario`, ...) are appended. For a module process of the user's own.
+    /// The program (a path, or a name looked up in `PATH`) must be an executable file.
     #[serde(default)]
     pub command: Vec<String>,
     /// CPUs to pin it to (empty: any).
@@ -231,13 +239,26 @@ impl fmt::Display for Location {
 /// Why a launch description was refused. Every variant says where.
 #[derive(Debug, thiserror::Error)]
 pub enum LaunchError {
-    /// The file could not be read.
-    #[error("reading {file}: {source}")]
+    /// The file could not be read. (The reason is shown in the message and not kept as the
+    /// error's source, so that a chain of contexts prints it once.)
+    #[error("reading {file}: {error}")]
     Read {
         /// The file.
         file: String,
         /// The operating system's reason.
-        source: std::io::Error,
+        error: std::io::Error,
+    },
+    /// The file is larger than [`MAX_LAUNCH_BYTES`]; it is refused before it is read.
+    #[error(
+        "{file}: the file has {}: a launch description is at most {MAX_LAUNCH_BYTES} bytes \
+         (64 KiB)",
+        match .bytes { Some(bytes) => format!("{bytes} bytes"), None => "more".to_owned() }
+    )]
+    TooLarge {
+        /// The file.
+        file: String,
+        /// Its size, when it was known before reading (not for a pipe or a device).
+        bytes: Option<u64>,
     },
     /// Not valid TOML for a launch description (syntax, unknown field, wrong type).
     #[error("{location}: {message}")]
@@ -306,12 +327,45 @@ impl Launch {
         Self::parse_with(source, origin, MissionState::modules)
     }
 
-    /// Reads, parses and validates the description in `path`.
+    /// Reads, parses and validates the description in `path`: the one check of a launch
+    /// description, which `pfnav run --launch` makes before anything starts. A file larger than
+    /// [`MAX_LAUNCH_BYTES`] is refused before it is read, one that is not UTF-8 at its first bad
+    /// byte's line.
     pub fn load(path: &Path) -> Result<Self, LaunchError> {
+        use std::io::Read;
         let file = path.display().to_string();
-        let source = std::fs::read_to_string(path).map_err(|source| LaunchError::Read {
+        let failed = |error| LaunchError::Read {
             file: file.clone(),
-            source,
+            error,
+        };
+        let opened = std::fs::File::open(path).map_err(failed)?;
+        let size = opened.metadata().map_err(failed)?.len();
+        if size > MAX_LAUNCH_BYTES {
+            return Err(LaunchError::TooLarge {
+                file,
+                bytes: Some(size),
+            });
+        }
+        let mut bytes = Vec::with_capacity(size as usize);
+        opened
+            .take(MAX_LAUNCH_BYTES + 1)
+            .read_to_end(&mut bytes)
+            .map_err(failed)?;
+        if bytes.len() as u64 > MAX_LAUNCH_BYTES {
+            return Err(LaunchError::TooLarge { file, bytes: None });
+        }
+        let source = String::from_utf8(bytes).map_err(|error| {
+            let valid = error.utf8_error().valid_up_to();
+            LaunchError::Toml {
+                location: Location {
+                    file: file.clone(),
+                    line: Some(line_of_bytes(error.as_bytes(), valid)),
+                },
+                message: format!(
+                    "byte 0x{:02X} is not UTF-8 text: save the file as UTF-8",
+                    error.as_bytes()[valid]
+                ),
+            }
         })?;
         Self::parse_named(&source, &file)
     }
@@ -349,13 +403,21 @@ impl Launch {
         let cpus = std::thread::available_parallelism().map_or(1, |n| n.get());
         for (i, p) in self.process.iter().enumerate() {
             let at = |field, text: String| Some(Problem::at(i, p, field, text));
-            if p.name.is_empty()
-                || !p
-                    .name
-                    .chars()
-                    .all(|c| c.is_ascii_alphanumeric() || c == '-')
-            {
+            if p.name.is_empty() {
                 return at(Some("name"), "a name is letters, digits and '-'".into());
+            }
+            if let Some(c) = p
+                .name
+                .chars()
+                .find(|&c| !(c.is_ascii_alphanumeric() || c == '-'))
+            {
+                return at(
+                    Some("name"),
+                    format!(
+                        "a name is letters, digits and '-', not {}",
+                        map::drawing::CharName(c)
+                    ),
+                );
             }
             if p.name.len() > PROCESS_NAME_LEN {
                 return at(
@@ -408,6 +470,9 @@ impl Launch {
                 if p.command.is_empty() {
                     return at(None, "a user module needs a `command`".into());
                 }
+            }
+            if let Some(problem) = command_problem(&p.command) {
+                return at(Some("command"), problem);
             }
             if p.max_age_ticks > MAX_AGE_TICKS {
                 return at(
@@ -553,12 +618,45 @@ impl Launch {
 
 /// The 1-based line of byte `offset` in `source`.
 fn line_of(source: &str, offset: usize) -> usize {
-    let end = offset.min(source.len());
-    source.as_bytes()[..end]
-        .iter()
-        .filter(|&&b| b == b'\n')
-        .count()
-        + 1
+    line_of_bytes(source.as_bytes(), offset)
+}
+
+/// The 1-based line of byte `offset` in `bytes`.
+fn line_of_bytes(bytes: &[u8], offset: usize) -> usize {
+    let end = offset.min(bytes.len());
+    bytes[..end].iter().filter(|&&b| b == b'\n').count() + 1
+}
+
+/// What is wrong with a process's `command`, if anything: the supervisor runs its first word as
+/// a program (a path, or a name looked up in `PATH`) with the rest as arguments, so the program
+/// must be there and executable, and no word may hold a NUL byte (no process can receive one).
+fn command_problem(command: &[String]) -> Option<String> {
+    use std::os::unix::fs::PermissionsExt;
+    let program = command.first()?;
+    if command.iter().any(|word| word.contains('\0')) {
+        return Some("command: a word holds a NUL byte, which no program can receive".into());
+    }
+    let executable = |path: &Path| {
+        std::fs::metadata(path).is_ok_and(|m| m.is_file() && m.permissions().mode() & 0o111 != 0)
+    };
+    let found = if program.contains('/') {
+        executable(Path::new(program))
+    } else {
+        !program.is_empty()
+            && std::env::var_os("PATH").is_some_and(|paths| {
+                std::env::split_paths(&paths).any(|dir| executable(&dir.join(program)))
+            })
+    };
+    (!found).then(|| {
+        format!(
+            "command: program {program:?} is not an executable file{}",
+            if program.contains('/') {
+                ""
+            } else {
+                " in any directory of PATH"
+            }
+        )
+    })
 }
 
 /// Turns a problem into an error with its line: the setting's, else its entry's.
@@ -856,5 +954,104 @@ role = \"composer\"
         let bounds =
             with("backoff_ms = 60000\nwindow_s = 3600\nmax_restarts = 1000\nwatchdog_ticks = 1200");
         Launch::parse(&bounds).unwrap();
+    }
+
+    /// The message for `source`, or `accepted`.
+    fn refusal(source: &str) -> String {
+        match Launch::parse_named(source, "test.toml") {
+            Ok(_) => "accepted".to_owned(),
+            Err(error) => error.to_string(),
+        }
+    }
+
+    /// A user module's command and a process's name, and the exact message for each: the
+    /// program must be found as the supervisor will run it, and a character that is not allowed
+    /// is named by its code point when it does not print as itself (issue 15).
+    #[test]
+    fn commands_and_names_are_checked_as_the_supervisor_will_use_them() {
+        let module = |command: &str| {
+            format!(
+                "{BASE}[[process]]\nname = \"x\"\nrole = \"module\"\nmodule = 4\ncommand = {command}\n"
+            )
+        };
+        let cases = [
+            (module("[\"/bin/sh\", \"-c\", \"true\"]"), "accepted"),
+            (module("[\"sh\"]"), "accepted"),
+            (
+                module("[\"no-such-program-for-pfnav\"]"),
+                "test.toml:20: process \"x\": command: program \"no-such-program-for-pfnav\" is \
+                 not an executable file in any directory of PATH",
+            ),
+            (
+                module("[\"/etc/passwd\"]"),
+                "test.toml:20: process \"x\": command: program \"/etc/passwd\" is not an \
+                 executable file",
+            ),
+            (
+                module("[\"\"]"),
+                "test.toml:20: process \"x\": command: program \"\" is not an executable file in \
+                 any directory of PATH",
+            ),
+            (
+                module("[\"/bin/sh\", \"a\\u0000b\"]"),
+                "test.toml:20: process \"x\": command: a word holds a NUL byte, which no program \
+                 can receive",
+            ),
+            (
+                BASE.replace("name = \"avoid\"", "name = \"avoid\\u00a0\""),
+                "test.toml:6: process \"avoid\\u{a0}\": a name is letters, digits and '-', not \
+                 U+00A0 (no-break space)",
+            ),
+            (
+                BASE.replace("name = \"avoid\"", "name = \"avoïd\""),
+                "test.toml:6: process \"avoïd\": a name is letters, digits and '-', not 'ï' \
+                 (U+00EF)",
+            ),
+        ];
+        for (source, expected) in cases {
+            assert_eq!(refusal(&source), expected, "{source}");
+        }
+    }
+
+    /// A file too large is refused before it is read; a missing file's reason is printed once
+    /// (it is the message, not also the source); one that is not UTF-8 names its line.
+    #[test]
+    fn a_launch_file_too_large_missing_or_not_utf8_is_refused_with_its_name() {
+        let dir = std::env::temp_dir().join(format!("pfnav-launch-files-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let message = |path: &Path| Launch::load(path).map(|_| ()).unwrap_err().to_string();
+        let big = dir.join("big.toml");
+        std::fs::write(&big, format!("{BASE}{}", "#\n".repeat(40_000))).unwrap();
+        assert_eq!(
+            message(&big),
+            format!(
+                "{}: the file has 80183 bytes: a launch description is at most 65536 bytes (64 KiB)",
+                big.display()
+            )
+        );
+        assert_eq!(
+            message(Path::new("/dev/zero")),
+            "/dev/zero: the file has more: a launch description is at most 65536 bytes (64 KiB)"
+        );
+        let latin1 = dir.join("latin1.toml");
+        std::fs::write(&latin1, [BASE.as_bytes(), b"# caf\xe9\n"].concat()).unwrap();
+        assert_eq!(
+            message(&latin1),
+            format!(
+                "{}:16: byte 0xE9 is not UTF-8 text: save the file as UTF-8",
+                latin1.display()
+            )
+        );
+        let missing = dir.join("missing.toml");
+        let error = Launch::load(&missing).unwrap_err();
+        assert_eq!(
+            error.to_string(),
+            format!(
+                "reading {}: No such file or directory (os error 2)",
+                missing.display()
+            )
+        );
+        assert!(std::error::Error::source(&error).is_none());
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

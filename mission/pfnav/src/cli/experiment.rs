@@ -96,8 +96,8 @@ pub fn parse_directions(text: &str) -> Result<usize, String> {
 
 /// Runs `pfnav experiment`.
 pub fn run(args: ExperimentArgs) -> anyhow::Result<ExitCode> {
-    let mut scenario = scenario::load(&args.scenario)
-        .with_context(|| format!("loading scenario {:?}", args.scenario))?;
+    // Its errors name the file (or the built-in scenario) themselves.
+    let mut scenario = scenario::load(&args.scenario)?;
     if let Some(directions) = args.directions {
         scenario.robot.directions = directions;
     }

@@ -74,8 +74,69 @@ pub fn main() -> ExitCode {
     match result {
         Ok(code) => code,
         Err(error) => {
-            eprintln!("pfnav: error: {error:#}");
+            eprintln!("pfnav: error: {}", error_text(&error));
             ExitCode::from(2)
+        }
+    }
+}
+
+/// An error and its causes on one line, each said once: what was being done, then why. A
+/// cause whose text the line already holds is left out: a library error that shows its cause
+/// in its own message and also returns it as its `source()` (thiserror's `{0}` beside
+/// `#[from]`) would otherwise print it two or three times (issue 15).
+pub fn error_text(error: &anyhow::Error) -> String {
+    let mut text = String::new();
+    for cause in error.chain() {
+        let cause = cause.to_string();
+        if text.contains(&cause) {
+            continue;
+        }
+        if !text.is_empty() {
+            text.push_str(": ");
+        }
+        text.push_str(&cause);
+    }
+    text
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[derive(Debug, thiserror::Error)]
+    #[error("7 directions is not supported")]
+    struct Grid;
+
+    /// Shows its cause and returns it as its source, as `#[from]` with `{0}` does.
+    #[derive(Debug, thiserror::Error)]
+    #[error("robot.directions: {0}")]
+    struct Plant(#[from] Grid);
+
+    #[derive(Debug, thiserror::Error)]
+    #[error("the simulator refused the scenario: {0}")]
+    struct Engine(#[from] Plant);
+
+    /// Each error chain and the one line it prints.
+    #[test]
+    fn every_cause_of_an_error_is_printed_once_issue_15() {
+        let nested = anyhow::Error::new(Engine(Plant(Grid))).context("starting a run of small");
+        let cases = [
+            (
+                nested,
+                "starting a run of small: the simulator refused the scenario: robot.directions: \
+                 7 directions is not supported",
+            ),
+            (
+                anyhow::Error::new(Grid).context("loading x.toml"),
+                "loading x.toml: 7 directions is not supported",
+            ),
+            (
+                anyhow::anyhow!("x.toml: path: is empty"),
+                "x.toml: path: is empty",
+            ),
+        ];
+        for (error, expected) in cases {
+            assert_eq!(error_text(&error), expected);
         }
     }
 }

@@ -17,6 +17,11 @@ use std::process::ExitCode;
 /// Arguments of `pfnav run`.
 #[derive(Debug, clap::Args)]
 #[command(after_help = "\
+Options by mode (an option given where it does not apply is refused):
+  every mode              --method, --seed, --record, --json
+  --in-process only       --trace, --svg
+  --lockstep, real time   --launch, --chaos
+
 Exit status, in every mode (--in-process, --lockstep, real time):
   0  the robot reached the goal safely
   1  it did not reach the goal (step limit, or interrupted), and nothing unsafe happened
@@ -40,11 +45,11 @@ pub struct RunArgs {
     pub realtime: bool,
     /// Inject a fault: `kill:PROCESS:EVERY_TICKS` kills PROCESS (a launch name: avoid, compass,
     /// mapnavi, composer) with SIGKILL every EVERY_TICKS ticks; the supervisor restarts it.
-    /// Repeatable.
+    /// Repeatable. Process runs only.
     #[arg(long, value_name = "kill:PROCESS:EVERY_TICKS")]
     pub chaos: Vec<launch::supervisor::Chaos>,
     /// A launch description (TOML) instead of the built-in one: the processes, their CPUs,
-    /// priorities, staleness and restart policies.
+    /// priorities, staleness and restart policies. Process runs only.
     #[arg(long, value_name = "FILE")]
     pub launch: Option<PathBuf>,
     /// Decision making: pf (potential functions, BADD), pf-mom (PF with mean of maxima), pmf
@@ -55,9 +60,11 @@ pub struct RunArgs {
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// Draw the world, the landmarks and the robot's pose every 5 steps to this SVG file.
+    /// --in-process only.
     #[arg(long, value_name = "FILE")]
     pub svg: Option<PathBuf>,
     /// Write one CSV row per tick (true pose, sensors, module states, command) to this file.
+    /// --in-process only.
     #[arg(long, value_name = "FILE")]
     pub trace: Option<PathBuf>,
     /// Record every tick (frames read, active set, command, sensors, pose, events) to this
@@ -72,15 +79,11 @@ pub struct RunArgs {
 
 /// Runs `pfnav run`.
 pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
-    let scenario = scenario::load(&args.scenario)
-        .with_context(|| format!("loading scenario {:?}", args.scenario))?;
+    check_mode_options(&args)?;
+    // Its errors name the file (or the built-in scenario) themselves.
+    let scenario = scenario::load(&args.scenario)?;
     if !args.in_process {
         return run_processes(&args, &scenario);
-    }
-    if !args.chaos.is_empty() {
-        anyhow::bail!(
-            "--chaos kills processes: it needs --lockstep or --realtime, not --in-process"
-        );
     }
     let options = RunOptions {
         method: args.method,
@@ -123,6 +126,46 @@ pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::from(exit_code(&summary, 0)))
 }
 
+/// Refuses an option given for a mode it does not apply to (issue 15): an option is never
+/// silently ignored. The list is the one `run --help` shows under "Options by mode".
+fn check_mode_options(args: &RunArgs) -> anyhow::Result<()> {
+    // (flag, given, applies in process, what it does)
+    let options = [
+        (
+            "--trace",
+            args.trace.is_some(),
+            false,
+            "writes the in-process engine's ticks",
+        ),
+        (
+            "--svg",
+            args.svg.is_some(),
+            false,
+            "draws the in-process run's trajectory",
+        ),
+        ("--chaos", !args.chaos.is_empty(), true, "kills processes"),
+        (
+            "--launch",
+            args.launch.is_some(),
+            true,
+            "describes the processes of a process run",
+        ),
+    ];
+    for (flag, given, in_processes, what) in options {
+        if given && in_processes == args.in_process {
+            anyhow::bail!(
+                "{flag} {what}: it needs {}",
+                if in_processes {
+                    "--lockstep or --realtime, not --in-process"
+                } else {
+                    "--in-process"
+                }
+            );
+        }
+    }
+    Ok(())
+}
+
 /// The exit status of a run that ended without an error: 3 when it was unsafe (any collision,
 /// any unsafe command), else 0 when the robot reached the goal and 1 when it did not. (2 is an
 /// error, see `cli::main`.)
@@ -158,9 +201,6 @@ fn run_processes(args: &RunArgs, scenario: &Scenario) -> anyhow::Result<ExitCode
         record: args.record.clone(),
     };
     let run = supervisor::supervise(scenario, &launch, &options)?;
-    if args.svg.is_some() {
-        eprintln!("pfnav: note: --svg draws in-process runs only; add --in-process");
-    }
     if args.json {
         println!("{}", serde_json::to_string_pretty(&run)?);
     } else {
@@ -349,6 +389,59 @@ mod tests {
         summary.reached_goal = reached_goal;
         summary.collisions = collisions;
         summary
+    }
+
+    /// Each option given in a mode it does not apply to, and the refusal (`ok` when it applies).
+    #[test]
+    fn an_option_given_where_it_does_not_apply_is_refused_issue_15() {
+        use clap::Parser;
+        #[derive(Debug, clap::Parser)]
+        struct Cli {
+            #[command(flatten)]
+            args: RunArgs,
+        }
+        let check = |line: &str| {
+            let cli = Cli::try_parse_from(format!("run {line}").split_whitespace()).unwrap();
+            match check_mode_options(&cli.args) {
+                Ok(()) => "ok".to_owned(),
+                Err(error) => error.to_string(),
+            }
+        };
+        let cases = [
+            (
+                "--trace t.csv",
+                "--trace writes the in-process engine's ticks: it needs --in-process",
+            ),
+            (
+                "--lockstep --trace t.csv",
+                "--trace writes the in-process engine's ticks: it needs --in-process",
+            ),
+            (
+                "--realtime --svg r.svg",
+                "--svg draws the in-process run's trajectory: it needs --in-process",
+            ),
+            (
+                "--in-process --chaos kill:avoid:100",
+                "--chaos kills processes: it needs --lockstep or --realtime, not --in-process",
+            ),
+            (
+                "--in-process --launch l.toml",
+                "--launch describes the processes of a process run: it needs --lockstep or \
+                 --realtime, not --in-process",
+            ),
+            (
+                "--in-process --trace t.csv --svg r.svg --record r.pfrec --json",
+                "ok",
+            ),
+            (
+                "--lockstep --chaos kill:avoid:100 --launch l.toml --record r.pfrec",
+                "ok",
+            ),
+            ("--seed 3 --method sa", "ok"),
+        ];
+        for (line, expected) in cases {
+            assert_eq!(check(line), expected, "{line}");
+        }
     }
 
     #[test]

@@ -282,9 +282,10 @@ pub const LANDMARK_OBSERVABLE_CM: Bound = Bound::new(10.0, 1000.0, "cm");
 pub const LANDMARK_NEAR_CM: Bound = Bound::new(1.0, 1000.0, "cm");
 
 /// Rows of a drawing (its lines, comment lines and the blank lines around it not counted).
-/// With [`MAX_DRAWING_COLUMNS`] it bounds the parser's grid to a million cells: at most about
-/// 8 MB, and a few seconds of checks in a debug build. 1000 cells are 50 m at the default
-/// 50 cm, 5 km at the coarsest cell.
+/// With [`MAX_DRAWING_COLUMNS`] it bounds the parser's grid to a million cells: the parser holds
+/// at most 16 MB for any text (8 MB measured for the widest grid, `tests/allocation.rs`), and
+/// its checks take a second or two in a debug build. 1000 cells are 50 m at the default 50 cm,
+/// 5 km at the coarsest cell.
 pub const MAX_DRAWING_ROWS: usize = 1000;
 
 /// Columns of a drawing (characters of its widest row, comments cut). See [`MAX_DRAWING_ROWS`].
@@ -296,8 +297,9 @@ pub const MAX_DRAWING_COLUMNS: usize = 1000;
 pub const MAX_OBSTACLES: usize = 200;
 
 /// The largest scenario or drawing file read, bytes (1 MiB), checked before it is read: a full
-/// drawing of [`MAX_DRAWING_ROWS`] × [`MAX_DRAWING_COLUMNS`] fits, and no file can make the
-/// loader hold more than a few times this in memory.
+/// drawing of [`MAX_DRAWING_ROWS`] × [`MAX_DRAWING_COLUMNS`] fits, and loading the largest file
+/// holds at most 64 MB (9 MB measured, `tests/allocation.rs`). A larger file is refused with
+/// its size, having allocated nothing for its contents.
 pub const MAX_FILE_BYTES: u64 = 1 << 20;
 
 // ---- The scenario ------------------------------------------------------------------------------

@@ -1680,6 +1680,100 @@ pub(crate) mod tests {
         }
     }
 
+    /// Characters a drawing is made of, weighted toward lines and rock, with the mistakes people
+    /// make: tabs, lowercase letters, look-alikes and invisible characters.
+    fn drawing_char() -> impl Strategy<Value = char> {
+        prop::sample::select(vec![
+            '-', '-', '-', '-', '|', '|', '|', ' ', ' ', ' ', ' ', ' ', '+', 'o', 'S', '>', '<',
+            '^', 'v', '1', '2', '3', '4', '7', 'A', 'G', 'Z', 'a', 'x', '#', '\t', '\u{a0}',
+            '\u{2013}', '\u{feff}', '\r', '\u{0}',
+        ])
+    }
+
+    /// Any drawing error is located inside the text and prints no invisible character.
+    fn check_error(text: &str, error: &DrawingError) -> Result<(), TestCaseError> {
+        let lines = text.lines().count().max(1);
+        prop_assert!(
+            (1..=lines).contains(&error.line),
+            "line {} of {}",
+            error.line,
+            lines
+        );
+        prop_assert!(error.column >= 1);
+        let message = error.to_string();
+        prop_assert!(
+            !message.chars().any(|c| CharName(c).is_invisible()),
+            "{:?}",
+            message
+        );
+        Ok(())
+    }
+
+    /// What every layout the parser returns must be: finite walls, named landmarks within the
+    /// limits, each on an arc, a start between two landmarks of the graph.
+    fn check_layout(layout: &MapLayout) -> Result<(), TestCaseError> {
+        prop_assert!(layout.rows <= MAX_DRAWING_ROWS && layout.columns <= MAX_DRAWING_COLUMNS);
+        prop_assert!(layout.graph.nodes().len() <= LandmarkId::NAMED as usize);
+        prop_assert!(layout.obstacles.len() <= MAX_OBSTACLES);
+        for wall in &layout.world.walls {
+            prop_assert!(
+                wall.a
+                    .coords
+                    .iter()
+                    .chain(wall.b.coords.iter())
+                    .all(|c| c.is_finite())
+            );
+        }
+        for node in layout.graph.nodes() {
+            prop_assert!(!layout.graph.neighbours(node.id).is_empty());
+        }
+        for (id, distance) in layout.start.between {
+            prop_assert!(layout.graph.contains(id) && distance.is_finite());
+        }
+        Ok(())
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(512))]
+
+        /// Fuzzing (issue 15): any text of up to 40 × 40 characters is a layout or a located
+        /// error, never a panic.
+        #[test]
+        fn any_text_is_a_layout_or_a_located_error(
+            rows in proptest::collection::vec(proptest::collection::vec(drawing_char(), 0..40), 0..40),
+        ) {
+            let text: Vec<String> = rows.into_iter().map(|row| row.into_iter().collect()).collect();
+            let text = text.join("\n");
+            match parse(&text) {
+                Ok(layout) => check_layout(&layout)?,
+                Err(error) => check_error(&text, &error)?,
+            }
+        }
+
+        /// Fuzzing (issue 15): a built-in scenario's drawing with a few cells changed reaches
+        /// the deeper checks (connections, spacing, the graph); still a layout or a located
+        /// error.
+        #[test]
+        fn a_real_drawing_with_cells_changed_is_a_layout_or_a_located_error(
+            which in 0usize..5,
+            changes in proptest::collection::vec((any::<prop::sample::Index>(), drawing_char()), 1..6),
+        ) {
+            let source = crate::scenario::builtin()[which].source;
+            let start = source.find("'''\n").unwrap() + 4;
+            let end = start + source[start..].find("'''").unwrap();
+            let mut cells: Vec<char> = source[start..end].chars().collect();
+            for (at, c) in changes {
+                let at = at.index(cells.len());
+                cells[at] = c;
+            }
+            let text: String = cells.into_iter().collect();
+            match parse_drawing(&text, &DrawingOptions::default()) {
+                Ok(layout) => check_layout(&layout)?,
+                Err(error) => check_error(&text, &error)?,
+            }
+        }
+    }
+
     fn segment_distance(p: Point2<f64>, wall: &Wall) -> f64 {
         let ab = wall.b - wall.a;
         let t = ((p - wall.a).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0);

@@ -426,6 +426,12 @@ pub fn load(spec: &str) -> Result<Scenario, ScenarioError> {
     Ok(scenario)
 }
 
+/// Parses and checks a scenario given as TOML text, every check [`load`] makes; `origin` names
+/// it in errors. Its drawing must be inline (a `drawing_file` is relative to a file).
+pub fn parse(source: &str, origin: &str) -> Result<Scenario, ScenarioError> {
+    from_toml_str(source, origin, None)
+}
+
 /// Loads a plain drawing file (no scenario) with `options` (checked against their bounds), its
 /// obstacles checked for the default robot ([`RobotConfig::default`]); errors name the file.
 pub fn load_drawing(path: &Path, options: &DrawingOptions) -> Result<MapLayout, ScenarioError> {

@@ -727,6 +727,7 @@ impl RoleName {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
 
     const BASE: &str = "\
 [[process]]
@@ -1053,5 +1054,155 @@ role = \"composer\"
         );
         assert!(std::error::Error::source(&error).is_none());
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// One `[[process]]` entry of `role` named `name` (each sometimes replaced by another, right
+    /// or wrong) with random settings, right or wrong.
+    fn process_entry(role: &'static str, name: &'static str) -> impl Strategy<Value = String> {
+        let role = prop_oneof![
+            9 => Just(role),
+            1 => prop::sample::select(vec![
+                "driver", "avoid", "compass", "mapnavi", "composer", "module", "camera",
+            ]),
+        ];
+        let name = prop_oneof![
+            9 => Just(name),
+            1 => prop::sample::select(vec!["driver", "avoid", "mine", "a b", "", "\u{a0}"]),
+        ];
+        let setting = |key: &'static str, values: Vec<&'static str>| {
+            prop::option::weighted(0.04, prop::sample::select(values))
+                .prop_map(move |value| value.map_or(String::new(), |v| format!("{key} = {v}\n")))
+        };
+        (
+            role,
+            name,
+            (
+                setting("priority", vec!["0", "50", "99", "100", "-1"]),
+                setting("max_age_ticks", vec!["0", "2", "3", "200", "201"]),
+                setting("on_stale", vec!["\"stop\"", "\"drop\"", "\"wait\""]),
+                setting("module", vec!["2", "3", "7", "8", "255"]),
+                setting(
+                    "command",
+                    vec!["[\"sh\"]", "[]", "[\"/no/such/program\"]", "[\"\"]", "\"sh\""],
+                ),
+            ),
+            (
+                setting("restart", vec!["\"never\"", "\"always\"", "\"on-failure\"", "\"x\""]),
+                setting("backoff_ms", vec!["0", "60000", "60001", "18446744073709551615"]),
+                setting("max_restarts", vec!["0", "1000", "1001"]),
+                setting("window_s", vec!["0", "1", "3600", "3601"]),
+                setting("watchdog_ticks", vec!["4", "5", "22", "1200", "1201"]),
+                setting("cpus", vec!["[]", "[0]", "[1]", "[0, 1]", "[4096]"]),
+            ),
+        )
+            .prop_map(|(role, name, (a, b, c, d, e), (f, g, h, i, j, k))| {
+                format!("[[process]]\nname = \"{name}\"\nrole = \"{role}\"\n{a}{b}{c}{d}{e}{f}{g}{h}{i}{j}{k}\n")
+            })
+    }
+
+    /// A description: the roles a run needs and a few more, in any order, each entry perhaps
+    /// broken.
+    fn launch_text() -> impl Strategy<Value = String> {
+        let needed = vec![
+            process_entry("driver", "driver").boxed(),
+            process_entry("avoid", "avoid").boxed(),
+            process_entry("mapnavi", "mapnavi").boxed(),
+            process_entry("composer", "composer").boxed(),
+        ];
+        let more = prop::collection::vec(
+            prop_oneof![
+                6 => process_entry("compass", "compass"),
+                1 => process_entry("module", "mine"),
+                1 => process_entry("driver", "driver2"),
+            ],
+            0..2,
+        );
+        (needed, more)
+            .prop_flat_map(|(needed, more)| Just([needed, more].concat()).prop_shuffle())
+            .prop_map(|entries| entries.concat())
+    }
+
+    /// What every accepted description is: the rules of the module doc, as a reader checks them.
+    fn check_accepted(launch: &Launch) -> Result<(), TestCaseError> {
+        let count = |role| launch.process.iter().filter(|p| p.role == role).count();
+        prop_assert_eq!(count(RoleName::Driver), 1);
+        prop_assert_eq!(count(RoleName::Composer), 1);
+        prop_assert!(count(RoleName::Mapnavi) >= 1);
+        let names: BTreeSet<&str> = launch.names().into_iter().collect();
+        prop_assert_eq!(names.len(), launch.process.len());
+        for p in &launch.process {
+            if p.role == RoleName::Avoid {
+                prop_assert_eq!(p.on_stale(), OnStaleName::Stop);
+                prop_assert!(p.max_age_ticks <= AVOID_MAX_AGE_TICKS);
+            }
+            prop_assert!(p.backoff_ms <= MAX_BACKOFF_MS && WINDOW_S.contains(&p.window_s));
+            prop_assert!(p.max_restarts <= MAX_RESTARTS && p.max_age_ticks <= MAX_AGE_TICKS);
+            prop_assert!(WATCHDOG_TICKS.contains(&p.watchdog_ticks()));
+            prop_assert!((0..=99).contains(&p.priority));
+        }
+        prop_assert!(
+            launch
+                .module_policies()
+                .iter()
+                .any(|m| m.module == ModuleId::AVOID)
+        );
+        Ok(())
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(512))]
+
+        /// Fuzzing (issue 15): any list of processes with any settings is a description that
+        /// keeps every rule, or a refusal that names the file; never a panic.
+        #[test]
+        fn any_process_list_is_a_safe_launch_or_a_refusal_naming_the_file(
+            source in launch_text(),
+        ) {
+            match Launch::parse_named(&source, "test.toml") {
+                Ok(launch) => check_accepted(&launch)?,
+                Err(error) => prop_assert!(error.to_string().starts_with("test.toml"), "{}", error),
+            }
+        }
+
+        /// Fuzzing: the built-in description with characters inserted, deleted or replaced.
+        #[test]
+        fn the_builtin_launch_with_characters_changed_is_safe_or_refused(
+            edits in prop::collection::vec((any::<prop::sample::Index>(), 0u8..3, any::<char>()), 1..8),
+        ) {
+            let mut text: Vec<char> = DEFAULT_LAUNCH.chars().collect();
+            for (at, kind, c) in edits {
+                let at = at.index(text.len());
+                match kind {
+                    0 => text.insert(at, c),
+                    1 => { text.remove(at); }
+                    _ => text[at] = c,
+                }
+            }
+            let source: String = text.into_iter().collect();
+            match Launch::parse_named(&source, "test.toml") {
+                Ok(launch) => check_accepted(&launch)?,
+                Err(error) => prop_assert!(error.to_string().starts_with("test.toml"), "{}", error),
+            }
+        }
+    }
+
+    /// The process-list generator reaches both sides, so the property is not vacuous.
+    #[test]
+    fn the_generated_process_lists_are_both_accepted_and_refused() {
+        use proptest::strategy::ValueTree;
+        let mut runner = proptest::test_runner::TestRunner::deterministic();
+        let strategy = launch_text();
+        let (mut accepted, mut refused) = (0, 0);
+        for _ in 0..500 {
+            let source = strategy.new_tree(&mut runner).unwrap().current();
+            match Launch::parse(&source) {
+                Ok(_) => accepted += 1,
+                Err(_) => refused += 1,
+            }
+        }
+        assert!(
+            accepted >= 50 && refused >= 50,
+            "{accepted} accepted, {refused} refused"
+        );
     }
 }

@@ -2,20 +2,24 @@
 //! obstacles, the map's error against the world, robot and noise parameters; plus the built-in
 //! scenarios.
 //!
-//! A scenario is TOML, unknown keys refused:
+//! A scenario is TOML, unknown keys refused; the bounds of every number (in brackets) and why
+//! they are there are in [`crate::bounds`]:
 //!
 //! ```toml
 //! name = "small"                      # default: the file's stem
 //! description = "a short L route"
-//! cell_cm = 50                        # a drawing cell, cm (default 50)
-//! corridor_width_cm = 100             # default 100
+//! cell_cm = 50                        # a drawing cell, cm (default 50) [5-500]
+//! corridor_width_cm = 100             # default 100 [10-1000, wider than the robot, <= 10 cells]
 //! obstacle_cm = 20                    # side of an obstacle o, and of a listed one (default 20)
-//! landmark_observable_cm = 150        # default 150
-//! landmark_near_cm = 20               # default 20
-//! path = ["1", "2", "3"]              # landmark names, or instead:
+//!                                     #   [1-1000]
+//! landmark_observable_cm = 150        # default 150 [10-1000]
+//! landmark_near_cm = 20               # default 20 [1 up to, and less than, the observable radius]
+//! path = ["1", "2", "3"]              # landmark names [2-32 of them], or instead:
 //! # goal = "3"                        # plan the shortest path from the landmark nearest the start
 //! map_rotation_deg = 0                # the robot's map is turned by this against the world
+//!                                     #   [-45 to 45]
 //! max_steps = 6000                    # steps of 50 ms before a run gives up (default 6000)
+//!                                     #   [1-72000, an hour]
 //! drawing = '''
 //! 1>-o--2
 //!       |
@@ -23,10 +27,11 @@
 //!       3
 //! '''                                 # or drawing_file = "small.map", relative to this file
 //!
-//! [[obstacles]]                       # one more obstacle; as many entries as wanted
-//! line = 13                           # on the drawn cell at this line and column: here the
+//! [[obstacles]]                       # one more obstacle [at most 200, drawn and listed]
+//! line = 16                           # on the drawn cell at this line and column: here the
 //! column = 6                          #   second - after the o
 //! offset_cm = [0, 25]                 # moved from the cell's centre, x east, y north (default 0)
+//!                                     #   [-1000 to 1000 each]
 //! size_cm = [30, 20]                  # [width east-west, height], or a side (default obstacle_cm)
 //!
 //! [[obstacles]]
@@ -35,15 +40,31 @@
 //!
 //! [start]
 //! heading_deg = 90                    # compass; default: the arrow, else the first arc's bearing
-//! [robot]                             # driver_sim::RobotConfig, every key optional
-//! [noise]                             # driver_sim::NoiseConfig, every key optional
+//!                                     #   [-360 to 360]
+//! [robot]                             # driver_sim::RobotConfig, every key optional; bounded in
+//!                                     #   crate::bounds (radius 2-100 cm, speed 1-200 cm/s, ...)
+//! [noise]                             # driver_sim::NoiseConfig, every key optional; bounded in
+//!                                     #   crate::bounds (psd_sd_cm 0-50, compass_sd_deg 0-45, ...)
 //! ```
 //!
 //! The path's first landmark is where the mission starts: it must be an end of the corridor the
-//! start lies on, within the landmark's observable radius. Errors name the file, and the line and
-//! column for syntax and drawing errors (a drawing's lines are counted in the scenario file when
-//! it is inline), for landmark names in `path` and `goal`, and for obstacles; or the key for
-//! impossible values.
+//! start lies on, within the landmark's observable radius. A scenario file and a drawing file are
+//! at most 1 MiB each, refused by their size before they are read.
+//!
+//! # One validator
+//!
+//! Loading a scenario makes every check a run would make, so that nothing `pfnav run` (or the
+//! driver process) refuses passes `pfnav map check`: the bounds of [`crate::bounds`] (which lie
+//! inside what the simulator accepts), the mission's path check ([`GraphMap::check_path`], which
+//! `Mission::new` calls too), and last the simulator's own checks, by building the plant
+//! ([`Scenario::plant`]; a refusal there means a check of the loader's is missing). Every
+//! command that reads a scenario goes through [`load`] (or [`parse`] for text).
+//!
+//! Errors name the file, and the line and column: of the value for a bounded or impossible
+//! value the file writes (`scenario.toml: line 12, column 13: noise.psd_sd_cm is 1e300: it must
+//! be at most 50 cm`), of the syntax error, of the drawing error (a drawing's lines are counted
+//! in the scenario file when it is inline), of a landmark name in `path` or `goal`, of the
+//! obstacle; a value that is a default, or a rule between values, names its key.
 //!
 //! # Landmarks
 //!

@@ -21,7 +21,10 @@ pub enum MapCommand {
     /// its block, the gaps beside it), the wall count, the start and, for a scenario, the landmark
     /// path. Exits 0 when valid; when not, prints the error (file, line and column or
     /// `[[obstacles]]` entry, what is wrong) and exits 1. Every obstacle must leave a way past it
-    /// at least 1.5 robot diameters wide (36 cm for the default robot of 12 cm radius).
+    /// at least 1.5 robot diameters wide (36 cm for the default robot of 12 cm radius). A
+    /// scenario is checked exactly as `pfnav run` checks it (robot, noise, sizes, path, the
+    /// simulator's own checks), every number against its physical bound: what it calls valid,
+    /// runs.
     Check(CheckArgs),
     /// Draw a map drawing or scenario as an SVG picture.
     ///

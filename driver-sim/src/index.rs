@@ -69,9 +69,10 @@ impl WallIndex {
             }
         }
         let extent = high - low;
+        // Saturating: a world of huge (finite) extent must grow the cell, not overflow the count.
         let cells_for = |cell: f64| {
-            let columns = (extent.x / cell).floor() as usize + 1;
-            let rows = (extent.y / cell).floor() as usize + 1;
+            let columns = ((extent.x / cell).floor() as usize).saturating_add(1);
+            let rows = ((extent.y / cell).floor() as usize).saturating_add(1);
             (columns, rows)
         };
         while {
@@ -348,6 +349,23 @@ mod tests {
             .iter()
             .filter_map(|w| ray_segment_distance(origin, direction, reach, w.a, w.b))
             .reduce(f64::min)
+    }
+
+    /// Issue 15: walls 1e300 cm apart (a corridor 1e300 cm wide) overflowed the cell count and
+    /// panicked; the cell grows instead. (Scenarios cannot ask for such a world any more, see
+    /// `map::bounds`; the index must still not panic on one.)
+    #[test]
+    fn a_world_of_huge_extent_is_indexed_with_larger_cells() {
+        let walls = [
+            wall(-5e299, -5e299, 5e299, -5e299),
+            wall(-5e299, 5e299, 5e299, 5e299),
+        ];
+        let index = WallIndex::new(&walls, DEFAULT_CELL_CM);
+        assert!(index.cell_cm() > 1e290 && index.cell_cm().is_finite());
+        assert_eq!(
+            index.cast_ray(Point2::origin(), bearing_vector(0.0), 100.0),
+            None
+        );
     }
 
     #[test]

@@ -269,10 +269,12 @@ impl Steering {
 /// - PF and PMF compose every input; SA lets one decide (see [`Method::Subsumption`]): the
 ///   lowest-id input that claims, else the highest-id input. Equal ids: the first one given.
 /// - **No admissible direction** (F* = 0 everywhere): `admissible()` is false and v = 0. If no
-///   module wants anything (F = 0 everywhere), θ = 0: stand still. Otherwise the robot rotates
-///   in place toward a side, θ = -π/2 (left) or +π/2 (right): the side whose directions (strictly
-///   between behind and ahead) are least restrained (larger Σ F̄), then the side with more
-///   activation Σ F, then, on a full tie, right (clockwise). ω = K_ω θ is then clamped as usual.
+///   module says anything (F = 0 and F̄ = 1 everywhere), θ = 0: stand still. Otherwise (some
+///   module wants or forbids something) the robot rotates in place toward a side, θ = -π/2
+///   (left) or +π/2 (right): the side whose directions (strictly between behind and ahead) are
+///   least restrained (larger Σ F̄), then the side with more activation Σ F, then, on a full tie,
+///   right (clockwise). ω = K_ω θ is then clamped as usual. Every direction forbidden with
+///   nothing wanted is no reason to freeze: turning on the spot finds the way out.
 /// - **No TF** from any module: G* and φ are `None` and v = 0: nothing vouched for a safe speed.
 /// - **No forward motion along θ** (φ = 0, or no TF) while some direction is admissible: the
 ///   robot turns on the spot toward θ. When θ lies within [`MIN_IN_PLACE_TURN_RAD`] of straight
@@ -443,7 +445,8 @@ pub fn defuzzify(
 
 /// The direction to rotate toward when nothing is admissible; see [`compose`].
 fn rotate_direction(grid: DirectionGrid, activation: &[f64], restraint: &[f64]) -> f64 {
-    if activation.iter().all(|&a| a <= 0.0) {
+    let n = grid.len();
+    if activation[..n].iter().all(|&a| a <= 0.0) && restraint[..n].iter().all(|&r| r >= 1.0) {
         return 0.0;
     }
     side_of_more(grid, restraint, activation) * FRAC_PI_2

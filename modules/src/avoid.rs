@@ -176,6 +176,8 @@ pub struct AvoidConfig {
     pub pass_abandon_rad: f64,
     /// A pass ends after this many ticks, whatever it has achieved.
     pub pass_max_ticks: u64,
+    /// A pass blocked ahead for more than this many ticks in a row is given up.
+    pub pass_blocked_patience_ticks: u64,
     /// A new reading of the line through the gap counts only within this of where the line is
     /// expected.
     pub line_gate_cm: f64,
@@ -256,7 +258,7 @@ impl AvoidConfig {
         stop_margin_cm: 5.0,
         clearance_speed_gain: 3.0,
         weight: AngularProfile([1.0, 0.75, 0.5, 0.25, 0.0]),
-        reaction_cm: 50.0,
+        reaction_cm: 60.0,
         pass_margin_cm: 6.0,
         min_gap_cm: 36.0,
         gap_slack_cm: 4.0,
@@ -274,6 +276,7 @@ impl AvoidConfig {
         pass_shut_patience_ticks: 10,
         pass_abandon_rad: 110.0 * PI / 180.0,
         pass_max_ticks: 300,
+        pass_blocked_patience_ticks: 20,
         line_gate_cm: 8.0,
         line_gain: 0.3,
         pass_tolerance_cm: 2.0,
@@ -282,7 +285,7 @@ impl AvoidConfig {
         pass_open_cm: 15.0,
         other_side_restraint: 0.2,
         side_hold_ticks: 20,
-        rotate_enter_front_cm: 5.0,
+        rotate_enter_front_cm: 7.0,
         rotate_exit_front_cm: 25.0,
         rotate_patience_ticks: 100,
         rotate_steer_profile: AngularProfile::HEADING_FALL_OFF,
@@ -369,6 +372,13 @@ impl AvoidConfig {
         increasing(
             ("rotate_enter_front_cm", self.rotate_enter_front_cm),
             ("rotate_exit_front_cm", self.rotate_exit_front_cm),
+        )?;
+        // The speed ahead falls with the travel left beyond the stop margin, so the robot only
+        // approaches that margin, never reaches it: Rotate must begin before it, or the robot
+        // creeps toward the wall for ever.
+        increasing(
+            ("stop_margin_cm", self.stop_margin_cm),
+            ("rotate_enter_front_cm", self.rotate_enter_front_cm),
         )?;
         increasing(
             ("narrow_enter_side_cm", self.narrow_enter_side_cm),
@@ -551,6 +561,8 @@ struct Passing {
     phase_since: Tick,
     /// Consecutive ticks the gap has not shown (noise hides it now and then).
     shut_ticks: u64,
+    /// Consecutive ticks the way ahead has been blocked (travel below the Rotate threshold).
+    blocked_ticks: u64,
     /// This tick's plan, while the way is blocked: how far to move aside.
     plan: Option<PassPlan>,
     /// The last plan seen, kept over a tick or two in which noise hides the gap.
@@ -1201,6 +1213,7 @@ impl Avoid {
                 started: tick,
                 phase_since: tick,
                 shut_ticks: 0,
+                blocked_ticks: 0,
                 plan: Some(plan),
                 last_plan: plan,
                 phase: if plan.shift_cm.abs() <= c.pass_tolerance_cm {
@@ -1355,6 +1368,19 @@ impl Avoid {
         let front_travel = distances.travel[front];
         let between_walls = distances.room.left_cm < c.narrow_enter_side_cm
             && distances.room.right_cm < c.narrow_enter_side_cm;
+        let blocked = front_travel < c.rotate_enter_front_cm;
+        // A pass that has driven into something (the line through the gap was wrong, or the gap
+        // closed) and stays blocked is given up: Rotate finds the way, as without a pass.
+        if let Some(passing) = self.passing.as_mut() {
+            passing.blocked_ticks = if blocked && passing.phase != PassPhase::Align {
+                passing.blocked_ticks + 1
+            } else {
+                0
+            };
+            if passing.blocked_ticks > c.pass_blocked_patience_ticks {
+                self.passing = None;
+            }
+        }
         // A pass decides the state for as long as it lasts.
         if let Some(passing) = self.passing {
             let narrow_gap = passing.last_plan.gap_cm < 2.0 * c.narrow_enter_side_cm;
@@ -1373,7 +1399,6 @@ impl Avoid {
         let shut = (0..n).all(|i| {
             grid.angle(i).abs() > c.attract_within_rad + ANGLE_EPSILON || avoid_pf[i] <= 0.0
         });
-        let blocked = front_travel < c.rotate_enter_front_cm;
         self.state = match self.state {
             State::Avoid | State::Narrow if blocked || (shut && self.state == State::Avoid) => {
                 self.rotate_side = Self::more_open_side(grid, &distances.travel[..n]);

@@ -252,6 +252,85 @@ fn when_every_wish_is_vetoed_the_robot_rotates_toward_the_less_restrained_side()
 }
 
 #[test]
+fn a_wish_straight_ahead_with_no_speed_there_turns_the_robot_on_the_spot() {
+    // Issue 11: Avoid in Rotate allows no speed (TF 0) and MapNavi wants straight ahead, so θ
+    // was 0, ω 0 and v 0 for ever. Now the robot turns toward the side holding more F*.
+    let grid = DirectionGrid::paper();
+    let mapnavi = [0.0, 0.0, 0.0, 0.3, 1.0, 0.1, 0.0, 0.0];
+    let avoid = [0.0, 0.0, 0.2, 0.2, 0.2, 0.0, 0.0, 0.0];
+    let no_speed = [0.0; 8];
+    for method in [Method::Pf, Method::PmfAlgebraic] {
+        let config = ComposerConfig {
+            method,
+            ..ComposerConfig::DEFAULT
+        };
+        let mut out = Composition::new();
+        let inputs = [
+            ModuleInput::new(ModuleId::AVOID, &avoid).with_tf(&no_speed),
+            ModuleInput::new(ModuleId::MAPNAVI, &mapnavi),
+        ];
+        compose(&config, grid, inputs, &mut out);
+        assert!(out.admissible(), "{method:?}");
+        assert_eq!(out.phi(), Some(0.0));
+        assert_eq!(out.v_cm_s(), 0.0);
+        assert_eq!(out.theta_rad(), -FRAC_PI_2, "{method:?}: more F* on the left");
+        assert!(out.omega_rad_s() < 0.0);
+    }
+    // A wish well off the front is turned toward as it is: the rule is for θ near 0 only.
+    let off = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0];
+    let mut out = Composition::new();
+    compose(
+        &ComposerConfig::DEFAULT,
+        grid,
+        [ModuleInput::new(ModuleId::COMPASS, &off).with_tf(&no_speed)],
+        &mut out,
+    );
+    assert_eq!(out.theta_rad(), FRAC_PI_2);
+}
+
+#[test]
+fn everything_forbidden_and_nothing_wanted_still_turns_but_silence_stands_still() {
+    let grid = DirectionGrid::paper();
+    let tf = [30.0; 8];
+    // Avoid forbids all but the right side (restrained by half) and wants nothing: turn right.
+    let avoid = [-1.0, -1.0, -1.0, -1.0, -1.0, -0.5, -0.5, -0.5];
+    let mut out = Composition::new();
+    compose(
+        &ComposerConfig::DEFAULT,
+        grid,
+        [ModuleInput::new(ModuleId::AVOID, &avoid).with_tf(&tf)],
+        &mut out,
+    );
+    assert!(!out.admissible());
+    assert_eq!((out.v_cm_s(), out.theta_rad()), (0.0, FRAC_PI_2));
+    // Under SA the same lone decider: the same turn.
+    let config = ComposerConfig {
+        method: Method::Subsumption,
+        ..ComposerConfig::DEFAULT
+    };
+    let mut out = Composition::new();
+    compose(
+        &config,
+        grid,
+        [ModuleInput::new(ModuleId::AVOID, &avoid)
+            .with_tf(&tf)
+            .with_claim(true)],
+        &mut out,
+    );
+    assert_eq!(out.theta_rad(), FRAC_PI_2);
+    // Nobody wants or forbids anything: stand still.
+    let silent = [0.0; 8];
+    let mut out = Composition::new();
+    compose(
+        &ComposerConfig::DEFAULT,
+        grid,
+        [ModuleInput::new(ModuleId::AVOID, &silent).with_tf(&tf)],
+        &mut out,
+    );
+    assert_eq!((out.v_cm_s(), out.omega_rad_s()), (0.0, 0.0));
+}
+
+#[test]
 fn without_any_tf_there_is_no_speed_cap_and_no_forward_speed() {
     let mut out = Composition::new();
     compose_rows(
@@ -355,7 +434,10 @@ fn a_short_row_reads_as_no_opinion_and_no_speed() {
         &[&[10.0; 3]],
         &mut out,
     );
-    assert_eq!(out.theta_rad(), 0.0);
+    // Wanted straight ahead, but the missing TF entries allow no speed there: v = 0 and the
+    // robot turns on the spot (a tie of F* on both sides: right).
+    assert_eq!(out.v_cm_s(), 0.0);
+    assert_eq!(out.theta_rad(), FRAC_PI_2);
     assert_row(
         "G*",
         out.speed_cap().unwrap(),
@@ -566,7 +648,10 @@ proptest! {
         pf[peak] = 1.0;
         let config = ComposerConfig { defuzz: Defuzz::Mom, mean, ..ComposerConfig::DEFAULT };
         let mut out = Composition::new();
-        compose(&config, grid, [ModuleInput::new(ModuleId::COMPASS, &pf)], &mut out);
+        // A speed everywhere, so θ is the defuzzifier's (not the turn on the spot's).
+        let tf = [10.0; 64];
+        let input = ModuleInput::new(ModuleId::COMPASS, &pf).with_tf(&tf[..grid.len()]);
+        compose(&config, grid, [input], &mut out);
         let error = frames::angle_difference(grid.angle(peak), out.theta_rad()).abs();
         prop_assert!(error < 1e-9, "θ = {}, peak at {}", out.theta_rad(), grid.angle(peak));
     }

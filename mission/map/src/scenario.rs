@@ -18,7 +18,7 @@
 //! # goal = "3"                        # plan the shortest path from the landmark nearest the start
 //! map_rotation_deg = 0                # the robot's map is turned by this against the world
 //!                                     #   [-45 to 45]
-//! max_steps = 6000                    # steps of 50 ms before a run gives up (default 6000)
+//! max_steps = 15000                   # steps of 50 ms before a run gives up (default 15000)
 //!                                     #   [1-72000, an hour]
 //! drawing = '''
 //! 1>-o--2
@@ -115,8 +115,10 @@ use serde::Deserialize;
 use std::io::Read;
 use std::path::Path;
 
-/// Steps (of 50 ms) a run gets when the scenario does not say.
-pub(crate) const DEFAULT_MAX_STEPS: u64 = 6000;
+/// Steps (of 50 ms) a run gets when the scenario does not say: 12.5 minutes of robot time,
+/// generous on purpose. A baseline that arrives late is a result to compare (the paper's worst
+/// SA trial took 2.4 times PF's mean); one cut off at the limit only says it was slow.
+pub(crate) const DEFAULT_MAX_STEPS: u64 = 15_000;
 
 /// A built-in scenario, embedded in the binary.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -156,6 +158,30 @@ const BUILTIN: &[BuiltinScenario] = &[
         name: "rotated-map",
         description: "a zig-zag route whose map directions are 10 degrees off the world's",
         source: include_str!("../scenarios/rotated-map.toml"),
+    },
+    BuiltinScenario {
+        name: "slalom",
+        description: "a 10 m corridor with six obstacles alternately north and south of its \
+                      centre line; the robot weaves past them, then turns south",
+        source: include_str!("../scenarios/slalom.toml"),
+    },
+    BuiltinScenario {
+        name: "serpentine",
+        description: "a 31 m serpentine of nine 90° turns, left and right in turn, with a block \
+                      on the centre line of one leg",
+        source: include_str!("../scenarios/serpentine.toml"),
+    },
+    BuiltinScenario {
+        name: "t-junctions",
+        description: "a ladder of T-junctions: the route turns right, left, left, right, at each \
+                      T away from an open corridor, past a block before the last T",
+        source: include_str!("../scenarios/t-junctions.toml"),
+    },
+    BuiltinScenario {
+        name: "campus",
+        description: "24 landmarks named 0-9 and A-N on a grid of streets and lanes; the route \
+                      is planned across it",
+        source: include_str!("../scenarios/campus.toml"),
     },
 ];
 
@@ -1496,8 +1522,8 @@ drawing = '''
         std::fs::remove_dir_all(&dir).unwrap();
     }
 
-    /// The example files beside the built-ins (not built in themselves) load, and use what
-    /// they show: listed obstacles, and landmarks beyond F.
+    /// Every file in the scenarios directory (the built-ins and the one example beside them,
+    /// junction-obstacles) loads, and uses what it shows: listed obstacles, landmarks beyond F.
     #[test]
     fn every_scenario_file_in_the_scenarios_directory_loads() {
         let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
@@ -1524,8 +1550,10 @@ drawing = '''
                 "junction-obstacles",
                 "loop",
                 "rotated-map",
+                "serpentine",
                 "slalom",
-                "small"
+                "small",
+                "t-junctions",
             ]
         );
         let campus = load(dir.join("campus.toml").to_str().unwrap()).unwrap();
@@ -1606,7 +1634,7 @@ drawing = '''
         assert_eq!(
             message,
             "no built-in scenario and no file named 'no-such-scenario' (built-in: corridor, \
-             small, loop, dead-ends, rotated-map)"
+             small, loop, dead-ends, rotated-map, slalom, serpentine, t-junctions, campus)"
         );
     }
 

@@ -335,13 +335,13 @@ pub fn compose<'a, I>(
     // A direction the robot may turn toward but not drive along: it turns on the spot. Nearly
     // straight ahead that turn would never end (the wish stays ahead, the way stays shut), so
     // the robot turns a quarter toward the side that holds more of the wish.
-    let theta = if admissible && phi.is_none_or(|phi| phi <= 0.0) && theta.abs() < MIN_IN_PLACE_TURN_RAD
-    {
-        let side = side_of_more(grid, out.composed(), out.restraint());
-        side * FRAC_PI_2
-    } else {
-        theta
-    };
+    let theta =
+        if admissible && phi.is_none_or(|phi| phi <= 0.0) && theta.abs() < MIN_IN_PLACE_TURN_RAD {
+            let side = side_of_more(grid, out.composed(), out.restraint());
+            side * FRAC_PI_2
+        } else {
+            theta
+        };
     out.theta_rad = theta;
     out.admissible = admissible;
     out.phi = out

@@ -591,7 +591,6 @@ fn validate_noise(noise: &NoiseConfig) -> Result<(), PlantError> {
     Ok(())
 }
 
-
 /// A stretch shorter than this in position counts as no motion ([`Plant::longest_stall_steps`]).
 pub const STALL_RADIUS_CM: f64 = 1.0;
 /// ... and shorter than this in heading (1°).

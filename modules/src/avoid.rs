@@ -639,7 +639,10 @@ impl Point {
     /// (along, across): the distance ahead along the unit direction `(cos, sin)` and the
     /// distance to either side of it.
     fn relative_to(self, (cos, sin): (f64, f64)) -> (f64, f64) {
-        (self.x * cos + self.y * sin, (self.y * cos - self.x * sin).abs())
+        (
+            self.x * cos + self.y * sin,
+            (self.y * cos - self.x * sin).abs(),
+        )
     }
 }
 
@@ -808,10 +811,9 @@ impl Readings {
                 x.clamp(0.0, max_range)
             };
         }
-        let dt_s = memory
-            .last_tick
-            .map_or(0.0, |last| input.sensors.header.tick.saturating_sub(last) as f64)
-            * TICK_SECONDS;
+        let dt_s = memory.last_tick.map_or(0.0, |last| {
+            input.sensors.header.tick.saturating_sub(last) as f64
+        }) * TICK_SECONDS;
         let turned_rad = memory.update(config, input, &ranges[..n]);
         let mut readings = Self {
             turned_rad,
@@ -1157,8 +1159,8 @@ impl Avoid {
             } else {
                 0
             };
-            let hopeless =
-                passing.phase == PassPhase::Aside && passing.shut_ticks > c.pass_shut_patience_ticks;
+            let hopeless = passing.phase == PassPhase::Aside
+                && passing.shut_ticks > c.pass_shut_patience_ticks;
             self.passing = (!lost && !hopeless).then_some(passing);
             if let Some(passing) = self.passing.as_mut() {
                 let before = passing.phase;
@@ -1171,7 +1173,8 @@ impl Avoid {
                     }
                     PassPhase::Align
                         if passing.way_rad.abs() <= c.align_tolerance_rad
-                            || tick.saturating_sub(passing.phase_since) > c.align_patience_ticks =>
+                            || tick.saturating_sub(passing.phase_since)
+                                > c.align_patience_ticks =>
                     {
                         PassPhase::Through
                     }
@@ -1318,17 +1321,43 @@ impl Avoid {
             }
         }
         let Some((k, above)) = jump else {
-            if std::env::var("AVOID_DEBUG").is_ok() { eprintln!("shut nojump blocking {blocking:.1} face {face:.1} beside {:?}", beside.iter().map(|a| (a*10.0).round()/10.0).collect::<Vec<_>>()); }
+            if std::env::var("AVOID_DEBUG").is_ok() {
+                eprintln!(
+                    "shut nojump blocking {blocking:.1} face {face:.1} beside {:?}",
+                    beside
+                        .iter()
+                        .map(|a| (a * 10.0).round() / 10.0)
+                        .collect::<Vec<_>>()
+                );
+            }
             return Gap::Shut;
         };
         let band = c.gap_jump_cm / 2.0;
         let low = beside[k];
-        let edge = median(beside.iter().copied().filter(|&a| a <= low && a >= low - band));
+        let edge = median(
+            beside
+                .iter()
+                .copied()
+                .filter(|&a| a <= low && a >= low - band),
+        );
         let wall = beside.get(above).map_or(f64::INFINITY, |&high| {
-            median(beside.iter().copied().filter(|&a| a >= high && a <= high + band))
+            median(
+                beside
+                    .iter()
+                    .copied()
+                    .filter(|&a| a >= high && a <= high + band),
+            )
         });
         if wall - edge < c.min_gap_cm - c.gap_slack_cm || edge > c.max_range() {
-            if std::env::var("AVOID_DEBUG").is_ok() { eprintln!("shut narrow edge {edge:.1} wall {wall:.1} blocking {blocking:.1} beside {:?}", beside.iter().map(|a| (a*10.0).round()/10.0).collect::<Vec<_>>()); }
+            if std::env::var("AVOID_DEBUG").is_ok() {
+                eprintln!(
+                    "shut narrow edge {edge:.1} wall {wall:.1} blocking {blocking:.1} beside {:?}",
+                    beside
+                        .iter()
+                        .map(|a| (a * 10.0).round() / 10.0)
+                        .collect::<Vec<_>>()
+                );
+            }
             return Gap::Shut;
         }
         let passable = c.min_gap_cm - c.gap_slack_cm;
@@ -1336,7 +1365,9 @@ impl Avoid {
             // Nothing seen beyond the obstacle on this side may only mean that a wall hides
             // what lies there (the end of a corridor, seen from inside): a gap is only one if a
             // ray has looked into it.
-            if std::env::var("AVOID_DEBUG").is_ok() { eprintln!("shut unseen edge {edge:.1} blocking {blocking:.1}"); }
+            if std::env::var("AVOID_DEBUG").is_ok() {
+                eprintln!("shut unseen edge {edge:.1} blocking {blocking:.1}");
+            }
             return Gap::Shut;
         }
         let target = (edge + reach + c.pass_margin_cm).min((edge + wall) / 2.0);
@@ -1450,15 +1481,18 @@ impl Avoid {
                     // Along the way, blocked: the restraint grows from 0 at the reaction
                     // distance to 1 at the forbidding distance.
                     let span = (c.reaction_cm - c.block_forbid_cm).max(f64::EPSILON);
-                    let restraint =
-                        ((c.reaction_cm - distances.travel[i]) / span).clamp(0.0, 1.0);
+                    let restraint = ((c.reaction_cm - distances.travel[i]) / span).clamp(0.0, 1.0);
                     potential.min(-restraint.max(c.other_side_restraint))
                 } else {
                     potential.min(-c.other_side_restraint)
                 };
             }
             let behind = angle.abs() > c.attract_within_rad + ANGLE_EPSILON;
-            *p = if behind { potential.min(0.0) } else { potential };
+            *p = if behind {
+                potential.min(0.0)
+            } else {
+                potential
+            };
         }
         if aside.is_none() {
             self.centre(grid, distances, pf);
@@ -1473,8 +1507,7 @@ impl Avoid {
     fn centre(&self, grid: DirectionGrid, distances: &Distances, pf: &mut [f64]) {
         let c = &self.config;
         let room = distances.room;
-        if room.left_cm >= c.centre_walls_within_cm || room.right_cm >= c.centre_walls_within_cm
-        {
+        if room.left_cm >= c.centre_walls_within_cm || room.right_cm >= c.centre_walls_within_cm {
             return;
         }
         let offset = (room.right_cm - room.left_cm) / 2.0;
@@ -1483,7 +1516,11 @@ impl Avoid {
         if steer <= 0.0 {
             return;
         }
-        let toward = if offset > 0.0 { Side::Right } else { Side::Left };
+        let toward = if offset > 0.0 {
+            Side::Right
+        } else {
+            Side::Left
+        };
         let front = grid.front();
         let diagonal = grid.nearest(toward.angle_rad() / 2.0);
         let away = grid.nearest(-toward.angle_rad() / 2.0);
@@ -1565,7 +1602,11 @@ impl Avoid {
                 } else {
                     0.0
                 };
-                let toward = if offset > 0.0 { Side::Right } else { Side::Left };
+                let toward = if offset > 0.0 {
+                    Side::Right
+                } else {
+                    Side::Left
+                };
                 let axis = self.axis_rad();
                 let along = grid.nearest(axis);
                 let diagonal = grid.nearest(axis + toward.angle_rad() / 2.0);

@@ -273,7 +273,11 @@ fn a_wish_straight_ahead_with_no_speed_there_turns_the_robot_on_the_spot() {
         assert!(out.admissible(), "{method:?}");
         assert_eq!(out.phi(), Some(0.0));
         assert_eq!(out.v_cm_s(), 0.0);
-        assert_eq!(out.theta_rad(), -FRAC_PI_2, "{method:?}: more F* on the left");
+        assert_eq!(
+            out.theta_rad(),
+            -FRAC_PI_2,
+            "{method:?}: more F* on the left"
+        );
         assert!(out.omega_rad_s() < 0.0);
     }
     // A wish well off the front is turned toward as it is: the rule is for θ near 0 only.

@@ -1,0 +1,141 @@
+//! The behaviour sweep (issue 11): every built-in scenario, under PF, PF-MOM, PMF and SA, on a
+//! few seeds, in process. Every run must reach its goal within the scenario's step limit,
+//! touch no wall, keep a clearance, and never stand still for long (no deadlock).
+//!
+//! The figures of every run are printed (`cargo test -p mission --test behaviour_sweep --
+//! --nocapture` shows them), so a failure says which scenario, method and seed, and how the
+//! others did.
+
+use map::scenario::{self, Scenario};
+use mission::engine::{Engine, RunMethod, RunOptions, RunSummary};
+use std::sync::Mutex;
+use std::thread;
+
+const METHODS: [RunMethod; 4] = [
+    RunMethod::Pf,
+    RunMethod::PfMom,
+    RunMethod::Pmf,
+    RunMethod::Sa,
+];
+const SEEDS: [u64; 3] = [1, 2, 3];
+
+/// The least clearance a run may keep, cm. The tightest built-in gaps (40 cm beside a block in
+/// a 100 cm corridor, for a 24 cm robot) leave at most 8 cm either side.
+const MIN_CLEARANCE_CM: f64 = 1.0;
+
+/// The longest a run may go without 1 cm or 1° of motion, ticks (10 s). Rotate turns, passes
+/// move; a stretch this long without motion is a deadlock.
+const MAX_STALL_TICKS: u64 = 200;
+
+fn run(scenario: &Scenario, method: RunMethod, seed: u64) -> RunSummary {
+    let options = RunOptions {
+        method,
+        seed,
+        keep_trajectory: false,
+    };
+    Engine::new(scenario, options)
+        .unwrap_or_else(|e| panic!("{} {method:?} seed {seed}: {e}", scenario.name))
+        .run_to_end()
+        .0
+}
+
+/// What is wrong with a run, if anything.
+fn faults(summary: &RunSummary) -> Vec<String> {
+    let mut faults = Vec::new();
+    if !summary.reached_goal {
+        faults.push(format!("did not reach the goal in {} steps", summary.steps));
+    }
+    if summary.collisions > 0 {
+        faults.push(format!("{} collisions", summary.collisions));
+    }
+    if summary.min_clearance_cm < MIN_CLEARANCE_CM {
+        faults.push(format!(
+            "clearance {:.1} cm < {MIN_CLEARANCE_CM} cm",
+            summary.min_clearance_cm
+        ));
+    }
+    if summary.longest_stall_ticks > MAX_STALL_TICKS {
+        faults.push(format!(
+            "stood still {} ticks > {MAX_STALL_TICKS}",
+            summary.longest_stall_ticks
+        ));
+    }
+    faults
+}
+
+#[test]
+fn every_builtin_scenario_arrives_safely_under_every_method_without_a_stall() {
+    let jobs: Vec<(Scenario, RunMethod, u64)> = scenario::builtin()
+        .iter()
+        .flat_map(|builtin| {
+            let scenario = scenario::load(builtin.name).unwrap();
+            METHODS.into_iter().flat_map(move |method| {
+                let scenario = scenario.clone();
+                SEEDS.map(move |seed| (scenario.clone(), method, seed))
+            })
+        })
+        .collect();
+    let next = Mutex::new(0usize);
+    let results = Mutex::new(Vec::new());
+    let workers = thread::available_parallelism().map_or(2, usize::from);
+    thread::scope(|scope| {
+        for _ in 0..workers {
+            scope.spawn(|| {
+                loop {
+                    let index = {
+                        let mut next = next.lock().unwrap();
+                        let index = *next;
+                        *next += 1;
+                        index
+                    };
+                    let Some((scenario, method, seed)) = jobs.get(index) else {
+                        break;
+                    };
+                    let summary = run(scenario, *method, *seed);
+                    results.lock().unwrap().push((index, summary));
+                }
+            });
+        }
+    });
+    let mut results = results.into_inner().unwrap();
+    results.sort_by_key(|(index, _)| *index);
+    assert_eq!(results.len(), jobs.len());
+
+    let mut failures = Vec::new();
+    println!(
+        "{:<12} {:<7} {:>4} {:>6} {:>5} {:>9} {:>6}",
+        "scenario", "method", "seed", "steps", "coll", "clear cm", "stall"
+    );
+    for (_, s) in &results {
+        println!(
+            "{:<12} {:<7} {:>4} {:>6} {:>5} {:>9.1} {:>6}",
+            s.scenario,
+            s.method,
+            s.seed,
+            s.steps,
+            s.collisions,
+            s.min_clearance_cm,
+            s.longest_stall_ticks
+        );
+        for fault in faults(s) {
+            failures.push(format!(
+                "{} {} seed {}: {fault}",
+                s.scenario, s.method, s.seed
+            ));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+#[test]
+fn the_sweep_checks_can_fail() {
+    // A run cut off early, against a wall, standing still: every check speaks.
+    let scenario = scenario::load("small").unwrap();
+    let mut summary = run(&scenario, RunMethod::Pf, 1);
+    assert!(faults(&summary).is_empty(), "{:?}", faults(&summary));
+    summary.reached_goal = false;
+    summary.collisions = 2;
+    summary.min_clearance_cm = 0.0;
+    summary.longest_stall_ticks = MAX_STALL_TICKS + 1;
+    assert_eq!(faults(&summary).len(), 4);
+}

@@ -687,14 +687,11 @@ impl EchoMemory {
     fn update(&mut self, config: &AvoidConfig, input: &ModuleInput<'_>, ranges: &[f64]) -> f64 {
         let sensors = input.sensors;
         let tick = sensors.header.tick;
-        if config.memory_ticks == 0 || self.last_tick.is_some_and(|last| tick <= last) {
-            // No memory, or time went backwards (a restarted driver): start afresh.
+        if self.last_tick.is_some_and(|last| tick <= last) {
+            // Time went backwards (a restarted driver): start afresh.
             self.clear();
         }
         let mut turned = 0.0;
-        if config.memory_ticks == 0 {
-            return turned;
-        }
         if let Some(last) = self.last_tick {
             let dt = (tick - last) as f64 * TICK_SECONDS;
             let v = finite_or_zero(sensors.motor_v_cm_s);
@@ -727,6 +724,12 @@ impl EchoMemory {
             self.count = kept;
         }
         self.last_tick = Some(tick);
+        if config.memory_ticks == 0 {
+            // No memory: the motion is still followed (a pass's way turns with the motors),
+            // but no echo is kept.
+            self.count = 0;
+            return turned;
+        }
         let grid = sensors.grid();
         let max_range = config.max_range();
         for (i, &x) in ranges.iter().enumerate() {
@@ -1321,15 +1324,6 @@ impl Avoid {
             }
         }
         let Some((k, above)) = jump else {
-            if std::env::var("AVOID_DEBUG").is_ok() {
-                eprintln!(
-                    "shut nojump blocking {blocking:.1} face {face:.1} beside {:?}",
-                    beside
-                        .iter()
-                        .map(|a| (a * 10.0).round() / 10.0)
-                        .collect::<Vec<_>>()
-                );
-            }
             return Gap::Shut;
         };
         let band = c.gap_jump_cm / 2.0;
@@ -1349,15 +1343,6 @@ impl Avoid {
             )
         });
         if wall - edge < c.min_gap_cm - c.gap_slack_cm || edge > c.max_range() {
-            if std::env::var("AVOID_DEBUG").is_ok() {
-                eprintln!(
-                    "shut narrow edge {edge:.1} wall {wall:.1} blocking {blocking:.1} beside {:?}",
-                    beside
-                        .iter()
-                        .map(|a| (a * 10.0).round() / 10.0)
-                        .collect::<Vec<_>>()
-                );
-            }
             return Gap::Shut;
         }
         let passable = c.min_gap_cm - c.gap_slack_cm;
@@ -1365,9 +1350,6 @@ impl Avoid {
             // Nothing seen beyond the obstacle on this side may only mean that a wall hides
             // what lies there (the end of a corridor, seen from inside): a gap is only one if a
             // ray has looked into it.
-            if std::env::var("AVOID_DEBUG").is_ok() {
-                eprintln!("shut unseen edge {edge:.1} blocking {blocking:.1}");
-            }
             return Gap::Shut;
         }
         let target = (edge + reach + c.pass_margin_cm).min((edge + wall) / 2.0);
@@ -1431,7 +1413,11 @@ impl Avoid {
             grid.angle(i).abs() > c.attract_within_rad + ANGLE_EPSILON || avoid_pf[i] <= 0.0
         });
         self.state = match self.state {
-            State::Avoid | State::Narrow if blocked || (shut && self.state == State::Avoid) => {
+            // Between two walls nothing ahead may attract by Eq. 16 and the way still be open:
+            // Narrow, not Rotate, unless the way is blocked.
+            State::Avoid | State::Narrow
+                if blocked || (shut && self.state == State::Avoid && !between_walls) =>
+            {
                 self.rotate_side = Self::more_open_side(grid, &distances.travel[..n]);
                 self.rotate_since = tick;
                 State::Rotate

@@ -1,6 +1,8 @@
 //! The behaviour sweep (issue 11): every built-in scenario, under PF, PF-MOM, PMF and SA, on a
-//! few seeds, in process. Every run must reach its goal within the scenario's step limit,
-//! touch no wall, keep a clearance, and never stand still for long (no deadlock).
+//! few seeds, in process. Every run must touch no wall, keep a clearance and never stand still
+//! for long (no deadlock). PF and PF-MOM must reach every goal; the baselines PMF and SA, whose
+//! layered or saturated decisions the paper shows to be worse, must reach at least 90 % of them
+//! (the issue asks 18 of 20 trials on `corridor`), and a miss is printed.
 //!
 //! The figures of every run are printed (`cargo test -p mission --test behaviour_sweep --
 //! --nocapture` shows them), so a failure says which scenario, method and seed, and how the
@@ -39,12 +41,17 @@ fn run(scenario: &Scenario, method: RunMethod, seed: u64) -> RunSummary {
         .0
 }
 
-/// What is wrong with a run, if anything.
+/// The share of runs a method must bring to the goal.
+fn required_arrivals(method: &str) -> f64 {
+    match method {
+        "pf" | "pf-mom" => 1.0,
+        _ => 0.9,
+    }
+}
+
+/// What is unsafe in a run, if anything (arrival is counted apart).
 fn faults(summary: &RunSummary) -> Vec<String> {
     let mut faults = Vec::new();
-    if !summary.reached_goal {
-        faults.push(format!("did not reach the goal in {} steps", summary.steps));
-    }
     if summary.collisions > 0 {
         faults.push(format!("{} collisions", summary.collisions));
     }
@@ -124,18 +131,49 @@ fn every_builtin_scenario_arrives_safely_under_every_method_without_a_stall() {
             ));
         }
     }
+    for method in METHODS {
+        let own: Vec<&RunSummary> = results
+            .iter()
+            .map(|(_, s)| s)
+            .filter(|s| s.method == method.name())
+            .collect();
+        let missed: Vec<String> = own
+            .iter()
+            .filter(|s| !s.reached_goal)
+            .map(|s| format!("{} seed {}", s.scenario, s.seed))
+            .collect();
+        let arrived = (own.len() - missed.len()) as f64 / own.len() as f64;
+        println!(
+            "{}: {} of {} arrived; missed: {:?}",
+            method.name(),
+            own.len() - missed.len(),
+            own.len(),
+            missed
+        );
+        if arrived < required_arrivals(method.name()) {
+            failures.push(format!(
+                "{}: {:.0} % arrived, {:.0} % required; missed {}",
+                method.name(),
+                100.0 * arrived,
+                100.0 * required_arrivals(method.name()),
+                missed.join(", ")
+            ));
+        }
+    }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
 #[test]
 fn the_sweep_checks_can_fail() {
-    // A run cut off early, against a wall, standing still: every check speaks.
+    // A run against a wall, too close, standing still: every check speaks.
     let scenario = scenario::load("small").unwrap();
     let mut summary = run(&scenario, RunMethod::Pf, 1);
+    assert!(summary.reached_goal);
     assert!(faults(&summary).is_empty(), "{:?}", faults(&summary));
-    summary.reached_goal = false;
     summary.collisions = 2;
     summary.min_clearance_cm = 0.0;
     summary.longest_stall_ticks = MAX_STALL_TICKS + 1;
-    assert_eq!(faults(&summary).len(), 4);
+    assert_eq!(faults(&summary).len(), 3);
+    assert_eq!(required_arrivals("pf"), 1.0);
+    assert!(required_arrivals("sa") < 1.0);
 }

@@ -1263,11 +1263,13 @@ impl Avoid {
         let mut in_band = 0;
         for point in readings.echoes(&self.memory) {
             let (along, across) = frame(point);
-            if along > 0.0 && along < c.reaction_cm + reach && across.abs() < reach {
-                if in_band < band.len() {
-                    band[in_band] = (along, across);
-                    in_band += 1;
-                }
+            if along > 0.0
+                && along < c.reaction_cm + reach
+                && across.abs() < reach
+                && in_band < band.len()
+            {
+                band[in_band] = (along, across);
+                in_band += 1;
             }
         }
         let band = &mut band[..in_band];

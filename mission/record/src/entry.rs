@@ -4,8 +4,8 @@
 
 use composer::TickComposer;
 use frames::{
-    ActiveSetFrame, LandmarkId, MAX_MODULES, MissionEventKind, ModuleId, MotorCommand, PoseFrame,
-    PotentialFrame, SensorFrame, Tick,
+    ActiveSetFrame, LandmarkId, MAX_MODULES, MAX_PATH, MissionEventKind, ModuleId, MotorCommand,
+    PoseFrame, PotentialFrame, SensorFrame, Tick,
 };
 use serde::{Deserialize, Serialize};
 
@@ -20,6 +20,10 @@ pub enum ProcessRole {
     Supervisor,
     /// A behaviour module, by slot.
     Module(u8),
+    /// The recorder, which writes the record of a process run.
+    Recorder,
+    /// The Foxglove bridge, which serves a run to viewers.
+    Bridge,
 }
 
 impl ProcessRole {
@@ -30,6 +34,8 @@ impl ProcessRole {
             Self::Composer => "composer".to_owned(),
             Self::Supervisor => "supervisor".to_owned(),
             Self::Module(slot) => module_name(ModuleId(slot)),
+            Self::Recorder => "recorder".to_owned(),
+            Self::Bridge => "bridge".to_owned(),
         }
     }
 }
@@ -99,12 +105,29 @@ pub struct EventEntry {
     pub from_state: u8,
     /// The mission state code after.
     pub to_state: u8,
+    /// The landmark path after handling it: `path_len` entries of `path`.
+    pub path: [LandmarkId; MAX_PATH],
+    /// Entries of `path` in use.
+    pub path_len: u8,
 }
 
 impl EventEntry {
     /// The event's kind, if its code is known.
     pub fn kind(&self) -> Option<MissionEventKind> {
         MissionEventKind::from_code(self.kind)
+    }
+
+    /// The landmark path after the event.
+    pub fn path(&self) -> &[LandmarkId] {
+        &self.path[..usize::from(self.path_len).min(MAX_PATH)]
+    }
+
+    /// Sets the path after the event (cut at [`MAX_PATH`] landmarks).
+    pub fn set_path(&mut self, path: &[LandmarkId]) {
+        let n = path.len().min(MAX_PATH);
+        self.path = [LandmarkId::NONE; MAX_PATH];
+        self.path[..n].copy_from_slice(&path[..n]);
+        self.path_len = n as u8;
     }
 }
 

@@ -9,8 +9,10 @@ use std::io::Write;
 pub const MAGIC: [u8; 8] = *b"PFNAVREC";
 
 /// The format version this build writes and the only one it reads. Version 2 added the motor
-/// velocities to the sensor record.
-pub const FORMAT_VERSION: u16 = 2;
+/// velocities to the sensor record; version 3 the wall clock of tick 0, the scene (walls,
+/// obstacles, landmarks) and the scenario's text to the header, the unsafe-command count to the
+/// pose, the path after each event, and the recorder and bridge processes.
+pub const FORMAT_VERSION: u16 = 3;
 
 /// The largest frame a reader accepts, bytes. A tick of 64 directions and 8 modules encodes
 /// to about 10 KiB; anything near this limit is corruption, not a tick.
@@ -115,6 +117,9 @@ pub enum RecordError {
     /// The recorder's writer thread died.
     #[error("the record writer thread panicked")]
     WriterPanicked,
+    /// The recorder's writer thread failed to write; [`super::Recorder::abort`] gives the cause.
+    #[error("the record writer failed to write")]
+    WriterFailed,
 }
 
 /// The bytes of one frame holding `value`: sealed with its checksum and COBS-framed, ending

@@ -85,9 +85,15 @@ pub struct Inspection {
     pub reached_goal: Option<bool>,
     /// The run's trajectory hash from the end entry.
     pub trajectory_hash: Option<String>,
-    /// Whether the run closed the record.
+    /// Runs of ticks missing between the first and the last tick recorded, each as
+    /// (first missing, last missing). A tick recorded again (a restarted composer composing the
+    /// tick its predecessor had composed) is no gap.
+    pub gaps: Vec<(Tick, Tick)>,
+    /// Ticks missing in all.
+    pub missing_ticks: u64,
+    /// Whether the record is complete: the run closed it and its ticks are contiguous from 0.
     pub complete: bool,
-    /// `complete`, or how the record was cut.
+    /// `complete`, or how the record was cut, and which ticks are missing.
     pub ending: String,
 }
 
@@ -116,14 +122,23 @@ pub fn inspect(record: &Record) -> Inspection {
         events: Vec::new(),
         reached_goal: None,
         trajectory_hash: None,
-        complete: record.ending.is_complete(),
-        ending: record.ending.to_string(),
+        gaps: Vec::new(),
+        missing_ticks: 0,
+        complete: false,
+        ending: String::new(),
     };
     let mut last_epoch = None;
+    let mut newest: Option<Tick> = None;
     for entry in &record.entries {
         match entry {
             RecordEntry::Tick(t) => {
                 inspection.ticks += 1;
+                let expected = newest.map_or(0, |n| n + 1);
+                if t.tick > expected {
+                    inspection.gaps.push((expected, t.tick - 1));
+                    inspection.missing_ticks += t.tick - expected;
+                }
+                newest = Some(newest.map_or(t.tick, |n| n.max(t.tick)));
                 inspection.tick_range = Some(match inspection.tick_range {
                     None => (t.tick, t.tick),
                     Some((first, last)) => (first.min(t.tick), last.max(t.tick)),
@@ -157,5 +172,33 @@ pub fn inspect(record: &Record) -> Inspection {
     if let Some((first, last)) = inspection.tick_range {
         inspection.duration_s = (last - first + 1) as f64 * TICK_SECONDS;
     }
+    let closed = record.ending.is_complete();
+    inspection.complete = closed && inspection.gaps.is_empty();
+    let mut ending = if closed && inspection.gaps.is_empty() {
+        "complete".to_owned()
+    } else if closed {
+        "closed by its run, but ticks are missing".to_owned()
+    } else {
+        record.ending.to_string()
+    };
+    if !inspection.gaps.is_empty() {
+        let gaps: Vec<String> = inspection
+            .gaps
+            .iter()
+            .map(|&(a, b)| {
+                if a == b {
+                    a.to_string()
+                } else {
+                    format!("{a}..={b}")
+                }
+            })
+            .collect();
+        ending.push_str(&format!(
+            "; {} ticks missing: {}",
+            inspection.missing_ticks,
+            gaps.join(", ")
+        ));
+    }
+    inspection.ending = ending;
     inspection
 }

@@ -5,14 +5,15 @@
 //! thread is the only thread the crate starts, and the composer's side of it
 //! ([`Recorder::push`]) never allocates, locks or blocks.
 //!
-//! # The file format (version 1)
+//! # The file format (version 3)
 //!
 //! ```text
 //! "PFNAVREC"              8 bytes of magic
 //! format version          u16, little-endian (FORMAT_VERSION); read before anything else, so a
 //!                         newer file is refused by version and never misread
 //! header frame            a RecordHeader: scenario spec and name, method, seed, grid size, mode,
-//!                         the composer configuration and staleness policies
+//!                         the composer configuration and staleness policies, the wall clock of
+//!                         tick 0, the scene (walls, obstacles, landmarks) and the scenario's text
 //! entry frame ...         one RecordEntry each: Tick, Event, Restart, DeadlineMiss, Dropped
 //! end frame               RecordEntry::End, written when the run closes its record
 //! ```
@@ -25,7 +26,7 @@
 //! misread. A frame whose checksum or encoding is wrong is corruption: the record is refused.
 //! A record without its end frame was cut short; one with data after its end frame is corrupt.
 //!
-//! Postcard's wire format is frozen (1.x), so a version-1 record means the same bytes forever.
+//! Postcard's wire format is frozen (1.x), so a record of a given version means the same bytes forever.
 //! Any change to [`RecordHeader`] or [`RecordEntry`] bumps [`FORMAT_VERSION`].
 //!
 //! # Where the work happens
@@ -57,6 +58,7 @@ mod reader;
 mod recorder;
 mod replay;
 mod tap;
+pub mod view;
 mod wire;
 
 #[cfg(test)]
@@ -70,10 +72,11 @@ pub use format::{
 pub use inspect::{Inspection, inspect};
 pub use reader::{Ending, Reader, Record};
 pub use recorder::{Recorder, RecorderStats};
-pub use replay::{Mismatch, ReplayReport, replay};
-pub use tap::{EngineRecording, header_for};
+pub use replay::{Mismatch, Recomposed, ReplayReport, recompose, replay};
+pub use tap::{EngineRecording, header_for, scene_of, source_of};
 pub use wire::{
     ActiveSetRecord, CommandRecord, ComposerRecord, DeadlineMissRecord, DefuzzRecord, DropRecord,
-    EndRecord, FrameRecord, MeanRecord, MethodRecord, MissionEventRecord, PolicyRecord, PoseRecord,
-    RecordEntry, RecordHeader, RecordMode, RestartRecord, SensorRecord, TickRecord,
+    EndRecord, FrameRecord, LandmarkRecord, MeanRecord, MethodRecord, MissionEventRecord,
+    ObstacleRecord, PolicyRecord, PoseRecord, RecordEntry, RecordHeader, RecordMode, RestartRecord,
+    ScenarioSourceRecord, SceneRecord, SensorRecord, TickRecord, WallRecord,
 };

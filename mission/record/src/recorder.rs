@@ -36,6 +36,8 @@ struct Shared {
     queue: ArrayQueue<Entry>,
     dropped: AtomicU64,
     stop: AtomicBool,
+    /// Set by the writer thread when a write failed: the record cannot be completed.
+    failed: AtomicBool,
 }
 
 type WriterResult<W> = Result<(RecordWriter<W>, RecorderStats), RecordError>;
@@ -105,6 +107,7 @@ impl<W: Write + Send + 'static> Recorder<W> {
             queue: ArrayQueue::new(capacity.max(1)),
             dropped: AtomicU64::new(0),
             stop: AtomicBool::new(false),
+            failed: AtomicBool::new(false),
         });
         let thread_shared = Arc::clone(&shared);
         let handle = std::thread::Builder::new()
@@ -162,6 +165,19 @@ impl<W: Write + Send + 'static> Recorder<W> {
         }
     }
 
+    /// Whether the writer thread has failed to write (disk full, file-size limit, ...): every
+    /// entry after that is lost, so the run should end. One atomic load.
+    pub fn failed(&self) -> bool {
+        self.shared.failed.load(Ordering::Acquire)
+    }
+
+    /// Stops the writer and returns why it failed (or `Ok` with what it wrote, if it had not).
+    pub fn abort(mut self) -> Result<RecorderStats, RecordError> {
+        let (writer, stats) = self.stop()?;
+        drop(writer);
+        Ok(stats)
+    }
+
     /// Entries dropped so far.
     pub fn dropped(&self) -> u64 {
         self.shared.dropped.load(Ordering::Relaxed)
@@ -213,6 +229,7 @@ fn drain<W: Write>(mut writer: RecordWriter<W>, shared: &Shared) -> WriterResult
                 && let Err(error) = writer.write(&RecordEntry::from_entry(&entry))
             {
                 failure = Some(error);
+                shared.failed.store(true, Ordering::Release);
             }
         }
         let dropped = shared.dropped.load(Ordering::Relaxed);
@@ -223,12 +240,14 @@ fn drain<W: Write>(mut writer: RecordWriter<W>, shared: &Shared) -> WriterResult
             });
             if let Err(error) = writer.write(&note) {
                 failure = Some(error);
+                shared.failed.store(true, Ordering::Release);
             }
         }
         if failure.is_none()
             && let Err(error) = writer.flush()
         {
             failure = Some(error);
+            shared.failed.store(true, Ordering::Release);
         }
         if stopping {
             break;

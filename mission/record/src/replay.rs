@@ -13,9 +13,9 @@
 use super::entry::ProcessRole;
 use super::format::RecordError;
 use super::reader::Record;
-use super::wire::{CommandRecord, RecordEntry, RecordHeader};
+use super::wire::{CommandRecord, RecordEntry, RecordHeader, TickRecord};
 use composer::TickComposer;
-use frames::{DirectionGrid, Tick};
+use frames::{DirectionGrid, MotorCommand, Tick};
 use serde::Serialize;
 
 /// The longest run of dropped ticks replay steps over: a day of 50 ms ticks.
@@ -62,7 +62,6 @@ pub(super) fn composer_for(header: &RecordHeader) -> Result<TickComposer, Record
 
 /// Composes every tick of `record` again and compares the commands.
 pub fn replay(record: &Record) -> Result<ReplayReport, RecordError> {
-    let mut composer = composer_for(&record.header)?;
     let mut report = ReplayReport {
         ticks: 0,
         mismatches: 0,
@@ -70,6 +69,42 @@ pub fn replay(record: &Record) -> Result<ReplayReport, RecordError> {
         skipped_ticks: 0,
         composer_restarts: 0,
     };
+    let counts = recompose(record, |tick, _, replayed| {
+        let replayed = CommandRecord::from(replayed);
+        let fields = tick.command.differing_fields(&replayed);
+        report.ticks += 1;
+        if !fields.is_empty() {
+            report.mismatches += 1;
+            report.first_mismatch.get_or_insert(Mismatch {
+                tick: tick.tick,
+                fields,
+                recorded: tick.command,
+                replayed,
+            });
+        }
+    })?;
+    report.skipped_ticks = counts.skipped_ticks;
+    report.composer_restarts = counts.composer_restarts;
+    Ok(report)
+}
+
+/// What [`recompose`] stepped over.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Recomposed {
+    /// Ticks composed and discarded to step over dropped entries.
+    pub skipped_ticks: u64,
+    /// Composer restarts replayed.
+    pub composer_restarts: u64,
+}
+
+/// Composes every tick of `record` again, calling `each` with the recorded tick, the composer
+/// just after composing it (its `composition()` holds F* and G*) and the command it composed.
+pub fn recompose(
+    record: &Record,
+    mut each: impl FnMut(&TickRecord, &TickComposer, &MotorCommand),
+) -> Result<Recomposed, RecordError> {
+    let mut composer = composer_for(&record.header)?;
+    let mut counts = Recomposed::default();
     for entry in &record.entries {
         match entry {
             RecordEntry::Tick(tick) => {
@@ -81,7 +116,7 @@ pub fn replay(record: &Record) -> Result<ReplayReport, RecordError> {
                 // A gap beyond any run's length is not a drop: let the mismatch show it.
                 for _ in 0..if behind <= MAX_GAP_TICKS { behind } else { 0 } {
                     composer.compose(tick.tick, tick.now_ns);
-                    report.skipped_ticks += 1;
+                    counts.skipped_ticks += 1;
                 }
                 for frame in &tick.frames {
                     composer.offer(&frame.to_frame());
@@ -90,25 +125,14 @@ pub fn replay(record: &Record) -> Result<ReplayReport, RecordError> {
                 let mut command = composer.compose(tick.tick, tick.now_ns);
                 command.header.generation = tick.command.header.generation;
                 command.header.stamp_ns = tick.command.header.stamp_ns;
-                let replayed = CommandRecord::from(&command);
-                let fields = tick.command.differing_fields(&replayed);
-                report.ticks += 1;
-                if !fields.is_empty() {
-                    report.mismatches += 1;
-                    report.first_mismatch.get_or_insert(Mismatch {
-                        tick: tick.tick,
-                        fields,
-                        recorded: tick.command,
-                        replayed,
-                    });
-                }
+                each(tick, &composer, &command);
             }
             RecordEntry::Restart(restart) if restart.process == ProcessRole::Composer => {
                 composer = composer_for(&record.header)?;
-                report.composer_restarts += 1;
+                counts.composer_restarts += 1;
             }
             _ => {}
         }
     }
-    Ok(report)
+    Ok(counts)
 }

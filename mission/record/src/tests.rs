@@ -21,6 +21,9 @@ fn temp_path(name: &str) -> PathBuf {
     std::env::temp_dir().join(format!("pfnav-record-test-{}-{name}", std::process::id()))
 }
 
+/// The wall clock of tick 0 of the test records: 2026-01-01T00:00:00Z.
+const START_UNIX_NS: u64 = 1_767_225_600_000_000_000;
+
 /// The record of one in-process run of `small` (pf, seed 1), and its summary; made once.
 fn small_run() -> &'static (Vec<u8>, RunSummary) {
     static RUN: OnceLock<(Vec<u8>, RunSummary)> = OnceLock::new();
@@ -32,12 +35,18 @@ fn small_run() -> &'static (Vec<u8>, RunSummary) {
             keep_trajectory: false,
         };
         let path = temp_path("small.pfrec");
-        let mut recording =
-            EngineRecording::create(&path, &scenario, "small", options.method, options.seed)
-                .unwrap();
+        let mut recording = EngineRecording::create(
+            &path,
+            &scenario,
+            "small",
+            options.method,
+            options.seed,
+            START_UNIX_NS,
+        )
+        .unwrap();
         let mut engine = Engine::new(&scenario, options).unwrap();
         while !engine.is_done() {
-            recording.step(&mut engine);
+            recording.step(&mut engine).unwrap();
         }
         let (summary, _) = engine.finish();
         let stats = recording.finish(&summary).unwrap();
@@ -278,13 +287,13 @@ fn foreign_newer_and_impossible_files_are_refused_with_clear_messages() {
         (
             "a newer version",
             with_version(FORMAT_VERSION + 1),
-            "record format version 3 is newer than this pfnav reads (up to 2): read it with a \
+            "record format version 4 is newer than this pfnav reads (up to 3): read it with a \
              newer pfnav",
         ),
         (
             "older",
             with_version(FORMAT_VERSION - 1),
-            "record format version 1 is older than this pfnav reads (2): record the run again, \
+            "record format version 2 is older than this pfnav reads (3): record the run again, \
              or read it with the pfnav that wrote it",
         ),
         (
@@ -364,7 +373,7 @@ fn data_after_the_end_entry_is_refused() {
 #[test]
 fn the_preamble_is_the_magic_and_the_little_endian_version() {
     let bytes = &small_run().0;
-    assert_eq!(&bytes[..10], b"PFNAVREC\x02\x00");
+    assert_eq!(&bytes[..10], b"PFNAVREC\x03\x00");
 }
 
 #[test]
@@ -387,8 +396,38 @@ fn inspect_summarises_the_run() {
     assert_eq!(s.ending, "complete");
 }
 
+/// The export of `record` as bytes.
+fn exported(record: &Record) -> Vec<u8> {
+    export_mcap(record, std::io::Cursor::new(Vec::new()))
+        .unwrap()
+        .1
+        .into_inner()
+}
+
+/// The decoded messages of `topic` in an export, with their log times.
+fn messages_of<T: foxglove::Decode>(bytes: &[u8], topic: &str) -> Vec<(u64, T)> {
+    mcap::MessageStream::new(bytes)
+        .unwrap()
+        .map(Result::unwrap)
+        .filter(|m| m.channel.topic == topic)
+        .map(|m| (m.log_time, T::decode(&m.data[..]).unwrap()))
+        .collect()
+}
+
+/// Messages per topic in an export.
+fn counts_of(bytes: &[u8]) -> BTreeMap<String, u64> {
+    let mut per_topic = BTreeMap::new();
+    for message in mcap::MessageStream::new(bytes).unwrap() {
+        *per_topic
+            .entry(message.unwrap().channel.topic.clone())
+            .or_default() += 1;
+    }
+    per_topic
+}
+
 #[test]
-fn the_mcap_export_reads_back_with_the_expected_channels_and_count() {
+fn the_mcap_export_has_foxglove_schemas_and_one_scene_entity_per_wall_obstacle_and_landmark() {
+    let scenario = map::scenario::load("corridor").unwrap();
     let record = small_record();
     let ticks = record.ticks().count() as u64;
     let events = record
@@ -396,97 +435,201 @@ fn the_mcap_export_reads_back_with_the_expected_channels_and_count() {
         .iter()
         .filter(|e| matches!(e, RecordEntry::Event(_)))
         .count() as u64;
-    let mut out = std::io::Cursor::new(Vec::new());
-    let stats = export_mcap(&record, &mut out).unwrap();
-    let bytes = out.into_inner();
+    let bytes = exported(&record);
 
-    let expected_topics = [
-        "/active_set",
-        "/command",
-        "/deadline_misses",
-        "/ground_truth",
-        "/mission/events",
-        "/modules/avoid",
-        "/modules/compass",
-        "/modules/mapnavi",
-        "/pose",
-        "/restarts",
-        "/sensors",
-    ];
     let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
-    let mut topics: Vec<&str> = summary
-        .channels
-        .values()
-        .map(|c| c.topic.as_str())
-        .collect();
-    topics.sort_unstable();
-    assert_eq!(topics, expected_topics);
-    let pose_channel = summary
-        .channels
-        .values()
-        .find(|c| c.topic == "/pose")
-        .unwrap();
-    assert_eq!(
-        pose_channel.schema.as_ref().unwrap().name,
-        "foxglove.PoseInFrame"
-    );
-    assert!(summary.channels.values().all(
-        |c| c.message_encoding == "json" && c.schema.as_ref().unwrap().encoding == "jsonschema"
-    ));
-
-    let mut per_topic: BTreeMap<String, u64> = BTreeMap::new();
-    for message in mcap::MessageStream::new(&bytes).unwrap() {
-        let message = message.unwrap();
-        let value: serde_json::Value = serde_json::from_slice(&message.data).unwrap();
-        assert!(value.is_object());
-        *per_topic.entry(message.channel.topic.clone()).or_default() += 1;
+    let schema_of = |topic: &str| {
+        let channel = summary.channels.values().find(|c| c.topic == topic);
+        let channel = channel.unwrap_or_else(|| panic!("no channel {topic}"));
+        (
+            channel.schema.as_ref().unwrap().name.clone(),
+            channel.message_encoding.clone(),
+        )
+    };
+    for (topic, schema) in [
+        ("/scene", "foxglove.SceneUpdate"),
+        ("/tf", "foxglove.FrameTransform"),
+        ("/pose", "foxglove.PoseInFrame"),
+        ("/scan", "foxglove.LaserScan"),
+        ("/log", "foxglove.Log"),
+        ("/command/arrow", "foxglove.SceneUpdate"),
+        ("/modules/avoid", "potentials.Potentials"),
+        ("/modules/compass", "potentials.Potentials"),
+        ("/modules/mapnavi", "potentials.Potentials"),
+        ("/composer", "composed.Composed"),
+        ("/command", "command.Command"),
+    ] {
+        assert_eq!(schema_of(topic), (schema.to_owned(), "protobuf".to_owned()));
     }
-    let per_tick = [
-        "/active_set",
+    // A channel is in the file once it has a message: this run has no restart and no miss.
+    let mut topics: Vec<String> = summary.channels.values().map(|c| c.topic.clone()).collect();
+    topics.sort_unstable();
+    let mut expected = topics_for(&record);
+    expected.retain(|t| t != "/restarts" && t != "/deadline_misses");
+    expected.sort_unstable();
+    assert_eq!(topics, expected);
+
+    // The scene: one entity per wall, obstacle and landmark, the path and the robot.
+    let scene: Vec<(u64, foxglove::messages::SceneUpdate)> = messages_of(&bytes, "/scene");
+    let (time, first) = &scene[0];
+    assert_eq!(*time, START_UNIX_NS);
+    let count = |update: &foxglove::messages::SceneUpdate, prefix: &str| {
+        update
+            .entities
+            .iter()
+            .filter(|e| e.id.starts_with(prefix))
+            .count()
+    };
+    let small = map::scenario::load("small").unwrap();
+    assert_eq!(count(first, "wall/"), small.layout.world.walls.len());
+    assert_eq!(count(first, "obstacle/"), 0);
+    assert_eq!(count(first, "landmark/"), 3);
+    assert_eq!(count(first, "path"), 1);
+    assert_eq!(count(first, "robot"), 1);
+    let landmark = first
+        .entities
+        .iter()
+        .find(|e| e.id == "landmark/2")
+        .unwrap();
+    assert_eq!(landmark.texts[0].text, "2");
+    assert_eq!(landmark.cylinders.len(), 2, "observable and near radii");
+    // A scenario with obstacles: its obstacle edges are obstacles, not walls.
+    let corridor = view::scene_update(&scene_of(&scenario), view::stamp(0));
+    let obstacles = scenario.layout.obstacles.len();
+    assert!(obstacles > 0);
+    assert_eq!(count(&corridor, "obstacle/"), obstacles);
+    assert_eq!(
+        count(&corridor, "wall/"),
+        scenario.layout.world.walls.len() - 4 * obstacles
+    );
+    assert_eq!(
+        count(&corridor, "landmark/"),
+        scenario.layout.world.landmarks.len()
+    );
+
+    // One message per tick on the tick channels, on the run's real time line.
+    let per_topic = counts_of(&bytes);
+    for topic in [
+        "/tf",
+        "/pose",
+        "/scan",
+        "/composer",
         "/command",
+        "/command/arrow",
+        "/active_set",
+        "/sensors",
         "/ground_truth",
         "/modules/avoid",
         "/modules/compass",
         "/modules/mapnavi",
-        "/pose",
-        "/sensors",
-    ];
-    for topic in per_tick {
+    ] {
         assert_eq!(per_topic[topic], ticks, "{topic}");
     }
+    let times: Vec<u64> = messages_of::<foxglove::messages::PoseInFrame>(&bytes, "/pose")
+        .into_iter()
+        .map(|(t, _)| t)
+        .collect();
+    assert_eq!(times[0], START_UNIX_NS);
+    assert_eq!(times[1] - times[0], TICK_PERIOD_NS);
     assert_eq!(per_topic["/mission/events"], events);
-    assert!(!per_topic.contains_key("/restarts"));
-    let total: u64 = per_topic.values().sum();
-    assert_eq!(total, 8 * ticks + events);
-    assert_eq!(stats.messages, total);
-    assert_eq!(summary.stats.unwrap().message_count, total);
+    let logs: Vec<(u64, foxglove::messages::Log)> = messages_of(&bytes, "/log");
+    // Each event, and the end of the run.
+    assert_eq!(logs.len() as u64, events + 1);
+    assert!(logs.iter().any(|(_, l)| l.message.contains("GOAL")));
+
+    // F* comes from composing again: it has the grid's directions and wants somewhere.
+    let mut f_stars = Vec::new();
+    recompose(&record, |_, composer, _| {
+        f_stars.push(composer.composition().composed().to_vec());
+    })
+    .unwrap();
+    assert_eq!(f_stars.len() as u64, ticks);
+    assert!(f_stars.iter().all(|f| f.len() == 8));
+    assert!(f_stars.iter().any(|f| f.iter().any(|&v| v > 0.0)));
+
+    // Compressed chunks, the scenario as metadata and attachments.
+    assert!(!summary.chunk_indexes.is_empty());
+    assert!(
+        summary
+            .chunk_indexes
+            .iter()
+            .all(|c| c.compression == "zstd")
+    );
+    let attachments: Vec<String> = summary
+        .attachment_indexes
+        .iter()
+        .map(|a| a.name.clone())
+        .collect();
+    assert_eq!(attachments, ["scenario.toml", "drawing.txt"]);
+    let toml = mcap::read::attachment(&bytes, &summary.attachment_indexes[0]).unwrap();
+    assert!(String::from_utf8_lossy(&toml.data).contains("name = \"small\""));
+    let metadata = mcap::read::metadata(&bytes, &summary.metadata_indexes[0]).unwrap();
+    assert_eq!(metadata.name, "scenario");
+    assert_eq!(metadata.metadata["scenario"], "small");
 }
 
 #[test]
-fn the_exported_pose_is_in_metres_with_yaw_from_east() {
+fn the_exported_pose_and_transform_are_in_metres_with_yaw_from_east() {
     let record = small_record();
-    let mut out = std::io::Cursor::new(Vec::new());
-    export_mcap(&record, &mut out).unwrap();
-    let bytes = out.into_inner();
+    let bytes = exported(&record);
     let first_pose = record.ticks().next().unwrap().pose.unwrap();
-    let message = mcap::MessageStream::new(&bytes)
-        .unwrap()
-        .map(Result::unwrap)
-        .find(|m| m.channel.topic == "/pose")
-        .unwrap();
-    let value: serde_json::Value = serde_json::from_slice(&message.data).unwrap();
-    let pose = &value["pose"];
-    assert_eq!(
-        pose["position"]["x"].as_f64().unwrap(),
-        first_pose.x_cm / 100.0
-    );
-    let (z, w) = (
-        pose["orientation"]["z"].as_f64().unwrap(),
-        pose["orientation"]["w"].as_f64().unwrap(),
-    );
-    let yaw = 2.0 * z.atan2(w);
+    let poses: Vec<(u64, foxglove::messages::PoseInFrame)> = messages_of(&bytes, "/pose");
+    let pose = poses[0].1.pose.unwrap();
+    let position = pose.position.unwrap();
+    assert_eq!(position.x, first_pose.x_cm / 100.0);
+    assert_eq!(position.y, first_pose.y_cm / 100.0);
+    let q = pose.orientation.unwrap();
+    let yaw = 2.0 * q.z.atan2(q.w);
     let expected = std::f64::consts::FRAC_PI_2 - first_pose.heading_rad;
     assert!(frames::angle_difference(yaw, expected).abs() < 1e-9);
+    let tf: Vec<(u64, foxglove::messages::FrameTransform)> = messages_of(&bytes, "/tf");
+    assert_eq!(tf[0].1.parent_frame_id, "world");
+    assert_eq!(tf[0].1.child_frame_id, "robot");
+    assert_eq!(tf[0].1.translation, pose.position);
+}
+
+#[test]
+fn the_scan_turns_clockwise_directions_into_counter_clockwise_angles_in_metres() {
+    use std::f64::consts::{FRAC_PI_2, PI};
+    // (directions, the ray, the angle Foxglove must draw it at, counter-clockwise)
+    let cases = [
+        (8, 4, 0.0),             // the front
+        (8, 6, -FRAC_PI_2),      // θ = +90°: the right (clockwise)
+        (8, 2, FRAC_PI_2),       // θ = -90°: the left
+        (8, 0, PI),              // behind
+        (8, 5, -PI / 4.0),       // front right
+        (16, 8, 0.0),            // the front of 16
+        (16, 12, -FRAC_PI_2),    // the right of 16
+        (16, 3, 5.0 * PI / 8.0), // θ = -112.5°: left and behind
+    ];
+    for (n, ray, angle) in cases {
+        let grid = DirectionGrid::new(n).unwrap();
+        let mut sensors = frames::SensorFrame::empty(grid, 80.0);
+        sensors.ranges_mut()[ray] = 12.5;
+        let scan = view::scan_of(&sensors, view::stamp(0));
+        assert_eq!(scan.frame_id, "robot");
+        assert_eq!(scan.ranges.len(), n);
+        let j = scan.ranges.iter().position(|&r| r == 0.125).unwrap();
+        assert_eq!(scan.ranges.iter().filter(|&&r| r == 0.8).count(), n - 1);
+        let drawn = view::scan_angle(&scan, j);
+        assert!(
+            frames::angle_difference(drawn, angle).abs() < 1e-12,
+            "{n} directions, ray {ray}: drawn at {drawn}, expected {angle}"
+        );
+        // It is the grid's own angle, negated.
+        assert!(frames::angle_difference(drawn, -grid.angle(ray)).abs() < 1e-12);
+    }
+}
+
+#[test]
+fn the_record_header_holds_the_scene_the_start_time_and_the_scenario_text() {
+    let record = small_record();
+    let h = &record.header;
+    assert_eq!(h.start_unix_ns, START_UNIX_NS);
+    assert_eq!(h.scene.landmarks.len(), 3);
+    assert_eq!(h.scene.path, [1, 2, 3]);
+    assert!(h.source.toml.contains("drawing = '''"));
+    assert!(h.source.drawing.starts_with("1>---2"));
 }
 
 /// A frame that wants straight ahead.
@@ -562,14 +705,13 @@ fn a_composer_loop_recorded_with_push_composed_replays_through_restarts_and_drop
         BTreeMap::from([("composer".to_owned(), 1)])
     );
     assert_eq!(summary.stale_ticks, stale_ticks as u64);
-    let mut out = std::io::Cursor::new(Vec::new());
-    let stats = export_mcap(&record, &mut out).unwrap();
-    assert_eq!(stats.per_topic["/restarts"], 1);
-    assert_eq!(stats.per_topic["/modules/avoid"], 38);
-    assert_eq!(stats.per_topic["/modules/compass"], 38);
-    assert!(!stats.per_topic.contains_key("/modules/mapnavi"));
-    assert_eq!(
-        stats.per_topic["/sensors"], 0,
+    let per_topic = counts_of(&exported(&record));
+    assert_eq!(per_topic["/restarts"], 1);
+    assert_eq!(per_topic["/modules/avoid"], 38);
+    assert_eq!(per_topic["/modules/compass"], 38);
+    assert!(!per_topic.contains_key("/modules/mapnavi"));
+    assert!(
+        !per_topic.contains_key("/sensors"),
         "the composer has no sensors to record"
     );
 }
@@ -755,4 +897,27 @@ fn a_recorder_can_be_shared_by_the_threads_of_a_process() {
     fn shared<T: Send + Sync>() {}
     shared::<Recorder>();
     shared::<Recorder<SharedBuffer>>();
+}
+
+#[test]
+fn inspect_calls_a_record_with_missing_ticks_incomplete_and_names_the_gaps() {
+    let mut record = small_record();
+    record.entries.retain(
+        |e| !matches!(e, RecordEntry::Tick(t) if (5..=7).contains(&t.tick) || t.tick == 20),
+    );
+    let s = inspect(&record);
+    assert_eq!(s.gaps, [(5, 7), (20, 20)]);
+    assert_eq!(s.missing_ticks, 4);
+    assert!(!s.complete);
+    assert_eq!(
+        s.ending,
+        "closed by its run, but ticks are missing; 4 ticks missing: 5..=7, 20"
+    );
+    // A tick composed again by a restarted composer is no gap.
+    let mut record = small_record();
+    let again = record.entries[3].clone();
+    record.entries.insert(4, again);
+    let s = inspect(&record);
+    assert!(s.gaps.is_empty());
+    assert!(s.complete);
 }

@@ -196,6 +196,74 @@ pub struct RecordHeader {
     pub composer: ComposerRecord,
     /// The staleness policy of every module slot, slot 0 first ([`MAX_MODULES`] of them).
     pub policies: Vec<PolicyRecord>,
+    /// The wall clock (Unix time, ns) of tick 0: a record's messages are placed on the run's
+    /// real time line by it (tick k at `start_unix_ns + k × 50 ms`). Given by the recording
+    /// process; 0 when unknown.
+    pub start_unix_ns: u64,
+    /// The world as the run's simulator had it: walls, obstacles, landmarks, start and path.
+    pub scene: SceneRecord,
+    /// The scenario as written: its TOML text and the drawing it was made from.
+    pub source: ScenarioSourceRecord,
+}
+
+/// The scenario's text, kept so that a record (and its export) says what was run even when the
+/// file has changed or gone.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ScenarioSourceRecord {
+    /// The scenario file's TOML (a built-in's embedded text); empty when it could not be read.
+    pub toml: String,
+    /// The map drawing, one line per drawn row, as the parser read it.
+    pub drawing: String,
+}
+
+/// A wall segment, cm, world frame (x east, y north).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct WallRecord {
+    /// One end, cm.
+    pub a_cm: [f64; 2],
+    /// The other end, cm.
+    pub b_cm: [f64; 2],
+}
+
+/// An obstacle block: an axis-aligned rectangle, cm.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ObstacleRecord {
+    /// Its centre, cm.
+    pub centre_cm: [f64; 2],
+    /// Its width (x) and height (y), cm.
+    pub size_cm: [f64; 2],
+}
+
+/// A landmark, cm.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LandmarkRecord {
+    /// Its ID (named `0`-`9`, `A`-`Z`).
+    pub id: u8,
+    /// Where it is, cm.
+    pub position_cm: [f64; 2],
+    /// The robot hears it within this distance, cm.
+    pub observable_radius_cm: f64,
+    /// The near zone's radius, cm.
+    pub near_radius_cm: f64,
+}
+
+/// The world of the run: what a viewer draws around the robot.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct SceneRecord {
+    /// The corridor walls (obstacle edges are in `obstacles`, not here).
+    pub walls: Vec<WallRecord>,
+    /// The obstacle blocks.
+    pub obstacles: Vec<ObstacleRecord>,
+    /// The landmarks.
+    pub landmarks: Vec<LandmarkRecord>,
+    /// The landmark path of the mission as planned at the start.
+    pub path: Vec<u8>,
+    /// The start pose: x, y cm and compass heading rad.
+    pub start: [f64; 3],
+    /// The robot's radius, cm.
+    pub robot_radius_cm: f64,
+    /// The PSDs' maximum range, cm.
+    pub max_range_cm: f64,
 }
 
 impl RecordHeader {
@@ -215,6 +283,9 @@ impl RecordHeader {
                 .iter()
                 .map(PolicyRecord::from)
                 .collect(),
+            start_unix_ns: 0,
+            scene: SceneRecord::default(),
+            source: ScenarioSourceRecord::default(),
         }
     }
 
@@ -464,6 +535,23 @@ impl From<&MotorCommand> for CommandRecord {
 }
 
 impl CommandRecord {
+    /// The command recorded (reserved zero).
+    pub fn to_frame(&self) -> MotorCommand {
+        MotorCommand {
+            header: self.header.to_header(),
+            v_cm_s: self.v_cm_s,
+            omega_rad_s: self.omega_rad_s,
+            theta_rad: self.theta_rad,
+            phi: self.phi,
+            composed: ModuleMask(self.composed),
+            stale: ModuleMask(self.stale),
+            active_epoch: self.active_epoch,
+            admissible: self.admissible,
+            fail_safe: self.fail_safe,
+            reserved: [0; 6],
+        }
+    }
+
     /// The names of the fields whose bits differ between `self` and `other` (floats compared
     /// by their bits: a NaN equals the same NaN, and 0.0 differs from -0.0).
     pub fn differing_fields(&self, other: &Self) -> Vec<&'static str> {
@@ -597,6 +685,9 @@ pub struct PoseRecord {
     pub trajectory_hash: u64,
     /// Wrong-corridor entries so far.
     pub wrong_corridor_entries: u32,
+    /// Commands so far that the driver judged unsafe (forward motion without a fresh Avoid
+    /// frame).
+    pub unsafe_commands: u32,
 }
 
 impl From<&PoseFrame> for PoseRecord {
@@ -611,12 +702,31 @@ impl From<&PoseFrame> for PoseRecord {
             min_clearance_cm: p.min_clearance_cm,
             trajectory_hash: p.trajectory_hash,
             wrong_corridor_entries: p.wrong_corridor_entries,
+            unsafe_commands: p.unsafe_commands,
+        }
+    }
+}
+
+impl PoseRecord {
+    /// The frame recorded.
+    pub fn to_frame(&self) -> PoseFrame {
+        PoseFrame {
+            header: self.header.to_header(),
+            x_cm: self.x_cm,
+            y_cm: self.y_cm,
+            heading_rad: self.heading_rad,
+            collisions: self.collisions,
+            path_length_cm: self.path_length_cm,
+            min_clearance_cm: self.min_clearance_cm,
+            trajectory_hash: self.trajectory_hash,
+            wrong_corridor_entries: self.wrong_corridor_entries,
+            unsafe_commands: self.unsafe_commands,
         }
     }
 }
 
 /// A mission event and the state change it caused.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct MissionEventRecord {
     /// The tick of the frame that raised it.
     pub tick: Tick,
@@ -628,6 +738,8 @@ pub struct MissionEventRecord {
     pub from_state: u8,
     /// The mission state code after.
     pub to_state: u8,
+    /// The landmark path after handling it (a re-plan changes it).
+    pub path: Vec<u8>,
 }
 
 /// A restart of a process.
@@ -687,6 +799,7 @@ impl RecordEntry {
                 landmark: e.landmark.0,
                 from_state: e.from_state,
                 to_state: e.to_state,
+                path: e.path().iter().map(|id| id.0).collect(),
             }),
             Entry::Restart(r) => Self::Restart(RestartRecord {
                 tick: r.tick,

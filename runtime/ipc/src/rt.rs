@@ -110,6 +110,16 @@ pub fn set_parent_death_signal(signal: i32) -> Result<(), RtError> {
     Ok(())
 }
 
+/// Ignores SIGXFSZ, so that a write past the file-size limit (`ulimit -f`) fails with `EFBIG`
+/// and the writer can say so, instead of the signal killing the process without a word.
+pub fn ignore_file_size_signal() -> Result<(), RtError> {
+    // SAFETY: installs the ignore disposition for one signal; no handler code runs.
+    if unsafe { libc::signal(libc::SIGXFSZ, libc::SIG_IGN) } == libc::SIG_ERR {
+        return Err(refused("signal(SIGXFSZ, SIG_IGN)".to_owned()));
+    }
+    Ok(())
+}
+
 fn clock_ns(clock: libc::clockid_t) -> u64 {
     let mut now = libc::timespec {
         tv_sec: 0,

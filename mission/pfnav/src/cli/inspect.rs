@@ -67,6 +67,13 @@ pub fn run(args: InspectArgs) -> anyhow::Result<ExitCode> {
         println!("trajectory hash     {hash}");
     }
     println!("record              {}", s.ending);
+    if !s.gaps.is_empty() {
+        println!(
+            "missing ticks       {} in {} gap(s)",
+            s.missing_ticks,
+            s.gaps.len()
+        );
+    }
     println!("events              {}", s.events.len());
     for e in &s.events {
         println!(

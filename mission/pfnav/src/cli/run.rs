@@ -89,27 +89,53 @@ pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
     };
     let mut engine = Engine::new(&scenario, options)
         .with_context(|| format!("starting a run of scenario {:?}", scenario.name))?;
+    // The wall clock of tick 0: a record's and a viewer's time line start there.
+    let start_unix_ns = ipc::realtime_ns();
     let mut recording = match &args.record {
-        Some(path) => Some(
-            EngineRecording::create(path, &scenario, &args.scenario, args.method, args.seed)
+        Some(path) => {
+            // A write past the file-size limit then fails with a message instead of a signal.
+            let _ = ipc::ignore_file_size_signal();
+            Some(
+                EngineRecording::create(
+                    path,
+                    &scenario,
+                    &args.scenario,
+                    args.method,
+                    args.seed,
+                    start_unix_ns,
+                )
                 .with_context(|| format!("creating record {}", path.display()))?,
-        ),
+            )
+        }
         None => None,
     };
-    let mut step = |engine: &mut Engine| match recording.as_mut() {
-        Some(recording) => recording.step(engine),
-        None => engine.step(),
+    let mut write_failed = false;
+    let mut step = |engine: &mut Engine| -> bool {
+        match recording.as_mut() {
+            Some(recording) => {
+                write_failed |= recording.step(engine).is_err();
+                !write_failed
+            }
+            None => {
+                engine.step();
+                true
+            }
+        }
     };
     match &args.trace {
         Some(path) => trace_run(&mut engine, path, &mut step)?,
-        None => {
-            while !engine.is_done() {
-                step(&mut engine);
-            }
-        }
+        None => while !engine.is_done() && step(&mut engine) {},
     }
     let (summary, trajectory) = engine.finish();
     if let (Some(recording), Some(path)) = (recording, &args.record) {
+        if write_failed {
+            return Err(anyhow::Error::new(recording.abort()).context(format!(
+                "writing record {}: the run was stopped at tick {} because its record cannot \
+                 be written",
+                path.display(),
+                summary.steps
+            )));
+        }
         recording
             .finish(&summary)
             .with_context(|| format!("writing record {}", path.display()))?;
@@ -270,7 +296,7 @@ pub fn print_summary(summary: &RunSummary, json: bool, mode: &str) -> anyhow::Re
 fn trace_run(
     engine: &mut Engine,
     path: &PathBuf,
-    step: &mut dyn FnMut(&mut Engine),
+    step: &mut dyn FnMut(&mut Engine) -> bool,
 ) -> anyhow::Result<()> {
     let file =
         std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?;
@@ -291,7 +317,9 @@ fn trace_run(
         let tick = engine.tick();
         let pose = engine.plant().pose();
         let state = engine.state_name();
-        step(engine);
+        if !step(engine) {
+            break;
+        }
         let s = engine.last_sensors();
         let [avoid, _, mapnavi] = engine.last_frames();
         let c = engine.last_command();

@@ -121,6 +121,7 @@ pub fn measure(scenario_spec: &str, runs: u32) -> anyhow::Result<LockstepThrough
                 progress: false,
                 chaos: Vec::new(),
                 record: None,
+                foxglove: None,
             };
             let run = supervise(&scenario, &launch, &options)
                 .with_context(|| format!("supervised lockstep run of {spec}, seed {seed}"))?;

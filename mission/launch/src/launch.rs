@@ -156,7 +156,9 @@ impl ProcessSpec {
     /// (the robot stops when commands are older).
     pub fn staleness_limit_ticks(&self) -> u64 {
         match self.role {
-            RoleName::Driver | RoleName::Composer => DEADMAN_TICKS,
+            RoleName::Driver | RoleName::Composer | RoleName::Recorder | RoleName::Bridge => {
+                DEADMAN_TICKS
+            }
             _ => self.max_age_ticks,
         }
     }
@@ -185,6 +187,10 @@ pub enum RoleName {
     Composer,
     /// A module process of the user's own (needs `command` and `module`).
     Module,
+    /// The recorder (`pfnav run --record`): writes the record from the topics.
+    Recorder,
+    /// The Foxglove bridge (`pfnav run --foxglove`): serves the run to viewers.
+    Bridge,
 }
 
 impl RoleName {
@@ -197,6 +203,8 @@ impl RoleName {
             Self::Mapnavi => "mapnavi",
             Self::Composer => "composer",
             Self::Module => "module",
+            Self::Recorder => "recorder",
+            Self::Bridge => "bridge",
         }
     }
 }
@@ -367,7 +375,11 @@ impl Launch {
                 return at(Some("name"), "the name is used twice".into());
             }
             if let Some(first) = self.process[..i].iter().find(|q| {
-                q.role == p.role && matches!(p.role, RoleName::Driver | RoleName::Composer)
+                q.role == p.role
+                    && matches!(
+                        p.role,
+                        RoleName::Driver | RoleName::Composer | RoleName::Recorder | RoleName::Bridge
+                    )
             }) {
                 return at(
                     Some("role"),
@@ -521,7 +533,7 @@ impl Launch {
             RoleName::Compass => Some(ModuleId::COMPASS.0),
             RoleName::Mapnavi => Some(ModuleId::MAPNAVI.0),
             RoleName::Module => p.module,
-            RoleName::Driver | RoleName::Composer => None,
+            RoleName::Driver | RoleName::Composer | RoleName::Recorder | RoleName::Bridge => None,
         }
     }
 
@@ -543,6 +555,37 @@ impl Launch {
                 })
             })
             .collect()
+    }
+
+    /// This launch with its observers for a run: a recorder when `record` (`--record`), a
+    /// Foxglove bridge when `foxglove` (`--foxglove`), each added after the composer with the
+    /// default settings unless the description has one (to pin it, say); one it has is left out
+    /// when the run does not ask for it (it would have no file, or no address).
+    pub fn with_observers(&self, record: bool, foxglove: bool) -> Self {
+        let mut launch = self.clone();
+        for (role, wanted) in [(RoleName::Recorder, record), (RoleName::Bridge, foxglove)] {
+            let has = launch.process.iter().any(|p| p.role == role);
+            if !wanted {
+                launch.process.retain(|p| p.role != role);
+            } else if !has {
+                launch.process.push(ProcessSpec {
+                    name: role.as_str().to_owned(),
+                    role,
+                    command: Vec::new(),
+                    cpus: Vec::new(),
+                    priority: 0,
+                    max_age_ticks: default_max_age(),
+                    on_stale_name: None,
+                    module: None,
+                    restart: RestartPolicy::OnFailure,
+                    backoff_ms: default_backoff(),
+                    max_restarts: default_max_restarts(),
+                    window_s: default_window(),
+                    watchdog_ticks_setting: None,
+                });
+            }
+        }
+        launch
     }
 
     /// The names of the processes, in launch order.
@@ -621,6 +664,8 @@ impl RoleName {
             Self::Compass => Some(Role::Compass),
             Self::Mapnavi => Some(Role::Mapnavi),
             Self::Composer => Some(Role::Composer),
+            Self::Recorder => Some(Role::Recorder),
+            Self::Bridge => Some(Role::Bridge),
             Self::Module => None,
         }
     }

@@ -17,7 +17,7 @@ use anyhow::{Context, bail};
 use frames::{
     ActiveSetFrame, MissionEventFrame, MissionEventKind, ModuleControlFrame, MotorCommand,
     NodeState, NodeStatusFrame, PoseFrame, RestartOutcome, RestartReplyFrame, RestartRequestFrame,
-    TICK_PERIOD_NS,
+    NoticeKind, RunNoticeFrame, TICK_PERIOD_NS,
 };
 use ipc::{IpcNode, Publisher, RunId, Subscriber, Topic, WaitOutcome};
 use map::scenario::Scenario;
@@ -73,9 +73,16 @@ pub struct SuperviseOptions {
     pub progress: bool,
     /// Faults to inject.
     pub chaos: Vec<Chaos>,
-    /// Record every tick the composer composes to this file.
+    /// Record every tick to this file: a recorder process of the launch writes it.
     pub record: Option<std::path::PathBuf>,
+    /// Serve the run over Foxglove's WebSocket protocol on this HOST:PORT: a bridge process
+    /// of the launch does.
+    pub foxglove: Option<String>,
 }
+
+/// At the end of a recorded run, how long the recorder has to write the last ticks and its end
+/// entry after the supervisor's end notice, before every process is stopped.
+const RECORDER_END_GRACE: Duration = Duration::from_secs(5);
 
 /// A fault to inject: `kill:NAME:EVERY_TICKS` kills process NAME with SIGKILL every EVERY_TICKS
 /// ticks of the run.
@@ -355,6 +362,18 @@ struct Ports {
     potentials: Vec<(frames::ModuleId, Subscriber<frames::PotentialFrame>)>,
     restart_requests: Subscriber<RestartRequestFrame>,
     restart_replies: Publisher<RestartReplyFrame>,
+    notices: Publisher<RunNoticeFrame>,
+}
+
+impl Ports {
+    /// Publishes a notice for the observers (recorder, bridge), numbered in order. A lost one
+    /// is the observers' loss only: never an error of the run.
+    fn notice(&self, mut notice: RunNoticeFrame, sequence: &mut u64) {
+        notice.header.sequence = *sequence;
+        notice.header.stamp_ns = ipc::monotonic_ns();
+        *sequence += 1;
+        let _ = self.notices.publish(&notice);
+    }
 }
 
 /// Runs the scenario as a process set and returns its summary.
@@ -363,6 +382,7 @@ pub fn supervise(
     launch: &Launch,
     options: &SuperviseOptions,
 ) -> anyhow::Result<SupervisedRun> {
+    let launch = &launch.with_observers(options.record.is_some(), options.foxglove.is_some());
     check_chaos(launch, &options.chaos)?;
     let cleaned = clean_leftovers();
     if cleaned > 0 && options.progress {
@@ -398,6 +418,7 @@ fn supervise_run(
             .collect::<anyhow::Result<_>>()?,
         restart_requests: node.subscriber(Topic::RestartRequests)?,
         restart_replies: node.publisher(Topic::RestartReplies)?,
+        notices: node.publisher(Topic::Notices)?,
     };
     let waiter = node.waiter(&[Topic::Events, Topic::Status, Topic::RestartRequests])?;
     // While a process restarts (or chaos is on) the supervisor also wakes on frames and commands,
@@ -421,10 +442,15 @@ fn supervise_run(
     let mut processes = Vec::new();
     let outcome = (|| -> anyhow::Result<(Outcome, Vec<f64>)> {
         for spec in &launch.process {
-            processes.push(spawn(run, spec, launch, options, 0, 0)?);
+            processes.push(spawn(run, spec, launch, options, 0, 0, 0)?);
         }
         wait_ready(&mut processes, &ports, &waiter)?;
         let start_ns = ipc::monotonic_ns() + REALTIME_LEAD_NS;
+        // The wall clock of tick 0, for restarted observers (the first ones take the go's).
+        let start_unix_ns = match options.mode {
+            Mode::Realtime => ipc::realtime_ns() + REALTIME_LEAD_NS,
+            Mode::Lockstep => ipc::realtime_ns(),
+        };
         publish_mission(&ports, &mission, options.mode, start_ns)?;
         let mut ctx = Supervision {
             run,
@@ -432,7 +458,9 @@ fn supervise_run(
             launch,
             options,
             start_ns,
+            start_unix_ns,
             restart_ms: Vec::new(),
+            notices: 0,
         };
         let outcome = follow(
             &mut processes,
@@ -443,6 +471,20 @@ fn supervise_run(
             scenario,
             &mut ctx,
         )?;
+        let steps = steps_of(&outcome);
+        let mut end = RunNoticeFrame {
+            kind: NoticeKind::End.code(),
+            role: u8::from(outcome.reached_goal),
+            steps,
+            collisions: outcome.pose.collisions,
+            trajectory_hash: outcome.pose.trajectory_hash,
+            ..RunNoticeFrame::default()
+        };
+        end.header.tick = steps.saturating_sub(1);
+        ports.notice(end, &mut ctx.notices);
+        if options.record.is_some() {
+            wait_for_recorder(&mut processes, options.progress)?;
+        }
         Ok((outcome, ctx.restart_ms))
     })();
     stop_all(&mut processes);
@@ -463,11 +505,7 @@ fn supervise_run(
         method: options.method.name(),
         seed: options.seed,
         reached_goal: outcome.reached_goal,
-        steps: if outcome.reached_goal {
-            pose.header.tick + 1
-        } else {
-            pose.header.tick
-        },
+        steps: steps_of(&outcome),
         collisions: pose.collisions,
         path_length_cm: pose.path_length_cm,
         wrong_corridor_entries: pose.wrong_corridor_entries,
@@ -520,6 +558,52 @@ fn supervise_run(
     })
 }
 
+/// The steps a run took: to the goal's tick included, else to the last pose's tick.
+fn steps_of(outcome: &Outcome) -> u64 {
+    if outcome.reached_goal {
+        outcome.pose.header.tick + 1
+    } else {
+        outcome.pose.header.tick
+    }
+}
+
+/// At the end of a recorded run: lets the recorder write the last ticks and its end entry (it
+/// exits by itself once it has), at most [`RECORDER_END_GRACE`]; the other processes keep
+/// running meanwhile (the mission has ended: the robot stands). An error when it failed.
+fn wait_for_recorder(processes: &mut [Process], progress: bool) -> anyhow::Result<()> {
+    let Some(p) = processes
+        .iter_mut()
+        .find(|p| p.spec.role == RoleName::Recorder)
+    else {
+        return Ok(());
+    };
+    let deadline = Instant::now() + RECORDER_END_GRACE;
+    while let Some(child) = &mut p.child {
+        if let Some(exit) = child.try_wait()? {
+            p.child = None;
+            if !exit.success() {
+                bail!(
+                    "the recorder (pid {}) ended: {exit}: the record could not be finished (its \
+                     message is above)",
+                    p.pid
+                );
+            }
+            return Ok(());
+        }
+        if Instant::now() > deadline {
+            if progress {
+                eprintln!(
+                    "\npfnav: warning: the recorder did not finish the record within {} s",
+                    RECORDER_END_GRACE.as_secs()
+                );
+            }
+            return Ok(());
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    Ok(())
+}
+
 /// Restart times: kill (or death) of a process to its new generation's first frame composed
 /// (lockstep: its first frame, which the waiting composer composes at once; real time: the first
 /// command composed after that frame), in ms. A backoff, when the launch sets one, is included.
@@ -555,7 +639,10 @@ struct Supervision<'a> {
     launch: &'a Launch,
     options: &'a SuperviseOptions,
     start_ns: u64,
+    start_unix_ns: u64,
     restart_ms: Vec<f64>,
+    /// Notices published so far.
+    notices: u64,
 }
 
 struct Outcome {
@@ -574,6 +661,7 @@ fn spawn(
     options: &SuperviseOptions,
     generation: u32,
     start_ns: u64,
+    start_unix_ns: u64,
 ) -> anyhow::Result<Process> {
     let exe = std::env::current_exe().context("finding the pfnav binary")?;
     let mut command = if spec.command.is_empty() {
@@ -608,18 +696,33 @@ fn spawn(
         .arg("--priority")
         .arg(spec.priority.to_string())
         .arg("--start-ns")
-        .arg(start_ns.to_string());
+        .arg(start_ns.to_string())
+        .arg("--start-unix-ns")
+        .arg(start_unix_ns.to_string());
     if !spec.cpus.is_empty() {
         let cpus: Vec<String> = spec.cpus.iter().map(ToString::to_string).collect();
         command.arg("--cpus").arg(cpus.join(","));
     }
-    if spec.role == RoleName::Composer {
-        for policy in launch.module_policies() {
-            command.arg("--module").arg(policy.to_string());
+    match spec.role {
+        RoleName::Composer => {
+            for policy in launch.module_policies() {
+                command.arg("--module").arg(policy.to_string());
+            }
         }
-        if let Some(path) = &options.record {
-            command.arg("--record").arg(path);
+        RoleName::Recorder => {
+            if let Some(path) = &options.record {
+                command.arg("--record").arg(path);
+            }
         }
+        RoleName::Bridge => {
+            if let Some(addr) = &options.foxglove {
+                command.arg("--foxglove").arg(addr);
+            }
+        }
+        RoleName::Driver if options.record.is_some() && options.mode == Mode::Lockstep => {
+            command.arg("--wait-for-recorder");
+        }
+        _ => {}
     }
     command.stdin(Stdio::null()).stdout(Stdio::null());
     // The child dies with the supervisor. Set before exec (the setting survives it), so that
@@ -827,7 +930,19 @@ fn follow(
                 failure = Some(format!("unknown event code {}", event.kind));
                 return;
             };
+            let from_state = mission.state().code();
             let transition = mission.handle(kind, event.landmark, event.header.tick);
+            let mut notice = RunNoticeFrame {
+                kind: NoticeKind::Event.code(),
+                event: event.kind,
+                landmark: event.landmark,
+                from_state,
+                to_state: transition.to.code(),
+                ..RunNoticeFrame::default()
+            };
+            notice.header.tick = event.header.tick;
+            notice.set_path(mission.path());
+            ports.notice(notice, &mut ctx.notices);
             events.push(EventRecord {
                 tick: event.header.tick,
                 event: kind.name(),
@@ -863,7 +978,7 @@ fn follow(
         );
         watch(processes, now, options.progress);
         reap(processes, ctx, now)?;
-        start_due(processes, ports, ctx)?;
+        start_due(processes, ports, ctx, pose.header.tick)?;
         ports.command.latest_into(&mut command);
         track_restarts(processes, ports, mission, &command, ctx)?;
         if pose.header.tick >= scenario.max_steps {
@@ -1008,7 +1123,18 @@ fn schedule_restart(
             p.pid
         );
     }
+    if p.spec.role == RoleName::Recorder && reason.is_none() && exit.code().is_some() {
+        // It ended by itself, not by a signal: it could not write the record (its message is
+        // above). Restarting it would only lose more: the run ends here.
+        bail!(
+            "the recorder (pid {}) ended: {exit}: the record cannot be written (its message is \
+             above); the run ends here",
+            p.pid
+        );
+    }
     let restart = match (reason, p.spec.restart) {
+        // The bridge serves viewers only: whatever its policy, it comes back.
+        _ if p.spec.role == RoleName::Bridge => true,
         (_, RestartPolicy::Never) => false,
         (Some(_), _) => true,
         (None, RestartPolicy::OnFailure) => !exit.success(),
@@ -1049,6 +1175,17 @@ fn schedule_restart(
         p.recent_restarts.pop_front();
     }
     if p.recent_restarts.len() >= p.spec.max_restarts as usize {
+        if p.spec.role == RoleName::Bridge {
+            // Its restarts never stop the run: it stays down, the robot goes on.
+            eprintln!(
+                "\npfnav: warning: the Foxglove bridge died {} times within {} s: not restarting \
+                 it again; the run goes on without it",
+                p.recent_restarts.len() + 1,
+                p.spec.window_s
+            );
+            p.pending = None;
+            return Ok(());
+        }
         bail!(
             "process {:?} died {} times within {} s: giving up",
             p.spec.name,
@@ -1073,6 +1210,7 @@ fn start_due(
     processes: &mut [Process],
     ports: &Ports,
     ctx: &mut Supervision<'_>,
+    tick: u64,
 ) -> anyhow::Result<()> {
     let now = Instant::now();
     for p in processes.iter_mut() {
@@ -1087,6 +1225,7 @@ fn start_due(
             ctx.options,
             p.generation + 1,
             ctx.start_ns,
+            ctx.start_unix_ns,
         )?;
         // Its ports are dead but still count until someone removes them. Cleaning after the
         // spawn keeps it off the restart's critical path (the limits leave room for both).
@@ -1098,6 +1237,20 @@ fn start_due(
         p.restarts += 1;
         p.spawned_at = next.spawned_at;
         p.heard = false;
+        let mut notice = RunNoticeFrame {
+            kind: NoticeKind::Restart.code(),
+            role: p
+                .spec
+                .role
+                .node_role()
+                .map_or(crate::node::USER_MODULE_ROLE, |r| r.code()),
+            module: ctx.launch.slot(&p.spec).unwrap_or(0xFF),
+            generation: p.generation,
+            ..RunNoticeFrame::default()
+        };
+        notice.header.tick = tick;
+        notice.set_name(&p.spec.name);
+        ports.notice(notice, &mut ctx.notices);
         if let Some((request_id, _)) = p.reply_to.take() {
             let mut reply = RestartReplyFrame {
                 request_id,

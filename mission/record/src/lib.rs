@@ -71,7 +71,7 @@ pub use format::{
 };
 pub use inspect::{Inspection, inspect};
 pub use reader::{Ending, Reader, Record};
-pub use recorder::{Recorder, RecorderStats};
+pub use recorder::{Recorder, RecorderStats, open_append};
 pub use replay::{Mismatch, Recomposed, ReplayReport, recompose, replay};
 pub use tap::{EngineRecording, header_for, scene_of, source_of};
 pub use wire::{

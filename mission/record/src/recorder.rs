@@ -10,6 +10,8 @@ use super::wire::{DropRecord, EndRecord, RecordEntry, RecordHeader};
 use composer::TickComposer;
 use crossbeam_queue::ArrayQueue;
 use frames::{MotorCommand, Tick};
+use super::reader::{Ending, Record};
+use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::Path;
 use std::sync::Arc;
@@ -67,29 +69,33 @@ impl Recorder {
         Self::spawn(BufWriter::new(file), header, capacity)
     }
 
-    /// Continues the record at `path` that a killed writer left cut short (a restarted
-    /// composer): drops the cut tail after its last whole entry, then appends. A complete record
-    /// (with its end entry) is refused. Returns the recorder and the record's header.
+    /// Continues the record at `path` that a killed writer left cut short: drops the cut tail
+    /// after its last whole entry, then appends. A complete record (with its end entry) is
+    /// refused. Returns the recorder and the record's header.
     pub fn append(path: &Path, capacity: usize) -> Result<(Self, RecordHeader), RecordError> {
-        let bytes = std::fs::read(path)?;
-        let mut reader = super::reader::Reader::new(&bytes)?;
-        while reader.next_entry()?.is_some() {}
-        let header = reader.header().clone();
-        let valid = match reader.ending() {
-            Some(super::reader::Ending::Cut { valid_bytes, .. }) => valid_bytes,
-            _ => {
-                return Err(RecordError::Io(std::io::Error::other(
-                    "the record is complete (it has its end entry): nothing can be appended",
-                )));
-            }
-        };
-        let file = std::fs::OpenOptions::new().write(true).open(path)?;
-        file.set_len(valid)?;
-        let mut file = file;
-        std::io::Seek::seek(&mut file, std::io::SeekFrom::End(0))?;
-        let writer = RecordWriter::resume(BufWriter::new(file), valid);
-        Ok((Self::start(writer, capacity)?, header))
+        let (writer, record) = open_append(path)?;
+        Ok((Self::start(writer, capacity)?, record.header))
     }
+}
+
+/// Opens the record at `path` that a killed writer left cut short, to continue it: reads what
+/// it holds (returned, so that the new writer knows what is written), drops the cut tail after
+/// its last whole entry and positions the writer at the end. A complete record (with its end
+/// entry) is refused.
+pub fn open_append(path: &Path) -> Result<(RecordWriter<BufWriter<File>>, Record), RecordError> {
+    let record = Record::read(path)?;
+    let valid = match record.ending {
+        Ending::Cut { valid_bytes, .. } => valid_bytes,
+        Ending::Complete => {
+            return Err(RecordError::Io(std::io::Error::other(
+                "the record is complete (it has its end entry): nothing can be appended",
+            )));
+        }
+    };
+    let mut file = std::fs::OpenOptions::new().write(true).open(path)?;
+    file.set_len(valid)?;
+    std::io::Seek::seek(&mut file, std::io::SeekFrom::End(0))?;
+    Ok((RecordWriter::resume(BufWriter::new(file), valid), record))
 }
 
 impl<W: Write + Send + 'static> Recorder<W> {

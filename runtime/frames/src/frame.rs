@@ -827,6 +827,230 @@ impl RestartReplyFrame {
     }
 }
 
+/// What the composer composed at one tick, published after the command for observers (the
+/// recorder, the Foxglove bridge): every module frame it held, the active set in force, the
+/// command, F* and G*, and how late it woke. Replay composes the tick again from exactly these
+/// frames and this set. Larger than the other frames (about 10 KiB); the composer fills one it
+/// keeps, so publishing it allocates nothing of ours.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
+#[type_name("pfnav.ComposedFrame.v1")]
+pub struct ComposedFrame {
+    /// `tick` is the tick composed; generation and stamp are the composer's.
+    pub header: FrameHeader,
+    /// The `now_ns` the composer composed with (real time), valid when `has_now` is 1.
+    pub now_ns: u64,
+    /// 1 in real time (`now_ns` is valid), 0 in lockstep.
+    pub has_now: u8,
+    /// 1 when `speed_cap` holds G* (some module gave a TF).
+    pub has_speed_cap: u8,
+    /// Reserved, zero.
+    pub reserved: [u8; 2],
+    /// The slots of `frames` that hold a frame (the composer held one for that module).
+    pub present: ModuleMask,
+    /// Real time: how late the composer woke for this tick, ns (0 in lockstep).
+    pub lateness_ns: u64,
+    /// Real time: periods it skipped to catch up before this tick.
+    pub skipped_periods: u64,
+    /// The active set in force for this tick.
+    pub active: ActiveSetFrame,
+    /// The command as published.
+    pub command: MotorCommand,
+    /// F*(θ_i), the directions in use.
+    pub composed: [f64; MAX_DIRECTIONS],
+    /// G*(θ_i), cm, when `has_speed_cap` is 1.
+    pub speed_cap: [f64; MAX_DIRECTIONS],
+    /// The latest frame the composer held per module slot, where `present` says so.
+    pub frames: [PotentialFrame; MAX_MODULES],
+}
+
+impl ComposedFrame {
+    /// A frame with no module frame, on `grid`.
+    pub fn empty(grid: DirectionGrid) -> Self {
+        Self {
+            header: FrameHeader::default(),
+            now_ns: 0,
+            has_now: 0,
+            has_speed_cap: 0,
+            reserved: [0; 2],
+            present: ModuleMask::EMPTY,
+            lateness_ns: 0,
+            skipped_periods: 0,
+            active: ActiveSetFrame::default(),
+            command: MotorCommand::default(),
+            composed: [0.0; MAX_DIRECTIONS],
+            speed_cap: [0.0; MAX_DIRECTIONS],
+            frames: [PotentialFrame::empty(ModuleId::AVOID, grid); MAX_MODULES],
+        }
+    }
+
+    /// The `now_ns` composed with, `None` in lockstep.
+    pub fn now(&self) -> Option<u64> {
+        (self.has_now != 0).then_some(self.now_ns)
+    }
+
+    /// The frame held for `slot`, if any.
+    pub fn frame(&self, slot: usize) -> Option<&PotentialFrame> {
+        let module = ModuleId(u8::try_from(slot).ok()?);
+        (slot < MAX_MODULES && self.present.contains(module)).then(|| &self.frames[slot])
+    }
+
+    /// The directions in use (the command's grid: the active frames' count).
+    fn count(&self) -> usize {
+        (0..MAX_MODULES)
+            .find_map(|slot| self.frame(slot))
+            .map_or(0, |f| (f.direction_count as usize).min(MAX_DIRECTIONS))
+    }
+
+    /// F* over the directions in use.
+    pub fn composed(&self) -> &[f64] {
+        &self.composed[..self.count()]
+    }
+
+    /// G* over the directions in use, if some module gave a TF.
+    pub fn speed_cap(&self) -> Option<&[f64]> {
+        (self.has_speed_cap != 0).then(|| &self.speed_cap[..self.count()])
+    }
+}
+
+/// What a [`RunNoticeFrame`] tells.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum NoticeKind {
+    /// The supervisor handled a mission event (from and to states, the path after).
+    Event,
+    /// The supervisor started a new generation of a process.
+    Restart,
+    /// The run has ended (goal, steps, collisions, hash).
+    End,
+}
+
+impl NoticeKind {
+    /// The code stored in frames.
+    pub const fn code(self) -> u8 {
+        match self {
+            Self::Event => 1,
+            Self::Restart => 2,
+            Self::End => 3,
+        }
+    }
+
+    /// The kind for a code.
+    pub const fn from_code(code: u8) -> Option<Self> {
+        match code {
+            1 => Some(Self::Event),
+            2 => Some(Self::Restart),
+            3 => Some(Self::End),
+            _ => None,
+        }
+    }
+}
+
+/// What the supervisor did, for observers (the recorder, the Foxglove bridge): events handled,
+/// restarts, the end of the run. `header.sequence` numbers the notices of a run.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ZeroCopySend)]
+#[type_name("pfnav.RunNoticeFrame.v1")]
+pub struct RunNoticeFrame {
+    /// `tick`: the event's tick, the run's tick at a restart, the last tick at the end.
+    pub header: FrameHeader,
+    /// A [`NoticeKind`] code.
+    pub kind: u8,
+    /// Event: the [`MissionEventKind`] code.
+    pub event: u8,
+    /// Event: the landmark.
+    pub landmark: LandmarkId,
+    /// Event: the mission state code before.
+    pub from_state: u8,
+    /// Event: the mission state code after.
+    pub to_state: u8,
+    /// Event: entries of `path` in use.
+    pub path_len: u8,
+    /// Restart: the process's role code (the launch roles); End: 1 when the goal was reached.
+    pub role: u8,
+    /// Restart: the module slot of a module process, else 0xFF.
+    pub module: u8,
+    /// Restart: the new generation.
+    pub generation: u32,
+    /// Reserved, zero.
+    pub reserved: u32,
+    /// Event: the landmark path after it.
+    pub path: [LandmarkId; MAX_PATH],
+    /// End: steps run.
+    pub steps: u64,
+    /// End: collisions.
+    pub collisions: u64,
+    /// End: the trajectory hash.
+    pub trajectory_hash: u64,
+    /// Restart: the process's launch name, UTF-8, NUL-padded.
+    pub name: [u8; PROCESS_NAME_LEN],
+}
+
+impl Default for RunNoticeFrame {
+    fn default() -> Self {
+        Self {
+            header: FrameHeader::default(),
+            kind: 0,
+            event: 0,
+            landmark: LandmarkId::NONE,
+            from_state: 0,
+            to_state: 0,
+            path_len: 0,
+            role: 0,
+            module: 0xFF,
+            generation: 0,
+            reserved: 0,
+            path: [LandmarkId::NONE; MAX_PATH],
+            steps: 0,
+            collisions: 0,
+            trajectory_hash: 0,
+            name: [0; PROCESS_NAME_LEN],
+        }
+    }
+}
+
+impl RunNoticeFrame {
+    /// The notice's kind, if its code is known.
+    pub fn kind(&self) -> Option<NoticeKind> {
+        NoticeKind::from_code(self.kind)
+    }
+
+    /// The path in use.
+    pub fn path(&self) -> &[LandmarkId] {
+        &self.path[..(self.path_len as usize).min(MAX_PATH)]
+    }
+
+    /// Sets the path (cut at [`MAX_PATH`] landmarks).
+    pub fn set_path(&mut self, path: &[LandmarkId]) {
+        let n = path.len().min(MAX_PATH);
+        self.path = [LandmarkId::NONE; MAX_PATH];
+        self.path[..n].copy_from_slice(&path[..n]);
+        self.path_len = n as u8;
+    }
+
+    /// Sets the process name (cut at [`PROCESS_NAME_LEN`] bytes).
+    pub fn set_name(&mut self, name: &str) {
+        write_text(&mut self.name, name);
+    }
+
+    /// The process name.
+    pub fn name(&self) -> String {
+        read_text(&self.name)
+    }
+}
+
+/// The recorder's progress: `header.tick` is the newest tick written to the record, `written`
+/// how many tick entries this generation wrote. A lockstep driver waits for it so that the run
+/// never gets further ahead of the record than the recorder's buffer holds.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ZeroCopySend)]
+#[type_name("pfnav.RecordProgressFrame.v1")]
+pub struct RecordProgressFrame {
+    /// `tick`: the newest tick written.
+    pub header: FrameHeader,
+    /// Tick entries written by this recorder generation (0: none yet).
+    pub written: u64,
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -877,6 +1101,9 @@ mod tests {
             type_name_of::<NodeStatusFrame>(),
             type_name_of::<RestartRequestFrame>(),
             type_name_of::<RestartReplyFrame>(),
+            type_name_of::<ComposedFrame>(),
+            type_name_of::<RunNoticeFrame>(),
+            type_name_of::<RecordProgressFrame>(),
         ] {
             assert!(name.starts_with("pfnav."), "{name}");
             assert!(name.contains(".v"), "{name} has no version");

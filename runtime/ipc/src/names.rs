@@ -36,9 +36,24 @@ pub enum Topic {
     RestartRequests,
     /// The supervisor's `RestartReplyFrame`s.
     RestartReplies,
+    /// The composer's `ComposedFrame`s: what it composed each tick, for the recorder and viewers.
+    Composed,
+    /// The supervisor's `RunNoticeFrame`s: events handled, restarts, the end of the run.
+    Notices,
+    /// The recorder's `RecordProgressFrame`s.
+    RecordProgress,
 }
 
 impl Topic {
+    /// Whether a recorder records every frame of this topic (it then has
+    /// [`crate::RECORDED_QOS`]).
+    pub fn is_recorded(self) -> bool {
+        matches!(
+            self,
+            Self::Composed | Self::Sensors | Self::Pose | Self::Notices
+        )
+    }
+
     /// The topic's path below the run, e.g. `sensors` or `module/avoid/potential`.
     pub fn path(self) -> String {
         match self {
@@ -56,6 +71,9 @@ impl Topic {
             Self::Status => "status".to_owned(),
             Self::RestartRequests => "restart/request".to_owned(),
             Self::RestartReplies => "restart/reply".to_owned(),
+            Self::Composed => "composed".to_owned(),
+            Self::Notices => "notices".to_owned(),
+            Self::RecordProgress => "record/progress".to_owned(),
         }
     }
 }
@@ -94,6 +112,9 @@ mod tests {
             Topic::Status,
             Topic::RestartRequests,
             Topic::RestartReplies,
+            Topic::Composed,
+            Topic::Notices,
+            Topic::RecordProgress,
         ];
         topics.extend((0..8).map(|m| Topic::Potential(ModuleId(m))));
         topics

@@ -73,6 +73,14 @@ impl IpcNode {
         Subscriber::open(&self.node, &self.run, topic)
     }
 
+    /// A recorder's subscriber to `T` frames on `topic` (see [`Subscriber::open_recording`]).
+    pub fn recording_subscriber<T: Frame>(
+        &self,
+        topic: Topic,
+    ) -> Result<Subscriber<T>, OpenError> {
+        Subscriber::open_recording(&self.node, &self.run, topic)
+    }
+
     /// A waiter that blocks until a frame arrives on any of `topics`.
     pub fn waiter(&self, topics: &[Topic]) -> Result<Waiter, OpenError> {
         Waiter::open(&self.node, &self.run, topics)

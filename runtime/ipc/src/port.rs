@@ -52,7 +52,43 @@ pub struct Qos {
     pub max_listeners: usize,
 }
 
-/// The one QoS of pfnav's topics.
+/// Frames a recorder's subscriber buffers per publisher on the recorded topics (see
+/// [`RECORDED_QOS`]): 64 ticks, 3.2 s of a real-time run; a lockstep run never gets more than
+/// half of that ahead of the record (the driver waits for the recorder's progress).
+pub const RECORDER_BUFFER: usize = 64;
+
+/// The QoS of the topics a recorder must not miss a frame of ([`Topic::is_recorded`]): the
+/// sensors, the pose, the supervisor's notices (and, with fewer subscribers, the composed ticks:
+/// [`COMPOSED_QOS`]). A subscriber may ask for up to [`RECORDER_BUFFER`] frames
+/// ([`Subscriber::open_recording`]); the others ask for one, the latest, as on every topic. The
+/// publisher keeps as many for a subscriber that connects later (a restarted recorder refills
+/// what its predecessor had not written). Each subscriber's buffer is preallocated in the
+/// publisher's segment: 16 × 66 + 64 frames (a sensor frame is 600 bytes: 0.7 MiB).
+pub const RECORDED_QOS: Qos = Qos {
+    subscriber_max_buffer_size: RECORDER_BUFFER,
+    history_size: RECORDER_BUFFER,
+    ..QOS
+};
+
+/// [`RECORDED_QOS`] for the composed ticks, with fewer subscribers (the recorder, the bridge,
+/// tools, and their dead predecessors until cleaned): a composed frame is 10 KiB, so each
+/// composer's segment holds 8 × 66 + 64 of them, 5.8 MiB.
+pub const COMPOSED_QOS: Qos = Qos {
+    max_subscribers: 8,
+    ..RECORDED_QOS
+};
+
+/// The QoS of `topic`: [`COMPOSED_QOS`] or [`RECORDED_QOS`] for the recorded topics, else
+/// [`QOS`].
+pub fn qos_of(topic: Topic) -> Qos {
+    match topic {
+        Topic::Composed => COMPOSED_QOS,
+        t if t.is_recorded() => RECORDED_QOS,
+        _ => QOS,
+    }
+}
+
+/// The one QoS of pfnav's topics (but the recorded ones, see [`RECORDED_QOS`]).
 pub const QOS: Qos = Qos {
     max_publishers: 16,
     max_subscribers: 16,
@@ -70,7 +106,7 @@ fn checked_service_name(name: String) -> Result<ServiceName, OpenError> {
 }
 
 /// Opens (or creates) the publish-subscribe service of `topic` in run `run` for frames `T`, with
-/// [`QOS`].
+/// its QoS ([`qos_of`]).
 pub fn open_data_service<T: Frame>(
     node: &Node<PrivateIpc>,
     run: &RunId,
@@ -78,15 +114,16 @@ pub fn open_data_service<T: Frame>(
 ) -> Result<publish_subscribe::PortFactory<PrivateIpc, T, ()>, OpenError> {
     let name = service_name(run, topic, ServiceKind::Data);
     let service = checked_service_name(name.clone())?;
+    let qos = qos_of(topic);
     node.service_builder(&service)
         .publish_subscribe::<T>()
-        .max_publishers(QOS.max_publishers)
-        .max_subscribers(QOS.max_subscribers)
-        .max_nodes(QOS.max_nodes)
-        .subscriber_max_buffer_size(QOS.subscriber_max_buffer_size)
-        .subscriber_max_borrowed_samples(QOS.subscriber_max_borrowed_samples)
-        .history_size(QOS.history_size)
-        .enable_safe_overflow(QOS.safe_overflow)
+        .max_publishers(qos.max_publishers)
+        .max_subscribers(qos.max_subscribers)
+        .max_nodes(qos.max_nodes)
+        .subscriber_max_buffer_size(qos.subscriber_max_buffer_size)
+        .subscriber_max_borrowed_samples(qos.subscriber_max_borrowed_samples)
+        .history_size(qos.history_size)
+        .enable_safe_overflow(qos.safe_overflow)
         .open_or_create()
         .map_err(|source| OpenError::PublishSubscribe {
             service: name,
@@ -203,11 +240,35 @@ pub struct Subscriber<T: Frame> {
 }
 
 impl<T: Frame> Subscriber<T> {
-    /// Opens `topic`'s data service and creates the port.
+    /// Opens `topic`'s data service and creates the port, buffering one frame per publisher:
+    /// the latest.
     pub fn open(node: &Node<PrivateIpc>, run: &RunId, topic: Topic) -> Result<Self, OpenError> {
+        Self::open_buffered(node, run, topic, 1)
+    }
+
+    /// Opens a recorder's subscriber: it buffers [`RECORDER_BUFFER`] frames per publisher on a
+    /// recorded topic (one elsewhere), so that it misses none while it writes, and it receives
+    /// the publisher's history when it connects (a restarted recorder). Safe overflow still
+    /// holds: a recorder that falls that far behind loses the oldest frames, and never blocks
+    /// the writer.
+    pub fn open_recording(
+        node: &Node<PrivateIpc>,
+        run: &RunId,
+        topic: Topic,
+    ) -> Result<Self, OpenError> {
+        Self::open_buffered(node, run, topic, qos_of(topic).subscriber_max_buffer_size)
+    }
+
+    fn open_buffered(
+        node: &Node<PrivateIpc>,
+        run: &RunId,
+        topic: Topic,
+        buffer: usize,
+    ) -> Result<Self, OpenError> {
         let data = open_data_service::<T>(node, run, topic)?;
         let port = data
             .subscriber_builder()
+            .buffer_size(buffer)
             .create()
             .map_err(|source| OpenError::Subscriber {
                 service: service_name(run, topic, ServiceKind::Data),

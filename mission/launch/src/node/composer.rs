@@ -4,19 +4,21 @@
 //! command; no allocation, lock, blocking call or log line inside the loop. In lockstep: tick k
 //! is composed once every module has answered sensor tick k and the supervisor has answered
 //! every event raised so far (so a switch caused at tick k is known before tick k + 1).
+//!
+//! After each command it publishes what it composed (a `ComposedFrame`: the frames it held, the
+//! set in force, the command, F* and G*) for the recorder and the Foxglove bridge: one more
+//! copy into shared memory, from a frame it keeps, with safe overflow, so no observer (slow,
+//! dead or absent) can hold it back. It records nothing itself.
 
 use super::{Mode, NodeArgs, POLL, Status};
 use anyhow::Context;
 use composer::{DEFAULT_POLICIES, OnStale, StalenessPolicy, TickComposer};
 use frames::{
-    ActiveSetFrame, DirectionGrid, MAX_MODULES, ModuleId, ModuleMask, MotorCommand, NodeState,
-    PotentialFrame, TICK_PERIOD_NS, Tick,
+    ActiveSetFrame, ComposedFrame, DirectionGrid, MAX_MODULES, ModuleId, ModuleMask, MotorCommand,
+    NodeState, PotentialFrame, TICK_PERIOD_NS, Tick,
 };
 use ipc::{IpcNode, PeriodicTimer, Publisher, Subscriber, Topic, WaitOutcome, Waiter};
 use map::scenario::Scenario;
-use record::{
-    EndRecord, Entry, ProcessRole, RecordMode, Recorder, RestartEntry, TickEntry, header_for,
-};
 use std::str::FromStr;
 use std::time::Instant;
 
@@ -153,11 +155,11 @@ pub(super) fn run(
         events_handled: 0,
     };
     let commands = node.publisher::<MotorCommand>(Topic::Command)?;
-    let waiter = node.waiter(&topics)?;
-    let mut recording = match &args.record {
-        Some(path) => Some(Recording::open(path, args, scenario, node)?),
-        None => None,
+    let mut observed = Observed {
+        publisher: node.publisher::<ComposedFrame>(Topic::Composed)?,
+        frame: Box::new(ComposedFrame::empty(grid)),
     };
+    let waiter = node.waiter(&topics)?;
     status.publish(NodeState::Ready);
     let Some(go) = super::wait_for_go(&inputs.active, &waiter, status)? else {
         return Ok(());
@@ -165,7 +167,7 @@ pub(super) fn run(
     inputs.events_handled = go.events_handled;
     composer.offer_active_set(&go);
     status.publish(NodeState::Running);
-    let result = match args.mode {
+    match args.mode {
         Mode::Lockstep => lockstep(
             args,
             &mut composer,
@@ -173,7 +175,7 @@ pub(super) fn run(
             &commands,
             &waiter,
             status,
-            recording.as_mut(),
+            &mut observed,
         ),
         Mode::Realtime => {
             let start_ns = super::start_ns(args, &go);
@@ -185,14 +187,57 @@ pub(super) fn run(
                 &mut inputs,
                 &commands,
                 status,
-                recording.as_mut(),
+                &mut observed,
             )
         }
-    };
-    if let Some(recording) = recording {
-        recording.finish(&composer)?;
     }
-    result
+}
+
+/// What the composer publishes for observers after each command.
+struct Observed {
+    publisher: Publisher<ComposedFrame>,
+    /// Filled in place every tick: allocated once, before the loop.
+    frame: Box<ComposedFrame>,
+}
+
+impl Observed {
+    /// Publishes what `composer` just composed into `command` (as published), with the wake-up's
+    /// lateness in real time. Copies only; a failed publish is counted in `errors`.
+    fn publish(
+        &mut self,
+        composer: &TickComposer,
+        command: &MotorCommand,
+        now_ns: Option<u64>,
+        lateness_ns: u64,
+        skipped_periods: u64,
+    ) -> bool {
+        let f = &mut *self.frame;
+        f.header = command.header;
+        f.now_ns = now_ns.unwrap_or(0);
+        f.has_now = u8::from(now_ns.is_some());
+        f.lateness_ns = lateness_ns;
+        f.skipped_periods = skipped_periods;
+        f.present = ModuleMask::EMPTY;
+        for (slot, out) in f.frames.iter_mut().enumerate() {
+            if let Some(frame) = composer.latest(slot) {
+                *out = *frame;
+                f.present = f.present.with(ModuleId(slot as u8));
+            }
+        }
+        f.active = *composer.active_set();
+        f.command = *command;
+        let composition = composer.composition();
+        let composed = composition.composed();
+        f.composed[..composed.len()].copy_from_slice(composed);
+        match composition.speed_cap() {
+            Some(cap) => {
+                f.speed_cap[..cap.len()].copy_from_slice(cap);
+                f.has_speed_cap = 1;
+            }
+            None => f.has_speed_cap = 0,
+        }
+        self.publisher.publish(f).is_ok()
+    }
 }
 
 fn lockstep(
@@ -202,7 +247,7 @@ fn lockstep(
     commands: &Publisher<MotorCommand>,
     waiter: &Waiter,
     status: &mut Status,
-    mut recording: Option<&mut Recording>,
+    observed: &mut Observed,
 ) -> anyhow::Result<()> {
     let timeout = std::time::Duration::from_millis(args.timeout_ms);
     let mut events_seen = 0;
@@ -211,9 +256,6 @@ fn lockstep(
     } else {
         resume_tick(composer, inputs, waiter, status)?
     };
-    if let Some(recording) = recording.as_deref_mut() {
-        recording.restarted(args.generation, first);
-    }
     for tick in first.. {
         let asked = Instant::now();
         let mut fault_counted = false;
@@ -229,8 +271,10 @@ fn lockstep(
             }
             status.heartbeat();
             // A restarted driver only gets the last command once the composer sends again or
-            // updates its connections; in lockstep nothing is sent while we wait.
+            // updates its connections; in lockstep nothing is sent while we wait. Likewise a
+            // restarted recorder and the history of composed ticks it has to write.
             let _ = commands.update_connections();
+            let _ = observed.publisher.update_connections();
             if !fault_counted && asked.elapsed() > timeout {
                 status.counters().faults += 1;
                 fault_counted = true;
@@ -241,14 +285,8 @@ fn lockstep(
         command.header.stamp_ns = tick * TICK_PERIOD_NS;
         commands.publish(&command).context("publishing a command")?;
         status.counters().fail_safe_ticks = composer.counters().fail_safe_ticks;
-        if let Some(recording) = recording.as_deref_mut() {
-            // Lockstep may wait for the disk rather than lose a tick.
-            recording
-                .recorder
-                .push_waiting(&Entry::Tick(TickEntry::from_composer(
-                    tick, None, composer, &command,
-                )));
-            recording.last_tick = tick;
+        if !observed.publish(composer, &command, None, 0, 0) {
+            status.counters().faults += 1;
         }
         status.tick(tick);
     }
@@ -289,11 +327,8 @@ fn realtime(
     inputs: &mut Inputs,
     commands: &Publisher<MotorCommand>,
     status: &mut Status,
-    mut recording: Option<&mut Recording>,
+    observed: &mut Observed,
 ) -> anyhow::Result<()> {
-    if let Some(recording) = recording.as_deref_mut() {
-        recording.restarted(args.generation, 0);
-    }
     // A restarted composer joins the grid under way: its first wake-up is the next grid point,
     // so its lateness counts from its own start, not from the run's tick 0.
     let mut timer = PeriodicTimer::joining(
@@ -314,13 +349,14 @@ fn realtime(
         command.header.stamp_ns = ipc::monotonic_ns();
         // Counted, never logged here: the loop does no I/O besides shared memory.
         publish_errors += u64::from(commands.publish(&command).is_err());
-        if let Some(recording) = recording.as_deref_mut() {
-            // One copy into the recorder's preallocated queue; a full queue drops and counts.
-            recording
-                .recorder
-                .push_composed(tick, Some(wake.woke_ns), composer, &command);
-            recording.last_tick = tick;
-        }
+        // For the recorder and viewers: copies into shared memory, never waiting for them.
+        publish_errors += u64::from(!observed.publish(
+            composer,
+            &command,
+            Some(wake.woke_ns),
+            wake.lateness_ns,
+            wake.skipped,
+        ));
         let counters = status.counters();
         counters.skipped_periods += wake.skipped;
         counters.max_lateness_ns = counters.max_lateness_ns.max(wake.lateness_ns);
@@ -330,68 +366,5 @@ fn realtime(
             counters.deadline_misses += 1;
         }
         status.tick(tick);
-    }
-}
-
-/// The composer's record of a run: every tick composed, written by the recorder's own thread.
-struct Recording {
-    recorder: Recorder,
-    pose: Subscriber<frames::PoseFrame>,
-    last_tick: Tick,
-}
-
-impl Recording {
-    /// Creates the record (generation 0) or continues the one a killed predecessor left.
-    fn open(
-        path: &std::path::Path,
-        args: &NodeArgs,
-        scenario: &Scenario,
-        node: &IpcNode,
-    ) -> anyhow::Result<Self> {
-        let recorder = if args.generation == 0 {
-            let mode = match args.mode {
-                Mode::Lockstep => RecordMode::Lockstep,
-                Mode::Realtime => RecordMode::Realtime,
-            };
-            let header = header_for(scenario, &args.scenario, args.method, args.seed, mode);
-            Recorder::create(path, &header, Recorder::DEFAULT_CAPACITY)
-                .with_context(|| format!("creating the record {}", path.display()))?
-        } else {
-            Recorder::append(path, Recorder::DEFAULT_CAPACITY)
-                .with_context(|| format!("continuing the record {}", path.display()))?
-                .0
-        };
-        Ok(Self {
-            recorder,
-            pose: node.subscriber(Topic::Pose)?,
-            last_tick: 0,
-        })
-    }
-
-    /// Notes this generation's start (a restart, when the generation is not the first).
-    fn restarted(&mut self, generation: u32, tick: Tick) {
-        if generation > 0 {
-            self.recorder.push_waiting(&Entry::Restart(RestartEntry {
-                tick,
-                process: ProcessRole::Composer,
-                generation,
-            }));
-        }
-    }
-
-    /// Ends the record with what the run came to (the latest ground truth).
-    fn finish(self, composer: &TickComposer) -> anyhow::Result<()> {
-        let pose = self.pose.latest().unwrap_or_default();
-        let dropped = self.recorder.dropped();
-        self.recorder
-            .finish(EndRecord {
-                reached_goal: composer.active_set().finished != 0,
-                steps: self.last_tick + 1,
-                collisions: pose.collisions,
-                trajectory_hash: format!("{:016x}", pose.trajectory_hash),
-                dropped_entries: dropped,
-            })
-            .context("finishing the record")?;
-        Ok(())
     }
 }

@@ -11,7 +11,7 @@ use anyhow::Context;
 use driver_sim::Plant;
 use frames::{
     ActiveSetFrame, LandmarkId, ModuleControlFrame, MotorCommand, NodeState, PoseFrame,
-    SensorFrame, TICK_PERIOD_NS, TICK_SECONDS, Tick,
+    RecordProgressFrame, SensorFrame, TICK_PERIOD_NS, TICK_SECONDS, Tick,
 };
 use ipc::{IpcNode, PeriodicTimer, Publisher, Subscriber, Topic, WaitOutcome, Waiter};
 use map::scenario::Scenario;
@@ -28,6 +28,12 @@ pub const LATE_NS: u64 = 5_000_000;
 /// Forward motion with an Avoid frame older than this (ticks) is an unsafe command.
 pub const AVOID_MAX_AGE_TICKS: u64 = 2;
 
+/// Lockstep with a recorder: the driver observes tick k only once the recorder has written tick
+/// k - this. Half the recorder's buffer ([`ipc::RECORDER_BUFFER`]), so that however long the
+/// recorder is held up (or restarted: the publishers' history refills it), no frame it has to
+/// write is overwritten before it reads it.
+pub const RECORDER_WINDOW_TICKS: u64 = ipc::RECORDER_BUFFER as u64 / 2;
+
 struct Driver {
     plant: Plant,
     tracker: CorridorTracker,
@@ -43,6 +49,8 @@ struct Driver {
     waiter: Waiter,
     generation: u32,
     sequence: u64,
+    /// Lockstep with a recorder: its progress, and the newest tick it has written.
+    recorder: Option<(Subscriber<RecordProgressFrame>, Option<Tick>)>,
 }
 
 pub(super) fn run(
@@ -67,9 +75,19 @@ pub(super) fn run(
         avoid: node.subscriber(Topic::Potential(frames::ModuleId::AVOID))?,
         avoid_tick: None,
         unsafe_commands: 0,
-        waiter: node.waiter(&[Topic::Command, Topic::ActiveSet, Topic::Control])?,
+        waiter: node.waiter(&[
+            Topic::Command,
+            Topic::ActiveSet,
+            Topic::Control,
+            Topic::RecordProgress,
+        ])?,
         generation: args.generation,
         sequence: 0,
+        recorder: if args.wait_for_recorder && args.mode == Mode::Lockstep {
+            Some((node.subscriber(Topic::RecordProgress)?, None))
+        } else {
+            None
+        },
     };
     status.publish(NodeState::Ready);
     // The supervisor's first active set is the go: every process is up by then. In real time
@@ -139,6 +157,9 @@ impl Driver {
         let mut command = MotorCommand::default();
         let mut received = false;
         for tick in 0.. {
+            if !self.wait_for_recorder(tick, status)? {
+                return Ok(());
+            }
             self.observe(tick, tick * TICK_PERIOD_NS)?;
             if tick >= max_steps {
                 while !matches!(self.waiter.wait(POLL)?, WaitOutcome::TerminationRequested) {
@@ -169,6 +190,33 @@ impl Driver {
             status.tick(tick);
         }
         Ok(())
+    }
+
+    /// Lockstep with a recorder: waits until it has written tick `tick` -
+    /// [`RECORDER_WINDOW_TICKS`]. False when termination was requested meanwhile.
+    fn wait_for_recorder(&mut self, tick: Tick, status: &mut Status) -> anyhow::Result<bool> {
+        let Some((progress, written)) = &mut self.recorder else {
+            return Ok(true);
+        };
+        loop {
+            if let Some(frame) = progress.latest()
+                && frame.written > 0
+            {
+                *written = Some(frame.header.tick);
+            }
+            if tick < RECORDER_WINDOW_TICKS
+                || written.is_some_and(|w| w + RECORDER_WINDOW_TICKS >= tick)
+            {
+                return Ok(true);
+            }
+            if let WaitOutcome::TerminationRequested = self.waiter.wait(POLL)? {
+                return Ok(false);
+            }
+            status.heartbeat();
+            // A restarted recorder gets the history once the publishers send or update.
+            let _ = self.sensors.update_connections();
+            let _ = self.pose.update_connections();
+        }
     }
 
     fn realtime(

@@ -1,6 +1,8 @@
-//! The process roles of a run: `pfnav node driver|avoid|compass|mapnavi|composer ...`, each a
-//! thin loop over the pure libraries (driver-sim's plant, the modules, the composer's
-//! `TickComposer`) and the `ipc` crate. The supervisor (`crate::supervisor`) starts them.
+//! The process roles of a run: `pfnav node driver|avoid|compass|mapnavi|composer|recorder|bridge
+//! ...`, each a thin loop over the pure libraries (driver-sim's plant, the modules, the
+//! composer's `TickComposer`, the record crate's writer and Foxglove view) and the `ipc` crate.
+//! The supervisor (`crate::supervisor`) starts them. The recorder and the bridge only subscribe:
+//! the run does not wait for them (but a lockstep driver for the recorder's progress).
 //!
 //! Every role loads the same scenario from the same spec (a built-in name or a file), so every
 //! process of a run works on identical inputs; the seed, the method and the timing mode come on
@@ -14,10 +16,13 @@ use mission::engine::RunMethod;
 use std::process::ExitCode;
 use std::time::Duration;
 
+mod bridge;
 mod composer;
 mod driver;
 mod module;
+mod recorder;
 
+pub use bridge::{DEFAULT_ADDR as FOXGLOVE_DEFAULT_ADDR, parse_addr as parse_foxglove_addr, serve as serve_foxglove};
 pub use composer::ModulePolicyArg;
 pub use driver::{AVOID_MAX_AGE_TICKS, DEADMAN_TICKS};
 
@@ -25,6 +30,10 @@ pub use driver::{AVOID_MAX_AGE_TICKS, DEADMAN_TICKS};
 /// the supervisor's watchdog: a process silent for longer than its watchdog limit is hung or
 /// stopped).
 pub const HEARTBEAT_NS: u64 = 100_000_000;
+
+/// The role code of a module process of the user's own (`role = "module"`, its own command) in
+/// notices: it runs no [`Role`].
+pub const USER_MODULE_ROLE: u8 = 0xFE;
 
 /// How a run keeps time.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -48,6 +57,10 @@ pub enum Role {
     Mapnavi,
     /// The composer.
     Composer,
+    /// The recorder: writes the run's record from the topics (`--record`).
+    Recorder,
+    /// The Foxglove bridge: serves the run over Foxglove's WebSocket protocol (`--foxglove`).
+    Bridge,
 }
 
 impl Role {
@@ -59,6 +72,8 @@ impl Role {
             Self::Compass => 2,
             Self::Mapnavi => 3,
             Self::Composer => 4,
+            Self::Recorder => 5,
+            Self::Bridge => 6,
         }
     }
 
@@ -70,6 +85,8 @@ impl Role {
             Self::Compass => "compass",
             Self::Mapnavi => "mapnavi",
             Self::Composer => "composer",
+            Self::Recorder => "recorder",
+            Self::Bridge => "bridge",
         }
     }
 
@@ -81,6 +98,8 @@ impl Role {
             Self::Compass,
             Self::Mapnavi,
             Self::Composer,
+            Self::Recorder,
+            Self::Bridge,
         ]
         .into_iter()
         .find(|r| r.code() == code)
@@ -114,6 +133,9 @@ pub struct NodeArgs {
     /// Real time: CLOCK_MONOTONIC ns of tick 0 (the supervisor's choice, shared by all roles).
     #[arg(long, default_value_t = 0)]
     pub start_ns: u64,
+    /// The wall clock (Unix ns) of tick 0, for a restarted process (0: from the go).
+    #[arg(long, default_value_t = 0)]
+    pub start_unix_ns: u64,
     /// CPUs to pin this process to.
     #[arg(long, value_delimiter = ',')]
     pub cpus: Vec<usize>,
@@ -123,9 +145,16 @@ pub struct NodeArgs {
     /// Composer only: one module's staleness policy, `SLOT:MAX_AGE_TICKS:drop|stop`.
     #[arg(long = "module")]
     pub modules: Vec<ModulePolicyArg>,
-    /// Composer only: record every tick to this file (a restarted composer appends to it).
+    /// Recorder only: record every tick to this file (a restarted recorder appends to it).
     #[arg(long, value_name = "FILE")]
     pub record: Option<std::path::PathBuf>,
+    /// Driver only, lockstep: a recorder records the run; never get more than
+    /// `driver::RECORDER_WINDOW_TICKS` ahead of what it has written.
+    #[arg(long)]
+    pub wait_for_recorder: bool,
+    /// Bridge only: the address to serve Foxglove's WebSocket protocol on, HOST:PORT.
+    #[arg(long, value_name = "HOST:PORT")]
+    pub foxglove: Option<String>,
     /// Lockstep: how long to wait for an input before counting a fault, ms.
     #[arg(long, default_value_t = 2000)]
     pub timeout_ms: u64,
@@ -150,6 +179,8 @@ pub fn main(args: NodeArgs) -> anyhow::Result<ExitCode> {
         Role::Avoid | Role::Compass | Role::Mapnavi => {
             module::run(&node, &args, &scenario, &mut status)
         }
+        Role::Recorder => recorder::run(&node, &args, &scenario, &mut status),
+        Role::Bridge => bridge::run(&node, &args, &scenario, &mut status),
     };
     match result {
         Ok(()) => {
@@ -291,5 +322,27 @@ pub(crate) fn start_ns(args: &NodeArgs, go: &frames::ActiveSetFrame) -> u64 {
         args.start_ns
     } else {
         go.header.stamp_ns
+    }
+}
+
+/// The wall clock (Unix ns) of tick 0: from the command line (a restarted process), else in
+/// real time the go's CLOCK_MONOTONIC tick 0 carried over to CLOCK_REALTIME, and in lockstep the
+/// time of the go (tick 0 follows at once).
+pub(crate) fn start_unix_ns(args: &NodeArgs, go: &frames::ActiveSetFrame) -> u64 {
+    if args.start_unix_ns != 0 {
+        return args.start_unix_ns;
+    }
+    let now_unix = ipc::realtime_ns();
+    match args.mode {
+        Mode::Lockstep => now_unix,
+        Mode::Realtime => {
+            let now = ipc::monotonic_ns();
+            let start = start_ns(args, go);
+            if start >= now {
+                now_unix + (start - now)
+            } else {
+                now_unix.saturating_sub(now - start)
+            }
+        }
     }
 }

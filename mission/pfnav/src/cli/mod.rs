@@ -8,6 +8,7 @@ mod compose;
 mod experiment;
 mod export;
 mod inspect;
+mod live;
 mod map;
 mod replay;
 pub mod restart;

@@ -60,11 +60,22 @@ pub struct RunArgs {
     /// Write one CSV row per tick (true pose, sensors, module states, command) to this file.
     #[arg(long, value_name = "FILE")]
     pub trace: Option<PathBuf>,
-    /// Record every tick (frames read, active set, command, sensors, pose, events) to this
-    /// file, for `pfnav replay`, `inspect` and `export`. In a process run the composer records
-    /// what it read and composed (a restarted composer continues the file).
+    /// Record every tick (frames read, active set, command, sensors, pose, events, restarts)
+    /// to this file, for `pfnav replay`, `inspect` and `export`. In a process run a recorder
+    /// process writes it from the topics (a restarted recorder continues the file).
     #[arg(long, value_name = "FILE")]
     pub record: Option<PathBuf>,
+    /// Serve the run live over Foxglove's WebSocket protocol on HOST:PORT (127.0.0.1:8765
+    /// when no address is given): in Foxglove, "Open connection", "Foxglove WebSocket",
+    /// ws://HOST:PORT. A process run adds a bridge process; an in-process run serves from a
+    /// thread and goes at the robot's pace (50 ms a tick).
+    #[arg(
+        long,
+        value_name = "HOST:PORT",
+        num_args = 0..=1,
+        default_missing_value = launch::node::FOXGLOVE_DEFAULT_ADDR
+    )]
+    pub foxglove: Option<String>,
     /// Print the summary as one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
@@ -109,8 +120,17 @@ pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
         }
         None => None,
     };
+    let mut live = match &args.foxglove {
+        Some(addr) => Some(super::live::LiveView::start(
+            addr,
+            &scenario,
+            args.method,
+            start_unix_ns,
+        )?),
+        None => None,
+    };
     let mut write_failed = false;
-    let mut step = |engine: &mut Engine| -> bool {
+    let mut step_recorded = |engine: &mut Engine| -> bool {
         match recording.as_mut() {
             Some(recording) => {
                 write_failed |= recording.step(engine).is_err();
@@ -122,9 +142,19 @@ pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
             }
         }
     };
+    let mut step = |engine: &mut Engine| -> bool {
+        match live.as_mut() {
+            Some(live) => live.step(engine, &mut step_recorded),
+            None => step_recorded(engine),
+        }
+    };
     match &args.trace {
         Some(path) => trace_run(&mut engine, path, &mut step)?,
         None => while !engine.is_done() && step(&mut engine) {},
+    }
+    drop(step);
+    if let Some(live) = live {
+        live.finish();
     }
     let (summary, trajectory) = engine.finish();
     if let (Some(recording), Some(path)) = (recording, &args.record) {
@@ -168,7 +198,14 @@ fn run_processes(args: &RunArgs, scenario: &Scenario) -> anyhow::Result<ExitCode
         Some(path) => Launch::load(path).context("refusing the launch description")?,
         None => Launch::builtin(),
     };
-    supervisor::check_chaos(&launch, &args.chaos)?;
+    if let Some(addr) = &args.foxglove {
+        // Refused here, with the address, rather than by a bridge that cannot start.
+        launch::node::parse_foxglove_addr(addr)?;
+    }
+    supervisor::check_chaos(
+        &launch.with_observers(args.record.is_some(), args.foxglove.is_some()),
+        &args.chaos,
+    )?;
     let mode = if args.lockstep {
         Mode::Lockstep
     } else {
@@ -182,6 +219,7 @@ fn run_processes(args: &RunArgs, scenario: &Scenario) -> anyhow::Result<ExitCode
         progress: !args.json,
         chaos: args.chaos.clone(),
         record: args.record.clone(),
+        foxglove: args.foxglove.clone(),
     };
     let run = supervisor::supervise(scenario, &launch, &options)?;
     if args.svg.is_some() {

@@ -1,0 +1,448 @@
+//! The recorder process (`--record FILE`): a subscriber like any other, which writes the run's
+//! record from the topics, so that the composer records nothing and a killed composer loses no
+//! tick. It buffers [`ipc::RECORDER_BUFFER`] frames per topic (composed ticks, sensors, pose,
+//! the supervisor's notices), joins each composed tick with the sensors and pose of the same
+//! tick, and writes every entry an in-process record has: ticks, events with their state
+//! changes, every process's restarts, deadline misses, the end. It writes synchronously and
+//! flushes after every batch (at least every 100 ms of a real-time run), so a killed recorder
+//! loses at most what it had not flushed; a restarted one continues the file, and the
+//! publishers' history gives it back the frames it missed. A write that fails (disk full,
+//! file-size limit) ends it with the error, and the supervisor ends the run.
+//!
+//! In lockstep it publishes its progress, which the driver waits for (never more than half the
+//! buffer ahead): the record of a lockstep run has every tick, kills or not.
+
+use super::{NodeArgs, POLL, Status};
+use anyhow::Context;
+use frames::{
+    ComposedFrame, MAX_MODULES, NodeState, NodeStatusFrame,
+    NoticeKind, PoseFrame, RecordProgressFrame, RunNoticeFrame, SensorFrame, Tick,
+};
+use ipc::{IpcNode, Publisher, Subscriber, Topic, WaitOutcome};
+use map::scenario::Scenario;
+use record::{
+    DeadlineMissEntry, EndRecord, Entry, EventEntry, ProcessRole, Record, RecordEntry,
+    RecordMode, RecordWriter, RestartEntry, TickEntry, header_for,
+};
+use std::collections::{BTreeMap, HashSet, VecDeque};
+use std::fs::File;
+use std::io::BufWriter;
+use std::time::{Duration, Instant};
+
+/// How many sensor and pose frames wait for their composed tick.
+const JOIN_WINDOW: usize = 2 * ipc::RECORDER_BUFFER;
+
+/// At the end, how long the recorder waits for the last ticks the supervisor names.
+const END_WAIT: Duration = Duration::from_secs(3);
+
+/// A real-time composer wake-up later than this is a deadline miss (the composer's own limit).
+const LATE_NS: u64 = super::composer::LATE_NS;
+
+struct Inputs {
+    composed: Subscriber<ComposedFrame>,
+    sensors: Subscriber<SensorFrame>,
+    pose: Subscriber<PoseFrame>,
+    notices: Subscriber<RunNoticeFrame>,
+    status: Subscriber<NodeStatusFrame>,
+}
+
+/// What is written, to skip what a predecessor wrote and to note composer restarts.
+struct Written {
+    /// (generation, sequence) of the newest composed tick written.
+    newest_command: Option<(u32, u64)>,
+    /// The newest tick written.
+    newest_tick: Option<Tick>,
+    ticks: u64,
+    /// Events written: (tick, kind, landmark).
+    events: HashSet<(Tick, u8, u8)>,
+    /// Restarts written: (process, generation).
+    restarts: HashSet<(ProcessRole, u32)>,
+    /// Deadline misses counted per process pid (from status reports).
+    misses: BTreeMap<u32, u64>,
+}
+
+impl Written {
+    fn of(record: Option<&Record>) -> Self {
+        let mut written = Self {
+            newest_command: None,
+            newest_tick: None,
+            ticks: 0,
+            events: HashSet::new(),
+            restarts: HashSet::new(),
+            misses: BTreeMap::new(),
+        };
+        for entry in record.iter().flat_map(|r| &r.entries) {
+            match entry {
+                RecordEntry::Tick(t) => {
+                    written.newest_command =
+                        Some((t.command.header.generation, t.command.header.sequence));
+                    written.newest_tick = Some(written.newest_tick.map_or(t.tick, |n| n.max(t.tick)));
+                }
+                RecordEntry::Event(e) => {
+                    written.events.insert((e.tick, e.kind, e.landmark));
+                }
+                RecordEntry::Restart(r) => {
+                    written.restarts.insert((r.process, r.generation));
+                }
+                _ => {}
+            }
+        }
+        written
+    }
+}
+
+struct Recording {
+    writer: RecordWriter<BufWriter<File>>,
+    written: Written,
+    /// Composed ticks waiting for their sensors and pose.
+    pending: VecDeque<ComposedFrame>,
+    sensors: VecDeque<SensorFrame>,
+    poses: VecDeque<PoseFrame>,
+    newest_sensors: Option<Tick>,
+    latest_pose: PoseFrame,
+    progress: Publisher<RecordProgressFrame>,
+    /// The end, once the supervisor has told it: (reached goal, steps, collisions, hash).
+    end: Option<RunNoticeFrame>,
+    path: std::path::PathBuf,
+}
+
+pub(super) fn run(
+    node: &IpcNode,
+    args: &NodeArgs,
+    scenario: &Scenario,
+    status: &mut Status,
+) -> anyhow::Result<()> {
+    let path = args
+        .record
+        .clone()
+        .context("the recorder needs --record FILE")?;
+    // A write past the file-size limit then fails with EFBIG, which we report, instead of a
+    // signal ending us without a word.
+    let _ = ipc::ignore_file_size_signal();
+    let inputs = Inputs {
+        composed: node.recording_subscriber(Topic::Composed)?,
+        sensors: node.recording_subscriber(Topic::Sensors)?,
+        pose: node.recording_subscriber(Topic::Pose)?,
+        notices: node.recording_subscriber(Topic::Notices)?,
+        status: node.subscriber(Topic::Status)?,
+    };
+    let active = node.subscriber::<frames::ActiveSetFrame>(Topic::ActiveSet)?;
+    let waiter = node.waiter(&[Topic::Composed, Topic::Notices, Topic::ActiveSet])?;
+    let progress = node.publisher::<RecordProgressFrame>(Topic::RecordProgress)?;
+    // The first generation creates the record now, so that an unwritable file fails the run
+    // before it starts; a restarted one continues the file.
+    let (writer, existing) = if args.generation == 0 {
+        (None, None)
+    } else {
+        let (writer, record) = record::open_append(&path)
+            .with_context(|| format!("continuing the record {}", path.display()))?;
+        (Some(writer), Some(record))
+    };
+    let mut writer = match writer {
+        Some(writer) => writer,
+        None => {
+            // The header's start time is set when the go comes: create the file now (so an
+            // unwritable path fails before the run starts), write it then.
+            File::create(&path).with_context(|| format!("creating the record {}", path.display()))?;
+            status.publish(NodeState::Ready);
+            let Some(go) = super::wait_for_go(&active, &waiter, status)? else {
+                return Ok(());
+            };
+            let mode = match args.mode {
+                super::Mode::Lockstep => RecordMode::Lockstep,
+                super::Mode::Realtime => RecordMode::Realtime,
+            };
+            let header = header_for(
+                scenario,
+                &args.scenario,
+                args.method,
+                args.seed,
+                mode,
+                super::start_unix_ns(args, &go),
+            );
+            let file = File::create(&path)
+                .with_context(|| format!("creating the record {}", path.display()))?;
+            RecordWriter::new(BufWriter::new(file), &header)
+                .and_then(|mut w| w.flush().map(|()| w))
+                .with_context(|| format!("writing the record {}", path.display()))?
+        }
+    };
+    if args.generation > 0 {
+        writer
+            .flush()
+            .with_context(|| format!("writing the record {}", path.display()))?;
+        status.publish(NodeState::Ready);
+    }
+    status.publish(NodeState::Running);
+    let mut recording = Recording {
+        writer,
+        written: Written::of(existing.as_ref()),
+        pending: VecDeque::new(),
+        sensors: VecDeque::new(),
+        poses: VecDeque::new(),
+        newest_sensors: None,
+        latest_pose: PoseFrame::default(),
+        progress,
+        end: None,
+        path,
+    };
+    let mut end_since: Option<Instant> = None;
+    loop {
+        let outcome = waiter.wait(POLL)?;
+        recording.take(&inputs)?;
+        recording.write_ready(false)?;
+        status.tick(recording.written.newest_tick.unwrap_or(0));
+        status.heartbeat();
+        if let WaitOutcome::TerminationRequested = outcome {
+            // Stopped before the supervisor told the end (Ctrl-C, or the run failed).
+            recording.take(&inputs)?;
+            recording.write_ready(true)?;
+            return recording.finish(None);
+        }
+        if let Some(end) = recording.end {
+            let since = *end_since.get_or_insert_with(Instant::now);
+            let last = end.steps.saturating_sub(1);
+            let done = recording.written.newest_tick.is_some_and(|t| t >= last);
+            if done || since.elapsed() > END_WAIT {
+                recording.write_ready(true)?;
+                return recording.finish(Some(end));
+            }
+        }
+    }
+}
+
+impl Recording {
+    /// Drains every topic into the pending queues; writes notices at once.
+    fn take(&mut self, inputs: &Inputs) -> anyhow::Result<()> {
+        let mut notices = Vec::new();
+        inputs.notices.drain(|n| notices.push(*n));
+        for notice in notices {
+            self.notice(&notice)?;
+        }
+        inputs.sensors.drain(|s| {
+            self.newest_sensors = Some(s.header.tick);
+            self.sensors.push_back(*s);
+        });
+        inputs.pose.drain(|p| {
+            self.latest_pose = *p;
+            self.poses.push_back(*p);
+        });
+        while self.sensors.len() > JOIN_WINDOW {
+            self.sensors.pop_front();
+        }
+        while self.poses.len() > JOIN_WINDOW {
+            self.poses.pop_front();
+        }
+        let newest = self.written.newest_command;
+        inputs.composed.drain(|c| {
+            let id = (c.command.header.generation, c.command.header.sequence);
+            // What a predecessor wrote comes again through the publisher's history.
+            if newest.is_none_or(|n| id > n) && self.pending.iter().all(|p| p.header != c.header)
+            {
+                self.pending.push_back(*c);
+            }
+        });
+        let mut misses = Vec::new();
+        inputs.status.drain(|s| {
+            // The driver's real-time misses (the composer's come with its ticks, exactly).
+            if s.role == super::Role::Driver.code() {
+                let seen = self.written.misses.entry(s.pid).or_insert(0);
+                if s.deadline_misses > *seen {
+                    misses.push((s.header.tick, s.deadline_misses - *seen, s.max_lateness_ns));
+                    *seen = s.deadline_misses;
+                }
+            }
+        });
+        for (tick, count, lateness_ns) in misses {
+            for _ in 0..count {
+                self.write(&Entry::DeadlineMiss(DeadlineMissEntry {
+                    tick,
+                    process: ProcessRole::Driver,
+                    lateness_ns,
+                    skipped_periods: 0,
+                }))?;
+            }
+        }
+        Ok(())
+    }
+
+    fn notice(&mut self, n: &RunNoticeFrame) -> anyhow::Result<()> {
+        match n.kind() {
+            Some(NoticeKind::Event) => {
+                if !self
+                    .written
+                    .events
+                    .insert((n.header.tick, n.event, n.landmark.0))
+                {
+                    return Ok(());
+                }
+                let mut event = EventEntry {
+                    tick: n.header.tick,
+                    kind: n.event,
+                    landmark: n.landmark,
+                    from_state: n.from_state,
+                    to_state: n.to_state,
+                    path: [frames::LandmarkId::NONE; frames::MAX_PATH],
+                    path_len: 0,
+                };
+                event.set_path(n.path());
+                self.write(&Entry::Event(event))
+            }
+            Some(NoticeKind::Restart) => {
+                let Some(process) = process_role(n.role, n.module) else {
+                    return Ok(());
+                };
+                // A composer's restart is written where its ticks change generation, which
+                // replay needs; the others when told.
+                if process == ProcessRole::Composer
+                    || !self.written.restarts.insert((process, n.generation))
+                {
+                    return Ok(());
+                }
+                self.write(&Entry::Restart(RestartEntry {
+                    tick: n.header.tick,
+                    process,
+                    generation: n.generation,
+                }))
+            }
+            Some(NoticeKind::End) => {
+                self.end = Some(*n);
+                Ok(())
+            }
+            None => Ok(()),
+        }
+    }
+
+    /// Writes the pending ticks whose sensors and pose have come (or can no longer come: a newer
+    /// tick's have, or `all`), then flushes and publishes the progress.
+    fn write_ready(&mut self, all: bool) -> anyhow::Result<()> {
+        let last = self.end.map(|e| e.steps.saturating_sub(1));
+        while let Some(front) = self.pending.front() {
+            let tick = front.header.tick;
+            let sensors = self.sensors.iter().find(|s| s.header.tick == tick).copied();
+            let pose = self.poses.iter().find(|p| p.header.tick == tick).copied();
+            let passed = self.newest_sensors.is_some_and(|n| n > tick);
+            if !(all || passed || (sensors.is_some() && pose.is_some())) {
+                break;
+            }
+            let composed = self.pending.pop_front().expect("front exists");
+            if last.is_some_and(|l| tick > l) {
+                // After the run's end as the supervisor counts it: not part of the run.
+                continue;
+            }
+            self.tick(&composed, sensors, pose)?;
+        }
+        self.writer
+            .flush()
+            .with_context(|| format!("writing the record {}", self.path.display()))?;
+        if let Some(tick) = self.written.newest_tick {
+            let mut progress = RecordProgressFrame {
+                written: self.written.ticks,
+                ..RecordProgressFrame::default()
+            };
+            progress.header.tick = tick;
+            let _ = self.progress.publish(&progress);
+        }
+        Ok(())
+    }
+
+    fn tick(
+        &mut self,
+        c: &ComposedFrame,
+        sensors: Option<SensorFrame>,
+        pose: Option<PoseFrame>,
+    ) -> anyhow::Result<()> {
+        let generation = c.command.header.generation;
+        let previous = self.written.newest_command.map(|(g, _)| g);
+        if generation > 0
+            && previous != Some(generation)
+            && self
+                .written
+                .restarts
+                .insert((ProcessRole::Composer, generation))
+        {
+            self.write(&Entry::Restart(RestartEntry {
+                tick: c.header.tick,
+                process: ProcessRole::Composer,
+                generation,
+            }))?;
+        }
+        let mut frames = [None; MAX_MODULES];
+        for (slot, out) in frames.iter_mut().enumerate() {
+            *out = c.frame(slot).copied();
+        }
+        self.write(&Entry::Tick(TickEntry {
+            tick: c.header.tick,
+            now_ns: c.now(),
+            frames,
+            active: c.active,
+            command: c.command,
+            sensors,
+            pose,
+        }))?;
+        if c.lateness_ns > LATE_NS {
+            self.write(&Entry::DeadlineMiss(DeadlineMissEntry {
+                tick: c.header.tick,
+                process: ProcessRole::Composer,
+                lateness_ns: c.lateness_ns,
+                skipped_periods: c.skipped_periods,
+            }))?;
+        }
+        self.written.newest_command = Some((generation, c.command.header.sequence));
+        self.written.newest_tick = Some(
+            self.written
+                .newest_tick
+                .map_or(c.header.tick, |n| n.max(c.header.tick)),
+        );
+        self.written.ticks += 1;
+        Ok(())
+    }
+
+    fn write(&mut self, entry: &Entry) -> anyhow::Result<()> {
+        self.writer
+            .write(&RecordEntry::from_entry(entry))
+            .with_context(|| format!("writing the record {}", self.path.display()))
+    }
+
+    /// Writes the end entry: the supervisor's account, else what the recorder saw.
+    fn finish(mut self, end: Option<RunNoticeFrame>) -> anyhow::Result<()> {
+        let pose = self.latest_pose;
+        let end = match end {
+            Some(n) => EndRecord {
+                reached_goal: n.role != 0,
+                steps: n.steps,
+                collisions: n.collisions,
+                trajectory_hash: format!("{:016x}", n.trajectory_hash),
+                dropped_entries: 0,
+            },
+            None => EndRecord {
+                reached_goal: false,
+                steps: self.written.newest_tick.map_or(0, |t| t + 1),
+                collisions: pose.collisions,
+                trajectory_hash: format!("{:016x}", pose.trajectory_hash),
+                dropped_entries: 0,
+            },
+        };
+        self.writer
+            .write(&RecordEntry::End(end))
+            .and_then(|()| self.writer.flush())
+            .with_context(|| format!("finishing the record {}", self.path.display()))
+    }
+}
+
+/// The record's name of the process with launch role code `role` and module slot `module`
+/// ([`super::USER_MODULE_ROLE`] for a module process of the user's own).
+fn process_role(role: u8, module: u8) -> Option<ProcessRole> {
+    if role == super::USER_MODULE_ROLE {
+        return Some(ProcessRole::Module(module));
+    }
+    Some(match super::Role::from_code(role)? {
+        super::Role::Driver => ProcessRole::Driver,
+        super::Role::Composer => ProcessRole::Composer,
+        super::Role::Recorder => ProcessRole::Recorder,
+        super::Role::Bridge => ProcessRole::Bridge,
+        super::Role::Avoid | super::Role::Compass | super::Role::Mapnavi => {
+            ProcessRole::Module(module)
+        }
+    })
+}

@@ -6,6 +6,7 @@
 use serde_json::Value;
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
+mod foxglove_live;
 mod private_ipc;
 mod procs;
 mod safety;
@@ -334,5 +335,113 @@ fn a_lockstep_run_recorded_through_composer_kills_replays_bit_for_bit() {
         replay["composer_restarts"].as_u64().unwrap() >= 1,
         "{replay}"
     );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Restarts per process name in a run summary.
+fn restarts_by_process(run: &Value) -> std::collections::BTreeMap<String, u64> {
+    run["processes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|p| p["restarts"].as_u64().unwrap() > 0)
+        .map(|p| {
+            (
+                p["name"].as_str().unwrap().to_owned(),
+                p["restarts"].as_u64().unwrap(),
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn a_lockstep_record_through_avoid_and_composer_kills_has_every_tick_every_restart_and_the_goal_issue_12()
+ {
+    let dir = std::env::temp_dir().join(format!("pfnav-record-12-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let record = dir.join("run.pfrec");
+    let record = record.to_str().unwrap();
+    let run = run_json(&[
+        "run",
+        "small",
+        "--lockstep",
+        "--record",
+        record,
+        "--chaos",
+        "kill:avoid:40",
+        "--chaos",
+        "kill:composer:70",
+    ]);
+    assert_eq!(run["reached_goal"], true, "{run}");
+    let restarts = restarts_by_process(&run);
+    assert!(restarts["avoid"] >= 3 && restarts["composer"] >= 2, "{run}");
+    let output = pfnav(&["inspect", record, "--json"]).wait_with_timeout(Duration::from_secs(60));
+    assert!(output.status.success());
+    let inspection: Value = serde_json::from_slice(&output.stdout).unwrap();
+    assert_eq!(inspection["reached_goal"], true, "{inspection}");
+    assert_eq!(inspection["complete"], true, "{inspection}");
+    assert_eq!(inspection["gaps"], serde_json::json!([]), "{inspection}");
+    assert!(
+        inspection["ticks"].as_u64() >= run["steps"].as_u64(),
+        "{inspection}"
+    );
+    let recorded: std::collections::BTreeMap<String, u64> =
+        serde_json::from_value(inspection["restarts_by_process"].clone()).unwrap();
+    assert_eq!(recorded, restarts, "{inspection}");
+    assert_eq!(inspection["trajectory_hash"], run["trajectory_hash"]);
+    // Every tick 0..steps is there (a tick a restarted composer composed again, twice).
+    let record = record::Record::read(std::path::Path::new(record)).unwrap();
+    let mut ticks: Vec<u64> = record.ticks().map(|t| t.tick).collect();
+    ticks.dedup();
+    assert_eq!(
+        ticks,
+        (0..run["steps"].as_u64().unwrap()).collect::<Vec<_>>()
+    );
+    assert!(
+        record
+            .ticks()
+            .all(|t| t.sensors.is_some() && t.pose.is_some())
+    );
+    let events = record
+        .entries
+        .iter()
+        .filter(|e| matches!(e, record::RecordEntry::Event(_)))
+        .count();
+    assert_eq!(events, run["events"].as_array().unwrap().len());
+    let replay = record::replay(&record).unwrap();
+    assert_eq!(replay.mismatches, 0, "{:?}", replay.first_mismatch);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_record_that_cannot_be_written_ends_the_run_with_a_message_and_exit_2() {
+    for mode in ["--in-process", "--lockstep"] {
+        let output = pfnav(&["run", "small", mode, "--record", "/dev/full"])
+            .wait_with_timeout(Duration::from_secs(60));
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(output.status.code(), Some(2), "{mode}: {stderr}");
+        assert!(
+            stderr.contains("No space left on device"),
+            "{mode}: {stderr}"
+        );
+    }
+}
+
+#[test]
+fn export_refuses_to_write_over_its_record() {
+    let dir = std::env::temp_dir().join(format!("pfnav-export-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let record = dir.join("run.pfrec");
+    let record = record.to_str().unwrap();
+    let output = pfnav(&["run", "small", "--in-process", "--record", record])
+        .wait_with_timeout(Duration::from_secs(60));
+    assert!(output.status.success());
+    let before = std::fs::read(record).unwrap();
+    let same = format!("{}/./run.pfrec", dir.display());
+    let output =
+        pfnav(&["export", record, "--mcap", &same]).wait_with_timeout(Duration::from_secs(60));
+    assert_eq!(output.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&output.stderr).contains("refusing to export"));
+    assert_eq!(std::fs::read(record).unwrap(), before);
     std::fs::remove_dir_all(&dir).unwrap();
 }

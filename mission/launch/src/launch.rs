@@ -378,7 +378,10 @@ impl Launch {
                 q.role == p.role
                     && matches!(
                         p.role,
-                        RoleName::Driver | RoleName::Composer | RoleName::Recorder | RoleName::Bridge
+                        RoleName::Driver
+                            | RoleName::Composer
+                            | RoleName::Recorder
+                            | RoleName::Bridge
                     )
             }) {
                 return at(

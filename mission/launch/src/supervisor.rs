@@ -16,8 +16,8 @@ use crate::node::{HEARTBEAT_NS, Mode};
 use anyhow::{Context, bail};
 use frames::{
     ActiveSetFrame, MissionEventFrame, MissionEventKind, ModuleControlFrame, MotorCommand,
-    NodeState, NodeStatusFrame, PoseFrame, RestartOutcome, RestartReplyFrame, RestartRequestFrame,
-    NoticeKind, RunNoticeFrame, TICK_PERIOD_NS,
+    NodeState, NodeStatusFrame, NoticeKind, PoseFrame, RestartOutcome, RestartReplyFrame,
+    RestartRequestFrame, RunNoticeFrame, TICK_PERIOD_NS,
 };
 use ipc::{IpcNode, Publisher, RunId, Subscriber, Topic, WaitOutcome};
 use map::scenario::Scenario;

@@ -111,8 +111,8 @@ pub enum RecordError {
     /// An entry could not be encoded.
     #[error("cannot encode an entry: {0}")]
     Encode(postcard::Error),
-    /// Reading or writing failed.
-    #[error("i/o error: {0}")]
+    /// Reading or writing failed (the operating system's reason, as it says it).
+    #[error(transparent)]
     Io(#[from] std::io::Error),
     /// The recorder's writer thread died.
     #[error("the record writer thread panicked")]

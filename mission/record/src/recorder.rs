@@ -6,11 +6,11 @@
 
 use super::entry::{Entry, TickEntry};
 use super::format::{RecordError, RecordWriter};
+use super::reader::{Ending, Record};
 use super::wire::{DropRecord, EndRecord, RecordEntry, RecordHeader};
 use composer::TickComposer;
 use crossbeam_queue::ArrayQueue;
 use frames::{MotorCommand, Tick};
-use super::reader::{Ending, Record};
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::Path;

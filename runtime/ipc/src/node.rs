@@ -74,10 +74,7 @@ impl IpcNode {
     }
 
     /// A recorder's subscriber to `T` frames on `topic` (see [`Subscriber::open_recording`]).
-    pub fn recording_subscriber<T: Frame>(
-        &self,
-        topic: Topic,
-    ) -> Result<Subscriber<T>, OpenError> {
+    pub fn recording_subscriber<T: Frame>(&self, topic: Topic) -> Result<Subscriber<T>, OpenError> {
         Subscriber::open_recording(&self.node, &self.run, topic)
     }
 

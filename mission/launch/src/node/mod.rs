@@ -22,7 +22,10 @@ mod driver;
 mod module;
 mod recorder;
 
-pub use bridge::{DEFAULT_ADDR as FOXGLOVE_DEFAULT_ADDR, parse_addr as parse_foxglove_addr, serve as serve_foxglove};
+pub use bridge::{
+    DEFAULT_ADDR as FOXGLOVE_DEFAULT_ADDR, parse_addr as parse_foxglove_addr,
+    serve as serve_foxglove,
+};
 pub use composer::ModulePolicyArg;
 pub use driver::{AVOID_MAX_AGE_TICKS, DEADMAN_TICKS};
 

@@ -15,14 +15,14 @@
 use super::{NodeArgs, POLL, Status};
 use anyhow::Context;
 use frames::{
-    ComposedFrame, MAX_MODULES, NodeState, NodeStatusFrame,
-    NoticeKind, PoseFrame, RecordProgressFrame, RunNoticeFrame, SensorFrame, Tick,
+    ComposedFrame, MAX_MODULES, NodeState, NodeStatusFrame, NoticeKind, PoseFrame,
+    RecordProgressFrame, RunNoticeFrame, SensorFrame, Tick,
 };
 use ipc::{IpcNode, Publisher, Subscriber, Topic, WaitOutcome};
 use map::scenario::Scenario;
 use record::{
-    DeadlineMissEntry, EndRecord, Entry, EventEntry, ProcessRole, Record, RecordEntry,
-    RecordMode, RecordWriter, RestartEntry, TickEntry, header_for,
+    DeadlineMissEntry, EndRecord, Entry, EventEntry, ProcessRole, Record, RecordEntry, RecordMode,
+    RecordWriter, RestartEntry, TickEntry, header_for,
 };
 use std::collections::{BTreeMap, HashSet, VecDeque};
 use std::fs::File;
@@ -76,7 +76,8 @@ impl Written {
                 RecordEntry::Tick(t) => {
                     written.newest_command =
                         Some((t.command.header.generation, t.command.header.sequence));
-                    written.newest_tick = Some(written.newest_tick.map_or(t.tick, |n| n.max(t.tick)));
+                    written.newest_tick =
+                        Some(written.newest_tick.map_or(t.tick, |n| n.max(t.tick)));
                 }
                 RecordEntry::Event(e) => {
                     written.events.insert((e.tick, e.kind, e.landmark));
@@ -143,7 +144,8 @@ pub(super) fn run(
         None => {
             // The header's start time is set when the go comes: create the file now (so an
             // unwritable path fails before the run starts), write it then.
-            File::create(&path).with_context(|| format!("creating the record {}", path.display()))?;
+            File::create(&path)
+                .with_context(|| format!("creating the record {}", path.display()))?;
             status.publish(NodeState::Ready);
             let Some(go) = super::wait_for_go(&active, &waiter, status)? else {
                 return Ok(());
@@ -237,8 +239,7 @@ impl Recording {
         inputs.composed.drain(|c| {
             let id = (c.command.header.generation, c.command.header.sequence);
             // What a predecessor wrote comes again through the publisher's history.
-            if newest.is_none_or(|n| id > n) && self.pending.iter().all(|p| p.header != c.header)
-            {
+            if newest.is_none_or(|n| id > n) && self.pending.iter().all(|p| p.header != c.header) {
                 self.pending.push_back(*c);
             }
         });

@@ -1,9 +1,9 @@
 //! Run records: every tick of a run, as the composer saw it, in an append-only file that
 //! `pfnav replay` re-composes bit for bit, `pfnav inspect` summarises and `pfnav export` turns
-//! into MCAP for robotics viewers (Foxglove). The format, reader, replay, inspection and export
-//! know no clock and no iceoryx2: a record replays from its bytes alone. The recorder's writer
-//! thread is the only thread the crate starts, and the composer's side of it
-//! ([`Recorder::push`]) never allocates, locks or blocks.
+//! into MCAP for Foxglove ([`view`]: the same channels the live bridge serves). The format,
+//! reader, replay, inspection, view and export know no clock and no iceoryx2: a record replays
+//! from its bytes alone. The recorder's writer thread is the only thread the crate starts, and
+//! the loop's side of it ([`Recorder::push`]) never allocates, locks or blocks.
 //!
 //! # The file format (version 3)
 //!
@@ -31,10 +31,15 @@
 //!
 //! # Where the work happens
 //!
-//! The composer's loop only copies a fixed-size [`TickEntry`] (the frames it read, the active
-//! set in force, the command) into a preallocated lock-free queue ([`Recorder::push`]), without
-//! allocating, locking or blocking; a full queue counts a drop. A writer thread converts entries
-//! to their serde form ([`TickRecord`] and friends), encodes and writes them.
+//! In process: [`EngineRecording`] copies each tick of the engine into the [`Recorder`]'s
+//! preallocated lock-free queue ([`Recorder::push`] never allocates, locks or blocks; a full
+//! queue counts a drop), and a writer thread converts entries to their serde form
+//! ([`TickRecord`] and friends), encodes and writes them. In a process run the composer records
+//! nothing: it publishes what it composed, and the launch crate's recorder process writes the
+//! same entries with a [`RecordWriter`] (continuing a cut record with [`open_append`]).
+//!
+//! The [`view`] module turns a run into Foxglove's channels, for [`export_mcap`] and for the
+//! live bridge.
 //!
 //! # Examples
 //!

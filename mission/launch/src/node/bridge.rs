@@ -67,6 +67,13 @@ pub(super) fn run(
     let addr = args.foxglove.as_deref().unwrap_or(DEFAULT_ADDR);
     let context = foxglove::Context::new();
     let server = serve(&context, addr)?;
+    let (host, _) = parse_addr(addr)?;
+    // Once, before the run starts: where to point Foxglove (the port may have been 0).
+    eprintln!(
+        "pfnav: serving the run to Foxglove on ws://{host}:{} (in Foxglove: Open connection, \
+         Foxglove WebSocket)",
+        server.port()
+    );
     let composed = node.subscriber::<ComposedFrame>(Topic::Composed)?;
     let sensors = node.recording_subscriber::<SensorFrame>(Topic::Sensors)?;
     let pose = node.recording_subscriber::<PoseFrame>(Topic::Pose)?;

@@ -53,9 +53,11 @@ impl LiveView {
     ) -> anyhow::Result<Self> {
         let context = foxglove::Context::new();
         let server = launch::node::serve_foxglove(&context, addr)?;
+        let (host, _) = launch::node::parse_foxglove_addr(addr)?;
         eprintln!(
-            "pfnav: serving the run to Foxglove on ws://{addr} (Open connection > Foxglove \
-             WebSocket)"
+            "pfnav: serving the run to Foxglove on ws://{host}:{} (in Foxglove: Open connection, \
+             Foxglove WebSocket)",
+            server.port()
         );
         let (sender, receiver) = sync_channel(QUEUE);
         let scene = record::scene_of(scenario);

@@ -152,7 +152,6 @@ pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
         Some(path) => trace_run(&mut engine, path, &mut step)?,
         None => while !engine.is_done() && step(&mut engine) {},
     }
-    drop(step);
     if let Some(live) = live {
         live.finish();
     }

@@ -483,7 +483,7 @@ fn supervise_run(
         end.header.tick = steps.saturating_sub(1);
         ports.notice(end, &mut ctx.notices);
         if options.record.is_some() {
-            wait_for_recorder(&mut processes, options.progress)?;
+            wait_for_recorder(&mut processes, &ports, options.progress)?;
         }
         Ok((outcome, ctx.restart_ms))
     })();
@@ -570,7 +570,11 @@ fn steps_of(outcome: &Outcome) -> u64 {
 /// At the end of a recorded run: lets the recorder write the last ticks and its end entry (it
 /// exits by itself once it has), at most [`RECORDER_END_GRACE`]; the other processes keep
 /// running meanwhile (the mission has ended: the robot stands). An error when it failed.
-fn wait_for_recorder(processes: &mut [Process], progress: bool) -> anyhow::Result<()> {
+fn wait_for_recorder(
+    processes: &mut [Process],
+    ports: &Ports,
+    progress: bool,
+) -> anyhow::Result<()> {
     let Some(p) = processes
         .iter_mut()
         .find(|p| p.spec.role == RoleName::Recorder)
@@ -599,6 +603,8 @@ fn wait_for_recorder(processes: &mut [Process], progress: bool) -> anyhow::Resul
             }
             return Ok(());
         }
+        // A recorder restarted since the end notice gets it (history) once we update.
+        let _ = ports.notices.update_connections();
         std::thread::sleep(Duration::from_millis(5));
     }
     Ok(())
@@ -981,6 +987,9 @@ fn follow(
         start_due(processes, ports, ctx, pose.header.tick)?;
         ports.command.latest_into(&mut command);
         track_restarts(processes, ports, mission, &command, ctx)?;
+        // A restarted observer gets the notices it missed (history) once the writer sends or
+        // updates its connections; notices are rare, so update here.
+        let _ = ports.notices.update_connections();
         if pose.header.tick >= scenario.max_steps {
             return Ok(Outcome {
                 reached_goal: false,

@@ -447,3 +447,74 @@ fn process_role(role: u8, module: u8) -> Option<ProcessRole> {
         }
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::launch::{Launch, RestartPolicy, RoleName};
+
+    #[test]
+    fn record_and_foxglove_add_their_observers_after_the_composer_and_only_then() {
+        let launch = Launch::builtin();
+        let roles = |l: &Launch| l.process.iter().map(|p| p.role).collect::<Vec<_>>();
+        assert_eq!(roles(&launch.with_observers(false, false)), roles(&launch));
+        let both = launch.with_observers(true, true);
+        assert_eq!(
+            roles(&both)[roles(&launch).len()..],
+            [RoleName::Recorder, RoleName::Bridge]
+        );
+        assert!(
+            both.process[roles(&launch).len()..]
+                .iter()
+                .all(|p| p.restart == RestartPolicy::OnFailure && launch.slot(p).is_none())
+        );
+        // Asked for once, they are not added twice; not asked for, they are left out.
+        assert_eq!(both.with_observers(true, true), both);
+        assert_eq!(roles(&both.with_observers(false, false)), roles(&launch));
+    }
+
+    #[test]
+    fn notices_name_every_process_the_record_knows() {
+        let cases = [
+            (
+                super::super::Role::Driver.code(),
+                0xFF,
+                Some(ProcessRole::Driver),
+            ),
+            (
+                super::super::Role::Avoid.code(),
+                0,
+                Some(ProcessRole::Module(0)),
+            ),
+            (
+                super::super::Role::Mapnavi.code(),
+                2,
+                Some(ProcessRole::Module(2)),
+            ),
+            (
+                super::super::Role::Composer.code(),
+                0xFF,
+                Some(ProcessRole::Composer),
+            ),
+            (
+                super::super::Role::Recorder.code(),
+                0xFF,
+                Some(ProcessRole::Recorder),
+            ),
+            (
+                super::super::Role::Bridge.code(),
+                0xFF,
+                Some(ProcessRole::Bridge),
+            ),
+            (
+                super::super::USER_MODULE_ROLE,
+                5,
+                Some(ProcessRole::Module(5)),
+            ),
+            (99, 0xFF, None),
+        ];
+        for (role, module, expected) in cases {
+            assert_eq!(process_role(role, module), expected, "role {role}");
+        }
+    }
+}

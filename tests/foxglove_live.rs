@@ -54,7 +54,18 @@ fn connect(port: u16, timeout: Duration) -> Socket {
 
 #[test]
 fn a_run_with_foxglove_serves_the_pose_of_every_tick_it_shows_to_a_websocket_client_issue_12() {
-    let dir = std::env::temp_dir().join(format!("pfnav-foxglove-{}", std::process::id()));
+    watch_a_run("--realtime");
+}
+
+#[test]
+fn an_in_process_run_with_foxglove_serves_its_poses_too_issue_12() {
+    watch_a_run("--in-process");
+}
+
+/// Runs `small` in `mode` with `--foxglove` and `--record`, watches it with a WebSocket client
+/// and checks the poses it shows against the record.
+fn watch_a_run(mode: &str) {
+    let dir = std::env::temp_dir().join(format!("pfnav-foxglove-{}{mode}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let record_path = dir.join("run.pfrec");
     let port = free_port();
@@ -62,6 +73,7 @@ fn a_run_with_foxglove_serves_the_pose_of_every_tick_it_shows_to_a_websocket_cli
     let run = pfnav(&[
         "run",
         "small",
+        mode,
         "--foxglove",
         &addr,
         "--record",
@@ -127,7 +139,9 @@ fn a_run_with_foxglove_serves_the_pose_of_every_tick_it_shows_to_a_websocket_cli
         )
     });
     assert_eq!(summary["reached_goal"], true, "{summary}");
-    assert!(shm_files_of(summary["run_id"].as_str().unwrap()).is_empty());
+    if let Some(run_id) = summary["run_id"].as_str() {
+        assert!(shm_files_of(run_id).is_empty());
+    }
 
     // Each pose shown is the run's pose at its tick, as recorded.
     let record = record::Record::read(&record_path).unwrap();

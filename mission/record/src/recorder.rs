@@ -6,10 +6,12 @@
 
 use super::entry::{Entry, TickEntry};
 use super::format::{RecordError, RecordWriter};
+use super::reader::{Ending, Record};
 use super::wire::{DropRecord, EndRecord, RecordEntry, RecordHeader};
 use composer::TickComposer;
 use crossbeam_queue::ArrayQueue;
 use frames::{MotorCommand, Tick};
+use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::Path;
 use std::sync::Arc;
@@ -36,6 +38,8 @@ struct Shared {
     queue: ArrayQueue<Entry>,
     dropped: AtomicU64,
     stop: AtomicBool,
+    /// Set by the writer thread when a write failed: the record cannot be completed.
+    failed: AtomicBool,
 }
 
 type WriterResult<W> = Result<(RecordWriter<W>, RecorderStats), RecordError>;
@@ -65,29 +69,33 @@ impl Recorder {
         Self::spawn(BufWriter::new(file), header, capacity)
     }
 
-    /// Continues the record at `path` that a killed writer left cut short (a restarted
-    /// composer): drops the cut tail after its last whole entry, then appends. A complete record
-    /// (with its end entry) is refused. Returns the recorder and the record's header.
+    /// Continues the record at `path` that a killed writer left cut short: drops the cut tail
+    /// after its last whole entry, then appends. A complete record (with its end entry) is
+    /// refused. Returns the recorder and the record's header.
     pub fn append(path: &Path, capacity: usize) -> Result<(Self, RecordHeader), RecordError> {
-        let bytes = std::fs::read(path)?;
-        let mut reader = super::reader::Reader::new(&bytes)?;
-        while reader.next_entry()?.is_some() {}
-        let header = reader.header().clone();
-        let valid = match reader.ending() {
-            Some(super::reader::Ending::Cut { valid_bytes, .. }) => valid_bytes,
-            _ => {
-                return Err(RecordError::Io(std::io::Error::other(
-                    "the record is complete (it has its end entry): nothing can be appended",
-                )));
-            }
-        };
-        let file = std::fs::OpenOptions::new().write(true).open(path)?;
-        file.set_len(valid)?;
-        let mut file = file;
-        std::io::Seek::seek(&mut file, std::io::SeekFrom::End(0))?;
-        let writer = RecordWriter::resume(BufWriter::new(file), valid);
-        Ok((Self::start(writer, capacity)?, header))
+        let (writer, record) = open_append(path)?;
+        Ok((Self::start(writer, capacity)?, record.header))
     }
+}
+
+/// Opens the record at `path` that a killed writer left cut short, to continue it: reads what
+/// it holds (returned, so that the new writer knows what is written), drops the cut tail after
+/// its last whole entry and positions the writer at the end. A complete record (with its end
+/// entry) is refused.
+pub fn open_append(path: &Path) -> Result<(RecordWriter<BufWriter<File>>, Record), RecordError> {
+    let record = Record::read(path)?;
+    let valid = match record.ending {
+        Ending::Cut { valid_bytes, .. } => valid_bytes,
+        Ending::Complete => {
+            return Err(RecordError::Io(std::io::Error::other(
+                "the record is complete (it has its end entry): nothing can be appended",
+            )));
+        }
+    };
+    let mut file = std::fs::OpenOptions::new().write(true).open(path)?;
+    file.set_len(valid)?;
+    std::io::Seek::seek(&mut file, std::io::SeekFrom::End(0))?;
+    Ok((RecordWriter::resume(BufWriter::new(file), valid), record))
 }
 
 impl<W: Write + Send + 'static> Recorder<W> {
@@ -105,6 +113,7 @@ impl<W: Write + Send + 'static> Recorder<W> {
             queue: ArrayQueue::new(capacity.max(1)),
             dropped: AtomicU64::new(0),
             stop: AtomicBool::new(false),
+            failed: AtomicBool::new(false),
         });
         let thread_shared = Arc::clone(&shared);
         let handle = std::thread::Builder::new()
@@ -162,6 +171,19 @@ impl<W: Write + Send + 'static> Recorder<W> {
         }
     }
 
+    /// Whether the writer thread has failed to write (disk full, file-size limit, ...): every
+    /// entry after that is lost, so the run should end. One atomic load.
+    pub fn failed(&self) -> bool {
+        self.shared.failed.load(Ordering::Acquire)
+    }
+
+    /// Stops the writer and returns why it failed (or `Ok` with what it wrote, if it had not).
+    pub fn abort(mut self) -> Result<RecorderStats, RecordError> {
+        let (writer, stats) = self.stop()?;
+        drop(writer);
+        Ok(stats)
+    }
+
     /// Entries dropped so far.
     pub fn dropped(&self) -> u64 {
         self.shared.dropped.load(Ordering::Relaxed)
@@ -213,6 +235,7 @@ fn drain<W: Write>(mut writer: RecordWriter<W>, shared: &Shared) -> WriterResult
                 && let Err(error) = writer.write(&RecordEntry::from_entry(&entry))
             {
                 failure = Some(error);
+                shared.failed.store(true, Ordering::Release);
             }
         }
         let dropped = shared.dropped.load(Ordering::Relaxed);
@@ -223,12 +246,14 @@ fn drain<W: Write>(mut writer: RecordWriter<W>, shared: &Shared) -> WriterResult
             });
             if let Err(error) = writer.write(&note) {
                 failure = Some(error);
+                shared.failed.store(true, Ordering::Release);
             }
         }
         if failure.is_none()
             && let Err(error) = writer.flush()
         {
             failure = Some(error);
+            shared.failed.store(true, Ordering::Release);
         }
         if stopping {
             break;

@@ -9,8 +9,11 @@ use std::io::Write;
 pub const MAGIC: [u8; 8] = *b"PFNAVREC";
 
 /// The format version this build writes and the only one it reads. Version 2 added the motor
-/// velocities to the sensor record, version 3 the longest stall to the ground truth.
-pub const FORMAT_VERSION: u16 = 3;
+/// velocities to the sensor record; version 3 the wall clock of tick 0, the scene (walls,
+/// obstacles, landmarks) and the scenario's text to the header, the unsafe-command count to the
+/// pose, the path after each event, and the recorder and bridge processes; version 4 the longest
+/// stall to the pose.
+pub const FORMAT_VERSION: u16 = 4;
 
 /// The largest frame a reader accepts, bytes. A tick of 64 directions and 8 modules encodes
 /// to about 10 KiB; anything near this limit is corruption, not a tick.
@@ -109,12 +112,15 @@ pub enum RecordError {
     /// An entry could not be encoded.
     #[error("cannot encode an entry: {0}")]
     Encode(postcard::Error),
-    /// Reading or writing failed.
-    #[error("i/o error: {0}")]
+    /// Reading or writing failed (the operating system's reason, as it says it).
+    #[error(transparent)]
     Io(#[from] std::io::Error),
     /// The recorder's writer thread died.
     #[error("the record writer thread panicked")]
     WriterPanicked,
+    /// The recorder's writer thread failed to write; [`super::Recorder::abort`] gives the cause.
+    #[error("the record writer failed to write")]
+    WriterFailed,
 }
 
 /// The bytes of one frame holding `value`: sealed with its checksum and COBS-framed, ending

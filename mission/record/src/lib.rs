@@ -1,18 +1,19 @@
 //! Run records: every tick of a run, as the composer saw it, in an append-only file that
 //! `pfnav replay` re-composes bit for bit, `pfnav inspect` summarises and `pfnav export` turns
-//! into MCAP for robotics viewers (Foxglove). The format, reader, replay, inspection and export
-//! know no clock and no iceoryx2: a record replays from its bytes alone. The recorder's writer
-//! thread is the only thread the crate starts, and the composer's side of it
-//! ([`Recorder::push`]) never allocates, locks or blocks.
+//! into MCAP for Foxglove ([`view`]: the same channels the live bridge serves). The format,
+//! reader, replay, inspection, view and export know no clock and no iceoryx2: a record replays
+//! from its bytes alone. The recorder's writer thread is the only thread the crate starts, and
+//! the loop's side of it ([`Recorder::push`]) never allocates, locks or blocks.
 //!
-//! # The file format (version 1)
+//! # The file format (version 3)
 //!
 //! ```text
 //! "PFNAVREC"              8 bytes of magic
 //! format version          u16, little-endian (FORMAT_VERSION); read before anything else, so a
 //!                         newer file is refused by version and never misread
 //! header frame            a RecordHeader: scenario spec and name, method, seed, grid size, mode,
-//!                         the composer configuration and staleness policies
+//!                         the composer configuration and staleness policies, the wall clock of
+//!                         tick 0, the scene (walls, obstacles, landmarks) and the scenario's text
 //! entry frame ...         one RecordEntry each: Tick, Event, Restart, DeadlineMiss, Dropped
 //! end frame               RecordEntry::End, written when the run closes its record
 //! ```
@@ -25,15 +26,20 @@
 //! misread. A frame whose checksum or encoding is wrong is corruption: the record is refused.
 //! A record without its end frame was cut short; one with data after its end frame is corrupt.
 //!
-//! Postcard's wire format is frozen (1.x), so a version-1 record means the same bytes forever.
+//! Postcard's wire format is frozen (1.x), so a record of a given version means the same bytes forever.
 //! Any change to [`RecordHeader`] or [`RecordEntry`] bumps [`FORMAT_VERSION`].
 //!
 //! # Where the work happens
 //!
-//! The composer's loop only copies a fixed-size [`TickEntry`] (the frames it read, the active
-//! set in force, the command) into a preallocated lock-free queue ([`Recorder::push`]), without
-//! allocating, locking or blocking; a full queue counts a drop. A writer thread converts entries
-//! to their serde form ([`TickRecord`] and friends), encodes and writes them.
+//! In process: [`EngineRecording`] copies each tick of the engine into the [`Recorder`]'s
+//! preallocated lock-free queue ([`Recorder::push`] never allocates, locks or blocks; a full
+//! queue counts a drop), and a writer thread converts entries to their serde form
+//! ([`TickRecord`] and friends), encodes and writes them. In a process run the composer records
+//! nothing: it publishes what it composed, and the launch crate's recorder process writes the
+//! same entries with a [`RecordWriter`] (continuing a cut record with [`open_append`]).
+//!
+//! The [`view`] module turns a run into Foxglove's channels, for [`export_mcap`] and for the
+//! live bridge.
 //!
 //! # Examples
 //!
@@ -57,6 +63,7 @@ mod reader;
 mod recorder;
 mod replay;
 mod tap;
+pub mod view;
 mod wire;
 
 #[cfg(test)]
@@ -69,11 +76,12 @@ pub use format::{
 };
 pub use inspect::{Inspection, inspect};
 pub use reader::{Ending, Reader, Record};
-pub use recorder::{Recorder, RecorderStats};
-pub use replay::{Mismatch, ReplayReport, replay};
-pub use tap::{EngineRecording, header_for};
+pub use recorder::{Recorder, RecorderStats, open_append};
+pub use replay::{Mismatch, Recomposed, ReplayReport, recompose, replay};
+pub use tap::{EngineRecording, header_for, scene_of, source_of};
 pub use wire::{
     ActiveSetRecord, CommandRecord, ComposerRecord, DeadlineMissRecord, DefuzzRecord, DropRecord,
-    EndRecord, FrameRecord, MeanRecord, MethodRecord, MissionEventRecord, PolicyRecord, PoseRecord,
-    RecordEntry, RecordHeader, RecordMode, RestartRecord, SensorRecord, TickRecord,
+    EndRecord, FrameRecord, LandmarkRecord, MeanRecord, MethodRecord, MissionEventRecord,
+    ObstacleRecord, PolicyRecord, PoseRecord, RecordEntry, RecordHeader, RecordMode, RestartRecord,
+    ScenarioSourceRecord, SceneRecord, SensorRecord, TickRecord, WallRecord,
 };

@@ -67,11 +67,22 @@ pub struct RunArgs {
     /// --in-process only.
     #[arg(long, value_name = "FILE")]
     pub trace: Option<PathBuf>,
-    /// Record every tick (frames read, active set, command, sensors, pose, events) to this
-    /// file, for `pfnav replay`, `inspect` and `export`. In a process run the composer records
-    /// what it read and composed (a restarted composer continues the file).
+    /// Record every tick (frames read, active set, command, sensors, pose, events, restarts)
+    /// to this file, for `pfnav replay`, `inspect` and `export`. In a process run a recorder
+    /// process writes it from the topics (a restarted recorder continues the file).
     #[arg(long, value_name = "FILE")]
     pub record: Option<PathBuf>,
+    /// Serve the run live over Foxglove's WebSocket protocol on HOST:PORT (127.0.0.1:8765
+    /// when no address is given): in Foxglove, "Open connection", "Foxglove WebSocket",
+    /// ws://HOST:PORT. A process run adds a bridge process; an in-process run serves from a
+    /// thread and goes at the robot's pace (50 ms a tick).
+    #[arg(
+        long,
+        value_name = "HOST:PORT",
+        num_args = 0..=1,
+        default_missing_value = launch::node::FOXGLOVE_DEFAULT_ADDR
+    )]
+    pub foxglove: Option<String>,
     /// Print the summary as one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
@@ -92,27 +103,71 @@ pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
     };
     let mut engine = Engine::new(&scenario, options)
         .with_context(|| format!("starting a run of scenario {:?}", scenario.name))?;
+    // The wall clock of tick 0: a record's and a viewer's time line start there.
+    let start_unix_ns = ipc::realtime_ns();
     let mut recording = match &args.record {
-        Some(path) => Some(
-            EngineRecording::create(path, &scenario, &args.scenario, args.method, args.seed)
+        Some(path) => {
+            // A write past the file-size limit then fails with a message instead of a signal.
+            let _ = ipc::ignore_file_size_signal();
+            Some(
+                EngineRecording::create(
+                    path,
+                    &scenario,
+                    &args.scenario,
+                    args.method,
+                    args.seed,
+                    start_unix_ns,
+                )
                 .with_context(|| format!("creating record {}", path.display()))?,
-        ),
+            )
+        }
         None => None,
     };
-    let mut step = |engine: &mut Engine| match recording.as_mut() {
-        Some(recording) => recording.step(engine),
-        None => engine.step(),
+    let mut live = match &args.foxglove {
+        Some(addr) => Some(super::live::LiveView::start(
+            addr,
+            &scenario,
+            args.method,
+            start_unix_ns,
+        )?),
+        None => None,
+    };
+    let mut write_failed = false;
+    let mut step_recorded = |engine: &mut Engine| -> bool {
+        match recording.as_mut() {
+            Some(recording) => {
+                write_failed |= recording.step(engine).is_err();
+                !write_failed
+            }
+            None => {
+                engine.step();
+                true
+            }
+        }
+    };
+    let mut step = |engine: &mut Engine| -> bool {
+        match live.as_mut() {
+            Some(live) => live.step(engine, &mut step_recorded),
+            None => step_recorded(engine),
+        }
     };
     match &args.trace {
         Some(path) => trace_run(&mut engine, path, &mut step)?,
-        None => {
-            while !engine.is_done() {
-                step(&mut engine);
-            }
-        }
+        None => while !engine.is_done() && step(&mut engine) {},
+    }
+    if let Some(live) = live {
+        live.finish();
     }
     let (summary, trajectory) = engine.finish();
     if let (Some(recording), Some(path)) = (recording, &args.record) {
+        if write_failed {
+            return Err(anyhow::Error::new(recording.abort()).context(format!(
+                "writing record {}: the run was stopped at tick {} because its record cannot \
+                 be written",
+                path.display(),
+                summary.steps
+            )));
+        }
         recording
             .finish(&summary)
             .with_context(|| format!("writing record {}", path.display()))?;
@@ -185,7 +240,14 @@ fn run_processes(args: &RunArgs, scenario: &Scenario) -> anyhow::Result<ExitCode
         Some(path) => Launch::load(path).context("refusing the launch description")?,
         None => Launch::builtin(),
     };
-    supervisor::check_chaos(&launch, &args.chaos)?;
+    if let Some(addr) = &args.foxglove {
+        // Refused here, with the address, rather than by a bridge that cannot start.
+        launch::node::parse_foxglove_addr(addr)?;
+    }
+    supervisor::check_chaos(
+        &launch.with_observers(args.record.is_some(), args.foxglove.is_some()),
+        &args.chaos,
+    )?;
     let mode = if args.lockstep {
         Mode::Lockstep
     } else {
@@ -199,6 +261,7 @@ fn run_processes(args: &RunArgs, scenario: &Scenario) -> anyhow::Result<ExitCode
         progress: !args.json,
         chaos: args.chaos.clone(),
         record: args.record.clone(),
+        foxglove: args.foxglove.clone(),
     };
     let run = supervisor::supervise(scenario, &launch, &options)?;
     if args.json {
@@ -315,7 +378,7 @@ pub fn print_summary(summary: &RunSummary, json: bool, mode: &str) -> anyhow::Re
 fn trace_run(
     engine: &mut Engine,
     path: &PathBuf,
-    step: &mut dyn FnMut(&mut Engine),
+    step: &mut dyn FnMut(&mut Engine) -> bool,
 ) -> anyhow::Result<()> {
     let file =
         std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?;
@@ -336,7 +399,9 @@ fn trace_run(
         let tick = engine.tick();
         let pose = engine.plant().pose();
         let state = engine.state_name();
-        step(engine);
+        if !step(engine) {
+            break;
+        }
         let s = engine.last_sensors();
         let [avoid, _, mapnavi] = engine.last_frames();
         let c = engine.last_command();

@@ -37,9 +37,17 @@ fn real_record() -> &'static Record {
             keep_trajectory: false,
         };
         let path = std::env::temp_dir().join(format!("pfnav-fuzz-{}.pfrec", std::process::id()));
-        let mut recording =
-            EngineRecording::create(&path, &scenario, "small", options.method, options.seed)
-                .unwrap();
+        // Any fixed wall clock of tick 0 (2026-01-01): the fuzzing is about the bytes.
+        let start_unix_ns = 1_767_225_600_000_000_000;
+        let mut recording = EngineRecording::create(
+            &path,
+            &scenario,
+            "small",
+            options.method,
+            options.seed,
+            start_unix_ns,
+        )
+        .unwrap();
         let mut engine = Engine::new(&scenario, options).unwrap();
         while !engine.is_done() {
             recording.step(&mut engine);

@@ -203,6 +203,8 @@ pub struct GroundTruth {
     pub wrong_corridor_entries: u32,
     /// Unsafe commands so far.
     pub unsafe_commands: u32,
+    /// The longest stretch so far of ticks without 1 cm or 1° of motion.
+    pub longest_stall_ticks: u64,
     /// Trajectory hash so far, hex.
     pub trajectory_hash: String,
 }
@@ -431,6 +433,7 @@ impl FoxgloveView {
                     min_clearance_cm: p.min_clearance_cm,
                     wrong_corridor_entries: p.wrong_corridor_entries,
                     unsafe_commands: p.unsafe_commands,
+                    longest_stall_ticks: p.longest_stall_ticks,
                     trajectory_hash: format!("{:016x}", p.trajectory_hash),
                 },
                 time,

@@ -50,7 +50,7 @@ fn real_record() -> &'static Record {
         .unwrap();
         let mut engine = Engine::new(&scenario, options).unwrap();
         while !engine.is_done() {
-            recording.step(&mut engine);
+            recording.step(&mut engine).unwrap();
         }
         let (summary, _) = engine.finish();
         recording.finish(&summary).unwrap();

@@ -161,6 +161,9 @@ pub struct RunSummary {
     pub wrong_corridor_entries: u32,
     /// Smallest distance from the robot's boundary to a wall over the run, cm.
     pub min_clearance_cm: f64,
+    /// The longest stretch of ticks, before the goal, over which the robot moved less than 1 cm
+    /// and turned less than 1°: a deadlock shows here.
+    pub longest_stall_ticks: u64,
     /// Landmarks reached, in order, as hex IDs.
     pub landmarks_visited: Vec<String>,
     /// Times the mission re-planned after an unintended landmark.
@@ -241,8 +244,17 @@ pub struct Engine {
 }
 
 impl Engine {
-    /// Sets up a run of `scenario`.
+    /// Sets up a run of `scenario` with the default modules.
     pub fn new(scenario: &Scenario, options: RunOptions) -> Result<Self, EngineError> {
+        Self::with_modules(scenario, options, ModuleSet::default())
+    }
+
+    /// Sets up a run of `scenario` with the given modules (for example with tuned configurations).
+    pub fn with_modules(
+        scenario: &Scenario,
+        options: RunOptions,
+        modules: ModuleSet,
+    ) -> Result<Self, EngineError> {
         let plant = scenario.plant(options.seed)?;
         let mission = Mission::new(scenario.robot_map.clone(), scenario.path.clone())?;
         let grid = plant.grid();
@@ -256,7 +268,7 @@ impl Engine {
             scenario_name: scenario.name.clone(),
             options,
             plant,
-            modules: ModuleSet::default(),
+            modules,
             composer,
             mission,
             tracker: tracker_for(&scenario.layout),
@@ -304,6 +316,16 @@ impl Engine {
     /// The sensor frame of the last tick.
     pub fn last_sensors(&self) -> &SensorFrame {
         &self.last_sensors
+    }
+
+    /// The modules, in the state the last tick left them.
+    pub fn modules(&self) -> &ModuleSet {
+        &self.modules
+    }
+
+    /// Every stage of the last tick's composition (F, F̄, F*, G*, θ, φ).
+    pub fn composition(&self) -> &composer::Composition {
+        self.composer.composition()
     }
 
     /// The module frames of the last tick (Avoid, Compass, MapNavi).
@@ -384,6 +406,7 @@ impl Engine {
             path_length_cm: self.plant.path_length_cm(),
             wrong_corridor_entries: self.tracker.wrong_entries(),
             min_clearance_cm: self.plant.min_clearance_cm(),
+            longest_stall_ticks: self.plant.longest_stall_steps(),
             landmarks_visited: self
                 .mission
                 .visited()

@@ -11,8 +11,9 @@ pub const MAGIC: [u8; 8] = *b"PFNAVREC";
 /// The format version this build writes and the only one it reads. Version 2 added the motor
 /// velocities to the sensor record; version 3 the wall clock of tick 0, the scene (walls,
 /// obstacles, landmarks) and the scenario's text to the header, the unsafe-command count to the
-/// pose, the path after each event, and the recorder and bridge processes.
-pub const FORMAT_VERSION: u16 = 3;
+/// pose, the path after each event, and the recorder and bridge processes; version 4 the longest
+/// stall to the pose.
+pub const FORMAT_VERSION: u16 = 4;
 
 /// The largest frame a reader accepts, bytes. A tick of 64 directions and 8 modules encodes
 /// to about 10 KiB; anything near this limit is corruption, not a tick.

@@ -688,6 +688,8 @@ pub struct PoseRecord {
     /// Commands so far that the driver judged unsafe (forward motion without a fresh Avoid
     /// frame).
     pub unsafe_commands: u32,
+    /// The longest stretch so far of ticks without motion (under 1 cm and 1°).
+    pub longest_stall_ticks: u64,
 }
 
 impl From<&PoseFrame> for PoseRecord {
@@ -703,6 +705,7 @@ impl From<&PoseFrame> for PoseRecord {
             trajectory_hash: p.trajectory_hash,
             wrong_corridor_entries: p.wrong_corridor_entries,
             unsafe_commands: p.unsafe_commands,
+            longest_stall_ticks: p.longest_stall_ticks,
         }
     }
 }
@@ -721,6 +724,7 @@ impl PoseRecord {
             trajectory_hash: self.trajectory_hash,
             wrong_corridor_entries: self.wrong_corridor_entries,
             unsafe_commands: self.unsafe_commands,
+            longest_stall_ticks: self.longest_stall_ticks,
         }
     }
 }

@@ -696,7 +696,10 @@ mod tests {
         let json = parse(&render_json(&request, &out));
         assert_eq!(json["speed_cap"], serde_json::Value::Null);
         assert_eq!(json["phi"], serde_json::Value::Null);
-        assert_eq!(json["theta"], 0.0);
+        // Wanted straight ahead with no speed allowed: the robot turns on the spot, a quarter
+        // toward the side holding more F* (a tie: right).
+        assert_eq!(json["theta"], std::f64::consts::FRAC_PI_2);
+        assert_eq!(json["v_cm_s"], 0.0);
         assert!(render_table(&request, &out).contains("φ = none"));
     }
 

@@ -165,6 +165,7 @@ pub(super) fn run(
         return Ok(());
     };
     inputs.events_handled = go.events_handled;
+    inputs.set = go;
     composer.offer_active_set(&go);
     status.publish(NodeState::Running);
     match args.mode {
@@ -250,7 +251,10 @@ fn lockstep(
     observed: &mut Observed,
 ) -> anyhow::Result<()> {
     let timeout = std::time::Duration::from_millis(args.timeout_ms);
-    let mut events_seen = 0;
+    // The events raised before the tick being composed, all of them handled by the supervisor.
+    // A restarted composer does not know that count (the supervisor's is cumulative over the
+    // run): it learns it at its first tick, once the supervisor has handled that tick's events.
+    let mut events_seen = (args.generation == 0).then_some(0);
     let first = if args.generation == 0 {
         0
     } else {
@@ -262,9 +266,18 @@ fn lockstep(
         loop {
             inputs.drain(composer);
             let (answered, events) = inputs.answered(composer, tick);
-            if answered == inputs.present && inputs.events_handled >= events_seen + events {
-                events_seen += events;
-                break;
+            if answered == inputs.present {
+                match events_seen {
+                    Some(seen) if inputs.events_handled >= seen + events => {
+                        events_seen = Some(seen + events);
+                        break;
+                    }
+                    None if events == 0 || inputs.set.header.tick >= tick => {
+                        events_seen = Some(inputs.events_handled);
+                        break;
+                    }
+                    _ => {}
+                }
             }
             if let WaitOutcome::TerminationRequested = waiter.wait(POLL)? {
                 return Ok(());
@@ -283,11 +296,14 @@ fn lockstep(
         let mut command = composer.compose(tick, None);
         command.header.generation = args.generation;
         command.header.stamp_ns = tick * TICK_PERIOD_NS;
-        commands.publish(&command).context("publishing a command")?;
-        status.counters().fail_safe_ticks = composer.counters().fail_safe_ticks;
+        // What was composed goes out before the command: a composer killed between the two
+        // leaves a tick recorded but not driven, which its successor composes again, never a
+        // tick driven but not recorded.
         if !observed.publish(composer, &command, None, 0, 0) {
             status.counters().faults += 1;
         }
+        commands.publish(&command).context("publishing a command")?;
+        status.counters().fail_safe_ticks = composer.counters().fail_safe_ticks;
         status.tick(tick);
     }
     Ok(())

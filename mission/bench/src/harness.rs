@@ -12,7 +12,8 @@
 
 use anyhow::{Context as _, bail};
 use frames::{
-    ModuleControlFrame, ModuleId, NodeState, NodeStatusFrame, PotentialFrame, SensorFrame, Tick,
+    ActiveSetFrame, MAX_MODULES, ModuleControlFrame, ModuleId, ModuleMask, MotorCommand, NodeState,
+    NodeStatusFrame, PotentialFrame, SensorFrame, Tick,
 };
 use ipc::{IpcNode, Publisher, RunId, Subscriber, Topic, WaitOutcome, Waiter};
 use launch::node::Role;
@@ -116,6 +117,16 @@ pub struct ModuleHarness {
     ports: Option<Ports>,
     /// Slot i runs `MODULE_ROLES[i]`; `None` between a kill and the restart.
     children: [Option<ModuleChild>; 3],
+    /// A real composer process, when [`ModuleHarness::start_composer`] started one.
+    composer: Option<Child>,
+}
+
+/// The harness's ports toward a composer process: the go, and the commands it sends back.
+#[derive(Debug)]
+struct ComposerPorts {
+    active: Publisher<ActiveSetFrame>,
+    commands: Subscriber<MotorCommand>,
+    command_waiter: Waiter,
 }
 
 impl ModuleHarness {
@@ -134,6 +145,7 @@ impl ModuleHarness {
             scenario_spec: scenario_spec.to_owned(),
             ports: None,
             children: [None, None, None],
+            composer: None,
         };
         let node = IpcNode::create(&run, "bench-driver").context("creating the harness node")?;
         let potential = |i: usize| node.subscriber(Topic::Potential(MODULE_IDS[i]));
@@ -160,6 +172,75 @@ impl ModuleHarness {
 
     fn ports(&self) -> &Ports {
         self.ports.as_ref().expect("the ports live until drop")
+    }
+
+    /// Starts a real composer process in real time (`pfnav node composer --compose COMPOSE
+    /// --compose-deadline-ms DEADLINE_MS`, SCHED_FIFO 80 where allowed, as the built-in launch
+    /// runs it) on the three modules, waits until it is ready, and gives it the go with tick 0
+    /// at `start_ns` (CLOCK_MONOTONIC). Returns the ports to read its commands from.
+    pub fn start_composer(
+        &mut self,
+        compose: &str,
+        deadline_ms: u64,
+        start_ns: u64,
+    ) -> anyhow::Result<ComposerLink> {
+        let ports = self.ports();
+        let link = ComposerPorts {
+            active: ports.node.publisher(Topic::ActiveSet)?,
+            commands: ports.node.subscriber(Topic::Command)?,
+            command_waiter: ports.node.waiter(&[Topic::Command])?,
+        };
+        let child = Command::new(&self.program)
+            .arg("node")
+            .arg("composer")
+            .arg("--run-id")
+            .arg(self.run.as_str())
+            .arg("--scenario")
+            .arg(&self.scenario_spec)
+            .arg("--mode")
+            .arg("realtime")
+            .arg("--priority")
+            .arg("80")
+            .arg("--compose")
+            .arg(compose)
+            .arg("--compose-deadline-ms")
+            .arg(deadline_ms.to_string())
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .context("starting pfnav node composer")?;
+        let pid = child.id();
+        self.composer = Some(child);
+        let deadline = Instant::now() + READY_PATIENCE;
+        let mut ready = false;
+        while !ready {
+            self.ports().status.drain(|status| {
+                ready |= status.pid == pid && status.state >= NodeState::Ready.code();
+            });
+            if let Some(child) = &mut self.composer
+                && let Some(exit) = child.try_wait()?
+            {
+                bail!("pfnav node composer ended at start: {exit}");
+            }
+            if Instant::now() > deadline {
+                bail!("the composer did not report ready within {READY_PATIENCE:?}");
+            }
+            if !ready
+                && let WaitOutcome::TerminationRequested =
+                    self.ports().any_waiter.wait(Duration::from_millis(20))?
+            {
+                bail!("interrupted while the composer started");
+            }
+        }
+        let mut go = ActiveSetFrame {
+            modules: ModuleMask::of(&MODULE_IDS),
+            gains: [1.0; MAX_MODULES],
+            ..ActiveSetFrame::default()
+        };
+        go.header.stamp_ns = start_ns;
+        link.active.publish(&go).context("publishing the go")?;
+        Ok(ComposerLink(link))
     }
 
     /// Starts slot `slot`'s module with `generation`.
@@ -325,8 +406,43 @@ impl ModuleHarness {
     }
 }
 
+/// The harness's side of a composer process: see [`ModuleHarness::start_composer`].
+#[derive(Debug)]
+pub struct ComposerLink(ComposerPorts);
+
+impl ComposerLink {
+    /// Waits until the composer's command for `tick` (or a later one) arrives, at most until
+    /// CLOCK_MONOTONIC `until_ns`; returns when it was in hand (CLOCK_MONOTONIC ns), or `None`.
+    pub fn command_for(&self, tick: Tick, until_ns: u64) -> anyhow::Result<Option<u64>> {
+        loop {
+            let mut answered = false;
+            self.0
+                .commands
+                .drain(|command| answered |= command.header.tick >= tick);
+            let now = ipc::monotonic_ns();
+            if answered {
+                return Ok(Some(now));
+            }
+            if now >= until_ns {
+                return Ok(None);
+            }
+            if let WaitOutcome::TerminationRequested = self
+                .0
+                .command_waiter
+                .wait(Duration::from_nanos(until_ns - now))?
+            {
+                bail!("interrupted");
+            }
+        }
+    }
+}
+
 impl Drop for ModuleHarness {
     fn drop(&mut self) {
+        if let Some(mut child) = self.composer.take() {
+            let _ = child.kill();
+            let _ = child.wait();
+        }
         for module in self.children.iter_mut().filter_map(Option::take) {
             let mut child = module.child;
             let _ = child.kill();

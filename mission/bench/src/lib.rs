@@ -6,7 +6,9 @@
 //!
 //! Sections: the transport floor ([`transport`]: iceoryx2 against a Unix socket, one core, two
 //! cores and unpinned), the real module processes' reaction to sensor frames (`reaction`,
-//! through the driver-side `harness`), the composer tick under a CPU hog with the machine's own
+//! through the driver-side `harness`), sensor frame to command through the module processes and
+//! a composer process, fixed offset against composing on answers ([`end_to_end`]), the composer
+//! tick under a CPU hog with the machine's own
 //! stalls measured alongside ([`tick`], `gap`, `hog`), lockstep throughput of the full process
 //! set (`lockstep`) beside the in-process engine's (`throughput`), restart after kill -9
 //! (`restart`), resident memory per process of a run (`rss`), and the composer's allocations
@@ -15,6 +17,7 @@
 //! The benchmark spawns its own binary as every peer: `pfnav bench-peer` ([`peer`]),
 //! `pfnav node <role>` (the harness, the supervisor) and `pfnav run` (the RSS section).
 
+pub mod end_to_end;
 mod gap;
 mod harness;
 mod hog;
@@ -55,6 +58,8 @@ pub struct BenchOptions {
     pub reaction_period_ns: u64,
     /// Kills of the restart section.
     pub restart_kills: usize,
+    /// Measured sensor frames (50 ms each) per composer setting of the end-to-end section.
+    pub end_to_end_frames: usize,
 }
 
 impl BenchOptions {
@@ -67,6 +72,7 @@ impl BenchOptions {
         reaction_frames: 1_000,
         reaction_period_ns: 5_000_000,
         restart_kills: 20,
+        end_to_end_frames: 200,
     };
     /// The full benchmark: 2,400 ticks are two minutes of composer loop, and 2,400 sensor frames
     /// at the real 50 ms period two minutes of module reaction.
@@ -78,6 +84,7 @@ impl BenchOptions {
         reaction_frames: 2_400,
         reaction_period_ns: 50_000_000,
         restart_kills: 50,
+        end_to_end_frames: 2_400,
     };
 }
 
@@ -88,6 +95,8 @@ pub enum Section {
     Transport,
     /// The module processes' reaction to sensor frames.
     Reaction,
+    /// Sensor frame → command in the driver's hands, fixed offset against on answers.
+    EndToEnd,
     /// The composer tick under load, with deadline misses.
     Tick,
     /// In-process and lockstep throughput.
@@ -100,9 +109,10 @@ pub enum Section {
 
 impl Section {
     /// Every section, in the order they run.
-    pub const ALL: [Self; 6] = [
+    pub const ALL: [Self; 7] = [
         Self::Transport,
         Self::Reaction,
+        Self::EndToEnd,
         Self::Tick,
         Self::Throughput,
         Self::Restart,
@@ -164,6 +174,18 @@ pub fn run_all(options: BenchOptions, sections: &[Section], program: &Path) -> B
         match reaction::measure(program, SCENARIO, scenario, reaction_options) {
             Ok(run) => data.reaction = Some(run),
             Err(error) => eprintln!("bench: module reaction failed: {error:#}"),
+        }
+    }
+    if let Some(scenario) = scenario.as_ref().filter(|_| wanted(Section::EndToEnd)) {
+        eprintln!(
+            "bench: end to end: {} sensor frames of {SCENARIO} every 50 ms ({:.0} s) per composer \
+             setting (fixed offset, on answers), every CPU loaded ...",
+            options.end_to_end_frames,
+            options.end_to_end_frames as f64 * 0.05
+        );
+        match end_to_end::measure(program, SCENARIO, scenario, options.end_to_end_frames) {
+            Ok(run) => data.end_to_end = Some(run),
+            Err(error) => eprintln!("bench: end to end failed: {error:#}"),
         }
     }
     if wanted(Section::Tick) {

@@ -4,6 +4,7 @@
 //! A section that was not measured (it failed, or the machine refused it) is `None`: `null` in
 //! JSON, "not measured in this run" in text. Never a guess. Pure: data in, strings out.
 
+use super::end_to_end::EndToEndRun;
 use super::gap::CpuProbe;
 use super::lockstep::LockstepThroughput;
 use super::machine::Machine;
@@ -56,6 +57,8 @@ pub struct BenchData {
     pub in_process_steal_ms: Option<f64>,
     /// The module processes' reaction to sensor frames, if measured.
     pub reaction: Option<ReactionRun>,
+    /// Sensor frame → command in hand per composer setting, if measured.
+    pub end_to_end: Option<EndToEndRun>,
     /// Supervised lockstep runs of the full process set, if measured.
     pub lockstep: Option<LockstepThroughput>,
     /// kill -9 of a module process to its successor's first frame, if measured.
@@ -169,6 +172,65 @@ pub struct FloorComparison {
     pub received_p50_ratio: f64,
 }
 
+/// One composer setting of the `end_to_end` section.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct EndToEndSetting {
+    /// Sensor publish → command in hand.
+    #[serde(flatten)]
+    pub latency: MeasuredLatency,
+    /// Measured frames without a command within 45 ms.
+    pub missing: u64,
+}
+
+/// The `end_to_end` section: sensor frame → command in the driver's hands, through the three
+/// module processes and a composer process, every CPU loaded.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct EndToEndSection {
+    /// Measured frames per setting.
+    pub frames: usize,
+    /// Whether the CPU hog ran on every CPU meanwhile.
+    pub loaded: bool,
+    /// Per setting: `fixed_offset_25ms` (the former way), `on_answers_10ms`.
+    pub settings: BTreeMap<String, EndToEndSetting>,
+    /// p99 of composing on answers over p99 of the fixed offset (lower is better).
+    pub p99_ratio: Option<f64>,
+}
+
+fn end_to_end_section(run: &EndToEndRun) -> EndToEndSection {
+    let settings: BTreeMap<String, EndToEndSetting> = run
+        .settings
+        .iter()
+        .filter_map(|s| {
+            Some((
+                s.key.clone(),
+                EndToEndSetting {
+                    latency: MeasuredLatency {
+                        stats: LatencyStats::from_ns(&s.latency_ns)?,
+                        steal_ms: s.steal_ms,
+                    },
+                    missing: s.missing,
+                },
+            ))
+        })
+        .collect();
+    let p99 = |prefix: &str| {
+        settings
+            .iter()
+            .find(|(key, _)| key.starts_with(prefix))
+            .map(|(_, s)| s.latency.stats.p99_us)
+    };
+    let p99_ratio = match (p99("on_answers"), p99("fixed_offset")) {
+        (Some(new), Some(old)) if old > 0.0 => Some(new / old),
+        _ => None,
+    };
+    EndToEndSection {
+        frames: run.frames,
+        loaded: run.loaded,
+        settings,
+        p99_ratio,
+    }
+}
+
 /// The `module_reaction` section.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct ReactionSection {
@@ -242,6 +304,8 @@ pub struct BenchReport {
     pub transport: Option<TransportSection>,
     /// Sensor frame published → module frame published and received, per module process.
     pub module_reaction: Option<ReactionSection>,
+    /// Sensor frame → command in the driver's hands, fixed offset beside on answers.
+    pub end_to_end: Option<EndToEndSection>,
     /// The composer's tick under load.
     pub composer_tick: Option<ComposerTickSection>,
     /// Missed deadlines of the composer-tick section, and whose they are.
@@ -309,6 +373,7 @@ impl BenchReport {
             machine: data.machine.clone(),
             transport,
             module_reaction,
+            end_to_end: data.end_to_end.as_ref().map(end_to_end_section),
             composer_tick,
             deadline_misses,
             throughput: ThroughputSection {
@@ -489,6 +554,22 @@ pub fn render_text(report: &BenchReport, data: &BenchData) -> String {
             let _ = writeln!(out, "{:<34} {NOT_MEASURED}", "module reaction");
         }
     }
+    match &report.end_to_end {
+        Some(section) => {
+            for (key, setting) in &section.settings {
+                let name = format!("end to end {}", key.replace('_', " "));
+                row(
+                    &mut out,
+                    &name,
+                    &setting.latency.stats,
+                    setting.latency.steal_ms,
+                );
+            }
+        }
+        None => {
+            let _ = writeln!(out, "{:<34} {NOT_MEASURED}", "end to end");
+        }
+    }
     match &report.composer_tick {
         Some(tick) => {
             row(&mut out, "composer tick work", &tick.work, tick.steal_ms);
@@ -526,6 +607,30 @@ pub fn render_text(report: &BenchReport, data: &BenchData) -> String {
         "one-way latency = round trip / 2 of a {FRAME_BYTES}-byte frame, blocking wake-up on both \
          sides, SCHED_OTHER, no load of ours (others may be running)"
     );
+    if let Some(section) = &report.end_to_end {
+        let missing: Vec<String> = section
+            .settings
+            .iter()
+            .map(|(key, s)| format!("{key} {}", s.missing))
+            .collect();
+        let _ = writeln!(
+            out,
+            "end to end: {} real sensor frames every 50 ms per composer setting, sensor publish → \
+             the command for it in the driver's hands, through the three module processes and a \
+             composer process (SCHED_FIFO 80 where allowed), {}; p99 on answers / fixed offset = \
+             {}; without a command in 45 ms: {}",
+            section.frames,
+            if section.loaded {
+                "every CPU loaded by the nice-19 hog"
+            } else {
+                "the hog did not run on every CPU"
+            },
+            section
+                .p99_ratio
+                .map_or_else(|| "?".to_owned(), |r| format!("{r:.3}")),
+            missing.join(", ")
+        );
+    }
     if let Some(section) = &report.module_reaction {
         let missed: Vec<String> = section
             .modules
@@ -752,6 +857,15 @@ pub fn render_markdown(report: &BenchReport, data: &BenchData, plots: &[PlotFile
             md_row(&name, floor, section.steal_ms);
         }
     }
+    if let Some(section) = &report.end_to_end {
+        for (key, setting) in &section.settings {
+            md_row(
+                &format!("end to end `{key}`"),
+                &setting.latency.stats,
+                setting.latency.steal_ms,
+            );
+        }
+    }
     if let Some(tick) = &report.composer_tick {
         md_row("composer tick work", &tick.work, tick.steal_ms);
         md_row("composer wake lateness", &tick.wake_lateness, tick.steal_ms);
@@ -874,6 +988,7 @@ mod tests {
             "machine",
             "transport",
             "module_reaction",
+            "end_to_end",
             "composer_tick",
             "deadline_misses",
             "throughput",
@@ -885,7 +1000,7 @@ mod tests {
         let mut keys = keys;
         keys.sort_unstable();
         assert_eq!(keys, expected);
-        for unmeasured in ["module_reaction", "restart_ms", "rss_kib"] {
+        for unmeasured in ["module_reaction", "end_to_end", "restart_ms", "rss_kib"] {
             assert!(json[unmeasured].is_null(), "{unmeasured}");
         }
         assert!(json["throughput"]["lockstep_ticks_per_s"].is_null());
@@ -927,6 +1042,7 @@ mod tests {
     }
 
     fn filled() -> BenchData {
+        use crate::end_to_end::EndToEndSamples;
         use crate::lockstep::LockstepRun;
         use crate::reaction::ModuleSamples;
         use crate::restart::RestartSample;
@@ -960,6 +1076,24 @@ mod tests {
                 }],
                 paced_floor_one_way_ns: vec![30_000, 41_000, 50_000],
                 steal_ms: Some(0.0),
+            }),
+            end_to_end: Some(EndToEndRun {
+                frames: 4,
+                loaded: true,
+                settings: vec![
+                    EndToEndSamples {
+                        key: "fixed_offset_25ms".to_owned(),
+                        latency_ns: vec![25_100_000, 25_200_000, 25_300_000, 26_000_000],
+                        missing: 0,
+                        steal_ms: Some(1.0),
+                    },
+                    EndToEndSamples {
+                        key: "on_answers_10ms".to_owned(),
+                        latency_ns: vec![300_000, 400_000, 500_000, 2_600_000],
+                        missing: 1,
+                        steal_ms: Some(1.0),
+                    },
+                ],
             }),
             lockstep: Some(LockstepThroughput {
                 scenario: "corridor".to_owned(),
@@ -1007,6 +1141,34 @@ mod tests {
         let paced = section.paced_comparison.unwrap();
         assert_eq!(paced.cell, "iceoryx2_unpinned_paced_5ms");
         assert_eq!(paced.published_p50_ratio, 2.0);
+    }
+
+    #[test]
+    fn end_to_end_sets_composing_on_answers_beside_the_fixed_offset() {
+        let data = filled();
+        let report = BenchReport::from_data(&data);
+        let section = report.end_to_end.as_ref().unwrap();
+        let old = &section.settings["fixed_offset_25ms"];
+        let new = &section.settings["on_answers_10ms"];
+        assert_eq!(old.latency.stats.p50_us, 25_200.0);
+        assert_eq!(new.latency.stats.p50_us, 400.0);
+        assert_eq!(new.latency.stats.p99_us, 2_600.0);
+        assert_eq!((old.missing, new.missing), (0, 1));
+        assert_eq!(section.p99_ratio, Some(2_600.0 / 26_000.0));
+        let json = serde_json::to_value(&report).unwrap();
+        assert_eq!(
+            json["end_to_end"]["settings"]["on_answers_10ms"]["missing"],
+            1
+        );
+        let text = render_text(&report, &data);
+        for expected in [
+            "end to end on answers 10ms",
+            "end to end fixed offset 25ms",
+            "p99 on answers / fixed offset = 0.100",
+            "on_answers_10ms 1",
+        ] {
+            assert!(text.contains(expected), "{expected:?} missing from\n{text}");
+        }
     }
 
     #[test]

@@ -134,7 +134,28 @@ pub struct ProcessSpec {
     /// [`WATCHDOG_MARGIN_TICKS`] (see [`ProcessSpec::watchdog_ticks`]).
     #[serde(default, rename = "watchdog_ticks")]
     pub watchdog_ticks_setting: Option<u64>,
+    /// Composer, real time: `on-answers` (compose as soon as every active module has answered
+    /// the sensor frame, at the latest at the deadline) or `fixed-offset` (at the deadline).
+    #[serde(default)]
+    pub compose: Option<ComposeName>,
+    /// Composer, real time: the deadline after each sensor frame, ms.
+    #[serde(default)]
+    pub compose_deadline_ms: Option<u64>,
 }
+
+/// When a real-time composer composes, as written in the file.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ComposeName {
+    /// On the modules' answers, at the latest at the deadline.
+    OnAnswers,
+    /// At the deadline.
+    FixedOffset,
+}
+
+/// The composer's deadline after the sensor frame, ms: at least 1, and short of the 50 ms tick
+/// with room for the composition and the driver's next sensor frame.
+pub const COMPOSE_DEADLINE_MS: std::ops::RangeInclusive<u64> = 1..=45;
 
 fn default_max_age() -> u64 {
     2
@@ -528,6 +549,29 @@ impl Launch {
                     ),
                 );
             }
+            if p.role != RoleName::Composer {
+                if p.compose.is_some() {
+                    return at(Some("compose"), "only the composer composes".into());
+                }
+                if p.compose_deadline_ms.is_some() {
+                    return at(
+                        Some("compose_deadline_ms"),
+                        "only the composer has a compose deadline".into(),
+                    );
+                }
+            }
+            if let Some(ms) = p.compose_deadline_ms
+                && !COMPOSE_DEADLINE_MS.contains(&ms)
+            {
+                return at(
+                    Some("compose_deadline_ms"),
+                    format!(
+                        "compose_deadline_ms = {ms} is not {} to {} ms (a tick is 50 ms)",
+                        COMPOSE_DEADLINE_MS.start(),
+                        COMPOSE_DEADLINE_MS.end()
+                    ),
+                );
+            }
             let watchdog = p.watchdog_ticks();
             let limit = p.staleness_limit_ticks();
             if !WATCHDOG_TICKS.contains(&watchdog) || watchdog <= limit {
@@ -650,6 +694,8 @@ impl Launch {
                     max_restarts: default_max_restarts(),
                     window_s: default_window(),
                     watchdog_ticks_setting: None,
+                    compose: None,
+                    compose_deadline_ms: None,
                 });
             }
         }
@@ -842,6 +888,19 @@ role = \"composer\"
             (
                 format!("{BASE}[[process]]\nname = \"c\"\nrole = \"compass\"\npriority = 120\n"),
                 "test.toml:19: process \"c\": priority 120 is not 0-99",
+            ),
+            (
+                format!(
+                    "{BASE}[[process]]\nname = \"c\"\nrole = \"compass\"\ncompose = \"on-answers\"\n"
+                ),
+                "test.toml:19: process \"c\": only the composer composes",
+            ),
+            (
+                BASE.replace(
+                    "role = \"composer\"\n",
+                    "role = \"composer\"\ncompose_deadline_ms = 50\n",
+                ),
+                "test.toml:16: process \"composer\": compose_deadline_ms = 50 is not 1 to 45 ms",
             ),
             (
                 format!(

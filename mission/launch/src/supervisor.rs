@@ -11,7 +11,7 @@
 //! kills and restarts a process that is alive but has published nothing for its watchdog limit.
 //! Every child is reaped, on every path (the process records kill and reap theirs on drop).
 
-use crate::launch::{Launch, MAX_BACKOFF_MS, ProcessSpec, RestartPolicy, RoleName};
+use crate::launch::{ComposeName, Launch, MAX_BACKOFF_MS, ProcessSpec, RestartPolicy, RoleName};
 use crate::node::{HEARTBEAT_NS, Mode};
 use anyhow::{Context, bail};
 use frames::{
@@ -714,6 +714,15 @@ fn spawn(
         RoleName::Composer => {
             for policy in launch.module_policies() {
                 command.arg("--module").arg(policy.to_string());
+            }
+            if let Some(compose) = spec.compose {
+                command.arg("--compose").arg(match compose {
+                    ComposeName::OnAnswers => "on-answers",
+                    ComposeName::FixedOffset => "fixed-offset",
+                });
+            }
+            if let Some(ms) = spec.compose_deadline_ms {
+                command.arg("--compose-deadline-ms").arg(ms.to_string());
             }
         }
         RoleName::Recorder => {

@@ -79,7 +79,9 @@ pub use rt::{
 pub use run_id::{MAX_RUN_ID_LEN, RunId, RunIdError};
 pub use service::PrivateIpc;
 pub use timer::{PeriodicTimer, Wake, grid_step, sleep_until_ns};
-pub use waiter::{MAX_WAIT_TOPICS, ReadySet, WaitOutcome, Waiter, termination_requested};
+pub use waiter::{
+    AnswerListener, MAX_WAIT_TOPICS, ReadySet, WaitOutcome, Waiter, termination_requested,
+};
 
 /// The iceoryx2 config type, for callers of [`cleanup_dead_nodes`].
 pub use iceoryx2::config::Config;

@@ -6,7 +6,7 @@ use crate::names::Topic;
 use crate::port::{Frame, Publisher, Subscriber};
 use crate::run_id::RunId;
 use crate::service::PrivateIpc;
-use crate::waiter::{Waiter, note_termination, termination_requested};
+use crate::waiter::{AnswerListener, Waiter, note_termination, termination_requested};
 use iceoryx2::node::{Node, NodeBuilder};
 use iceoryx2::prelude::{NodeName, SignalHandlingMode};
 use std::time::Duration;
@@ -81,6 +81,11 @@ impl IpcNode {
     /// A waiter that blocks until a frame arrives on any of `topics`.
     pub fn waiter(&self, topics: &[Topic]) -> Result<Waiter, OpenError> {
         Waiter::open(&self.node, &self.run, topics)
+    }
+
+    /// A listener woken by every module's potential frame (see [`AnswerListener`]).
+    pub fn answer_listener(&self) -> Result<AnswerListener, OpenError> {
+        AnswerListener::open(&self.node, &self.run)
     }
 
     /// Removes the resources of the run's dead nodes; returns how many nodes were removed.

@@ -8,7 +8,7 @@
 //! [`Publisher::update_connections`].
 
 use crate::error::{OpenError, PublishError};
-use crate::names::{ServiceKind, Topic, service_name};
+use crate::names::{EVENT_SUFFIX, SERVICE_PREFIX, ServiceKind, Topic, service_name};
 use crate::run_id::RunId;
 use crate::service::PrivateIpc;
 use iceoryx2::node::Node;
@@ -151,6 +151,48 @@ pub fn open_event_service(
         })
 }
 
+/// The iceoryx2 name of run `run`'s answers event service: every module's potential publisher
+/// notifies it after each frame, besides its own topic's, so that a real-time composer waits for
+/// its modules' answers on one listener (no wait set: iceoryx2 0.10's `WaitSet` allocates on
+/// every wake-up that finds a triggered descriptor).
+pub fn answers_service_name(run: &RunId) -> String {
+    format!("{SERVICE_PREFIX}/{run}/answers/{EVENT_SUFFIX}")
+}
+
+/// Opens (or creates) run `run`'s answers event service (see [`answers_service_name`]), with
+/// [`QOS`].
+fn open_answers_service(
+    node: &Node<PrivateIpc>,
+    run: &RunId,
+) -> Result<event::PortFactory<PrivateIpc>, OpenError> {
+    let name = answers_service_name(run);
+    let service = checked_service_name(name.clone())?;
+    node.service_builder(&service)
+        .event()
+        .max_notifiers(QOS.max_notifiers)
+        .max_listeners(QOS.max_listeners)
+        .max_nodes(QOS.max_nodes)
+        .open_or_create()
+        .map_err(|source| OpenError::Event {
+            service: name,
+            source,
+        })
+}
+
+/// Creates a listener on run `run`'s answers event service.
+pub(crate) fn open_answers_listener(
+    node: &Node<PrivateIpc>,
+    run: &RunId,
+) -> Result<Listener<PrivateIpc>, OpenError> {
+    open_answers_service(node, run)?
+        .listener_builder()
+        .create()
+        .map_err(|source| OpenError::Listener {
+            service: answers_service_name(run),
+            source,
+        })
+}
+
 /// Creates a listener on `topic`'s event service: it is notified after every frame.
 pub(crate) fn open_listener(
     node: &Node<PrivateIpc>,
@@ -172,6 +214,8 @@ pub(crate) fn open_listener(
 pub struct Publisher<T: Frame> {
     port: iceoryx2::port::publisher::Publisher<PrivateIpc, T, ()>,
     notifier: Notifier<PrivateIpc>,
+    /// A module's potential publisher also notifies the run's answers service.
+    answers: Option<Notifier<PrivateIpc>>,
     topic: Topic,
 }
 
@@ -195,9 +239,22 @@ impl<T: Frame> Publisher<T> {
                     service: service_name(run, topic, ServiceKind::Event),
                     source,
                 })?;
+        let answers = match topic {
+            Topic::Potential(_) => Some(
+                open_answers_service(node, run)?
+                    .notifier_builder()
+                    .create()
+                    .map_err(|source| OpenError::Notifier {
+                        service: answers_service_name(run),
+                        source,
+                    })?,
+            ),
+            _ => None,
+        };
         Ok(Self {
             port,
             notifier,
+            answers,
             topic,
         })
     }
@@ -212,6 +269,9 @@ impl<T: Frame> Publisher<T> {
             .send()
             .map_err(PublishError::Send)?;
         self.notifier.notify().map_err(PublishError::Notify)?;
+        if let Some(answers) = &self.answers {
+            answers.notify().map_err(PublishError::Notify)?;
+        }
         Ok(())
     }
 

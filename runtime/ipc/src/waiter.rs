@@ -9,7 +9,7 @@
 
 use crate::error::{OpenError, WaitError};
 use crate::names::Topic;
-use crate::port::open_listener;
+use crate::port::{open_answers_listener, open_listener};
 use crate::rt::monotonic_ns;
 use crate::run_id::RunId;
 use crate::service::PrivateIpc;
@@ -131,14 +131,19 @@ impl Waiter {
                 Duration::from_nanos(deadline_ns.saturating_sub(monotonic_ns()))
             };
             // Attached for this wait only: a guard borrows both the wait set and the listener,
-            // which could not then live in the same struct. Attaching costs two epoll_ctl calls.
+            // which could not then live in the same struct. Attaching costs two epoll_ctl calls;
+            // the guards live on the stack, so a wait allocates nothing of ours (a real-time
+            // loop waits here every tick).
             let run = {
-                let _guards = self
-                    .listeners
-                    .iter()
-                    .map(|listener| self.waitset.attach_notification(listener))
-                    .collect::<Result<Vec<WaitSetGuard<'_, '_, PrivateIpc>>, _>>()
-                    .map_err(WaitError::Attach)?;
+                let mut guards: [Option<WaitSetGuard<'_, '_, PrivateIpc>>; MAX_WAIT_TOPICS] =
+                    std::array::from_fn(|_| None);
+                for (guard, listener) in guards.iter_mut().zip(&self.listeners) {
+                    *guard = Some(
+                        self.waitset
+                            .attach_notification(listener)
+                            .map_err(WaitError::Attach)?,
+                    );
+                }
                 self.waitset
                     .wait_and_process_once_with_timeout(
                         |_| CallbackProgression::Continue,
@@ -176,6 +181,36 @@ impl Waiter {
             }
         }
         Ok(ready)
+    }
+}
+
+/// Blocks until any module of the run publishes a potential frame (every module's publisher
+/// notifies the run's answers service too), a timeout passes, or a signal arrives: the real-time
+/// composer's wait for its modules' answers to a sensor frame. One listener, no wait set, so a
+/// wait allocates nothing (see `tests/waiter_alloc.rs`).
+#[derive(Debug)]
+pub struct AnswerListener {
+    listener: Listener<PrivateIpc>,
+}
+
+impl AnswerListener {
+    /// A listener on run `run`'s answers.
+    pub fn open(node: &Node<PrivateIpc>, run: &RunId) -> Result<Self, OpenError> {
+        Ok(Self {
+            listener: open_answers_listener(node, run)?,
+        })
+    }
+
+    /// Waits at most `timeout` for answers; consumes every pending notification and returns how
+    /// many there were (0: the timeout passed, or a signal cut the wait short; the caller checks
+    /// its clock and [`termination_requested`] anyway). Notifications sent before the call wake
+    /// it at once.
+    pub fn wait(&self, timeout: Duration) -> Result<u64, WaitError> {
+        match self.listener.timed_wait(|_| {}, timeout) {
+            Ok(count) => Ok(count),
+            Err(iceoryx2::port::listener::ListenerWaitError::InterruptSignal) => Ok(0),
+            Err(error) => Err(WaitError::Drain(error)),
+        }
     }
 }
 

@@ -1,7 +1,10 @@
 //! The composer process. In real time: a 50 ms loop on an absolute-time grid (SCHED_FIFO and
-//! locked memory when the launch description asks and the OS allows), which at each tick samples
-//! the latest frame of every module, composes with `composer::TickComposer` and publishes the
-//! command; no allocation, lock, blocking call or log line inside the loop. In lockstep: tick k
+//! locked memory when the launch description asks and the OS allows) which composes tick k with
+//! `composer::TickComposer` as soon as every active module has answered sensor frame k, woken by
+//! their frames, or at the deadline (default 10 ms after the sensor frame), whichever comes
+//! first; a module that has not answered by then is judged by its staleness policy. It
+//! publishes the command at once; no allocation, lock, log line or blocking call but the wait
+//! itself inside the loop. In lockstep: tick k
 //! is composed once every module has answered sensor tick k and the supervisor has answered
 //! every event raised so far (so a switch caused at tick k is known before tick k + 1).
 //!
@@ -17,14 +20,48 @@ use frames::{
     ActiveSetFrame, ComposedFrame, DirectionGrid, MAX_MODULES, ModuleId, ModuleMask, MotorCommand,
     NodeState, PotentialFrame, TICK_PERIOD_NS, Tick,
 };
-use ipc::{IpcNode, PeriodicTimer, Publisher, Subscriber, Topic, WaitOutcome, Waiter};
+use ipc::{
+    AnswerListener, IpcNode, PeriodicTimer, Publisher, Subscriber, Topic, WaitOutcome, Waiter,
+};
 use map::scenario::Scenario;
 use std::str::FromStr;
 use std::time::Instant;
 
-/// Real time: the composer's grid is offset from the driver's by this much, so that tick k is
-/// composed about 25 ms after sensor frame k was published: the modules' time to answer.
-pub const COMPOSE_OFFSET_NS: u64 = TICK_PERIOD_NS / 2;
+/// Real time, fixed offset: until this work tick k was composed 25 ms after sensor frame k,
+/// whatever had come (`--compose fixed-offset --compose-deadline-ms 25`); the bench measures it
+/// beside composing on answers.
+pub const FORMER_FIXED_OFFSET_MS: u64 = 25;
+
+/// Real time, composing on answers: the default deadline after the sensor frame, ms.
+pub const DEFAULT_COMPOSE_DEADLINE_MS: u64 = 10;
+
+/// When a real-time composer composes tick k (`--compose`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum Compose {
+    /// As soon as every active module has answered sensor frame k, at the latest at the
+    /// deadline (`--compose-deadline-ms` after the sensor frame).
+    #[default]
+    OnAnswers,
+    /// At the deadline, whatever has come: the old way, kept for the bench's comparison.
+    FixedOffset,
+}
+
+/// The real-time composer's timing, from the command line.
+#[derive(Clone, Copy, Debug)]
+struct ComposeTiming {
+    on_answers: bool,
+    /// After sensor frame k's grid point, ns.
+    deadline_ns: u64,
+}
+
+impl ComposeTiming {
+    fn of(args: &NodeArgs) -> Self {
+        Self {
+            on_answers: args.compose == Compose::OnAnswers,
+            deadline_ns: args.compose_deadline_ms * 1_000_000,
+        }
+    }
+}
 
 /// Real time: a wake-up later than this after its grid point is a deadline miss.
 pub const LATE_NS: u64 = 5_000_000;
@@ -106,6 +143,17 @@ impl Inputs {
         }
     }
 
+    /// Whether every module that is both present and in the active set in force has answered
+    /// `tick` (real time: the composer then composes without waiting for the deadline).
+    fn all_active_answered(&self, composer: &TickComposer, tick: Tick) -> bool {
+        let wanted = ModuleMask(self.present.0 & composer.active_set().modules.0);
+        wanted.iter().all(|module| {
+            composer
+                .latest(module.index())
+                .is_some_and(|frame| frame.header.tick >= tick)
+        })
+    }
+
     /// The modules whose kept frame answers `tick`, and how many of those frames raise an event.
     fn answered(&self, composer: &TickComposer, tick: Tick) -> (ModuleMask, u64) {
         let mut answered = ModuleMask::EMPTY;
@@ -160,6 +208,7 @@ pub(super) fn run(
         frame: Box::new(ComposedFrame::empty(grid)),
     };
     let waiter = node.waiter(&topics)?;
+    let answers = node.answer_listener()?;
     status.publish(NodeState::Ready);
     let Some(go) = super::wait_for_go(&inputs.active, &waiter, status)? else {
         return Ok(());
@@ -187,6 +236,7 @@ pub(super) fn run(
                 &mut composer,
                 &mut inputs,
                 &commands,
+                &answers,
                 status,
                 &mut observed,
             )
@@ -342,24 +392,56 @@ fn realtime(
     composer: &mut TickComposer,
     inputs: &mut Inputs,
     commands: &Publisher<MotorCommand>,
+    answers: &AnswerListener,
     status: &mut Status,
     observed: &mut Observed,
 ) -> anyhow::Result<()> {
-    // A restarted composer joins the grid under way: its first wake-up is the next grid point,
-    // so its lateness counts from its own start, not from the run's tick 0.
-    let mut timer = PeriodicTimer::joining(
-        start_ns + COMPOSE_OFFSET_NS,
-        TICK_PERIOD_NS,
-        ipc::monotonic_ns(),
-    );
+    let timing = ComposeTiming::of(args);
+    // Tick k's deadline is a grid point: sensor frame k's time plus the deadline. A restarted
+    // composer joins the grid under way: its first deadline is the next grid point, so its
+    // lateness counts from its own start, not from the run's tick 0.
+    let grid_ns = start_ns + timing.deadline_ns;
+    let mut next = PeriodicTimer::joining(grid_ns, TICK_PERIOD_NS, ipc::monotonic_ns())
+        .next_deadline_ns()
+        .saturating_sub(grid_ns)
+        / TICK_PERIOD_NS;
     let mut publish_errors = 0u64;
     loop {
-        let wake = timer.wait();
+        let deadline_ns = grid_ns + next * TICK_PERIOD_NS;
+        // Until every active module has answered sensor frame `next`, or the deadline: the
+        // modules' frames wake this wait (one listener, no allocation); a module that does not
+        // answer in time is judged by its staleness policy as before.
+        loop {
+            inputs.drain(composer);
+            if timing.on_answers && inputs.all_active_answered(composer, next) {
+                break;
+            }
+            let now = ipc::monotonic_ns();
+            if now >= deadline_ns {
+                break;
+            }
+            let rest = std::time::Duration::from_nanos(deadline_ns - now);
+            if timing.on_answers {
+                answers
+                    .wait(rest)
+                    .context("waiting for the modules' answers")?;
+            } else {
+                ipc::sleep_until_ns(deadline_ns);
+            }
+            if node.termination_requested() {
+                return Ok(());
+            }
+        }
         if node.termination_requested() {
             return Ok(());
         }
+        // Lateness past the deadline (0 when composed on the answers, before it).
+        let wake = ipc::grid_step(grid_ns, TICK_PERIOD_NS, next, ipc::monotonic_ns());
         let tick = wake.index;
-        inputs.drain(composer);
+        if wake.skipped > 0 {
+            // The machine stalled past later deadlines: their frames are in, compose the newest.
+            inputs.drain(composer);
+        }
         let mut command = composer.compose(tick, Some(wake.woke_ns));
         command.header.generation = args.generation;
         command.header.stamp_ns = ipc::monotonic_ns();
@@ -382,5 +464,6 @@ fn realtime(
             counters.deadline_misses += 1;
         }
         status.tick(tick);
+        next = tick + 1;
     }
 }

@@ -26,7 +26,7 @@ pub use bridge::{
     DEFAULT_ADDR as FOXGLOVE_DEFAULT_ADDR, parse_addr as parse_foxglove_addr,
     serve as serve_foxglove,
 };
-pub use composer::ModulePolicyArg;
+pub use composer::{Compose, DEFAULT_COMPOSE_DEADLINE_MS, FORMER_FIXED_OFFSET_MS, ModulePolicyArg};
 pub use driver::{AVOID_MAX_AGE_TICKS, DEADMAN_TICKS};
 
 /// Every process publishes its status at least this often while it lives, ns (a heartbeat for
@@ -158,6 +158,14 @@ pub struct NodeArgs {
     /// Bridge only: the address to serve Foxglove's WebSocket protocol on, HOST:PORT.
     #[arg(long, value_name = "HOST:PORT")]
     pub foxglove: Option<String>,
+    /// Composer, real time: compose each tick on the modules' answers (at the latest at the
+    /// deadline), or at the deadline only.
+    #[arg(long, value_enum, default_value = "on-answers")]
+    pub compose: Compose,
+    /// Composer, real time: the deadline after each sensor frame, ms (1-45).
+    #[arg(long, default_value_t = DEFAULT_COMPOSE_DEADLINE_MS,
+          value_parser = clap::value_parser!(u64).range(1..=45))]
+    pub compose_deadline_ms: u64,
     /// Lockstep: how long to wait for an input before counting a fault, ms.
     #[arg(long, default_value_t = 2000)]
     pub timeout_ms: u64,

@@ -11,10 +11,11 @@ use std::process::ExitCode;
 /// Arguments of `pfnav bench`.
 #[derive(Debug, clap::Args)]
 pub struct BenchArgs {
-    /// Fewer samples (about half a minute): 2,000 round trips per transport cell, 1,000 sensor
-    /// frames every 5 ms, 200 composer ticks, 3 lockstep runs, 20 kills. The full run takes
-    /// about six minutes: 20,000 round trips, 2,400 sensor frames every 50 ms, 2,400 composer
-    /// ticks, 5 lockstep runs, 50 kills.
+    /// Fewer samples (about a minute): 2,000 round trips per transport cell, 1,000 sensor
+    /// frames every 5 ms, 200 sensor frames end to end per composer setting, 200 composer ticks,
+    /// 3 lockstep runs, 20 kills. The full run takes about ten minutes: 20,000 round trips, 2,400
+    /// sensor frames every 50 ms, 2,400 end to end per setting, 2,400 composer ticks, 5
+    /// lockstep runs, 50 kills.
     #[arg(long)]
     pub quick: bool,
     /// Run only these sections (comma-separated); all by default.

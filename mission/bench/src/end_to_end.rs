@@ -1,0 +1,147 @@
+//! End to end: sensor frame published → the composer's command for it in the driver's hands,
+//! through the three real module processes and a real composer process, with every CPU loaded by
+//! the hog. The harness plays the driver: every 50 ms it publishes the next real sensor frame
+//! (taking the clock just before) and waits, woken by the command topic, for the command of that
+//! tick.
+//!
+//! Two composers are measured in the same run, one after the other, on the same frames: the
+//! former fixed offset (tick k composed 25 ms after sensor frame k, whatever has come) and
+//! composing on the modules' answers (as soon as every active module has answered frame k, at
+//! the latest 10 ms after it, the default). A command that does not come within 45 ms is counted
+//! as missing, not as a sample.
+
+use super::harness::{ModuleHarness, SensorScript};
+use super::hog::CpuHog;
+use anyhow::Context as _;
+use frames::{ModuleControlFrame, TICK_PERIOD_NS};
+use launch::node::{DEFAULT_COMPOSE_DEADLINE_MS, FORMER_FIXED_OFFSET_MS};
+use map::scenario::Scenario;
+use std::path::Path;
+
+/// Sensor frames published and discarded before measuring (first connections, page faults).
+pub const WARMUP_FRAMES: usize = 20;
+
+/// How long after its sensor frame a command may come before it counts as missing.
+pub const COMMAND_PATIENCE_NS: u64 = 45_000_000;
+
+/// How the composer under test composes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ComposeSetting {
+    /// `--compose` of `pfnav node composer`.
+    pub compose: &'static str,
+    /// `--compose-deadline-ms`.
+    pub deadline_ms: u64,
+}
+
+impl ComposeSetting {
+    /// The two settings compared, the former first.
+    pub const COMPARED: [Self; 2] = [
+        Self {
+            compose: "fixed-offset",
+            deadline_ms: FORMER_FIXED_OFFSET_MS,
+        },
+        Self {
+            compose: "on-answers",
+            deadline_ms: DEFAULT_COMPOSE_DEADLINE_MS,
+        },
+    ];
+
+    /// The key of its figures, e.g. `on_answers_10ms`.
+    pub fn key(self) -> String {
+        format!("{}_{}ms", self.compose.replace('-', "_"), self.deadline_ms)
+    }
+}
+
+/// One composer setting's samples.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct EndToEndSamples {
+    /// The setting's key ([`ComposeSetting::key`]).
+    pub key: String,
+    /// Sensor publish → command in hand, ns.
+    pub latency_ns: Vec<u64>,
+    /// Measured frames whose command did not come within [`COMMAND_PATIENCE_NS`].
+    pub missing: u64,
+    /// Steal the VM reported meanwhile, ms.
+    pub steal_ms: Option<f64>,
+}
+
+/// The section's raw figures.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct EndToEndRun {
+    /// Measured frames per setting.
+    pub frames: usize,
+    /// Whether the CPU hog ran on every CPU meanwhile.
+    pub loaded: bool,
+    /// Per setting, in [`ComposeSetting::COMPARED`] order.
+    pub settings: Vec<EndToEndSamples>,
+}
+
+/// Measures `frames` sensor frames of `scenario` per setting of [`ComposeSetting::COMPARED`].
+pub fn measure(
+    program: &Path,
+    scenario_spec: &str,
+    scenario: &Scenario,
+    frames: usize,
+) -> anyhow::Result<EndToEndRun> {
+    let total = WARMUP_FRAMES + frames;
+    let script = SensorScript::record(scenario, total)?;
+    let cpus: Vec<usize> =
+        (0..std::thread::available_parallelism().map_or(1, |n| n.get())).collect();
+    let hog = CpuHog::start(&cpus).context("starting the CPU hog")?;
+    let mut settings = Vec::new();
+    for setting in ComposeSetting::COMPARED {
+        match measure_setting(program, scenario_spec, &script, frames, setting) {
+            Ok(samples) => settings.push(samples),
+            Err(error) => {
+                hog.stop();
+                return Err(error.context(format!("composer {}", setting.key())));
+            }
+        }
+    }
+    let loaded = hog.stop().iter().all(|thread| thread.rounds > 0);
+    Ok(EndToEndRun {
+        frames,
+        loaded,
+        settings,
+    })
+}
+
+fn measure_setting(
+    program: &Path,
+    scenario_spec: &str,
+    script: &SensorScript,
+    frames: usize,
+    setting: ComposeSetting,
+) -> anyhow::Result<EndToEndSamples> {
+    let (_, first_control) = script.at(0);
+    let mut harness = ModuleHarness::start(program, scenario_spec, first_control)?;
+    // Tick 0 a little ahead, so that the composer is in its loop when the first frame comes.
+    let start_ns = ipc::monotonic_ns() + 10 * TICK_PERIOD_NS;
+    let composer = harness.start_composer(setting.compose, setting.deadline_ms, start_ns)?;
+    let window = super::steal::StealWindow::open();
+    let mut samples = EndToEndSamples {
+        key: setting.key(),
+        ..EndToEndSamples::default()
+    };
+    let mut control_sent: ModuleControlFrame = *first_control;
+    for tick in 0..(WARMUP_FRAMES + frames) as u64 {
+        let (mut sensors, control) = script.at(tick);
+        if *control != control_sent {
+            harness.publish_control(control)?;
+            control_sent = *control;
+        }
+        ipc::sleep_until_ns(start_ns + tick * TICK_PERIOD_NS);
+        let sent_ns = harness.publish_sensors(&mut sensors)?;
+        let received = composer.command_for(tick, sent_ns + COMMAND_PATIENCE_NS)?;
+        if tick as usize >= WARMUP_FRAMES {
+            match received {
+                Some(at_ns) => samples.latency_ns.push(at_ns - sent_ns),
+                None => samples.missing += 1,
+            }
+        }
+    }
+    samples.steal_ms = window.steal_ms();
+    drop(composer);
+    drop(harness);
+    Ok(samples)
+}

@@ -1,0 +1,163 @@
+//! Allocations of the waits, counted by a global allocator of this test binary. A real-time
+//! composer waits for its modules' answers every tick on an [`ipc::AnswerListener`], so that
+//! wait (woken by a frame, or timing out) must allocate nothing, nor must reading the frame that
+//! woke it. [`ipc::Waiter`] (lockstep, the supervisor) allocates nothing of ours, but iceoryx2
+//! 0.10's `WaitSet` collects the triggered descriptors into a fresh `Vec` on every wake-up: the
+//! test pins that figure, so a change on either side shows.
+
+mod common;
+
+use common::{in_fresh_run, potential};
+use frames::{ModuleId, PotentialFrame};
+use ipc::{IpcNode, Topic, WaitOutcome};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::time::Duration;
+
+/// Counts allocations (and reallocations) made by threads that switched counting on.
+struct Counting;
+
+thread_local! {
+    static COUNTING: Cell<bool> = const { Cell::new(false) };
+    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
+}
+
+fn count() {
+    if COUNTING.try_with(Cell::get).unwrap_or(false) {
+        let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
+    }
+}
+
+// SAFETY: every call is forwarded unchanged to the system allocator.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        count();
+        // SAFETY: the caller upholds `alloc`'s contract, which System's shares.
+        unsafe { System.alloc(layout) }
+    }
+
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        count();
+        // SAFETY: as for alloc.
+        unsafe { System.alloc_zeroed(layout) }
+    }
+
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        count();
+        // SAFETY: as for alloc; `ptr` came from this allocator, which is System's.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: `ptr` came from this allocator, which is System's.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+/// Allocations made by this thread while `body` runs.
+fn allocations_of(body: impl FnOnce()) -> u64 {
+    ALLOCATIONS.with(|n| n.set(0));
+    COUNTING.with(|c| c.set(true));
+    body();
+    COUNTING.with(|c| c.set(false));
+    ALLOCATIONS.with(Cell::get)
+}
+
+#[test]
+fn an_answer_wait_woken_by_a_frame_or_timing_out_allocates_nothing() {
+    in_fresh_run(|run| {
+        let node = IpcNode::create(run, "answers-alloc").unwrap();
+        let compass = Topic::Potential(ModuleId::COMPASS);
+        let publisher = node.publisher::<PotentialFrame>(compass).unwrap();
+        let subscriber = node.subscriber::<PotentialFrame>(compass).unwrap();
+        let answers = node.answer_listener().unwrap();
+        let mut frame = potential(0);
+        // Warm-up: first connections and lazily built state are not the loop's.
+        for tick in 0..3 {
+            publisher.publish(&potential(tick)).unwrap();
+            assert!(answers.wait(Duration::from_secs(5)).unwrap() > 0);
+            assert!(subscriber.latest_into(&mut frame));
+        }
+        for tick in 3..20 {
+            publisher.publish(&potential(tick)).unwrap();
+            let mut notified = 0;
+            let woken = allocations_of(|| {
+                notified = answers.wait(Duration::from_secs(5)).unwrap();
+                assert!(subscriber.latest_into(&mut frame));
+            });
+            assert!(notified > 0, "tick {tick}: the frame did not wake the wait");
+            assert_eq!(frame.header.tick, tick);
+            assert_eq!(
+                woken, 0,
+                "an answer wait woken by tick {tick}'s frame allocated"
+            );
+            let timed_out = allocations_of(|| {
+                notified = answers.wait(Duration::from_micros(200)).unwrap();
+            });
+            assert_eq!(notified, 0);
+            assert_eq!(timed_out, 0, "an answer wait that timed out allocated");
+        }
+        // With nothing published the wait blocks for its timeout: it does not return early and
+        // leave the composer spinning (at SCHED_FIFO) until its deadline.
+        let asked = std::time::Instant::now();
+        assert_eq!(answers.wait(Duration::from_millis(30)).unwrap(), 0);
+        let waited = asked.elapsed();
+        assert!(
+            waited >= Duration::from_millis(29),
+            "returned after {waited:?}"
+        );
+    });
+}
+
+#[test]
+fn a_waiter_allocates_only_inside_iceoryx2s_wait_set_when_woken() {
+    in_fresh_run(|run| {
+        let node = IpcNode::create(run, "waiter-alloc").unwrap();
+        let topics = [
+            Topic::ActiveSet,
+            Topic::Potential(ModuleId::AVOID),
+            Topic::Potential(ModuleId::COMPASS),
+            Topic::Potential(ModuleId::MAPNAVI),
+        ];
+        let avoid = Topic::Potential(ModuleId::AVOID);
+        let publisher = node.publisher::<PotentialFrame>(avoid).unwrap();
+        let subscriber = node.subscriber::<PotentialFrame>(avoid).unwrap();
+        let waiter = node.waiter(&topics).unwrap();
+        let mut frame = potential(0);
+        for tick in 0..3 {
+            publisher.publish(&potential(tick)).unwrap();
+            assert!(matches!(
+                waiter.wait(Duration::from_secs(5)).unwrap(),
+                WaitOutcome::Ready(_)
+            ));
+            assert!(subscriber.latest_into(&mut frame));
+        }
+        for tick in 3..20 {
+            publisher.publish(&potential(tick)).unwrap();
+            let mut outcome = None;
+            let woken = allocations_of(|| {
+                outcome = Some(waiter.wait(Duration::from_secs(5)).unwrap());
+            });
+            assert!(matches!(outcome, Some(WaitOutcome::Ready(r)) if r.contains(1)));
+            // WaitSet::wait_and_process_once_with_timeout: `vec![]` of the triggered fds, pushed.
+            assert!(
+                (1..=WAIT_SET_ALLOCATIONS_PER_WAKE).contains(&woken),
+                "a woken wait allocated {woken} times"
+            );
+            let timed_out = allocations_of(|| {
+                outcome = Some(waiter.wait(Duration::from_micros(200)).unwrap());
+            });
+            assert_eq!(outcome, Some(WaitOutcome::TimedOut));
+            assert_eq!(timed_out, 0, "a wait that timed out allocated");
+            assert!(subscriber.latest_into(&mut frame));
+        }
+    });
+}
+
+/// iceoryx2 0.10's `WaitSet` pushes each triggered descriptor into a new `Vec`: its growth to
+/// hold the topic's descriptor (and, for a listener's socket, its re-arm) is at most this many
+/// allocations.
+const WAIT_SET_ALLOCATIONS_PER_WAKE: u64 = 4;

@@ -191,6 +191,11 @@ impl Mission {
         (self.path[self.target - 1], self.path[self.target])
     }
 
+    /// What is left of the plan: the landmark the robot heads for, then the rest to the goal.
+    pub fn remaining_path(&self) -> &[LandmarkId] {
+        &self.path[self.target.min(self.path.len())..]
+    }
+
     /// Times the path was re-planned after reaching an unintended landmark.
     pub fn replans(&self) -> u32 {
         self.replans

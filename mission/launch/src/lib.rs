@@ -10,5 +10,7 @@
 
 pub mod control;
 pub mod launch;
+pub mod logs;
 pub mod node;
+pub mod status;
 pub mod supervisor;

@@ -24,7 +24,6 @@ use map::scenario::Scenario;
 use mission::engine::{EventRecord, RunMethod, RunSummary};
 use mission::mission::Mission;
 use std::collections::VecDeque;
-use std::io::{IsTerminal, Write};
 use std::process::{Child, Command, ExitStatus, Stdio};
 use std::time::{Duration, Instant};
 
@@ -389,11 +388,41 @@ pub fn supervise(
         eprintln!("pfnav: removed the shared memory of {cleaned} earlier run(s) that had crashed");
     }
     let run = RunId::fresh();
+    // The run's log directory, said at the start (stderr, also with --json) so that one can
+    // follow it (`pfnav logs --follow`); without it the run goes on, its processes unlogged.
+    let run_log = match crate::logs::RunLog::start(&run) {
+        Ok(log) => {
+            eprintln!("pfnav: run {run}: logs in {}", log.dir().display());
+            Some(log)
+        }
+        Err(error) => {
+            eprintln!("pfnav: run {run}: warning: {error:#}: its processes log nowhere");
+            None
+        }
+    };
+    tracing::info!(
+        run = %run,
+        scenario = %scenario.name,
+        method = options.method.name(),
+        seed = options.seed,
+        mode = ?options.mode,
+        "run started"
+    );
     let result = supervise_run(&run, scenario, launch, options);
+    match &result {
+        Ok(done) => tracing::info!(
+            reached_goal = done.summary.reached_goal,
+            steps = done.summary.steps,
+            restarts = done.restarts,
+            "run ended"
+        ),
+        Err(error) => tracing::error!("run failed: {error:#}"),
+    }
     // Every process of the run has ended (or been killed): remove what is left of it.
     if let Err(error) = ipc::remove_run_resources(&run) {
         eprintln!("pfnav: warning: cleaning the run's shared memory: {error}");
     }
+    drop(run_log);
     result
 }
 
@@ -445,6 +474,7 @@ fn supervise_run(
             processes.push(spawn(run, spec, launch, options, 0, 0, 0)?);
         }
         wait_ready(&mut processes, &ports, &waiter)?;
+        tracing::debug!("every process is ready: go");
         let start_ns = ipc::monotonic_ns() + REALTIME_LEAD_NS;
         // The wall clock of tick 0, for restarted observers (the first ones take the go's).
         let start_unix_ns = match options.mode {
@@ -483,7 +513,7 @@ fn supervise_run(
         end.header.tick = steps.saturating_sub(1);
         ports.notice(end, &mut ctx.notices);
         if options.record.is_some() {
-            wait_for_recorder(&mut processes, &ports, options.progress)?;
+            wait_for_recorder(run, &mut processes, &ports, options.progress)?;
         }
         Ok((outcome, ctx.restart_ms))
     })();
@@ -572,6 +602,7 @@ fn steps_of(outcome: &Outcome) -> u64 {
 /// exits by itself once it has), at most [`RECORDER_END_GRACE`]; the other processes keep
 /// running meanwhile (the mission has ended: the robot stands). An error when it failed.
 fn wait_for_recorder(
+    run: &RunId,
     processes: &mut [Process],
     ports: &Ports,
     progress: bool,
@@ -588,9 +619,9 @@ fn wait_for_recorder(
             p.child = None;
             if !exit.success() {
                 bail!(
-                    "the recorder (pid {}) ended: {exit}: the record could not be finished (its \
-                     message is above)",
-                    p.pid
+                    "the recorder (pid {}) ended: {exit}: the record could not be finished{}",
+                    p.pid,
+                    last_words(run, &p.spec.name)
                 );
             }
             return Ok(());
@@ -609,6 +640,18 @@ fn wait_for_recorder(
         std::thread::sleep(Duration::from_millis(5));
     }
     Ok(())
+}
+
+/// What a child said last, from its log (its error, or its panic), for the message about its
+/// death: `": its log ends: ..."`, or `""`.
+fn last_words(run: &RunId, name: &str) -> String {
+    match crate::logs::last_error(run, name) {
+        Some(words) => format!(
+            " (its log, {}/{name}.log, ends: {words})",
+            crate::logs::run_dir(run).display()
+        ),
+        None => String::new(),
+    }
 }
 
 /// Restart times: kill (or death) of a process to its new generation's first frame composed
@@ -731,7 +774,20 @@ fn spawn(
         }
         _ => {}
     }
-    command.stdin(Stdio::null()).stdout(Stdio::null());
+    // Its stdout and stderr (its log, a panic, its last error) go to its own file of the run's
+    // directory, every generation appended; its log filter is the supervisor's.
+    command
+        .stdin(Stdio::null())
+        .env(crate::logs::FILTER_ENV, crate::logs::filter_in_force());
+    match crate::logs::open_process_log(run, &spec.name) {
+        Some(log) => {
+            let stderr = log.try_clone().context("sharing a log file")?;
+            command.stdout(log).stderr(stderr);
+        }
+        None => {
+            command.stdout(Stdio::null());
+        }
+    }
     // The child dies with the supervisor. Set before exec (the setting survives it), so that
     // there is no window in which a SIGKILLed supervisor leaves an orphan behind; and if the
     // supervisor died between fork and here, the child ends at once.
@@ -750,6 +806,7 @@ fn spawn(
     let child = command
         .spawn()
         .with_context(|| format!("starting process {:?}", spec.name))?;
+    tracing::info!(process = %spec.name, pid = child.id(), generation, "started");
     let now = Instant::now();
     Ok(Process {
         spec: spec.clone(),
@@ -882,7 +939,7 @@ fn follow(
     let mut pose = PoseFrame::default();
     let mut command = MotorCommand::default();
     let mut last_progress = Instant::now();
-    let tty = std::io::stderr().is_terminal();
+    let mut status_line = crate::status::StatusLine::new(options.progress);
     loop {
         let restarting = processes
             .iter()
@@ -895,7 +952,7 @@ fn follow(
         let outcome = waiter.wait(next_wait(processes, Instant::now()))?;
         if let WaitOutcome::TerminationRequested = outcome {
             if options.progress {
-                eprintln!("\npfnav: interrupted: stopping every process");
+                status_line.println("pfnav: interrupted: stopping every process");
             }
             ports.pose.latest_into(&mut pose);
             return Ok(Outcome {
@@ -939,6 +996,13 @@ fn follow(
             };
             let from_state = mission.state().code();
             let transition = mission.handle(kind, event.landmark, event.header.tick);
+            tracing::info!(
+                tick = event.header.tick,
+                event = kind.name(),
+                landmark = %event.landmark,
+                state = transition.to.name(),
+                "mission event"
+            );
             let mut notice = RunNoticeFrame {
                 kind: NoticeKind::Event.code(),
                 event: event.kind,
@@ -1001,26 +1065,31 @@ fn follow(
         }
         if options.progress && last_progress.elapsed() > Duration::from_millis(250) {
             last_progress = Instant::now();
-            let line = progress_line(processes, mission, &pose, &command, last_progress);
-            if tty {
-                eprint!("\r{line}\x1b[K");
-            } else {
-                eprintln!("{line}");
-            }
-            let _ = std::io::stderr().flush();
+            status_line.travelled(last_progress, pose.path_length_cm);
+            let remaining = crate::status::remaining_cm(
+                &scenario.layout.graph,
+                mission.remaining_path(),
+                pose.x_cm,
+                pose.y_cm,
+            );
+            let eta_s = status_line.eta_s(remaining);
+            let fields = status_fields(processes, mission, &pose, &command, eta_s, last_progress);
+            status_line.show(last_progress, &fields);
         }
     }
 }
 
-/// The status line: tick, mission state, leg, command, deadline misses, fail-safe ticks,
-/// watchdog restarts, and the processes stale now with how long they have been silent.
-fn progress_line(
+/// The status line's fields: tick, mission state, leg, the latest command, the ETA, deadline
+/// misses, fail-safe ticks, watchdog restarts, and the processes stale now with how long they
+/// have been silent.
+fn status_fields(
     processes: &[Process],
     mission: &Mission,
     pose: &PoseFrame,
     command: &MotorCommand,
+    eta_s: Option<f64>,
     now: Instant,
-) -> String {
+) -> crate::status::StatusFields {
     let (from, to) = mission.leg();
     let totals: Vec<Totals> = processes.iter().map(Process::totals).collect();
     let misses: u64 = totals.iter().map(|t| t.deadline_misses).sum();
@@ -1031,19 +1100,18 @@ fn progress_line(
         .filter(|p| p.is_stale(now))
         .map(|p| format!("{} {:.1} s", p.spec.name, p.silence(now).as_secs_f64()))
         .collect();
-    format!(
-        "tick {:>6}  {:<8} leg {from}→{to}  v {:>5.1} cm/s  ω {:>5.2} rad/s  misses {misses}  \
-         fail-safe {fail_safe}  watchdog {watchdog}  stale {}",
-        pose.header.tick,
-        mission.state().name(),
-        command.v_cm_s,
-        command.omega_rad_s,
-        if stale.is_empty() {
-            "none".to_owned()
-        } else {
-            stale.join(", ")
-        },
-    )
+    crate::status::StatusFields {
+        tick: pose.header.tick,
+        state: mission.state().name(),
+        leg: (from, to),
+        v_cm_s: command.v_cm_s,
+        omega_rad_s: command.omega_rad_s,
+        eta_s,
+        misses,
+        fail_safe,
+        watchdog,
+        stale,
+    }
 }
 
 /// Kills `p` with SIGKILL (it is reaped by [`reap`], which restarts it) and starts timing its
@@ -1051,6 +1119,7 @@ fn progress_line(
 fn kill(p: &mut Process, reason: KillReason, now: Instant) {
     let Some(child) = &mut p.child else { return };
     // A child not reaped yet keeps its pid: the signal cannot reach another process.
+    tracing::warn!(process = %p.spec.name, pid = p.pid, ?reason, "killing");
     let _ = child.kill();
     p.killed = Some(reason);
     p.pending = Some(PendingRestart {
@@ -1102,11 +1171,14 @@ fn reap(processes: &mut [Process], ctx: &mut Supervision<'_>, now: Instant) -> a
         };
         p.child = None;
         let reason = p.killed.take();
+        tracing::info!(process = %p.spec.name, pid = p.pid, generation = p.generation, %exit, ?reason, "ended");
         if ctx.node.termination_requested() {
             // The run is ending (Ctrl-C reaches the whole process group): no restart.
             continue;
         }
-        schedule_restart(p, exit, reason, now)?;
+        if let Err(error) = schedule_restart(p, exit, reason, now) {
+            bail!("{error}{}", last_words(ctx.run, &p.spec.name));
+        }
     }
     Ok(())
 }
@@ -1135,10 +1207,9 @@ fn schedule_restart(
     }
     if p.spec.role == RoleName::Recorder && reason.is_none() && exit.code().is_some() {
         // It ended by itself, not by a signal: it could not write the record (its message is
-        // above). Restarting it would only lose more: the run ends here.
+        // in its log). Restarting it would only lose more: the run ends here.
         bail!(
-            "the recorder (pid {}) ended: {exit}: the record cannot be written (its message is \
-             above); the run ends here",
+            "the recorder (pid {}) ended: {exit}: the record cannot be written; the run ends here",
             p.pid
         );
     }

@@ -47,6 +47,7 @@
 mod cleanup;
 mod error;
 mod isolation;
+mod log;
 mod names;
 mod node;
 mod port;
@@ -62,6 +63,7 @@ pub use cleanup::{
 };
 pub use error::{CleanupError, NodeError, OpenError, PrivateRootError, PublishError, WaitError};
 pub use isolation::{resource_prefix, run_config};
+pub use log::set_iceoryx2_log_level;
 pub use names::{EVENT_SUFFIX, SERVICE_PREFIX, ServiceKind, Topic, service_name};
 pub use node::IpcNode;
 pub use port::{
@@ -69,8 +71,8 @@ pub use port::{
     open_data_service, open_event_service, qos_of,
 };
 pub use root_dir::{
-    FALLBACK_PARENT, ROOT_IN_RUNTIME_DIR, ensure_private_dir, fallback_root, private_root,
-    private_roots, root_for,
+    FALLBACK_PARENT, ROOT_IN_RUNTIME_DIR, effective_uid, ensure_private_dir, fallback_root,
+    private_root, private_roots, root_for,
 };
 pub use rt::{
     RtError, ignore_file_size_signal, lock_memory, monotonic_ns, realtime_ns, set_affinity,

@@ -42,7 +42,7 @@ pub const ROOT_IN_RUNTIME_DIR: &str = "iceoryx2";
 const MAX_ROOT_LEN: usize = 100;
 
 /// This process's effective uid: the owner of every file it creates.
-pub(crate) fn effective_uid() -> u32 {
+pub fn effective_uid() -> u32 {
     // SAFETY: geteuid has no preconditions and cannot fail.
     unsafe { libc::geteuid() }
 }

@@ -180,16 +180,27 @@ pub(super) fn run(
         ),
         Mode::Realtime => {
             let start_ns = super::start_ns(args, &go);
-            realtime(
-                args,
-                start_ns,
-                node,
-                &mut composer,
-                &mut inputs,
-                &commands,
-                status,
-                &mut observed,
-            )
+            tracing::info!(start_ns, "composing on the real-time grid");
+            // Nothing is logged from inside the real-time loop, not even by iceoryx2 on a
+            // failure there (counted as a fault instead): its thread has no subscriber while it
+            // runs, so an event there costs a thread-local look-up and writes nothing.
+            let result = tracing::dispatcher::with_default(&tracing::Dispatch::none(), || {
+                realtime(
+                    args,
+                    start_ns,
+                    node,
+                    &mut composer,
+                    &mut inputs,
+                    &commands,
+                    status,
+                    &mut observed,
+                )
+            });
+            let faults = status.counters().faults;
+            if faults > 0 {
+                tracing::warn!(faults, "publishing failed in the real-time loop");
+            }
+            result
         }
     }
 }

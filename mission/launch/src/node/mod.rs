@@ -166,8 +166,16 @@ pub struct NodeArgs {
 /// Runs `pfnav node ...`.
 pub fn main(args: NodeArgs) -> anyhow::Result<ExitCode> {
     // A node never outlives its supervisor.
+    tracing::info!(
+        role = args.role.name(),
+        generation = args.generation,
+        pid = std::process::id(),
+        run = %args.run_id,
+        mode = ?args.mode,
+        "started"
+    );
     if let Err(error) = ipc::set_parent_death_signal(libc::SIGKILL) {
-        eprintln!("pfnav node {}: warning: {error}", args.role.name());
+        tracing::warn!(%error, "no parent-death signal");
     }
     apply_scheduling(&args);
     let scenario = scenario::load(&args.scenario)
@@ -176,6 +184,7 @@ pub fn main(args: NodeArgs) -> anyhow::Result<ExitCode> {
     let node = IpcNode::create(&run, &format!("{}-{}", args.role.name(), args.generation))
         .context("creating the iceoryx2 node")?;
     let mut status = Status::open(&node, &args)?;
+    tracing::debug!(scenario = %scenario.name, "node created, scenario loaded");
     let result = match args.role {
         Role::Driver => driver::run(&node, &args, &scenario, &mut status),
         Role::Composer => composer::run(&node, &args, &scenario, &mut status),
@@ -188,35 +197,41 @@ pub fn main(args: NodeArgs) -> anyhow::Result<ExitCode> {
     match result {
         Ok(()) => {
             status.publish(NodeState::Exiting);
+            let counters = status.counters();
+            tracing::info!(
+                ticks = counters.ticks,
+                deadline_misses = counters.deadline_misses,
+                faults = counters.faults,
+                "ended"
+            );
             Ok(ExitCode::SUCCESS)
         }
         Err(error) => {
             status.publish(NodeState::Failed);
+            tracing::error!("failed: {error:#}");
             Err(error)
         }
     }
 }
 
 fn apply_scheduling(args: &NodeArgs) {
-    let who = args.role.name();
-    if !args.cpus.is_empty()
-        && let Err(error) = ipc::set_affinity(&args.cpus)
-    {
-        eprintln!(
-            "pfnav node {who}: warning: CPU affinity {:?} refused: {error}",
-            args.cpus
-        );
+    if !args.cpus.is_empty() {
+        match ipc::set_affinity(&args.cpus) {
+            Ok(()) => tracing::debug!(cpus = ?args.cpus, "pinned"),
+            Err(error) => tracing::warn!(cpus = ?args.cpus, %error, "CPU affinity refused"),
+        }
     }
     if args.priority > 0 {
-        if let Err(error) = ipc::set_fifo_priority(args.priority) {
-            eprintln!(
-                "pfnav node {who}: warning: SCHED_FIFO priority {} refused ({error}); running \
-                 under the normal scheduler",
-                args.priority
-            );
+        match ipc::set_fifo_priority(args.priority) {
+            Ok(()) => tracing::debug!(priority = args.priority, "SCHED_FIFO"),
+            Err(error) => tracing::warn!(
+                priority = args.priority,
+                %error,
+                "SCHED_FIFO priority refused: running under the normal scheduler"
+            ),
         }
         if let Err(error) = ipc::lock_memory() {
-            eprintln!("pfnav node {who}: warning: mlockall refused ({error})");
+            tracing::warn!(%error, "mlockall refused");
         }
     }
 }
@@ -310,6 +325,7 @@ pub(crate) fn wait_for_go(
 ) -> anyhow::Result<Option<frames::ActiveSetFrame>> {
     loop {
         if let Some(set) = active.latest() {
+            tracing::debug!(epoch = set.epoch, start_ns = set.header.stamp_ns, "go");
             return Ok(Some(set));
         }
         if let ipc::WaitOutcome::TerminationRequested = waiter.wait(POLL)? {

@@ -9,6 +9,7 @@ mod experiment;
 mod export;
 mod inspect;
 mod live;
+mod logs;
 mod map;
 mod replay;
 pub mod restart;
@@ -19,6 +20,13 @@ mod run;
 #[derive(Debug, Parser)]
 #[command(name = "pfnav", version, about, long_about = None)]
 struct Cli {
+    /// More log: -v debug, -vv trace (default info). A process run logs to its own directory,
+    /// one file per process: see `pfnav logs`. RUST_LOG's directives apply too.
+    #[arg(short, long, action = clap::ArgAction::Count, global = true)]
+    verbose: u8,
+    /// Less log: errors only.
+    #[arg(short, long, action = clap::ArgAction::Count, global = true, conflicts_with = "verbose")]
+    quiet: u8,
     #[command(subcommand)]
     command: Command,
 }
@@ -47,6 +55,8 @@ enum Command {
     /// Hot-restart one process (avoid, compass, mapnavi, composer) of a running system, through
     /// its supervisor.
     Restart(restart::RestartArgs),
+    /// Show the logs of a process run (one file per process), merged or one, or follow them.
+    Logs(logs::LogsArgs),
     /// Internal: one process of a run, started by the supervisor.
     #[command(hide = true)]
     Node(launch::node::NodeArgs),
@@ -58,6 +68,7 @@ enum Command {
 /// Parses the command line, runs the subcommand, and turns an error into a message and exit 2.
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
+    launch::logs::init(cli.verbose, cli.quiet);
     let result = match cli.command {
         Command::Compose(args) => compose::run(args),
         Command::Map(command) => map::run(command),
@@ -66,6 +77,7 @@ pub fn main() -> ExitCode {
         Command::Experiment(args) => experiment::run(args),
         Command::Node(args) => launch::node::main(args),
         Command::Restart(args) => restart::run(args),
+        Command::Logs(args) => logs::run(args),
         Command::Bench(args) => bench::run(args),
         Command::Replay(args) => replay::run(args),
         Command::Inspect(args) => inspect::run(args),

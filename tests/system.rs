@@ -7,6 +7,7 @@ use serde_json::Value;
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
 mod foxglove_live;
+mod logs;
 mod private_ipc;
 mod procs;
 mod safety;
@@ -53,9 +54,26 @@ impl Drop for ChildGuard {
     }
 }
 
+/// The state directory of every run of this test binary (`PFNAV_STATE_DIR`: the runs' logs),
+/// so that no test writes into the home directory; removed when the binary exits.
+fn state_dir() -> &'static std::path::Path {
+    static DIR: std::sync::OnceLock<std::path::PathBuf> = std::sync::OnceLock::new();
+    DIR.get_or_init(|| {
+        extern "C" fn remove() {
+            let _ = std::fs::remove_dir_all(state_dir());
+        }
+        let dir = std::env::temp_dir().join(format!("pfnav-system-state-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("creating the tests' state directory");
+        // SAFETY: registers a plain function to run at exit; it only removes our directory.
+        unsafe { libc::atexit(remove) };
+        dir
+    })
+}
+
 fn pfnav(args: &[&str]) -> ChildGuard {
     let child = Command::new(PFNAV)
         .args(args)
+        .env("PFNAV_STATE_DIR", state_dir())
         .stdin(Stdio::null())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())

@@ -242,9 +242,11 @@ impl StatusLine {
             None => eprintln!("{message}"),
         }
     }
+}
 
-    /// Leaves the last status line on screen, ending it.
-    pub fn finish(&self) {
+impl Drop for StatusLine {
+    /// Leaves the last status line on the terminal.
+    fn drop(&mut self) {
         if let Some(bar) = &self.bar {
             bar.abandon();
         }

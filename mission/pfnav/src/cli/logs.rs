@@ -72,7 +72,7 @@ fn show(args: LogsArgs) -> anyhow::Result<ExitCode> {
     let (run, process) = choose(&runs_dir, &runs, &live, args.run, args.process)?;
     let files = log_files(&run.dir)?;
     if args.list {
-        list(&runs, &live, &run, &files);
+        list(&runs, &live, run, &files);
         return Ok(ExitCode::SUCCESS);
     }
     let chosen: Vec<(String, PathBuf)> = match &process {
@@ -111,7 +111,7 @@ fn show(args: LogsArgs) -> anyhow::Result<ExitCode> {
     }
     out.flush()?;
     if args.follow {
-        follow(&run, process.as_deref(), &mut tails, &mut out)?;
+        follow(run, process.as_deref(), &mut tails, &mut out)?;
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -46,6 +46,10 @@ pub const DEFAULT_LEVEL: &str = "info";
 /// Run directories kept: each run start removes the older ones.
 pub const KEPT_RUNS: usize = 20;
 
+/// The target of the events that go to the run log only, never to the terminal: what the
+/// command line prints there itself (a run's failure).
+pub const FILE_ONLY_TARGET: &str = "launch::supervisor::outcome";
+
 /// The supervisor's own log file in a run directory.
 pub const SUPERVISOR_LOG: &str = "supervisor.log";
 
@@ -120,7 +124,7 @@ impl<'a> MakeWriter<'a> for ProcessWriter {
 
     fn make_writer_for(&'a self, meta: &tracing::Metadata<'_>) -> Self::Writer {
         LineWriter {
-            also_stderr: *meta.level() <= tracing::Level::WARN,
+            also_stderr: *meta.level() <= tracing::Level::WARN && meta.target() != FILE_ONLY_TARGET,
         }
     }
 }

@@ -416,7 +416,10 @@ pub fn supervise(
             restarts = done.restarts,
             "run ended"
         ),
-        Err(error) => tracing::error!("run failed: {error:#}"),
+        // The command line prints it: to the run's log only.
+        Err(error) => {
+            tracing::error!(target: crate::logs::FILE_ONLY_TARGET, "run failed: {error:#}")
+        }
     }
     // Every process of the run has ended (or been killed): remove what is left of it.
     if let Err(error) = ipc::remove_run_resources(&run) {
@@ -1119,7 +1122,7 @@ fn status_fields(
 fn kill(p: &mut Process, reason: KillReason, now: Instant) {
     let Some(child) = &mut p.child else { return };
     // A child not reaped yet keeps its pid: the signal cannot reach another process.
-    tracing::warn!(process = %p.spec.name, pid = p.pid, ?reason, "killing");
+    tracing::info!(process = %p.spec.name, pid = p.pid, ?reason, "killing");
     let _ = child.kill();
     p.killed = Some(reason);
     p.pending = Some(PendingRestart {

@@ -246,6 +246,12 @@ fn a_real_time_run_says_its_id_at_the_start_and_shows_the_real_command_every_fiv
         "the run id came only at the end"
     );
     assert!(dir.is_dir(), "{}", dir.display());
+    // Follow the supervisor's log from now on: it ends by itself when the run does.
+    let follow = state
+        .command(&["logs", &run_id, "supervisor", "--follow"], None)
+        .spawn()
+        .expect("starting pfnav logs --follow");
+    let follow = ChildGuard(Some(follow));
     let mut rest = String::new();
     stderr.read_to_string(&mut rest).unwrap();
     let output = guard.wait_with_timeout(Duration::from_secs(120));
@@ -279,6 +285,14 @@ fn a_real_time_run_says_its_id_at_the_start_and_shows_the_real_command_every_fiv
     assert!(
         moving,
         "no line shows the robot driving with an ETA: {rest}"
+    );
+    // It polls every 200 ms; 30 s leaves room for this loaded VM.
+    let followed = follow.wait_with_timeout(Duration::from_secs(30));
+    let followed_text = String::from_utf8_lossy(&followed.stdout);
+    assert!(followed.status.success(), "{followed:?}");
+    assert!(
+        followed_text.contains("run started") && followed_text.contains("run ended"),
+        "{followed_text}"
     );
     let supervisor_log = state.run_dir(&run_id).join("supervisor.log");
     assert!(

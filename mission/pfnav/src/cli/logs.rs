@@ -294,7 +294,8 @@ impl Tail {
     }
 }
 
-/// Prints what the logs get until the run ends. A process log that appears meanwhile (a
+/// Prints what the logs get until the run ends: its supervisor says so in its log, or is gone
+/// (it crashed, or logged nothing at info). A process log that appears meanwhile (a
 /// recorder started later) is followed too when every process's log is.
 fn follow(
     run: &RunDir,
@@ -303,10 +304,9 @@ fn follow(
     out: &mut impl Write,
 ) -> anyhow::Result<()> {
     let width = |tails: &[Tail]| tails.iter().map(|t| t.name.len()).max().unwrap_or(0);
+    let mut ended = false;
     loop {
-        let running = launch::supervisor::live_runs()
-            .iter()
-            .any(|r| r.as_str() == run.id);
+        let running = !ended && supervisor_runs(&run.id);
         if process.is_none() {
             for (name, path) in log_files(&run.dir).unwrap_or_default() {
                 if !tails.iter().any(|t| t.name == name) {
@@ -317,6 +317,7 @@ fn follow(
         let w = width(tails);
         for tail in tails.iter_mut() {
             let text = tail.read_new()?;
+            ended |= tail.name == "supervisor" && text.lines().any(is_end_of_run);
             for line in text.lines() {
                 match process {
                     Some(_) => writeln!(out, "{line}")?,
@@ -331,6 +332,20 @@ fn follow(
         }
         std::thread::sleep(FOLLOW_POLL);
     }
+}
+
+/// Whether the supervisor of run `id` (the pid its id begins with) is still there.
+fn supervisor_runs(id: &str) -> bool {
+    id.split('-')
+        .next()
+        .and_then(|pid| pid.parse::<u32>().ok())
+        .is_some_and(|pid| Path::new(&format!("/proc/{pid}")).exists())
+}
+
+/// Whether a supervisor's log line says that the run is over (see `launch::supervisor`).
+fn is_end_of_run(line: &str) -> bool {
+    line.contains("launch::supervisor: run ended")
+        || line.contains(&format!("{}: run failed", logs::FILE_ONLY_TARGET))
 }
 
 #[cfg(test)]

@@ -301,3 +301,36 @@ impl Mission {
 fn check_path(graph: &GraphMap, path: &[LandmarkId]) -> Result<(), MissionError> {
     Ok(graph.check_path(path)?)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The plan left as `small`'s mission (1 → 2 → 3) is run, event by event, as a lockstep run
+    /// raises them: what the status line's ETA is measured on (issue 13).
+    #[test]
+    fn the_remaining_path_starts_at_the_landmark_the_robot_heads_for() {
+        let scenario = map::scenario::load("small").unwrap();
+        let mut mission = Mission::new(scenario.robot_map.clone(), scenario.path.clone()).unwrap();
+        let ids = |ids: &[u8]| ids.iter().map(|&i| LandmarkId(i)).collect::<Vec<_>>();
+        assert_eq!(mission.path(), ids(&[1, 2, 3]));
+        assert_eq!(mission.remaining_path(), ids(&[2, 3]));
+        let events = [
+            (MissionEventKind::Arrival, 1, 0, [2, 3].as_slice()),
+            (MissionEventKind::Next, 2, 1, &[2, 3]),
+            (MissionEventKind::Found, 2, 56, &[2, 3]),
+            (MissionEventKind::Arrival, 2, 128, &[3]),
+            (MissionEventKind::Next, 3, 155, &[3]),
+            (MissionEventKind::Found, 3, 211, &[3]),
+        ];
+        for (event, landmark, tick, left) in events {
+            mission.handle(event, LandmarkId(landmark), tick);
+            assert_eq!(
+                mission.remaining_path(),
+                ids(left),
+                "after {event:?} at tick {tick}"
+            );
+        }
+        assert_eq!(mission.leg(), (LandmarkId(2), LandmarkId(3)));
+    }
+}

@@ -646,7 +646,7 @@ fn wait_for_recorder(
 }
 
 /// What a child said last, from its log (its error, or its panic), for the message about its
-/// death: `": its log ends: ..."`, or `""`.
+/// death: `" (its log, PATH, ends: ...)"`, or `""`.
 fn last_words(run: &RunId, name: &str) -> String {
     match crate::logs::last_error(run, name) {
         Some(words) => format!(

@@ -180,6 +180,8 @@ impl ModuleHarness {
             .arg(generation.to_string())
             .stdin(Stdio::null())
             .stdout(Stdio::null())
+            // Its warnings show on the benchmark's stderr; its start and end (info) do not.
+            .env(launch::logs::FILTER_ENV, "warn")
             .stderr(Stdio::inherit())
             .spawn()
             .with_context(|| format!("starting pfnav node {}", role.name()))?;

@@ -16,8 +16,9 @@
 //! goes to stderr; while the CLI supervises a run, only warnings and errors also reach its stderr,
 //! beside the status line. The state directory is `$PFNAV_STATE_DIR` when set, else
 //! `$XDG_STATE_HOME/pfnav`, else `~/.local/state/pfnav`, else (no home of this user's)
-//! `/tmp/pfnav-<uid>`. Every directory is 0700 and every file 0600, and a directory that is not
-//! this user's own is refused, as for the iceoryx2 root (issue 15).
+//! `/tmp/pfnav-<uid>`. Every directory pfnav makes there is 0700 and every file 0600; a directory
+//! that is not this user's own, or a state directory that others can write, is refused, as for
+//! the iceoryx2 root (issue 15). (A state directory the user named keeps its own mode.)
 //!
 //! **How many.** Each run start keeps the newest [`KEPT_RUNS`] run directories and removes the
 //! older ones (never a run whose supervisor still runs).
@@ -207,7 +208,9 @@ pub fn run_dir(run: &RunId) -> PathBuf {
 }
 
 /// Makes `dir` and every missing parent 0700, then refuses `dir`, `<dir>/..` up to `top` unless
-/// each is a real directory (no symbolic link) of this user's, and makes each 0700.
+/// each is a real directory (no symbolic link) of this user's, and makes each below `top` 0700.
+/// `top` itself (the state directory, which the user may have named) keeps its mode, but is
+/// refused when its group or others can write it.
 fn ensure_private_dirs(top: &Path, dir: &Path) -> anyhow::Result<()> {
     DirBuilder::new()
         .recursive(true)
@@ -233,7 +236,16 @@ fn ensure_private_dirs(top: &Path, dir: &Path) -> anyhow::Result<()> {
                 meta.uid()
             );
         }
-        if meta.mode() & 0o777 != 0o700 {
+        if path == top {
+            if meta.mode() & 0o022 != 0 {
+                anyhow::bail!(
+                    "refusing the log directory {}: its group or others can write it (mode \
+                     {:04o}); make it private (chmod 700) or set {STATE_DIR_ENV} to another",
+                    path.display(),
+                    meta.mode() & 0o7777
+                );
+            }
+        } else if meta.mode() & 0o777 != 0o700 {
             std::fs::set_permissions(path, std::fs::Permissions::from_mode(0o700))
                 .with_context(|| format!("making {} private (0700)", path.display()))?;
         }
@@ -564,12 +576,22 @@ mod tests {
     #[test]
     fn log_directories_are_0700_and_log_files_0600() {
         let temp = TempDir::new("modes");
-        std::fs::set_permissions(&temp.0, std::fs::Permissions::from_mode(0o755)).unwrap();
+        let mode = |path: &Path| std::fs::metadata(path).unwrap().mode() & 0o777;
+        std::fs::set_permissions(&temp.0, std::fs::Permissions::from_mode(0o775)).unwrap();
         let dir = temp.0.join("runs").join("1-2");
+        let error = ensure_private_dirs(&temp.0, &dir).unwrap_err().to_string();
+        assert!(
+            error.contains("its group or others can write it"),
+            "{error}"
+        );
+        // The state directory the user named keeps its mode; what pfnav makes in it is 0700.
+        std::fs::set_permissions(&temp.0, std::fs::Permissions::from_mode(0o755)).unwrap();
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o755)).unwrap();
         ensure_private_dirs(&temp.0, &dir).unwrap();
-        for path in [&temp.0, &temp.0.join("runs"), &dir] {
-            let mode = std::fs::metadata(path).unwrap().mode() & 0o777;
-            assert_eq!(mode, 0o700, "{}", path.display());
+        assert_eq!(mode(&temp.0), 0o755);
+        for path in [&temp.0.join("runs"), &dir] {
+            assert_eq!(mode(path), 0o700, "{}", path.display());
         }
         let log = dir.join("avoid.log");
         std::fs::write(&log, "generation 0\n").unwrap();

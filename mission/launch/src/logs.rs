@@ -94,13 +94,20 @@ pub fn init(verbose: u8, quiet: u8) {
         Ok(spec) if !spec.trim().is_empty() => spec,
         _ => filter_spec(verbose, quiet, std::env::var("RUST_LOG").ok().as_deref()),
     };
-    let filter = match EnvFilter::builder().parse(&spec) {
-        Ok(filter) => filter,
-        Err(error) => {
-            eprintln!("pfnav: warning: RUST_LOG: {error}: ignoring what does not parse");
-            EnvFilter::builder().parse_lossy(&spec)
-        }
-    };
+    // Each directive that does not parse is reported and left out (`parse_lossy` would say so
+    // without naming RUST_LOG).
+    let good: Vec<&str> = spec
+        .split(',')
+        .filter(|directive| match EnvFilter::builder().parse(directive) {
+            Ok(_) => true,
+            Err(error) => {
+                eprintln!("pfnav: warning: RUST_LOG: ignoring {directive:?}: {error}");
+                false
+            }
+        })
+        .collect();
+    let spec = good.join(",");
+    let filter = EnvFilter::builder().parse_lossy(&spec);
     if let Some(level) = filter.max_level_hint() {
         ipc::set_iceoryx2_log_level(level);
     }

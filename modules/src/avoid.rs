@@ -81,7 +81,7 @@ use frames::{
     DirectionGrid, MAX_DIRECTIONS, ModuleId, PotentialFrame, TICK_SECONDS, Tick, angle_difference,
     wrap_angle,
 };
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 use std::f64::consts::{FRAC_PI_2, PI};
 
 /// Tolerance for comparing grid angles with configured angles.
@@ -91,7 +91,11 @@ const ANGLE_EPSILON: f64 = 1e-9;
 const MAX_POINTS: usize = 3 * MAX_DIRECTIONS;
 
 /// Avoid's thresholds and shapes. Distances in cm from the robot's centre, angles in radians.
-#[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
+///
+/// A scenario's `[modules.avoid]` section is this struct (every key optional, unknown ones
+/// refused): the field names are the file's keys, each ending in its unit (`_cm`, `_rad`,
+/// `_ticks`, ...), which is how the scenario loader finds each one's bound.
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize, Serialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct AvoidConfig {
     /// Eq. 16: below this path distance the direction is forbidden (p = -1). Paper: 20 cm.
@@ -364,14 +368,42 @@ impl AvoidConfig {
         ] {
             non_negative(field, value)?;
         }
+        // Eq. 16 is read with its breakpoints in order: forbidden, then neutral, then open.
+        const EQ_16: &str = "Eq. 16 forbids, then is neutral, then open as the distance grows";
         increasing(
             ("forbid_below_cm", self.forbid_below_cm),
             ("neutral_cm", self.neutral_cm),
+            EQ_16,
         )?;
-        increasing(("neutral_cm", self.neutral_cm), ("open_cm", self.open_cm))?;
+        increasing(
+            ("neutral_cm", self.neutral_cm),
+            ("open_cm", self.open_cm),
+            EQ_16,
+        )?;
+        increasing(
+            ("block_forbid_cm", self.block_forbid_cm),
+            ("block_neutral_cm", self.block_neutral_cm),
+            EQ_16,
+        )?;
+        increasing(
+            ("block_neutral_cm", self.block_neutral_cm),
+            ("block_open_cm", self.block_open_cm),
+            EQ_16,
+        )?;
+        increasing(
+            ("pass_forbid_cm", self.pass_forbid_cm),
+            ("pass_neutral_cm", self.pass_neutral_cm),
+            EQ_16,
+        )?;
+        increasing(
+            ("pass_neutral_cm", self.pass_neutral_cm),
+            ("pass_open_cm", self.pass_open_cm),
+            EQ_16,
+        )?;
         increasing(
             ("rotate_enter_front_cm", self.rotate_enter_front_cm),
             ("rotate_exit_front_cm", self.rotate_exit_front_cm),
+            "Rotate must end farther from the wall than it begins, or it ends at once",
         )?;
         // The speed ahead falls with the travel left beyond the stop margin, so the robot only
         // approaches that margin, never reaches it: Rotate must begin before it, or the robot
@@ -379,10 +411,12 @@ impl AvoidConfig {
         increasing(
             ("stop_margin_cm", self.stop_margin_cm),
             ("rotate_enter_front_cm", self.rotate_enter_front_cm),
+            "the robot only approaches the stop margin, so Rotate must begin before it",
         )?;
         increasing(
             ("narrow_enter_side_cm", self.narrow_enter_side_cm),
             ("narrow_exit_side_cm", self.narrow_exit_side_cm),
+            "Narrow must end with more room than it begins, or it flickers",
         )?;
         for (field, value) in [
             ("shadow_fraction", self.shadow_fraction),

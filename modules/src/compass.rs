@@ -12,10 +12,12 @@
 
 use crate::{AngularProfile, Behaviour, ConfigError, ModuleInput, ResetLatch, sanitise};
 use frames::{ModuleId, PotentialFrame, angle_difference};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 /// Compass's shapes.
-#[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
+///
+/// A scenario's `[modules.compass]` section (every key optional, unknown ones refused).
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize, Serialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct CompassConfig {
     /// PF by angular distance from the desired heading, values in [0, 1].

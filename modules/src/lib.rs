@@ -88,7 +88,7 @@ pub enum ConfigError {
         value: f64,
     },
     /// Two thresholds that must increase strictly do not.
-    #[error("{lower} ({lower_value}) must be less than {upper} ({upper_value})")]
+    #[error("{lower} ({lower_value}) must be less than {upper} ({upper_value}): {why}")]
     NotIncreasing {
         /// The field that must be the smaller.
         lower: &'static str,
@@ -98,6 +98,8 @@ pub enum ConfigError {
         upper: &'static str,
         /// Its value.
         upper_value: f64,
+        /// What the module relies on the order for.
+        why: &'static str,
     },
     /// A profile holds a value outside its allowed range.
     #[error("{field} holds {value}: its values must lie in [{min}, {max}]")]
@@ -122,8 +124,12 @@ fn non_negative(field: &'static str, value: f64) -> Result<(), ConfigError> {
     }
 }
 
-/// Checks that `lower < upper` (both already known to be finite).
-fn increasing(lower: (&'static str, f64), upper: (&'static str, f64)) -> Result<(), ConfigError> {
+/// Checks that `lower < upper` (both already known to be finite); `why` says what relies on it.
+fn increasing(
+    lower: (&'static str, f64),
+    upper: (&'static str, f64),
+    why: &'static str,
+) -> Result<(), ConfigError> {
     if lower.1 < upper.1 {
         Ok(())
     } else {
@@ -132,6 +138,7 @@ fn increasing(lower: (&'static str, f64), upper: (&'static str, f64)) -> Result<
             lower_value: lower.1,
             upper: upper.0,
             upper_value: upper.1,
+            why,
         })
     }
 }

@@ -58,13 +58,13 @@ use frames::{
     LandmarkId, LandmarkReading, MissionEventKind, ModuleControlFrame, ModuleId, PotentialFrame,
     Tick, angle_difference,
 };
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 /// The supervisor's mission state codes (`ModuleControlFrame::mission_state`) that a restarted
 /// MapNavi resumes from silently. The defaults are the mission crate's codes, which number
 /// Fig. 9's states by the event that enters them (NEXT = 2 → Next LM, FOUND = 3 → Found, ...);
 /// any other code (0 "not started", 1 Arrival) makes Start announce ARRIVAL.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct MissionStateCodes {
     /// Supervisor in Next LM.
@@ -94,7 +94,9 @@ impl Default for MissionStateCodes {
 }
 
 /// MapNavi's shapes and limits.
-#[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
+///
+/// A scenario's `[modules.mapnavi]` section (every key optional, unknown ones refused).
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize, Serialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct MapNaviConfig {
     /// PF by angular distance from the target direction, values in [0, 1].

@@ -3,7 +3,7 @@
 
 use crate::ConfigError;
 use frames::wrap_angle;
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 use std::f64::consts::FRAC_PI_4;
 
 /// A symmetric function of an angle's magnitude, given by its values at 0, π/4, π/2, 3π/4 and π
@@ -12,7 +12,7 @@ use std::f64::consts::FRAC_PI_4;
 /// The paper's fall-off of a heading potential (Table 2: 1.0, 0.5, 0.2, 0 at 0°, 45°, 90°,
 /// 135° away) and its fixed transform rows (Table 3) are such profiles; on a finer grid the
 /// directions between the paper's get the interpolated value.
-#[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize, Serialize)]
 #[serde(transparent)]
 pub struct AngularProfile(pub [f64; 5]);
 

@@ -1380,7 +1380,8 @@ fn validate_catches_bad_orderings_nans_and_values_out_of_range() {
     };
     assert_eq!(
         bad.validate().unwrap_err().to_string(),
-        "neutral_cm (45) must be less than open_cm (40)"
+        "neutral_cm (45) must be less than open_cm (40): Eq. 16 forbids, then is neutral, then \
+         open as the distance grows"
     );
     for (bad, lower, upper) in [
         (
@@ -1406,6 +1407,30 @@ fn validate_catches_bad_orderings_nans_and_values_out_of_range() {
             },
             "narrow_enter_side_cm",
             "narrow_exit_side_cm",
+        ),
+        (
+            AvoidConfig {
+                block_open_cm: 30.0,
+                ..AvoidConfig::DEFAULT
+            },
+            "block_neutral_cm",
+            "block_open_cm",
+        ),
+        (
+            AvoidConfig {
+                pass_forbid_cm: 6.0,
+                ..AvoidConfig::DEFAULT
+            },
+            "pass_forbid_cm",
+            "pass_neutral_cm",
+        ),
+        (
+            AvoidConfig {
+                rotate_enter_front_cm: 5.0,
+                ..AvoidConfig::DEFAULT
+            },
+            "stop_margin_cm",
+            "rotate_enter_front_cm",
         ),
     ] {
         assert!(

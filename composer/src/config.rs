@@ -67,6 +67,75 @@ impl ComposerConfig {
     }
 }
 
+/// The composer's tunable numbers, as a scenario's `[composer]` section gives them (every key
+/// optional, unknown ones refused); the method and the defuzzifier are the run's choice
+/// (`--method`), so they are not here. The defaults are [`ComposerConfig::DEFAULT`]'s.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Deserialize, serde::Serialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ComposerParams {
+    /// BADD's exponent λ (Eq. 10), dimensionless; unused with MOM.
+    pub lambda: f64,
+    /// K_v in 1/s: forward speed in cm/s per cm of φ.
+    pub k_v: f64,
+    /// K_ω in 1/s: turning rate in rad/s per rad of θ.
+    pub k_omega: f64,
+    /// Forward speed limit in cm/s; none: the one the caller gives (the robot's).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_speed_cm_s: Option<f64>,
+    /// Turning rate limit in rad/s; none: the one the caller gives (the robot's).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_turn_rad_s: Option<f64>,
+    /// How directions are averaged.
+    pub mean: AngleMean,
+}
+
+impl ComposerParams {
+    /// [`ComposerConfig::DEFAULT`]'s numbers, the limits left to the caller.
+    pub const DEFAULT: Self = Self {
+        lambda: Defuzz::PAPER_LAMBDA,
+        k_v: ComposerConfig::DEFAULT.k_v,
+        k_omega: ComposerConfig::DEFAULT.k_omega,
+        max_speed_cm_s: None,
+        max_turn_rad_s: None,
+        mean: ComposerConfig::DEFAULT.mean,
+    };
+
+    /// `base` with these numbers: λ replaces BADD's (MOM has none), the limits replace
+    /// `base`'s where given.
+    pub fn apply(&self, base: ComposerConfig) -> ComposerConfig {
+        ComposerConfig {
+            defuzz: match base.defuzz {
+                Defuzz::Badd { .. } => Defuzz::Badd {
+                    lambda: self.lambda,
+                },
+                Defuzz::Mom => Defuzz::Mom,
+            },
+            mean: self.mean,
+            k_v: self.k_v,
+            k_omega: self.k_omega,
+            max_speed_cm_s: self.max_speed_cm_s.unwrap_or(base.max_speed_cm_s),
+            max_turn_rad_s: self.max_turn_rad_s.unwrap_or(base.max_turn_rad_s),
+            ..base
+        }
+    }
+
+    /// These numbers with the limits filled in from `base` where none are given: what a run
+    /// with `base`'s limits composes with.
+    pub fn resolved(&self, max_speed_cm_s: f64, max_turn_rad_s: f64) -> Self {
+        Self {
+            max_speed_cm_s: Some(self.max_speed_cm_s.unwrap_or(max_speed_cm_s)),
+            max_turn_rad_s: Some(self.max_turn_rad_s.unwrap_or(max_turn_rad_s)),
+            ..*self
+        }
+    }
+}
+
+impl Default for ComposerParams {
+    fn default() -> Self {
+        Self::DEFAULT
+    }
+}
+
 fn check(field: &'static str, value: f64) -> Result<(), ConfigError> {
     if value.is_finite() && value >= 0.0 {
         Ok(())
@@ -104,6 +173,42 @@ mod tests {
         assert_eq!(config.validate(), Ok(()));
         assert_eq!(config.method, Method::Pf);
         assert_eq!(config.defuzz, Defuzz::Badd { lambda: 20.0 });
+    }
+
+    #[test]
+    fn default_params_change_nothing_and_given_ones_replace_the_numbers() {
+        for base in [
+            ComposerConfig::DEFAULT,
+            ComposerConfig {
+                defuzz: Defuzz::Mom,
+                max_speed_cm_s: 12.0,
+                ..ComposerConfig::DEFAULT
+            },
+        ] {
+            assert_eq!(ComposerParams::DEFAULT.apply(base), base);
+        }
+        let params = ComposerParams {
+            lambda: 5.0,
+            k_v: 0.8,
+            max_turn_rad_s: Some(1.0),
+            mean: AngleMean::Circular,
+            ..ComposerParams::DEFAULT
+        };
+        let config = params.apply(ComposerConfig::DEFAULT);
+        assert_eq!(config.defuzz, Defuzz::Badd { lambda: 5.0 });
+        assert_eq!((config.k_v, config.k_omega), (0.8, 1.5));
+        assert_eq!((config.max_speed_cm_s, config.max_turn_rad_s), (30.0, 1.0));
+        assert_eq!(config.mean, AngleMean::Circular);
+        let mom = ComposerConfig {
+            defuzz: Defuzz::Mom,
+            ..ComposerConfig::DEFAULT
+        };
+        assert_eq!(params.apply(mom).defuzz, Defuzz::Mom);
+        let resolved = params.resolved(20.0, 2.0);
+        assert_eq!(
+            (resolved.max_speed_cm_s, resolved.max_turn_rad_s),
+            (Some(20.0), Some(1.0))
+        );
     }
 
     #[test]

@@ -51,6 +51,6 @@ pub use compose::{
     Composition, MAX_GAIN, MOM_RELATIVE_TOLERANCE, ModuleInput, Steering, compose, compose_frames,
     compose_rows, defuzzify, interpolate,
 };
-pub use config::{ComposerConfig, ConfigError};
+pub use config::{ComposerConfig, ComposerParams, ConfigError};
 pub use method::{AngleMean, Defuzz, Method, ParseNameError};
 pub use tick::{DEFAULT_POLICIES, OnStale, StalenessPolicy, TickComposer, TickCounters};

@@ -158,8 +158,12 @@ impl FromStr for Defuzz {
     }
 }
 
-/// How the weighted directions are averaged into θ.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+/// How the weighted directions are averaged into θ. In a scenario's `[composer]` section:
+/// `mean = "linear"` or `"circular"`.
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Deserialize, serde::Serialize,
+)]
+#[serde(rename_all = "lowercase")]
 pub enum AngleMean {
     /// The paper's arithmetic mean of the angles θ_i ∈ [-π, π). Directions just either side of
     /// straight behind (-π and 3π/4) average to the front-ish -π/8: harmless when the candidates

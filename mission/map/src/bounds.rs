@@ -16,8 +16,12 @@
 //! beside these ([`crate::scenario`]).
 
 use crate::drawing::DrawingOptions;
+use crate::params::{Parameters, SECTIONS};
+use composer::ComposerParams;
 use driver_sim::{NoiseConfig, RobotConfig};
-use frames::MAX_DIRECTIONS;
+use frames::{MAX_DIRECTIONS, TICK_SECONDS};
+use modules::{ConfigError, MissionStateCodes};
+use std::f64::consts::PI;
 use std::fmt;
 
 /// A refused value: the key at fault (dotted, `noise.psd_sd_cm`) and what is wrong with it, in a
@@ -368,6 +372,201 @@ pub const START_HEADING_SD_DEG: Bound = Bound::new(0.0, 180.0, "°");
 /// is two standard deviations away).
 pub const WHEEL_SLIP_SD: Bound = Bound::new(0.0, 0.5, "");
 
+// ---- The parameters ([modules.*], [composer]; crate::params) ----------------------------------
+//
+// A module's keys are its configuration's field names, which end in their unit: the unit gives
+// the bound (`module_parameter_bound`), so no second list of fields is kept here; a test checks
+// that every field of every module has one.
+
+/// A module's distance (`_cm`, and each value of a TF row `tf_cm`), cm: 0 to 10 m, the reach of
+/// the longest-ranging sensor a robot may have (`PSD_MAX_RANGE_CM`).
+pub const PARAM_DISTANCE_CM: Bound = Bound::new(0.0, 1000.0, "cm");
+
+/// A module's angle from the front (`_rad`), radians: 0 to π, straight behind.
+pub const PARAM_ANGLE_RAD: Bound = Bound::new(0.0, PI, "rad");
+
+/// A module's count of ticks (`_ticks`): 0 to 72,000, an hour, the longest run (`MAX_STEPS`).
+pub const PARAM_TICKS: Bound = Bound::new(0.0, 72_000.0, "ticks");
+
+/// A module's speed (`_cm_s`), cm/s: 0 to 2 m/s, the fastest robot (`MAX_SPEED_CM_S`).
+pub const PARAM_SPEED_CM_S: Bound = Bound::new(0.0, 200.0, "cm/s");
+
+/// A module's turning rate (`_rad_s`), rad/s: 0 to 10, the fastest turn (`MAX_TURN_RAD_S`).
+pub const PARAM_TURN_RAD_S: Bound = Bound::new(0.0, 10.0, "rad/s");
+
+/// A module's count of echoes (`_echoes`): 0 to 2048, what Avoid's echo memory holds.
+pub const PARAM_ECHOES: Bound = Bound::new(0.0, 2048.0, "echoes");
+
+/// A fraction or a grade (`_fraction`, `_restraint`, `_floor`, `_scale`, a `_gain` that is not
+/// a speed gain, and every value of a profile: `weight`, `_profile`, `_fall_off`): 0 to 1.
+pub const PARAM_FRACTION: Bound = Bound::new(0.0, 1.0, "");
+
+/// A speed cap per cm of room (`_speed_gain`), cm of TF per cm: 0 to 20. At 20 the cap stops
+/// binding within a centimetre of room of the default 30 cm/s robot (K_v = 0.5).
+pub const PARAM_SPEED_GAIN: Bound = Bound::new(0.0, 20.0, "");
+
+/// BADD's λ (`composer.lambda`): 0 (the plain mean of the admissible directions) to 100.
+/// Beyond, a direction at 95 % of the best weighs under 0.6 %: BADD is MOM in all but name.
+pub const LAMBDA: Bound = Bound::new(0.0, 100.0, "");
+
+/// K_v and K_ω (`composer.k_v`, `composer.k_omega`), 1/s: 0 to 20, one per tick of 50 ms.
+/// Beyond, the robot would cover more than its safe distance φ, or turn past θ, in one tick.
+pub const GAIN_PER_S: Bound = Bound::new(0.0, 1.0 / TICK_SECONDS, "1/s");
+
+/// The bound of a module's key, by the unit its name ends in; `None` for a name this list does
+/// not know (a test checks that no module field is left without one).
+pub fn module_parameter_bound(key: &str) -> Option<Bound> {
+    let fraction = [
+        "_fraction",
+        "_restraint",
+        "_floor",
+        "_scale",
+        "_profile",
+        "_fall_off",
+    ];
+    if key.ends_with("_speed_gain") {
+        Some(PARAM_SPEED_GAIN)
+    } else if key == "weight" || key.ends_with("_gain") || fraction.iter().any(|f| key.ends_with(f))
+    {
+        Some(PARAM_FRACTION)
+    } else if key.ends_with("_cm_s") {
+        Some(PARAM_SPEED_CM_S)
+    } else if key.ends_with("_rad_s") {
+        Some(PARAM_TURN_RAD_S)
+    } else if key.ends_with("_cm") {
+        Some(PARAM_DISTANCE_CM)
+    } else if key.ends_with("_rad") {
+        Some(PARAM_ANGLE_RAD)
+    } else if key.ends_with("_ticks") {
+        Some(PARAM_TICKS)
+    } else if key.ends_with("_echoes") {
+        Some(PARAM_ECHOES)
+    } else {
+        None
+    }
+}
+
+/// A refused parameter: the keys at fault, dotted (`modules.avoid.stop_margin_cm`; a rule
+/// between two names both, the file's place is that of the first it writes), and what is wrong.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ParameterRefusal {
+    /// The keys concerned, the one at fault first.
+    pub keys: Vec<String>,
+    /// What is wrong, naming the key and the allowed range or rule.
+    pub message: String,
+}
+
+/// Whether every parameter lies within its bound, the rules between a module's fields hold (its
+/// own `validate`), MapNavi's mission state codes are the mission's, and the composer's limits
+/// lie within the robot's.
+pub fn check_parameters(params: &Parameters, robot: &RobotConfig) -> Result<(), ParameterRefusal> {
+    let refuse = |keys: Vec<String>, message: String| ParameterRefusal { keys, message };
+    for (section, table) in params.tables(robot).iter().take(3) {
+        for (key, value) in table {
+            let dotted = format!("{section}.{key}");
+            let Some(bound) = module_parameter_bound(key) else {
+                continue;
+            };
+            let number = |value: &toml::Value| match value {
+                toml::Value::Float(x) => Some(*x),
+                toml::Value::Integer(n) => Some(*n as f64),
+                _ => None,
+            };
+            if let toml::Value::Array(items) = value {
+                if let Some(problem) = items
+                    .iter()
+                    .filter_map(number)
+                    .find_map(|x| bound.check(x).err())
+                {
+                    // "is 2: it must be at most 1" → "holds 2: each value must be at most 1".
+                    let (is, rule) = problem.split_once(": it ").unwrap_or((&problem, ""));
+                    let holds = is.replacen("is ", "holds ", 1);
+                    return Err(refuse(
+                        vec![dotted.clone()],
+                        format!("{dotted} {holds}: each value {rule}"),
+                    ));
+                }
+            } else if let Some(x) = number(value) {
+                bound.check(x).map_err(|problem| {
+                    refuse(vec![dotted.clone()], format!("{dotted} {problem}"))
+                })?;
+            }
+        }
+    }
+    if params.modules.mapnavi.mission_states != MissionStateCodes::DEFAULT {
+        let key = "modules.mapnavi.mission_states".to_owned();
+        return Err(refuse(
+            vec![key.clone()],
+            format!(
+                "{key}: the supervisor's mission state codes are the mission's own, not a \
+                 parameter: leave them out"
+            ),
+        ));
+    }
+    let modules = &params.modules;
+    for (section, result) in [
+        (SECTIONS[0], modules.avoid.validate()),
+        (SECTIONS[1], modules.compass.validate()),
+        (SECTIONS[2], modules.mapnavi.validate()),
+    ] {
+        if let Err(error) = result {
+            let keys = match &error {
+                ConfigError::NotIncreasing { lower, upper, .. } => {
+                    vec![format!("{section}.{lower}"), format!("{section}.{upper}")]
+                }
+                ConfigError::NotFiniteNonNegative { field, .. }
+                | ConfigError::OutOfRange { field, .. } => vec![format!("{section}.{field}")],
+            };
+            return Err(refuse(keys, format!("{section}: {error}")));
+        }
+    }
+    check_composer(&params.composer, robot)
+        .map_err(|(key, message)| refuse(vec![key.into()], message))
+}
+
+/// Whether the composer's numbers lie within their bounds and its limits within the robot's.
+fn check_composer(params: &ComposerParams, robot: &RobotConfig) -> Result<(), Refusal> {
+    within(&[
+        ("composer.lambda", params.lambda, LAMBDA),
+        ("composer.k_v", params.k_v, GAIN_PER_S),
+        ("composer.k_omega", params.k_omega, GAIN_PER_S),
+    ])?;
+    let limits = [
+        (
+            "composer.max_speed_cm_s",
+            params.max_speed_cm_s,
+            MAX_SPEED_CM_S,
+            "robot.max_speed_cm_s",
+            robot.max_speed_cm_s,
+            "cm/s",
+        ),
+        (
+            "composer.max_turn_rad_s",
+            params.max_turn_rad_s,
+            MAX_TURN_RAD_S,
+            "robot.max_turn_rad_s",
+            robot.max_turn_rad_s,
+            "rad/s",
+        ),
+    ];
+    for (key, value, bound, robot_key, robot_value, unit) in limits {
+        let Some(value) = value else { continue };
+        within(&[(key, value, bound)])?;
+        if value > robot_value {
+            return Err((
+                key,
+                format!(
+                    "{key} is {}: it must be at most the robot's {robot_key} ({} {unit}), which \
+                     the simulator holds the robot to anyway",
+                    number(value),
+                    number(robot_value)
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -405,6 +604,39 @@ mod tests {
         for (bound, value, expected) in cases {
             assert_eq!(check(bound, value), expected, "{value} against {bound}");
         }
+    }
+
+    /// Every key of every module's configuration has a bound by its unit, and the defaults lie
+    /// within them: a new field with a name this list does not know fails here, not silently.
+    #[test]
+    fn every_module_parameter_has_a_bound_and_the_defaults_pass() {
+        let params = Parameters::default();
+        let robot = RobotConfig::default();
+        let mut keys = 0;
+        for (section, table) in params.tables(&robot).iter().take(3) {
+            for (key, value) in table {
+                if value.is_table() {
+                    continue;
+                }
+                keys += 1;
+                assert!(
+                    module_parameter_bound(key).is_some(),
+                    "{section}.{key} has no bound: name it by its unit or add one"
+                );
+            }
+        }
+        assert!(keys > 60, "{keys}");
+        assert_eq!(check_parameters(&params, &robot), Ok(()));
+        assert_eq!(
+            module_parameter_bound("clearance_speed_gain"),
+            Some(PARAM_SPEED_GAIN)
+        );
+        assert_eq!(module_parameter_bound("centre_gain"), Some(PARAM_FRACTION));
+        assert_eq!(
+            module_parameter_bound("pass_min_speed_cm_s"),
+            Some(PARAM_SPEED_CM_S)
+        );
+        assert_eq!(module_parameter_bound("colour"), None);
     }
 
     #[test]

@@ -20,5 +20,6 @@ pub mod bounds;
 pub mod drawing;
 pub mod graph;
 pub mod obstacle;
+pub mod params;
 pub mod render;
 pub mod scenario;

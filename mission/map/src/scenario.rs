@@ -45,6 +45,14 @@
 //!                                     #   crate::bounds (radius 2-100 cm, speed 1-200 cm/s, ...)
 //! [noise]                             # driver_sim::NoiseConfig, every key optional; bounded in
 //!                                     #   crate::bounds (psd_sd_cm 0-50, compass_sd_deg 0-45, ...)
+//! [modules.avoid]                     # the parameters (crate::params): modules::AvoidConfig,
+//! reaction_cm = 50                    #   every key optional [bounded by its unit: _cm 0-1000,
+//!                                     #   _rad 0-π, _ticks 0-72000, fractions 0-1, ...]
+//! [modules.compass]                   # modules::CompassConfig
+//! [modules.mapnavi]                   # modules::MapNaviConfig
+//! [composer]                          # composer::ComposerParams: lambda [0-100], k_v, k_omega
+//!                                     #   [0-20 1/s], max_speed_cm_s, max_turn_rad_s [at most
+//!                                     #   the robot's, their default], mean "linear"|"circular"
 //! ```
 //!
 //! The path's first landmark is where the mission starts: it must be an end of the corridor the
@@ -108,6 +116,8 @@ use crate::drawing::{
 };
 use crate::graph::{GraphMap, MIN_PATH, PathError};
 use crate::obstacle::{self, ObstacleError, ObstacleErrorKind};
+use crate::params::{ModuleParams, Parameters};
+use composer::ComposerParams;
 use driver_sim::{NoiseConfig, PlantError, Pose, RobotConfig};
 use frames::{LandmarkId, MAX_PATH, wrap_angle};
 use nalgebra::Vector2;
@@ -219,6 +229,8 @@ pub struct Scenario {
     pub robot: RobotConfig,
     /// The noise.
     pub noise: NoiseConfig,
+    /// The modules' and the composer's parameters (`[modules.*]`, `[composer]`), checked.
+    pub params: Parameters,
     /// Steps (of 50 ms) before a run gives up.
     pub max_steps: u64,
 }
@@ -303,8 +315,8 @@ pub enum ScenarioError {
         /// 1-based line and column of the value, when the file writes it (a default, or a
         /// rule between values, has none).
         at: Option<(usize, usize)>,
-        /// The key at fault, dotted (`noise.psd_sd_cm`).
-        key: &'static str,
+        /// The key at fault, dotted (`noise.psd_sd_cm`, `modules.avoid.reaction_cm`).
+        key: String,
         /// What is wrong, naming the key: `noise.psd_sd_cm is 1e300: it must be at most 50 cm`.
         message: String,
     },
@@ -373,6 +385,10 @@ struct ScenarioFile {
     robot: RobotConfig,
     #[serde(default)]
     noise: NoiseConfig,
+    #[serde(default)]
+    modules: ModuleParams,
+    #[serde(default)]
+    composer: ComposerParams,
 }
 
 #[derive(Debug, Default, Deserialize)]
@@ -486,7 +502,7 @@ pub fn load_drawing(path: &Path, options: &DrawingOptions) -> Result<MapLayout, 
     bounds::check_options(options).map_err(|(key, message)| ScenarioError::Invalid {
         origin: origin.clone(),
         at: None,
-        key,
+        key: key.to_owned(),
         message,
     })?;
     let layout = read_drawing(path, options)?;
@@ -649,7 +665,7 @@ pub(crate) fn from_toml_str(
     let invalid = |key: &'static str, message: String| ScenarioError::Invalid {
         origin: origin.to_owned(),
         at: value_position(source, key),
-        key,
+        key: key.to_owned(),
         message,
     };
     let refused = |(key, message): bounds::Refusal| invalid(key, message);
@@ -673,6 +689,22 @@ pub(crate) fn from_toml_str(
     let robot = file.robot;
     bounds::check_robot(&robot).map_err(refused)?;
     bounds::check_noise(&file.noise).map_err(refused)?;
+    let params = Parameters {
+        modules: file.modules,
+        composer: file.composer,
+    };
+    bounds::check_parameters(&params, &robot).map_err(|refusal| {
+        let at = refusal
+            .keys
+            .iter()
+            .find_map(|key| value_position(source, key));
+        ScenarioError::Invalid {
+            origin: origin.to_owned(),
+            at,
+            key: refusal.keys.into_iter().next().unwrap_or_default(),
+            message: refusal.message,
+        }
+    })?;
     let diameter = 2.0 * robot.radius_cm;
     if options.corridor_width_cm <= diameter {
         return Err(invalid(
@@ -779,7 +811,7 @@ pub(crate) fn from_toml_str(
         landmark_on_map(name.get_ref(), graph).map_err(|message| ScenarioError::Invalid {
             origin: origin.to_owned(),
             at: at(name),
-            key,
+            key: key.to_owned(),
             message: format!("{key}: {message}"),
         })
     };
@@ -805,7 +837,7 @@ pub(crate) fn from_toml_str(
                 PathError::NotAdjacent { index, from, to } => ScenarioError::Invalid {
                     origin: origin.to_owned(),
                     at: at(&names[index]),
-                    key: "path",
+                    key: "path".to_owned(),
                     message: format!(
                         "path: landmarks {from} and {to} are not joined by a corridor"
                     ),
@@ -912,6 +944,7 @@ pub(crate) fn from_toml_str(
         map_rotation_rad,
         robot,
         noise: file.noise,
+        params,
         max_steps,
         layout,
     };
@@ -1135,6 +1168,138 @@ drawing = '''
         assert!((scenario.map_rotation_rad + 5f64.to_radians()).abs() < 1e-12);
     }
 
+    #[test]
+    fn parameter_sections_are_read_and_default_to_the_compiled_in_values() {
+        assert_eq!(parse(SMALL_BODY).unwrap().params, Parameters::default());
+        let source = format!(
+            "{SMALL_BODY}[modules.avoid]\nreaction_cm = 50\nstop_margin_cm = 4\n\
+             [modules.compass]\ntf_cm = [90, 60, 4, 0, 0]\n[modules.mapnavi]\nlost_ticks = 60\n\
+             [composer]\nk_v = 0.6\nmax_speed_cm_s = 25\nmean = \"circular\"\n"
+        );
+        let params = parse(&source).unwrap().params;
+        assert_eq!(params.modules.avoid.reaction_cm, 50.0);
+        assert_eq!(params.modules.avoid.stop_margin_cm, 4.0);
+        assert_eq!(
+            params.modules.avoid.open_cm,
+            modules::AvoidConfig::DEFAULT.open_cm
+        );
+        assert_eq!(params.modules.compass.tf_cm.0, [90.0, 60.0, 4.0, 0.0, 0.0]);
+        assert_eq!(params.modules.mapnavi.lost_ticks, 60);
+        assert_eq!(params.composer.k_v, 0.6);
+        assert_eq!(params.composer.max_speed_cm_s, Some(25.0));
+        assert_eq!(params.composer.max_turn_rad_s, None);
+        assert_eq!(params.composer.mean, composer::AngleMean::Circular);
+        // Dotted keys at the top level are the same sections.
+        let dotted = format!("modules.avoid.reaction_cm = 50\n{SMALL_BODY}");
+        assert_eq!(
+            parse(&dotted).unwrap().params.modules.avoid.reaction_cm,
+            50.0
+        );
+    }
+
+    /// Each kind of bad parameter and the located message it must give: out of range, unknown
+    /// key (naming the known ones), wrong type, a rule between fields, a rule with the robot.
+    #[test]
+    fn bad_parameters_are_refused_with_the_file_line_key_and_allowed_range() {
+        let with = |extra: &str| format!("{SMALL_BODY}{extra}\n");
+        // SMALL_BODY has 7 lines; the extra text starts on line 8.
+        let cases: Vec<(String, &str)> = vec![
+            (
+                with("[modules.avoid]\nreaction_cm = 5000"),
+                "test.toml: line 9, column 15: modules.avoid.reaction_cm is 5000: it must be at \
+                 most 1000 cm",
+            ),
+            (
+                with("[modules.avoid]\nattract_within_rad = -0.5"),
+                "test.toml: line 9, column 22: modules.avoid.attract_within_rad is -0.5: it must \
+                 be at least 0 rad",
+            ),
+            (
+                with("[modules.avoid]\nshadow_fraction = nan"),
+                "test.toml: line 9, column 19: modules.avoid.shadow_fraction is NaN: it must be a \
+                 number from 0 to 1",
+            ),
+            (
+                with("[modules.compass]\ntf_cm = [100, 75, 5000, 0, 0]"),
+                "test.toml: line 9, column 9: modules.compass.tf_cm holds 5000: each value must \
+                 be at most 1000 cm",
+            ),
+            (
+                with("[modules.mapnavi]\nlost_ticks = 100000"),
+                "test.toml: line 9, column 14: modules.mapnavi.lost_ticks is 100000: it must be \
+                 at most 72000 ticks",
+            ),
+            (
+                with("[composer]\nk_v = 50"),
+                "test.toml: line 9, column 7: composer.k_v is 50: it must be at most 20 1/s",
+            ),
+            (
+                with("[modules.avoid]\nreaktion_cm = 50"),
+                "test.toml: line 9, column 1: unknown field `reaktion_cm`, expected one of",
+            ),
+            (
+                with("[modules.avoidance]\nreaction_cm = 50"),
+                "test.toml: line 8, column 10: unknown field `avoidance`, expected one of \
+                 `avoid`, `compass`, `mapnavi`",
+            ),
+            (
+                with("[composer]\nmethod = \"sa\""),
+                "test.toml: line 9, column 1: unknown field `method`, expected one of `lambda`, \
+                 `k_v`, `k_omega`, `max_speed_cm_s`, `max_turn_rad_s`, `mean`",
+            ),
+            (
+                with("[modules.avoid]\nreaction_cm = \"far\""),
+                "test.toml: line 9, column 15: invalid type: string \"far\", expected f64",
+            ),
+            (
+                with("[modules.avoid]\nmemory_ticks = 1.5"),
+                "test.toml: line 9, column 16: invalid type: floating point `1.5`, expected u64",
+            ),
+            (
+                with("[composer]\nmean = \"median\""),
+                "test.toml: line 9, column 8: unknown variant `median`, expected `linear` or \
+                 `circular`",
+            ),
+            (
+                with("[modules.avoid]\nrotate_enter_front_cm = 4"),
+                "test.toml: line 9, column 25: modules.avoid: stop_margin_cm (5) must be less \
+                 than rotate_enter_front_cm (4): the robot only approaches the stop margin, so \
+                 Rotate must begin before it",
+            ),
+            (
+                with("[modules.avoid]\nstop_margin_cm = 8"),
+                "test.toml: line 9, column 18: modules.avoid: stop_margin_cm (8) must be less \
+                 than rotate_enter_front_cm (7): the robot only approaches the stop margin, so \
+                 Rotate must begin before it",
+            ),
+            (
+                with("[modules.mapnavi.mission_states]\nfound = 7"),
+                "test.toml: line 8, column 1: modules.mapnavi.mission_states: the supervisor's \
+                 mission state codes are the mission's own, not a parameter: leave them out",
+            ),
+            (
+                with("[composer]\nmax_speed_cm_s = 40"),
+                "test.toml: line 9, column 18: composer.max_speed_cm_s is 40: it must be at most \
+                 the robot's robot.max_speed_cm_s (30 cm/s), which the simulator holds the robot \
+                 to anyway",
+            ),
+        ];
+        for (source, expected) in cases {
+            let got = refusal(&source);
+            assert!(
+                got.starts_with(expected),
+                "{source}\ngot:  {got}\nwant: {expected}"
+            );
+        }
+        // The rule holds whichever side moves: a wider margin with a later Rotate is fine.
+        assert_eq!(
+            refusal(&with(
+                "[modules.avoid]\nstop_margin_cm = 8\nrotate_enter_front_cm = 9"
+            )),
+            "accepted"
+        );
+    }
+
     /// The message for `source`, or `accepted`.
     fn refusal(source: &str) -> String {
         match parse(source) {
@@ -1153,7 +1318,8 @@ drawing = '''
                 "test.toml: line 1, column 1: unknown field `colour`, expected one of `name`, \
                  `description`, `drawing`, `drawing_file`, `cell_cm`, `corridor_width_cm`, \
                  `obstacle_cm`, `landmark_observable_cm`, `landmark_near_cm`, `obstacles`, \
-                 `start`, `path`, `goal`, `map_rotation_deg`, `max_steps`, `robot`, `noise`",
+                 `start`, `path`, `goal`, `map_rotation_deg`, `max_steps`, `robot`, `noise`, \
+                 `modules`, `composer`",
             ),
             (
                 with("corridor_width_cm = -90"),

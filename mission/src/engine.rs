@@ -70,7 +70,8 @@ impl RunMethod {
         }
     }
 
-    /// The composer configuration for this method, with the robot's speed limits.
+    /// The composer configuration for this method, with the robot's speed limits and the
+    /// scenario's `[composer]` parameters (λ, K_v, K_ω, limits, mean) over both.
     pub fn composer_config(self, scenario: &Scenario) -> ComposerConfig {
         let (method, defuzz) = match self {
             Self::Pf => (Method::Pf, Defuzz::paper()),
@@ -80,13 +81,13 @@ impl RunMethod {
             Self::PmfLimit => (Method::PmfLimit, Defuzz::paper()),
             Self::Sa => (Method::Subsumption, Defuzz::paper()),
         };
-        ComposerConfig {
+        scenario.params.composer.apply(ComposerConfig {
             method,
             defuzz,
             max_speed_cm_s: scenario.robot.max_speed_cm_s,
             max_turn_rad_s: scenario.robot.max_turn_rad_s,
             ..ComposerConfig::DEFAULT
-        }
+        })
     }
 }
 
@@ -198,15 +199,21 @@ pub struct ModuleSet {
 
 impl Default for ModuleSet {
     fn default() -> Self {
-        Self {
-            avoid: Avoid::new(modules::AvoidConfig::DEFAULT),
-            compass: Compass::new(modules::CompassConfig::DEFAULT),
-            mapnavi: MapNavi::new(modules::MapNaviConfig::DEFAULT),
-        }
+        Self::new(&map::params::ModuleParams::default())
     }
 }
 
 impl ModuleSet {
+    /// The modules with `params` (a scenario's `[modules.*]` sections, [`Scenario::params`]):
+    /// what the module processes of a process run build too.
+    pub fn new(params: &map::params::ModuleParams) -> Self {
+        Self {
+            avoid: Avoid::new(params.avoid),
+            compass: Compass::new(params.compass),
+            mapnavi: MapNavi::new(params.mapnavi),
+        }
+    }
+
     /// Steps every module on `sensors` under `control`.
     pub fn step(
         &mut self,
@@ -244,9 +251,9 @@ pub struct Engine {
 }
 
 impl Engine {
-    /// Sets up a run of `scenario` with the default modules.
+    /// Sets up a run of `scenario` with the modules its parameters describe.
     pub fn new(scenario: &Scenario, options: RunOptions) -> Result<Self, EngineError> {
-        Self::with_modules(scenario, options, ModuleSet::default())
+        Self::with_modules(scenario, options, ModuleSet::new(&scenario.params.modules))
     }
 
     /// Sets up a run of `scenario` with the given modules (for example with tuned configurations).

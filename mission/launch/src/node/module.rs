@@ -9,26 +9,21 @@ use frames::{
 };
 use ipc::{IpcNode, Topic, WaitOutcome};
 use map::scenario::Scenario;
-use modules::{
-    Avoid, AvoidConfig, Behaviour, Compass, CompassConfig, MapNavi, MapNaviConfig, ModuleInput,
-};
+use modules::{Avoid, Behaviour, Compass, MapNavi, ModuleInput};
 
 pub(super) fn run(
     node: &IpcNode,
     args: &NodeArgs,
-    _scenario: &Scenario,
+    scenario: &Scenario,
     status: &mut Status,
 ) -> anyhow::Result<()> {
+    // The scenario's parameters, as the in-process engine's `ModuleSet::new` takes them: every
+    // process of the run loads the same scenario, so every one has the same values.
+    let params = &scenario.params.modules;
     let (id, mut behaviour): (ModuleId, Box<dyn Behaviour>) = match args.role {
-        Role::Avoid => (ModuleId::AVOID, Box::new(Avoid::new(AvoidConfig::DEFAULT))),
-        Role::Compass => (
-            ModuleId::COMPASS,
-            Box::new(Compass::new(CompassConfig::DEFAULT)),
-        ),
-        _ => (
-            ModuleId::MAPNAVI,
-            Box::new(MapNavi::new(MapNaviConfig::DEFAULT)),
-        ),
+        Role::Avoid => (ModuleId::AVOID, Box::new(Avoid::new(params.avoid))),
+        Role::Compass => (ModuleId::COMPASS, Box::new(Compass::new(params.compass))),
+        _ => (ModuleId::MAPNAVI, Box::new(MapNavi::new(params.mapnavi))),
     };
     let sensors = node.subscriber::<SensorFrame>(Topic::Sensors)?;
     let control_sub = node.subscriber::<ModuleControlFrame>(Topic::Control)?;

@@ -58,16 +58,16 @@ pub struct Parameters {
 }
 
 /// One parameter as a run uses it, for `pfnav map check` and `pfnav run --dry-run`.
-#[derive(Clone, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Setting {
     /// Its section: `modules.avoid`, `modules.compass`, `modules.mapnavi` or `composer`.
     pub section: &'static str,
     /// Its key in the section.
     pub key: String,
-    /// The value in force, as a scenario file would write it.
-    pub value: String,
+    /// The value in force ([`value_text`] writes it as a scenario file would).
+    pub value: toml::Value,
     /// The default, when the value in force is not it.
-    pub default: Option<String>,
+    pub default: Option<toml::Value>,
 }
 
 /// The section names, in the order they are shown.
@@ -104,18 +104,48 @@ impl Parameters {
                 if value.is_table() {
                     continue;
                 }
-                let text = value_text(value);
-                let default_text = default.get(key).map(value_text);
+                let default = default.get(key).filter(|d| *d != value).cloned();
                 settings.push(Setting {
                     section,
                     key: key.clone(),
-                    default: default_text.filter(|d| *d != text),
-                    value: text,
+                    value: value.clone(),
+                    default,
                 });
             }
         }
         settings
     }
+}
+
+/// `settings` as a scenario file would write them, section by section, indented by two spaces;
+/// a value that is not the default is marked `*` and followed by its default:
+///
+/// ```text
+///   [modules.avoid]
+///     pass_tolerance_cm = 2
+///   * reaction_cm = 40  # default 60
+/// ```
+///
+/// Keys come in alphabetical order within a section.
+pub fn settings_text(settings: &[Setting]) -> String {
+    let mut out = String::new();
+    let mut section = "";
+    for setting in settings {
+        if setting.section != section {
+            section = setting.section;
+            out.push_str(&format!("  [{section}]\n"));
+        }
+        let value = value_text(&setting.value);
+        match &setting.default {
+            None => out.push_str(&format!("    {} = {value}\n", setting.key)),
+            Some(default) => out.push_str(&format!(
+                "  * {} = {value}  # default {}\n",
+                setting.key,
+                value_text(default)
+            )),
+        }
+    }
+    out
 }
 
 /// A configuration as a TOML table. Anything read from TOML serialises back (its integers are
@@ -148,7 +178,7 @@ mod tests {
             settings
                 .iter()
                 .find(|s| s.section == section && s.key == key)
-                .map(|s| s.value.clone())
+                .map(|s| value_text(&s.value))
         };
         assert_eq!(find("modules.avoid", "reaction_cm").as_deref(), Some("60"));
         assert_eq!(
@@ -170,7 +200,13 @@ mod tests {
             .settings(&RobotConfig::default())
             .into_iter()
             .filter(|s| s.default.is_some())
-            .map(|s| (format!("{}.{}", s.section, s.key), s.value, s.default))
+            .map(|s| {
+                (
+                    format!("{}.{}", s.section, s.key),
+                    value_text(&s.value),
+                    s.default.as_ref().map(value_text),
+                )
+            })
             .collect();
         assert_eq!(
             changed,
@@ -187,5 +223,27 @@ mod tests {
                 ),
             ]
         );
+        let text = settings_text(&params.settings(&RobotConfig::default()));
+        // Keys in alphabetical order, as TOML tables keep them.
+        assert!(
+            text.starts_with("  [modules.avoid]\n    align_patience_ticks = 40\n"),
+            "{text}"
+        );
+        assert!(
+            text.contains("\n  * reaction_cm = 45  # default 60\n"),
+            "{text}"
+        );
+        assert!(
+            text.contains("\n  [composer]\n    k_omega = 1.5\n  * k_v = 0.75  # default 0.5\n"),
+            "{text}"
+        );
+        // What the text shows is a scenario's sections: parsed back, they are the parameters.
+        let written: String = text.replace("  * ", "").replace("  # default 60", "");
+        let written = written.replace("  # default 0.5", "");
+        let back: ModuleParams = toml::from_str(
+            &written[..written.find("  [composer]").unwrap()].replace("[modules.", "["),
+        )
+        .unwrap();
+        assert_eq!(back, params.modules);
     }
 }

@@ -19,7 +19,9 @@ pub enum MapCommand {
     /// Prints each landmark (position in cm, neighbours), each arc (from → to, map direction as a
     /// compass bearing in degrees, east = 90°, length in cm), each obstacle (where it was given,
     /// its block, the gaps beside it), the wall count, the start and, for a scenario, the landmark
-    /// path. Exits 0 when valid; when not, prints the error (file, line and column or
+    /// path and the parameters a run uses (every key of `[modules.avoid]`, `[modules.compass]`,
+    /// `[modules.mapnavi]` and `[composer]`, those not at their default marked). Exits 0 when
+    /// valid; when not, prints the error (file, line and column or
     /// `[[obstacles]]` entry, what is wrong) and exits 1. Every obstacle must leave a way past it
     /// at least 1.5 robot diameters wide (36 cm for the default robot of 12 cm radius). A
     /// scenario is checked exactly as `pfnav run` checks it (robot, noise, sizes, path, the
@@ -321,8 +323,36 @@ fn check_report(loaded: &Loaded) -> String {
             );
         }
         let _ = writeln!(out, "max steps: {}", scenario.max_steps);
+        out.push_str(&parameters_text(scenario));
     }
     out
+}
+
+/// The parameters a run of `scenario` uses, every one, as a scenario file writes them (for
+/// `map check` and `run --dry-run`).
+pub(super) fn parameters_text(scenario: &Scenario) -> String {
+    let settings = scenario.params.settings(&scenario.robot);
+    let changed = settings.iter().filter(|s| s.default.is_some()).count();
+    format!(
+        "parameters ({changed} not the default, marked *; set them in the scenario's \
+         [modules.avoid], [modules.compass], [modules.mapnavi] and [composer] sections):\n{}",
+        map::params::settings_text(&settings)
+    )
+}
+
+/// The parameters as JSON: `{"modules.avoid": {"reaction_cm": {"value": 40, "default": 60},
+/// ...}, ...}`, `default` only where the value is not it.
+pub(super) fn parameters_json(scenario: &Scenario) -> serde_json::Value {
+    let mut sections = serde_json::Map::new();
+    for setting in scenario.params.settings(&scenario.robot) {
+        let section = sections.entry(setting.section).or_insert_with(|| json!({}));
+        let mut entry = json!({ "value": setting.value });
+        if let Some(default) = setting.default {
+            entry["default"] = json!(default);
+        }
+        section[setting.key] = entry;
+    }
+    serde_json::Value::Object(sections)
 }
 
 /// "gaps 15 cm north, 65 cm south in 1-2".
@@ -421,6 +451,7 @@ fn check_json(loaded: &Loaded) -> serde_json::Value {
         report["path_length_cm"] = json!(graph.path_length(&scenario.path));
         report["map_rotation_deg"] = json!(scenario.map_rotation_rad.to_degrees());
         report["max_steps"] = json!(scenario.max_steps);
+        report["parameters"] = parameters_json(scenario);
     }
     report
 }
@@ -507,6 +538,58 @@ mod tests {
         assert_eq!(report["map_rotation_deg"], 10.0);
         assert_eq!(report["path"], json!(["1", "2", "3", "5", "6"]));
         assert!(report["walls"].as_u64().unwrap() > 4);
+    }
+
+    #[test]
+    fn the_check_prints_every_parameter_and_marks_those_the_scenario_sets() {
+        let dir = std::env::temp_dir().join(format!("pfnav-map-params-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let file = dir.join("tuned.toml");
+        let source = format!(
+            "{}\n[modules.avoid]\nreaction_cm = 40\n[composer]\nk_v = 0.6\n",
+            scenario::find_builtin("small").unwrap().source
+        );
+        std::fs::write(&file, source).unwrap();
+        let loaded = load_source(file.to_str().unwrap()).unwrap();
+        let report = check_report(&loaded);
+        assert!(
+            report.contains("parameters (2 not the default, marked *"),
+            "{report}"
+        );
+        assert!(
+            report.contains("  * reaction_cm = 40  # default 60\n"),
+            "{report}"
+        );
+        assert!(
+            report.contains("  * k_v = 0.6  # default 0.5\n"),
+            "{report}"
+        );
+        assert!(report.contains("    stop_margin_cm = 5\n"), "{report}");
+        assert!(report.contains("  [modules.mapnavi]\n"), "{report}");
+        let json = check_json(&loaded);
+        let avoid = &json["parameters"]["modules.avoid"];
+        assert_eq!(
+            avoid["reaction_cm"],
+            json!({"value": 40.0, "default": 60.0})
+        );
+        assert_eq!(avoid["stop_margin_cm"], json!({"value": 5.0}));
+        assert_eq!(avoid["memory_ticks"], json!({"value": 200}));
+        assert_eq!(
+            json["parameters"]["composer"]["max_speed_cm_s"],
+            json!({"value": 30.0})
+        );
+        assert_eq!(
+            json["parameters"]["composer"]["mean"],
+            json!({"value": "linear"})
+        );
+        // The built-ins set none.
+        let builtin = check_report(&load_source("corridor").unwrap());
+        assert!(
+            builtin.contains("parameters (0 not the default"),
+            "{builtin}"
+        );
+        assert!(!builtin.contains("  * "), "{builtin}");
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

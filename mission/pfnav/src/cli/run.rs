@@ -86,6 +86,12 @@ pub struct RunArgs {
     /// Print the summary as one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
+    /// Check everything and show what would run, then exit without running: the mode, the
+    /// processes of a process run, and every parameter in force (the scenario's
+    /// [modules.avoid], [modules.compass], [modules.mapnavi] and [composer] sections, those not
+    /// at their default marked *). Starts nothing and writes no file.
+    #[arg(long)]
+    pub dry_run: bool,
 }
 
 /// Runs `pfnav run`.
@@ -93,6 +99,9 @@ pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
     check_mode_options(&args)?;
     // Its errors name the file (or the built-in scenario) themselves.
     let scenario = scenario::load(&args.scenario)?;
+    if args.dry_run {
+        return dry_run(&args, &scenario);
+    }
     if !args.in_process {
         return run_processes(&args, &scenario);
     }
@@ -234,8 +243,8 @@ pub fn exit_code(summary: &RunSummary, unsafe_commands: u32) -> u8 {
     }
 }
 
-/// Runs the process set under the supervisor.
-fn run_processes(args: &RunArgs, scenario: &Scenario) -> anyhow::Result<ExitCode> {
+/// The launch description of a process run, checked with the options that depend on it.
+fn checked_launch(args: &RunArgs) -> anyhow::Result<Launch> {
     let launch = match &args.launch {
         Some(path) => Launch::load(path).context("refusing the launch description")?,
         None => Launch::builtin(),
@@ -248,6 +257,81 @@ fn run_processes(args: &RunArgs, scenario: &Scenario) -> anyhow::Result<ExitCode
         &launch.with_observers(args.record.is_some(), args.foxglove.is_some()),
         &args.chaos,
     )?;
+    Ok(launch)
+}
+
+/// `pfnav run --dry-run`: every check a run makes before it starts, then what it would run and
+/// with which parameters; nothing is started or written.
+fn dry_run(args: &RunArgs, scenario: &Scenario) -> anyhow::Result<ExitCode> {
+    let mode = if args.in_process {
+        "in-process lockstep"
+    } else if args.lockstep {
+        "lockstep"
+    } else {
+        "realtime"
+    };
+    let processes: Vec<(String, &'static str)> = if args.in_process {
+        Vec::new()
+    } else {
+        checked_launch(args)?
+            .with_observers(args.record.is_some(), args.foxglove.is_some())
+            .process
+            .iter()
+            .map(|p| (p.name.clone(), p.role.as_str()))
+            .collect()
+    };
+    let composer = args.method.composer_config(scenario);
+    if args.json {
+        let report = serde_json::json!({
+            "dry_run": true,
+            "scenario": scenario.name,
+            "origin": scenario.origin,
+            "mode": mode,
+            "method": args.method.name(),
+            "seed": args.seed,
+            "max_steps": scenario.max_steps,
+            "processes": processes
+                .iter()
+                .map(|(name, role)| serde_json::json!({"name": name, "role": role}))
+                .collect::<Vec<_>>(),
+            "composer": {
+                "method": composer.method.name(),
+                "defuzz": composer.defuzz.to_string(),
+            },
+            "parameters": super::map::parameters_json(scenario),
+        });
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        println!("dry run: nothing is started");
+        println!(
+            "scenario            {} ({})",
+            scenario.name, scenario.origin
+        );
+        println!("mode                {mode}");
+        println!(
+            "method              {} ({}, {})",
+            args.method, composer.method, composer.defuzz
+        );
+        println!("seed                {}", args.seed);
+        println!("max steps           {}", scenario.max_steps);
+        if !processes.is_empty() {
+            let names: Vec<String> = processes
+                .iter()
+                .map(|(name, role)| format!("{name} ({role})"))
+                .collect();
+            println!("processes           {}", names.join(", "));
+        }
+        if let Some(path) = &args.record {
+            println!("record              {}", path.display());
+        }
+        print!("{}", super::map::parameters_text(scenario));
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Runs the process set under the supervisor.
+fn run_processes(args: &RunArgs, scenario: &Scenario) -> anyhow::Result<ExitCode> {
+    let launch = checked_launch(args)?;
     let mode = if args.lockstep {
         Mode::Lockstep
     } else {

@@ -223,6 +223,14 @@ impl RoleName {
 pub struct Launch {
     /// The processes, started in this order.
     pub process: Vec<ProcessSpec>,
+    /// Parameter sections written here by mistake, read only to be refused by name: the
+    /// modules' and the composer's parameters belong to the scenario (`map::params`), which
+    /// every mode and every process of a run reads, and which a record keeps.
+    #[serde(default)]
+    modules: Option<toml::Spanned<toml::Value>>,
+    /// See `modules`.
+    #[serde(default)]
+    composer: Option<toml::Spanned<toml::Value>>,
 }
 
 /// Where in a launch description something is: the file and, when it is about one entry or
@@ -398,6 +406,22 @@ impl Launch {
             },
             message: error.message().trim_end().to_owned(),
         })?;
+        for (section, value) in [("modules", &launch.modules), ("composer", &launch.composer)] {
+            if let Some(value) = value {
+                return Err(LaunchError::Toml {
+                    location: Location {
+                        file: origin.to_owned(),
+                        line: Some(line_of(source, value.span().start)),
+                    },
+                    message: format!(
+                        "[{section}]: parameters are set in the scenario file ([modules.avoid], \
+                         [modules.compass], [modules.mapnavi], [composer]), so that every mode \
+                         and every process of a run uses the same values and a record keeps \
+                         them; a launch description only describes processes"
+                    ),
+                });
+            }
+        }
         match launch.problem(&active_set) {
             None => Ok(launch),
             Some(problem) => Err(locate(source, origin, problem)),
@@ -871,6 +895,14 @@ role = \"composer\"
                     "x".repeat(33)
                 ),
                 "a name is at most 32 characters",
+            ),
+            (
+                format!("{BASE}[modules.avoid]\nreaction_cm = 40\n"),
+                "test.toml:16: [modules]: parameters are set in the scenario file",
+            ),
+            (
+                format!("composer = {{ k_v = 0.6 }}\n{BASE}"),
+                "test.toml:1: [composer]: parameters are set in the scenario file",
             ),
         ];
         for (source, expected) in cases {

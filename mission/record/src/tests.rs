@@ -58,6 +58,59 @@ fn small_run() -> &'static (Vec<u8>, RunSummary) {
     })
 }
 
+/// A record of a run with parameters replays with 0 mismatches: the header keeps the composer
+/// configuration the scenario's `[composer]` section made (and the scenario's text, with its
+/// `[modules.*]` sections); replayed with the default composer instead, it would not match.
+#[test]
+fn a_record_of_a_run_with_parameters_replays_with_them() {
+    let dir = temp_path("params");
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("tuned.toml");
+    let extra = "[modules.avoid]\nreaction_cm = 40\n[composer]\nk_v = 0.6\nlambda = 12\n";
+    let source = format!(
+        "{}\n{extra}",
+        map::scenario::find_builtin("small").unwrap().source
+    );
+    std::fs::write(&file, &source).unwrap();
+    let spec = file.to_str().unwrap();
+    let scenario = map::scenario::load(spec).unwrap();
+    let options = RunOptions {
+        method: RunMethod::Pf,
+        seed: 1,
+        keep_trajectory: false,
+    };
+    let path = dir.join("tuned.pfrec");
+    let mut recording =
+        EngineRecording::create(&path, &scenario, spec, options.method, 1, START_UNIX_NS).unwrap();
+    let mut engine = Engine::new(&scenario, options).unwrap();
+    while !engine.is_done() {
+        recording.step(&mut engine).unwrap();
+    }
+    let (summary, _) = engine.finish();
+    assert!(summary.reached_goal);
+    assert_ne!(summary.trajectory_hash, small_run().1.trajectory_hash);
+    recording.finish(&summary).unwrap();
+    let mut record = Record::read(&path).unwrap();
+    std::fs::remove_dir_all(&dir).unwrap();
+
+    let header = &record.header;
+    assert_eq!(header.composer.k_v, 0.6);
+    assert_eq!(header.composer.defuzz, DefuzzRecord::Badd { lambda: 12.0 });
+    assert!(
+        header.source.toml.ends_with(extra),
+        "{}",
+        header.source.toml
+    );
+    let report = replay(&record).unwrap();
+    assert!(report.ticks > 100, "{report:?}");
+    assert_eq!(report.mismatches, 0, "{report:?}");
+
+    record.header.composer = ComposerRecord::from(
+        &RunMethod::Pf.composer_config(&map::scenario::load("small").unwrap()),
+    );
+    assert!(replay(&record).unwrap().mismatches > 0);
+}
+
 fn small_record() -> Record {
     Record::from_bytes(&small_run().0).unwrap()
 }

@@ -7,6 +7,7 @@ use serde_json::Value;
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
 mod foxglove_live;
+mod params;
 mod private_ipc;
 mod procs;
 mod safety;

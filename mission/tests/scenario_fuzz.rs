@@ -115,7 +115,7 @@ fn obstacles() -> impl Strategy<Value = String> {
 }
 
 /// A whole scenario file: random top-level sizes, a built-in drawing, a path, the start, robot
-/// and noise tables, obstacles.
+/// and noise tables, parameters, obstacles.
 fn scenario_text() -> impl Strategy<Value = String> {
     (
         settings(&[
@@ -148,10 +148,31 @@ fn scenario_text() -> impl Strategy<Value = String> {
             ("wheel_slip_sd", 0.0, 0.2, false),
         ]),
         obstacles(),
+        settings(&[
+            ("reaction_cm", 20.0, 100.0, false),
+            ("stop_margin_cm", 2.0, 6.0, false),
+            ("rotate_enter_front_cm", 6.0, 20.0, false),
+            ("memory_ticks", 0.0, 400.0, true),
+            ("pass_abandon_rad", 1.0, 3.0, false),
+            ("centre_gain", 0.0, 1.0, false),
+        ]),
+        settings(&[("lost_ticks", 10.0, 100.0, true)]),
+        settings(&[
+            ("lambda", 1.0, 50.0, false),
+            ("k_v", 0.2, 1.5, false),
+            ("k_omega", 0.5, 3.0, false),
+            ("max_speed_cm_s", 5.0, 30.0, false),
+        ]),
     )
-        .prop_map(|(top, route, start, robot, noise, obstacles)| {
-            format!("{top}{route}[start]\n{start}[robot]\n{robot}[noise]\n{noise}{obstacles}")
-        })
+        .prop_map(
+            |(top, route, start, robot, noise, obstacles, avoid, mapnavi, composer)| {
+                format!(
+                    "{top}{route}[start]\n{start}[robot]\n{robot}[noise]\n{noise}\
+                     [modules.avoid]\n{avoid}[modules.mapnavi]\n{mapnavi}[composer]\n\
+                     {composer}{obstacles}"
+                )
+            },
+        )
 }
 
 /// What an accepted scenario must be: within every bound, and runnable: its engine starts (the
@@ -160,6 +181,7 @@ fn check_accepted(scenario: &Scenario, seed: u64, method: RunMethod) -> Result<(
     prop_assert!(bounds::check_options(&scenario.layout.options).is_ok());
     prop_assert!(bounds::check_robot(&scenario.robot).is_ok());
     prop_assert!(bounds::check_noise(&scenario.noise).is_ok());
+    prop_assert!(bounds::check_parameters(&scenario.params, &scenario.robot).is_ok());
     prop_assert!(MAX_STEPS.contains(&scenario.max_steps));
     prop_assert!(
         MAP_ROTATION_DEG

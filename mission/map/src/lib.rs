@@ -1,9 +1,10 @@
 //! The corridor world as the user draws it: the plain-text map drawing ([`drawing`]) that becomes
 //! both the simulated world and the robot's graph map ([`graph`], with its planner), obstacles and
 //! the gaps they leave the robot ([`obstacle`]), scenario files and the built-in scenarios
-//! ([`scenario`]), the bounds of every number they give ([`bounds`]), and SVG pictures of a map
-//! and robot trajectories ([`render`]). It knows nothing of the modules, the mission state
-//! machine or processes, reads no clock and never touches iceoryx2; its only I/O is reading a
+//! ([`scenario`]), the bounds of every number they give ([`bounds`]), the modules' and the
+//! composer's parameters they set ([`params`]), and SVG pictures of a map and robot trajectories
+//! ([`render`]). It knows nothing of the modules' behaviour (only their configuration types),
+//! the mission state machine or processes, reads no clock and never touches iceoryx2; its only I/O is reading a
 //! scenario's or drawing's file, and it returns SVG as text for the caller to write.
 //!
 //! # Examples

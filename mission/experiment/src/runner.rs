@@ -319,6 +319,23 @@ mod tests {
     }
 
     #[test]
+    fn trials_run_with_the_scenarios_parameters() {
+        let source = format!(
+            "{}\n[modules.avoid]\nreaction_cm = 40\n[composer]\nk_v = 0.6\n",
+            scenario::find_builtin("small").unwrap().source
+        );
+        let tuned = scenario::parse(&source, "tuned.toml").unwrap();
+        let plain = run_trials(&small(), &[RunMethod::Pf], 2, 1, 1, |_, _| {}).unwrap();
+        let trials = run_trials(&tuned, &[RunMethod::Pf], 2, 1, 1, |_, _| {}).unwrap();
+        for (plain, tuned_trial) in plain.iter().zip(&trials) {
+            assert_ne!(plain.steps, tuned_trial.steps);
+            let (engine, _) =
+                engine::run(&tuned, options(RunMethod::Pf, tuned_trial.seed, false)).unwrap();
+            assert_eq!(tuned_trial.steps, engine.steps);
+        }
+    }
+
+    #[test]
     fn different_seeds_give_different_runs() {
         let results = run_trials(&small(), &[RunMethod::Pf], 3, 1, 1, |_, _| {}).unwrap();
         let lengths: Vec<f64> = results.iter().map(|t| t.path_length_cm).collect();

@@ -18,7 +18,7 @@ use std::process::ExitCode;
 #[derive(Debug, clap::Args)]
 #[command(after_help = "\
 Options by mode (an option given where it does not apply is refused):
-  every mode              --method, --seed, --record, --json
+  every mode              --method, --seed, --record, --json, --dry-run
   --in-process only       --trace, --svg
   --lockstep, real time   --launch, --chaos
 
@@ -28,7 +28,11 @@ Exit status, in every mode (--in-process, --lockstep, real time):
   2  an error: bad arguments, scenario or launch description, a process that could not be
      started or kept
   3  unsafe: any collision, or any command the driver counted as unsafe (forward motion without
-     a fresh Avoid frame), whether the goal was reached or not")]
+     a fresh Avoid frame), whether the goal was reached or not
+  With --dry-run: 0 when everything checks, 2 when not.
+
+Parameters: the scenario's [modules.avoid], [modules.compass], [modules.mapnavi] and [composer]
+sections set the modules' and the composer's numbers; --dry-run lists every one in force.")]
 pub struct RunArgs {
     /// A built-in scenario name (see `pfnav scenarios`) or a scenario file (.toml).
     #[arg(default_value = "corridor")]

@@ -8,6 +8,7 @@ use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
 mod foxglove_live;
 mod logs;
+mod params;
 mod private_ipc;
 mod procs;
 mod safety;

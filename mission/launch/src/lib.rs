@@ -1,7 +1,8 @@
 //! The process run: the launch description ([`launch`]: which processes a run starts, where, how
 //! the composer treats their late frames, when a dead or silent one restarts; the built-in one is
 //! `mission/launch/default.toml`; a description that is not safe by construction is refused), the
-//! supervisor ([`supervisor`]) that starts, watches, switches and restarts them, the request to
+//! supervisor ([`supervisor`]) that starts, watches, switches and restarts them, its restart
+//! policy ([`restart_policy`]: window, most restarts, backoff, as a pure type), the request to
 //! a running supervisor to restart one of them ([`control`], for `pfnav restart`), and the
 //! process roles ([`node`]) that `pfnav node <role>` runs, each a thin loop over the pure crates
 //! and `ipc`. Only the supervisor starts or stops processes, and only it decides the active set;
@@ -11,4 +12,5 @@
 pub mod control;
 pub mod launch;
 pub mod node;
+pub mod restart_policy;
 pub mod supervisor;

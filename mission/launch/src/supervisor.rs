@@ -11,8 +11,9 @@
 //! kills and restarts a process that is alive but has published nothing for its watchdog limit.
 //! Every child is reaped, on every path (the process records kill and reap theirs on drop).
 
-use crate::launch::{Launch, MAX_BACKOFF_MS, ProcessSpec, RestartPolicy, RoleName};
+use crate::launch::{Launch, ProcessSpec, RestartPolicy, RoleName};
 use crate::node::{HEARTBEAT_NS, Mode};
+use crate::restart_policy::{RestartDecision, RestartWindow};
 use anyhow::{Context, bail};
 use frames::{
     ActiveSetFrame, MissionEventFrame, MissionEventKind, ModuleControlFrame, MotorCommand,
@@ -23,7 +24,6 @@ use ipc::{IpcNode, Publisher, RunId, Subscriber, Topic, WaitOutcome};
 use map::scenario::Scenario;
 use mission::engine::{EventRecord, RunMethod, RunSummary};
 use mission::mission::Mission;
-use std::collections::VecDeque;
 use std::io::{IsTerminal, Write};
 use std::process::{Child, Command, ExitStatus, Stdio};
 use std::time::{Duration, Instant};
@@ -199,8 +199,8 @@ pub struct Process {
     pub status: NodeStatusFrame,
     /// The counters of its ended generations.
     ended: Totals,
-    /// Restart times within the policy's window.
-    recent_restarts: VecDeque<Instant>,
+    /// Its restart window, restart count and backoff.
+    recent_restarts: RestartWindow,
     /// A restart under way: when the old generation was killed (or found dead), and whether
     /// the new one's first frame has been seen (at which tick).
     pending: Option<PendingRestart>,
@@ -760,7 +760,7 @@ fn spawn(
         watchdog_restarts: 0,
         status: NodeStatusFrame::default(),
         ended: Totals::default(),
-        recent_restarts: VecDeque::new(),
+        recent_restarts: RestartWindow::for_process(spec),
         pending: None,
         killed: None,
         restart_due: None,
@@ -1176,43 +1176,28 @@ fn schedule_restart(
         p.restart_due = Some(now);
         return Ok(());
     }
-    let window = Duration::from_secs(p.spec.window_s);
-    while p
-        .recent_restarts
-        .front()
-        .is_some_and(|&t| now.duration_since(t) > window)
-    {
-        p.recent_restarts.pop_front();
-    }
-    if p.recent_restarts.len() >= p.spec.max_restarts as usize {
-        if p.spec.role == RoleName::Bridge {
-            // Its restarts never stop the run: it stays down, the robot goes on.
-            eprintln!(
-                "\npfnav: warning: the Foxglove bridge died {} times within {} s: not restarting \
-                 it again; the run goes on without it",
-                p.recent_restarts.len() + 1,
-                p.spec.window_s
-            );
-            p.pending = None;
+    let deaths = match p.recent_restarts.on_death(now) {
+        RestartDecision::RestartAt(due) => {
+            p.restart_due = Some(due);
             return Ok(());
         }
-        bail!(
-            "process {:?} died {} times within {} s: giving up",
-            p.spec.name,
-            p.recent_restarts.len() + 1,
+        RestartDecision::GiveUp { deaths } => deaths,
+    };
+    if p.spec.role == RoleName::Bridge {
+        // Its restarts never stop the run: it stays down, the robot goes on.
+        eprintln!(
+            "\npfnav: warning: the Foxglove bridge died {deaths} times within {} s: not \
+             restarting it again; the run goes on without it",
             p.spec.window_s
         );
+        p.pending = None;
+        return Ok(());
     }
-    p.restart_due = Some(now + backoff(p.spec.backoff_ms, p.recent_restarts.len()));
-    p.recent_restarts.push_back(now);
-    Ok(())
-}
-
-/// The wait before a restart: `backoff_ms` doubled for each restart already in the window, at
-/// most [`MAX_BACKOFF_MS`].
-fn backoff(backoff_ms: u64, recent_restarts: usize) -> Duration {
-    let doubled = backoff_ms.saturating_mul(1 << recent_restarts.min(16));
-    Duration::from_millis(doubled.min(MAX_BACKOFF_MS))
+    bail!(
+        "process {:?} died {deaths} times within {} s: giving up",
+        p.spec.name,
+        p.spec.window_s
+    );
 }
 
 /// Starts the next generation of every process whose restart is due.
@@ -1486,24 +1471,116 @@ fn stop_all(processes: &mut [Process]) {
 mod tests {
     use super::*;
 
-    #[test]
-    fn backoff_doubles_per_recent_restart_and_never_passes_the_bound() {
-        let cases = [
-            (0, 0, 0),
-            (100, 0, 100),
-            (100, 1, 200),
-            (100, 3, 800),
-            (100, 100, MAX_BACKOFF_MS),
-            (MAX_BACKOFF_MS, 5, MAX_BACKOFF_MS),
-            (u64::MAX, 0, MAX_BACKOFF_MS),
-        ];
-        for (base, recent, expected_ms) in cases {
-            assert_eq!(
-                backoff(base, recent),
-                Duration::from_millis(expected_ms),
-                "backoff({base}, {recent})"
-            );
+    /// A record of the built-in launch's process `name` with no child, as the supervisor
+    /// keeps it once the child is reaped, under `settings` added to its launch entry.
+    fn reaped(name: &str, settings: &str) -> Process {
+        let entry = format!("name = \"{name}\"\n");
+        let text = include_str!("../default.toml").replace(&entry, &format!("{entry}{settings}\n"));
+        let launch = Launch::parse_named(&text, "test.toml").unwrap();
+        let spec = launch.process.into_iter().find(|p| p.name == name).unwrap();
+        let now = Instant::now();
+        Process {
+            recent_restarts: RestartWindow::for_process(&spec),
+            spec,
+            child: None,
+            pid: 1,
+            generation: 0,
+            restarts: 0,
+            watchdog_restarts: 0,
+            status: NodeStatusFrame::default(),
+            ended: Totals::default(),
+            pending: None,
+            killed: None,
+            restart_due: None,
+            reply_to: None,
+            spawned_at: now,
+            last_heard: now,
+            heard: false,
+            stale_since: None,
+            stale_episodes: 0,
+            longest_silence: Duration::ZERO,
         }
+    }
+
+    fn killed_by_sigkill() -> ExitStatus {
+        use std::os::unix::process::ExitStatusExt;
+        ExitStatus::from_raw(libc::SIGKILL)
+    }
+
+    #[test]
+    fn a_backoff_is_a_due_time_the_event_loop_does_not_wait_for() {
+        let mut p = reaped("compass", "backoff_ms = 60000\nmax_restarts = 3");
+        let now = Instant::now();
+        schedule_restart(&mut p, killed_by_sigkill(), Some(KillReason::Chaos), now).unwrap();
+        assert_eq!(p.restart_due, Some(now + Duration::from_secs(60)));
+        assert!(p.pending.is_some());
+        // The loop still looks every LOOP_PERIOD (watchdog, events, signals) meanwhile ...
+        let mut processes = [p];
+        assert_eq!(next_wait(&processes, now), LOOP_PERIOD);
+        // ... and not at all once the restart is due.
+        let due = processes[0].restart_due.unwrap();
+        assert_eq!(next_wait(&processes, due), Duration::ZERO);
+        // A killed child not reaped yet is looked at again within REAP_POLL.
+        processes[0].killed = Some(KillReason::Watchdog);
+        assert_eq!(next_wait(&processes, now), REAP_POLL);
+    }
+
+    #[test]
+    fn a_process_dying_too_often_ends_the_run_and_the_bridge_stays_down() {
+        let mut p = reaped("mapnavi", "max_restarts = 2\nwindow_s = 10");
+        let now = Instant::now();
+        for i in 0..2 {
+            p.restart_due = None;
+            let died = now + Duration::from_secs(i);
+            schedule_restart(&mut p, killed_by_sigkill(), Some(KillReason::Chaos), died).unwrap();
+            assert_eq!(p.restart_due, Some(died), "restart {i}: default backoff 0");
+        }
+        let died = now + Duration::from_secs(2);
+        let message = schedule_restart(&mut p, killed_by_sigkill(), Some(KillReason::Chaos), died)
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            message,
+            "process \"mapnavi\" died 3 times within 10 s: giving up"
+        );
+        // The bridge serves viewers only: past its limit it stays down and the run goes on.
+        let mut bridge = reaped("composer", "");
+        bridge.spec.name = "bridge".to_owned();
+        bridge.spec.role = RoleName::Bridge;
+        bridge.spec.max_restarts = 1;
+        bridge.recent_restarts = RestartWindow::for_process(&bridge.spec);
+        schedule_restart(&mut bridge, killed_by_sigkill(), None, now).unwrap();
+        assert_eq!(bridge.restart_due, Some(now));
+        bridge.restart_due = None;
+        schedule_restart(&mut bridge, killed_by_sigkill(), None, now).unwrap();
+        assert_eq!(bridge.restart_due, None);
+        assert!(
+            bridge.pending.is_none(),
+            "no restart under way: it stays down"
+        );
+        // Asked for by hand, a restart is at once and outside the window's count.
+        let mut p = reaped("mapnavi", "max_restarts = 1\nwindow_s = 10");
+        for _ in 0..3 {
+            schedule_restart(&mut p, killed_by_sigkill(), Some(KillReason::Operator), now).unwrap();
+            assert_eq!(p.restart_due, Some(now));
+        }
+        assert_eq!(p.recent_restarts.recent_restarts(), 0);
+    }
+
+    #[test]
+    fn a_process_whose_policy_is_never_ends_the_run_when_it_exits() {
+        use std::os::unix::process::ExitStatusExt;
+        let mut p = reaped("compass", "restart = \"never\"");
+        let message = schedule_restart(&mut p, ExitStatus::from_raw(0), None, Instant::now())
+            .unwrap_err()
+            .to_string();
+        assert!(message.contains("its restart policy is Never"), "{message}");
+        // On failure: a clean exit is not restarted, a crash is.
+        let mut p = reaped("compass", "restart = \"on-failure\"");
+        assert!(schedule_restart(&mut p, ExitStatus::from_raw(0), None, Instant::now()).is_err());
+        let mut p = reaped("compass", "restart = \"on-failure\"");
+        schedule_restart(&mut p, ExitStatus::from_raw(1 << 8), None, Instant::now()).unwrap();
+        assert!(p.restart_due.is_some());
     }
 
     #[test]

@@ -296,3 +296,324 @@ impl Mission {
 fn check_path(graph: &GraphMap, path: &[LandmarkId]) -> Result<(), MissionError> {
     Ok(graph.check_path(path)?)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use MissionEventKind as E;
+    use MissionState as S;
+    use map::graph::{GraphArc, Node};
+    use nalgebra::Point2;
+    use std::f64::consts::PI;
+
+    fn id(value: u8) -> LandmarkId {
+        LandmarkId(value)
+    }
+
+    /// 1 -east- 2 -south- 3, the long way round 1 -south- 4 -east- 3, and 5 on no corridor.
+    fn square() -> GraphMap {
+        let node = |value, x, y| Node {
+            id: id(value),
+            position: Point2::new(x, y),
+        };
+        let arc = |from, to, heading_rad, length_cm| GraphArc {
+            from: id(from),
+            to: id(to),
+            heading_rad,
+            length_cm,
+        };
+        GraphMap::new(
+            vec![
+                node(1, 0.0, 100.0),
+                node(2, 100.0, 100.0),
+                node(3, 100.0, 0.0),
+                node(4, 0.0, 0.0),
+                node(5, 500.0, 500.0),
+            ],
+            vec![
+                arc(1, 2, PI / 2.0, 100.0),
+                arc(2, 3, PI, 100.0),
+                arc(4, 1, 0.0, 100.0),
+                arc(4, 3, PI / 2.0, 150.0),
+            ],
+        )
+        .unwrap()
+    }
+
+    /// The mission along 1 → 2 → 3.
+    fn mission() -> Mission {
+        Mission::new(square(), vec![id(1), id(2), id(3)]).unwrap()
+    }
+
+    fn modules(ids: &[ModuleId]) -> ModuleMask {
+        ModuleMask::of(ids)
+    }
+
+    /// A mission brought into `state` by the event that leads there, about the landmark it
+    /// starts from (an ARRIVAL there repeats nothing), handled at tick 10.
+    fn in_state(state: S) -> Mission {
+        let mut mission = mission();
+        let event = match state {
+            S::Arrival => E::Arrival,
+            S::NextLm => E::Next,
+            S::Found => E::Found,
+            S::Lost => E::Lost,
+            S::Goal => E::Goal,
+        };
+        mission.handle(event, id(1), 10);
+        assert_eq!(mission.state(), state);
+        mission
+    }
+
+    #[test]
+    fn each_state_composes_the_modules_of_fig_9() {
+        use ModuleId as M;
+        let expected = [
+            (S::Arrival, modules(&[M::MAPNAVI])),
+            (S::NextLm, modules(&[M::AVOID, M::COMPASS, M::MAPNAVI])),
+            (S::Found, modules(&[M::AVOID, M::MAPNAVI])),
+            (S::Lost, modules(&[M::AVOID, M::COMPASS, M::MAPNAVI])),
+            (S::Goal, modules(&[M::MAPNAVI])),
+        ];
+        for (state, set) in expected {
+            assert_eq!(state.modules(), set, "{}", state.name());
+            // And the mission in that state publishes that set, under that state's code.
+            let mission = in_state(state);
+            assert_eq!(mission.active_set().modules, set, "{}", state.name());
+            assert_eq!(mission.active_set().mission_state, state.code());
+            assert_eq!(mission.control().mission_state, state.code());
+        }
+        // The robot drives forward only where Avoid is composed.
+        for state in S::ALL {
+            let moving = matches!(state, S::NextLm | S::Found | S::Lost);
+            assert_eq!(
+                state.modules().contains(M::AVOID),
+                moving,
+                "{}",
+                state.name()
+            );
+        }
+    }
+
+    #[test]
+    fn state_codes_round_trip_and_zero_is_not_started() {
+        for state in S::ALL {
+            assert_eq!(S::from_code(state.code()), Some(state));
+        }
+        let codes: Vec<u8> = S::ALL.iter().map(|s| s.code()).collect();
+        assert_eq!(codes, [1, 2, 3, 4, 5]);
+        assert_eq!(S::from_code(0), None);
+        assert_eq!(S::from_code(6), None);
+        let names: Vec<&str> = S::ALL.iter().map(|s| s.name()).collect();
+        assert_eq!(names, ["Arrival", "Next LM", "Found", "Lost", "Goal"]);
+    }
+
+    #[test]
+    fn a_mission_starts_in_arrival_with_mapnavi_alone_aiming_at_the_first_arc() {
+        let mission = mission();
+        assert_eq!(mission.state(), S::Arrival);
+        let active = mission.active_set();
+        assert_eq!(active.modules, modules(&[ModuleId::MAPNAVI]));
+        assert_eq!(active.mission_state, S::Arrival.code());
+        assert_eq!((active.epoch, active.effective_tick), (1, 0));
+        assert_eq!((active.events_handled, active.finished), (0, 0));
+        assert_eq!(active.gains, [1.0; MAX_MODULES]);
+        let control = mission.control();
+        assert_eq!(control.epoch, 1);
+        assert_eq!(control.header.tick, 0);
+        assert_eq!(control.desired_heading_rad, PI / 2.0);
+        assert_eq!(control.next_landmark, id(2));
+        assert_eq!(control.next_is_goal, 0);
+        assert_eq!((control.path_len, control.path_index), (3, 1));
+        assert_eq!(control.path(), [id(1), id(2), id(3)]);
+        assert_eq!(mission.leg(), (id(1), id(2)));
+        assert_eq!(mission.visited(), [id(1)]);
+        assert!(!mission.is_finished());
+    }
+
+    #[test]
+    fn the_arrows_of_fig_9_lead_where_the_paper_says_with_the_set_switch() {
+        // (from, event, to, whether the composed set changes)
+        let arrows = [
+            (S::Arrival, E::Next, S::NextLm, true),
+            (S::NextLm, E::Found, S::Found, true),
+            (S::Found, E::Lost, S::Lost, true),
+            (S::Lost, E::Found, S::Found, true),
+            (S::Lost, E::Next, S::NextLm, false),
+            (S::Found, E::Arrival, S::Arrival, true),
+            (S::NextLm, E::Arrival, S::Arrival, true),
+            (S::Found, E::Goal, S::Goal, true),
+            (S::Arrival, E::Goal, S::Goal, false),
+        ];
+        for (from, event, to, changed) in arrows {
+            let mut mission = in_state(from);
+            let transition = mission.handle(event, id(1), 20);
+            assert_eq!(
+                transition,
+                Transition {
+                    from,
+                    to,
+                    active_set_changed: changed,
+                    replanned: false,
+                },
+                "{} --{}-->",
+                from.name(),
+                event.name()
+            );
+            assert_eq!(mission.state(), to);
+            assert_eq!(mission.active_set().modules, to.modules());
+        }
+    }
+
+    #[test]
+    fn every_event_from_every_state_enters_its_state_and_switches_only_on_a_new_set() {
+        for from in S::ALL {
+            for event in [E::Arrival, E::Next, E::Found, E::Lost, E::Goal] {
+                let mut mission = in_state(from);
+                let before = *mission.active_set();
+                let control_epoch = mission.control().epoch;
+                let transition = mission.handle(event, id(1), 20);
+                let to = S::after(event);
+                let what = format!("{} --{}-->", from.name(), event.name());
+                assert_eq!((transition.from, transition.to), (from, to), "{what}");
+                let changed = from.modules() != to.modules();
+                assert_eq!(transition.active_set_changed, changed, "{what}");
+                let after = mission.active_set();
+                assert_eq!(after.events_handled, before.events_handled + 1, "{what}");
+                assert_eq!(after.header.tick, 20, "{what}");
+                // A new epoch, in force from the next tick, exactly when the set changes or the
+                // run finishes (the composer must see the finish even with the same set).
+                let new_epoch = changed || event == E::Goal || from == S::Goal;
+                if new_epoch {
+                    assert_eq!(after.epoch, before.epoch + 1, "{what}");
+                    assert_eq!(after.effective_tick, 21, "{what}");
+                } else {
+                    assert_eq!(after.epoch, before.epoch, "{what}");
+                    assert_eq!(after.effective_tick, before.effective_tick, "{what}");
+                }
+                // Module control is answered on every event: MapNavi knows it was heard.
+                assert_eq!(mission.control().epoch, control_epoch + 1, "{what}");
+                assert_eq!(mission.control().header.tick, 20, "{what}");
+            }
+        }
+    }
+
+    #[test]
+    fn events_handled_counts_every_event_and_the_epoch_only_the_switches() {
+        let mut mission = mission();
+        // Arrival (start) → Next LM → Lost → Next LM (same set) → Lost (same) → Found.
+        let events = [E::Next, E::Lost, E::Next, E::Lost, E::Found];
+        let mut epochs = Vec::new();
+        for (i, event) in events.into_iter().enumerate() {
+            mission.handle(event, id(2), 100 + i as u64);
+            assert_eq!(mission.active_set().events_handled, i as u64 + 1);
+            epochs.push((
+                mission.active_set().epoch,
+                mission.active_set().effective_tick,
+            ));
+        }
+        assert_eq!(epochs, [(2, 101), (2, 101), (2, 101), (2, 101), (3, 105)]);
+        assert_eq!(mission.control().epoch, 1 + events.len() as u64);
+    }
+
+    #[test]
+    fn arriving_at_the_intended_landmark_advances_the_plan_and_the_control() {
+        let mut mission = mission();
+        mission.handle(E::Next, id(1), 1);
+        mission.handle(E::Found, id(2), 40);
+        let transition = mission.handle(E::Arrival, id(2), 50);
+        assert!(!transition.replanned);
+        assert_eq!(mission.visited(), [id(1), id(2)]);
+        assert_eq!(mission.leg(), (id(2), id(3)));
+        let control = mission.control();
+        assert_eq!(control.next_landmark, id(3));
+        // South: bearings are kept in [-π, π).
+        assert_eq!(control.desired_heading_rad, -PI);
+        assert_eq!(control.next_is_goal, 1);
+        assert_eq!(control.path_index, 2);
+        // The goal: finished, the goal visited once, the composer told from the next tick.
+        mission.handle(E::Next, id(2), 60);
+        mission.handle(E::Arrival, id(3), 90);
+        assert_eq!(mission.visited(), [id(1), id(2), id(3)]);
+        assert!(!mission.is_finished());
+        let epoch = mission.active_set().epoch;
+        mission.handle(E::Goal, id(3), 91);
+        assert!(mission.is_finished());
+        assert_eq!(mission.state(), S::Goal);
+        assert_eq!(mission.visited(), [id(1), id(2), id(3)]);
+        let active = mission.active_set();
+        assert_eq!(active.finished, 1);
+        assert_eq!((active.epoch, active.effective_tick), (epoch + 1, 92));
+        assert_eq!(active.modules, modules(&[ModuleId::MAPNAVI]));
+    }
+
+    #[test]
+    fn goal_without_a_last_arrival_records_the_goal_landmark() {
+        let mut mission = mission();
+        mission.handle(E::Goal, id(3), 7);
+        assert!(mission.is_finished());
+        assert_eq!(mission.visited(), [id(1), id(3)]);
+    }
+
+    #[test]
+    fn arriving_at_the_start_again_repeats_nothing() {
+        let mut mission = mission();
+        mission.handle(E::Next, id(1), 1);
+        let transition = mission.handle(E::Arrival, id(1), 5);
+        assert!(!transition.replanned);
+        assert_eq!(mission.visited(), [id(1)]);
+        assert_eq!(mission.leg(), (id(1), id(2)));
+        assert_eq!(mission.replans(), 0);
+    }
+
+    #[test]
+    fn an_unintended_landmark_replans_from_there_to_the_goal() {
+        let mut mission = mission();
+        mission.handle(E::Next, id(1), 1);
+        let transition = mission.handle(E::Arrival, id(4), 30);
+        assert!(transition.replanned);
+        assert_eq!(mission.replans(), 1);
+        assert_eq!(mission.path(), [id(4), id(3)]);
+        assert_eq!(mission.visited(), [id(1), id(4)]);
+        assert_eq!(mission.leg(), (id(4), id(3)));
+        let control = mission.control();
+        assert_eq!(control.path(), [id(4), id(3)]);
+        assert_eq!((control.path_len, control.path_index), (2, 1));
+        assert_eq!(control.next_landmark, id(3));
+        assert_eq!(control.next_is_goal, 1);
+        assert_eq!(control.desired_heading_rad, PI / 2.0);
+    }
+
+    #[test]
+    fn an_unintended_landmark_with_no_way_on_keeps_the_plan() {
+        let mut mission = mission();
+        mission.handle(E::Next, id(1), 1);
+        let transition = mission.handle(E::Arrival, id(5), 30);
+        assert!(!transition.replanned);
+        assert_eq!(mission.replans(), 0);
+        assert_eq!(mission.path(), [id(1), id(2), id(3)]);
+        assert_eq!(mission.visited(), [id(1), id(5)]);
+        assert_eq!(mission.leg(), (id(1), id(2)));
+    }
+
+    #[test]
+    fn a_path_that_is_not_a_walk_on_the_map_is_refused() {
+        let refused = |path: Vec<LandmarkId>| Mission::new(square(), path).unwrap_err();
+        assert_eq!(
+            refused(vec![id(1)]),
+            MissionError::Path(PathError::TooShort(1))
+        );
+        assert_eq!(
+            refused(vec![id(1), id(3)]),
+            MissionError::Path(PathError::NotAdjacent {
+                index: 1,
+                from: id(1),
+                to: id(3)
+            })
+        );
+        assert!(matches!(
+            refused(vec![id(1); MAX_PATH + 1]),
+            MissionError::Path(PathError::TooLong(_))
+        ));
+    }
+}

@@ -438,3 +438,127 @@ pub fn run(
 ) -> Result<(RunSummary, Vec<Pose>), EngineError> {
     Ok(Engine::new(scenario, options)?.run_to_end())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use frames::ModuleMask;
+
+    fn small() -> Scenario {
+        map::scenario::load("small").unwrap()
+    }
+
+    fn options(method: RunMethod, seed: u64) -> RunOptions {
+        RunOptions {
+            method,
+            seed,
+            keep_trajectory: true,
+        }
+    }
+
+    /// The modules a command says it took: composed, or active and stale.
+    fn taken(command: &MotorCommand) -> ModuleMask {
+        ModuleMask(command.composed.0 | command.stale.0)
+    }
+
+    #[test]
+    fn the_same_seed_gives_the_same_run_and_another_seed_another() {
+        let scenario = small();
+        assert!(scenario.noise.psd_sd_cm > 0.0 && scenario.noise.wheel_slip_sd > 0.0);
+        for method in [RunMethod::Pf, RunMethod::Sa] {
+            let (first, poses) = run(&scenario, options(method, 7)).unwrap();
+            let (again, poses_again) = run(&scenario, options(method, 7)).unwrap();
+            assert_eq!(first, again, "{method}");
+            assert_eq!(poses, poses_again, "{method}");
+            let (other, _) = run(&scenario, options(method, 8)).unwrap();
+            // The seed drives the sensor and slip noise, so the trajectory moves with it.
+            assert_ne!(first.trajectory_hash, other.trajectory_hash, "{method}");
+        }
+    }
+
+    #[test]
+    fn a_run_ends_at_the_goal_tick_with_goal_tick_plus_one_steps() {
+        let scenario = small();
+        let mut engine = Engine::new(&scenario, options(RunMethod::Pf, 1)).unwrap();
+        while !engine.is_done() {
+            engine.step();
+        }
+        let tick = engine.tick();
+        // Stepping a finished run changes nothing.
+        let pose = engine.plant().pose();
+        engine.step();
+        assert_eq!(engine.tick(), tick);
+        assert_eq!(engine.plant().pose(), pose);
+        assert!(engine.mission().is_finished());
+        assert_eq!(engine.state_name(), "Goal");
+        let (summary, poses) = engine.finish();
+        assert!(summary.reached_goal);
+        let goal = summary.events.last().unwrap();
+        assert_eq!(goal.event, "GOAL");
+        assert_eq!(goal.state, "Goal");
+        assert_eq!(summary.steps, goal.tick + 1);
+        assert!(summary.steps < scenario.max_steps);
+        // Poses 0..=goal tick, and the hash is theirs.
+        assert_eq!(poses.len() as u64, summary.steps);
+        let mut hash = TrajectoryHash::default();
+        for p in &poses {
+            hash.push(p.position.x, p.position.y, p.heading_rad);
+        }
+        assert_eq!(summary.trajectory_hash, format!("{:016x}", hash.value()));
+        let path: Vec<String> = scenario.path.iter().map(ToString::to_string).collect();
+        assert_eq!(summary.landmarks_visited, path);
+    }
+
+    #[test]
+    fn a_run_at_the_step_limit_ends_on_the_pose_reached() {
+        let mut scenario = small();
+        scenario.max_steps = 40;
+        let (summary, poses) = run(&scenario, options(RunMethod::Pf, 1)).unwrap();
+        assert!(!summary.reached_goal);
+        assert_eq!(summary.steps, 40);
+        // Poses 0..=40: the start of every tick and the pose after the last step.
+        assert_eq!(poses.len(), 41);
+        let (longer, longer_poses) = {
+            let mut scenario = small();
+            scenario.max_steps = 41;
+            run(&scenario, options(RunMethod::Pf, 1)).unwrap()
+        };
+        assert_eq!(longer.steps, 41);
+        // The first 40 steps are the same run: a limit only cuts it.
+        assert_eq!(longer_poses[..41], poses[..]);
+    }
+
+    #[test]
+    fn a_switch_holds_from_the_tick_after_its_event() {
+        for method in [RunMethod::Pf, RunMethod::Sa] {
+            let scenario = small();
+            let mut engine = Engine::new(&scenario, options(method, 3)).unwrap();
+            let mut switches = 0;
+            while !engine.is_done() {
+                let tick = engine.tick();
+                let before = *engine.mission().active_set();
+                let events = engine.mission().active_set().events_handled;
+                engine.step();
+                let command = *engine.last_command();
+                assert_eq!(command.header.tick, tick);
+                // Tick k composes with the set in force before its own events.
+                assert_eq!(command.active_epoch, before.epoch, "{method} tick {tick}");
+                assert_eq!(taken(&command), before.modules, "{method} tick {tick}");
+                let after = *engine.mission().active_set();
+                if after.epoch != before.epoch {
+                    assert!(after.events_handled > events);
+                    assert_eq!(after.effective_tick, tick + 1, "{method} tick {tick}");
+                    switches += 1;
+                    if !engine.is_done() {
+                        engine.step();
+                        let next = engine.last_command();
+                        assert_eq!(next.active_epoch, after.epoch, "{method} tick {}", tick + 1);
+                        assert_eq!(taken(next), after.modules, "{method} tick {}", tick + 1);
+                    }
+                }
+            }
+            // Arrival → Next LM → Found → Arrival → Next LM → Found → Arrival → Goal at least.
+            assert!(switches >= 5, "{method}: {switches} switches");
+        }
+    }
+}

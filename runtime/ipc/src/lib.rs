@@ -73,8 +73,8 @@ pub use root_dir::{
     private_roots, root_for,
 };
 pub use rt::{
-    RtError, ignore_file_size_signal, lock_memory, monotonic_ns, realtime_ns, set_affinity,
-    set_fifo_priority, set_parent_death_signal,
+    RtError, allowed_cpus, ignore_file_size_signal, lock_memory, monotonic_ns, realtime_ns,
+    set_affinity, set_fifo_priority, set_parent_death_signal,
 };
 pub use run_id::{MAX_RUN_ID_LEN, RunId, RunIdError};
 pub use service::PrivateIpc;

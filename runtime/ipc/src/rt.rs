@@ -97,6 +97,23 @@ pub fn set_affinity(cpus: &[usize]) -> Result<(), RtError> {
     Ok(())
 }
 
+/// The CPUs the calling thread may run on (its affinity mask: under a cpuset or `taskset` not
+/// necessarily 0..n), in increasing order.
+pub fn allowed_cpus() -> Result<Vec<usize>, RtError> {
+    // SAFETY: cpu_set_t is plain data for which all-zero is the empty set.
+    let mut set: libc::cpu_set_t = unsafe { std::mem::zeroed() };
+    // SAFETY: `set` is a valid cpu_set_t of the size passed; pid 0 is the caller.
+    if unsafe { libc::sched_getaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &mut set) } != 0
+    {
+        return Err(refused("sched_getaffinity".to_owned()));
+    }
+    let capacity = 8 * std::mem::size_of::<libc::cpu_set_t>();
+    Ok((0..capacity)
+        // SAFETY: CPU_ISSET reads an index below the set's capacity.
+        .filter(|&cpu| unsafe { libc::CPU_ISSET(cpu, &set) })
+        .collect())
+}
+
 /// Asks the kernel to send `signal` (normally `libc::SIGKILL`) to this process when its parent
 /// thread dies, so that children of a killed supervisor do not live on.
 ///
@@ -166,13 +183,28 @@ mod tests {
     }
 
     #[test]
-    fn affinity_to_every_current_cpu_is_accepted() {
-        // Pinning a test thread to all CPUs changes nothing for the other tests.
-        let all: Vec<usize> = (0..std::thread::available_parallelism().unwrap().get()).collect();
-        std::thread::spawn(move || set_affinity(&all).map_err(|e| e.to_string()))
+    fn affinity_to_the_allowed_cpus_is_accepted_and_read_back() {
+        // The CPUs this process may use, whatever they are (a cpuset may leave out CPU 0): the
+        // kernel accepts any subset of them. Each pinning happens in a thread of its own, so the
+        // other tests keep their affinity.
+        let allowed = allowed_cpus().unwrap();
+        assert!(!allowed.is_empty());
+        assert!(
+            allowed.windows(2).all(|pair| pair[0] < pair[1]),
+            "{allowed:?}"
+        );
+        let pin_and_read = |cpus: Vec<usize>| {
+            std::thread::spawn(move || {
+                set_affinity(&cpus).map_err(|e| e.to_string())?;
+                allowed_cpus().map_err(|e| e.to_string())
+            })
             .join()
             .unwrap()
-            .unwrap();
+            .unwrap()
+        };
+        assert_eq!(pin_and_read(allowed.clone()), allowed);
+        let last = *allowed.last().unwrap();
+        assert_eq!(pin_and_read(vec![last]), [last]);
     }
 
     #[test]

@@ -170,22 +170,51 @@ mod tests {
     }
 
     #[test]
-    fn a_probe_wakes_about_once_per_millisecond_and_reports_its_window() {
-        let probe = GapProbe::start(&[0]).unwrap();
-        std::thread::sleep(std::time::Duration::from_millis(60));
+    fn a_probe_accounts_for_its_whole_window_in_wake_periods_and_lateness() {
+        // Any CPU this process may use (a cpuset may leave out CPU 0).
+        let cpu = ipc::allowed_cpus().unwrap()[0];
+        let probe = GapProbe::start(&[cpu]).unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(300));
         let seen = probe.stop();
         assert_eq!(seen.len(), 1);
-        let cpu = &seen[0];
-        assert_eq!(cpu.cpu, 0);
-        assert!(cpu.wakes >= 5, "{cpu:?}");
-        assert!(cpu.wakes <= 61, "{cpu:?}");
-        assert!(cpu.window_ns.1 > cpu.window_ns.0);
-        assert_eq!(cpu.stall_count as usize, cpu.stalls.len());
-        assert!((0.0..=1.0).contains(&cpu.stalled_share()));
+        let probe = &seen[0];
+        assert_eq!(probe.cpu, cpu);
+        assert!(probe.pinned, "{probe:?}");
+        let window = probe.window_ns.1 - probe.window_ns.0;
+        // Each cycle sleeps until a full period after the previous wake-up (an absolute sleep
+        // never returns early): the wake-ups fit in the window, however fast the machine.
+        assert!(probe.wakes * PROBE_PERIOD_NS <= window, "{probe:?}");
+        // And each cycle is a period plus its lateness: a lateness past the threshold is a
+        // stall, counted in full; the others are at most the threshold each. What is left is
+        // the tail from the last wake-up to the end of the window (a flag check and a clock
+        // read). So however long the machine stalled (this VM loses its vCPUs for up to 90 ms,
+        // and the test thread may not even have started the probe for a while), the probe
+        // cannot lose time: every part of the window is a wake period or seen lateness. The
+        // tail's allowance, 50 ms, is for a probe not under SCHED_FIFO (no root) preempted
+        // there; under SCHED_FIFO it is microseconds.
+        const TAIL_NS: u64 = 50_000_000;
+        let bound = probe.wakes * PROBE_PERIOD_NS
+            + probe.stalled_ns
+            + (probe.wakes - probe.stall_count) * STALL_THRESHOLD_NS
+            + TAIL_NS;
         assert!(
-            cpu.stalls
-                .iter()
-                .all(|s| s.length_ns() > STALL_THRESHOLD_NS)
+            window <= bound,
+            "window {window} ns > {bound} ns: {probe:?}"
         );
+        assert_eq!(probe.stall_count as usize, probe.stalls.len());
+        assert!(probe.stall_count <= probe.wakes);
+        let stored: u64 = probe.stalls.iter().map(Stall::length_ns).sum();
+        assert_eq!(stored, probe.stalled_ns);
+        assert!((0.0..=1.0).contains(&probe.stalled_share()));
+        for stall in &probe.stalls {
+            assert_eq!(stall.cpu, cpu);
+            assert!(stall.length_ns() > STALL_THRESHOLD_NS, "{stall:?}");
+            assert!(stall.length_ns() <= probe.max_lateness_ns, "{stall:?}");
+            assert!(
+                stall.overlaps(probe.window_ns.0, probe.window_ns.1),
+                "{stall:?}"
+            );
+        }
+        assert!(probe.max_lateness_ns <= window);
     }
 }

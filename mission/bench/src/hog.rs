@@ -74,15 +74,46 @@ fn hog(cpu: usize, stop: &AtomicBool) -> HogThread {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::time::{Duration, Instant};
+
+    /// CPU time, ns, of this process's thread named `name` (`/proc/self/task/*/schedstat`);
+    /// `None` once no such thread exists.
+    fn thread_cpu_ns(name: &str) -> Option<u64> {
+        for task in std::fs::read_dir("/proc/self/task").ok()?.flatten() {
+            let comm = std::fs::read_to_string(task.path().join("comm")).unwrap_or_default();
+            if comm.trim_end() == name {
+                let stat = std::fs::read_to_string(task.path().join("schedstat")).ok()?;
+                return stat.split_whitespace().next()?.parse().ok();
+            }
+        }
+        None
+    }
 
     #[test]
     fn a_hog_thread_runs_niced_until_stopped() {
-        let hog = CpuHog::start(&[0]).unwrap();
-        std::thread::sleep(std::time::Duration::from_millis(30));
+        let cpu = ipc::allowed_cpus().unwrap()[0];
+        let hog = CpuHog::start(&[cpu]).unwrap();
+        // At nice 19 on a CPU other builds keep busy, the hog gets a small share (CFS gives
+        // every runnable thread one, but when depends on the load, not on this code): wait
+        // until the kernel says it has run for 5 ms, far more than starting it takes, so it
+        // must have been in its busy loop. 60 s is only the bound past which the test calls
+        // it stuck.
+        let name = format!("cpu-hog-{cpu}");
+        let deadline = Instant::now() + Duration::from_secs(60);
+        // (A thread takes its name once it runs: until then it is not found.)
+        while thread_cpu_ns(&name).is_none_or(|ns| ns < 5_000_000) {
+            assert!(
+                Instant::now() < deadline,
+                "{name} never ran for 5 ms of CPU"
+            );
+            std::thread::sleep(Duration::from_millis(5));
+        }
         let threads = hog.stop();
         assert_eq!(threads.len(), 1);
-        assert_eq!(threads[0].cpu, 0);
+        assert_eq!(threads[0].cpu, cpu);
+        assert!(threads[0].pinned);
+        // Raising one's own nice value needs no privilege.
         assert!(threads[0].niced);
-        assert!(threads[0].rounds > 0);
+        assert!(threads[0].rounds > 0, "{:?}", threads[0]);
     }
 }

@@ -111,9 +111,28 @@ mod tests {
     }
 
     #[test]
-    fn this_machine_reports_cpu_times() {
+    fn this_machine_reports_steal_within_the_time_that_passed() {
         let times = read_cpu_times().unwrap();
         assert!(times.total_ticks > 0);
-        assert!(StealWindow::open().steal_ms().unwrap() >= 0.0);
+        assert!(times.steal_ticks <= times.total_ticks, "{times:?}");
+        // Steal is time some CPU wanted to run and did not: over a window it cannot exceed the
+        // window times the CPUs, plus one counter tick per CPU (the counters advance in whole
+        // ticks, so a reading may include a tick begun before the window opened).
+        let cpus = std::fs::read_to_string("/proc/stat")
+            .unwrap()
+            .lines()
+            .filter(|l| l.starts_with("cpu") && !l.starts_with("cpu "))
+            .count() as f64;
+        assert!(cpus >= 1.0);
+        let tick_ms = 1_000.0 / ticks_per_second() as f64;
+        let started = std::time::Instant::now();
+        let window = StealWindow::open();
+        std::thread::sleep(std::time::Duration::from_millis(50));
+        let steal_ms = window.steal_ms().expect("/proc/stat read twice");
+        let elapsed_ms = started.elapsed().as_secs_f64() * 1_000.0;
+        assert!(
+            steal_ms <= cpus * (elapsed_ms + tick_ms),
+            "{steal_ms} ms of steal in {elapsed_ms} ms on {cpus} CPUs"
+        );
     }
 }

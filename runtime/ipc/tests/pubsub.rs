@@ -102,19 +102,23 @@ fn a_waiter_is_woken_by_a_publisher_on_another_thread() {
         let subscriber = node.subscriber::<PotentialFrame>(AVOID).unwrap();
         let waiter = node.waiter(&[AVOID]).unwrap();
         let writer_run = run.clone();
+        let (read_tx, read_rx) = std::sync::mpsc::channel::<()>();
         let writer = std::thread::spawn(move || {
             let node = IpcNode::create(&writer_run, "writer-thread").unwrap();
             let publisher = node.publisher::<PotentialFrame>(AVOID).unwrap();
+            // Most likely the reader is asleep in its wait by now; if it is not, the wake
+            // is still pending for it, and the test holds either way.
             std::thread::sleep(Duration::from_millis(20));
             publisher.publish(&potential(9)).unwrap();
-            // Keep the port until the reader had a chance to read.
-            std::thread::sleep(Duration::from_millis(200));
+            // The frame lives in the publisher's memory: keep the port until the reader says
+            // it has read (or gave up: its end of the channel is dropped).
+            let _ = read_rx.recv();
         });
-        assert!(matches!(
-            waiter.wait(PATIENCE).unwrap(),
-            WaitOutcome::Ready(_)
-        ));
-        assert_eq!(subscriber.latest().map(|f| f.header.tick), Some(9));
+        let woken = waiter.wait(PATIENCE).unwrap();
+        let read = subscriber.latest().map(|f| f.header.tick);
+        drop(read_tx);
+        assert!(matches!(woken, WaitOutcome::Ready(_)), "{woken:?}");
+        assert_eq!(read, Some(9));
         writer.join().unwrap();
     });
 }

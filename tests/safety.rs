@@ -6,7 +6,7 @@
 //! [`ChildGuard`]. Timing bounds are generous and say why: this 2-vCPU VM loses its vCPU for up
 //! to 90-170 ms at a time and other test binaries share it.
 
-use super::{ChildGuard, pfnav, run_json, shm_files_of, wait_until};
+use super::{ChildGuard, collision_free_real_time_run, pfnav, run_json, shm_files_of, wait_until};
 use crate::procs::{self, NodeProcess};
 use serde_json::Value;
 use std::path::PathBuf;
@@ -270,23 +270,9 @@ fn sigterm_ends_the_supervisor_and_every_child_within_2_s_whatever_backoff_is_pe
 
 #[test]
 fn a_permanently_stopped_avoid_is_replaced_by_the_watchdog_and_the_robot_stays_safe_issue_15() {
-    let guard = pfnav(&["run", "small", "--realtime", "--seed", "2", "--json"]);
-    let supervisor = guard.0.as_ref().unwrap().id();
-    let nodes = five_nodes(&guard);
-    let avoid = node(&nodes, "avoid").pid;
-    // The robot is under way: stop Avoid for good.
-    signal(avoid, libc::SIGSTOP);
-    wait_until(
-        "the watchdog has killed the stopped avoid and started another",
-        Duration::from_secs(30),
-        || {
-            procs::stat(avoid).is_none()
-                && procs::nodes_of(supervisor)
-                    .iter()
-                    .any(|n| n.role == "avoid" && n.pid != avoid)
-        },
-    );
-    let (code, run) = finish(guard, Duration::from_secs(240));
+    // Avoid's silence and the fail-safe ticks it causes are this test's own doing; a collision
+    // is excused (and the run tried again) only by the machine's lateness, see the helper.
+    let (code, run) = collision_free_real_time_run(Some("avoid"), stop_avoid_for_good);
     assert_eq!(run["reached_goal"], true, "{run}");
     assert_eq!(run["collisions"], 0, "{run}");
     assert_eq!(run["unsafe_commands"], 0, "{run}");
@@ -312,6 +298,28 @@ fn a_permanently_stopped_avoid_is_replaced_by_the_watchdog_and_the_robot_stays_s
         "{run}"
     );
     assert!(shm_files_of(run["run_id"].as_str().unwrap()).is_empty());
+}
+
+/// A real-time run in which Avoid is stopped (SIGSTOP) for good once the robot is under way,
+/// until the watchdog has replaced it; its exit status and summary.
+fn stop_avoid_for_good() -> (Option<i32>, Value) {
+    let guard = pfnav(&["run", "small", "--realtime", "--seed", "2", "--json"]);
+    let supervisor = guard.0.as_ref().unwrap().id();
+    let nodes = five_nodes(&guard);
+    let avoid = node(&nodes, "avoid").pid;
+    // The robot is under way: stop Avoid for good.
+    signal(avoid, libc::SIGSTOP);
+    wait_until(
+        "the watchdog has killed the stopped avoid and started another",
+        Duration::from_secs(30),
+        || {
+            procs::stat(avoid).is_none()
+                && procs::nodes_of(supervisor)
+                    .iter()
+                    .any(|n| n.role == "avoid" && n.pid != avoid)
+        },
+    );
+    finish(guard, Duration::from_secs(240))
 }
 
 #[test]

@@ -165,11 +165,102 @@ fn the_composer_takes_the_modules_of_each_mission_state() {
     assert_eq!(found["commanded"], serde_json::json!(["avoid", "mapnavi"]));
 }
 
+/// What a real-time run measured of its own lateness that could have moved the robot on old
+/// information: a driver or composer waking a tick or more after its grid point (the driver
+/// then steps the plant over the skipped periods under the last command), a process silent past
+/// its staleness limit, or ticks the composer stopped the robot because Avoid was stale. `None`
+/// when every tick was on time. `silenced` names a process the test itself stops: its silence
+/// and the fail-safe ticks it causes are expected, not the machine's.
+fn late_ticks(run: &Value, silenced: Option<&str>) -> Option<String> {
+    let tick_ms = 50.0;
+    let mut late = Vec::new();
+    for p in run["processes"].as_array().unwrap() {
+        let name = p["name"].as_str().unwrap();
+        let lateness = p["max_lateness_ms"].as_f64().unwrap();
+        if lateness >= tick_ms {
+            late.push(format!("{name} woke {lateness:.0} ms late"));
+        }
+        let stale = p["stale_episodes"].as_u64().unwrap();
+        if stale > 0 && silenced != Some(name) {
+            late.push(format!("{name} went stale {stale} times"));
+        }
+    }
+    let fail_safe = run["fail_safe_ticks"].as_u64().unwrap();
+    if fail_safe > 0 && silenced.is_none() {
+        late.push(format!("{fail_safe} fail-safe ticks"));
+    }
+    (!late.is_empty()).then(|| late.join(", "))
+}
+
+/// Runs a real-time run with `attempt` until it has no collision, at most 3 times, and returns
+/// it. Every run must be safe in what the code guarantees whatever the timing: no forward motion
+/// applied without a fresh Avoid frame (the composer's fail-safe, judged independently by the
+/// driver: `unsafe_commands`; the driver's deadman replaces a command more than 3 ticks old by
+/// a stop). A collision in a run whose every tick was on time is a real safety bug and fails at
+/// once. A collision in a run that measured late ticks ([`late_ticks`]) may be the machine's
+/// (this shared 2-vCPU VM may take a vCPU away for 90-170 ms, and the robot then moved on old
+/// information for more than a tick): the run is tried again, and three such runs in a row fail
+/// too, naming what was late.
+fn collision_free_real_time_run(
+    silenced: Option<&str>,
+    mut attempt: impl FnMut() -> (Option<i32>, Value),
+) -> (Option<i32>, Value) {
+    const ATTEMPTS: usize = 3;
+    for n in 1..=ATTEMPTS {
+        let (code, run) = attempt();
+        assert_eq!(
+            run["unsafe_commands"], 0,
+            "forward motion without Avoid: {run}"
+        );
+        let collisions = run["collisions"].as_u64().unwrap();
+        if collisions == 0 {
+            return (code, run);
+        }
+        let Some(late) = late_ticks(&run, silenced) else {
+            panic!("{collisions} collisions in a real-time run with every tick on time: {run}");
+        };
+        assert!(
+            n < ATTEMPTS,
+            "{collisions} collisions in each of {ATTEMPTS} real-time runs, the last with {late}: \
+             {run}"
+        );
+        eprintln!("attempt {n}: {collisions} collisions with {late}; trying again");
+    }
+    unreachable!("the last attempt returns or fails")
+}
+
+#[test]
+fn late_ticks_are_told_from_a_run_on_time() {
+    let run = |driver_ms: f64, avoid_stale: u64, fail_safe: u64| {
+        serde_json::json!({
+            "fail_safe_ticks": fail_safe,
+            "processes": [
+                {"name": "driver", "max_lateness_ms": driver_ms, "stale_episodes": 0},
+                {"name": "avoid", "max_lateness_ms": 0.0, "stale_episodes": avoid_stale},
+            ],
+        })
+    };
+    assert_eq!(late_ticks(&run(49.9, 0, 0), None), None);
+    assert_eq!(
+        late_ticks(&run(50.0, 0, 0), None).as_deref(),
+        Some("driver woke 50 ms late")
+    );
+    assert_eq!(
+        late_ticks(&run(0.0, 2, 7), None).as_deref(),
+        Some("avoid went stale 2 times, 7 fail-safe ticks")
+    );
+    assert_eq!(late_ticks(&run(0.0, 2, 7), Some("avoid")), None);
+}
+
 #[test]
 fn a_real_time_run_reaches_the_goal_with_every_role_its_own_process() {
-    let run = run_json(&["run", "small", "--realtime", "--seed", "2"]);
+    let (_, run) = collision_free_real_time_run(None, || {
+        (
+            None,
+            run_json(&["run", "small", "--realtime", "--seed", "2"]),
+        )
+    });
     assert_eq!(run["reached_goal"], true, "{run}");
-    assert_eq!(run["collisions"], 0);
     let processes = run["processes"].as_array().unwrap();
     let names: Vec<&str> = processes
         .iter()

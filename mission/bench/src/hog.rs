@@ -76,15 +76,24 @@ mod tests {
     use super::*;
     use std::time::{Duration, Instant};
 
-    /// CPU time, ns, of this process's thread named `name` (`/proc/self/task/*/schedstat`);
-    /// `None` once no such thread exists.
+    /// CPU time, ns, of this process's thread named `name`; `None` while no such thread
+    /// exists. From `/proc/self/task/*/schedstat` (ns), else from `stat`'s utime and stime,
+    /// which the kernel charges a whole clock tick at a time to the thread running then.
     fn thread_cpu_ns(name: &str) -> Option<u64> {
         for task in std::fs::read_dir("/proc/self/task").ok()?.flatten() {
             let comm = std::fs::read_to_string(task.path().join("comm")).unwrap_or_default();
-            if comm.trim_end() == name {
-                let stat = std::fs::read_to_string(task.path().join("schedstat")).ok()?;
+            if comm.trim_end() != name {
+                continue;
+            }
+            if let Ok(stat) = std::fs::read_to_string(task.path().join("schedstat")) {
                 return stat.split_whitespace().next()?.parse().ok();
             }
+            let stat = std::fs::read_to_string(task.path().join("stat")).ok()?;
+            // After the `(comm)` field: state is field 3, utime and stime fields 14 and 15.
+            let fields: Vec<&str> = stat.rsplit_once(')')?.1.split_whitespace().collect();
+            let ticks: u64 =
+                fields.get(11)?.parse::<u64>().ok()? + fields.get(12)?.parse::<u64>().ok()?;
+            return Some(ticks * 1_000_000_000 / crate::steal::ticks_per_second());
         }
         None
     }
@@ -95,16 +104,16 @@ mod tests {
         let hog = CpuHog::start(&[cpu]).unwrap();
         // At nice 19 on a CPU other builds keep busy, the hog gets a small share (CFS gives
         // every runnable thread one, but when depends on the load, not on this code): wait
-        // until the kernel says it has run for 5 ms, far more than starting it takes, so it
-        // must have been in its busy loop. 60 s is only the bound past which the test calls
-        // it stuck.
+        // until the kernel has charged it 30 ms of CPU (three clock ticks where only `stat`
+        // tells), far more than starting it takes, so it must have been in its busy loop.
+        // 60 s is only the bound past which the test calls it stuck.
         let name = format!("cpu-hog-{cpu}");
         let deadline = Instant::now() + Duration::from_secs(60);
         // (A thread takes its name once it runs: until then it is not found.)
-        while thread_cpu_ns(&name).is_none_or(|ns| ns < 5_000_000) {
+        while thread_cpu_ns(&name).is_none_or(|ns| ns < 30_000_000) {
             assert!(
                 Instant::now() < deadline,
-                "{name} never ran for 5 ms of CPU"
+                "{name} never ran for 30 ms of CPU"
             );
             std::thread::sleep(Duration::from_millis(5));
         }

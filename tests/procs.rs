@@ -26,6 +26,22 @@ pub fn stat(pid: i32) -> Option<(char, i32)> {
     Some((state, ppid))
 }
 
+/// When process `pid` started (field 22 of `/proc/<pid>/stat`, clock ticks after boot);
+/// `None` when there is no such process. With its pid it names one process: pids are reused,
+/// and fast here (`pid_max` is 32768 and the builds sharing the machine churn through them), so
+/// a pid alone may name another process by the time a test looks again.
+pub fn start_time(pid: i32) -> Option<u64> {
+    let text = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
+    let after = &text[text.rfind(')')? + 1..];
+    after.split_whitespace().nth(19)?.parse().ok()
+}
+
+/// Whether the process that had `pid` and started at `start` ([`start_time`], taken while it
+/// ran) has ended and been reaped: no process has that pid now, or another one does.
+pub fn ended(pid: i32, start: Option<u64>) -> bool {
+    start.is_none() || start_time(pid) != start
+}
+
 fn pids() -> Vec<i32> {
     let Ok(dir) = std::fs::read_dir("/proc") else {
         return Vec::new();

@@ -55,8 +55,9 @@ fn signal(pid: i32, signal: libc::c_int) {
 
 /// The node processes of the run supervised by `guard`, once all five run and the run is
 /// under way. A process that dies before the go ends the run (start-up fails fast), so tests
-/// that kill or stop one wait for the go: it follows within milliseconds of the five reporting
-/// ready; 2 s leave room for a loaded machine.
+/// that kill or stop one wait for the go: until the driver has published the pose of tick 1,
+/// which it does only after the go (tick 0 lies 200 ms after it). Waiting for that, not for a
+/// fixed time: on a loaded machine the five may take seconds to report ready.
 fn five_nodes(guard: &ChildGuard) -> Vec<NodeProcess> {
     let supervisor = guard.0.as_ref().unwrap().id();
     wait_until(
@@ -64,7 +65,19 @@ fn five_nodes(guard: &ChildGuard) -> Vec<NodeProcess> {
         Duration::from_secs(60),
         || procs::nodes_of(supervisor).len() == 5,
     );
-    std::thread::sleep(Duration::from_secs(2));
+    let run_id = procs::nodes_of(supervisor)[0].run_id.clone();
+    {
+        // A subscriber of the test's own, gone before the run ends (it removes the run's
+        // shared memory, which a live node would keep).
+        let run = ipc::RunId::new(&run_id).unwrap();
+        let node = ipc::IpcNode::create(&run, "test-go-watch").unwrap();
+        let pose = node
+            .subscriber::<frames::PoseFrame>(ipc::Topic::Pose)
+            .unwrap();
+        wait_until("the run is under way", Duration::from_secs(60), || {
+            pose.latest().is_some_and(|p| p.header.tick >= 1)
+        });
+    }
     let nodes = procs::nodes_of(supervisor);
     assert_eq!(nodes.len(), 5, "the run ended early: {nodes:?}");
     nodes
@@ -205,13 +218,14 @@ fn sigterm_ends_the_supervisor_and_every_child_within_2_s_whatever_backoff_is_pe
     let supervisor = guard.0.as_ref().unwrap().id();
     let nodes = five_nodes(&guard);
     let avoid = node(&nodes, "avoid").pid;
+    let avoid_start = procs::start_time(avoid);
     signal(avoid, libc::SIGKILL);
     // The supervisor reaps the dead Avoid at once (no zombie) and waits out the backoff in its
     // event loop. 2 s: its loop looks every 50 ms at most; the rest is room for a loaded VM.
     wait_until(
         "the supervisor has reaped the killed avoid",
         Duration::from_secs(2),
-        || procs::stat(avoid).is_none(),
+        || procs::ended(avoid, avoid_start),
     );
     assert_eq!(procs::nodes_of(supervisor).len(), 4);
     assert!(
@@ -221,7 +235,10 @@ fn sigterm_ends_the_supervisor_and_every_child_within_2_s_whatever_backoff_is_pe
         "a zombie child: {:?}",
         procs::children_of(supervisor as i32)
     );
-    let children: Vec<i32> = procs::nodes_of(supervisor).iter().map(|n| n.pid).collect();
+    let children: Vec<(i32, Option<u64>)> = procs::nodes_of(supervisor)
+        .iter()
+        .map(|n| (n.pid, procs::start_time(n.pid)))
+        .collect();
     let sent = Instant::now();
     signal(supervisor as i32, libc::SIGTERM);
     let child = guard.0.as_mut().unwrap();
@@ -238,7 +255,11 @@ fn sigterm_ends_the_supervisor_and_every_child_within_2_s_whatever_backoff_is_pe
             sent.elapsed() < bound,
             "the supervisor was still running {bound:?} after SIGTERM"
         );
-        if answered.is_none() && children.iter().any(|&pid| procs::stat(pid).is_none()) {
+        if answered.is_none()
+            && children
+                .iter()
+                .any(|&(pid, start)| procs::ended(pid, start))
+        {
             answered = Some(sent.elapsed());
         }
         std::thread::sleep(Duration::from_millis(1));
@@ -248,7 +269,11 @@ fn sigterm_ends_the_supervisor_and_every_child_within_2_s_whatever_backoff_is_pe
     wait_until(
         "every child has ended",
         bound.saturating_sub(sent.elapsed()),
-        || children.iter().all(|&pid| procs::stat(pid).is_none()),
+        || {
+            children
+                .iter()
+                .all(|&(pid, start)| procs::ended(pid, start))
+        },
     );
     eprintln!(
         "SIGTERM to the first child gone (the supervisor's answer): {:.1} ms; to supervisor \
@@ -307,13 +332,14 @@ fn stop_avoid_for_good() -> (Option<i32>, Value) {
     let supervisor = guard.0.as_ref().unwrap().id();
     let nodes = five_nodes(&guard);
     let avoid = node(&nodes, "avoid").pid;
+    let avoid_start = procs::start_time(avoid);
     // The robot is under way: stop Avoid for good.
     signal(avoid, libc::SIGSTOP);
     wait_until(
         "the watchdog has killed the stopped avoid and started another",
         Duration::from_secs(30),
         || {
-            procs::stat(avoid).is_none()
+            procs::ended(avoid, avoid_start)
                 && procs::nodes_of(supervisor)
                     .iter()
                     .any(|n| n.role == "avoid" && n.pid != avoid)
@@ -354,6 +380,7 @@ fn pfnav_restart_acts_only_through_the_runs_own_supervisor_issue_15() {
     let run_id = nodes[0].run_id.clone();
     let second_run = five_nodes(&second)[0].run_id.clone();
     let avoid = node(&nodes, "avoid").pid;
+    let avoid_start = procs::start_time(avoid);
     // A process that only looks like a node of the run: the old `pfnav restart` killed it.
     let mut decoy = Command::new("bash")
         .args(["-c", "sleep 120; :", "node", "avoid", "--run-id", &run_id])
@@ -398,7 +425,10 @@ fn pfnav_restart_acts_only_through_the_runs_own_supervisor_issue_15() {
         )),
         "{stdout}"
     );
-    assert!(procs::stat(avoid).is_none(), "the run's avoid still runs");
+    assert!(
+        procs::ended(avoid, avoid_start),
+        "the run's avoid still runs"
+    );
     assert!(
         decoy.try_wait().unwrap().is_none(),
         "the look-alike process was touched"
@@ -418,7 +448,12 @@ fn pfnav_restart_acts_only_through_the_runs_own_supervisor_issue_15() {
         assert_eq!(run["reached_goal"], true, "{run}");
         assert_eq!(run["unsafe_commands"], 0, "{run}");
         assert_eq!(code, Some(0), "{run}");
-        assert_eq!(process(&run, "avoid")["restarts"], restarted, "{run}");
+        // Restarts asked for, exactly; on a starved machine the watchdog may add its own
+        // (Avoid silent past its 1.1 s limit), and counts them.
+        let avoid = process(&run, "avoid");
+        let asked =
+            avoid["restarts"].as_u64().unwrap() - avoid["watchdog_restarts"].as_u64().unwrap();
+        assert_eq!(asked, restarted, "{run}");
         assert!(shm_files_of(run["run_id"].as_str().unwrap()).is_empty());
     }
 }

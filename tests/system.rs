@@ -214,6 +214,9 @@ fn collision_free_real_time_run(
         );
         let collisions = run["collisions"].as_u64().unwrap();
         if collisions == 0 {
+            if let Some(late) = late_ticks(&run, silenced) {
+                eprintln!("attempt {n}: no collision, with {late}");
+            }
             return (code, run);
         }
         let Some(late) = late_ticks(&run, silenced) else {

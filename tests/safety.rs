@@ -365,7 +365,7 @@ fn pfnav_restart_acts_only_through_the_runs_own_supervisor_issue_15() {
     let (code, _, stderr) = restart(&["avoid"]);
     assert_eq!(code, Some(2), "{stderr}");
     assert!(
-        stderr.contains("runs are going: name one with --run-id")
+        stderr.contains("runs are going: name one (")
             && stderr.contains(&run_id)
             && stderr.contains(&second_run),
         "{stderr}"

@@ -1,7 +1,8 @@
-//! Asking a running supervisor to restart one of its processes (`pfnav restart`). The request
-//! goes over the run's restart topic and the supervisor does the rest: it ends only a child of
-//! its own, which it has not reaped (so the pid cannot have been reused), and starts the next
-//! generation. Nothing here signals a process.
+//! Asking a running supervisor to restart one of its processes (`pfnav restart`) or to end the
+//! run (`pfnav stop`). The request goes over the run's restart topic and the supervisor does the
+//! rest: it ends only a child of its own, which it has not reaped (so the pid cannot have been
+//! reused), and starts the next generation; or it ends the run as on Ctrl-C. Nothing here
+//! signals a process.
 
 use crate::supervisor::live_runs;
 use frames::{RestartOutcome, RestartReplyFrame, RestartRequestFrame};
@@ -27,7 +28,7 @@ pub enum RestartError {
         live: Vec<RunId>,
     },
     /// Several runs are going and none was named.
-    #[error("{} runs are going: name one with --run-id ({})", .0.len(), list(.0))]
+    #[error("{} runs are going: name one ({})", .0.len(), list(.0))]
     Ambiguous(Vec<RunId>),
     /// The run has no process of that name.
     #[error("run {run} has no process {name:?}; its processes are {}", .names.join(", "))]
@@ -60,6 +61,14 @@ pub enum RestartError {
     /// The supervisor did not answer in time.
     #[error("the supervisor of run {run} did not answer within {timeout:?}")]
     NoAnswer {
+        /// The run.
+        run: RunId,
+        /// How long we waited.
+        timeout: Duration,
+    },
+    /// The supervisor answered a stop request but its run had not ended in time.
+    #[error("the supervisor of run {run} is stopping the run but it had not ended within {timeout:?}")]
+    StillRunning {
         /// The run.
         run: RunId,
         /// How long we waited.
@@ -120,15 +129,76 @@ pub fn choose_run(asked: Option<&str>, live: Vec<RunId>) -> Result<RunId, Restar
     }
 }
 
+/// How long `pfnav stop` waits for the run to end once its supervisor has answered: it stops
+/// every process within its 1 s grace, and a recorded run gives its recorder up to 5 s more.
+pub const STOP_TIMEOUT: Duration = Duration::from_secs(20);
+
 /// Asks the supervisor of run `asked` (or of the only live run) to restart process `name`, and
 /// waits for its answer.
 pub fn request_restart(asked: Option<&str>, name: &str) -> Result<Restarted, RestartError> {
     let run = choose_run(asked, live_runs())?;
+    let request_id = ipc::realtime_ns() ^ (u64::from(std::process::id()) << 48);
+    let reply = ask(&run, RestartRequestFrame::new(request_id, name))?;
+    match reply.outcome() {
+        Some(RestartOutcome::Restarted) => Ok(Restarted {
+            run,
+            name: name.to_owned(),
+            old_pid: reply.old_pid,
+            new_pid: reply.new_pid,
+            generation: reply.generation,
+        }),
+        Some(RestartOutcome::UnknownProcess) => Err(RestartError::UnknownProcess {
+            run,
+            name: name.to_owned(),
+            names: reply.names(),
+        }),
+        Some(RestartOutcome::NotRestartable) => Err(RestartError::NotRestartable {
+            run,
+            name: name.to_owned(),
+        }),
+        Some(RestartOutcome::Busy) => Err(RestartError::Busy {
+            run,
+            name: name.to_owned(),
+        }),
+        Some(RestartOutcome::Stopping) | None => Err(RestartError::Ipc {
+            run,
+            message: format!("unexpected answer code {}", reply.outcome),
+        }),
+    }
+}
+
+/// Asks the supervisor of run `asked` (or of the only live run) to end the run, as on Ctrl-C,
+/// and waits until its supervisor has ended (at most [`STOP_TIMEOUT`]). Returns the run.
+pub fn request_stop(asked: Option<&str>) -> Result<RunId, RestartError> {
+    let run = choose_run(asked, live_runs())?;
+    let request_id = ipc::realtime_ns() ^ (u64::from(std::process::id()) << 48);
+    let reply = ask(&run, RestartRequestFrame::stop(request_id))?;
+    if reply.outcome() != Some(RestartOutcome::Stopping) {
+        return Err(RestartError::Ipc {
+            run,
+            message: format!("unexpected answer code {}", reply.outcome),
+        });
+    }
+    let deadline = Instant::now() + STOP_TIMEOUT;
+    while live_runs().contains(&run) {
+        if Instant::now() > deadline {
+            return Err(RestartError::StillRunning {
+                run,
+                timeout: STOP_TIMEOUT,
+            });
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    Ok(run)
+}
+
+/// Sends `request` to the supervisor of `run` and waits for the reply that carries its id.
+fn ask(run: &RunId, mut request: RestartRequestFrame) -> Result<RestartReplyFrame, RestartError> {
     let ipc_error = |message: String| RestartError::Ipc {
         run: run.clone(),
         message,
     };
-    let node = IpcNode::create(&run, &format!("restart-{}", std::process::id()))
+    let node = IpcNode::create(run, &format!("control-{}", std::process::id()))
         .map_err(|e| ipc_error(e.to_string()))?;
     // The reply port first, so that the answer cannot come before it.
     let replies = node
@@ -140,8 +210,7 @@ pub fn request_restart(asked: Option<&str>, name: &str) -> Result<Restarted, Res
     let requests = node
         .publisher::<RestartRequestFrame>(Topic::RestartRequests)
         .map_err(|e| ipc_error(e.to_string()))?;
-    let request_id = ipc::realtime_ns() ^ (u64::from(std::process::id()) << 48);
-    let mut request = RestartRequestFrame::new(request_id, name);
+    let request_id = request.request_id;
     request.header.stamp_ns = ipc::monotonic_ns();
     requests
         .publish(&request)
@@ -155,34 +224,12 @@ pub fn request_restart(asked: Option<&str>, name: &str) -> Result<Restarted, Res
             }
         });
         if let Some(reply) = answer {
-            return match reply.outcome() {
-                Some(RestartOutcome::Restarted) => Ok(Restarted {
-                    run,
-                    name: name.to_owned(),
-                    old_pid: reply.old_pid,
-                    new_pid: reply.new_pid,
-                    generation: reply.generation,
-                }),
-                Some(RestartOutcome::UnknownProcess) => Err(RestartError::UnknownProcess {
-                    run,
-                    name: name.to_owned(),
-                    names: reply.names(),
-                }),
-                Some(RestartOutcome::NotRestartable) => Err(RestartError::NotRestartable {
-                    run,
-                    name: name.to_owned(),
-                }),
-                Some(RestartOutcome::Busy) => Err(RestartError::Busy {
-                    run,
-                    name: name.to_owned(),
-                }),
-                None => Err(ipc_error(format!("unknown answer code {}", reply.outcome))),
-            };
+            return Ok(reply);
         }
         let left = deadline.saturating_duration_since(Instant::now());
         if left.is_zero() {
             return Err(RestartError::NoAnswer {
-                run,
+                run: run.clone(),
                 timeout: REPLY_TIMEOUT,
             });
         }
@@ -214,7 +261,7 @@ mod tests {
             .to_string();
         assert_eq!(
             message,
-            "2 runs are going: name one with --run-id (11-a, 22-b)"
+            "2 runs are going: name one (11-a, 22-b)"
         );
         let message = choose_run(Some("33-c"), vec![a]).unwrap_err().to_string();
         assert_eq!(message, "run 33-c is not going; live runs: 11-a");

@@ -16,8 +16,8 @@ use crate::node::{HEARTBEAT_NS, Mode};
 use anyhow::{Context, bail};
 use frames::{
     ActiveSetFrame, MissionEventFrame, MissionEventKind, ModuleControlFrame, MotorCommand,
-    NodeState, NodeStatusFrame, NoticeKind, PoseFrame, RestartOutcome, RestartReplyFrame,
-    RestartRequestFrame, RunNoticeFrame, TICK_PERIOD_NS,
+    NodeState, NodeStatusFrame, NoticeKind, PoseFrame, RequestAction, RestartOutcome,
+    RestartReplyFrame, RestartRequestFrame, RunNoticeFrame, TICK_PERIOD_NS,
 };
 use ipc::{IpcNode, Publisher, RunId, Subscriber, Topic, WaitOutcome};
 use map::scenario::Scenario;
@@ -350,6 +350,35 @@ pub struct SupervisedRun {
     pub unsafe_commands: u32,
     /// Restart times.
     pub restart_ms: RestartFigures,
+    /// How the run ended: at the goal, at the step limit, on SIGINT/SIGTERM or on a stop
+    /// request (`pfnav stop`).
+    pub ended_by: EndedBy,
+}
+
+/// How a supervised run ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum EndedBy {
+    /// The robot reached the goal.
+    Goal,
+    /// The scenario's step limit.
+    StepLimit,
+    /// SIGINT or SIGTERM (Ctrl-C).
+    Interrupted,
+    /// A stop request on the run's control topic (`pfnav stop`).
+    Stopped,
+}
+
+impl EndedBy {
+    /// How the summary says it.
+    pub fn describe(self) -> &'static str {
+        match self {
+            Self::Goal => "the goal",
+            Self::StepLimit => "the step limit",
+            Self::Interrupted => "an interrupt (SIGINT/SIGTERM)",
+            Self::Stopped => "a stop request (pfnav stop)",
+        }
+    }
 }
 
 struct Ports {
@@ -556,6 +585,7 @@ fn supervise_run(
         processes: reports,
         unsafe_commands: pose.unsafe_commands,
         restart_ms: RestartFigures::of(&restart_ms),
+        ended_by: outcome.ended_by,
     })
 }
 
@@ -654,6 +684,7 @@ struct Supervision<'a> {
 
 struct Outcome {
     reached_goal: bool,
+    ended_by: EndedBy,
     pose: PoseFrame,
     events: Vec<EventRecord>,
     mode_checks: Vec<ModeCheck>,
@@ -900,6 +931,7 @@ fn follow(
             ports.pose.latest_into(&mut pose);
             return Ok(Outcome {
                 reached_goal: false,
+                ended_by: EndedBy::Interrupted,
                 pose,
                 events,
                 mode_checks,
@@ -967,6 +999,7 @@ fn follow(
         if goal {
             return Ok(Outcome {
                 reached_goal: true,
+                ended_by: EndedBy::Goal,
                 pose,
                 events,
                 mode_checks,
@@ -975,7 +1008,18 @@ fn follow(
         let now = Instant::now();
         take_status(processes, ports, now);
         ports.pose.latest_into(&mut pose);
-        answer_restart_requests(processes, ports, ctx.launch, now);
+        if answer_restart_requests(processes, ports, ctx.launch, now) {
+            if options.progress {
+                eprintln!("\npfnav: stop requested (pfnav stop): stopping every process");
+            }
+            return Ok(Outcome {
+                reached_goal: false,
+                ended_by: EndedBy::Stopped,
+                pose,
+                events,
+                mode_checks,
+            });
+        }
         inject_chaos(
             processes,
             &options.chaos,
@@ -991,9 +1035,12 @@ fn follow(
         // A restarted observer gets the notices it missed (history) once the writer sends or
         // updates its connections; notices are rare, so update here.
         let _ = ports.notices.update_connections();
+        // Likewise the module control, for a tool that joins late (`pfnav top` shows the leg).
+        let _ = ports.control.update_connections();
         if pose.header.tick >= scenario.max_steps {
             return Ok(Outcome {
                 reached_goal: false,
+                ended_by: EndedBy::StepLimit,
                 pose,
                 events,
                 mode_checks,
@@ -1280,13 +1327,15 @@ fn start_due(
 
 /// Answers `pfnav restart`: kills the named process (its next generation starts at once, see
 /// [`schedule_restart`]) and replies once that has started; refuses an unknown name, a process
-/// that is never restarted, and one that is restarting already.
+/// that is never restarted, and one that is restarting already. Answers `pfnav stop` at once
+/// and returns true: the run then ends as on Ctrl-C.
 fn answer_restart_requests(
     processes: &mut [Process],
     ports: &Ports,
     launch: &Launch,
     now: Instant,
-) {
+) -> bool {
+    let mut stop = false;
     ports.restart_requests.drain(|request| {
         let name = request.name();
         let mut reply = RestartReplyFrame {
@@ -1295,6 +1344,12 @@ fn answer_restart_requests(
         };
         reply.header.stamp_ns = ipc::monotonic_ns();
         reply.set_names(&launch.names());
+        if request.action() == Some(RequestAction::Stop) {
+            stop = true;
+            reply.outcome = RestartOutcome::Stopping.code();
+            let _ = ports.restart_replies.publish(&reply);
+            return;
+        }
         let outcome = match processes.iter_mut().find(|p| p.spec.name == name) {
             None => RestartOutcome::UnknownProcess,
             Some(p)
@@ -1320,6 +1375,7 @@ fn answer_restart_requests(
         reply.outcome = outcome.code();
         let _ = ports.restart_replies.publish(&reply);
     });
+    stop
 }
 
 /// Follows restarts under way: re-publishes the mission to a restarted process once it is ready

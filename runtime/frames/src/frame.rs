@@ -703,16 +703,49 @@ fn read_text(field: &[u8]) -> String {
     String::from_utf8_lossy(&field[..end]).into_owned()
 }
 
-/// A request to a run's supervisor to restart one of its processes (`pfnav restart`): only the
-/// supervisor ends and starts processes, and only its own children.
+/// What a [`RestartRequestFrame`] asks of the supervisor.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum RequestAction {
+    /// Restart the named process (`pfnav restart`).
+    Restart,
+    /// End the run as on Ctrl-C (`pfnav stop`); the name is not used.
+    Stop,
+}
+
+impl RequestAction {
+    /// The code stored in frames (0, the default, is a restart: the request of version 1).
+    pub const fn code(self) -> u8 {
+        match self {
+            Self::Restart => 0,
+            Self::Stop => 1,
+        }
+    }
+
+    /// The action for a code.
+    pub const fn from_code(code: u8) -> Option<Self> {
+        match code {
+            0 => Some(Self::Restart),
+            1 => Some(Self::Stop),
+            _ => None,
+        }
+    }
+}
+
+/// A request to a run's supervisor (`pfnav restart`, `pfnav stop`): restart one of its
+/// processes, or end the run. Only the supervisor ends and starts processes, and only its own
+/// children.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ZeroCopySend)]
-#[type_name("pfnav.RestartRequestFrame.v1")]
+#[type_name("pfnav.RestartRequestFrame.v2")]
 pub struct RestartRequestFrame {
     /// Stamp of the request.
     pub header: FrameHeader,
     /// Chosen by the requester; the reply carries it back.
     pub request_id: u64,
+    /// A [`RequestAction`] code.
+    pub action: u8,
+    /// Reserved, zero.
+    pub reserved: [u8; 7],
     /// The process's launch name, UTF-8, NUL-padded.
     pub name: [u8; PROCESS_NAME_LEN],
 }
@@ -726,6 +759,20 @@ impl RestartRequestFrame {
         };
         write_text(&mut frame.name, name);
         frame
+    }
+
+    /// A request to end the run.
+    pub fn stop(request_id: u64) -> Self {
+        Self {
+            request_id,
+            action: RequestAction::Stop.code(),
+            ..Self::default()
+        }
+    }
+
+    /// The action asked, if its code is known.
+    pub fn action(&self) -> Option<RequestAction> {
+        RequestAction::from_code(self.action)
     }
 
     /// The process's launch name.
@@ -745,6 +792,8 @@ pub enum RestartOutcome {
     NotRestartable,
     /// The process is restarting already.
     Busy,
+    /// The run is ending, as asked by a stop request.
+    Stopping,
 }
 
 impl RestartOutcome {
@@ -755,6 +804,7 @@ impl RestartOutcome {
             Self::UnknownProcess => 2,
             Self::NotRestartable => 3,
             Self::Busy => 4,
+            Self::Stopping => 5,
         }
     }
 
@@ -765,6 +815,7 @@ impl RestartOutcome {
             2 => Some(Self::UnknownProcess),
             3 => Some(Self::NotRestartable),
             4 => Some(Self::Busy),
+            5 => Some(Self::Stopping),
             _ => None,
         }
     }
@@ -773,7 +824,7 @@ impl RestartOutcome {
 /// The supervisor's answer to a [`RestartRequestFrame`].
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ZeroCopySend)]
-#[type_name("pfnav.RestartReplyFrame.v1")]
+#[type_name("pfnav.RestartReplyFrame.v2")]
 pub struct RestartReplyFrame {
     /// Stamp of the reply.
     pub header: FrameHeader,
@@ -1069,6 +1120,9 @@ mod tests {
             RestartRequestFrame::new(1, &long).name().len(),
             PROCESS_NAME_LEN
         );
+        assert_eq!(request.action(), Some(RequestAction::Restart));
+        let stop = RestartRequestFrame::stop(9);
+        assert_eq!((stop.request_id, stop.action()), (9, Some(RequestAction::Stop)));
         let mut reply = RestartReplyFrame::default();
         reply.set_names(&["driver", "avoid", "composer"]);
         assert_eq!(reply.names(), ["driver", "avoid", "composer"]);
@@ -1077,6 +1131,7 @@ mod tests {
             RestartOutcome::UnknownProcess,
             RestartOutcome::NotRestartable,
             RestartOutcome::Busy,
+            RestartOutcome::Stopping,
         ] {
             reply.outcome = outcome.code();
             assert_eq!(reply.outcome(), Some(outcome));

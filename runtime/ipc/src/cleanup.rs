@@ -127,7 +127,7 @@ pub fn runs_with_files() -> Vec<RunId> {
 
 /// The user's private roots that exist and are theirs, not writable by others: cleanup never
 /// makes a root, and never enters one it would refuse to run in.
-fn own_roots() -> Vec<PathBuf> {
+pub(crate) fn own_roots() -> Vec<PathBuf> {
     let uid = effective_uid();
     private_roots()
         .into_iter()

@@ -47,6 +47,7 @@
 mod cleanup;
 mod error;
 mod isolation;
+mod listing;
 mod names;
 mod node;
 mod port;
@@ -62,6 +63,7 @@ pub use cleanup::{
 };
 pub use error::{CleanupError, NodeError, OpenError, PrivateRootError, PublishError, WaitError};
 pub use isolation::{resource_prefix, run_config};
+pub use listing::{ListError, LiveNode, RunService, live_nodes, run_services};
 pub use names::{EVENT_SUFFIX, SERVICE_PREFIX, ServiceKind, Topic, service_name};
 pub use node::IpcNode;
 pub use port::{

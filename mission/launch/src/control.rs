@@ -67,7 +67,9 @@ pub enum RestartError {
         timeout: Duration,
     },
     /// The supervisor answered a stop request but its run had not ended in time.
-    #[error("the supervisor of run {run} is stopping the run but it had not ended within {timeout:?}")]
+    #[error(
+        "the supervisor of run {run} is stopping the run but it had not ended within {timeout:?}"
+    )]
     StillRunning {
         /// The run.
         run: RunId,
@@ -259,10 +261,7 @@ mod tests {
         let message = choose_run(None, vec![a.clone(), b.clone()])
             .unwrap_err()
             .to_string();
-        assert_eq!(
-            message,
-            "2 runs are going: name one (11-a, 22-b)"
-        );
+        assert_eq!(message, "2 runs are going: name one (11-a, 22-b)");
         let message = choose_run(Some("33-c"), vec![a]).unwrap_err().to_string();
         assert_eq!(message, "run 33-c is not going; live runs: 11-a");
         assert!(matches!(choose_run(None, vec![]), Err(RestartError::NoRun)));

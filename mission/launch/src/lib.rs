@@ -9,6 +9,7 @@
 //! and no logging.
 
 pub mod control;
+pub mod introspect;
 pub mod launch;
 pub mod node;
 pub mod supervisor;

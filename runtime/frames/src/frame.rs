@@ -1122,7 +1122,10 @@ mod tests {
         );
         assert_eq!(request.action(), Some(RequestAction::Restart));
         let stop = RestartRequestFrame::stop(9);
-        assert_eq!((stop.request_id, stop.action()), (9, Some(RequestAction::Stop)));
+        assert_eq!(
+            (stop.request_id, stop.action()),
+            (9, Some(RequestAction::Stop))
+        );
         let mut reply = RestartReplyFrame::default();
         reply.set_names(&["driver", "avoid", "composer"]);
         assert_eq!(reply.names(), ["driver", "avoid", "composer"]);

@@ -10,9 +10,13 @@ mod export;
 mod inspect;
 mod live;
 mod map;
+mod ps;
 mod replay;
 pub mod restart;
 mod run;
+mod stop;
+mod top;
+mod topic;
 
 /// pfnav: a multi-process robot runtime that composes behaviour modules as potential functions
 /// (Oikawa et al., 2007).
@@ -47,6 +51,14 @@ enum Command {
     /// Hot-restart one process (avoid, compass, mapnavi, composer) of a running system, through
     /// its supervisor.
     Restart(restart::RestartArgs),
+    /// End a running system as Ctrl-C would, through its supervisor.
+    Stop(stop::StopArgs),
+    /// The runs going and their processes: pid, generation, state, ticks, misses, lateness.
+    Ps(ps::PsArgs),
+    /// A running system's topics: list them, echo their frames, measure their rate.
+    Topic(topic::TopicArgs),
+    /// A live terminal view of a run: processes, mission, command, each module's PF.
+    Top(top::TopArgs),
     /// Internal: one process of a run, started by the supervisor.
     #[command(hide = true)]
     Node(launch::node::NodeArgs),
@@ -66,6 +78,10 @@ pub fn main() -> ExitCode {
         Command::Experiment(args) => experiment::run(args),
         Command::Node(args) => launch::node::main(args),
         Command::Restart(args) => restart::run(args),
+        Command::Stop(args) => stop::run(args),
+        Command::Ps(args) => ps::run(args),
+        Command::Topic(args) => topic::run(args),
+        Command::Top(args) => top::run(args),
         Command::Bench(args) => bench::run(args),
         Command::Replay(args) => replay::run(args),
         Command::Inspect(args) => inspect::run(args),

@@ -11,14 +11,15 @@ use std::process::ExitCode;
 pub struct RestartArgs {
     /// The process to restart, by its launch name (built in: avoid, compass, mapnavi, composer).
     pub process: String,
-    /// The run it belongs to (as printed by `pfnav run`); needed when several runs are going.
-    #[arg(long)]
-    pub run_id: Option<String>,
+    /// The run it belongs to (as printed by `pfnav run` and `pfnav ps`); needed when several
+    /// runs are going. `--run-id` is the same.
+    #[arg(long = "run", visible_alias = "run-id")]
+    pub run: Option<String>,
 }
 
 /// Runs `pfnav restart`.
 pub fn run(args: RestartArgs) -> anyhow::Result<ExitCode> {
-    let done = launch::control::request_restart(args.run_id.as_deref(), &args.process)?;
+    let done = launch::control::request_restart(args.run.as_deref(), &args.process)?;
     println!(
         "restarted {} of run {}: pid {} ended, pid {} started (generation {})",
         done.name, done.run, done.old_pid, done.new_pid, done.generation

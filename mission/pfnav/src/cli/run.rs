@@ -24,7 +24,8 @@ Options by mode (an option given where it does not apply is refused):
 
 Exit status, in every mode (--in-process, --lockstep, real time):
   0  the robot reached the goal safely
-  1  it did not reach the goal (step limit, or interrupted), and nothing unsafe happened
+  1  it did not reach the goal (step limit, interrupted, or stopped by `pfnav stop`), and
+     nothing unsafe happened
   2  an error: bad arguments, scenario or launch description, a process that could not be
      started or kept
   3  unsafe: any collision, or any command the driver counted as unsafe (forward motion without
@@ -285,6 +286,7 @@ fn run_processes(args: &RunArgs, scenario: &Scenario) -> anyhow::Result<ExitCode
                 run.restart_ms.samples
             );
         }
+        println!("ended by            {}", run.ended_by.describe());
         println!("wall time           {:.2} s", run.wall_s);
         println!("run id              {}", run.run_id);
         println!();

@@ -157,6 +157,14 @@ fn node_base(name: &str) -> &str {
     }
 }
 
+fn list_or_dash(names: Vec<&str>) -> String {
+    if names.is_empty() {
+        "-".to_owned()
+    } else {
+        names.join(",")
+    }
+}
+
 fn module_names(mask: ModuleMask) -> Vec<&'static str> {
     mask.iter().map(ModuleId::name).collect()
 }
@@ -527,8 +535,8 @@ impl Describe for MotorCommand {
             self.omega_rad_s,
             self.theta_rad.to_degrees(),
             self.phi,
-            module_names(self.composed).join(","),
-            module_names(self.stale).join(","),
+            list_or_dash(module_names(self.composed)),
+            list_or_dash(module_names(self.stale)),
             if self.admissible == 0 {
                 "  no admissible direction"
             } else {

@@ -42,9 +42,8 @@ pub fn run(args: TopArgs) -> anyhow::Result<ExitCode> {
     let mut terminal = ratatui::try_init().context("setting up the terminal")?;
     let result = watch(&mut terminal, &mut observer);
     ratatui::restore();
-    match result? {
-        true => eprintln!("pfnav: run {run} has ended"),
-        false => {}
+    if result? {
+        eprintln!("pfnav: run {run} has ended");
     }
     Ok(ExitCode::SUCCESS)
 }

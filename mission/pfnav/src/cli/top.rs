@@ -39,7 +39,14 @@ pub fn run(args: TopArgs) -> anyhow::Result<ExitCode> {
         );
     }
     let mut observer = Observer::open(&run)?;
-    let mut terminal = ratatui::try_init().context("setting up the terminal")?;
+    let mut terminal = match ratatui::try_init() {
+        Ok(terminal) => terminal,
+        Err(error) => {
+            // Raw mode may be on already: give the terminal back before saying why.
+            ratatui::restore();
+            return Err(error).context("setting up the terminal");
+        }
+    };
     let result = watch(&mut terminal, &mut observer);
     ratatui::restore();
     if result? {

@@ -36,33 +36,44 @@ impl Run {
         self.0.as_ref().unwrap().id()
     }
 
-    /// Waits until `pfnav ps --json` shows this run with every process of the default launch
+    /// The run's id once its files exist: run ids begin with the supervisor's pid. (Found
+    /// without `pfnav ps`, which would join every run of the user, other tests' included.)
+    fn run_id(&self) -> Option<String> {
+        let prefix = format!("{}-", self.supervisor_pid());
+        ipc::runs_with_files()
+            .into_iter()
+            .map(|run| run.as_str().to_owned())
+            .find(|run| run.starts_with(&prefix))
+    }
+
+    /// Waits until `pfnav ps --run` shows this run with every process of the default launch
     /// running; returns its id and its `ps` object.
     fn wait_running(&self) -> (String, Value) {
         let deadline = Instant::now() + START_TIMEOUT;
         loop {
-            let (code, stdout, stderr) = pfnav(&["ps", "--json"]);
-            assert_eq!(code, Some(0), "pfnav ps: {stderr}");
-            let runs: Value = serde_json::from_str(&stdout).expect("ps --json prints JSON");
-            if let Some(run) = runs
-                .as_array()
-                .unwrap()
-                .iter()
-                .find(|r| r["supervisor_pid"] == self.supervisor_pid())
-            {
-                let running = run["processes"]
-                    .as_array()
-                    .unwrap()
-                    .iter()
-                    .filter(|p| p["state"] == "running")
-                    .count();
-                if running == 5 && run["mission"]["tick"].as_u64().is_some_and(|t| t > 0) {
-                    return (run["run"].as_str().unwrap().to_owned(), run.clone());
+            let mut shown = String::new();
+            if let Some(id) = self.run_id() {
+                let (code, stdout, stderr) = pfnav(&["ps", "--run", &id, "--json"]);
+                shown = format!("{stdout}{stderr}");
+                if code == Some(0) {
+                    let runs: Value = serde_json::from_str(&stdout).expect("ps --json prints JSON");
+                    let run = &runs[0];
+                    assert_eq!(run["run"], id.as_str(), "{stdout}");
+                    assert_eq!(run["supervisor_pid"], self.supervisor_pid(), "{stdout}");
+                    let running = run["processes"]
+                        .as_array()
+                        .unwrap()
+                        .iter()
+                        .filter(|p| p["state"] == "running")
+                        .count();
+                    if running == 5 && run["mission"]["tick"].as_u64().is_some_and(|t| t > 0) {
+                        return (id, run.clone());
+                    }
                 }
             }
             assert!(
                 Instant::now() < deadline,
-                "run of supervisor {} not running within {START_TIMEOUT:?}: {stdout}",
+                "run of supervisor {} not running within {START_TIMEOUT:?}: {shown}",
                 self.supervisor_pid()
             );
             std::thread::sleep(Duration::from_millis(200));
@@ -275,7 +286,7 @@ fn ps_topic_top_restart_and_stop_watch_and_end_a_real_time_run_issue_13() {
     assert_eq!(code, Some(0), "{stderr}");
     assert_eq!(
         stdout.trim(),
-        format!("stopped run {run_id}: its supervisor stopped every process and has ended")
+        format!("stopped run {run_id}: its supervisor stopped every process and left the run")
     );
     let (code, summary) = guard.finish(Duration::from_secs(30));
     assert_eq!(summary["ended_by"], "stopped", "{summary}");
@@ -283,10 +294,16 @@ fn ps_topic_top_restart_and_stop_watch_and_end_a_real_time_run_issue_13() {
     let unsafe_run =
         summary["collisions"].as_u64() != Some(0) || summary["unsafe_commands"].as_u64() != Some(0);
     assert_eq!(code, Some(if unsafe_run { 3 } else { 1 }), "{summary}");
-    let (_, stdout, _) = pfnav(&["ps", "--json"]);
+    let (code, _, stderr) = pfnav(&["ps", "--run", &run_id]);
+    assert_eq!(code, Some(2), "the stopped run is still going: {stderr}");
     assert!(
-        !stdout.contains(&run_id),
-        "the stopped run is still listed: {stdout}"
+        stderr.contains(&format!("run {run_id} is not going")),
+        "{stderr}"
+    );
+    // It left nothing behind: no watching tool kept its files alive.
+    assert!(
+        ipc::run_files(&ipc::RunId::new(&run_id).unwrap()).is_empty(),
+        "files of the stopped run are left"
     );
 }
 

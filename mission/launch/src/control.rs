@@ -170,7 +170,8 @@ pub fn request_restart(asked: Option<&str>, name: &str) -> Result<Restarted, Res
 }
 
 /// Asks the supervisor of run `asked` (or of the only live run) to end the run, as on Ctrl-C,
-/// and waits until its supervisor has ended (at most [`STOP_TIMEOUT`]). Returns the run.
+/// and waits until its supervisor has stopped every process and left the run (at most
+/// [`STOP_TIMEOUT`]). Returns the run.
 pub fn request_stop(asked: Option<&str>) -> Result<RunId, RestartError> {
     let run = choose_run(asked, live_runs())?;
     let request_id = ipc::realtime_ns() ^ (u64::from(std::process::id()) << 48);
@@ -182,7 +183,12 @@ pub fn request_stop(asked: Option<&str>) -> Result<RunId, RestartError> {
         });
     }
     let deadline = Instant::now() + STOP_TIMEOUT;
-    while live_runs().contains(&run) {
+    // Ended: its supervisor has left the run (it drops its node once every process is reaped),
+    // or its process is gone.
+    let supervisor_in = |run: &RunId| {
+        ipc::live_nodes(run).is_ok_and(|nodes| nodes.iter().any(|n| n.name == "supervisor"))
+    };
+    while live_runs().contains(&run) && supervisor_in(&run) {
         if Instant::now() > deadline {
             return Err(RestartError::StillRunning {
                 run,

@@ -184,6 +184,9 @@ pub struct Observer {
     status: Subscriber<NodeStatusFrame>,
     composed: Subscriber<ComposedFrame>,
     control: Subscriber<ModuleControlFrame>,
+    notices: Subscriber<RunNoticeFrame>,
+    /// Whether the supervisor has announced the end of the run.
+    ended: bool,
     /// Latest report per pid, and when it came.
     reports: HashMap<u32, (NodeStatusFrame, Instant)>,
     last_composed: Option<Box<ComposedFrame>>,
@@ -204,6 +207,8 @@ impl Observer {
             status: node.subscriber(Topic::Status)?,
             composed: node.subscriber(Topic::Composed)?,
             control: node.subscriber(Topic::Control)?,
+            notices: node.subscriber(Topic::Notices)?,
+            ended: false,
             node,
             run: run.clone(),
             reports: HashMap::new(),
@@ -243,6 +248,13 @@ impl Observer {
         if let Some(control) = self.control.latest() {
             self.last_control = Some(control);
         }
+        self.ended |= ends_run(&self.notices);
+    }
+
+    /// Whether the supervisor has announced the end of the run: an observer then leaves at
+    /// once, so that the supervisor can remove the run's files.
+    pub fn ended(&self) -> bool {
+        self.ended
     }
 
     /// Listens for `window`, taking what arrives, then returns what it saw.
@@ -251,7 +263,7 @@ impl Observer {
         loop {
             self.poll();
             let left = end.saturating_duration_since(Instant::now());
-            if left.is_zero() {
+            if left.is_zero() || self.ended {
                 return self.snapshot();
             }
             std::thread::sleep(left.min(Duration::from_millis(20)));
@@ -963,8 +975,15 @@ pub fn watch(
     }
 }
 
-/// How often [`watch`] looks whether the run is still going.
+/// How often [`watch`] looks whether the run is still going (besides the end notice).
 const LIVENESS_PERIOD: Duration = Duration::from_secs(1);
+
+/// Whether `notices` brought the end of the run.
+fn ends_run(notices: &Subscriber<RunNoticeFrame>) -> bool {
+    let mut ended = false;
+    notices.drain(|notice| ended |= notice.kind() == Some(NoticeKind::End));
+    ended
+}
 
 fn watch_typed<T: ipc::Frame + Describe>(
     run: &RunId,
@@ -974,7 +993,15 @@ fn watch_typed<T: ipc::Frame + Describe>(
 ) -> anyhow::Result<WatchEnd> {
     let node = IpcNode::create(run, &format!("observer-{}", std::process::id()))?;
     let subscriber = node.subscriber::<T>(topic)?;
-    let waiter = node.waiter(&[topic])?;
+    // The end notice, to leave the run at once (the notices' own echo sees it as a frame).
+    let notices = match topic {
+        Topic::Notices => None,
+        _ => Some(node.subscriber::<RunNoticeFrame>(Topic::Notices)?),
+    };
+    let waiter = match topic {
+        Topic::Notices => node.waiter(&[topic])?,
+        _ => node.waiter(&[topic, Topic::Notices])?,
+    };
     let mut last_liveness = Instant::now();
     let mut last_tick = Instant::now();
     loop {
@@ -989,6 +1016,9 @@ fn watch_typed<T: ipc::Frame + Describe>(
         });
         if !go_on {
             return Ok(WatchEnd::Done);
+        }
+        if notices.as_ref().is_some_and(ends_run) {
+            return Ok(WatchEnd::RunEnded);
         }
         if last_tick.elapsed() >= tick {
             last_tick = Instant::now();

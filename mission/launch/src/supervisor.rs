@@ -419,12 +419,28 @@ pub fn supervise(
     }
     let run = RunId::fresh();
     let result = supervise_run(&run, scenario, launch, options);
-    // Every process of the run has ended (or been killed): remove what is left of it.
-    if let Err(error) = ipc::remove_run_resources(&run) {
-        eprintln!("pfnav: warning: cleaning the run's shared memory: {error}");
+    // Every process of the run has ended (or been killed): remove what is left of it. A tool
+    // watching the run (`pfnav top`, `topic echo`) leaves on the end notice; give it a moment.
+    let deadline = Instant::now() + TOOLS_LEAVE_GRACE;
+    loop {
+        match ipc::remove_run_resources(&run) {
+            Err(ipc::CleanupError::RunStillAlive { .. }) if Instant::now() < deadline => {
+                std::thread::sleep(Duration::from_millis(20));
+            }
+            Err(error) => {
+                eprintln!("pfnav: warning: cleaning the run's shared memory: {error}");
+                break;
+            }
+            Ok(_) => break,
+        }
     }
     result
 }
+
+/// At the end, how long the tools that watch a run (their nodes are the only ones left once
+/// every process has been reaped) have to leave before its files are removed: they leave on
+/// the end notice, or within the second in which they look whether the run still goes.
+const TOOLS_LEAVE_GRACE: Duration = Duration::from_secs(2);
 
 fn supervise_run(
     run: &RunId,

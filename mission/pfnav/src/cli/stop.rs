@@ -1,7 +1,8 @@
 //! `pfnav stop [RUN]`: ends a running system as Ctrl-C would. It asks the run's supervisor over
 //! the run's control topic (a stop request); the supervisor stops its own processes, removes the
 //! run's shared memory and prints its summary, which says the run was stopped. This command
-//! signals no process; it returns once the supervisor has ended.
+//! signals no process; it returns once the supervisor has stopped every process and left the
+//! run.
 
 use std::process::ExitCode;
 
@@ -16,6 +17,6 @@ pub struct StopArgs {
 /// Runs `pfnav stop`.
 pub fn run(args: StopArgs) -> anyhow::Result<ExitCode> {
     let run = launch::control::request_stop(args.run.as_deref())?;
-    println!("stopped run {run}: its supervisor stopped every process and has ended");
+    println!("stopped run {run}: its supervisor stopped every process and left the run");
     Ok(ExitCode::SUCCESS)
 }

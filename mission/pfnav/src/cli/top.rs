@@ -75,6 +75,9 @@ fn watch(terminal: &mut ratatui::DefaultTerminal, observer: &mut Observer) -> an
         if observer.node().termination_requested() {
             return Ok(false);
         }
+        if observer.ended() {
+            return Ok(true);
+        }
         if checked.elapsed() >= Duration::from_secs(1) {
             checked = std::time::Instant::now();
             if !launch::supervisor::live_runs().contains(observer.run()) {

@@ -446,8 +446,38 @@ fn commands_refuse_several_runs_unnamed_and_name_unknown_runs_topics_and_process
         "running",
         "{stdout}"
     );
+    // A tool still watching when the run ends leaves on the end notice, and the supervisor
+    // removes every file of the run (a node of the tool would have kept them).
+    let mut watcher = Command::new(PFNAV)
+        .args(["topic", "hz", "composed", "--run", &two])
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_secs(2));
     let (code, _, stderr) = pfnav(&["stop", &two]);
     assert_eq!(code, Some(0), "{stderr}");
     let (_, summary) = second.finish(Duration::from_secs(30));
     assert_eq!(summary["ended_by"], "stopped", "{summary}");
+    let deadline = Instant::now() + Duration::from_secs(10);
+    while watcher.try_wait().unwrap().is_none() {
+        if Instant::now() > deadline {
+            let _ = watcher.kill();
+            let _ = watcher.wait();
+            panic!("pfnav topic hz did not end with the run");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let output = watcher.wait_with_output().unwrap();
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert!(stdout.contains("average rate: "), "{stdout}");
+    assert!(
+        String::from_utf8_lossy(&output.stderr).contains(&format!("run {two} has ended")),
+        "{output:?}"
+    );
+    assert!(
+        ipc::run_files(&ipc::RunId::new(&two).unwrap()).is_empty(),
+        "files of the stopped run are left"
+    );
 }

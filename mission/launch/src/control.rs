@@ -58,6 +58,12 @@ pub enum RestartError {
         /// The process.
         name: String,
     },
+    /// The run ended before its supervisor answered.
+    #[error("run {run} ended before its supervisor answered")]
+    Ended {
+        /// The run.
+        run: RunId,
+    },
     /// The supervisor did not answer in time.
     #[error("the supervisor of run {run} did not answer within {timeout:?}")]
     NoAnswer {
@@ -225,6 +231,11 @@ fn ask(run: &RunId, mut request: RestartRequestFrame) -> Result<RestartReplyFram
         .map_err(|e| ipc_error(e.to_string()))?;
     let deadline = Instant::now() + REPLY_TIMEOUT;
     loop {
+        // A supervisor past its loop (the goal reached meanwhile) answers no more. Looked at
+        // before taking the replies: whatever it sent before it left is taken below.
+        let gone = !live_runs().contains(run)
+            || ipc::live_nodes(run)
+                .is_ok_and(|nodes| !nodes.iter().any(|n| n.name == "supervisor"));
         let mut answer = None;
         replies.drain(|reply| {
             if reply.request_id == request_id {
@@ -233,6 +244,9 @@ fn ask(run: &RunId, mut request: RestartRequestFrame) -> Result<RestartReplyFram
         });
         if let Some(reply) = answer {
             return Ok(reply);
+        }
+        if gone {
+            return Err(RestartError::Ended { run: run.clone() });
         }
         let left = deadline.saturating_duration_since(Instant::now());
         if left.is_zero() {

@@ -1018,6 +1018,8 @@ fn watch_typed<T: ipc::Frame + Describe>(
             return Ok(WatchEnd::Done);
         }
         if notices.as_ref().is_some_and(ends_run) {
+            // A last call for what came since the last one (a rate's last report).
+            each(None);
             return Ok(WatchEnd::RunEnded);
         }
         if last_tick.elapsed() >= tick {
@@ -1029,6 +1031,7 @@ fn watch_typed<T: ipc::Frame + Describe>(
         if last_liveness.elapsed() >= LIVENESS_PERIOD {
             last_liveness = Instant::now();
             if !live_runs().contains(run) {
+                each(None);
                 return Ok(WatchEnd::RunEnded);
             }
         }

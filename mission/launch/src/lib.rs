@@ -10,6 +10,7 @@
 //! and no logging.
 
 pub mod control;
+pub mod introspect;
 pub mod launch;
 pub mod logs;
 pub mod node;

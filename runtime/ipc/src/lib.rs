@@ -47,6 +47,7 @@
 mod cleanup;
 mod error;
 mod isolation;
+mod listing;
 mod log;
 mod names;
 mod node;
@@ -63,6 +64,7 @@ pub use cleanup::{
 };
 pub use error::{CleanupError, NodeError, OpenError, PrivateRootError, PublishError, WaitError};
 pub use isolation::{resource_prefix, run_config};
+pub use listing::{ListError, LiveNode, RunService, live_nodes, run_services};
 pub use log::set_iceoryx2_log_level;
 pub use names::{EVENT_SUFFIX, SERVICE_PREFIX, ServiceKind, Topic, service_name};
 pub use node::IpcNode;

@@ -11,9 +11,13 @@ mod inspect;
 mod live;
 mod logs;
 mod map;
+mod ps;
 mod replay;
 pub mod restart;
 mod run;
+mod stop;
+mod top;
+mod topic;
 
 /// pfnav: a multi-process robot runtime that composes behaviour modules as potential functions
 /// (Oikawa et al., 2007).
@@ -57,6 +61,14 @@ enum Command {
     Restart(restart::RestartArgs),
     /// Show the logs of a process run (one file per process), merged or one, or follow them.
     Logs(logs::LogsArgs),
+    /// End a running system as Ctrl-C would, through its supervisor.
+    Stop(stop::StopArgs),
+    /// The runs going and their processes: pid, generation, state, ticks, misses, lateness.
+    Ps(ps::PsArgs),
+    /// A running system's topics: list them, echo their frames, measure their rate.
+    Topic(topic::TopicArgs),
+    /// A live terminal view of a run: processes, mission, command, each module's PF.
+    Top(top::TopArgs),
     /// Internal: one process of a run, started by the supervisor.
     #[command(hide = true)]
     Node(launch::node::NodeArgs),
@@ -78,6 +90,10 @@ pub fn main() -> ExitCode {
         Command::Node(args) => launch::node::main(args),
         Command::Restart(args) => restart::run(args),
         Command::Logs(args) => logs::run(args),
+        Command::Stop(args) => stop::run(args),
+        Command::Ps(args) => ps::run(args),
+        Command::Topic(args) => topic::run(args),
+        Command::Top(args) => top::run(args),
         Command::Bench(args) => bench::run(args),
         Command::Replay(args) => replay::run(args),
         Command::Inspect(args) => inspect::run(args),

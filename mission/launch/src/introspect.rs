@@ -874,31 +874,11 @@ impl Describe for RecordProgressFrame {
     }
 }
 
-/// Every topic a run may have, in a fixed order.
-pub fn known_topics() -> Vec<Topic> {
-    let mut topics = vec![
-        Topic::Sensors,
-        Topic::Command,
-        Topic::ActiveSet,
-        Topic::Control,
-        Topic::Events,
-        Topic::Pose,
-        Topic::Status,
-        Topic::RestartRequests,
-        Topic::RestartReplies,
-        Topic::Composed,
-        Topic::Notices,
-        Topic::RecordProgress,
-    ];
-    topics.extend((0..MAX_MODULES as u8).map(|m| Topic::Potential(ModuleId(m))));
-    topics
-}
-
 /// The topic of path `path` (`sensors`, `module/avoid/potential`, ...); a module's name alone
 /// (`avoid`) names its potential topic.
 pub fn topic_of(path: &str) -> Option<Topic> {
     let path = path.trim_matches('/');
-    known_topics().into_iter().find(|topic| {
+    Topic::all().into_iter().find(|topic| {
         topic.path() == path
             || matches!(topic, Topic::Potential(_))
                 && topic.path() == format!("module/{path}/potential")

@@ -5,7 +5,7 @@
 //! readers can block instead of polling (`pfnav/<run-id>/<topic>/notify`).
 
 use crate::run_id::RunId;
-use frames::ModuleId;
+use frames::{MAX_MODULES, ModuleId};
 
 /// First segment of every service name of pfnav.
 pub const SERVICE_PREFIX: &str = "pfnav";
@@ -45,6 +45,43 @@ pub enum Topic {
 }
 
 impl Topic {
+    /// Every topic a run may have, in a fixed order: the run's own, then one potential topic
+    /// per module slot.
+    pub fn all() -> Vec<Topic> {
+        let mut topics = vec![
+            Self::Sensors,
+            Self::Command,
+            Self::ActiveSet,
+            Self::Control,
+            Self::Events,
+            Self::Pose,
+            Self::Status,
+            Self::RestartRequests,
+            Self::RestartReplies,
+            Self::Composed,
+            Self::Notices,
+            Self::RecordProgress,
+        ];
+        topics.extend((0..MAX_MODULES as u8).map(|m| Self::Potential(ModuleId(m))));
+        // A new topic must be listed above: without it this match does not compile.
+        let _listed = |topic: Topic| match topic {
+            Self::Sensors
+            | Self::Command
+            | Self::ActiveSet
+            | Self::Control
+            | Self::Events
+            | Self::Pose
+            | Self::Status
+            | Self::RestartRequests
+            | Self::RestartReplies
+            | Self::Composed
+            | Self::Notices
+            | Self::RecordProgress
+            | Self::Potential(_) => {}
+        };
+        topics
+    }
+
     /// Whether a recorder records every frame of this topic (it then has
     /// [`crate::RECORDED_QOS`]).
     pub fn is_recorded(self) -> bool {
@@ -101,25 +138,6 @@ pub fn service_name(run: &RunId, topic: Topic, kind: ServiceKind) -> String {
 mod tests {
     use super::*;
 
-    fn all_topics() -> Vec<Topic> {
-        let mut topics = vec![
-            Topic::Sensors,
-            Topic::Command,
-            Topic::ActiveSet,
-            Topic::Control,
-            Topic::Events,
-            Topic::Pose,
-            Topic::Status,
-            Topic::RestartRequests,
-            Topic::RestartReplies,
-            Topic::Composed,
-            Topic::Notices,
-            Topic::RecordProgress,
-        ];
-        topics.extend((0..8).map(|m| Topic::Potential(ModuleId(m))));
-        topics
-    }
-
     #[test]
     fn service_names_follow_prefix_run_topic() {
         let run = RunId::new("r42").unwrap();
@@ -170,18 +188,18 @@ mod tests {
     fn every_topic_and_kind_has_its_own_name() {
         let run = RunId::new("r").unwrap();
         let mut names = std::collections::HashSet::new();
-        for topic in all_topics() {
+        for topic in Topic::all() {
             for kind in [ServiceKind::Data, ServiceKind::Event] {
                 assert!(names.insert(service_name(&run, topic, kind)));
             }
         }
-        assert_eq!(names.len(), 2 * all_topics().len());
+        assert_eq!(names.len(), 2 * Topic::all().len());
     }
 
     #[test]
     fn the_longest_run_id_still_gives_a_valid_iceoryx2_service_name() {
         let run = RunId::new(&"x".repeat(crate::run_id::MAX_RUN_ID_LEN)).unwrap();
-        for topic in all_topics() {
+        for topic in Topic::all() {
             let name = service_name(&run, topic, ServiceKind::Event);
             assert!(iceoryx2::prelude::ServiceName::new(&name).is_ok(), "{name}");
         }

@@ -137,7 +137,14 @@ pub fn open_event_service(
     run: &RunId,
     topic: Topic,
 ) -> Result<event::PortFactory<PrivateIpc>, OpenError> {
-    let name = service_name(run, topic, ServiceKind::Event);
+    open_event_service_named(node, service_name(run, topic, ServiceKind::Event))
+}
+
+/// Opens (or creates) the event service `name`, with [`QOS`].
+fn open_event_service_named(
+    node: &Node<PrivateIpc>,
+    name: String,
+) -> Result<event::PortFactory<PrivateIpc>, OpenError> {
     let service = checked_service_name(name.clone())?;
     node.service_builder(&service)
         .event()
@@ -159,24 +166,12 @@ pub fn answers_service_name(run: &RunId) -> String {
     format!("{SERVICE_PREFIX}/{run}/answers/{EVENT_SUFFIX}")
 }
 
-/// Opens (or creates) run `run`'s answers event service (see [`answers_service_name`]), with
-/// [`QOS`].
+/// Opens (or creates) run `run`'s answers event service (see [`answers_service_name`]).
 fn open_answers_service(
     node: &Node<PrivateIpc>,
     run: &RunId,
 ) -> Result<event::PortFactory<PrivateIpc>, OpenError> {
-    let name = answers_service_name(run);
-    let service = checked_service_name(name.clone())?;
-    node.service_builder(&service)
-        .event()
-        .max_notifiers(QOS.max_notifiers)
-        .max_listeners(QOS.max_listeners)
-        .max_nodes(QOS.max_nodes)
-        .open_or_create()
-        .map_err(|source| OpenError::Event {
-            service: name,
-            source,
-        })
+    open_event_service_named(node, answers_service_name(run))
 }
 
 /// Creates a listener on run `run`'s answers event service.

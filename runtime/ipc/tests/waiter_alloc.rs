@@ -1,7 +1,7 @@
-//! Allocations of the waits, counted by a global allocator of this test binary. A real-time
-//! composer waits for its modules' answers every tick on an [`ipc::AnswerListener`], so that
-//! wait (woken by a frame, or timing out) must allocate nothing, nor must reading the frame that
-//! woke it. [`ipc::Waiter`] (lockstep, the supervisor) allocates nothing of ours, but iceoryx2
+//! Allocations of the waits, counted per thread by a global allocator of this test binary. A
+//! real-time composer waits for its modules' answers every tick on an [`ipc::AnswerListener`], so
+//! that wait (woken by a frame, or timing out) must allocate nothing, nor must reading the frame
+//! that woke it. [`ipc::Waiter`] (lockstep, the supervisor) allocates nothing of ours, but iceoryx2
 //! 0.10's `WaitSet` collects the triggered descriptors into a fresh `Vec` on every wake-up: the
 //! test pins that figure, so a change on either side shows.
 
@@ -10,60 +10,12 @@ mod common;
 use common::{in_fresh_run, potential};
 use frames::{ModuleId, PotentialFrame};
 use ipc::{IpcNode, Topic, WaitOutcome};
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 use std::time::Duration;
 
-/// Counts allocations (and reallocations) made by threads that switched counting on.
-struct Counting;
-
-thread_local! {
-    static COUNTING: Cell<bool> = const { Cell::new(false) };
-    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
-}
-
-fn count() {
-    if COUNTING.try_with(Cell::get).unwrap_or(false) {
-        let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
-    }
-}
-
-// SAFETY: every call is forwarded unchanged to the system allocator.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        count();
-        // SAFETY: the caller upholds `alloc`'s contract, which System's shares.
-        unsafe { System.alloc(layout) }
-    }
-
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        count();
-        // SAFETY: as for alloc.
-        unsafe { System.alloc_zeroed(layout) }
-    }
-
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        count();
-        // SAFETY: as for alloc; `ptr` came from this allocator, which is System's.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: `ptr` came from this allocator, which is System's.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
-
-/// Allocations made by this thread while `body` runs.
+/// Allocations made by this thread while `body` runs (the `allocation-counter` crate's global
+/// allocator, installed in this test binary).
 fn allocations_of(body: impl FnOnce()) -> u64 {
-    ALLOCATIONS.with(|n| n.set(0));
-    COUNTING.with(|c| c.set(true));
-    body();
-    COUNTING.with(|c| c.set(false));
-    ALLOCATIONS.with(Cell::get)
+    allocation_counter::measure(body).count_total
 }
 
 #[test]

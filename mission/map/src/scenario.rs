@@ -689,8 +689,40 @@ pub(crate) fn from_toml_str(
     let robot = file.robot;
     bounds::check_robot(&robot).map_err(refused)?;
     bounds::check_noise(&file.noise).map_err(refused)?;
+    // Avoid's body and sensor range are the robot's: a robot drawn bigger, or with shorter PSDs,
+    // gets an Avoid that knows it (an Avoid with another radius would steer a body it does not
+    // have, and one with a longer range would read "no echo" as an obstacle at the PSD's end).
+    let mut modules = file.modules;
+    for (key, set, robot_key, robot_value) in [
+        (
+            "modules.avoid.robot_radius_cm",
+            modules.avoid.robot_radius_cm,
+            "robot.radius_cm",
+            robot.radius_cm,
+        ),
+        (
+            "modules.avoid.max_range_cm",
+            modules.avoid.max_range_cm,
+            "robot.psd_max_range_cm",
+            robot.psd_max_range_cm,
+        ),
+    ] {
+        if value_position(source, key).is_some() && set != robot_value {
+            return Err(invalid(
+                key,
+                format!(
+                    "{key} is {}: Avoid's body and PSD range are the robot's ({robot_key} {} \
+                     cm); set {robot_key} instead",
+                    bounds::number(set),
+                    bounds::number(robot_value)
+                ),
+            ));
+        }
+    }
+    modules.avoid.robot_radius_cm = robot.radius_cm;
+    modules.avoid.max_range_cm = robot.psd_max_range_cm;
     let params = Parameters {
-        modules: file.modules,
+        modules,
         composer: file.composer,
     };
     bounds::check_parameters(&params, &robot).map_err(|refusal| {
@@ -2028,6 +2060,30 @@ drawing = '''
                 "gaps of 29.5 cm (north) and 0 cm (south) beside it in the corridor 1-2; the \
                  robot (20 cm across) needs at least 30 cm (1.5 diameters)"
             ),
+            "{message}"
+        );
+    }
+
+    #[test]
+    fn avoid_takes_the_robots_body_and_psd_range_and_refuses_others() {
+        let robot = "[robot]\nradius_cm = 10\npsd_max_range_cm = 60\n";
+        let avoid = parse(&format!("{SMALL_BODY}{robot}"))
+            .unwrap()
+            .params
+            .modules
+            .avoid;
+        assert_eq!((avoid.robot_radius_cm, avoid.max_range_cm), (10.0, 60.0));
+        // Written as the robot's, it is accepted; any other value is refused at its line.
+        let same = format!("{SMALL_BODY}{robot}[modules.avoid]\nrobot_radius_cm = 10\n");
+        assert!(parse(&same).is_ok());
+        let other = format!("{SMALL_BODY}{robot}[modules.avoid]\nmax_range_cm = 80\n");
+        let message = parse(&other).unwrap_err().to_string();
+        assert!(
+            message.contains("line 12")
+                && message.contains(
+                    "modules.avoid.max_range_cm is 80: Avoid's body and PSD range are the \
+                     robot's (robot.psd_max_range_cm 60 cm); set robot.psd_max_range_cm instead"
+                ),
             "{message}"
         );
     }

@@ -4,10 +4,10 @@
 //! (taking the clock just before) and waits, woken by the command topic, for the command of that
 //! tick.
 //!
-//! Two composers are measured in the same run, one after the other, on the same frames: the
-//! former fixed offset (tick k composed 25 ms after sensor frame k, whatever has come) and
-//! composing on the modules' answers (as soon as every active module has answered frame k, at
-//! the latest 10 ms after it, the default). A command that does not come within 45 ms is counted
+//! Composers are measured in the same run, one after the other, on the same frames: the former
+//! fixed offset (tick k composed 25 ms after sensor frame k, whatever has come) and composing on
+//! the modules' answers (as soon as every active module has answered frame k, at the latest
+//! 10 ms after it, the default), the latter also with the module processes at SCHED_FIFO 70. A command that does not come within 45 ms is counted
 //! as missing, not as a sample.
 
 use super::harness::{ModuleHarness, SensorScript};
@@ -31,24 +31,39 @@ pub struct ComposeSetting {
     pub compose: &'static str,
     /// `--compose-deadline-ms`.
     pub deadline_ms: u64,
+    /// The module processes' SCHED_FIFO priority (0: the normal scheduler, as the built-in
+    /// launch runs them).
+    pub module_priority: i32,
 }
 
 impl ComposeSetting {
-    /// The two settings compared, the former first.
-    pub const COMPARED: [Self; 2] = [
+    /// The settings compared, the former first; the last runs the modules at SCHED_FIFO 70,
+    /// to show how much of the tail is the normal scheduler's wake-up of a module beside the hog.
+    pub const COMPARED: [Self; 3] = [
         Self {
             compose: "fixed-offset",
             deadline_ms: FORMER_FIXED_OFFSET_MS,
+            module_priority: 0,
         },
         Self {
             compose: "on-answers",
             deadline_ms: DEFAULT_COMPOSE_DEADLINE_MS,
+            module_priority: 0,
+        },
+        Self {
+            compose: "on-answers",
+            deadline_ms: DEFAULT_COMPOSE_DEADLINE_MS,
+            module_priority: 70,
         },
     ];
 
-    /// The key of its figures, e.g. `on_answers_10ms`.
+    /// The key of its figures, e.g. `on_answers_10ms` or `on_answers_10ms_modules_fifo70`.
     pub fn key(self) -> String {
-        format!("{}_{}ms", self.compose.replace('-', "_"), self.deadline_ms)
+        let key = format!("{}_{}ms", self.compose.replace('-', "_"), self.deadline_ms);
+        match self.module_priority {
+            0 => key,
+            p => format!("{key}_modules_fifo{p}"),
+        }
     }
 }
 
@@ -114,7 +129,12 @@ fn measure_setting(
     setting: ComposeSetting,
 ) -> anyhow::Result<EndToEndSamples> {
     let (_, first_control) = script.at(0);
-    let mut harness = ModuleHarness::start(program, scenario_spec, first_control)?;
+    let mut harness = ModuleHarness::start_with_priority(
+        program,
+        scenario_spec,
+        first_control,
+        setting.module_priority,
+    )?;
     // Tick 0 a little ahead, so that the composer is in its loop when the first frame comes.
     let start_ns = ipc::monotonic_ns() + 10 * TICK_PERIOD_NS;
     let composer = harness.start_composer(setting.compose, setting.deadline_ms, start_ns)?;

@@ -114,6 +114,8 @@ pub struct ModuleHarness {
     run: RunId,
     program: PathBuf,
     scenario_spec: String,
+    /// The modules' SCHED_FIFO priority, 0 for the normal scheduler.
+    module_priority: i32,
     ports: Option<Ports>,
     /// Slot i runs `MODULE_ROLES[i]`; `None` between a kill and the restart.
     children: [Option<ModuleChild>; 3],
@@ -138,11 +140,23 @@ impl ModuleHarness {
         scenario_spec: &str,
         control: &ModuleControlFrame,
     ) -> anyhow::Result<Self> {
+        Self::start_with_priority(program, scenario_spec, control, 0)
+    }
+
+    /// [`ModuleHarness::start`] with the modules at SCHED_FIFO `priority` where allowed (0:
+    /// the normal scheduler, as the built-in launch runs them).
+    pub fn start_with_priority(
+        program: &Path,
+        scenario_spec: &str,
+        control: &ModuleControlFrame,
+        priority: i32,
+    ) -> anyhow::Result<Self> {
         let run = RunId::fresh();
         let mut harness = Self {
             run: run.clone(),
             program: program.to_owned(),
             scenario_spec: scenario_spec.to_owned(),
+            module_priority: priority,
             ports: None,
             children: [None, None, None],
             composer: None,
@@ -259,6 +273,8 @@ impl ModuleHarness {
             .arg("realtime")
             .arg("--generation")
             .arg(generation.to_string())
+            .arg("--priority")
+            .arg(self.module_priority.to_string())
             .stdin(Stdio::null())
             .stdout(Stdio::null())
             // Its warnings show on the benchmark's stderr; its start and end (info) do not.

@@ -4,7 +4,7 @@
 //! A section that was not measured (it failed, or the machine refused it) is `None`: `null` in
 //! JSON, "not measured in this run" in text. Never a guess. Pure: data in, strings out.
 
-use super::end_to_end::EndToEndRun;
+use super::end_to_end::{ComposeSetting, EndToEndRun};
 use super::gap::CpuProbe;
 use super::lockstep::LockstepThroughput;
 use super::machine::Machine;
@@ -190,9 +190,11 @@ pub struct EndToEndSection {
     pub frames: usize,
     /// Whether the CPU hog ran on every CPU meanwhile.
     pub loaded: bool,
-    /// Per setting: `fixed_offset_25ms` (the former way), `on_answers_10ms`.
+    /// Per setting: `fixed_offset_25ms` (the former way), `on_answers_10ms` (the default), and
+    /// `on_answers_10ms_modules_fifo70` (the module processes at SCHED_FIFO 70).
     pub settings: BTreeMap<String, EndToEndSetting>,
-    /// p99 of composing on answers over p99 of the fixed offset (lower is better).
+    /// p99 of composing on answers over p99 of the fixed offset, the modules under the normal
+    /// scheduler in both (lower is better).
     pub p99_ratio: Option<f64>,
 }
 
@@ -213,13 +215,11 @@ fn end_to_end_section(run: &EndToEndRun) -> EndToEndSection {
             ))
         })
         .collect();
-    let p99 = |prefix: &str| {
-        settings
-            .iter()
-            .find(|(key, _)| key.starts_with(prefix))
-            .map(|(_, s)| s.latency.stats.p99_us)
-    };
-    let p99_ratio = match (p99("on_answers"), p99("fixed_offset")) {
+    // The former way against the default, both with the modules as the built-in launch runs them.
+    let [former, default, ..] = ComposeSetting::COMPARED;
+    let p99 =
+        |setting: ComposeSetting| settings.get(&setting.key()).map(|s| s.latency.stats.p99_us);
+    let p99_ratio = match (p99(default), p99(former)) {
         (Some(new), Some(old)) if old > 0.0 => Some(new / old),
         _ => None,
     };

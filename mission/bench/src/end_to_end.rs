@@ -31,14 +31,15 @@ pub struct ComposeSetting {
     pub compose: &'static str,
     /// `--compose-deadline-ms`.
     pub deadline_ms: u64,
-    /// The module processes' SCHED_FIFO priority (0: the normal scheduler, as the built-in
-    /// launch runs them).
+    /// The module processes' SCHED_FIFO priority (0: the normal scheduler).
     pub module_priority: i32,
 }
 
 impl ComposeSetting {
-    /// The settings compared, the former first; the last runs the modules at SCHED_FIFO 70,
-    /// to show how much of the tail is the normal scheduler's wake-up of a module beside the hog.
+    /// The settings compared: the former way first (fixed offset, the modules under the normal
+    /// scheduler, as the launch then ran them), then composing on answers with the modules under
+    /// the normal scheduler and at SCHED_FIFO 70 (as the built-in launch runs them now), which
+    /// shows how much of the tail is the normal scheduler's wake-up of a module beside the hog.
     pub const COMPARED: [Self; 3] = [
         Self {
             compose: "fixed-offset",

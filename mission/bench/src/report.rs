@@ -190,11 +190,12 @@ pub struct EndToEndSection {
     pub frames: usize,
     /// Whether the CPU hog ran on every CPU meanwhile.
     pub loaded: bool,
-    /// Per setting: `fixed_offset_25ms` (the former way), `on_answers_10ms` (the default), and
-    /// `on_answers_10ms_modules_fifo70` (the module processes at SCHED_FIFO 70).
+    /// Per setting: `fixed_offset_25ms` (the former way), `on_answers_10ms` (the modules under
+    /// the normal scheduler) and `on_answers_10ms_modules_fifo70` (as the built-in launch runs
+    /// them).
     pub settings: BTreeMap<String, EndToEndSetting>,
-    /// p99 of composing on answers over p99 of the fixed offset, the modules under the normal
-    /// scheduler in both (lower is better).
+    /// p99 of the built-in launch's way (on answers, modules at SCHED_FIFO 70) over p99 of the
+    /// former way (fixed offset, modules under the normal scheduler); lower is better.
     pub p99_ratio: Option<f64>,
 }
 
@@ -215,8 +216,9 @@ fn end_to_end_section(run: &EndToEndRun) -> EndToEndSection {
             ))
         })
         .collect();
-    // The former way against the default, both with the modules as the built-in launch runs them.
-    let [former, default, ..] = ComposeSetting::COMPARED;
+    // The former way (fixed offset, modules under the normal scheduler) against the built-in
+    // launch's (on answers, modules at SCHED_FIFO 70).
+    let [former, _, default] = ComposeSetting::COMPARED;
     let p99 =
         |setting: ComposeSetting| settings.get(&setting.key()).map(|s| s.latency.stats.p99_us);
     let p99_ratio = match (p99(default), p99(former)) {
@@ -617,7 +619,9 @@ pub fn render_text(report: &BenchReport, data: &BenchData) -> String {
             out,
             "end to end: {} real sensor frames every 50 ms per composer setting, sensor publish → \
              the command for it in the driver's hands, through the three module processes and a \
-             composer process (SCHED_FIFO 80 where allowed), {}; p99 on answers / fixed offset = \
+             composer process (SCHED_FIFO 80 where allowed), {}; p99 on answers with the modules at \
+             SCHED_FIFO 70 (the built-in launch) / fixed offset with them under the normal \
+             scheduler (the former launch) = \
              {}; without a command in 45 ms: {}",
             section.frames,
             if section.loaded {
@@ -1088,7 +1092,7 @@ mod tests {
                         steal_ms: Some(1.0),
                     },
                     EndToEndSamples {
-                        key: "on_answers_10ms".to_owned(),
+                        key: "on_answers_10ms_modules_fifo70".to_owned(),
                         latency_ns: vec![300_000, 400_000, 500_000, 2_600_000],
                         missing: 1,
                         steal_ms: Some(1.0),
@@ -1149,7 +1153,7 @@ mod tests {
         let report = BenchReport::from_data(&data);
         let section = report.end_to_end.as_ref().unwrap();
         let old = &section.settings["fixed_offset_25ms"];
-        let new = &section.settings["on_answers_10ms"];
+        let new = &section.settings["on_answers_10ms_modules_fifo70"];
         assert_eq!(old.latency.stats.p50_us, 25_200.0);
         assert_eq!(new.latency.stats.p50_us, 400.0);
         assert_eq!(new.latency.stats.p99_us, 2_600.0);
@@ -1157,15 +1161,15 @@ mod tests {
         assert_eq!(section.p99_ratio, Some(2_600.0 / 26_000.0));
         let json = serde_json::to_value(&report).unwrap();
         assert_eq!(
-            json["end_to_end"]["settings"]["on_answers_10ms"]["missing"],
+            json["end_to_end"]["settings"]["on_answers_10ms_modules_fifo70"]["missing"],
             1
         );
         let text = render_text(&report, &data);
         for expected in [
-            "end to end on answers 10ms",
+            "end to end on answers 10ms modules fifo70",
             "end to end fixed offset 25ms",
-            "p99 on answers / fixed offset = 0.100",
-            "on_answers_10ms 1",
+            "(the former launch) = 0.100",
+            "on_answers_10ms_modules_fifo70 1",
         ] {
             assert!(text.contains(expected), "{expected:?} missing from\n{text}");
         }

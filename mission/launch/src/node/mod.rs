@@ -142,7 +142,8 @@ pub struct NodeArgs {
     /// CPUs to pin this process to.
     #[arg(long, value_delimiter = ',')]
     pub cpus: Vec<usize>,
-    /// SCHED_FIFO priority (1-99); 0 keeps the normal scheduler.
+    /// SCHED_FIFO priority (1-99) in real time; 0 keeps the normal scheduler (always in
+    /// lockstep).
     #[arg(long, default_value_t = 0)]
     pub priority: i32,
     /// Composer only: one module's staleness policy, `SLOT:MAX_AGE_TICKS:drop|stop`.
@@ -229,7 +230,9 @@ fn apply_scheduling(args: &NodeArgs) {
             Err(error) => tracing::warn!(cpus = ?args.cpus, %error, "CPU affinity refused"),
         }
     }
-    if args.priority > 0 {
+    // Lockstep has no deadline: a real-time priority there would only take the CPUs from other
+    // work (other runs, the tests beside it) without making any tick more punctual.
+    if args.priority > 0 && args.mode == Mode::Realtime {
         match ipc::set_fifo_priority(args.priority) {
             Ok(()) => tracing::debug!(priority = args.priority, "SCHED_FIFO"),
             Err(error) => tracing::warn!(

@@ -866,28 +866,47 @@ fn spawn(
         .spawn()
         .with_context(|| format!("starting process {:?}", spec.name))?;
     tracing::info!(process = %spec.name, pid = child.id(), generation, "started");
-    let now = Instant::now();
-    Ok(Process {
-        spec: spec.clone(),
-        pid: child.id(),
-        child: Some(child),
+    Ok(Process::started(
+        spec,
+        child.id(),
+        Some(child),
         generation,
-        restarts: 0,
-        watchdog_restarts: 0,
-        status: NodeStatusFrame::default(),
-        ended: Totals::default(),
-        recent_restarts: RestartWindow::for_process(spec),
-        pending: None,
-        killed: None,
-        restart_due: None,
-        reply_to: None,
-        spawned_at: now,
-        last_heard: now,
-        heard: false,
-        stale_since: None,
-        stale_episodes: 0,
-        longest_silence: Duration::ZERO,
-    })
+        Instant::now(),
+    ))
+}
+
+impl Process {
+    /// The record of generation `generation` of `spec`, started at `now` as `pid` (its `child`,
+    /// while it is not reaped).
+    fn started(
+        spec: &ProcessSpec,
+        pid: u32,
+        child: Option<Child>,
+        generation: u32,
+        now: Instant,
+    ) -> Self {
+        Self {
+            spec: spec.clone(),
+            pid,
+            child,
+            generation,
+            restarts: 0,
+            watchdog_restarts: 0,
+            status: NodeStatusFrame::default(),
+            ended: Totals::default(),
+            recent_restarts: RestartWindow::for_process(spec),
+            pending: None,
+            killed: None,
+            restart_due: None,
+            reply_to: None,
+            spawned_at: now,
+            last_heard: now,
+            heard: false,
+            stale_since: None,
+            stale_episodes: 0,
+            longest_silence: Duration::ZERO,
+        }
+    }
 }
 
 /// Takes every status report into its process's record: a report is a sign of life.
@@ -1633,28 +1652,7 @@ mod tests {
         let text = include_str!("../default.toml").replace(&entry, &format!("{entry}{settings}\n"));
         let launch = Launch::parse_named(&text, "test.toml").unwrap();
         let spec = launch.process.into_iter().find(|p| p.name == name).unwrap();
-        let now = Instant::now();
-        Process {
-            recent_restarts: RestartWindow::for_process(&spec),
-            spec,
-            child: None,
-            pid: 1,
-            generation: 0,
-            restarts: 0,
-            watchdog_restarts: 0,
-            status: NodeStatusFrame::default(),
-            ended: Totals::default(),
-            pending: None,
-            killed: None,
-            restart_due: None,
-            reply_to: None,
-            spawned_at: now,
-            last_heard: now,
-            heard: false,
-            stale_since: None,
-            stale_episodes: 0,
-            longest_silence: Duration::ZERO,
-        }
+        Process::started(&spec, 1, None, 0, Instant::now())
     }
 
     fn killed_by_sigkill() -> ExitStatus {

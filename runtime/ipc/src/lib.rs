@@ -82,7 +82,7 @@ pub use rt::{
 };
 pub use run_id::{MAX_RUN_ID_LEN, RunId, RunIdError};
 pub use service::PrivateIpc;
-pub use timer::{PeriodicTimer, Wake, grid_step, sleep_until_ns};
+pub use timer::{PeriodicTimer, Wake, first_index_from, grid_step, sleep_until_ns};
 pub use waiter::{
     AnswerListener, MAX_WAIT_TOPICS, ReadySet, WaitOutcome, Waiter, termination_requested,
 };

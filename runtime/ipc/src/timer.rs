@@ -43,6 +43,12 @@ pub fn grid_step(start_ns: u64, period_ns: u64, scheduled_index: u64, now_ns: u6
     }
 }
 
+/// The index of the first grid point `start_ns + k·period_ns` not before `now_ns`: where a
+/// process joining a grid under way begins. `period_ns` must not be 0.
+pub fn first_index_from(start_ns: u64, period_ns: u64, now_ns: u64) -> u64 {
+    now_ns.saturating_sub(start_ns).div_ceil(period_ns)
+}
+
 /// Wakes the caller at start + k·period on CLOCK_MONOTONIC, k = 0, 1, 2, ..., skipping grid points
 /// that have already passed.
 #[derive(Clone, Debug)]
@@ -77,7 +83,7 @@ impl PeriodicTimer {
         Self {
             start_ns,
             period_ns,
-            next_index: now_ns.saturating_sub(start_ns).div_ceil(period_ns),
+            next_index: first_index_from(start_ns, period_ns, now_ns),
         }
     }
 

@@ -20,9 +20,7 @@ use frames::{
     ActiveSetFrame, ComposedFrame, DirectionGrid, MAX_MODULES, ModuleId, ModuleMask, MotorCommand,
     NodeState, PotentialFrame, TICK_PERIOD_NS, Tick,
 };
-use ipc::{
-    AnswerListener, IpcNode, PeriodicTimer, Publisher, Subscriber, Topic, WaitOutcome, Waiter,
-};
+use ipc::{AnswerListener, IpcNode, Publisher, Subscriber, Topic, WaitOutcome, Waiter};
 use map::scenario::Scenario;
 use std::str::FromStr;
 use std::time::Instant;
@@ -412,10 +410,7 @@ fn realtime(
     // composer joins the grid under way: its first deadline is the next grid point, so its
     // lateness counts from its own start, not from the run's tick 0.
     let grid_ns = start_ns + timing.deadline_ns;
-    let mut next = PeriodicTimer::joining(grid_ns, TICK_PERIOD_NS, ipc::monotonic_ns())
-        .next_deadline_ns()
-        .saturating_sub(grid_ns)
-        / TICK_PERIOD_NS;
+    let mut next = ipc::first_index_from(grid_ns, TICK_PERIOD_NS, ipc::monotonic_ns());
     let mut publish_errors = 0u64;
     loop {
         let deadline_ns = grid_ns + next * TICK_PERIOD_NS;

@@ -13,10 +13,10 @@ use crate::control::{RestartError, choose_run};
 use crate::node::{Role, USER_MODULE_ROLE};
 use crate::supervisor::live_runs;
 use frames::{
-    ActiveSetFrame, ComposedFrame, DirectionGrid, FrameHeader, LandmarkId, MAX_MODULES,
-    MissionEventFrame, MissionEventKind, ModuleControlFrame, ModuleId, ModuleMask, MotorCommand,
-    NodeState, NodeStatusFrame, NoticeKind, PoseFrame, PotentialFrame, RecordProgressFrame,
-    RestartReplyFrame, RestartRequestFrame, RunNoticeFrame, SensorFrame,
+    ActiveSetFrame, ComposedFrame, DirectionGrid, FrameHeader, LandmarkId, LandmarkReading,
+    MAX_MODULES, MissionEventFrame, MissionEventKind, ModuleControlFrame, ModuleId, ModuleMask,
+    MotorCommand, NodeState, NodeStatusFrame, NoticeKind, PoseFrame, PotentialFrame,
+    RecordProgressFrame, RestartReplyFrame, RestartRequestFrame, RunNoticeFrame, SensorFrame,
 };
 use ipc::{IpcNode, RunId, Subscriber, Topic, WaitOutcome};
 use mission::mission::MissionState;
@@ -404,12 +404,23 @@ pub trait Describe {
     fn json(&self) -> Value;
 }
 
+// Every `json` below destructures its frame whole: a field added to a frame does not compile
+// until its JSON shows it or says, with `_`, that it does not (reserved bytes, and the arrays
+// past the count in use, which the accessors cut).
+
 fn header_json(h: &FrameHeader) -> Value {
+    let FrameHeader {
+        tick,
+        sequence,
+        stamp_ns,
+        generation,
+        reserved: _,
+    } = *h;
     json!({
-        "tick": h.tick,
-        "sequence": h.sequence,
-        "stamp_ns": h.stamp_ns,
-        "generation": h.generation,
+        "tick": tick,
+        "sequence": sequence,
+        "stamp_ns": stamp_ns,
+        "generation": generation,
     })
 }
 
@@ -466,26 +477,54 @@ impl Describe for SensorFrame {
         )
     }
     fn json(&self) -> Value {
+        let Self {
+            header,
+            direction_count: _,
+            reserved: _,
+            ranges_cm: _,
+            compass_rad,
+            landmark,
+            motor_v_cm_s,
+            motor_omega_rad_s,
+        } = self;
+        let LandmarkReading {
+            id,
+            sector,
+            near: _,
+            reserved: _,
+        } = landmark;
         json!({
-            "header": header_json(&self.header),
+            "header": header_json(header),
             "ranges_cm": self.ranges(),
-            "compass_rad": self.compass_rad,
-            "landmark": landmark_name(self.landmark.id),
-            "landmark_sector": self.landmark.sector,
-            "landmark_near": self.landmark.is_near(),
-            "motor_v_cm_s": self.motor_v_cm_s,
-            "motor_omega_rad_s": self.motor_omega_rad_s,
+            "compass_rad": compass_rad,
+            "landmark": landmark_name(*id),
+            "landmark_sector": sector,
+            "landmark_near": landmark.is_near(),
+            "motor_v_cm_s": motor_v_cm_s,
+            "motor_omega_rad_s": motor_omega_rad_s,
         })
     }
 }
 
 fn potential_json(frame: &PotentialFrame) -> Value {
+    let PotentialFrame {
+        header,
+        module,
+        state,
+        event: _,
+        event_landmark,
+        claims_control: _,
+        reserved: _,
+        direction_count: _,
+        pf: _,
+        tf: _,
+    } = frame;
     json!({
-        "header": header_json(&frame.header),
-        "module": frame.module.name(),
-        "state": frame.state,
+        "header": header_json(header),
+        "module": module.name(),
+        "state": state,
         "event": frame.event().map(MissionEventKind::name),
-        "event_landmark": landmark_name(frame.event_landmark),
+        "event_landmark": landmark_name(*event_landmark),
         "claims_control": frame.claims(),
         "pf": frame.pf(),
         "tf_cm": frame.tf(),
@@ -521,17 +560,30 @@ impl Describe for PotentialFrame {
 }
 
 fn command_json(c: &MotorCommand) -> Value {
+    let MotorCommand {
+        header,
+        v_cm_s,
+        omega_rad_s,
+        theta_rad,
+        phi,
+        composed,
+        stale,
+        active_epoch,
+        admissible,
+        fail_safe,
+        reserved: _,
+    } = c;
     json!({
-        "header": header_json(&c.header),
-        "v_cm_s": c.v_cm_s,
-        "omega_rad_s": c.omega_rad_s,
-        "theta_rad": c.theta_rad,
-        "phi": c.phi,
-        "composed": module_names(c.composed),
-        "stale": module_names(c.stale),
-        "active_epoch": c.active_epoch,
-        "admissible": c.admissible != 0,
-        "fail_safe": c.fail_safe != 0,
+        "header": header_json(header),
+        "v_cm_s": v_cm_s,
+        "omega_rad_s": omega_rad_s,
+        "theta_rad": theta_rad,
+        "phi": phi,
+        "composed": module_names(*composed),
+        "stale": module_names(*stale),
+        "active_epoch": active_epoch,
+        "admissible": *admissible != 0,
+        "fail_safe": *fail_safe != 0,
     })
 }
 
@@ -567,15 +619,26 @@ impl Describe for MotorCommand {
 }
 
 fn active_json(a: &ActiveSetFrame) -> Value {
+    let ActiveSetFrame {
+        header,
+        modules,
+        mission_state,
+        finished,
+        reserved: _,
+        gains,
+        effective_tick,
+        epoch,
+        events_handled,
+    } = a;
     json!({
-        "header": header_json(&a.header),
-        "modules": module_names(a.modules),
-        "mission_state": mission_state_name(a.mission_state),
-        "finished": a.finished != 0,
-        "gains": a.gains,
-        "effective_tick": a.effective_tick,
-        "epoch": a.epoch,
-        "events_handled": a.events_handled,
+        "header": header_json(header),
+        "modules": module_names(*modules),
+        "mission_state": mission_state_name(*mission_state),
+        "finished": *finished != 0,
+        "gains": gains,
+        "effective_tick": effective_tick,
+        "epoch": epoch,
+        "events_handled": events_handled,
     })
 }
 
@@ -623,16 +686,29 @@ impl Describe for ModuleControlFrame {
         )
     }
     fn json(&self) -> Value {
+        let Self {
+            header,
+            epoch,
+            desired_heading_rad,
+            next_landmark,
+            next_is_goal,
+            reset,
+            mission_state,
+            path_len: _,
+            path_index,
+            reserved: _,
+            path: _,
+        } = self;
         json!({
-            "header": header_json(&self.header),
-            "epoch": self.epoch,
-            "desired_heading_rad": self.desired_heading_rad,
-            "next_landmark": landmark_name(self.next_landmark),
-            "next_is_goal": self.next_is_goal != 0,
-            "reset": self.reset != 0,
-            "mission_state": mission_state_name(self.mission_state),
+            "header": header_json(header),
+            "epoch": epoch,
+            "desired_heading_rad": desired_heading_rad,
+            "next_landmark": landmark_name(*next_landmark),
+            "next_is_goal": *next_is_goal != 0,
+            "reset": *reset != 0,
+            "mission_state": mission_state_name(*mission_state),
             "path": self.path().iter().map(ToString::to_string).collect::<Vec<_>>(),
-            "path_index": self.path_index,
+            "path_index": path_index,
         })
     }
 }
@@ -651,11 +727,18 @@ impl Describe for MissionEventFrame {
         )
     }
     fn json(&self) -> Value {
+        let Self {
+            header,
+            kind,
+            landmark,
+            new_state,
+            reserved: _,
+        } = self;
         json!({
-            "header": header_json(&self.header),
-            "kind": event_name(self.kind),
-            "landmark": landmark_name(self.landmark),
-            "new_state": mission_state_name(self.new_state),
+            "header": header_json(header),
+            "kind": event_name(*kind),
+            "landmark": landmark_name(*landmark),
+            "new_state": mission_state_name(*new_state),
         })
     }
 }
@@ -678,18 +761,31 @@ impl Describe for PoseFrame {
         )
     }
     fn json(&self) -> Value {
+        let Self {
+            header,
+            x_cm,
+            y_cm,
+            heading_rad,
+            collisions,
+            path_length_cm,
+            min_clearance_cm,
+            trajectory_hash,
+            wrong_corridor_entries,
+            unsafe_commands,
+            longest_stall_ticks,
+        } = self;
         json!({
-            "header": header_json(&self.header),
-            "x_cm": self.x_cm,
-            "y_cm": self.y_cm,
-            "heading_rad": self.heading_rad,
-            "collisions": self.collisions,
-            "path_length_cm": self.path_length_cm,
-            "min_clearance_cm": self.min_clearance_cm,
-            "trajectory_hash": format!("{:016x}", self.trajectory_hash),
-            "wrong_corridor_entries": self.wrong_corridor_entries,
-            "unsafe_commands": self.unsafe_commands,
-            "longest_stall_ticks": self.longest_stall_ticks,
+            "header": header_json(header),
+            "x_cm": x_cm,
+            "y_cm": y_cm,
+            "heading_rad": heading_rad,
+            "collisions": collisions,
+            "path_length_cm": path_length_cm,
+            "min_clearance_cm": min_clearance_cm,
+            "trajectory_hash": format!("{trajectory_hash:016x}"),
+            "wrong_corridor_entries": wrong_corridor_entries,
+            "unsafe_commands": unsafe_commands,
+            "longest_stall_ticks": longest_stall_ticks,
         })
     }
 }
@@ -712,19 +808,33 @@ impl Describe for NodeStatusFrame {
         )
     }
     fn json(&self) -> Value {
+        let Self {
+            header,
+            role,
+            state,
+            module,
+            reserved: _,
+            pid,
+            ticks,
+            deadline_misses,
+            skipped_periods,
+            max_lateness_ns,
+            faults,
+            fail_safe_ticks,
+        } = self;
         json!({
-            "header": header_json(&self.header),
+            "header": header_json(header),
             "name": role_name(self),
-            "role": self.role,
-            "module": self.module,
-            "pid": self.pid,
-            "state": state_name(self.state),
-            "ticks": self.ticks,
-            "deadline_misses": self.deadline_misses,
-            "skipped_periods": self.skipped_periods,
-            "max_lateness_ns": self.max_lateness_ns,
-            "faults": self.faults,
-            "fail_safe_ticks": self.fail_safe_ticks,
+            "role": role,
+            "module": module,
+            "pid": pid,
+            "state": state_name(*state),
+            "ticks": ticks,
+            "deadline_misses": deadline_misses,
+            "skipped_periods": skipped_periods,
+            "max_lateness_ns": max_lateness_ns,
+            "faults": faults,
+            "fail_safe_ticks": fail_safe_ticks,
         })
     }
 }
@@ -743,9 +853,16 @@ impl Describe for RestartRequestFrame {
         )
     }
     fn json(&self) -> Value {
+        let Self {
+            header,
+            request_id,
+            action: _,
+            reserved: _,
+            name: _,
+        } = self;
         json!({
-            "header": header_json(&self.header),
-            "request_id": self.request_id,
+            "header": header_json(header),
+            "request_id": request_id,
             "action": format!("{:?}", self.action()),
             "name": self.name(),
         })
@@ -768,13 +885,23 @@ impl Describe for RestartReplyFrame {
         )
     }
     fn json(&self) -> Value {
+        let Self {
+            header,
+            request_id,
+            outcome: _,
+            reserved: _,
+            old_pid,
+            new_pid,
+            generation,
+            names: _,
+        } = self;
         json!({
-            "header": header_json(&self.header),
-            "request_id": self.request_id,
+            "header": header_json(header),
+            "request_id": request_id,
             "outcome": format!("{:?}", self.outcome()),
-            "old_pid": self.old_pid,
-            "new_pid": self.new_pid,
-            "generation": self.generation,
+            "old_pid": old_pid,
+            "new_pid": new_pid,
+            "generation": generation,
             "names": self.names(),
         })
     }
@@ -802,13 +929,28 @@ impl Describe for ComposedFrame {
         let frames: Vec<Value> = (0..MAX_MODULES)
             .filter_map(|slot| self.frame(slot).map(potential_json))
             .collect();
+        let Self {
+            header,
+            now_ns: _,
+            has_now: _,
+            has_speed_cap: _,
+            reserved: _,
+            present: _,
+            lateness_ns,
+            skipped_periods,
+            active,
+            command,
+            composed: _,
+            speed_cap: _,
+            frames: _,
+        } = self;
         json!({
-            "header": header_json(&self.header),
+            "header": header_json(header),
             "now_ns": self.now(),
-            "lateness_ns": self.lateness_ns,
-            "skipped_periods": self.skipped_periods,
-            "active": active_json(&self.active),
-            "command": command_json(&self.command),
+            "lateness_ns": lateness_ns,
+            "skipped_periods": skipped_periods,
+            "active": active_json(active),
+            "command": command_json(command),
             "composed": self.composed(),
             "speed_cap_cm": self.speed_cap(),
             "frames": frames,
@@ -845,19 +987,40 @@ impl Describe for RunNoticeFrame {
         format!("{}  {what}", head(&self.header))
     }
     fn json(&self) -> Value {
+        // `role` and `module` are the restarted process's (its `name` says it) or, in the end
+        // notice, whether the goal was reached: that is `line`'s "goal".
+        let Self {
+            header,
+            kind: _,
+            event,
+            landmark,
+            from_state,
+            to_state,
+            path_len: _,
+            role,
+            module: _,
+            generation,
+            reserved: _,
+            path: _,
+            steps,
+            collisions,
+            trajectory_hash,
+            name: _,
+        } = self;
         json!({
-            "header": header_json(&self.header),
+            "header": header_json(header),
             "kind": format!("{:?}", self.kind()),
-            "event": event_name(self.event),
-            "landmark": landmark_name(self.landmark),
-            "from_state": mission_state_name(self.from_state),
-            "to_state": mission_state_name(self.to_state),
+            "event": event_name(*event),
+            "landmark": landmark_name(*landmark),
+            "from_state": mission_state_name(*from_state),
+            "to_state": mission_state_name(*to_state),
             "path": self.path().iter().map(ToString::to_string).collect::<Vec<_>>(),
             "name": self.name(),
-            "generation": self.generation,
-            "steps": self.steps,
-            "collisions": self.collisions,
-            "trajectory_hash": format!("{:016x}", self.trajectory_hash),
+            "generation": generation,
+            "reached_goal": matches!(self.kind(), Some(NoticeKind::End)) && *role != 0,
+            "steps": steps,
+            "collisions": collisions,
+            "trajectory_hash": format!("{trajectory_hash:016x}"),
         })
     }
 }
@@ -870,7 +1033,8 @@ impl Describe for RecordProgressFrame {
         format!("{}  written {}", head(&self.header), self.written)
     }
     fn json(&self) -> Value {
-        json!({"header": header_json(&self.header), "written": self.written})
+        let Self { header, written } = self;
+        json!({"header": header_json(header), "written": written})
     }
 }
 

@@ -39,8 +39,8 @@ use foxglove::messages::{
 };
 use foxglove::{Channel, Context};
 use frames::{
-    ActiveSetFrame, DirectionGrid, LandmarkId, MAX_MODULES, ModuleId, ModuleMask, MotorCommand,
-    PoseFrame, PotentialFrame, SensorFrame, TICK_PERIOD_NS, Tick,
+    ActiveSetFrame, DirectionGrid, FrameHeader, LandmarkId, MAX_MODULES, ModuleId, ModuleMask,
+    MotorCommand, PoseFrame, PotentialFrame, SensorFrame, TICK_PERIOD_NS, Tick,
 };
 use std::f64::consts::{FRAC_PI_2, PI};
 use std::sync::Arc;
@@ -250,6 +250,139 @@ pub struct DeadlineMiss {
     pub skipped_periods: u64,
 }
 
+// The messages of the frames. Each destructures its frame whole: a field added to a frame does
+// not compile until its message shows it or says here that it does not.
+
+impl From<&MotorCommand> for Command {
+    fn from(c: &MotorCommand) -> Self {
+        let MotorCommand {
+            header:
+                FrameHeader {
+                    tick,
+                    generation,
+                    sequence: _,
+                    stamp_ns: _,
+                    reserved: _,
+                },
+            v_cm_s,
+            omega_rad_s,
+            theta_rad,
+            phi,
+            composed,
+            stale,
+            active_epoch,
+            admissible,
+            fail_safe,
+            reserved: _,
+        } = *c;
+        Self {
+            tick,
+            generation,
+            v_cm_s,
+            omega_rad_s,
+            theta_deg: theta_rad.to_degrees(),
+            phi_cm: phi,
+            admissible: admissible != 0,
+            fail_safe: fail_safe != 0,
+            composed: mask_names(composed),
+            stale: mask_names(stale),
+            active_epoch,
+        }
+    }
+}
+
+impl ActiveSet {
+    /// The message of `set`, in force at `tick`. The gains are not shown (the built-in sets
+    /// weigh every module 1), nor what only the lockstep handshake uses (events handled).
+    pub fn in_force(set: &ActiveSetFrame, tick: Tick) -> Self {
+        let ActiveSetFrame {
+            header: _,
+            modules,
+            mission_state,
+            finished,
+            reserved: _,
+            gains: _,
+            effective_tick,
+            epoch,
+            events_handled: _,
+        } = *set;
+        Self {
+            tick,
+            modules: mask_names(modules),
+            mission_state: mission::mission::MissionState::from_code(mission_state)
+                .map_or_else(|| mission_state.to_string(), |s| s.name().to_owned()),
+            finished: finished != 0,
+            epoch,
+            effective_tick,
+        }
+    }
+}
+
+impl From<&SensorFrame> for Sensors {
+    /// The PSD ranges go to `/scan` ([`scan_of`]), not here.
+    fn from(s: &SensorFrame) -> Self {
+        let SensorFrame {
+            header,
+            direction_count: _,
+            reserved: _,
+            ranges_cm: _,
+            compass_rad,
+            landmark,
+            motor_v_cm_s,
+            motor_omega_rad_s,
+        } = *s;
+        let frames::LandmarkReading {
+            id: _,
+            sector,
+            near,
+            reserved: _,
+        } = landmark;
+        Self {
+            tick: header.tick,
+            compass_deg: compass_rad.to_degrees(),
+            landmark: landmark
+                .landmark()
+                .map(|id| id.to_string())
+                .unwrap_or_default(),
+            sector: u32::from(sector),
+            near: near != 0,
+            motor_v_cm_s,
+            motor_omega_rad_s,
+        }
+    }
+}
+
+impl From<&PoseFrame> for GroundTruth {
+    fn from(p: &PoseFrame) -> Self {
+        let PoseFrame {
+            header,
+            x_cm,
+            y_cm,
+            heading_rad,
+            collisions,
+            path_length_cm,
+            min_clearance_cm,
+            trajectory_hash,
+            wrong_corridor_entries,
+            unsafe_commands,
+            longest_stall_ticks,
+        } = *p;
+        Self {
+            tick: header.tick,
+            x_cm,
+            y_cm,
+            heading_deg: heading_rad.to_degrees(),
+            collisions,
+            path_length_cm,
+            min_clearance_cm,
+            wrong_corridor_entries,
+            unsafe_commands,
+            longest_stall_ticks,
+            trajectory_hash: format!("{trajectory_hash:016x}"),
+        }
+    }
+}
+
 /// One tick's data, borrowed from wherever it lives (a record, shared memory, the engine).
 #[derive(Clone, Copy, Debug)]
 pub struct TickView<'a> {
@@ -422,22 +555,7 @@ impl FoxgloveView {
                 },
                 time,
             );
-            self.ground_truth.log_with_time(
-                &GroundTruth {
-                    tick: p.header.tick,
-                    x_cm: p.x_cm,
-                    y_cm: p.y_cm,
-                    heading_deg: p.heading_rad.to_degrees(),
-                    collisions: p.collisions,
-                    path_length_cm: p.path_length_cm,
-                    min_clearance_cm: p.min_clearance_cm,
-                    wrong_corridor_entries: p.wrong_corridor_entries,
-                    unsafe_commands: p.unsafe_commands,
-                    longest_stall_ticks: p.longest_stall_ticks,
-                    trajectory_hash: format!("{:016x}", p.trajectory_hash),
-                },
-                time,
-            );
+            self.ground_truth.log_with_time(&GroundTruth::from(p), time);
             if p.unsafe_commands > self.unsafe_commands {
                 let new = p.unsafe_commands - self.unsafe_commands;
                 self.unsafe_commands = p.unsafe_commands;
@@ -455,22 +573,7 @@ impl FoxgloveView {
         }
         if let Some(s) = t.sensors {
             self.scan.log_with_time(&scan_of(s, ts), time);
-            self.sensors.log_with_time(
-                &Sensors {
-                    tick: s.header.tick,
-                    compass_deg: s.compass_rad.to_degrees(),
-                    landmark: s
-                        .landmark
-                        .landmark()
-                        .map(|id| id.to_string())
-                        .unwrap_or_default(),
-                    sector: u32::from(s.landmark.sector),
-                    near: s.landmark.near != 0,
-                    motor_v_cm_s: s.motor_v_cm_s,
-                    motor_omega_rad_s: s.motor_omega_rad_s,
-                },
-                time,
-            );
+            self.sensors.log_with_time(&Sensors::from(s), time);
         }
         for frame in t.frames {
             let slot = frame.module.index();
@@ -508,36 +611,10 @@ impl FoxgloveView {
             );
         }
         let c = t.command;
-        self.command.log_with_time(
-            &Command {
-                tick: c.header.tick,
-                generation: c.header.generation,
-                v_cm_s: c.v_cm_s,
-                omega_rad_s: c.omega_rad_s,
-                theta_deg: c.theta_rad.to_degrees(),
-                phi_cm: c.phi,
-                admissible: c.admissible != 0,
-                fail_safe: c.fail_safe != 0,
-                composed: mask_names(c.composed),
-                stale: mask_names(c.stale),
-                active_epoch: c.active_epoch,
-            },
-            time,
-        );
+        self.command.log_with_time(&Command::from(c), time);
         self.arrow.log_with_time(&command_arrow(c, ts), time);
-        let a = t.active;
-        self.active_set.log_with_time(
-            &ActiveSet {
-                tick: t.tick,
-                modules: mask_names(a.modules),
-                mission_state: mission::mission::MissionState::from_code(a.mission_state)
-                    .map_or_else(|| a.mission_state.to_string(), |s| s.name().to_owned()),
-                finished: a.finished != 0,
-                epoch: a.epoch,
-                effective_tick: a.effective_tick,
-            },
-            time,
-        );
+        self.active_set
+            .log_with_time(&ActiveSet::in_force(t.active, t.tick), time);
     }
 
     /// Logs a mission event (and, when the path changed, the new path).

@@ -331,11 +331,20 @@ pub struct HeaderRecord {
 
 impl From<&FrameHeader> for HeaderRecord {
     fn from(h: &FrameHeader) -> Self {
+        // Destructured whole, here and in every record below: a field added to a frame does not
+        // compile until its record says what becomes of it.
+        let FrameHeader {
+            tick,
+            sequence,
+            stamp_ns,
+            generation,
+            reserved: _,
+        } = *h;
         Self {
-            tick: h.tick,
-            sequence: h.sequence,
-            stamp_ns: h.stamp_ns,
-            generation: h.generation,
+            tick,
+            sequence,
+            stamp_ns,
+            generation,
         }
     }
 }
@@ -400,15 +409,28 @@ pub struct FrameRecord {
 impl FrameRecord {
     /// The record of `frame` held at `tick`.
     pub fn from_frame(frame: &PotentialFrame, tick: Tick) -> Self {
+        let PotentialFrame {
+            header,
+            module,
+            state,
+            event,
+            event_landmark,
+            claims_control,
+            reserved: _,
+            direction_count,
+            pf: _,
+            tf: _,
+        } = *frame;
         Self {
-            module: frame.module.0,
-            header: HeaderRecord::from(&frame.header),
-            age_ticks: tick.saturating_sub(frame.header.tick),
-            state: frame.state,
-            event: frame.event,
-            event_landmark: frame.event_landmark.0,
-            claims_control: frame.claims_control,
-            direction_count: frame.direction_count,
+            module: module.0,
+            header: HeaderRecord::from(&header),
+            age_ticks: tick.saturating_sub(header.tick),
+            state,
+            event,
+            event_landmark: event_landmark.0,
+            claims_control,
+            direction_count,
+            // The directions in use only (the accessors cut at the direction count).
             pf: frame.pf().to_vec(),
             tf: frame.tf().to_vec(),
         }
@@ -462,15 +484,26 @@ pub struct ActiveSetRecord {
 
 impl From<&ActiveSetFrame> for ActiveSetRecord {
     fn from(s: &ActiveSetFrame) -> Self {
+        let ActiveSetFrame {
+            header,
+            modules,
+            mission_state,
+            finished,
+            reserved: _,
+            gains,
+            effective_tick,
+            epoch,
+            events_handled,
+        } = *s;
         Self {
-            header: HeaderRecord::from(&s.header),
-            modules: s.modules.0,
-            mission_state: s.mission_state,
-            finished: s.finished,
-            gains: s.gains,
-            effective_tick: s.effective_tick,
-            epoch: s.epoch,
-            events_handled: s.events_handled,
+            header: HeaderRecord::from(&header),
+            modules: modules.0,
+            mission_state,
+            finished,
+            gains,
+            effective_tick,
+            epoch,
+            events_handled,
         }
     }
 }
@@ -519,17 +552,30 @@ pub struct CommandRecord {
 
 impl From<&MotorCommand> for CommandRecord {
     fn from(c: &MotorCommand) -> Self {
+        let MotorCommand {
+            header,
+            v_cm_s,
+            omega_rad_s,
+            theta_rad,
+            phi,
+            composed,
+            stale,
+            active_epoch,
+            admissible,
+            fail_safe,
+            reserved: _,
+        } = *c;
         Self {
-            header: HeaderRecord::from(&c.header),
-            v_cm_s: c.v_cm_s,
-            omega_rad_s: c.omega_rad_s,
-            theta_rad: c.theta_rad,
-            phi: c.phi,
-            composed: c.composed.0,
-            stale: c.stale.0,
-            active_epoch: c.active_epoch,
-            admissible: c.admissible,
-            fail_safe: c.fail_safe,
+            header: HeaderRecord::from(&header),
+            v_cm_s,
+            omega_rad_s,
+            theta_rad,
+            phi,
+            composed: composed.0,
+            stale: stale.0,
+            active_epoch,
+            admissible,
+            fail_safe,
         }
     }
 }
@@ -555,6 +601,26 @@ impl CommandRecord {
     /// The names of the fields whose bits differ between `self` and `other` (floats compared
     /// by their bits: a NaN equals the same NaN, and 0.0 differs from -0.0).
     pub fn differing_fields(&self, other: &Self) -> Vec<&'static str> {
+        // Every field is compared: a field added to the record does not compile here until it
+        // is listed below.
+        let Self {
+            header:
+                HeaderRecord {
+                    tick: _,
+                    sequence: _,
+                    stamp_ns: _,
+                    generation: _,
+                },
+            v_cm_s: _,
+            omega_rad_s: _,
+            theta_rad: _,
+            phi: _,
+            composed: _,
+            stale: _,
+            active_epoch: _,
+            admissible: _,
+            fail_safe: _,
+        } = self;
         let floats = [
             ("v_cm_s", self.v_cm_s, other.v_cm_s),
             ("omega_rad_s", self.omega_rad_s, other.omega_rad_s),
@@ -626,15 +692,32 @@ pub struct SensorRecord {
 
 impl From<&SensorFrame> for SensorRecord {
     fn from(s: &SensorFrame) -> Self {
+        let SensorFrame {
+            header,
+            direction_count: _,
+            reserved: _,
+            ranges_cm: _,
+            compass_rad,
+            landmark:
+                LandmarkReading {
+                    id,
+                    sector,
+                    near,
+                    reserved: _,
+                },
+            motor_v_cm_s,
+            motor_omega_rad_s,
+        } = *s;
         Self {
-            header: HeaderRecord::from(&s.header),
+            header: HeaderRecord::from(&header),
+            // The directions in use only: their count is the length.
             ranges_cm: s.ranges().to_vec(),
-            compass_rad: s.compass_rad,
-            landmark: s.landmark.id.0,
-            sector: s.landmark.sector,
-            near: s.landmark.near,
-            motor_v_cm_s: s.motor_v_cm_s,
-            motor_omega_rad_s: s.motor_omega_rad_s,
+            compass_rad,
+            landmark: id.0,
+            sector,
+            near,
+            motor_v_cm_s,
+            motor_omega_rad_s,
         }
     }
 }
@@ -694,18 +777,31 @@ pub struct PoseRecord {
 
 impl From<&PoseFrame> for PoseRecord {
     fn from(p: &PoseFrame) -> Self {
+        let PoseFrame {
+            header,
+            x_cm,
+            y_cm,
+            heading_rad,
+            collisions,
+            path_length_cm,
+            min_clearance_cm,
+            trajectory_hash,
+            wrong_corridor_entries,
+            unsafe_commands,
+            longest_stall_ticks,
+        } = *p;
         Self {
-            header: HeaderRecord::from(&p.header),
-            x_cm: p.x_cm,
-            y_cm: p.y_cm,
-            heading_rad: p.heading_rad,
-            collisions: p.collisions,
-            path_length_cm: p.path_length_cm,
-            min_clearance_cm: p.min_clearance_cm,
-            trajectory_hash: p.trajectory_hash,
-            wrong_corridor_entries: p.wrong_corridor_entries,
-            unsafe_commands: p.unsafe_commands,
-            longest_stall_ticks: p.longest_stall_ticks,
+            header: HeaderRecord::from(&header),
+            x_cm,
+            y_cm,
+            heading_rad,
+            collisions,
+            path_length_cm,
+            min_clearance_cm,
+            trajectory_hash,
+            wrong_corridor_entries,
+            unsafe_commands,
+            longest_stall_ticks,
         }
     }
 }

@@ -453,7 +453,11 @@ impl Launch {
     fn problem(&self, active_set: &impl Fn(MissionState) -> ModuleMask) -> Option<Problem> {
         let mut names = BTreeSet::new();
         let mut slots = BTreeSet::new();
-        let cpus = std::thread::available_parallelism().map_or(1, |n| n.get());
+        // The CPUs this process may run on, which its children inherit: under a cpuset or
+        // `taskset` not necessarily 0..n.
+        let cpus = ipc::allowed_cpus().unwrap_or_else(|_| {
+            (0..std::thread::available_parallelism().map_or(1, |n| n.get())).collect()
+        });
         for (i, p) in self.process.iter().enumerate() {
             let at = |field, text: String| Some(Problem::at(i, p, field, text));
             if p.name.is_empty() {
@@ -506,10 +510,14 @@ impl Launch {
                     format!("priority {} is not 0-99", p.priority),
                 );
             }
-            if let Some(cpu) = p.cpus.iter().find(|&&c| c >= cpus) {
+            if let Some(cpu) = p.cpus.iter().find(|c| !cpus.contains(c)) {
+                let allowed: Vec<String> = cpus.iter().map(ToString::to_string).collect();
                 return at(
                     Some("cpus"),
-                    format!("cpu {cpu} does not exist (this machine has {cpus})"),
+                    format!(
+                        "cpu {cpu} is not one this run may use (allowed: {})",
+                        allowed.join(",")
+                    ),
                 );
             }
             if let Some(slot) = self.slot(p)
@@ -938,7 +946,7 @@ role = \"composer\"
             ),
             (
                 format!("{BASE}[[process]]\nname = \"c\"\nrole = \"compass\"\ncpus = [99]\n"),
-                "test.toml:19: process \"c\": cpu 99 does not exist",
+                "test.toml:19: process \"c\": cpu 99 is not one this run may use",
             ),
             (
                 "[[process]]\nname = \"driver\"\nrole = \"driver\"\n".to_owned(),

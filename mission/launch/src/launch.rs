@@ -113,7 +113,8 @@ pub struct ProcessSpec {
     /// others are dropped (see [`ProcessSpec::on_stale`]).
     #[serde(default, rename = "on_stale")]
     pub on_stale_name: Option<OnStaleName>,
-    /// Modules of the user's own: the slot (3-7) its frames carry.
+    /// Modules of the user's own: the slot (1-7, [`USER_MODULE_SLOTS`]) its frames carry; 1
+    /// (Compass's) or 2 (MapNavi's) in place of that built-in process.
     #[serde(default)]
     pub module: Option<u8>,
     /// When to restart it.
@@ -152,6 +153,10 @@ pub enum ComposeName {
     /// At the deadline.
     FixedOffset,
 }
+
+/// The module slots a module process of the user's own (`role = "module"`) may take: every
+/// slot but Avoid's, so a user's module may replace Compass or MapNavi in their slot.
+pub const USER_MODULE_SLOTS: std::ops::RangeInclusive<u8> = 1..=(MAX_MODULES as u8 - 1);
 
 /// The composer's deadline after the sensor frame, ms: at least 1, and short of the 50 ms tick
 /// with room for the composition and the driver's next sensor frame.
@@ -512,24 +517,32 @@ impl Launch {
                     format!("cpu {cpu} does not exist (this machine has {cpus})"),
                 );
             }
-            if let Some(slot) = self.slot(p)
-                && !slots.insert(slot)
-            {
-                return at(Some("role"), format!("module slot {slot} is used twice"));
-            }
             if p.role == RoleName::Module {
+                // A built-in slot (Compass's 1, MapNavi's 2) is free for a module of the user's
+                // own that replaces the built-in process there; Avoid's (0) never is: the
+                // fail-safe rules below hold for pfnav's own Avoid only.
                 match p.module {
-                    Some(slot) if (3..MAX_MODULES as u8).contains(&slot) => {}
+                    Some(slot) if USER_MODULE_SLOTS.contains(&slot) => {}
                     _ => {
                         return at(
                             Some("module"),
-                            format!("a user module needs `module` = 3 to {}", MAX_MODULES - 1),
+                            format!(
+                                "a user module needs `module` = {} to {} (slot 0 is Avoid's, \
+                                 the fail-safe module, always pfnav's own)",
+                                USER_MODULE_SLOTS.start(),
+                                USER_MODULE_SLOTS.end()
+                            ),
                         );
                     }
                 }
                 if p.command.is_empty() {
                     return at(None, "a user module needs a `command`".into());
                 }
+            }
+            if let Some(slot) = self.slot(p)
+                && !slots.insert(slot)
+            {
+                return at(Some("role"), format!("module slot {slot} is used twice"));
             }
             if let Some(problem) = command_problem(&p.command) {
                 return at(Some("command"), problem);
@@ -928,9 +941,16 @@ role = \"composer\"
             ),
             (
                 format!(
-                    "{BASE}[[process]]\nname = \"x\"\nrole = \"module\"\nmodule = 1\ncommand = [\"x\"]\n"
+                    "{BASE}[[process]]\nname = \"x\"\nrole = \"module\"\nmodule = 0\ncommand = [\"x\"]\n"
                 ),
-                "test.toml:19: process \"x\": a user module needs `module` = 3 to 7",
+                "test.toml:19: process \"x\": a user module needs `module` = 1 to 7 (slot 0 is \
+                 Avoid's",
+            ),
+            (
+                format!(
+                    "{BASE}[[process]]\nname = \"x\"\nrole = \"module\"\nmodule = 2\ncommand = [\"x\"]\n"
+                ),
+                "test.toml:18: process \"x\": module slot 2 is used twice",
             ),
             (
                 format!("{BASE}[[process]]\nname = \"x\"\nrole = \"module\"\nmodule = 4\n"),

@@ -1,0 +1,440 @@
+"""The node protocol of a pfnav module process, for a behaviour written in Python.
+
+`run_module(behaviour, slot)` does what a Rust module process does (mission/launch/src/node/
+module.rs and node/mod.rs): it reads the arguments the supervisor appends to a launch `command`,
+joins the run's iceoryx2 services, reports its status (Starting, Ready, Running at least every
+100 ms, Exiting or Failed), waits for the supervisor's module control, answers every sensor
+frame once with `behaviour.step(sensors, control)` and ends on SIGTERM or SIGINT.
+
+Joining the run, as the Rust processes do (runtime/ipc):
+
+- the config: iceoryx2's defaults with the run's file prefix `pfnav.<run id>.` and the user's
+  private root (`$XDG_RUNTIME_DIR/iceoryx2` when that directory is the user's own and not
+  writable by others, else `/tmp/iceoryx2-<uid>`), which must exist, be this user's and be
+  writable by nobody else (the supervisor made it before it started us);
+- the service names `pfnav/<run id>/<topic>` and `.../notify`, and every service opened with
+  the run's QoS (runtime/ipc/src/port.rs: QoS are requirements that must agree);
+- the service variant: the Rust processes use `PrivateIpc`, iceoryx2's `ipc::Service` with one
+  storage changed, the node-id counter's (the "global management segment": a file in the private
+  root instead of a POSIX shared-memory object in /dev/shm). The Python package offers only
+  `ServiceType.Ipc`, whose every other storage is the same, so its ports connect to the Rust
+  ones; its own node-id counter is a shared-memory object `/dev/shm/pfnav.<run id>.*global_mgmt`
+  (node ids also hold the pid and the time, so two counters give no clash). iceoryx2 makes that
+  object 0666; this helper refuses one that is not the user's and makes it 0600 once the node
+  exists, and the run's cleanup removes it with the run's other files.
+"""
+
+import argparse
+import ctypes
+import os
+import signal
+import stat
+import sys
+import time
+import tomllib
+from pathlib import Path
+
+import iceoryx2 as iox2
+
+from . import frames as f
+
+# Every process publishes its status at least this often (node/mod.rs: HEARTBEAT_NS).
+HEARTBEAT_NS = 100_000_000
+# How long one wait lasts before the loop looks again (node/mod.rs: POLL).
+POLL_MS = 20
+# The role code of a user's module process in status frames (node/mod.rs: USER_MODULE_ROLE).
+USER_MODULE_ROLE = 0xFE
+# The built-in modules' names by slot (frames: ModuleId::name).
+BUILT_IN_NAMES = {0: "avoid", 1: "compass", 2: "mapnavi"}
+
+# runtime/ipc/src/port.rs: QOS and RECORDED_QOS (the sensors are a recorded topic: a recorder
+# may buffer 64 of them and the driver keeps 64 for a late subscriber; we ask for the latest).
+QOS = dict(
+    max_publishers=16,
+    max_subscribers=16,
+    max_nodes=32,
+    subscriber_max_buffer_size=1,
+    subscriber_max_borrowed_samples=2,
+    history_size=1,
+)
+RECORDED_QOS = dict(QOS, subscriber_max_buffer_size=64, history_size=64)
+RECORDED_TOPICS = {"sensors", "pose", "notices"}
+EVENT_QOS = dict(max_notifiers=16, max_listeners=16, max_nodes=32)
+ROOT_IN_RUNTIME_DIR = "iceoryx2"
+MAX_ROOT_LEN = 100
+
+
+class ProtocolError(Exception):
+    """The module cannot join the run; the message says why."""
+
+
+def parse_args(argv):
+    """The arguments the supervisor appends to a launch `command` (supervisor.rs: spawn)."""
+    parser = argparse.ArgumentParser(
+        description="A pfnav behaviour module in Python: started by the supervisor of a run "
+        "(a launch description's `command`), never by hand."
+    )
+    parser.add_argument("--run-id", required=True, help="the run's id")
+    parser.add_argument("--scenario", required=True, help="the scenario, as given to pfnav run")
+    parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--method", default="pf")
+    parser.add_argument("--mode", choices=["lockstep", "realtime"], default="lockstep")
+    parser.add_argument("--generation", type=int, default=0)
+    parser.add_argument("--priority", type=int, default=0)
+    parser.add_argument("--start-ns", type=int, default=0)
+    parser.add_argument("--start-unix-ns", type=int, default=0)
+    parser.add_argument("--cpus", default="")
+    return parser.parse_args(argv)
+
+
+def private_root() -> Path:
+    """The user's private iceoryx2 root, chosen as runtime/ipc/src/root_dir.rs chooses it."""
+    uid = os.geteuid()
+    runtime_dir = os.environ.get("XDG_RUNTIME_DIR")
+    if runtime_dir:
+        directory = Path(runtime_dir)
+        root = directory / ROOT_IN_RUNTIME_DIR
+        try:
+            meta = directory.stat()
+            if (
+                directory.is_absolute()
+                and len(os.fsencode(root)) <= MAX_ROOT_LEN
+                and stat.S_ISDIR(meta.st_mode)
+                and meta.st_uid == uid
+                and meta.st_mode & 0o022 == 0
+            ):
+                return root
+        except OSError:
+            pass
+    return Path("/tmp") / f"iceoryx2-{uid}"
+
+
+def check_private(path: Path) -> None:
+    """Refuses `path` unless it is a directory of this user that nobody else can write."""
+    try:
+        meta = os.lstat(path)
+    except OSError as error:
+        raise ProtocolError(f"iceoryx2 root {path}: {error.strerror} (is the run's supervisor up?)")
+    mode = stat.S_IMODE(meta.st_mode)
+    if not stat.S_ISDIR(meta.st_mode):
+        raise ProtocolError(f"iceoryx2 root {path} is not a directory (mode {mode:04o})")
+    if meta.st_uid != os.geteuid():
+        raise ProtocolError(
+            f"iceoryx2 root {path} belongs to uid {meta.st_uid} (mode {mode:04o}), not to us"
+        )
+    if mode & 0o022:
+        raise ProtocolError(f"iceoryx2 root {path} is writable by others (mode {mode:04o})")
+
+
+def resource_prefix(run_id: str) -> str:
+    """The iceoryx2 file prefix of a run (runtime/ipc/src/isolation.rs)."""
+    return f"pfnav.{run_id}."
+
+
+def run_config(run_id: str, root: Path):
+    """The iceoryx2 config of every process of run `run_id` (isolation.rs: run_config)."""
+    config = iox2.config.default()
+    config.global_cfg.prefix = iox2.FileName.new(resource_prefix(run_id))
+    config.global_cfg.root_path = iox2.Path.new(str(root))
+    return config
+
+
+def topic_path(topic: str, slot: int = 0) -> str:
+    """A topic's path below the run (runtime/ipc/src/names.rs: Topic::path)."""
+    if topic == "potential":
+        return f"module/{BUILT_IN_NAMES.get(slot, f'module{slot}')}/potential"
+    return topic
+
+
+def service_name(run_id: str, topic: str, slot: int = 0, event: bool = False) -> str:
+    """`pfnav/<run id>/<topic>` or its event service `.../notify` (names.rs: service_name)."""
+    name = f"pfnav/{run_id}/{topic_path(topic, slot)}"
+    return f"{name}/notify" if event else name
+
+
+def answers_service_name(run_id: str) -> str:
+    """The event every module's potential publisher notifies (port.rs: answers_service_name)."""
+    return f"pfnav/{run_id}/answers/notify"
+
+
+def shm_management_segments(run_id: str):
+    """The POSIX shared-memory objects of the run's node-id counter that a Python node uses."""
+    prefix = resource_prefix(run_id)
+    try:
+        names = os.listdir("/dev/shm")
+    except OSError:
+        return []
+    return [Path("/dev/shm") / n for n in names if n.startswith(prefix) and n.endswith("global_mgmt")]
+
+
+def set_parent_death_signal() -> None:
+    """Dies with the supervisor (PR_SET_PDEATHSIG, as every Rust node)."""
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, signal.SIGKILL, 0, 0, 0)  # PR_SET_PDEATHSIG = 1
+    except (OSError, AttributeError):
+        pass
+
+
+def monotonic_ns() -> int:
+    return time.clock_gettime_ns(time.CLOCK_MONOTONIC)
+
+
+class Port:
+    """One topic's publisher or subscriber, with its event service."""
+
+
+class Node:
+    """This process's membership in a run: its iceoryx2 node and the run's services."""
+
+    def __init__(self, run_id: str, name: str):
+        root = private_root()
+        check_private(root)
+        for segment in shm_management_segments(run_id):
+            meta = os.lstat(segment)
+            if meta.st_uid != os.geteuid():
+                raise ProtocolError(
+                    f"{segment} belongs to uid {meta.st_uid}, not to us: another user made "
+                    "this run's node counter; refusing to use it"
+                )
+        self.run_id = run_id
+        self.config = run_config(run_id, root)
+        self.node = (
+            iox2.NodeBuilder.new()
+            .name(iox2.NodeName.new(name))
+            .config(self.config)
+            .signal_handling_mode(iox2.SignalHandlingMode.HandleTerminationRequests)
+            .create(iox2.ServiceType.Ipc)
+        )
+        for segment in shm_management_segments(run_id):
+            try:
+                os.chmod(segment, 0o600)
+            except OSError:
+                pass
+
+    def _data_service(self, topic: str, slot: int, frame_type):
+        qos = RECORDED_QOS if topic in RECORDED_TOPICS else QOS
+        name = service_name(self.run_id, topic, slot)
+        return (
+            self.node.service_builder(iox2.ServiceName.new(name))
+            .publish_subscribe(frame_type)
+            .max_publishers(qos["max_publishers"])
+            .max_subscribers(qos["max_subscribers"])
+            .max_nodes(qos["max_nodes"])
+            .subscriber_max_buffer_size(qos["subscriber_max_buffer_size"])
+            .subscriber_max_borrowed_samples(qos["subscriber_max_borrowed_samples"])
+            .history_size(qos["history_size"])
+            .enable_safe_overflow(True)
+            .open_or_create()
+        )
+
+    def _event_service(self, name: str):
+        return (
+            self.node.service_builder(iox2.ServiceName.new(name))
+            .event()
+            .max_notifiers(EVENT_QOS["max_notifiers"])
+            .max_listeners(EVENT_QOS["max_listeners"])
+            .max_nodes(EVENT_QOS["max_nodes"])
+            .open_or_create()
+        )
+
+    def publisher(self, topic: str, frame_type, slot: int = 0) -> "Publisher":
+        return Publisher(self, topic, frame_type, slot)
+
+    def subscriber(self, topic: str, frame_type, slot: int = 0) -> "Subscriber":
+        return Subscriber(self, topic, frame_type, slot)
+
+    def listener(self, topic: str, slot: int = 0):
+        service = self._event_service(service_name(self.run_id, topic, slot, event=True))
+        return service.listener_builder().create()
+
+
+class Publisher:
+    """Writes frames on one topic and wakes its readers (port.rs: Publisher::publish)."""
+
+    def __init__(self, node: Node, topic: str, frame_type, slot: int):
+        self.port = node._data_service(topic, slot, frame_type).publisher_builder().create()
+        event = node._event_service(service_name(node.run_id, topic, slot, event=True))
+        self.notifier = event.notifier_builder().create()
+        self.answers = None
+        if topic == "potential":
+            answers = node._event_service(answers_service_name(node.run_id))
+            self.answers = answers.notifier_builder().create()
+
+    def publish(self, frame) -> None:
+        self.port.send_copy(frame)
+        self.notifier.notify()
+        if self.answers is not None:
+            self.answers.notify()
+
+    def update_connections(self) -> None:
+        self.port.update_connections()
+
+
+class Subscriber:
+    """Reads the newest frame on one topic (port.rs: Subscriber::latest_into)."""
+
+    def __init__(self, node: Node, topic: str, frame_type, slot: int):
+        service = node._data_service(topic, slot, frame_type)
+        self.port = service.subscriber_builder().buffer_size(1).create()
+        self.size = ctypes.sizeof(frame_type)
+
+    def latest_into(self, out) -> bool:
+        """Drains every frame received and copies the newest into `out`; whether one came."""
+        fresh = False
+        while True:
+            sample = self.port.receive()
+            if sample is None:
+                return fresh
+            ctypes.memmove(ctypes.addressof(out), sample.payload_ptr, self.size)
+            fresh = True
+            del sample
+
+
+class Status:
+    """This process's status reports to the supervisor (node/mod.rs: Status)."""
+
+    def __init__(self, node: Node, slot: int, generation: int):
+        self.publisher = node.publisher("status", f.NodeStatusFrame)
+        self.frame = f.NodeStatusFrame()
+        self.frame.header.generation = generation
+        self.frame.role = USER_MODULE_ROLE
+        self.frame.module = slot
+        self.frame.pid = os.getpid()
+        self.last_publish_ns = 0
+        self.publish(f.NODE_STARTING)
+
+    def publish(self, state: int) -> None:
+        self.frame.state = state
+        self.frame.header.stamp_ns = monotonic_ns()
+        self.frame.header.sequence += 1
+        self.last_publish_ns = self.frame.header.stamp_ns
+        try:
+            self.publisher.publish(self.frame)
+        except Exception:  # A lost report is harmless: the next one says the same and more.
+            pass
+
+    def _due(self) -> bool:
+        return monotonic_ns() - self.last_publish_ns > HEARTBEAT_NS
+
+    def tick(self, tick: int) -> None:
+        self.frame.header.tick = tick
+        self.frame.ticks += 1
+        if self._due():
+            self.publish(f.NODE_RUNNING)
+
+    def heartbeat(self) -> None:
+        if self._due():
+            self.publish(self.frame.state)
+
+
+def load_parameters(scenario: str, module: str) -> dict:
+    """The scenario's `[modules.<module>]` section ({} when it has none).
+
+    `scenario` is what the supervisor passes: a scenario file, or the name of a built-in one,
+    which is read from mission/map/scenarios/ of this repository (the files the pfnav binary
+    compiles in). The supervisor has validated the scenario before it started us.
+    """
+    path = Path(scenario)
+    if not path.is_file():
+        path = Path(__file__).resolve().parents[3] / "mission" / "map" / "scenarios" / f"{scenario}.toml"
+    try:
+        with open(path, "rb") as file:
+            document = tomllib.load(file)
+    except OSError as error:
+        raise ProtocolError(f"scenario {scenario!r}: cannot read {path}: {error.strerror}")
+    except tomllib.TOMLDecodeError as error:
+        raise ProtocolError(f"scenario {path}: {error}")
+    return document.get("modules", {}).get(module, {})
+
+
+class Waiter:
+    """Waits for a frame on the sensors or the control topic, or a termination request."""
+
+    def __init__(self, node: Node, topics):
+        self.listeners = [node.listener(t) for t in topics]
+        self.waitset = (
+            iox2.WaitSetBuilder.new()
+            .signal_handling_mode(iox2.SignalHandlingMode.HandleTerminationRequests)
+            .create(iox2.ServiceType.Ipc)
+        )
+        self.guards = [self.waitset.attach_notification(l) for l in self.listeners]
+
+    def wait(self, timeout_ms: int) -> bool:
+        """False when SIGTERM or SIGINT asked us to end."""
+        _, result = self.waitset.wait_and_process_with_timeout(iox2.Duration.from_millis(timeout_ms))
+        for listener in self.listeners:
+            listener.try_wait()
+        return result not in (iox2.WaitSetRunResult.TerminationRequest, iox2.WaitSetRunResult.Interrupt)
+
+
+def run_module(behaviour, slot: int, argv=None) -> int:
+    """Runs `behaviour` as the module process of `slot` (the launch's `module = N`) until the
+    run ends; returns the exit status. `behaviour.step(sensors, control)` gets the latest
+    `SensorFrame` and `ModuleControlFrame` and returns a `PotentialFrame`; this function writes
+    its header (tick, sequence, generation, stamp) and its module slot, publishes it, and
+    publishes its event (a `MissionEventKind` code in `frame.event`) on the events topic."""
+    args = parse_args(sys.argv[1:] if argv is None else argv)
+    set_parent_death_signal()
+    name = BUILT_IN_NAMES.get(slot, f"module{slot}")
+    try:
+        node = Node(args.run_id, f"{name}-py-{args.generation}")
+        status = Status(node, slot, args.generation)
+    except (ProtocolError, Exception) as error:
+        print(f"pfnav module {name}: cannot join run {args.run_id}: {error}", file=sys.stderr)
+        return 2
+    try:
+        if hasattr(behaviour, "configure"):
+            behaviour.configure(load_parameters(args.scenario, name))
+        loop(node, args, behaviour, slot, status)
+    except Exception as error:
+        status.publish(f.NODE_FAILED)
+        print(f"pfnav module {name}: failed: {error}", file=sys.stderr)
+        return 1
+    status.publish(f.NODE_EXITING)
+    print(f"pfnav module {name}: ended after {status.frame.ticks} ticks", file=sys.stderr)
+    return 0
+
+
+def loop(node: Node, args, behaviour, slot: int, status: Status) -> None:
+    """The module loop of mission/launch/src/node/module.rs, line for line."""
+    sensors = node.subscriber("sensors", f.SensorFrame)
+    control_sub = node.subscriber("control", f.ModuleControlFrame)
+    potential = node.publisher("potential", f.PotentialFrame, slot)
+    events = node.publisher("events", f.MissionEventFrame)
+    waiter = Waiter(node, ["sensors", "control"])
+    status.publish(f.NODE_READY)
+
+    control = f.ModuleControlFrame()
+    sensor = f.SensorFrame()
+    answered = None
+    sequence = 0
+    while True:
+        if not waiter.wait(POLL_MS):
+            return
+        # A restarted composer gets our last frame only once we send again or update our
+        # connections; in lockstep nothing is sent while the run waits for it.
+        potential.update_connections()
+        status.heartbeat()
+        control_sub.latest_into(control)
+        if control.epoch == 0 or not sensors.latest_into(sensor):
+            continue
+        tick = sensor.header.tick
+        if answered is not None and answered >= tick:
+            continue
+        frame = behaviour.step(sensor, control)
+        frame.module = slot
+        frame.header.tick = tick
+        frame.header.sequence = sequence
+        frame.header.generation = args.generation
+        frame.header.stamp_ns = monotonic_ns() if args.mode == "realtime" else sensor.header.stamp_ns
+        if frame.event != 0:
+            event = f.MissionEventFrame()
+            event.header = frame.header
+            event.kind = frame.event
+            event.landmark = frame.event_landmark
+            events.publish(event)
+        potential.publish(frame)
+        sequence += 1
+        answered = tick
+        status.tick(tick)

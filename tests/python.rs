@@ -1,0 +1,602 @@
+//! The Python module kit of `examples/python` (issue 17 item 4) against the Rust runtime:
+//!
+//! - its ctypes frames have the Rust frames' layouts: every frame's type name, size and
+//!   alignment, and every field's name, offset, size and kind, compared with `size_of` and
+//!   `offset_of!` of the Rust frames, the first difference named;
+//! - a lockstep run whose Compass is the Python one (`examples/python/launch.toml`) reaches the
+//!   goal, and drives the very trajectory of the run with pfnav's own Compass.
+//!
+//! The Python environment comes from `examples/python/install.sh` (`.ci/run` runs it): a virtual
+//! environment in `target/python-venv` with iceoryx2 0.10.0 (`PFNAV_PYTHON` names another
+//! interpreter). Without it these tests fail, saying so; they never skip.
+
+use frames::{
+    ActiveSetFrame, ComposedFrame, FrameHeader, LandmarkId, LandmarkReading, MissionEventFrame,
+    ModuleControlFrame, ModuleId, ModuleMask, MotorCommand, NodeStatusFrame, PoseFrame,
+    PotentialFrame, RecordProgressFrame, RestartReplyFrame, RestartRequestFrame, RunNoticeFrame,
+    SensorFrame,
+};
+use iceoryx2_bb_elementary_traits::zero_copy_send::ZeroCopySend;
+use serde_json::{Value, json};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+mod state;
+use state::state_dir;
+
+const PFNAV: &str = env!("CARGO_BIN_EXE_pfnav-system");
+
+/// Where the Python classes live, for the messages.
+const PYTHON_FRAMES: &str = "examples/python/pfnav/frames.py";
+
+fn workspace_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("the tests package lies in the workspace")
+        .to_path_buf()
+}
+
+/// The interpreter of the Python modules: `PFNAV_PYTHON`, else the environment that
+/// `examples/python/install.sh` makes (the one `examples/python/launch.toml` names).
+fn python() -> PathBuf {
+    let python = std::env::var_os("PFNAV_PYTHON")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| workspace_root().join("target/python-venv/bin/python3"));
+    assert!(
+        python.exists(),
+        "no Python environment at {}: run examples/python/install.sh first (.ci/run does)",
+        python.display()
+    );
+    python
+}
+
+// ---------------------------------------------------------------------------------------------
+// Layouts
+
+/// How Rust writes a field's type, as `frames.py`'s `kind_of` writes the ctypes one: the
+/// newtypes over one integer are that integer (their `#[repr(C)]` layout), structures are named.
+trait Kind {
+    fn kind() -> String;
+}
+
+macro_rules! kinds {
+    ($($t:ty => $name:expr),* $(,)?) => {
+        $(impl Kind for $t {
+            fn kind() -> String {
+                $name.to_owned()
+            }
+        })*
+    };
+}
+
+kinds! {
+    u8 => "u8", u32 => "u32", u64 => "u64", f64 => "f64",
+    ModuleId => "u8", ModuleMask => "u32", LandmarkId => "u8",
+    FrameHeader => "FrameHeader", LandmarkReading => "LandmarkReading",
+    ActiveSetFrame => "ActiveSetFrame", MotorCommand => "MotorCommand",
+    PotentialFrame => "PotentialFrame",
+}
+
+impl<T: Kind, const N: usize> Kind for [T; N] {
+    fn kind() -> String {
+        format!("[{}; {N}]", T::kind())
+    }
+}
+
+/// The size and kind of the field `_field` reaches in a `T`.
+fn field_of<T, F: Kind>(_field: fn(&T) -> &F) -> (usize, String) {
+    (std::mem::size_of::<F>(), F::kind())
+}
+
+/// A Rust structure's layout in the JSON form `frames.py` prints (without `structs`), every
+/// field listed in declaration order. The destructuring pattern names every field without `..`:
+/// a field added to the Rust struct and not here does not compile.
+macro_rules! layout {
+    ($t:ident { $($field:ident),* $(,)? }) => {{
+        #[allow(dead_code)]
+        fn every_field_is_listed(value: $t) {
+            let $t { $($field: _),* } = value;
+        }
+        let fields: Vec<Value> = vec![$({
+            let (size, kind) = field_of(|v: &$t| &v.$field);
+            json!({
+                "name": stringify!($field),
+                "offset": std::mem::offset_of!($t, $field),
+                "size": size,
+                "kind": kind,
+            })
+        }),*];
+        json!({
+            "size": std::mem::size_of::<$t>(),
+            "align": std::mem::align_of::<$t>(),
+            "fields": fields,
+        })
+    }};
+}
+
+fn type_name_of<T: ZeroCopySend>() -> &'static str {
+    // SAFETY: type_name only returns the static name the derive attached.
+    unsafe { <T as ZeroCopySend>::type_name() }
+}
+
+/// Every Rust frame's layout by its type name, and the structures nested in frames by name.
+fn rust_layouts() -> (Vec<(&'static str, &'static str, Value)>, Vec<(&'static str, Value)>) {
+    macro_rules! frame {
+        ($t:ident { $($field:ident),* $(,)? }) => {
+            (type_name_of::<$t>(), stringify!($t), layout!($t { $($field),* }))
+        };
+    }
+    let frames = vec![
+        frame!(SensorFrame {
+            header,
+            direction_count,
+            reserved,
+            ranges_cm,
+            compass_rad,
+            landmark,
+            motor_v_cm_s,
+            motor_omega_rad_s,
+        }),
+        frame!(PotentialFrame {
+            header,
+            module,
+            state,
+            event,
+            event_landmark,
+            claims_control,
+            reserved,
+            direction_count,
+            pf,
+            tf,
+        }),
+        frame!(MotorCommand {
+            header,
+            v_cm_s,
+            omega_rad_s,
+            theta_rad,
+            phi,
+            composed,
+            stale,
+            active_epoch,
+            admissible,
+            fail_safe,
+            reserved,
+        }),
+        frame!(ActiveSetFrame {
+            header,
+            modules,
+            mission_state,
+            finished,
+            reserved,
+            gains,
+            effective_tick,
+            epoch,
+            events_handled,
+        }),
+        frame!(ModuleControlFrame {
+            header,
+            epoch,
+            desired_heading_rad,
+            next_landmark,
+            next_is_goal,
+            reset,
+            mission_state,
+            path_len,
+            path_index,
+            reserved,
+            path,
+        }),
+        frame!(MissionEventFrame {
+            header,
+            kind,
+            landmark,
+            new_state,
+            reserved,
+        }),
+        frame!(PoseFrame {
+            header,
+            x_cm,
+            y_cm,
+            heading_rad,
+            collisions,
+            path_length_cm,
+            min_clearance_cm,
+            trajectory_hash,
+            wrong_corridor_entries,
+            unsafe_commands,
+            longest_stall_ticks,
+        }),
+        frame!(NodeStatusFrame {
+            header,
+            role,
+            state,
+            module,
+            reserved,
+            pid,
+            ticks,
+            deadline_misses,
+            skipped_periods,
+            max_lateness_ns,
+            faults,
+            fail_safe_ticks,
+        }),
+        frame!(RestartRequestFrame {
+            header,
+            request_id,
+            action,
+            reserved,
+            name,
+        }),
+        frame!(RestartReplyFrame {
+            header,
+            request_id,
+            outcome,
+            reserved,
+            old_pid,
+            new_pid,
+            generation,
+            names,
+        }),
+        frame!(ComposedFrame {
+            header,
+            now_ns,
+            has_now,
+            has_speed_cap,
+            reserved,
+            present,
+            lateness_ns,
+            skipped_periods,
+            active,
+            command,
+            composed,
+            speed_cap,
+            frames,
+        }),
+        frame!(RunNoticeFrame {
+            header,
+            kind,
+            event,
+            landmark,
+            from_state,
+            to_state,
+            path_len,
+            role,
+            module,
+            generation,
+            reserved,
+            path,
+            steps,
+            collisions,
+            trajectory_hash,
+            name,
+        }),
+        frame!(RecordProgressFrame { header, written }),
+    ];
+    let structs = vec![
+        (
+            "FrameHeader",
+            layout!(FrameHeader {
+                tick,
+                sequence,
+                stamp_ns,
+                generation,
+                reserved,
+            }),
+        ),
+        (
+            "LandmarkReading",
+            layout!(LandmarkReading {
+                id,
+                sector,
+                near,
+                reserved,
+            }),
+        ),
+    ];
+    (frames, structs)
+}
+
+/// Every difference between the Rust layout `rust` of `what` and the Python one `python`
+/// (`class` in frames.py), one line each.
+fn compare_layout(what: &str, class: &str, rust: &Value, python: &Value, out: &mut Vec<String>) {
+    let at = format!("{what} (class {class} in {PYTHON_FRAMES})");
+    for key in ["size", "align"] {
+        if rust[key] != python[key] {
+            out.push(format!(
+                "{at}: {key} is {} in Rust, {} in Python",
+                rust[key], python[key]
+            ));
+        }
+    }
+    let empty = Vec::new();
+    let rust_fields = rust["fields"].as_array().unwrap_or(&empty);
+    let python_fields = python["fields"].as_array().unwrap_or(&empty);
+    for (i, r) in rust_fields.iter().enumerate() {
+        let Some(p) = python_fields.get(i) else {
+            out.push(format!(
+                "{at}: field {} (`{}`, offset {}) is missing in Python: it has {} fields",
+                i + 1,
+                r["name"].as_str().unwrap_or("?"),
+                r["offset"],
+                python_fields.len()
+            ));
+            continue;
+        };
+        let name = r["name"].as_str().unwrap_or("?");
+        if r["name"] != p["name"] {
+            out.push(format!(
+                "{at}: field {} is `{name}` in Rust, `{}` in Python",
+                i + 1,
+                p["name"].as_str().unwrap_or("?")
+            ));
+            continue;
+        }
+        for key in ["offset", "size", "kind"] {
+            if r[key] != p[key] {
+                out.push(format!(
+                    "{at}: field `{name}`: {key} is {} in Rust, {} in Python",
+                    r[key], p[key]
+                ));
+            }
+        }
+    }
+    for p in python_fields.iter().skip(rust_fields.len()) {
+        out.push(format!(
+            "{at}: field `{}` is in Python only",
+            p["name"].as_str().unwrap_or("?")
+        ));
+    }
+}
+
+/// Every difference between the Rust frames and `python`, the JSON `python3 -m pfnav.frames`
+/// prints.
+fn layout_differences(python: &Value) -> Vec<String> {
+    let (frames, structs) = rust_layouts();
+    let mut out = Vec::new();
+    let empty = serde_json::Map::new();
+    let by_name = python.as_object().unwrap_or(&empty);
+    for (type_name, class, rust) in &frames {
+        match by_name.get(*type_name) {
+            Some(p) => compare_layout(type_name, class, rust, p, &mut out),
+            None => {
+                let found = by_name
+                    .keys()
+                    .find(|k| k.split('.').nth(1) == type_name.split('.').nth(1));
+                out.push(match found {
+                    Some(other) => format!(
+                        "{type_name}: Python's class {class} is {other} (bump its TYPE_NAME \
+                         in {PYTHON_FRAMES} with its layout)"
+                    ),
+                    None => format!("{type_name}: no class in {PYTHON_FRAMES} has this type name"),
+                });
+            }
+        }
+    }
+    for name in by_name.keys() {
+        if !frames.iter().any(|(t, _, _)| t == name) {
+            out.push(format!(
+                "{name}: a frame of {PYTHON_FRAMES} that Rust does not have"
+            ));
+        }
+    }
+    // The structures nested in frames, as every frame that holds one describes it (each line
+    // once: the frames share one class).
+    for (name, rust) in &structs {
+        let nested: Vec<&Value> = by_name
+            .values()
+            .filter_map(|frame| frame["structs"].get(*name))
+            .collect();
+        if nested.is_empty() {
+            out.push(format!("{name}: no frame of {PYTHON_FRAMES} holds one"));
+        }
+        for p in nested {
+            let mut found = Vec::new();
+            compare_layout(name, name, rust, p, &mut found);
+            for line in found {
+                if !out.contains(&line) {
+                    out.push(line);
+                }
+            }
+        }
+    }
+    out
+}
+
+fn python_layouts() -> Value {
+    let output = Command::new(python())
+        .args(["-m", "pfnav.frames"])
+        .current_dir(workspace_root().join("examples/python"))
+        .output()
+        .expect("running python -m pfnav.frames");
+    assert!(
+        output.status.success(),
+        "python -m pfnav.frames failed ({}):\n{}",
+        output.status,
+        String::from_utf8_lossy(&output.stderr)
+    );
+    serde_json::from_slice(&output.stdout).expect("pfnav.frames prints JSON")
+}
+
+#[test]
+fn the_python_frames_have_the_rust_frames_layouts_and_type_names() {
+    let python = python_layouts();
+    let differences = layout_differences(&python);
+    assert!(
+        differences.is_empty(),
+        "the Python frames differ from the Rust frames (runtime/frames/src/frame.rs):\n{}",
+        differences.join("\n")
+    );
+    // Every Rust frame was compared, not only the ones Python happens to have.
+    assert_eq!(python.as_object().unwrap().len(), rust_layouts().0.len());
+}
+
+#[test]
+fn a_layout_difference_is_named_by_its_frame_and_field() {
+    let good = python_layouts();
+    let mut moved = good.clone();
+    moved["pfnav.SensorFrame.v2"]["fields"][4]["offset"] = json!(9999);
+    assert_eq!(
+        layout_differences(&moved),
+        [format!(
+            "pfnav.SensorFrame.v2 (class SensorFrame in {PYTHON_FRAMES}): field `compass_rad`: \
+             offset is 552 in Rust, 9999 in Python"
+        )]
+    );
+    let mut renamed = good.clone();
+    let status = renamed
+        .as_object_mut()
+        .unwrap()
+        .remove("pfnav.NodeStatusFrame.v2")
+        .unwrap();
+    renamed["pfnav.NodeStatusFrame.v1"] = status;
+    let differences = layout_differences(&renamed);
+    assert!(
+        differences[0].starts_with(
+            "pfnav.NodeStatusFrame.v2: Python's class NodeStatusFrame is pfnav.NodeStatusFrame.v1"
+        ),
+        "{differences:?}"
+    );
+    let mut header = good;
+    header["pfnav.PoseFrame.v2"]["structs"]["FrameHeader"]["fields"][3]["kind"] = json!("u64");
+    assert!(
+        layout_differences(&header)
+            .iter()
+            .any(|d| d.contains("FrameHeader") && d.contains("field `generation`: kind")),
+        "{:?}",
+        layout_differences(&header)
+    );
+}
+
+// ---------------------------------------------------------------------------------------------
+// A run with the Python Compass
+
+/// Kills the child on drop (SIGTERM first, so that a supervisor removes its run's files).
+struct ChildGuard(Option<Child>);
+
+impl ChildGuard {
+    fn wait_with_timeout(mut self, timeout: Duration) -> Output {
+        let deadline = Instant::now() + timeout;
+        let child = self.0.as_mut().expect("a running child");
+        while child.try_wait().expect("polling the child").is_none() {
+            assert!(
+                Instant::now() < deadline,
+                "pfnav did not finish within {timeout:?}"
+            );
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        self.0
+            .take()
+            .unwrap()
+            .wait_with_output()
+            .expect("collecting output")
+    }
+}
+
+impl Drop for ChildGuard {
+    fn drop(&mut self) {
+        if let Some(child) = &mut self.0 {
+            // SAFETY: kill(2) on our own child, not reaped yet.
+            unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGTERM) };
+            let deadline = Instant::now() + Duration::from_secs(5);
+            while matches!(child.try_wait(), Ok(None)) && Instant::now() < deadline {
+                std::thread::sleep(Duration::from_millis(10));
+            }
+            let _ = child.kill();
+            let _ = child.wait();
+        }
+    }
+}
+
+/// `pfnav run ... --json` from the workspace root (the launch's `command` paths are relative
+/// to it), with the Python environment's interpreter; the summary, its exit status checked.
+fn run_json(args: &[&str]) -> Value {
+    // The launch file names target/python-venv's interpreter; PFNAV_PYTHON cannot change that,
+    // so insist on the environment being where the launch looks.
+    let _ = python();
+    let child = Command::new(PFNAV)
+        .args(args)
+        .arg("--json")
+        .current_dir(workspace_root())
+        .env("PFNAV_STATE_DIR", state_dir())
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("starting pfnav");
+    // Debug builds run the corridor in about 7 s in lockstep; 240 s leaves room for a machine
+    // shared with other builds.
+    let output = ChildGuard(Some(child)).wait_with_timeout(Duration::from_secs(240));
+    let run: Value = serde_json::from_slice(&output.stdout).unwrap_or_else(|e| {
+        panic!(
+            "pfnav {args:?} printed no JSON ({e}); status {}, stderr:\n{}",
+            output.status,
+            String::from_utf8_lossy(&output.stderr)
+        )
+    });
+    let reached = run["reached_goal"] == true;
+    let safe = run["collisions"] == 0 && run["unsafe_commands"] == 0;
+    let expected = if !safe {
+        3
+    } else if reached {
+        0
+    } else {
+        1
+    };
+    assert_eq!(
+        output.status.code(),
+        Some(expected),
+        "pfnav {args:?}: the exit status does not say how the run ended: {run}"
+    );
+    run
+}
+
+#[test]
+fn a_lockstep_run_with_the_python_compass_reaches_the_goal_on_the_rust_compass_trajectory() {
+    let common = ["run", "corridor", "--lockstep", "--seed", "2"];
+    let python = run_json(&[&common[..], &["--launch", "examples/python/launch.toml"]].concat());
+    assert_eq!(
+        python["reached_goal"], true,
+        "the run with the Python Compass did not reach the goal: {python}"
+    );
+    assert_eq!(python["collisions"], 0, "{python}");
+    // The compass process is the Python one, and the composer took its frames.
+    let compass = python["processes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|p| p["name"] == "compass")
+        .expect("a process named compass");
+    assert_eq!(compass["role"], "module", "{compass}");
+    assert!(compass["ticks"].as_u64().unwrap() > 0, "{compass}");
+    assert!(
+        python["mode_checks"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|c| c["commanded"]
+                .as_array()
+                .unwrap()
+                .contains(&json!("compass"))),
+        "no tick composed Compass's frames: {}",
+        python["mode_checks"]
+    );
+    let run_id = python["run_id"].as_str().unwrap();
+    let log = std::fs::read_to_string(state_dir().join("runs").join(run_id).join("compass.log"))
+        .expect("the compass process's log");
+    assert!(
+        log.contains("pfnav module compass: ended after"),
+        "the Python Compass did not end normally: {log}"
+    );
+    let files = ipc::run_files(&ipc::RunId::new(run_id).unwrap());
+    assert!(files.is_empty(), "the run left files behind: {files:?}");
+
+    // The Python Compass computes what modules/src/compass.rs computes with the same IEEE
+    // operations (no libm function but fmod, which is exact), so the whole run is the same.
+    let rust = run_json(&common);
+    for key in ["trajectory_hash", "steps", "reached_goal", "landmarks_visited"] {
+        assert_eq!(
+            python[key], rust[key],
+            "{key} differs between the Python Compass and pfnav's own"
+        );
+    }
+}

@@ -119,8 +119,11 @@ fn type_name_of<T: ZeroCopySend>() -> &'static str {
     unsafe { <T as ZeroCopySend>::type_name() }
 }
 
-/// Every Rust frame's layout by its type name, and the structures nested in frames by name.
-fn rust_layouts() -> (Vec<(&'static str, &'static str, Value)>, Vec<(&'static str, Value)>) {
+/// A Rust frame's type name, struct name and layout.
+type FrameLayout = (&'static str, &'static str, Value);
+
+/// Every Rust frame's layout, and the structures nested in frames by name.
+fn rust_layouts() -> (Vec<FrameLayout>, Vec<(&'static str, Value)>) {
     macro_rules! frame {
         ($t:ident { $($field:ident),* $(,)? }) => {
             (type_name_of::<$t>(), stringify!($t), layout!($t { $($field),* }))
@@ -593,7 +596,12 @@ fn a_lockstep_run_with_the_python_compass_reaches_the_goal_on_the_rust_compass_t
     // The Python Compass computes what modules/src/compass.rs computes with the same IEEE
     // operations (no libm function but fmod, which is exact), so the whole run is the same.
     let rust = run_json(&common);
-    for key in ["trajectory_hash", "steps", "reached_goal", "landmarks_visited"] {
+    for key in [
+        "trajectory_hash",
+        "steps",
+        "reached_goal",
+        "landmarks_visited",
+    ] {
         assert_eq!(
             python[key], rust[key],
             "{key} differs between the Python Compass and pfnav's own"

@@ -176,12 +176,27 @@ def set_parent_death_signal() -> None:
         pass
 
 
+def apply_scheduling(args) -> None:
+    """The launch's `cpus` and, in real time, its `priority` (SCHED_FIFO) with locked memory,
+    as node/mod.rs applies them; lockstep keeps the normal scheduler, having no deadline. A
+    refusal is reported and the module runs on without it."""
+    if args.cpus:
+        try:
+            os.sched_setaffinity(0, {int(c) for c in args.cpus.split(",")})
+        except (OSError, ValueError) as error:
+            print(f"CPU affinity {args.cpus} refused: {error}", file=sys.stderr)
+    if args.priority > 0 and args.mode == "realtime":
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(args.priority))
+        except OSError as error:
+            print(f"SCHED_FIFO priority {args.priority} refused: {error}", file=sys.stderr)
+        libc = ctypes.CDLL(None, use_errno=True)
+        if libc.mlockall(3) != 0:  # MCL_CURRENT | MCL_FUTURE
+            print(f"mlockall refused: {os.strerror(ctypes.get_errno())}", file=sys.stderr)
+
+
 def monotonic_ns() -> int:
     return time.clock_gettime_ns(time.CLOCK_MONOTONIC)
-
-
-class Port:
-    """One topic's publisher or subscriber, with its event service."""
 
 
 class Node:
@@ -206,11 +221,15 @@ class Node:
             .signal_handling_mode(iox2.SignalHandlingMode.HandleTerminationRequests)
             .create(iox2.ServiceType.Ipc)
         )
+        # iceoryx2 made (or opened) the counter 0666: it must be ours, and then only ours.
         for segment in shm_management_segments(run_id):
-            try:
-                os.chmod(segment, 0o600)
-            except OSError:
-                pass
+            meta = os.lstat(segment)
+            if meta.st_uid != os.geteuid():
+                raise ProtocolError(
+                    f"{segment} belongs to uid {meta.st_uid}, not to us: another user made "
+                    "this run's node counter; refusing to use it"
+                )
+            os.chmod(segment, 0o600)
 
     def _data_service(self, topic: str, slot: int, frame_type):
         qos = RECORDED_QOS if topic in RECORDED_TOPICS else QOS
@@ -376,6 +395,7 @@ def run_module(behaviour, slot: int, argv=None) -> int:
     publishes its event (a `MissionEventKind` code in `frame.event`) on the events topic."""
     args = parse_args(sys.argv[1:] if argv is None else argv)
     set_parent_death_signal()
+    apply_scheduling(args)
     name = BUILT_IN_NAMES.get(slot, f"module{slot}")
     try:
         node = Node(args.run_id, f"{name}-py-{args.generation}")

@@ -1173,6 +1173,34 @@ role = \"composer\"
         }
     }
 
+    #[test]
+    fn a_user_module_may_take_compass_or_mapnavi_slot_in_place_of_the_built_in_process() {
+        // BASE has no compass: a module of the user's own takes slot 1, and the composer is
+        // told its staleness policy there (dropped when stale, as the built-in Compass).
+        let source = format!(
+            "{BASE}[[process]]\nname = \"compass\"\nrole = \"module\"\nmodule = 1\n\
+             command = [\"sh\"]\n"
+        );
+        let launch = Launch::parse_named(&source, "test.toml").expect("accepted");
+        let compass = launch.process.iter().find(|p| p.name == "compass").unwrap();
+        assert_eq!(launch.slot(compass), Some(ModuleId::COMPASS.0));
+        let policies = launch.module_policies();
+        let policy = policies
+            .iter()
+            .find(|m| m.module == ModuleId::COMPASS)
+            .expect("the composer gets slot 1's policy");
+        assert_eq!(compass.on_stale(), OnStaleName::Drop);
+        assert_eq!(policy.to_string(), "1:2:drop");
+        // Beside the built-in MapNavi, slot 2 is taken.
+        let twice = format!(
+            "{BASE}[[process]]\nname = \"m\"\nrole = \"module\"\nmodule = 2\ncommand = [\"sh\"]\n"
+        );
+        assert_eq!(
+            refusal(&twice),
+            "test.toml:18: process \"m\": module slot 2 is used twice"
+        );
+    }
+
     /// A file too large is refused before it is read; a missing file's reason is printed once
     /// (it is the message, not also the source); one that is not UTF-8 names its line.
     #[test]

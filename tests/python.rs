@@ -470,6 +470,33 @@ fn a_layout_difference_is_named_by_its_frame_and_field() {
     );
 }
 
+#[test]
+fn the_python_modules_know_the_built_in_scenarios_by_the_rust_names() {
+    let output = Command::new(python())
+        .args(["-m", "pfnav.scenario"])
+        .current_dir(workspace_root().join("examples/python"))
+        .output()
+        .expect("running python -m pfnav.scenario");
+    assert!(output.status.success(), "{output:?}");
+    let python: Vec<String> = serde_json::from_slice(&output.stdout).expect("a JSON list");
+    let rust: Vec<&str> = map::scenario::builtin().iter().map(|s| s.name).collect();
+    assert_eq!(
+        python, rust,
+        "BUILT_IN_SCENARIOS in examples/python/pfnav/scenario.py is not mission/map/src/scenario.rs's \
+         BUILTIN"
+    );
+    for name in rust {
+        let file = workspace_root().join(format!("mission/map/scenarios/{name}.toml"));
+        let source = map::scenario::find_builtin(name).unwrap().source;
+        assert_eq!(
+            std::fs::read_to_string(&file).ok().as_deref(),
+            Some(source),
+            "built-in scenario {name} is not the file {} that the Python modules read",
+            file.display()
+        );
+    }
+}
+
 // ---------------------------------------------------------------------------------------------
 // A run with the Python Compass
 
@@ -596,6 +623,39 @@ fn a_lockstep_run_with_the_python_compass_reaches_the_goal_on_the_rust_compass_t
     // The Python Compass computes what modules/src/compass.rs computes with the same IEEE
     // operations (no libm function but fmod, which is exact), so the whole run is the same.
     let rust = run_json(&common);
+    same_run(&python, &rust, "corridor");
+
+    // With Compass's parameters changed in the scenario, both Compasses use them.
+    let dir = state_dir().join("python-params");
+    std::fs::create_dir_all(&dir).unwrap();
+    let scenario = dir.join("corridor-compass.toml");
+    let corridor = map::scenario::find_builtin("corridor").unwrap().source;
+    std::fs::write(
+        &scenario,
+        format!(
+            "{corridor}\n[modules.compass]\ntf_cm = [80, 60, 5, 0, 0]\n\
+             pf_fall_off = [1.0, 0.6, 0.2, 0.0, 0.0]\n"
+        ),
+    )
+    .unwrap();
+    let scenario = scenario.to_str().unwrap();
+    let args = ["run", scenario, "--lockstep", "--seed", "2"];
+    let python_params =
+        run_json(&[&args[..], &["--launch", "examples/python/launch.toml"]].concat());
+    let rust_params = run_json(&args);
+    same_run(
+        &python_params,
+        &rust_params,
+        "corridor with [modules.compass]",
+    );
+    assert_ne!(
+        python_params["trajectory_hash"], python["trajectory_hash"],
+        "[modules.compass] changed nothing: the test's parameters must change the run"
+    );
+}
+
+/// Asserts that two runs of `what` drove the same trajectory.
+fn same_run(python: &Value, rust: &Value, what: &str) {
     for key in [
         "trajectory_hash",
         "steps",
@@ -604,7 +664,7 @@ fn a_lockstep_run_with_the_python_compass_reaches_the_goal_on_the_rust_compass_t
     ] {
         assert_eq!(
             python[key], rust[key],
-            "{key} differs between the Python Compass and pfnav's own"
+            "{what}: {key} differs between the Python Compass and pfnav's own"
         );
     }
 }

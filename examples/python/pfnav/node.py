@@ -31,12 +31,12 @@ import signal
 import stat
 import sys
 import time
-import tomllib
 from pathlib import Path
 
 import iceoryx2 as iox2
 
 from . import frames as f
+from .scenario import load_parameters
 
 # Every process publishes its status at least this often (node/mod.rs: HEARTBEAT_NS).
 HEARTBEAT_NS = 100_000_000
@@ -345,26 +345,6 @@ class Status:
     def heartbeat(self) -> None:
         if self._due():
             self.publish(self.frame.state)
-
-
-def load_parameters(scenario: str, module: str) -> dict:
-    """The scenario's `[modules.<module>]` section ({} when it has none).
-
-    `scenario` is what the supervisor passes: a scenario file, or the name of a built-in one,
-    which is read from mission/map/scenarios/ of this repository (the files the pfnav binary
-    compiles in). The supervisor has validated the scenario before it started us.
-    """
-    path = Path(scenario)
-    if not path.is_file():
-        path = Path(__file__).resolve().parents[3] / "mission" / "map" / "scenarios" / f"{scenario}.toml"
-    try:
-        with open(path, "rb") as file:
-            document = tomllib.load(file)
-    except OSError as error:
-        raise ProtocolError(f"scenario {scenario!r}: cannot read {path}: {error.strerror}")
-    except tomllib.TOMLDecodeError as error:
-        raise ProtocolError(f"scenario {path}: {error}")
-    return document.get("modules", {}).get(module, {})
 
 
 class Waiter:

@@ -4,7 +4,8 @@
 //!   alignment, and every field's name, offset, size and kind, compared with `size_of` and
 //!   `offset_of!` of the Rust frames, the first difference named;
 //! - a lockstep run whose Compass is the Python one (`examples/python/launch.toml`) reaches the
-//!   goal, and drives the very trajectory of the run with pfnav's own Compass.
+//!   goal, and drives the very trajectory of the run with pfnav's own Compass (with the default
+//!   parameters and with `[modules.compass]` set); killed, the Python Compass is restarted.
 //!
 //! The Python environment comes from `examples/python/install.sh` (`.ci/run` runs it): a virtual
 //! environment in `target/python-venv` with iceoryx2 0.10.0 (`PFNAV_PYTHON` names another
@@ -667,4 +668,37 @@ fn same_run(python: &Value, rust: &Value, what: &str) {
             "{what}: {key} differs between the Python Compass and pfnav's own"
         );
     }
+}
+
+#[test]
+fn a_killed_python_compass_is_restarted_and_the_run_goes_on_safely() {
+    let run = run_json(&[
+        "run",
+        "small",
+        "--lockstep",
+        "--seed",
+        "4",
+        "--launch",
+        "examples/python/launch.toml",
+        "--chaos",
+        "kill:compass:30",
+    ]);
+    assert_eq!(run["reached_goal"], true, "{run}");
+    assert_eq!(run["collisions"], 0, "{run}");
+    assert_eq!(run["unsafe_commands"], 0, "{run}");
+    let compass = run["processes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|p| p["name"] == "compass")
+        .expect("a process named compass");
+    assert!(
+        compass["restarts"].as_u64().unwrap() >= 1,
+        "the Python Compass was never restarted: {compass}"
+    );
+    // The last generation reported its ticks: it joined the run and answered.
+    assert!(compass["ticks"].as_u64().unwrap() > 0, "{compass}");
+    let run_id = run["run_id"].as_str().unwrap();
+    let files = ipc::run_files(&ipc::RunId::new(run_id).unwrap());
+    assert!(files.is_empty(), "the run left files behind: {files:?}");
 }

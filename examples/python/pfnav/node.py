@@ -31,6 +31,7 @@ import signal
 import stat
 import sys
 import time
+import traceback
 from pathlib import Path
 
 import iceoryx2 as iox2
@@ -66,6 +67,16 @@ MAX_ROOT_LEN = 100
 
 class ProtocolError(Exception):
     """The module cannot join the run; the message says why."""
+
+
+def describe(error: Exception) -> str:
+    """An exception as one line: its type and, if it has one, its message."""
+    text = str(error)
+    return f"{type(error).__name__}: {text}" if text else type(error).__name__
+
+
+# What a `Waiter.wait` saw.
+READY, TIMED_OUT, TERMINATE = "ready", "timed out", "terminate"
 
 
 def parse_args(argv):
@@ -171,7 +182,9 @@ def set_parent_death_signal() -> None:
     """Dies with the supervisor (PR_SET_PDEATHSIG, as every Rust node)."""
     try:
         libc = ctypes.CDLL(None, use_errno=True)
-        libc.prctl(1, signal.SIGKILL, 0, 0, 0)  # PR_SET_PDEATHSIG = 1
+        pr_set_pdeathsig = 1
+        libc.prctl(pr_set_pdeathsig, ctypes.c_ulong(signal.SIGKILL), ctypes.c_ulong(0),
+                   ctypes.c_ulong(0), ctypes.c_ulong(0))
     except (OSError, AttributeError):
         pass
 
@@ -359,12 +372,18 @@ class Waiter:
         )
         self.guards = [self.waitset.attach_notification(l) for l in self.listeners]
 
-    def wait(self, timeout_ms: int) -> bool:
-        """False when SIGTERM or SIGINT asked us to end."""
-        _, result = self.waitset.wait_and_process_with_timeout(iox2.Duration.from_millis(timeout_ms))
+    def wait(self, timeout_ms: int):
+        """`TERMINATE` when SIGTERM or SIGINT asked us to end, `TIMED_OUT` when nothing came
+        within `timeout_ms`, else `READY`. Consumes every pending notification."""
+        triggered, result = self.waitset.wait_and_process_with_timeout(
+            iox2.Duration.from_millis(timeout_ms)
+        )
+        if result in (iox2.WaitSetRunResult.TerminationRequest, iox2.WaitSetRunResult.Interrupt):
+            return TERMINATE
+        woken = False
         for listener in self.listeners:
-            listener.try_wait()
-        return result not in (iox2.WaitSetRunResult.TerminationRequest, iox2.WaitSetRunResult.Interrupt)
+            woken = bool(listener.try_wait()) or woken
+        return READY if triggered or woken else TIMED_OUT
 
 
 def run_module(behaviour, slot: int, argv=None) -> int:
@@ -374,22 +393,28 @@ def run_module(behaviour, slot: int, argv=None) -> int:
     its header (tick, sequence, generation, stamp) and its module slot, publishes it, and
     publishes its event (a `MissionEventKind` code in `frame.event`) on the events topic."""
     args = parse_args(sys.argv[1:] if argv is None else argv)
+    # iceoryx2's own messages at warn and above, as the Rust processes keep them (its info
+    # messages, such as each dead node it cleans up, stay out of the log); IOX2_LOG_LEVEL may
+    # say otherwise.
+    iox2.set_log_level_from_env_or(iox2.LogLevel.Warn)
     set_parent_death_signal()
     apply_scheduling(args)
     name = BUILT_IN_NAMES.get(slot, f"module{slot}")
     try:
         node = Node(args.run_id, f"{name}-py-{args.generation}")
         status = Status(node, slot, args.generation)
-    except (ProtocolError, Exception) as error:
-        print(f"pfnav module {name}: cannot join run {args.run_id}: {error}", file=sys.stderr)
+    except Exception as error:  # noqa: BLE001 - any failure to join is reported and ends us
+        print(f"pfnav module {name}: cannot join run {args.run_id}: {describe(error)}",
+              file=sys.stderr)
         return 2
     try:
         if hasattr(behaviour, "configure"):
             behaviour.configure(load_parameters(args.scenario, name))
         loop(node, args, behaviour, slot, status)
-    except Exception as error:
+    except Exception as error:  # noqa: BLE001 - the supervisor learns of it, the log shows it
         status.publish(f.NODE_FAILED)
-        print(f"pfnav module {name}: failed: {error}", file=sys.stderr)
+        traceback.print_exc()
+        print(f"pfnav module {name}: failed: {describe(error)}", file=sys.stderr)
         return 1
     status.publish(f.NODE_EXITING)
     print(f"pfnav module {name}: ended after {status.frame.ticks} ticks", file=sys.stderr)
@@ -410,11 +435,16 @@ def loop(node: Node, args, behaviour, slot: int, status: Status) -> None:
     answered = None
     sequence = 0
     while True:
-        if not waiter.wait(POLL_MS):
+        outcome = waiter.wait(POLL_MS)
+        if outcome == TERMINATE:
             return
-        # A restarted composer gets our last frame only once we send again or update our
-        # connections; in lockstep nothing is sent while the run waits for it.
-        potential.update_connections()
+        if outcome == TIMED_OUT:
+            # A restarted composer gets our last frame only once we send again or update our
+            # connections; in lockstep nothing is sent while the run waits for it. Then read
+            # anyway: a history frame delivered to us (after our own restart) comes without a
+            # notification.
+            potential.update_connections()
+        # Whether or not there is work: a module waiting for control is not a hung one.
         status.heartbeat()
         control_sub.latest_into(control)
         if control.epoch == 0 or not sensors.latest_into(sensor):

@@ -72,8 +72,13 @@ class Compass:
         unknown = set(params) - {"pf_fall_off", "tf_cm"}
         if unknown:
             raise ValueError(f"[modules.compass]: unknown key {sorted(unknown)[0]!r}")
-        self.pf_fall_off = AngularProfile(params.get("pf_fall_off", [1.0, 0.5, 0.2, 0.0, 0.0]), "pf_fall_off", 0.0, 1.0)
-        self.tf_cm = AngularProfile(params.get("tf_cm", [100.0, 75.0, 5.0, 0.0, 0.0]), "tf_cm", 0.0, sys.float_info.max)
+        # CompassConfig::DEFAULT: the paper's Table 2 and Table 3 rows.
+        self.pf_fall_off = AngularProfile(
+            params.get("pf_fall_off", [1.0, 0.5, 0.2, 0.0, 0.0]), "pf_fall_off", 0.0, 1.0
+        )
+        self.tf_cm = AngularProfile(
+            params.get("tf_cm", [100.0, 75.0, 5.0, 0.0, 0.0]), "tf_cm", 0.0, sys.float_info.max
+        )
 
     def step(self, sensors: f.SensorFrame, control: f.ModuleControlFrame) -> f.PotentialFrame:
         # A reset request is honoured once per epoch (modules::ResetLatch); Compass keeps no

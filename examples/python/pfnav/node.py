@@ -175,7 +175,9 @@ def shm_management_segments(run_id: str):
         names = os.listdir("/dev/shm")
     except OSError:
         return []
-    return [Path("/dev/shm") / n for n in names if n.startswith(prefix) and n.endswith("global_mgmt")]
+    return [
+        Path("/dev/shm") / n for n in names if n.startswith(prefix) and n.endswith("global_mgmt")
+    ]
 
 
 def set_parent_death_signal() -> None:
@@ -457,7 +459,12 @@ def loop(node: Node, args, behaviour, slot: int, status: Status) -> None:
         frame.header.tick = tick
         frame.header.sequence = sequence
         frame.header.generation = args.generation
-        frame.header.stamp_ns = monotonic_ns() if args.mode == "realtime" else sensor.header.stamp_ns
+        # The clock in real time; in lockstep the sensor's nominal time, so that records of a
+        # lockstep run are reproducible.
+        if args.mode == "realtime":
+            frame.header.stamp_ns = monotonic_ns()
+        else:
+            frame.header.stamp_ns = sensor.header.stamp_ns
         if frame.event != 0:
             event = f.MissionEventFrame()
             event.header = frame.header

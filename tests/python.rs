@@ -2,7 +2,9 @@
 //!
 //! - its ctypes frames have the Rust frames' layouts: every frame's type name, size and
 //!   alignment, and every field's name, offset, size and kind, compared with `size_of` and
-//!   `offset_of!` of the Rust frames, the first difference named;
+//!   `offset_of!` of the Rust frames, every difference named;
+//! - its node helper joins a run as `ipc` does: the config's prefix and root, every topic's
+//!   service names and QoS; its built-in scenario names are `map`'s;
 //! - a lockstep run whose Compass is the Python one (`examples/python/launch.toml`) reaches the
 //!   goal, and drives the very trajectory of the run with pfnav's own Compass (with the default
 //!   parameters and with `[modules.compass]` set); killed, the Python Compass is restarted.
@@ -469,6 +471,101 @@ fn a_layout_difference_is_named_by_its_frame_and_field() {
         "{:?}",
         layout_differences(&header)
     );
+}
+
+/// What `examples/python/pfnav/node.py` makes of run `run` and the topics with `paths`: its
+/// config prefix and root, service names and QoS.
+fn python_joining(run: &str, paths: &[String]) -> Value {
+    let script = "import json, sys\n\
+        from pfnav import node\n\
+        run, paths = sys.argv[1], sys.argv[2:]\n\
+        potential = [node.topic_path('potential', s) for s in range(8)]\n\
+        print(json.dumps({\n\
+            'prefix': node.resource_prefix(run),\n\
+            'root': str(node.private_root()),\n\
+            'answers': node.answers_service_name(run),\n\
+            'potential': [[node.service_name(run, 'potential', s),\n\
+                           node.service_name(run, 'potential', s, event=True)] for s in range(8)],\n\
+            'names': {p: [node.service_name(run, p), node.service_name(run, p, event=True)]\n\
+                      for p in paths},\n\
+            'qos': {p: node.qos_of(p) for p in paths + potential},\n\
+        }))\n";
+    let output = Command::new(python())
+        .args(["-c", script, run])
+        .args(paths)
+        .current_dir(workspace_root().join("examples/python"))
+        .output()
+        .expect("running the Python helper");
+    assert!(
+        output.status.success(),
+        "the Python helper failed ({}):\n{}",
+        output.status,
+        String::from_utf8_lossy(&output.stderr)
+    );
+    serde_json::from_slice(&output.stdout).expect("the helper prints JSON")
+}
+
+#[test]
+fn the_python_modules_join_a_run_with_the_config_names_and_qos_of_ipc() {
+    use ipc::{ServiceKind, Topic};
+    let run = ipc::RunId::new("r42").unwrap();
+    let topics = Topic::all();
+    let paths: Vec<String> = topics
+        .iter()
+        .filter(|t| !matches!(t, Topic::Potential(_)))
+        .map(|t| t.path())
+        .collect();
+    let python = python_joining(run.as_str(), &paths);
+    let at = "examples/python/pfnav/node.py";
+    assert_eq!(
+        python["prefix"],
+        ipc::resource_prefix(&run),
+        "{at}: resource_prefix"
+    );
+    assert_eq!(
+        python["root"],
+        ipc::private_root().display().to_string(),
+        "{at}: private_root"
+    );
+    assert_eq!(
+        python["answers"],
+        ipc::answers_service_name(&run),
+        "{at}: answers_service_name"
+    );
+    for topic in topics {
+        let names = match topic {
+            Topic::Potential(m) => &python["potential"][m.index()],
+            _ => &python["names"][topic.path()],
+        };
+        for (i, kind) in [ServiceKind::Data, ServiceKind::Event]
+            .into_iter()
+            .enumerate()
+        {
+            assert_eq!(
+                names[i],
+                ipc::service_name(&run, topic, kind),
+                "{at}: the {kind:?} service name of {topic:?}"
+            );
+        }
+        let qos = ipc::qos_of(topic);
+        let rust = json!({
+            "max_publishers": qos.max_publishers,
+            "max_subscribers": qos.max_subscribers,
+            "max_nodes": qos.max_nodes,
+            "subscriber_max_buffer_size": qos.subscriber_max_buffer_size,
+            "subscriber_max_borrowed_samples": qos.subscriber_max_borrowed_samples,
+            "history_size": qos.history_size,
+            "safe_overflow": qos.safe_overflow,
+            "max_notifiers": qos.max_notifiers,
+            "max_listeners": qos.max_listeners,
+        });
+        assert_eq!(
+            python["qos"][topic.path()],
+            rust,
+            "{at}: qos_of({:?}) is not ipc::qos_of({topic:?})",
+            topic.path()
+        );
+    }
 }
 
 #[test]

@@ -48,8 +48,11 @@ USER_MODULE_ROLE = 0xFE
 # The built-in modules' names by slot (frames: ModuleId::name).
 BUILT_IN_NAMES = {0: "avoid", 1: "compass", 2: "mapnavi"}
 
-# runtime/ipc/src/port.rs: QOS and RECORDED_QOS (the sensors are a recorded topic: a recorder
-# may buffer 64 of them and the driver keeps 64 for a late subscriber; we ask for the latest).
+# runtime/ipc/src/port.rs: the QoS every process requests (QoS given on open are requirements
+# that must agree with the service's). QOS for most topics; RECORDED_QOS for the topics a
+# recorder must not miss a frame of (a recorder may buffer 64 and the writer keeps 64 for a late
+# subscriber; our subscribers still ask for the latest only); COMPOSED_QOS for the composed
+# ticks. Event services: max_notifiers, max_listeners and max_nodes of QOS.
 QOS = dict(
     max_publishers=16,
     max_subscribers=16,
@@ -57,10 +60,24 @@ QOS = dict(
     subscriber_max_buffer_size=1,
     subscriber_max_borrowed_samples=2,
     history_size=1,
+    safe_overflow=True,
+    max_notifiers=16,
+    max_listeners=16,
 )
-RECORDED_QOS = dict(QOS, subscriber_max_buffer_size=64, history_size=64)
-RECORDED_TOPICS = {"sensors", "pose", "notices"}
-EVENT_QOS = dict(max_notifiers=16, max_listeners=16, max_nodes=32)
+RECORDER_BUFFER = 64
+RECORDED_QOS = dict(QOS, subscriber_max_buffer_size=RECORDER_BUFFER, history_size=RECORDER_BUFFER)
+COMPOSED_QOS = dict(RECORDED_QOS, max_subscribers=8)
+# names.rs: Topic::is_recorded, by topic path.
+RECORDED_TOPICS = {"composed", "sensors", "pose", "notices"}
+
+
+def qos_of(topic: str) -> dict:
+    """The QoS of the topic with path `topic` (port.rs: qos_of)."""
+    if topic == "composed":
+        return COMPOSED_QOS
+    return RECORDED_QOS if topic in RECORDED_TOPICS else QOS
+
+
 ROOT_IN_RUNTIME_DIR = "iceoryx2"
 MAX_ROOT_LEN = 100
 
@@ -247,7 +264,7 @@ class Node:
             os.chmod(segment, 0o600)
 
     def _data_service(self, topic: str, slot: int, frame_type):
-        qos = RECORDED_QOS if topic in RECORDED_TOPICS else QOS
+        qos = qos_of(topic_path(topic, slot))
         name = service_name(self.run_id, topic, slot)
         return (
             self.node.service_builder(iox2.ServiceName.new(name))
@@ -258,7 +275,7 @@ class Node:
             .subscriber_max_buffer_size(qos["subscriber_max_buffer_size"])
             .subscriber_max_borrowed_samples(qos["subscriber_max_borrowed_samples"])
             .history_size(qos["history_size"])
-            .enable_safe_overflow(True)
+            .enable_safe_overflow(qos["safe_overflow"])
             .open_or_create()
         )
 
@@ -266,9 +283,9 @@ class Node:
         return (
             self.node.service_builder(iox2.ServiceName.new(name))
             .event()
-            .max_notifiers(EVENT_QOS["max_notifiers"])
-            .max_listeners(EVENT_QOS["max_listeners"])
-            .max_nodes(EVENT_QOS["max_nodes"])
+            .max_notifiers(QOS["max_notifiers"])
+            .max_listeners(QOS["max_listeners"])
+            .max_nodes(QOS["max_nodes"])
             .open_or_create()
         )
 

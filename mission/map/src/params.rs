@@ -33,6 +33,7 @@
 
 use composer::ComposerParams;
 use driver_sim::RobotConfig;
+use frames::{MAX_MODULES, ModuleId, ModuleMask};
 use modules::{AvoidConfig, CompassConfig, MapNaviConfig};
 use serde::{Deserialize, Serialize};
 
@@ -163,6 +164,371 @@ pub fn value_text(value: &toml::Value) -> String {
             format!("[{}]", items.join(", "))
         }
         other => other.to_string(),
+    }
+}
+
+/// The mission states' keys in `[mission.active]`, in the order of their frame codes (1-5:
+/// Arrival, Next LM, Found, Lost, Goal; `mission::MissionState::code`).
+pub const STATE_KEYS: [&str; 5] = ["arrival", "next_lm", "found", "lost", "goal"];
+
+/// The states (their [`STATE_KEYS`]) in which the robot drives forward, where the fail-safe
+/// module (Avoid) must be active: in Arrival MapNavi turns the robot on the spot (its TF is 0
+/// there) and in Goal it stops. `launch::MOVING_STATES` is the same rule (a test checks it).
+pub const MOVING_STATE_KEYS: [&str; 3] = ["next_lm", "found", "lost"];
+
+/// The built-in modules and their fixed slots (`frames::ModuleId::BUILT_IN`).
+pub const BUILT_IN_MODULES: [(&str, ModuleId); 3] = [
+    ("avoid", ModuleId::AVOID),
+    ("compass", ModuleId::COMPASS),
+    ("mapnavi", ModuleId::MAPNAVI),
+];
+
+/// Longest module name: it is the default process name of its module in a process run.
+pub const MODULE_NAME_LEN: usize = 24;
+
+/// One module of a run, as `[[mission.modules]]` declares it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ModuleDecl {
+    /// Its name: a built-in (`avoid`, `compass`, `mapnavi`) or one a registry knows.
+    pub name: String,
+    /// Its slot: its bit in the active sets, its topic, and its SA layer (lower slots are
+    /// higher layers). The built-in modules keep theirs (0, 1, 2); others take 3-7.
+    pub slot: ModuleId,
+    /// Its own parameters (`params = { ... }`), for a module of the user's own; the built-in
+    /// modules take theirs from `[modules.avoid]`, ... (always empty for them).
+    pub params: toml::Table,
+    /// 1-based line and column of its name in the scenario file (none for the default set).
+    pub at: Option<(usize, usize)>,
+}
+
+/// The `[mission]` section: the modules of a run and the active set of each mission state
+/// (Fig. 9 for PF and PMF; under SA the same sets are stacked as layers by slot, Fig. 10).
+/// Without the section, the paper's sets ([`ModuleSets::paper`]).
+///
+/// ```toml
+/// [[mission.modules]]           # every module of the run; without any, the three built-ins
+/// name = "avoid"                # built-in: slot 0 (1 compass, 2 mapnavi), parameters in
+/// [[mission.modules]]           # [modules.avoid] ...
+/// name = "mapnavi"
+/// [[mission.modules]]
+/// name = "centring"             # a module a registry knows
+/// slot = 3                      # 3-7; lower slots are higher SA layers
+/// params = { gain = 0.5 }       # its own parameters, handed to its constructor
+/// [mission.active]              # a state not given takes the paper's set (of the declared)
+/// next_lm = ["avoid", "mapnavi", "centring"]
+/// ```
+///
+/// Checked at load: every name declared once with a slot of its own within
+/// `frames::MAX_MODULES`, Avoid and MapNavi declared, every name in `[mission.active]` declared,
+/// Avoid active in every state in which the robot moves ([`MOVING_STATE_KEYS`]). Whether a name
+/// that is not built in is known is the registry's question (`mission::registry`), asked by the
+/// engine and the process run before anything starts, with the name's line and column.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ModuleSets {
+    /// The modules, in slot order.
+    pub modules: Vec<ModuleDecl>,
+    /// The active set of each state, in [`STATE_KEYS`] order.
+    pub active: [ModuleMask; 5],
+}
+
+impl Default for ModuleSets {
+    fn default() -> Self {
+        Self::paper()
+    }
+}
+
+impl ModuleSets {
+    /// The paper's sets: Arrival and Goal MapNavi alone, Next LM and Lost all three, Found Avoid
+    /// and MapNavi (Fig. 9).
+    pub fn paper() -> Self {
+        let [avoid, compass, mapnavi] = ModuleId::BUILT_IN;
+        Self {
+            modules: BUILT_IN_MODULES
+                .iter()
+                .map(|&(name, slot)| ModuleDecl {
+                    name: name.to_owned(),
+                    slot,
+                    params: toml::Table::new(),
+                    at: None,
+                })
+                .collect(),
+            active: [
+                ModuleMask::of(&[mapnavi]),
+                ModuleMask::of(&[avoid, compass, mapnavi]),
+                ModuleMask::of(&[avoid, mapnavi]),
+                ModuleMask::of(&[avoid, compass, mapnavi]),
+                ModuleMask::of(&[mapnavi]),
+            ],
+        }
+    }
+
+    /// Every module's slot.
+    pub fn present(&self) -> ModuleMask {
+        self.modules
+            .iter()
+            .fold(ModuleMask::EMPTY, |mask, m| mask.with(m.slot))
+    }
+
+    /// The module in `slot`.
+    pub fn by_slot(&self, slot: ModuleId) -> Option<&ModuleDecl> {
+        self.modules.iter().find(|m| m.slot == slot)
+    }
+
+    /// The module named `name`.
+    pub fn by_name(&self, name: &str) -> Option<&ModuleDecl> {
+        self.modules.iter().find(|m| m.name == name)
+    }
+
+    /// The active set of the state with frame code `code` (1-5); empty for any other.
+    pub fn active_of_code(&self, code: u8) -> ModuleMask {
+        (code as usize)
+            .checked_sub(1)
+            .and_then(|i| self.active.get(i))
+            .copied()
+            .unwrap_or(ModuleMask::EMPTY)
+    }
+
+    /// The names of the modules in `mask`, in slot order.
+    pub fn names(&self, mask: ModuleMask) -> Vec<&str> {
+        mask.iter()
+            .filter_map(|slot| self.by_slot(slot).map(|m| m.name.as_str()))
+            .collect()
+    }
+}
+
+/// `[mission]` as written.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct MissionFile {
+    #[serde(default)]
+    modules: Option<toml::Spanned<Vec<toml::Spanned<ModuleEntryFile>>>>,
+    #[serde(default)]
+    active: ActiveFile,
+}
+
+/// One `[[mission.modules]]` entry as written.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ModuleEntryFile {
+    name: toml::Spanned<String>,
+    slot: Option<toml::Spanned<i64>>,
+    params: Option<toml::Spanned<toml::Table>>,
+}
+
+/// `[mission.active]` as written: each state's list of module names.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ActiveFile {
+    arrival: Option<toml::Spanned<Vec<toml::Spanned<String>>>>,
+    next_lm: Option<toml::Spanned<Vec<toml::Spanned<String>>>>,
+    found: Option<toml::Spanned<Vec<toml::Spanned<String>>>>,
+    lost: Option<toml::Spanned<Vec<toml::Spanned<String>>>>,
+    goal: Option<toml::Spanned<Vec<toml::Spanned<String>>>>,
+}
+
+/// A refusal of the `[mission]` section: where (a byte offset in the file, when it has one), the
+/// dotted key, and what is wrong.
+pub(crate) type MissionRefusal = (Option<usize>, String, String);
+
+impl MissionFile {
+    /// The section resolved and checked; `at` turns a byte offset into line and column.
+    pub(crate) fn resolve(
+        self,
+        at: impl Fn(usize) -> (usize, usize),
+    ) -> Result<ModuleSets, MissionRefusal> {
+        let paper = ModuleSets::paper();
+        let fail = |offset: Option<usize>, key: &str, message: String| {
+            Err((offset, key.to_owned(), format!("{key}: {message}")))
+        };
+        let modules = match self.modules {
+            None => paper.modules.clone(),
+            Some(list) => {
+                let offset = list.span().start;
+                let mut modules: Vec<ModuleDecl> = Vec::new();
+                for entry in list.into_inner() {
+                    let entry = entry.into_inner();
+                    let name_offset = entry.name.span().start;
+                    let name = entry.name.into_inner();
+                    let key = "mission.modules.name";
+                    if let Some(problem) = name_problem(&name) {
+                        return fail(Some(name_offset), key, problem);
+                    }
+                    if modules.iter().any(|m| m.name == name) {
+                        return fail(
+                            Some(name_offset),
+                            key,
+                            format!("module {name:?} is declared twice"),
+                        );
+                    }
+                    let built_in = BUILT_IN_MODULES.iter().find(|(n, _)| *n == name);
+                    let slot = match (built_in, entry.slot) {
+                        (Some(&(_, fixed)), None) => fixed,
+                        (Some(&(_, fixed)), Some(slot)) if *slot.get_ref() == i64::from(fixed.0) => {
+                            fixed
+                        }
+                        (Some(&(_, fixed)), Some(slot)) => {
+                            return fail(
+                                Some(slot.span().start),
+                                "mission.modules.slot",
+                                format!(
+                                    "{name} is built in, in slot {}: its slot cannot be {} (leave \
+                                     `slot` out)",
+                                    fixed.0,
+                                    slot.get_ref()
+                                ),
+                            );
+                        }
+                        (None, None) => {
+                            return fail(
+                                Some(name_offset),
+                                "mission.modules.slot",
+                                format!(
+                                    "module {name:?} needs a `slot`, 3 to {} (0-2 are the \
+                                     built-in modules')",
+                                    MAX_MODULES - 1
+                                ),
+                            );
+                        }
+                        (None, Some(slot)) => {
+                            let value = *slot.get_ref();
+                            if !(3..MAX_MODULES as i64).contains(&value) {
+                                return fail(
+                                    Some(slot.span().start),
+                                    "mission.modules.slot",
+                                    format!(
+                                        "slot {value} of module {name:?} is not 3 to {}: a run \
+                                         has {MAX_MODULES} module slots and 0-2 are the \
+                                         built-in modules'",
+                                        MAX_MODULES - 1
+                                    ),
+                                );
+                            }
+                            ModuleId(value as u8)
+                        }
+                    };
+                    if let Some(other) = modules.iter().find(|m| m.slot == slot) {
+                        return fail(
+                            Some(name_offset),
+                            "mission.modules.slot",
+                            format!(
+                                "slot {} of module {name:?} is already module {:?}'s",
+                                slot.0, other.name
+                            ),
+                        );
+                    }
+                    let params = match entry.params {
+                        Some(params) if built_in.is_some() => {
+                            return fail(
+                                Some(params.span().start),
+                                "mission.modules.params",
+                                format!(
+                                    "{name} is built in: its parameters are set in \
+                                     [modules.{name}]"
+                                ),
+                            );
+                        }
+                        Some(params) => params.into_inner(),
+                        None => toml::Table::new(),
+                    };
+                    modules.push(ModuleDecl {
+                        name,
+                        slot,
+                        params,
+                        at: Some(at(name_offset)),
+                    });
+                }
+                for (needed, why) in [
+                    (
+                        "avoid",
+                        "it is the fail-safe module: without it nothing stops the robot before \
+                         a wall",
+                    ),
+                    ("mapnavi", "it leads the mission: its events drive the states"),
+                ] {
+                    if !modules.iter().any(|m| m.name == needed) {
+                        return fail(
+                            Some(offset),
+                            "mission.modules",
+                            format!("{needed} is not declared: every run needs it ({why})"),
+                        );
+                    }
+                }
+                modules.sort_by_key(|m| m.slot);
+                modules
+            }
+        };
+        let lists = [
+            self.active.arrival,
+            self.active.next_lm,
+            self.active.found,
+            self.active.lost,
+            self.active.goal,
+        ];
+        let mut active = [ModuleMask::EMPTY; 5];
+        let declared = modules.iter().fold(ModuleMask::EMPTY, |m, d| m.with(d.slot));
+        let names = || {
+            modules
+                .iter()
+                .map(|m| m.name.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        for (i, list) in lists.into_iter().enumerate() {
+            let key = format!("mission.active.{}", STATE_KEYS[i]);
+            let Some(list) = list else {
+                // The paper's set, of the modules declared.
+                active[i] = ModuleMask(paper.active[i].0 & declared.0);
+                continue;
+            };
+            let offset = list.span().start;
+            let mut mask = ModuleMask::EMPTY;
+            for name in list.into_inner() {
+                match modules.iter().find(|m| m.name == *name.get_ref()) {
+                    Some(module) => mask = mask.with(module.slot),
+                    None => {
+                        return fail(
+                            Some(name.span().start),
+                            &key,
+                            format!(
+                                "unknown module {:?}: the run's modules are {} (declare others \
+                                 in [[mission.modules]])",
+                                name.get_ref(),
+                                names()
+                            ),
+                        );
+                    }
+                }
+            }
+            if MOVING_STATE_KEYS.contains(&STATE_KEYS[i]) && !mask.contains(ModuleId::AVOID) {
+                return fail(
+                    Some(offset),
+                    &key,
+                    "the robot moves in this state, so Avoid, the fail-safe module, must be \
+                     active in it"
+                        .to_owned(),
+                );
+            }
+            active[i] = mask;
+        }
+        Ok(ModuleSets { modules, active })
+    }
+}
+
+/// What is wrong with a module's name, if anything.
+fn name_problem(name: &str) -> Option<String> {
+    let starts_with_letter = name.chars().next().is_some_and(|c| c.is_ascii_lowercase());
+    if !starts_with_letter
+        || name.len() > MODULE_NAME_LEN
+        || !name
+            .chars()
+            .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '-')
+    {
+        Some(format!(
+            "{name:?} is not a module name: a lowercase letter, then lowercase letters, digits \
+             and '-', at most {MODULE_NAME_LEN} characters"
+        ))
+    } else {
+        None
     }
 }
 

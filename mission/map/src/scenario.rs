@@ -116,7 +116,7 @@ use crate::drawing::{
 };
 use crate::graph::{GraphMap, MIN_PATH, PathError};
 use crate::obstacle::{self, ObstacleError, ObstacleErrorKind};
-use crate::params::{ModuleParams, Parameters};
+use crate::params::{MissionFile, ModuleParams, ModuleSets, Parameters};
 use composer::ComposerParams;
 use driver_sim::{NoiseConfig, PlantError, Pose, RobotConfig};
 use frames::{LandmarkId, MAX_PATH, wrap_angle};
@@ -233,6 +233,9 @@ pub struct Scenario {
     pub params: Parameters,
     /// Steps (of 50 ms) before a run gives up.
     pub max_steps: u64,
+    /// The modules of a run and each mission state's active set (`[mission]`; the paper's sets
+    /// by default), checked.
+    pub module_sets: ModuleSets,
 }
 
 impl Scenario {
@@ -389,6 +392,8 @@ struct ScenarioFile {
     modules: ModuleParams,
     #[serde(default)]
     composer: ComposerParams,
+    #[serde(default)]
+    mission: MissionFile,
 }
 
 #[derive(Debug, Default, Deserialize)]
@@ -737,6 +742,15 @@ pub(crate) fn from_toml_str(
             message: refusal.message,
         }
     })?;
+    let module_sets = file
+        .mission
+        .resolve(|offset| line_and_column(source, offset))
+        .map_err(|(offset, key, message)| ScenarioError::Invalid {
+            origin: origin.to_owned(),
+            at: offset.map(|offset| line_and_column(source, offset)),
+            key,
+            message,
+        })?;
     let diameter = 2.0 * robot.radius_cm;
     if options.corridor_width_cm <= diameter {
         return Err(invalid(
@@ -978,6 +992,7 @@ pub(crate) fn from_toml_str(
         noise: file.noise,
         params,
         max_steps,
+        module_sets,
         layout,
     };
     // The simulator's own checks, on the scenario as a run builds it (they do not depend on the
@@ -1351,7 +1366,7 @@ drawing = '''
                  `description`, `drawing`, `drawing_file`, `cell_cm`, `corridor_width_cm`, \
                  `obstacle_cm`, `landmark_observable_cm`, `landmark_near_cm`, `obstacles`, \
                  `start`, `path`, `goal`, `map_rotation_deg`, `max_steps`, `robot`, `noise`, \
-                 `modules`, `composer`",
+                 `modules`, `composer`, `mission`",
             ),
             (
                 with("corridor_width_cm = -90"),
@@ -2189,4 +2204,129 @@ drawing = '''
             "test.toml: line 1, column 8: path: has 34 landmarks; a run carries at most 32"
         );
     }
+
+    #[test]
+    fn without_a_mission_section_a_run_has_the_papers_modules_and_sets() {
+        let scenario = parse(SMALL_BODY).unwrap();
+        assert_eq!(scenario.module_sets, ModuleSets::paper());
+        for builtin in builtin() {
+            let scenario = load(builtin.name).unwrap();
+            assert_eq!(scenario.module_sets, ModuleSets::paper(), "{}", builtin.name);
+        }
+    }
+
+    #[test]
+    fn a_mission_section_declares_modules_and_the_sets_of_each_state() {
+        use frames::{ModuleId, ModuleMask};
+        let source = format!(
+            "{SMALL_BODY}
+[[mission.modules]]
+name = \"mapnavi\"
+[[mission.modules]]
+name = \"centring\"
+slot = 5
+params = {{ gain = 0.5 }}
+[[mission.modules]]
+name = \"avoid\"
+slot = 0
+[mission.active]
+next_lm = [\"avoid\", \"mapnavi\", \"centring\"]
+arrival = []
+"
+        );
+        let sets = parse(&source).unwrap().module_sets;
+        let names: Vec<_> = sets.modules.iter().map(|m| (m.name.as_str(), m.slot.0)).collect();
+        // In slot order; compass is not declared, so no state takes it.
+        assert_eq!(names, [("avoid", 0), ("mapnavi", 2), ("centring", 5)]);
+        let centring = sets.by_name("centring").unwrap();
+        assert_eq!(centring.params.get("gain"), Some(&toml::Value::Float(0.5)));
+        assert_eq!(centring.at, Some((12, 8)));
+        let [avoid, _, mapnavi] = ModuleId::BUILT_IN;
+        assert_eq!(
+            sets.active,
+            [
+                ModuleMask::EMPTY,
+                ModuleMask::of(&[avoid, mapnavi, ModuleId(5)]),
+                ModuleMask::of(&[avoid, mapnavi]),
+                ModuleMask::of(&[avoid, mapnavi]),
+                ModuleMask::of(&[mapnavi]),
+            ]
+        );
+        assert_eq!(sets.names(sets.active[1]), ["avoid", "mapnavi", "centring"]);
+        assert_eq!(sets.active_of_code(2), sets.active[1]);
+        assert_eq!(sets.active_of_code(0), ModuleMask::EMPTY);
+    }
+
+    #[test]
+    fn a_bad_mission_section_is_refused_at_its_line_and_column() {
+        let with = |extra: &str| refusal(&format!("{SMALL_BODY}{extra}"));
+        let avoid_mapnavi = "[[mission.modules]]\nname = \"avoid\"\n[[mission.modules]]\nname = \"mapnavi\"\n";
+        let cases = [
+            (
+                format!("{avoid_mapnavi}[mission.active]\nfound = [\"mapnavi\", \"wall\"]\n"),
+                "test.toml: line 13, column 21: mission.active.found: unknown module \"wall\": \
+                 the run's modules are avoid, mapnavi (declare others in [[mission.modules]])",
+            ),
+            (
+                "[mission.active]\nlost = [\"compass\", \"mapnavi\"]\n".to_owned(),
+                "test.toml: line 9, column 8: mission.active.lost: the robot moves in this \
+                 state, so Avoid, the fail-safe module, must be active in it",
+            ),
+            (
+                format!("{avoid_mapnavi}[[mission.modules]]\nname = \"x\"\nslot = 8\n"),
+                "test.toml: line 14, column 8: mission.modules.slot: slot 8 of module \"x\" is \
+                 not 3 to 7: a run has 8 module slots and 0-2 are the built-in modules'",
+            ),
+            (
+                format!(
+                    "{avoid_mapnavi}[[mission.modules]]\nname = \"x\"\nslot = 4\n\
+                     [[mission.modules]]\nname = \"y\"\nslot = 4\n"
+                ),
+                "test.toml: line 16, column 8: mission.modules.slot: slot 4 of module \"y\" is \
+                 already module \"x\"'s",
+            ),
+            (
+                format!("{avoid_mapnavi}[[mission.modules]]\nname = \"x\"\n"),
+                "test.toml: line 13, column 8: mission.modules.slot: module \"x\" needs a \
+                 `slot`, 3 to 7 (0-2 are the built-in modules')",
+            ),
+            (
+                "[[mission.modules]]\nname = \"compass\"\nslot = 0\n".to_owned(),
+                "test.toml: line 10, column 8: mission.modules.slot: compass is built in, in \
+                 slot 1: its slot cannot be 0 (leave `slot` out)",
+            ),
+            (
+                "[[mission.modules]]\nname = \"mapnavi\"\n".to_owned(),
+                "test.toml: line 8, column 1: mission.modules: avoid is not declared: every \
+                 run needs it (it is the fail-safe module: without it nothing stops the robot \
+                 before a wall)",
+            ),
+            (
+                format!("{avoid_mapnavi}[[mission.modules]]\nname = \"avoid\"\n"),
+                "test.toml: line 13, column 8: mission.modules.name: module \"avoid\" is \
+                 declared twice",
+            ),
+            (
+                format!("{avoid_mapnavi}[[mission.modules]]\nname = \"Wall\"\nslot = 3\n"),
+                "test.toml: line 13, column 8: mission.modules.name: \"Wall\" is not a module \
+                 name: a lowercase letter, then lowercase letters, digits and '-', at most 24 \
+                 characters",
+            ),
+            (
+                "[[mission.modules]]\nname = \"avoid\"\nparams = { k = 1 }\n".to_owned(),
+                "test.toml: line 10, column 10: mission.modules.params: avoid is built in: its \
+                 parameters are set in [modules.avoid]",
+            ),
+        ];
+        for (extra, expected) in cases {
+            assert_eq!(with(&extra), expected, "{extra}");
+        }
+        // An unknown state is the parser's refusal, at its key.
+        let unknown = with("[mission.active]\nmoving = [\"avoid\"]\n");
+        assert!(
+            unknown.starts_with("test.toml: line 9, column 1: unknown field `moving`"),
+            "{unknown}"
+        );
+    }
+
 }

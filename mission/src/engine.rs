@@ -1,10 +1,11 @@
-//! The in-process lockstep engine: the plant, the three modules, the composer and the mission
+//! The in-process lockstep engine: the plant, the scenario's modules (the three built-in ones by
+//! default, up to `frames::MAX_MODULES`, built by a [`Registry`]), the composer and the mission
 //! state machine wired together in one process, one tick at a time.
 //!
 //! Each tick k runs, in this order (the multi-process lockstep run keeps the same order, which is
 //! what makes both give the same trajectory):
 //! 1. the plant senses: `SensorFrame` k (and the ground-truth metrics see pose k);
-//! 2. every module steps on it with the module control in force;
+//! 2. every module steps on it with the module control in force, in slot order;
 //! 3. the composer composes tick k from the active modules' frames, with the active set in force;
 //! 4. the mission handles the events raised with frames k (its switches hold from tick k + 1);
 //! 5. the plant moves under command k for one 50 ms step.
@@ -17,6 +18,7 @@
 
 use crate::metrics::{CorridorTracker, TrajectoryHash};
 use crate::mission::{Mission, MissionError, MissionState};
+use crate::registry::{Registry, RegistryError};
 use composer::{ComposerConfig, Defuzz, Method, TickComposer};
 use driver_sim::{Plant, PlantError, Pose};
 use frames::{
@@ -25,7 +27,7 @@ use frames::{
 };
 use map::drawing::MapLayout;
 use map::scenario::Scenario;
-use modules::{Avoid, Behaviour, Compass, MapNavi, ModuleInput};
+use modules::{Behaviour, ModuleInput};
 use serde::Serialize;
 use std::fmt;
 use std::str::FromStr;
@@ -121,6 +123,9 @@ pub enum EngineError {
     /// The mission refused the path.
     #[error("the mission refused the path: {0}")]
     Mission(#[from] MissionError),
+    /// A module of the scenario is unknown to the registry, or refused its parameters.
+    #[error(transparent)]
+    Module(#[from] RegistryError),
 }
 
 /// One event as the mission handled it.
@@ -186,46 +191,39 @@ pub struct RunOptions {
     pub keep_trajectory: bool,
 }
 
-/// The modules, one of each, as the engine and the module processes build them.
+/// The modules of a run, in slot order, as the engine builds them (each module process of a
+/// process run builds its own one through the same [`Registry`]).
 #[derive(Debug)]
 pub struct ModuleSet {
-    /// Obstacle avoidance.
-    pub avoid: Avoid,
-    /// Corridor traversal by compass.
-    pub compass: Compass,
-    /// Landmark navigation.
-    pub mapnavi: MapNavi,
-}
-
-impl Default for ModuleSet {
-    fn default() -> Self {
-        Self::new(&map::params::ModuleParams::default())
-    }
+    modules: Vec<Box<dyn Behaviour>>,
 }
 
 impl ModuleSet {
-    /// The modules with `params` (a scenario's `[modules.*]` sections, [`Scenario::params`]):
-    /// what the module processes of a process run build too.
-    pub fn new(params: &map::params::ModuleParams) -> Self {
-        Self {
-            avoid: Avoid::new(params.avoid),
-            compass: Compass::new(params.compass),
-            mapnavi: MapNavi::new(params.mapnavi),
-        }
+    /// The modules `scenario` declares (`[[mission.modules]]`, the three built-in ones by
+    /// default), built by `registry` from the scenario's parameters.
+    pub fn new(registry: &Registry, scenario: &Scenario) -> Result<Self, RegistryError> {
+        Ok(Self {
+            modules: registry.build_all(scenario)?,
+        })
     }
 
-    /// Steps every module on `sensors` under `control`.
-    pub fn step(
+    /// The modules, in slot order.
+    pub fn modules(&self) -> &[Box<dyn Behaviour>] {
+        &self.modules
+    }
+
+    /// Steps every module on `sensors` under `control`, writing module i's frame into
+    /// `frames[i]` (as many as there are modules; allocates nothing).
+    pub fn step_into(
         &mut self,
         sensors: &SensorFrame,
         control: &ModuleControlFrame,
-    ) -> [PotentialFrame; 3] {
+        frames: &mut [PotentialFrame],
+    ) {
         let input = ModuleInput { sensors, control };
-        [
-            self.avoid.step(&input),
-            self.compass.step(&input),
-            self.mapnavi.step(&input),
-        ]
+        for (module, frame) in self.modules.iter_mut().zip(frames) {
+            *frame = module.step(&input);
+        }
     }
 }
 
@@ -247,30 +245,52 @@ pub struct Engine {
     reached_goal: bool,
     last_command: MotorCommand,
     last_sensors: SensorFrame,
-    frames: [PotentialFrame; 3],
+    /// The last frame of each module, in slot order.
+    frames: Vec<PotentialFrame>,
 }
 
 impl Engine {
-    /// Sets up a run of `scenario` with the modules its parameters describe.
+    /// Sets up a run of `scenario` with the modules it declares, of the built-in ones.
     pub fn new(scenario: &Scenario, options: RunOptions) -> Result<Self, EngineError> {
-        Self::with_modules(scenario, options, ModuleSet::new(&scenario.params.modules))
+        Self::with_registry(scenario, options, &Registry::builtin())
     }
 
-    /// Sets up a run of `scenario` with the given modules (for example with tuned configurations).
+    /// Sets up a run of `scenario` with its modules built by `registry`.
+    pub fn with_registry(
+        scenario: &Scenario,
+        options: RunOptions,
+        registry: &Registry,
+    ) -> Result<Self, EngineError> {
+        let modules = ModuleSet::new(registry, scenario)?;
+        Self::with_modules(scenario, options, modules)
+    }
+
+    /// Sets up a run of `scenario` with the given modules, which must be the ones it declares
+    /// (in slot order).
     pub fn with_modules(
         scenario: &Scenario,
         options: RunOptions,
         modules: ModuleSet,
     ) -> Result<Self, EngineError> {
         let plant = scenario.plant(options.seed)?;
-        let mission = Mission::new(scenario.robot_map.clone(), scenario.path.clone())?;
+        let sets = &scenario.module_sets;
+        let mission = Mission::with_sets(
+            scenario.robot_map.clone(),
+            scenario.path.clone(),
+            sets.active,
+        )?;
         let grid = plant.grid();
-        let composer = TickComposer::new(
+        let mut composer = TickComposer::new(
             options.method.composer_config(scenario),
             grid,
             composer::DEFAULT_POLICIES,
         );
-        let empty = |id| PotentialFrame::empty(id, grid);
+        composer.set_present(sets.present());
+        let frames = modules
+            .modules()
+            .iter()
+            .map(|m| PotentialFrame::empty(m.id(), grid))
+            .collect();
         Ok(Self {
             scenario_name: scenario.name.clone(),
             options,
@@ -287,11 +307,7 @@ impl Engine {
             reached_goal: false,
             last_command: MotorCommand::default(),
             last_sensors: SensorFrame::empty(grid, scenario.robot.psd_max_range_cm),
-            frames: [
-                empty(frames::ModuleId::AVOID),
-                empty(frames::ModuleId::COMPASS),
-                empty(frames::ModuleId::MAPNAVI),
-            ],
+            frames,
         })
     }
 
@@ -335,9 +351,14 @@ impl Engine {
         self.composer.composition()
     }
 
-    /// The module frames of the last tick (Avoid, Compass, MapNavi).
-    pub fn last_frames(&self) -> &[PotentialFrame; 3] {
+    /// The module frames of the last tick, in slot order (Avoid, Compass, MapNavi by default).
+    pub fn last_frames(&self) -> &[PotentialFrame] {
         &self.frames
+    }
+
+    /// The last frame of the module in `slot`, if the run has one there.
+    pub fn last_frame(&self, slot: frames::ModuleId) -> Option<&PotentialFrame> {
+        self.frames.iter().find(|f| f.module == slot)
     }
 
     /// Runs one tick. Does nothing once the run is over.
@@ -350,7 +371,8 @@ impl Engine {
 
         let sensors = self.plant.sense(tick);
         self.last_sensors = sensors;
-        self.frames = self.modules.step(&sensors, self.mission.control());
+        self.modules
+            .step_into(&sensors, self.mission.control(), &mut self.frames);
         self.composer.offer_active_set(self.mission.active_set());
         for frame in &self.frames {
             self.composer.offer(frame);
@@ -567,5 +589,27 @@ mod tests {
             // Arrival → Next LM → Found → Arrival → Next LM → Found → Arrival → Goal at least.
             assert!(switches >= 5, "{method}: {switches} switches");
         }
+    }
+
+    /// A scenario whose [mission] section takes Compass out of Lost and Next LM (Avoid and
+    /// MapNavi only there) runs with those sets, a different run from the paper's.
+    #[test]
+    fn the_engine_composes_the_sets_of_the_scenario() {
+        let source = format!(
+            "{}\n[mission.active]\nnext_lm = [\"avoid\", \"mapnavi\"]\nlost = [\"avoid\", \"mapnavi\"]\n",
+            map::scenario::find_builtin("small").unwrap().source
+        );
+        let scenario = map::scenario::parse(&source, "no-compass.toml").unwrap();
+        let mut engine = Engine::new(&scenario, options(RunMethod::Pf, 1)).unwrap();
+        let compass = frames::ModuleId::COMPASS;
+        while !engine.is_done() {
+            engine.step();
+            assert!(!taken(engine.last_command()).contains(compass));
+            // Compass still runs (it is declared), it is only never composed.
+            assert!(engine.last_frame(compass).is_some());
+        }
+        let (summary, _) = engine.finish();
+        let (paper, _) = run(&small(), options(RunMethod::Pf, 1)).unwrap();
+        assert_ne!(summary.trajectory_hash, paper.trajectory_hash);
     }
 }

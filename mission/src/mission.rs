@@ -11,7 +11,7 @@
 
 use frames::{
     ActiveSetFrame, FrameHeader, LandmarkId, MAX_MODULES, MAX_PATH, MissionEventKind,
-    ModuleControlFrame, ModuleId, ModuleMask, Tick,
+    ModuleControlFrame, ModuleMask, Tick,
 };
 use map::graph::{GraphMap, PathError};
 
@@ -85,15 +85,22 @@ impl MissionState {
         }
     }
 
-    /// The modules composed in this state (Fig. 9). Under SA the same sets are stacked as layers
-    /// in the composer, Avoid above Compass above MapNavi (Fig. 10).
+    /// The paper's modules for this state (Fig. 9): the default of a scenario without a
+    /// `[mission]` section ([`map::params::PAPER_ACTIVE_SETS`]). Under SA the same sets are
+    /// stacked as layers in the composer by slot, Avoid above Compass above MapNavi (Fig. 10).
+    /// A run composes the sets of its scenario: [`Mission::modules_of`].
     pub fn modules(self) -> ModuleMask {
-        use ModuleId as M;
-        match self {
-            Self::Arrival | Self::Goal => ModuleMask::of(&[M::MAPNAVI]),
-            Self::NextLm | Self::Lost => ModuleMask::of(&[M::AVOID, M::COMPASS, M::MAPNAVI]),
-            Self::Found => ModuleMask::of(&[M::AVOID, M::MAPNAVI]),
-        }
+        map::params::PAPER_ACTIVE_SETS[self.index()]
+    }
+
+    /// This state's index in per-state tables ([`map::params::STATE_KEYS`] order): code - 1.
+    pub const fn index(self) -> usize {
+        self.code() as usize - 1
+    }
+
+    /// The state's key in a scenario's `[mission.active]` (`next_lm`, ...).
+    pub const fn key(self) -> &'static str {
+        map::params::STATE_KEYS[self.index()]
     }
 }
 
@@ -127,6 +134,8 @@ pub struct Mission {
     /// Index in `path` of the landmark the robot is heading for.
     target: usize,
     state: MissionState,
+    /// The active set of each state, by [`MissionState::index`].
+    sets: [ModuleMask; 5],
     active: ActiveSetFrame,
     control: ModuleControlFrame,
     visited: Vec<LandmarkId>,
@@ -135,9 +144,20 @@ pub struct Mission {
 }
 
 impl Mission {
-    /// A mission along `path` (its first landmark is where the robot starts) over `graph`.
-    /// It starts in Arrival: MapNavi alone, turning toward the first arc.
+    /// A mission along `path` (its first landmark is where the robot starts) over `graph`,
+    /// with the paper's active sets ([`MissionState::modules`]). It starts in Arrival: MapNavi
+    /// alone, turning toward the first arc.
     pub fn new(graph: GraphMap, path: Vec<LandmarkId>) -> Result<Self, MissionError> {
+        Self::with_sets(graph, path, map::params::PAPER_ACTIVE_SETS)
+    }
+
+    /// A mission whose states compose `sets` (by [`MissionState::index`]: a scenario's
+    /// `module_sets.active`, checked by the scenario loader).
+    pub fn with_sets(
+        graph: GraphMap,
+        path: Vec<LandmarkId>,
+        sets: [ModuleMask; 5],
+    ) -> Result<Self, MissionError> {
         check_path(&graph, &path)?;
         let state = MissionState::Arrival;
         let mut mission = Self {
@@ -146,8 +166,9 @@ impl Mission {
             path,
             target: 1,
             state,
+            sets,
             active: ActiveSetFrame {
-                modules: state.modules(),
+                modules: sets[state.index()],
                 mission_state: state.code(),
                 gains: [1.0; MAX_MODULES],
                 epoch: 1,
@@ -164,6 +185,11 @@ impl Mission {
     /// The current state.
     pub fn state(&self) -> MissionState {
         self.state
+    }
+
+    /// The modules this mission composes in `state`.
+    pub fn modules_of(&self, state: MissionState) -> ModuleMask {
+        self.sets[state.index()]
     }
 
     /// The active set in force (from `effective_tick` on).
@@ -234,7 +260,7 @@ impl Mission {
         }
         let to = MissionState::after(event);
         self.state = to;
-        let modules = to.modules();
+        let modules = self.modules_of(to);
         let active_set_changed = modules != self.active.modules;
         self.active.header = FrameHeader::at(tick);
         self.active.mission_state = to.code();
@@ -307,6 +333,7 @@ mod tests {
     use super::*;
     use MissionEventKind as E;
     use MissionState as S;
+    use frames::ModuleId;
     use map::graph::{GraphArc, Node};
     use nalgebra::Point2;
     use std::f64::consts::PI;
@@ -648,5 +675,37 @@ mod tests {
             );
         }
         assert_eq!(mission.leg(), (LandmarkId(2), LandmarkId(3)));
+    }
+
+    #[test]
+    fn a_mission_composes_the_sets_it_is_given_and_switches_on_them() {
+        let [avoid, compass, mapnavi] = ModuleId::BUILT_IN;
+        let fourth = ModuleId(3);
+        // Next LM takes a fourth module; Found takes the same set as Next LM.
+        let mut sets = map::params::PAPER_ACTIVE_SETS;
+        sets[S::NextLm.index()] = modules(&[avoid, mapnavi, fourth]);
+        sets[S::Found.index()] = modules(&[avoid, mapnavi, fourth]);
+        let mut mission = Mission::with_sets(square(), vec![id(1), id(2), id(3)], sets).unwrap();
+        assert_eq!(mission.active_set().modules, modules(&[mapnavi]));
+        let next = mission.handle(E::Next, id(1), 5);
+        assert!(next.active_set_changed);
+        assert_eq!(
+            mission.active_set().modules,
+            modules(&[avoid, mapnavi, fourth])
+        );
+        assert_eq!(mission.modules_of(S::NextLm), sets[1]);
+        // The same set in the next state: no switch, no new epoch.
+        let epoch = mission.active_set().epoch;
+        let found = mission.handle(E::Found, id(2), 9);
+        assert!(!found.active_set_changed);
+        assert_eq!(mission.active_set().epoch, epoch);
+        mission.handle(E::Lost, id(2), 12);
+        assert_eq!(
+            mission.active_set().modules,
+            modules(&[avoid, compass, mapnavi])
+        );
+        // The keys and indices follow the frame codes.
+        let keys: Vec<&str> = S::ALL.iter().map(|s| s.key()).collect();
+        assert_eq!(keys, ["arrival", "next_lm", "found", "lost", "goal"]);
     }
 }

@@ -57,9 +57,18 @@ pub struct ModuleInput<'a> {
     pub control: &'a ModuleControlFrame,
 }
 
-/// A behaviour module: a pure state machine stepped once per sensor tick.
-pub trait Behaviour {
-    /// The module's slot.
+/// A behaviour module: a pure state machine stepped once per sensor tick. This is the one way
+/// to write a module: the in-process engine steps it (`mission::engine`), and in a process run
+/// `launch::run_module` does the whole node protocol around it (ports, ready, generation,
+/// control, status). A module a scenario names (`[[mission.modules]]`) is built by a
+/// `mission::registry::Registry` from the scenario's parameters; see `examples/centring` for a
+/// module of one file.
+///
+/// `Send`, so that an engine can run on a worker thread (experiments); `Debug`, so that it shows
+/// in an engine's dump.
+pub trait Behaviour: Send + std::fmt::Debug {
+    /// The module's slot: the one its scenario declares (`[[mission.modules]]`), 0-2 for the
+    /// built-in modules. Its frames carry it.
     fn id(&self) -> ModuleId;
 
     /// Answers one sensor tick: header.tick = sensors.header.tick; sequence/generation/stamp are

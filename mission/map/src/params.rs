@@ -183,6 +183,21 @@ pub const BUILT_IN_MODULES: [(&str, ModuleId); 3] = [
     ("mapnavi", ModuleId::MAPNAVI),
 ];
 
+/// The paper's active set of each state, in [`STATE_KEYS`] order (Fig. 9): Arrival and Goal
+/// MapNavi alone, Next LM and Lost all three, Found Avoid and MapNavi.
+pub const PAPER_ACTIVE_SETS: [ModuleMask; 5] = {
+    let avoid = ModuleId::AVOID.bit();
+    let compass = ModuleId::COMPASS.bit();
+    let mapnavi = ModuleId::MAPNAVI.bit();
+    [
+        ModuleMask(mapnavi),
+        ModuleMask(avoid | compass | mapnavi),
+        ModuleMask(avoid | mapnavi),
+        ModuleMask(avoid | compass | mapnavi),
+        ModuleMask(mapnavi),
+    ]
+};
+
 /// Longest module name: it is the default process name of its module in a process run.
 pub const MODULE_NAME_LEN: usize = 24;
 
@@ -241,7 +256,6 @@ impl ModuleSets {
     /// The paper's sets: Arrival and Goal MapNavi alone, Next LM and Lost all three, Found Avoid
     /// and MapNavi (Fig. 9).
     pub fn paper() -> Self {
-        let [avoid, compass, mapnavi] = ModuleId::BUILT_IN;
         Self {
             modules: BUILT_IN_MODULES
                 .iter()
@@ -252,13 +266,7 @@ impl ModuleSets {
                     at: None,
                 })
                 .collect(),
-            active: [
-                ModuleMask::of(&[mapnavi]),
-                ModuleMask::of(&[avoid, compass, mapnavi]),
-                ModuleMask::of(&[avoid, mapnavi]),
-                ModuleMask::of(&[avoid, compass, mapnavi]),
-                ModuleMask::of(&[mapnavi]),
-            ],
+            active: PAPER_ACTIVE_SETS,
         }
     }
 
@@ -363,7 +371,9 @@ impl MissionFile {
                     let built_in = BUILT_IN_MODULES.iter().find(|(n, _)| *n == name);
                     let slot = match (built_in, entry.slot) {
                         (Some(&(_, fixed)), None) => fixed,
-                        (Some(&(_, fixed)), Some(slot)) if *slot.get_ref() == i64::from(fixed.0) => {
+                        (Some(&(_, fixed)), Some(slot))
+                            if *slot.get_ref() == i64::from(fixed.0) =>
+                        {
                             fixed
                         }
                         (Some(&(_, fixed)), Some(slot)) => {
@@ -443,7 +453,10 @@ impl MissionFile {
                         "it is the fail-safe module: without it nothing stops the robot before \
                          a wall",
                     ),
-                    ("mapnavi", "it leads the mission: its events drive the states"),
+                    (
+                        "mapnavi",
+                        "it leads the mission: its events drive the states",
+                    ),
                 ] {
                     if !modules.iter().any(|m| m.name == needed) {
                         return fail(
@@ -465,7 +478,9 @@ impl MissionFile {
             self.active.goal,
         ];
         let mut active = [ModuleMask::EMPTY; 5];
-        let declared = modules.iter().fold(ModuleMask::EMPTY, |m, d| m.with(d.slot));
+        let declared = modules
+            .iter()
+            .fold(ModuleMask::EMPTY, |m, d| m.with(d.slot));
         let names = || {
             modules
                 .iter()

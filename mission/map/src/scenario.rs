@@ -2211,7 +2211,12 @@ drawing = '''
         assert_eq!(scenario.module_sets, ModuleSets::paper());
         for builtin in builtin() {
             let scenario = load(builtin.name).unwrap();
-            assert_eq!(scenario.module_sets, ModuleSets::paper(), "{}", builtin.name);
+            assert_eq!(
+                scenario.module_sets,
+                ModuleSets::paper(),
+                "{}",
+                builtin.name
+            );
         }
     }
 
@@ -2235,7 +2240,11 @@ arrival = []
 "
         );
         let sets = parse(&source).unwrap().module_sets;
-        let names: Vec<_> = sets.modules.iter().map(|m| (m.name.as_str(), m.slot.0)).collect();
+        let names: Vec<_> = sets
+            .modules
+            .iter()
+            .map(|m| (m.name.as_str(), m.slot.0))
+            .collect();
         // In slot order; compass is not declared, so no state takes it.
         assert_eq!(names, [("avoid", 0), ("mapnavi", 2), ("centring", 5)]);
         let centring = sets.by_name("centring").unwrap();
@@ -2260,7 +2269,8 @@ arrival = []
     #[test]
     fn a_bad_mission_section_is_refused_at_its_line_and_column() {
         let with = |extra: &str| refusal(&format!("{SMALL_BODY}{extra}"));
-        let avoid_mapnavi = "[[mission.modules]]\nname = \"avoid\"\n[[mission.modules]]\nname = \"mapnavi\"\n";
+        let avoid_mapnavi =
+            "[[mission.modules]]\nname = \"avoid\"\n[[mission.modules]]\nname = \"mapnavi\"\n";
         let cases = [
             (
                 format!("{avoid_mapnavi}[mission.active]\nfound = [\"mapnavi\", \"wall\"]\n"),
@@ -2328,5 +2338,4 @@ arrival = []
             "{unknown}"
         );
     }
-
 }

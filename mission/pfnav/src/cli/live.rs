@@ -26,7 +26,9 @@ struct Snapshot {
     tick: Tick,
     pose: PoseFrame,
     sensors: SensorFrame,
-    frames: [PotentialFrame; 3],
+    /// The modules' frames, in slot order (a copy per tick: 20 a second, off the engine's
+    /// composer).
+    frames: Vec<PotentialFrame>,
     command: MotorCommand,
     active: ActiveSetFrame,
     /// A mission event of this tick: (kind, landmark, from state, to state, path after).
@@ -89,7 +91,7 @@ impl LiveView {
         if !step(engine) {
             return false;
         }
-        let frames = *engine.last_frames();
+        let frames = engine.last_frames().to_vec();
         let event = frames.iter().find_map(|f| {
             f.event().map(|_| {
                 (

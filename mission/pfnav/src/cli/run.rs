@@ -3,6 +3,7 @@
 
 use anyhow::Context;
 use driver_sim::Pose;
+use frames::PotentialFrame;
 use launch::launch::Launch;
 use launch::node::Mode;
 use launch::supervisor::{self, SuperviseOptions};
@@ -493,7 +494,12 @@ fn trace_run(
             break;
         }
         let s = engine.last_sensors();
-        let [avoid, _, mapnavi] = engine.last_frames();
+        // The built-in modules' columns; a run without one shows an empty frame (state 0).
+        let empty = PotentialFrame::empty(frames::ModuleId::AVOID, s.grid());
+        let avoid = engine.last_frame(frames::ModuleId::AVOID).unwrap_or(&empty);
+        let mapnavi = engine
+            .last_frame(frames::ModuleId::MAPNAVI)
+            .unwrap_or(&empty);
         let c = engine.last_command();
         let event = mapnavi.event().map_or("", |e| e.name());
         write!(

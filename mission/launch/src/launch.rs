@@ -13,6 +13,7 @@
 use crate::node::{AVOID_MAX_AGE_TICKS, DEADMAN_TICKS, HEARTBEAT_NS, ModulePolicyArg, Role};
 use composer::{OnStale, StalenessPolicy};
 use frames::{MAX_MODULES, ModuleId, ModuleMask, PROCESS_NAME_LEN, TICK_PERIOD_NS};
+use map::params::ModuleSets;
 use mission::mission::MissionState;
 use serde::Deserialize;
 use std::collections::BTreeSet;
@@ -113,7 +114,9 @@ pub struct ProcessSpec {
     /// others are dropped (see [`ProcessSpec::on_stale`]).
     #[serde(default, rename = "on_stale")]
     pub on_stale_name: Option<OnStaleName>,
-    /// Modules of the user's own: the slot (3-7) its frames carry.
+    /// Modules that are not built in: the slot (3-7) its frames carry, which the scenario's
+    /// `[[mission.modules]]` declares; without a `command`, `pfnav node module --slot N` plays
+    /// it, built by the program's registry.
     #[serde(default)]
     pub module: Option<u8>,
     /// When to restart it.
@@ -171,6 +174,27 @@ fn default_window() -> u64 {
 }
 
 impl ProcessSpec {
+    /// A process `name` of `role` with every default setting.
+    pub fn new(name: &str, role: RoleName) -> Self {
+        Self {
+            name: name.to_owned(),
+            role,
+            command: Vec::new(),
+            cpus: Vec::new(),
+            priority: 0,
+            max_age_ticks: default_max_age(),
+            on_stale_name: None,
+            module: None,
+            restart: RestartPolicy::OnFailure,
+            backoff_ms: default_backoff(),
+            max_restarts: default_max_restarts(),
+            window_s: default_window(),
+            watchdog_ticks_setting: None,
+            compose: None,
+            compose_deadline_ms: None,
+        }
+    }
+
     /// What the composer does with its stale frame: as written, else `stop` for Avoid and
     /// `drop` for the others.
     pub fn on_stale(&self) -> OnStaleName {
@@ -214,7 +238,8 @@ pub enum RoleName {
     Mapnavi,
     /// The composer.
     Composer,
-    /// A module process of the user's own (needs `command` and `module`).
+    /// A module that is not built in (needs `module`, its slot): the scenario's module in that
+    /// slot, built by the program's registry, or a program of one's own (`command`).
     Module,
     /// The recorder (`pfnav run --record`): writes the record from the topics.
     Recorder,
@@ -252,6 +277,12 @@ pub struct Launch {
     /// See `modules`.
     #[serde(default)]
     composer: Option<toml::Spanned<toml::Value>>,
+    /// Where the description comes from, for the errors of [`Launch::for_scenario`].
+    #[serde(skip)]
+    origin: String,
+    /// The line of each process entry, in `process` order.
+    #[serde(skip)]
+    lines: Vec<Option<usize>>,
 }
 
 /// Where in a launch description something is: the file and, when it is about one entry or
@@ -444,7 +475,14 @@ impl Launch {
             }
         }
         match launch.problem(&active_set) {
-            None => Ok(launch),
+            None => {
+                let mut launch = launch;
+                launch.origin = origin.to_owned();
+                launch.lines = (0..launch.process.len())
+                    .map(|i| entry_offset(source, i, None).map(|offset| line_of(source, offset)))
+                    .collect();
+                Ok(launch)
+            }
             Some(problem) => Err(locate(source, origin, problem)),
         }
     }
@@ -526,9 +564,6 @@ impl Launch {
                             format!("a user module needs `module` = 3 to {}", MAX_MODULES - 1),
                         );
                     }
-                }
-                if p.command.is_empty() {
-                    return at(None, "a user module needs a `command`".into());
                 }
             }
             if let Some(problem) = command_problem(&p.command) {
@@ -704,26 +739,103 @@ impl Launch {
             if !wanted {
                 launch.process.retain(|p| p.role != role);
             } else if !has {
-                launch.process.push(ProcessSpec {
-                    name: role.as_str().to_owned(),
-                    role,
-                    command: Vec::new(),
-                    cpus: Vec::new(),
-                    priority: 0,
-                    max_age_ticks: default_max_age(),
-                    on_stale_name: None,
-                    module: None,
-                    restart: RestartPolicy::OnFailure,
-                    backoff_ms: default_backoff(),
-                    max_restarts: default_max_restarts(),
-                    window_s: default_window(),
-                    watchdog_ticks_setting: None,
-                    compose: None,
-                    compose_deadline_ms: None,
-                });
+                launch.process.push(ProcessSpec::new(role.as_str(), role));
             }
         }
         launch
+    }
+
+    /// This launch for a run of a scenario whose modules are `sets`: the scenario says which
+    /// modules run, the launch how. A module the scenario declares that no process plays gets one
+    /// (`pfnav node module --slot N`, named after the module, at the priority of the launch's
+    /// first module process, the default staleness policy: 2 ticks, dropped); a built-in module's
+    /// process whose module the scenario does not declare (Compass, say) is left out. Refused,
+    /// with the entry's line: a `role = "module"` process for a slot the scenario does not
+    /// declare, a name already taken, or Avoid not active in a state in which the robot moves.
+    pub fn for_scenario(&self, sets: &ModuleSets) -> Result<Self, LaunchError> {
+        let refuse = |index: Option<usize>, name: &str, problem: String| LaunchError::Invalid {
+            location: Location {
+                file: self.origin.clone(),
+                line: index.and_then(|i| self.lines.get(i).copied().flatten()),
+            },
+            name: name.to_owned(),
+            problem,
+        };
+        for state in MOVING_STATES {
+            if !sets.active[state.index()].contains(ModuleId::AVOID) {
+                return Err(LaunchError::Missing {
+                    location: Location {
+                        file: self.origin.clone(),
+                        line: None,
+                    },
+                    problem: format!(
+                        "Avoid is the fail-safe module, but the scenario's mission state {:?} (in \
+                         which the robot moves) does not take it",
+                        state.name()
+                    ),
+                });
+            }
+        }
+        let mut launch = self.clone();
+        let mut kept = Vec::new();
+        let mut lines = Vec::new();
+        for (i, p) in self.process.iter().enumerate() {
+            match self.slot(p) {
+                Some(slot) if sets.by_slot(ModuleId(slot)).is_none() => {
+                    if p.role == RoleName::Module {
+                        return Err(refuse(
+                            Some(i),
+                            &p.name,
+                            format!(
+                                "module slot {slot}: the scenario declares no module in it \
+                                 ([[mission.modules]]), so no mission state would ever take it"
+                            ),
+                        ));
+                    }
+                }
+                _ => {
+                    kept.push(p.clone());
+                    lines.push(self.lines.get(i).copied().flatten());
+                }
+            }
+        }
+        let priority = kept
+            .iter()
+            .find(|p| self.slot(p).is_some())
+            .map_or(0, |p| p.priority);
+        // Before the composer, as the built-in launch starts its modules.
+        let at = kept
+            .iter()
+            .position(|p| p.role == RoleName::Composer)
+            .unwrap_or(kept.len());
+        let mut added = Vec::new();
+        for decl in &sets.modules {
+            if kept.iter().any(|p| self.slot(p) == Some(decl.slot.0)) {
+                continue;
+            }
+            if let Some(i) = self.process.iter().position(|p| p.name == decl.name) {
+                return Err(refuse(
+                    Some(i),
+                    &decl.name,
+                    format!(
+                        "the scenario's module {:?} (slot {}) needs a process of that name, but \
+                         this one plays another part: give the module's process here \
+                         (role = \"module\", module = {})",
+                        decl.name, decl.slot.0, decl.slot.0
+                    ),
+                ));
+            }
+            let mut spec = ProcessSpec::new(&decl.name, RoleName::Module);
+            spec.module = Some(decl.slot.0);
+            spec.priority = priority;
+            added.push(spec);
+        }
+        let count = added.len();
+        kept.splice(at..at, added);
+        lines.splice(at..at, std::iter::repeat_n(None, count));
+        launch.process = kept;
+        launch.lines = lines;
+        Ok(launch)
     }
 
     /// The names of the processes, in launch order.
@@ -837,7 +949,7 @@ impl RoleName {
             Self::Composer => Some(Role::Composer),
             Self::Recorder => Some(Role::Recorder),
             Self::Bridge => Some(Role::Bridge),
-            Self::Module => None,
+            Self::Module => Some(Role::Module),
         }
     }
 }

@@ -489,9 +489,11 @@ fn supervise_run(
         command: node.subscriber(Topic::Command)?,
         control: node.publisher(Topic::Control)?,
         active: node.publisher(Topic::ActiveSet)?,
-        potentials: frames::ModuleId::BUILT_IN
+        potentials: scenario
+            .module_sets
+            .present()
             .iter()
-            .map(|&m| Ok((m, node.subscriber(Topic::Potential(m))?)))
+            .map(|m| Ok((m, node.subscriber(Topic::Potential(m))?)))
             .collect::<anyhow::Result<_>>()?,
         restart_requests: node.subscriber(Topic::RestartRequests)?,
         restart_replies: node.publisher(Topic::RestartReplies)?,
@@ -506,14 +508,14 @@ fn supervise_run(
         Topic::RestartRequests,
         Topic::Command,
     ];
-    watched.extend(
-        frames::ModuleId::BUILT_IN
-            .iter()
-            .map(|&m| Topic::Potential(m)),
-    );
+    watched.extend(scenario.module_sets.present().iter().map(Topic::Potential));
     let watchful = node.waiter(&watched)?;
-    let mut mission = Mission::new(scenario.robot_map.clone(), scenario.path.clone())
-        .context("setting up the mission")?;
+    let mut mission = Mission::with_sets(
+        scenario.robot_map.clone(),
+        scenario.path.clone(),
+        scenario.module_sets.active,
+    )
+    .context("setting up the mission")?;
     ports.control.publish(mission.control())?;
 
     let mut processes = Vec::new();
@@ -768,7 +770,7 @@ fn spawn(
         let role = spec
             .role
             .node_role()
-            .expect("user modules always have a command");
+            .expect("every role a launch names but a command's is a node role");
         let mut c = Command::new(&exe);
         c.arg("node").arg(role.name());
         c
@@ -802,6 +804,9 @@ fn spawn(
     if !spec.cpus.is_empty() {
         let cpus: Vec<String> = spec.cpus.iter().map(ToString::to_string).collect();
         command.arg("--cpus").arg(cpus.join(","));
+    }
+    if let (RoleName::Module, Some(slot)) = (spec.role, spec.module) {
+        command.arg("--slot").arg(slot.to_string());
     }
     match spec.role {
         RoleName::Composer => {
@@ -1063,7 +1068,7 @@ fn follow(
                 mode_checks.push(ModeCheck {
                     tick: command.header.tick,
                     state: state.name(),
-                    expected: module_names(state.modules()),
+                    expected: module_names(mission.modules_of(state)),
                     commanded: module_names(frames::ModuleMask(
                         command.composed.0 | command.stale.0,
                     )),

@@ -13,6 +13,8 @@ use frames::{FrameHeader, NodeState, NodeStatusFrame, Tick};
 use ipc::{IpcNode, Publisher, RunId, Topic};
 use map::scenario;
 use mission::engine::RunMethod;
+use mission::registry::Registry;
+use modules::Behaviour;
 use std::process::ExitCode;
 use std::time::Duration;
 
@@ -34,8 +36,9 @@ pub use driver::{AVOID_MAX_AGE_TICKS, DEADMAN_TICKS};
 /// stopped).
 pub const HEARTBEAT_NS: u64 = 100_000_000;
 
-/// The role code of a module process of the user's own (`role = "module"`, its own command) in
-/// notices: it runs no [`Role`].
+/// The role code of a module that is not built in (`role = "module"`: a registered module,
+/// [`Role::Module`], or a program of the user's own given as `command`) in status frames and
+/// notices; its slot says which module it is.
 pub const USER_MODULE_ROLE: u8 = 0xFE;
 
 /// How a run keeps time.
@@ -58,6 +61,9 @@ pub enum Role {
     Compass,
     /// The MapNavi module.
     Mapnavi,
+    /// A module the scenario declares in `--slot`, built by the program's registry
+    /// ([`main_with`]).
+    Module,
     /// The composer.
     Composer,
     /// The recorder: writes the run's record from the topics (`--record`).
@@ -74,6 +80,7 @@ impl Role {
             Self::Avoid => 1,
             Self::Compass => 2,
             Self::Mapnavi => 3,
+            Self::Module => USER_MODULE_ROLE,
             Self::Composer => 4,
             Self::Recorder => 5,
             Self::Bridge => 6,
@@ -87,6 +94,7 @@ impl Role {
             Self::Avoid => "avoid",
             Self::Compass => "compass",
             Self::Mapnavi => "mapnavi",
+            Self::Module => "module",
             Self::Composer => "composer",
             Self::Recorder => "recorder",
             Self::Bridge => "bridge",
@@ -100,6 +108,7 @@ impl Role {
             Self::Avoid,
             Self::Compass,
             Self::Mapnavi,
+            Self::Module,
             Self::Composer,
             Self::Recorder,
             Self::Bridge,
@@ -146,6 +155,9 @@ pub struct NodeArgs {
     /// lockstep).
     #[arg(long, default_value_t = 0)]
     pub priority: i32,
+    /// Module only: the slot of the scenario's module to play (`[[mission.modules]]`).
+    #[arg(long)]
+    pub slot: Option<u8>,
     /// Composer only: one module's staleness policy, `SLOT:MAX_AGE_TICKS:drop|stop`.
     #[arg(long = "module")]
     pub modules: Vec<ModulePolicyArg>,
@@ -172,8 +184,63 @@ pub struct NodeArgs {
     pub timeout_ms: u64,
 }
 
-/// Runs `pfnav node ...`.
+/// Runs `pfnav node ...` with the built-in modules.
 pub fn main(args: NodeArgs) -> anyhow::Result<ExitCode> {
+    main_with(args, &Registry::builtin())
+}
+
+/// Runs `pfnav node ...`, a module role built by `registry` from the scenario's declaration of
+/// its slot (the same registry the program's in-process engine uses: `pfnav::cli::main_with`).
+pub fn main_with(args: NodeArgs, registry: &Registry) -> anyhow::Result<ExitCode> {
+    serve(args, |node, args, scenario, status| match args.role {
+        Role::Driver => driver::run(node, args, scenario, status),
+        Role::Composer => composer::run(node, args, scenario, status),
+        Role::Avoid | Role::Compass | Role::Mapnavi | Role::Module => {
+            let behaviour = module_of(args, scenario, registry)?;
+            module::run(node, args, behaviour, status)
+        }
+        Role::Recorder => recorder::run(node, args, scenario, status),
+        Role::Bridge => bridge::run(node, args, scenario, status),
+    })
+}
+
+/// A module process around `behaviour`: the whole node protocol (the scenario, the ports, ready,
+/// the generation on every frame, module control, status and heartbeat, the end), for a program
+/// of one's own that a launch description starts as a module's `command` (it is given the run's
+/// arguments, [`NodeArgs`], after its own). The module's slot is `behaviour.id()`.
+pub fn run_module(args: NodeArgs, behaviour: Box<dyn Behaviour>) -> anyhow::Result<ExitCode> {
+    serve(args, |node, args, _, status| {
+        module::run(node, args, behaviour, status)
+    })
+}
+
+/// The module `args` plays: the built-in role's slot, or `--slot`, as the scenario declares it.
+fn module_of(
+    args: &NodeArgs,
+    scenario: &scenario::Scenario,
+    registry: &Registry,
+) -> anyhow::Result<Box<dyn Behaviour>> {
+    let slot = match args.role {
+        Role::Avoid => frames::ModuleId::AVOID,
+        Role::Compass => frames::ModuleId::COMPASS,
+        Role::Mapnavi => frames::ModuleId::MAPNAVI,
+        _ => frames::ModuleId(args.slot.context("a module process needs --slot")?),
+    };
+    let decl = scenario.module_sets.by_slot(slot).with_context(|| {
+        format!(
+            "scenario {} declares no module in slot {} ([[mission.modules]])",
+            scenario.origin, slot.0
+        )
+    })?;
+    Ok(registry.build(scenario, decl)?)
+}
+
+/// The frame of every role: the log lines, the parent-death signal, scheduling, the scenario,
+/// the node and its status, `body`, and the status and exit code its result gives.
+fn serve(
+    args: NodeArgs,
+    body: impl FnOnce(&IpcNode, &NodeArgs, &scenario::Scenario, &mut Status) -> anyhow::Result<()>,
+) -> anyhow::Result<ExitCode> {
     // A node never outlives its supervisor.
     tracing::info!(
         role = args.role.name(),
@@ -194,15 +261,7 @@ pub fn main(args: NodeArgs) -> anyhow::Result<ExitCode> {
         .context("creating the iceoryx2 node")?;
     let mut status = Status::open(&node, &args)?;
     tracing::debug!(scenario = %scenario.name, "node created, scenario loaded");
-    let result = match args.role {
-        Role::Driver => driver::run(&node, &args, &scenario, &mut status),
-        Role::Composer => composer::run(&node, &args, &scenario, &mut status),
-        Role::Avoid | Role::Compass | Role::Mapnavi => {
-            module::run(&node, &args, &scenario, &mut status)
-        }
-        Role::Recorder => recorder::run(&node, &args, &scenario, &mut status),
-        Role::Bridge => bridge::run(&node, &args, &scenario, &mut status),
-    };
+    let result = body(&node, &args, &scenario, &mut status);
     match result {
         Ok(()) => {
             status.publish(NodeState::Exiting);
@@ -263,6 +322,7 @@ impl Status {
             Role::Avoid => 0,
             Role::Compass => 1,
             Role::Mapnavi => 2,
+            Role::Module => args.slot.unwrap_or(0xFF),
             _ => 0xFF,
         };
         let mut status = Self {

@@ -1,30 +1,25 @@
 //! A behaviour module's process: wakes on each new sensor frame, steps the pure module with the
 //! latest module control, publishes its `PotentialFrame` (and MapNavi's events on the events
-//! topic, so the supervisor never misses one). The same loop serves lockstep and real time.
+//! topic, so the supervisor never misses one). The same loop serves lockstep and real time, and
+//! every module: the built-in ones, a registered one and a program of one's own
+//! (`super::run_module`).
 
-use super::{NodeArgs, POLL, Role, Status};
+use super::{NodeArgs, POLL, Status};
 use anyhow::Context;
-use frames::{
-    MissionEventFrame, ModuleControlFrame, ModuleId, NodeState, PotentialFrame, SensorFrame,
-};
+use frames::{MissionEventFrame, ModuleControlFrame, NodeState, PotentialFrame, SensorFrame};
 use ipc::{IpcNode, Topic, WaitOutcome};
-use map::scenario::Scenario;
-use modules::{Avoid, Behaviour, Compass, MapNavi, ModuleInput};
+use modules::{Behaviour, ModuleInput};
 
+/// Serves `behaviour` (built from the scenario's parameters by the same registry as the
+/// in-process engine's modules: every process of the run loads the same scenario, so every one
+/// has the same values) until the run ends.
 pub(super) fn run(
     node: &IpcNode,
     args: &NodeArgs,
-    scenario: &Scenario,
+    mut behaviour: Box<dyn Behaviour>,
     status: &mut Status,
 ) -> anyhow::Result<()> {
-    // The scenario's parameters, as the in-process engine's `ModuleSet::new` takes them: every
-    // process of the run loads the same scenario, so every one has the same values.
-    let params = &scenario.params.modules;
-    let (id, mut behaviour): (ModuleId, Box<dyn Behaviour>) = match args.role {
-        Role::Avoid => (ModuleId::AVOID, Box::new(Avoid::new(params.avoid))),
-        Role::Compass => (ModuleId::COMPASS, Box::new(Compass::new(params.compass))),
-        _ => (ModuleId::MAPNAVI, Box::new(MapNavi::new(params.mapnavi))),
-    };
+    let id = behaviour.id();
     let sensors = node.subscriber::<SensorFrame>(Topic::Sensors)?;
     let control_sub = node.subscriber::<ModuleControlFrame>(Topic::Control)?;
     let potential = node.publisher::<PotentialFrame>(Topic::Potential(id))?;

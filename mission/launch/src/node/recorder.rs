@@ -442,7 +442,7 @@ fn process_role(role: u8, module: u8) -> Option<ProcessRole> {
         super::Role::Composer => ProcessRole::Composer,
         super::Role::Recorder => ProcessRole::Recorder,
         super::Role::Bridge => ProcessRole::Bridge,
-        super::Role::Avoid | super::Role::Compass | super::Role::Mapnavi => {
+        super::Role::Avoid | super::Role::Compass | super::Role::Mapnavi | super::Role::Module => {
             ProcessRole::Module(module)
         }
     })

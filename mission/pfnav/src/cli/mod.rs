@@ -79,15 +79,23 @@ enum Command {
 
 /// Parses the command line, runs the subcommand, and turns an error into a message and exit 2.
 pub fn main() -> ExitCode {
+    main_with(mission::registry::Registry::builtin())
+}
+
+/// [`main`] for a program that knows more modules than the built-in ones: `registry` builds the
+/// modules a scenario names (`[[mission.modules]]`) in an in-process run (`run --in-process`) and
+/// in the module processes of a process run (every process of a run is this same program). A
+/// new Rust module is one file and one line here: see `examples/centring`.
+pub fn main_with(registry: mission::registry::Registry) -> ExitCode {
     let cli = Cli::parse();
     launch::logs::init(cli.verbose, cli.quiet);
     let result = match cli.command {
         Command::Compose(args) => compose::run(args),
         Command::Map(command) => map::run(command),
         Command::Scenarios(args) => map::scenarios(args),
-        Command::Run(args) => run::run(args),
+        Command::Run(args) => run::run(args, &registry),
         Command::Experiment(args) => experiment::run(args),
-        Command::Node(args) => launch::node::main(args),
+        Command::Node(args) => launch::node::main_with(args, &registry),
         Command::Restart(args) => restart::run(args),
         Command::Logs(args) => logs::run(args),
         Command::Stop(args) => stop::run(args),

@@ -10,6 +10,7 @@ use launch::supervisor::{self, SuperviseOptions};
 use map::render::{self, Overlays, Trajectory};
 use map::scenario::{self, Scenario};
 use mission::engine::{Engine, RunMethod, RunOptions, RunSummary};
+use mission::registry::Registry;
 use record::EngineRecording;
 use std::io::Write;
 use std::path::PathBuf;
@@ -101,10 +102,13 @@ pub struct RunArgs {
 }
 
 /// Runs `pfnav run`.
-pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
+pub fn run(args: RunArgs, registry: &Registry) -> anyhow::Result<ExitCode> {
     check_mode_options(&args)?;
     // Its errors name the file (or the built-in scenario) themselves.
     let scenario = scenario::load(&args.scenario)?;
+    // Every module the scenario names must be known here, in every mode, before anything starts
+    // (a process run's module processes are this program and build them the same way).
+    registry.build_all(&scenario)?;
     if args.dry_run {
         return dry_run(&args, &scenario);
     }
@@ -116,7 +120,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
         seed: args.seed,
         keep_trajectory: args.svg.is_some(),
     };
-    let mut engine = Engine::new(&scenario, options)
+    let mut engine = Engine::with_registry(&scenario, options, registry)
         .with_context(|| format!("starting a run of scenario {:?}", scenario.name))?;
     // The wall clock of tick 0: a record's and a viewer's time line start there.
     let start_unix_ns = ipc::realtime_ns();
@@ -250,11 +254,15 @@ pub fn exit_code(summary: &RunSummary, unsafe_commands: u32) -> u8 {
 }
 
 /// The launch description of a process run, checked with the options that depend on it.
-fn checked_launch(args: &RunArgs) -> anyhow::Result<Launch> {
+fn checked_launch(args: &RunArgs, scenario: &Scenario) -> anyhow::Result<Launch> {
     let launch = match &args.launch {
         Some(path) => Launch::load(path).context("refusing the launch description")?,
         None => Launch::builtin(),
     };
+    // The scenario's modules, each played by a process.
+    let launch = launch
+        .for_scenario(&scenario.module_sets)
+        .context("refusing the launch description for this scenario")?;
     if let Some(addr) = &args.foxglove {
         // Refused here, with the address, rather than by a bridge that cannot start.
         launch::node::parse_foxglove_addr(addr)?;
@@ -279,7 +287,7 @@ fn dry_run(args: &RunArgs, scenario: &Scenario) -> anyhow::Result<ExitCode> {
     let processes: Vec<(String, &'static str)> = if args.in_process {
         Vec::new()
     } else {
-        checked_launch(args)?
+        checked_launch(args, scenario)?
             .with_observers(args.record.is_some(), args.foxglove.is_some())
             .process
             .iter()
@@ -337,7 +345,7 @@ fn dry_run(args: &RunArgs, scenario: &Scenario) -> anyhow::Result<ExitCode> {
 
 /// Runs the process set under the supervisor.
 fn run_processes(args: &RunArgs, scenario: &Scenario) -> anyhow::Result<ExitCode> {
-    let launch = checked_launch(args)?;
+    let launch = checked_launch(args, scenario)?;
     let mode = if args.lockstep {
         Mode::Lockstep
     } else {

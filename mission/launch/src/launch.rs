@@ -1045,10 +1045,6 @@ role = \"composer\"
                 "test.toml:19: process \"x\": a user module needs `module` = 3 to 7",
             ),
             (
-                format!("{BASE}[[process]]\nname = \"x\"\nrole = \"module\"\nmodule = 4\n"),
-                "test.toml:17: process \"x\": a user module needs a `command`",
-            ),
-            (
                 format!("{BASE}[[process]]\nname = \"c\"\nrole = \"compass\"\ncpus = [99]\n"),
                 "test.toml:19: process \"c\": cpu 99 does not exist",
             ),
@@ -1455,5 +1451,97 @@ role = \"composer\"
             accepted >= 50 && refused >= 50,
             "{accepted} accepted, {refused} refused"
         );
+    }
+
+    /// A scenario's module sets: the paper's, with `extra` declared in slot 3 and taken in
+    /// Next LM.
+    fn sets_with(extra: Option<&str>) -> ModuleSets {
+        let mut sets = ModuleSets::paper();
+        if let Some(name) = extra {
+            sets.modules.push(map::params::ModuleDecl {
+                name: name.to_owned(),
+                slot: ModuleId(3),
+                params: toml::Table::new(),
+                at: None,
+            });
+            sets.active[MissionState::NextLm.index()] =
+                sets.active[MissionState::NextLm.index()].with(ModuleId(3));
+        }
+        sets
+    }
+
+    #[test]
+    fn the_launch_follows_the_scenarios_modules() {
+        let names = |l: &Launch| l.names().iter().map(|n| n.to_string()).collect::<Vec<_>>();
+        let builtin = Launch::builtin();
+        // The paper's sets: the built-in launch as it is.
+        assert_eq!(builtin.for_scenario(&ModuleSets::paper()).unwrap(), builtin);
+        // A fourth module gets a process before the composer, at the modules' priority, and
+        // the composer its policy.
+        let four = builtin.for_scenario(&sets_with(Some("wall"))).unwrap();
+        assert_eq!(
+            names(&four),
+            ["driver", "avoid", "compass", "mapnavi", "wall", "composer"]
+        );
+        let wall = &four.process[4];
+        assert_eq!(
+            (wall.role, wall.module, wall.priority),
+            (RoleName::Module, Some(3), 70)
+        );
+        assert!(wall.command.is_empty());
+        let slots: Vec<u8> = four.module_policies().iter().map(|p| p.module.0).collect();
+        assert_eq!(slots, [0, 1, 2, 3]);
+        // Compass not declared: its process is left out.
+        let mut without_compass = ModuleSets::paper();
+        without_compass.modules.retain(|m| m.name != "compass");
+        let three = builtin.for_scenario(&without_compass).unwrap();
+        assert_eq!(names(&three), ["driver", "avoid", "mapnavi", "composer"]);
+        // A launch entry for the module is kept as written (here: pinned, its own staleness).
+        let source = format!(
+            "{BASE}[[process]]\nname = \"w\"\nrole = \"module\"\nmodule = 3\nmax_age_ticks = 4\n"
+        );
+        let own = Launch::parse_named(&source, "test.toml").unwrap();
+        // (Compass, which this launch lacks and the scenario declares, gets one.)
+        let kept = own.for_scenario(&sets_with(Some("wall"))).unwrap();
+        assert_eq!(
+            names(&kept),
+            ["driver", "avoid", "mapnavi", "compass", "composer", "w"]
+        );
+        assert_eq!(kept.process[5].max_age_ticks, 4);
+        // ... and refused, at its line, when the scenario declares no module in its slot.
+        let refused = own
+            .for_scenario(&ModuleSets::paper())
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            refused,
+            "test.toml:17: process \"w\": module slot 3: the scenario declares no module in it \
+             ([[mission.modules]]), so no mission state would ever take it"
+        );
+        // A process of another part under the module's name.
+        let taken = Launch::parse_named(
+            &BASE.replace("name = \"mapnavi\"", "name = \"wall\""),
+            "test.toml",
+        )
+        .unwrap();
+        let error = taken
+            .for_scenario(&sets_with(Some("wall")))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            error.starts_with("test.toml:10: process \"wall\": the scenario's module \"wall\""),
+            "{error}"
+        );
+        // Sets without Avoid in a moving state (the scenario loader refuses them first).
+        let mut unsafe_sets = ModuleSets::paper();
+        unsafe_sets.active[MissionState::Lost.index()] = ModuleMask::of(&[ModuleId::MAPNAVI]);
+        let error = builtin.for_scenario(&unsafe_sets).unwrap_err().to_string();
+        assert!(error.contains("mission state \"Lost\""), "{error}");
+    }
+
+    #[test]
+    fn the_moving_states_are_the_scenario_loaders_moving_states() {
+        let keys: Vec<&str> = MOVING_STATES.iter().map(|s| s.key()).collect();
+        assert_eq!(keys, map::params::MOVING_STATE_KEYS);
     }
 }

@@ -13,6 +13,7 @@
 use crate::node::{AVOID_MAX_AGE_TICKS, DEADMAN_TICKS, HEARTBEAT_NS, ModulePolicyArg, Role};
 use composer::{OnStale, StalenessPolicy};
 use frames::{MAX_MODULES, ModuleId, ModuleMask, PROCESS_NAME_LEN, TICK_PERIOD_NS};
+use map::params::ModuleSets;
 use mission::mission::MissionState;
 use serde::Deserialize;
 use std::collections::BTreeSet;
@@ -113,8 +114,11 @@ pub struct ProcessSpec {
     /// others are dropped (see [`ProcessSpec::on_stale`]).
     #[serde(default, rename = "on_stale")]
     pub on_stale_name: Option<OnStaleName>,
-    /// Modules of the user's own: the slot (1-7, [`USER_MODULE_SLOTS`]) its frames carry; 1
-    /// (Compass's) or 2 (MapNavi's) in place of that built-in process.
+    /// Modules that are not built in, or a module of the user's own in a built-in's place: the
+    /// slot (1-7, [`USER_MODULE_SLOTS`]) its frames carry, which the scenario's
+    /// `[[mission.modules]]` declares (Compass's 1 and MapNavi's 2 by default, in place of that
+    /// built-in process); without a `command`, `pfnav node module --slot N` plays it, built by
+    /// the program's registry.
     #[serde(default)]
     pub module: Option<u8>,
     /// When to restart it.
@@ -176,6 +180,27 @@ fn default_window() -> u64 {
 }
 
 impl ProcessSpec {
+    /// A process `name` of `role` with every default setting.
+    pub fn new(name: &str, role: RoleName) -> Self {
+        Self {
+            name: name.to_owned(),
+            role,
+            command: Vec::new(),
+            cpus: Vec::new(),
+            priority: 0,
+            max_age_ticks: default_max_age(),
+            on_stale_name: None,
+            module: None,
+            restart: RestartPolicy::OnFailure,
+            backoff_ms: default_backoff(),
+            max_restarts: default_max_restarts(),
+            window_s: default_window(),
+            watchdog_ticks_setting: None,
+            compose: None,
+            compose_deadline_ms: None,
+        }
+    }
+
     /// What the composer does with its stale frame: as written, else `stop` for Avoid and
     /// `drop` for the others.
     pub fn on_stale(&self) -> OnStaleName {
@@ -219,7 +244,8 @@ pub enum RoleName {
     Mapnavi,
     /// The composer.
     Composer,
-    /// A module process of the user's own (needs `command` and `module`).
+    /// A module that is not built in (needs `module`, its slot): the scenario's module in that
+    /// slot, built by the program's registry, or a program of one's own (`command`).
     Module,
     /// The recorder (`pfnav run --record`): writes the record from the topics.
     Recorder,
@@ -257,6 +283,12 @@ pub struct Launch {
     /// See `modules`.
     #[serde(default)]
     composer: Option<toml::Spanned<toml::Value>>,
+    /// Where the description comes from, for the errors of [`Launch::for_scenario`].
+    #[serde(skip)]
+    origin: String,
+    /// The line of each process entry, in `process` order.
+    #[serde(skip)]
+    lines: Vec<Option<usize>>,
 }
 
 /// Where in a launch description something is: the file and, when it is about one entry or
@@ -449,7 +481,14 @@ impl Launch {
             }
         }
         match launch.problem(&active_set) {
-            None => Ok(launch),
+            None => {
+                let mut launch = launch;
+                launch.origin = origin.to_owned();
+                launch.lines = (0..launch.process.len())
+                    .map(|i| entry_offset(source, i, None).map(|offset| line_of(source, offset)))
+                    .collect();
+                Ok(launch)
+            }
             Some(problem) => Err(locate(source, origin, problem)),
         }
     }
@@ -542,9 +581,6 @@ impl Launch {
                             ),
                         );
                     }
-                }
-                if p.command.is_empty() {
-                    return at(None, "a user module needs a `command`".into());
                 }
             }
             if let Some(slot) = self.slot(p)
@@ -725,26 +761,103 @@ impl Launch {
             if !wanted {
                 launch.process.retain(|p| p.role != role);
             } else if !has {
-                launch.process.push(ProcessSpec {
-                    name: role.as_str().to_owned(),
-                    role,
-                    command: Vec::new(),
-                    cpus: Vec::new(),
-                    priority: 0,
-                    max_age_ticks: default_max_age(),
-                    on_stale_name: None,
-                    module: None,
-                    restart: RestartPolicy::OnFailure,
-                    backoff_ms: default_backoff(),
-                    max_restarts: default_max_restarts(),
-                    window_s: default_window(),
-                    watchdog_ticks_setting: None,
-                    compose: None,
-                    compose_deadline_ms: None,
-                });
+                launch.process.push(ProcessSpec::new(role.as_str(), role));
             }
         }
         launch
+    }
+
+    /// This launch for a run of a scenario whose modules are `sets`: the scenario says which
+    /// modules run, the launch how. A module the scenario declares that no process plays gets one
+    /// (`pfnav node module --slot N`, named after the module, at the priority of the launch's
+    /// first module process, the default staleness policy: 2 ticks, dropped); a built-in module's
+    /// process whose module the scenario does not declare (Compass, say) is left out. Refused,
+    /// with the entry's line: a `role = "module"` process for a slot the scenario does not
+    /// declare, a name already taken, or Avoid not active in a state in which the robot moves.
+    pub fn for_scenario(&self, sets: &ModuleSets) -> Result<Self, LaunchError> {
+        let refuse = |index: Option<usize>, name: &str, problem: String| LaunchError::Invalid {
+            location: Location {
+                file: self.origin.clone(),
+                line: index.and_then(|i| self.lines.get(i).copied().flatten()),
+            },
+            name: name.to_owned(),
+            problem,
+        };
+        for state in MOVING_STATES {
+            if !sets.active[state.index()].contains(ModuleId::AVOID) {
+                return Err(LaunchError::Missing {
+                    location: Location {
+                        file: self.origin.clone(),
+                        line: None,
+                    },
+                    problem: format!(
+                        "Avoid is the fail-safe module, but the scenario's mission state {:?} (in \
+                         which the robot moves) does not take it",
+                        state.name()
+                    ),
+                });
+            }
+        }
+        let mut launch = self.clone();
+        let mut kept = Vec::new();
+        let mut lines = Vec::new();
+        for (i, p) in self.process.iter().enumerate() {
+            match self.slot(p) {
+                Some(slot) if sets.by_slot(ModuleId(slot)).is_none() => {
+                    if p.role == RoleName::Module {
+                        return Err(refuse(
+                            Some(i),
+                            &p.name,
+                            format!(
+                                "module slot {slot}: the scenario declares no module in it \
+                                 ([[mission.modules]]), so no mission state would ever take it"
+                            ),
+                        ));
+                    }
+                }
+                _ => {
+                    kept.push(p.clone());
+                    lines.push(self.lines.get(i).copied().flatten());
+                }
+            }
+        }
+        let priority = kept
+            .iter()
+            .find(|p| self.slot(p).is_some())
+            .map_or(0, |p| p.priority);
+        // Before the composer, as the built-in launch starts its modules.
+        let at = kept
+            .iter()
+            .position(|p| p.role == RoleName::Composer)
+            .unwrap_or(kept.len());
+        let mut added = Vec::new();
+        for decl in &sets.modules {
+            if kept.iter().any(|p| self.slot(p) == Some(decl.slot.0)) {
+                continue;
+            }
+            if let Some(i) = self.process.iter().position(|p| p.name == decl.name) {
+                return Err(refuse(
+                    Some(i),
+                    &decl.name,
+                    format!(
+                        "the scenario's module {:?} (slot {}) needs a process of that name, but \
+                         this one plays another part: give the module's process here \
+                         (role = \"module\", module = {})",
+                        decl.name, decl.slot.0, decl.slot.0
+                    ),
+                ));
+            }
+            let mut spec = ProcessSpec::new(&decl.name, RoleName::Module);
+            spec.module = Some(decl.slot.0);
+            spec.priority = priority;
+            added.push(spec);
+        }
+        let count = added.len();
+        kept.splice(at..at, added);
+        lines.splice(at..at, std::iter::repeat_n(None, count));
+        launch.process = kept;
+        launch.lines = lines;
+        Ok(launch)
     }
 
     /// The names of the processes, in launch order.
@@ -858,7 +971,7 @@ impl RoleName {
             Self::Composer => Some(Role::Composer),
             Self::Recorder => Some(Role::Recorder),
             Self::Bridge => Some(Role::Bridge),
-            Self::Module => None,
+            Self::Module => Some(Role::Module),
         }
     }
 }
@@ -959,10 +1072,6 @@ role = \"composer\"
                     "{BASE}[[process]]\nname = \"x\"\nrole = \"module\"\nmodule = 2\ncommand = [\"x\"]\n"
                 ),
                 "test.toml:18: process \"x\": module slot 2 is used twice",
-            ),
-            (
-                format!("{BASE}[[process]]\nname = \"x\"\nrole = \"module\"\nmodule = 4\n"),
-                "test.toml:17: process \"x\": a user module needs a `command`",
             ),
             (
                 format!("{BASE}[[process]]\nname = \"c\"\nrole = \"compass\"\ncpus = [99]\n"),
@@ -1399,5 +1508,97 @@ role = \"composer\"
             accepted >= 50 && refused >= 50,
             "{accepted} accepted, {refused} refused"
         );
+    }
+
+    /// A scenario's module sets: the paper's, with `extra` declared in slot 3 and taken in
+    /// Next LM.
+    fn sets_with(extra: Option<&str>) -> ModuleSets {
+        let mut sets = ModuleSets::paper();
+        if let Some(name) = extra {
+            sets.modules.push(map::params::ModuleDecl {
+                name: name.to_owned(),
+                slot: ModuleId(3),
+                params: toml::Table::new(),
+                at: None,
+            });
+            sets.active[MissionState::NextLm.index()] =
+                sets.active[MissionState::NextLm.index()].with(ModuleId(3));
+        }
+        sets
+    }
+
+    #[test]
+    fn the_launch_follows_the_scenarios_modules() {
+        let names = |l: &Launch| l.names().iter().map(|n| n.to_string()).collect::<Vec<_>>();
+        let builtin = Launch::builtin();
+        // The paper's sets: the built-in launch as it is.
+        assert_eq!(builtin.for_scenario(&ModuleSets::paper()).unwrap(), builtin);
+        // A fourth module gets a process before the composer, at the modules' priority, and
+        // the composer its policy.
+        let four = builtin.for_scenario(&sets_with(Some("wall"))).unwrap();
+        assert_eq!(
+            names(&four),
+            ["driver", "avoid", "compass", "mapnavi", "wall", "composer"]
+        );
+        let wall = &four.process[4];
+        assert_eq!(
+            (wall.role, wall.module, wall.priority),
+            (RoleName::Module, Some(3), 70)
+        );
+        assert!(wall.command.is_empty());
+        let slots: Vec<u8> = four.module_policies().iter().map(|p| p.module.0).collect();
+        assert_eq!(slots, [0, 1, 2, 3]);
+        // Compass not declared: its process is left out.
+        let mut without_compass = ModuleSets::paper();
+        without_compass.modules.retain(|m| m.name != "compass");
+        let three = builtin.for_scenario(&without_compass).unwrap();
+        assert_eq!(names(&three), ["driver", "avoid", "mapnavi", "composer"]);
+        // A launch entry for the module is kept as written (here: pinned, its own staleness).
+        let source = format!(
+            "{BASE}[[process]]\nname = \"w\"\nrole = \"module\"\nmodule = 3\nmax_age_ticks = 4\n"
+        );
+        let own = Launch::parse_named(&source, "test.toml").unwrap();
+        // (Compass, which this launch lacks and the scenario declares, gets one.)
+        let kept = own.for_scenario(&sets_with(Some("wall"))).unwrap();
+        assert_eq!(
+            names(&kept),
+            ["driver", "avoid", "mapnavi", "compass", "composer", "w"]
+        );
+        assert_eq!(kept.process[5].max_age_ticks, 4);
+        // ... and refused, at its line, when the scenario declares no module in its slot.
+        let refused = own
+            .for_scenario(&ModuleSets::paper())
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            refused,
+            "test.toml:17: process \"w\": module slot 3: the scenario declares no module in it \
+             ([[mission.modules]]), so no mission state would ever take it"
+        );
+        // A process of another part under the module's name.
+        let taken = Launch::parse_named(
+            &BASE.replace("name = \"mapnavi\"", "name = \"wall\""),
+            "test.toml",
+        )
+        .unwrap();
+        let error = taken
+            .for_scenario(&sets_with(Some("wall")))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            error.starts_with("test.toml:10: process \"wall\": the scenario's module \"wall\""),
+            "{error}"
+        );
+        // Sets without Avoid in a moving state (the scenario loader refuses them first).
+        let mut unsafe_sets = ModuleSets::paper();
+        unsafe_sets.active[MissionState::Lost.index()] = ModuleMask::of(&[ModuleId::MAPNAVI]);
+        let error = builtin.for_scenario(&unsafe_sets).unwrap_err().to_string();
+        assert!(error.contains("mission state \"Lost\""), "{error}");
+    }
+
+    #[test]
+    fn the_moving_states_are_the_scenario_loaders_moving_states() {
+        let keys: Vec<&str> = MOVING_STATES.iter().map(|s| s.key()).collect();
+        assert_eq!(keys, map::params::MOVING_STATE_KEYS);
     }
 }

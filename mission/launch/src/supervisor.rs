@@ -166,6 +166,9 @@ struct Totals {
     max_lateness_ns: u64,
     faults: u64,
     fail_safe_ticks: u64,
+    loop_ticks: u64,
+    loop_allocations: u64,
+    allocations_counted: bool,
 }
 
 impl Totals {
@@ -175,6 +178,9 @@ impl Totals {
         self.max_lateness_ns = self.max_lateness_ns.max(status.max_lateness_ns);
         self.faults += status.faults;
         self.fail_safe_ticks += status.fail_safe_ticks;
+        self.loop_ticks += status.loop_ticks;
+        self.loop_allocations += status.loop_allocations;
+        self.allocations_counted |= status.allocations_counted != 0;
         self
     }
 }
@@ -296,6 +302,11 @@ pub struct ProcessReport {
     pub faults: u64,
     /// Composer: ticks on which it forbade forward motion because Avoid was stale.
     pub fail_safe_ticks: u64,
+    /// Loop iterations (ticks after each generation's first) whose allocations were counted.
+    pub loop_ticks: u64,
+    /// Heap allocations its loop made over those `loop_ticks`, counted inside the process by the
+    /// binary's counting allocator; `None` when the process does not count.
+    pub loop_allocations: Option<u64>,
     /// Times it went stale (silent past its staleness limit).
     pub stale_episodes: u32,
     /// The longest time it was silent, ms.
@@ -609,6 +620,10 @@ fn supervise_run(
                 max_lateness_ms: totals.max_lateness_ns as f64 / 1e6,
                 faults: totals.faults,
                 fail_safe_ticks: totals.fail_safe_ticks,
+                loop_ticks: totals.loop_ticks,
+                loop_allocations: totals
+                    .allocations_counted
+                    .then_some(totals.loop_allocations),
                 stale_episodes: p.stale_episodes,
                 longest_silence_ms: p.longest_silence.as_secs_f64() * 1e3,
             }

@@ -6,3 +6,7 @@
 //! a thin shell over [`cli::main`].
 
 pub mod cli;
+
+/// The binaries' global allocator, which counts allocations for the roles' status reports (see
+/// [`ipc::allocation_count`]): `main.rs` and the system tests' thin binary install it.
+pub use ipc::CountingAllocator;

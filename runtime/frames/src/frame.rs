@@ -612,7 +612,7 @@ pub struct PoseFrame {
 /// hung or stopped process), and when it ends.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ZeroCopySend)]
-#[type_name("pfnav.NodeStatusFrame.v2")]
+#[type_name("pfnav.NodeStatusFrame.v3")]
 pub struct NodeStatusFrame {
     /// `tick` is the last tick the process worked on.
     pub header: FrameHeader,
@@ -622,8 +622,9 @@ pub struct NodeStatusFrame {
     pub state: u8,
     /// For module processes: the module's slot; otherwise 0xFF.
     pub module: u8,
-    /// Reserved, zero.
-    pub reserved: [u8; 1],
+    /// 1 when the process counts its allocations (the `pfnav` binaries' counting global
+    /// allocator), so that `loop_allocations` means something; 0 otherwise.
+    pub allocations_counted: u8,
     /// The process id.
     pub pid: u32,
     /// Ticks worked so far.
@@ -639,6 +640,12 @@ pub struct NodeStatusFrame {
     /// Composer: ticks so far on which it forbade forward motion because a fail-safe module
     /// (Avoid) was stale; 0 for the other roles.
     pub fail_safe_ticks: u64,
+    /// Ticks whose loop iteration was counted in `loop_allocations`: every tick after the
+    /// first (whose connections and lazily built state are the start's, not the loop's).
+    pub loop_ticks: u64,
+    /// Heap allocations the process made over those `loop_ticks` loop iterations (from the end
+    /// of its first tick to the end of its last: waits, reads, work, publishes, status reports).
+    pub loop_allocations: u64,
 }
 
 /// The state a process reports in its [`NodeStatusFrame`].

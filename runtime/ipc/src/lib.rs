@@ -44,6 +44,7 @@
 //! assert!(ipc::run_files(&run).is_empty());
 //! ```
 
+mod alloc_count;
 mod cleanup;
 mod error;
 mod isolation;
@@ -59,6 +60,7 @@ mod service;
 mod timer;
 mod waiter;
 
+pub use alloc_count::{CountingAllocator, allocation_count};
 pub use cleanup::{
     RemovedResources, SHM_DIR, cleanup_dead_nodes, remove_run_resources, run_files, runs_with_files,
 };

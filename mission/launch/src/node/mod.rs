@@ -252,6 +252,9 @@ pub(crate) struct Status {
     publisher: Publisher<NodeStatusFrame>,
     frame: NodeStatusFrame,
     last_publish_ns: u64,
+    /// The process's allocation count at the end of its first tick, from which the loop's are
+    /// counted (`None` before that, or when the binary does not count).
+    allocations_at_first_tick: Option<u64>,
 }
 
 impl Status {
@@ -275,9 +278,11 @@ impl Status {
                 role: args.role.code(),
                 module,
                 pid: std::process::id(),
+                allocations_counted: u8::from(ipc::allocation_count().is_some()),
                 ..NodeStatusFrame::default()
             },
             last_publish_ns: 0,
+            allocations_at_first_tick: None,
         };
         status.publish(NodeState::Starting);
         Ok(status)
@@ -294,10 +299,20 @@ impl Status {
     }
 
     /// Publishes `Running` with the counters if the last report is older than
-    /// [`HEARTBEAT_NS`].
+    /// [`HEARTBEAT_NS`]. Every role calls it once at the end of each tick's work, so the
+    /// allocations between two calls are one loop iteration's (read here: one atomic load).
     pub(crate) fn tick(&mut self, tick: Tick) {
         self.frame.header.tick = tick;
         self.frame.ticks += 1;
+        if let Some(now) = ipc::allocation_count() {
+            match self.allocations_at_first_tick {
+                None => self.allocations_at_first_tick = Some(now),
+                Some(first) => {
+                    self.frame.loop_ticks += 1;
+                    self.frame.loop_allocations = now - first;
+                }
+            }
+        }
         if self.heartbeat_due() {
             self.publish(NodeState::Running);
         }

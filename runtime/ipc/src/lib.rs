@@ -52,6 +52,7 @@ mod listing;
 mod log;
 mod names;
 mod node;
+mod pooled_rc;
 mod port;
 mod root_dir;
 mod rt;
@@ -70,6 +71,7 @@ pub use listing::{ListError, LiveNode, RunService, live_nodes, run_services};
 pub use log::set_iceoryx2_log_level;
 pub use names::{EVENT_SUFFIX, SERVICE_PREFIX, ServiceKind, Topic, service_name};
 pub use node::IpcNode;
+pub use pooled_rc::PooledRc;
 pub use port::{
     COMPOSED_QOS, Frame, Publisher, QOS, Qos, RECORDED_QOS, RECORDER_BUFFER, Subscriber,
     open_data_service, open_event_service, qos_of,

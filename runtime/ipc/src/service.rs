@@ -7,8 +7,8 @@ use iceoryx2_bb_elementary_traits::testing::abandonable::Abandonable;
 use iceoryx2_cal::shm_allocator::bump_allocator::BumpAllocator;
 use iceoryx2_cal::shm_allocator::pool_allocator::PoolAllocator;
 use iceoryx2_cal::{
-    arc_sync_policy, bag, dynamic_storage, event, hash, monitoring, reactor,
-    resizable_shared_memory, serialize, shared_memory, static_storage, zero_copy_connection,
+    bag, dynamic_storage, event, hash, monitoring, reactor, resizable_shared_memory, serialize,
+    shared_memory, static_storage, zero_copy_connection,
 };
 
 /// The iceoryx2 service variant of every pfnav node and port: inter-process, with the run's
@@ -71,8 +71,10 @@ impl iceoryx2::service::Service for PrivateIpc {
     type Event = event::recommended::Ipc;
     type Monitoring = monitoring::recommended::Ipc;
     type Reactor = reactor::recommended::Ipc;
-    type ArcThreadSafetyPolicy<T: Send + Debug + Abandonable> =
-        arc_sync_policy::single_threaded::SingleThreaded<T>;
+    // `ipc::Service` takes `SingleThreaded`, an `Rc`: a fresh one per loaned sample, so every
+    // publish allocated. The same single-threaded count in a pooled block allocates nothing once
+    // a loop runs (see `crate::PooledRc`).
+    type ArcThreadSafetyPolicy<T: Send + Debug + Abandonable> = crate::PooledRc<T>;
     type BlackboardMgmt<T: Send + Sync + Debug + ZeroCopySend + 'static> =
         dynamic_storage::recommended::Ipc<T>;
     type BlackboardPayload = shared_memory::recommended::Ipc<BumpAllocator>;

@@ -11,7 +11,6 @@ use iceoryx2::port::subscriber::SubscriberCreateError;
 use iceoryx2::port::{LoanError, SendError};
 use iceoryx2::service::builder::event::EventOpenOrCreateError;
 use iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenOrCreateError;
-use iceoryx2::waitset::{WaitSetAttachmentError, WaitSetCreateError, WaitSetRunError};
 
 /// Why a node could not be created.
 #[derive(Debug, thiserror::Error)]
@@ -88,9 +87,10 @@ pub enum OpenError {
         /// iceoryx2's reason.
         source: ListenerCreateError,
     },
-    /// The wait set could not be created.
-    #[error("cannot create a wait set: {0:?}")]
-    WaitSet(WaitSetCreateError),
+    /// A waiter's epoll instance could not be created, or a listener added to it (the OS error
+    /// number).
+    #[error("cannot set up a waiter's epoll: {}", std::io::Error::from_raw_os_error(*.0))]
+    Epoll(i32),
     /// A waiter was asked to watch no topic, or more than [`crate::MAX_WAIT_TOPICS`].
     #[error("a waiter watches 1 to {max} topics, {requested} were given", max = crate::MAX_WAIT_TOPICS)]
     WaitTopicCount {
@@ -118,12 +118,9 @@ pub enum PublishError {
 /// [`crate::WaitOutcome`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
 pub enum WaitError {
-    /// A listener could not be attached to the wait set.
-    #[error("cannot attach a listener to the wait set: {0:?}")]
-    Attach(WaitSetAttachmentError),
-    /// The wait set failed while waiting.
-    #[error("wait set failed: {0:?}")]
-    Run(WaitSetRunError),
+    /// `epoll_wait` failed (the OS error number).
+    #[error("waiting failed: {}", std::io::Error::from_raw_os_error(*.0))]
+    Epoll(i32),
     /// Draining a listener's notifications failed.
     #[error("cannot drain a listener: {0:?}")]
     Drain(ListenerWaitError),

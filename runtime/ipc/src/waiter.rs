@@ -1,9 +1,16 @@
-//! Blocking until new frames arrive, without polling: a [`Waiter`] sleeps in an iceoryx2
-//! `WaitSet` on the event services of one or more topics, which publishers notify after each
+//! Blocking until new frames arrive, without polling: a [`Waiter`] sleeps in an epoll of its own
+//! on the listeners of one or more topics' event services, which publishers notify after each
 //! frame.
 //!
-//! Signals: while a process waits in a `WaitSet`, iceoryx2 handles SIGTERM and SIGINT itself (they
-//! no longer end the process) and reports them to the waiter. [`Waiter::wait`] returns
+//! Why not iceoryx2's `WaitSet`: in 0.10 it collects the triggered descriptors into a fresh `Vec`
+//! on every wake-up, so every role that waits once a tick (driver and modules, the lockstep
+//! composer, the recorder) allocated every tick. The epoll here reads its events into an array
+//! on the stack and drains only the listeners that are ready: a wait allocates nothing
+//! (`tests/waiter_alloc.rs`).
+//!
+//! Signals: the node's `HandleTerminationRequests` mode has iceoryx2 catch SIGTERM and SIGINT
+//! (they no longer end the process) and record them; the epoll wait is cut short by the signal
+//! and reads that record, as the `WaitSet` did. [`Waiter::wait`] returns
 //! [`WaitOutcome::TerminationRequested`] then, and on every later call, so that a loop
 //! `while let Ready(..) | TimedOut = waiter.wait(..)?` ends when the supervisor asks.
 
@@ -15,10 +22,9 @@ use crate::run_id::RunId;
 use crate::service::PrivateIpc;
 use iceoryx2::node::Node;
 use iceoryx2::port::listener::Listener;
-use iceoryx2::prelude::{
-    CallbackProgression, SignalHandlingMode, WaitSet, WaitSetBuilder, WaitSetGuard,
-};
-use iceoryx2::waitset::WaitSetRunResult;
+use iceoryx2::prelude::FileDescriptorBased;
+use iceoryx2_bb_posix::signal::SignalHandler;
+use std::os::fd::{AsRawFd, FromRawFd, OwnedFd};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
@@ -80,9 +86,24 @@ pub enum WaitOutcome {
 /// requested.
 #[derive(Debug)]
 pub struct Waiter {
-    waitset: WaitSet<PrivateIpc>,
+    /// The epoll instance watching every listener's descriptor (level-triggered, the event's
+    /// data is the listener's index).
+    epoll: OwnedFd,
     listeners: Vec<Listener<PrivateIpc>>,
     topics: Vec<Topic>,
+}
+
+fn errno() -> i32 {
+    std::io::Error::last_os_error().raw_os_error().unwrap_or(0)
+}
+
+/// Whether iceoryx2's signal handler has recorded SIGTERM or SIGINT since it was last asked
+/// (its record is cleared by the question: [`note_termination`] keeps it).
+fn termination_signalled() -> bool {
+    if SignalHandler::termination_requested() {
+        note_termination();
+    }
+    termination_requested()
 }
 
 impl Waiter {
@@ -97,12 +118,28 @@ impl Waiter {
             .iter()
             .map(|topic| open_listener(node, run, *topic))
             .collect::<Result<Vec<_>, _>>()?;
-        let waitset = WaitSetBuilder::new()
-            .signal_handling_mode(SignalHandlingMode::HandleTerminationRequests)
-            .create::<PrivateIpc>()
-            .map_err(OpenError::WaitSet)?;
+        // SAFETY: a plain system call; the descriptor it returns is ours alone.
+        let fd = unsafe { libc::epoll_create1(libc::EPOLL_CLOEXEC) };
+        if fd < 0 {
+            return Err(OpenError::Epoll(errno()));
+        }
+        // SAFETY: `fd` is a fresh descriptor nothing else owns.
+        let epoll = unsafe { OwnedFd::from_raw_fd(fd) };
+        for (index, listener) in listeners.iter().enumerate() {
+            let mut event = libc::epoll_event {
+                events: libc::EPOLLIN as u32,
+                u64: index as u64,
+            };
+            // SAFETY: only read; the listener (owned by this waiter with the epoll) keeps the
+            // descriptor open while the epoll watches it.
+            let listener_fd = unsafe { listener.file_descriptor().native_handle() };
+            // SAFETY: both descriptors are open; `event` is a valid epoll_event.
+            if unsafe { libc::epoll_ctl(fd, libc::EPOLL_CTL_ADD, listener_fd, &mut event) } < 0 {
+                return Err(OpenError::Epoll(errno()));
+            }
+        }
         Ok(Self {
-            waitset,
+            epoll,
             listeners,
             topics: topics.to_vec(),
         })
@@ -116,71 +153,59 @@ impl Waiter {
     /// Blocks until at least one topic is notified (returns which, and consumes their
     /// notifications), `timeout` passes, or SIGTERM/SIGINT arrives. A zero timeout only checks.
     ///
-    /// Notifications that arrived before the call wake it at once, so no frame published between
-    /// two waits is missed.
+    /// Notifications that arrived before the call wake it at once (the epoll is level-triggered
+    /// on the listeners' descriptors), so no frame published between two waits is missed.
     pub fn wait(&self, timeout: Duration) -> Result<WaitOutcome, WaitError> {
         if termination_requested() {
             return Ok(WaitOutcome::TerminationRequested);
         }
         let timeout_ns = u64::try_from(timeout.as_nanos()).unwrap_or(u64::MAX);
         let deadline_ns = monotonic_ns().saturating_add(timeout_ns);
+        let mut events = [libc::epoll_event { events: 0, u64: 0 }; MAX_WAIT_TOPICS];
         loop {
-            let remaining = if deadline_ns == u64::MAX {
-                Duration::MAX
-            } else {
-                Duration::from_nanos(deadline_ns.saturating_sub(monotonic_ns()))
-            };
-            // Attached for this wait only: a guard borrows both the wait set and the listener,
-            // which could not then live in the same struct. Attaching costs two epoll_ctl calls;
-            // the guards live on the stack, so a wait allocates nothing of ours (a real-time
-            // loop waits here every tick).
-            let run = {
-                let mut guards: [Option<WaitSetGuard<'_, '_, PrivateIpc>>; MAX_WAIT_TOPICS] =
-                    std::array::from_fn(|_| None);
-                for (guard, listener) in guards.iter_mut().zip(&self.listeners) {
-                    *guard = Some(
-                        self.waitset
-                            .attach_notification(listener)
-                            .map_err(WaitError::Attach)?,
-                    );
-                }
-                self.waitset
-                    .wait_and_process_once_with_timeout(
-                        |_| CallbackProgression::Continue,
-                        remaining,
-                    )
-                    .map_err(WaitError::Run)?
-            };
-            match run {
-                WaitSetRunResult::TerminationRequest => {
-                    note_termination();
-                    return Ok(WaitOutcome::TerminationRequested);
-                }
-                // The sleep was cut by some signal. The next round's check tells whether it was
-                // SIGTERM/SIGINT (iceoryx2 then answers TerminationRequest) or another one.
-                WaitSetRunResult::Interrupt => continue,
-                WaitSetRunResult::StopRequest | WaitSetRunResult::AllEventsHandled => {}
+            if termination_signalled() {
+                return Ok(WaitOutcome::TerminationRequested);
             }
-            let ready = self.drain()?;
-            if !ready.is_empty() {
-                return Ok(WaitOutcome::Ready(ready));
+            let remaining_ns = deadline_ns.saturating_sub(monotonic_ns());
+            let spec = libc::timespec {
+                tv_sec: (remaining_ns / 1_000_000_000).min(i64::MAX as u64) as libc::time_t,
+                tv_nsec: (remaining_ns % 1_000_000_000) as libc::c_long,
+            };
+            let forever = deadline_ns == u64::MAX;
+            // SAFETY: `events` holds MAX_WAIT_TOPICS entries; `spec` is a valid timespec.
+            let ready = unsafe {
+                libc::epoll_pwait2(
+                    self.epoll.as_raw_fd(),
+                    events.as_mut_ptr(),
+                    MAX_WAIT_TOPICS as libc::c_int,
+                    if forever { std::ptr::null() } else { &spec },
+                    std::ptr::null(),
+                )
+            };
+            if ready < 0 {
+                match errno() {
+                    // Cut by a signal: the next round tells whether it was SIGTERM/SIGINT.
+                    libc::EINTR => continue,
+                    error => return Err(WaitError::Epoll(error)),
+                }
+            }
+            let mut set = ReadySet::default();
+            for event in &events[..ready as usize] {
+                let index = event.u64 as usize;
+                let count = self.listeners[index]
+                    .try_wait(|_| {})
+                    .map_err(WaitError::Drain)?;
+                if count > 0 {
+                    set.insert(index);
+                }
+            }
+            if !set.is_empty() {
+                return Ok(WaitOutcome::Ready(set));
             }
             if monotonic_ns() >= deadline_ns {
                 return Ok(WaitOutcome::TimedOut);
             }
         }
-    }
-
-    /// Consumes every pending notification; returns the topics that had any.
-    fn drain(&self) -> Result<ReadySet, WaitError> {
-        let mut ready = ReadySet::default();
-        for (index, listener) in self.listeners.iter().enumerate() {
-            let count = listener.try_wait(|_| {}).map_err(WaitError::Drain)?;
-            if count > 0 {
-                ready.insert(index);
-            }
-        }
-        Ok(ready)
     }
 }
 

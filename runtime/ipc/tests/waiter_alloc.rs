@@ -1,9 +1,9 @@
 //! Allocations of the waits, counted per thread by a global allocator of this test binary. A
 //! real-time composer waits for its modules' answers every tick on an [`ipc::AnswerListener`], so
 //! that wait (woken by a frame, or timing out) must allocate nothing, nor must reading the frame
-//! that woke it. [`ipc::Waiter`] (lockstep, the supervisor) allocates nothing of ours, but iceoryx2
-//! 0.10's `WaitSet` collects the triggered descriptors into a fresh `Vec` on every wake-up: the
-//! test pins that figure, so a change on either side shows.
+//! that woke it. Nor may an [`ipc::Waiter`] (the driver and modules every tick, the lockstep
+//! composer, the recorder, the supervisor): it waits in an epoll of its own, since iceoryx2 0.10's
+//! `WaitSet` collected the triggered descriptors into a fresh `Vec` on every wake-up.
 
 mod common;
 
@@ -65,7 +65,7 @@ fn an_answer_wait_woken_by_a_frame_or_timing_out_allocates_nothing() {
 }
 
 #[test]
-fn a_waiter_allocates_only_inside_iceoryx2s_wait_set_when_woken() {
+fn a_waiter_woken_by_a_frame_or_timing_out_allocates_nothing() {
     in_fresh_run(|run| {
         let node = IpcNode::create(run, "waiter-alloc").unwrap();
         let topics = [
@@ -94,11 +94,7 @@ fn a_waiter_allocates_only_inside_iceoryx2s_wait_set_when_woken() {
                 outcome = Some(waiter.wait(Duration::from_secs(5)).unwrap());
             });
             assert!(matches!(outcome, Some(WaitOutcome::Ready(r)) if r.contains(1)));
-            // WaitSet::wait_and_process_once_with_timeout: `vec![]` of the triggered fds, pushed.
-            assert!(
-                (1..=WAIT_SET_ALLOCATIONS_PER_WAKE).contains(&woken),
-                "a woken wait allocated {woken} times"
-            );
+            assert_eq!(woken, 0, "a wait woken by tick {tick}'s frame allocated");
             let timed_out = allocations_of(|| {
                 outcome = Some(waiter.wait(Duration::from_micros(200)).unwrap());
             });
@@ -108,8 +104,3 @@ fn a_waiter_allocates_only_inside_iceoryx2s_wait_set_when_woken() {
         }
     });
 }
-
-/// iceoryx2 0.10's `WaitSet` pushes each triggered descriptor into a new `Vec`: its growth to
-/// hold the topic's descriptor (and, for a listener's socket, its re-arm) is at most this many
-/// allocations.
-const WAIT_SET_ALLOCATIONS_PER_WAKE: u64 = 4;

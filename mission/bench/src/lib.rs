@@ -11,12 +11,13 @@
 //! tick under a CPU hog with the machine's own
 //! stalls measured alongside ([`tick`], `gap`, `hog`), lockstep throughput of the full process
 //! set (`lockstep`) beside the in-process engine's (`throughput`), restart after kill -9
-//! (`restart`), resident memory per process of a run (`rss`), and the composer's allocations
-//! per tick (a figure of `mission/bench/tests/bench_alloc.rs`, see [`report::ALLOCATIONS_PER_TICK`]).
+//! (`restart`), resident memory per process of a run (`rss`), and the allocations per tick of
+//! every process's loop, counted inside the processes of supervised runs ([`alloc`]).
 //!
 //! The benchmark spawns its own binary as every peer: `pfnav bench-peer` ([`peer`]),
 //! `pfnav node <role>` (the harness, the supervisor) and `pfnav run` (the RSS section).
 
+pub mod alloc;
 pub mod end_to_end;
 mod gap;
 mod harness;
@@ -105,11 +106,13 @@ pub enum Section {
     Restart,
     /// Resident memory per process.
     Rss,
+    /// Allocations per tick of every process's loop, counted inside the processes.
+    Allocations,
 }
 
 impl Section {
     /// Every section, in the order they run.
-    pub const ALL: [Self; 7] = [
+    pub const ALL: [Self; 8] = [
         Self::Transport,
         Self::Reaction,
         Self::EndToEnd,
@@ -117,6 +120,7 @@ impl Section {
         Self::Throughput,
         Self::Restart,
         Self::Rss,
+        Self::Allocations,
     ];
 }
 
@@ -240,6 +244,16 @@ pub fn run_all(options: BenchOptions, sections: &[Section], program: &Path) -> B
         match rss::measure(program, SCENARIO) {
             Ok(run) => data.rss = Some(run),
             Err(error) => eprintln!("bench: rss failed: {error:#}"),
+        }
+    }
+    if wanted(Section::Allocations) {
+        eprintln!(
+            "bench: allocations: a recorded lockstep run of {SCENARIO} and a recorded real-time \
+             run of small, each process counting its own ..."
+        );
+        match alloc::measure() {
+            Ok(runs) => data.allocations = Some(runs),
+            Err(error) => eprintln!("bench: allocations failed: {error:#}"),
         }
     }
     if let Some(machine) = &mut data.machine {

@@ -4,6 +4,7 @@
 //! A section that was not measured (it failed, or the machine refused it) is `None`: `null` in
 //! JSON, "not measured in this run" in text. Never a guess. Pure: data in, strings out.
 
+use super::alloc::AllocationRun;
 use super::end_to_end::{ComposeSetting, EndToEndRun};
 use super::gap::CpuProbe;
 use super::lockstep::LockstepThroughput;
@@ -21,26 +22,16 @@ use std::fmt::Write as _;
 /// What the text says for a section that was not measured.
 pub const NOT_MEASURED: &str = "not measured in this run";
 
-/// Allocations of one composer tick (read the latest frames, compose, publish), as measured by
-/// `mission/bench/tests/bench_alloc.rs` with a counting global allocator; that test asserts this
-/// figure, so the two cannot drift apart. A library cannot install a global allocator in the
-/// `pfnav` binary, so the benchmark reports the test's figure instead of counting at run time.
-///
-/// The one allocation is iceoryx2 0.10's, inside every publish: `Publisher::loan_uninit` (and
-/// `loan`, `send_copy`, `loan_slice*`, which all go through it) builds the sample's
-/// `ChunkMutSharedState` with `Service::ArcThreadSafetyPolicy::new`, which for `ipc::Service` is
-/// `SingleThreaded`, an `Rc::new` of 48 bytes (for `ipc_threadsafe::Service` an `Arc<Mutex>`:
-/// no better). No publisher option avoids it. The composition itself (`TickComposer::offer` and
-/// `compose`), the reads (`Subscriber::receive`) and the notification make none; the tests
-/// check that too. iceoryx2's blackboard (`EntryHandleMut::update_with_copy`) writes without
-/// allocating: see BENCHMARKS.md.
-pub const ALLOCATIONS_PER_TICK: u64 = 1;
+/// How the `allocations` section counts, for the reports.
+pub const ALLOCATIONS_METHOD: &str = "counted inside each process of a supervised, recorded run \
+     by the pfnav binary's global allocator (ipc::CountingAllocator, every thread of the process), \
+     from the end of its first tick to its last report, summed over generations";
 
-/// How [`ALLOCATIONS_PER_TICK`] was measured, for the reports.
-pub const ALLOCATIONS_METHOD: &str = "counted by a global allocator around TickWork::tick over \
-     999 ticks in mission/bench/tests/bench_alloc.rs; the one is iceoryx2 0.10's loan_uninit \
-     (a 48-byte Rc per published sample, on every publish path of 0.10), compose, the reads and \
-     the notification make none";
+/// The publish path, for the reports: why a publish allocates nothing.
+pub const PUBLISH_PATH: &str = "publish-subscribe (loan_uninit, write, send, notify) on \
+     ipc::PrivateIpc, whose ArcThreadSafetyPolicy is ipc::PooledRc: iceoryx2 0.10 makes a shared \
+     state per loaned sample, with ipc::Service's SingleThreaded a 48-byte Rc each; PooledRc reuses \
+     the block. Waits in an epoll of ipc's own, not iceoryx2's WaitSet (a Vec per wake-up)";
 
 /// The raw measurements of one `pfnav bench` run.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -65,6 +56,61 @@ pub struct BenchData {
     pub restart: Option<RestartRun>,
     /// Resident memory per process of a lockstep run, if measured.
     pub rss: Option<RssRun>,
+    /// Allocations counted inside the processes of supervised runs, if measured.
+    pub allocations: Option<Vec<AllocationRun>>,
+}
+
+/// One process's allocations in the `allocations` section.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ProcessAllocationFigures {
+    /// Its role.
+    pub role: String,
+    /// Ticks it reported.
+    pub ticks: u64,
+    /// Ticks whose loop iteration was counted (all but each generation's first).
+    pub loop_ticks: u64,
+    /// Allocations over those ticks (`null`: the process did not count).
+    pub loop_allocations: Option<u64>,
+    /// Allocations per counted tick.
+    pub per_tick: Option<f64>,
+}
+
+/// The `allocations` section: per run (`<mode>_<scenario>`), per process (launch name).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct AllocationsSection {
+    /// How the counts were made ([`ALLOCATIONS_METHOD`]).
+    pub method: &'static str,
+    /// The publish path ([`PUBLISH_PATH`]).
+    pub publish_path: &'static str,
+    /// The runs.
+    pub runs: BTreeMap<String, BTreeMap<String, ProcessAllocationFigures>>,
+}
+
+fn allocations_section(runs: &[AllocationRun]) -> AllocationsSection {
+    AllocationsSection {
+        method: ALLOCATIONS_METHOD,
+        publish_path: PUBLISH_PATH,
+        runs: runs
+            .iter()
+            .map(|run| {
+                let processes = run
+                    .processes
+                    .iter()
+                    .map(|p| {
+                        let figures = ProcessAllocationFigures {
+                            role: p.role.clone(),
+                            ticks: p.ticks,
+                            loop_ticks: p.loop_ticks,
+                            loop_allocations: p.loop_allocations,
+                            per_tick: p.per_tick(),
+                        };
+                        (p.name.clone(), figures)
+                    })
+                    .collect();
+                (format!("{}_{}", run.mode, run.scenario), processes)
+            })
+            .collect(),
+    }
 }
 
 /// A latency figure with the steal the VM reported while it was measured.
@@ -318,8 +364,8 @@ pub struct BenchReport {
     pub restart_ms: Option<RestartSection>,
     /// Resident memory per process of a run, in KiB.
     pub rss_kib: Option<BTreeMap<String, u64>>,
-    /// Allocations per composer tick ([`ALLOCATIONS_PER_TICK`]).
-    pub allocations_per_tick: Option<u64>,
+    /// Allocations per tick of every process's loop, counted inside the processes.
+    pub allocations: Option<AllocationsSection>,
 }
 
 impl BenchReport {
@@ -391,7 +437,7 @@ impl BenchReport {
             },
             restart_ms,
             rss_kib: data.rss.as_ref().map(RssRun::vm_rss_kib),
-            allocations_per_tick: Some(ALLOCATIONS_PER_TICK),
+            allocations: data.allocations.as_deref().map(allocations_section),
         }
     }
 }
@@ -784,13 +830,30 @@ pub fn render_text(report: &BenchReport, data: &BenchData) -> String {
                 .join(", ")
         )
     );
-    let _ = writeln!(
-        out,
-        "allocations per composer tick: {} ({ALLOCATIONS_METHOD})",
-        report
-            .allocations_per_tick
-            .map_or_else(|| NOT_MEASURED.to_owned(), |a| a.to_string())
-    );
+    match &report.allocations {
+        None => {
+            let _ = writeln!(out, "allocations per tick: {NOT_MEASURED}");
+        }
+        Some(section) => {
+            let _ = writeln!(out, "allocations per tick ({}):", section.method);
+            for (run, processes) in &section.runs {
+                let counts: Vec<String> = processes
+                    .iter()
+                    .map(|(name, p)| match (p.loop_allocations, p.per_tick) {
+                        (Some(n), Some(per_tick)) => {
+                            format!(
+                                "{name} {n} over {} ticks ({per_tick:.3}/tick)",
+                                p.loop_ticks
+                            )
+                        }
+                        _ => format!("{name} not counted"),
+                    })
+                    .collect();
+                let _ = writeln!(out, "  {run}: {}", counts.join(", "));
+            }
+            let _ = writeln!(out, "  publish path: {}", section.publish_path);
+        }
+    }
     out
 }
 
@@ -998,13 +1061,19 @@ mod tests {
             "throughput",
             "restart_ms",
             "rss_kib",
-            "allocations_per_tick",
+            "allocations",
         ];
         expected.sort_unstable();
         let mut keys = keys;
         keys.sort_unstable();
         assert_eq!(keys, expected);
-        for unmeasured in ["module_reaction", "end_to_end", "restart_ms", "rss_kib"] {
+        for unmeasured in [
+            "module_reaction",
+            "end_to_end",
+            "restart_ms",
+            "rss_kib",
+            "allocations",
+        ] {
             assert!(json[unmeasured].is_null(), "{unmeasured}");
         }
         assert!(json["throughput"]["lockstep_ticks_per_s"].is_null());
@@ -1014,7 +1083,6 @@ mod tests {
             assert!(cell[key].is_number(), "{key}");
         }
         assert_eq!(cell["samples"], 3);
-        assert_eq!(json["allocations_per_tick"], ALLOCATIONS_PER_TICK);
     }
 
     #[test]
@@ -1123,8 +1191,55 @@ mod tests {
                 }],
                 rounds: 10,
             }),
+            allocations: Some(vec![AllocationRun {
+                mode: "lockstep",
+                scenario: "corridor".to_owned(),
+                processes: vec![
+                    crate::alloc::ProcessAllocations {
+                        name: "driver".to_owned(),
+                        role: "driver".to_owned(),
+                        ticks: 2_501,
+                        loop_ticks: 2_500,
+                        loop_allocations: Some(0),
+                    },
+                    crate::alloc::ProcessAllocations {
+                        name: "recorder".to_owned(),
+                        role: "recorder".to_owned(),
+                        ticks: 11,
+                        loop_ticks: 10,
+                        loop_allocations: Some(250),
+                    },
+                    crate::alloc::ProcessAllocations {
+                        name: "mine".to_owned(),
+                        role: "module".to_owned(),
+                        ticks: 11,
+                        loop_ticks: 10,
+                        loop_allocations: None,
+                    },
+                ],
+            }]),
             ..data()
         }
+    }
+
+    #[test]
+    fn allocations_are_reported_per_run_and_process_as_counted() {
+        let data = filled();
+        let report = BenchReport::from_data(&data);
+        let json = serde_json::to_value(&report).unwrap();
+        let run = &json["allocations"]["runs"]["lockstep_corridor"];
+        assert_eq!(run["driver"]["loop_allocations"], 0);
+        assert_eq!(run["driver"]["per_tick"], 0.0);
+        assert_eq!(run["recorder"]["per_tick"], 25.0);
+        assert!(run["mine"]["loop_allocations"].is_null());
+        let text = render_text(&report, &data);
+        assert!(
+            text.contains(
+                "lockstep_corridor: driver 0 over 2500 ticks (0.000/tick), mine not counted, \
+                 recorder 250 over 10 ticks (25.000/tick)"
+            ),
+            "{text}"
+        );
     }
 
     #[test]

@@ -1,11 +1,9 @@
-//! Allocations of one composer tick, counted by a global allocator of this test binary (a library
-//! cannot install one in `pfnav`): `TickWork::tick` (read the latest frame of three module topics
-//! over iceoryx2, compose, publish the command) must allocate exactly
-//! `bench::report::ALLOCATIONS_PER_TICK` times per tick, the figure `pfnav bench`
-//! reports; of those, the composition itself (offer and compose) must make none, and the one
-//! left is iceoryx2's, inside each publish (a read allocates nothing).
+//! Allocations of one composer tick driven from outside the composer process, counted by a
+//! global allocator of this test binary: `TickWork::tick` (read the latest frame of three module
+//! topics over iceoryx2, compose, publish the command) must allocate nothing, nor may the
+//! composition alone (offer and compose), a publish or a read. (`pfnav bench` counts the real
+//! processes' loops: its `allocations` section.)
 
-use bench::report::ALLOCATIONS_PER_TICK;
 use bench::tick::bench_active_set;
 use bench::tick::{MODULES, TickWork, feed_frame};
 use composer::{ComposerConfig, DEFAULT_POLICIES, TickComposer};
@@ -81,7 +79,7 @@ impl Drop for RunGuard {
 }
 
 #[test]
-fn a_composer_tick_allocates_as_often_as_the_benchmark_reports() {
+fn a_composer_tick_allocates_nothing() {
     let run = RunGuard(RunId::fresh());
     {
         let node = IpcNode::create(&run.0, "bench-alloc").unwrap();
@@ -122,10 +120,9 @@ fn a_composer_tick_allocates_as_often_as_the_benchmark_reports() {
         // Every tick composed all three modules: the counted path is the full one.
         assert_eq!(composed, 3 * (TICKS as u32 - 1));
         assert_eq!(work.fresh_frames(), 3 * (TICKS - 1));
-        let per_tick = allocations as f64 / (TICKS - 1) as f64;
         assert_eq!(
-            per_tick,
-            ALLOCATIONS_PER_TICK as f64,
+            allocations,
+            0,
             "{allocations} allocations over {} ticks",
             TICKS - 1
         );
@@ -158,7 +155,7 @@ fn offering_frames_and_composing_a_tick_allocate_nothing() {
 }
 
 #[test]
-fn a_publish_allocates_once_inside_iceoryx2_and_a_read_never() {
+fn a_publish_and_a_read_allocate_nothing() {
     let run = RunGuard(RunId::fresh());
     {
         let node = IpcNode::create(&run.0, "bench-alloc-port").unwrap();
@@ -174,7 +171,7 @@ fn a_publish_allocates_once_inside_iceoryx2_and_a_read_never() {
                 publisher.publish(&frame).unwrap();
             }
         });
-        assert_eq!(publishes, 100, "one allocation per publish");
+        assert_eq!(publishes, 0, "{publishes} allocations over 100 publishes");
         let mut read = 0;
         let mut reads = 0;
         for _ in 0..100 {

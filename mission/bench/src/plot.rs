@@ -226,6 +226,7 @@ mod tests {
                 stale_ticks: 0,
                 fresh_frames: 60,
                 publish_errors: 0,
+                phases: Vec::new(),
             },
             probes: vec![CpuProbe {
                 cpu: 0,

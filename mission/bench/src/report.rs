@@ -187,6 +187,50 @@ pub struct ComposerTickSection {
     pub steal_ms: Option<f64>,
     /// The machine's stalls per CPU (`cpu0`, `cpu1`, ...), from the gap probe.
     pub machine_stalls: BTreeMap<String, StallSummary>,
+    /// Where the work's time goes, per phase, measured in the same ticks (`null` without
+    /// phases).
+    pub breakdown: Option<TickBreakdown>,
+}
+
+/// The composer tick's work by phase ([`super::tick::TickPhases`]), each over every tick.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct TickBreakdown {
+    /// Reading the newest frame of the three module topics, offering them to the composer.
+    pub receive: LatencyStats,
+    /// `TickComposer::compose`.
+    pub compose: LatencyStats,
+    /// Loaning the command's sample and writing the command into it.
+    pub loan: LatencyStats,
+    /// Sending it.
+    pub send: LatencyStats,
+    /// Notifying the command topic's listeners.
+    pub notify: LatencyStats,
+}
+
+impl TickBreakdown {
+    fn of(phases: &[super::tick::TickPhases]) -> Option<Self> {
+        let stats = |pick: fn(&super::tick::TickPhases) -> u64| {
+            LatencyStats::from_ns(&phases.iter().map(pick).collect::<Vec<_>>())
+        };
+        Some(Self {
+            receive: stats(|p| p.receive_ns)?,
+            compose: stats(|p| p.compose_ns)?,
+            loan: stats(|p| p.loan_ns)?,
+            send: stats(|p| p.send_ns)?,
+            notify: stats(|p| p.notify_ns)?,
+        })
+    }
+
+    /// The phases with their names, in the order of a tick.
+    pub fn named(&self) -> [(&'static str, &LatencyStats); 5] {
+        [
+            ("receive", &self.receive),
+            ("compose", &self.compose),
+            ("loan", &self.loan),
+            ("send", &self.send),
+            ("notify", &self.notify),
+        ]
+    }
 }
 
 /// One module process's reaction figures.
@@ -532,6 +576,7 @@ fn composer_section(run: &ComposerTickRun) -> Option<ComposerTickSection> {
             .iter()
             .map(|probe| (format!("cpu{}", probe.cpu), StallSummary::of(probe)))
             .collect(),
+        breakdown: TickBreakdown::of(&run.loop_run.phases),
     })
 }
 
@@ -621,6 +666,14 @@ pub fn render_text(report: &BenchReport, data: &BenchData) -> String {
     match &report.composer_tick {
         Some(tick) => {
             row(&mut out, "composer tick work", &tick.work, tick.steal_ms);
+            for (phase, stats) in tick.breakdown.iter().flat_map(TickBreakdown::named) {
+                row(
+                    &mut out,
+                    &format!("  of which {phase}"),
+                    stats,
+                    tick.steal_ms,
+                );
+            }
             row(
                 &mut out,
                 "composer wake lateness",
@@ -935,6 +988,13 @@ pub fn render_markdown(report: &BenchReport, data: &BenchData, plots: &[PlotFile
     }
     if let Some(tick) = &report.composer_tick {
         md_row("composer tick work", &tick.work, tick.steal_ms);
+        for (phase, stats) in tick.breakdown.iter().flat_map(TickBreakdown::named) {
+            md_row(
+                &format!("composer tick work, of which {phase}"),
+                stats,
+                tick.steal_ms,
+            );
+        }
         md_row("composer wake lateness", &tick.wake_lateness, tick.steal_ms);
     }
     let _ = writeln!(out, "\n## Everything else\n\n```text");
@@ -988,7 +1048,7 @@ pub fn render_markdown(report: &BenchReport, data: &BenchData, plots: &[PlotFile
 mod tests {
     use super::*;
     use crate::gap::Stall;
-    use crate::tick::{LoopRun, TickRecord};
+    use crate::tick::{LoopRun, TickPhases, TickRecord};
     use crate::transport::{Placement, Transport};
 
     fn data() -> BenchData {
@@ -1016,6 +1076,15 @@ mod tests {
                     stale_ticks: 0,
                     fresh_frames: 30,
                     publish_errors: 0,
+                    phases: (0..10)
+                        .map(|i| TickPhases {
+                            receive_ns: 3_000 + i * 100,
+                            compose_ns: 4_000,
+                            loan_ns: 1_000,
+                            send_ns: 2_000,
+                            notify_ns: 5_000,
+                        })
+                        .collect(),
                 },
                 probes: vec![CpuProbe {
                     cpu: 0,
@@ -1220,6 +1289,24 @@ mod tests {
             }]),
             ..data()
         }
+    }
+
+    #[test]
+    fn the_tick_breakdown_is_reported_per_phase_in_every_rendering() {
+        let data = data();
+        let report = BenchReport::from_data(&data);
+        let breakdown = report.composer_tick.as_ref().unwrap().breakdown.unwrap();
+        assert_eq!(breakdown.notify.p50_us, 5.0);
+        assert_eq!(breakdown.receive.max_us, 3.9);
+        let json = serde_json::to_value(&report).unwrap();
+        assert_eq!(json["composer_tick"]["breakdown"]["compose"]["p99_us"], 4.0);
+        let text = render_text(&report, &data);
+        assert!(text.contains("  of which loan"), "{text}");
+        let markdown = render_markdown(&report, &data, &[]);
+        assert!(
+            markdown.contains("| composer tick work, of which send | 2.0 | 2.0 |"),
+            "{markdown}"
+        );
     }
 
     #[test]

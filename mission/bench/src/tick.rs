@@ -102,8 +102,7 @@ impl TickWork {
     }
 
     /// One tick: take the newest frame of each module topic, compose `tick` at clock `now_ns`,
-    /// publish the command. Allocates once, inside iceoryx2's loan of the command's sample; the
-    /// reads and the composition allocate nothing (see `mission/bench/tests/bench_alloc.rs`).
+    /// publish the command. Allocates nothing (see `mission/bench/tests/bench_alloc.rs`).
     pub fn tick(&mut self, tick: Tick, now_ns: u64) -> Result<MotorCommand, PublishError> {
         for subscriber in &self.subscribers {
             if subscriber.latest_into(&mut self.scratch) {
@@ -115,6 +114,36 @@ impl TickWork {
         command.header.stamp_ns = now_ns;
         self.publisher.publish(&command)?;
         Ok(command)
+    }
+
+    /// [`TickWork::tick`] with the clock read between its phases, for the breakdown of the
+    /// tick's work: the same reads, composition and publish (`ipc::Publisher::publish_stamped`:
+    /// the same loan, send and notify), plus five clock reads (a vDSO call each).
+    pub fn tick_phases(
+        &mut self,
+        tick: Tick,
+        now_ns: u64,
+    ) -> Result<(MotorCommand, TickPhases), PublishError> {
+        let started_ns = ipc::monotonic_ns();
+        for subscriber in &self.subscribers {
+            if subscriber.latest_into(&mut self.scratch) {
+                self.fresh_frames += 1;
+                self.composer.offer(&self.scratch);
+            }
+        }
+        let received_ns = ipc::monotonic_ns();
+        let mut command = self.composer.compose(tick, Some(now_ns));
+        command.header.stamp_ns = now_ns;
+        let composed_ns = ipc::monotonic_ns();
+        let stamps = self.publisher.publish_stamped(&command)?;
+        let phases = TickPhases {
+            receive_ns: received_ns.saturating_sub(started_ns),
+            compose_ns: composed_ns.saturating_sub(received_ns),
+            loan_ns: stamps.loaned_ns.saturating_sub(composed_ns),
+            send_ns: stamps.sent_ns.saturating_sub(stamps.loaned_ns),
+            notify_ns: stamps.notified_ns.saturating_sub(stamps.sent_ns),
+        };
+        Ok((command, phases))
     }
 
     /// Ticks composed with a stale active module so far.
@@ -152,6 +181,37 @@ pub fn module_feed(
         published += 1;
     }
     Ok(published)
+}
+
+/// How long each phase of one tick's work took, ns ([`TickWork::tick_phases`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct TickPhases {
+    /// Reading the newest frame of the three module topics and offering them to the composer.
+    pub receive_ns: u64,
+    /// `TickComposer::compose`.
+    pub compose_ns: u64,
+    /// Loaning the command's sample and writing the command into it.
+    pub loan_ns: u64,
+    /// Sending it (delivery to every subscriber's queue).
+    pub send_ns: u64,
+    /// Notifying the topic's listeners.
+    pub notify_ns: u64,
+}
+
+impl TickPhases {
+    /// The phases' names, in order, as the reports print them.
+    pub const NAMES: [&'static str; 5] = ["receive", "compose", "loan", "send", "notify"];
+
+    /// The phases' durations in the order of [`TickPhases::NAMES`].
+    pub fn durations_ns(&self) -> [u64; 5] {
+        [
+            self.receive_ns,
+            self.compose_ns,
+            self.loan_ns,
+            self.send_ns,
+            self.notify_ns,
+        ]
+    }
 }
 
 /// One served grid point of the measured loop, CLOCK_MONOTONIC ns.
@@ -277,6 +337,8 @@ pub struct LoopRun {
     pub fresh_frames: u64,
     /// Publish failures (counted, not raised, inside the loop).
     pub publish_errors: u64,
+    /// The phases of each served tick whose publish succeeded, in the order of `records`.
+    pub phases: Vec<TickPhases>,
 }
 
 /// Runs the measured loop over grid points `0..ticks` of a grid starting at `grid_start_ns`, in
@@ -292,6 +354,7 @@ pub fn run_loop(work: &mut TickWork, grid_start_ns: u64, ticks: u64) -> LoopRun 
         }
     };
     let mut records = Vec::with_capacity(ticks as usize);
+    let mut phases = Vec::with_capacity(ticks as usize);
     let mut publish_errors = 0;
     let mut timer = ipc::PeriodicTimer::starting_at(grid_start_ns, TICK_PERIOD_NS);
     loop {
@@ -299,8 +362,9 @@ pub fn run_loop(work: &mut TickWork, grid_start_ns: u64, ticks: u64) -> LoopRun 
         if wake.index >= ticks {
             break;
         }
-        if work.tick(wake.index, wake.woke_ns).is_err() {
-            publish_errors += 1;
+        match work.tick_phases(wake.index, wake.woke_ns) {
+            Ok((_, tick_phases)) => phases.push(tick_phases),
+            Err(_) => publish_errors += 1,
         }
         records.push(TickRecord {
             index: wake.index,
@@ -317,6 +381,7 @@ pub fn run_loop(work: &mut TickWork, grid_start_ns: u64, ticks: u64) -> LoopRun 
         stale_ticks: work.stale_ticks(),
         fresh_frames: work.fresh_frames(),
         publish_errors,
+        phases,
     }
 }
 
@@ -437,10 +502,23 @@ mod tests {
                     .unwrap();
             }
             let command = work.tick(4, now).unwrap();
+            for (module, feed) in MODULES.iter().zip(&feeds) {
+                feed.publish(&feed_frame(*module, DirectionGrid::paper(), 4, now))
+                    .unwrap();
+            }
+            let asked = ipc::monotonic_ns();
+            let (phased, phases) = work.tick_phases(5, now).unwrap();
+            let took = ipc::monotonic_ns() - asked;
+            assert_eq!(phased.composed, ModuleMask::of(&MODULES));
+            assert_eq!(commands.latest().map(|c| c.header.tick), Some(5));
+            // The phases follow one another: together they fit in the call.
+            assert!(
+                phases.durations_ns().iter().sum::<u64>() <= took,
+                "{phases:?}"
+            );
             assert_eq!(command.composed, ModuleMask::of(&MODULES));
             assert!(command.stale.is_empty());
-            assert_eq!(work.fresh_frames(), 3);
-            assert_eq!(commands.latest().map(|c| c.header.tick), Some(4));
+            assert_eq!(work.fresh_frames(), 6);
         }
         ipc::remove_run_resources(&run).unwrap();
     }

@@ -73,8 +73,8 @@ pub use names::{EVENT_SUFFIX, SERVICE_PREFIX, ServiceKind, Topic, service_name};
 pub use node::IpcNode;
 pub use pooled_rc::PooledRc;
 pub use port::{
-    COMPOSED_QOS, Frame, Publisher, QOS, Qos, RECORDED_QOS, RECORDER_BUFFER, Subscriber,
-    open_data_service, open_event_service, qos_of,
+    COMPOSED_QOS, Frame, PublishStamps, Publisher, QOS, Qos, RECORDED_QOS, RECORDER_BUFFER,
+    Subscriber, open_data_service, open_event_service, qos_of,
 };
 pub use root_dir::{
     FALLBACK_PARENT, ROOT_IN_RUNTIME_DIR, effective_uid, ensure_private_dir, fallback_root,

@@ -204,6 +204,17 @@ pub(crate) fn open_listener(
         })
 }
 
+/// When each step of a [`Publisher::publish_stamped`] ended, CLOCK_MONOTONIC ns.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct PublishStamps {
+    /// The sample loaned and the frame written into it.
+    pub loaned_ns: u64,
+    /// The sample sent (delivered to every subscriber's queue).
+    pub sent_ns: u64,
+    /// The topic's listeners (and a module's answers listener) notified.
+    pub notified_ns: u64,
+}
+
 /// Writes frames of type `T` on one topic and notifies its readers after each.
 #[derive(Debug)]
 pub struct Publisher<T: Frame> {
@@ -255,8 +266,9 @@ impl<T: Frame> Publisher<T> {
     }
 
     /// Copies `frame` into shared memory, delivers it to every subscriber (overwriting a frame a
-    /// subscriber has not read yet) and wakes the topic's waiters. Allocates once, inside iceoryx2
-    /// 0.10: every loan creates a 48-byte shared-state `Rc` (see BENCHMARKS.md); nothing else.
+    /// subscriber has not read yet) and wakes the topic's waiters. Allocates nothing once the
+    /// thread has published before: the sample's shared state that iceoryx2 0.10 makes per loan
+    /// takes a block reused by [`crate::PooledRc`] (`tests/publish_alloc.rs`).
     pub fn publish(&self, frame: &T) -> Result<(), PublishError> {
         let sample = self.port.loan_uninit().map_err(PublishError::Loan)?;
         sample
@@ -268,6 +280,25 @@ impl<T: Frame> Publisher<T> {
             answers.notify().map_err(PublishError::Notify)?;
         }
         Ok(())
+    }
+
+    /// [`Publisher::publish`], reading the clock after each step: for a benchmark's breakdown of
+    /// a publish, never for a real-time loop (which calls `publish`, no clock read).
+    pub fn publish_stamped(&self, frame: &T) -> Result<PublishStamps, PublishError> {
+        let sample = self.port.loan_uninit().map_err(PublishError::Loan)?;
+        let sample = sample.write_payload(*frame);
+        let loaned_ns = crate::rt::monotonic_ns();
+        sample.send().map_err(PublishError::Send)?;
+        let sent_ns = crate::rt::monotonic_ns();
+        self.notifier.notify().map_err(PublishError::Notify)?;
+        if let Some(answers) = &self.answers {
+            answers.notify().map_err(PublishError::Notify)?;
+        }
+        Ok(PublishStamps {
+            loaned_ns,
+            sent_ns,
+            notified_ns: crate::rt::monotonic_ns(),
+        })
     }
 
     /// Connects subscribers that appeared since the last send and hands them the history frame,

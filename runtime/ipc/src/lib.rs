@@ -44,6 +44,7 @@
 //! assert!(ipc::run_files(&run).is_empty());
 //! ```
 
+mod alloc_count;
 mod cleanup;
 mod error;
 mod isolation;
@@ -51,6 +52,7 @@ mod listing;
 mod log;
 mod names;
 mod node;
+mod pooled_rc;
 mod port;
 mod root_dir;
 mod rt;
@@ -59,6 +61,7 @@ mod service;
 mod timer;
 mod waiter;
 
+pub use alloc_count::{CountingAllocator, allocation_count};
 pub use cleanup::{
     RemovedResources, SHM_DIR, cleanup_dead_nodes, remove_run_resources, run_files, runs_with_files,
 };
@@ -68,9 +71,10 @@ pub use listing::{ListError, LiveNode, RunService, live_nodes, run_services};
 pub use log::set_iceoryx2_log_level;
 pub use names::{EVENT_SUFFIX, SERVICE_PREFIX, ServiceKind, Topic, service_name};
 pub use node::IpcNode;
+pub use pooled_rc::PooledRc;
 pub use port::{
-    COMPOSED_QOS, Frame, Publisher, QOS, Qos, RECORDED_QOS, RECORDER_BUFFER, Subscriber,
-    answers_service_name, open_data_service, open_event_service, qos_of,
+    COMPOSED_QOS, Frame, PublishStamps, Publisher, QOS, Qos, RECORDED_QOS, RECORDER_BUFFER,
+    Subscriber, answers_service_name, open_data_service, open_event_service, qos_of,
 };
 pub use root_dir::{
     FALLBACK_PARENT, ROOT_IN_RUNTIME_DIR, effective_uid, ensure_private_dir, fallback_root,

@@ -141,6 +141,11 @@ pub struct ProcessSpec {
     /// Composer, real time: the deadline after each sensor frame, ms.
     #[serde(default)]
     pub compose_deadline_ms: Option<u64>,
+    /// Built-in modules (avoid, compass, mapnavi): run a hot standby beside it, a second process
+    /// that steps the same module on the same inputs in shadow and takes over when it dies
+    /// (`node::standby`).
+    #[serde(default)]
+    pub standby: bool,
 }
 
 /// When a real-time composer composes, as written in the file.
@@ -584,6 +589,17 @@ impl Launch {
                     );
                 }
             }
+            if p.standby
+                && (!matches!(
+                    p.role,
+                    RoleName::Avoid | RoleName::Compass | RoleName::Mapnavi
+                ) || !p.command.is_empty())
+            {
+                return at(
+                    Some("standby"),
+                    "only a built-in module (avoid, compass, mapnavi) has a standby".into(),
+                );
+            }
             if let Some(ms) = p.compose_deadline_ms
                 && !COMPOSE_DEADLINE_MS.contains(&ms)
             {
@@ -720,6 +736,7 @@ impl Launch {
                     watchdog_ticks_setting: None,
                     compose: None,
                     compose_deadline_ms: None,
+                    standby: false,
                 });
             }
         }
@@ -925,6 +942,14 @@ role = \"composer\"
                     "role = \"composer\"\ncompose_deadline_ms = 50\n",
                 ),
                 "test.toml:16: process \"composer\": compose_deadline_ms = 50 is not 1 to 45 ms",
+            ),
+            (
+                BASE.replace(
+                    "role = \"composer\"\n",
+                    "role = \"composer\"\nstandby = true\n",
+                ),
+                "test.toml:16: process \"composer\": only a built-in module (avoid, compass, \
+                 mapnavi) has a standby",
             ),
             (
                 format!(

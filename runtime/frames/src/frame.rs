@@ -622,8 +622,8 @@ pub struct NodeStatusFrame {
     pub state: u8,
     /// For module processes: the module's slot; otherwise 0xFF.
     pub module: u8,
-    /// Reserved, zero.
-    pub reserved: [u8; 1],
+    /// 1 for a module's hot standby (it steps in shadow and publishes no frame), else 0.
+    pub standby: u8,
     /// The process id.
     pub pid: u32,
     /// Ticks worked so far.

@@ -21,6 +21,7 @@ mod composer;
 mod driver;
 mod module;
 mod recorder;
+pub mod standby;
 
 pub use bridge::{
     DEFAULT_ADDR as FOXGLOVE_DEFAULT_ADDR, parse_addr as parse_foxglove_addr,
@@ -167,6 +168,13 @@ pub struct NodeArgs {
     #[arg(long, default_value_t = DEFAULT_COMPOSE_DEADLINE_MS,
           value_parser = clap::value_parser!(u64).range(1..=45))]
     pub compose_deadline_ms: u64,
+    /// Modules: run as the module's hot standby (follow the primary's input log in shadow,
+    /// take over when the supervisor promotes this generation); needs `--input-log-fd`.
+    #[arg(long, requires = "input_log_fd")]
+    pub standby: bool,
+    /// Modules with a standby: the descriptor of the module's input log (the supervisor's).
+    #[arg(long, value_name = "FD")]
+    pub input_log_fd: Option<i32>,
     /// Lockstep: how long to wait for an input before counting a fault, ms.
     #[arg(long, default_value_t = 2000)]
     pub timeout_ms: u64,
@@ -190,7 +198,11 @@ pub fn main(args: NodeArgs) -> anyhow::Result<ExitCode> {
     let scenario = scenario::load(&args.scenario)
         .with_context(|| format!("loading scenario {:?}", args.scenario))?;
     let run = RunId::new(&args.run_id).context("--run-id")?;
-    let node = IpcNode::create(&run, &format!("{}-{}", args.role.name(), args.generation))
+    let kind = if args.standby { "-standby" } else { "" };
+    let node = IpcNode::create(
+        &run,
+        &format!("{}{kind}-{}", args.role.name(), args.generation),
+    )
         .context("creating the iceoryx2 node")?;
     let mut status = Status::open(&node, &args)?;
     tracing::debug!(scenario = %scenario.name, "node created, scenario loaded");
@@ -275,6 +287,7 @@ impl Status {
                 role: args.role.code(),
                 module,
                 pid: std::process::id(),
+                standby: u8::from(args.standby),
                 ..NodeStatusFrame::default()
             },
             last_publish_ns: 0,

@@ -1,8 +1,11 @@
 //! A behaviour module's process: wakes on each new sensor frame, steps the pure module with the
 //! latest module control, publishes its `PotentialFrame` (and MapNavi's events on the events
 //! topic, so the supervisor never misses one). The same loop serves lockstep and real time.
+//! With a standby (`--input-log-fd`) it commits each tick's inputs to the module's input log
+//! before stepping, and starts by replaying that log, or by standing by (`--standby`): see
+//! `standby.rs`.
 
-use super::{NodeArgs, POLL, Role, Status};
+use super::{NodeArgs, POLL, Role, Status, standby};
 use anyhow::Context;
 use frames::{
     MissionEventFrame, ModuleControlFrame, ModuleId, NodeState, PotentialFrame, SensorFrame,
@@ -30,12 +33,39 @@ pub(super) fn run(
     let potential = node.publisher::<PotentialFrame>(Topic::Potential(id))?;
     let events = node.publisher::<MissionEventFrame>(Topic::Events)?;
     let waiter = node.waiter(&[Topic::Sensors, Topic::Control])?;
+    let mut log = args
+        .input_log_fd
+        .map(standby::InputLog::open)
+        .transpose()?;
+    let mut answered: Option<frames::Tick> = None;
+    let mut sequence = 0;
+    if let Some(log) = &log {
+        // Replay the log (a restarted primary), or stand by until promoted (a standby): either
+        // way the module's state is then the one its last primary had.
+        let Some(resume) = standby::prepare(node, args, id, log, behaviour.as_mut(), status)?
+        else {
+            return Ok(());
+        };
+        if let Some(resume) = resume {
+            let mut frame = resume.frame;
+            frame.header.sequence = sequence;
+            frame.header.generation = args.generation;
+            if args.mode == super::Mode::Realtime {
+                frame.header.stamp_ns = ipc::monotonic_ns();
+            }
+            if resume.publish_event {
+                publish_event(&events, &frame)?;
+                log.mark_event_published();
+            }
+            potential.publish(&frame).context("publishing a frame")?;
+            sequence += 1;
+            answered = Some(frame.header.tick);
+        }
+    }
     status.publish(NodeState::Ready);
 
     let mut control = ModuleControlFrame::default();
     let mut sensor = SensorFrame::empty(frames::DirectionGrid::paper(), 0.0);
-    let mut answered: Option<frames::Tick> = None;
-    let mut sequence = 0;
     loop {
         match waiter.wait(POLL).context("waiting for sensors")? {
             WaitOutcome::TerminationRequested => return Ok(()),
@@ -60,6 +90,11 @@ pub(super) fn run(
         if answered.is_some_and(|done| done >= tick) {
             continue;
         }
+        if let Some(log) = &mut log {
+            // Committed before the step: a tick the standby has is one we stepped or were about
+            // to; a full log (past the step limit) only leaves the standby behind.
+            log.append(&sensor, &control);
+        }
         let mut frame = behaviour.step(&ModuleInput {
             sensors: &sensor,
             control: &control,
@@ -68,20 +103,35 @@ pub(super) fn run(
         frame.header.sequence = sequence;
         frame.header.generation = args.generation;
         frame.header.stamp_ns = stamp(args, &sensor);
-        if let Some(kind) = frame.event() {
-            let event = MissionEventFrame {
-                header: frame.header,
-                kind: kind.code(),
-                landmark: frame.event_landmark,
-                ..MissionEventFrame::default()
-            };
-            events.publish(&event).context("publishing an event")?;
+        if publish_event(&events, &frame)?
+            && let Some(log) = &log
+        {
+            log.mark_event_published();
         }
         potential.publish(&frame).context("publishing a frame")?;
         sequence += 1;
         answered = Some(tick);
         status.tick(tick);
     }
+}
+
+/// Publishes the frame's event, if it has one (before the frame: the supervisor never misses
+/// one); whether it had.
+fn publish_event(
+    events: &ipc::Publisher<MissionEventFrame>,
+    frame: &PotentialFrame,
+) -> anyhow::Result<bool> {
+    let Some(kind) = frame.event() else {
+        return Ok(false);
+    };
+    let event = MissionEventFrame {
+        header: frame.header,
+        kind: kind.code(),
+        landmark: frame.event_landmark,
+        ..MissionEventFrame::default()
+    };
+    events.publish(&event).context("publishing an event")?;
+    Ok(true)
 }
 
 /// The frame's timestamp: the clock in real time; in lockstep the sensor's nominal time, so that

@@ -156,6 +156,9 @@ enum KillReason {
     Watchdog,
     /// `pfnav restart` asked.
     Operator,
+    /// A standby whose primary restarted (not promoted: the standby was not ready) above its
+    /// generation: it comes back above the primary's.
+    Overtaken,
 }
 
 /// Counters a process reports, summed over its generations.
@@ -221,6 +224,11 @@ pub struct Process {
     stale_episodes: u32,
     /// The longest time without a report, over the run.
     longest_silence: Duration,
+    /// A module's hot standby (`standby = true`): it follows the primary in shadow and is
+    /// promoted when the primary dies; its record lies right after its primary's.
+    pub standby: bool,
+    /// Times a standby took over from this process's primary.
+    pub failovers: u32,
 }
 
 impl Drop for Process {
@@ -268,8 +276,14 @@ impl Process {
 #[derive(Clone, Copy, Debug)]
 struct PendingRestart {
     since: Instant,
+    /// `since` on CLOCK_MONOTONIC, ns: a real-time frame's stamp is its publication on it.
+    since_ns: u64,
     announced: bool,
     frame_tick: Option<u64>,
+    /// The first frame's stamp.
+    frame_ns: Option<u64>,
+    /// A standby took over: timed to its first frame, as a failover.
+    failover: bool,
 }
 
 /// What the supervisor reports besides the common run summary.
@@ -285,7 +299,12 @@ pub struct ProcessReport {
     pub restarts: u32,
     /// Restarts after the watchdog killed it (alive but silent past `watchdog_ticks`).
     pub watchdog_restarts: u32,
-    /// Ticks it reported working, over all generations.
+    /// Times its standby took over when it died (`standby = true`); not counted in `restarts`.
+    pub failovers: u32,
+    /// Whether it has a hot standby.
+    pub standby: bool,
+    /// Ticks it reported working, over all generations (a promoted standby's shadow ticks
+    /// included).
     pub ticks: u64,
     /// Deadline misses it reported (real time), over all generations.
     pub deadline_misses: u64,
@@ -349,6 +368,10 @@ pub struct SupervisedRun {
     pub unsafe_commands: u32,
     /// Restart times.
     pub restart_ms: RestartFigures,
+    /// Standby takeovers of all processes.
+    pub failovers: u32,
+    /// Failover times: the primary's kill (or death) to its standby's first frame, in ms.
+    pub failover_ms: RestartFigures,
     /// How the run ended: at the goal, at the step limit, on SIGINT/SIGTERM or on a stop
     /// request (`pfnav stop`).
     pub ended_by: EndedBy,
@@ -516,10 +539,28 @@ fn supervise_run(
         .context("setting up the mission")?;
     ports.control.publish(mission.control())?;
 
+    // One input log per module with a standby, held here so that it outlives every generation
+    // of its processes; a record per tick up to the step limit, and a margin.
+    let input_logs = launch
+        .process
+        .iter()
+        .filter(|p| p.standby)
+        .map(|p| {
+            crate::node::standby::create_log(&p.name, scenario.max_steps + 64)
+                .map(|fd| (p.name.clone(), fd))
+                .with_context(|| format!("creating the input log of {:?}", p.name))
+        })
+        .collect::<anyhow::Result<Vec<_>>>()?;
     let mut processes = Vec::new();
-    let outcome = (|| -> anyhow::Result<(Outcome, Vec<f64>)> {
+    let outcome = (|| -> anyhow::Result<(Outcome, Vec<f64>, Vec<f64>)> {
         for spec in &launch.process {
-            processes.push(spawn(run, spec, launch, options, 0, 0, 0)?);
+            let log = log_fd(&input_logs, &spec.name);
+            processes.push(spawn(run, spec, launch, options, 0, 0, 0, log, false)?);
+            if spec.standby {
+                let mut standby = spawn(run, spec, launch, options, 1, 0, 0, log, true)?;
+                standby.standby = true;
+                processes.push(standby);
+            }
         }
         wait_ready(&mut processes, &ports, &waiter)?;
         tracing::debug!("every process is ready: go");
@@ -538,7 +579,9 @@ fn supervise_run(
             start_ns,
             start_unix_ns,
             restart_ms: Vec::new(),
+            failover_ms: Vec::new(),
             notices: 0,
+            input_logs: &input_logs,
         };
         let outcome = follow(
             &mut processes,
@@ -563,7 +606,7 @@ fn supervise_run(
         if options.record.is_some() {
             wait_for_recorder(run, &mut processes, &ports, options.progress)?;
         }
-        Ok((outcome, ctx.restart_ms))
+        Ok((outcome, ctx.restart_ms, ctx.failover_ms))
     })();
     stop_all(&mut processes);
     // Their last reports (sent as they exited) carry the final counters.
@@ -572,7 +615,8 @@ fn supervise_run(
     drop(waiter);
     drop(watchful);
     drop(node);
-    let (outcome, restart_ms) = outcome?;
+    drop(input_logs);
+    let (outcome, restart_ms, failover_ms) = outcome?;
     if options.progress {
         eprintln!();
     }
@@ -596,6 +640,7 @@ fn supervise_run(
     };
     let reports: Vec<ProcessReport> = processes
         .iter()
+        .filter(|p| !p.standby)
         .map(|p| {
             let totals = p.totals();
             ProcessReport {
@@ -604,6 +649,8 @@ fn supervise_run(
                 pid: p.pid,
                 restarts: p.restarts,
                 watchdog_restarts: p.watchdog_restarts,
+                failovers: p.failovers,
+                standby: p.spec.standby,
                 ticks: totals.ticks,
                 deadline_misses: totals.deadline_misses,
                 max_lateness_ms: totals.max_lateness_ns as f64 / 1e6,
@@ -634,8 +681,18 @@ fn supervise_run(
         processes: reports,
         unsafe_commands: pose.unsafe_commands,
         restart_ms: RestartFigures::of(&restart_ms),
+        failovers: processes.iter().map(|p| p.failovers).sum(),
+        failover_ms: RestartFigures::of(&failover_ms),
         ended_by: outcome.ended_by,
     })
+}
+
+/// The descriptor of the input log of process `name`, if it has a standby.
+fn log_fd(logs: &[(String, std::os::fd::OwnedFd)], name: &str) -> Option<std::os::fd::RawFd> {
+    use std::os::fd::AsRawFd;
+    logs.iter()
+        .find(|(n, _)| n == name)
+        .map(|(_, fd)| fd.as_raw_fd())
 }
 
 /// The steps a run took: to the goal's tick included, else to the last pose's tick.
@@ -740,8 +797,11 @@ struct Supervision<'a> {
     start_ns: u64,
     start_unix_ns: u64,
     restart_ms: Vec<f64>,
+    failover_ms: Vec<f64>,
     /// Notices published so far.
     notices: u64,
+    /// The input log of each module with a standby, by launch name (`node::standby`).
+    input_logs: &'a [(String, std::os::fd::OwnedFd)],
 }
 
 struct Outcome {
@@ -753,7 +813,9 @@ struct Outcome {
 }
 
 /// Starts one process of the launch: generation `generation`, on the run's real-time grid
-/// `start_ns` (0 before the go).
+/// `start_ns` (0 before the go); a module with a standby gets its input log (`input_log`), and
+/// `standby` starts the standby.
+#[allow(clippy::too_many_arguments)]
 fn spawn(
     run: &RunId,
     spec: &ProcessSpec,
@@ -762,6 +824,8 @@ fn spawn(
     generation: u32,
     start_ns: u64,
     start_unix_ns: u64,
+    input_log: Option<std::os::fd::RawFd>,
+    standby: bool,
 ) -> anyhow::Result<Process> {
     let exe = std::env::current_exe().context("finding the pfnav binary")?;
     let mut command = if spec.command.is_empty() {
@@ -799,6 +863,12 @@ fn spawn(
         .arg(start_ns.to_string())
         .arg("--start-unix-ns")
         .arg(start_unix_ns.to_string());
+    if let Some(fd) = input_log {
+        command.arg("--input-log-fd").arg(fd.to_string());
+        if standby {
+            command.arg("--standby");
+        }
+    }
     if !spec.cpus.is_empty() {
         let cpus: Vec<String> = spec.cpus.iter().map(ToString::to_string).collect();
         command.arg("--cpus").arg(cpus.join(","));
@@ -859,13 +929,17 @@ fn spawn(
             if libc::getppid() != supervisor {
                 libc::_exit(1);
             }
+            // Its module's input log, and no other descriptor of the supervisor's.
+            if let Some(fd) = input_log {
+                crate::node::standby::inherit(fd)?;
+            }
             Ok(())
         });
     }
     let child = command
         .spawn()
         .with_context(|| format!("starting process {:?}", spec.name))?;
-    tracing::info!(process = %spec.name, pid = child.id(), generation, "started");
+    tracing::info!(process = %spec.name, pid = child.id(), generation, standby, "started");
     Ok(Process::started(
         spec,
         child.id(),
@@ -905,6 +979,8 @@ impl Process {
             stale_since: None,
             stale_episodes: 0,
             longest_silence: Duration::ZERO,
+            standby: false,
+            failovers: 0,
         }
     }
 }
@@ -990,7 +1066,9 @@ fn next_wait(processes: &[Process], now: Instant) -> Duration {
     processes
         .iter()
         .filter_map(|p| {
-            if p.killed.is_some() {
+            if p.killed.is_some() || (p.standby && p.restart_due.is_some()) {
+                // A fresh standby waits for its promoted predecessor's first frame (which wakes
+                // the loop), at most this long each time.
                 Some(REAP_POLL)
             } else {
                 p.restart_due.map(|due| due.saturating_duration_since(now))
@@ -1045,6 +1123,13 @@ fn follow(
         let mut failure = None;
         ports.events.drain(|event| {
             if failure.is_some() || goal {
+                return;
+            }
+            if last_event_tick.is_some_and(|t| event.header.tick <= t) {
+                // A tick's event once more: MapNavi raises at most one per tick, so this is a
+                // successor (standby or restart, replaying the input log) publishing again what
+                // its dead predecessor had published just before it died (`node::standby`).
+                tracing::debug!(tick = event.header.tick, "a repeated event ignored");
                 return;
             }
             // The pose of the event's tick: the driver cannot move on before this is answered.
@@ -1139,7 +1224,7 @@ fn follow(
             now,
         );
         watch(processes, now, options.progress);
-        reap(processes, ctx, now)?;
+        reap(processes, ports, ctx, now)?;
         start_due(processes, ports, ctx, pose.header.tick)?;
         ports.command.latest_into(&mut command);
         track_restarts(processes, ports, mission, &command, ctx)?;
@@ -1216,10 +1301,17 @@ fn kill(p: &mut Process, reason: KillReason, now: Instant) {
     tracing::info!(process = %p.spec.name, pid = p.pid, ?reason, "killing");
     let _ = child.kill();
     p.killed = Some(reason);
+    if p.standby {
+        // A standby's restart is nobody's outage: not timed.
+        return;
+    }
     p.pending = Some(PendingRestart {
         since: now,
+        since_ns: ipc::monotonic_ns(),
         announced: false,
         frame_tick: None,
+        frame_ns: None,
+        failover: false,
     });
 }
 
@@ -1257,15 +1349,21 @@ fn watch(processes: &mut [Process], now: Instant, progress: bool) {
 /// Reaps every child that has ended, without waiting for any, and schedules its restart by its
 /// launch policy (the backoff is a due time, see [`start_due`]); fails the run when the policy
 /// says so (the driver is the robot: its death ends the run).
-fn reap(processes: &mut [Process], ctx: &mut Supervision<'_>, now: Instant) -> anyhow::Result<()> {
-    for p in processes.iter_mut() {
+fn reap(
+    processes: &mut [Process],
+    ports: &Ports,
+    ctx: &mut Supervision<'_>,
+    now: Instant,
+) -> anyhow::Result<()> {
+    for i in 0..processes.len() {
+        let p = &mut processes[i];
         let Some(child) = &mut p.child else { continue };
         let Some(exit) = child.try_wait()? else {
             continue;
         };
         p.child = None;
         let reason = p.killed.take();
-        tracing::info!(process = %p.spec.name, pid = p.pid, generation = p.generation, %exit, ?reason, "ended");
+        tracing::info!(process = %p.spec.name, pid = p.pid, generation = p.generation, standby = p.standby, %exit, ?reason, "ended");
         if ctx.node.termination_requested() {
             // The run is ending (Ctrl-C reaches the whole process group): no restart.
             continue;
@@ -1273,8 +1371,99 @@ fn reap(processes: &mut [Process], ctx: &mut Supervision<'_>, now: Instant) -> a
         if let Err(error) = schedule_restart(p, exit, reason, now) {
             bail!("{error}{}", last_words(ctx.run, &p.spec.name));
         }
+        if p.standby {
+            // A standby comes back at once, whatever the backoff: it replays the log.
+            p.restart_due = Some(now);
+            p.pending = None;
+        } else if p.spec.standby {
+            take_over(processes, i, ports, ctx, now);
+        }
     }
     Ok(())
+}
+
+/// The primary `processes[i]` has died and been reaped (so it can no longer write its input
+/// log): if its standby (the next record) is up and following, promote it at once (a restart
+/// notice with the standby's generation, which the standby waits for) and start a fresh standby
+/// behind it; else the primary restarts as usual, replaying the log, and a standby whose
+/// generation it overtakes is restarted above it.
+fn take_over(
+    processes: &mut [Process],
+    i: usize,
+    ports: &Ports,
+    ctx: &mut Supervision<'_>,
+    now: Instant,
+) {
+    let Some(j) = (i + 1..processes.len())
+        .find(|&j| processes[j].standby && processes[j].spec.name == processes[i].spec.name)
+    else {
+        return;
+    };
+    let ready = {
+        let s = &processes[j];
+        s.child.is_some()
+            && s.killed.is_none()
+            && s.status.pid == s.pid
+            && s.status.state == NodeState::Ready.code()
+    };
+    if !ready {
+        // The primary restarts as usual (it replays the log, so its state is the same); the
+        // standby, below its generation then, has to come back above it.
+        if processes[j].child.is_some() && processes[j].killed.is_none() {
+            kill(&mut processes[j], KillReason::Overtaken, now);
+        }
+        return;
+    }
+    processes.swap(i, j);
+    let (head, tail) = processes.split_at_mut(j);
+    let (promoted, dead) = (&mut head[i], &mut tail[0]);
+    promoted.standby = false;
+    promoted.restarts = dead.restarts;
+    promoted.watchdog_restarts = dead.watchdog_restarts;
+    promoted.failovers = dead.failovers + 1;
+    promoted.ended = dead.ended;
+    promoted.recent_restarts = dead.recent_restarts.clone();
+    promoted.stale_episodes = dead.stale_episodes;
+    promoted.longest_silence = dead.longest_silence;
+    promoted.pending = dead.pending.take().map(|p| PendingRestart {
+        announced: true,
+        failover: true,
+        ..p
+    });
+    promoted.reply_to = dead.reply_to.take();
+    // The dead record becomes the fresh standby's, started at once above the promoted one.
+    dead.standby = true;
+    dead.restart_due = Some(now);
+    dead.generation = promoted.generation;
+    dead.failovers = 0;
+    dead.ended = Totals::default();
+    let mut notice = RunNoticeFrame {
+        kind: NoticeKind::Restart.code(),
+        role: promoted
+            .spec
+            .role
+            .node_role()
+            .map_or(crate::node::USER_MODULE_ROLE, |r| r.code()),
+        module: ctx.launch.slot(&promoted.spec).unwrap_or(0xFF),
+        generation: promoted.generation,
+        ..RunNoticeFrame::default()
+    };
+    notice.set_name(&promoted.spec.name);
+    ports.notice(notice, &mut ctx.notices);
+    tracing::info!(process = %promoted.spec.name, pid = promoted.pid, generation = promoted.generation, "standby promoted");
+    if let Some((request_id, old_pid)) = promoted.reply_to.take() {
+        let mut reply = RestartReplyFrame {
+            request_id,
+            outcome: RestartOutcome::Restarted.code(),
+            old_pid,
+            new_pid: promoted.pid,
+            generation: promoted.generation,
+            ..RestartReplyFrame::default()
+        };
+        reply.header.stamp_ns = ipc::monotonic_ns();
+        reply.set_names(&ctx.launch.names());
+        let _ = ports.restart_replies.publish(&reply);
+    }
 }
 
 fn schedule_restart(
@@ -1332,8 +1521,11 @@ fn schedule_restart(
     if p.pending.is_none() {
         p.pending = Some(PendingRestart {
             since: now,
+            since_ns: ipc::monotonic_ns(),
             announced: false,
             frame_tick: None,
+            frame_ns: None,
+            failover: false,
         });
     }
     if reason == Some(KillReason::Operator) {
@@ -1373,19 +1565,40 @@ fn start_due(
     tick: u64,
 ) -> anyhow::Result<()> {
     let now = Instant::now();
-    for p in processes.iter_mut() {
-        if p.restart_due.is_none_or(|due| due > now) {
+    for i in 0..processes.len() {
+        if processes[i].restart_due.is_none_or(|due| due > now) {
             continue;
         }
+        if processes[i].standby
+            && processes.iter().any(|q| {
+                q.spec.name == processes[i].spec.name && q.pending.is_some_and(|p| p.failover)
+            })
+        {
+            // Not before the promoted standby's first frame: starting a process (and the
+            // dead-node cleanup after it) would hold this loop while the takeover is timed.
+            continue;
+        }
+        // Above every generation of the module's processes (a primary and its standby):
+        // the composer takes a newer generation's frames, never an older one's after them.
+        let generation = processes
+            .iter()
+            .filter(|q| q.spec.name == processes[i].spec.name)
+            .map(|q| q.generation)
+            .max()
+            .unwrap_or(0)
+            + 1;
+        let p = &mut processes[i];
         p.restart_due = None;
         let mut next = spawn(
             ctx.run,
             &p.spec,
             ctx.launch,
             ctx.options,
-            p.generation + 1,
+            generation,
             ctx.start_ns,
             ctx.start_unix_ns,
+            log_fd(ctx.input_logs, &p.spec.name),
+            p.standby,
         )?;
         // Its ports are dead but still count until someone removes them. Cleaning after the
         // spawn keeps it off the restart's critical path (the limits leave room for both).
@@ -1394,9 +1607,13 @@ fn start_due(
         p.child = next.child.take();
         p.pid = next.pid;
         p.generation = next.generation;
-        p.restarts += 1;
         p.spawned_at = next.spawned_at;
         p.heard = false;
+        if p.standby {
+            // A standby publishes nothing: no notice (its generation's notice promotes it).
+            continue;
+        }
+        p.restarts += 1;
         let mut notice = RunNoticeFrame {
             kind: NoticeKind::Restart.code(),
             role: p
@@ -1494,8 +1711,6 @@ fn track_restarts(
     ctx: &mut Supervision<'_>,
 ) -> anyhow::Result<()> {
     let mut republish = false;
-    let mut frame =
-        frames::PotentialFrame::empty(frames::ModuleId::AVOID, frames::DirectionGrid::paper());
     for p in processes.iter_mut() {
         let Some(mut pending) = p.pending else {
             continue;
@@ -1513,10 +1728,15 @@ fn track_restarts(
             Some(slot) => {
                 if pending.frame_tick.is_none()
                     && let Some((_, sub)) = ports.potentials.iter().find(|(m, _)| m.0 == slot)
-                    && sub.latest_into(&mut frame)
-                    && frame.header.generation == p.generation
                 {
-                    pending.frame_tick = Some(frame.header.tick);
+                    // The first frame of the new generation, not the latest: this loop may see
+                    // them late.
+                    sub.drain(|f| {
+                        if f.header.generation == p.generation && pending.frame_tick.is_none() {
+                            pending.frame_tick = Some(f.header.tick);
+                            pending.frame_ns = Some(f.header.stamp_ns);
+                        }
+                    });
                 }
                 match (pending.frame_tick, ctx.options.mode) {
                     (Some(_), Mode::Lockstep) => true,
@@ -1527,9 +1747,21 @@ fn track_restarts(
             // The composer: its new generation's first command.
             None => command.header.generation == p.generation,
         };
+        let done = done || (pending.failover && pending.frame_tick.is_some());
         if done {
-            ctx.restart_ms
-                .push(pending.since.elapsed().as_secs_f64() * 1e3);
+            let ms = match (pending.failover, ctx.options.mode, pending.frame_ns) {
+                // Real time: to the frame's own publication (its stamp), not to when this loop
+                // saw it.
+                (true, Mode::Realtime, Some(stamp)) => {
+                    stamp.saturating_sub(pending.since_ns) as f64 / 1e6
+                }
+                _ => pending.since.elapsed().as_secs_f64() * 1e3,
+            };
+            if pending.failover {
+                ctx.failover_ms.push(ms);
+            } else {
+                ctx.restart_ms.push(ms);
+            }
             p.pending = None;
         } else {
             p.pending = Some(pending);

@@ -203,7 +203,7 @@ pub fn main(args: NodeArgs) -> anyhow::Result<ExitCode> {
         &run,
         &format!("{}{kind}-{}", args.role.name(), args.generation),
     )
-        .context("creating the iceoryx2 node")?;
+    .context("creating the iceoryx2 node")?;
     let mut status = Status::open(&node, &args)?;
     tracing::debug!(scenario = %scenario.name, "node created, scenario loaded");
     let result = match args.role {

@@ -33,10 +33,7 @@ pub(super) fn run(
     let potential = node.publisher::<PotentialFrame>(Topic::Potential(id))?;
     let events = node.publisher::<MissionEventFrame>(Topic::Events)?;
     let waiter = node.waiter(&[Topic::Sensors, Topic::Control])?;
-    let mut log = args
-        .input_log_fd
-        .map(standby::InputLog::open)
-        .transpose()?;
+    let mut log = args.input_log_fd.map(standby::InputLog::open).transpose()?;
     let mut answered: Option<frames::Tick> = None;
     let mut sequence = 0;
     if let Some(log) = &log {

@@ -166,10 +166,7 @@ impl InputLog {
         let mut stat: libc::stat = unsafe { std::mem::zeroed() };
         // SAFETY: fstat on a descriptor number; an invalid one fails with EBADF.
         if unsafe { libc::fstat(fd, &mut stat) } != 0 {
-            anyhow::bail!(
-                "--input-log-fd {fd}: {}",
-                std::io::Error::last_os_error()
-            );
+            anyhow::bail!("--input-log-fd {fd}: {}", std::io::Error::last_os_error());
         }
         let len = stat.st_size as usize;
         if len < HEADER_SIZE {

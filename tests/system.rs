@@ -12,6 +12,7 @@ mod params;
 mod private_ipc;
 mod procs;
 mod safety;
+mod standby;
 mod state;
 use state::state_dir;
 

@@ -18,6 +18,7 @@
 //! `pfnav node <role>` (the harness, the supervisor) and `pfnav run` (the RSS section).
 
 pub mod end_to_end;
+mod failover;
 mod gap;
 mod harness;
 mod hog;
@@ -230,9 +231,26 @@ pub fn run_all(options: BenchOptions, sections: &[Section], program: &Path) -> B
             "bench: restart: {} kills of a module process ...",
             options.restart_kills
         );
-        match restart::measure(program, SCENARIO, scenario, options.restart_kills) {
+        match restart::measure(program, SCENARIO, scenario, options.restart_kills, false) {
             Ok(run) => data.restart = Some(run),
             Err(error) => eprintln!("bench: restart failed: {error:#}"),
+        }
+        eprintln!(
+            "bench: restart: {} kills of a module process, every CPU loaded ...",
+            options.restart_kills
+        );
+        match restart::measure(program, SCENARIO, scenario, options.restart_kills, true) {
+            Ok(run) => data.restart_loaded = Some(run),
+            Err(error) => eprintln!("bench: restart (loaded) failed: {error:#}"),
+        }
+        eprintln!(
+            "bench: failover: supervised real-time runs of {SCENARIO} with {} kills, with and \
+             without standbys, every CPU loaded ...",
+            options.restart_kills
+        );
+        match failover::measure(SCENARIO, options.restart_kills) {
+            Ok(run) => data.failover = Some(run),
+            Err(error) => eprintln!("bench: failover failed: {error:#}"),
         }
     }
     if wanted(Section::Rss) {

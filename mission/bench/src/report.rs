@@ -63,6 +63,10 @@ pub struct BenchData {
     pub lockstep: Option<LockstepThroughput>,
     /// kill -9 of a module process to its successor's first frame, if measured.
     pub restart: Option<RestartRun>,
+    /// The same with every CPU loaded by the hog, if measured.
+    pub restart_loaded: Option<RestartRun>,
+    /// Supervised real-time runs with kills, with and without standbys, if measured.
+    pub failover: Option<super::failover::FailoverRun>,
     /// Resident memory per process of a lockstep run, if measured.
     pub rss: Option<RssRun>,
 }
@@ -297,6 +301,73 @@ pub struct RestartSection {
     pub period_ms: f64,
 }
 
+/// The `failover_ms` section: supervised real-time runs with kills of the three modules, every
+/// CPU loaded, with standbys (their takeovers) and without (the supervisor's restarts).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct FailoverSection {
+    /// Median kill → the standby's first frame (its publication stamp), in ms.
+    pub p50: f64,
+    /// Longest, in ms.
+    pub max: f64,
+    /// Takeovers measured.
+    pub samples: u64,
+    /// Kills of the standby runs that found the fresh standby not ready (restarts instead).
+    pub standby_run_restarts: u32,
+    /// The same kills without standbys: median kill → first command after the successor's
+    /// first frame, in ms.
+    pub restart_p50: Option<f64>,
+    /// Longest restart, in ms.
+    pub restart_max: Option<f64>,
+    /// Restarts measured.
+    pub restart_samples: u64,
+    /// Steal reported over both, in ms summed over CPUs.
+    pub steal_ms: Option<f64>,
+}
+
+fn ms_stats(ms: &[f64]) -> Option<LatencyStats> {
+    let ns: Vec<u64> = ms.iter().map(|v| (v * 1e6) as u64).collect();
+    LatencyStats::from_ns(&ns)
+}
+
+fn failover_section(run: &super::failover::FailoverRun) -> Option<FailoverSection> {
+    let failover = ms_stats(&run.failover_ms)?;
+    let restart = ms_stats(&run.restart_ms);
+    Some(FailoverSection {
+        p50: failover.p50_us / 1e3,
+        max: failover.max_us / 1e3,
+        samples: failover.samples,
+        standby_run_restarts: run.standby_run_restarts,
+        restart_p50: restart.map(|r| r.p50_us / 1e3),
+        restart_max: restart.map(|r| r.max_us / 1e3),
+        restart_samples: restart.map_or(0, |r| r.samples),
+        steal_ms: run.steal_ms,
+    })
+}
+
+fn restart_section(run: &RestartRun) -> Option<RestartSection> {
+    let stats = LatencyStats::from_ns(&run.restart_ns())?;
+    let ready = LatencyStats::from_ns(&run.ready_ns());
+    let phase = |pick: fn(&super::restart::RestartSample) -> u64| {
+        let samples: Vec<u64> = run.samples.iter().map(pick).collect();
+        LatencyStats::from_ns(&samples)
+    };
+    let reaped = phase(|s| s.reaped_ns)?;
+    let cleaned = phase(|s| s.cleaned_ns)?;
+    let spawned = phase(|s| s.spawned_ns)?;
+    Some(RestartSection {
+        p50: stats.p50_us / 1e3,
+        max: stats.max_us / 1e3,
+        samples: stats.samples,
+        reaped_p50: reaped.p50_us / 1e3,
+        cleaned_p50: cleaned.p50_us / 1e3,
+        cleaned_max: cleaned.max_us / 1e3,
+        spawned_p50: spawned.p50_us / 1e3,
+        ready_p50: ready.map(|r| r.p50_us / 1e3),
+        ready_max: ready.map(|r| r.max_us / 1e3),
+        period_ms: run.period_ns as f64 / 1e6,
+    })
+}
+
 /// The object `pfnav bench --json` prints.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct BenchReport {
@@ -316,6 +387,10 @@ pub struct BenchReport {
     pub throughput: ThroughputSection,
     /// Restart time after kill -9 of a module.
     pub restart_ms: Option<RestartSection>,
+    /// The same with every CPU loaded.
+    pub restart_loaded_ms: Option<RestartSection>,
+    /// Standby takeover beside the supervisor's restart, real time, every CPU loaded.
+    pub failover_ms: Option<FailoverSection>,
     /// Resident memory per process of a run, in KiB.
     pub rss_kib: Option<BTreeMap<String, u64>>,
     /// Allocations per composer tick ([`ALLOCATIONS_PER_TICK`]).
@@ -343,29 +418,7 @@ impl BenchReport {
         });
         let composer_tick = data.composer_tick.as_ref().and_then(composer_section);
         let deadline_misses = data.composer_tick.as_ref().map(|run| run.misses().0);
-        let restart_ms = data.restart.as_ref().and_then(|run| {
-            let stats = LatencyStats::from_ns(&run.restart_ns())?;
-            let ready = LatencyStats::from_ns(&run.ready_ns());
-            let phase = |pick: fn(&super::restart::RestartSample) -> u64| {
-                let samples: Vec<u64> = run.samples.iter().map(pick).collect();
-                LatencyStats::from_ns(&samples)
-            };
-            let reaped = phase(|s| s.reaped_ns)?;
-            let cleaned = phase(|s| s.cleaned_ns)?;
-            let spawned = phase(|s| s.spawned_ns)?;
-            Some(RestartSection {
-                p50: stats.p50_us / 1e3,
-                max: stats.max_us / 1e3,
-                samples: stats.samples,
-                reaped_p50: reaped.p50_us / 1e3,
-                cleaned_p50: cleaned.p50_us / 1e3,
-                cleaned_max: cleaned.max_us / 1e3,
-                spawned_p50: spawned.p50_us / 1e3,
-                ready_p50: ready.map(|r| r.p50_us / 1e3),
-                ready_max: ready.map(|r| r.max_us / 1e3),
-                period_ms: run.period_ns as f64 / 1e6,
-            })
-        });
+        let restart_ms = data.restart.as_ref().and_then(restart_section);
         let module_reaction = data
             .reaction
             .as_ref()
@@ -390,6 +443,8 @@ impl BenchReport {
                 in_process_steps_per_s: data.in_process_steps_per_s,
             },
             restart_ms,
+            restart_loaded_ms: data.restart_loaded.as_ref().and_then(restart_section),
+            failover_ms: data.failover.as_ref().and_then(failover_section),
             rss_kib: data.rss.as_ref().map(RssRun::vm_rss_kib),
             allocations_per_tick: Some(ALLOCATIONS_PER_TICK),
         }
@@ -742,12 +797,19 @@ pub fn render_text(report: &BenchReport, data: &BenchData) -> String {
         per_s(t.in_process_steps_per_s),
         fmt_steal(data.in_process_steal_ms)
     );
-    let _ =
-        writeln!(
+    for (label, section, run) in [
+        ("", report.restart_ms, data.restart.as_ref()),
+        (
+            ", every CPU loaded",
+            report.restart_loaded_ms,
+            data.restart_loaded.as_ref(),
+        ),
+    ] {
+        let _ = writeln!(
         out,
         "restart (kill -9, reap, cleanup_dead_nodes, start generation g+1 → its first frame \
-         received): {}",
-        report.restart_ms.map_or_else(
+         received{label}): {}",
+        section.map_or_else(
             || NOT_MEASURED.to_owned(),
             |r| format!(
                 "p50 {:.1} ms, max {:.1} ms, {} kills; kill → reaped p50 {:.2} ms, → cleaned p50 \
@@ -763,7 +825,30 @@ pub fn render_text(report: &BenchReport, data: &BenchData) -> String {
                 r.ready_p50.map_or_else(|| "?".to_owned(), |v| format!("{v:.1}")),
                 r.ready_max.map_or_else(|| "?".to_owned(), |v| format!("{v:.1}")),
                 r.period_ms,
-                fmt_steal(data.restart.as_ref().and_then(|r| r.steal_ms))
+                fmt_steal(run.and_then(|r| r.steal_ms))
+            )
+        )
+    );
+    }
+    let _ =
+        writeln!(
+        out,
+        "failover (supervised real-time runs, kills of avoid, compass, mapnavi, every CPU loaded; \
+         kill → the standby's first frame published): {}",
+        report.failover_ms.map_or_else(
+            || NOT_MEASURED.to_owned(),
+            |f| format!(
+                "p50 {:.2} ms, max {:.2} ms, {} takeovers ({} kills found the fresh standby not \
+                 ready: restarts); the same kills without standbys, kill → first command after \
+                 the successor's frame: p50 {} ms, max {} ms, {} restarts; steal {} ms",
+                f.p50,
+                f.max,
+                f.samples,
+                f.standby_run_restarts,
+                f.restart_p50.map_or_else(|| "?".to_owned(), |v| format!("{v:.1}")),
+                f.restart_max.map_or_else(|| "?".to_owned(), |v| format!("{v:.1}")),
+                f.restart_samples,
+                fmt_steal(f.steal_ms)
             )
         )
     );
@@ -997,6 +1082,8 @@ mod tests {
             "deadline_misses",
             "throughput",
             "restart_ms",
+            "restart_loaded_ms",
+            "failover_ms",
             "rss_kib",
             "allocations_per_tick",
         ];
@@ -1004,7 +1091,14 @@ mod tests {
         let mut keys = keys;
         keys.sort_unstable();
         assert_eq!(keys, expected);
-        for unmeasured in ["module_reaction", "end_to_end", "restart_ms", "rss_kib"] {
+        for unmeasured in [
+            "module_reaction",
+            "end_to_end",
+            "restart_ms",
+            "restart_loaded_ms",
+            "failover_ms",
+            "rss_kib",
+        ] {
             assert!(json[unmeasured].is_null(), "{unmeasured}");
         }
         assert!(json["throughput"]["lockstep_ticks_per_s"].is_null());
@@ -1109,6 +1203,11 @@ mod tests {
                 period_ns: 5_000_000,
                 steal_ms: None,
             }),
+            restart_loaded: Some(RestartRun {
+                samples: vec![kill(70), kill(95)],
+                period_ns: 5_000_000,
+                steal_ms: None,
+            }),
             rss: Some(RssRun {
                 scenario: "corridor".to_owned(),
                 processes: vec![ProcessMemory {
@@ -1122,6 +1221,12 @@ mod tests {
                     samples: 10,
                 }],
                 rounds: 10,
+            }),
+            failover: Some(crate::failover::FailoverRun {
+                failover_ms: vec![4.0, 1.0, 2.0],
+                standby_run_restarts: 1,
+                restart_ms: vec![90.0, 50.0],
+                steal_ms: Some(3.0),
             }),
             ..data()
         }
@@ -1179,6 +1284,17 @@ mod tests {
     fn throughput_restart_and_memory_figures_come_from_their_runs() {
         let data = filled();
         let report = BenchReport::from_data(&data);
+        let failover = report.failover_ms.unwrap();
+        assert_eq!(
+            (failover.p50, failover.max, failover.samples),
+            (2.0, 4.0, 3)
+        );
+        assert_eq!(failover.restart_max, Some(90.0));
+        assert_eq!(
+            (failover.restart_samples, failover.standby_run_restarts),
+            (2, 1)
+        );
+        assert_eq!(report.restart_loaded_ms.unwrap().max, 95.0);
         let t = &report.throughput;
         let startup_free = t.lockstep_startup_free_ticks_per_s.unwrap();
         assert!((startup_free - 5_000.0).abs() < 1e-6, "{startup_free}");
@@ -1201,6 +1317,8 @@ mod tests {
             "iceoryx2 floor paced 5 ms",
             "start-up-free 5000 ticks/s with 100 ms of start and stop",
             "p50 60.0 ms, max 90.0 ms, 3 kills",
+            "received, every CPU loaded): p50 70.0 ms, max 95.0 ms, 2 kills",
+            "p50 2.00 ms, max 4.00 ms, 3 takeovers (1 kills",
             "driver 9000 KiB (anon 3000)",
             "unanswered: avoid 1",
         ] {

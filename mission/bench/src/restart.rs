@@ -126,8 +126,29 @@ impl Stream<'_> {
 }
 
 /// Measures `kills` restarts (module slots in turn) on `scenario`, whose spec the module
-/// processes load, with `program` (normally the running `pfnav`) as the module binary.
+/// processes load, with `program` (normally the running `pfnav`) as the module binary; with
+/// `loaded`, every CPU busy with the hog meanwhile (at nice 19, as in the other loaded sections).
 pub fn measure(
+    program: &Path,
+    scenario_spec: &str,
+    scenario: &Scenario,
+    kills: usize,
+    loaded: bool,
+) -> anyhow::Result<RestartRun> {
+    let hog = if loaded {
+        let cpus = ipc::allowed_cpus().unwrap_or_else(|_| vec![0]);
+        Some(super::hog::CpuHog::start(&cpus).context("starting the CPU hog")?)
+    } else {
+        None
+    };
+    let result = measure_kills(program, scenario_spec, scenario, kills);
+    if let Some(hog) = hog {
+        hog.stop();
+    }
+    result
+}
+
+fn measure_kills(
     program: &Path,
     scenario_spec: &str,
     scenario: &Scenario,

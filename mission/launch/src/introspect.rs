@@ -292,6 +292,9 @@ impl Observer {
                         restarts: status.header.generation,
                         state: if since > SILENT_AFTER {
                             "silent".to_owned()
+                        } else if status.standby != 0 && status.state == NodeState::Ready.code() {
+                            // A module's hot standby, following its primary in shadow.
+                            "standby".to_owned()
                         } else {
                             state_name(status.state)
                         },

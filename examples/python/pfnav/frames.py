@@ -174,13 +174,13 @@ class PoseFrame(Frame):
 
 
 class NodeStatusFrame(Frame):
-    TYPE_NAME = "pfnav.NodeStatusFrame.v2"
+    TYPE_NAME = "pfnav.NodeStatusFrame.v3"
     _fields_ = [
         ("header", FrameHeader),
         ("role", u8),
         ("state", u8),
         ("module", u8),
-        ("reserved", u8 * 1),
+        ("standby", u8),
         ("pid", u32),
         ("ticks", u64),
         ("deadline_misses", u64),
@@ -188,6 +188,10 @@ class NodeStatusFrame(Frame):
         ("max_lateness_ns", u64),
         ("faults", u64),
         ("fail_safe_ticks", u64),
+        ("loop_ticks", u64),
+        ("loop_allocations", u64),
+        ("allocations_counted", u8),
+        ("reserved", u8 * 7),
     ]
 
 

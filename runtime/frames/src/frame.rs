@@ -622,9 +622,8 @@ pub struct NodeStatusFrame {
     pub state: u8,
     /// For module processes: the module's slot; otherwise 0xFF.
     pub module: u8,
-    /// 1 when the process counts its allocations (the `pfnav` binaries' counting global
-    /// allocator), so that `loop_allocations` means something; 0 otherwise.
-    pub allocations_counted: u8,
+    /// 1 for a module's hot standby (it steps in shadow and publishes no frame), else 0.
+    pub standby: u8,
     /// The process id.
     pub pid: u32,
     /// Ticks worked so far.
@@ -646,6 +645,11 @@ pub struct NodeStatusFrame {
     /// Heap allocations the process made over those `loop_ticks` loop iterations (from the end
     /// of its first tick to the end of its last: waits, reads, work, publishes, status reports).
     pub loop_allocations: u64,
+    /// 1 when the process counts its allocations (the `pfnav` binaries' counting global
+    /// allocator), so that `loop_allocations` means something; 0 otherwise.
+    pub allocations_counted: u8,
+    /// Reserved, zero.
+    pub reserved: [u8; 7],
 }
 
 /// The state a process reports in its [`NodeStatusFrame`].

@@ -13,14 +13,14 @@
 //! Run as any other user, nothing can be tried as a second user: the test then checks what the
 //! current user can, on one run of theirs: every file of the run belongs to them with no
 //! permission for group or others (0600 or 0400), every directory is 0700, the root directory
-//! is `/tmp/iceoryx2-<uid>` and 0700, and the run leaves no file behind.
+//! is `/dev/shm/iceoryx2-<uid>` and 0700, and the run leaves no file behind.
 //!
 //! The binary `nobody` executes must be reachable by `nobody`: when some directory above the
 //! build's binary is not searchable by others (a private home or work directory), it is copied
 //! to a temporary 0755 directory first. Here `/work` and the target directory are 0755, so it
 //! is used in place.
 //!
-//! Runs are started without `XDG_RUNTIME_DIR`, so each user's root is `/tmp/iceoryx2-<uid>`.
+//! Runs are started without `XDG_RUNTIME_DIR`, so each user's root is `/dev/shm/iceoryx2-<uid>`.
 
 use super::{ChildGuard, PFNAV, wait_until};
 use serde_json::Value;
@@ -62,7 +62,7 @@ fn gid_of(name: &str) -> u32 {
 
 /// The iceoryx2 root of user `uid` when `XDG_RUNTIME_DIR` is not set.
 fn root_of(uid: u32) -> PathBuf {
-    PathBuf::from(format!("/tmp/iceoryx2-{uid}"))
+    PathBuf::from(format!("/dev/shm/iceoryx2-{uid}"))
 }
 
 /// Every file of run `run_id` in `/dev/shm` and under `root`, and the directories under `root`

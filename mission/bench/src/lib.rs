@@ -35,6 +35,7 @@ mod steal;
 mod throughput;
 pub mod tick;
 pub mod transport;
+pub mod transport_size;
 
 use anyhow::Context as _;
 use report::{BenchData, BenchReport, PlotFile};
@@ -93,6 +94,9 @@ impl BenchOptions {
 pub enum Section {
     /// The transport floor: iceoryx2 and a Unix socket, per placement.
     Transport,
+    /// Transport by size: iceoryx2 (written and read in place) against a Unix socket at
+    /// 568 B, 64 KiB and 1 MiB, one core and two cores.
+    TransportSize,
     /// The module processes' reaction to sensor frames.
     Reaction,
     /// Sensor frame → command in the driver's hands, fixed offset against on answers.
@@ -109,8 +113,9 @@ pub enum Section {
 
 impl Section {
     /// Every section, in the order they run.
-    pub const ALL: [Self; 7] = [
+    pub const ALL: [Self; 8] = [
         Self::Transport,
+        Self::TransportSize,
         Self::Reaction,
         Self::EndToEnd,
         Self::Tick,
@@ -150,6 +155,31 @@ pub fn run_all(options: BenchOptions, sections: &[Section], program: &Path) -> B
             match transport::measure_cell(program, transport, placement, options.round_trips) {
                 Ok(cell) => data.transport.push(cell),
                 Err(error) => eprintln!("bench: transport cell failed: {error:#}"),
+            }
+        }
+    }
+    if wanted(Section::TransportSize) {
+        let placements = if cpus >= 2 {
+            &[Placement::OneCore, Placement::TwoCores][..]
+        } else {
+            &[Placement::OneCore][..]
+        };
+        for &size in &transport_size::SIZES {
+            let count = transport_size::round_trips_for(size, options.round_trips);
+            for &placement in placements {
+                for transport in transport_size::SizedTransport::ALL {
+                    eprintln!(
+                        "bench: transport by size {} {size} B {}: {count} round trips ...",
+                        transport.name(),
+                        placement.name(),
+                    );
+                    match transport_size::measure_size_cell(
+                        program, transport, size, placement, count,
+                    ) {
+                        Ok(cell) => data.transport_size.push(cell),
+                        Err(error) => eprintln!("bench: transport-size cell failed: {error:#}"),
+                    }
+                }
             }
         }
     }

@@ -15,6 +15,14 @@ pub enum PeerRole {
     UnixSocketPong,
     /// Publishes the three module topics every 50 ms ([`super::tick::module_feed`]).
     ModuleFeed,
+    /// Answers every iceoryx2 byte payload with one of its own, blocking
+    /// ([`super::transport_size::iceoryx2_bytes_pong`]).
+    IceoryxBytesPong,
+    /// The same, spinning before it blocks.
+    IceoryxBytesSpinPong,
+    /// Answers every Unix-socket byte payload with one of its own
+    /// ([`super::transport_size::unix_socket_bytes_pong`]).
+    UnixSocketBytesPong,
 }
 
 impl PeerRole {
@@ -24,6 +32,9 @@ impl PeerRole {
             Self::IceoryxPong => "iceoryx-pong",
             Self::UnixSocketPong => "unix-socket-pong",
             Self::ModuleFeed => "module-feed",
+            Self::IceoryxBytesPong => "iceoryx-bytes-pong",
+            Self::IceoryxBytesSpinPong => "iceoryx-bytes-spin-pong",
+            Self::UnixSocketBytesPong => "unix-socket-bytes-pong",
         }
     }
 }
@@ -41,6 +52,8 @@ pub struct PeerSpec {
     pub cpu: Option<usize>,
     /// The origin of the 50 ms grid, in CLOCK_MONOTONIC ns (module feed).
     pub grid_start_ns: Option<u64>,
+    /// Payload bytes (the byte ping-pong roles).
+    pub bytes: Option<usize>,
     /// The benchmark's pid: the peer exits if its parent is no longer that process.
     pub parent_pid: u32,
 }
@@ -59,6 +72,7 @@ impl PeerSpec {
         push("--socket", self.socket.clone());
         push("--cpu", self.cpu.map(|c| c.to_string()));
         push("--grid-start-ns", self.grid_start_ns.map(|n| n.to_string()));
+        push("--bytes", self.bytes.map(|n| n.to_string()));
         push("--parent-pid", Some(self.parent_pid.to_string()));
         args
     }
@@ -171,6 +185,7 @@ mod tests {
             socket: Some("/tmp/s".to_owned()),
             cpu: Some(1),
             grid_start_ns: None,
+            bytes: None,
             parent_pid: 42,
         };
         assert_eq!(

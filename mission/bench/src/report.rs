@@ -6,7 +6,7 @@
 
 use super::end_to_end::{ComposeSetting, EndToEndRun};
 use super::gap::CpuProbe;
-use super::lockstep::LockstepThroughput;
+use super::lockstep::{LockstepThroughput, Setting};
 use super::machine::Machine;
 use super::reaction::ReactionRun;
 use super::restart::RestartRun;
@@ -14,6 +14,7 @@ use super::rss::RssRun;
 use super::stats::{LatencyStats, ns_to_us};
 use super::tick::{ComposerTickRun, DEADLINE_BUDGET_NS, DeadlineMisses, MissCause};
 use super::transport::{FRAME_BYTES, TransportCell};
+use super::transport_size::{SizeCell, SizedTransport};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -49,6 +50,8 @@ pub struct BenchData {
     pub machine: Option<Machine>,
     /// Transport cells measured, in table order.
     pub transport: Vec<TransportCell>,
+    /// Transport-by-size cells measured, in table order.
+    pub transport_size: Vec<SizeCell>,
     /// The composer-tick section, if it ran.
     pub composer_tick: Option<ComposerTickRun>,
     /// In-process engine steps per second, if measured.
@@ -85,6 +88,88 @@ pub struct TransportSection {
     /// Cells keyed `<transport>_<placement>`, e.g. `iceoryx2_two_cores`.
     #[serde(flatten)]
     pub cells: BTreeMap<String, MeasuredLatency>,
+}
+
+/// One cell of the `transport_by_size` section.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct SizeCellSection {
+    /// One-way latency (round trip / 2).
+    pub one_way: LatencyStats,
+    /// Payload bytes per second, both directions, over the measured round trips, in MB/s
+    /// (10^6 bytes).
+    pub throughput_mb_s: f64,
+    /// Steal reported during the cell, in ms.
+    pub steal_ms: Option<f64>,
+}
+
+/// The `transport_by_size` section: cells keyed `<transport>_<size>_<placement>`, and the
+/// iceoryx2 / socket ratios of each size and placement.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TransportSizeSection {
+    /// The cells.
+    pub cells: BTreeMap<String, SizeCellSection>,
+    /// `<size>_<placement>` → p50 latency of iceoryx2 (blocking) over the socket's.
+    pub p50_ratio_iceoryx2_over_socket: BTreeMap<String, f64>,
+    /// `<size>_<placement>` → iceoryx2's throughput over the socket's.
+    pub throughput_ratio_iceoryx2_over_socket: BTreeMap<String, f64>,
+}
+
+/// The key of a transport-by-size cell.
+pub fn size_cell_key(cell: &SizeCell) -> String {
+    format!(
+        "{}_{}_{}",
+        cell.transport.name(),
+        cell.size,
+        cell.placement.name()
+    )
+}
+
+fn transport_size_section(cells: &[SizeCell]) -> Option<TransportSizeSection> {
+    let mut section = TransportSizeSection {
+        cells: BTreeMap::new(),
+        p50_ratio_iceoryx2_over_socket: BTreeMap::new(),
+        throughput_ratio_iceoryx2_over_socket: BTreeMap::new(),
+    };
+    for cell in cells {
+        let Some(one_way) = LatencyStats::from_ns(&cell.one_way_ns) else {
+            continue;
+        };
+        section.cells.insert(
+            size_cell_key(cell),
+            SizeCellSection {
+                one_way,
+                throughput_mb_s: cell.bytes_per_s() / 1e6,
+                steal_ms: cell.steal_ms,
+            },
+        );
+    }
+    for cell in cells
+        .iter()
+        .filter(|c| c.transport == SizedTransport::Iceoryx2)
+    {
+        let socket = SizeCell {
+            transport: SizedTransport::UnixSocket,
+            ..cell.clone()
+        };
+        let (Some(ice), Some(sock)) = (
+            section.cells.get(&size_cell_key(cell)),
+            section.cells.get(&size_cell_key(&socket)),
+        ) else {
+            continue;
+        };
+        let key = format!("{}_{}", cell.size, cell.placement.name());
+        if sock.one_way.p50_us > 0.0 {
+            section
+                .p50_ratio_iceoryx2_over_socket
+                .insert(key.clone(), ice.one_way.p50_us / sock.one_way.p50_us);
+        }
+        if sock.throughput_mb_s > 0.0 {
+            section
+                .throughput_ratio_iceoryx2_over_socket
+                .insert(key, ice.throughput_mb_s / sock.throughput_mb_s);
+        }
+    }
+    (!section.cells.is_empty()).then_some(section)
 }
 
 /// What the gap probe saw on one CPU.
@@ -257,8 +342,9 @@ pub struct ReactionSection {
 pub struct ThroughputSection {
     /// The scenario of these figures.
     pub scenario: String,
-    /// Lockstep ticks per second through the full process set: steps / wall time of supervised
-    /// runs, start and stop of the processes included.
+    /// Lockstep ticks per second through the full process set, the default way (the processes
+    /// spin briefly before blocking): steps / wall time of supervised runs, start and stop of
+    /// the processes included.
     pub lockstep_ticks_per_s: Option<f64>,
     /// The same without start and stop: the slope of wall time over steps, fitted over runs of
     /// this scenario and a short one.
@@ -267,8 +353,35 @@ pub struct ThroughputSection {
     pub lockstep_startup_s: Option<f64>,
     /// Supervised runs of the scenario behind the lockstep figures.
     pub lockstep_runs: Option<usize>,
+    /// Every setting measured (`spin`, the default; `block`, the former way), by name.
+    pub lockstep_settings: BTreeMap<String, LockstepSettingSection>,
+    /// Whole-run ticks/s spinning over blocking, in the same section.
+    pub lockstep_spin_over_block: Option<f64>,
+    /// Whether every run of the scenario, in both settings, drove the same trajectory hash.
+    pub lockstep_same_hash: Option<bool>,
     /// The in-process engine's steps per second on the same scenario.
     pub in_process_steps_per_s: Option<f64>,
+}
+
+/// One setting of the lockstep runs (see `lockstep::Setting`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct LockstepSettingSection {
+    /// The spin budget before blocking, µs (0: block at once).
+    pub spin_us: u64,
+    /// Steps / wall time, start and stop included.
+    pub ticks_per_s: f64,
+    /// The fitted start-up-free rate.
+    pub startup_free_ticks_per_s: Option<f64>,
+    /// The fitted start and stop of a run, in s.
+    pub startup_s: Option<f64>,
+    /// Runs of the scenario.
+    pub runs: usize,
+    /// Voluntary context switches of the six processes per tick (blocks that were woken).
+    pub voluntary_switches_per_tick: f64,
+    /// Involuntary ones (preemptions) per tick.
+    pub involuntary_switches_per_tick: f64,
+    /// CPU time of the six processes per tick, µs.
+    pub cpu_us_per_tick: f64,
 }
 
 /// The `restart_ms` section.
@@ -304,6 +417,8 @@ pub struct BenchReport {
     pub machine: Option<Machine>,
     /// One-way latency of one frame between two processes.
     pub transport: Option<TransportSection>,
+    /// One-way latency and throughput by payload size, iceoryx2 against a Unix socket.
+    pub transport_by_size: Option<TransportSizeSection>,
     /// Sensor frame published → module frame published and received, per module process.
     pub module_reaction: Option<ReactionSection>,
     /// Sensor frame → command in the driver's hands, fixed offset beside on answers.
@@ -366,27 +481,53 @@ impl BenchReport {
                 period_ms: run.period_ns as f64 / 1e6,
             })
         });
+        let transport_by_size = transport_size_section(&data.transport_size);
         let module_reaction = data
             .reaction
             .as_ref()
             .map(|run| reaction_section(run, transport.as_ref()));
-        let fit = data.lockstep.as_ref().and_then(LockstepThroughput::fit);
+        let lockstep_settings: BTreeMap<String, LockstepSettingSection> = data
+            .lockstep
+            .iter()
+            .flat_map(|l| Setting::ALL.map(|setting| (setting, l.figures(setting))))
+            .filter_map(|(setting, figures)| {
+                let f = figures?;
+                Some((
+                    setting.name().to_owned(),
+                    LockstepSettingSection {
+                        spin_us: setting.spin_us(),
+                        ticks_per_s: f.ticks_per_s,
+                        startup_free_ticks_per_s: f.fit.map(|fit| fit.ticks_per_s),
+                        startup_s: f.fit.map(|fit| fit.startup_s),
+                        runs: f.runs,
+                        voluntary_switches_per_tick: f.voluntary_per_tick,
+                        involuntary_switches_per_tick: f.involuntary_per_tick,
+                        cpu_us_per_tick: f.cpu_us_per_tick,
+                    },
+                ))
+            })
+            .collect();
+        let default = lockstep_settings.get(Setting::Spin.name());
+        let former = lockstep_settings.get(Setting::Block.name());
         Self {
             machine: data.machine.clone(),
             transport,
+            transport_by_size,
             module_reaction,
             end_to_end: data.end_to_end.as_ref().map(end_to_end_section),
             composer_tick,
             deadline_misses,
             throughput: ThroughputSection {
                 scenario: super::SCENARIO.to_owned(),
-                lockstep_ticks_per_s: data
-                    .lockstep
-                    .as_ref()
-                    .and_then(LockstepThroughput::ticks_per_s),
-                lockstep_startup_free_ticks_per_s: fit.map(|f| f.ticks_per_s),
-                lockstep_startup_s: fit.map(|f| f.startup_s),
-                lockstep_runs: data.lockstep.as_ref().map(LockstepThroughput::main_runs),
+                lockstep_ticks_per_s: default.map(|d| d.ticks_per_s),
+                lockstep_startup_free_ticks_per_s: default.and_then(|d| d.startup_free_ticks_per_s),
+                lockstep_startup_s: default.and_then(|d| d.startup_s),
+                lockstep_runs: default.map(|d| d.runs),
+                lockstep_spin_over_block: default
+                    .zip(former)
+                    .map(|(d, f)| d.ticks_per_s / f.ticks_per_s),
+                lockstep_same_hash: data.lockstep.as_ref().map(LockstepThroughput::same_hash),
+                lockstep_settings,
                 in_process_steps_per_s: data.in_process_steps_per_s,
             },
             restart_ms,
@@ -529,6 +670,41 @@ pub fn render_text(report: &BenchReport, data: &BenchData) -> String {
         }
         None => {
             let _ = writeln!(out, "{:<34} {NOT_MEASURED}", "transport");
+        }
+    }
+    if let Some(section) = &report.transport_by_size {
+        for cell in &data.transport_size {
+            if let Some(c) = section.cells.get(&size_cell_key(cell)) {
+                let name = format!(
+                    "size {} {} B {}",
+                    cell.transport.name(),
+                    cell.size,
+                    cell.placement.name().replace('_', " ")
+                );
+                row(&mut out, &name, &c.one_way, c.steal_ms);
+            }
+        }
+        for cell in &data.transport_size {
+            if let Some(c) = section.cells.get(&size_cell_key(cell)) {
+                let _ = writeln!(
+                    out,
+                    "size {} {} B {}: {:.0} MB/s (both ways, payload bytes)",
+                    cell.transport.name(),
+                    cell.size,
+                    cell.placement.name().replace('_', " "),
+                    c.throughput_mb_s
+                );
+            }
+        }
+        for (key, ratio) in &section.p50_ratio_iceoryx2_over_socket {
+            let throughput = section
+                .throughput_ratio_iceoryx2_over_socket
+                .get(key)
+                .map_or_else(|| "?".to_owned(), |t| format!("{t:.2}"));
+            let _ = writeln!(
+                out,
+                "size {key}: iceoryx2 / unix socket p50 latency {ratio:.2}, throughput {throughput}"
+            );
         }
     }
     match &report.module_reaction {
@@ -742,6 +918,34 @@ pub fn render_text(report: &BenchReport, data: &BenchData) -> String {
         per_s(t.in_process_steps_per_s),
         fmt_steal(data.in_process_steal_ms)
     );
+    for (name, l) in &t.lockstep_settings {
+        let _ = writeln!(
+            out,
+            "lockstep {name} (spin {} µs before blocking): whole run {:.0} ticks/s over {} runs, \
+             start-up-free {} ticks/s, start and stop {}; per tick {:.2} voluntary + {:.2} \
+             involuntary context switches and {:.1} µs of CPU over the six processes",
+            l.spin_us,
+            l.ticks_per_s,
+            l.runs,
+            per_s(l.startup_free_ticks_per_s),
+            l.startup_s
+                .map_or_else(|| "?".to_owned(), |s| format!("{:.0} ms", s * 1e3)),
+            l.voluntary_switches_per_tick,
+            l.involuntary_switches_per_tick,
+            l.cpu_us_per_tick
+        );
+    }
+    if let Some(ratio) = t.lockstep_spin_over_block {
+        let _ = writeln!(
+            out,
+            "lockstep spin / block, whole run: {ratio:.2}x; same trajectory hash in every run: {}",
+            match t.lockstep_same_hash {
+                Some(true) => "yes",
+                Some(false) => "NO",
+                None => "?",
+            }
+        );
+    }
     let _ =
         writeln!(
         out,
@@ -991,6 +1195,7 @@ mod tests {
         let mut expected = vec![
             "machine",
             "transport",
+            "transport_by_size",
             "module_reaction",
             "end_to_end",
             "composer_tick",
@@ -1051,12 +1256,17 @@ mod tests {
         use crate::reaction::ModuleSamples;
         use crate::restart::RestartSample;
         use crate::rss::{MemoryStatus, ProcessMemory};
-        let lockstep_run = |scenario: &str, steps: u64| LockstepRun {
+        let lockstep_run = |setting, scenario: &str, steps: u64, rate: f64| LockstepRun {
+            setting,
             scenario: scenario.to_owned(),
             steps,
-            // 0.1 s of start and stop, 5,000 ticks/s.
-            wall_s: 0.1 + steps as f64 / 5_000.0,
+            // 0.1 s of start and stop, then `rate` ticks/s.
+            wall_s: 0.1 + steps as f64 / rate,
             reached_goal: true,
+            trajectory_hash: scenario.to_owned(),
+            voluntary_switches: steps * 5,
+            involuntary_switches: steps,
+            cpu_s: steps as f64 * 1e-4,
         };
         let kill = |frame_ms: u64| RestartSample {
             module: "avoid".to_owned(),
@@ -1101,7 +1311,12 @@ mod tests {
             }),
             lockstep: Some(LockstepThroughput {
                 scenario: "corridor".to_owned(),
-                runs: vec![lockstep_run("corridor", 2_500), lockstep_run("small", 250)],
+                runs: vec![
+                    lockstep_run(Setting::Spin, "corridor", 2_500, 5_000.0),
+                    lockstep_run(Setting::Spin, "small", 250, 5_000.0),
+                    lockstep_run(Setting::Block, "corridor", 2_500, 2_500.0),
+                    lockstep_run(Setting::Block, "small", 250, 2_500.0),
+                ],
                 steal_ms: Some(0.0),
             }),
             restart: Some(RestartRun {
@@ -1185,6 +1400,12 @@ mod tests {
         assert!((t.lockstep_startup_s.unwrap() - 0.1).abs() < 1e-9);
         assert!((t.lockstep_ticks_per_s.unwrap() - 2_500.0 / 0.6).abs() < 1e-6);
         assert_eq!(t.lockstep_runs, Some(1));
+        let block = &t.lockstep_settings["block"];
+        assert!((block.ticks_per_s - 2_500.0 / 1.1).abs() < 1e-6);
+        assert!((block.startup_free_ticks_per_s.unwrap() - 2_500.0).abs() < 1e-6);
+        assert_eq!(block.voluntary_switches_per_tick, 5.0);
+        assert!((t.lockstep_spin_over_block.unwrap() - 1.1 / 0.6).abs() < 1e-9);
+        assert_eq!(t.lockstep_same_hash, Some(true));
         let restart = report.restart_ms.unwrap();
         assert_eq!((restart.p50, restart.max, restart.samples), (60.0, 90.0, 3));
         assert_eq!(restart.ready_max, Some(88.0));
@@ -1200,6 +1421,8 @@ mod tests {
             "module work avoid (step alone)",
             "iceoryx2 floor paced 5 ms",
             "start-up-free 5000 ticks/s with 100 ms of start and stop",
+            "lockstep block (spin 0 µs before blocking): whole run 2273 ticks/s over 1 runs",
+            "lockstep spin / block, whole run: 1.83x; same trajectory hash in every run: yes",
             "p50 60.0 ms, max 90.0 ms, 3 kills",
             "driver 9000 KiB (anon 3000)",
             "unanswered: avoid 1",
@@ -1207,6 +1430,42 @@ mod tests {
             assert!(text.contains(expected), "{expected:?} missing from\n{text}");
         }
         assert!(!text.contains(NOT_MEASURED), "{text}");
+    }
+
+    #[test]
+    fn transport_by_size_compares_iceoryx2_with_the_socket_per_size_and_placement() {
+        use crate::transport::Placement;
+        let cell = |transport, one_way_ns: Vec<u64>, wall_s| SizeCell {
+            transport,
+            size: 65_536,
+            placement: Placement::TwoCores,
+            one_way_ns,
+            wall_s,
+            steal_ms: None,
+        };
+        let data = BenchData {
+            transport_size: vec![
+                cell(SizedTransport::Iceoryx2, vec![10_000, 10_000, 12_000], 0.06),
+                cell(SizedTransport::UnixSocket, vec![40_000, 40_000, 41_000], 0.24),
+            ],
+            ..BenchData::default()
+        };
+        let report = BenchReport::from_data(&data);
+        let section = report.transport_by_size.as_ref().unwrap();
+        assert_eq!(section.p50_ratio_iceoryx2_over_socket["65536_two_cores"], 0.25);
+        assert_eq!(
+            section.throughput_ratio_iceoryx2_over_socket["65536_two_cores"],
+            4.0
+        );
+        // 2 × 64 KiB × 3 round trips in 0.06 s.
+        let ice = &section.cells["iceoryx2_65536_two_cores"];
+        assert!((ice.throughput_mb_s - 2.0 * 65_536.0 * 3.0 / 0.06 / 1e6).abs() < 1e-9);
+        let text = render_text(&report, &data);
+        assert!(
+            text.contains("size 65536_two_cores: iceoryx2 / unix socket p50 latency 0.25"),
+            "{text}"
+        );
+        assert_eq!(BenchReport::from_data(&BenchData::default()).transport_by_size, None);
     }
 
     #[test]

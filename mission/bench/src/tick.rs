@@ -529,6 +529,7 @@ pub fn measure(program: &std::path::Path, ticks: u64) -> anyhow::Result<Composer
             socket: None,
             cpu: None,
             grid_start_ns: Some(grid_start_ns),
+            bytes: None,
             parent_pid: std::process::id(),
         };
         let feed = PeerProcess::spawn(program, &spec).context("starting the module feed")?;

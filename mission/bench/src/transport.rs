@@ -249,6 +249,11 @@ impl UnixSocketPing {
         Ok(Self { stream })
     }
 
+    /// The connected stream, for other message sizes ([`super::transport_size`]).
+    pub fn into_stream(self) -> UnixStream {
+        self.stream
+    }
+
     /// Like [`IceoryxPing::round_trips`] over the socket: blocking write, blocking read.
     pub fn round_trips(&mut self, count: usize) -> std::io::Result<Vec<u64>> {
         let mut one_way_ns = Vec::with_capacity(count);
@@ -422,6 +427,7 @@ pub fn measure_paced_iceoryx2(
         socket: None,
         cpu: None,
         grid_start_ns: None,
+        bytes: None,
         parent_pid: std::process::id(),
     };
     let measured = (|| -> anyhow::Result<Vec<u64>> {
@@ -462,6 +468,7 @@ pub fn measure_cell(
         socket: Some(socket.display().to_string()),
         cpu: peer_cpu,
         grid_start_ns: None,
+        bytes: None,
         parent_pid: std::process::id(),
     };
     let program = program.to_owned();

@@ -77,7 +77,14 @@ pub struct SuperviseOptions {
     /// Serve the run over Foxglove's WebSocket protocol on this HOST:PORT: a bridge process
     /// of the launch does.
     pub foxglove: Option<String>,
+    /// Lockstep: how long each process re-checks its input before blocking, µs
+    /// (`pfnav node --spin-us`; 0 blocks at once; [`DEFAULT_LOCKSTEP_SPIN_US`] by default).
+    pub lockstep_spin_us: u64,
 }
+
+/// Lockstep: the default spin before blocking of every process's wait, µs (`ipc::Spin`; see
+/// BENCHMARKS.md, throughput).
+pub const DEFAULT_LOCKSTEP_SPIN_US: u64 = 200;
 
 /// At the end of a recorded run, how long the recorder has to write the last ticks and its end
 /// entry after the supervisor's end notice, before every process is stopped.
@@ -799,6 +806,11 @@ fn spawn(
         .arg(start_ns.to_string())
         .arg("--start-unix-ns")
         .arg(start_unix_ns.to_string());
+    if options.mode == Mode::Lockstep && options.lockstep_spin_us > 0 {
+        command
+            .arg("--spin-us")
+            .arg(options.lockstep_spin_us.to_string());
+    }
     if !spec.cpus.is_empty() {
         let cpus: Vec<String> = spec.cpus.iter().map(ToString::to_string).collect();
         command.arg("--cpus").arg(cpus.join(","));

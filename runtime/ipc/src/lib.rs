@@ -44,6 +44,7 @@
 //! assert!(ipc::run_files(&run).is_empty());
 //! ```
 
+mod bytes;
 mod cleanup;
 mod error;
 mod isolation;
@@ -56,9 +57,11 @@ mod root_dir;
 mod rt;
 mod run_id;
 mod service;
+mod spin;
 mod timer;
 mod waiter;
 
+pub use bytes::{BytePublisher, ByteSubscriber};
 pub use cleanup::{
     RemovedResources, SHM_DIR, cleanup_dead_nodes, remove_run_resources, run_files, runs_with_files,
 };
@@ -73,7 +76,8 @@ pub use port::{
     open_data_service, open_event_service, qos_of,
 };
 pub use root_dir::{
-    FALLBACK_PARENT, ROOT_IN_RUNTIME_DIR, effective_uid, ensure_private_dir, fallback_root,
+    FALLBACK_PARENT, LEGACY_FALLBACK_PARENT, ROOT_IN_RUNTIME_DIR, effective_uid, ensure_private_dir,
+    fallback_root, legacy_fallback_root,
     private_root, private_roots, root_for,
 };
 pub use rt::{
@@ -82,6 +86,7 @@ pub use rt::{
 };
 pub use run_id::{MAX_RUN_ID_LEN, RunId, RunIdError};
 pub use service::PrivateIpc;
+pub use spin::Spin;
 pub use timer::{PeriodicTimer, Wake, first_index_from, grid_step, sleep_until_ns};
 pub use waiter::{
     AnswerListener, MAX_WAIT_TOPICS, ReadySet, WaitOutcome, Waiter, termination_requested,

@@ -9,12 +9,17 @@
 //! - `$XDG_RUNTIME_DIR/iceoryx2` when `XDG_RUNTIME_DIR` is an absolute directory that belongs to
 //!   this process's effective uid and that neither its group nor others can write (what
 //!   systemd-logind makes, 0700);
-//! - else `/tmp/iceoryx2-<uid>`.
+//! - else `/dev/shm/iceoryx2-<uid>`: a tmpfs, like the runtime directory. iceoryx2 writes and
+//!   `fsync`s a file for every node, service and port it makes (about 200 per run), which costs
+//!   nothing on a tmpfs and 1-9 ms each on a disk busy with other work: with the root in `/tmp`
+//!   (a disk here) a run of `small` took 1.0-1.4 s with the machine's builds going, 0.34-0.39
+//!   s with the root on a tmpfs. Runs made by earlier versions in `/tmp/iceoryx2-<uid>` are
+//!   still cleaned up ([`private_roots`]).
 //!
 //! Before every node creation, [`ensure_private_dir`] makes the root (and its `nodes` and
 //! `services` directories) 0700 if it is missing, and refuses it unless it is a real directory
 //! (not a symbolic link) of this uid that neither its group nor others can write. A directory of
-//! ours that others can merely read or enter is made 0700. In `/tmp` (sticky) nobody else can
+//! ours that others can merely read or enter is made 0700. In `/dev/shm` (sticky, like `/tmp`) nobody else can
 //! rename or remove our directory once it is checked, so the check cannot be raced; a directory
 //! somebody else made first under our name is refused with its owner and mode, never used.
 //!
@@ -31,8 +36,12 @@ use std::os::unix::ffi::OsStrExt;
 use std::os::unix::fs::{DirBuilderExt, FileTypeExt, MetadataExt, OpenOptionsExt, PermissionsExt};
 use std::path::{Path, PathBuf};
 
-/// Where per-user roots go when `XDG_RUNTIME_DIR` is not usable.
-pub const FALLBACK_PARENT: &str = "/tmp";
+/// Where per-user roots go when `XDG_RUNTIME_DIR` is not usable: a tmpfs (see the module
+/// documentation for why not `/tmp`).
+pub const FALLBACK_PARENT: &str = "/dev/shm";
+
+/// Where earlier versions put the per-user roots: still cleaned up.
+pub const LEGACY_FALLBACK_PARENT: &str = "/tmp";
 
 /// The root's name inside `XDG_RUNTIME_DIR`.
 pub const ROOT_IN_RUNTIME_DIR: &str = "iceoryx2";
@@ -65,19 +74,30 @@ pub fn root_for(runtime_dir: Option<&Path>, uid: u32) -> PathBuf {
     }
 }
 
-/// `/tmp/iceoryx2-<uid>`: the private root of user `uid` without a usable `XDG_RUNTIME_DIR`.
+/// `/dev/shm/iceoryx2-<uid>`: the private root of user `uid` without a usable
+/// `XDG_RUNTIME_DIR`.
 pub fn fallback_root(uid: u32) -> PathBuf {
     Path::new(FALLBACK_PARENT).join(format!("iceoryx2-{uid}"))
 }
 
+/// `/tmp/iceoryx2-<uid>`: where earlier versions put [`fallback_root`].
+pub fn legacy_fallback_root(uid: u32) -> PathBuf {
+    Path::new(LEGACY_FALLBACK_PARENT).join(format!("iceoryx2-{uid}"))
+}
+
 /// Every root where runs of this process's user may have files: [`private_root`], then
 /// [`fallback_root`] when that is another one (a run started from a shell without
-/// `XDG_RUNTIME_DIR`, such as under sudo, used it).
+/// `XDG_RUNTIME_DIR`, such as under sudo, used it), then [`legacy_fallback_root`] (runs of
+/// earlier versions).
 pub fn private_roots() -> Vec<PathBuf> {
     let mut roots = vec![private_root()];
-    let fallback = fallback_root(effective_uid());
-    if roots[0] != fallback {
-        roots.push(fallback);
+    for root in [
+        fallback_root(effective_uid()),
+        legacy_fallback_root(effective_uid()),
+    ] {
+        if !roots.contains(&root) {
+            roots.push(root);
+        }
     }
     roots
 }
@@ -430,7 +450,7 @@ mod tests {
         assert_eq!(root_for(None, me), fallback_root(me), "unset");
         assert_eq!(
             fallback_root(me),
-            PathBuf::from(format!("/tmp/iceoryx2-{me}"))
+            PathBuf::from(format!("/dev/shm/iceoryx2-{me}"))
         );
         let other = if me == 0 { 65534 } else { me + 1 };
         assert_eq!(
@@ -465,5 +485,6 @@ mod tests {
         let roots = private_roots();
         assert_eq!(roots[0], private_root());
         assert!(roots.contains(&fallback_root(effective_uid())));
+        assert!(roots.contains(&legacy_fallback_root(effective_uid())));
     }
 }

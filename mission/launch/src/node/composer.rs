@@ -322,6 +322,7 @@ fn lockstep(
     for tick in first.. {
         let asked = Instant::now();
         let mut fault_counted = false;
+        let mut spin = args.spin();
         loop {
             inputs.drain(composer);
             let (answered, events) = inputs.answered(composer, tick);
@@ -337,6 +338,9 @@ fn lockstep(
                     }
                     _ => {}
                 }
+            }
+            if spin.again() {
+                continue;
             }
             if let WaitOutcome::TerminationRequested = waiter.wait(POLL)? {
                 return Ok(());

@@ -169,10 +169,14 @@ impl Driver {
             }
             let asked = Instant::now();
             let mut fault_counted = false;
+            let mut spin = args.spin();
             loop {
                 received |= self.commands.latest_into(&mut command);
                 if received && command.header.tick == tick {
                     break;
+                }
+                if spin.again() {
+                    continue;
                 }
                 if let WaitOutcome::TerminationRequested = self.waiter.wait(POLL)? {
                     return Ok(());

@@ -170,6 +170,22 @@ pub struct NodeArgs {
     /// Lockstep: how long to wait for an input before counting a fault, ms.
     #[arg(long, default_value_t = 2000)]
     pub timeout_ms: u64,
+    /// Lockstep: how long a waiting process re-checks its input, giving the CPU away on every
+    /// round (`sched_yield`), before it blocks, µs; 0 blocks at once. Real time never spins.
+    #[arg(long, default_value_t = 0)]
+    pub spin_us: u64,
+}
+
+impl NodeArgs {
+    /// The spin before blocking of this process's waits ([`ipc::Spin`]): `--spin-us` in
+    /// lockstep, none in real time.
+    pub(crate) fn spin(&self) -> ipc::Spin {
+        let us = match self.mode {
+            Mode::Lockstep => self.spin_us,
+            Mode::Realtime => 0,
+        };
+        ipc::Spin::new(Duration::from_micros(us))
+    }
 }
 
 /// Runs `pfnav node ...`.

@@ -36,8 +36,15 @@ pub(super) fn run(
     let mut sensor = SensorFrame::empty(frames::DirectionGrid::paper(), 0.0);
     let mut answered: Option<frames::Tick> = None;
     let mut sequence = 0;
+    // Lockstep: the next sensor frame usually comes within the spin (see `ipc::Spin`).
+    let mut spin = args.spin();
     loop {
-        match waiter.wait(POLL).context("waiting for sensors")? {
+        let spinning = spin.again();
+        match if spinning {
+            WaitOutcome::Ready(ipc::ReadySet::default())
+        } else {
+            waiter.wait(POLL).context("waiting for sensors")?
+        } {
             WaitOutcome::TerminationRequested => return Ok(()),
             WaitOutcome::TimedOut => {
                 // A restarted composer only gets our last frame once we send again or update
@@ -80,6 +87,7 @@ pub(super) fn run(
         potential.publish(&frame).context("publishing a frame")?;
         sequence += 1;
         answered = Some(tick);
+        spin.reset();
         status.tick(tick);
     }
 }

@@ -4,7 +4,7 @@
 use anyhow::Context as _;
 use bench::peer::{PeerRole, parent_alive, start_peer};
 use bench::report::{BenchReport, render_text};
-use bench::{BenchOptions, Section, run_all, tick, transport, write_out};
+use bench::{BenchOptions, Section, run_all, tick, transport, transport_size, write_out};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -47,6 +47,9 @@ pub struct BenchPeerArgs {
     /// Origin of the 50 ms grid, CLOCK_MONOTONIC ns.
     #[arg(long)]
     pub grid_start_ns: Option<u64>,
+    /// Payload bytes (byte ping-pong roles).
+    #[arg(long)]
+    pub bytes: Option<usize>,
     /// The benchmark's pid.
     #[arg(long)]
     pub parent_pid: u32,
@@ -101,6 +104,21 @@ pub fn peer(args: BenchPeerArgs) -> anyhow::Result<ExitCode> {
         PeerRole::UnixSocketPong => {
             let socket = args.socket.as_deref().context("--socket is required")?;
             transport::unix_socket_pong(socket)
+                .with_context(|| format!("answering on {}", socket.display()))?;
+        }
+        PeerRole::IceoryxBytesPong | PeerRole::IceoryxBytesSpinPong => {
+            let size = args.bytes.context("--bytes is required")?;
+            let spin = if args.role == PeerRole::IceoryxBytesSpinPong {
+                transport_size::SPIN_BUDGET
+            } else {
+                std::time::Duration::ZERO
+            };
+            transport_size::iceoryx2_bytes_pong(&run()?, size, spin, keep_going)?;
+        }
+        PeerRole::UnixSocketBytesPong => {
+            let socket = args.socket.as_deref().context("--socket is required")?;
+            let size = args.bytes.context("--bytes is required")?;
+            transport_size::unix_socket_bytes_pong(socket, size)
                 .with_context(|| format!("answering on {}", socket.display()))?;
         }
         PeerRole::ModuleFeed => {

@@ -351,6 +351,7 @@ fn run_processes(args: &RunArgs, scenario: &Scenario) -> anyhow::Result<ExitCode
         chaos: args.chaos.clone(),
         record: args.record.clone(),
         foxglove: args.foxglove.clone(),
+        lockstep_spin_us: supervisor::DEFAULT_LOCKSTEP_SPIN_US,
     };
     let run = supervisor::supervise(scenario, &launch, &options)?;
     if args.json {

@@ -10,7 +10,7 @@ Joining the run, as the Rust processes do (runtime/ipc):
 
 - the config: iceoryx2's defaults with the run's file prefix `pfnav.<run id>.` and the user's
   private root (`$XDG_RUNTIME_DIR/iceoryx2` when that directory is the user's own and not
-  writable by others, else `/tmp/iceoryx2-<uid>`), which must exist, be this user's and be
+  writable by others, else `/dev/shm/iceoryx2-<uid>`), which must exist, be this user's and be
   writable by nobody else (the supervisor made it before it started us);
 - the service names `pfnav/<run id>/<topic>` and `.../notify`, and every service opened with
   the run's QoS (runtime/ipc/src/port.rs: QoS are requirements that must agree);
@@ -134,7 +134,7 @@ def private_root() -> Path:
                 return root
         except OSError:
             pass
-    return Path("/tmp") / f"iceoryx2-{uid}"
+    return Path("/dev/shm") / f"iceoryx2-{uid}"
 
 
 def check_private(path: Path) -> None:

@@ -67,6 +67,7 @@ pub fn measure() -> anyhow::Result<Vec<AllocationRun>> {
             chaos: Vec::new(),
             record: Some(dir.join(format!("{spec}-{mode:?}.pfrec"))),
             foxglove: None,
+            lockstep_spin_us: launch::supervisor::DEFAULT_LOCKSTEP_SPIN_US,
         };
         let run = supervise(&scenario, &launch, &options)
             .with_context(|| format!("supervised {mode:?} run of {spec}"))?;

@@ -63,6 +63,7 @@ pub fn measure(scenario_spec: &str, kills: usize) -> anyhow::Result<FailoverRun>
         chaos,
         record: None,
         foxglove: None,
+        lockstep_spin_us: launch::supervisor::DEFAULT_LOCKSTEP_SPIN_US,
     };
     let cpus = ipc::allowed_cpus().unwrap_or_else(|_| vec![0]);
     let hog = CpuHog::start(&cpus).context("starting the CPU hog")?;

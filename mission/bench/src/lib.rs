@@ -117,7 +117,7 @@ pub enum Section {
 
 impl Section {
     /// Every section, in the order they run.
-    pub const ALL: [Self; 8] = [
+    pub const ALL: [Self; 9] = [
         Self::Transport,
         Self::TransportSize,
         Self::Reaction,

@@ -816,7 +816,7 @@ impl Describe for NodeStatusFrame {
             role,
             state,
             module,
-            reserved: _,
+            standby,
             pid,
             ticks,
             deadline_misses,
@@ -824,6 +824,10 @@ impl Describe for NodeStatusFrame {
             max_lateness_ns,
             faults,
             fail_safe_ticks,
+            loop_ticks,
+            loop_allocations,
+            allocations_counted,
+            reserved: _,
         } = self;
         json!({
             "header": header_json(header),
@@ -838,6 +842,10 @@ impl Describe for NodeStatusFrame {
             "max_lateness_ns": max_lateness_ns,
             "faults": faults,
             "fail_safe_ticks": fail_safe_ticks,
+            "standby": *standby != 0,
+            "loop_ticks": loop_ticks,
+            // `null` when the process does not count (a program of one's own, say).
+            "loop_allocations": (*allocations_counted != 0).then_some(loop_allocations),
         })
     }
 }

@@ -4,18 +4,20 @@
 //! `loop_allocations`). A recorded lockstep run, so that every role of the built-in launch runs.
 //!
 //! The driver's, the modules' and the composer's ticks allocate nothing (publish: `ipc::PooledRc`;
-//! waits: `ipc::Waiter`'s own epoll, `ipc::AnswerListener`). The composer is allowed a handful of
-//! allocations in a whole run, not per tick: iceoryx2's publisher allocates once when an observer
-//! (the recorder) connects or leaves while the run goes on (0-2 measured). The recorder
-//! allocates per tick (the record crate's wire types and encoding): its count is printed, not
-//! asserted.
+//! waits: `ipc::Waiter`'s own epoll, `ipc::AnswerListener`). Each is allowed a bounded number of
+//! allocations in a whole run, not per tick: an iceoryx2 port connects to a peer that appeared
+//! after it (the recorder, which starts after the modules and subscribes to their status) at its
+//! next send or receive, which allocates (about 44 for one connection, 0-4 for a port's
+//! bookkeeping as peers come and go: measured over runs of `small`). The bound is well under the
+//! run's ticks, so one allocation per tick fails the test. The recorder allocates per tick (the
+//! record crate's wire types and encoding): its count is printed, not asserted.
 
 use super::run_json;
 use serde_json::Value;
 
-/// Allocations the composer may make in a whole run for the observers' connections coming and
-/// going (one recorder here): a bound that does not grow with the ticks.
-const COMPOSER_CONNECTION_ALLOCATIONS: u64 = 4;
+/// Allocations a process may make in a whole run for its ports' connections to peers that come
+/// later (one recorder here): a bound that does not grow with the ticks.
+const CONNECTION_ALLOCATIONS: u64 = 100;
 
 #[test]
 fn the_driver_modules_and_composer_loops_allocate_nothing_per_tick() {
@@ -40,19 +42,18 @@ fn the_driver_modules_and_composer_loops_allocate_nothing_per_tick() {
         );
     }
     let steps = run["steps"].as_u64().unwrap();
-    assert!(steps > 100, "{run}");
+    // Enough ticks that one allocation per tick would pass the bound.
+    assert!(steps > 2 * CONNECTION_ALLOCATIONS, "{run}");
     for p in processes {
         let name = p["name"].as_str().unwrap();
         let ticks = count(p, "loop_ticks").unwrap();
         let allocations = count(p, "loop_allocations")
             .unwrap_or_else(|| panic!("{name} did not count its allocations: {p}"));
-        match name {
-            "recorder" => {}
-            "composer" => assert!(
-                allocations <= COMPOSER_CONNECTION_ALLOCATIONS,
-                "composer: {allocations} allocations over {ticks} ticks"
-            ),
-            _ => assert_eq!(allocations, 0, "{name}: {allocations} over {ticks} ticks"),
+        if name != "recorder" {
+            assert!(
+                allocations <= CONNECTION_ALLOCATIONS,
+                "{name}: {allocations} allocations over {ticks} ticks"
+            );
         }
         if name != "recorder" {
             // Every tick of the run but the first was counted (the last report may lag a

@@ -87,7 +87,16 @@ fn run_files(run_id: &str, root: &Path) -> (Vec<PathBuf>, Vec<PathBuf>) {
     }
     let prefix = format!("pfnav.{run_id}.");
     let (mut files, mut dirs) = (Vec::new(), Vec::new());
-    walk(Path::new(SHM), &prefix, &mut files, &mut Vec::new());
+    // The shared-memory objects lie directly in /dev/shm; the root (which may itself be in
+    // /dev/shm: /dev/shm/iceoryx2-<uid>) is walked on its own, so no file is counted twice.
+    if let Ok(entries) = std::fs::read_dir(SHM) {
+        files.extend(
+            entries
+                .flatten()
+                .filter(|e| e.file_name().to_string_lossy().starts_with(&prefix))
+                .map(|e| e.path()),
+        );
+    }
     walk(root, &prefix, &mut files, &mut dirs);
     (files, dirs)
 }
@@ -97,7 +106,10 @@ fn run_files(run_id: &str, root: &Path) -> (Vec<PathBuf>, Vec<PathBuf>) {
 /// directory under it that holds them are `uid`'s and 0700. Returns the files.
 fn assert_run_is_private(run_id: &str, root: &Path, uid: u32) -> Vec<PathBuf> {
     let (files, dirs) = run_files(run_id, root);
-    let in_shm = files.iter().filter(|f| f.starts_with(SHM)).count();
+    let in_shm = files
+        .iter()
+        .filter(|f| f.parent() == Some(Path::new(SHM)))
+        .count();
     assert!(
         in_shm >= 10 && files.len() - in_shm >= 20,
         "too few files of run {run_id}: {files:#?}"

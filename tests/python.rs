@@ -456,13 +456,13 @@ fn a_layout_difference_is_named_by_its_frame_and_field() {
     let status = renamed
         .as_object_mut()
         .unwrap()
-        .remove("pfnav.NodeStatusFrame.v2")
+        .remove("pfnav.NodeStatusFrame.v3")
         .unwrap();
-    renamed["pfnav.NodeStatusFrame.v1"] = status;
+    renamed["pfnav.NodeStatusFrame.v2"] = status;
     let differences = layout_differences(&renamed);
     assert!(
         differences[0].starts_with(
-            "pfnav.NodeStatusFrame.v2: Python's class NodeStatusFrame is pfnav.NodeStatusFrame.v1"
+            "pfnav.NodeStatusFrame.v3: Python's class NodeStatusFrame is pfnav.NodeStatusFrame.v2"
         ),
         "{differences:?}"
     );

@@ -26,7 +26,9 @@ impl StandbyLaunch {
                 text.push_str("standby = true\n");
             }
         }
-        assert_eq!(text.matches("standby = true").count(), 3, "{text}");
+        // (The file's comments mention the option too: count the settings only.)
+        let settings = text.lines().filter(|l| *l == "standby = true").count();
+        assert_eq!(settings, 3, "{text}");
         let dir = std::env::temp_dir().join(format!("pfnav-{name}-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join("standby.toml");

@@ -112,6 +112,11 @@ def parse_args(argv):
     parser.add_argument("--start-ns", type=int, default=0)
     parser.add_argument("--start-unix-ns", type=int, default=0)
     parser.add_argument("--cpus", default="")
+    parser.add_argument("--slot", type=int, default=None,
+                        help="the launch's `module = N`: the slot the module was written for")
+    # Lockstep only: how long a Rust process re-checks its input before it blocks. This loop
+    # always blocks at once (a Python round costs more than the spin would save).
+    parser.add_argument("--spin-us", type=int, default=0)
     return parser.parse_args(argv)
 
 
@@ -419,6 +424,10 @@ def run_module(behaviour, slot: int, argv=None) -> int:
     set_parent_death_signal()
     apply_scheduling(args)
     name = BUILT_IN_NAMES.get(slot, f"module{slot}")
+    if args.slot is not None and args.slot != slot:
+        print(f"pfnav module {name}: the launch gives it slot {args.slot}, but it is the module "
+              f"of slot {slot}", file=sys.stderr)
+        return 2
     try:
         node = Node(args.run_id, f"{name}-py-{args.generation}")
         status = Status(node, slot, args.generation)

@@ -65,8 +65,13 @@ fn every_file_and_directory_of_a_run_is_private_to_its_user() {
             assert_private(&dir);
         }
         let files = ipc::run_files(&run);
-        let in_shm = files.iter().filter(|f| f.starts_with(ipc::SHM_DIR)).count();
+        // The root may itself lie in /dev/shm (the fallback root): a shared-memory object is a
+        // file directly in it, the root's files are counted once, as the root's.
         let in_root = files.iter().filter(|f| f.starts_with(&root)).count();
+        let in_shm = files
+            .iter()
+            .filter(|f| f.parent() == Some(Path::new(ipc::SHM_DIR)))
+            .count();
         assert!(in_shm >= 4 && in_root >= 8, "{files:#?}");
         assert_eq!(in_shm + in_root, files.len(), "{files:#?}");
         for file in &files {

@@ -192,7 +192,9 @@ fn cleanup_removes_every_file_of_the_run_and_only_after_it_ended() {
         let _waiter = node.waiter(&[AVOID]).unwrap();
         let files = ipc::run_files(&run);
         assert!(
-            files.iter().any(|f| f.starts_with(ipc::SHM_DIR)),
+            files
+                .iter()
+                .any(|f| f.parent() == Some(std::path::Path::new(ipc::SHM_DIR))),
             "{files:?}"
         );
         assert!(

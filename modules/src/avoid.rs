@@ -749,7 +749,7 @@ impl EchoMemory {
                     y: -qx * sin + qy * cos,
                 };
                 let fresh = tick.saturating_sub(self.seen[k]) < config.memory_ticks;
-                if fresh && moved.x.hypot(moved.y) < config.memory_range_cm {
+                if fresh && within(moved, config.memory_range_cm) {
                     self.points[kept] = moved;
                     self.seen[kept] = self.seen[k];
                     kept += 1;
@@ -781,6 +781,22 @@ impl EchoMemory {
             self.count += 1;
         }
         turned
+    }
+}
+
+/// Whether `point` lies nearer than `range_cm` to the origin: `point.x.hypot(point.y) <
+/// range_cm`, with `hypot` (a library call, a tenth of the module's time when it was made for
+/// every remembered point each tick) only for a point within a relative 1e-12 of the range,
+/// where the squared distance could round the other way; the answer is hypot's everywhere.
+fn within(point: Point, range_cm: f64) -> bool {
+    let squared = point.x * point.x + point.y * point.y;
+    let range_sq = range_cm * range_cm;
+    if squared < range_sq * (1.0 - 1e-12) {
+        true
+    } else if squared > range_sq * (1.0 + 1e-12) {
+        false
+    } else {
+        point.x.hypot(point.y) < range_cm
     }
 }
 
@@ -958,6 +974,7 @@ impl Readings {
 
     /// The smallest distance from a point to the path from the centre to `lookahead_cm` along
     /// θ_i (points behind the start do not count); `max_range` when none is near.
+    #[cfg(test)]
     fn path_distance(
         &self,
         memory: &EchoMemory,
@@ -979,8 +996,57 @@ impl Readings {
         nearest
     }
 
+    /// [`Readings::path_distance`] and [`Readings::travel_distance`] (kept as the reference, for
+    /// the tests) of every direction of the grid at once, into `path` and `travel` (which hold `max_range` on entry): the same
+    /// arithmetic for each point and direction, but each point is loaded once for every direction
+    /// instead of once per direction and measure, and the inner loop over directions has no
+    /// branch, so the compiler vectorises it. The minima do not depend on the order of the points.
+    /// This is the module's hot loop (up to 2,048 remembered points by 16-32 directions a tick).
+    fn path_and_travel(
+        &self,
+        memory: &EchoMemory,
+        lookahead_cm: f64,
+        radius_cm: f64,
+        path: &mut [f64; MAX_DIRECTIONS],
+        travel: &mut [f64; MAX_DIRECTIONS],
+    ) {
+        let n = self.grid.len();
+        let (mut cos, mut sin) = ([0.0; MAX_DIRECTIONS], [0.0; MAX_DIRECTIONS]);
+        for i in 0..n {
+            (cos[i], sin[i]) = self.direction(i);
+        }
+        let radius_sq = radius_cm * radius_cm;
+        let (cos, sin) = (&cos[..n], &sin[..n]);
+        let (path, travel) = (&mut path[..n], &mut travel[..n]);
+        for points in [self.points(), memory.points()] {
+            for point in points {
+                for i in 0..n {
+                    let (along, across) = point.relative_to((cos[i], sin[i]));
+                    // As in `path_distance`: not behind the start, within the lookahead.
+                    let on_path = !(along < -ANGLE_EPSILON) && along <= lookahead_cm;
+                    path[i] = if on_path {
+                        path[i].min(across)
+                    } else {
+                        path[i]
+                    };
+                    // As in `travel_toward`. The square root is taken for every direction: a
+                    // branch to skip it for the few that have the point in the way measured
+                    // slower than the vectorised loop.
+                    let in_way = !(along <= 0.0 || across >= radius_cm);
+                    let contact = (along - (radius_sq - across * across).sqrt()).max(0.0);
+                    travel[i] = if in_way {
+                        travel[i].min(contact)
+                    } else {
+                        travel[i]
+                    };
+                }
+            }
+        }
+    }
+
     /// How far the centre can travel along θ_i before a disc of `radius_cm` touches a point;
     /// `max_range` when nothing is in the way.
+    #[cfg(test)]
     fn travel_distance(
         &self,
         memory: &EchoMemory,
@@ -992,6 +1058,7 @@ impl Readings {
     }
 
     /// [`Readings::travel_distance`] toward any unit direction `(cos, sin)`.
+    #[cfg(test)]
     fn travel_toward(
         &self,
         memory: &EchoMemory,
@@ -1086,10 +1153,13 @@ impl Avoid {
             path: [max_range; MAX_DIRECTIONS],
             travel: [max_range; MAX_DIRECTIONS],
         };
-        for i in 0..readings.grid.len() {
-            distances.path[i] = readings.path_distance(&self.memory, i, lookahead_cm, max_range);
-            distances.travel[i] = readings.travel_distance(&self.memory, i, radius, max_range);
-        }
+        readings.path_and_travel(
+            &self.memory,
+            lookahead_cm,
+            radius,
+            &mut distances.path,
+            &mut distances.travel,
+        );
         distances
     }
 

@@ -1576,6 +1576,41 @@ fn a_pass_turns_its_way_with_the_motors_even_without_echo_memory() {
 // ---------------------------------------------------------------------------------------------
 
 proptest! {
+    /// The module's hot loop, every direction at once, gives exactly what the per-direction
+    /// measures give, on this tick's echoes and remembered ones alike.
+    #[test]
+    fn path_and_travel_of_all_directions_equal_the_per_direction_measures(
+        n in prop::sample::select(vec![8usize, 16, 32]),
+        ranges in prop::collection::vec(0.0f64..100.0, 32),
+        remembered in prop::collection::vec((-90.0f64..90.0, -90.0f64..90.0), 0..300),
+        lookahead in 0.0f64..40.0,
+    ) {
+        let config = AvoidConfig::DEFAULT;
+        let mut memory = EchoMemory::new();
+        for (k, &(x, y)) in remembered.iter().enumerate() {
+            memory.points[k] = Point { x, y };
+        }
+        memory.count = remembered.len();
+        let frame = sensors(n, |angle| {
+            ranges[DirectionGrid::new(n).unwrap().nearest(angle)]
+        });
+        let input = ModuleInput { sensors: &frame, control: &ModuleControlFrame::default() };
+        // (A first tick: the memory is kept as it is and this tick's echoes join it.)
+        let readings = Readings::new(&config, &input, &mut memory);
+        let max_range = config.max_range();
+        let radius = config.robot_radius_cm + config.travel_margin_cm;
+        let (mut path, mut travel) = ([max_range; MAX_DIRECTIONS], [max_range; MAX_DIRECTIONS]);
+        readings.path_and_travel(&memory, lookahead, radius, &mut path, &mut travel);
+        for i in 0..n {
+            let expected_path = readings.path_distance(&memory, i, lookahead, max_range);
+            let expected_travel = readings.travel_distance(&memory, i, radius, max_range);
+            prop_assert_eq!(path[i].to_bits(), expected_path.to_bits(), "path {}", i);
+            prop_assert_eq!(travel[i].to_bits(), expected_travel.to_bits(), "travel {}", i);
+        }
+    }
+}
+
+proptest! {
     #[test]
     fn avoid_output_is_bounded_for_any_input(
         n in prop::sample::select(vec![8usize, 16, 32, 64]),

@@ -1022,8 +1022,9 @@ impl Readings {
             for point in points {
                 for i in 0..n {
                     let (along, across) = point.relative_to((cos[i], sin[i]));
-                    // As in `path_distance`: not behind the start, within the lookahead.
-                    let on_path = !(along < -ANGLE_EPSILON) && along <= lookahead_cm;
+                    // As in `path_distance`: not behind the start, within the lookahead (a NaN
+                    // `along` fails the second test there, both here).
+                    let on_path = along >= -ANGLE_EPSILON && along <= lookahead_cm;
                     path[i] = if on_path {
                         path[i].min(across)
                     } else {

@@ -43,7 +43,7 @@ from .scenario import load_parameters
 HEARTBEAT_NS = 100_000_000
 # How long one wait lasts before the loop looks again (node/mod.rs: POLL).
 POLL_MS = 20
-# The role code of a user's module process in status frames (node/mod.rs: USER_MODULE_ROLE).
+# The role code of a user's module process in status frames (mission/launch/src/role.rs: USER_MODULE_ROLE).
 USER_MODULE_ROLE = 0xFE
 # The built-in modules' names by slot (frames: ModuleId::name).
 BUILT_IN_NAMES = {0: "avoid", 1: "compass", 2: "mapnavi"}

@@ -16,7 +16,7 @@ use frames::{
     NodeStatusFrame, PotentialFrame, SensorFrame, Tick,
 };
 use ipc::{IpcNode, Publisher, RunId, Subscriber, Topic, WaitOutcome, Waiter};
-use launch::node::Role;
+use launch::role::Role;
 use map::scenario::Scenario;
 use mission::engine::{Engine, RunMethod, RunOptions};
 use std::path::{Path, PathBuf};
@@ -262,7 +262,7 @@ impl ModuleHarness {
         let role = MODULE_ROLES[slot];
         let child = Command::new(&self.program)
             .arg("node")
-            .arg(role.name())
+            .arg(role.as_str())
             .arg("--run-id")
             .arg(self.run.as_str())
             .arg("--scenario")
@@ -281,7 +281,7 @@ impl ModuleHarness {
             .env(launch::logs::FILTER_ENV, "warn")
             .stderr(Stdio::inherit())
             .spawn()
-            .with_context(|| format!("starting pfnav node {}", role.name()))?;
+            .with_context(|| format!("starting pfnav node {}", role.as_str()))?;
         self.children[slot] = Some(ModuleChild { child, generation });
         Ok(())
     }
@@ -307,7 +307,7 @@ impl ModuleHarness {
                 {
                     bail!(
                         "pfnav node {} ended at start: {exit}",
-                        MODULE_ROLES[slot].name()
+                        MODULE_ROLES[slot].as_str()
                     );
                 }
             }

@@ -164,7 +164,7 @@ pub fn measure(
         .iter()
         .zip(work)
         .map(|(role, work_ns)| ModuleSamples {
-            module: role.name().to_owned(),
+            module: role.as_str().to_owned(),
             work_ns,
             ..ModuleSamples::default()
         })

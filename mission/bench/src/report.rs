@@ -1761,13 +1761,20 @@ mod tests {
         let data = BenchData {
             transport_size: vec![
                 cell(SizedTransport::Iceoryx2, vec![10_000, 10_000, 12_000], 0.06),
-                cell(SizedTransport::UnixSocket, vec![40_000, 40_000, 41_000], 0.24),
+                cell(
+                    SizedTransport::UnixSocket,
+                    vec![40_000, 40_000, 41_000],
+                    0.24,
+                ),
             ],
             ..BenchData::default()
         };
         let report = BenchReport::from_data(&data);
         let section = report.transport_by_size.as_ref().unwrap();
-        assert_eq!(section.p50_ratio_iceoryx2_over_socket["65536_two_cores"], 0.25);
+        assert_eq!(
+            section.p50_ratio_iceoryx2_over_socket["65536_two_cores"],
+            0.25
+        );
         assert_eq!(
             section.throughput_ratio_iceoryx2_over_socket["65536_two_cores"],
             4.0
@@ -1780,7 +1787,10 @@ mod tests {
             text.contains("size 65536_two_cores: iceoryx2 / unix socket p50 latency 0.25"),
             "{text}"
         );
-        assert_eq!(BenchReport::from_data(&BenchData::default()).transport_by_size, None);
+        assert_eq!(
+            BenchReport::from_data(&BenchData::default()).transport_by_size,
+            None
+        );
     }
 
     #[test]

@@ -211,11 +211,11 @@ fn measure_kills(
             bail!(
                 "the restarted {} (generation {generation}) sent no frame within \
                  {RESTART_PATIENCE:?}",
-                MODULE_ROLES[slot].name()
+                MODULE_ROLES[slot].as_str()
             );
         };
         samples.push(RestartSample {
-            module: MODULE_ROLES[slot].name().to_owned(),
+            module: MODULE_ROLES[slot].as_str().to_owned(),
             reaped_ns: reaped_ns - killed_ns,
             cleaned_ns: cleaned_ns - killed_ns,
             spawned_ns: spawned_ns - killed_ns,

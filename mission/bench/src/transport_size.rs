@@ -347,8 +347,8 @@ pub fn measure_size_cell(
                             .with_context(|| format!("binding {}", socket.display()))?;
                         let peer = PeerProcess::spawn(program, &spec)
                             .context("starting the pong process")?;
-                        let mut stream = crate::transport::UnixSocketPing::accept(&listener)?
-                            .into_stream();
+                        let mut stream =
+                            crate::transport::UnixSocketPing::accept(&listener)?.into_stream();
                         let mut buffer = vec![0u8; size];
                         let samples = ping_loop(size, round_trips, |i| {
                             fill(as_uninit(&mut buffer), i);
@@ -399,7 +399,10 @@ mod tests {
     #[test]
     fn large_payloads_get_fewer_round_trips_but_at_least_two_hundred() {
         assert_eq!(round_trips_for(FRAME_BYTES, 20_000), 20_000);
-        assert_eq!(round_trips_for(64 * 1024, 20_000), 200.max(20_000 * FRAME_BYTES / 65_536));
+        assert_eq!(
+            round_trips_for(64 * 1024, 20_000),
+            200.max(20_000 * FRAME_BYTES / 65_536)
+        );
         assert_eq!(round_trips_for(1024 * 1024, 20_000), 200);
         assert_eq!(round_trips_for(1024 * 1024, 100), 100);
     }
@@ -419,8 +422,9 @@ mod tests {
             )
             .unwrap();
             let peer_run = run.clone();
-            let peer =
-                std::thread::spawn(move || iceoryx2_bytes_pong(&peer_run, size, SPIN_BUDGET, || true));
+            let peer = std::thread::spawn(move || {
+                iceoryx2_bytes_pong(&peer_run, size, SPIN_BUDGET, || true)
+            });
             assert_eq!(side.receive(&|| true).unwrap().map(|r| r.0), Some(READY));
             let (samples, wall_s) = ping_loop(size, 30, |i| {
                 side.send(size, i)?;

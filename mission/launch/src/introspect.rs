@@ -10,7 +10,7 @@
 //! and nothing in the run waits for it. No `/proc` command line is read.
 
 use crate::control::{RestartError, choose_run};
-use crate::node::{Role, USER_MODULE_ROLE};
+use crate::role::{Role, USER_MODULE_ROLE};
 use crate::supervisor::live_runs;
 use frames::{
     ActiveSetFrame, ComposedFrame, DirectionGrid, FrameHeader, LandmarkId, LandmarkReading,
@@ -124,7 +124,7 @@ pub struct RunSnapshot {
 /// The name of the process that reports `status`.
 fn role_name(status: &NodeStatusFrame) -> String {
     match Role::from_code(status.role) {
-        Some(role) => role.name().to_owned(),
+        Some(role) => role.as_str().to_owned(),
         None if status.role == USER_MODULE_ROLE || status.module != 0xFF => {
             ModuleId(status.module).name().to_owned()
         }

@@ -10,7 +10,8 @@
 //! refusal names the file, the line and what is wrong ([`LaunchError`]). [`Launch::load`] is the
 //! one check, made by `pfnav run --launch` before anything starts.
 
-use crate::node::{AVOID_MAX_AGE_TICKS, DEADMAN_TICKS, HEARTBEAT_NS, ModulePolicyArg, Role};
+use crate::node::{AVOID_MAX_AGE_TICKS, DEADMAN_TICKS, HEARTBEAT_NS, ModulePolicyArg};
+use crate::role::Role;
 use composer::{OnStale, StalenessPolicy};
 use frames::{MAX_MODULES, ModuleId, ModuleMask, PROCESS_NAME_LEN, TICK_PERIOD_NS};
 use map::params::ModuleSets;
@@ -95,7 +96,7 @@ pub struct ProcessSpec {
     /// A unique name (used by `--chaos`, `pfnav restart` and in the summary).
     pub name: String,
     /// The role it plays.
-    pub role: RoleName,
+    pub role: Role,
     /// Optional program and arguments replacing `pfnav node <role>`; the run's arguments
     /// (`--run-id`, `--scenario`, ...) are appended. For a module process of the user's own.
     /// The program (a path, or a name looked up in `PATH`) must be an executable file.
@@ -186,7 +187,7 @@ fn default_window() -> u64 {
 
 impl ProcessSpec {
     /// A process `name` of `role` with every default setting.
-    pub fn new(name: &str, role: RoleName) -> Self {
+    pub fn new(name: &str, role: Role) -> Self {
         Self {
             name: name.to_owned(),
             role,
@@ -211,7 +212,7 @@ impl ProcessSpec {
     /// `drop` for the others.
     pub fn on_stale(&self) -> OnStaleName {
         self.on_stale_name.unwrap_or(match self.role {
-            RoleName::Avoid => OnStaleName::Stop,
+            Role::Avoid => OnStaleName::Stop,
             _ => OnStaleName::Drop,
         })
     }
@@ -220,11 +221,10 @@ impl ProcessSpec {
     /// ticks: a module's `max_age_ticks`; for the composer and the driver the driver's deadman
     /// (the robot stops when commands are older).
     pub fn staleness_limit_ticks(&self) -> u64 {
-        match self.role {
-            RoleName::Driver | RoleName::Composer | RoleName::Recorder | RoleName::Bridge => {
-                DEADMAN_TICKS
-            }
-            _ => self.max_age_ticks,
+        if self.role.is_single() {
+            DEADMAN_TICKS
+        } else {
+            self.max_age_ticks
         }
     }
 
@@ -233,45 +233,6 @@ impl ProcessSpec {
     pub fn watchdog_ticks(&self) -> u64 {
         self.watchdog_ticks_setting
             .unwrap_or(self.staleness_limit_ticks() + WATCHDOG_MARGIN_TICKS)
-    }
-}
-
-/// A role as written in the file.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum RoleName {
-    /// The simulated robot.
-    Driver,
-    /// Avoid.
-    Avoid,
-    /// Compass.
-    Compass,
-    /// MapNavi.
-    Mapnavi,
-    /// The composer.
-    Composer,
-    /// A module that is not built in (needs `module`, its slot): the scenario's module in that
-    /// slot, built by the program's registry, or a program of one's own (`command`).
-    Module,
-    /// The recorder (`pfnav run --record`): writes the record from the topics.
-    Recorder,
-    /// The Foxglove bridge (`pfnav run --foxglove`): serves the run to viewers.
-    Bridge,
-}
-
-impl RoleName {
-    /// The name as written in the file.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Self::Driver => "driver",
-            Self::Avoid => "avoid",
-            Self::Compass => "compass",
-            Self::Mapnavi => "mapnavi",
-            Self::Composer => "composer",
-            Self::Module => "module",
-            Self::Recorder => "recorder",
-            Self::Bridge => "bridge",
-        }
     }
 }
 
@@ -535,16 +496,10 @@ impl Launch {
             if !names.insert(p.name.clone()) {
                 return at(Some("name"), "the name is used twice".into());
             }
-            if let Some(first) = self.process[..i].iter().find(|q| {
-                q.role == p.role
-                    && matches!(
-                        p.role,
-                        RoleName::Driver
-                            | RoleName::Composer
-                            | RoleName::Recorder
-                            | RoleName::Bridge
-                    )
-            }) {
+            if let Some(first) = self.process[..i]
+                .iter()
+                .find(|q| q.role == p.role && p.role.is_single())
+            {
                 return at(
                     Some("role"),
                     format!(
@@ -570,7 +525,7 @@ impl Launch {
                     ),
                 );
             }
-            if p.role == RoleName::Module {
+            if p.role == Role::Module {
                 // A built-in slot (Compass's 1, MapNavi's 2) is free for a module of the user's
                 // own that replaces the built-in process there; Avoid's (0) never is: the
                 // fail-safe rules below hold for pfnav's own Avoid only.
@@ -636,7 +591,7 @@ impl Launch {
                     ),
                 );
             }
-            if p.role != RoleName::Composer {
+            if p.role != Role::Composer {
                 if p.compose.is_some() {
                     return at(Some("compose"), "only the composer composes".into());
                 }
@@ -647,12 +602,7 @@ impl Launch {
                     );
                 }
             }
-            if p.standby
-                && (!matches!(
-                    p.role,
-                    RoleName::Avoid | RoleName::Compass | RoleName::Mapnavi
-                ) || !p.command.is_empty())
-            {
+            if p.standby && (p.role.builtin_module().is_none() || !p.command.is_empty()) {
                 return at(
                     Some("standby"),
                     "only a built-in module (avoid, compass, mapnavi) has a standby".into(),
@@ -683,7 +633,7 @@ impl Launch {
                     ),
                 );
             }
-            if p.role == RoleName::Avoid {
+            if p.role == Role::Avoid {
                 if p.on_stale() != OnStaleName::Stop {
                     return at(
                         Some("on_stale"),
@@ -718,13 +668,13 @@ impl Launch {
             }
         }
         for (role, why) in [
-            (RoleName::Driver, "it is the robot"),
-            (RoleName::Composer, "it commands the robot"),
+            (Role::Driver, "it is the robot"),
+            (Role::Composer, "it commands the robot"),
             (
-                RoleName::Avoid,
+                Role::Avoid,
                 "it is the fail-safe module: without it nothing stops the robot before a wall",
             ),
-            (RoleName::Mapnavi, "it leads the mission"),
+            (Role::Mapnavi, "it leads the mission"),
         ] {
             if !self.process.iter().any(|p| p.role == role) {
                 return Some(Problem::missing(format!(
@@ -739,11 +689,8 @@ impl Launch {
     /// The module slot of a module process.
     pub fn slot(&self, p: &ProcessSpec) -> Option<u8> {
         match p.role {
-            RoleName::Avoid => Some(ModuleId::AVOID.0),
-            RoleName::Compass => Some(ModuleId::COMPASS.0),
-            RoleName::Mapnavi => Some(ModuleId::MAPNAVI.0),
-            RoleName::Module => p.module,
-            RoleName::Driver | RoleName::Composer | RoleName::Recorder | RoleName::Bridge => None,
+            Role::Module => p.module,
+            role => role.builtin_module().map(|m| m.0),
         }
     }
 
@@ -773,7 +720,7 @@ impl Launch {
     /// when the run does not ask for it (it would have no file, or no address).
     pub fn with_observers(&self, record: bool, foxglove: bool) -> Self {
         let mut launch = self.clone();
-        for (role, wanted) in [(RoleName::Recorder, record), (RoleName::Bridge, foxglove)] {
+        for (role, wanted) in [(Role::Recorder, record), (Role::Bridge, foxglove)] {
             let has = launch.process.iter().any(|p| p.role == role);
             if !wanted {
                 launch.process.retain(|p| p.role != role);
@@ -821,7 +768,7 @@ impl Launch {
         for (i, p) in self.process.iter().enumerate() {
             match self.slot(p) {
                 Some(slot) if sets.by_slot(ModuleId(slot)).is_none() => {
-                    if p.role == RoleName::Module {
+                    if p.role == Role::Module {
                         return Err(refuse(
                             Some(i),
                             &p.name,
@@ -845,7 +792,7 @@ impl Launch {
         // Before the composer, as the built-in launch starts its modules.
         let at = kept
             .iter()
-            .position(|p| p.role == RoleName::Composer)
+            .position(|p| p.role == Role::Composer)
             .unwrap_or(kept.len());
         let mut added = Vec::new();
         for decl in &sets.modules {
@@ -864,7 +811,7 @@ impl Launch {
                     ),
                 ));
             }
-            let mut spec = ProcessSpec::new(&decl.name, RoleName::Module);
+            let mut spec = ProcessSpec::new(&decl.name, Role::Module);
             spec.module = Some(decl.slot.0);
             spec.priority = priority;
             added.push(spec);
@@ -975,22 +922,6 @@ fn entry_offset(source: &str, index: usize, field: Option<&str>) -> Option<usize
         .and_then(keyed)
         .or_else(|| table.iter().map(|(key, _)| key.span().start).min())
         .or(Some(entry.span().start))
-}
-
-impl RoleName {
-    /// The node role for a built-in role.
-    pub fn node_role(self) -> Option<Role> {
-        match self {
-            Self::Driver => Some(Role::Driver),
-            Self::Avoid => Some(Role::Avoid),
-            Self::Compass => Some(Role::Compass),
-            Self::Mapnavi => Some(Role::Mapnavi),
-            Self::Composer => Some(Role::Composer),
-            Self::Recorder => Some(Role::Recorder),
-            Self::Bridge => Some(Role::Bridge),
-            Self::Module => Some(Role::Module),
-        }
-    }
 }
 
 #[cfg(test)]
@@ -1454,13 +1385,13 @@ role = \"composer\"
     /// What every accepted description is: the rules of the module doc, as a reader checks them.
     fn check_accepted(launch: &Launch) -> Result<(), TestCaseError> {
         let count = |role| launch.process.iter().filter(|p| p.role == role).count();
-        prop_assert_eq!(count(RoleName::Driver), 1);
-        prop_assert_eq!(count(RoleName::Composer), 1);
-        prop_assert!(count(RoleName::Mapnavi) >= 1);
+        prop_assert_eq!(count(Role::Driver), 1);
+        prop_assert_eq!(count(Role::Composer), 1);
+        prop_assert!(count(Role::Mapnavi) >= 1);
         let names: BTreeSet<&str> = launch.names().into_iter().collect();
         prop_assert_eq!(names.len(), launch.process.len());
         for p in &launch.process {
-            if p.role == RoleName::Avoid {
+            if p.role == Role::Avoid {
                 prop_assert_eq!(p.on_stale(), OnStaleName::Stop);
                 prop_assert!(p.max_age_ticks <= AVOID_MAX_AGE_TICKS);
             }
@@ -1568,7 +1499,7 @@ role = \"composer\"
         let wall = &four.process[4];
         assert_eq!(
             (wall.role, wall.module, wall.priority),
-            (RoleName::Module, Some(3), 70)
+            (Role::Module, Some(3), 70)
         );
         assert!(wall.command.is_empty());
         let slots: Vec<u8> = four.module_policies().iter().map(|p| p.module.0).collect();

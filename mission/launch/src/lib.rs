@@ -5,7 +5,8 @@
 //! policy ([`restart_policy`]: window, most restarts, backoff, as a pure type), the request to
 //! a running supervisor to restart one of them ([`control`], for `pfnav restart`), and the
 //! process roles ([`node`]) that `pfnav node <role>` runs, each a thin loop over the pure crates
-//! and `ipc`. Only the supervisor starts or stops processes, and only it decides the active set;
+//! and `ipc`, named once by [`role::Role`] for the launch file, the command line and the status
+//! frames. Only the supervisor starts or stops processes, and only it decides the active set;
 //! the composer role's real-time loop does no allocation of its own, no lock, no blocking call
 //! and no logging.
 
@@ -15,5 +16,6 @@ pub mod launch;
 pub mod logs;
 pub mod node;
 pub mod restart_policy;
+pub mod role;
 pub mod status;
 pub mod supervisor;

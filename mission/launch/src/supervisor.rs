@@ -11,9 +11,10 @@
 //! kills and restarts a process that is alive but has published nothing for its watchdog limit.
 //! Every child is reaped, on every path (the process records kill and reap theirs on drop).
 
-use crate::launch::{ComposeName, Launch, ProcessSpec, RestartPolicy, RoleName};
+use crate::launch::{ComposeName, Launch, ProcessSpec, RestartPolicy};
 use crate::node::{HEARTBEAT_NS, Mode};
 use crate::restart_policy::{RestartDecision, RestartWindow};
+use crate::role::Role;
 use anyhow::{Context, bail};
 use frames::{
     ActiveSetFrame, MissionEventFrame, MissionEventKind, ModuleControlFrame, MotorCommand,
@@ -136,14 +137,14 @@ pub fn check_chaos(launch: &Launch, chaos: &[Chaos]) -> anyhow::Result<()> {
                 launch.names().join(", ")
             );
         };
-        if spec.restart == RestartPolicy::Never || spec.role == RoleName::Driver {
+        if spec.restart == RestartPolicy::Never || spec.role == Role::Driver {
             bail!(
                 "--chaos kill:{}:{}: process {:?} is never restarted (restart = \"never\"{}), so \
                  killing it would only end the run",
                 fault.name,
                 fault.every_ticks,
                 fault.name,
-                if spec.role == RoleName::Driver {
+                if spec.role == Role::Driver {
                     ", the driver is the robot"
                 } else {
                     ""
@@ -737,10 +738,7 @@ fn wait_for_recorder(
     ports: &Ports,
     progress: bool,
 ) -> anyhow::Result<()> {
-    let Some(p) = processes
-        .iter_mut()
-        .find(|p| p.spec.role == RoleName::Recorder)
-    else {
+    let Some(p) = processes.iter_mut().find(|p| p.spec.role == Role::Recorder) else {
         return Ok(());
     };
     let deadline = Instant::now() + RECORDER_END_GRACE;
@@ -853,12 +851,8 @@ fn spawn(
 ) -> anyhow::Result<Process> {
     let exe = std::env::current_exe().context("finding the pfnav binary")?;
     let mut command = if spec.command.is_empty() {
-        let role = spec
-            .role
-            .node_role()
-            .expect("every role a launch names but a command's is a node role");
         let mut c = Command::new(&exe);
-        c.arg("node").arg(role.name());
+        c.arg("node").arg(spec.role.as_str());
         c
     } else {
         let mut c = Command::new(&spec.command[0]);
@@ -902,11 +896,11 @@ fn spawn(
         let cpus: Vec<String> = spec.cpus.iter().map(ToString::to_string).collect();
         command.arg("--cpus").arg(cpus.join(","));
     }
-    if let (RoleName::Module, Some(slot)) = (spec.role, spec.module) {
+    if let (Role::Module, Some(slot)) = (spec.role, spec.module) {
         command.arg("--slot").arg(slot.to_string());
     }
     match spec.role {
-        RoleName::Composer => {
+        Role::Composer => {
             for policy in launch.module_policies() {
                 command.arg("--module").arg(policy.to_string());
             }
@@ -920,17 +914,17 @@ fn spawn(
                 command.arg("--compose-deadline-ms").arg(ms.to_string());
             }
         }
-        RoleName::Recorder => {
+        Role::Recorder => {
             if let Some(path) = &options.record {
                 command.arg("--record").arg(path);
             }
         }
-        RoleName::Bridge => {
+        Role::Bridge => {
             if let Some(addr) = &options.foxglove {
                 command.arg("--foxglove").arg(addr);
             }
         }
-        RoleName::Driver if options.record.is_some() && options.mode == Mode::Lockstep => {
+        Role::Driver if options.record.is_some() && options.mode == Mode::Lockstep => {
             command.arg("--wait-for-recorder");
         }
         _ => {}
@@ -1471,11 +1465,7 @@ fn take_over(
     dead.ended = Totals::default();
     let mut notice = RunNoticeFrame {
         kind: NoticeKind::Restart.code(),
-        role: promoted
-            .spec
-            .role
-            .node_role()
-            .map_or(crate::node::USER_MODULE_ROLE, |r| r.code()),
+        role: promoted.spec.role.code(),
         module: ctx.launch.slot(&promoted.spec).unwrap_or(0xFF),
         generation: promoted.generation,
         ..RunNoticeFrame::default()
@@ -1510,7 +1500,7 @@ fn schedule_restart(
             p.spec.watchdog_ticks()
         )
     };
-    if p.spec.role == RoleName::Driver {
+    if p.spec.role == Role::Driver {
         let why = match reason {
             Some(KillReason::Watchdog) => format!("was killed: {}", silent()),
             _ => format!("ended: {exit}"),
@@ -1520,7 +1510,7 @@ fn schedule_restart(
             p.pid
         );
     }
-    if p.spec.role == RoleName::Recorder && reason.is_none() && exit.code().is_some() {
+    if p.spec.role == Role::Recorder && reason.is_none() && exit.code().is_some() {
         // It ended by itself, not by a signal: it could not write the record (its message is
         // in its log). Restarting it would only lose more: the run ends here.
         bail!(
@@ -1530,7 +1520,7 @@ fn schedule_restart(
     }
     let restart = match (reason, p.spec.restart) {
         // The bridge serves viewers only: whatever its policy, it comes back.
-        _ if p.spec.role == RoleName::Bridge => true,
+        _ if p.spec.role == Role::Bridge => true,
         (_, RestartPolicy::Never) => false,
         (Some(_), _) => true,
         (None, RestartPolicy::OnFailure) => !exit.success(),
@@ -1572,7 +1562,7 @@ fn schedule_restart(
         }
         RestartDecision::GiveUp { deaths } => deaths,
     };
-    if p.spec.role == RoleName::Bridge {
+    if p.spec.role == Role::Bridge {
         // Its restarts never stop the run: it stays down, the robot goes on.
         eprintln!(
             "\npfnav: warning: the Foxglove bridge died {deaths} times within {} s: not \
@@ -1648,11 +1638,7 @@ fn start_due(
         p.restarts += 1;
         let mut notice = RunNoticeFrame {
             kind: NoticeKind::Restart.code(),
-            role: p
-                .spec
-                .role
-                .node_role()
-                .map_or(crate::node::USER_MODULE_ROLE, |r| r.code()),
+            role: p.spec.role.code(),
             module: ctx.launch.slot(&p.spec).unwrap_or(0xFF),
             generation: p.generation,
             ..RunNoticeFrame::default()
@@ -1704,9 +1690,7 @@ fn answer_restart_requests(
         }
         let outcome = match processes.iter_mut().find(|p| p.spec.name == name) {
             None => RestartOutcome::UnknownProcess,
-            Some(p)
-                if p.spec.restart == RestartPolicy::Never || p.spec.role == RoleName::Driver =>
-            {
+            Some(p) if p.spec.restart == RestartPolicy::Never || p.spec.role == Role::Driver => {
                 RestartOutcome::NotRestartable
             }
             Some(p)
@@ -1963,7 +1947,7 @@ mod tests {
         // The bridge serves viewers only: past its limit it stays down and the run goes on.
         let mut bridge = reaped("composer", "");
         bridge.spec.name = "bridge".to_owned();
-        bridge.spec.role = RoleName::Bridge;
+        bridge.spec.role = Role::Bridge;
         bridge.spec.max_restarts = 1;
         bridge.recent_restarts = RestartWindow::for_process(&bridge.spec);
         schedule_restart(&mut bridge, killed_by_sigkill(), None, now).unwrap();

@@ -80,9 +80,8 @@ pub use port::{
     Subscriber, answers_service_name, open_data_service, open_event_service, qos_of,
 };
 pub use root_dir::{
-    FALLBACK_PARENT, LEGACY_FALLBACK_PARENT, ROOT_IN_RUNTIME_DIR, effective_uid, ensure_private_dir,
-    fallback_root, legacy_fallback_root,
-    private_root, private_roots, root_for,
+    FALLBACK_PARENT, LEGACY_FALLBACK_PARENT, ROOT_IN_RUNTIME_DIR, effective_uid,
+    ensure_private_dir, fallback_root, legacy_fallback_root, private_root, private_roots, root_for,
 };
 pub use rt::{
     RtError, allowed_cpus, ignore_file_size_signal, lock_memory, monotonic_ns, realtime_ns,

@@ -16,6 +16,8 @@ use mission::engine::RunMethod;
 use mission::registry::Registry;
 use modules::Behaviour;
 use std::process::ExitCode;
+
+use crate::role::Role;
 use std::time::Duration;
 
 mod bridge;
@@ -37,11 +39,6 @@ pub use driver::{AVOID_MAX_AGE_TICKS, DEADMAN_TICKS};
 /// stopped).
 pub const HEARTBEAT_NS: u64 = 100_000_000;
 
-/// The role code of a module that is not built in (`role = "module"`: a registered module,
-/// [`Role::Module`], or a program of the user's own given as `command`) in status frames and
-/// notices; its slot says which module it is.
-pub const USER_MODULE_ROLE: u8 = 0xFE;
-
 /// How a run keeps time.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Mode {
@@ -49,74 +46,6 @@ pub enum Mode {
     Lockstep,
     /// 50 ms wall-clock ticks on an absolute-time grid.
     Realtime,
-}
-
-/// The role a `pfnav node` process plays.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum Role {
-    /// The simulated robot: plant, sensors, ground-truth metrics.
-    Driver,
-    /// The Avoid module.
-    Avoid,
-    /// The Compass module.
-    Compass,
-    /// The MapNavi module.
-    Mapnavi,
-    /// A module the scenario declares in `--slot`, built by the program's registry
-    /// ([`main_with`]).
-    Module,
-    /// The composer.
-    Composer,
-    /// The recorder: writes the run's record from the topics (`--record`).
-    Recorder,
-    /// The Foxglove bridge: serves the run over Foxglove's WebSocket protocol (`--foxglove`).
-    Bridge,
-}
-
-impl Role {
-    /// The role's code in status frames.
-    pub const fn code(self) -> u8 {
-        match self {
-            Self::Driver => 0,
-            Self::Avoid => 1,
-            Self::Compass => 2,
-            Self::Mapnavi => 3,
-            Self::Module => USER_MODULE_ROLE,
-            Self::Composer => 4,
-            Self::Recorder => 5,
-            Self::Bridge => 6,
-        }
-    }
-
-    /// The role's name as on the command line.
-    pub const fn name(self) -> &'static str {
-        match self {
-            Self::Driver => "driver",
-            Self::Avoid => "avoid",
-            Self::Compass => "compass",
-            Self::Mapnavi => "mapnavi",
-            Self::Module => "module",
-            Self::Composer => "composer",
-            Self::Recorder => "recorder",
-            Self::Bridge => "bridge",
-        }
-    }
-
-    /// The role with `code`.
-    pub fn from_code(code: u8) -> Option<Self> {
-        [
-            Self::Driver,
-            Self::Avoid,
-            Self::Compass,
-            Self::Mapnavi,
-            Self::Module,
-            Self::Composer,
-            Self::Recorder,
-            Self::Bridge,
-        ]
-        .into_iter()
-        .find(|r| r.code() == code)
-    }
 }
 
 /// Arguments every role takes (the supervisor writes them).
@@ -244,11 +173,9 @@ fn module_of(
     scenario: &scenario::Scenario,
     registry: &Registry,
 ) -> anyhow::Result<Box<dyn Behaviour>> {
-    let slot = match args.role {
-        Role::Avoid => frames::ModuleId::AVOID,
-        Role::Compass => frames::ModuleId::COMPASS,
-        Role::Mapnavi => frames::ModuleId::MAPNAVI,
-        _ => frames::ModuleId(args.slot.context("a module process needs --slot")?),
+    let slot = match args.role.builtin_module() {
+        Some(slot) => slot,
+        None => frames::ModuleId(args.slot.context("a module process needs --slot")?),
     };
     let decl = scenario.module_sets.by_slot(slot).with_context(|| {
         format!(
@@ -267,7 +194,7 @@ fn serve(
 ) -> anyhow::Result<ExitCode> {
     // A node never outlives its supervisor.
     tracing::info!(
-        role = args.role.name(),
+        role = args.role.as_str(),
         generation = args.generation,
         pid = std::process::id(),
         run = %args.run_id,
@@ -284,7 +211,7 @@ fn serve(
     let kind = if args.standby { "-standby" } else { "" };
     let node = IpcNode::create(
         &run,
-        &format!("{}{kind}-{}", args.role.name(), args.generation),
+        &format!("{}{kind}-{}", args.role.as_str(), args.generation),
     )
     .context("creating the iceoryx2 node")?;
     let mut status = Status::open(&node, &args)?;
@@ -349,11 +276,9 @@ impl Status {
         let publisher = node
             .publisher::<NodeStatusFrame>(Topic::Status)
             .context("opening the status topic")?;
-        let module = match args.role {
-            Role::Avoid => 0,
-            Role::Compass => 1,
-            Role::Mapnavi => 2,
-            Role::Module => args.slot.unwrap_or(0xFF),
+        let module = match (args.role, args.role.builtin_module()) {
+            (_, Some(slot)) => slot.0,
+            (Role::Module, None) => args.slot.unwrap_or(0xFF),
             _ => 0xFF,
         };
         let mut status = Self {

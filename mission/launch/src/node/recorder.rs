@@ -13,6 +13,7 @@
 //! buffer ahead): the record of a lockstep run has every tick, kills or not.
 
 use super::{NodeArgs, POLL, Status};
+use crate::role::Role;
 use anyhow::Context;
 use frames::{
     ComposedFrame, MAX_MODULES, NodeState, NodeStatusFrame, NoticeKind, PoseFrame,
@@ -246,7 +247,7 @@ impl Recording {
         let mut misses = Vec::new();
         inputs.status.drain(|s| {
             // The driver's real-time misses (the composer's come with its ticks, exactly).
-            if s.role == super::Role::Driver.code() {
+            if s.role == Role::Driver.code() {
                 let seen = self.written.misses.entry(s.pid).or_insert(0);
                 if s.deadline_misses > *seen {
                     misses.push((s.header.tick, s.deadline_misses - *seen, s.max_lateness_ns));
@@ -431,27 +432,16 @@ impl Recording {
     }
 }
 
-/// The record's name of the process with launch role code `role` and module slot `module`
-/// ([`super::USER_MODULE_ROLE`] for a module process of the user's own).
+/// The record's name of the process with role code `role` and module slot `module` in a
+/// notice (see [`Role::process_role`]).
 fn process_role(role: u8, module: u8) -> Option<ProcessRole> {
-    if role == super::USER_MODULE_ROLE {
-        return Some(ProcessRole::Module(module));
-    }
-    Some(match super::Role::from_code(role)? {
-        super::Role::Driver => ProcessRole::Driver,
-        super::Role::Composer => ProcessRole::Composer,
-        super::Role::Recorder => ProcessRole::Recorder,
-        super::Role::Bridge => ProcessRole::Bridge,
-        super::Role::Avoid | super::Role::Compass | super::Role::Mapnavi | super::Role::Module => {
-            ProcessRole::Module(module)
-        }
-    })
+    Some(Role::from_code(role)?.process_role(module))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::launch::{Launch, RestartPolicy, RoleName};
+    use crate::launch::{Launch, RestartPolicy};
 
     #[test]
     fn record_and_foxglove_add_their_observers_after_the_composer_and_only_then() {
@@ -461,7 +451,7 @@ mod tests {
         let both = launch.with_observers(true, true);
         assert_eq!(
             roles(&both)[roles(&launch).len()..],
-            [RoleName::Recorder, RoleName::Bridge]
+            [Role::Recorder, Role::Bridge]
         );
         assert!(
             both.process[roles(&launch).len()..]
@@ -476,38 +466,14 @@ mod tests {
     #[test]
     fn notices_name_every_process_the_record_knows() {
         let cases = [
+            (Role::Driver.code(), 0xFF, Some(ProcessRole::Driver)),
+            (Role::Avoid.code(), 0, Some(ProcessRole::Module(0))),
+            (Role::Mapnavi.code(), 2, Some(ProcessRole::Module(2))),
+            (Role::Composer.code(), 0xFF, Some(ProcessRole::Composer)),
+            (Role::Recorder.code(), 0xFF, Some(ProcessRole::Recorder)),
+            (Role::Bridge.code(), 0xFF, Some(ProcessRole::Bridge)),
             (
-                super::super::Role::Driver.code(),
-                0xFF,
-                Some(ProcessRole::Driver),
-            ),
-            (
-                super::super::Role::Avoid.code(),
-                0,
-                Some(ProcessRole::Module(0)),
-            ),
-            (
-                super::super::Role::Mapnavi.code(),
-                2,
-                Some(ProcessRole::Module(2)),
-            ),
-            (
-                super::super::Role::Composer.code(),
-                0xFF,
-                Some(ProcessRole::Composer),
-            ),
-            (
-                super::super::Role::Recorder.code(),
-                0xFF,
-                Some(ProcessRole::Recorder),
-            ),
-            (
-                super::super::Role::Bridge.code(),
-                0xFF,
-                Some(ProcessRole::Bridge),
-            ),
-            (
-                super::super::USER_MODULE_ROLE,
+                crate::role::USER_MODULE_ROLE,
                 5,
                 Some(ProcessRole::Module(5)),
             ),

@@ -16,6 +16,7 @@ use frames::{
     NodeStatusFrame, PotentialFrame, SensorFrame, Tick,
 };
 use ipc::{IpcNode, Publisher, RunId, Subscriber, Topic, WaitOutcome, Waiter};
+use launch::node::{Compose, Mode, NodeArgs};
 use launch::role::Role;
 use map::scenario::Scenario;
 use mission::engine::{Engine, RunMethod, RunOptions};
@@ -204,21 +205,15 @@ impl ModuleHarness {
             commands: ports.node.subscriber(Topic::Command)?,
             command_waiter: ports.node.waiter(&[Topic::Command])?,
         };
+        let mut args = NodeArgs::new(Role::Composer, self.run.as_str(), &self.scenario_spec);
+        args.mode = Mode::Realtime;
+        args.priority = 80;
+        args.compose = <Compose as clap::ValueEnum>::from_str(compose, false)
+            .map_err(|e| anyhow::anyhow!("--compose {compose:?}: {e}"))?;
+        args.compose_deadline_ms = deadline_ms;
         let child = Command::new(&self.program)
             .arg("node")
-            .arg("composer")
-            .arg("--run-id")
-            .arg(self.run.as_str())
-            .arg("--scenario")
-            .arg(&self.scenario_spec)
-            .arg("--mode")
-            .arg("realtime")
-            .arg("--priority")
-            .arg("80")
-            .arg("--compose")
-            .arg(compose)
-            .arg("--compose-deadline-ms")
-            .arg(deadline_ms.to_string())
+            .args(args.to_args())
             .stdin(Stdio::null())
             .stdout(Stdio::null())
             .stderr(Stdio::null())
@@ -260,21 +255,14 @@ impl ModuleHarness {
     /// Starts slot `slot`'s module with `generation`.
     fn spawn(&mut self, slot: usize, generation: u32) -> anyhow::Result<()> {
         let role = MODULE_ROLES[slot];
+        let mut args = NodeArgs::new(role, self.run.as_str(), &self.scenario_spec);
+        args.seed = SEED;
+        args.mode = Mode::Realtime;
+        args.generation = generation;
+        args.priority = self.module_priority;
         let child = Command::new(&self.program)
             .arg("node")
-            .arg(role.as_str())
-            .arg("--run-id")
-            .arg(self.run.as_str())
-            .arg("--scenario")
-            .arg(&self.scenario_spec)
-            .arg("--seed")
-            .arg(SEED.to_string())
-            .arg("--mode")
-            .arg("realtime")
-            .arg("--generation")
-            .arg(generation.to_string())
-            .arg("--priority")
-            .arg(self.module_priority.to_string())
+            .args(args.to_args())
             .stdin(Stdio::null())
             .stdout(Stdio::null())
             // Its warnings show on the benchmark's stderr; its start and end (info) do not.

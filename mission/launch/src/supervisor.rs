@@ -12,7 +12,7 @@
 //! Every child is reaped, on every path (the process records kill and reap theirs on drop).
 
 use crate::launch::{ComposeName, Launch, ProcessSpec, RestartPolicy};
-use crate::node::{HEARTBEAT_NS, Mode};
+use crate::node::{Compose, HEARTBEAT_NS, Mode, NodeArgs};
 use crate::restart_policy::{RestartDecision, RestartWindow};
 use crate::role::Role;
 use anyhow::{Context, bail};
@@ -834,6 +834,66 @@ struct Outcome {
     mode_checks: Vec<ModeCheck>,
 }
 
+/// What one start of a process is given besides its launch entry and the run's options.
+#[derive(Clone, Copy, Debug)]
+struct Start {
+    generation: u32,
+    start_ns: u64,
+    start_unix_ns: u64,
+    input_log: Option<std::os::fd::RawFd>,
+    standby: bool,
+}
+
+/// The arguments of `spec`'s process in run `run` (see [`spawn`]): the run's, its launch entry's
+/// and, by role, the composer's module policies and timing, the recorder's file, the bridge's
+/// address and a lockstep driver's wait for the recorder.
+fn node_args(
+    run: &RunId,
+    spec: &ProcessSpec,
+    launch: &Launch,
+    options: &SuperviseOptions,
+    start: Start,
+) -> NodeArgs {
+    let mut args = NodeArgs::new(spec.role, run.as_str(), &options.scenario_spec);
+    args.seed = options.seed;
+    args.method = options.method;
+    args.mode = options.mode;
+    args.generation = start.generation;
+    args.priority = spec.priority;
+    args.start_ns = start.start_ns;
+    args.start_unix_ns = start.start_unix_ns;
+    args.cpus.clone_from(&spec.cpus);
+    args.input_log_fd = start.input_log;
+    args.standby = start.input_log.is_some() && start.standby;
+    if options.mode == Mode::Lockstep {
+        args.spin_us = options.lockstep_spin_us;
+    }
+    if spec.role == Role::Module {
+        args.slot = spec.module;
+    }
+    match spec.role {
+        Role::Composer => {
+            args.modules = launch.module_policies();
+            if let Some(compose) = spec.compose {
+                args.compose = match compose {
+                    ComposeName::OnAnswers => Compose::OnAnswers,
+                    ComposeName::FixedOffset => Compose::FixedOffset,
+                };
+            }
+            if let Some(ms) = spec.compose_deadline_ms {
+                args.compose_deadline_ms = ms;
+            }
+        }
+        Role::Recorder => args.record.clone_from(&options.record),
+        Role::Bridge => args.foxglove.clone_from(&options.foxglove),
+        Role::Driver => {
+            args.wait_for_recorder = options.record.is_some() && options.mode == Mode::Lockstep;
+        }
+        Role::Avoid | Role::Compass | Role::Mapnavi | Role::Module => {}
+    }
+    args
+}
+
 /// Starts one process of the launch: generation `generation`, on the run's real-time grid
 /// `start_ns` (0 before the go); a module with a standby gets its input log (`input_log`), and
 /// `standby` starts the standby.
@@ -850,85 +910,28 @@ fn spawn(
     standby: bool,
 ) -> anyhow::Result<Process> {
     let exe = std::env::current_exe().context("finding the pfnav binary")?;
+    let args = node_args(
+        run,
+        spec,
+        launch,
+        options,
+        Start {
+            generation,
+            start_ns,
+            start_unix_ns,
+            input_log,
+            standby,
+        },
+    );
     let mut command = if spec.command.is_empty() {
         let mut c = Command::new(&exe);
-        c.arg("node").arg(spec.role.as_str());
+        c.arg("node").args(args.to_args());
         c
     } else {
         let mut c = Command::new(&spec.command[0]);
-        c.args(&spec.command[1..]);
+        c.args(&spec.command[1..]).args(args.to_run_args());
         c
     };
-    command
-        .arg("--run-id")
-        .arg(run.as_str())
-        .arg("--scenario")
-        .arg(&options.scenario_spec)
-        .arg("--seed")
-        .arg(options.seed.to_string())
-        .arg("--method")
-        .arg(options.method.name())
-        .arg("--mode")
-        .arg(match options.mode {
-            Mode::Lockstep => "lockstep",
-            Mode::Realtime => "realtime",
-        })
-        .arg("--generation")
-        .arg(generation.to_string())
-        .arg("--priority")
-        .arg(spec.priority.to_string())
-        .arg("--start-ns")
-        .arg(start_ns.to_string())
-        .arg("--start-unix-ns")
-        .arg(start_unix_ns.to_string());
-    if let Some(fd) = input_log {
-        command.arg("--input-log-fd").arg(fd.to_string());
-        if standby {
-            command.arg("--standby");
-        }
-    }
-    if options.mode == Mode::Lockstep && options.lockstep_spin_us > 0 {
-        command
-            .arg("--spin-us")
-            .arg(options.lockstep_spin_us.to_string());
-    }
-    if !spec.cpus.is_empty() {
-        let cpus: Vec<String> = spec.cpus.iter().map(ToString::to_string).collect();
-        command.arg("--cpus").arg(cpus.join(","));
-    }
-    if let (Role::Module, Some(slot)) = (spec.role, spec.module) {
-        command.arg("--slot").arg(slot.to_string());
-    }
-    match spec.role {
-        Role::Composer => {
-            for policy in launch.module_policies() {
-                command.arg("--module").arg(policy.to_string());
-            }
-            if let Some(compose) = spec.compose {
-                command.arg("--compose").arg(match compose {
-                    ComposeName::OnAnswers => "on-answers",
-                    ComposeName::FixedOffset => "fixed-offset",
-                });
-            }
-            if let Some(ms) = spec.compose_deadline_ms {
-                command.arg("--compose-deadline-ms").arg(ms.to_string());
-            }
-        }
-        Role::Recorder => {
-            if let Some(path) = &options.record {
-                command.arg("--record").arg(path);
-            }
-        }
-        Role::Bridge => {
-            if let Some(addr) = &options.foxglove {
-                command.arg("--foxglove").arg(addr);
-            }
-        }
-        Role::Driver if options.record.is_some() && options.mode == Mode::Lockstep => {
-            command.arg("--wait-for-recorder");
-        }
-        _ => {}
-    }
     // Its stdout and stderr (its log, a panic, its last error) go to its own file of the run's
     // directory, every generation appended; its log filter is the supervisor's.
     command
@@ -1906,6 +1909,69 @@ mod tests {
     fn killed_by_sigkill() -> ExitStatus {
         use std::os::unix::process::ExitStatusExt;
         ExitStatus::from_raw(libc::SIGKILL)
+    }
+
+    #[test]
+    fn each_process_is_given_the_runs_and_its_roles_arguments() {
+        let launch = Launch::builtin().with_observers(true, true);
+        let run = RunId::new("r7").unwrap();
+        let mut options = SuperviseOptions {
+            scenario_spec: "corridor".into(),
+            method: RunMethod::Sa,
+            seed: 9,
+            mode: Mode::Lockstep,
+            progress: false,
+            chaos: Vec::new(),
+            record: Some("/tmp/r7.pfrec".into()),
+            foxglove: Some("127.0.0.1:0".into()),
+            lockstep_spin_us: DEFAULT_LOCKSTEP_SPIN_US,
+        };
+        let start = Start {
+            generation: 2,
+            start_ns: 5,
+            start_unix_ns: 6,
+            input_log: None,
+            standby: false,
+        };
+        let of = |role: Role, options: &SuperviseOptions, start: Start| {
+            let spec = launch.process.iter().find(|p| p.role == role).unwrap();
+            node_args(&run, spec, &launch, options, start)
+        };
+        let driver = of(Role::Driver, &options, start);
+        let mut expected = NodeArgs::new(Role::Driver, "r7", "corridor");
+        expected.seed = 9;
+        expected.method = RunMethod::Sa;
+        expected.generation = 2;
+        expected.start_ns = 5;
+        expected.start_unix_ns = 6;
+        expected.spin_us = DEFAULT_LOCKSTEP_SPIN_US;
+        expected.wait_for_recorder = true;
+        assert_eq!(driver, expected);
+        let composer = of(Role::Composer, &options, start);
+        assert_eq!(composer.modules, launch.module_policies());
+        assert_eq!(composer.priority, 80);
+        assert_eq!(of(Role::Recorder, &options, start).record, options.record);
+        assert_eq!(of(Role::Bridge, &options, start).foxglove, options.foxglove);
+        // A module with a standby: its input log, and `--standby` for the standby only.
+        let with_log = Start {
+            input_log: Some(4),
+            standby: true,
+            ..start
+        };
+        let standby = of(Role::Avoid, &options, with_log);
+        assert_eq!((standby.input_log_fd, standby.standby), (Some(4), true));
+        assert_eq!(of(Role::Avoid, &options, start).input_log_fd, None);
+        // A registered module's slot.
+        let mut module = ProcessSpec::new("wall", Role::Module);
+        module.module = Some(3);
+        assert_eq!(
+            node_args(&run, &module, &launch, &options, start).slot,
+            Some(3)
+        );
+        // Real time: no spin, and the driver does not wait for the recorder.
+        options.mode = Mode::Realtime;
+        let driver = of(Role::Driver, &options, start);
+        assert_eq!((driver.spin_us, driver.wait_for_recorder), (0, false));
     }
 
     #[test]

@@ -15,6 +15,7 @@ use map::scenario;
 use mission::engine::RunMethod;
 use mission::registry::Registry;
 use modules::Behaviour;
+use std::ffi::OsString;
 use std::process::ExitCode;
 
 use crate::role::Role;
@@ -48,8 +49,10 @@ pub enum Mode {
     Realtime,
 }
 
-/// Arguments every role takes (the supervisor writes them).
-#[derive(Debug, Clone, clap::Args)]
+/// Arguments every role takes. The supervisor and the bench write them with
+/// [`NodeArgs::to_args`], the one place that turns them into a command line, so a flag added
+/// here cannot be forgotten by one of them (a unit test parses `to_args` back).
+#[derive(Debug, Clone, PartialEq, clap::Args)]
 pub struct NodeArgs {
     /// The role to play.
     #[arg(value_enum)]
@@ -125,7 +128,128 @@ pub struct NodeArgs {
     pub spin_us: u64,
 }
 
+/// `pfnav node`'s arguments as a command of their own, for [`NodeArgs::new`] and the tests that
+/// parse [`NodeArgs::to_args`] back.
+#[derive(Debug, clap::Parser)]
+#[command(name = "node")]
+struct NodeCommand {
+    #[command(flatten)]
+    args: NodeArgs,
+}
+
 impl NodeArgs {
+    /// A process of `role` in run `run_id` on `scenario` with every other argument at its
+    /// default: clap's, parsed here, so the defaults are written once, on the fields above.
+    pub fn new(role: Role, run_id: &str, scenario: &str) -> Self {
+        let argv: [OsString; 4] = [
+            "node".into(),
+            role.as_str().into(),
+            format!("--run-id={run_id}").into(),
+            format!("--scenario={scenario}").into(),
+        ];
+        <NodeCommand as clap::Parser>::try_parse_from(argv)
+            .expect("a role, a run id and a scenario are all pfnav node needs")
+            .args
+    }
+
+    /// The command line of `pfnav node` for these arguments, after `node`: the role, then
+    /// [`NodeArgs::to_run_args`].
+    pub fn to_args(&self) -> Vec<OsString> {
+        let mut args = vec![OsString::from(self.role.as_str())];
+        args.extend(self.to_run_args());
+        args
+    }
+
+    /// The flags of these arguments, without the role: what a launch entry's `command` (a
+    /// module program of the user's own) is given after its own arguments. The run's arguments
+    /// (`--run-id`, `--scenario`, `--seed`, `--method`, `--mode`, `--generation`, `--priority`,
+    /// `--start-ns`, `--start-unix-ns`) are always written, since such a program may parse them
+    /// with defaults of its own (the Python kit's `parse_args` knows only those and `--cpus`);
+    /// the others only when they differ from their default, as the roles that need them take
+    /// them.
+    pub fn to_run_args(&self) -> Vec<OsString> {
+        // Every field, so that a new one does not compile until it is written below.
+        let Self {
+            role: _,
+            run_id,
+            scenario,
+            seed,
+            method,
+            mode,
+            generation,
+            start_ns,
+            start_unix_ns,
+            cpus,
+            priority,
+            slot,
+            modules,
+            record,
+            wait_for_recorder,
+            foxglove,
+            compose,
+            compose_deadline_ms,
+            standby,
+            input_log_fd,
+            timeout_ms,
+            spin_us,
+        } = self;
+        let defaults = Self::new(self.role, run_id, scenario);
+        let mut args: Vec<OsString> = Vec::new();
+        let mut flag = |name: &str, value: &dyn AsRef<std::ffi::OsStr>| {
+            args.push(format!("--{name}").into());
+            args.push(value.as_ref().to_owned());
+        };
+        flag("run-id", run_id);
+        flag("scenario", scenario);
+        flag("seed", &seed.to_string());
+        flag("method", &method.name());
+        flag("mode", &value_name(*mode));
+        flag("generation", &generation.to_string());
+        flag("priority", &priority.to_string());
+        flag("start-ns", &start_ns.to_string());
+        flag("start-unix-ns", &start_unix_ns.to_string());
+        if let Some(fd) = input_log_fd {
+            flag("input-log-fd", &fd.to_string());
+        }
+        if *spin_us != defaults.spin_us {
+            flag("spin-us", &spin_us.to_string());
+        }
+        if !cpus.is_empty() {
+            let cpus: Vec<String> = cpus.iter().map(ToString::to_string).collect();
+            flag("cpus", &cpus.join(","));
+        }
+        if let Some(slot) = slot {
+            flag("slot", &slot.to_string());
+        }
+        for policy in modules {
+            flag("module", &policy.to_string());
+        }
+        if *compose != defaults.compose {
+            flag("compose", &value_name(*compose));
+        }
+        if *compose_deadline_ms != defaults.compose_deadline_ms {
+            flag("compose-deadline-ms", &compose_deadline_ms.to_string());
+        }
+        if let Some(path) = record {
+            flag("record", path);
+        }
+        if let Some(addr) = foxglove {
+            flag("foxglove", addr);
+        }
+        if *timeout_ms != defaults.timeout_ms {
+            flag("timeout-ms", &timeout_ms.to_string());
+        }
+        for (set, name) in [
+            (*standby, "--standby"),
+            (*wait_for_recorder, "--wait-for-recorder"),
+        ] {
+            if set {
+                args.push(name.into());
+            }
+        }
+        args
+    }
+
     /// The spin before blocking of this process's waits ([`ipc::Spin`]): `--spin-us` in
     /// lockstep, none in real time.
     pub(crate) fn spin(&self) -> ipc::Spin {
@@ -135,6 +259,15 @@ impl NodeArgs {
         };
         ipc::Spin::new(Duration::from_micros(us))
     }
+}
+
+/// The name clap gives `value` on the command line.
+fn value_name(value: impl clap::ValueEnum) -> String {
+    value
+        .to_possible_value()
+        .expect("no value of ours is hidden from the command line")
+        .get_name()
+        .to_owned()
 }
 
 /// Runs `pfnav node ...` with the built-in modules.
@@ -402,6 +535,153 @@ pub(crate) fn start_unix_ns(args: &NodeArgs, go: &frames::ActiveSetFrame) -> u64
             } else {
                 now_unix.saturating_sub(now - start)
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ::composer::{OnStale, StalenessPolicy};
+    use frames::ModuleId;
+
+    fn parse(argv: Vec<OsString>) -> NodeArgs {
+        let mut full = vec![OsString::from("node")];
+        full.extend(argv);
+        <NodeCommand as clap::Parser>::try_parse_from(full)
+            .unwrap_or_else(|e| panic!("{e}"))
+            .args
+    }
+
+    /// Every field away from its default, so that a flag `to_args` forgot, or wrote in a form
+    /// clap does not read back, changes what parses.
+    fn every_field_set() -> NodeArgs {
+        NodeArgs {
+            role: Role::Module,
+            run_id: "r42".into(),
+            scenario: "mission/map/scenarios/x y.toml".into(),
+            seed: 7,
+            method: RunMethod::PmfOr,
+            mode: Mode::Realtime,
+            generation: 3,
+            start_ns: 11,
+            start_unix_ns: 13,
+            cpus: vec![0, 2],
+            priority: 70,
+            slot: Some(5),
+            modules: vec![
+                ModulePolicyArg {
+                    module: ModuleId::AVOID,
+                    policy: StalenessPolicy {
+                        max_age_ticks: 2,
+                        on_stale: OnStale::Stop,
+                    },
+                },
+                ModulePolicyArg {
+                    module: ModuleId(5),
+                    policy: StalenessPolicy {
+                        max_age_ticks: 4,
+                        on_stale: OnStale::Drop,
+                    },
+                },
+            ],
+            record: Some("/tmp/run 1.pfrec".into()),
+            wait_for_recorder: true,
+            foxglove: Some("127.0.0.1:8765".into()),
+            compose: Compose::FixedOffset,
+            compose_deadline_ms: 25,
+            standby: true,
+            input_log_fd: Some(9),
+            timeout_ms: 500,
+            spin_us: 200,
+        }
+    }
+
+    #[test]
+    fn to_args_parses_back_to_the_same_arguments_with_every_field_set() {
+        let args = every_field_set();
+        let defaults = NodeArgs::new(Role::Driver, "other", "other");
+        // The fixture really sets every field: each differs from its default.
+        let NodeArgs {
+            role,
+            run_id,
+            scenario,
+            seed,
+            method,
+            mode,
+            generation,
+            start_ns,
+            start_unix_ns,
+            cpus,
+            priority,
+            slot,
+            modules,
+            record,
+            wait_for_recorder,
+            foxglove,
+            compose,
+            compose_deadline_ms,
+            standby,
+            input_log_fd,
+            timeout_ms,
+            spin_us,
+        } = &args;
+        let differs = [
+            *role != defaults.role,
+            *run_id != defaults.run_id,
+            *scenario != defaults.scenario,
+            *seed != defaults.seed,
+            *method != defaults.method,
+            *mode != defaults.mode,
+            *generation != defaults.generation,
+            *start_ns != defaults.start_ns,
+            *start_unix_ns != defaults.start_unix_ns,
+            *cpus != defaults.cpus,
+            *priority != defaults.priority,
+            *slot != defaults.slot,
+            *modules != defaults.modules,
+            *record != defaults.record,
+            *wait_for_recorder != defaults.wait_for_recorder,
+            *foxglove != defaults.foxglove,
+            *compose != defaults.compose,
+            *compose_deadline_ms != defaults.compose_deadline_ms,
+            *standby != defaults.standby,
+            *input_log_fd != defaults.input_log_fd,
+            *timeout_ms != defaults.timeout_ms,
+            *spin_us != defaults.spin_us,
+        ];
+        assert!(differs.iter().all(|d| *d), "{differs:?}");
+        assert_eq!(parse(args.to_args()), args);
+        // Without the role, the flags are what a launch `command` is given.
+        assert_eq!(args.to_args()[1..], args.to_run_args()[..]);
+    }
+
+    #[test]
+    fn defaults_parse_back_and_the_run_arguments_are_always_written() {
+        for role in Role::ALL {
+            let args = NodeArgs::new(role, "r1", "corridor");
+            assert_eq!(args.role, role);
+            assert_eq!(parse(args.to_args()), args);
+            let written: Vec<String> = args
+                .to_run_args()
+                .iter()
+                .map(|a| a.to_string_lossy().into_owned())
+                .filter(|a| a.starts_with("--"))
+                .collect();
+            assert_eq!(
+                written,
+                [
+                    "--run-id",
+                    "--scenario",
+                    "--seed",
+                    "--method",
+                    "--mode",
+                    "--generation",
+                    "--priority",
+                    "--start-ns",
+                    "--start-unix-ns"
+                ]
+            );
         }
     }
 }

@@ -97,7 +97,8 @@ READY, TIMED_OUT, TERMINATE = "ready", "timed out", "terminate"
 
 
 def parse_args(argv):
-    """The arguments the supervisor appends to a launch `command` (supervisor.rs: spawn)."""
+    """The arguments the supervisor appends to a launch `command` (NodeArgs::to_run_args in
+    mission/launch/src/node/mod.rs, as supervisor.rs: node_args sets them for a module)."""
     parser = argparse.ArgumentParser(
         description="A pfnav behaviour module in Python: started by the supervisor of a run "
         "(a launch description's `command`), never by hand."
@@ -112,6 +113,10 @@ def parse_args(argv):
     parser.add_argument("--start-ns", type=int, default=0)
     parser.add_argument("--start-unix-ns", type=int, default=0)
     parser.add_argument("--cpus", default="")
+    # The launch entry's `module`, which run_module is given too; checked against it.
+    parser.add_argument("--slot", type=int, default=None)
+    # Lockstep: the Rust roles' spin before blocking; this loop blocks at once.
+    parser.add_argument("--spin-us", type=int, default=0)
     return parser.parse_args(argv)
 
 
@@ -412,6 +417,10 @@ def run_module(behaviour, slot: int, argv=None) -> int:
     its header (tick, sequence, generation, stamp) and its module slot, publishes it, and
     publishes its event (a `MissionEventKind` code in `frame.event`) on the events topic."""
     args = parse_args(sys.argv[1:] if argv is None else argv)
+    if args.slot is not None and args.slot != slot:
+        print(f"pfnav module: --slot {args.slot} is not this module's slot {slot}",
+              file=sys.stderr)
+        return 2
     # iceoryx2's own messages at warn and above, as the Rust processes keep them (its info
     # messages, such as each dead node it cleans up, stay out of the log); IOX2_LOG_LEVEL may
     # say otherwise.

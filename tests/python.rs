@@ -452,18 +452,17 @@ fn a_layout_difference_is_named_by_its_frame_and_field() {
              offset is 552 in Rust, 9999 in Python"
         )]
     );
+    // The status frame's present version, whichever it is, renamed to an older one.
+    let current = type_name_of::<frames::NodeStatusFrame>();
+    let older = "pfnav.NodeStatusFrame.v0";
     let mut renamed = good.clone();
-    let status = renamed
-        .as_object_mut()
-        .unwrap()
-        .remove("pfnav.NodeStatusFrame.v2")
-        .unwrap();
-    renamed["pfnav.NodeStatusFrame.v1"] = status;
+    let status = renamed.as_object_mut().unwrap().remove(current).unwrap();
+    renamed[older] = status;
     let differences = layout_differences(&renamed);
     assert!(
-        differences[0].starts_with(
-            "pfnav.NodeStatusFrame.v2: Python's class NodeStatusFrame is pfnav.NodeStatusFrame.v1"
-        ),
+        differences[0].starts_with(&format!(
+            "{current}: Python's class NodeStatusFrame is {older}"
+        )),
         "{differences:?}"
     );
     let mut header = good;
@@ -478,7 +477,7 @@ fn a_layout_difference_is_named_by_its_frame_and_field() {
 }
 
 /// What `examples/python/pfnav/node.py` makes of run `run` and the topics with `paths`: its
-/// config prefix and root, service names and QoS.
+/// config prefix and root, service names, QoS and the frame type of each topic.
 fn python_joining(run: &str, paths: &[String]) -> Value {
     let script = "import json, sys\n\
         from pfnav import node\n\
@@ -493,6 +492,7 @@ fn python_joining(run: &str, paths: &[String]) -> Value {
             'names': {p: [node.service_name(run, p), node.service_name(run, p, event=True)]\n\
                       for p in paths},\n\
             'qos': {p: node.qos_of(p) for p in paths + potential},\n\
+            'frames': {t: c.TYPE_NAME for t, c in node.TOPIC_FRAMES.items()},\n\
         }))\n";
     let output = Command::new(python())
         .args(["-c", script, run])
@@ -569,7 +569,24 @@ fn the_python_modules_join_a_run_with_the_config_names_and_qos_of_ipc() {
             "{at}: qos_of({:?}) is not ipc::qos_of({topic:?})",
             topic.path()
         );
+        // The frame type: the typed topic's (ipc::topics), by the name Python knows it by.
+        let name = match topic {
+            Topic::Potential(_) => "potential".to_owned(),
+            _ => topic.path(),
+        };
+        assert_eq!(
+            python["frames"][&name],
+            topic.frame_type_name(),
+            "{at}: TOPIC_FRAMES[{name:?}] is not the frame of ipc::topics for {topic:?}"
+        );
     }
+    // And no topic Python knows but those.
+    assert_eq!(
+        python["frames"].as_object().map(|m| m.len()),
+        Some(Topic::all().len() - (frames::MAX_MODULES - 1)),
+        "{at}: TOPIC_FRAMES names a topic ipc does not have: {}",
+        python["frames"]
+    );
 }
 
 #[test]

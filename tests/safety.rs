@@ -72,7 +72,7 @@ fn five_nodes(guard: &ChildGuard) -> Vec<NodeProcess> {
         let run = ipc::RunId::new(&run_id).unwrap();
         let node = ipc::IpcNode::create(&run, "test-go-watch").unwrap();
         let pose = node
-            .subscriber::<frames::PoseFrame>(ipc::Topic::Pose)
+            .subscriber::<frames::PoseFrame>(ipc::topics::POSE)
             .unwrap();
         wait_until("the run is under way", Duration::from_secs(60), || {
             pose.latest().is_some_and(|p| p.header.tick >= 1)

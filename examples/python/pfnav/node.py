@@ -70,6 +70,24 @@ COMPOSED_QOS = dict(RECORDED_QOS, max_subscribers=8)
 # names.rs: Topic::is_recorded, by topic path.
 RECORDED_TOPICS = {"composed", "sensors", "pose", "notices"}
 
+# The frame each topic carries, by topic name ("potential" for every module's): topics.rs, the
+# typed topics (tests/python.rs compares the two). A port takes its frame type from here.
+TOPIC_FRAMES = {
+    "sensors": f.SensorFrame,
+    "potential": f.PotentialFrame,
+    "command": f.MotorCommand,
+    "active-set": f.ActiveSetFrame,
+    "control": f.ModuleControlFrame,
+    "events": f.MissionEventFrame,
+    "pose": f.PoseFrame,
+    "status": f.NodeStatusFrame,
+    "restart/request": f.RestartRequestFrame,
+    "restart/reply": f.RestartReplyFrame,
+    "composed": f.ComposedFrame,
+    "notices": f.RunNoticeFrame,
+    "record/progress": f.RecordProgressFrame,
+}
+
 
 def qos_of(topic: str) -> dict:
     """The QoS of the topic with path `topic` (port.rs: qos_of)."""
@@ -294,11 +312,13 @@ class Node:
             .open_or_create()
         )
 
-    def publisher(self, topic: str, frame_type, slot: int = 0) -> "Publisher":
-        return Publisher(self, topic, frame_type, slot)
+    def publisher(self, topic: str, slot: int = 0) -> "Publisher":
+        """A publisher of the topic's frames (TOPIC_FRAMES)."""
+        return Publisher(self, topic, TOPIC_FRAMES[topic], slot)
 
-    def subscriber(self, topic: str, frame_type, slot: int = 0) -> "Subscriber":
-        return Subscriber(self, topic, frame_type, slot)
+    def subscriber(self, topic: str, slot: int = 0) -> "Subscriber":
+        """A subscriber to the topic's frames (TOPIC_FRAMES)."""
+        return Subscriber(self, topic, TOPIC_FRAMES[topic], slot)
 
     def listener(self, topic: str, slot: int = 0):
         service = self._event_service(service_name(self.run_id, topic, slot, event=True))
@@ -351,7 +371,7 @@ class Status:
     """This process's status reports to the supervisor (node/mod.rs: Status)."""
 
     def __init__(self, node: Node, slot: int, generation: int):
-        self.publisher = node.publisher("status", f.NodeStatusFrame)
+        self.publisher = node.publisher("status")
         self.frame = f.NodeStatusFrame()
         self.frame.header.generation = generation
         self.frame.role = USER_MODULE_ROLE
@@ -451,10 +471,10 @@ def run_module(behaviour, slot: int, argv=None) -> int:
 
 def loop(node: Node, args, behaviour, slot: int, status: Status) -> None:
     """The module loop of mission/launch/src/node/module.rs, line for line."""
-    sensors = node.subscriber("sensors", f.SensorFrame)
-    control_sub = node.subscriber("control", f.ModuleControlFrame)
-    potential = node.publisher("potential", f.PotentialFrame, slot)
-    events = node.publisher("events", f.MissionEventFrame)
+    sensors = node.subscriber("sensors")
+    control_sub = node.subscriber("control")
+    potential = node.publisher("potential", slot)
+    events = node.publisher("events")
     waiter = Waiter(node, ["sensors", "control"])
     status.publish(f.NODE_READY)
 

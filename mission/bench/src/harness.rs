@@ -15,7 +15,7 @@ use frames::{
     ActiveSetFrame, MAX_MODULES, ModuleControlFrame, ModuleId, ModuleMask, MotorCommand, NodeState,
     NodeStatusFrame, PotentialFrame, SensorFrame, Tick,
 };
-use ipc::{IpcNode, Publisher, RunId, Subscriber, Topic, WaitOutcome, Waiter};
+use ipc::{IpcNode, Publisher, RunId, Subscriber, Topic, WaitOutcome, Waiter, topics};
 use launch::node::{Compose, Mode, NodeArgs};
 use launch::role::Role;
 use map::scenario::Scenario;
@@ -163,15 +163,15 @@ impl ModuleHarness {
             composer: None,
         };
         let node = IpcNode::create(&run, "bench-driver").context("creating the harness node")?;
-        let potential = |i: usize| node.subscriber(Topic::Potential(MODULE_IDS[i]));
+        let potential = |i: usize| node.subscriber(topics::potential(MODULE_IDS[i]));
         let mut potential_topics: Vec<Topic> = MODULE_IDS.map(Topic::Potential).to_vec();
         let potential_waiter = node.waiter(&potential_topics)?;
         potential_topics.push(Topic::Status);
         let ports = Ports {
-            sensors: node.publisher(Topic::Sensors)?,
-            control: node.publisher(Topic::Control)?,
+            sensors: node.publisher(topics::SENSORS)?,
+            control: node.publisher(topics::CONTROL)?,
             potentials: [potential(0)?, potential(1)?, potential(2)?],
-            status: node.subscriber(Topic::Status)?,
+            status: node.subscriber(topics::STATUS)?,
             potential_waiter,
             any_waiter: node.waiter(&potential_topics)?,
             node,
@@ -201,8 +201,8 @@ impl ModuleHarness {
     ) -> anyhow::Result<ComposerLink> {
         let ports = self.ports();
         let link = ComposerPorts {
-            active: ports.node.publisher(Topic::ActiveSet)?,
-            commands: ports.node.subscriber(Topic::Command)?,
+            active: ports.node.publisher(topics::ACTIVE_SET)?,
+            commands: ports.node.subscriber(topics::COMMAND)?,
             command_waiter: ports.node.waiter(&[Topic::Command])?,
         };
         let mut args = NodeArgs::new(Role::Composer, self.run.as_str(), &self.scenario_spec);

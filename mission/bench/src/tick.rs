@@ -17,7 +17,7 @@ use frames::{
     ActiveSetFrame, DirectionGrid, MAX_MODULES, ModuleId, ModuleMask, MotorCommand, PotentialFrame,
     TICK_PERIOD_NS, Tick,
 };
-use ipc::{IpcNode, OpenError, PublishError, Publisher, Subscriber, Topic};
+use ipc::{IpcNode, OpenError, PublishError, Publisher, Subscriber, topics};
 
 /// A command later than this after its grid point is a deadline miss, in ns. 5 ms is a tenth of
 /// the period: the driver has 45 ms left to act on the command before the next one.
@@ -84,7 +84,7 @@ impl TickWork {
     /// Opens the three module subscribers and the command publisher on `node`, and a
     /// [`TickComposer`] for the paper's grid with [`bench_active_set`] in force.
     pub fn open(node: &IpcNode) -> Result<Self, OpenError> {
-        let subscriber = |module| node.subscriber::<PotentialFrame>(Topic::Potential(module));
+        let subscriber = |module| node.subscriber::<PotentialFrame>(topics::potential(module));
         let grid = DirectionGrid::paper();
         let mut composer = TickComposer::new(ComposerConfig::DEFAULT, grid, DEFAULT_POLICIES);
         composer.offer_active_set(&bench_active_set());
@@ -94,7 +94,7 @@ impl TickWork {
                 subscriber(MODULES[1])?,
                 subscriber(MODULES[2])?,
             ],
-            publisher: node.publisher(Topic::Command)?,
+            publisher: node.publisher(topics::COMMAND)?,
             composer,
             scratch: PotentialFrame::empty(ModuleId::AVOID, grid),
             fresh_frames: 0,
@@ -168,7 +168,7 @@ pub fn module_feed(
     let node = IpcNode::create(run, "bench-module-feed")?;
     let publishers = MODULES
         .iter()
-        .map(|module| node.publisher::<PotentialFrame>(Topic::Potential(*module)))
+        .map(|module| node.publisher::<PotentialFrame>(topics::potential(*module)))
         .collect::<Result<Vec<_>, _>>()?;
     let grid = DirectionGrid::paper();
     let mut timer = ipc::PeriodicTimer::starting_at(grid_start_ns + FEED_OFFSET_NS, TICK_PERIOD_NS);
@@ -488,11 +488,11 @@ mod tests {
         {
             let node = IpcNode::create(&run, "tick-work-test").unwrap();
             let mut work = TickWork::open(&node).unwrap();
-            let commands = node.subscriber::<MotorCommand>(Topic::Command).unwrap();
+            let commands = node.subscriber::<MotorCommand>(topics::COMMAND).unwrap();
             let feeds: Vec<_> = MODULES
                 .iter()
                 .map(|m| {
-                    node.publisher::<PotentialFrame>(Topic::Potential(*m))
+                    node.publisher::<PotentialFrame>(topics::potential(*m))
                         .unwrap()
                 })
                 .collect();

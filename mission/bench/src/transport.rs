@@ -12,7 +12,7 @@
 //! the loaded case (the composer-tick section is the loaded one).
 
 use frames::{DirectionGrid, SensorFrame};
-use ipc::{IpcNode, Publisher, RunId, Subscriber, Topic, WaitOutcome, Waiter};
+use ipc::{IpcNode, Publisher, RunId, Subscriber, Topic, TypedTopic, WaitOutcome, Waiter, topics};
 use std::io::{Read, Write};
 use std::os::unix::net::{UnixListener, UnixStream};
 use std::path::Path;
@@ -20,10 +20,15 @@ use std::time::{Duration, Instant};
 
 /// Bytes moved each way per message: one `SensorFrame`.
 pub const FRAME_BYTES: usize = std::mem::size_of::<SensorFrame>();
+/// The pings: sensor frames on their own topic.
+pub const PINGS: TypedTopic<SensorFrame> = topics::SENSORS;
+/// The pongs: the same sensor frames, sent back on the command topic, which no command uses in
+/// a bench run of its own (so declared to carry them: [`TypedTopic::carrying`]).
+pub const PONGS: TypedTopic<SensorFrame> = TypedTopic::carrying(Topic::Command);
 /// The topic pings travel on.
-pub const PING_TOPIC: Topic = Topic::Sensors;
+pub const PING_TOPIC: Topic = PINGS.topic();
 /// The topic pongs travel back on.
-pub const PONG_TOPIC: Topic = Topic::Command;
+pub const PONG_TOPIC: Topic = PONGS.topic();
 /// Sequence number of the peer's "ready" pong.
 pub const READY: u64 = u64::MAX - 1;
 /// Sequence number of the benchmark's "quit" ping.
@@ -92,8 +97,8 @@ impl IceoryxPing {
         let open = |e: &dyn std::fmt::Display| PingError::Open(e.to_string());
         let node = IpcNode::create(run, "bench-ping").map_err(|e| open(&e))?;
         Ok(Self {
-            publisher: node.publisher(PING_TOPIC).map_err(|e| open(&e))?,
-            subscriber: node.subscriber(PONG_TOPIC).map_err(|e| open(&e))?,
+            publisher: node.publisher(PINGS).map_err(|e| open(&e))?,
+            subscriber: node.subscriber(PONGS).map_err(|e| open(&e))?,
             waiter: node.waiter(&[PONG_TOPIC]).map_err(|e| open(&e))?,
             _node: node,
         })
@@ -186,13 +191,9 @@ impl IceoryxPing {
 pub fn iceoryx2_pong(run: &RunId, keep_going: impl Fn() -> bool) -> Result<u64, PingError> {
     let open = |e: &dyn std::fmt::Display| PingError::Open(e.to_string());
     let node = IpcNode::create(run, "bench-pong").map_err(|e| open(&e))?;
-    let subscriber = node
-        .subscriber::<SensorFrame>(PING_TOPIC)
-        .map_err(|e| open(&e))?;
+    let subscriber = node.subscriber(PINGS).map_err(|e| open(&e))?;
     let waiter = node.waiter(&[PING_TOPIC]).map_err(|e| open(&e))?;
-    let publisher = node
-        .publisher::<SensorFrame>(PONG_TOPIC)
-        .map_err(|e| open(&e))?;
+    let publisher = node.publisher(PONGS).map_err(|e| open(&e))?;
     let send = |frame: &SensorFrame| {
         publisher.publish(frame).map_err(|e| PingError::Send {
             sequence: frame.header.sequence,

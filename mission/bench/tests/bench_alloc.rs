@@ -8,7 +8,7 @@ use bench::tick::bench_active_set;
 use bench::tick::{MODULES, TickWork, feed_frame};
 use composer::{ComposerConfig, DEFAULT_POLICIES, TickComposer};
 use frames::{DirectionGrid, PotentialFrame};
-use ipc::{IpcNode, RunId, Topic};
+use ipc::{IpcNode, RunId, topics};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
@@ -87,7 +87,7 @@ fn a_composer_tick_allocates_nothing() {
         let feeds: Vec<_> = MODULES
             .iter()
             .map(|m| {
-                node.publisher::<PotentialFrame>(Topic::Potential(*m))
+                node.publisher::<PotentialFrame>(topics::potential(*m))
                     .unwrap()
             })
             .collect();
@@ -159,7 +159,7 @@ fn a_publish_and_a_read_allocate_nothing() {
     let run = RunGuard(RunId::fresh());
     {
         let node = IpcNode::create(&run.0, "bench-alloc-port").unwrap();
-        let topic = Topic::Potential(MODULES[0]);
+        let topic = topics::potential(MODULES[0]);
         let publisher = node.publisher::<PotentialFrame>(topic).unwrap();
         let subscriber = node.subscriber::<PotentialFrame>(topic).unwrap();
         let mut frame = feed_frame(MODULES[0], DirectionGrid::paper(), 0, 0);

@@ -6,7 +6,7 @@
 
 use crate::supervisor::live_runs;
 use frames::{RestartOutcome, RestartReplyFrame, RestartRequestFrame};
-use ipc::{IpcNode, RunId, Topic, WaitOutcome};
+use ipc::{IpcNode, RunId, Topic, WaitOutcome, topics};
 use std::time::{Duration, Instant};
 
 /// How long to wait for the supervisor's answer: it answers within one loop (50 ms) plus the
@@ -216,13 +216,13 @@ fn ask(run: &RunId, mut request: RestartRequestFrame) -> Result<RestartReplyFram
         .map_err(|e| ipc_error(e.to_string()))?;
     // The reply port first, so that the answer cannot come before it.
     let replies = node
-        .subscriber::<RestartReplyFrame>(Topic::RestartReplies)
+        .subscriber::<RestartReplyFrame>(topics::RESTART_REPLIES)
         .map_err(|e| ipc_error(e.to_string()))?;
     let waiter = node
         .waiter(&[Topic::RestartReplies])
         .map_err(|e| ipc_error(e.to_string()))?;
     let requests = node
-        .publisher::<RestartRequestFrame>(Topic::RestartRequests)
+        .publisher::<RestartRequestFrame>(topics::RESTART_REQUESTS)
         .map_err(|e| ipc_error(e.to_string()))?;
     let request_id = request.request_id;
     request.header.stamp_ns = ipc::monotonic_ns();

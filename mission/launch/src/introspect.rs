@@ -18,7 +18,7 @@ use frames::{
     MotorCommand, NodeState, NodeStatusFrame, NoticeKind, PoseFrame, PotentialFrame,
     RecordProgressFrame, RestartReplyFrame, RestartRequestFrame, RunNoticeFrame, SensorFrame,
 };
-use ipc::{IpcNode, RunId, Subscriber, Topic, WaitOutcome};
+use ipc::{IpcNode, RunId, Subscriber, Topic, TypedTopic, WaitOutcome, topics};
 use mission::mission::MissionState;
 use serde::Serialize;
 use serde_json::{Value, json};
@@ -204,10 +204,10 @@ impl Observer {
     pub fn open(run: &RunId) -> anyhow::Result<Self> {
         let node = IpcNode::create(run, &format!("observer-{}", std::process::id()))?;
         Ok(Self {
-            status: node.subscriber(Topic::Status)?,
-            composed: node.subscriber(Topic::Composed)?,
-            control: node.subscriber(Topic::Control)?,
-            notices: node.subscriber(Topic::Notices)?,
+            status: node.subscriber(topics::STATUS)?,
+            composed: node.subscriber(topics::COMPOSED)?,
+            control: node.subscriber(topics::CONTROL)?,
+            notices: node.subscriber(topics::NOTICES)?,
             ended: false,
             node,
             run: run.clone(),
@@ -1108,25 +1108,21 @@ pub fn watch(
     tick: Duration,
     mut each: impl FnMut(Option<(&dyn Describe, Instant)>) -> bool,
 ) -> anyhow::Result<WatchEnd> {
-    macro_rules! watch_as {
-        ($frame:ty) => {
-            watch_typed::<$frame>(run, topic, tick, &mut each)
-        };
-    }
+    // The typed topics pair each topic with its frame type: a wrong pair does not compile.
     match topic {
-        Topic::Sensors => watch_as!(SensorFrame),
-        Topic::Potential(_) => watch_as!(PotentialFrame),
-        Topic::Command => watch_as!(MotorCommand),
-        Topic::ActiveSet => watch_as!(ActiveSetFrame),
-        Topic::Control => watch_as!(ModuleControlFrame),
-        Topic::Events => watch_as!(MissionEventFrame),
-        Topic::Pose => watch_as!(PoseFrame),
-        Topic::Status => watch_as!(NodeStatusFrame),
-        Topic::RestartRequests => watch_as!(RestartRequestFrame),
-        Topic::RestartReplies => watch_as!(RestartReplyFrame),
-        Topic::Composed => watch_as!(ComposedFrame),
-        Topic::Notices => watch_as!(RunNoticeFrame),
-        Topic::RecordProgress => watch_as!(RecordProgressFrame),
+        Topic::Sensors => watch_typed(run, topics::SENSORS, tick, &mut each),
+        Topic::Potential(module) => watch_typed(run, topics::potential(module), tick, &mut each),
+        Topic::Command => watch_typed(run, topics::COMMAND, tick, &mut each),
+        Topic::ActiveSet => watch_typed(run, topics::ACTIVE_SET, tick, &mut each),
+        Topic::Control => watch_typed(run, topics::CONTROL, tick, &mut each),
+        Topic::Events => watch_typed(run, topics::EVENTS, tick, &mut each),
+        Topic::Pose => watch_typed(run, topics::POSE, tick, &mut each),
+        Topic::Status => watch_typed(run, topics::STATUS, tick, &mut each),
+        Topic::RestartRequests => watch_typed(run, topics::RESTART_REQUESTS, tick, &mut each),
+        Topic::RestartReplies => watch_typed(run, topics::RESTART_REPLIES, tick, &mut each),
+        Topic::Composed => watch_typed(run, topics::COMPOSED, tick, &mut each),
+        Topic::Notices => watch_typed(run, topics::NOTICES, tick, &mut each),
+        Topic::RecordProgress => watch_typed(run, topics::RECORD_PROGRESS, tick, &mut each),
     }
 }
 
@@ -1142,16 +1138,17 @@ fn ends_run(notices: &Subscriber<RunNoticeFrame>) -> bool {
 
 fn watch_typed<T: ipc::Frame + Describe>(
     run: &RunId,
-    topic: Topic,
+    typed: TypedTopic<T>,
     tick: Duration,
     each: &mut impl FnMut(Option<(&dyn Describe, Instant)>) -> bool,
 ) -> anyhow::Result<WatchEnd> {
     let node = IpcNode::create(run, &format!("observer-{}", std::process::id()))?;
-    let subscriber = node.subscriber::<T>(topic)?;
+    let subscriber = node.subscriber(typed)?;
+    let topic = typed.topic();
     // The end notice, to leave the run at once (the notices' own echo sees it as a frame).
     let notices = match topic {
         Topic::Notices => None,
-        _ => Some(node.subscriber::<RunNoticeFrame>(Topic::Notices)?),
+        _ => Some(node.subscriber::<RunNoticeFrame>(topics::NOTICES)?),
     };
     let waiter = match topic {
         Topic::Notices => node.waiter(&[topic])?,

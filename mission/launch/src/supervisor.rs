@@ -21,7 +21,7 @@ use frames::{
     NodeState, NodeStatusFrame, NoticeKind, PoseFrame, RequestAction, RestartOutcome,
     RestartReplyFrame, RestartRequestFrame, RunNoticeFrame, TICK_PERIOD_NS,
 };
-use ipc::{IpcNode, Publisher, RunId, Subscriber, Topic, WaitOutcome};
+use ipc::{IpcNode, Publisher, RunId, Subscriber, Topic, WaitOutcome, topics};
 use map::scenario::Scenario;
 use mission::engine::{EventRecord, RunMethod, RunSummary};
 use mission::mission::Mission;
@@ -525,21 +525,21 @@ fn supervise_run(
     let started = Instant::now();
     let node = IpcNode::create(run, "supervisor").context("creating the supervisor's node")?;
     let ports = Ports {
-        events: node.subscriber(Topic::Events)?,
-        pose: node.subscriber(Topic::Pose)?,
-        status: node.subscriber(Topic::Status)?,
-        command: node.subscriber(Topic::Command)?,
-        control: node.publisher(Topic::Control)?,
-        active: node.publisher(Topic::ActiveSet)?,
+        events: node.subscriber(topics::EVENTS)?,
+        pose: node.subscriber(topics::POSE)?,
+        status: node.subscriber(topics::STATUS)?,
+        command: node.subscriber(topics::COMMAND)?,
+        control: node.publisher(topics::CONTROL)?,
+        active: node.publisher(topics::ACTIVE_SET)?,
         potentials: scenario
             .module_sets
             .present()
             .iter()
-            .map(|m| Ok((m, node.subscriber(Topic::Potential(m))?)))
+            .map(|m| Ok((m, node.subscriber(topics::potential(m))?)))
             .collect::<anyhow::Result<_>>()?,
-        restart_requests: node.subscriber(Topic::RestartRequests)?,
-        restart_replies: node.publisher(Topic::RestartReplies)?,
-        notices: node.publisher(Topic::Notices)?,
+        restart_requests: node.subscriber(topics::RESTART_REQUESTS)?,
+        restart_replies: node.publisher(topics::RESTART_REPLIES)?,
+        notices: node.publisher(topics::NOTICES)?,
     };
     let waiter = node.waiter(&[Topic::Events, Topic::Status, Topic::RestartRequests])?;
     // While a process restarts (or chaos is on) the supervisor also wakes on frames and commands,

@@ -4,7 +4,7 @@
 //! Run with `cargo run --release -p ipc --example ipc_measure`. Prints medians, never asserts.
 
 use frames::{DirectionGrid, ModuleId, PotentialFrame};
-use ipc::{IpcNode, RunId, Topic, WaitOutcome, monotonic_ns};
+use ipc::{IpcNode, RunId, Topic, TypedTopic, WaitOutcome, monotonic_ns, topics};
 use std::time::Duration;
 
 const TOPICS: [Topic; 8] = [
@@ -49,7 +49,11 @@ fn measure_setup(rounds: usize) {
             let t2 = monotonic_ns();
             let publishers: Vec<_> = TOPICS
                 .iter()
-                .map(|t| node.publisher::<PotentialFrame>(*t).unwrap())
+                // Potential frames on every topic: this run of its own measures setup costs.
+                .map(|t| {
+                    node.publisher(TypedTopic::<PotentialFrame>::carrying(*t))
+                        .unwrap()
+                })
                 .collect();
             let t3 = monotonic_ns();
             node_ns.push(t1 - t0);
@@ -70,10 +74,10 @@ fn measure_setup(rounds: usize) {
 fn measure_latency(rounds: usize, pin: Option<usize>) {
     let run = RunId::fresh();
     {
-        let topic = Topic::Potential(ModuleId::AVOID);
+        let topic = topics::potential(ModuleId::AVOID);
         let node = IpcNode::create(&run, "reader").unwrap();
         let subscriber = node.subscriber::<PotentialFrame>(topic).unwrap();
-        let waiter = node.waiter(&[topic]).unwrap();
+        let waiter = node.waiter(&[topic.topic()]).unwrap();
         let writer_run = run.clone();
         if let Some(cpu) = pin {
             ipc::set_affinity(&[cpu]).unwrap();
@@ -140,8 +144,8 @@ fn show_files() {
     let run = RunId::fresh();
     {
         let node = IpcNode::create(&run, "files").unwrap();
-        let _publisher = node.publisher::<PotentialFrame>(TOPICS[0]).unwrap();
-        let _subscriber = node.subscriber::<PotentialFrame>(TOPICS[0]).unwrap();
+        let _publisher = node.publisher(topics::SENSORS).unwrap();
+        let _subscriber = node.subscriber(topics::SENSORS).unwrap();
         let _waiter = node.waiter(&TOPICS[..1]).unwrap();
         for file in ipc::run_files(&run) {
             println!("  live: {}", file.display());

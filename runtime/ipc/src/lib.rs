@@ -4,7 +4,8 @@
 //! run's shared-memory files under its own iceoryx2 prefix ([`run_config`]) and each user's in a
 //! private root directory (0700, [`private_root`]) with every file 0600 or 0400 ([`PrivateIpc`]:
 //! no world-writable management segment in `/dev/shm`), opens every service with one "latest
-//! frame only" QoS for both sides ([`QOS`]), and wraps the ports in typed
+//! frame only" QoS for both sides ([`QOS`]), pairs each topic with the frame type it carries
+//! ([`topics`]: a port of the wrong frame type does not compile), and wraps the ports in typed
 //! helpers: [`Publisher::publish`] writes a frame and wakes readers, [`Subscriber::latest`] copies
 //! out the newest frame, [`Waiter`] blocks on new frames of several topics and ends on SIGTERM. It
 //! also cleans up after dead processes ([`cleanup_dead_nodes`], [`remove_run_resources`]) and sets
@@ -20,16 +21,16 @@
 //!
 //! ```
 //! use frames::{DirectionGrid, ModuleId, PotentialFrame};
-//! use ipc::{IpcNode, RunId, Topic, WaitOutcome};
+//! use ipc::{IpcNode, RunId, WaitOutcome, topics};
 //! use std::time::Duration;
 //!
 //! let run = RunId::fresh();
 //! {
 //!     let node = IpcNode::create(&run, "doc-example").unwrap();
-//!     let topic = Topic::Potential(ModuleId::AVOID);
+//!     let topic = topics::potential(ModuleId::AVOID);
 //!     let publisher = node.publisher::<PotentialFrame>(topic).unwrap();
-//!     let subscriber = node.subscriber::<PotentialFrame>(topic).unwrap();
-//!     let waiter = node.waiter(&[topic]).unwrap();
+//!     let subscriber = node.subscriber(topic).unwrap();
+//!     let waiter = node.waiter(&[topic.topic()]).unwrap();
 //!
 //!     let mut frame = PotentialFrame::empty(ModuleId::AVOID, DirectionGrid::paper());
 //!     frame.header.tick = 7;
@@ -61,6 +62,7 @@ mod run_id;
 mod service;
 mod spin;
 mod timer;
+pub mod topics;
 mod waiter;
 
 pub use alloc_count::{CountingAllocator, allocation_count};
@@ -91,6 +93,7 @@ pub use run_id::{MAX_RUN_ID_LEN, RunId, RunIdError};
 pub use service::PrivateIpc;
 pub use spin::Spin;
 pub use timer::{PeriodicTimer, Wake, first_index_from, grid_step, sleep_until_ns};
+pub use topics::TypedTopic;
 pub use waiter::{
     AnswerListener, MAX_WAIT_TOPICS, ReadySet, WaitOutcome, Waiter, termination_requested,
 };

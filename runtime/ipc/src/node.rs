@@ -6,6 +6,7 @@ use crate::names::Topic;
 use crate::port::{Frame, Publisher, Subscriber};
 use crate::run_id::RunId;
 use crate::service::PrivateIpc;
+use crate::topics::TypedTopic;
 use crate::waiter::{AnswerListener, Waiter, note_termination, termination_requested};
 use iceoryx2::node::{Node, NodeBuilder};
 use iceoryx2::prelude::{NodeName, SignalHandlingMode};
@@ -63,18 +64,23 @@ impl IpcNode {
         &self.node
     }
 
-    /// A publisher of `T` frames on `topic`.
-    pub fn publisher<T: Frame>(&self, topic: Topic) -> Result<Publisher<T>, OpenError> {
+    /// A publisher of `T` frames on `topic`: the topic's own frame type, or it does not compile
+    /// (see [`crate::topics`]).
+    pub fn publisher<T: Frame>(&self, topic: TypedTopic<T>) -> Result<Publisher<T>, OpenError> {
         Publisher::open(&self.node, &self.run, topic)
     }
 
-    /// A subscriber to `T` frames on `topic`.
-    pub fn subscriber<T: Frame>(&self, topic: Topic) -> Result<Subscriber<T>, OpenError> {
+    /// A subscriber to `T` frames on `topic`, the topic's own frame type.
+    pub fn subscriber<T: Frame>(&self, topic: TypedTopic<T>) -> Result<Subscriber<T>, OpenError> {
         Subscriber::open(&self.node, &self.run, topic)
     }
 
-    /// A recorder's subscriber to `T` frames on `topic` (see [`Subscriber::open_recording`]).
-    pub fn recording_subscriber<T: Frame>(&self, topic: Topic) -> Result<Subscriber<T>, OpenError> {
+    /// A recorder's subscriber to `T` frames on `topic` (see [`Subscriber::open_recording`]),
+    /// the topic's own frame type.
+    pub fn recording_subscriber<T: Frame>(
+        &self,
+        topic: TypedTopic<T>,
+    ) -> Result<Subscriber<T>, OpenError> {
         Subscriber::open_recording(&self.node, &self.run, topic)
     }
 

@@ -1,5 +1,5 @@
 //! Typed ports over one topic: [`Publisher`] writes a frame and wakes the topic's readers,
-//! [`Subscriber`] reads the newest frame. Both sides open their services through
+//! [`Subscriber`] reads the newest frame; each opens on a [`TypedTopic`] of its frame type. Both sides open their services through
 //! [`open_data_service`] and [`open_event_service`], the only place that states the QoS.
 //!
 //! QoS, "latest frame only": a subscriber buffers one frame per publisher and the publisher
@@ -11,6 +11,7 @@ use crate::error::{OpenError, PublishError};
 use crate::names::{EVENT_SUFFIX, SERVICE_PREFIX, ServiceKind, Topic, service_name};
 use crate::run_id::RunId;
 use crate::service::PrivateIpc;
+use crate::topics::TypedTopic;
 use iceoryx2::node::Node;
 use iceoryx2::port::ReceiveError;
 use iceoryx2::port::listener::Listener;
@@ -227,7 +228,12 @@ pub struct Publisher<T: Frame> {
 
 impl<T: Frame> Publisher<T> {
     /// Opens `topic`'s services and creates the ports.
-    pub fn open(node: &Node<PrivateIpc>, run: &RunId, topic: Topic) -> Result<Self, OpenError> {
+    pub fn open(
+        node: &Node<PrivateIpc>,
+        run: &RunId,
+        topic: TypedTopic<T>,
+    ) -> Result<Self, OpenError> {
+        let topic = topic.topic();
         let data = open_data_service::<T>(node, run, topic)?;
         let port = data
             .publisher_builder()
@@ -328,8 +334,12 @@ pub struct Subscriber<T: Frame> {
 impl<T: Frame> Subscriber<T> {
     /// Opens `topic`'s data service and creates the port, buffering one frame per publisher:
     /// the latest.
-    pub fn open(node: &Node<PrivateIpc>, run: &RunId, topic: Topic) -> Result<Self, OpenError> {
-        Self::open_buffered(node, run, topic, 1)
+    pub fn open(
+        node: &Node<PrivateIpc>,
+        run: &RunId,
+        topic: TypedTopic<T>,
+    ) -> Result<Self, OpenError> {
+        Self::open_buffered(node, run, topic.topic(), 1)
     }
 
     /// Opens a recorder's subscriber: it buffers [`RECORDER_BUFFER`] frames per publisher on a
@@ -340,8 +350,9 @@ impl<T: Frame> Subscriber<T> {
     pub fn open_recording(
         node: &Node<PrivateIpc>,
         run: &RunId,
-        topic: Topic,
+        topic: TypedTopic<T>,
     ) -> Result<Self, OpenError> {
+        let topic = topic.topic();
         Self::open_buffered(node, run, topic, qos_of(topic).subscriber_max_buffer_size)
     }
 

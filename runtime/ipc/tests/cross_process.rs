@@ -7,15 +7,15 @@ mod common;
 
 use common::{potential, remove_and_check};
 use frames::{ModuleId, PotentialFrame};
-use ipc::{IpcNode, RunId, Topic, WaitOutcome};
+use ipc::{IpcNode, RunId, Topic, TypedTopic, WaitOutcome, topics};
 use std::os::unix::fs::{MetadataExt, PermissionsExt};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Output};
 use std::time::{Duration, Instant};
 
-const AVOID: Topic = Topic::Potential(ModuleId::AVOID);
+const AVOID: TypedTopic<PotentialFrame> = topics::potential(ModuleId::AVOID);
 /// Where a waiting child announces it is ready.
-const READY: Topic = Topic::Events;
+const READY: TypedTopic<PotentialFrame> = topics::potential(ModuleId::COMPASS);
 const ROLE: &str = "PFNAV_IPC_TEST_CHILD";
 const RUN: &str = "PFNAV_IPC_TEST_RUN";
 const GENERATION: &str = "PFNAV_IPC_TEST_GENERATION";
@@ -213,7 +213,7 @@ fn a_killed_writer_is_cleaned_up_and_its_restart_reaches_the_same_subscriber() {
     {
         let node = IpcNode::create(&run, "parent").unwrap();
         let subscriber = node.subscriber::<PotentialFrame>(AVOID).unwrap();
-        let waiter = node.waiter(&[AVOID]).unwrap();
+        let waiter = node.waiter(&[AVOID.topic()]).unwrap();
         let dirs_before = node_dirs(&run);
 
         let mut first = ChildGuard::spawn("publisher", &run, 0);
@@ -252,7 +252,7 @@ fn a_killed_writer_is_cleaned_up_and_its_restart_reaches_the_same_subscriber() {
 fn blocked_waiter_child(run: &RunId) -> ChildGuard {
     let node = IpcNode::create(run, "parent").unwrap();
     let subscriber = node.subscriber::<PotentialFrame>(READY).unwrap();
-    let waiter = node.waiter(&[READY]).unwrap();
+    let waiter = node.waiter(&[READY.topic()]).unwrap();
     let child = ChildGuard::spawn("waiter", run, 0);
     await_frame(&waiter, &subscriber, |_| true);
     child

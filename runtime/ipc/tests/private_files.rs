@@ -5,11 +5,11 @@ mod common;
 
 use common::{potential, remove_and_check};
 use frames::{ModuleId, PotentialFrame};
-use ipc::{IpcNode, RunId, Topic};
+use ipc::{IpcNode, RunId, TypedTopic, topics};
 use std::os::unix::fs::MetadataExt;
 use std::path::{Path, PathBuf};
 
-const AVOID: Topic = Topic::Potential(ModuleId::AVOID);
+const AVOID: TypedTopic<PotentialFrame> = topics::potential(ModuleId::AVOID);
 
 fn euid() -> u32 {
     // SAFETY: geteuid has no preconditions and cannot fail.
@@ -53,7 +53,7 @@ fn every_file_and_directory_of_a_run_is_private_to_its_user() {
     {
         let first = IpcNode::create(&run, "first").unwrap();
         let publisher = first.publisher::<PotentialFrame>(AVOID).unwrap();
-        let waiter = first.waiter(&[AVOID]).unwrap();
+        let waiter = first.waiter(&[AVOID.topic()]).unwrap();
         // A second node of the run opens the management segment the first one made.
         let second = IpcNode::create(&run, "second").unwrap();
         let subscriber = second.subscriber::<PotentialFrame>(AVOID).unwrap();
@@ -65,8 +65,13 @@ fn every_file_and_directory_of_a_run_is_private_to_its_user() {
             assert_private(&dir);
         }
         let files = ipc::run_files(&run);
-        let in_shm = files.iter().filter(|f| f.starts_with(ipc::SHM_DIR)).count();
+        // The private root itself lies in /dev/shm when the user has no runtime directory
+        // (`ipc::fallback_root`): its files are the root's, not iceoryx2's segments beside it.
         let in_root = files.iter().filter(|f| f.starts_with(&root)).count();
+        let in_shm = files
+            .iter()
+            .filter(|f| f.starts_with(ipc::SHM_DIR) && !f.starts_with(&root))
+            .count();
         assert!(in_shm >= 4 && in_root >= 8, "{files:#?}");
         assert_eq!(in_shm + in_root, files.len(), "{files:#?}");
         for file in &files {

@@ -15,7 +15,7 @@ use frames::{ComposedFrame, DirectionGrid, ModuleId, MotorCommand, SensorFrame};
 use iceoryx2_bb_elementary_traits::testing::abandonable::Abandonable;
 use iceoryx2_cal::arc_sync_policy::ArcSyncPolicy;
 use iceoryx2_cal::arc_sync_policy::single_threaded::SingleThreaded;
-use ipc::{Frame, IpcNode, PooledRc, Topic};
+use ipc::{Frame, IpcNode, PooledRc, TypedTopic, topics};
 use std::ptr::NonNull;
 
 /// Allocations made by this thread while `body` runs.
@@ -29,7 +29,7 @@ const PUBLISHES: u64 = 200;
 /// the allocations of the publishes and of the reads.
 fn count_publish_and_read<T: Frame + PartialEq>(
     run: &ipc::RunId,
-    topic: Topic,
+    topic: TypedTopic<T>,
     frame: T,
 ) -> (u64, u64) {
     let node = IpcNode::create(run, "publish-alloc").unwrap();
@@ -61,19 +61,19 @@ fn a_publish_and_its_read_allocate_nothing_once_the_loop_runs() {
         let cases = [
             (
                 "potential",
-                count_publish_and_read(run, Topic::Potential(ModuleId::COMPASS), potential(4)),
+                count_publish_and_read(run, topics::potential(ModuleId::COMPASS), potential(4)),
             ),
             (
                 "command",
-                count_publish_and_read(run, Topic::Command, command),
+                count_publish_and_read(run, topics::COMMAND, command),
             ),
             (
                 "sensors",
-                count_publish_and_read(run, Topic::Sensors, SensorFrame::empty(grid, 30.0)),
+                count_publish_and_read(run, topics::SENSORS, SensorFrame::empty(grid, 30.0)),
             ),
             (
                 "composed",
-                count_publish_and_read(run, Topic::Composed, ComposedFrame::empty(grid)),
+                count_publish_and_read(run, topics::COMPOSED, ComposedFrame::empty(grid)),
             ),
         ];
         for (name, (publishes, reads)) in cases {

@@ -5,10 +5,10 @@ mod common;
 
 use common::{in_fresh_run, potential, remove_and_check};
 use frames::{ModuleId, PotentialFrame, SensorFrame};
-use ipc::{CleanupError, IpcNode, OpenError, RunId, Topic, WaitOutcome};
+use ipc::{CleanupError, IpcNode, OpenError, RunId, Topic, TypedTopic, WaitOutcome, topics};
 use std::time::{Duration, Instant};
 
-const AVOID: Topic = Topic::Potential(ModuleId::AVOID);
+const AVOID: TypedTopic<PotentialFrame> = topics::potential(ModuleId::AVOID);
 const PATIENCE: Duration = Duration::from_secs(5);
 
 #[test]
@@ -76,7 +76,7 @@ fn a_waiter_wakes_on_publish_and_times_out_otherwise() {
     in_fresh_run(|run| {
         let node = IpcNode::create(run, "waiter").unwrap();
         let publisher = node.publisher::<PotentialFrame>(AVOID).unwrap();
-        let waiter = node.waiter(&[AVOID]).unwrap();
+        let waiter = node.waiter(&[AVOID.topic()]).unwrap();
 
         let started = Instant::now();
         assert_eq!(
@@ -100,7 +100,7 @@ fn a_waiter_is_woken_by_a_publisher_on_another_thread() {
     in_fresh_run(|run| {
         let node = IpcNode::create(run, "waiter-thread").unwrap();
         let subscriber = node.subscriber::<PotentialFrame>(AVOID).unwrap();
-        let waiter = node.waiter(&[AVOID]).unwrap();
+        let waiter = node.waiter(&[AVOID.topic()]).unwrap();
         let writer_run = run.clone();
         let (read_tx, read_rx) = std::sync::mpsc::channel::<()>();
         let writer = std::thread::spawn(move || {
@@ -127,9 +127,13 @@ fn a_waiter_is_woken_by_a_publisher_on_another_thread() {
 fn a_waiter_reports_which_of_its_topics_were_published() {
     in_fresh_run(|run| {
         let node = IpcNode::create(run, "waiter-many").unwrap();
-        let topics = [AVOID, Topic::Potential(ModuleId::COMPASS), Topic::Sensors];
+        let topics = [
+            AVOID.topic(),
+            Topic::Potential(ModuleId::COMPASS),
+            Topic::Sensors,
+        ];
         let compass = node
-            .publisher::<PotentialFrame>(Topic::Potential(ModuleId::COMPASS))
+            .publisher::<PotentialFrame>(topics::potential(ModuleId::COMPASS))
             .unwrap();
         let waiter = node.waiter(&topics).unwrap();
         compass.publish(&potential(1)).unwrap();
@@ -160,7 +164,7 @@ fn two_runs_do_not_see_each_others_frames() {
         let publisher_a = node_a.publisher::<PotentialFrame>(AVOID).unwrap();
         let subscriber_a = node_a.subscriber::<PotentialFrame>(AVOID).unwrap();
         let subscriber_b = node_b.subscriber::<PotentialFrame>(AVOID).unwrap();
-        let waiter_b = node_b.waiter(&[AVOID]).unwrap();
+        let waiter_b = node_b.waiter(&[AVOID.topic()]).unwrap();
         publisher_a.publish(&potential(5)).unwrap();
         assert_eq!(subscriber_a.latest().map(|f| f.header.tick), Some(5));
         assert_eq!(subscriber_b.latest(), None);
@@ -189,7 +193,7 @@ fn cleanup_removes_every_file_of_the_run_and_only_after_it_ended() {
         let node = IpcNode::create(&run, "cleanup").unwrap();
         let _publisher = node.publisher::<PotentialFrame>(AVOID).unwrap();
         let _subscriber = node.subscriber::<PotentialFrame>(AVOID).unwrap();
-        let _waiter = node.waiter(&[AVOID]).unwrap();
+        let _waiter = node.waiter(&[AVOID.topic()]).unwrap();
         let files = ipc::run_files(&run);
         assert!(
             files.iter().any(|f| f.starts_with(ipc::SHM_DIR)),
@@ -209,13 +213,17 @@ fn cleanup_removes_every_file_of_the_run_and_only_after_it_ended() {
     assert!(ipc::run_files(&run).is_empty());
 }
 
+/// A port of the wrong frame type on a typed topic does not compile (`ipc::topics`); iceoryx2
+/// still refuses one at run time, for a peer the compiler never saw (another program, the
+/// Python kit), here one opened through [`TypedTopic::carrying`].
 #[test]
 fn one_topic_refuses_a_second_frame_type() {
     in_fresh_run(|run| {
         let node = IpcNode::create(run, "types").unwrap();
-        let _potential = node.subscriber::<PotentialFrame>(Topic::Sensors).unwrap();
+        let foreign = TypedTopic::<PotentialFrame>::carrying(Topic::Sensors);
+        let _potential = node.subscriber(foreign).unwrap();
         assert!(matches!(
-            node.subscriber::<SensorFrame>(Topic::Sensors),
+            node.subscriber::<SensorFrame>(topics::SENSORS),
             Err(OpenError::PublishSubscribe { .. })
         ));
     });

@@ -9,7 +9,7 @@ mod common;
 
 use common::{in_fresh_run, potential};
 use frames::{ModuleId, PotentialFrame};
-use ipc::{IpcNode, Topic, WaitOutcome};
+use ipc::{IpcNode, Topic, WaitOutcome, topics};
 use std::time::Duration;
 
 /// Allocations made by this thread while `body` runs (the `allocation-counter` crate's global
@@ -22,7 +22,7 @@ fn allocations_of(body: impl FnOnce()) -> u64 {
 fn an_answer_wait_woken_by_a_frame_or_timing_out_allocates_nothing() {
     in_fresh_run(|run| {
         let node = IpcNode::create(run, "answers-alloc").unwrap();
-        let compass = Topic::Potential(ModuleId::COMPASS);
+        let compass = topics::potential(ModuleId::COMPASS);
         let publisher = node.publisher::<PotentialFrame>(compass).unwrap();
         let subscriber = node.subscriber::<PotentialFrame>(compass).unwrap();
         let answers = node.answer_listener().unwrap();
@@ -74,7 +74,7 @@ fn a_waiter_woken_by_a_frame_or_timing_out_allocates_nothing() {
             Topic::Potential(ModuleId::COMPASS),
             Topic::Potential(ModuleId::MAPNAVI),
         ];
-        let avoid = Topic::Potential(ModuleId::AVOID);
+        let avoid = topics::potential(ModuleId::AVOID);
         let publisher = node.publisher::<PotentialFrame>(avoid).unwrap();
         let subscriber = node.subscriber::<PotentialFrame>(avoid).unwrap();
         let waiter = node.waiter(&topics).unwrap();

@@ -13,7 +13,7 @@ use frames::{
     ComposedFrame, MAX_MODULES, NodeState, NoticeKind, PoseFrame, PotentialFrame, RunNoticeFrame,
     SensorFrame, Tick,
 };
-use ipc::{IpcNode, Topic, WaitOutcome};
+use ipc::{IpcNode, Topic, WaitOutcome, topics};
 use map::scenario::Scenario;
 use mission::mission::MissionState;
 use record::view::{FoxgloveView, MissionEvent, Restart, TickView};
@@ -74,11 +74,11 @@ pub(super) fn run(
          Foxglove WebSocket)",
         server.port()
     );
-    let composed = node.subscriber::<ComposedFrame>(Topic::Composed)?;
-    let sensors = node.recording_subscriber::<SensorFrame>(Topic::Sensors)?;
-    let pose = node.recording_subscriber::<PoseFrame>(Topic::Pose)?;
-    let notices = node.recording_subscriber::<RunNoticeFrame>(Topic::Notices)?;
-    let active = node.subscriber::<frames::ActiveSetFrame>(Topic::ActiveSet)?;
+    let composed = node.subscriber::<ComposedFrame>(topics::COMPOSED)?;
+    let sensors = node.recording_subscriber::<SensorFrame>(topics::SENSORS)?;
+    let pose = node.recording_subscriber::<PoseFrame>(topics::POSE)?;
+    let notices = node.recording_subscriber::<RunNoticeFrame>(topics::NOTICES)?;
+    let active = node.subscriber::<frames::ActiveSetFrame>(topics::ACTIVE_SET)?;
     let waiter = node.waiter(&[Topic::Composed, Topic::Notices, Topic::ActiveSet])?;
     status.publish(NodeState::Ready);
     let Some(go) = super::wait_for_go(&active, &waiter, status)? else {

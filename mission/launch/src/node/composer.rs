@@ -20,7 +20,7 @@ use frames::{
     ActiveSetFrame, ComposedFrame, DirectionGrid, MAX_MODULES, ModuleId, ModuleMask, MotorCommand,
     NodeState, PotentialFrame, TICK_PERIOD_NS, Tick,
 };
-use ipc::{AnswerListener, IpcNode, Publisher, Subscriber, Topic, WaitOutcome, Waiter};
+use ipc::{AnswerListener, IpcNode, Publisher, Subscriber, Topic, WaitOutcome, Waiter, topics};
 use map::scenario::Scenario;
 use std::str::FromStr;
 use std::time::Instant;
@@ -189,20 +189,20 @@ pub(super) fn run(
     let mut potentials = Vec::new();
     let mut topics = vec![Topic::ActiveSet];
     for module in present.iter() {
-        potentials.push((module, node.subscriber(Topic::Potential(module))?));
+        potentials.push((module, node.subscriber(topics::potential(module))?));
         topics.push(Topic::Potential(module));
     }
     let mut inputs = Inputs {
         present,
         potentials,
-        active: node.subscriber(Topic::ActiveSet)?,
+        active: node.subscriber(topics::ACTIVE_SET)?,
         frame: PotentialFrame::empty(ModuleId::AVOID, grid),
         set: ActiveSetFrame::default(),
         events_handled: 0,
     };
-    let commands = node.publisher::<MotorCommand>(Topic::Command)?;
+    let commands = node.publisher::<MotorCommand>(topics::COMMAND)?;
     let mut observed = Observed {
-        publisher: node.publisher::<ComposedFrame>(Topic::Composed)?,
+        publisher: node.publisher::<ComposedFrame>(topics::COMPOSED)?,
         frame: Box::new(ComposedFrame::empty(grid)),
     };
     let waiter = node.waiter(&topics)?;

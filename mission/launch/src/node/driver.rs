@@ -13,7 +13,7 @@ use frames::{
     ActiveSetFrame, LandmarkId, ModuleControlFrame, MotorCommand, NodeState, PoseFrame,
     RecordProgressFrame, SensorFrame, TICK_PERIOD_NS, TICK_SECONDS, Tick,
 };
-use ipc::{IpcNode, PeriodicTimer, Publisher, Subscriber, Topic, WaitOutcome, Waiter};
+use ipc::{IpcNode, PeriodicTimer, Publisher, Subscriber, Topic, WaitOutcome, Waiter, topics};
 use map::scenario::Scenario;
 use mission::engine::tracker_for;
 use mission::metrics::{CorridorTracker, TrajectoryHash};
@@ -62,17 +62,17 @@ pub(super) fn run(
     let plant = scenario
         .plant(args.seed)
         .context("building the simulated robot")?;
-    let active = node.subscriber::<ActiveSetFrame>(Topic::ActiveSet)?;
+    let active = node.subscriber::<ActiveSetFrame>(topics::ACTIVE_SET)?;
     let mut driver = Driver {
         plant,
         tracker: tracker_for(&scenario.layout),
         hash: TrajectoryHash::default(),
-        sensors: node.publisher(Topic::Sensors)?,
-        pose: node.publisher(Topic::Pose)?,
-        commands: node.subscriber(Topic::Command)?,
-        control_sub: node.subscriber(Topic::Control)?,
+        sensors: node.publisher(topics::SENSORS)?,
+        pose: node.publisher(topics::POSE)?,
+        commands: node.subscriber(topics::COMMAND)?,
+        control_sub: node.subscriber(topics::CONTROL)?,
         control: ModuleControlFrame::default(),
-        avoid: node.subscriber(Topic::Potential(frames::ModuleId::AVOID))?,
+        avoid: node.subscriber(topics::potential(frames::ModuleId::AVOID))?,
         avoid_tick: None,
         unsafe_commands: 0,
         waiter: node.waiter(&[
@@ -84,7 +84,7 @@ pub(super) fn run(
         generation: args.generation,
         sequence: 0,
         recorder: if args.wait_for_recorder && args.mode == Mode::Lockstep {
-            Some((node.subscriber(Topic::RecordProgress)?, None))
+            Some((node.subscriber(topics::RECORD_PROGRESS)?, None))
         } else {
             None
         },

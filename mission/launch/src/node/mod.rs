@@ -10,7 +10,7 @@
 
 use anyhow::Context;
 use frames::{FrameHeader, NodeState, NodeStatusFrame, Tick};
-use ipc::{IpcNode, Publisher, RunId, Topic};
+use ipc::{IpcNode, Publisher, RunId, topics};
 use map::scenario;
 use mission::engine::RunMethod;
 use mission::registry::Registry;
@@ -407,7 +407,7 @@ pub(crate) struct Status {
 impl Status {
     fn open(node: &IpcNode, args: &NodeArgs) -> anyhow::Result<Self> {
         let publisher = node
-            .publisher::<NodeStatusFrame>(Topic::Status)
+            .publisher::<NodeStatusFrame>(topics::STATUS)
             .context("opening the status topic")?;
         let module = match (args.role, args.role.builtin_module()) {
             (_, Some(slot)) => slot.0,

@@ -9,7 +9,7 @@
 use super::{NodeArgs, POLL, Status, standby};
 use anyhow::Context;
 use frames::{MissionEventFrame, ModuleControlFrame, NodeState, PotentialFrame, SensorFrame};
-use ipc::{IpcNode, Topic, WaitOutcome};
+use ipc::{IpcNode, Topic, WaitOutcome, topics};
 use modules::{Behaviour, ModuleInput};
 
 /// Serves `behaviour` (built from the scenario's parameters by the same registry as the
@@ -22,10 +22,10 @@ pub(super) fn run(
     status: &mut Status,
 ) -> anyhow::Result<()> {
     let id = behaviour.id();
-    let sensors = node.subscriber::<SensorFrame>(Topic::Sensors)?;
-    let control_sub = node.subscriber::<ModuleControlFrame>(Topic::Control)?;
-    let potential = node.publisher::<PotentialFrame>(Topic::Potential(id))?;
-    let events = node.publisher::<MissionEventFrame>(Topic::Events)?;
+    let sensors = node.subscriber::<SensorFrame>(topics::SENSORS)?;
+    let control_sub = node.subscriber::<ModuleControlFrame>(topics::CONTROL)?;
+    let potential = node.publisher::<PotentialFrame>(topics::potential(id))?;
+    let events = node.publisher::<MissionEventFrame>(topics::EVENTS)?;
     let waiter = node.waiter(&[Topic::Sensors, Topic::Control])?;
     let mut log = args.input_log_fd.map(standby::InputLog::open).transpose()?;
     let mut answered: Option<frames::Tick> = None;

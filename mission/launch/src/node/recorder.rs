@@ -19,7 +19,7 @@ use frames::{
     ComposedFrame, MAX_MODULES, NodeState, NodeStatusFrame, NoticeKind, PoseFrame,
     RecordProgressFrame, RunNoticeFrame, SensorFrame, Tick,
 };
-use ipc::{IpcNode, Publisher, Subscriber, Topic, WaitOutcome};
+use ipc::{IpcNode, Publisher, Subscriber, Topic, WaitOutcome, topics};
 use map::scenario::Scenario;
 use record::{
     DeadlineMissEntry, EndRecord, Entry, EventEntry, ProcessRole, Record, RecordEntry, RecordMode,
@@ -122,15 +122,15 @@ pub(super) fn run(
     // signal ending us without a word.
     let _ = ipc::ignore_file_size_signal();
     let inputs = Inputs {
-        composed: node.recording_subscriber(Topic::Composed)?,
-        sensors: node.recording_subscriber(Topic::Sensors)?,
-        pose: node.recording_subscriber(Topic::Pose)?,
-        notices: node.recording_subscriber(Topic::Notices)?,
-        status: node.subscriber(Topic::Status)?,
+        composed: node.recording_subscriber(topics::COMPOSED)?,
+        sensors: node.recording_subscriber(topics::SENSORS)?,
+        pose: node.recording_subscriber(topics::POSE)?,
+        notices: node.recording_subscriber(topics::NOTICES)?,
+        status: node.subscriber(topics::STATUS)?,
     };
-    let active = node.subscriber::<frames::ActiveSetFrame>(Topic::ActiveSet)?;
+    let active = node.subscriber::<frames::ActiveSetFrame>(topics::ACTIVE_SET)?;
     let waiter = node.waiter(&[Topic::Composed, Topic::Notices, Topic::ActiveSet])?;
-    let progress = node.publisher::<RecordProgressFrame>(Topic::RecordProgress)?;
+    let progress = node.publisher::<RecordProgressFrame>(topics::RECORD_PROGRESS)?;
     // The first generation creates the record now, so that an unwritable file fails the run
     // before it starts; a restarted one continues the file.
     let (writer, existing) = if args.generation == 0 {

@@ -27,7 +27,7 @@ use super::{NodeArgs, POLL, Status};
 use frames::{
     ModuleControlFrame, ModuleId, NodeState, PotentialFrame, RunNoticeFrame, SensorFrame,
 };
-use ipc::{IpcNode, Topic, WaitOutcome};
+use ipc::{IpcNode, Topic, WaitOutcome, topics};
 use modules::{Behaviour, ModuleInput};
 use std::os::fd::{AsRawFd, FromRawFd, OwnedFd, RawFd};
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -334,7 +334,7 @@ pub(super) fn prepare(
     }
     // Notices with a buffer: the promotion must not be overwritten by a later notice before we
     // read it.
-    let notices = node.recording_subscriber::<RunNoticeFrame>(Topic::Notices)?;
+    let notices = node.recording_subscriber::<RunNoticeFrame>(topics::NOTICES)?;
     // The primary commits a record before it answers: its answer wakes us to step it.
     let waiter = node.waiter(&[Topic::Potential(module), Topic::Notices])?;
     status.publish(NodeState::Ready);

@@ -12,8 +12,8 @@
 //! up real-time execution ([`set_fifo_priority`], [`lock_memory`], [`set_affinity`],
 //! [`PeriodicTimer`]).
 //!
-//! This crate knows frames only as `Copy` payloads and topics only by name: it knows nothing of
-//! behaviours, composition or the mission.
+//! This crate knows frames only as `Copy` payloads and topics by their names and frame types: it
+//! knows nothing of behaviours, composition or the mission.
 //!
 //! # Examples
 //!

@@ -56,8 +56,10 @@ fn count_publish_and_read<T: Frame + PartialEq>(
 fn a_publish_and_its_read_allocate_nothing_once_the_loop_runs() {
     in_fresh_run(|run| {
         let grid = DirectionGrid::paper();
-        let mut command = MotorCommand::default();
-        command.v_cm_s = 12.0;
+        let command = MotorCommand {
+            v_cm_s: 12.0,
+            ..MotorCommand::default()
+        };
         let cases = [
             (
                 "potential",

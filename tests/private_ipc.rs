@@ -89,6 +89,10 @@ fn run_files(run_id: &str, root: &Path) -> (Vec<PathBuf>, Vec<PathBuf>) {
     let (mut files, mut dirs) = (Vec::new(), Vec::new());
     walk(Path::new(SHM), &prefix, &mut files, &mut Vec::new());
     walk(root, &prefix, &mut files, &mut dirs);
+    // The private root lies in /dev/shm when the user has no runtime directory (as root here):
+    // the walk of /dev/shm found its files too.
+    files.sort();
+    files.dedup();
     (files, dirs)
 }
 
@@ -97,7 +101,11 @@ fn run_files(run_id: &str, root: &Path) -> (Vec<PathBuf>, Vec<PathBuf>) {
 /// directory under it that holds them are `uid`'s and 0700. Returns the files.
 fn assert_run_is_private(run_id: &str, root: &Path, uid: u32) -> Vec<PathBuf> {
     let (files, dirs) = run_files(run_id, root);
-    let in_shm = files.iter().filter(|f| f.starts_with(SHM)).count();
+    // iceoryx2's segments beside the root (which may itself lie in /dev/shm).
+    let in_shm = files
+        .iter()
+        .filter(|f| f.starts_with(SHM) && !f.starts_with(root))
+        .count();
     assert!(
         in_shm >= 10 && files.len() - in_shm >= 20,
         "too few files of run {run_id}: {files:#?}"

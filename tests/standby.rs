@@ -26,7 +26,9 @@ impl StandbyLaunch {
                 text.push_str("standby = true\n");
             }
         }
-        assert_eq!(text.matches("standby = true").count(), 3, "{text}");
+        // Lines of their own: the file's comments mention the setting too.
+        let set = text.lines().filter(|l| *l == "standby = true").count();
+        assert_eq!(set, 3, "{text}");
         let dir = std::env::temp_dir().join(format!("pfnav-{name}-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join("standby.toml");

@@ -10,7 +10,7 @@
 //! refusal names the file, the line and what is wrong ([`LaunchError`]). [`Launch::load`] is the
 //! one check, made by `pfnav run --launch` before anything starts.
 
-use crate::node::{AVOID_MAX_AGE_TICKS, DEADMAN_TICKS, HEARTBEAT_NS, ModulePolicyArg};
+use crate::node::{AVOID_MAX_AGE_TICKS, Compose, DEADMAN_TICKS, HEARTBEAT_NS, ModulePolicyArg};
 use crate::role::Role;
 use composer::{OnStale, StalenessPolicy};
 use frames::{MAX_MODULES, ModuleId, ModuleMask, PROCESS_NAME_LEN, TICK_PERIOD_NS};
@@ -143,7 +143,7 @@ pub struct ProcessSpec {
     /// Composer, real time: `on-answers` (compose as soon as every active module has answered
     /// the sensor frame, at the latest at the deadline) or `fixed-offset` (at the deadline).
     #[serde(default)]
-    pub compose: Option<ComposeName>,
+    pub compose: Option<Compose>,
     /// Composer, real time: the deadline after each sensor frame, ms.
     #[serde(default)]
     pub compose_deadline_ms: Option<u64>,
@@ -152,16 +152,6 @@ pub struct ProcessSpec {
     /// (`node::standby`).
     #[serde(default)]
     pub standby: bool,
-}
-
-/// When a real-time composer composes, as written in the file.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum ComposeName {
-    /// On the modules' answers, at the latest at the deadline.
-    OnAnswers,
-    /// At the deadline.
-    FixedOffset,
 }
 
 /// The module slots a module process of the user's own (`role = "module"`) may take: every

@@ -11,8 +11,8 @@
 //! kills and restarts a process that is alive but has published nothing for its watchdog limit.
 //! Every child is reaped, on every path (the process records kill and reap theirs on drop).
 
-use crate::launch::{ComposeName, Launch, ProcessSpec, RestartPolicy};
-use crate::node::{Compose, HEARTBEAT_NS, Mode, NodeArgs};
+use crate::launch::{Launch, ProcessSpec, RestartPolicy};
+use crate::node::{HEARTBEAT_NS, Mode, NodeArgs};
 use crate::restart_policy::{RestartDecision, RestartWindow};
 use crate::role::Role;
 use anyhow::{Context, bail};
@@ -875,10 +875,7 @@ fn node_args(
         Role::Composer => {
             args.modules = launch.module_policies();
             if let Some(compose) = spec.compose {
-                args.compose = match compose {
-                    ComposeName::OnAnswers => Compose::OnAnswers,
-                    ComposeName::FixedOffset => Compose::FixedOffset,
-                };
+                args.compose = compose;
             }
             if let Some(ms) = spec.compose_deadline_ms {
                 args.compose_deadline_ms = ms;

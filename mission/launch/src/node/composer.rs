@@ -33,8 +33,10 @@ pub const FORMER_FIXED_OFFSET_MS: u64 = 25;
 /// Real time, composing on answers: the default deadline after the sensor frame, ms.
 pub const DEFAULT_COMPOSE_DEADLINE_MS: u64 = 10;
 
-/// When a real-time composer composes tick k (`--compose`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+/// When a real-time composer composes tick k: `--compose`, and a launch entry's `compose`
+/// (`on-answers` or `fixed-offset` in both).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum Compose {
     /// As soon as every active module has answered sensor frame k, at the latest at the
     /// deadline (`--compose-deadline-ms` after the sensor frame).

@@ -657,6 +657,19 @@ mod tests {
     }
 
     #[test]
+    fn a_launch_entry_and_the_command_line_spell_compose_alike() {
+        #[derive(serde::Deserialize)]
+        struct Entry {
+            compose: Compose,
+        }
+        for compose in <Compose as clap::ValueEnum>::value_variants() {
+            let name = value_name(*compose);
+            let entry: Entry = toml::from_str(&format!("compose = \"{name}\"")).unwrap();
+            assert_eq!(entry.compose, *compose, "{name}");
+        }
+    }
+
+    #[test]
     fn defaults_parse_back_and_the_run_arguments_are_always_written() {
         for role in Role::ALL {
             let args = NodeArgs::new(role, "r1", "corridor");

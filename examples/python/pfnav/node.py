@@ -43,7 +43,7 @@ from .scenario import load_parameters
 HEARTBEAT_NS = 100_000_000
 # How long one wait lasts before the loop looks again (node/mod.rs: POLL).
 POLL_MS = 20
-# The role code of a user's module process in status frames (node/mod.rs: USER_MODULE_ROLE).
+# The role code of a user's module process in status frames (mission/launch/src/role.rs: USER_MODULE_ROLE).
 USER_MODULE_ROLE = 0xFE
 # The built-in modules' names by slot (frames: ModuleId::name).
 BUILT_IN_NAMES = {0: "avoid", 1: "compass", 2: "mapnavi"}
@@ -69,6 +69,24 @@ RECORDED_QOS = dict(QOS, subscriber_max_buffer_size=RECORDER_BUFFER, history_siz
 COMPOSED_QOS = dict(RECORDED_QOS, max_subscribers=8)
 # names.rs: Topic::is_recorded, by topic path.
 RECORDED_TOPICS = {"composed", "sensors", "pose", "notices"}
+
+# The frame each topic carries, by topic name ("potential" for every module's): topics.rs, the
+# typed topics (tests/python.rs compares the two). A port takes its frame type from here.
+TOPIC_FRAMES = {
+    "sensors": f.SensorFrame,
+    "potential": f.PotentialFrame,
+    "command": f.MotorCommand,
+    "active-set": f.ActiveSetFrame,
+    "control": f.ModuleControlFrame,
+    "events": f.MissionEventFrame,
+    "pose": f.PoseFrame,
+    "status": f.NodeStatusFrame,
+    "restart/request": f.RestartRequestFrame,
+    "restart/reply": f.RestartReplyFrame,
+    "composed": f.ComposedFrame,
+    "notices": f.RunNoticeFrame,
+    "record/progress": f.RecordProgressFrame,
+}
 
 
 def qos_of(topic: str) -> dict:
@@ -97,7 +115,8 @@ READY, TIMED_OUT, TERMINATE = "ready", "timed out", "terminate"
 
 
 def parse_args(argv):
-    """The arguments the supervisor appends to a launch `command` (supervisor.rs: spawn)."""
+    """The arguments the supervisor appends to a launch `command` (NodeArgs::to_run_args in
+    mission/launch/src/node/mod.rs, as supervisor.rs: node_args sets them for a module)."""
     parser = argparse.ArgumentParser(
         description="A pfnav behaviour module in Python: started by the supervisor of a run "
         "(a launch description's `command`), never by hand."
@@ -294,11 +313,13 @@ class Node:
             .open_or_create()
         )
 
-    def publisher(self, topic: str, frame_type, slot: int = 0) -> "Publisher":
-        return Publisher(self, topic, frame_type, slot)
+    def publisher(self, topic: str, slot: int = 0) -> "Publisher":
+        """A publisher of the topic's frames (TOPIC_FRAMES)."""
+        return Publisher(self, topic, TOPIC_FRAMES[topic], slot)
 
-    def subscriber(self, topic: str, frame_type, slot: int = 0) -> "Subscriber":
-        return Subscriber(self, topic, frame_type, slot)
+    def subscriber(self, topic: str, slot: int = 0) -> "Subscriber":
+        """A subscriber to the topic's frames (TOPIC_FRAMES)."""
+        return Subscriber(self, topic, TOPIC_FRAMES[topic], slot)
 
     def listener(self, topic: str, slot: int = 0):
         service = self._event_service(service_name(self.run_id, topic, slot, event=True))
@@ -351,7 +372,7 @@ class Status:
     """This process's status reports to the supervisor (node/mod.rs: Status)."""
 
     def __init__(self, node: Node, slot: int, generation: int):
-        self.publisher = node.publisher("status", f.NodeStatusFrame)
+        self.publisher = node.publisher("status")
         self.frame = f.NodeStatusFrame()
         self.frame.header.generation = generation
         self.frame.role = USER_MODULE_ROLE
@@ -417,6 +438,10 @@ def run_module(behaviour, slot: int, argv=None) -> int:
     its header (tick, sequence, generation, stamp) and its module slot, publishes it, and
     publishes its event (a `MissionEventKind` code in `frame.event`) on the events topic."""
     args = parse_args(sys.argv[1:] if argv is None else argv)
+    if args.slot is not None and args.slot != slot:
+        print(f"pfnav module: --slot {args.slot} is not this module's slot {slot}",
+              file=sys.stderr)
+        return 2
     # iceoryx2's own messages at warn and above, as the Rust processes keep them (its info
     # messages, such as each dead node it cleans up, stay out of the log); IOX2_LOG_LEVEL may
     # say otherwise.
@@ -451,10 +476,10 @@ def run_module(behaviour, slot: int, argv=None) -> int:
 
 def loop(node: Node, args, behaviour, slot: int, status: Status) -> None:
     """The module loop of mission/launch/src/node/module.rs, line for line."""
-    sensors = node.subscriber("sensors", f.SensorFrame)
-    control_sub = node.subscriber("control", f.ModuleControlFrame)
-    potential = node.publisher("potential", f.PotentialFrame, slot)
-    events = node.publisher("events", f.MissionEventFrame)
+    sensors = node.subscriber("sensors")
+    control_sub = node.subscriber("control")
+    potential = node.publisher("potential", slot)
+    events = node.publisher("events")
     waiter = Waiter(node, ["sensors", "control"])
     status.publish(f.NODE_READY)
 

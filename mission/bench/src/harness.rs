@@ -15,8 +15,9 @@ use frames::{
     ActiveSetFrame, MAX_MODULES, ModuleControlFrame, ModuleId, ModuleMask, MotorCommand, NodeState,
     NodeStatusFrame, PotentialFrame, SensorFrame, Tick,
 };
-use ipc::{IpcNode, Publisher, RunId, Subscriber, Topic, WaitOutcome, Waiter};
-use launch::node::Role;
+use ipc::{IpcNode, Publisher, RunId, Subscriber, Topic, WaitOutcome, Waiter, topics};
+use launch::node::{Compose, Mode, NodeArgs};
+use launch::role::Role;
 use map::scenario::Scenario;
 use mission::engine::{Engine, RunMethod, RunOptions};
 use std::path::{Path, PathBuf};
@@ -162,15 +163,15 @@ impl ModuleHarness {
             composer: None,
         };
         let node = IpcNode::create(&run, "bench-driver").context("creating the harness node")?;
-        let potential = |i: usize| node.subscriber(Topic::Potential(MODULE_IDS[i]));
+        let potential = |i: usize| node.subscriber(topics::potential(MODULE_IDS[i]));
         let mut potential_topics: Vec<Topic> = MODULE_IDS.map(Topic::Potential).to_vec();
         let potential_waiter = node.waiter(&potential_topics)?;
         potential_topics.push(Topic::Status);
         let ports = Ports {
-            sensors: node.publisher(Topic::Sensors)?,
-            control: node.publisher(Topic::Control)?,
+            sensors: node.publisher(topics::SENSORS)?,
+            control: node.publisher(topics::CONTROL)?,
             potentials: [potential(0)?, potential(1)?, potential(2)?],
-            status: node.subscriber(Topic::Status)?,
+            status: node.subscriber(topics::STATUS)?,
             potential_waiter,
             any_waiter: node.waiter(&potential_topics)?,
             node,
@@ -200,25 +201,19 @@ impl ModuleHarness {
     ) -> anyhow::Result<ComposerLink> {
         let ports = self.ports();
         let link = ComposerPorts {
-            active: ports.node.publisher(Topic::ActiveSet)?,
-            commands: ports.node.subscriber(Topic::Command)?,
+            active: ports.node.publisher(topics::ACTIVE_SET)?,
+            commands: ports.node.subscriber(topics::COMMAND)?,
             command_waiter: ports.node.waiter(&[Topic::Command])?,
         };
+        let mut args = NodeArgs::new(Role::Composer, self.run.as_str(), &self.scenario_spec);
+        args.mode = Mode::Realtime;
+        args.priority = 80;
+        args.compose = <Compose as clap::ValueEnum>::from_str(compose, false)
+            .map_err(|e| anyhow::anyhow!("--compose {compose:?}: {e}"))?;
+        args.compose_deadline_ms = deadline_ms;
         let child = Command::new(&self.program)
             .arg("node")
-            .arg("composer")
-            .arg("--run-id")
-            .arg(self.run.as_str())
-            .arg("--scenario")
-            .arg(&self.scenario_spec)
-            .arg("--mode")
-            .arg("realtime")
-            .arg("--priority")
-            .arg("80")
-            .arg("--compose")
-            .arg(compose)
-            .arg("--compose-deadline-ms")
-            .arg(deadline_ms.to_string())
+            .args(args.to_args())
             .stdin(Stdio::null())
             .stdout(Stdio::null())
             .stderr(Stdio::null())
@@ -260,28 +255,21 @@ impl ModuleHarness {
     /// Starts slot `slot`'s module with `generation`.
     fn spawn(&mut self, slot: usize, generation: u32) -> anyhow::Result<()> {
         let role = MODULE_ROLES[slot];
+        let mut args = NodeArgs::new(role, self.run.as_str(), &self.scenario_spec);
+        args.seed = SEED;
+        args.mode = Mode::Realtime;
+        args.generation = generation;
+        args.priority = self.module_priority;
         let child = Command::new(&self.program)
             .arg("node")
-            .arg(role.name())
-            .arg("--run-id")
-            .arg(self.run.as_str())
-            .arg("--scenario")
-            .arg(&self.scenario_spec)
-            .arg("--seed")
-            .arg(SEED.to_string())
-            .arg("--mode")
-            .arg("realtime")
-            .arg("--generation")
-            .arg(generation.to_string())
-            .arg("--priority")
-            .arg(self.module_priority.to_string())
+            .args(args.to_args())
             .stdin(Stdio::null())
             .stdout(Stdio::null())
             // Its warnings show on the benchmark's stderr; its start and end (info) do not.
             .env(launch::logs::FILTER_ENV, "warn")
             .stderr(Stdio::inherit())
             .spawn()
-            .with_context(|| format!("starting pfnav node {}", role.name()))?;
+            .with_context(|| format!("starting pfnav node {}", role.as_str()))?;
         self.children[slot] = Some(ModuleChild { child, generation });
         Ok(())
     }
@@ -307,7 +295,7 @@ impl ModuleHarness {
                 {
                     bail!(
                         "pfnav node {} ended at start: {exit}",
-                        MODULE_ROLES[slot].name()
+                        MODULE_ROLES[slot].as_str()
                     );
                 }
             }

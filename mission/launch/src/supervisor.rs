@@ -11,16 +11,17 @@
 //! kills and restarts a process that is alive but has published nothing for its watchdog limit.
 //! Every child is reaped, on every path (the process records kill and reap theirs on drop).
 
-use crate::launch::{ComposeName, Launch, ProcessSpec, RestartPolicy, RoleName};
-use crate::node::{HEARTBEAT_NS, Mode};
+use crate::launch::{Launch, ProcessSpec, RestartPolicy};
+use crate::node::{HEARTBEAT_NS, Mode, NodeArgs};
 use crate::restart_policy::{RestartDecision, RestartWindow};
+use crate::role::Role;
 use anyhow::{Context, bail};
 use frames::{
     ActiveSetFrame, MissionEventFrame, MissionEventKind, ModuleControlFrame, MotorCommand,
     NodeState, NodeStatusFrame, NoticeKind, PoseFrame, RequestAction, RestartOutcome,
     RestartReplyFrame, RestartRequestFrame, RunNoticeFrame, TICK_PERIOD_NS,
 };
-use ipc::{IpcNode, Publisher, RunId, Subscriber, Topic, WaitOutcome};
+use ipc::{IpcNode, Publisher, RunId, Subscriber, Topic, WaitOutcome, topics};
 use map::scenario::Scenario;
 use mission::engine::{EventRecord, RunMethod, RunSummary};
 use mission::mission::Mission;
@@ -136,14 +137,14 @@ pub fn check_chaos(launch: &Launch, chaos: &[Chaos]) -> anyhow::Result<()> {
                 launch.names().join(", ")
             );
         };
-        if spec.restart == RestartPolicy::Never || spec.role == RoleName::Driver {
+        if spec.restart == RestartPolicy::Never || spec.role == Role::Driver {
             bail!(
                 "--chaos kill:{}:{}: process {:?} is never restarted (restart = \"never\"{}), so \
                  killing it would only end the run",
                 fault.name,
                 fault.every_ticks,
                 fault.name,
-                if spec.role == RoleName::Driver {
+                if spec.role == Role::Driver {
                     ", the driver is the robot"
                 } else {
                     ""
@@ -524,21 +525,21 @@ fn supervise_run(
     let started = Instant::now();
     let node = IpcNode::create(run, "supervisor").context("creating the supervisor's node")?;
     let ports = Ports {
-        events: node.subscriber(Topic::Events)?,
-        pose: node.subscriber(Topic::Pose)?,
-        status: node.subscriber(Topic::Status)?,
-        command: node.subscriber(Topic::Command)?,
-        control: node.publisher(Topic::Control)?,
-        active: node.publisher(Topic::ActiveSet)?,
+        events: node.subscriber(topics::EVENTS)?,
+        pose: node.subscriber(topics::POSE)?,
+        status: node.subscriber(topics::STATUS)?,
+        command: node.subscriber(topics::COMMAND)?,
+        control: node.publisher(topics::CONTROL)?,
+        active: node.publisher(topics::ACTIVE_SET)?,
         potentials: scenario
             .module_sets
             .present()
             .iter()
-            .map(|m| Ok((m, node.subscriber(Topic::Potential(m))?)))
+            .map(|m| Ok((m, node.subscriber(topics::potential(m))?)))
             .collect::<anyhow::Result<_>>()?,
-        restart_requests: node.subscriber(Topic::RestartRequests)?,
-        restart_replies: node.publisher(Topic::RestartReplies)?,
-        notices: node.publisher(Topic::Notices)?,
+        restart_requests: node.subscriber(topics::RESTART_REQUESTS)?,
+        restart_replies: node.publisher(topics::RESTART_REPLIES)?,
+        notices: node.publisher(topics::NOTICES)?,
     };
     let waiter = node.waiter(&[Topic::Events, Topic::Status, Topic::RestartRequests])?;
     // While a process restarts (or chaos is on) the supervisor also wakes on frames and commands,
@@ -737,10 +738,7 @@ fn wait_for_recorder(
     ports: &Ports,
     progress: bool,
 ) -> anyhow::Result<()> {
-    let Some(p) = processes
-        .iter_mut()
-        .find(|p| p.spec.role == RoleName::Recorder)
-    else {
+    let Some(p) = processes.iter_mut().find(|p| p.spec.role == Role::Recorder) else {
         return Ok(());
     };
     let deadline = Instant::now() + RECORDER_END_GRACE;
@@ -836,6 +834,63 @@ struct Outcome {
     mode_checks: Vec<ModeCheck>,
 }
 
+/// What one start of a process is given besides its launch entry and the run's options.
+#[derive(Clone, Copy, Debug)]
+struct Start {
+    generation: u32,
+    start_ns: u64,
+    start_unix_ns: u64,
+    input_log: Option<std::os::fd::RawFd>,
+    standby: bool,
+}
+
+/// The arguments of `spec`'s process in run `run` (see [`spawn`]): the run's, its launch entry's
+/// and, by role, the composer's module policies and timing, the recorder's file, the bridge's
+/// address and a lockstep driver's wait for the recorder.
+fn node_args(
+    run: &RunId,
+    spec: &ProcessSpec,
+    launch: &Launch,
+    options: &SuperviseOptions,
+    start: Start,
+) -> NodeArgs {
+    let mut args = NodeArgs::new(spec.role, run.as_str(), &options.scenario_spec);
+    args.seed = options.seed;
+    args.method = options.method;
+    args.mode = options.mode;
+    args.generation = start.generation;
+    args.priority = spec.priority;
+    args.start_ns = start.start_ns;
+    args.start_unix_ns = start.start_unix_ns;
+    args.cpus.clone_from(&spec.cpus);
+    args.input_log_fd = start.input_log;
+    args.standby = start.input_log.is_some() && start.standby;
+    if options.mode == Mode::Lockstep {
+        args.spin_us = options.lockstep_spin_us;
+    }
+    if spec.role == Role::Module {
+        args.slot = spec.module;
+    }
+    match spec.role {
+        Role::Composer => {
+            args.modules = launch.module_policies();
+            if let Some(compose) = spec.compose {
+                args.compose = compose;
+            }
+            if let Some(ms) = spec.compose_deadline_ms {
+                args.compose_deadline_ms = ms;
+            }
+        }
+        Role::Recorder => args.record.clone_from(&options.record),
+        Role::Bridge => args.foxglove.clone_from(&options.foxglove),
+        Role::Driver => {
+            args.wait_for_recorder = options.record.is_some() && options.mode == Mode::Lockstep;
+        }
+        Role::Avoid | Role::Compass | Role::Mapnavi | Role::Module => {}
+    }
+    args
+}
+
 /// Starts one process of the launch: generation `generation`, on the run's real-time grid
 /// `start_ns` (0 before the go); a module with a standby gets its input log (`input_log`), and
 /// `standby` starts the standby.
@@ -852,89 +907,28 @@ fn spawn(
     standby: bool,
 ) -> anyhow::Result<Process> {
     let exe = std::env::current_exe().context("finding the pfnav binary")?;
+    let args = node_args(
+        run,
+        spec,
+        launch,
+        options,
+        Start {
+            generation,
+            start_ns,
+            start_unix_ns,
+            input_log,
+            standby,
+        },
+    );
     let mut command = if spec.command.is_empty() {
-        let role = spec
-            .role
-            .node_role()
-            .expect("every role a launch names but a command's is a node role");
         let mut c = Command::new(&exe);
-        c.arg("node").arg(role.name());
+        c.arg("node").args(args.to_args());
         c
     } else {
         let mut c = Command::new(&spec.command[0]);
-        c.args(&spec.command[1..]);
+        c.args(&spec.command[1..]).args(args.to_run_args());
         c
     };
-    command
-        .arg("--run-id")
-        .arg(run.as_str())
-        .arg("--scenario")
-        .arg(&options.scenario_spec)
-        .arg("--seed")
-        .arg(options.seed.to_string())
-        .arg("--method")
-        .arg(options.method.name())
-        .arg("--mode")
-        .arg(match options.mode {
-            Mode::Lockstep => "lockstep",
-            Mode::Realtime => "realtime",
-        })
-        .arg("--generation")
-        .arg(generation.to_string())
-        .arg("--priority")
-        .arg(spec.priority.to_string())
-        .arg("--start-ns")
-        .arg(start_ns.to_string())
-        .arg("--start-unix-ns")
-        .arg(start_unix_ns.to_string());
-    if let Some(fd) = input_log {
-        command.arg("--input-log-fd").arg(fd.to_string());
-        if standby {
-            command.arg("--standby");
-        }
-    }
-    if options.mode == Mode::Lockstep && options.lockstep_spin_us > 0 {
-        command
-            .arg("--spin-us")
-            .arg(options.lockstep_spin_us.to_string());
-    }
-    if !spec.cpus.is_empty() {
-        let cpus: Vec<String> = spec.cpus.iter().map(ToString::to_string).collect();
-        command.arg("--cpus").arg(cpus.join(","));
-    }
-    if let (RoleName::Module, Some(slot)) = (spec.role, spec.module) {
-        command.arg("--slot").arg(slot.to_string());
-    }
-    match spec.role {
-        RoleName::Composer => {
-            for policy in launch.module_policies() {
-                command.arg("--module").arg(policy.to_string());
-            }
-            if let Some(compose) = spec.compose {
-                command.arg("--compose").arg(match compose {
-                    ComposeName::OnAnswers => "on-answers",
-                    ComposeName::FixedOffset => "fixed-offset",
-                });
-            }
-            if let Some(ms) = spec.compose_deadline_ms {
-                command.arg("--compose-deadline-ms").arg(ms.to_string());
-            }
-        }
-        RoleName::Recorder => {
-            if let Some(path) = &options.record {
-                command.arg("--record").arg(path);
-            }
-        }
-        RoleName::Bridge => {
-            if let Some(addr) = &options.foxglove {
-                command.arg("--foxglove").arg(addr);
-            }
-        }
-        RoleName::Driver if options.record.is_some() && options.mode == Mode::Lockstep => {
-            command.arg("--wait-for-recorder");
-        }
-        _ => {}
-    }
     // Its stdout and stderr (its log, a panic, its last error) go to its own file of the run's
     // directory, every generation appended; its log filter is the supervisor's.
     command
@@ -1471,11 +1465,7 @@ fn take_over(
     dead.ended = Totals::default();
     let mut notice = RunNoticeFrame {
         kind: NoticeKind::Restart.code(),
-        role: promoted
-            .spec
-            .role
-            .node_role()
-            .map_or(crate::node::USER_MODULE_ROLE, |r| r.code()),
+        role: promoted.spec.role.code(),
         module: ctx.launch.slot(&promoted.spec).unwrap_or(0xFF),
         generation: promoted.generation,
         ..RunNoticeFrame::default()
@@ -1510,7 +1500,7 @@ fn schedule_restart(
             p.spec.watchdog_ticks()
         )
     };
-    if p.spec.role == RoleName::Driver {
+    if p.spec.role == Role::Driver {
         let why = match reason {
             Some(KillReason::Watchdog) => format!("was killed: {}", silent()),
             _ => format!("ended: {exit}"),
@@ -1520,7 +1510,7 @@ fn schedule_restart(
             p.pid
         );
     }
-    if p.spec.role == RoleName::Recorder && reason.is_none() && exit.code().is_some() {
+    if p.spec.role == Role::Recorder && reason.is_none() && exit.code().is_some() {
         // It ended by itself, not by a signal: it could not write the record (its message is
         // in its log). Restarting it would only lose more: the run ends here.
         bail!(
@@ -1530,7 +1520,7 @@ fn schedule_restart(
     }
     let restart = match (reason, p.spec.restart) {
         // The bridge serves viewers only: whatever its policy, it comes back.
-        _ if p.spec.role == RoleName::Bridge => true,
+        _ if p.spec.role == Role::Bridge => true,
         (_, RestartPolicy::Never) => false,
         (Some(_), _) => true,
         (None, RestartPolicy::OnFailure) => !exit.success(),
@@ -1572,7 +1562,7 @@ fn schedule_restart(
         }
         RestartDecision::GiveUp { deaths } => deaths,
     };
-    if p.spec.role == RoleName::Bridge {
+    if p.spec.role == Role::Bridge {
         // Its restarts never stop the run: it stays down, the robot goes on.
         eprintln!(
             "\npfnav: warning: the Foxglove bridge died {deaths} times within {} s: not \
@@ -1648,11 +1638,7 @@ fn start_due(
         p.restarts += 1;
         let mut notice = RunNoticeFrame {
             kind: NoticeKind::Restart.code(),
-            role: p
-                .spec
-                .role
-                .node_role()
-                .map_or(crate::node::USER_MODULE_ROLE, |r| r.code()),
+            role: p.spec.role.code(),
             module: ctx.launch.slot(&p.spec).unwrap_or(0xFF),
             generation: p.generation,
             ..RunNoticeFrame::default()
@@ -1704,9 +1690,7 @@ fn answer_restart_requests(
         }
         let outcome = match processes.iter_mut().find(|p| p.spec.name == name) {
             None => RestartOutcome::UnknownProcess,
-            Some(p)
-                if p.spec.restart == RestartPolicy::Never || p.spec.role == RoleName::Driver =>
-            {
+            Some(p) if p.spec.restart == RestartPolicy::Never || p.spec.role == Role::Driver => {
                 RestartOutcome::NotRestartable
             }
             Some(p)
@@ -1925,6 +1909,69 @@ mod tests {
     }
 
     #[test]
+    fn each_process_is_given_the_runs_and_its_roles_arguments() {
+        let launch = Launch::builtin().with_observers(true, true);
+        let run = RunId::new("r7").unwrap();
+        let mut options = SuperviseOptions {
+            scenario_spec: "corridor".into(),
+            method: RunMethod::Sa,
+            seed: 9,
+            mode: Mode::Lockstep,
+            progress: false,
+            chaos: Vec::new(),
+            record: Some("/tmp/r7.pfrec".into()),
+            foxglove: Some("127.0.0.1:0".into()),
+            lockstep_spin_us: DEFAULT_LOCKSTEP_SPIN_US,
+        };
+        let start = Start {
+            generation: 2,
+            start_ns: 5,
+            start_unix_ns: 6,
+            input_log: None,
+            standby: false,
+        };
+        let of = |role: Role, options: &SuperviseOptions, start: Start| {
+            let spec = launch.process.iter().find(|p| p.role == role).unwrap();
+            node_args(&run, spec, &launch, options, start)
+        };
+        let driver = of(Role::Driver, &options, start);
+        let mut expected = NodeArgs::new(Role::Driver, "r7", "corridor");
+        expected.seed = 9;
+        expected.method = RunMethod::Sa;
+        expected.generation = 2;
+        expected.start_ns = 5;
+        expected.start_unix_ns = 6;
+        expected.spin_us = DEFAULT_LOCKSTEP_SPIN_US;
+        expected.wait_for_recorder = true;
+        assert_eq!(driver, expected);
+        let composer = of(Role::Composer, &options, start);
+        assert_eq!(composer.modules, launch.module_policies());
+        assert_eq!(composer.priority, 80);
+        assert_eq!(of(Role::Recorder, &options, start).record, options.record);
+        assert_eq!(of(Role::Bridge, &options, start).foxglove, options.foxglove);
+        // A module with a standby: its input log, and `--standby` for the standby only.
+        let with_log = Start {
+            input_log: Some(4),
+            standby: true,
+            ..start
+        };
+        let standby = of(Role::Avoid, &options, with_log);
+        assert_eq!((standby.input_log_fd, standby.standby), (Some(4), true));
+        assert_eq!(of(Role::Avoid, &options, start).input_log_fd, None);
+        // A registered module's slot.
+        let mut module = ProcessSpec::new("wall", Role::Module);
+        module.module = Some(3);
+        assert_eq!(
+            node_args(&run, &module, &launch, &options, start).slot,
+            Some(3)
+        );
+        // Real time: no spin, and the driver does not wait for the recorder.
+        options.mode = Mode::Realtime;
+        let driver = of(Role::Driver, &options, start);
+        assert_eq!((driver.spin_us, driver.wait_for_recorder), (0, false));
+    }
+
+    #[test]
     fn a_backoff_is_a_due_time_the_event_loop_does_not_wait_for() {
         let mut p = reaped("compass", "backoff_ms = 60000\nmax_restarts = 3");
         let now = Instant::now();
@@ -1963,7 +2010,7 @@ mod tests {
         // The bridge serves viewers only: past its limit it stays down and the run goes on.
         let mut bridge = reaped("composer", "");
         bridge.spec.name = "bridge".to_owned();
-        bridge.spec.role = RoleName::Bridge;
+        bridge.spec.role = Role::Bridge;
         bridge.spec.max_restarts = 1;
         bridge.recent_restarts = RestartWindow::for_process(&bridge.spec);
         schedule_restart(&mut bridge, killed_by_sigkill(), None, now).unwrap();

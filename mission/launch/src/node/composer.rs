@@ -20,7 +20,7 @@ use frames::{
     ActiveSetFrame, ComposedFrame, DirectionGrid, MAX_MODULES, ModuleId, ModuleMask, MotorCommand,
     NodeState, PotentialFrame, TICK_PERIOD_NS, Tick,
 };
-use ipc::{AnswerListener, IpcNode, Publisher, Subscriber, Topic, WaitOutcome, Waiter};
+use ipc::{AnswerListener, IpcNode, Publisher, Subscriber, Topic, WaitOutcome, Waiter, topics};
 use map::scenario::Scenario;
 use std::str::FromStr;
 use std::time::Instant;
@@ -33,8 +33,10 @@ pub const FORMER_FIXED_OFFSET_MS: u64 = 25;
 /// Real time, composing on answers: the default deadline after the sensor frame, ms.
 pub const DEFAULT_COMPOSE_DEADLINE_MS: u64 = 10;
 
-/// When a real-time composer composes tick k (`--compose`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+/// When a real-time composer composes tick k: `--compose`, and a launch entry's `compose`
+/// (`on-answers` or `fixed-offset` in both).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum Compose {
     /// As soon as every active module has answered sensor frame k, at the latest at the
     /// deadline (`--compose-deadline-ms` after the sensor frame).
@@ -189,20 +191,20 @@ pub(super) fn run(
     let mut potentials = Vec::new();
     let mut topics = vec![Topic::ActiveSet];
     for module in present.iter() {
-        potentials.push((module, node.subscriber(Topic::Potential(module))?));
+        potentials.push((module, node.subscriber(topics::potential(module))?));
         topics.push(Topic::Potential(module));
     }
     let mut inputs = Inputs {
         present,
         potentials,
-        active: node.subscriber(Topic::ActiveSet)?,
+        active: node.subscriber(topics::ACTIVE_SET)?,
         frame: PotentialFrame::empty(ModuleId::AVOID, grid),
         set: ActiveSetFrame::default(),
         events_handled: 0,
     };
-    let commands = node.publisher::<MotorCommand>(Topic::Command)?;
+    let commands = node.publisher::<MotorCommand>(topics::COMMAND)?;
     let mut observed = Observed {
-        publisher: node.publisher::<ComposedFrame>(Topic::Composed)?,
+        publisher: node.publisher::<ComposedFrame>(topics::COMPOSED)?,
         frame: Box::new(ComposedFrame::empty(grid)),
     };
     let waiter = node.waiter(&topics)?;

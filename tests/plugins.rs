@@ -6,9 +6,11 @@
 //! fails midway.
 
 use serde_json::Value;
-use std::process::{Child, Command, Output, Stdio};
-use std::time::{Duration, Instant};
+use std::process::{Command, Output, Stdio};
+use std::time::Duration;
+mod child;
 mod state;
+use child::ChildGuard;
 use state::state_dir;
 
 const WITH_MODULE: &str = env!("CARGO_BIN_EXE_pfnav-wall-follow");
@@ -17,40 +19,6 @@ const SCENARIO: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
     "/../examples/wall-follow/wall-follow.toml"
 );
-
-/// Ends the child on drop (SIGTERM, so that a supervisor removes its run's files; SIGKILL
-/// after 5 s), so a failing test leaves no process behind.
-struct ChildGuard(Option<Child>);
-
-impl ChildGuard {
-    fn wait_with_timeout(mut self, timeout: Duration) -> Output {
-        let deadline = Instant::now() + timeout;
-        let child = self.0.as_mut().expect("a running child");
-        while child.try_wait().expect("polling the child").is_none() {
-            assert!(
-                Instant::now() < deadline,
-                "pfnav did not finish within {timeout:?}"
-            );
-            std::thread::sleep(Duration::from_millis(20));
-        }
-        self.0.take().unwrap().wait_with_output().unwrap()
-    }
-}
-
-impl Drop for ChildGuard {
-    fn drop(&mut self) {
-        if let Some(child) = &mut self.0 {
-            // SAFETY: kill(2) on our own child, not reaped yet.
-            unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGTERM) };
-            let deadline = Instant::now() + Duration::from_secs(5);
-            while matches!(child.try_wait(), Ok(None)) && Instant::now() < deadline {
-                std::thread::sleep(Duration::from_millis(10));
-            }
-            let _ = child.kill();
-            let _ = child.wait();
-        }
-    }
-}
 
 /// Runs `program` with `args` to its end (a generous 240 s: a lockstep run of this scenario
 /// takes a few seconds, a loaded 2-vCPU machine may take many times that).

@@ -22,9 +22,11 @@ use frames::{
 use iceoryx2_bb_elementary_traits::zero_copy_send::ZeroCopySend;
 use serde_json::{Value, json};
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Output, Stdio};
-use std::time::{Duration, Instant};
+use std::process::{Command, Stdio};
+use std::time::Duration;
+mod child;
 mod state;
+use child::ChildGuard;
 use state::state_dir;
 
 const PFNAV: &str = env!("CARGO_BIN_EXE_pfnav-system");
@@ -618,43 +620,6 @@ fn the_python_modules_know_the_built_in_scenarios_by_the_rust_names() {
 
 // ---------------------------------------------------------------------------------------------
 // A run with the Python Compass
-
-/// Kills the child on drop (SIGTERM first, so that a supervisor removes its run's files).
-struct ChildGuard(Option<Child>);
-
-impl ChildGuard {
-    fn wait_with_timeout(mut self, timeout: Duration) -> Output {
-        let deadline = Instant::now() + timeout;
-        let child = self.0.as_mut().expect("a running child");
-        while child.try_wait().expect("polling the child").is_none() {
-            assert!(
-                Instant::now() < deadline,
-                "pfnav did not finish within {timeout:?}"
-            );
-            std::thread::sleep(Duration::from_millis(20));
-        }
-        self.0
-            .take()
-            .unwrap()
-            .wait_with_output()
-            .expect("collecting output")
-    }
-}
-
-impl Drop for ChildGuard {
-    fn drop(&mut self) {
-        if let Some(child) = &mut self.0 {
-            // SAFETY: kill(2) on our own child, not reaped yet.
-            unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGTERM) };
-            let deadline = Instant::now() + Duration::from_secs(5);
-            while matches!(child.try_wait(), Ok(None)) && Instant::now() < deadline {
-                std::thread::sleep(Duration::from_millis(10));
-            }
-            let _ = child.kill();
-            let _ = child.wait();
-        }
-    }
-}
 
 /// `pfnav run ... --json` from the workspace root (the launch's `command` paths are relative
 /// to it), with the Python environment's interpreter; the summary, its exit status checked.

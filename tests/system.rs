@@ -4,9 +4,10 @@
 //! supervisor (and with it, by the parent-death signal, its children) if a test fails midway.
 
 use serde_json::Value;
-use std::process::{Child, Command, Output, Stdio};
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 mod alloc;
+mod child;
 mod foxglove_live;
 mod logs;
 mod params;
@@ -15,49 +16,10 @@ mod procs;
 mod safety;
 mod standby;
 mod state;
+use child::ChildGuard;
 use state::state_dir;
 
 const PFNAV: &str = env!("CARGO_BIN_EXE_pfnav-system");
-
-/// Kills the child on drop, so a failing test leaves no process behind.
-struct ChildGuard(Option<Child>);
-
-impl ChildGuard {
-    fn wait_with_timeout(mut self, timeout: Duration) -> Output {
-        let deadline = Instant::now() + timeout;
-        let child = self.0.as_mut().expect("a running child");
-        while child.try_wait().expect("polling the child").is_none() {
-            assert!(
-                Instant::now() < deadline,
-                "pfnav did not finish within {timeout:?}"
-            );
-            std::thread::sleep(Duration::from_millis(20));
-        }
-        self.0
-            .take()
-            .unwrap()
-            .wait_with_output()
-            .expect("collecting output")
-    }
-}
-
-impl Drop for ChildGuard {
-    /// SIGTERM first, so that a supervisor stops its processes and removes the run's shared
-    /// memory; SIGKILL after 5 s (its children then die of the parent-death signal, and the next
-    /// run removes the files).
-    fn drop(&mut self) {
-        if let Some(child) = &mut self.0 {
-            // SAFETY: kill(2) on our own child, not reaped yet.
-            unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGTERM) };
-            let deadline = Instant::now() + Duration::from_secs(5);
-            while matches!(child.try_wait(), Ok(None)) && Instant::now() < deadline {
-                std::thread::sleep(Duration::from_millis(10));
-            }
-            let _ = child.kill();
-            let _ = child.wait();
-        }
-    }
-}
 
 fn pfnav(args: &[&str]) -> ChildGuard {
     let child = Command::new(PFNAV)

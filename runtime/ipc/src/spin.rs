@@ -35,9 +35,13 @@ impl Spin {
 
     /// Whether the caller should check its condition once more instead of blocking: true
     /// within the budget, after giving the CPU to whatever else is ready to run on it
-    /// (`sched_yield`); false once the budget is spent, and always with a zero budget.
+    /// (`sched_yield`); false once the budget is spent, always with a zero budget, and as soon
+    /// as SIGTERM or SIGINT has come, so that the caller's next wait reports it. (A lockstep
+    /// chain whose every answer comes within the spin never waits otherwise: without this, a
+    /// run's processes went on ticking past its end for up to half a second, until a spin
+    /// happened to run out.)
     pub fn again(&mut self) -> bool {
-        if self.budget_ns == 0 {
+        if self.budget_ns == 0 || crate::waiter::termination_signalled() {
             return false;
         }
         let now = monotonic_ns();

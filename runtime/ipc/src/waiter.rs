@@ -99,7 +99,7 @@ fn errno() -> i32 {
 
 /// Whether iceoryx2's signal handler has recorded SIGTERM or SIGINT since it was last asked
 /// (its record is cleared by the question: [`note_termination`] keeps it).
-fn termination_signalled() -> bool {
+pub(crate) fn termination_signalled() -> bool {
     if SignalHandler::termination_requested() {
         note_termination();
     }

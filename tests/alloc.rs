@@ -9,8 +9,9 @@
 //! after it (the recorder, which starts after the modules and subscribes to their status) at its
 //! next send or receive, which allocates (about 44 for one connection, 0-4 for a port's
 //! bookkeeping as peers come and go: measured over runs of `small`). The bound is well under the
-//! run's ticks, so one allocation per tick fails the test. The recorder allocates per tick (the
-//! record crate's wire types and encoding): its count is printed, not asserted.
+//! run's ticks, so one allocation per tick fails the test. The recorder too: it makes every tick
+//! into the same record and encodes it in buffers it keeps (`RecordWriter::write_entry`); it
+//! allocates for a mission event's path and while its buffers grow.
 
 use super::run_json;
 use serde_json::Value;
@@ -20,7 +21,7 @@ use serde_json::Value;
 const CONNECTION_ALLOCATIONS: u64 = 100;
 
 #[test]
-fn the_driver_modules_and_composer_loops_allocate_nothing_per_tick() {
+fn the_driver_modules_composer_and_recorder_loops_allocate_nothing_per_tick() {
     let dir = std::env::temp_dir().join(format!("pfnav-alloc-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let record = dir.join("run.pfrec");
@@ -49,12 +50,10 @@ fn the_driver_modules_and_composer_loops_allocate_nothing_per_tick() {
         let ticks = count(p, "loop_ticks").unwrap();
         let allocations = count(p, "loop_allocations")
             .unwrap_or_else(|| panic!("{name} did not count its allocations: {p}"));
-        if name != "recorder" {
-            assert!(
-                allocations <= CONNECTION_ALLOCATIONS,
-                "{name}: {allocations} allocations over {ticks} ticks"
-            );
-        }
+        assert!(
+            allocations <= CONNECTION_ALLOCATIONS,
+            "{name}: {allocations} allocations over {ticks} ticks"
+        );
         if name != "recorder" {
             // Every tick of the run but the first was counted (the last report may lag a
             // heartbeat behind the end: at most 100 ms of a lockstep run, far fewer ticks than

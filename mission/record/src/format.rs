@@ -1,7 +1,8 @@
 //! The bytes of a record: the magic, the version, and sealed COBS frames (see the module doc of
 //! [`super`]); the synchronous [`RecordWriter`] and the errors of reading and writing.
 
-use super::wire::{EndRecord, RecordEntry, RecordHeader};
+use super::entry::Entry;
+use super::wire::{EndRecord, RecordEntry, RecordHeader, TickRecord};
 use serde::{Deserialize, Serialize};
 use std::io::Write;
 
@@ -27,6 +28,56 @@ pub(super) const PREAMBLE_BYTES: usize = MAGIC.len() + 2;
 struct Sealed {
     body: Vec<u8>,
     crc32: u32,
+}
+
+/// [`Sealed`] with its body borrowed, for encoding without a copy: serde writes a slice of
+/// bytes as it writes a `Vec<u8>` (a sequence), so the bytes are the same.
+#[derive(Serialize)]
+struct SealedRef<'a> {
+    body: &'a [u8],
+    crc32: u32,
+}
+
+/// The buffers a writer encodes its frames in, kept from frame to frame so that encoding
+/// allocates only while they grow (to the largest frame written so far).
+#[derive(Debug, Default)]
+struct EncodeBuffers {
+    body: Vec<u8>,
+    frame: Vec<u8>,
+}
+
+impl EncodeBuffers {
+    /// The bytes of one frame holding `value`, as [`encode_frame`] makes them.
+    fn encode<T: Serialize>(&mut self, value: &T) -> Result<&[u8], RecordError> {
+        let body_len = encode_into(&mut self.body, |buf| postcard::to_slice(value, buf))?;
+        let body = &self.body[..body_len];
+        let sealed = SealedRef {
+            body,
+            crc32: crc32fast::hash(body),
+        };
+        let frame_len = encode_into(&mut self.frame, |buf| postcard::to_slice_cobs(&sealed, buf))?;
+        Ok(&self.frame[..frame_len])
+    }
+}
+
+/// Runs `encode` on `buf` (grown, doubling, while it reports it full); the length written.
+fn encode_into(
+    buf: &mut Vec<u8>,
+    mut encode: impl FnMut(&mut [u8]) -> postcard::Result<&mut [u8]>,
+) -> Result<usize, RecordError> {
+    if buf.is_empty() {
+        buf.resize(4096, 0);
+    }
+    loop {
+        match encode(buf) {
+            Ok(written) => return Ok(written.len()),
+            Err(postcard::Error::SerializeBufferFull) => {
+                let len = buf.len() * 2;
+                buf.resize(len, 0);
+            }
+            Err(error) => return Err(RecordError::Encode(error)),
+        }
+    }
 }
 
 /// Why a frame of a record is corrupt.
@@ -175,6 +226,10 @@ pub struct RecordWriter<W: Write> {
     out: W,
     entries: u64,
     bytes: u64,
+    buffers: EncodeBuffers,
+    /// The record every tick entry is made into ([`RecordWriter::write_entry`]), its vectors'
+    /// memory kept from tick to tick.
+    tick_record: Option<Box<TickRecord>>,
 }
 
 impl<W: Write> RecordWriter<W> {
@@ -187,6 +242,8 @@ impl<W: Write> RecordWriter<W> {
             out,
             entries: 0,
             bytes: (PREAMBLE_BYTES + header_frame.len()) as u64,
+            buffers: EncodeBuffers::default(),
+            tick_record: None,
         })
     }
 
@@ -197,16 +254,42 @@ impl<W: Write> RecordWriter<W> {
             out,
             entries: 0,
             bytes,
+            buffers: EncodeBuffers::default(),
+            tick_record: None,
         }
     }
 
     /// Appends `entry`.
     pub fn write(&mut self, entry: &RecordEntry) -> Result<(), RecordError> {
-        let frame = encode_frame(entry)?;
-        self.out.write_all(&frame)?;
+        // In buffers kept from entry to entry: a writer's loop allocates nothing per entry.
+        let frame = self.buffers.encode(entry)?;
+        self.out.write_all(frame)?;
         self.entries += 1;
         self.bytes += frame.len() as u64;
         Ok(())
+    }
+
+    /// Appends the record of `entry`: [`RecordEntry::from_entry`] and [`RecordWriter::write`]
+    /// in one, but a tick is made into the record the last tick was made into (its vectors'
+    /// memory kept), so that a recording loop allocates nothing per tick once its buffers have
+    /// grown to the largest tick.
+    pub fn write_entry(&mut self, entry: &Entry) -> Result<(), RecordError> {
+        let Entry::Tick(tick) = entry else {
+            return self.write(&RecordEntry::from_entry(entry));
+        };
+        let record = match self.tick_record.take() {
+            Some(mut record) => {
+                record.refill(tick);
+                record
+            }
+            None => Box::new(TickRecord::from(tick)),
+        };
+        let record = RecordEntry::Tick(record);
+        let written = self.write(&record);
+        if let RecordEntry::Tick(record) = record {
+            self.tick_record = Some(record);
+        }
+        written
     }
 
     /// Flushes what was written to the underlying writer.

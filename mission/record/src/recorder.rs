@@ -231,9 +231,11 @@ fn drain<W: Write>(mut writer: RecordWriter<W>, shared: &Shared) -> WriterResult
     loop {
         let stopping = shared.stop.load(Ordering::Acquire);
         while let Some(entry) = shared.queue.pop() {
-            if failure.is_none()
-                && let Err(error) = writer.write(&RecordEntry::from_entry(&entry))
-            {
+            if failure.is_some() {
+                continue;
+            }
+            let written = writer.write_entry(&entry);
+            if let Err(error) = written {
                 failure = Some(error);
                 shared.failed.store(true, Ordering::Release);
             }

@@ -974,3 +974,68 @@ fn inspect_calls_a_record_with_missing_ticks_incomplete_and_names_the_gaps() {
     assert!(s.gaps.is_empty());
     assert!(s.complete);
 }
+
+/// A tick entry with `modules` frames on an `n`-direction grid (values that differ per tick),
+/// with sensors or without.
+fn synthetic_tick(tick: frames::Tick, modules: usize, n: usize, sensors: bool) -> TickEntry {
+    let grid = frames::DirectionGrid::new(n).unwrap();
+    let mut frames = [None; frames::MAX_MODULES];
+    for (slot, frame) in frames.iter_mut().enumerate().take(modules) {
+        let mut potential = PotentialFrame::empty(frames::ModuleId(slot as u8), grid);
+        potential.header.tick = tick;
+        potential.pf[0] = tick as f64 + slot as f64;
+        potential.tf[n - 1] = 0.5 * tick as f64;
+        *frame = Some(potential);
+    }
+    let mut sensor = frames::SensorFrame::empty(grid, 80.0);
+    sensor.ranges_cm[0] = tick as f64;
+    TickEntry {
+        tick,
+        now_ns: Some(tick * 1_000),
+        frames,
+        active: Default::default(),
+        command: Default::default(),
+        sensors: sensors.then_some(sensor),
+        pose: None,
+    }
+}
+
+#[test]
+fn a_refilled_tick_record_is_the_record_made_afresh() {
+    // Grids, frame counts and sensors that change from tick to tick, so that every vector kept
+    // from the tick before grows, shrinks or goes.
+    let ticks = [
+        synthetic_tick(1, 3, 16, true),
+        synthetic_tick(2, 1, 32, false),
+        synthetic_tick(3, 4, 8, true),
+        synthetic_tick(4, 0, 8, true),
+        synthetic_tick(5, 3, 16, true),
+    ];
+    let mut record = TickRecord::from(&ticks[0]);
+    for tick in &ticks {
+        record.refill(tick);
+        assert_eq!(record, TickRecord::from(tick), "tick {}", tick.tick);
+    }
+}
+
+#[test]
+fn a_writer_writes_each_entry_as_encode_frame_encodes_it_whatever_its_size() {
+    let record = small_record();
+    let mut entries: Vec<RecordEntry> = record.entries.iter().take(20).cloned().collect();
+    // One entry several times the writer's first buffer (4 KiB), and a small one after it.
+    let mut big = TickRecord::from(&synthetic_tick(7, 3, 32, true));
+    for frame in &mut big.frames {
+        frame.pf = (0..2_000).map(f64::from).collect();
+    }
+    entries.push(RecordEntry::Tick(Box::new(big)));
+    entries.push(record.entries[0].clone());
+    let mut writer = RecordWriter::new(Vec::new(), &record.header).unwrap();
+    let start = writer.bytes() as usize;
+    let mut expected = Vec::new();
+    for entry in &entries {
+        writer.write(entry).unwrap();
+        expected.extend(encode_frame(entry).unwrap());
+    }
+    writer.flush().unwrap();
+    assert_eq!(&writer.into_inner()[start..], &expected[..]);
+}

@@ -409,6 +409,16 @@ pub struct FrameRecord {
 impl FrameRecord {
     /// The record of `frame` held at `tick`.
     pub fn from_frame(frame: &PotentialFrame, tick: Tick) -> Self {
+        Self::reusing(frame, tick, Vec::new(), Vec::new())
+    }
+
+    /// [`FrameRecord::from_frame`] with `pf` and `tf`'s memory (their contents replaced).
+    fn reusing(frame: &PotentialFrame, tick: Tick, mut pf: Vec<f64>, mut tf: Vec<f64>) -> Self {
+        pf.clear();
+        tf.clear();
+        // The directions in use only (the accessors cut at the direction count).
+        pf.extend_from_slice(frame.pf());
+        tf.extend_from_slice(frame.tf());
         let PotentialFrame {
             header,
             module,
@@ -430,9 +440,8 @@ impl FrameRecord {
             event_landmark: event_landmark.0,
             claims_control,
             direction_count,
-            // The directions in use only (the accessors cut at the direction count).
-            pf: frame.pf().to_vec(),
-            tf: frame.tf().to_vec(),
+            pf,
+            tf,
         }
     }
 
@@ -692,6 +701,16 @@ pub struct SensorRecord {
 
 impl From<&SensorFrame> for SensorRecord {
     fn from(s: &SensorFrame) -> Self {
+        Self::reusing(s, Vec::new())
+    }
+}
+
+impl SensorRecord {
+    /// The record of `s` with `ranges`' memory (its contents replaced).
+    fn reusing(s: &SensorFrame, mut ranges: Vec<f64>) -> Self {
+        ranges.clear();
+        // The directions in use only: their count is the length.
+        ranges.extend_from_slice(s.ranges());
         let SensorFrame {
             header,
             direction_count: _,
@@ -710,8 +729,7 @@ impl From<&SensorFrame> for SensorRecord {
         } = *s;
         Self {
             header: HeaderRecord::from(&header),
-            // The directions in use only: their count is the length.
-            ranges_cm: s.ranges().to_vec(),
+            ranges_cm: ranges,
             compass_rad,
             landmark: id.0,
             sector,
@@ -918,18 +936,48 @@ impl RecordEntry {
 
 impl From<&TickEntry> for TickRecord {
     fn from(t: &TickEntry) -> Self {
+        Self::reusing(t, Vec::new(), Vec::new())
+    }
+}
+
+impl TickRecord {
+    /// The record of `t`, in this record's place, keeping the memory of its vectors: a writer
+    /// that records every tick into the same `TickRecord` allocates only while they grow.
+    pub fn refill(&mut self, t: &TickEntry) {
+        let frames = std::mem::take(&mut self.frames);
+        let ranges = self
+            .sensors
+            .take()
+            .map(|sensors| sensors.ranges_cm)
+            .unwrap_or_default();
+        *self = Self::reusing(t, frames, ranges);
+    }
+
+    /// The record of `t` in `frames` (refilled in place, the memory of each frame's vectors
+    /// kept) and with the sensors' ranges in `ranges`.
+    fn reusing(t: &TickEntry, mut frames: Vec<FrameRecord>, ranges: Vec<f64>) -> Self {
+        let mut count = 0;
+        for frame in t.frames.iter().flatten() {
+            if let Some(slot) = frames.get_mut(count) {
+                let pf = std::mem::take(&mut slot.pf);
+                let tf = std::mem::take(&mut slot.tf);
+                *slot = FrameRecord::reusing(frame, t.tick, pf, tf);
+            } else {
+                frames.push(FrameRecord::from_frame(frame, t.tick));
+            }
+            count += 1;
+        }
+        frames.truncate(count);
         Self {
             tick: t.tick,
             now_ns: t.now_ns,
-            frames: t
-                .frames
-                .iter()
-                .flatten()
-                .map(|frame| FrameRecord::from_frame(frame, t.tick))
-                .collect(),
+            frames,
             active: ActiveSetRecord::from(&t.active),
             command: CommandRecord::from(&t.command),
-            sensors: t.sensors.as_ref().map(SensorRecord::from),
+            sensors: t
+                .sensors
+                .as_ref()
+                .map(|sensors| SensorRecord::reusing(sensors, ranges)),
             pose: t.pose.as_ref().map(PoseRecord::from),
         }
     }

@@ -402,7 +402,7 @@ impl Recording {
 
     fn write(&mut self, entry: &Entry) -> anyhow::Result<()> {
         self.writer
-            .write(&RecordEntry::from_entry(entry))
+            .write_entry(entry)
             .with_context(|| format!("writing the record {}", self.path.display()))
     }
 

@@ -47,7 +47,9 @@ struct EncodeBuffers {
 }
 
 impl EncodeBuffers {
-    /// The bytes of one frame holding `value`, as [`encode_frame`] makes them.
+    /// The bytes of one frame holding `value` (see [`encode_frame`]). [`decode_frame`] refuses
+    /// a frame that is not the canonical encoding of its `Sealed`, so a record written this way
+    /// and read back checks that `SealedRef` encodes as `Sealed` does.
     fn encode<T: Serialize>(&mut self, value: &T) -> Result<&[u8], RecordError> {
         let body_len = encode_into(&mut self.body, |buf| postcard::to_slice(value, buf))?;
         let body = &self.body[..body_len];
@@ -177,9 +179,7 @@ pub enum RecordError {
 /// The bytes of one frame holding `value`: sealed with its checksum and COBS-framed, ending
 /// with its only zero byte.
 pub fn encode_frame<T: Serialize>(value: &T) -> Result<Vec<u8>, RecordError> {
-    let body = postcard::to_stdvec(value).map_err(RecordError::Encode)?;
-    let crc32 = crc32fast::hash(&body);
-    postcard::to_stdvec_cobs(&Sealed { body, crc32 }).map_err(RecordError::Encode)
+    EncodeBuffers::default().encode(value).map(<[u8]>::to_vec)
 }
 
 /// Decodes one whole frame (its bytes up to and including its zero) into `T`. `scratch` is

@@ -234,8 +234,7 @@ fn drain<W: Write>(mut writer: RecordWriter<W>, shared: &Shared) -> WriterResult
             if failure.is_some() {
                 continue;
             }
-            let written = writer.write_entry(&entry);
-            if let Err(error) = written {
+            if let Err(error) = writer.write_entry(&entry) {
                 failure = Some(error);
                 shared.failed.store(true, Ordering::Release);
             }

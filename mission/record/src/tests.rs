@@ -1020,6 +1020,8 @@ fn a_refilled_tick_record_is_the_record_made_afresh() {
 
 #[test]
 fn a_writer_writes_each_entry_as_encode_frame_encodes_it_whatever_its_size() {
+    // The writer's buffers are reused and grow: no byte of an earlier, larger entry may stay
+    // in a later one, and the bytes read back as the entries written.
     let record = small_record();
     let mut entries: Vec<RecordEntry> = record.entries.iter().take(20).cloned().collect();
     // One entry several times the writer's first buffer (4 KiB), and a small one after it.
@@ -1037,5 +1039,15 @@ fn a_writer_writes_each_entry_as_encode_frame_encodes_it_whatever_its_size() {
         expected.extend(encode_frame(entry).unwrap());
     }
     writer.flush().unwrap();
-    assert_eq!(&writer.into_inner()[start..], &expected[..]);
+    let bytes = writer.into_inner();
+    assert_eq!(&bytes[start..], &expected[..]);
+    // Each frame ends at its only zero byte.
+    let mut scratch = Vec::new();
+    let mut frames = bytes[start..].split_inclusive(|b| *b == 0);
+    for entry in &entries {
+        let frame = frames.next().expect("a frame per entry");
+        let read: RecordEntry = format::decode_frame(frame, &mut scratch).unwrap();
+        assert_eq!(&read, entry);
+    }
+    assert_eq!(frames.next(), None);
 }

@@ -60,11 +60,6 @@ impl Spin {
     pub fn reset(&mut self) {
         self.started_ns = None;
     }
-
-    /// Whether this spin may spin at all.
-    pub fn is_enabled(&self) -> bool {
-        self.budget_ns > 0
-    }
 }
 
 #[cfg(test)]
@@ -74,7 +69,6 @@ mod tests {
     #[test]
     fn a_zero_budget_never_spins() {
         let mut spin = Spin::new(Duration::ZERO);
-        assert!(!spin.is_enabled());
         assert!(!spin.again());
         spin.reset();
         assert!(!spin.again());
@@ -85,7 +79,6 @@ mod tests {
         // 20 ms: long against a sched_yield, short for a test; the asserts only need the budget
         // to have started (true) and to have passed after a sleep longer than it (false).
         let mut spin = Spin::new(Duration::from_millis(20));
-        assert!(spin.is_enabled());
         assert!(spin.again());
         std::thread::sleep(Duration::from_millis(30));
         assert!(!spin.again());

@@ -60,12 +60,13 @@ pub(super) fn run(
     // Lockstep: the next sensor frame usually comes within the spin (see `ipc::Spin`).
     let mut spin = args.spin();
     loop {
-        let spinning = spin.again();
-        match if spinning {
+        // A round of the spin reads the topics as a wake-up would.
+        let outcome = if spin.again() {
             WaitOutcome::Ready(ipc::ReadySet::default())
         } else {
             waiter.wait(POLL).context("waiting for sensors")?
-        } {
+        };
+        match outcome {
             WaitOutcome::TerminationRequested => return Ok(()),
             WaitOutcome::TimedOut => {
                 // A restarted composer only gets our last frame once we send again or update

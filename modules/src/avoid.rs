@@ -787,8 +787,8 @@ impl EchoMemory {
 /// Whether `point` lies nearer than `range_cm` to the origin: `point.x.hypot(point.y) <
 /// range_cm`, with `hypot` (a library call: 10 % of an in-process `corridor` run's time under
 /// `perf` when it was made for every remembered point each tick) only for a point within a
-/// relative 1e-12 of the range,
-/// where the squared distance could round the other way; the answer is hypot's everywhere.
+/// relative 1e-12 of the range, where the squared distance could round the other way; the
+/// answer is hypot's everywhere.
 fn within(point: Point, range_cm: f64) -> bool {
     let squared = point.x * point.x + point.y * point.y;
     let range_sq = range_cm * range_cm;

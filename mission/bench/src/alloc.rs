@@ -68,6 +68,7 @@ pub fn measure() -> anyhow::Result<Vec<AllocationRun>> {
             record: Some(dir.join(format!("{spec}-{mode:?}.pfrec"))),
             foxglove: None,
             lockstep_spin_us: launch::supervisor::DEFAULT_LOCKSTEP_SPIN_US,
+            host: None,
         };
         let run = supervise(&scenario, &launch, &options)
             .with_context(|| format!("supervised {mode:?} run of {spec}"))?;

@@ -64,6 +64,7 @@ pub fn measure(scenario_spec: &str, kills: usize) -> anyhow::Result<FailoverRun>
         record: None,
         foxglove: None,
         lockstep_spin_us: launch::supervisor::DEFAULT_LOCKSTEP_SPIN_US,
+        host: None,
     };
     let cpus = ipc::allowed_cpus().unwrap_or_else(|_| vec![0]);
     let hog = CpuHog::start(&cpus).context("starting the CPU hog")?;

@@ -262,6 +262,7 @@ pub fn measure(scenario_spec: &str, runs: u32) -> anyhow::Result<LockstepThrough
                     record: None,
                     foxglove: None,
                     lockstep_spin_us: setting.spin_us(),
+                    host: None,
                 };
                 let before = ChildUsage::now();
                 let run = supervise(&scenario, &launch, &options).with_context(|| {

@@ -152,7 +152,54 @@ pub struct ProcessSpec {
     /// (`node::standby`).
     #[serde(default)]
     pub standby: bool,
+    /// A launch over hosts (`[network]`): the host it runs on, one of `[[network.host]]`; the
+    /// first host (the robot's) when not given.
+    #[serde(default)]
+    pub host: Option<String>,
 }
+
+/// A launch over hosts: `[network]`, the run's name on Zenoh and its hosts.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Network {
+    /// The run's name on Zenoh, the same on every host: its keys are `pfnav/<run>/<topic>`.
+    /// Two runs of one name on one network would mix: name each run.
+    pub run: String,
+    /// Whether the hosts also look for each other by Zenoh's multicast scouting on the local
+    /// network [true]; with `false` they meet only at the endpoints.
+    #[serde(default = "default_scouting")]
+    pub scouting: bool,
+    /// The hosts, `[[network.host]]`. The first is the robot's: the driver, the composer and
+    /// the observers run there, and its supervisor alone decides the mission.
+    #[serde(rename = "host")]
+    pub hosts: Vec<HostSpec>,
+}
+
+/// One host of a launch over hosts, `[[network.host]]`.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HostSpec {
+    /// Its name, as processes' `host` and `pfnav run --host` give it.
+    pub name: String,
+    /// Zenoh endpoints its bridge listens on (`tcp/0.0.0.0:7447`).
+    #[serde(default)]
+    pub listen: Vec<String>,
+    /// Zenoh endpoints its bridge connects to (`tcp/robot.local:7447`), retried until they
+    /// answer.
+    #[serde(default)]
+    pub connect: Vec<String>,
+}
+
+fn default_scouting() -> bool {
+    true
+}
+
+/// The longest run name on Zenoh, as a run id's.
+pub const MAX_NETWORK_RUN_LEN: usize = 40;
+
+/// The bridge's staleness limit, in ticks: it may spend up to 2 s opening its Zenoh session
+/// (connecting to a host not up yet) before its first report as ready.
+pub const BRIDGE_START_TICKS: u64 = 60;
 
 /// The module slots a module process of the user's own (`role = "module"`) may take: every
 /// slot but Avoid's, so a user's module may replace Compass or MapNavi in their slot.
@@ -195,6 +242,7 @@ impl ProcessSpec {
             compose: None,
             compose_deadline_ms: None,
             standby: false,
+            host: None,
         }
     }
 
@@ -211,7 +259,9 @@ impl ProcessSpec {
     /// ticks: a module's `max_age_ticks`; for the composer and the driver the driver's deadman
     /// (the robot stops when commands are older).
     pub fn staleness_limit_ticks(&self) -> u64 {
-        if self.role.is_single() {
+        if self.role == Role::Bridge {
+            BRIDGE_START_TICKS
+        } else if self.role.is_single() {
             DEADMAN_TICKS
         } else {
             self.max_age_ticks
@@ -232,6 +282,9 @@ impl ProcessSpec {
 pub struct Launch {
     /// The processes, started in this order.
     pub process: Vec<ProcessSpec>,
+    /// A launch over hosts: the run's name on Zenoh and its hosts.
+    #[serde(default)]
+    pub network: Option<Network>,
     /// Parameter sections written here by mistake, read only to be refused by name: the
     /// modules' and the composer's parameters belong to the scenario (`map::params`), which
     /// every mode and every process of a run reads, and which a record keeps.
@@ -325,6 +378,8 @@ struct Problem {
     field: Option<&'static str>,
     name: Option<String>,
     text: String,
+    /// For a problem of no process entry: text whose first line in the file is the problem's.
+    near: Option<String>,
 }
 
 impl Problem {
@@ -334,6 +389,7 @@ impl Problem {
             field,
             name: Some(spec.name.clone()),
             text,
+            near: None,
         }
     }
 
@@ -343,6 +399,15 @@ impl Problem {
             field: None,
             name: None,
             text,
+            near: None,
+        }
+    }
+
+    /// A problem of the `[network]` section, on the first line holding `near`.
+    fn network(near: &str, text: String) -> Self {
+        Self {
+            near: Some(near.to_owned()),
+            ..Self::missing(text)
         }
     }
 }
@@ -452,7 +517,11 @@ impl Launch {
 
     /// The first rule the description breaks, if any.
     fn problem(&self, active_set: &impl Fn(MissionState) -> ModuleMask) -> Option<Problem> {
+        if let Some(problem) = self.network_problem() {
+            return Some(problem);
+        }
         let mut names = BTreeSet::new();
+        let mut bridges = BTreeSet::new();
         let mut slots = BTreeSet::new();
         // The CPUs this process may run on, which its children inherit: under a cpuset or
         // `taskset` not necessarily 0..n.
@@ -485,6 +554,18 @@ impl Launch {
             }
             if !names.insert(p.name.clone()) {
                 return at(Some("name"), "the name is used twice".into());
+            }
+            if let Some(problem) = self.host_problem(p) {
+                return at(Some("host"), problem);
+            }
+            if p.role == Role::Bridge && !bridges.insert(self.host_of(p)) {
+                return at(
+                    Some("role"),
+                    format!(
+                        "a second bridge on host {:?}: each host has one",
+                        self.host_of(p).unwrap_or_default()
+                    ),
+                );
             }
             if let Some(first) = self.process[..i]
                 .iter()
@@ -676,6 +757,208 @@ impl Launch {
         None
     }
 
+    /// The `[network]` section's first broken rule.
+    fn network_problem(&self) -> Option<Problem> {
+        let network = self.network.as_ref()?;
+        let run = &network.run;
+        if run.is_empty()
+            || run.len() > MAX_NETWORK_RUN_LEN
+            || !run
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
+        {
+            return Some(Problem::network(
+                "run",
+                format!(
+                    "[network] run = {run:?}: a run's name on Zenoh is 1 to \
+                     {MAX_NETWORK_RUN_LEN} letters, digits, '-' and '_'"
+                ),
+            ));
+        }
+        if network.hosts.is_empty() {
+            return Some(Problem::network(
+                "[network]",
+                "[network] has no [[network.host]]: name at least the robot's host (the \
+                 first one)"
+                    .into(),
+            ));
+        }
+        let mut names = BTreeSet::new();
+        for host in &network.hosts {
+            let near = format!("\"{}\"", host.name);
+            let valid = !host.name.is_empty()
+                && host.name.len() <= PROCESS_NAME_LEN
+                && host
+                    .name
+                    .chars()
+                    .all(|c| c.is_ascii_alphanumeric() || c == '-');
+            if !valid {
+                return Some(Problem::network(
+                    &near,
+                    format!(
+                        "host {:?}: a host's name is 1 to {PROCESS_NAME_LEN} letters, digits \
+                         and '-'",
+                        host.name
+                    ),
+                ));
+            }
+            if !names.insert(host.name.as_str()) {
+                return Some(Problem::network(
+                    &near,
+                    format!("host {:?} is declared twice", host.name),
+                ));
+            }
+            for endpoint in host.listen.iter().chain(&host.connect) {
+                if let Some(why) = endpoint_problem(endpoint) {
+                    return Some(Problem::network(
+                        &format!("\"{endpoint}\""),
+                        format!("host {:?}: endpoint {endpoint:?}: {why}", host.name),
+                    ));
+                }
+            }
+        }
+        None
+    }
+
+    /// What is wrong with `p`'s host, if anything.
+    fn host_problem(&self, p: &ProcessSpec) -> Option<String> {
+        let Some(network) = &self.network else {
+            return match (&p.host, p.role) {
+                (Some(host), _) => Some(format!(
+                    "host = {host:?}, but the launch declares no hosts ([network] with \
+                     [[network.host]] entries)"
+                )),
+                (None, Role::Bridge) => Some(
+                    "a bridge carries a run between hosts: the launch needs [network] and its \
+                     [[network.host]] entries"
+                        .into(),
+                ),
+                _ => None,
+            };
+        };
+        let robot = &network.hosts[0].name;
+        let host = p.host.as_ref().unwrap_or(robot);
+        if !network.hosts.iter().any(|h| &h.name == host) {
+            let hosts: Vec<&str> = network.hosts.iter().map(|h| h.name.as_str()).collect();
+            return Some(format!(
+                "host {host:?} is not one of [[network.host]] ({})",
+                hosts.join(", ")
+            ));
+        }
+        let on_robot = matches!(
+            p.role,
+            Role::Driver | Role::Composer | Role::Recorder | Role::Foxglove
+        );
+        if on_robot && host != robot {
+            return Some(format!(
+                "the {} runs on the robot's host, {robot:?} (the first [[network.host]]), not \
+                 {host:?}",
+                p.role
+            ));
+        }
+        if p.standby && host != robot {
+            return Some(format!(
+                "a hot standby takes over by the robot's supervisor's notice: standby = true \
+                 only on {robot:?}"
+            ));
+        }
+        None
+    }
+
+    /// The hosts of a launch over hosts, the robot's first; empty for a launch on one machine.
+    pub fn hosts(&self) -> Vec<&str> {
+        self.network
+            .iter()
+            .flat_map(|n| n.hosts.iter().map(|h| h.name.as_str()))
+            .collect()
+    }
+
+    /// The robot's host, the first of a launch over hosts.
+    pub fn robot_host(&self) -> Option<&str> {
+        self.hosts().first().copied()
+    }
+
+    /// The host `p` runs on: its own, else the robot's; `None` on one machine.
+    pub fn host_of<'a>(&'a self, p: &'a ProcessSpec) -> Option<&'a str> {
+        p.host.as_deref().or_else(|| self.robot_host())
+    }
+
+    /// The processes of the launch on `host` (every one for `None`: a launch on one machine),
+    /// with the host's bridge, added with the default settings unless the launch has one.
+    pub fn processes_on(&self, host: Option<&str>) -> Vec<ProcessSpec> {
+        let Some(host) = host else {
+            return self.process.clone();
+        };
+        let mut local: Vec<ProcessSpec> = self
+            .process
+            .iter()
+            .filter(|p| self.host_of(p) == Some(host))
+            .cloned()
+            .collect();
+        if !local.iter().any(|p| p.role == Role::Bridge) {
+            let mut bridge = ProcessSpec::new("bridge", Role::Bridge);
+            bridge.host = Some(host.to_owned());
+            // First: the other hosts' frames can come in as soon as the others are up.
+            local.insert(0, bridge);
+        }
+        local
+    }
+
+    /// The processes of the launch on other hosts than `host`.
+    pub fn processes_elsewhere(&self, host: &str) -> Vec<&ProcessSpec> {
+        self.process
+            .iter()
+            .filter(|p| self.host_of(p) != Some(host))
+            .collect()
+    }
+
+    /// The arguments of `host`'s bridge: the run's name, the topics it carries each way and its
+    /// endpoints. The robot's host sends what the modules elsewhere need (their control, the
+    /// active set, the notices, then the sensor frames: in that order, so a module never steps
+    /// a sensor frame with control older than its own) and takes in their events, frames and
+    /// status; every other host the reverse, for the modules it runs.
+    pub fn bridge_args(&self, host: &str) -> crate::node::bridge::BridgeArgs {
+        use crate::node::bridge::{BridgeArgs, TopicArg};
+        use ipc::Topic;
+        let Some(network) = &self.network else {
+            return BridgeArgs::default();
+        };
+        let spec = network.hosts.iter().find(|h| h.name == host);
+        let to_modules = [
+            Topic::Control,
+            Topic::ActiveSet,
+            Topic::Notices,
+            Topic::Sensors,
+        ];
+        let from_modules = |on_host: &dyn Fn(&ProcessSpec) -> bool| {
+            let mut topics = vec![Topic::Events];
+            topics.extend(
+                self.process
+                    .iter()
+                    .filter(|p| on_host(p))
+                    .filter_map(|p| self.slot(p))
+                    .map(|slot| Topic::Potential(ModuleId(slot))),
+            );
+            topics.push(Topic::Status);
+            topics
+        };
+        let (exports, imports) = if Some(host) == self.robot_host() {
+            let elsewhere = |p: &ProcessSpec| self.host_of(p) != Some(host);
+            (to_modules.to_vec(), from_modules(&elsewhere))
+        } else {
+            let here = |p: &ProcessSpec| self.host_of(p) == Some(host);
+            (from_modules(&here), to_modules.to_vec())
+        };
+        BridgeArgs {
+            bridge_run: Some(network.run.clone()),
+            exports: exports.into_iter().map(TopicArg).collect(),
+            imports: imports.into_iter().map(TopicArg).collect(),
+            listen: spec.map(|h| h.listen.clone()).unwrap_or_default(),
+            connect: spec.map(|h| h.connect.clone()).unwrap_or_default(),
+            no_scouting: !network.scouting,
+        }
+    }
+
     /// The module slot of a module process.
     pub fn slot(&self, p: &ProcessSpec) -> Option<u8> {
         match p.role {
@@ -710,7 +993,7 @@ impl Launch {
     /// when the run does not ask for it (it would have no file, or no address).
     pub fn with_observers(&self, record: bool, foxglove: bool) -> Self {
         let mut launch = self.clone();
-        for (role, wanted) in [(Role::Recorder, record), (Role::Bridge, foxglove)] {
+        for (role, wanted) in [(Role::Recorder, record), (Role::Foxglove, foxglove)] {
             let has = launch.process.iter().any(|p| p.role == role);
             if !wanted {
                 launch.process.retain(|p| p.role != role);
@@ -820,6 +1103,19 @@ impl Launch {
     }
 }
 
+/// Why `endpoint` is not one a bridge can use, if it is not: a Zenoh endpoint over TCP, the one
+/// transport pfnav builds Zenoh with (`tcp/ADDR:PORT`).
+fn endpoint_problem(endpoint: &str) -> Option<String> {
+    match endpoint.parse::<zenoh::config::EndPoint>() {
+        Err(error) => Some(format!("not a Zenoh endpoint (tcp/ADDR:PORT): {error}")),
+        Ok(parsed) if parsed.protocol().as_str() != "tcp" => Some(format!(
+            "protocol {:?}: pfnav's Zenoh has TCP only (tcp/ADDR:PORT)",
+            parsed.protocol().as_str()
+        )),
+        Ok(_) => None,
+    }
+}
+
 /// The 1-based line of byte `offset` in `source`.
 fn line_of(source: &str, offset: usize) -> usize {
     line_of_bytes(source.as_bytes(), offset)
@@ -868,6 +1164,7 @@ fn locate(source: &str, origin: &str, problem: Problem) -> LaunchError {
     let line = problem
         .index
         .and_then(|index| entry_offset(source, index, problem.field))
+        .or_else(|| problem.near.as_deref().and_then(|near| source.find(near)))
         .map(|offset| line_of(source, offset));
     let location = Location {
         file: origin.to_owned(),

@@ -42,12 +42,16 @@ pub enum Role {
     Recorder,
     /// The Foxglove bridge: serves the run over Foxglove's WebSocket protocol (`pfnav run
     /// --foxglove`).
+    Foxglove,
+    /// The bridge between hosts: carries the topics another host needs over Zenoh, and the
+    /// other hosts' frames into this host's shared memory (a launch over hosts, `pfnav run
+    /// --host`; `node::bridge`).
     Bridge,
 }
 
 impl Role {
     /// Every role, in declaration order.
-    pub const ALL: [Role; 8] = [
+    pub const ALL: [Role; 9] = [
         Self::Driver,
         Self::Avoid,
         Self::Compass,
@@ -55,6 +59,7 @@ impl Role {
         Self::Composer,
         Self::Module,
         Self::Recorder,
+        Self::Foxglove,
         Self::Bridge,
     ];
 
@@ -68,7 +73,8 @@ impl Role {
             Self::Mapnavi => 3,
             Self::Composer => 4,
             Self::Recorder => 5,
-            Self::Bridge => 6,
+            Self::Foxglove => 6,
+            Self::Bridge => 7,
             Self::Module => USER_MODULE_ROLE,
         }
     }
@@ -88,6 +94,7 @@ impl Role {
             Self::Composer => "composer",
             Self::Module => "module",
             Self::Recorder => "recorder",
+            Self::Foxglove => "foxglove",
             Self::Bridge => "bridge",
         }
     }
@@ -99,16 +106,21 @@ impl Role {
             Self::Avoid => Some(ModuleId::AVOID),
             Self::Compass => Some(ModuleId::COMPASS),
             Self::Mapnavi => Some(ModuleId::MAPNAVI),
-            Self::Driver | Self::Composer | Self::Module | Self::Recorder | Self::Bridge => None,
+            Self::Driver
+            | Self::Composer
+            | Self::Module
+            | Self::Recorder
+            | Self::Foxglove
+            | Self::Bridge => None,
         }
     }
 
     /// Whether a run has exactly one process of this role (the driver, the composer and the
-    /// observers); of the module roles it has one per slot.
+    /// observers); of the module roles it has one per slot, of bridges one per host.
     pub const fn is_single(self) -> bool {
         matches!(
             self,
-            Self::Driver | Self::Composer | Self::Recorder | Self::Bridge
+            Self::Driver | Self::Composer | Self::Recorder | Self::Foxglove
         )
     }
 
@@ -119,6 +131,7 @@ impl Role {
             Self::Driver => ProcessRole::Driver,
             Self::Composer => ProcessRole::Composer,
             Self::Recorder => ProcessRole::Recorder,
+            Self::Foxglove => ProcessRole::Foxglove,
             Self::Bridge => ProcessRole::Bridge,
             Self::Avoid | Self::Compass | Self::Mapnavi | Self::Module => {
                 ProcessRole::Module(module)
@@ -142,12 +155,12 @@ mod tests {
     fn every_role_has_its_code_name_and_slot_once() {
         // The codes of status frames and notices, fixed.
         let codes: Vec<u8> = Role::ALL.iter().map(|r| r.code()).collect();
-        assert_eq!(codes, [0, 1, 2, 3, 4, USER_MODULE_ROLE, 5, 6]);
+        assert_eq!(codes, [0, 1, 2, 3, 4, USER_MODULE_ROLE, 5, 6, 7]);
         for role in Role::ALL {
             assert_eq!(Role::from_code(role.code()), Some(role));
             assert_eq!(role.to_string(), role.as_str());
         }
-        assert_eq!(Role::from_code(7), None);
+        assert_eq!(Role::from_code(8), None);
         assert_eq!(Role::from_code(0xFF), None);
         // ALL lists every variant (clap's list is the declaration's).
         assert_eq!(Role::value_variants(), Role::ALL);
@@ -178,7 +191,7 @@ mod tests {
         assert!(
             refused.to_string().contains(
                 "unknown variant `planner`, expected one of `driver`, `avoid`, `compass`, \
-                 `mapnavi`, `composer`, `module`, `recorder`, `bridge`"
+                 `mapnavi`, `composer`, `module`, `recorder`, `foxglove`, `bridge`"
             ),
             "{refused}"
         );
@@ -194,6 +207,7 @@ mod tests {
             (Role::Composer, 0xFF, ProcessRole::Composer),
             (Role::Module, 5, ProcessRole::Module(5)),
             (Role::Recorder, 0xFF, ProcessRole::Recorder),
+            (Role::Foxglove, 0xFF, ProcessRole::Foxglove),
             (Role::Bridge, 0xFF, ProcessRole::Bridge),
         ];
         for (role, module, expected) in cases {

@@ -81,6 +81,8 @@ pub struct SuperviseOptions {
     /// Lockstep: how long each process re-checks its input before blocking, µs
     /// (`pfnav node --spin-us`; 0 blocks at once; [`DEFAULT_LOCKSTEP_SPIN_US`] by default).
     pub lockstep_spin_us: u64,
+    /// A launch over hosts: the host this supervisor runs the part of (`pfnav run --host`).
+    pub host: Option<String>,
 }
 
 /// Lockstep: the default spin before blocking of every process's wait, µs (`ipc::Spin`; see
@@ -436,6 +438,26 @@ struct Ports {
 }
 
 impl Ports {
+    fn open(node: &IpcNode, scenario: &Scenario) -> anyhow::Result<Self> {
+        Ok(Self {
+            events: node.subscriber(topics::EVENTS)?,
+            pose: node.subscriber(topics::POSE)?,
+            status: node.subscriber(topics::STATUS)?,
+            command: node.subscriber(topics::COMMAND)?,
+            control: node.publisher(topics::CONTROL)?,
+            active: node.publisher(topics::ACTIVE_SET)?,
+            potentials: scenario
+                .module_sets
+                .present()
+                .iter()
+                .map(|m| Ok((m, node.subscriber(topics::potential(m))?)))
+                .collect::<anyhow::Result<_>>()?,
+            restart_requests: node.subscriber(topics::RESTART_REQUESTS)?,
+            restart_replies: node.publisher(topics::RESTART_REPLIES)?,
+            notices: node.publisher(topics::NOTICES)?,
+        })
+    }
+
     /// Publishes a notice for the observers (recorder, bridge), numbered in order. A lost one
     /// is the observers' loss only: never an error of the run.
     fn notice(&self, mut notice: RunNoticeFrame, sequence: &mut u64) {
@@ -453,7 +475,34 @@ pub fn supervise(
     options: &SuperviseOptions,
 ) -> anyhow::Result<SupervisedRun> {
     let launch = &launch.with_observers(options.record.is_some(), options.foxglove.is_some());
+    match (&options.host, launch.robot_host()) {
+        (None, Some(_)) => bail!(
+            "the launch runs on hosts {}: say which one this is",
+            launch.hosts().join(", ")
+        ),
+        (Some(host), None) => bail!("host {host:?}: the launch declares no hosts"),
+        (Some(host), Some(robot)) if host != robot => {
+            bail!("host {host:?} is not the robot's ({robot:?}): its part is supervise_host's")
+        }
+        _ => {}
+    }
     check_chaos(launch, &options.chaos)?;
+    if let Some(host) = &options.host
+        && let Some(fault) = options.chaos.iter().find(|c| {
+            launch
+                .process
+                .iter()
+                .any(|p| p.name == c.name && launch.host_of(p) != Some(host.as_str()))
+        })
+    {
+        bail!(
+            "--chaos kill:{}:{}: process {:?} runs on another host; its own supervisor \
+             restarts it",
+            fault.name,
+            fault.every_ticks,
+            fault.name
+        );
+    }
     let cleaned = clean_leftovers();
     if cleaned > 0 && options.progress {
         eprintln!("pfnav: removed the shared memory of {cleaned} earlier run(s) that had crashed");
@@ -494,9 +543,113 @@ pub fn supervise(
     }
     // Every process of the run has ended (or been killed): remove what is left of it. A tool
     // watching the run (`pfnav top`, `topic echo`) leaves on the end notice; give it a moment.
+    remove_run_files(&run);
+    drop(run_log);
+    result
+}
+
+/// How a host's part of a run over hosts ended (a host that is not the robot's).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum HostEnd {
+    /// The robot's supervisor announced the run's end.
+    RunEnded,
+    /// Nothing came from the robot's host (no sensor frame) for [`ROBOT_SILENCE`], after it had
+    /// been heard: it is gone.
+    RobotSilent,
+    /// SIGINT or SIGTERM.
+    Interrupted,
+}
+
+/// A host that is not the robot's ends its part when the robot's host has sent nothing for this
+/// long (it ended without a notice that reached us, or it is gone).
+pub const ROBOT_SILENCE: Duration = Duration::from_secs(10);
+
+/// What the supervisor of a host that is not the robot's reports: its processes, their
+/// restarts, how its part ended.
+#[derive(Debug, serde::Serialize)]
+pub struct HostRun {
+    /// The host.
+    pub host: String,
+    /// This host's run id (its shared-memory prefix; every host has its own).
+    pub run_id: String,
+    /// Wall time, s.
+    pub wall_s: f64,
+    /// How it ended.
+    pub ended_by: HostEnd,
+    /// Its processes.
+    pub processes: Vec<ProcessReport>,
+    /// Restarts of all its processes.
+    pub restarts: u32,
+    /// Restarts after the watchdog killed a silent process.
+    pub watchdog_restarts: u32,
+}
+
+/// Runs the part of a run over hosts that lives on `options.host`, a host that is not the
+/// robot's: starts its processes (its modules and its bridge), watches and restarts them like
+/// any supervisor, and ends them when the robot's supervisor announces the run's end (or the
+/// robot's host falls silent, or on SIGINT/SIGTERM). It decides nothing of the mission: the
+/// modules get their control, the sensors and the active set from the robot's host through the
+/// bridges.
+pub fn supervise_host(
+    scenario: &Scenario,
+    launch: &Launch,
+    options: &SuperviseOptions,
+) -> anyhow::Result<HostRun> {
+    let host = options
+        .host
+        .clone()
+        .context("a host's part needs the host's name")?;
+    if !launch.hosts().contains(&host.as_str()) || launch.robot_host() == Some(host.as_str()) {
+        bail!(
+            "host {host:?} is not one of the launch's hosts but the robot's ({})",
+            launch.hosts().join(", ")
+        );
+    }
+    if !options.chaos.is_empty() {
+        bail!(
+            "--chaos: only the robot's host ({:?}) injects faults",
+            launch.robot_host().unwrap_or_default()
+        );
+    }
+    clean_leftovers();
+    let run = RunId::fresh();
+    let run_log = match crate::logs::RunLog::start(&run) {
+        Ok(log) => {
+            eprintln!(
+                "pfnav: host {host}: run {run}: logs in {}",
+                log.dir().display()
+            );
+            Some(log)
+        }
+        Err(error) => {
+            eprintln!(
+                "pfnav: host {host}: run {run}: warning: {error:#}: its processes log nowhere"
+            );
+            None
+        }
+    };
+    tracing::info!(run = %run, host = %host, scenario = %scenario.name, "host's part started");
+    let result = supervise_part(&run, &host, scenario, launch, options);
+    match &result {
+        Ok(done) => {
+            tracing::info!(ended_by = ?done.ended_by, restarts = done.restarts, "host's part ended")
+        }
+        Err(error) => {
+            tracing::error!(target: crate::logs::FILE_ONLY_TARGET, "host's part failed: {error:#}")
+        }
+    }
+    remove_run_files(&run);
+    drop(run_log);
+    result
+}
+
+/// Removes what is left of `run` once every process has ended, giving the tools that watch it
+/// [`TOOLS_LEAVE_GRACE`] to leave.
+fn remove_run_files(run: &RunId) {
     let deadline = Instant::now() + TOOLS_LEAVE_GRACE;
     loop {
-        match ipc::remove_run_resources(&run) {
+        match ipc::remove_run_resources(run) {
             Err(ipc::CleanupError::RunStillAlive { .. }) if Instant::now() < deadline => {
                 std::thread::sleep(Duration::from_millis(20));
             }
@@ -507,8 +660,95 @@ pub fn supervise(
             Ok(_) => break,
         }
     }
-    drop(run_log);
-    result
+}
+
+fn supervise_part(
+    run: &RunId,
+    host: &str,
+    scenario: &Scenario,
+    launch: &Launch,
+    options: &SuperviseOptions,
+) -> anyhow::Result<HostRun> {
+    let started = Instant::now();
+    let node = IpcNode::create(run, "supervisor").context("creating the supervisor's node")?;
+    let ports = Ports::open(&node, scenario)?;
+    let notices = node.subscriber(topics::NOTICES)?;
+    let sensors = node.subscriber(topics::SENSORS)?;
+    let waiter = node.waiter(&[Topic::Status, Topic::Notices, Topic::RestartRequests])?;
+    let mut processes = Vec::new();
+    let ended_by = (|| -> anyhow::Result<HostEnd> {
+        for spec in &launch.processes_on(Some(host)) {
+            processes.push(spawn(run, spec, launch, options, 0, 0, 0, None, false)?);
+        }
+        wait_ready(&mut processes, &ports, &waiter)?;
+        tracing::debug!("every process of this host is ready");
+        if options.progress {
+            let names: Vec<&str> = processes.iter().map(|p| p.spec.name.as_str()).collect();
+            eprintln!(
+                "pfnav: host {host}: {} ready; following the robot's run",
+                names.join(", ")
+            );
+        }
+        let mut ctx = Supervision {
+            run,
+            node: &node,
+            launch,
+            options,
+            start_ns: 0,
+            start_unix_ns: 0,
+            restart_ms: Vec::new(),
+            failover_ms: Vec::new(),
+            notices: 0,
+            input_logs: &[],
+        };
+        let mut robot_heard: Option<Instant> = None;
+        let mut tick = 0;
+        loop {
+            if let WaitOutcome::TerminationRequested =
+                waiter.wait(next_wait(&processes, Instant::now()))?
+            {
+                return Ok(HostEnd::Interrupted);
+            }
+            let now = Instant::now();
+            let mut ended = false;
+            notices.drain(|notice| ended |= notice.kind == NoticeKind::End.code());
+            if ended {
+                return Ok(HostEnd::RunEnded);
+            }
+            if let Some(sensor) = sensors.latest() {
+                robot_heard = Some(now);
+                tick = sensor.header.tick;
+            }
+            if robot_heard.is_some_and(|heard| now.duration_since(heard) > ROBOT_SILENCE) {
+                return Ok(HostEnd::RobotSilent);
+            }
+            take_status(&mut processes, &ports, now);
+            watch(&mut processes, now, options.progress);
+            reap(&mut processes, &ports, &mut ctx, now)?;
+            start_due(&mut processes, &ports, &mut ctx, tick)?;
+        }
+    })();
+    stop_all(&mut processes);
+    take_status(&mut processes, &ports, Instant::now());
+    drop(ports);
+    drop(notices);
+    drop(sensors);
+    drop(waiter);
+    drop(node);
+    let ended_by = ended_by?;
+    if options.progress {
+        eprintln!("pfnav: host {host}: its part ended: {ended_by:?}");
+    }
+    let processes = reports_of(&processes);
+    Ok(HostRun {
+        host: host.to_owned(),
+        run_id: run.to_string(),
+        wall_s: started.elapsed().as_secs_f64(),
+        ended_by,
+        restarts: processes.iter().map(|p| p.restarts).sum(),
+        watchdog_restarts: processes.iter().map(|p| p.watchdog_restarts).sum(),
+        processes,
+    })
 }
 
 /// At the end, how long the tools that watch a run (their nodes are the only ones left once
@@ -524,23 +764,7 @@ fn supervise_run(
 ) -> anyhow::Result<SupervisedRun> {
     let started = Instant::now();
     let node = IpcNode::create(run, "supervisor").context("creating the supervisor's node")?;
-    let ports = Ports {
-        events: node.subscriber(topics::EVENTS)?,
-        pose: node.subscriber(topics::POSE)?,
-        status: node.subscriber(topics::STATUS)?,
-        command: node.subscriber(topics::COMMAND)?,
-        control: node.publisher(topics::CONTROL)?,
-        active: node.publisher(topics::ACTIVE_SET)?,
-        potentials: scenario
-            .module_sets
-            .present()
-            .iter()
-            .map(|m| Ok((m, node.subscriber(topics::potential(m))?)))
-            .collect::<anyhow::Result<_>>()?,
-        restart_requests: node.subscriber(topics::RESTART_REQUESTS)?,
-        restart_replies: node.publisher(topics::RESTART_REPLIES)?,
-        notices: node.publisher(topics::NOTICES)?,
-    };
+    let ports = Ports::open(&node, scenario)?;
     let waiter = node.waiter(&[Topic::Events, Topic::Status, Topic::RestartRequests])?;
     // While a process restarts (or chaos is on) the supervisor also wakes on frames and commands,
     // to time the restart; otherwise it stays out of the per-tick traffic.
@@ -562,8 +786,16 @@ fn supervise_run(
 
     // One input log per module with a standby, held here so that it outlives every generation
     // of its processes; a record per tick up to the step limit, and a margin.
-    let input_logs = launch
-        .process
+    let local = launch.processes_on(options.host.as_deref());
+    let elsewhere: Vec<ProcessSpec> = match &options.host {
+        Some(host) => launch
+            .processes_elsewhere(host)
+            .into_iter()
+            .cloned()
+            .collect(),
+        None => Vec::new(),
+    };
+    let input_logs = local
         .iter()
         .filter(|p| p.standby)
         .map(|p| {
@@ -574,7 +806,7 @@ fn supervise_run(
         .collect::<anyhow::Result<Vec<_>>>()?;
     let mut processes = Vec::new();
     let outcome = (|| -> anyhow::Result<(Outcome, Vec<f64>, Vec<f64>)> {
-        for spec in &launch.process {
+        for spec in &local {
             let log = log_fd(&input_logs, &spec.name);
             processes.push(spawn(run, spec, launch, options, 0, 0, 0, log, false)?);
             if spec.standby {
@@ -584,6 +816,7 @@ fn supervise_run(
             }
         }
         wait_ready(&mut processes, &ports, &waiter)?;
+        wait_elsewhere(&mut processes, &elsewhere, launch, &ports, &waiter, options)?;
         tracing::debug!("every process is ready: go");
         let start_ns = ipc::monotonic_ns() + REALTIME_LEAD_NS;
         // The wall clock of tick 0, for restarted observers (the first ones take the go's).
@@ -659,7 +892,36 @@ fn supervise_run(
         trajectory_hash: format!("{:016x}", pose.trajectory_hash),
         events: outcome.events,
     };
-    let reports: Vec<ProcessReport> = processes
+    let reports = reports_of(&processes);
+    Ok(SupervisedRun {
+        summary,
+        mode: match options.mode {
+            Mode::Lockstep => "lockstep",
+            Mode::Realtime => "realtime",
+        },
+        run_id: run.to_string(),
+        wall_s: started.elapsed().as_secs_f64(),
+        mode_checks: outcome.mode_checks,
+        restarts: processes.iter().map(|p| p.restarts).sum(),
+        watchdog_restarts: processes.iter().map(|p| p.watchdog_restarts).sum(),
+        fail_safe_ticks: reports.iter().map(|r| r.fail_safe_ticks).sum(),
+        stale_processes: reports
+            .iter()
+            .filter(|r| r.stale_episodes > 0)
+            .map(|r| r.name.clone())
+            .collect(),
+        processes: reports,
+        unsafe_commands: pose.unsafe_commands,
+        restart_ms: RestartFigures::of(&restart_ms),
+        failovers: processes.iter().map(|p| p.failovers).sum(),
+        failover_ms: RestartFigures::of(&failover_ms),
+        ended_by: outcome.ended_by,
+    })
+}
+
+/// What each process (not the standbys) did over the run.
+fn reports_of(processes: &[Process]) -> Vec<ProcessReport> {
+    processes
         .iter()
         .filter(|p| !p.standby)
         .map(|p| {
@@ -685,31 +947,7 @@ fn supervise_run(
                 longest_silence_ms: p.longest_silence.as_secs_f64() * 1e3,
             }
         })
-        .collect();
-    Ok(SupervisedRun {
-        summary,
-        mode: match options.mode {
-            Mode::Lockstep => "lockstep",
-            Mode::Realtime => "realtime",
-        },
-        run_id: run.to_string(),
-        wall_s: started.elapsed().as_secs_f64(),
-        mode_checks: outcome.mode_checks,
-        restarts: processes.iter().map(|p| p.restarts).sum(),
-        watchdog_restarts: processes.iter().map(|p| p.watchdog_restarts).sum(),
-        fail_safe_ticks: reports.iter().map(|r| r.fail_safe_ticks).sum(),
-        stale_processes: reports
-            .iter()
-            .filter(|r| r.stale_episodes > 0)
-            .map(|r| r.name.clone())
-            .collect(),
-        processes: reports,
-        unsafe_commands: pose.unsafe_commands,
-        restart_ms: RestartFigures::of(&restart_ms),
-        failovers: processes.iter().map(|p| p.failovers).sum(),
-        failover_ms: RestartFigures::of(&failover_ms),
-        ended_by: outcome.ended_by,
-    })
+        .collect()
 }
 
 /// The descriptor of the input log of process `name`, if it has a standby.
@@ -882,7 +1120,12 @@ fn node_args(
             }
         }
         Role::Recorder => args.record.clone_from(&options.record),
-        Role::Bridge => args.foxglove.clone_from(&options.foxglove),
+        Role::Foxglove => args.foxglove.clone_from(&options.foxglove),
+        Role::Bridge => {
+            if let Some(host) = &options.host {
+                args.bridge = launch.bridge_args(host);
+            }
+        }
         Role::Driver => {
             args.wait_for_recorder = options.record.is_some() && options.mode == Mode::Lockstep;
         }
@@ -1014,7 +1257,12 @@ impl Process {
 /// Takes every status report into its process's record: a report is a sign of life.
 fn take_status(processes: &mut [Process], ports: &Ports, now: Instant) {
     ports.status.drain(|status| {
-        if let Some(p) = processes.iter_mut().find(|p| p.pid == status.pid) {
+        // By pid and role: over hosts, a module of another host (its status comes through the
+        // bridge) may have the pid of one of ours.
+        if let Some(p) = processes
+            .iter_mut()
+            .find(|p| p.pid == status.pid && p.spec.role.code() == status.role)
+        {
             p.status = *status;
             p.last_heard = now;
             p.heard = true;
@@ -1064,6 +1312,86 @@ fn wait_ready(
         }
         if let WaitOutcome::TerminationRequested = waiter.wait(Duration::from_millis(20))? {
             bail!("interrupted while starting");
+        }
+    }
+}
+
+/// How long the robot's supervisor waits for the modules of the other hosts, which may be
+/// started by hand after it.
+const ELSEWHERE_READY_TIMEOUT: Duration = Duration::from_secs(120);
+
+/// A launch over hosts: waits until every module of the other hosts has reported ready (its
+/// status comes through the bridges), so that the run starts with every module, as on one
+/// machine. Meanwhile this host's processes' reports are taken as usual.
+fn wait_elsewhere(
+    processes: &mut [Process],
+    elsewhere: &[ProcessSpec],
+    launch: &Launch,
+    ports: &Ports,
+    waiter: &ipc::Waiter,
+    options: &SuperviseOptions,
+) -> anyhow::Result<()> {
+    let mut waiting: Vec<&ProcessSpec> = elsewhere
+        .iter()
+        .filter(|p| launch.slot(p).is_some())
+        .collect();
+    if waiting.is_empty() {
+        return Ok(());
+    }
+    let names = |waiting: &[&ProcessSpec]| {
+        waiting
+            .iter()
+            .map(|p| format!("{} on {}", p.name, launch.host_of(p).unwrap_or_default()))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    tracing::info!(modules = %names(&waiting), "waiting for the modules of the other hosts");
+    if options.progress {
+        eprintln!(
+            "pfnav: waiting for the modules of the other hosts: {} (each host runs its part: \
+             pfnav run --host NAME --launch FILE)",
+            names(&waiting)
+        );
+    }
+    let deadline = Instant::now() + ELSEWHERE_READY_TIMEOUT;
+    loop {
+        // The mission, for the bridge to send on (a subscriber that joined after it was
+        // published gets it once the publisher updates its connections).
+        let _ = ports.control.update_connections();
+        let now = Instant::now();
+        ports.status.drain(|status| {
+            if let Some(p) = processes
+                .iter_mut()
+                .find(|p| p.pid == status.pid && p.spec.role.code() == status.role)
+            {
+                p.status = *status;
+                p.last_heard = now;
+                p.heard = true;
+                return;
+            }
+            let ready = status.state == NodeState::Ready.code()
+                || status.state == NodeState::Running.code();
+            waiting.retain(|p| {
+                !(ready
+                    && status.role == p.role.code()
+                    && launch.slot(p) == Some(status.module)
+                    && status.standby == 0)
+            });
+        });
+        if waiting.is_empty() {
+            return Ok(());
+        }
+        check_alive(processes)?;
+        if now > deadline {
+            bail!(
+                "the modules of the other hosts did not report ready within {} s: {} (is each \
+                 host's part running, and can its bridge reach this one's?)",
+                ELSEWHERE_READY_TIMEOUT.as_secs(),
+                names(&waiting)
+            );
+        }
+        if let WaitOutcome::TerminationRequested = waiter.wait(Duration::from_millis(50))? {
+            bail!("interrupted while waiting for the other hosts");
         }
     }
 }
@@ -1519,8 +1847,10 @@ fn schedule_restart(
         );
     }
     let restart = match (reason, p.spec.restart) {
-        // The bridge serves viewers only: whatever its policy, it comes back.
-        _ if p.spec.role == Role::Bridge => true,
+        // The Foxglove bridge serves viewers only, the bridge between hosts carries what the
+        // run survives without (the modules elsewhere go stale): whatever their policy, they
+        // come back.
+        _ if matches!(p.spec.role, Role::Foxglove | Role::Bridge) => true,
         (_, RestartPolicy::Never) => false,
         (Some(_), _) => true,
         (None, RestartPolicy::OnFailure) => !exit.success(),
@@ -1562,11 +1892,15 @@ fn schedule_restart(
         }
         RestartDecision::GiveUp { deaths } => deaths,
     };
-    if p.spec.role == Role::Bridge {
+    if matches!(p.spec.role, Role::Foxglove | Role::Bridge) {
         // Its restarts never stop the run: it stays down, the robot goes on.
         eprintln!(
-            "\npfnav: warning: the Foxglove bridge died {deaths} times within {} s: not \
-             restarting it again; the run goes on without it",
+            "\npfnav: warning: the {} died {deaths} times within {} s: not restarting it \
+             again; the run goes on without it",
+            match p.spec.role {
+                Role::Bridge => "bridge to the other hosts",
+                _ => "Foxglove bridge",
+            },
             p.spec.window_s
         );
         p.pending = None;
@@ -1922,6 +2256,7 @@ mod tests {
             record: Some("/tmp/r7.pfrec".into()),
             foxglove: Some("127.0.0.1:0".into()),
             lockstep_spin_us: DEFAULT_LOCKSTEP_SPIN_US,
+            host: None,
         };
         let start = Start {
             generation: 2,
@@ -1948,7 +2283,10 @@ mod tests {
         assert_eq!(composer.modules, launch.module_policies());
         assert_eq!(composer.priority, 80);
         assert_eq!(of(Role::Recorder, &options, start).record, options.record);
-        assert_eq!(of(Role::Bridge, &options, start).foxglove, options.foxglove);
+        assert_eq!(
+            of(Role::Foxglove, &options, start).foxglove,
+            options.foxglove
+        );
         // A module with a standby: its input log, and `--standby` for the standby only.
         let with_log = Start {
             input_log: Some(4),
@@ -2010,7 +2348,7 @@ mod tests {
         // The bridge serves viewers only: past its limit it stays down and the run goes on.
         let mut bridge = reaped("composer", "");
         bridge.spec.name = "bridge".to_owned();
-        bridge.spec.role = Role::Bridge;
+        bridge.spec.role = Role::Foxglove;
         bridge.spec.max_restarts = 1;
         bridge.recent_restarts = RestartWindow::for_process(&bridge.spec);
         schedule_restart(&mut bridge, killed_by_sigkill(), None, now).unwrap();

@@ -23,6 +23,8 @@ pub enum ProcessRole {
     /// The recorder, which writes the record of a process run.
     Recorder,
     /// The Foxglove bridge, which serves a run to viewers.
+    Foxglove,
+    /// The bridge between hosts (Zenoh).
     Bridge,
 }
 
@@ -35,6 +37,7 @@ impl ProcessRole {
             Self::Supervisor => "supervisor".to_owned(),
             Self::Module(slot) => module_name(ModuleId(slot)),
             Self::Recorder => "recorder".to_owned(),
+            Self::Foxglove => "foxglove".to_owned(),
             Self::Bridge => "bridge".to_owned(),
         }
     }

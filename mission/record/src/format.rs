@@ -13,8 +13,9 @@ pub const MAGIC: [u8; 8] = *b"PFNAVREC";
 /// velocities to the sensor record; version 3 the wall clock of tick 0, the scene (walls,
 /// obstacles, landmarks) and the scenario's text to the header, the unsafe-command count to the
 /// pose, the path after each event, and the recorder and bridge processes; version 4 the longest
-/// stall to the pose.
-pub const FORMAT_VERSION: u16 = 4;
+/// stall to the pose; version 5 the bridge between hosts as a process (`ProcessRole::Bridge`,
+/// the Foxglove bridge now `ProcessRole::Foxglove`).
+pub const FORMAT_VERSION: u16 = 5;
 
 /// The largest frame a reader accepts, bytes. A tick of 64 directions and 8 modules encodes
 /// to about 10 KiB; anything near this limit is corruption, not a tick.

@@ -93,7 +93,7 @@ pub use run_id::{MAX_RUN_ID_LEN, RunId, RunIdError};
 pub use service::PrivateIpc;
 pub use spin::Spin;
 pub use timer::{PeriodicTimer, Wake, first_index_from, grid_step, sleep_until_ns};
-pub use topics::TypedTopic;
+pub use topics::{TopicVisitor, TypedTopic};
 pub use waiter::{
     AnswerListener, MAX_WAIT_TOPICS, ReadySet, WaitOutcome, Waiter, termination_requested,
 };

@@ -91,6 +91,11 @@ impl Topic {
         )
     }
 
+    /// The topic whose [`Topic::path`] is `path`, if any.
+    pub fn from_path(path: &str) -> Option<Topic> {
+        Self::all().into_iter().find(|topic| topic.path() == path)
+    }
+
     /// The topic's path below the run, e.g. `sensors` or `module/avoid/potential`.
     pub fn path(self) -> String {
         match self {
@@ -137,6 +142,16 @@ pub fn service_name(run: &RunId, topic: Topic, kind: ServiceKind) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn every_topic_is_found_by_its_path_and_nothing_else_is() {
+        for topic in Topic::all() {
+            assert_eq!(Topic::from_path(&topic.path()), Some(topic));
+        }
+        assert_eq!(Topic::from_path("module/module9/potential"), None);
+        assert_eq!(Topic::from_path("sensors/"), None);
+        assert_eq!(Topic::from_path(""), None);
+    }
 
     #[test]
     fn service_names_follow_prefix_run_topic() {

@@ -124,7 +124,17 @@ pub const fn potential(module: ModuleId) -> TypedTopic<PotentialFrame> {
     TypedTopic::carrying(Topic::Potential(module))
 }
 
-/// The constants, each a unit variant of [`Topic`] with its frame type, and
+/// Code generic over a topic's frame type, handed the typed topic by [`Topic::visit`]: for a
+/// process that handles topics it is told at run time (the bridge between hosts carries the
+/// topics its command line names, each as its own frame type).
+pub trait TopicVisitor {
+    /// What the visit gives.
+    type Output;
+    /// Called with the typed topic.
+    fn visit<T: Frame>(self, topic: TypedTopic<T>) -> Self::Output;
+}
+
+/// The constants, each a unit variant of [`Topic`] with its frame type, [`Topic::visit`] and
 /// [`Topic::frame_type_name`] from the same table, so the two cannot disagree; the match there
 /// lists every variant, so a new topic does not compile until it is in the table.
 macro_rules! typed_topics {
@@ -135,6 +145,14 @@ macro_rules! typed_topics {
         )*
 
         impl Topic {
+            /// Calls `visitor` with this topic as the typed topic of its frame type.
+            pub fn visit<V: TopicVisitor>(self, visitor: V) -> V::Output {
+                match self {
+                    $(Topic::$variant => visitor.visit($name),)*
+                    Topic::Potential(module) => visitor.visit(potential(module)),
+                }
+            }
+
             /// The type name of the frames this topic carries (`pfnav.SensorFrame.v2`): its
             /// typed topic's ([`TypedTopic::frame_type_name`]).
             pub fn frame_type_name(self) -> &'static str {
@@ -177,6 +195,34 @@ typed_topics! {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_visit_hands_over_the_typed_topic_of_the_topics_frame_type() {
+        struct Named;
+        impl TopicVisitor for Named {
+            type Output = (Topic, &'static str, usize);
+            fn visit<T: Frame>(self, topic: TypedTopic<T>) -> Self::Output {
+                (
+                    topic.topic(),
+                    topic.frame_type_name(),
+                    std::mem::size_of::<T>(),
+                )
+            }
+        }
+        for topic in Topic::all() {
+            let (visited, name, _) = topic.visit(Named);
+            assert_eq!(visited, topic);
+            assert_eq!(name, topic.frame_type_name());
+        }
+        assert_eq!(
+            Topic::Sensors.visit(Named).2,
+            std::mem::size_of::<SensorFrame>()
+        );
+        assert_eq!(
+            Topic::Potential(ModuleId(3)).visit(Named).2,
+            std::mem::size_of::<PotentialFrame>()
+        );
+    }
 
     #[test]
     fn every_topic_names_the_frame_type_of_its_typed_topic() {

@@ -1,208 +1,740 @@
-//! The Foxglove bridge process (`--foxglove [HOST:PORT]`): serves the run live over Foxglove's
-//! WebSocket protocol (the Foxglove SDK's server), on the same channels as `pfnav export`
-//! (`record::view`). A subscriber like any other: it reads the composed ticks, sensors, pose and
-//! the supervisor's notices from shared memory with safe overflow, so a slow, stuck or absent
-//! viewer can only make it skip ticks, never delay the composer; the server drops what a slow
-//! client cannot take. The supervisor restarts it like any process, and its death never ends
-//! the run.
+//! The bridge between hosts: a run whose processes live on several machines (a launch over
+//! hosts, `pfnav run --host NAME`) has one bridge per host. It carries the topics another host
+//! needs from this host's shared memory to Zenoh (`--export`), and the other hosts' frames from
+//! Zenoh into this host's shared memory (`--import`), as local iceoryx2 frames that wake their
+//! readers like any other (a module's potential also wakes the composer's answers listener).
+//!
+//! On the wire a frame is its own fixed `#[repr(C)]` bytes under the key `pfnav/<run>/<topic
+//! path>`, with an attachment: the frame's versioned type name (`pfnav.SensorFrame.v2`) and the
+//! sending bridge's CLOCK_MONOTONIC when it sent it (8 bytes, little-endian). A frame whose
+//! type name or size is not the topic's here is refused, counted (the status's `faults`) and
+//! logged, never published: hosts running different frame layouts do not mix frames. Nothing is
+//! serialised; zero-copy stays zero-copy on each host, and only this process copies.
+//!
+//! Two threads, each with its own iceoryx2 node (a port belongs to the thread that opened it):
+//! the export thread waits on the exported topics and puts each new frame, oldest first and in
+//! the order of `--export` (so module control goes out before the sensor frame that follows
+//! it, and a module's event before its frame); the main thread receives the Zenoh samples (one
+//! channel fed by every subscriber's callback, in arrival order) and publishes them, and
+//! reports the status. The state topics (module control, the active set) are put again every
+//! [`RESEND_NS`] while nothing new comes, so a host that joins or reconnects late gets the
+//! mission, as a late local reader gets it from iceoryx2's history.
+//!
+//! Time across hosts: in real time a frame's `stamp_ns` is its writer's CLOCK_MONOTONIC, which
+//! means nothing on another machine. The importing bridge moves it onto its own clock: the
+//! stamp keeps its age at the moment the sender's bridge sent it, and ages on this host from the
+//! moment it arrived. The transit itself is not counted (the hosts share no clock); the
+//! staleness rule by tick bounds it all the same. In lockstep stamps are the ticks' nominal
+//! times and cross unchanged.
 
-use super::{NodeArgs, POLL, Status};
-use anyhow::{Context, bail};
-use foxglove::messages::log::Level;
-use frames::{
-    ComposedFrame, MAX_MODULES, NodeState, NoticeKind, PoseFrame, PotentialFrame, RunNoticeFrame,
-    SensorFrame, Tick,
-};
-use ipc::{IpcNode, Topic, WaitOutcome, topics};
-use map::scenario::Scenario;
-use mission::mission::MissionState;
-use record::view::{FoxgloveView, MissionEvent, Restart, TickView};
-use std::collections::VecDeque;
-use std::time::{Duration, Instant};
+use super::{Mode, NodeArgs, Status};
+use anyhow::{Context, anyhow};
+use frames::{FrameHeader, NodeState};
+use ipc::{Frame, IpcNode, Publisher, RunId, Subscriber, Topic, TopicVisitor, TypedTopic};
+use std::ffi::OsString;
+use std::sync::mpsc;
+use std::time::Duration;
+use zenoh::Wait;
+use zenoh::qos::{CongestionControl, Priority};
+use zenoh::sample::Locality;
 
-/// The address `--foxglove` serves on by default: Foxglove's own default, loopback only.
-pub const DEFAULT_ADDR: &str = "127.0.0.1:8765";
+/// First segment of every Zenoh key of pfnav: `pfnav/<run>/<topic path>`.
+pub const KEY_PREFIX: &str = "pfnav";
 
-/// How often the static scene is sent again, for viewers that connect during the run.
-const SCENE_PERIOD: Duration = Duration::from_secs(1);
+/// How often the state topics (module control, the active set) are put again while they do
+/// not change, ns: a host that joins late or reconnects has the mission within this.
+pub const RESEND_NS: u64 = 100_000_000;
 
-/// Sensor and pose frames kept to match a composed tick with its own.
-const JOIN_WINDOW: usize = ipc::RECORDER_BUFFER;
+/// Samples waiting between Zenoh's callbacks and the main thread; past this they are dropped
+/// (counted): every topic is "latest frame only" anyway.
+const ARRIVALS: usize = 256;
 
-/// Splits `HOST:PORT` (the port may be 0: any free one).
-pub fn parse_addr(addr: &str) -> anyhow::Result<(String, u16)> {
-    let Some((host, port)) = addr.rsplit_once(':') else {
-        bail!("--foxglove {addr:?}: expected HOST:PORT, e.g. {DEFAULT_ADDR}");
-    };
-    let port = port
-        .parse::<u16>()
-        .with_context(|| format!("--foxglove {addr:?}: {port:?} is not a port number"))?;
-    let host = host.trim_start_matches('[').trim_end_matches(']');
-    if host.is_empty() {
-        bail!("--foxglove {addr:?}: no host (e.g. 127.0.0.1)");
+/// Bytes of the attachment after the type name: the sender's clock when it sent the frame.
+const SENT_NS_BYTES: usize = 8;
+
+/// The bridge's part of `pfnav node`'s arguments ([`NodeArgs::bridge`]).
+#[derive(Debug, Clone, Default, PartialEq, Eq, clap::Args)]
+pub struct BridgeArgs {
+    /// Bridge only: the Zenoh name of the run over hosts, the same on every host (the launch's
+    /// `[network] run`): its keys are `pfnav/<NAME>/<topic>`.
+    #[arg(long, value_name = "NAME")]
+    pub bridge_run: Option<String>,
+    /// Bridge only: a topic to carry from this host's shared memory to Zenoh, by its path
+    /// (`sensors`, `control`, `module/mapnavi/potential`, ...); in order.
+    #[arg(long = "export", value_name = "TOPIC")]
+    pub exports: Vec<TopicArg>,
+    /// Bridge only: a topic to carry from Zenoh into this host's shared memory.
+    #[arg(long = "import", value_name = "TOPIC")]
+    pub imports: Vec<TopicArg>,
+    /// Bridge only: a Zenoh endpoint to listen on (`tcp/0.0.0.0:7447`).
+    #[arg(long = "listen", value_name = "ENDPOINT")]
+    pub listen: Vec<String>,
+    /// Bridge only: a Zenoh endpoint to connect to (`tcp/robot.local:7447`); retried until it
+    /// answers.
+    #[arg(long = "connect", value_name = "ENDPOINT")]
+    pub connect: Vec<String>,
+    /// Bridge only: no multicast scouting (find the other hosts by the endpoints only).
+    #[arg(long)]
+    pub no_scouting: bool,
+}
+
+impl BridgeArgs {
+    /// The flags that differ from their defaults (none for another role).
+    pub(super) fn to_args(&self) -> Vec<OsString> {
+        let Self {
+            bridge_run,
+            exports,
+            imports,
+            listen,
+            connect,
+            no_scouting,
+        } = self;
+        let mut args: Vec<OsString> = Vec::new();
+        let mut flag = |name: &str, value: String| {
+            args.push(format!("--{name}").into());
+            args.push(value.into());
+        };
+        if let Some(run) = bridge_run {
+            flag("bridge-run", run.clone());
+        }
+        for topic in exports {
+            flag("export", topic.to_string());
+        }
+        for topic in imports {
+            flag("import", topic.to_string());
+        }
+        for endpoint in listen {
+            flag("listen", endpoint.clone());
+        }
+        for endpoint in connect {
+            flag("connect", endpoint.clone());
+        }
+        if *no_scouting {
+            args.push("--no-scouting".into());
+        }
+        args
     }
-    Ok((host.to_owned(), port))
 }
 
-/// Starts the Foxglove WebSocket server for `context` on `addr`.
-pub fn serve(
-    context: &std::sync::Arc<foxglove::Context>,
-    addr: &str,
-) -> anyhow::Result<foxglove::WebSocketServerHandle> {
-    let (host, port) = parse_addr(addr)?;
-    foxglove::WebSocketServer::new()
-        .name("pfnav")
-        .bind(host, port)
-        .context(context)
-        .start_blocking()
-        .with_context(|| format!("serving Foxglove's WebSocket protocol on {addr}"))
+/// A topic named by its path on the command line (`module/mapnavi/potential`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct TopicArg(pub Topic);
+
+impl std::str::FromStr for TopicArg {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Topic::from_path(s).map(TopicArg).ok_or_else(|| {
+            let paths: Vec<String> = Topic::all().iter().map(|t| t.path()).collect();
+            format!("{s:?} is not a topic; the topics are {}", paths.join(", "))
+        })
+    }
 }
 
-pub(super) fn run(
-    node: &IpcNode,
-    args: &NodeArgs,
-    scenario: &Scenario,
-    status: &mut Status,
-) -> anyhow::Result<()> {
-    let addr = args.foxglove.as_deref().unwrap_or(DEFAULT_ADDR);
-    let context = foxglove::Context::new();
-    let server = serve(&context, addr)?;
-    let (host, _) = parse_addr(addr)?;
-    // Once, before the run starts: where to point Foxglove (the port may have been 0).
-    eprintln!(
-        "pfnav: serving the run to Foxglove on ws://{host}:{} (in Foxglove: Open connection, \
-         Foxglove WebSocket)",
-        server.port()
-    );
-    let composed = node.subscriber::<ComposedFrame>(topics::COMPOSED)?;
-    let sensors = node.recording_subscriber::<SensorFrame>(topics::SENSORS)?;
-    let pose = node.recording_subscriber::<PoseFrame>(topics::POSE)?;
-    let notices = node.recording_subscriber::<RunNoticeFrame>(topics::NOTICES)?;
-    let active = node.subscriber::<frames::ActiveSetFrame>(topics::ACTIVE_SET)?;
-    let waiter = node.waiter(&[Topic::Composed, Topic::Notices, Topic::ActiveSet])?;
-    status.publish(NodeState::Ready);
-    let Some(go) = super::wait_for_go(&active, &waiter, status)? else {
-        return Ok(());
+impl std::fmt::Display for TopicArg {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0.path())
+    }
+}
+
+/// The Zenoh key of `topic` in the run over hosts `run`: `pfnav/<run>/<topic path>`.
+pub fn key_of(run: &str, topic: Topic) -> String {
+    format!("{KEY_PREFIX}/{run}/{}", topic.path())
+}
+
+/// Whether a topic's latest frame is put again while it does not change (see [`RESEND_NS`]).
+fn is_state(topic: Topic) -> bool {
+    matches!(topic, Topic::Control | Topic::ActiveSet)
+}
+
+/// The attachment of a frame of type name `type_name` sent at `sent_ns`.
+fn attachment(type_name: &str, sent_ns: u64) -> Vec<u8> {
+    let mut bytes = Vec::with_capacity(type_name.len() + SENT_NS_BYTES);
+    bytes.extend_from_slice(type_name.as_bytes());
+    bytes.extend_from_slice(&sent_ns.to_le_bytes());
+    bytes
+}
+
+/// Why a sample from Zenoh was not published here.
+#[derive(Debug, PartialEq, Eq)]
+pub enum Refused {
+    /// No attachment, or one too short to hold a type name and a time.
+    NoAttachment,
+    /// The type name is not the one of the topic's frames here.
+    TypeName {
+        /// What the sample says.
+        got: String,
+        /// What this host's frames are.
+        expected: &'static str,
+    },
+    /// The payload's size is not the frame's.
+    Size {
+        /// The payload's bytes.
+        got: usize,
+        /// The frame's.
+        expected: usize,
+    },
+}
+
+impl std::fmt::Display for Refused {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::NoAttachment => f.write_str("no type name attached"),
+            Self::TypeName { got, expected } => write!(
+                f,
+                "its frames are {got:?}, this host's are {expected:?} (hosts running different \
+                 pfnav versions?)"
+            ),
+            Self::Size { got, expected } => {
+                write!(f, "{got} bytes, where a frame here is {expected}")
+            }
+        }
+    }
+}
+
+/// The frame carried in `payload`, checked against the attachment: the type name must be
+/// `T`'s, the payload exactly one `T`. In real time (`clock`: this host's clock at arrival) the
+/// stamp moves onto this host's clock (see the module's documentation).
+pub fn frame_of<T: Frame>(
+    topic: TypedTopic<T>,
+    payload: &[u8],
+    attached: Option<&[u8]>,
+    clock: Option<u64>,
+) -> Result<T, Refused> {
+    let expected = topic.frame_type_name();
+    let attached = attached
+        .filter(|a| a.len() >= SENT_NS_BYTES)
+        .ok_or(Refused::NoAttachment)?;
+    let (name, sent) = attached.split_at(attached.len() - SENT_NS_BYTES);
+    if name != expected.as_bytes() {
+        return Err(Refused::TypeName {
+            got: String::from_utf8_lossy(name).into_owned(),
+            expected,
+        });
+    }
+    if payload.len() != size_of::<T>() {
+        return Err(Refused::Size {
+            got: payload.len(),
+            expected: size_of::<T>(),
+        });
+    }
+    // SAFETY: `payload` holds exactly `size_of::<T>()` bytes (checked above), read unaligned.
+    // Every frame is plain data: integers, floats and arrays of them, enumerations stored as
+    // integers, no bool, no pointer (frames' architecture invariant), so any bytes are a valid
+    // frame; what they mean was checked by the type name, which changes with every layout.
+    let mut frame: T = unsafe { std::ptr::read_unaligned(payload.as_ptr().cast::<T>()) };
+    if let Some(now) = clock {
+        let sent = u64::from_le_bytes(sent.try_into().expect("8 bytes, split off above"));
+        // SAFETY: every frame is `#[repr(C)]` with its `FrameHeader` first (a test checks the
+        // offset of every topic's frame type), so the frame begins with a header.
+        let header = unsafe { &mut *(&raw mut frame).cast::<FrameHeader>() };
+        if header.stamp_ns != 0 {
+            let age = sent.saturating_sub(header.stamp_ns);
+            header.stamp_ns = now.saturating_sub(age);
+        }
+    }
+    Ok(frame)
+}
+
+/// The bytes of `frame`, for the wire.
+fn bytes_of<T: Frame>(frame: &T) -> &[u8] {
+    // SAFETY: `frame` is a live `T` of `size_of::<T>()` bytes; frames are `#[repr(C)]` plain
+    // data whose padding is explicit reserved fields, so every byte is initialised.
+    unsafe { std::slice::from_raw_parts((frame as *const T).cast::<u8>(), size_of::<T>()) }
+}
+
+/// One exported topic: its local subscriber and its Zenoh publisher.
+trait Export {
+    /// Puts every frame received since the last call; how many. With `resend`, puts the last
+    /// frame again when nothing new came.
+    fn forward(&mut self, resend: bool) -> anyhow::Result<u64>;
+}
+
+struct ExportLink<T: Frame> {
+    subscriber: Subscriber<T>,
+    publisher: zenoh::pubsub::Publisher<'static>,
+    type_name: &'static str,
+    last: Option<T>,
+}
+
+impl<T: Frame> ExportLink<T> {
+    fn put(&self, frame: &T) -> anyhow::Result<()> {
+        self.publisher
+            .put(bytes_of(frame).to_vec())
+            .attachment(attachment(self.type_name, ipc::monotonic_ns()))
+            .wait()
+            .map_err(|error| anyhow!("putting a frame: {error}"))
+    }
+}
+
+impl<T: Frame> Export for ExportLink<T> {
+    fn forward(&mut self, resend: bool) -> anyhow::Result<u64> {
+        let mut sent = 0;
+        let mut result = Ok(());
+        let mut last = self.last;
+        self.subscriber.drain(|frame| {
+            if result.is_ok() {
+                result = self.put(frame);
+            }
+            last = Some(*frame);
+            sent += 1;
+        });
+        self.last = last;
+        result?;
+        if sent == 0
+            && resend
+            && let Some(frame) = &self.last
+        {
+            self.put(frame)?;
+            sent += 1;
+        }
+        Ok(sent)
+    }
+}
+
+/// Opens a topic's export: the visitor that knows its frame type.
+struct OpenExport<'a> {
+    node: &'a IpcNode,
+    session: &'a zenoh::Session,
+    run: &'a str,
+}
+
+impl TopicVisitor for OpenExport<'_> {
+    type Output = anyhow::Result<(Box<dyn Export>, bool)>;
+
+    fn visit<T: Frame>(self, topic: TypedTopic<T>) -> Self::Output {
+        let subscriber = self.node.subscriber(topic)?;
+        let publisher = self
+            .session
+            .declare_publisher(key_of(self.run, topic.topic()))
+            .allowed_destination(Locality::Remote)
+            .congestion_control(CongestionControl::Drop)
+            .priority(Priority::RealTime)
+            .express(true)
+            .wait()
+            .map_err(|error| anyhow!("declaring the Zenoh publisher of {topic:?}: {error}"))?;
+        let link = ExportLink {
+            subscriber,
+            publisher,
+            type_name: topic.frame_type_name(),
+            last: None,
+        };
+        Ok((Box::new(link), is_state(topic.topic())))
+    }
+}
+
+/// One imported topic: its local publisher.
+trait Import {
+    /// Publishes the frame in `payload` here, or says why not.
+    fn publish(
+        &self,
+        payload: &[u8],
+        attached: Option<&[u8]>,
+        clock: Option<u64>,
+    ) -> anyhow::Result<Result<(), Refused>>;
+}
+
+struct ImportLink<T: Frame> {
+    topic: TypedTopic<T>,
+    publisher: Publisher<T>,
+}
+
+impl<T: Frame> Import for ImportLink<T> {
+    fn publish(
+        &self,
+        payload: &[u8],
+        attached: Option<&[u8]>,
+        clock: Option<u64>,
+    ) -> anyhow::Result<Result<(), Refused>> {
+        match frame_of(self.topic, payload, attached, clock) {
+            Ok(frame) => {
+                self.publisher
+                    .publish(&frame)
+                    .context("publishing a frame")?;
+                Ok(Ok(()))
+            }
+            Err(refused) => Ok(Err(refused)),
+        }
+    }
+}
+
+struct OpenImport<'a> {
+    node: &'a IpcNode,
+}
+
+impl TopicVisitor for OpenImport<'_> {
+    type Output = anyhow::Result<Box<dyn Import>>;
+
+    fn visit<T: Frame>(self, topic: TypedTopic<T>) -> Self::Output {
+        Ok(Box::new(ImportLink {
+            topic,
+            publisher: self.node.publisher(topic)?,
+        }))
+    }
+}
+
+/// A sample from Zenoh, on its way to the main thread.
+struct Arrival {
+    /// Which of `--import`.
+    index: usize,
+    payload: Vec<u8>,
+    attachment: Option<Vec<u8>>,
+}
+
+/// The Zenoh configuration of `args`: a peer, listening and connecting where told, with or
+/// without multicast scouting. A connect endpoint that does not answer yet is retried every
+/// 100 ms to 1 s, in the background after the first 2 s.
+pub fn zenoh_config(args: &BridgeArgs) -> anyhow::Result<zenoh::Config> {
+    let mut config = zenoh::Config::default();
+    let mut set = |key: &str, value: String| {
+        config
+            .insert_json5(key, &value)
+            .map_err(|error| anyhow!("Zenoh configuration {key} = {value}: {error}"))
     };
-    status.publish(NodeState::Running);
-    let mut view = FoxgloveView::new(&context, super::start_unix_ns(args, &go));
-    let scene = record::scene_of(scenario);
-    view.scene(&scene, 0);
-    let mut scene_sent = Instant::now();
-    let mut path: Vec<u8> = scene.path.clone();
-    let mut sensor_ring: VecDeque<SensorFrame> = VecDeque::new();
-    let mut pose_ring: VecDeque<PoseFrame> = VecDeque::new();
-    let mut last_tick: Tick = 0;
-    let mut held = Vec::with_capacity(MAX_MODULES);
+    set("mode", "\"peer\"".into())?;
+    if !args.listen.is_empty() {
+        set("listen/endpoints", serde_json::to_string(&args.listen)?)?;
+    }
+    if !args.connect.is_empty() {
+        set("connect/endpoints", serde_json::to_string(&args.connect)?)?;
+        set("connect/timeout_ms", "2000".into())?;
+        set(
+            "connect/retry",
+            "{period_init_ms: 100, period_max_ms: 1000, period_increase_factor: 2}".into(),
+        )?;
+    }
+    set(
+        "scouting/multicast/enabled",
+        (!args.no_scouting).to_string(),
+    )?;
+    Ok(config)
+}
+
+/// Serves the bridge until the run ends (SIGTERM).
+pub(super) fn run(node: &IpcNode, args: &NodeArgs, status: &mut Status) -> anyhow::Result<()> {
+    let bridge = &args.bridge;
+    let net_run = bridge
+        .bridge_run
+        .clone()
+        .context("the bridge needs --bridge-run")?;
+    let config = zenoh_config(bridge)?;
+    let session = zenoh::open(config)
+        .wait()
+        .map_err(|error| anyhow!("opening the Zenoh session: {error}"))?;
+    tracing::info!(
+        zid = %session.zid(),
+        run = %net_run,
+        exports = ?bridge.exports.iter().map(ToString::to_string).collect::<Vec<_>>(),
+        imports = ?bridge.imports.iter().map(ToString::to_string).collect::<Vec<_>>(),
+        "Zenoh session open"
+    );
+
+    let imports = bridge
+        .imports
+        .iter()
+        .map(|topic| topic.0.visit(OpenImport { node }))
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    let (arrivals, arrived) = mpsc::sync_channel::<Arrival>(ARRIVALS);
+    let dropped = std::sync::Arc::new(std::sync::atomic::AtomicU64::new(0));
+    let mut subscribers = Vec::new();
+    for (index, topic) in bridge.imports.iter().enumerate() {
+        let arrivals = arrivals.clone();
+        let dropped = dropped.clone();
+        let subscriber = session
+            .declare_subscriber(key_of(&net_run, topic.0))
+            .allowed_origin(Locality::Remote)
+            .callback(move |sample| {
+                let arrival = Arrival {
+                    index,
+                    payload: sample.payload().to_bytes().into_owned(),
+                    attachment: sample.attachment().map(|a| a.to_bytes().into_owned()),
+                };
+                if arrivals.try_send(arrival).is_err() {
+                    dropped.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                }
+            })
+            .wait()
+            .map_err(|error| anyhow!("declaring the Zenoh subscriber of {topic}: {error}"))?;
+        subscribers.push(subscriber);
+    }
+    drop(arrivals);
+
+    let exporter = if bridge.exports.is_empty() {
+        None
+    } else {
+        let session = session.clone();
+        let run = node.run().clone();
+        let exports: Vec<Topic> = bridge.exports.iter().map(|t| t.0).collect();
+        let (net_run, generation) = (net_run.clone(), args.generation);
+        let (ready, opened) = mpsc::sync_channel(1);
+        let thread = std::thread::Builder::new()
+            .name("export".into())
+            .spawn(move || export(&run, generation, &session, &net_run, &exports, &ready))
+            .context("starting the export thread")?;
+        // Ready only once its ports are open (or its failure, which ends the bridge).
+        match opened.recv() {
+            Ok(Ok(())) => {}
+            Ok(Err(error)) => return Err(error),
+            Err(_) => {}
+        }
+        Some(thread)
+    };
+    status.publish(NodeState::Ready);
+
+    let clock = args.mode == Mode::Realtime;
+    let mut refused = 0u64;
+    let mut imported = 0u64;
     loop {
-        if let WaitOutcome::TerminationRequested = waiter.wait(POLL)? {
+        if node.termination_requested() || exporter.as_ref().is_some_and(|t| t.is_finished()) {
             break;
         }
+        match arrived.recv_timeout(Duration::from_millis(20)) {
+            Ok(arrival) => {
+                let now = clock.then(ipc::monotonic_ns);
+                let outcome = imports[arrival.index].publish(
+                    &arrival.payload,
+                    arrival.attachment.as_deref(),
+                    now,
+                )?;
+                match outcome {
+                    Ok(()) => {
+                        imported += 1;
+                        status.tick(imported);
+                    }
+                    Err(why) => {
+                        refused += 1;
+                        status.counters().faults = refused;
+                        // The first of each run, then every 1000th: a host of another version
+                        // would otherwise write a line per frame.
+                        if refused == 1 || refused.is_multiple_of(1000) {
+                            tracing::warn!(
+                                topic = %bridge.imports[arrival.index],
+                                refused,
+                                "a frame from another host refused: {why}"
+                            );
+                        }
+                    }
+                }
+            }
+            Err(mpsc::RecvTimeoutError::Timeout) => {}
+            Err(mpsc::RecvTimeoutError::Disconnected) => break,
+        }
         status.heartbeat();
-        notices.drain(|n| notice(&mut view, n, &mut path));
-        sensors.drain(|s| sensor_ring.push_back(*s));
-        pose.drain(|p| pose_ring.push_back(*p));
-        while sensor_ring.len() > JOIN_WINDOW {
-            sensor_ring.pop_front();
-        }
-        while pose_ring.len() > JOIN_WINDOW {
-            pose_ring.pop_front();
-        }
-        if let Some(c) = composed.latest() {
-            let tick = c.header.tick;
-            last_tick = tick;
-            held.clear();
-            held.extend((0..MAX_MODULES).filter_map(|slot| c.frame(slot)).copied());
-            let held: &[PotentialFrame] = &held;
-            view.tick(&TickView {
-                tick,
-                pose: pose_ring.iter().find(|p| p.header.tick == tick),
-                sensors: sensor_ring.iter().find(|s| s.header.tick == tick),
-                frames: held,
-                composed: Some(c.composed()),
-                speed_cap: c.speed_cap(),
-                command: &c.command,
-                active: &c.active,
-            });
-            status.tick(tick);
-        }
-        if scene_sent.elapsed() > SCENE_PERIOD {
-            // For viewers that connected since: the scene again, and the path in force.
-            view.scene(&scene, last_tick);
-            view.path(&path, last_tick);
-            scene_sent = Instant::now();
-        }
     }
-    server.stop().wait_blocking();
+    drop(subscribers);
+    let exported = match exporter {
+        Some(thread) => thread
+            .join()
+            .map_err(|_| anyhow!("the export thread panicked"))??,
+        None => 0,
+    };
+    tracing::info!(
+        imported,
+        exported,
+        refused,
+        dropped = dropped.load(std::sync::atomic::Ordering::Relaxed),
+        "bridge ended"
+    );
+    session
+        .close()
+        .wait()
+        .map_err(|error| anyhow!("closing the Zenoh session: {error}"))?;
     Ok(())
 }
 
-/// Logs a supervisor's notice.
-fn notice(view: &mut FoxgloveView, n: &RunNoticeFrame, path: &mut Vec<u8>) {
-    let state = |code: u8| {
-        MissionState::from_code(code).map_or_else(|| format!("state {code}"), |s| s.name().into())
-    };
-    match n.kind() {
-        Some(NoticeKind::Event) => {
-            let new_path: Vec<u8> = n.path().iter().map(|id| id.0).collect();
-            let changed = new_path != *path;
-            path.clone_from(&new_path);
-            view.event(
-                &MissionEvent {
-                    tick: n.header.tick,
-                    event: frames::MissionEventKind::from_code(n.event)
-                        .map_or_else(|| format!("event {}", n.event), |k| k.name().to_owned()),
-                    landmark: n.landmark.to_string(),
-                    from: state(n.from_state),
-                    to: state(n.to_state),
-                    path: n
-                        .path()
-                        .iter()
-                        .map(ToString::to_string)
-                        .collect::<Vec<_>>()
-                        .join(" "),
-                },
-                &new_path,
-                changed,
-            );
+/// The export thread: waits on the exported topics and puts every new frame, in the order of
+/// `topics`; the state topics again every [`RESEND_NS`]. Says on `ready` when its ports are
+/// open. Ends on SIGTERM, after a last pass (the run's end notice goes out). Returns how many
+/// frames it put.
+fn export(
+    run: &RunId,
+    generation: u32,
+    session: &zenoh::Session,
+    net_run: &str,
+    topics: &[Topic],
+    ready: &mpsc::SyncSender<anyhow::Result<()>>,
+) -> anyhow::Result<u64> {
+    let opened = (|| {
+        let node = IpcNode::create(run, &format!("bridge-export-{generation}"))
+            .context("creating the export thread's iceoryx2 node")?;
+        let links = topics
+            .iter()
+            .map(|topic| {
+                topic.visit(OpenExport {
+                    node: &node,
+                    session,
+                    run: net_run,
+                })
+            })
+            .collect::<anyhow::Result<Vec<_>>>()?;
+        let waiter = node.waiter(topics)?;
+        anyhow::Ok((node, links, waiter))
+    })();
+    let (_node, mut links, waiter) = match opened {
+        Ok(opened) => {
+            let _ = ready.send(Ok(()));
+            opened
         }
-        Some(NoticeKind::Restart) => view.restart(&Restart {
-            tick: n.header.tick,
-            process: n.name(),
-            generation: n.generation,
-        }),
-        Some(NoticeKind::End) => view.log(
-            Level::Info,
-            "mission",
-            &format!(
-                "end of the run: goal {}, {} steps, {} collisions",
-                if n.role != 0 {
-                    "reached"
-                } else {
-                    "not reached"
-                },
-                n.steps,
-                n.collisions
-            ),
-            n.header.tick,
-        ),
-        None => {}
+        Err(error) => {
+            let _ = ready.send(Err(anyhow!("{error:#}")));
+            return Err(error);
+        }
+    };
+    let mut sent = 0;
+    let mut last_resend = ipc::monotonic_ns();
+    loop {
+        let outcome = waiter
+            .wait(Duration::from_nanos(RESEND_NS))
+            .context("waiting for frames to export")?;
+        let now = ipc::monotonic_ns();
+        let resend = now.saturating_sub(last_resend) >= RESEND_NS;
+        if resend {
+            last_resend = now;
+        }
+        for (link, state) in &mut links {
+            sent += link.forward(resend && *state)?;
+        }
+        if let ipc::WaitOutcome::TerminationRequested = outcome {
+            return Ok(sent);
+        }
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use frames::{ModuleControlFrame, PotentialFrame, SensorFrame};
+
+    fn sensor(stamp_ns: u64) -> SensorFrame {
+        let mut frame = SensorFrame::empty(frames::DirectionGrid::paper(), 0.0);
+        frame.header.tick = 42;
+        frame.header.stamp_ns = stamp_ns;
+        frame.ranges_cm[3] = 17.5;
+        frame
+    }
 
     #[test]
-    fn foxglove_addresses_are_host_and_port() {
+    fn a_frame_crosses_as_its_bytes_and_comes_back_equal() {
+        let frame = sensor(1_000);
+        let wire = bytes_of(&frame).to_vec();
+        let attached = attachment("pfnav.SensorFrame.v2", 5_000);
+        let back: SensorFrame =
+            frame_of(ipc::topics::SENSORS, &wire, Some(&attached), None).unwrap();
+        assert_eq!(bytes_of(&back), bytes_of(&frame));
+    }
+
+    #[test]
+    fn a_frame_of_another_type_name_or_size_is_refused() {
+        let frame = sensor(1_000);
+        let wire = bytes_of(&frame).to_vec();
+        let other = attachment("pfnav.SensorFrame.v1", 0);
         assert_eq!(
-            parse_addr("127.0.0.1:8765").unwrap(),
-            ("127.0.0.1".to_owned(), 8765)
+            frame_of(ipc::topics::SENSORS, &wire, Some(&other), None).unwrap_err(),
+            Refused::TypeName {
+                got: "pfnav.SensorFrame.v1".into(),
+                expected: "pfnav.SensorFrame.v2"
+            }
         );
-        assert_eq!(parse_addr("[::1]:0").unwrap(), ("::1".to_owned(), 0));
-        for bad in ["8765", "127.0.0.1:", "127.0.0.1:http", ":8765"] {
-            assert!(parse_addr(bad).is_err(), "{bad}");
-        }
+        // The right name on a payload of another frame's size.
+        let right = attachment("pfnav.PotentialFrame.v1", 0);
+        assert_eq!(
+            frame_of(
+                ipc::topics::potential(frames::ModuleId::AVOID),
+                &wire,
+                Some(&right),
+                None
+            )
+            .unwrap_err(),
+            Refused::Size {
+                got: size_of::<SensorFrame>(),
+                expected: size_of::<PotentialFrame>()
+            }
+        );
+        assert_eq!(
+            frame_of(ipc::topics::SENSORS, &wire, None, None).unwrap_err(),
+            Refused::NoAttachment
+        );
+        assert_eq!(
+            frame_of(ipc::topics::SENSORS, &wire, Some(b"short"), None).unwrap_err(),
+            Refused::NoAttachment
+        );
+    }
+
+    #[test]
+    fn in_real_time_a_stamp_keeps_its_age_at_sending_on_the_receivers_clock() {
+        // Stamped at 1000 on the sender's clock, sent at 1300: 300 ns old when sent. Here it
+        // arrives at 90_000, so it is stamped 89_700.
+        let wire = bytes_of(&sensor(1_000)).to_vec();
+        let attached = attachment("pfnav.SensorFrame.v2", 1_300);
+        let back: SensorFrame =
+            frame_of(ipc::topics::SENSORS, &wire, Some(&attached), Some(90_000)).unwrap();
+        assert_eq!(back.header.stamp_ns, 89_700);
+        assert_eq!(back.header.tick, 42);
+        // Lockstep: unchanged. A frame with no stamp keeps none.
+        let back: SensorFrame =
+            frame_of(ipc::topics::SENSORS, &wire, Some(&attached), None).unwrap();
+        assert_eq!(back.header.stamp_ns, 1_000);
+        let unstamped = bytes_of(&sensor(0)).to_vec();
+        let back: SensorFrame = frame_of(
+            ipc::topics::SENSORS,
+            &unstamped,
+            Some(&attached),
+            Some(90_000),
+        )
+        .unwrap();
+        assert_eq!(back.header.stamp_ns, 0);
+    }
+
+    #[test]
+    fn every_topics_frame_begins_with_its_header() {
+        // `frame_of` moves the stamp through the header at the frame's start: every frame
+        // type of the topics' table.
+        assert_eq!(std::mem::offset_of!(SensorFrame, header), 0);
+        assert_eq!(std::mem::offset_of!(PotentialFrame, header), 0);
+        assert_eq!(std::mem::offset_of!(ModuleControlFrame, header), 0);
+        assert_eq!(std::mem::offset_of!(frames::ActiveSetFrame, header), 0);
+        assert_eq!(std::mem::offset_of!(frames::MissionEventFrame, header), 0);
+        assert_eq!(std::mem::offset_of!(frames::NodeStatusFrame, header), 0);
+        assert_eq!(std::mem::offset_of!(frames::RunNoticeFrame, header), 0);
+        assert_eq!(std::mem::offset_of!(frames::MotorCommand, header), 0);
+        assert_eq!(std::mem::offset_of!(frames::PoseFrame, header), 0);
+        assert_eq!(std::mem::offset_of!(frames::ComposedFrame, header), 0);
+        assert_eq!(std::mem::offset_of!(frames::RestartRequestFrame, header), 0);
+        assert_eq!(std::mem::offset_of!(frames::RestartReplyFrame, header), 0);
+        assert_eq!(std::mem::offset_of!(frames::RecordProgressFrame, header), 0);
+    }
+
+    #[test]
+    fn the_zenoh_configuration_takes_every_setting_of_the_arguments() {
+        let args = BridgeArgs {
+            bridge_run: Some("demo".into()),
+            listen: vec!["tcp/127.0.0.1:7447".into()],
+            connect: vec!["tcp/127.0.0.1:7448".into()],
+            no_scouting: true,
+            ..BridgeArgs::default()
+        };
+        let config = zenoh_config(&args).unwrap();
+        let json = format!("{config}");
+        assert!(json.contains("tcp/127.0.0.1:7447"), "{json}");
+        assert!(json.contains("tcp/127.0.0.1:7448"), "{json}");
+        assert!(json.contains("period_init_ms\":100"), "{json}");
+        zenoh_config(&BridgeArgs::default()).unwrap();
+    }
+
+    #[test]
+    fn topics_are_named_by_their_paths_and_keys_carry_the_run() {
+        let arg: TopicArg = "module/mapnavi/potential".parse().unwrap();
+        assert_eq!(arg.0, Topic::Potential(frames::ModuleId::MAPNAVI));
+        assert_eq!(arg.to_string(), "module/mapnavi/potential");
+        assert!(
+            "sensor"
+                .parse::<TopicArg>()
+                .unwrap_err()
+                .contains("sensors")
+        );
+        assert_eq!(
+            key_of("demo", Topic::Sensors),
+            "pfnav/demo/sensors".to_owned()
+        );
     }
 }

@@ -21,19 +21,20 @@ use std::process::ExitCode;
 use crate::role::Role;
 use std::time::Duration;
 
-mod bridge;
+pub mod bridge;
 mod composer;
 mod driver;
+mod foxglove;
 mod module;
 mod recorder;
 pub mod standby;
 
-pub use bridge::{
+pub use composer::{Compose, DEFAULT_COMPOSE_DEADLINE_MS, FORMER_FIXED_OFFSET_MS, ModulePolicyArg};
+pub use driver::{AVOID_MAX_AGE_TICKS, DEADMAN_TICKS};
+pub use foxglove::{
     DEFAULT_ADDR as FOXGLOVE_DEFAULT_ADDR, parse_addr as parse_foxglove_addr,
     serve as serve_foxglove,
 };
-pub use composer::{Compose, DEFAULT_COMPOSE_DEADLINE_MS, FORMER_FIXED_OFFSET_MS, ModulePolicyArg};
-pub use driver::{AVOID_MAX_AGE_TICKS, DEADMAN_TICKS};
 
 /// Every process publishes its status at least this often while it lives, ns (a heartbeat for
 /// the supervisor's watchdog: a process silent for longer than its watchdog limit is hung or
@@ -101,7 +102,7 @@ pub struct NodeArgs {
     /// `driver::RECORDER_WINDOW_TICKS` ahead of what it has written.
     #[arg(long)]
     pub wait_for_recorder: bool,
-    /// Bridge only: the address to serve Foxglove's WebSocket protocol on, HOST:PORT.
+    /// Foxglove bridge only: the address to serve Foxglove's WebSocket protocol on, HOST:PORT.
     #[arg(long, value_name = "HOST:PORT")]
     pub foxglove: Option<String>,
     /// Composer, real time: compose each tick on the modules' answers (at the latest at the
@@ -126,6 +127,9 @@ pub struct NodeArgs {
     /// round (`sched_yield`), before it blocks, µs; 0 blocks at once. Real time never spins.
     #[arg(long, default_value_t = 0)]
     pub spin_us: u64,
+    /// The bridge between hosts: its run, topics and endpoints.
+    #[command(flatten)]
+    pub bridge: bridge::BridgeArgs,
 }
 
 /// `pfnav node`'s arguments as a command of their own, for [`NodeArgs::new`] and the tests that
@@ -192,6 +196,7 @@ impl NodeArgs {
             input_log_fd,
             timeout_ms,
             spin_us,
+            bridge,
         } = self;
         let defaults = Self::new(self.role, run_id, scenario);
         let mut args: Vec<OsString> = Vec::new();
@@ -239,6 +244,7 @@ impl NodeArgs {
         if *timeout_ms != defaults.timeout_ms {
             flag("timeout-ms", &timeout_ms.to_string());
         }
+        args.extend(bridge.to_args());
         for (set, name) in [
             (*standby, "--standby"),
             (*wait_for_recorder, "--wait-for-recorder"),
@@ -286,7 +292,8 @@ pub fn main_with(args: NodeArgs, registry: &Registry) -> anyhow::Result<ExitCode
             module::run(node, args, behaviour, status)
         }
         Role::Recorder => recorder::run(node, args, scenario, status),
-        Role::Bridge => bridge::run(node, args, scenario, status),
+        Role::Foxglove => foxglove::run(node, args, scenario, status),
+        Role::Bridge => bridge::run(node, args, status),
     })
 }
 
@@ -594,6 +601,17 @@ mod tests {
             input_log_fd: Some(9),
             timeout_ms: 500,
             spin_us: 200,
+            bridge: bridge::BridgeArgs {
+                bridge_run: Some("demo".into()),
+                exports: vec![
+                    bridge::TopicArg(ipc::Topic::Control),
+                    bridge::TopicArg(ipc::Topic::Sensors),
+                ],
+                imports: vec![bridge::TopicArg(ipc::Topic::Potential(ModuleId(2)))],
+                listen: vec!["tcp/127.0.0.1:7447".into()],
+                connect: vec!["tcp/10.0.0.2:7447".into(), "tcp/10.0.0.3:7447".into()],
+                no_scouting: true,
+            },
         }
     }
 
@@ -625,6 +643,7 @@ mod tests {
             input_log_fd,
             timeout_ms,
             spin_us,
+            bridge,
         } = &args;
         let differs = [
             *role != defaults.role,
@@ -649,7 +668,30 @@ mod tests {
             *input_log_fd != defaults.input_log_fd,
             *timeout_ms != defaults.timeout_ms,
             *spin_us != defaults.spin_us,
+            *bridge != defaults.bridge,
         ];
+        // Every field of the bridge's part, likewise.
+        let bridge::BridgeArgs {
+            bridge_run,
+            exports,
+            imports,
+            listen,
+            connect,
+            no_scouting,
+        } = bridge;
+        let none = bridge::BridgeArgs::default();
+        assert!(
+            [
+                *bridge_run != none.bridge_run,
+                *exports != none.exports,
+                *imports != none.imports,
+                *listen != none.listen,
+                *connect != none.connect,
+                *no_scouting != none.no_scouting,
+            ]
+            .iter()
+            .all(|d| *d)
+        );
         assert!(differs.iter().all(|d| *d), "{differs:?}");
         assert_eq!(parse(args.to_args()), args);
         // Without the role, the flags are what a launch `command` is given.

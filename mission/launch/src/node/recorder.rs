@@ -451,7 +451,7 @@ mod tests {
         let both = launch.with_observers(true, true);
         assert_eq!(
             roles(&both)[roles(&launch).len()..],
-            [Role::Recorder, Role::Bridge]
+            [Role::Recorder, Role::Foxglove]
         );
         assert!(
             both.process[roles(&launch).len()..]
@@ -471,7 +471,7 @@ mod tests {
             (Role::Mapnavi.code(), 2, Some(ProcessRole::Module(2))),
             (Role::Composer.code(), 0xFF, Some(ProcessRole::Composer)),
             (Role::Recorder.code(), 0xFF, Some(ProcessRole::Recorder)),
-            (Role::Bridge.code(), 0xFF, Some(ProcessRole::Bridge)),
+            (Role::Foxglove.code(), 0xFF, Some(ProcessRole::Foxglove)),
             (
                 crate::role::USER_MODULE_ROLE,
                 5,

@@ -22,7 +22,7 @@ use std::process::ExitCode;
 Options by mode (an option given where it does not apply is refused):
   every mode              --method, --seed, --record, --json, --dry-run
   --in-process only       --trace, --svg
-  --lockstep, real time   --launch, --chaos
+  --lockstep, real time   --launch, --chaos, --host
 
 Exit status, in every mode (--in-process, --lockstep, real time):
   0  the robot reached the goal safely
@@ -59,6 +59,12 @@ pub struct RunArgs {
     /// priorities, staleness and restart policies. Process runs only.
     #[arg(long, value_name = "FILE")]
     pub launch: Option<PathBuf>,
+    /// A launch over hosts (its `[network]` section): run the part of the run that lives on
+    /// this host, with its bridge. Every host runs the same command with its own NAME; the
+    /// robot's host (the first `[[network.host]]`) runs the mission and prints the summary, the
+    /// others end when it does. Process runs only.
+    #[arg(long, value_name = "NAME", requires = "launch")]
+    pub host: Option<String>,
     /// Decision making: pf (potential functions, BADD), pf-mom (PF with mean of maxima), pmf
     /// (fuzzy algebraic sum), pmf-or, pmf-limit, or sa (subsumption).
     #[arg(long, default_value = "pf")]
@@ -224,6 +230,12 @@ fn check_mode_options(args: &RunArgs) -> anyhow::Result<()> {
             true,
             "describes the processes of a process run",
         ),
+        (
+            "--host",
+            args.host.is_some(),
+            true,
+            "runs one host's part of a process run",
+        ),
     ];
     for (flag, given, in_processes, what) in options {
         if given && in_processes == args.in_process {
@@ -263,6 +275,32 @@ fn checked_launch(args: &RunArgs, scenario: &Scenario) -> anyhow::Result<Launch>
     let launch = launch
         .for_scenario(&scenario.module_sets)
         .context("refusing the launch description for this scenario")?;
+    let hosts = launch.hosts();
+    match (&args.host, launch.robot_host()) {
+        (None, Some(_)) => anyhow::bail!(
+            "the launch description runs on hosts {}: say which one this is with --host NAME \
+             (each host runs its own part)",
+            hosts.join(", ")
+        ),
+        (Some(host), None) => anyhow::bail!(
+            "--host {host}: the launch description declares no hosts ([network] with \
+             [[network.host]] entries)"
+        ),
+        (Some(host), Some(robot)) => {
+            if !hosts.contains(&host.as_str()) {
+                anyhow::bail!(
+                    "--host {host}: the launch description's hosts are {}",
+                    hosts.join(", ")
+                );
+            }
+            if host != robot && (args.record.is_some() || args.foxglove.is_some()) {
+                anyhow::bail!(
+                    "--record and --foxglove watch the robot: give them on its host, {robot:?}"
+                );
+            }
+        }
+        (None, None) => {}
+    }
     if let Some(addr) = &args.foxglove {
         // Refused here, with the address, rather than by a bridge that cannot start.
         launch::node::parse_foxglove_addr(addr)?;
@@ -361,7 +399,13 @@ fn run_processes(args: &RunArgs, scenario: &Scenario) -> anyhow::Result<ExitCode
         record: args.record.clone(),
         foxglove: args.foxglove.clone(),
         lockstep_spin_us: supervisor::DEFAULT_LOCKSTEP_SPIN_US,
+        host: args.host.clone(),
     };
+    if let Some(host) = &args.host
+        && launch.robot_host() != Some(host.as_str())
+    {
+        return run_host_part(args, scenario, &launch, &options);
+    }
     let run = supervisor::supervise(scenario, &launch, &options)?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&run)?);
@@ -409,6 +453,39 @@ fn run_processes(args: &RunArgs, scenario: &Scenario) -> anyhow::Result<ExitCode
         }
     }
     Ok(ExitCode::from(exit_code(&run.summary, run.unsafe_commands)))
+}
+
+/// Runs the part of a run over hosts that lives on a host that is not the robot's: 0 when the
+/// robot's supervisor ended the run, 1 when it was interrupted or the robot fell silent.
+fn run_host_part(
+    args: &RunArgs,
+    scenario: &Scenario,
+    launch: &Launch,
+    options: &SuperviseOptions,
+) -> anyhow::Result<ExitCode> {
+    let part = supervisor::supervise_host(scenario, launch, options)?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&part)?);
+    } else {
+        println!("host                {}", part.host);
+        println!("ended by            {:?}", part.ended_by);
+        println!("restarts            {}", part.restarts);
+        println!("watchdog restarts   {}", part.watchdog_restarts);
+        println!("wall time           {:.2} s", part.wall_s);
+        println!("run id              {}", part.run_id);
+        println!();
+        println!("process     pid      restarts  watchdog   ticks   faults");
+        for p in &part.processes {
+            println!(
+                "{:<10} {:>7} {:>9} {:>9} {:>7} {:>8}",
+                p.name, p.pid, p.restarts, p.watchdog_restarts, p.ticks, p.faults
+            );
+        }
+    }
+    Ok(ExitCode::from(match part.ended_by {
+        supervisor::HostEnd::RunEnded => 0,
+        supervisor::HostEnd::RobotSilent | supervisor::HostEnd::Interrupted => 1,
+    }))
 }
 
 /// Writes the run's picture: the world and the pose every 5 steps (the paper's Figs. 12-14).

@@ -18,6 +18,7 @@
 //! `pfnav node <role>` (the harness, the supervisor) and `pfnav run` (the RSS section).
 
 pub mod alloc;
+pub mod bridge;
 pub mod end_to_end;
 mod failover;
 mod gap;
@@ -63,6 +64,8 @@ pub struct BenchOptions {
     pub restart_kills: usize,
     /// Measured sensor frames (50 ms each) per composer setting of the end-to-end section.
     pub end_to_end_frames: usize,
+    /// Paced frames over each hop of the bridge section.
+    pub bridge_frames: u64,
 }
 
 impl BenchOptions {
@@ -76,6 +79,7 @@ impl BenchOptions {
         reaction_period_ns: 5_000_000,
         restart_kills: 20,
         end_to_end_frames: 200,
+        bridge_frames: 2_000,
     };
     /// The full benchmark: 2,400 ticks are two minutes of composer loop, and 2,400 sensor frames
     /// at the real 50 ms period two minutes of module reaction.
@@ -88,6 +92,7 @@ impl BenchOptions {
         reaction_period_ns: 50_000_000,
         restart_kills: 50,
         end_to_end_frames: 2_400,
+        bridge_frames: 10_000,
     };
 }
 
@@ -113,11 +118,14 @@ pub enum Section {
     Rss,
     /// Allocations per tick of every process's loop, counted inside the processes.
     Allocations,
+    /// The bridge hop between hosts (iceoryx2 → Zenoh over loopback → iceoryx2) beside the
+    /// local hop, and the frames per second the bridge carries.
+    Bridge,
 }
 
 impl Section {
     /// Every section, in the order they run.
-    pub const ALL: [Self; 9] = [
+    pub const ALL: [Self; 10] = [
         Self::Transport,
         Self::TransportSize,
         Self::Reaction,
@@ -127,6 +135,7 @@ impl Section {
         Self::Restart,
         Self::Rss,
         Self::Allocations,
+        Self::Bridge,
     ];
 }
 
@@ -302,6 +311,18 @@ pub fn run_all(options: BenchOptions, sections: &[Section], program: &Path) -> B
         match alloc::measure() {
             Ok(runs) => data.allocations = Some(runs),
             Err(error) => eprintln!("bench: allocations failed: {error:#}"),
+        }
+    }
+    if wanted(Section::Bridge) {
+        eprintln!(
+            "bench: bridge: {} paced sensor frames over the local hop and over two bridges \
+             linked by Zenoh on 127.0.0.1, then {} s back to back ...",
+            options.bridge_frames,
+            bridge::FLOOD.as_secs()
+        );
+        match bridge::measure(program, options.bridge_frames) {
+            Ok(run) => data.bridge = Some(run),
+            Err(error) => eprintln!("bench: bridge failed: {error:#}"),
         }
     }
     if let Some(machine) = &mut data.machine {

@@ -65,6 +65,8 @@ pub struct BenchData {
     pub rss: Option<RssRun>,
     /// Allocations counted inside the processes of supervised runs, if measured.
     pub allocations: Option<Vec<AllocationRun>>,
+    /// The bridge section's samples.
+    pub bridge: Option<super::bridge::BridgeRun>,
 }
 
 /// One process's allocations in the `allocations` section.
@@ -571,6 +573,42 @@ fn restart_section(run: &RestartRun) -> Option<RestartSection> {
     })
 }
 
+/// The `bridge` section: one frame's one-way time over the bridge between hosts (iceoryx2 →
+/// bridge → Zenoh over loopback → bridge → iceoryx2) beside the local iceoryx2 hop, paced, in
+/// the same run; and the frames per second the bridge carries when they come back to back.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct BridgeSection {
+    /// The local hop, µs.
+    pub local_hop: LatencyStats,
+    /// The bridge hop, µs.
+    pub bridge_hop: LatencyStats,
+    /// Bridge hop p50 over local hop p50.
+    pub p50_ratio: f64,
+    /// Paced frames of the bridge hop that never arrived.
+    pub bridge_lost: u64,
+    /// Frames published back to back per second.
+    pub offered_per_s: f64,
+    /// Distinct frames the bridge delivered per second meanwhile (the latest frame only is
+    /// kept on every topic: what it cannot carry it skips).
+    pub delivered_per_s: f64,
+    /// Steal reported meanwhile, ms over all CPUs.
+    pub steal_ms: Option<f64>,
+}
+
+fn bridge_section(run: &super::bridge::BridgeRun) -> Option<BridgeSection> {
+    let local_hop = LatencyStats::from_ns(&run.local_ns)?;
+    let bridge_hop = LatencyStats::from_ns(&run.bridge_ns)?;
+    Some(BridgeSection {
+        local_hop,
+        bridge_hop,
+        p50_ratio: bridge_hop.p50_us / local_hop.p50_us,
+        bridge_lost: run.bridge_lost,
+        offered_per_s: run.flood_sent as f64 / run.flood_s,
+        delivered_per_s: run.flood_received as f64 / run.flood_s,
+        steal_ms: run.steal_ms,
+    })
+}
+
 /// The object `pfnav bench --json` prints.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct BenchReport {
@@ -600,6 +638,8 @@ pub struct BenchReport {
     pub rss_kib: Option<BTreeMap<String, u64>>,
     /// Allocations per tick of every process's loop, counted inside the processes.
     pub allocations: Option<AllocationsSection>,
+    /// The bridge hop between hosts beside the local hop.
+    pub bridge: Option<BridgeSection>,
 }
 
 impl BenchReport {
@@ -678,6 +718,7 @@ impl BenchReport {
             failover_ms: data.failover.as_ref().and_then(failover_section),
             rss_kib: data.rss.as_ref().map(RssRun::vm_rss_kib),
             allocations: data.allocations.as_deref().map(allocations_section),
+            bridge: data.bridge.as_ref().and_then(bridge_section),
         }
     }
 }
@@ -914,6 +955,25 @@ pub fn render_text(report: &BenchReport, data: &BenchData) -> String {
         }
         None => {
             let _ = writeln!(out, "{:<34} {NOT_MEASURED}", "composer tick");
+        }
+    }
+    match &report.bridge {
+        Some(b) => {
+            row(
+                &mut out,
+                "local hop (iceoryx2, paced)",
+                &b.local_hop,
+                b.steal_ms,
+            );
+            row(
+                &mut out,
+                "bridge hop (Zenoh, loopback)",
+                &b.bridge_hop,
+                b.steal_ms,
+            );
+        }
+        None => {
+            let _ = writeln!(out, "{:<34} {NOT_MEASURED}", "bridge hop");
         }
     }
     let _ = writeln!(out);
@@ -1157,6 +1217,26 @@ pub fn render_text(report: &BenchReport, data: &BenchData) -> String {
     );
     let _ = writeln!(
         out,
+        "bridge between hosts (a sensor frame published on one host's iceoryx2, through its \
+         bridge, Zenoh over 127.0.0.1 and the other host's bridge, received there): {}",
+        report.bridge.map_or_else(
+            || NOT_MEASURED.to_owned(),
+            |b| format!(
+                "p50 {:.1} µs, {:.1} times the local hop's {:.1} µs; {} of {} paced frames lost; \
+                 back to back {:.0} frames/s offered, {:.0} frames/s delivered; steal {} ms",
+                b.bridge_hop.p50_us,
+                b.p50_ratio,
+                b.local_hop.p50_us,
+                b.bridge_lost,
+                b.bridge_hop.samples + b.bridge_lost,
+                b.offered_per_s,
+                b.delivered_per_s,
+                fmt_steal(b.steal_ms)
+            )
+        )
+    );
+    let _ = writeln!(
+        out,
         "rss per process (largest VmRSS sampled during a lockstep run of {}; anon = RssAnon): {}",
         t.scenario,
         data.rss.as_ref().map_or_else(
@@ -1285,6 +1365,10 @@ pub fn render_markdown(report: &BenchReport, data: &BenchData, plots: &[PlotFile
             );
         }
         md_row("composer wake lateness", &tick.wake_lateness, tick.steal_ms);
+    }
+    if let Some(b) = &report.bridge {
+        md_row("local hop (iceoryx2, paced)", &b.local_hop, b.steal_ms);
+        md_row("bridge hop (Zenoh, loopback)", &b.bridge_hop, b.steal_ms);
     }
     let _ = writeln!(out, "\n## Everything else\n\n```text");
     // The text form's trailer (after the table) says the rest in the same words.
@@ -1423,6 +1507,7 @@ mod tests {
             "failover_ms",
             "rss_kib",
             "allocations",
+            "bridge",
         ];
         expected.sort_unstable();
         let mut keys = keys;
@@ -1436,6 +1521,7 @@ mod tests {
             "failover_ms",
             "rss_kib",
             "allocations",
+            "bridge",
         ] {
             assert!(json[unmeasured].is_null(), "{unmeasured}");
         }
@@ -1554,6 +1640,15 @@ mod tests {
                 samples: vec![kill(70), kill(95)],
                 period_ns: 5_000_000,
                 steal_ms: None,
+            }),
+            bridge: Some(crate::bridge::BridgeRun {
+                local_ns: vec![4_000, 5_000, 6_000],
+                bridge_ns: vec![90_000, 100_000, 300_000],
+                bridge_lost: 1,
+                flood_sent: 40_000,
+                flood_received: 10_000,
+                flood_s: 2.0,
+                steal_ms: Some(3.0),
             }),
             rss: Some(RssRun {
                 scenario: "corridor".to_owned(),
@@ -1707,6 +1802,22 @@ mod tests {
             (2, 1)
         );
         assert_eq!(report.restart_loaded_ms.unwrap().max, 95.0);
+        let bridge = report.bridge.unwrap();
+        assert_eq!(bridge.local_hop.p50_us, 5.0);
+        assert_eq!(bridge.bridge_hop.p50_us, 100.0);
+        assert_eq!(bridge.bridge_hop.max_us, 300.0);
+        assert_eq!(bridge.p50_ratio, 20.0);
+        assert_eq!(
+            (bridge.offered_per_s, bridge.delivered_per_s),
+            (20_000.0, 5_000.0)
+        );
+        let text = render_text(&report, &data);
+        assert!(
+            text.contains(
+                "p50 100.0 µs, 20.0 times the local hop's 5.0 µs; 1 of 4 paced frames lost"
+            ),
+            "{text}"
+        );
         let t = &report.throughput;
         let startup_free = t.lockstep_startup_free_ticks_per_s.unwrap();
         assert!((startup_free - 5_000.0).abs() < 1e-6, "{startup_free}");

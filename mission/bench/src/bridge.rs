@@ -1,0 +1,286 @@
+//! The bridge hop between hosts beside the local hop, in the same bench run (issue 16).
+//!
+//! Three runs of their own on this machine: `local`, and two "hosts" `a` and `b`, each a run id
+//! of its own (no shared memory between them), linked by two real bridge processes (`pfnav node
+//! bridge`, lockstep mode: stamps cross unchanged) over Zenoh on 127.0.0.1 at a free port,
+//! without scouting: a's exports the sensor topic, b's imports it. The bench publishes sensor
+//! frames (600 B) stamped with CLOCK_MONOTONIC and a receiver thread of its own, blocked in a
+//! `Waiter` like a module, takes them:
+//!
+//! - **local hop**: published in `local`, received in `local` (one iceoryx2 hop: loan, send,
+//!   notify, the receiver's wake-up);
+//! - **bridge hop**: published in `a`, received in `b`: a's bridge wakes, copies the frame out
+//!   and puts it on Zenoh, TCP over loopback, b's bridge takes it off Zenoh, checks it and
+//!   publishes it into `b`, the receiver wakes.
+//!
+//! Both paced (one frame every [`PACE`]: no queue), one clock, so each sample is one frame's
+//! one-way time. Then the bridge's throughput: frames published in `a` back to back for
+//! [`FLOOD`], and how many distinct ones reached `b` per second (every topic keeps the latest
+//! frame only, so a bridge that cannot keep up skips frames rather than queue them).
+
+use super::steal::StealWindow;
+use anyhow::{Context as _, bail};
+use frames::{DirectionGrid, SensorFrame};
+use ipc::{IpcNode, RunId, WaitOutcome, topics};
+use launch::node::NodeArgs;
+use launch::node::bridge::{BridgeArgs, TopicArg};
+use launch::role::Role;
+use std::path::Path;
+use std::process::{Child, Command, Stdio};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+/// Between two paced frames.
+pub const PACE: Duration = Duration::from_millis(1);
+
+/// How long the throughput phase publishes back to back.
+pub const FLOOD: Duration = Duration::from_secs(2);
+
+/// What the bridge section measured.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct BridgeRun {
+    /// One-way times of the local hop, ns.
+    pub local_ns: Vec<u64>,
+    /// One-way times of the bridge hop, ns.
+    pub bridge_ns: Vec<u64>,
+    /// Paced frames of the bridge hop that never arrived.
+    pub bridge_lost: u64,
+    /// Throughput phase: frames published in `a`, and distinct frames received in `b`.
+    pub flood_sent: u64,
+    /// See `flood_sent`.
+    pub flood_received: u64,
+    /// The throughput phase's length, s (it publishes for this long).
+    pub flood_s: f64,
+    /// Steal the VM reported meanwhile, ms over all CPUs.
+    pub steal_ms: Option<f64>,
+}
+
+/// A bridge process, ended (SIGTERM, then SIGKILL) on drop.
+struct BridgeProcess(Child);
+
+impl Drop for BridgeProcess {
+    fn drop(&mut self) {
+        // SAFETY: kill(2) on our own child, not reaped yet.
+        unsafe { libc::kill(self.0.id() as libc::pid_t, libc::SIGTERM) };
+        let deadline = Instant::now() + Duration::from_secs(3);
+        while matches!(self.0.try_wait(), Ok(None)) && Instant::now() < deadline {
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+fn start_bridge(program: &Path, run: &RunId, bridge: BridgeArgs) -> anyhow::Result<BridgeProcess> {
+    let mut args = NodeArgs::new(Role::Bridge, run.as_str(), super::SCENARIO);
+    args.bridge = bridge;
+    let child = Command::new(program)
+        .arg("node")
+        .args(args.to_args())
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::inherit())
+        .spawn()
+        .context("starting a bridge")?;
+    Ok(BridgeProcess(child))
+}
+
+/// A thread of the bench, blocked in a `Waiter` on the sensor topic of `run` like a module:
+/// for each frame, its sequence and its one-way time (now − its stamp), until `stop`.
+fn receiver(
+    run: RunId,
+    stop: Arc<AtomicBool>,
+) -> anyhow::Result<std::thread::JoinHandle<anyhow::Result<Vec<(u64, u64)>>>> {
+    let (ready, opened) = std::sync::mpsc::sync_channel(1);
+    let thread = std::thread::spawn(move || {
+        let node = IpcNode::create(&run, "bench-receiver")?;
+        let subscriber = node.subscriber(topics::SENSORS)?;
+        let waiter = node.waiter(&[topics::SENSORS.topic()])?;
+        let _ = ready.send(());
+        let mut got = Vec::with_capacity(1 << 16);
+        while !stop.load(Ordering::Relaxed) {
+            if let WaitOutcome::TerminationRequested = waiter.wait(Duration::from_millis(20))? {
+                break;
+            }
+            subscriber.drain(|frame: &SensorFrame| {
+                let now = ipc::monotonic_ns();
+                got.push((
+                    frame.header.sequence,
+                    now.saturating_sub(frame.header.stamp_ns),
+                ));
+            });
+        }
+        Ok(got)
+    });
+    opened
+        .recv_timeout(Duration::from_secs(10))
+        .context("the receiver thread did not open its ports")?;
+    Ok(thread)
+}
+
+/// Publishes `count` paced frames in `run` numbered from `first`, then waits a moment for the
+/// last one.
+fn paced(publisher: &ipc::Publisher<SensorFrame>, first: u64, count: u64) -> anyhow::Result<()> {
+    let mut frame = SensorFrame::empty(DirectionGrid::paper(), 100.0);
+    for sequence in first..first + count {
+        frame.header.sequence = sequence;
+        frame.header.tick = sequence;
+        frame.header.stamp_ns = ipc::monotonic_ns();
+        publisher.publish(&frame)?;
+        std::thread::sleep(PACE);
+    }
+    std::thread::sleep(Duration::from_millis(200));
+    Ok(())
+}
+
+/// The one-way times of the frames numbered `first..first + count` in `got` (each once), and
+/// how many never came.
+fn one_way(got: &[(u64, u64)], first: u64, count: u64) -> (Vec<u64>, u64) {
+    let mut seen = std::collections::BTreeMap::new();
+    for &(sequence, ns) in got {
+        if (first..first + count).contains(&sequence) {
+            seen.entry(sequence).or_insert(ns);
+        }
+    }
+    let lost = count - seen.len() as u64;
+    (seen.into_values().collect(), lost)
+}
+
+/// Measures `frames` paced frames over each hop, then the bridge's throughput.
+pub fn measure(program: &Path, frames: u64) -> anyhow::Result<BridgeRun> {
+    let (local, a, b) = (RunId::fresh(), RunId::fresh(), RunId::fresh());
+    let result = measure_in(program, frames, &local, &a, &b);
+    for run in [&local, &a, &b] {
+        let _ = ipc::remove_run_resources(run);
+    }
+    result
+}
+
+fn measure_in(
+    program: &Path,
+    frames: u64,
+    local: &RunId,
+    a: &RunId,
+    b: &RunId,
+) -> anyhow::Result<BridgeRun> {
+    let port = std::net::TcpListener::bind("127.0.0.1:0")?
+        .local_addr()?
+        .port();
+    let endpoint = format!("tcp/127.0.0.1:{port}");
+    let net_run = format!("bench-{}", std::process::id());
+    let exporting = start_bridge(
+        program,
+        a,
+        BridgeArgs {
+            bridge_run: Some(net_run.clone()),
+            exports: vec![TopicArg(topics::SENSORS.topic())],
+            listen: vec![endpoint.clone()],
+            no_scouting: true,
+            ..BridgeArgs::default()
+        },
+    )?;
+    let importing = start_bridge(
+        program,
+        b,
+        BridgeArgs {
+            bridge_run: Some(net_run),
+            imports: vec![TopicArg(topics::SENSORS.topic())],
+            connect: vec![endpoint],
+            no_scouting: true,
+            ..BridgeArgs::default()
+        },
+    )?;
+    let window = StealWindow::open();
+
+    // The local hop.
+    let stop = Arc::new(AtomicBool::new(false));
+    let local_node = IpcNode::create(local, "bench-sender")?;
+    let local_publisher = local_node.publisher(topics::SENSORS)?;
+    let thread = receiver(local.clone(), stop.clone())?;
+    paced(&local_publisher, 0, frames)?;
+    stop.store(true, Ordering::Relaxed);
+    let got = thread
+        .join()
+        .map_err(|_| anyhow::anyhow!("receiver panicked"))??;
+    let (local_ns, local_lost) = one_way(&got, 0, frames);
+    if local_lost > 0 {
+        bail!("{local_lost} of {frames} frames lost on the local hop");
+    }
+
+    // The bridge hop: first until the link is up (frames numbered from 1 << 40).
+    let stop = Arc::new(AtomicBool::new(false));
+    let node = IpcNode::create(a, "bench-sender")?;
+    let publisher = node.publisher(topics::SENSORS)?;
+    let thread = receiver(b.clone(), stop.clone())?;
+    let warm_up = 1u64 << 40;
+    let deadline = Instant::now() + Duration::from_secs(30);
+    let check = IpcNode::create(b, "bench-check")?;
+    let arrived = check.subscriber(topics::SENSORS)?;
+    let mut frame = SensorFrame::empty(DirectionGrid::paper(), 100.0);
+    frame.header.sequence = warm_up;
+    loop {
+        frame.header.stamp_ns = ipc::monotonic_ns();
+        publisher.publish(&frame)?;
+        std::thread::sleep(Duration::from_millis(20));
+        if arrived.latest().is_some() {
+            break;
+        }
+        if Instant::now() > deadline {
+            bail!("the two bridges did not link within 30 s");
+        }
+    }
+    drop(arrived);
+    drop(check);
+    paced(&publisher, 0, frames)?;
+
+    // Throughput: back to back.
+    let first = 1u64 << 41;
+    let mut sequence = first;
+    let started = Instant::now();
+    while started.elapsed() < FLOOD {
+        frame.header.sequence = sequence;
+        frame.header.stamp_ns = ipc::monotonic_ns();
+        publisher.publish(&frame)?;
+        sequence += 1;
+    }
+    std::thread::sleep(Duration::from_millis(500));
+    stop.store(true, Ordering::Relaxed);
+    let got = thread
+        .join()
+        .map_err(|_| anyhow::anyhow!("receiver panicked"))??;
+    let (bridge_ns, bridge_lost) = one_way(&got, 0, frames);
+    let flood: Vec<&(u64, u64)> = got.iter().filter(|(s, _)| *s >= first).collect();
+    let flood_sent = sequence - first;
+    // Frames are told apart by their number.
+    let flood_received = flood
+        .iter()
+        .map(|(s, _)| *s)
+        .collect::<std::collections::BTreeSet<_>>()
+        .len() as u64;
+    let flood_s = FLOOD.as_secs_f64();
+    drop(exporting);
+    drop(importing);
+    Ok(BridgeRun {
+        local_ns,
+        bridge_ns,
+        bridge_lost,
+        flood_sent,
+        flood_received,
+        flood_s,
+        steal_ms: window.steal_ms(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn each_frame_counts_once_and_the_missing_ones_are_lost() {
+        let got = [(0, 10), (1, 20), (1, 99), (3, 40), (1 << 41, 5)];
+        let (ns, lost) = one_way(&got, 0, 4);
+        assert_eq!(ns, [10, 20, 40]);
+        assert_eq!(lost, 1);
+    }
+}

@@ -14,9 +14,10 @@
 //!   publishes it into `b`, the receiver wakes.
 //!
 //! Both paced (one frame every [`PACE`]: no queue), one clock, so each sample is one frame's
-//! one-way time. Then the bridge's throughput: frames published in `a` back to back for
-//! [`FLOOD`], and how many distinct ones reached `b` per second (every topic keeps the latest
-//! frame only, so a bridge that cannot keep up skips frames rather than queue them).
+//! one-way time. Then the bridge's throughput: frames published in `a` at each rate of
+//! [`RATES`] for [`STEP`], on an absolute-time grid, and how many distinct ones reached `b`
+//! (every topic keeps the latest frame only, so a bridge that cannot keep up skips frames rather
+//! than queue them); the bridge sustains a rate when it delivers 99 % of it.
 
 use super::steal::StealWindow;
 use anyhow::{Context as _, bail};
@@ -34,24 +35,56 @@ use std::time::{Duration, Instant};
 /// Between two paced frames.
 pub const PACE: Duration = Duration::from_millis(1);
 
-/// How long the throughput phase publishes back to back.
-pub const FLOOD: Duration = Duration::from_secs(2);
+/// The rates of the throughput phase, frames per second.
+pub const RATES: [u64; 6] = [1_000, 2_000, 5_000, 10_000, 20_000, 50_000];
+
+/// How long the throughput phase publishes at each rate.
+pub const STEP: Duration = Duration::from_secs(1);
+
+/// One rate of the throughput phase.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RateStep {
+    /// The rate asked for, frames per second.
+    pub target_per_s: u64,
+    /// Frames published in `a`.
+    pub sent: u64,
+    /// Distinct frames received in `b`.
+    pub received: u64,
+    /// How long it published, s.
+    pub seconds: f64,
+}
+
+impl RateStep {
+    /// Frames published per second.
+    pub fn offered_per_s(&self) -> f64 {
+        self.sent as f64 / self.seconds
+    }
+
+    /// Frames delivered per second.
+    pub fn delivered_per_s(&self) -> f64 {
+        self.received as f64 / self.seconds
+    }
+
+    /// Whether the bridge carried 99 % of the frames.
+    pub fn sustained(&self) -> bool {
+        self.received as f64 >= 0.99 * self.sent as f64
+    }
+}
 
 /// What the bridge section measured.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct BridgeRun {
     /// One-way times of the local hop, ns.
     pub local_ns: Vec<u64>,
+    /// Paced frames of the local hop that never arrived (overwritten before the receiver woke:
+    /// every topic keeps the latest frame only).
+    pub local_lost: u64,
     /// One-way times of the bridge hop, ns.
     pub bridge_ns: Vec<u64>,
     /// Paced frames of the bridge hop that never arrived.
     pub bridge_lost: u64,
-    /// Throughput phase: frames published in `a`, and distinct frames received in `b`.
-    pub flood_sent: u64,
-    /// See `flood_sent`.
-    pub flood_received: u64,
-    /// The throughput phase's length, s (it publishes for this long).
-    pub flood_s: f64,
+    /// The throughput phase, one step per rate of [`RATES`].
+    pub rates: Vec<RateStep>,
     /// Steal the VM reported meanwhile, ms over all CPUs.
     pub steal_ms: Option<f64>,
 }
@@ -78,6 +111,7 @@ fn start_bridge(program: &Path, run: &RunId, bridge: BridgeArgs) -> anyhow::Resu
     let child = Command::new(program)
         .arg("node")
         .args(args.to_args())
+        .env(launch::logs::FILTER_ENV, "warn")
         .stdin(Stdio::null())
         .stdout(Stdio::null())
         .stderr(Stdio::inherit())
@@ -86,12 +120,15 @@ fn start_bridge(program: &Path, run: &RunId, bridge: BridgeArgs) -> anyhow::Resu
     Ok(BridgeProcess(child))
 }
 
+/// A frame received: its sequence number and its one-way time, ns.
+type Arrival = (u64, u64);
+
 /// A thread of the bench, blocked in a `Waiter` on the sensor topic of `run` like a module:
 /// for each frame, its sequence and its one-way time (now − its stamp), until `stop`.
 fn receiver(
     run: RunId,
     stop: Arc<AtomicBool>,
-) -> anyhow::Result<std::thread::JoinHandle<anyhow::Result<Vec<(u64, u64)>>>> {
+) -> anyhow::Result<std::thread::JoinHandle<anyhow::Result<Vec<Arrival>>>> {
     let (ready, opened) = std::sync::mpsc::sync_channel(1);
     let thread = std::thread::spawn(move || {
         let node = IpcNode::create(&run, "bench-receiver")?;
@@ -204,9 +241,6 @@ fn measure_in(
         .join()
         .map_err(|_| anyhow::anyhow!("receiver panicked"))??;
     let (local_ns, local_lost) = one_way(&got, 0, frames);
-    if local_lost > 0 {
-        bail!("{local_lost} of {frames} frames lost on the local hop");
-    }
 
     // The bridge hop: first until the link is up (frames numbered from 1 << 40).
     let stop = Arc::new(AtomicBool::new(false));
@@ -234,40 +268,50 @@ fn measure_in(
     drop(check);
     paced(&publisher, 0, frames)?;
 
-    // Throughput: back to back.
-    let first = 1u64 << 41;
-    let mut sequence = first;
-    let started = Instant::now();
-    while started.elapsed() < FLOOD {
-        frame.header.sequence = sequence;
-        frame.header.stamp_ns = ipc::monotonic_ns();
-        publisher.publish(&frame)?;
-        sequence += 1;
+    // Throughput: each rate on an absolute grid, frames numbered from 1 << 41 + step << 32.
+    let mut rates = Vec::new();
+    for (step, &rate) in RATES.iter().enumerate() {
+        let first = (1u64 << 41) + ((step as u64) << 32);
+        let period_ns = 1_000_000_000 / rate;
+        let started = ipc::monotonic_ns();
+        let mut sequence = first;
+        loop {
+            let due = started + (sequence - first) * period_ns;
+            if due >= started + STEP.as_nanos() as u64 {
+                break;
+            }
+            ipc::sleep_until_ns(due);
+            frame.header.sequence = sequence;
+            frame.header.stamp_ns = ipc::monotonic_ns();
+            publisher.publish(&frame)?;
+            sequence += 1;
+        }
+        let seconds = (ipc::monotonic_ns() - started) as f64 / 1e9;
+        rates.push((rate, first, sequence - first, seconds));
+        std::thread::sleep(Duration::from_millis(300));
     }
-    std::thread::sleep(Duration::from_millis(500));
     stop.store(true, Ordering::Relaxed);
     let got = thread
         .join()
         .map_err(|_| anyhow::anyhow!("receiver panicked"))??;
     let (bridge_ns, bridge_lost) = one_way(&got, 0, frames);
-    let flood: Vec<&(u64, u64)> = got.iter().filter(|(s, _)| *s >= first).collect();
-    let flood_sent = sequence - first;
-    // Frames are told apart by their number.
-    let flood_received = flood
-        .iter()
-        .map(|(s, _)| *s)
-        .collect::<std::collections::BTreeSet<_>>()
-        .len() as u64;
-    let flood_s = FLOOD.as_secs_f64();
+    let rates = rates
+        .into_iter()
+        .map(|(target_per_s, first, sent, seconds)| RateStep {
+            target_per_s,
+            sent,
+            received: one_way(&got, first, sent).0.len() as u64,
+            seconds,
+        })
+        .collect();
     drop(exporting);
     drop(importing);
     Ok(BridgeRun {
         local_ns,
+        local_lost,
         bridge_ns,
         bridge_lost,
-        flood_sent,
-        flood_received,
-        flood_s,
+        rates,
         steal_ms: window.steal_ms(),
     })
 }

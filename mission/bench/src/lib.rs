@@ -316,9 +316,10 @@ pub fn run_all(options: BenchOptions, sections: &[Section], program: &Path) -> B
     if wanted(Section::Bridge) {
         eprintln!(
             "bench: bridge: {} paced sensor frames over the local hop and over two bridges \
-             linked by Zenoh on 127.0.0.1, then {} s back to back ...",
+             linked by Zenoh on 127.0.0.1, then {:?} frames/s for {} s each ...",
             options.bridge_frames,
-            bridge::FLOOD.as_secs()
+            bridge::RATES,
+            bridge::STEP.as_secs()
         );
         match bridge::measure(program, options.bridge_frames) {
             Ok(run) => data.bridge = Some(run),

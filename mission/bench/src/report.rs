@@ -576,7 +576,7 @@ fn restart_section(run: &RestartRun) -> Option<RestartSection> {
 /// The `bridge` section: one frame's one-way time over the bridge between hosts (iceoryx2 →
 /// bridge → Zenoh over loopback → bridge → iceoryx2) beside the local iceoryx2 hop, paced, in
 /// the same run; and the frames per second the bridge carries when they come back to back.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct BridgeSection {
     /// The local hop, µs.
     pub local_hop: LatencyStats,
@@ -584,15 +584,26 @@ pub struct BridgeSection {
     pub bridge_hop: LatencyStats,
     /// Bridge hop p50 over local hop p50.
     pub p50_ratio: f64,
+    /// Paced frames of the local hop that never arrived.
+    pub local_lost: u64,
     /// Paced frames of the bridge hop that never arrived.
     pub bridge_lost: u64,
-    /// Frames published back to back per second.
-    pub offered_per_s: f64,
-    /// Distinct frames the bridge delivered per second meanwhile (the latest frame only is
-    /// kept on every topic: what it cannot carry it skips).
-    pub delivered_per_s: f64,
+    /// Each rate offered, frames per second, with what the bridge delivered (the latest frame
+    /// only is kept on every topic: what it cannot carry it skips).
+    pub rates: Vec<BridgeRate>,
+    /// The highest rate offered of which it delivered 99 %, frames per second.
+    pub sustained_per_s: Option<f64>,
     /// Steal reported meanwhile, ms over all CPUs.
     pub steal_ms: Option<f64>,
+}
+
+/// One rate of the bridge's throughput.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct BridgeRate {
+    /// Frames published per second.
+    pub offered_per_s: f64,
+    /// Distinct frames received per second.
+    pub delivered_per_s: f64,
 }
 
 fn bridge_section(run: &super::bridge::BridgeRun) -> Option<BridgeSection> {
@@ -602,9 +613,24 @@ fn bridge_section(run: &super::bridge::BridgeRun) -> Option<BridgeSection> {
         local_hop,
         bridge_hop,
         p50_ratio: bridge_hop.p50_us / local_hop.p50_us,
+        local_lost: run.local_lost,
         bridge_lost: run.bridge_lost,
-        offered_per_s: run.flood_sent as f64 / run.flood_s,
-        delivered_per_s: run.flood_received as f64 / run.flood_s,
+        rates: run
+            .rates
+            .iter()
+            .map(|r| BridgeRate {
+                offered_per_s: r.offered_per_s(),
+                delivered_per_s: r.delivered_per_s(),
+            })
+            .collect(),
+        sustained_per_s: run
+            .rates
+            .iter()
+            .filter(|r| r.sustained())
+            .map(|r| r.offered_per_s())
+            .fold(None, |best: Option<f64>, r| {
+                Some(best.map_or(r, |b| b.max(r)))
+            }),
         steal_ms: run.steal_ms,
     })
 }
@@ -1219,18 +1245,25 @@ pub fn render_text(report: &BenchReport, data: &BenchData) -> String {
         out,
         "bridge between hosts (a sensor frame published on one host's iceoryx2, through its \
          bridge, Zenoh over 127.0.0.1 and the other host's bridge, received there): {}",
-        report.bridge.map_or_else(
+        report.bridge.as_ref().map_or_else(
             || NOT_MEASURED.to_owned(),
             |b| format!(
-                "p50 {:.1} µs, {:.1} times the local hop's {:.1} µs; {} of {} paced frames lost; \
-                 back to back {:.0} frames/s offered, {:.0} frames/s delivered; steal {} ms",
+                "p50 {:.1} µs, {:.1} times the local hop's {:.1} µs; {} of {} paced frames lost \
+                 ({} on the local hop); frames/s offered → delivered: {}; sustained (99 % \
+                 delivered) up to {} frames/s; steal {} ms",
                 b.bridge_hop.p50_us,
                 b.p50_ratio,
                 b.local_hop.p50_us,
                 b.bridge_lost,
                 b.bridge_hop.samples + b.bridge_lost,
-                b.offered_per_s,
-                b.delivered_per_s,
+                b.local_lost,
+                b.rates
+                    .iter()
+                    .map(|r| format!("{:.0} → {:.0}", r.offered_per_s, r.delivered_per_s))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                b.sustained_per_s
+                    .map_or_else(|| "none of the rates".to_owned(), |r| format!("{r:.0}")),
                 fmt_steal(b.steal_ms)
             )
         )
@@ -1643,11 +1676,23 @@ mod tests {
             }),
             bridge: Some(crate::bridge::BridgeRun {
                 local_ns: vec![4_000, 5_000, 6_000],
+                local_lost: 0,
                 bridge_ns: vec![90_000, 100_000, 300_000],
                 bridge_lost: 1,
-                flood_sent: 40_000,
-                flood_received: 10_000,
-                flood_s: 2.0,
+                rates: vec![
+                    crate::bridge::RateStep {
+                        target_per_s: 1_000,
+                        sent: 1_000,
+                        received: 1_000,
+                        seconds: 1.0,
+                    },
+                    crate::bridge::RateStep {
+                        target_per_s: 2_000,
+                        sent: 4_000,
+                        received: 3_000,
+                        seconds: 2.0,
+                    },
+                ],
                 steal_ms: Some(3.0),
             }),
             rss: Some(RssRun {
@@ -1802,19 +1847,25 @@ mod tests {
             (2, 1)
         );
         assert_eq!(report.restart_loaded_ms.unwrap().max, 95.0);
-        let bridge = report.bridge.unwrap();
+        let bridge = report.bridge.clone().unwrap();
         assert_eq!(bridge.local_hop.p50_us, 5.0);
         assert_eq!(bridge.bridge_hop.p50_us, 100.0);
         assert_eq!(bridge.bridge_hop.max_us, 300.0);
         assert_eq!(bridge.p50_ratio, 20.0);
+        assert_eq!(bridge.sustained_per_s, Some(1_000.0));
         assert_eq!(
-            (bridge.offered_per_s, bridge.delivered_per_s),
-            (20_000.0, 5_000.0)
+            (
+                bridge.rates[1].offered_per_s,
+                bridge.rates[1].delivered_per_s
+            ),
+            (2_000.0, 1_500.0)
         );
         let text = render_text(&report, &data);
         assert!(
             text.contains(
-                "p50 100.0 µs, 20.0 times the local hop's 5.0 µs; 1 of 4 paced frames lost"
+                "p50 100.0 µs, 20.0 times the local hop's 5.0 µs; 1 of 4 paced frames lost (0 on the \
+                 local hop); frames/s offered → delivered: 1000 → 1000, 2000 → 1500; sustained \
+                 (99 % delivered) up to 1000 frames/s"
             ),
             "{text}"
         );

@@ -378,8 +378,10 @@ struct Problem {
     field: Option<&'static str>,
     name: Option<String>,
     text: String,
-    /// For a problem of no process entry: text whose first line in the file is the problem's.
+    /// For a problem of no process entry: text whose first line in the file (its last, with
+    /// `near_last`) is the problem's.
     near: Option<String>,
+    near_last: bool,
 }
 
 impl Problem {
@@ -390,6 +392,7 @@ impl Problem {
             name: Some(spec.name.clone()),
             text,
             near: None,
+            near_last: false,
         }
     }
 
@@ -400,6 +403,7 @@ impl Problem {
             name: None,
             text,
             near: None,
+            near_last: false,
         }
     }
 
@@ -803,10 +807,10 @@ impl Launch {
                 ));
             }
             if !names.insert(host.name.as_str()) {
-                return Some(Problem::network(
-                    &near,
-                    format!("host {:?} is declared twice", host.name),
-                ));
+                return Some(Problem {
+                    near_last: true,
+                    ..Problem::network(&near, format!("host {:?} is declared twice", host.name))
+                });
             }
             for endpoint in host.listen.iter().chain(&host.connect) {
                 if let Some(why) = endpoint_problem(endpoint) {
@@ -1164,7 +1168,14 @@ fn locate(source: &str, origin: &str, problem: Problem) -> LaunchError {
     let line = problem
         .index
         .and_then(|index| entry_offset(source, index, problem.field))
-        .or_else(|| problem.near.as_deref().and_then(|near| source.find(near)))
+        .or_else(|| {
+            let near = problem.near.as_deref()?;
+            if problem.near_last {
+                source.rfind(near)
+            } else {
+                source.find(near)
+            }
+        })
         .map(|offset| line_of(source, offset));
     let location = Location {
         file: origin.to_owned(),
@@ -1843,5 +1854,179 @@ role = \"composer\"
     fn the_moving_states_are_the_scenario_loaders_moving_states() {
         let keys: Vec<&str> = MOVING_STATES.iter().map(|s| s.key()).collect();
         assert_eq!(keys, map::params::MOVING_STATE_KEYS);
+    }
+
+    /// BASE over two hosts: MapNavi on `gpu`.
+    const HOSTS: &str = "\
+[network]
+run = \"demo\"
+scouting = false
+
+[[network.host]]
+name = \"robot\"
+listen = [\"tcp/0.0.0.0:7447\"]
+
+[[network.host]]
+name = \"gpu\"
+connect = [\"tcp/10.0.0.1:7447\"]
+
+[[process]]
+name = \"driver\"
+role = \"driver\"
+
+[[process]]
+name = \"avoid\"
+role = \"avoid\"
+
+[[process]]
+name = \"mapnavi\"
+role = \"mapnavi\"
+host = \"gpu\"
+
+[[process]]
+name = \"composer\"
+role = \"composer\"
+";
+
+    #[test]
+    fn a_launch_over_hosts_gives_each_host_its_processes_and_its_bridges_topics() {
+        use crate::node::bridge::TopicArg;
+        let launch = Launch::parse_named(HOSTS, "hosts.toml").unwrap();
+        assert_eq!(launch.hosts(), ["robot", "gpu"]);
+        assert_eq!(launch.robot_host(), Some("robot"));
+        let names = |host| {
+            launch
+                .processes_on(Some(host))
+                .iter()
+                .map(|p| p.name.clone())
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(names("robot"), ["bridge", "driver", "avoid", "composer"]);
+        assert_eq!(names("gpu"), ["bridge", "mapnavi"]);
+        let elsewhere: Vec<&str> = launch
+            .processes_elsewhere("robot")
+            .iter()
+            .map(|p| p.name.as_str())
+            .collect();
+        assert_eq!(elsewhere, ["mapnavi"]);
+        // The composer hears every module of every host.
+        assert_eq!(launch.module_policies().len(), 2);
+        let paths =
+            |topics: &[TopicArg]| topics.iter().map(ToString::to_string).collect::<Vec<_>>();
+        let robot = launch.bridge_args("robot");
+        assert_eq!(
+            paths(&robot.exports),
+            ["control", "active-set", "notices", "sensors"]
+        );
+        assert_eq!(
+            paths(&robot.imports),
+            ["events", "module/mapnavi/potential", "status"]
+        );
+        assert_eq!(robot.listen, ["tcp/0.0.0.0:7447"]);
+        assert!(robot.connect.is_empty());
+        assert_eq!(robot.bridge_run.as_deref(), Some("demo"));
+        assert!(robot.no_scouting);
+        let gpu = launch.bridge_args("gpu");
+        assert_eq!(paths(&gpu.exports), paths(&robot.imports));
+        assert_eq!(paths(&gpu.imports), paths(&robot.exports));
+        assert_eq!(gpu.connect, ["tcp/10.0.0.1:7447"]);
+        // The example of the README.
+        let example = Launch::parse_named(
+            include_str!("../../../examples/hosts/launch.toml"),
+            "examples/hosts/launch.toml",
+        )
+        .unwrap();
+        assert_eq!(example.hosts(), ["robot", "gpu"]);
+        let gpu: Vec<String> = example
+            .processes_on(Some("gpu"))
+            .into_iter()
+            .map(|p| p.name)
+            .collect();
+        assert_eq!(gpu, ["bridge", "mapnavi"]);
+        // On one machine there is no bridge.
+        let one = Launch::builtin();
+        assert!(one.hosts().is_empty());
+        assert_eq!(one.processes_on(None).len(), one.process.len());
+        assert!(
+            !one.processes_on(None)
+                .iter()
+                .any(|p| p.role == Role::Bridge)
+        );
+    }
+
+    #[test]
+    fn a_launch_over_hosts_is_refused_at_the_line_that_breaks_a_rule() {
+        let cases = [
+            (
+                HOSTS.replace("run = \"demo\"", "run = \"de mo\""),
+                "hosts.toml:2: [network] run = \"de mo\": a run's name on Zenoh is 1 to 40",
+            ),
+            (
+                HOSTS.replace("name = \"gpu\"", "name = \"robot\""),
+                "hosts.toml:10: host \"robot\" is declared twice",
+            ),
+            (
+                HOSTS.replace("tcp/10.0.0.1:7447", "quic/10.0.0.1:7447"),
+                "hosts.toml:11: host \"gpu\": endpoint \"quic/10.0.0.1:7447\": protocol \"quic\": \
+                 pfnav's Zenoh has TCP only",
+            ),
+            (
+                HOSTS.replace("tcp/10.0.0.1:7447", "10.0.0.1"),
+                "hosts.toml:11: host \"gpu\": endpoint \"10.0.0.1\": not a Zenoh endpoint",
+            ),
+            (
+                HOSTS.replace("host = \"gpu\"", "host = \"cpu\""),
+                "hosts.toml:24: process \"mapnavi\": host \"cpu\" is not one of \
+                 [[network.host]] (robot, gpu)",
+            ),
+            (
+                HOSTS.replace("role = \"driver\"", "role = \"driver\"\nhost = \"gpu\""),
+                "hosts.toml:16: process \"driver\": the driver runs on the robot's host, \
+                 \"robot\"",
+            ),
+            (
+                HOSTS.replace("host = \"gpu\"", "host = \"gpu\"\nstandby = true"),
+                "hosts.toml:24: process \"mapnavi\": a hot standby takes over",
+            ),
+            (
+                format!(
+                    "{HOSTS}\n[[process]]\nname = \"b1\"\nrole = \"bridge\"\nhost = \"gpu\"\n\
+                     \n[[process]]\nname = \"b2\"\nrole = \"bridge\"\nhost = \"gpu\"\n"
+                ),
+                "process \"b2\": a second bridge on host \"gpu\"",
+            ),
+            (
+                BASE.replace("role = \"mapnavi\"", "role = \"mapnavi\"\nhost = \"gpu\""),
+                "test.toml:12: process \"mapnavi\": host = \"gpu\", but the launch declares no \
+                 hosts",
+            ),
+            (
+                format!("{BASE}\n[[process]]\nname = \"b\"\nrole = \"bridge\"\n"),
+                "process \"b\": a bridge carries a run between hosts",
+            ),
+        ];
+        for (source, expected) in cases {
+            let origin = if source.contains("[network]") {
+                "hosts.toml"
+            } else {
+                "test.toml"
+            };
+            let message = Launch::parse_named(&source, origin)
+                .unwrap_err()
+                .to_string();
+            assert!(
+                message.starts_with(expected)
+                    || (!expected.contains(".toml:") && message.contains(expected)),
+                "expected {expected:?} in {message:?}"
+            );
+        }
+        // One bridge per host may be given, to pin it.
+        let pinned = format!(
+            "{HOSTS}\n[[process]]\nname = \"link\"\nrole = \"bridge\"\nhost = \"gpu\"\ncpus = [0]\n"
+        );
+        let launch = Launch::parse_named(&pinned, "hosts.toml").unwrap();
+        let gpu = launch.processes_on(Some("gpu"));
+        assert_eq!(gpu.iter().filter(|p| p.role == Role::Bridge).count(), 1);
+        assert!(gpu.iter().any(|p| p.name == "link"));
     }
 }

@@ -49,6 +49,12 @@ pub const RESEND_NS: u64 = 100_000_000;
 /// (counted): every topic is "latest frame only" anyway.
 const ARRIVALS: usize = 256;
 
+/// At its end, after the export thread's last pass, the bridge waits this long before it closes
+/// its Zenoh session: `put` queues a sample for Zenoh's writer task, and the bridge gives that
+/// task time to send the last pass (the run's end notice, put as the supervisor stops every
+/// process, is the frame that matters then) rather than rely on the close to flush it.
+pub const LINGER: Duration = Duration::from_millis(200);
+
 /// Bytes of the attachment after the type name: the sender's clock when it sent the frame.
 const SENT_NS_BYTES: usize = 8;
 
@@ -308,7 +314,11 @@ impl TopicVisitor for OpenExport<'_> {
             .session
             .declare_publisher(key_of(self.run, topic.topic()))
             .allowed_destination(Locality::Remote)
-            .congestion_control(CongestionControl::Drop)
+            // Block, not Drop: with Drop, Zenoh drops an express sample that finds its queue
+            // busy, which a burst of puts does (an event's notice, control and active set go out
+            // together): a lost notice or event is lost for good. Blocking waits for room; what
+            // the bridge has not taken meanwhile, iceoryx2 keeps as the latest frame.
+            .congestion_control(CongestionControl::Block)
             .priority(Priority::RealTime)
             .express(true)
             .wait()
@@ -528,6 +538,9 @@ pub(super) fn run(node: &IpcNode, args: &NodeArgs, status: &mut Status) -> anyho
             .map_err(|_| anyhow!("the export thread panicked"))??,
         None => 0,
     };
+    if exported > 0 {
+        std::thread::sleep(LINGER);
+    }
     tracing::info!(
         imported,
         exported,

@@ -275,10 +275,14 @@ impl Observer {
     pub fn snapshot(&self) -> anyhow::Result<RunSnapshot> {
         let now = Instant::now();
         let own_pid = std::process::id();
-        let mut processes = Vec::new();
+        let mut processes: Vec<ProcessRow> = Vec::new();
         for node in ipc::live_nodes(&self.run)? {
             let base = node_base(&node.name);
             if TOOL_NODES.contains(&base) || (node.pid == own_pid && base != "supervisor") {
+                continue;
+            }
+            // One row a process: the bridge has a second node, its export thread's.
+            if processes.iter().any(|p| p.pid == node.pid) {
                 continue;
             }
             let row = match self.reports.get(&node.pid) {

@@ -1856,8 +1856,10 @@ role = \"composer\"
         assert_eq!(keys, map::params::MOVING_STATE_KEYS);
     }
 
-    /// BASE over two hosts: MapNavi on `gpu`.
-    const HOSTS: &str = "\
+    /// BASE over two hosts, MapNavi on `gpu` (the `[network]` section is lines 1-12; BASE
+    /// follows, MapNavi's `host` on line 24).
+    fn hosts() -> String {
+        let network = "\
 [network]
 run = \"demo\"
 scouting = false
@@ -1870,28 +1872,18 @@ listen = [\"tcp/0.0.0.0:7447\"]
 name = \"gpu\"
 connect = [\"tcp/10.0.0.1:7447\"]
 
-[[process]]
-name = \"driver\"
-role = \"driver\"
-
-[[process]]
-name = \"avoid\"
-role = \"avoid\"
-
-[[process]]
-name = \"mapnavi\"
-role = \"mapnavi\"
-host = \"gpu\"
-
-[[process]]
-name = \"composer\"
-role = \"composer\"
 ";
+        let processes = BASE.replace(
+            "role = \"mapnavi\"\n",
+            "role = \"mapnavi\"\nhost = \"gpu\"\n",
+        );
+        format!("{network}{processes}")
+    }
 
     #[test]
     fn a_launch_over_hosts_gives_each_host_its_processes_and_its_bridges_topics() {
         use crate::node::bridge::TopicArg;
-        let launch = Launch::parse_named(HOSTS, "hosts.toml").unwrap();
+        let launch = Launch::parse_named(&hosts(), "hosts.toml").unwrap();
         assert_eq!(launch.hosts(), ["robot", "gpu"]);
         assert_eq!(launch.robot_host(), Some("robot"));
         let names = |host| {
@@ -1956,41 +1948,42 @@ role = \"composer\"
 
     #[test]
     fn a_launch_over_hosts_is_refused_at_the_line_that_breaks_a_rule() {
+        let hosts = hosts();
         let cases = [
             (
-                HOSTS.replace("run = \"demo\"", "run = \"de mo\""),
+                hosts.replace("run = \"demo\"", "run = \"de mo\""),
                 "hosts.toml:2: [network] run = \"de mo\": a run's name on Zenoh is 1 to 40",
             ),
             (
-                HOSTS.replace("name = \"gpu\"", "name = \"robot\""),
+                hosts.replace("name = \"gpu\"", "name = \"robot\""),
                 "hosts.toml:10: host \"robot\" is declared twice",
             ),
             (
-                HOSTS.replace("tcp/10.0.0.1:7447", "quic/10.0.0.1:7447"),
+                hosts.replace("tcp/10.0.0.1:7447", "quic/10.0.0.1:7447"),
                 "hosts.toml:11: host \"gpu\": endpoint \"quic/10.0.0.1:7447\": protocol \"quic\": \
                  pfnav's Zenoh has TCP only",
             ),
             (
-                HOSTS.replace("tcp/10.0.0.1:7447", "10.0.0.1"),
+                hosts.replace("tcp/10.0.0.1:7447", "10.0.0.1"),
                 "hosts.toml:11: host \"gpu\": endpoint \"10.0.0.1\": not a Zenoh endpoint",
             ),
             (
-                HOSTS.replace("host = \"gpu\"", "host = \"cpu\""),
+                hosts.replace("host = \"gpu\"", "host = \"cpu\""),
                 "hosts.toml:24: process \"mapnavi\": host \"cpu\" is not one of \
                  [[network.host]] (robot, gpu)",
             ),
             (
-                HOSTS.replace("role = \"driver\"", "role = \"driver\"\nhost = \"gpu\""),
+                hosts.replace("role = \"driver\"", "role = \"driver\"\nhost = \"gpu\""),
                 "hosts.toml:16: process \"driver\": the driver runs on the robot's host, \
                  \"robot\"",
             ),
             (
-                HOSTS.replace("host = \"gpu\"", "host = \"gpu\"\nstandby = true"),
+                hosts.replace("host = \"gpu\"", "host = \"gpu\"\nstandby = true"),
                 "hosts.toml:24: process \"mapnavi\": a hot standby takes over",
             ),
             (
                 format!(
-                    "{HOSTS}\n[[process]]\nname = \"b1\"\nrole = \"bridge\"\nhost = \"gpu\"\n\
+                    "{hosts}\n[[process]]\nname = \"b1\"\nrole = \"bridge\"\nhost = \"gpu\"\n\
                      \n[[process]]\nname = \"b2\"\nrole = \"bridge\"\nhost = \"gpu\"\n"
                 ),
                 "process \"b2\": a second bridge on host \"gpu\"",
@@ -2022,7 +2015,7 @@ role = \"composer\"
         }
         // One bridge per host may be given, to pin it.
         let pinned = format!(
-            "{HOSTS}\n[[process]]\nname = \"link\"\nrole = \"bridge\"\nhost = \"gpu\"\ncpus = [0]\n"
+            "{hosts}\n[[process]]\nname = \"link\"\nrole = \"bridge\"\nhost = \"gpu\"\ncpus = [0]\n"
         );
         let launch = Launch::parse_named(&pinned, "hosts.toml").unwrap();
         let gpu = launch.processes_on(Some("gpu"));

@@ -335,13 +335,13 @@ impl TopicVisitor for OpenExport<'_> {
 
 /// One imported topic: its local publisher.
 trait Import {
-    /// Publishes the frame in `payload` here, or says why not.
+    /// Publishes the frame in `payload` here and returns its tick, or says why not.
     fn publish(
         &self,
         payload: &[u8],
         attached: Option<&[u8]>,
         clock: Option<u64>,
-    ) -> anyhow::Result<Result<(), Refused>>;
+    ) -> anyhow::Result<Result<frames::Tick, Refused>>;
 }
 
 struct ImportLink<T: Frame> {
@@ -355,13 +355,15 @@ impl<T: Frame> Import for ImportLink<T> {
         payload: &[u8],
         attached: Option<&[u8]>,
         clock: Option<u64>,
-    ) -> anyhow::Result<Result<(), Refused>> {
+    ) -> anyhow::Result<Result<frames::Tick, Refused>> {
         match frame_of(self.topic, payload, attached, clock) {
             Ok(frame) => {
                 self.publisher
                     .publish(&frame)
                     .context("publishing a frame")?;
-                Ok(Ok(()))
+                // SAFETY: as in `frame_of`: every frame begins with its header.
+                let header = unsafe { &*(&raw const frame).cast::<FrameHeader>() };
+                Ok(Ok(header.tick))
             }
             Err(refused) => Ok(Err(refused)),
         }
@@ -507,9 +509,10 @@ pub(super) fn run(node: &IpcNode, args: &NodeArgs, status: &mut Status) -> anyho
                     now,
                 )?;
                 match outcome {
-                    Ok(()) => {
+                    Ok(tick) => {
+                        // Its status counts the frames it carried in, and the last one's tick.
                         imported += 1;
-                        status.tick(imported);
+                        status.tick(tick);
                     }
                     Err(why) => {
                         refused += 1;

@@ -239,6 +239,22 @@ fn lockstep_over_two_hosts_gives_the_in_process_trajectory_and_refuses_foreign_f
         ["bridge", "driver", "avoid", "composer"],
         "{summary}"
     );
+    // It heard of the other host's modules through the bridges.
+    let elsewhere: Vec<(&str, &str)> = summary["elsewhere"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| (r["name"].as_str().unwrap(), r["host"].as_str().unwrap()))
+        .collect();
+    assert_eq!(
+        elsewhere,
+        [("compass", "gpu"), ("mapnavi", "gpu")],
+        "{summary}"
+    );
+    for remote in summary["elsewhere"].as_array().unwrap() {
+        assert!(remote["reports"].as_u64().unwrap() > 0, "{remote}");
+        assert_ne!(remote["state"], "never heard", "{remote}");
+    }
     // Every foreign frame that reached the bridge was refused and counted, none taken: the
     // trajectory above is the reference's.
     let refused = process(&summary, "bridge")["faults"].as_u64().unwrap();
@@ -254,11 +270,12 @@ fn lockstep_over_two_hosts_gives_the_in_process_trajectory_and_refuses_foreign_f
     assert_eq!(part["ended_by"], "run-ended", "{part}");
     let steps = summary["steps"].as_u64().unwrap();
     for module in ["compass", "mapnavi"] {
-        // One answer per tick: lockstep waited for each.
-        assert_eq!(
-            process(&part, module)["ticks"].as_u64(),
-            Some(steps),
-            "{module}: {part}"
+        // One answer per tick: lockstep waited for each; the sensor frame that follows the
+        // last step may be answered too before the end reaches the module.
+        let ticks = process(&part, module)["ticks"].as_u64().unwrap();
+        assert!(
+            ticks == steps || ticks == steps + 1,
+            "{module}: {ticks} answers in {steps} steps: {part}"
         );
     }
     assert_eq!(part["restarts"], 0, "{part}");
@@ -306,6 +323,14 @@ fn a_real_time_run_over_two_hosts_survives_the_loss_of_the_link() {
     assert_eq!(summary["unsafe_commands"], 0, "{summary}");
     assert_eq!(summary["collisions"], 0, "{summary}");
     assert_eq!(summary["reached_goal"], true, "{summary}");
+    // The robot heard nothing of MapNavi while the link was down: longer than its reports'
+    // 100 ms.
+    let mapnavi = &summary["elsewhere"][0];
+    assert_eq!(mapnavi["name"], "mapnavi", "{summary}");
+    assert!(
+        mapnavi["longest_silence_ms"].as_f64().unwrap() > 150.0,
+        "{summary}"
+    );
     let (part, status) = json_of(&gpu, "the gpu host");
     assert_eq!(status, Some(0), "{part}");
     assert_eq!(part["ended_by"], "run-ended", "{part}");

@@ -133,7 +133,7 @@ fn role_name(status: &NodeStatusFrame) -> String {
 }
 
 /// The state's name.
-fn state_name(code: u8) -> String {
+pub(crate) fn state_name(code: u8) -> String {
     match NodeState::from_code(code) {
         Some(NodeState::Starting) => "starting",
         Some(NodeState::Ready) => "ready",

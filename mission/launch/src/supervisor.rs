@@ -396,6 +396,9 @@ pub struct SupervisedRun {
     /// How the run ended: at the goal, at the step limit, on SIGINT/SIGTERM or on a stop
     /// request (`pfnav stop`).
     pub ended_by: EndedBy,
+    /// A launch over hosts: the modules of the other hosts, as their reports came through the
+    /// bridges (their own host's summary has the rest).
+    pub elsewhere: Vec<RemoteReport>,
 }
 
 /// How a supervised run ended.
@@ -435,6 +438,99 @@ struct Ports {
     restart_requests: Subscriber<RestartRequestFrame>,
     restart_replies: Publisher<RestartReplyFrame>,
     notices: Publisher<RunNoticeFrame>,
+    /// A launch over hosts, on the robot's host: the modules of the other hosts, whose status
+    /// comes through the bridge.
+    elsewhere: std::cell::RefCell<Vec<RemoteProcess>>,
+}
+
+/// A module of another host, as the robot's supervisor hears of it: its status reports,
+/// through the bridges.
+#[derive(Debug)]
+struct RemoteProcess {
+    name: String,
+    host: String,
+    role: u8,
+    module: u8,
+    status: Option<NodeStatusFrame>,
+    last_heard: Option<Instant>,
+    longest_silence: Duration,
+    reports: u64,
+}
+
+impl RemoteProcess {
+    fn of(launch: &Launch, spec: &ProcessSpec) -> Option<Self> {
+        Some(Self {
+            name: spec.name.clone(),
+            host: launch.host_of(spec).unwrap_or_default().to_owned(),
+            role: spec.role.code(),
+            module: launch.slot(spec)?,
+            status: None,
+            last_heard: None,
+            longest_silence: Duration::ZERO,
+            reports: 0,
+        })
+    }
+
+    /// Whether `status` is this module's report (not its standby's: none runs elsewhere).
+    fn reports(&self, status: &NodeStatusFrame) -> bool {
+        status.role == self.role && status.module == self.module && status.standby == 0
+    }
+
+    fn take(&mut self, status: &NodeStatusFrame, now: Instant) {
+        if let Some(last) = self.last_heard {
+            self.longest_silence = self
+                .longest_silence
+                .max(now.saturating_duration_since(last));
+        }
+        self.status = Some(*status);
+        self.last_heard = Some(now);
+        self.reports += 1;
+    }
+
+    fn is_ready(&self) -> bool {
+        self.status.is_some_and(|s| {
+            s.state == NodeState::Ready.code() || s.state == NodeState::Running.code()
+        })
+    }
+
+    fn report(&self) -> RemoteReport {
+        let status = self.status.unwrap_or_default();
+        RemoteReport {
+            name: self.name.clone(),
+            host: self.host.clone(),
+            generation: status.header.generation,
+            state: match self.status {
+                Some(status) => crate::introspect::state_name(status.state),
+                None => "never heard".to_owned(),
+            },
+            ticks: status.ticks,
+            faults: status.faults,
+            reports: self.reports,
+            longest_silence_ms: self.longest_silence.as_secs_f64() * 1e3,
+        }
+    }
+}
+
+/// A module of another host in the robot's summary: its last status report (through the
+/// bridges) and the longest gap between two of them, where a lost link shows.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct RemoteReport {
+    /// Its launch name.
+    pub name: String,
+    /// Its host.
+    pub host: String,
+    /// Its generation in the last report (its host's supervisor restarts it).
+    pub generation: u32,
+    /// Its state in the last report.
+    pub state: String,
+    /// Ticks it had worked in the last report.
+    pub ticks: u64,
+    /// Its faults in the last report.
+    pub faults: u64,
+    /// Reports heard.
+    pub reports: u64,
+    /// The longest gap between two reports heard, ms (a report comes at least every 100 ms).
+    pub longest_silence_ms: f64,
 }
 
 impl Ports {
@@ -455,6 +551,7 @@ impl Ports {
             restart_requests: node.subscriber(topics::RESTART_REQUESTS)?,
             restart_replies: node.publisher(topics::RESTART_REPLIES)?,
             notices: node.publisher(topics::NOTICES)?,
+            elsewhere: std::cell::RefCell::new(Vec::new()),
         })
     }
 
@@ -795,6 +892,12 @@ fn supervise_run(
             .collect(),
         None => Vec::new(),
     };
+    ports.elsewhere.replace(
+        elsewhere
+            .iter()
+            .filter_map(|spec| RemoteProcess::of(launch, spec))
+            .collect(),
+    );
     let input_logs = local
         .iter()
         .filter(|p| p.standby)
@@ -816,7 +919,7 @@ fn supervise_run(
             }
         }
         wait_ready(&mut processes, &ports, &waiter)?;
-        wait_elsewhere(&mut processes, &elsewhere, launch, &ports, &waiter, options)?;
+        wait_elsewhere(&mut processes, &ports, &waiter, options)?;
         tracing::debug!("every process is ready: go");
         let start_ns = ipc::monotonic_ns() + REALTIME_LEAD_NS;
         // The wall clock of tick 0, for restarted observers (the first ones take the go's).
@@ -865,6 +968,12 @@ fn supervise_run(
     stop_all(&mut processes);
     // Their last reports (sent as they exited) carry the final counters.
     take_status(&mut processes, &ports, Instant::now());
+    let elsewhere: Vec<RemoteReport> = ports
+        .elsewhere
+        .borrow()
+        .iter()
+        .map(RemoteProcess::report)
+        .collect();
     drop(ports);
     drop(waiter);
     drop(watchful);
@@ -916,6 +1025,7 @@ fn supervise_run(
         failovers: processes.iter().map(|p| p.failovers).sum(),
         failover_ms: RestartFigures::of(&failover_ms),
         ended_by: outcome.ended_by,
+        elsewhere,
     })
 }
 
@@ -1266,6 +1376,13 @@ fn take_status(processes: &mut [Process], ports: &Ports, now: Instant) {
             p.status = *status;
             p.last_heard = now;
             p.heard = true;
+        } else if let Some(remote) = ports
+            .elsewhere
+            .borrow_mut()
+            .iter_mut()
+            .find(|r| r.reports(status))
+        {
+            remote.take(status, now);
         }
     });
 }
@@ -1325,32 +1442,28 @@ const ELSEWHERE_READY_TIMEOUT: Duration = Duration::from_secs(120);
 /// machine. Meanwhile this host's processes' reports are taken as usual.
 fn wait_elsewhere(
     processes: &mut [Process],
-    elsewhere: &[ProcessSpec],
-    launch: &Launch,
     ports: &Ports,
     waiter: &ipc::Waiter,
     options: &SuperviseOptions,
 ) -> anyhow::Result<()> {
-    let mut waiting: Vec<&ProcessSpec> = elsewhere
-        .iter()
-        .filter(|p| launch.slot(p).is_some())
-        .collect();
-    if waiting.is_empty() {
+    let waiting = || {
+        ports
+            .elsewhere
+            .borrow()
+            .iter()
+            .filter(|r| !r.is_ready())
+            .map(|r| format!("{} on {}", r.name, r.host))
+            .collect::<Vec<_>>()
+    };
+    if waiting().is_empty() {
         return Ok(());
     }
-    let names = |waiting: &[&ProcessSpec]| {
-        waiting
-            .iter()
-            .map(|p| format!("{} on {}", p.name, launch.host_of(p).unwrap_or_default()))
-            .collect::<Vec<_>>()
-            .join(", ")
-    };
-    tracing::info!(modules = %names(&waiting), "waiting for the modules of the other hosts");
+    let names = waiting().join(", ");
+    tracing::info!(modules = %names, "waiting for the modules of the other hosts");
     if options.progress {
         eprintln!(
-            "pfnav: waiting for the modules of the other hosts: {} (each host runs its part: \
-             pfnav run --host NAME --launch FILE)",
-            names(&waiting)
+            "pfnav: waiting for the modules of the other hosts: {names} (each host runs its \
+             part: pfnav run --host NAME --launch FILE)"
         );
     }
     let deadline = Instant::now() + ELSEWHERE_READY_TIMEOUT;
@@ -1358,36 +1471,18 @@ fn wait_elsewhere(
         // The mission, for the bridge to send on (a subscriber that joined after it was
         // published gets it once the publisher updates its connections).
         let _ = ports.control.update_connections();
-        let now = Instant::now();
-        ports.status.drain(|status| {
-            if let Some(p) = processes
-                .iter_mut()
-                .find(|p| p.pid == status.pid && p.spec.role.code() == status.role)
-            {
-                p.status = *status;
-                p.last_heard = now;
-                p.heard = true;
-                return;
-            }
-            let ready = status.state == NodeState::Ready.code()
-                || status.state == NodeState::Running.code();
-            waiting.retain(|p| {
-                !(ready
-                    && status.role == p.role.code()
-                    && launch.slot(p) == Some(status.module)
-                    && status.standby == 0)
-            });
-        });
-        if waiting.is_empty() {
+        take_status(processes, ports, Instant::now());
+        let late = waiting();
+        if late.is_empty() {
             return Ok(());
         }
         check_alive(processes)?;
-        if now > deadline {
+        if Instant::now() > deadline {
             bail!(
                 "the modules of the other hosts did not report ready within {} s: {} (is each \
                  host's part running, and can its bridge reach this one's?)",
                 ELSEWHERE_READY_TIMEOUT.as_secs(),
-                names(&waiting)
+                late.join(", ")
             );
         }
         if let WaitOutcome::TerminationRequested = waiter.wait(Duration::from_millis(50))? {

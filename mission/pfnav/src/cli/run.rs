@@ -451,6 +451,24 @@ fn run_processes(args: &RunArgs, scenario: &Scenario) -> anyhow::Result<ExitCode
                 p.longest_silence_ms
             );
         }
+        if !run.elsewhere.is_empty() {
+            println!();
+            println!(
+                "on other hosts (reports through the bridges)  gen  state      ticks   faults  \
+                 longest silence"
+            );
+            for r in &run.elsewhere {
+                println!(
+                    "{:<46} {:>3}  {:<9} {:>6} {:>8} {:>12.0} ms",
+                    format!("{} on {}", r.name, r.host),
+                    r.generation,
+                    r.state,
+                    r.ticks,
+                    r.faults,
+                    r.longest_silence_ms
+                );
+            }
+        }
     }
     Ok(ExitCode::from(exit_code(&run.summary, run.unsafe_commands)))
 }

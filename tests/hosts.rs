@@ -340,3 +340,48 @@ fn a_real_time_run_over_two_hosts_survives_the_loss_of_the_link() {
     );
     assert_eq!(process(&part, "mapnavi")["restarts"], 0, "{part}");
 }
+
+#[test]
+fn the_python_compass_on_the_second_host_keeps_the_rust_compass_trajectory() {
+    // The Python module kit's environment (examples/python/install.sh; .ci/run makes it).
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap();
+    let python = root.join("target/python-venv/bin/python3");
+    assert!(
+        python.exists(),
+        "no Python environment at {}: run examples/python/install.sh first (.ci/run does)",
+        python.display()
+    );
+    let (robot_root, gpu_root) = (HostDir::new("p", "r"), HostDir::new("p", "g"));
+    let port = free_port();
+    let launch = write_launch(&robot_root.0, &run_name("python"), port, &[]);
+    let text = std::fs::read_to_string(&launch).unwrap().replace(
+        "name = \"compass\"\nrole = \"compass\"\n",
+        &format!(
+            "name = \"compass\"\nrole = \"module\"\nmodule = 1\nhost = \"gpu\"\n\
+             command = [{:?}, {:?}]\n",
+            python.display().to_string(),
+            root.join("examples/python/compass.py")
+                .display()
+                .to_string()
+        ),
+    );
+    std::fs::write(&launch, text).unwrap();
+    let reference = in_process(&["corridor", "--seed", "2"]);
+    let args = ["corridor", "--lockstep", "--seed", "2"];
+    let gpu = start(&gpu_root, "gpu", &args, &launch);
+    let robot = start(&robot_root, "robot", &args, &launch);
+    let robot = robot.wait_with_timeout(Duration::from_secs(300));
+    let gpu = gpu.wait_with_timeout(Duration::from_secs(60));
+    let (summary, status) = json_of(&robot, "the robot's host");
+    assert_eq!(status, Some(0), "{summary}");
+    assert_eq!(
+        summary["trajectory_hash"], reference["trajectory_hash"],
+        "the Python Compass on another host changed the trajectory: {summary}"
+    );
+    assert_eq!(summary["elsewhere"][0]["name"], "compass", "{summary}");
+    let (part, status) = json_of(&gpu, "the gpu host");
+    assert_eq!(status, Some(0), "{part}");
+    let compass = process(&part, "compass");
+    assert_eq!(compass["role"], "module", "{part}");
+    assert!(compass["ticks"].as_u64().unwrap() > 0, "{part}");
+}

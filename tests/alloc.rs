@@ -8,17 +8,21 @@
 //! allocations in a whole run, not per tick: an iceoryx2 port connects to a peer that appeared
 //! after it (the recorder, which starts after the modules and subscribes to their status) at its
 //! next send or receive, which allocates (about 44 for one connection, 0-4 for a port's
-//! bookkeeping as peers come and go: measured over runs of `small`). The bound is well under the
-//! run's ticks, so one allocation per tick fails the test. The recorder too: it makes every tick
-//! into the same record and encodes it in buffers it keeps (`RecordWriter::write_entry`); it
-//! allocates for a mission event's path and while its buffers grow.
+//! bookkeeping as peers come and go: measured over runs of `small`). The recorder too: it makes
+//! every tick into the same record and encodes it in buffers it keeps
+//! (`RecordWriter::write_entry`); it allocates for a mission event's path and while its buffers
+//! grow, and it hears the status of every process, so on a loaded machine, where its loop may
+//! begin before some of them have first reported, it pays several connections in its loop
+//! (248 once in CI, 25-40 usually). The bound is well under the run's ticks (`corridor`, 2,500),
+//! so one allocation per tick fails the test.
 
 use super::run_json;
 use serde_json::Value;
 
 /// Allocations a process may make in a whole run for its ports' connections to peers that come
-/// later (one recorder here): a bound that does not grow with the ticks.
-const CONNECTION_ALLOCATIONS: u64 = 100;
+/// later (the recorder here, or, for the recorder, the processes it hears the status of): a
+/// bound that does not grow with the ticks, about eight connections.
+const CONNECTION_ALLOCATIONS: u64 = 400;
 
 #[test]
 fn the_driver_modules_composer_and_recorder_loops_allocate_nothing_per_tick() {
@@ -27,7 +31,7 @@ fn the_driver_modules_composer_and_recorder_loops_allocate_nothing_per_tick() {
     let record = dir.join("run.pfrec");
     let run = run_json(&[
         "run",
-        "small",
+        "corridor",
         "--lockstep",
         "--record",
         record.to_str().unwrap(),

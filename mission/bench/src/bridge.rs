@@ -19,6 +19,7 @@
 //! (every topic keeps the latest frame only, so a bridge that cannot keep up skips frames rather
 //! than queue them); the bridge sustains a rate when it delivers 99 % of it.
 
+use super::peer::PeerProcess;
 use super::steal::StealWindow;
 use anyhow::{Context as _, bail};
 use frames::{DirectionGrid, SensorFrame};
@@ -27,7 +28,7 @@ use launch::node::NodeArgs;
 use launch::node::bridge::{BridgeArgs, TopicArg};
 use launch::role::Role;
 use std::path::Path;
-use std::process::{Child, Command, Stdio};
+use std::process::{Command, Stdio};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -89,23 +90,8 @@ pub struct BridgeRun {
     pub steal_ms: Option<f64>,
 }
 
-/// A bridge process, ended (SIGTERM, then SIGKILL) on drop.
-struct BridgeProcess(Child);
-
-impl Drop for BridgeProcess {
-    fn drop(&mut self) {
-        // SAFETY: kill(2) on our own child, not reaped yet.
-        unsafe { libc::kill(self.0.id() as libc::pid_t, libc::SIGTERM) };
-        let deadline = Instant::now() + Duration::from_secs(3);
-        while matches!(self.0.try_wait(), Ok(None)) && Instant::now() < deadline {
-            std::thread::sleep(Duration::from_millis(10));
-        }
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
-
-fn start_bridge(program: &Path, run: &RunId, bridge: BridgeArgs) -> anyhow::Result<BridgeProcess> {
+/// Starts a bridge process (killed on drop, like a peer).
+fn start_bridge(program: &Path, run: &RunId, bridge: BridgeArgs) -> anyhow::Result<PeerProcess> {
     let mut args = NodeArgs::new(Role::Bridge, run.as_str(), super::SCENARIO);
     args.bridge = bridge;
     let child = Command::new(program)
@@ -117,7 +103,7 @@ fn start_bridge(program: &Path, run: &RunId, bridge: BridgeArgs) -> anyhow::Resu
         .stderr(Stdio::inherit())
         .spawn()
         .context("starting a bridge")?;
-    Ok(BridgeProcess(child))
+    Ok(PeerProcess::adopt(child, "bridge"))
 }
 
 /// A frame received: its sequence number and its one-way time, ns.
@@ -304,8 +290,10 @@ fn measure_in(
             seconds,
         })
         .collect();
-    drop(exporting);
-    drop(importing);
+    // SIGTERM: each ends its Zenoh session and its iceoryx2 nodes.
+    for bridge in [exporting, importing] {
+        bridge.terminate(Duration::from_secs(3));
+    }
     Ok(BridgeRun {
         local_ns,
         local_lost,

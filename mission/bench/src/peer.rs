@@ -82,7 +82,8 @@ impl PeerSpec {
 #[derive(Debug)]
 pub struct PeerProcess {
     child: Option<Child>,
-    role: PeerRole,
+    /// What it is, for the messages.
+    name: &'static str,
 }
 
 impl PeerProcess {
@@ -98,8 +99,17 @@ impl PeerProcess {
             .spawn()?;
         Ok(Self {
             child: Some(child),
-            role: spec.role,
+            name: spec.role.name(),
         })
+    }
+
+    /// A process of the bench's own other than a `bench-peer` (`name` says what it is), ended
+    /// like one.
+    pub fn adopt(child: Child, name: &'static str) -> Self {
+        Self {
+            child: Some(child),
+            name,
+        }
     }
 
     /// The peer's pid.
@@ -123,7 +133,7 @@ impl PeerProcess {
                 _ => {
                     eprintln!(
                         "bench: peer {} did not exit in {patience:?}; killing it",
-                        self.role.name()
+                        self.name
                     );
                     let _ = child.kill();
                     let _ = child.wait();

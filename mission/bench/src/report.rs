@@ -628,9 +628,7 @@ fn bridge_section(run: &super::bridge::BridgeRun) -> Option<BridgeSection> {
             .iter()
             .filter(|r| r.sustained())
             .map(|r| r.offered_per_s())
-            .fold(None, |best: Option<f64>, r| {
-                Some(best.map_or(r, |b| b.max(r)))
-            }),
+            .reduce(f64::max),
         steal_ms: run.steal_ms,
     })
 }

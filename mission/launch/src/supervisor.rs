@@ -605,18 +605,7 @@ pub fn supervise(
         eprintln!("pfnav: removed the shared memory of {cleaned} earlier run(s) that had crashed");
     }
     let run = RunId::fresh();
-    // The run's log directory, said at the start (stderr, also with --json) so that one can
-    // follow it (`pfnav logs --follow`); without it the run goes on, its processes unlogged.
-    let run_log = match crate::logs::RunLog::start(&run) {
-        Ok(log) => {
-            eprintln!("pfnav: run {run}: logs in {}", log.dir().display());
-            Some(log)
-        }
-        Err(error) => {
-            eprintln!("pfnav: run {run}: warning: {error:#}: its processes log nowhere");
-            None
-        }
-    };
+    let run_log = start_run_log(&run, "");
     tracing::info!(
         run = %run,
         scenario = %scenario.name,
@@ -711,21 +700,7 @@ pub fn supervise_host(
     }
     clean_leftovers();
     let run = RunId::fresh();
-    let run_log = match crate::logs::RunLog::start(&run) {
-        Ok(log) => {
-            eprintln!(
-                "pfnav: host {host}: run {run}: logs in {}",
-                log.dir().display()
-            );
-            Some(log)
-        }
-        Err(error) => {
-            eprintln!(
-                "pfnav: host {host}: run {run}: warning: {error:#}: its processes log nowhere"
-            );
-            None
-        }
-    };
+    let run_log = start_run_log(&run, &format!("host {host}: "));
     tracing::info!(run = %run, host = %host, scenario = %scenario.name, "host's part started");
     let result = supervise_part(&run, &host, scenario, launch, options);
     match &result {
@@ -739,6 +714,22 @@ pub fn supervise_host(
     remove_run_files(&run);
     drop(run_log);
     result
+}
+
+/// The run's log directory, said at the start (stderr, also with --json; `about` before the run,
+/// the host of a host's part) so that one can follow it (`pfnav logs --follow`); without it the
+/// run goes on, its processes unlogged.
+fn start_run_log(run: &RunId, about: &str) -> Option<crate::logs::RunLog> {
+    match crate::logs::RunLog::start(run) {
+        Ok(log) => {
+            eprintln!("pfnav: {about}run {run}: logs in {}", log.dir().display());
+            Some(log)
+        }
+        Err(error) => {
+            eprintln!("pfnav: {about}run {run}: warning: {error:#}: its processes log nowhere");
+            None
+        }
+    }
 }
 
 /// Removes what is left of `run` once every process has ended, giving the tools that watch it
@@ -884,20 +875,15 @@ fn supervise_run(
     // One input log per module with a standby, held here so that it outlives every generation
     // of its processes; a record per tick up to the step limit, and a margin.
     let local = launch.processes_on(options.host.as_deref());
-    let elsewhere: Vec<ProcessSpec> = match &options.host {
-        Some(host) => launch
-            .processes_elsewhere(host)
-            .into_iter()
-            .cloned()
-            .collect(),
-        None => Vec::new(),
-    };
-    ports.elsewhere.replace(
-        elsewhere
-            .iter()
-            .filter_map(|spec| RemoteProcess::of(launch, spec))
-            .collect(),
-    );
+    if let Some(host) = &options.host {
+        ports.elsewhere.replace(
+            launch
+                .processes_elsewhere(host)
+                .into_iter()
+                .filter_map(|spec| RemoteProcess::of(launch, spec))
+                .collect(),
+        );
+    }
     let input_logs = local
         .iter()
         .filter(|p| p.standby)

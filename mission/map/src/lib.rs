@@ -2,7 +2,8 @@
 //! both the simulated world and the robot's graph map ([`graph`], with its planner), obstacles and
 //! the gaps they leave the robot ([`obstacle`]), scenario files and the built-in scenarios
 //! ([`scenario`]), the bounds of every number they give ([`bounds`]), the modules' and the
-//! composer's parameters they set ([`params`]), and SVG pictures of a map and robot trajectories
+//! composer's parameters they set ([`params`]), random corridor worlds nobody drew
+//! ([`random`]), and SVG pictures of a map and robot trajectories
 //! ([`render`]). It knows nothing of the modules' behaviour (only their configuration types),
 //! the mission state machine or processes, reads no clock and never touches iceoryx2; its only I/O is reading a
 //! scenario's or drawing's file, and it returns SVG as text for the caller to write.
@@ -22,5 +23,6 @@ pub mod drawing;
 pub mod graph;
 pub mod obstacle;
 pub mod params;
+pub mod random;
 pub mod render;
 pub mod scenario;

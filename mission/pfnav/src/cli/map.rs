@@ -1,5 +1,6 @@
-//! `pfnav map check`, `pfnav map render` and `pfnav scenarios`: validate a map drawing or a
-//! scenario and show its graph map, draw it as SVG, list the built-in scenarios.
+//! `pfnav map check`, `pfnav map render`, `pfnav map random` and `pfnav scenarios`: validate a
+//! map drawing or a scenario and show its graph map, draw it as SVG, make a random corridor
+//! world, list the built-in scenarios.
 
 use anyhow::Context;
 use map::drawing::{DrawingOptions, MapLayout};
@@ -34,6 +35,16 @@ pub enum MapCommand {
     /// circles) and near zones, the graph's arcs (dashed), the scenario's path (shaded) and the
     /// start (a triangle pointing along its heading). North is up.
     Render(RenderArgs),
+    /// Make a random corridor world nobody drew, as a scenario file.
+    ///
+    /// A grid of 3-5 × 3-5 landmarks 4-10 cells apart, joined by corridors (a random spanning
+    /// tree plus some more), one corridor width of 80-120 cm, 0-3 blocks that leave at least
+    /// 40 cm on each side, the start beside a landmark and the goal far from it. The same seed
+    /// gives the same world. With --noisy the map is turned up to ±10° against the world and the
+    /// sensors, wheels and start are noisier than the default; without it the map is true and
+    /// the noise the default. The TOML goes to stdout, or to --out (then a line on stdout says
+    /// what was drawn); the file's header says how it was made.
+    Random(RandomArgs),
 }
 
 /// Arguments of `pfnav map check`.
@@ -59,6 +70,20 @@ pub struct RenderArgs {
     /// Where to write the SVG.
     #[arg(long, value_name = "FILE")]
     pub svg: PathBuf,
+}
+
+/// Arguments of `pfnav map random`.
+#[derive(Debug, clap::Args)]
+pub struct RandomArgs {
+    /// The seed of the world.
+    #[arg(long)]
+    pub seed: u64,
+    /// Turn the map against the world and make the sensors, wheels and start noisier.
+    #[arg(long)]
+    pub noisy: bool,
+    /// Where to write the scenario (default: stdout).
+    #[arg(long, value_name = "FILE")]
+    pub out: Option<PathBuf>,
 }
 
 /// Arguments of `pfnav scenarios`.
@@ -106,6 +131,19 @@ pub fn run(command: MapCommand) -> anyhow::Result<ExitCode> {
                 layout.graph.arcs().len(),
                 layout.world.walls.len()
             );
+            Ok(ExitCode::SUCCESS)
+        }
+        MapCommand::Random(args) => {
+            let world = map::random::generate(args.seed, args.noisy)
+                .context("the random world was refused")?;
+            match &args.out {
+                None => print!("{}", world.toml),
+                Some(out) => {
+                    std::fs::write(out, &world.toml)
+                        .with_context(|| format!("writing {}", out.display()))?;
+                    println!("wrote {}: {}", out.display(), world.choices);
+                }
+            }
             Ok(ExitCode::SUCCESS)
         }
     }
@@ -505,6 +543,34 @@ mod tests {
             matches!(cli.command, MapCommand::Render(RenderArgs { svg, .. }) if svg == Path::new("/tmp/x.svg"))
         );
         assert!(TestCli::try_parse_from(["pfnav", "render", "small"]).is_err());
+    }
+
+    #[test]
+    fn random_takes_a_seed_and_writes_a_world_that_checks() {
+        let cli = TestCli::try_parse_from(["pfnav", "random", "--seed", "12", "--noisy"]).unwrap();
+        assert!(matches!(
+            cli.command,
+            MapCommand::Random(RandomArgs {
+                seed: 12,
+                noisy: true,
+                out: None
+            })
+        ));
+        assert!(TestCli::try_parse_from(["pfnav", "random"]).is_err());
+        let dir = std::env::temp_dir().join(format!("pfnav-map-random-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let out = dir.join("world.toml");
+        let args = RandomArgs {
+            seed: 12,
+            noisy: true,
+            out: Some(out.clone()),
+        };
+        assert_eq!(run(MapCommand::Random(args)).unwrap(), ExitCode::SUCCESS);
+        let text = std::fs::read_to_string(&out).unwrap();
+        assert_eq!(text, map::random::generate(12, true).unwrap().toml);
+        let loaded = load_source(out.to_str().unwrap()).unwrap();
+        assert!(check_report(&loaded).contains(": valid\n"));
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

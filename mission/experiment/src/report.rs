@@ -581,7 +581,7 @@ const TRIAL_CSV_HEADER: [&str; 11] = [
 ];
 
 /// "20/20", or "18/20, 2 censored at 6000".
-fn reached_cell(summary: &Summary) -> String {
+pub(crate) fn reached_cell(summary: &Summary) -> String {
     let mut cell = format!("{}/{}", summary.reached, summary.trials);
     if summary.censored() > 0 {
         let _ = write!(
@@ -621,12 +621,12 @@ fn format_p(p: f64) -> String {
     }
 }
 
-fn optional(value: Option<f64>) -> String {
+pub(crate) fn optional(value: Option<f64>) -> String {
     value.map_or_else(String::new, |v| v.to_string())
 }
 
 /// A CSV field, quoted only when it holds a comma, quote or line break (RFC 4180).
-fn csv_field(text: &str) -> String {
+pub(crate) fn csv_field(text: &str) -> String {
     if text.contains([',', '"', '\n', '\r']) {
         format!("\"{}\"", text.replace('"', "\"\""))
     } else {
@@ -635,7 +635,7 @@ fn csv_field(text: &str) -> String {
 }
 
 /// Plain-text columns two spaces apart, text columns (`left`) left-aligned, numbers right-aligned.
-fn aligned_table(rows: &[Vec<String>], left: &[bool]) -> String {
+pub(crate) fn aligned_table(rows: &[Vec<String>], left: &[bool]) -> String {
     let columns = rows.iter().map(Vec::len).max().unwrap_or(0);
     let widths: Vec<usize> = (0..columns)
         .map(|c| {
@@ -670,7 +670,12 @@ fn aligned_table(rows: &[Vec<String>], left: &[bool]) -> String {
 
 /// A Markdown table, text columns (`left`) left-aligned, numbers right-aligned; `|` in cells is
 /// escaped.
-fn markdown_table(out: &mut String, header: &[&str], left: &[bool], rows: &[Vec<String>]) {
+pub(crate) fn markdown_table(
+    out: &mut String,
+    header: &[&str],
+    left: &[bool],
+    rows: &[Vec<String>],
+) {
     let _ = writeln!(out, "| {} |", header.join(" | "));
     let rule: Vec<&str> = (0..header.len())
         .map(|c| {
@@ -870,7 +875,7 @@ pub fn box_plot_svg<S: AsRef<str>>(
     Ok(svg)
 }
 
-fn plot_error(error: impl fmt::Display) -> PlotError {
+pub(crate) fn plot_error(error: impl fmt::Display) -> PlotError {
     PlotError::Drawing(error.to_string())
 }
 

@@ -10,11 +10,13 @@
 //! does not depend on the number of workers or on scheduling (each run is deterministic in its
 //! scenario, method and seed).
 
+use std::borrow::Cow;
 use std::num::NonZeroUsize;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use driver_sim::Pose;
 
+use super::noise::{NoiseError, NoiseLevel};
 use super::stats::{TrialResult, counted_steps};
 use map::scenario::Scenario;
 use mission::engine::{self, EngineError, RunMethod, RunOptions, RunSummary};
@@ -50,6 +52,14 @@ pub enum RunnerError {
         /// Why it could not start.
         error: EngineError,
     },
+    /// A noise level could not be laid over the scenario.
+    #[error("cannot lay the noise over the scenario for seed {seed}: {error}")]
+    Noise {
+        /// The trial's seed.
+        seed: u64,
+        /// Why.
+        error: NoiseError,
+    },
     /// Re-running a trial gave a different result: the engine is not deterministic.
     #[error(
         "re-running {method} trial {trial} (seed {seed}) took {rerun_steps} steps, not \
@@ -82,7 +92,10 @@ pub fn default_workers(available: Option<NonZeroUsize>, jobs: usize) -> usize {
 }
 
 /// Runs `trials` trials of every method in `methods` on `scenario`, trial i with the seed
-/// `base_seed + i`, on `workers` threads (clamped to 1..=jobs).
+/// `base_seed + i`, on `workers` threads (clamped to 1..=jobs). With a `noise` level, each trial
+/// runs on the scenario with that level laid over it ([`NoiseLevel::apply`] with the trial's
+/// seed, so every method of a trial meets the same map rotation); without, on the scenario as
+/// loaded.
 ///
 /// `progress(done, total)` is called from the worker threads after each run, `done` counting
 /// finished runs of `total = methods.len() × trials`, in no particular order of runs but with
@@ -93,6 +106,7 @@ pub fn default_workers(available: Option<NonZeroUsize>, jobs: usize) -> usize {
 /// limit as its steps.
 pub fn run_trials(
     scenario: &Scenario,
+    noise: Option<&NoiseLevel>,
     methods: &[RunMethod],
     trials: u32,
     base_seed: u64,
@@ -100,27 +114,139 @@ pub fn run_trials(
     progress: impl Fn(usize, usize) + Sync,
 ) -> Result<Vec<TrialResult>, RunnerError> {
     check_plan(methods, trials, base_seed)?;
-    // Start every method once before the threads: a scenario the engine refuses is refused for
-    // every seed, so this reports it once, for the first method, without running anything.
-    for &method in methods {
-        engine::Engine::new(scenario, options(method, base_seed, false))
-            .map_err(|error| RunnerError::Engine { method, error })?;
-    }
+    check_start(scenario, noise, methods, base_seed)?;
     let per_method = trials as usize;
     let total = methods.len() * per_method;
-    let workers = workers.clamp(1, total);
+    run_jobs(
+        total,
+        workers,
+        |index| {
+            let method = methods[index / per_method];
+            let trial = (index % per_method) as u32;
+            run_one(scenario, noise, method, trial, base_seed)
+        },
+        progress,
+    )
+}
+
+/// The trials of one level of a noise sweep.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SweepLevel {
+    /// The fraction of the full level.
+    pub fraction: f64,
+    /// The noise the trials ran at: the full level scaled by `fraction`.
+    pub noise: NoiseLevel,
+    /// Its trials, in method order, then trial order.
+    pub results: Vec<TrialResult>,
+}
+
+/// Runs the trials of [`run_trials`] at each of `fractions` of the noise level `full` (every
+/// standard deviation and the map rotation scaled: [`NoiseLevel::scaled`]): the same seeds at
+/// every level, so trial i meets the same draws, only smaller. All levels' runs share one pool
+/// of `workers` threads; `progress` counts runs of `fractions.len() × methods.len() × trials`.
+/// The levels come in the order of `fractions`.
+#[allow(clippy::too_many_arguments)]
+pub fn run_sweep(
+    scenario: &Scenario,
+    full: &NoiseLevel,
+    fractions: &[f64],
+    methods: &[RunMethod],
+    trials: u32,
+    base_seed: u64,
+    workers: usize,
+    progress: impl Fn(usize, usize) + Sync,
+) -> Result<Vec<SweepLevel>, RunnerError> {
+    check_plan(methods, trials, base_seed)?;
+    let levels: Vec<NoiseLevel> = fractions.iter().map(|&f| full.scaled(f)).collect();
+    for level in &levels {
+        check_start(scenario, Some(level), methods, base_seed)?;
+    }
+    let per_method = trials as usize;
+    let per_level = methods.len() * per_method;
+    let results = run_jobs(
+        levels.len() * per_level,
+        workers,
+        |index| {
+            let level = &levels[index / per_level];
+            let index = index % per_level;
+            let method = methods[index / per_method];
+            let trial = (index % per_method) as u32;
+            run_one(scenario, Some(level), method, trial, base_seed)
+        },
+        progress,
+    )?;
+    let mut results = results.into_iter();
+    Ok(fractions
+        .iter()
+        .zip(levels)
+        .map(|(&fraction, noise)| SweepLevel {
+            fraction,
+            noise,
+            results: results.by_ref().take(per_level).collect(),
+        })
+        .collect())
+}
+
+/// Starts every method once before the threads, on the first trial's scenario: a scenario (or
+/// noise) the engine refuses is refused for every seed, so this reports it once, for the first
+/// method, without running anything.
+fn check_start(
+    scenario: &Scenario,
+    noise: Option<&NoiseLevel>,
+    methods: &[RunMethod],
+    base_seed: u64,
+) -> Result<(), RunnerError> {
+    let scenario = trial_scenario(scenario, noise, base_seed)?;
+    for &method in methods {
+        engine::Engine::new(&scenario, options(method, base_seed, false))
+            .map_err(|error| RunnerError::Engine { method, error })?;
+    }
+    Ok(())
+}
+
+/// The scenario trial `seed` runs on: `scenario` itself, or with `noise` laid over it.
+fn trial_scenario<'a>(
+    scenario: &'a Scenario,
+    noise: Option<&NoiseLevel>,
+    seed: u64,
+) -> Result<Cow<'a, Scenario>, RunnerError> {
+    match noise {
+        None => Ok(Cow::Borrowed(scenario)),
+        Some(level) => level
+            .apply(scenario, seed)
+            .map(Cow::Owned)
+            .map_err(|error| RunnerError::Noise { seed, error }),
+    }
+}
+
+/// One run of the experiment: `method` on trial `trial`.
+fn run_one(
+    scenario: &Scenario,
+    noise: Option<&NoiseLevel>,
+    method: RunMethod,
+    trial: u32,
+    base_seed: u64,
+) -> Result<TrialResult, RunnerError> {
+    let seed = trial_seed(base_seed, trial);
+    let scenario = trial_scenario(scenario, noise, seed)?;
+    let (summary, _) = engine::run(&scenario, options(method, seed, false))
+        .map_err(|error| RunnerError::Engine { method, error })?;
+    Ok(trial_result(&summary, trial))
+}
+
+/// Runs `job(0..total)` on `workers` scoped threads (clamped to 1..=total), handing indices out
+/// through an atomic counter, and returns the results in index order; the first error in that
+/// order, if any. `progress(done, total)` after each job.
+fn run_jobs<T: Send>(
+    total: usize,
+    workers: usize,
+    job: impl Fn(usize) -> Result<T, RunnerError> + Sync,
+    progress: impl Fn(usize, usize) + Sync,
+) -> Result<Vec<T>, RunnerError> {
+    let workers = workers.clamp(1, total.max(1));
     let next_job = AtomicUsize::new(0);
     let done = AtomicUsize::new(0);
-    let job = |index: usize| -> Result<TrialResult, RunnerError> {
-        let method = methods[index / per_method];
-        let trial = (index % per_method) as u32;
-        let seed = trial_seed(base_seed, trial);
-        let (summary, _) = engine::run(scenario, options(method, seed, false))
-            .map_err(|error| RunnerError::Engine { method, error })?;
-        Ok(trial_result(&summary, trial))
-    };
-    let mut slots: Vec<Option<Result<TrialResult, RunnerError>>> =
-        (0..total).map(|_| None).collect();
+    let mut slots: Vec<Option<Result<T, RunnerError>>> = (0..total).map(|_| None).collect();
     std::thread::scope(|scope| {
         let handles: Vec<_> = (0..workers)
             .map(|_| {
@@ -170,10 +296,11 @@ pub struct WorstRun {
 }
 
 /// The worst run of each method among `results` (as [`run_trials`] returned them), re-run on
-/// `scenario` with its trajectory kept. Methods without results are skipped. Fails if a re-run
-/// does not take the recorded number of steps.
+/// `scenario` (with the same `noise`) with its trajectory kept. Methods without results are
+/// skipped. Fails if a re-run does not take the recorded number of steps.
 pub fn worst_runs(
     scenario: &Scenario,
+    noise: Option<&NoiseLevel>,
     methods: &[RunMethod],
     results: &[TrialResult],
 ) -> Result<Vec<WorstRun>, RunnerError> {
@@ -183,7 +310,8 @@ pub fn worst_runs(
         let Some(trial) = worst_trial(results, method.name(), step_limit) else {
             continue;
         };
-        let (summary, trajectory) = engine::run(scenario, options(method, trial.seed, true))
+        let trial_scenario = trial_scenario(scenario, noise, trial.seed)?;
+        let (summary, trajectory) = engine::run(&trial_scenario, options(method, trial.seed, true))
             .map_err(|error| RunnerError::Engine { method, error })?;
         if summary.steps != trial.steps || summary.reached_goal != trial.reached_goal {
             return Err(RunnerError::NotReproducible {
@@ -265,6 +393,7 @@ fn trial_result(summary: &RunSummary, trial: u32) -> TrialResult {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::noise::{NoiseSpec, SWEEP_FRACTIONS};
     use map::scenario;
     use std::sync::Mutex;
 
@@ -278,8 +407,8 @@ mod tests {
     #[test]
     fn one_and_two_workers_give_identical_results_in_method_then_trial_order() {
         let scenario = small();
-        let one = run_trials(&scenario, &METHODS, 3, 40, 1, |_, _| {}).unwrap();
-        let two = run_trials(&scenario, &METHODS, 3, 40, 2, |_, _| {}).unwrap();
+        let one = run_trials(&scenario, None, &METHODS, 3, 40, 1, |_, _| {}).unwrap();
+        let two = run_trials(&scenario, None, &METHODS, 3, 40, 2, |_, _| {}).unwrap();
         assert_eq!(one, two);
         let order: Vec<(&str, u32)> = one.iter().map(|t| (t.method.as_str(), t.trial)).collect();
         assert_eq!(
@@ -300,7 +429,7 @@ mod tests {
 
     #[test]
     fn trial_i_uses_seed_base_plus_i_for_every_method() {
-        let results = run_trials(&small(), &METHODS, 4, 100, 2, |_, _| {}).unwrap();
+        let results = run_trials(&small(), None, &METHODS, 4, 100, 2, |_, _| {}).unwrap();
         for trial in &results {
             assert_eq!(trial.seed, 100 + u64::from(trial.trial), "{trial:?}");
         }
@@ -310,7 +439,7 @@ mod tests {
     #[test]
     fn each_result_is_the_engines_own_run_of_that_method_and_seed() {
         let scenario = small();
-        let results = run_trials(&scenario, &METHODS, 2, 7, 2, |_, _| {}).unwrap();
+        let results = run_trials(&scenario, None, &METHODS, 2, 7, 2, |_, _| {}).unwrap();
         for trial in &results {
             let method: RunMethod = trial.method.parse().unwrap();
             let (summary, _) = engine::run(&scenario, options(method, trial.seed, false)).unwrap();
@@ -325,8 +454,8 @@ mod tests {
             scenario::find_builtin("small").unwrap().source
         );
         let tuned = scenario::parse(&source, "tuned.toml").unwrap();
-        let plain = run_trials(&small(), &[RunMethod::Pf], 2, 1, 1, |_, _| {}).unwrap();
-        let trials = run_trials(&tuned, &[RunMethod::Pf], 2, 1, 1, |_, _| {}).unwrap();
+        let plain = run_trials(&small(), None, &[RunMethod::Pf], 2, 1, 1, |_, _| {}).unwrap();
+        let trials = run_trials(&tuned, None, &[RunMethod::Pf], 2, 1, 1, |_, _| {}).unwrap();
         for (plain, tuned_trial) in plain.iter().zip(&trials) {
             assert_ne!(plain.steps, tuned_trial.steps);
             let (engine, _) =
@@ -337,7 +466,7 @@ mod tests {
 
     #[test]
     fn different_seeds_give_different_runs() {
-        let results = run_trials(&small(), &[RunMethod::Pf], 3, 1, 1, |_, _| {}).unwrap();
+        let results = run_trials(&small(), None, &[RunMethod::Pf], 3, 1, 1, |_, _| {}).unwrap();
         let lengths: Vec<f64> = results.iter().map(|t| t.path_length_cm).collect();
         assert!(
             lengths.windows(2).any(|w| w[0] != w[1]),
@@ -348,7 +477,7 @@ mod tests {
     #[test]
     fn progress_reports_every_count_once_and_ends_at_the_total() {
         let seen = Mutex::new(Vec::new());
-        run_trials(&small(), &METHODS, 3, 1, 2, |done, total| {
+        run_trials(&small(), None, &METHODS, 3, 1, 2, |done, total| {
             seen.lock().unwrap().push((done, total));
         })
         .unwrap();
@@ -360,7 +489,7 @@ mod tests {
 
     #[test]
     fn more_workers_than_jobs_still_run_each_job_once() {
-        let results = run_trials(&small(), &[RunMethod::Pf], 2, 5, 16, |_, _| {}).unwrap();
+        let results = run_trials(&small(), None, &[RunMethod::Pf], 2, 5, 16, |_, _| {}).unwrap();
         assert_eq!(results.len(), 2);
         assert_eq!(results[0].seed, 5);
         assert_eq!(results[1].seed, 6);
@@ -392,7 +521,7 @@ mod tests {
         ];
         for (methods, trials, base_seed, message) in cases {
             let called = AtomicUsize::new(0);
-            let result = run_trials(&scenario, methods, trials, base_seed, 2, |_, _| {
+            let result = run_trials(&scenario, None, methods, trials, base_seed, 2, |_, _| {
                 called.fetch_add(1, Ordering::Relaxed);
             });
             assert_eq!(result.unwrap_err().to_string(), message);
@@ -404,7 +533,7 @@ mod tests {
     fn a_scenario_the_engine_refuses_is_an_error_naming_the_method() {
         let mut scenario = small();
         scenario.robot.directions = 5;
-        let error = run_trials(&scenario, &METHODS, 2, 1, 2, |_, _| {}).unwrap_err();
+        let error = run_trials(&scenario, None, &METHODS, 2, 1, 2, |_, _| {}).unwrap_err();
         assert!(
             matches!(
                 error,
@@ -451,8 +580,8 @@ mod tests {
     fn worst_runs_re_run_the_worst_trial_with_its_whole_trajectory() {
         let scenario = small();
         let methods = [RunMethod::Pf, RunMethod::Sa];
-        let results = run_trials(&scenario, &methods, 3, 11, 2, |_, _| {}).unwrap();
-        let worst = worst_runs(&scenario, &methods, &results).unwrap();
+        let results = run_trials(&scenario, None, &methods, 3, 11, 2, |_, _| {}).unwrap();
+        let worst = worst_runs(&scenario, None, &methods, &results).unwrap();
         assert_eq!(worst.len(), 2);
         for run in &worst {
             let recorded = worst_trial(&results, run.method.name(), scenario.max_steps).unwrap();
@@ -460,6 +589,149 @@ mod tests {
             assert_eq!(run.summary.seed, recorded.seed);
             assert_eq!(run.trajectory.len() as u64, recorded.steps);
         }
+    }
+
+    fn level(text: &str) -> NoiseLevel {
+        text.parse::<NoiseSpec>().unwrap().over(&small())
+    }
+
+    #[test]
+    fn without_noise_every_seed_drives_the_same_run_and_with_it_they_differ() {
+        let scenario = small();
+        let quiet = run_trials(
+            &scenario,
+            Some(&NoiseLevel::NONE),
+            &METHODS,
+            3,
+            1,
+            2,
+            |_, _| {},
+        )
+        .unwrap();
+        for method in METHODS {
+            let own: Vec<&TrialResult> =
+                quiet.iter().filter(|t| t.method == method.name()).collect();
+            for trial in &own[1..] {
+                assert_eq!(trial.steps, own[0].steps, "{method}");
+                assert_eq!(trial.path_length_cm, own[0].path_length_cm, "{method}");
+            }
+        }
+        let psd = run_trials(
+            &scenario,
+            Some(&level("psd=4")),
+            &[RunMethod::Pf],
+            3,
+            1,
+            1,
+            |_, _| {},
+        )
+        .unwrap();
+        let lengths: Vec<f64> = psd.iter().map(|t| t.path_length_cm).collect();
+        assert!(lengths.windows(2).any(|w| w[0] != w[1]), "{lengths:?}");
+    }
+
+    #[test]
+    fn the_override_changes_the_runs() {
+        let scenario = small();
+        // Only the key under test is noisy: every other key at 0.
+        let run = |text: &str| {
+            let key = text.split('=').next().unwrap();
+            let mut pairs: Vec<String> = crate::noise::KEYS
+                .iter()
+                .filter(|&&other| other != key)
+                .map(|other| format!("{other}=0"))
+                .collect();
+            pairs.push(text.to_owned());
+            let level = level(&pairs.join(","));
+            run_trials(
+                &scenario,
+                Some(&level),
+                &[RunMethod::Pf],
+                2,
+                1,
+                1,
+                |_, _| {},
+            )
+            .unwrap()
+        };
+        let quiet = run("psd=0");
+        for text in ["psd=4", "compass=6", "slip=0.12", "start=5", "rotation=12"] {
+            let noisy = run(text);
+            for (quiet, noisy) in quiet.iter().zip(&noisy) {
+                assert_ne!(
+                    (quiet.steps, quiet.path_length_cm),
+                    (noisy.steps, noisy.path_length_cm),
+                    "{text}: trial {}",
+                    noisy.trial
+                );
+            }
+        }
+        // The plain run is the scenario's own noise, which is not none.
+        let plain = run_trials(&scenario, None, &[RunMethod::Pf], 2, 1, 1, |_, _| {}).unwrap();
+        let own = run_trials(
+            &scenario,
+            Some(&level("start=3")),
+            &[RunMethod::Pf],
+            2,
+            1,
+            1,
+            |_, _| {},
+        )
+        .unwrap();
+        assert_eq!(plain, own, "start=3 is the scenario's own start noise");
+        assert_ne!(plain, quiet);
+    }
+
+    #[test]
+    fn a_noisy_trial_is_the_engines_run_of_the_noisy_scenario() {
+        let scenario = small();
+        let level = level("psd=3,rotation=10");
+        let results = run_trials(&scenario, Some(&level), &METHODS, 2, 3, 2, |_, _| {}).unwrap();
+        for trial in &results {
+            let method: RunMethod = trial.method.parse().unwrap();
+            let noisy = level.apply(&scenario, trial.seed).unwrap();
+            let (summary, _) = engine::run(&noisy, options(method, trial.seed, false)).unwrap();
+            assert_eq!(*trial, trial_result(&summary, trial.trial));
+        }
+        let worst = worst_runs(&scenario, Some(&level), &METHODS, &results).unwrap();
+        assert_eq!(worst.len(), METHODS.len());
+    }
+
+    #[test]
+    fn a_sweep_runs_every_level_and_its_full_level_is_the_plain_noisy_run() {
+        let scenario = small();
+        let full = level("psd=4,compass=6,slip=0.12,rotation=12");
+        let methods = [RunMethod::Pf, RunMethod::Sa];
+        let seen = Mutex::new(Vec::new());
+        let levels = run_sweep(
+            &scenario,
+            &full,
+            &SWEEP_FRACTIONS,
+            &methods,
+            2,
+            1,
+            2,
+            |done, total| seen.lock().unwrap().push((done, total)),
+        )
+        .unwrap();
+        let mut seen = seen.into_inner().unwrap();
+        seen.sort_unstable();
+        let total = SWEEP_FRACTIONS.len() * methods.len() * 2;
+        assert_eq!(
+            seen,
+            (1..=total).map(|done| (done, total)).collect::<Vec<_>>()
+        );
+        assert_eq!(levels.len(), SWEEP_FRACTIONS.len());
+        for (level, &fraction) in levels.iter().zip(&SWEEP_FRACTIONS) {
+            assert_eq!(level.fraction, fraction);
+            assert_eq!(level.noise, full.scaled(fraction));
+            assert_eq!(level.results.len(), methods.len() * 2);
+            let alone =
+                run_trials(&scenario, Some(&level.noise), &methods, 2, 1, 1, |_, _| {}).unwrap();
+            assert_eq!(level.results, alone, "level {fraction}");
+        }
+        assert_eq!(levels[0].noise.noise, NoiseLevel::NONE.noise);
+        assert_ne!(levels[0].results, levels[4].results);
     }
 
     #[test]

@@ -2,11 +2,15 @@
 //! of a scenario in process, on all cores; the command prints Table 5 (our figures beside the
 //! paper's, Welch's t-test of PF against each other method), the wall time and the simulation
 //! speed, and with `--out` writes the tables, the per-trial CSV, a box plot and the worst run of
-//! each method drawn like the paper's Figs. 12-14.
+//! each method drawn like the paper's Figs. 12-14. `--noise` lays a noise level of one's own over
+//! the scenario's for every trial; `--sweep noise` runs the same trials at 0, ¼, ½, ¾ and all of
+//! that level and prints one row per level and method.
 
 use anyhow::Context;
+use experiment::noise::{DEFAULT_SWEEP_LEVEL, NoiseLevel, NoiseSpec, SWEEP_FRACTIONS};
 use experiment::report::{Report, paper_figures};
 use experiment::runner::{self, WorstRun};
+use experiment::sweep::{SweepReport, fraction_label};
 use frames::DirectionGrid;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use map::render::{self, Overlays, Trajectory};
@@ -25,7 +29,10 @@ pub const DEFAULT_METHODS: &str = "pf,pmf,sa,pf-mom";
 #[command(
     after_help = "Trial i runs with the seed BASE + i for every method, so the methods meet \
                         the same noise. A trial that does not reach the goal within the \
-                        scenario's step limit is kept and counts as the limit (censored)."
+                        scenario's step limit is kept and counts as the limit (censored).\n\n\
+                  Examples:\n  \
+                  pfnav experiment corridor --noise psd=4,compass=6,slip=0.12,rotation=12\n  \
+                  pfnav experiment corridor --sweep noise --trials 20 --out DIR"
 )]
 pub struct ExperimentArgs {
     /// A built-in scenario name (see `pfnav scenarios`) or a scenario file (.toml).
@@ -49,9 +56,41 @@ pub struct ExperimentArgs {
     /// (created if missing).
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+    /// Override the scenario's noise for every trial: comma-separated KEY=VALUE, each key
+    /// optional, e.g. psd=4,compass=6,slip=0.12,rotation=12.
+    ///
+    /// psd: PSD range noise σ, cm (noise.psd_sd_cm, 0-50); compass: compass noise σ, degrees
+    /// (noise.compass_sd_deg, 0-45); slip: wheel slip σ, a fraction of the wheel's speed
+    /// (noise.wheel_slip_sd, 0-0.5); start: start position σ in cm and heading σ in degrees
+    /// (noise.start_position_sd_cm 0-50, noise.start_heading_sd_deg 0-180); rotation: the map's
+    /// error against the world, degrees (0-45): each trial's map is turned by an angle drawn
+    /// uniformly within ±rotation from the trial's seed, the same for every method of the trial
+    /// (not a fixed +rotation; a fixed one is the scenario's map_rotation_deg). A key not given
+    /// keeps the scenario's value. The bounds are those a scenario's [noise] and map_rotation_deg
+    /// accept.
+    #[arg(long, value_name = "SPEC", value_parser = parse_noise)]
+    pub noise: Option<NoiseSpec>,
+    /// Run the same trials at 0, 1/4, 1/2, 3/4 and all of a noise level and print a table of
+    /// arrivals, mean steps and collisions per level and method.
+    ///
+    /// The level is --noise laid over the scenario's noise (by default
+    /// psd=4,compass=6,slip=0.12,rotation=12); every σ and the rotation are scaled by the
+    /// fraction, so level 0 has no noise at all (σ 0 everywhere, the map unturned). Mean steps
+    /// count a trial that does not arrive as the step limit. With --out, writes sweep.md,
+    /// sweep.csv and sweep.svg (arrival rate and mean steps against the level) instead of the
+    /// experiment's files; with --json, prints the sweep as JSON.
+    #[arg(long, value_enum, value_name = "WHAT")]
+    pub sweep: Option<Sweep>,
     /// Print the report as one JSON object instead of tables (no progress bar).
     #[arg(long)]
     pub json: bool,
+}
+
+/// What `--sweep` varies.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Sweep {
+    /// The noise, from none to the --noise level.
+    Noise,
 }
 
 /// The methods of an experiment, in order, none twice.
@@ -94,6 +133,11 @@ pub fn parse_directions(text: &str) -> Result<usize, String> {
     Ok(count)
 }
 
+/// Parses `--noise` ([`NoiseSpec`]): its errors name the key and the bound.
+pub fn parse_noise(text: &str) -> Result<NoiseSpec, String> {
+    text.parse().map_err(|error| format!("{error}"))
+}
+
 /// Runs `pfnav experiment`.
 pub fn run(args: ExperimentArgs) -> anyhow::Result<ExitCode> {
     // Its errors name the file (or the built-in scenario) themselves.
@@ -101,6 +145,10 @@ pub fn run(args: ExperimentArgs) -> anyhow::Result<ExitCode> {
     if let Some(directions) = args.directions {
         scenario.robot.directions = directions;
     }
+    if args.sweep == Some(Sweep::Noise) {
+        return run_noise_sweep(&args, &scenario);
+    }
+    let noise = args.noise.map(|spec| spec.over(&scenario));
     let methods = &args.methods.0;
     let names: Vec<&str> = methods.iter().map(|m| m.name()).collect();
     let jobs = methods.len() * args.trials as usize;
@@ -120,12 +168,19 @@ pub fn run(args: ExperimentArgs) -> anyhow::Result<ExitCode> {
             scenario.max_steps,
             workers
         );
+        if let Some(level) = &noise {
+            println!(
+                "Noise: {level} (--noise {}).",
+                args.noise.unwrap_or_default()
+            );
+        }
     }
 
     let bar = progress_bar(jobs, args.json);
     let started = Instant::now();
     let results = runner::run_trials(
         &scenario,
+        noise.as_ref(),
         methods,
         args.trials,
         args.seed,
@@ -140,7 +195,11 @@ pub fn run(args: ExperimentArgs) -> anyhow::Result<ExitCode> {
         .context("summarising the trials")?;
     let steps: u64 = results.iter().map(|t| t.steps).sum();
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&report.to_json())?);
+        let mut json = report.to_json();
+        if let Some(level) = &noise {
+            json["noise"] = level.to_json();
+        }
+        println!("{}", serde_json::to_string_pretty(&json)?);
     } else {
         println!();
         print!("{report}");
@@ -158,19 +217,135 @@ pub fn run(args: ExperimentArgs) -> anyhow::Result<ExitCode> {
     }
 
     if let Some(dir) = &args.out {
-        let worst = runner::worst_runs(&scenario, methods, &results)
+        let worst = runner::worst_runs(&scenario, noise.as_ref(), methods, &results)
             .context("re-running the worst trials for their pictures")?;
-        let written = write_outputs(dir, &scenario, &args, &report, &worst)?;
-        // With --json, stdout holds the JSON document alone.
-        for path in written {
-            if args.json {
-                eprintln!("wrote {}", path.display());
-            } else {
-                println!("wrote {}", path.display());
-            }
-        }
+        let written = write_outputs(dir, &scenario, noise.as_ref(), &args, &report, &worst)?;
+        print_written(&written, args.json);
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// Names the files written: on stdout, or with --json on stderr, so that stdout holds the JSON
+/// document alone.
+fn print_written(written: &[PathBuf], json: bool) {
+    for path in written {
+        if json {
+            eprintln!("wrote {}", path.display());
+        } else {
+            println!("wrote {}", path.display());
+        }
+    }
+}
+
+/// Runs `pfnav experiment --sweep noise`: the trials at each of [`SWEEP_FRACTIONS`] of the
+/// `--noise` level (or [`DEFAULT_SWEEP_LEVEL`]) laid over the scenario's noise.
+fn run_noise_sweep(args: &ExperimentArgs, scenario: &Scenario) -> anyhow::Result<ExitCode> {
+    let spec = match args.noise {
+        Some(spec) => spec,
+        None => parse_noise(DEFAULT_SWEEP_LEVEL).map_err(anyhow::Error::msg)?,
+    };
+    let full = spec.over(scenario);
+    let methods = &args.methods.0;
+    let names: Vec<&str> = methods.iter().map(|m| m.name()).collect();
+    let jobs = SWEEP_FRACTIONS.len() * methods.len() * args.trials as usize;
+    let workers = runner::default_workers(std::thread::available_parallelism().ok(), jobs);
+    let levels: Vec<String> = SWEEP_FRACTIONS.iter().map(|&f| fraction_label(f)).collect();
+    let heading = sweep_heading(args, scenario, &full, &spec);
+    if !args.json {
+        println!(
+            "{heading}; {} workers, {} runs (levels {})",
+            workers,
+            jobs,
+            levels.join(", ")
+        );
+    }
+
+    let bar = progress_bar(jobs, args.json);
+    let started = Instant::now();
+    let swept = runner::run_sweep(
+        scenario,
+        &full,
+        &SWEEP_FRACTIONS,
+        methods,
+        args.trials,
+        args.seed,
+        workers,
+        |_, _| bar.inc(1),
+    )
+    .with_context(|| format!("running the noise sweep on scenario {:?}", scenario.name))?;
+    let wall_s = started.elapsed().as_secs_f64();
+    bar.finish_and_clear();
+
+    let report = SweepReport::new(&swept, &names, scenario.max_steps, &full)
+        .context("summarising the sweep")?;
+    let steps: u64 = swept
+        .iter()
+        .flat_map(|level| &level.results)
+        .map(|t| t.steps)
+        .sum();
+    if args.json {
+        let mut json = report.to_json();
+        json["scenario"] = scenario.name.clone().into();
+        json["trials"] = args.trials.into();
+        json["seeds"] =
+            serde_json::json!([args.seed, runner::trial_seed(args.seed, args.trials - 1)]);
+        json["directions"] = scenario.robot.directions.into();
+        println!("{}", serde_json::to_string_pretty(&json)?);
+    } else {
+        println!();
+        print!("{report}");
+        println!();
+        println!(
+            "Wall time {wall_s:.2} s for {jobs} runs on {workers} workers: {steps} steps, {:.0} \
+             steps/s.",
+            steps as f64 / wall_s.max(1e-9)
+        );
+    }
+
+    if let Some(dir) = &args.out {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        let mut written = Vec::new();
+        let files = [
+            (
+                "sweep.md",
+                format!("## {heading}\n\n{}", report.to_markdown()),
+            ),
+            ("sweep.csv", report.to_csv()),
+            ("sweep.svg", report.svg().context("drawing the sweep plot")?),
+        ];
+        for (name, contents) in files {
+            let path = dir.join(name);
+            std::fs::write(&path, contents)
+                .with_context(|| format!("writing {}", path.display()))?;
+            written.push(path);
+        }
+        print_written(&written, args.json);
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The sweep's one-line description: scenario, methods, trials, seeds, the level and its origin.
+fn sweep_heading(
+    args: &ExperimentArgs,
+    scenario: &Scenario,
+    full: &NoiseLevel,
+    spec: &NoiseSpec,
+) -> String {
+    let names: Vec<&str> = args.methods.0.iter().map(|m| m.name()).collect();
+    format!(
+        "Noise sweep: scenario {} ({}), {} × {} trials (seeds {}..={}, the same at every level \
+         and for every method), {} directions, step limit {}; level 1: {} (--noise {spec}, the \
+         rest the scenario's)",
+        scenario.name,
+        scenario.origin,
+        names.join(", "),
+        args.trials,
+        args.seed,
+        runner::trial_seed(args.seed, args.trials - 1),
+        scenario.robot.directions,
+        scenario.max_steps,
+        full
+    )
 }
 
 /// A bar over the runs on stderr; hidden with `--json` or when stderr is not a terminal.
@@ -193,6 +368,7 @@ fn progress_bar(jobs: usize, json: bool) -> ProgressBar {
 fn write_outputs(
     dir: &Path,
     scenario: &Scenario,
+    noise: Option<&NoiseLevel>,
     args: &ExperimentArgs,
     report: &Report,
     worst: &[WorstRun],
@@ -205,8 +381,9 @@ fn write_outputs(
         written.push(path);
         Ok(())
     };
+    let noise = noise.map_or_else(String::new, |level| format!(", noise: {level}"));
     let heading = format!(
-        "## Experiment: scenario {}, {} trials per method, seeds {}..={}, {} directions\n\n",
+        "## Experiment: scenario {}, {} trials per method, seeds {}..={}, {} directions{noise}\n\n",
         scenario.name,
         args.trials,
         args.seed,
@@ -288,7 +465,107 @@ mod tests {
         assert_eq!(args.seed, 1);
         assert_eq!(args.directions, None);
         assert!(args.out.is_none());
+        assert!(args.noise.is_none());
+        assert!(args.sweep.is_none());
         assert!(!args.json);
+    }
+
+    #[test]
+    fn noise_and_sweep_are_read() {
+        let args = parse(&[
+            "small",
+            "--noise",
+            "psd=4,compass=6,slip=0.12,rotation=12,start=5",
+            "--sweep",
+            "noise",
+        ])
+        .unwrap();
+        assert_eq!(
+            args.noise,
+            Some(NoiseSpec {
+                psd_sd_cm: Some(4.0),
+                compass_sd_deg: Some(6.0),
+                wheel_slip_sd: Some(0.12),
+                rotation_max_deg: Some(12.0),
+                start_sd: Some(5.0),
+            })
+        );
+        assert_eq!(args.sweep, Some(Sweep::Noise));
+        let default_level = parse_noise(DEFAULT_SWEEP_LEVEL).unwrap();
+        assert_eq!(default_level.start_sd, None);
+        assert_eq!(default_level.rotation_max_deg, Some(12.0));
+    }
+
+    #[test]
+    fn bad_noise_is_an_error_naming_the_flag_and_the_key() {
+        let cases = [
+            (
+                "psd=51",
+                "psd: noise.psd_sd_cm is 51: it must be at most 50 cm",
+            ),
+            (
+                "compass=46",
+                "compass: noise.compass_sd_deg is 46: it must be at most 45°",
+            ),
+            (
+                "slip=1",
+                "slip: noise.wheel_slip_sd is 1: it must be at most 0.5",
+            ),
+            (
+                "start=-2",
+                "start: noise.start_position_sd_cm is -2: it must be at least 0 cm",
+            ),
+            (
+                "rotation=90",
+                "rotation: map_rotation_deg is 90: it must be at most 45°",
+            ),
+            ("rotation=-1", "rotation: the largest rotation is -1°"),
+            ("psd=four", "psd=four: \"four\" is not a number"),
+            ("psd=1,psd=2", "psd is given twice"),
+            ("lidar=3", "unknown key \"lidar\""),
+            ("psd:3", "\"psd:3\" has no value"),
+            ("psd=1,,slip=0", "empty item"),
+        ];
+        for (text, message) in cases {
+            let error = parse(&["--noise", text]).unwrap_err();
+            assert!(error.contains("--noise"), "{text}: {error}");
+            assert!(error.contains(message), "{text}: {error}");
+        }
+        let error = parse(&["--sweep", "speed"]).unwrap_err();
+        assert!(
+            error.contains("--sweep") && error.contains("noise"),
+            "{error}"
+        );
+    }
+
+    #[test]
+    fn a_sweep_writes_its_table_csv_and_plot() {
+        let dir =
+            std::env::temp_dir().join(format!("pfnav-experiment-sweep-{}", std::process::id()));
+        let out = dir.to_str().unwrap().to_owned();
+        let args = parse(&[
+            "small",
+            "--sweep",
+            "noise",
+            "--trials",
+            "2",
+            "--methods",
+            "pf,sa",
+            "--out",
+            &out,
+            "--json",
+        ])
+        .unwrap();
+        assert_eq!(run(args).unwrap(), ExitCode::SUCCESS);
+        let markdown = std::fs::read_to_string(dir.join("sweep.md")).unwrap();
+        let rows = markdown.lines().filter(|l| l.starts_with("| ")).count();
+        assert_eq!(rows, 1 + SWEEP_FRACTIONS.len() * 2, "{markdown}");
+        assert!(markdown.contains("level 1: PSD σ 4 cm, compass σ 6°, wheel slip σ 0.12"));
+        let csv = std::fs::read_to_string(dir.join("sweep.csv")).unwrap();
+        assert_eq!(csv.lines().count(), 1 + SWEEP_FRACTIONS.len() * 2);
+        let svg = std::fs::read_to_string(dir.join("sweep.svg")).unwrap();
+        assert!(svg.starts_with("<svg"));
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

@@ -133,6 +133,16 @@ pub struct AvoidConfig {
     pub memory_ticks: u64,
     /// Only echoes nearer than this are remembered.
     pub memory_range_cm: f64,
+    /// An echo is fused into a remembered one that lies at most this much nearer or farther
+    /// along its ray (about three and a half times the range noise of a PSD of σ = 4 cm)...
+    pub fuse_depth_cm: f64,
+    /// ... and at most this much to either side of the ray: the PSD's noise is in its range, not
+    /// its bearing, so echoes of one spot seen from nearly the same place line up along the ray
+    /// (0: no fusion, every echo is a point of its own).
+    pub fuse_across_cm: f64,
+    /// A fused point is the mean of its echoes, the newest weighing as much as 1/this of it at
+    /// least, so it follows a remembered point's drift with the motors' error.
+    pub fuse_max_echoes: usize,
     /// Subtracted from the travel distance for the TF.
     pub stop_margin_cm: f64,
     /// TF is at most this times the room the body keeps along the path (cm of TF per cm).
@@ -259,6 +269,9 @@ impl AvoidConfig {
         shadow_fraction: 0.5,
         memory_ticks: 200,
         memory_range_cm: 80.0,
+        fuse_depth_cm: 14.0,
+        fuse_across_cm: 2.0,
+        fuse_max_echoes: 16,
         stop_margin_cm: 5.0,
         clearance_speed_gain: 3.0,
         weight: AngularProfile([1.0, 0.75, 0.5, 0.25, 0.0]),
@@ -328,6 +341,8 @@ impl AvoidConfig {
             ("shadow_jump_cm", self.shadow_jump_cm),
             ("shadow_fraction", self.shadow_fraction),
             ("memory_range_cm", self.memory_range_cm),
+            ("fuse_depth_cm", self.fuse_depth_cm),
+            ("fuse_across_cm", self.fuse_across_cm),
             ("stop_margin_cm", self.stop_margin_cm),
             ("clearance_speed_gain", self.clearance_speed_gain),
             ("reaction_cm", self.reaction_cm),
@@ -686,10 +701,20 @@ const MEMORY_POINTS: usize = 2048;
 /// The echoes of the last ticks, in the current robot frame: each tick they are moved by the
 /// motion the motors report, so an obstacle that has slipped between two rays is still there.
 /// Remembering is not localising: a point is forgotten after [`AvoidConfig::memory_ticks`].
+///
+/// Echoes of one spot are fused: a new echo that lies along its ray within
+/// [`AvoidConfig::fuse_depth_cm`] of a remembered point (and within
+/// [`AvoidConfig::fuse_across_cm`] of the ray) moves that point toward it, the point being the
+/// running mean of its echoes. A PSD's noise is in its range, so the mean of n echoes of a face
+/// the robot approaches or stands before is n^½ times steadier than one echo, and the nearest of
+/// many remembered points no longer reads the noise's worst tail: a gap of 40 cm beside a block
+/// read with σ = 4 cm echoes reads 40 cm, not 30.
 #[derive(Clone, Debug)]
 struct EchoMemory {
     points: [Point; MEMORY_POINTS],
     seen: [Tick; MEMORY_POINTS],
+    /// How many echoes each point is the mean of (at most [`AvoidConfig::fuse_max_echoes`]).
+    echoes: [u16; MEMORY_POINTS],
     count: usize,
     last_tick: Option<Tick>,
 }
@@ -699,6 +724,7 @@ impl EchoMemory {
         Self {
             points: [Point::default(); MEMORY_POINTS],
             seen: [0; MEMORY_POINTS],
+            echoes: [0; MEMORY_POINTS],
             count: 0,
             last_tick: None,
         }
@@ -713,12 +739,21 @@ impl EchoMemory {
         &self.points[..self.count]
     }
 
+    /// The remembered points with how many echoes each is the mean of.
+    fn weighted_points(&self) -> impl Iterator<Item = (&Point, usize)> {
+        self.points()
+            .iter()
+            .zip(self.echoes[..self.count].iter().map(|&n| usize::from(n)))
+    }
+
     /// Moves the remembered points by the motion since the last tick, forgets the old and the
-    /// far ones, and remembers this tick's echoes.
+    /// far ones, and fuses this tick's echoes into them (or remembers them as new points). Each
+    /// range of an echo fused is replaced by the fused point's distance along its ray, so the
+    /// caller reads the filtered range.
     ///
     /// Returns the turn (rad, clockwise-positive) the robot made since the last tick, which
     /// moves anything else held in the robot's frame the same way.
-    fn update(&mut self, config: &AvoidConfig, input: &ModuleInput<'_>, ranges: &[f64]) -> f64 {
+    fn update(&mut self, config: &AvoidConfig, input: &ModuleInput<'_>, ranges: &mut [f64]) -> f64 {
         let sensors = input.sensors;
         let tick = sensors.header.tick;
         if self.last_tick.is_some_and(|last| tick <= last) {
@@ -752,6 +787,7 @@ impl EchoMemory {
                 if fresh && within(moved, config.memory_range_cm) {
                     self.points[kept] = moved;
                     self.seen[kept] = self.seen[k];
+                    self.echoes[kept] = self.echoes[k];
                     kept += 1;
                 }
             }
@@ -766,21 +802,65 @@ impl EchoMemory {
         }
         let grid = sensors.grid();
         let max_range = config.max_range();
-        for (i, &x) in ranges.iter().enumerate() {
-            if x >= max_range || x >= config.memory_range_cm {
+        // Only points remembered before this tick take echoes: two rays never fuse into one.
+        let remembered = self.count;
+        for (i, x) in ranges.iter_mut().enumerate() {
+            if *x >= max_range || *x >= config.memory_range_cm {
+                continue;
+            }
+            let angle = grid.angle(i);
+            let direction = (angle.cos(), angle.sin());
+            if let Some(k) = self.nearest_along(config, remembered, *x, direction) {
+                let weight = f64::from(self.echoes[k]);
+                let echo = Point::at(*x, angle);
+                let point = &mut self.points[k];
+                point.x = (point.x * weight + echo.x) / (weight + 1.0);
+                point.y = (point.y * weight + echo.y) / (weight + 1.0);
+                let (along, _) = point.relative_to(direction);
+                *x = along.clamp(0.0, max_range);
+                self.seen[k] = tick;
+                let cap = config.fuse_max_echoes.clamp(1, usize::from(u16::MAX)) as u16;
+                self.echoes[k] = (self.echoes[k] + 1).min(cap);
                 continue;
             }
             if self.count == MEMORY_POINTS {
                 // Full: the oldest go first.
                 self.points.copy_within(1.., 0);
                 self.seen.copy_within(1.., 0);
+                self.echoes.copy_within(1.., 0);
                 self.count -= 1;
             }
-            self.points[self.count] = Point::at(x, grid.angle(i));
+            self.points[self.count] = Point::at(*x, angle);
             self.seen[self.count] = tick;
+            self.echoes[self.count] = 1;
             self.count += 1;
         }
         turned
+    }
+
+    /// The remembered point (among the first `remembered`) that an echo at `range_cm` along the
+    /// unit `direction` fuses into: within the fusion gates, the nearest along the ray.
+    fn nearest_along(
+        &self,
+        config: &AvoidConfig,
+        remembered: usize,
+        range_cm: f64,
+        direction: (f64, f64),
+    ) -> Option<usize> {
+        if config.fuse_across_cm <= 0.0 {
+            return None;
+        }
+        let mut best = None;
+        let mut best_depth = config.fuse_depth_cm;
+        for (k, point) in self.points[..remembered].iter().enumerate() {
+            let (along, across) = point.relative_to(direction);
+            let depth = (along - range_cm).abs();
+            if across <= config.fuse_across_cm && depth <= best_depth {
+                best = Some(k);
+                best_depth = depth;
+            }
+        }
+        best
     }
 }
 
@@ -868,7 +948,7 @@ impl Readings {
         let dt_s = memory.last_tick.map_or(0.0, |last| {
             input.sensors.header.tick.saturating_sub(last) as f64
         }) * TICK_SECONDS;
-        let turned_rad = memory.update(config, input, &ranges[..n]);
+        let turned_rad = memory.update(config, input, &mut ranges[..n]);
         let mut readings = Self {
             turned_rad,
             dt_s,
@@ -949,6 +1029,19 @@ impl Readings {
     /// The echoes only: this tick's and the remembered ones (no guessed shadow points).
     fn echoes<'a>(&'a self, memory: &'a EchoMemory) -> impl Iterator<Item = &'a Point> {
         self.points[..self.echo_count].iter().chain(memory.points())
+    }
+
+    /// [`Readings::echoes`], each with how many echoes it stands for: 1 for this tick's, the
+    /// fused count for a remembered one. A blockage is recognised by its echoes, and a face the
+    /// robot has seen for many ticks is one fused point of many echoes.
+    fn weighted_echoes<'a>(
+        &'a self,
+        memory: &'a EchoMemory,
+    ) -> impl Iterator<Item = (&'a Point, usize)> {
+        self.points[..self.echo_count]
+            .iter()
+            .map(|point| (point, 1))
+            .chain(memory.weighted_points())
     }
 
     /// The points to keep clear of: this tick's echoes and shadow points, and the remembered
@@ -1365,22 +1458,23 @@ impl Avoid {
         // The echoes in the body's band along the way, nearest first. A blockage is a cluster of
         // them (a noisy echo of a wall beside the way may stray into the band; a thing in the way
         // returns many).
+        // A fused point counts as the echoes it stands for, up to a cluster's worth.
+        let cluster = c.block_min_echoes.max(1);
         let mut band = [(0.0, 0.0); 512];
         let mut in_band = 0;
-        for point in readings.echoes(&self.memory) {
+        for (point, echoes) in readings.weighted_echoes(&self.memory) {
             let (along, across) = frame(point);
-            if along > 0.0
-                && along < c.reaction_cm + reach
-                && across.abs() < reach
-                && in_band < band.len()
-            {
-                band[in_band] = (along, across);
-                in_band += 1;
+            if along > 0.0 && along < c.reaction_cm + reach && across.abs() < reach {
+                for _ in 0..echoes.clamp(1, cluster) {
+                    if in_band < band.len() {
+                        band[in_band] = (along, across);
+                        in_band += 1;
+                    }
+                }
             }
         }
         let band = &mut band[..in_band];
         band.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let cluster = c.block_min_echoes.max(1);
         let face = band
             .windows(cluster)
             .find(|w| w[cluster - 1].0 - w[0].0 <= c.block_window_cm)

@@ -11,13 +11,23 @@ pub struct ChildGuard(pub Option<Child>);
 
 impl ChildGuard {
     /// Waits for the child's end and its output; fails the test after `timeout`.
-    pub fn wait_with_timeout(mut self, timeout: Duration) -> Output {
+    pub fn wait_with_timeout(self, timeout: Duration) -> Output {
+        self.wait_with_timeout_or(timeout, String::new)
+    }
+
+    /// [`Self::wait_with_timeout`], saying `context()` when it fails.
+    pub fn wait_with_timeout_or(
+        mut self,
+        timeout: Duration,
+        context: impl Fn() -> String,
+    ) -> Output {
         let deadline = Instant::now() + timeout;
         let child = self.0.as_mut().expect("a running child");
         while child.try_wait().expect("polling the child").is_none() {
             assert!(
                 Instant::now() < deadline,
-                "pfnav did not finish within {timeout:?}"
+                "pfnav did not finish within {timeout:?} {}",
+                context()
             );
             std::thread::sleep(Duration::from_millis(20));
         }

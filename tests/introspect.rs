@@ -11,7 +11,7 @@ use std::time::{Duration, Instant};
 
 #[path = "state.rs"]
 mod state;
-use state::state_dir;
+use state::test_env;
 
 const PFNAV: &str = env!("CARGO_BIN_EXE_pfnav-system");
 
@@ -27,7 +27,7 @@ impl Run {
     /// Starts `pfnav run SCENARIO --realtime --json`.
     fn start(scenario: &str, seed: &str) -> Self {
         let child = Command::new(PFNAV)
-            .env("PFNAV_STATE_DIR", state_dir())
+            .envs(test_env())
             .args(["run", scenario, "--realtime", "--seed", seed, "--json"])
             .stdin(Stdio::null())
             .stdout(Stdio::piped())
@@ -128,7 +128,7 @@ impl Drop for Run {
 /// Runs `pfnav ARGS` to its end (at most 60 s): exit code, stdout, stderr.
 fn pfnav(args: &[&str]) -> (Option<i32>, String, String) {
     let mut child = Command::new(PFNAV)
-        .env("PFNAV_STATE_DIR", state_dir())
+        .envs(test_env())
         .args(args)
         .stdin(Stdio::null())
         .stdout(Stdio::piped())
@@ -308,7 +308,7 @@ fn ps_topic_top_restart_and_stop_watch_and_end_a_real_time_run_issue_13() {
     );
     // It left nothing behind: no watching tool kept its files alive.
     assert!(
-        ipc::run_files(&ipc::RunId::new(&run_id).unwrap()).is_empty(),
+        state::run_files(&run_id).is_empty(),
         "files of the stopped run are left"
     );
 }
@@ -336,7 +336,11 @@ fn top_under_tmux(run_id: &str) {
         }
     }
     let _server = KillServer(&tmux);
-    let command = format!("{PFNAV} top {run_id}; sleep 30");
+    let env: Vec<String> = test_env()
+        .iter()
+        .map(|(key, value)| format!("{key}={}", value.display()))
+        .collect();
+    let command = format!("env {} {PFNAV} top {run_id}; sleep 30", env.join(" "));
     let started = tmux(&[
         "new-session",
         "-d",
@@ -455,7 +459,7 @@ fn commands_refuse_several_runs_unnamed_and_name_unknown_runs_topics_and_process
     // A tool still watching when the run ends leaves on the end notice, and the supervisor
     // removes every file of the run (a node of the tool would have kept them).
     let mut watcher = Command::new(PFNAV)
-        .env("PFNAV_STATE_DIR", state_dir())
+        .envs(test_env())
         .args(["topic", "hz", "composed", "--run", &two])
         .stdin(Stdio::null())
         .stdout(Stdio::piped())
@@ -484,7 +488,7 @@ fn commands_refuse_several_runs_unnamed_and_name_unknown_runs_topics_and_process
         "{output:?}"
     );
     assert!(
-        ipc::run_files(&ipc::RunId::new(&two).unwrap()).is_empty(),
+        state::run_files(&two).is_empty(),
         "files of the stopped run are left"
     );
 }

@@ -39,6 +39,7 @@ impl StateDir {
         command
             .args(args)
             .env("PFNAV_STATE_DIR", &self.0)
+            .env("XDG_RUNTIME_DIR", super::state::runtime_dir())
             .env_remove("RUST_LOG")
             .stdin(Stdio::null())
             .stdout(Stdio::piped())

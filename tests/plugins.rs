@@ -11,7 +11,7 @@ use std::time::Duration;
 mod child;
 mod state;
 use child::ChildGuard;
-use state::state_dir;
+use state::test_env;
 
 const WITH_MODULE: &str = env!("CARGO_BIN_EXE_pfnav-wall-follow");
 const PLAIN: &str = env!("CARGO_BIN_EXE_pfnav-system");
@@ -25,7 +25,7 @@ const SCENARIO: &str = concat!(
 fn run(program: &str, args: &[&str]) -> Output {
     let child = Command::new(program)
         .args(args)
-        .env("PFNAV_STATE_DIR", state_dir())
+        .envs(test_env())
         .stdin(Stdio::null())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
@@ -93,9 +93,9 @@ fn the_fourth_module_runs_in_process_and_as_a_process_set_tick_for_tick() {
         for check in next_lm {
             assert_eq!(check["commanded"].as_array().unwrap().len(), 4, "{check}");
         }
-        let run_id = ipc::RunId::new(processes["run_id"].as_str().unwrap()).unwrap();
+        let run_id = processes["run_id"].as_str().unwrap();
         assert!(
-            ipc::run_files(&run_id).is_empty(),
+            state::run_files(run_id).is_empty(),
             "{method}: the run left shared memory behind"
         );
     }

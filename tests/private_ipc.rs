@@ -181,7 +181,7 @@ fn start_run(mut command: Command, args: &[&str]) -> ChildGuard {
         .args(args)
         .arg("--json")
         .env_remove("XDG_RUNTIME_DIR")
-        .env("PFNAV_STATE_DIR", super::state_dir())
+        .env("PFNAV_STATE_DIR", super::state::state_dir())
         .current_dir("/")
         .stdin(Stdio::null())
         .stdout(Stdio::piped())

@@ -27,7 +27,7 @@ use std::time::Duration;
 mod child;
 mod state;
 use child::ChildGuard;
-use state::state_dir;
+use state::{state_dir, test_env};
 
 const PFNAV: &str = env!("CARGO_BIN_EXE_pfnav-system");
 
@@ -631,7 +631,7 @@ fn run_json(args: &[&str]) -> Value {
         .args(args)
         .arg("--json")
         .current_dir(workspace_root())
-        .env("PFNAV_STATE_DIR", state_dir())
+        .envs(test_env())
         .stdin(Stdio::null())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
@@ -701,7 +701,7 @@ fn a_lockstep_run_with_the_python_compass_reaches_the_goal_on_the_rust_compass_t
         log.contains("pfnav module compass: ended after"),
         "the Python Compass did not end normally: {log}"
     );
-    let files = ipc::run_files(&ipc::RunId::new(run_id).unwrap());
+    let files = state::run_files(run_id);
     assert!(files.is_empty(), "the run left files behind: {files:?}");
 
     // The Python Compass computes what modules/src/compass.rs computes with the same IEEE
@@ -782,6 +782,6 @@ fn a_killed_python_compass_is_restarted_and_the_run_goes_on_safely() {
     // The last generation reported its ticks: it joined the run and answered.
     assert!(compass["ticks"].as_u64().unwrap() > 0, "{compass}");
     let run_id = run["run_id"].as_str().unwrap();
-    let files = ipc::run_files(&ipc::RunId::new(run_id).unwrap());
+    let files = state::run_files(run_id);
     assert!(files.is_empty(), "the run left files behind: {files:?}");
 }

@@ -70,7 +70,8 @@ fn five_nodes(guard: &ChildGuard) -> Vec<NodeProcess> {
         // A subscriber of the test's own, gone before the run ends (it removes the run's
         // shared memory, which a live node would keep).
         let run = ipc::RunId::new(&run_id).unwrap();
-        let node = ipc::IpcNode::create(&run, "test-go-watch").unwrap();
+        let node =
+            ipc::IpcNode::create_in(&run, "test-go-watch", &super::state::ipc_root()).unwrap();
         let pose = node
             .subscriber::<frames::PoseFrame>(ipc::topics::POSE)
             .unwrap();

@@ -17,14 +17,14 @@ mod safety;
 mod standby;
 mod state;
 use child::ChildGuard;
-use state::state_dir;
+use state::test_env;
 
 const PFNAV: &str = env!("CARGO_BIN_EXE_pfnav-system");
 
 fn pfnav(args: &[&str]) -> ChildGuard {
     let child = Command::new(PFNAV)
         .args(args)
-        .env("PFNAV_STATE_DIR", state_dir())
+        .envs(test_env())
         .stdin(Stdio::null())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
@@ -68,10 +68,9 @@ fn run_json(args: &[&str]) -> Value {
     run
 }
 
-/// Every file of run `run_id` left in `/dev/shm` or in the user's private iceoryx2 root.
+/// Every file of run `run_id` left in `/dev/shm` or in the test's iceoryx2 root.
 fn shm_files_of(run_id: &str) -> Vec<String> {
-    let run = ipc::RunId::new(run_id).expect("a valid run id");
-    ipc::run_files(&run)
+    state::run_files(run_id)
         .iter()
         .map(|path| path.display().to_string())
         .collect()
@@ -362,6 +361,52 @@ fn a_killed_supervisor_takes_its_children_down_and_the_next_run_cleans_up() {
         0,
         "the next run removes what the crashed one left"
     );
+}
+
+/// Runs killed with their whole process group at random moments of their first 400 ms (while
+/// processes are still making their iceoryx2 ports, files half made included) never keep the
+/// next run from starting and finishing: a run's start removes dead runs' files by name and
+/// opens none of them.
+#[test]
+fn runs_killed_while_they_start_never_keep_the_next_from_running() {
+    use std::os::unix::process::CommandExt;
+    let mut state = ipc::realtime_ns() | 1;
+    let mut moments = Vec::new();
+    for _ in 0..20 {
+        // xorshift64: moments that differ from one test run to the next, printed on failure.
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        let at = Duration::from_millis(state % 400);
+        moments.push(at.as_millis());
+        let mut killed = Command::new(PFNAV)
+            .args(["run", "small", "--realtime"])
+            .envs(test_env())
+            .process_group(0)
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("starting pfnav");
+        std::thread::sleep(at);
+        // SAFETY: killpg on the process group of our own child, which we have not reaped.
+        unsafe { libc::killpg(killed.id() as libc::pid_t, libc::SIGKILL) };
+        killed.wait().unwrap();
+        let output = pfnav(&["run", "small", "--lockstep", "--json"])
+            .wait_with_timeout_or(Duration::from_secs(120), || {
+                format!("after kills at {moments:?} ms")
+            });
+        let run: Value = serde_json::from_slice(&output.stdout).unwrap_or_else(|e| {
+            panic!(
+                "after kills at {moments:?} ms the next run printed no summary ({e}): {}",
+                String::from_utf8_lossy(&output.stderr)
+            )
+        });
+        assert_eq!(
+            run["reached_goal"], true,
+            "after kills at {moments:?} ms: {run}"
+        );
+    }
 }
 
 #[test]

@@ -97,7 +97,8 @@ def qos_of(topic: str) -> dict:
 
 
 ROOT_IN_RUNTIME_DIR = "iceoryx2"
-MAX_ROOT_LEN = 100
+# As runtime/ipc/src/root_dir.rs: a listener's socket path (root, run prefix, id) must fit sun_path.
+MAX_ROOT_LEN = 30
 
 
 class ProtocolError(Exception):

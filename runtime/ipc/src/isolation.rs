@@ -24,7 +24,15 @@ pub fn resource_prefix(run: &RunId) -> String {
 }
 
 /// The iceoryx2 config every process of run `run` uses: defaults, with the run's own
-/// [`resource_prefix`] and this user's [`private_root`] as root path.
+/// [`resource_prefix`] and this user's [`private_root`] as root path, and no dead-node cleanup
+/// of iceoryx2's own accord.
+///
+/// iceoryx2 cleans dead nodes whenever a node is created or dropped and a service opened; that
+/// cleanup waits without a timeout on a connection a process was killed while creating (see
+/// [`crate::STALE_EMPTY_AGE`]), so one kill at the wrong moment would hang the next process of
+/// the run to start or to end. Dead nodes are cleaned only where pfnav asks
+/// ([`crate::cleanup_dead_nodes`], which cannot hang: the supervisor calls it after every
+/// restart), and a whole run's files go by name when it ends ([`crate::remove_run_resources`]).
 ///
 /// Only chooses the root; [`crate::IpcNode::create`] makes and checks it before iceoryx2 uses it.
 pub fn run_config(run: &RunId) -> Config {
@@ -42,6 +50,9 @@ pub(crate) fn run_config_in(run: &RunId, root: &Path) -> Config {
     let root = iceoryx2::prelude::Path::new(root.as_os_str().as_bytes())
         .expect("a private root is always a valid iceoryx2 path");
     config.global.set_root_path(&root);
+    config.global.node.cleanup_dead_nodes_on_creation = false;
+    config.global.node.cleanup_dead_nodes_on_destruction = false;
+    config.global.service.cleanup_dead_nodes_on_open = false;
     config
 }
 

@@ -68,7 +68,8 @@ mod waiter;
 pub use alloc_count::{CountingAllocator, allocation_count};
 pub use bytes::{BytePublisher, ByteSubscriber};
 pub use cleanup::{
-    RemovedResources, SHM_DIR, cleanup_dead_nodes, remove_run_resources, run_files, runs_with_files,
+    DEAD_NODE_CLEANUP_DEADLINE, RemovedResources, SHM_DIR, STALE_EMPTY_AGE, cleanup_dead_nodes,
+    remove_run_resources, run_files, runs_with_files,
 };
 pub use error::{CleanupError, NodeError, OpenError, PrivateRootError, PublishError, WaitError};
 pub use isolation::{resource_prefix, run_config};

@@ -1,7 +1,6 @@
 //! A process's iceoryx2 node inside one run, and the factory of its ports.
 
 use crate::error::{NodeError, OpenError};
-use crate::isolation::run_config;
 use crate::names::Topic;
 use crate::port::{Frame, Publisher, Subscriber};
 use crate::run_id::RunId;
@@ -13,10 +12,11 @@ use iceoryx2::prelude::{NodeName, SignalHandlingMode};
 use std::time::Duration;
 
 /// One process's membership in a run: an iceoryx2 node created with the run's config
-/// ([`run_config`]), which every port of the process is opened from.
+/// ([`crate::run_config`]), which every port of the process is opened from.
 ///
-/// Creating a node also removes the resources of the run's dead nodes (iceoryx2 does this on node
-/// creation), so a restarted process cleans up after its dead predecessor.
+/// Creating or dropping a node removes no dead node's resources (the run's config turns
+/// iceoryx2's own cleanup off, see [`crate::run_config`]): the supervisor removes a dead
+/// process's with [`IpcNode::cleanup_dead_nodes`] once it has started the next generation.
 ///
 /// Every file the node makes is its user's alone: the node is a [`PrivateIpc`] node in the
 /// user's private root directory, which [`IpcNode::create`] makes (0700) and checks first.
@@ -35,8 +35,16 @@ impl IpcNode {
     /// and other bits off the two things iceoryx2 makes with them: the run's management
     /// segment and the node's directory (both already unreachable inside the private root).
     pub fn create(run: &RunId, name: &str) -> Result<Self, NodeError> {
+        Self::create_in(run, name, &crate::private_root())
+    }
+
+    /// [`IpcNode::create`] under the iceoryx2 root `root` instead of this process's
+    /// [`crate::private_root`]: for a process that joins a run started with another
+    /// `XDG_RUNTIME_DIR` (a test watching the runs it started in a root of their own). `root`
+    /// is made and checked as the private root is.
+    pub fn create_in(run: &RunId, name: &str, root: &std::path::Path) -> Result<Self, NodeError> {
         let node_name = NodeName::new(name).map_err(|_| NodeError::InvalidName(name.to_owned()))?;
-        let config = run_config(run);
+        let config = crate::isolation::run_config_in(run, root);
         crate::root_dir::prepare(&config)?;
         let node = NodeBuilder::new()
             .name(&node_name)

@@ -46,9 +46,13 @@ pub const LEGACY_FALLBACK_PARENT: &str = "/tmp";
 /// The root's name inside `XDG_RUNTIME_DIR`.
 pub const ROOT_IN_RUNTIME_DIR: &str = "iceoryx2";
 
-/// Longest root path accepted, in bytes. iceoryx2 paths are at most 255 bytes and it appends
-/// `nodes/<node id>/<prefix><hash>.port_tag` (about 120 bytes with a run prefix) to the root.
-const MAX_ROOT_LEN: usize = 100;
+/// Longest root path accepted, in bytes. Each event listener of a run is a Unix datagram socket
+/// named `<root>/<prefix><listener id>.event`, and a socket's path is at most 107 bytes
+/// (`sun_path`, 108 with its NUL): the prefix of a run is at most 31 bytes (`pfnav.`, a pid of up
+/// to 7 digits, `-`, 16 hex digits, `.`), a listener id up to 39 (a u128 in decimal), the suffix
+/// 6, the slash 1; 30 bytes are left for the root. A longer root let some listeners be made and
+/// others not, by the length of their random ids (`ResourceCreationFailed`).
+pub(crate) const MAX_ROOT_LEN: usize = 30;
 
 /// This process's effective uid: the owner of every file it creates.
 pub fn effective_uid() -> u32 {
@@ -283,12 +287,16 @@ mod tests {
     struct Scratch(PathBuf);
 
     impl Scratch {
+        /// Short (`/tmp/pr<n><pid>.<k>`), so that a root inside it is within [`MAX_ROOT_LEN`].
         fn new(name: &str) -> Self {
+            static NEXT: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
             let dir = std::env::temp_dir().join(format!(
-                "pfnav-private-root-{name}-{}-{:x}",
+                "pr{}{}.{}",
+                &name[..1],
                 std::process::id(),
-                crate::rt::realtime_ns()
+                NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
             ));
+            let _ = std::fs::remove_dir_all(&dir);
             std::fs::create_dir(&dir).unwrap();
             Self(dir)
         }

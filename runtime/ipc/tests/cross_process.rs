@@ -8,7 +8,7 @@ mod common;
 use common::{potential, remove_and_check};
 use frames::{ModuleId, PotentialFrame};
 use ipc::{IpcNode, RunId, Topic, TypedTopic, WaitOutcome, topics};
-use std::os::unix::fs::{MetadataExt, PermissionsExt};
+use std::os::unix::fs::{MetadataExt, OpenOptionsExt, PermissionsExt};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Output};
 use std::time::{Duration, Instant};
@@ -40,10 +40,18 @@ fn main() {
         eprintln!("cross_process: watchdog expired after 120 s");
         std::process::exit(3);
     });
-    let cases: [(&str, fn()); 5] = [
+    let cases: [(&str, fn()); 7] = [
         (
             "a_killed_writer_is_cleaned_up_and_its_restart_reaches_the_same_subscriber",
             a_killed_writer_is_cleaned_up_and_its_restart_reaches_the_same_subscriber,
+        ),
+        (
+            "a_connection_left_half_made_by_a_killed_writer_stalls_no_dead_node_cleanup",
+            a_connection_left_half_made_by_a_killed_writer_stalls_no_dead_node_cleanup,
+        ),
+        (
+            "a_connection_left_half_made_by_a_killed_writer_stalls_no_run_cleanup",
+            a_connection_left_half_made_by_a_killed_writer_stalls_no_run_cleanup,
         ),
         (
             "sigterm_and_sigint_end_a_process_blocked_in_a_waiter",
@@ -249,6 +257,79 @@ fn a_killed_writer_is_cleaned_up_and_its_restart_reaches_the_same_subscriber() {
     remove_and_check(&run);
 }
 
+/// A publisher child of `run` connected to `subscriber`, then killed as if it had died while
+/// creating its connection to a second subscriber: beside its real connection file it leaves one
+/// more, created (mode 0200) and never sized, the state a process killed between iceoryx2's
+/// `shm_open` and `ftruncate` leaves. Returns that file.
+fn kill_writer_mid_connection(
+    run: &RunId,
+    waiter: &ipc::Waiter,
+    subscriber: &ipc::Subscriber<PotentialFrame>,
+) -> PathBuf {
+    let mut writer = ChildGuard::spawn("publisher", run, 0);
+    await_frame(waiter, subscriber, |_| true);
+    let connection = shm_files_of(run)
+        .into_iter()
+        .find(|name| name.ends_with(".connection"))
+        .expect("the writer's connection file");
+    // <prefix><sender port>_<receiver port>.connection: the same sender, another receiver.
+    let (ports, suffix) = connection.split_at(connection.len() - ".connection".len());
+    let (sender, receiver) = ports.rsplit_once('_').expect("sender_receiver");
+    let receiver: u128 = receiver.parse().expect("a receiver port id");
+    let half_made = Path::new(ipc::SHM_DIR).join(format!("{sender}_{}{suffix}", receiver + 1));
+    std::fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .mode(0o200)
+        .open(&half_made)
+        .unwrap();
+    writer.signal(libc::SIGKILL);
+    writer.wait_exit(PATIENCE);
+    half_made
+}
+
+fn a_connection_left_half_made_by_a_killed_writer_stalls_no_dead_node_cleanup() {
+    let run = RunId::fresh();
+    {
+        let node = IpcNode::create(&run, "parent").unwrap();
+        let subscriber = node.subscriber::<PotentialFrame>(AVOID).unwrap();
+        let waiter = node.waiter(&[AVOID.topic()]).unwrap();
+        let half_made = kill_writer_mid_connection(&run, &waiter, &subscriber);
+        let started = Instant::now();
+        assert_eq!(node.cleanup_dead_nodes(), 1);
+        let took = started.elapsed();
+        assert!(
+            took < ipc::STALE_EMPTY_AGE + Duration::from_secs(2),
+            "the dead node's cleanup took {took:?}"
+        );
+        assert!(!half_made.exists(), "{half_made:?} left behind");
+        // The service goes on: the writer's next generation reaches the same subscriber.
+        let _second = ChildGuard::spawn("publisher", &run, 1);
+        await_frame(&waiter, &subscriber, |f| f.header.generation == 1);
+    }
+    remove_and_check(&run);
+}
+
+fn a_connection_left_half_made_by_a_killed_writer_stalls_no_run_cleanup() {
+    let run = RunId::fresh();
+    let half_made = {
+        let node = IpcNode::create(&run, "parent").unwrap();
+        let subscriber = node.subscriber::<PotentialFrame>(AVOID).unwrap();
+        let waiter = node.waiter(&[AVOID.topic()]).unwrap();
+        kill_writer_mid_connection(&run, &waiter, &subscriber)
+    };
+    let started = Instant::now();
+    let removed = ipc::remove_run_resources(&run).unwrap();
+    let took = started.elapsed();
+    assert!(
+        took < Duration::from_secs(1),
+        "the run's cleanup took {took:?}"
+    );
+    assert_eq!(removed.dead_nodes, 1, "{removed:?}");
+    assert!(!half_made.exists(), "{half_made:?} left behind");
+    assert_eq!(ipc::run_files(&run), Vec::<PathBuf>::new());
+}
+
 fn blocked_waiter_child(run: &RunId) -> ChildGuard {
     let node = IpcNode::create(run, "parent").unwrap();
     let subscriber = node.subscriber::<PotentialFrame>(READY).unwrap();
@@ -293,12 +374,11 @@ fn another_signal_does_not_end_a_waiter() {
 struct RuntimeDir(PathBuf);
 
 impl RuntimeDir {
+    /// Short, as a user's runtime directory is: a root longer than 30 bytes is refused (its
+    /// event sockets' paths would pass the 108 bytes of `sun_path`).
     fn new(name: &str) -> Self {
-        let dir = std::env::temp_dir().join(format!(
-            "pfnav-ipc-xdg-{name}-{}-{:x}",
-            std::process::id(),
-            ipc::realtime_ns()
-        ));
+        let dir = std::env::temp_dir().join(format!("px{}{}", &name[..1], std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir(&dir).unwrap();
         std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o700)).unwrap();
         Self(dir)

@@ -11,9 +11,9 @@
 
 use super::entry::ProcessRole;
 use super::reader::Record;
-use super::replay::recompose;
+use super::replay::Recomposer;
 use super::view::{self, DeadlineMiss, FoxgloveView, MissionEvent, Restart, TickView};
-use super::wire::{RecordEntry, TickRecord};
+use super::wire::{RecordEntry, RecordHeader, TickRecord};
 use foxglove::{Context, McapAttachment, McapCompression, McapWriteOptions};
 use frames::{LandmarkId, MissionEventKind, PotentialFrame, TICK_PERIOD_NS};
 use mission::mission::MissionState;
@@ -45,12 +45,30 @@ pub struct ExportStats {
     pub ticks: u64,
     /// Log lines (events, restarts, deadline misses, unsafe commands).
     pub log_lines: u64,
+    /// The topics the export may have ([`topics_for`]).
+    pub topics: Vec<String>,
 }
 
 /// The topics an export of `record` may have: the fixed ones, then one per module slot that has
 /// a frame in some tick. A channel is written to the file with its first message, so a run
 /// without restarts has no `/restarts` channel.
 pub fn topics_for(record: &Record) -> Vec<String> {
+    let mut seen = [false; 256];
+    for tick in record.ticks() {
+        note_modules(&mut seen, tick);
+    }
+    topics_with(&seen)
+}
+
+/// Notes the module slots of `tick`'s frames in `seen`.
+fn note_modules(seen: &mut [bool; 256], tick: &TickRecord) {
+    for frame in &tick.frames {
+        seen[usize::from(frame.module)] = true;
+    }
+}
+
+/// The fixed topics, then one per module slot `seen`.
+fn topics_with(seen: &[bool; 256]) -> Vec<String> {
     use view::topics::*;
     let mut topics: Vec<String> = [
         SCENE,
@@ -70,12 +88,6 @@ pub fn topics_for(record: &Record) -> Vec<String> {
     ]
     .map(str::to_owned)
     .to_vec();
-    let mut seen = [false; 256];
-    for tick in record.ticks() {
-        for frame in &tick.frames {
-            seen[usize::from(frame.module)] = true;
-        }
-    }
     for slot in (0..=u8::MAX).filter(|&slot| seen[usize::from(slot)]) {
         topics.push(view::module_topic(frames::ModuleId(slot)));
     }
@@ -87,65 +99,110 @@ pub fn export_mcap<W: Write + Seek + Send + 'static>(
     record: &Record,
     out: W,
 ) -> Result<(ExportStats, W), ExportError> {
-    let context = Context::new();
-    let options = McapWriteOptions::new()
-        .compression(Some(McapCompression::Zstd))
-        .chunk_size(Some(CHUNK_BYTES))
-        .library(format!("pfnav {}", env!("CARGO_PKG_VERSION")));
-    let mcap = context.mcap_writer_with_options(options).create(out)?;
-    let header = &record.header;
-    let start = header.start_unix_ns;
-    let metadata: BTreeMap<String, String> = [
-        ("scenario", header.scenario_name.clone()),
-        ("scenario_spec", header.scenario_spec.clone()),
-        ("method", header.method.clone()),
-        ("seed", header.seed.to_string()),
-        ("mode", header.mode.name().to_owned()),
-        ("directions", header.directions.to_string()),
-        ("start_unix_ns", start.to_string()),
-        ("pfnav_version", header.pfnav_version.clone()),
-        ("record_format", record.format_version.to_string()),
-    ]
-    .into_iter()
-    .map(|(k, v)| (k.to_owned(), v))
-    .collect();
-    mcap.write_metadata("scenario", metadata)?;
-    for (name, media_type, text) in [
-        ("scenario.toml", "application/toml", &header.source.toml),
-        ("drawing.txt", "text/plain", &header.source.drawing),
-    ] {
-        mcap.attach(&McapAttachment {
-            log_time: start,
-            create_time: start,
-            name: name.to_owned(),
-            media_type: media_type.to_owned(),
-            data: Cow::Borrowed(text.as_bytes()),
-        })?;
+    let mut export = McapExport::new(record.format_version, &record.header, out)?;
+    for entry in &record.entries {
+        export.entry(entry)?;
+    }
+    export.finish()
+}
+
+/// [`export_mcap`] one entry at a time, for a record read as a stream: [`Self::new`] writes the
+/// metadata, attachments and scene, [`Self::entry`] each entry in order (a tick composed again
+/// for F* and G*), [`Self::finish`] closes the file. It holds a composer, the scene and the MCAP
+/// writer's chunk, whatever the record's length.
+pub struct McapExport<W: Write + Seek + Send + 'static> {
+    context: std::sync::Arc<Context>,
+    mcap: foxglove::McapWriterHandle<W>,
+    view: FoxgloveView,
+    recomposer: Recomposer,
+    stats: ExportStats,
+    /// The path in force (the scene's at the start, then each event's).
+    path: Vec<u8>,
+    /// The newest tick exported, where a note of drops belongs on the time line.
+    last_tick: u64,
+    /// The module slots with a frame in some tick.
+    seen: [bool; 256],
+}
+
+impl<W: Write + Seek + Send + 'static> std::fmt::Debug for McapExport<W> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("McapExport")
+            .field("stats", &self.stats)
+            .finish_non_exhaustive()
+    }
+}
+
+impl<W: Write + Seek + Send + 'static> McapExport<W> {
+    /// Starts the export of a record of `format_version` with `header` to `out`: refused
+    /// before anything is written when the header's composer cannot be built.
+    pub fn new(format_version: u16, header: &RecordHeader, out: W) -> Result<Self, ExportError> {
+        let recomposer = Recomposer::new(header)?;
+        let context = Context::new();
+        let options = McapWriteOptions::new()
+            .compression(Some(McapCompression::Zstd))
+            .chunk_size(Some(CHUNK_BYTES))
+            .library(format!("pfnav {}", env!("CARGO_PKG_VERSION")));
+        let mcap = context.mcap_writer_with_options(options).create(out)?;
+        let start = header.start_unix_ns;
+        let metadata: BTreeMap<String, String> = [
+            ("scenario", header.scenario_name.clone()),
+            ("scenario_spec", header.scenario_spec.clone()),
+            ("method", header.method.clone()),
+            ("seed", header.seed.to_string()),
+            ("mode", header.mode.name().to_owned()),
+            ("directions", header.directions.to_string()),
+            ("start_unix_ns", start.to_string()),
+            ("pfnav_version", header.pfnav_version.clone()),
+            ("record_format", format_version.to_string()),
+        ]
+        .into_iter()
+        .map(|(k, v)| (k.to_owned(), v))
+        .collect();
+        mcap.write_metadata("scenario", metadata)?;
+        for (name, media_type, text) in [
+            ("scenario.toml", "application/toml", &header.source.toml),
+            ("drawing.txt", "text/plain", &header.source.drawing),
+        ] {
+            mcap.attach(&McapAttachment {
+                log_time: start,
+                create_time: start,
+                name: name.to_owned(),
+                media_type: media_type.to_owned(),
+                data: Cow::Borrowed(text.as_bytes()),
+            })?;
+        }
+        let mut view = FoxgloveView::new(&context, start);
+        view.scene(&header.scene, 0);
+        Ok(Self {
+            context,
+            mcap,
+            view,
+            recomposer,
+            stats: ExportStats::default(),
+            path: header.scene.path.clone(),
+            last_tick: 0,
+            seen: [false; 256],
+        })
     }
 
-    let mut view = FoxgloveView::new(&context, start);
-    view.scene(&header.scene, 0);
-    let mut stats = ExportStats::default();
-    // The ticks, with F* and G* composed again, in record order.
-    let mut ticks = Vec::new();
-    recompose(record, |tick, composer, _| {
-        let composition = composer.composition();
-        ticks.push((
-            tick.tick,
-            composition.composed().to_vec(),
-            composition.speed_cap().map(<[f64]>::to_vec),
-        ));
-    })?;
-    let mut composed = ticks.into_iter();
-    let mut path: Vec<u8> = header.scene.path.clone();
-    for entry in &record.entries {
+    /// Exports the next entry of the record.
+    pub fn entry(&mut self, entry: &RecordEntry) -> Result<(), ExportError> {
+        let view = &mut self.view;
+        let stats = &mut self.stats;
         match entry {
             RecordEntry::Tick(t) => {
-                let (f_star, g_star) = composed
-                    .next()
-                    .map(|(_, f, g)| (Some(f), g))
-                    .unwrap_or_default();
-                export_tick(&mut view, t, f_star.as_deref(), g_star.as_deref());
+                // F* and G* come from composing the tick again, as replay does.
+                self.recomposer.entry(entry, |tick, composer, _| {
+                    let composition = composer.composition();
+                    export_tick(
+                        view,
+                        tick,
+                        Some(composition.composed()),
+                        composition.speed_cap(),
+                    );
+                });
+                note_modules(&mut self.seen, t);
+                self.last_tick = t.tick;
                 stats.ticks += 1;
             }
             RecordEntry::Event(e) => {
@@ -153,8 +210,8 @@ pub fn export_mcap<W: Write + Seek + Send + 'static>(
                     MissionState::from_code(code)
                         .map_or_else(|| format!("state {code}"), |s| s.name().to_owned())
                 };
-                let changed = e.path != path;
-                path.clone_from(&e.path);
+                let changed = e.path != self.path;
+                self.path.clone_from(&e.path);
                 view.event(
                     &MissionEvent {
                         tick: e.tick,
@@ -176,6 +233,8 @@ pub fn export_mcap<W: Write + Seek + Send + 'static>(
                 stats.log_lines += 1;
             }
             RecordEntry::Restart(r) => {
+                // A composer restart starts a fresh composer for the ticks after it.
+                self.recomposer.entry(entry, |_, _, _| {});
                 view.restart(&Restart {
                     tick: r.tick,
                     process: r.process.name(),
@@ -197,7 +256,7 @@ pub fn export_mcap<W: Write + Seek + Send + 'static>(
                     foxglove::messages::log::Level::Warning,
                     ProcessRole::Recorder.name().as_str(),
                     &format!("the recorder dropped entries: {} so far", d.total_dropped),
-                    last_tick(record, d),
+                    self.last_tick,
                 );
             }
             RecordEntry::End(end) => {
@@ -220,23 +279,25 @@ pub fn export_mcap<W: Write + Seek + Send + 'static>(
                 );
             }
         }
+        Ok(())
     }
-    drop(view);
-    let out = mcap.close()?;
-    Ok((stats, out))
-}
 
-/// The tick of the last tick entry before `drop` (where the note belongs on the time line).
-fn last_tick(record: &Record, drop: &super::wire::DropRecord) -> u64 {
-    let mut last = 0;
-    for entry in &record.entries {
-        match entry {
-            RecordEntry::Tick(t) => last = t.tick,
-            RecordEntry::Dropped(d) if d == drop => break,
-            _ => {}
-        }
+    /// Closes the MCAP file (its summary and indexes) and hands back the writer.
+    pub fn finish(self) -> Result<(ExportStats, W), ExportError> {
+        let Self {
+            context,
+            mcap,
+            view,
+            mut stats,
+            seen,
+            ..
+        } = self;
+        drop(view);
+        let out = mcap.close()?;
+        drop(context);
+        stats.topics = topics_with(&seen);
+        Ok((stats, out))
     }
-    last
 }
 
 fn export_tick(view: &mut FoxgloveView, t: &TickRecord, f_star: Option<&[f64]>, g: Option<&[f64]>) {

@@ -17,9 +17,23 @@ pub const MAGIC: [u8; 8] = *b"PFNAVREC";
 /// the Foxglove bridge now `ProcessRole::Foxglove`).
 pub const FORMAT_VERSION: u16 = 5;
 
-/// The largest frame a reader accepts, bytes. A tick of 64 directions and 8 modules encodes
-/// to about 10 KiB; anything near this limit is corruption, not a tick.
+/// The largest entry frame a reader accepts and a writer writes, bytes (1 MiB). The largest
+/// entry is a tick of [`frames::MAX_DIRECTIONS`] (64) directions and [`frames::MAX_MODULES`] (8)
+/// module frames, each with its PF and TF: 9 KiB (9,144 bytes, `tests/streaming.rs`); every
+/// other entry is smaller. A hundred times that is room for any entry this format has, and a
+/// reader holds at most this much of a file at a time whatever the file holds: a frame without
+/// its end within it is corruption, not an entry.
 pub const MAX_FRAME_BYTES: usize = 1 << 20;
+
+/// The largest header frame a reader accepts and a writer writes, bytes (16 MiB). The header
+/// holds the scenario's text (a file of at most `map::bounds::MAX_FILE_BYTES`, 1 MiB), its
+/// drawing as parsed (at most 1000 × 1000 cells: a few MiB at most) and the scene (the
+/// corridors' walls, collinear pieces merged, at most 200 obstacles and 36 landmarks: 33 bytes
+/// a wall, kilobytes for a drawing of corridors), so it can outgrow an entry's limit. 16 MiB is
+/// room for the largest scenario file and drawing with a scene of a quarter of a million walls,
+/// and still bounds what a reader holds; the writer refuses a larger header (a record it could
+/// not read back) when the record is created.
+pub const MAX_HEADER_BYTES: usize = 16 << 20;
 
 /// Bytes before the header frame: the magic and the version.
 pub(super) const PREAMBLE_BYTES: usize = MAGIC.len() + 2;
@@ -103,9 +117,22 @@ pub enum CorruptReason {
     /// The body has bytes left after the entry.
     #[error("{0} bytes follow the entry inside its frame")]
     TrailingBytes(usize),
-    /// No frame end within [`MAX_FRAME_BYTES`].
-    #[error("no frame end within {MAX_FRAME_BYTES} bytes")]
-    TooLong,
+    /// No frame end within `limit` bytes ([`MAX_FRAME_BYTES`] for an entry,
+    /// [`MAX_HEADER_BYTES`] for the header): the reader stops there rather than hold more.
+    #[error("no frame end within {limit} bytes: a frame of this format is at most {limit} bytes")]
+    TooLong {
+        /// The limit, bytes.
+        limit: usize,
+    },
+    /// The seal says its body is longer than the whole frame (its postcard length prefix):
+    /// the length is corrupt.
+    #[error("the frame claims a body of {claimed} bytes but is {frame_bytes} bytes long")]
+    ClaimedTooLong {
+        /// The body length the frame claims, bytes.
+        claimed: u64,
+        /// The frame's length, bytes, zero terminator included.
+        frame_bytes: usize,
+    },
     /// Bytes follow the end entry.
     #[error("data follows the end entry")]
     AfterEnd,
@@ -166,6 +193,26 @@ pub enum RecordError {
     /// An entry could not be encoded.
     #[error("cannot encode an entry: {0}")]
     Encode(postcard::Error),
+    /// The path names something that is not a regular file (a FIFO, a device, a directory, a
+    /// socket): refused before it is opened, so that nothing blocks on it or reads it for ever.
+    #[error("{} is a {kind}, not a record file", path.display())]
+    NotAFile {
+        /// The path given.
+        path: std::path::PathBuf,
+        /// What it is: `FIFO`, `character device`, `block device`, `directory`, `socket`.
+        kind: &'static str,
+    },
+    /// A frame to write is longer than a reader accepts ([`MAX_HEADER_BYTES`],
+    /// [`MAX_FRAME_BYTES`]): it is not written, so that the record stays readable.
+    #[error("cannot write a {what} of {bytes} bytes: a reader accepts at most {limit}")]
+    TooLarge {
+        /// `header` or `entry`.
+        what: &'static str,
+        /// The frame's length, bytes.
+        bytes: usize,
+        /// The limit, bytes.
+        limit: usize,
+    },
     /// Reading or writing failed (the operating system's reason, as it says it).
     #[error(transparent)]
     Io(#[from] std::io::Error),
@@ -189,6 +236,14 @@ pub(super) fn decode_frame<T: for<'de> Deserialize<'de>>(
     frame: &[u8],
     scratch: &mut Vec<u8>,
 ) -> Result<T, CorruptReason> {
+    if let Some(claimed) = claimed_body_bytes(frame)
+        && claimed > frame.len() as u64
+    {
+        return Err(CorruptReason::ClaimedTooLong {
+            claimed,
+            frame_bytes: frame.len(),
+        });
+    }
     scratch.clear();
     scratch.extend_from_slice(frame);
     let sealed: Sealed = postcard::from_bytes_cobs(scratch).map_err(|_| CorruptReason::Framing)?;
@@ -210,6 +265,35 @@ pub(super) fn decode_frame<T: for<'de> Deserialize<'de>>(
         return Err(CorruptReason::TrailingBytes(rest.len()));
     }
     Ok(value)
+}
+
+/// The body length a frame's seal claims: the postcard varint (LEB128) in front of the body,
+/// read straight from the COBS bytes. A varint of a length other than 0 holds no zero byte, so
+/// it lies whole in the frame's first COBS block (the code byte, then that many bytes less one
+/// of data); `None` when it does not (a length of 0, or a frame too broken to say).
+fn claimed_body_bytes(frame: &[u8]) -> Option<u64> {
+    let code = usize::from(*frame.first()?);
+    let block = frame.get(1..code.min(frame.len()))?;
+    let mut value = 0u64;
+    for (i, &byte) in block.iter().take(10).enumerate() {
+        value |= u64::from(byte & 0x7f) << (7 * i);
+        if byte & 0x80 == 0 {
+            return Some(value);
+        }
+    }
+    None
+}
+
+/// Refuses a frame longer than a reader accepts.
+fn check_length(what: &'static str, frame: &[u8], limit: usize) -> Result<(), RecordError> {
+    if frame.len() > limit {
+        return Err(RecordError::TooLarge {
+            what,
+            bytes: frame.len(),
+            limit,
+        });
+    }
+    Ok(())
 }
 
 /// The preamble: magic and version.
@@ -237,6 +321,7 @@ impl<W: Write> RecordWriter<W> {
     /// Starts a record on `out` with `header`.
     pub fn new(mut out: W, header: &RecordHeader) -> Result<Self, RecordError> {
         let header_frame = encode_frame(header)?;
+        check_length("header", &header_frame, MAX_HEADER_BYTES)?;
         out.write_all(&preamble())?;
         out.write_all(&header_frame)?;
         Ok(Self {
@@ -264,6 +349,7 @@ impl<W: Write> RecordWriter<W> {
     pub fn write(&mut self, entry: &RecordEntry) -> Result<(), RecordError> {
         // In buffers kept from entry to entry: a writer's loop allocates nothing per entry.
         let frame = self.buffers.encode(entry)?;
+        check_length("entry", frame, MAX_FRAME_BYTES)?;
         self.out.write_all(frame)?;
         self.entries += 1;
         self.bytes += frame.len() as u64;

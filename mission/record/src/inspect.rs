@@ -1,12 +1,19 @@
 //! A record's summary: what was run, for how long, and what happened (restarts, active-set
 //! switches, deadline misses, events, drops, whether the record is whole).
 
-use super::reader::Record;
-use super::wire::{MissionEventRecord, RecordEntry};
+use super::format::RecordError;
+use super::reader::{Ending, Reader, Record};
+use super::wire::{MissionEventRecord, RecordEntry, RecordHeader};
 use frames::{MissionEventKind, TICK_SECONDS, Tick};
 use mission::mission::MissionState;
 use serde::Serialize;
 use std::collections::BTreeMap;
+use std::io::BufRead;
+
+/// The most events and gaps an inspection lists (each counted in full): a real run has tens of
+/// events, and a crafted record of nothing but events or gaps must not make the summary grow
+/// with the file.
+pub const MAX_LISTED: usize = 10_000;
 
 /// One mission event, readable.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -79,16 +86,20 @@ pub struct Inspection {
     pub fail_safe_ticks: u64,
     /// Entries the recorder dropped.
     pub dropped_entries: u64,
-    /// Mission events, in order.
+    /// Mission events, in order (the first [`MAX_LISTED`]).
     pub events: Vec<InspectedEvent>,
+    /// Mission events in all, listed or not.
+    pub event_count: u64,
     /// Whether the run reached its goal; `None` when the record has no end entry.
     pub reached_goal: Option<bool>,
     /// The run's trajectory hash from the end entry.
     pub trajectory_hash: Option<String>,
     /// Runs of ticks missing between the first and the last tick recorded, each as
     /// (first missing, last missing). A tick recorded again (a restarted composer composing the
-    /// tick its predecessor had composed) is no gap.
+    /// tick its predecessor had composed) is no gap. The first [`MAX_LISTED`].
     pub gaps: Vec<(Tick, Tick)>,
+    /// Gaps in all, listed or not.
+    pub gap_count: u64,
     /// Ticks missing in all.
     pub missing_ticks: u64,
     /// Whether the record is complete: the run closed it and its ticks are contiguous from 0.
@@ -99,58 +110,103 @@ pub struct Inspection {
 
 /// Summarises `record`.
 pub fn inspect(record: &Record) -> Inspection {
-    let h = &record.header;
-    let mut inspection = Inspection {
-        format_version: record.format_version,
-        pfnav_version: h.pfnav_version.clone(),
-        scenario: h.scenario_name.clone(),
-        scenario_spec: h.scenario_spec.clone(),
-        method: h.method.clone(),
-        seed: h.seed,
-        mode: h.mode.name(),
-        directions: h.directions,
-        ticks: 0,
-        tick_range: None,
-        duration_s: 0.0,
-        restarts: 0,
-        restarts_by_process: BTreeMap::new(),
-        switches: 0,
-        deadline_misses: 0,
-        stale_ticks: 0,
-        fail_safe_ticks: 0,
-        dropped_entries: 0,
-        events: Vec::new(),
-        reached_goal: None,
-        trajectory_hash: None,
-        gaps: Vec::new(),
-        missing_ticks: 0,
-        complete: false,
-        ending: String::new(),
-    };
-    let mut last_epoch = None;
-    let mut newest: Option<Tick> = None;
+    let mut inspector = Inspector::new(record.format_version, &record.header);
     for entry in &record.entries {
+        inspector.entry(entry);
+    }
+    inspector.finish(record.ending)
+}
+
+/// Summarises the record `reader` reads, entry by entry: what it holds is the summary, not the
+/// record.
+pub fn inspect_reader<R: BufRead>(mut reader: Reader<R>) -> Result<Inspection, RecordError> {
+    let mut inspector = Inspector::new(reader.format_version(), reader.header());
+    while let Some(entry) = reader.next_entry()? {
+        inspector.entry(&entry);
+    }
+    Ok(inspector.finish(reader.ending().expect("set when next_entry returns None")))
+}
+
+/// A record's summary made one entry at a time: [`Self::entry`] for each, in order, then
+/// [`Self::finish`].
+#[derive(Debug)]
+pub struct Inspector {
+    inspection: Inspection,
+    last_epoch: Option<u64>,
+    newest: Option<Tick>,
+}
+
+impl Inspector {
+    /// Starts the summary of a record of `format_version` with `header`.
+    pub fn new(format_version: u16, header: &RecordHeader) -> Self {
+        let h = header;
+        Self {
+            inspection: Inspection {
+                format_version,
+                pfnav_version: h.pfnav_version.clone(),
+                scenario: h.scenario_name.clone(),
+                scenario_spec: h.scenario_spec.clone(),
+                method: h.method.clone(),
+                seed: h.seed,
+                mode: h.mode.name(),
+                directions: h.directions,
+                ticks: 0,
+                tick_range: None,
+                duration_s: 0.0,
+                restarts: 0,
+                restarts_by_process: BTreeMap::new(),
+                switches: 0,
+                deadline_misses: 0,
+                stale_ticks: 0,
+                fail_safe_ticks: 0,
+                dropped_entries: 0,
+                events: Vec::new(),
+                event_count: 0,
+                reached_goal: None,
+                trajectory_hash: None,
+                gaps: Vec::new(),
+                gap_count: 0,
+                missing_ticks: 0,
+                complete: false,
+                ending: String::new(),
+            },
+            last_epoch: None,
+            newest: None,
+        }
+    }
+
+    /// Takes the next entry of the record.
+    pub fn entry(&mut self, entry: &RecordEntry) {
+        let inspection = &mut self.inspection;
         match entry {
             RecordEntry::Tick(t) => {
                 inspection.ticks += 1;
-                let expected = newest.map_or(0, |n| n + 1);
+                let expected = self.newest.map_or(0, |n| n + 1);
                 if t.tick > expected {
-                    inspection.gaps.push((expected, t.tick - 1));
+                    inspection.gap_count += 1;
+                    if inspection.gaps.len() < MAX_LISTED {
+                        inspection.gaps.push((expected, t.tick - 1));
+                    }
                     inspection.missing_ticks += t.tick - expected;
                 }
-                newest = Some(newest.map_or(t.tick, |n| n.max(t.tick)));
+                self.newest = Some(self.newest.map_or(t.tick, |n| n.max(t.tick)));
                 inspection.tick_range = Some(match inspection.tick_range {
                     None => (t.tick, t.tick),
                     Some((first, last)) => (first.min(t.tick), last.max(t.tick)),
                 });
-                if last_epoch.is_some_and(|epoch| epoch != t.active.epoch) {
+                if self.last_epoch.is_some_and(|epoch| epoch != t.active.epoch) {
                     inspection.switches += 1;
                 }
-                last_epoch = Some(t.active.epoch);
+                self.last_epoch = Some(t.active.epoch);
                 inspection.stale_ticks += u64::from(t.command.stale != 0);
                 inspection.fail_safe_ticks += u64::from(t.command.fail_safe != 0);
             }
-            RecordEntry::Event(e) => inspection.events.push(InspectedEvent::from(e)),
+            RecordEntry::Event(e) => {
+                inspection.event_count += 1;
+                if inspection.events.len() < MAX_LISTED {
+                    inspection.events.push(InspectedEvent::from(e));
+                }
+            }
             RecordEntry::Restart(r) => {
                 inspection.restarts += 1;
                 *inspection
@@ -169,36 +225,46 @@ pub fn inspect(record: &Record) -> Inspection {
             }
         }
     }
-    if let Some((first, last)) = inspection.tick_range {
-        inspection.duration_s = (last - first + 1) as f64 * TICK_SECONDS;
+
+    /// The summary, once every entry is taken and the record ended as `ending` says.
+    pub fn finish(self, ending: Ending) -> Inspection {
+        let mut inspection = self.inspection;
+        if let Some((first, last)) = inspection.tick_range {
+            inspection.duration_s = (last - first + 1) as f64 * TICK_SECONDS;
+        }
+        let closed = ending.is_complete();
+        let no_gaps = inspection.gap_count == 0;
+        inspection.complete = closed && no_gaps;
+        let mut text = if closed && no_gaps {
+            "complete".to_owned()
+        } else if closed {
+            "closed by its run, but ticks are missing".to_owned()
+        } else {
+            ending.to_string()
+        };
+        if !no_gaps {
+            let mut gaps: Vec<String> = inspection
+                .gaps
+                .iter()
+                .map(|&(a, b)| {
+                    if a == b {
+                        a.to_string()
+                    } else {
+                        format!("{a}..={b}")
+                    }
+                })
+                .collect();
+            let unlisted = inspection.gap_count - inspection.gaps.len() as u64;
+            if unlisted > 0 {
+                gaps.push(format!("and {unlisted} more gaps"));
+            }
+            text.push_str(&format!(
+                "; {} ticks missing: {}",
+                inspection.missing_ticks,
+                gaps.join(", ")
+            ));
+        }
+        inspection.ending = text;
+        inspection
     }
-    let closed = record.ending.is_complete();
-    inspection.complete = closed && inspection.gaps.is_empty();
-    let mut ending = if closed && inspection.gaps.is_empty() {
-        "complete".to_owned()
-    } else if closed {
-        "closed by its run, but ticks are missing".to_owned()
-    } else {
-        record.ending.to_string()
-    };
-    if !inspection.gaps.is_empty() {
-        let gaps: Vec<String> = inspection
-            .gaps
-            .iter()
-            .map(|&(a, b)| {
-                if a == b {
-                    a.to_string()
-                } else {
-                    format!("{a}..={b}")
-                }
-            })
-            .collect();
-        ending.push_str(&format!(
-            "; {} ticks missing: {}",
-            inspection.missing_ticks,
-            gaps.join(", ")
-        ));
-    }
-    inspection.ending = ending;
-    inspection
 }

@@ -24,6 +24,10 @@
 //! therefore finds each frame's end without decoding it: a record cut at any byte (a crash, a
 //! kill) is read up to its last whole entry, and the bytes of the cut one are reported, never
 //! misread. A frame whose checksum or encoding is wrong is corruption: the record is refused.
+//! A frame is at most [`MAX_HEADER_BYTES`] (the header) or [`MAX_FRAME_BYTES`] (an entry): the
+//! writer refuses a longer one, and a reader, which holds one frame at a time ([`Reader`], over
+//! any `BufRead`), calls a longer one corruption. [`Reader::open`] refuses what is not a regular
+//! file (a FIFO, `/dev/zero`) before opening it.
 //! A record without its end frame was cut short; one with data after its end frame is corrupt.
 //!
 //! Postcard's wire format is frozen (1.x), so a record of a given version means the same bytes forever.
@@ -70,14 +74,17 @@ mod wire;
 mod tests;
 
 pub use entry::{DeadlineMissEntry, Entry, EventEntry, ProcessRole, RestartEntry, TickEntry};
-pub use export::{ExportError, ExportStats, TOPIC_PREFIX_MODULES, export_mcap, topics_for};
-pub use format::{
-    CorruptReason, FORMAT_VERSION, MAGIC, MAX_FRAME_BYTES, RecordError, RecordWriter, encode_frame,
+pub use export::{
+    ExportError, ExportStats, McapExport, TOPIC_PREFIX_MODULES, export_mcap, topics_for,
 };
-pub use inspect::{Inspection, inspect};
-pub use reader::{Ending, Reader, Record};
+pub use format::{
+    CorruptReason, FORMAT_VERSION, MAGIC, MAX_FRAME_BYTES, MAX_HEADER_BYTES, RecordError,
+    RecordWriter, encode_frame,
+};
+pub use inspect::{Inspection, Inspector, MAX_LISTED, inspect, inspect_reader};
+pub use reader::{Ending, Reader, Record, open_file};
 pub use recorder::{Recorder, RecorderStats, open_append};
-pub use replay::{Mismatch, Recomposed, ReplayReport, recompose, replay};
+pub use replay::{Mismatch, Recomposed, Recomposer, ReplayReport, Replayer, recompose, replay};
 pub use tap::{EngineRecording, header_for, scene_of, source_of};
 pub use wire::{
     ActiveSetRecord, CommandRecord, ComposerRecord, DeadlineMissRecord, DefuzzRecord, DropRecord,

@@ -14,8 +14,8 @@ use super::entry::ProcessRole;
 use super::format::RecordError;
 use super::reader::Record;
 use super::wire::{CommandRecord, RecordEntry, RecordHeader, TickRecord};
-use composer::TickComposer;
-use frames::{DirectionGrid, MotorCommand, Tick};
+use composer::{ComposerConfig, StalenessPolicy, TickComposer};
+use frames::{DirectionGrid, MAX_MODULES, MotorCommand, Tick};
 use serde::Serialize;
 
 /// The longest run of dropped ticks replay steps over: a day of 50 ms ticks.
@@ -49,43 +49,84 @@ pub struct ReplayReport {
     pub composer_restarts: u64,
 }
 
-/// The composer a record's header describes.
-pub(super) fn composer_for(header: &RecordHeader) -> Result<TickComposer, RecordError> {
+/// What a composer is made of: its configuration, grid and staleness policies.
+type ComposerParts = (
+    ComposerConfig,
+    DirectionGrid,
+    [StalenessPolicy; MAX_MODULES],
+);
+
+/// The composer a record's header describes, as its parts (for [`TickComposer::new`]).
+fn composer_for(header: &RecordHeader) -> Result<ComposerParts, RecordError> {
     let grid = DirectionGrid::new(header.directions as usize)
         .map_err(|error| RecordError::InvalidHeader(format!("directions: {error}")))?;
     let config = header.composer.to_config();
     config
         .validate()
         .map_err(|error| RecordError::InvalidHeader(format!("composer: {error}")))?;
-    Ok(TickComposer::new(config, grid, header.policies()))
+    Ok((config, grid, header.policies()))
 }
 
 /// Composes every tick of `record` again and compares the commands.
 pub fn replay(record: &Record) -> Result<ReplayReport, RecordError> {
-    let mut report = ReplayReport {
-        ticks: 0,
-        mismatches: 0,
-        first_mismatch: None,
-        skipped_ticks: 0,
-        composer_restarts: 0,
-    };
-    let counts = recompose(record, |tick, _, replayed| {
-        let replayed = CommandRecord::from(replayed);
-        let fields = tick.command.differing_fields(&replayed);
-        report.ticks += 1;
-        if !fields.is_empty() {
-            report.mismatches += 1;
-            report.first_mismatch.get_or_insert(Mismatch {
-                tick: tick.tick,
-                fields,
-                recorded: tick.command,
-                replayed,
-            });
+    let mut replayer = Replayer::new(&record.header)?;
+    for entry in &record.entries {
+        replayer.entry(entry);
+    }
+    Ok(replayer.finish())
+}
+
+/// [`replay`] one entry at a time, for a record read as a stream: [`Self::entry`] for each, in
+/// order, then [`Self::finish`]. Holds one composer and the report, whatever the record's length.
+#[derive(Debug)]
+pub struct Replayer {
+    recomposer: Recomposer,
+    report: ReplayReport,
+}
+
+impl Replayer {
+    /// A replay of a record with `header`; refused when the header's composer cannot be built.
+    pub fn new(header: &RecordHeader) -> Result<Self, RecordError> {
+        Ok(Self {
+            recomposer: Recomposer::new(header)?,
+            report: ReplayReport {
+                ticks: 0,
+                mismatches: 0,
+                first_mismatch: None,
+                skipped_ticks: 0,
+                composer_restarts: 0,
+            },
+        })
+    }
+
+    /// Takes the next entry of the record: a tick is composed again and compared.
+    pub fn entry(&mut self, entry: &RecordEntry) {
+        let report = &mut self.report;
+        self.recomposer.entry(entry, |tick, _, replayed| {
+            let replayed = CommandRecord::from(replayed);
+            let fields = tick.command.differing_fields(&replayed);
+            report.ticks += 1;
+            if !fields.is_empty() {
+                report.mismatches += 1;
+                report.first_mismatch.get_or_insert(Mismatch {
+                    tick: tick.tick,
+                    fields,
+                    recorded: tick.command,
+                    replayed,
+                });
+            }
+        });
+    }
+
+    /// The report, once every entry is taken.
+    pub fn finish(self) -> ReplayReport {
+        let counts = self.recomposer.counts();
+        ReplayReport {
+            skipped_ticks: counts.skipped_ticks,
+            composer_restarts: counts.composer_restarts,
+            ..self.report
         }
-    })?;
-    report.skipped_ticks = counts.skipped_ticks;
-    report.composer_restarts = counts.composer_restarts;
-    Ok(report)
+    }
 }
 
 /// What [`recompose`] stepped over.
@@ -103,9 +144,42 @@ pub fn recompose(
     record: &Record,
     mut each: impl FnMut(&TickRecord, &TickComposer, &MotorCommand),
 ) -> Result<Recomposed, RecordError> {
-    let mut composer = composer_for(&record.header)?;
-    let mut counts = Recomposed::default();
+    let mut recomposer = Recomposer::new(&record.header)?;
     for entry in &record.entries {
+        recomposer.entry(entry, &mut each);
+    }
+    Ok(recomposer.counts())
+}
+
+/// [`recompose`] one entry at a time: [`Self::entry`] for each entry of the record, in order.
+#[derive(Debug)]
+pub struct Recomposer {
+    /// What a restarted composer is made of (not the header: it may hold megabytes of text).
+    parts: ComposerParts,
+    composer: TickComposer,
+    counts: Recomposed,
+}
+
+impl Recomposer {
+    /// Starts with the composer `header` describes; refused when it cannot be built.
+    pub fn new(header: &RecordHeader) -> Result<Self, RecordError> {
+        let parts = composer_for(header)?;
+        let (config, grid, policies) = parts;
+        Ok(Self {
+            parts,
+            composer: TickComposer::new(config, grid, policies),
+            counts: Recomposed::default(),
+        })
+    }
+
+    /// Takes the next entry: a tick is composed again and handed to `each` (see [`recompose`]);
+    /// a composer restart starts a fresh composer.
+    pub fn entry(
+        &mut self,
+        entry: &RecordEntry,
+        mut each: impl FnMut(&TickRecord, &TickComposer, &MotorCommand),
+    ) {
+        let composer = &mut self.composer;
         match entry {
             RecordEntry::Tick(tick) => {
                 let behind = tick
@@ -116,7 +190,7 @@ pub fn recompose(
                 // A gap beyond any run's length is not a drop: let the mismatch show it.
                 for _ in 0..if behind <= MAX_GAP_TICKS { behind } else { 0 } {
                     composer.compose(tick.tick, tick.now_ns);
-                    counts.skipped_ticks += 1;
+                    self.counts.skipped_ticks += 1;
                 }
                 for frame in &tick.frames {
                     composer.offer(&frame.to_frame());
@@ -125,14 +199,19 @@ pub fn recompose(
                 let mut command = composer.compose(tick.tick, tick.now_ns);
                 command.header.generation = tick.command.header.generation;
                 command.header.stamp_ns = tick.command.header.stamp_ns;
-                each(tick, &composer, &command);
+                each(tick, composer, &command);
             }
             RecordEntry::Restart(restart) if restart.process == ProcessRole::Composer => {
-                composer = composer_for(&record.header)?;
-                counts.composer_restarts += 1;
+                let (config, grid, policies) = self.parts;
+                *composer = TickComposer::new(config, grid, policies);
+                self.counts.composer_restarts += 1;
             }
             _ => {}
         }
     }
-    Ok(counts)
+
+    /// What it stepped over so far.
+    pub fn counts(&self) -> Recomposed {
+        self.counts
+    }
 }

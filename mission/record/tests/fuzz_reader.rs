@@ -1,5 +1,7 @@
 //! Fuzzing run records (issue 15), through the crate's public reader only: whatever the bytes,
-//! `Record::from_bytes` answers with a record or an error, never a panic; and whatever a record
+//! `Record::from_bytes` answers with a record or an error, never a panic, and read as a stream
+//! through any buffer it answers the same; a frame claiming a body longer than itself is refused
+//! where it stands, with its length; and whatever a record
 //! that reads says (a grid of 0 or 1000 directions, NaN gains, frames of any length, entries in
 //! any order), `inspect`, `export_mcap` and `replay` answer too, in time.
 //!
@@ -265,6 +267,77 @@ proptest! {
         let keep = cut.index(bytes.len() + 1);
         read_everything(&bytes[..keep])?;
         read_everything(&bytes)?;
+    }
+
+    /// The same changed bytes read as a stream, through a buffer of any size, answer as they
+    /// do from memory: the same record, or the same refusal.
+    #[test]
+    fn a_changed_record_read_as_a_stream_answers_as_it_does_from_memory(
+        edits in prop::collection::vec((any::<prop::sample::Index>(), any::<u8>()), 0..4),
+        cut in any::<prop::sample::Index>(),
+        capacity in 1usize..5000,
+    ) {
+        let mut bytes = encode(real_record());
+        for (at, byte) in edits {
+            let at = at.index(bytes.len());
+            bytes[at] = byte;
+        }
+        let bytes = &bytes[..cut.index(bytes.len() + 1)];
+        let whole = Record::from_bytes(bytes);
+        let streamed = record::Reader::new(std::io::BufReader::with_capacity(capacity, bytes))
+            .and_then(Record::from_reader);
+        match (whole, streamed) {
+            (Ok(a), Ok(b)) => prop_assert_eq!(a, b),
+            (Err(a), Err(b)) => prop_assert_eq!(a.to_string(), b.to_string()),
+            (a, b) => prop_assert!(
+                false,
+                "from memory {:?}, as a stream {:?}",
+                a.map(|_| ()),
+                b.map(|_| ())
+            ),
+        }
+    }
+
+    /// A frame whose seal claims a body longer than the frame, of any length up to 2^64 - 1,
+    /// put after any whole entry, is refused there, with the length it claims.
+    #[test]
+    fn a_frame_claiming_more_than_it_holds_is_refused_where_it_stands(
+        after in any::<prop::sample::Index>(),
+        claimed in prop_oneof![64u64..4096, 4096u64..1 << 32, (1u64 << 32)..=u64::MAX],
+    ) {
+        let bytes = encode(real_record());
+        // Where each entry's frame ends (after the header's).
+        let ends: Vec<usize> =
+            (10..bytes.len()).filter(|&i| bytes[i] == 0).map(|i| i + 1).collect();
+        let index = after.index(ends.len() - 1);
+        let at = ends[index];
+        let mut decoded = Vec::new();
+        let mut value = claimed;
+        while value >= 0x80 {
+            decoded.push((value & 0x7f) as u8 | 0x80);
+            value >>= 7;
+        }
+        decoded.push(value as u8);
+        decoded.extend_from_slice(&[9; 20]);
+        let mut frame = vec![decoded.len() as u8 + 1];
+        frame.extend_from_slice(&decoded);
+        frame.push(0);
+        let mut changed = bytes[..at].to_vec();
+        changed.extend_from_slice(&frame);
+        changed.extend_from_slice(&bytes[at..]);
+        let error = Record::from_bytes(&changed).unwrap_err();
+        let message = error.to_string();
+        prop_assert!(
+            matches!(
+                error,
+                record::RecordError::Corrupt {
+                    index: i,
+                    offset,
+                    reason: record::CorruptReason::ClaimedTooLong { claimed: c, .. },
+                } if i == index && offset == at as u64 && c == claimed
+            ),
+            "{}", message
+        );
     }
 
     /// A real record with its values changed, written again with checksums right.

@@ -3,9 +3,11 @@
 //! scan, events and restarts as log lines, each module's PF and TF, F*, G* and the command, on
 //! the run's real time line, zstd-compressed, with the scenario attached.
 
-use super::replay::read_record;
-use anyhow::{Context, bail};
-use std::path::{Path, PathBuf};
+use super::output::{self, Output};
+use super::replay::{ending, next_entry, open_record};
+use anyhow::Context;
+use record::McapExport;
+use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// Arguments of `pfnav export`.
@@ -14,25 +16,38 @@ pub struct ExportArgs {
     /// The record (written by `pfnav run --record FILE`).
     pub file: PathBuf,
     /// Write an MCAP file here (Foxglove's schemas; open it in Foxglove with "Open local
-    /// file"). It is replaced if it exists, but never when it is the record itself.
+    /// file"). It is replaced if it exists, once the export is whole (a failed export leaves
+    /// it as it was), but never when it is the record itself, by any name.
     #[arg(long, value_name = "OUT")]
     pub mcap: PathBuf,
 }
 
 /// Runs `pfnav export`.
 pub fn run(args: ExportArgs) -> anyhow::Result<ExitCode> {
-    refuse_same_file(&args.file, &args.mcap)?;
-    let record = read_record(&args.file)?;
-    let file = std::fs::File::create(&args.mcap)
-        .with_context(|| format!("creating {}", args.mcap.display()))?;
-    let (stats, out) = record::export_mcap(&record, std::io::BufWriter::new(file))
-        .with_context(|| format!("exporting to {}", args.mcap.display()))?;
-    let file = out
-        .into_inner()
+    output::refuse_inputs(
+        "export",
+        &[("the record", &args.file)],
+        &[("--mcap", &args.mcap)],
+    )?;
+    let exporting = || format!("exporting to {}", args.mcap.display());
+    let mut reader = open_record(&args.file)?;
+    let output = Output::create(&args.mcap)?;
+    let mut export = McapExport::new(
+        reader.format_version(),
+        reader.header(),
+        std::io::BufWriter::new(output.file()?),
+    )
+    .with_context(exporting)?;
+    // Entry by entry: the record is never held whole (a failure leaves an old --mcap whole).
+    while let Some(entry) = next_entry(&mut reader, &args.file)? {
+        export.entry(&entry).with_context(exporting)?;
+    }
+    ending(&reader, &args.file);
+    let (stats, out) = export.finish().with_context(exporting)?;
+    out.into_inner()
         .map_err(|error| error.into_error())
         .with_context(|| format!("writing {}", args.mcap.display()))?;
-    file.sync_all()
-        .with_context(|| format!("writing {}", args.mcap.display()))?;
+    output.commit()?;
     let record_bytes = std::fs::metadata(&args.file).map_or(0, |m| m.len());
     let mcap_bytes = std::fs::metadata(&args.mcap).map_or(0, |m| m.len());
     println!(
@@ -43,24 +58,8 @@ pub fn run(args: ExportArgs) -> anyhow::Result<ExitCode> {
         mcap_bytes as f64 / 1e6,
         record_bytes as f64 / 1e6
     );
-    for topic in record::topics_for(&record) {
+    for topic in &stats.topics {
         println!("  {topic}");
     }
     Ok(ExitCode::SUCCESS)
-}
-
-/// Refuses to write the export over the record it reads (the same file by any name).
-fn refuse_same_file(input: &Path, output: &Path) -> anyhow::Result<()> {
-    let same = match (std::fs::canonicalize(input), std::fs::canonicalize(output)) {
-        (Ok(a), Ok(b)) => a == b,
-        // The output does not exist yet: it cannot be the input.
-        _ => false,
-    };
-    if same {
-        bail!(
-            "refusing to export {} over itself: give --mcap another file",
-            input.display()
-        );
-    }
-    Ok(())
 }

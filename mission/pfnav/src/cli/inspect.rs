@@ -1,7 +1,8 @@
 //! `pfnav inspect FILE`: a run record's summary (scenario, duration, restarts, switches,
 //! deadline misses, events, whether it is whole).
 
-use super::replay::read_record;
+use super::replay::{ending, next_entry, open_record};
+use record::Inspector;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -17,8 +18,13 @@ pub struct InspectArgs {
 
 /// Runs `pfnav inspect`.
 pub fn run(args: InspectArgs) -> anyhow::Result<ExitCode> {
-    let record = read_record(&args.file)?;
-    let s = record::inspect(&record);
+    // Entry by entry: what is held is the summary, not the record.
+    let mut reader = open_record(&args.file)?;
+    let mut inspector = Inspector::new(reader.format_version(), reader.header());
+    while let Some(entry) = next_entry(&mut reader, &args.file)? {
+        inspector.entry(&entry);
+    }
+    let s = inspector.finish(ending(&reader, &args.file));
     if args.json {
         println!("{}", serde_json::to_string_pretty(&s)?);
         return Ok(ExitCode::SUCCESS);
@@ -67,19 +73,22 @@ pub fn run(args: InspectArgs) -> anyhow::Result<ExitCode> {
         println!("trajectory hash     {hash}");
     }
     println!("record              {}", s.ending);
-    if !s.gaps.is_empty() {
+    if s.gap_count > 0 {
         println!(
             "missing ticks       {} in {} gap(s)",
-            s.missing_ticks,
-            s.gaps.len()
+            s.missing_ticks, s.gap_count
         );
     }
-    println!("events              {}", s.events.len());
+    println!("events              {}", s.event_count);
     for e in &s.events {
         println!(
             "  tick {:>6}  {:<8} landmark {}  {} → {}",
             e.tick, e.event, e.landmark, e.from, e.to
         );
+    }
+    let unlisted = s.event_count - s.events.len() as u64;
+    if unlisted > 0 {
+        println!("  and {unlisted} more events, not listed");
     }
     Ok(ExitCode::SUCCESS)
 }

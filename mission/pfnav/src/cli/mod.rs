@@ -11,6 +11,7 @@ mod inspect;
 mod live;
 mod logs;
 mod map;
+mod output;
 mod ps;
 mod replay;
 pub mod restart;

@@ -2,11 +2,14 @@
 //! read and, with `--verify`, check that each command comes out bit for bit the same; `--svg`
 //! redraws the recorded trajectory.
 
+use super::output;
 use anyhow::Context;
 use driver_sim::Pose;
 use map::render::{self, Overlays, Trajectory};
-use map::scenario;
-use record::Record;
+use map::scenario::{self, Scenario};
+use record::{Ending, Reader, RecordEntry, RecordHeader, Replayer};
+use std::fs::File;
+use std::io::BufReader;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -30,24 +33,78 @@ pub struct ReplayArgs {
     pub svg: Option<PathBuf>,
 }
 
-/// Reads the record at `path`; a record cut short is read up to its last whole entry, and a
-/// note on stderr says so.
-pub fn read_record(path: &Path) -> anyhow::Result<Record> {
-    let record =
-        Record::read(path).with_context(|| format!("reading record {}", path.display()))?;
-    if !record.ending.is_complete() {
-        eprintln!("pfnav: note: {}: record {}", path.display(), record.ending);
+/// A record being read, entry by entry (see [`record::Reader::open`]: what is not a regular
+/// file is refused before it is opened, and one frame at a time is held, whatever the file's
+/// length).
+pub type RecordReader = Reader<BufReader<File>>;
+
+/// Opens the record at `path` and reads its header.
+pub fn open_record(path: &Path) -> anyhow::Result<RecordReader> {
+    Reader::open(path).with_context(|| format!("reading record {}", path.display()))
+}
+
+/// The next entry of the record at `path`; `None` at its end, whole or cut.
+pub fn next_entry(reader: &mut RecordReader, path: &Path) -> anyhow::Result<Option<RecordEntry>> {
+    reader
+        .next_entry()
+        .with_context(|| format!("reading record {}", path.display()))
+}
+
+/// How the record `reader` has read to its end ended; a note on stderr says when it was cut.
+pub fn ending(reader: &RecordReader, path: &Path) -> Ending {
+    let ending = reader
+        .ending()
+        .expect("the reader has read to the end of the record");
+    if !ending.is_complete() {
+        eprintln!("pfnav: note: {}: record {ending}", path.display());
     }
-    Ok(record)
+    ending
 }
 
 /// Runs `pfnav replay`.
 pub fn run(args: ReplayArgs) -> anyhow::Result<ExitCode> {
-    let record = read_record(&args.file)?;
-    let report =
-        record::replay(&record).with_context(|| format!("replaying {}", args.file.display()))?;
-    if let Some(path) = &args.svg {
-        write_svg(path, &record)?;
+    let mut reader = open_record(&args.file)?;
+    let header = reader.header().clone();
+    // The picture is drawn over the scenario the record names: it is read too.
+    let scenario_files = if args.svg.is_some() {
+        output::scenario_files(&header.scenario_spec)
+    } else {
+        Vec::new()
+    };
+    let mut inputs = vec![("the record", args.file.as_path())];
+    inputs.extend(
+        scenario_files
+            .iter()
+            .map(|file| ("the record's scenario file", file.as_path())),
+    );
+    let outputs: Vec<(&str, &Path)> = args.svg.iter().map(|p| ("--svg", p.as_path())).collect();
+    output::refuse_inputs("replay", &inputs, &outputs)?;
+    let scenario = match &args.svg {
+        Some(_) => Some(scenario::load(&header.scenario_spec).with_context(|| {
+            format!(
+                "loading scenario {:?} of the record to draw it",
+                header.scenario_spec
+            )
+        })?),
+        None => None,
+    };
+    let mut replayer =
+        Replayer::new(&header).with_context(|| format!("replaying {}", args.file.display()))?;
+    let mut ticks = 0u64;
+    let mut poses = Vec::new();
+    while let Some(entry) = next_entry(&mut reader, &args.file)? {
+        replayer.entry(&entry);
+        if let RecordEntry::Tick(tick) = &entry {
+            ticks += 1;
+            if let (Some(_), Some(p)) = (&scenario, tick.pose) {
+                poses.push(Pose::new(p.x_cm, p.y_cm, p.heading_rad));
+            }
+        }
+    }
+    let ending = ending(&reader, &args.file);
+    let report = replayer.finish();
+    if let (Some(path), Some(scenario)) = (&args.svg, &scenario) {
+        write_svg(path, &header, scenario, poses, ticks)?;
     }
     if args.json {
         let mut value = serde_json::to_value(&report)?;
@@ -56,7 +113,7 @@ pub fn run(args: ReplayArgs) -> anyhow::Result<ExitCode> {
             value["first_mismatch"] = serde_json::Value::Null;
         }
         value["verified"] = serde_json::Value::Bool(args.verify);
-        value["complete"] = serde_json::Value::Bool(record.ending.is_complete());
+        value["complete"] = serde_json::Value::Bool(ending.is_complete());
         println!("{}", serde_json::to_string_pretty(&value)?);
     } else {
         println!("ticks               {}", report.ticks);
@@ -87,34 +144,24 @@ pub fn run(args: ReplayArgs) -> anyhow::Result<ExitCode> {
 }
 
 /// Draws the record's poses over its scenario's map.
-fn write_svg(path: &Path, record: &Record) -> anyhow::Result<()> {
-    let header = &record.header;
-    let scenario = scenario::load(&header.scenario_spec).with_context(|| {
-        format!(
-            "loading scenario {:?} of the record to draw it",
-            header.scenario_spec
-        )
-    })?;
-    let poses: Vec<Pose> = record
-        .ticks()
-        .filter_map(|tick| tick.pose)
-        .map(|p| Pose::new(p.x_cm, p.y_cm, p.heading_rad))
-        .collect();
+fn write_svg(
+    path: &Path,
+    header: &RecordHeader,
+    scenario: &Scenario,
+    poses: Vec<Pose>,
+    ticks: u64,
+) -> anyhow::Result<()> {
     if poses.is_empty() {
         eprintln!("pfnav: note: the record holds no pose: the picture shows the map only");
     }
     let overlays = Overlays {
         title: Some(format!(
-            "{} · {} · seed {} · replay of {} ticks",
-            header.scenario_name,
-            header.method,
-            header.seed,
-            record.ticks().count()
+            "{} · {} · seed {} · replay of {ticks} ticks",
+            header.scenario_name, header.method, header.seed,
         )),
         start: Some(scenario.start),
         path: scenario.path.clone(),
         trajectories: vec![Trajectory::new(header.method.clone(), poses)],
     };
-    std::fs::write(path, render::svg(&scenario.layout, &overlays))
-        .with_context(|| format!("writing {}", path.display()))
+    output::write(path, render::svg(&scenario.layout, &overlays).as_bytes())
 }

@@ -1,6 +1,7 @@
 //! `pfnav run`: one run of a scenario, in one process (`--in-process`) or as the real process set
 //! over shared memory (`--lockstep`, `--realtime`).
 
+use super::output::{self, Output};
 use anyhow::Context;
 use driver_sim::Pose;
 use frames::PotentialFrame;
@@ -13,7 +14,7 @@ use mission::engine::{Engine, RunMethod, RunOptions, RunSummary};
 use mission::registry::Registry;
 use record::EngineRecording;
 use std::io::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 /// Arguments of `pfnav run`.
@@ -82,7 +83,10 @@ pub struct RunArgs {
     pub trace: Option<PathBuf>,
     /// Record every tick (frames read, active set, command, sensors, pose, events, restarts)
     /// to this file, for `pfnav replay`, `inspect` and `export`. In a process run a recorder
-    /// process writes it from the topics (a restarted recorder continues the file).
+    /// process writes it from the topics, in place (a restarted recorder continues the file,
+    /// and it can be read while the run goes); in process it is written beside it and renamed
+    /// over it when the run ends (a killed run leaves `.FILE.XXXXXX.partial`, readable up to its
+    /// last whole entry). Never one of the files the run reads.
     #[arg(long, value_name = "FILE")]
     pub record: Option<PathBuf>,
     /// Serve the run live over Foxglove's WebSocket protocol on HOST:PORT (127.0.0.1:8765
@@ -115,6 +119,7 @@ pub fn run(args: RunArgs, registry: &Registry) -> anyhow::Result<ExitCode> {
     // Every module the scenario names must be known here, in every mode, before anything starts
     // (a process run's module processes are this program and build them the same way).
     registry.build_all(&scenario)?;
+    refuse_inputs(&args)?;
     if args.dry_run {
         return dry_run(&args, &scenario);
     }
@@ -134,17 +139,18 @@ pub fn run(args: RunArgs, registry: &Registry) -> anyhow::Result<ExitCode> {
         Some(path) => {
             // A write past the file-size limit then fails with a message instead of a signal.
             let _ = ipc::ignore_file_size_signal();
-            Some(
-                EngineRecording::create(
-                    path,
-                    &scenario,
-                    &args.scenario,
-                    args.method,
-                    args.seed,
-                    start_unix_ns,
-                )
-                .with_context(|| format!("creating record {}", path.display()))?,
+            // Only this process writes it: beside the old file, renamed over it at the end.
+            let output = Output::create(path)?;
+            let recording = EngineRecording::create(
+                output.write_path(),
+                &scenario,
+                &args.scenario,
+                args.method,
+                args.seed,
+                start_unix_ns,
             )
+            .with_context(|| format!("creating record {}", path.display()))?;
+            Some((recording, output))
         }
         None => None,
     };
@@ -160,7 +166,7 @@ pub fn run(args: RunArgs, registry: &Registry) -> anyhow::Result<ExitCode> {
     let mut write_failed = false;
     let mut step_recorded = |engine: &mut Engine| -> bool {
         match recording.as_mut() {
-            Some(recording) => {
+            Some((recording, _)) => {
                 write_failed |= recording.step(engine).is_err();
                 !write_failed
             }
@@ -184,7 +190,8 @@ pub fn run(args: RunArgs, registry: &Registry) -> anyhow::Result<ExitCode> {
         live.finish();
     }
     let (summary, trajectory) = engine.finish();
-    if let (Some(recording), Some(path)) = (recording, &args.record) {
+    if let (Some((recording, output)), Some(path)) = (recording, &args.record) {
+        // A record that cannot be finished is not put in place: an old file stays whole.
         if write_failed {
             return Err(anyhow::Error::new(recording.abort()).context(format!(
                 "writing record {}: the run was stopped at tick {} because its record cannot \
@@ -196,6 +203,7 @@ pub fn run(args: RunArgs, registry: &Registry) -> anyhow::Result<ExitCode> {
         recording
             .finish(&summary)
             .with_context(|| format!("writing record {}", path.display()))?;
+        output.commit()?;
     }
     if let Some(path) = &args.svg {
         write_svg(path, &scenario, &summary, trajectory)?;
@@ -204,6 +212,37 @@ pub fn run(args: RunArgs, registry: &Registry) -> anyhow::Result<ExitCode> {
     // The engine composes every module on every tick: Avoid's frame is never missing there, so
     // the driver's unsafe-command count has no counterpart and only collisions can be unsafe.
     Ok(ExitCode::from(exit_code(&summary, 0)))
+}
+
+/// Refuses, before anything is started or written, an output (`--record`, `--trace`, `--svg`)
+/// that is one of the files the run reads (the scenario file, its drawing file, the launch
+/// description), by any name, or two outputs that are one file.
+fn refuse_inputs(args: &RunArgs) -> anyhow::Result<()> {
+    let scenario_files = output::scenario_files(&args.scenario);
+    let mut inputs: Vec<(&str, &Path)> = scenario_files
+        .iter()
+        .enumerate()
+        .map(|(i, file)| {
+            let what = if i == 0 {
+                "the scenario"
+            } else {
+                "the scenario's drawing file"
+            };
+            (what, file.as_path())
+        })
+        .collect();
+    if let Some(launch) = &args.launch {
+        inputs.push(("the launch description", launch));
+    }
+    let outputs: Vec<(&str, &Path)> = [
+        ("--record", &args.record),
+        ("--trace", &args.trace),
+        ("--svg", &args.svg),
+    ]
+    .into_iter()
+    .filter_map(|(flag, path)| path.as_deref().map(|path| (flag, path)))
+    .collect();
+    output::refuse_inputs("run", &inputs, &outputs)
 }
 
 /// Refuses an option given for a mode it does not apply to (issue 15): an option is never
@@ -508,7 +547,7 @@ fn run_host_part(
 
 /// Writes the run's picture: the world and the pose every 5 steps (the paper's Figs. 12-14).
 pub fn write_svg(
-    path: &PathBuf,
+    path: &Path,
     scenario: &Scenario,
     summary: &RunSummary,
     trajectory: Vec<Pose>,
@@ -530,8 +569,7 @@ pub fn write_svg(
         path: scenario.path.clone(),
         trajectories: vec![Trajectory::new(summary.method, trajectory)],
     };
-    std::fs::write(path, render::svg(&scenario.layout, &overlays))
-        .with_context(|| format!("writing {}", path.display()))
+    output::write(path, render::svg(&scenario.layout, &overlays).as_bytes())
 }
 
 /// Prints a run summary as a table or as JSON.
@@ -569,15 +607,15 @@ pub fn print_summary(summary: &RunSummary, json: bool, mode: &str) -> anyhow::Re
     Ok(())
 }
 
-/// Runs `engine` to the end, writing one CSV row per tick to `path`.
+/// Runs `engine` to the end, writing one CSV row per tick to `path` (beside it, renamed over it
+/// at the end).
 fn trace_run(
     engine: &mut Engine,
-    path: &PathBuf,
+    path: &Path,
     step: &mut dyn FnMut(&mut Engine) -> bool,
 ) -> anyhow::Result<()> {
-    let file =
-        std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?;
-    let mut out = std::io::BufWriter::new(file);
+    let output = Output::create(path)?;
+    let mut out = std::io::BufWriter::new(output.file()?);
     let n = engine.plant().grid().len();
     write!(
         out,
@@ -635,8 +673,10 @@ fn trace_run(
             engine.plant().collisions()
         )?;
     }
-    out.flush()?;
-    Ok(())
+    out.flush()
+        .with_context(|| format!("writing {}", path.display()))?;
+    drop(out);
+    output.commit()
 }
 
 #[cfg(test)]

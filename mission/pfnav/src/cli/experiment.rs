@@ -145,6 +145,10 @@ pub fn run(args: ExperimentArgs) -> anyhow::Result<ExitCode> {
     if let Some(directions) = args.directions {
         scenario.robot.directions = directions;
     }
+    if let Some(dir) = &args.out {
+        // Before any trial runs: an --out that cannot take the files fails now, not after them.
+        check_out_dir(dir, &args.scenario)?;
+    }
     if args.sweep == Some(Sweep::Noise) {
         return run_noise_sweep(&args, &scenario);
     }
@@ -315,8 +319,7 @@ fn run_noise_sweep(args: &ExperimentArgs, scenario: &Scenario) -> anyhow::Result
         ];
         for (name, contents) in files {
             let path = dir.join(name);
-            std::fs::write(&path, contents)
-                .with_context(|| format!("writing {}", path.display()))?;
+            super::output::write(&path, contents.as_bytes())?;
             written.push(path);
         }
         print_written(&written, args.json);
@@ -364,6 +367,46 @@ fn progress_bar(jobs: usize, json: bool) -> ProgressBar {
     bar
 }
 
+/// The files `--out` writes, by name inside its directory.
+const OUT_FILES: [&str; 13] = [
+    "table.md",
+    "table.csv",
+    "trials.csv",
+    "steps.svg",
+    "worst-pf.svg",
+    "worst-pmf.svg",
+    "worst-sa.svg",
+    "worst-pf-mom.svg",
+    "worst-pmf-or.svg",
+    "worst-pmf-limit.svg",
+    "sweep.md",
+    "sweep.csv",
+    "sweep.svg",
+];
+
+/// Makes `--out` a directory (or finds it one) and refuses it when it is something else or when
+/// a file it would write is the scenario the experiment reads.
+fn check_out_dir(dir: &Path, scenario_spec: &str) -> anyhow::Result<()> {
+    match std::fs::metadata(dir) {
+        Ok(meta) if !meta.is_dir() => anyhow::bail!(
+            "--out {} exists and is not a directory: give a directory (made if missing) for the \
+             tables and pictures",
+            dir.display()
+        ),
+        Ok(_) => {}
+        Err(_) => std::fs::create_dir_all(dir)
+            .with_context(|| format!("creating the --out directory {}", dir.display()))?,
+    }
+    let inputs = super::output::scenario_files(scenario_spec);
+    let inputs: Vec<(&str, &Path)> = inputs
+        .iter()
+        .map(|p| ("the scenario", p.as_path()))
+        .collect();
+    let outputs: Vec<PathBuf> = OUT_FILES.iter().map(|name| dir.join(name)).collect();
+    let outputs: Vec<(&str, &Path)> = outputs.iter().map(|p| ("--out", p.as_path())).collect();
+    super::output::refuse_inputs("run the experiment", &inputs, &outputs)
+}
+
 /// Writes every output file into `dir` and returns their paths, in writing order.
 fn write_outputs(
     dir: &Path,
@@ -377,7 +420,7 @@ fn write_outputs(
     let mut written = Vec::new();
     let mut write = |name: &str, contents: String| -> anyhow::Result<()> {
         let path = dir.join(name);
-        std::fs::write(&path, contents).with_context(|| format!("writing {}", path.display()))?;
+        super::output::write(&path, contents.as_bytes())?;
         written.push(path);
         Ok(())
     };
@@ -435,6 +478,33 @@ fn worst_svg(scenario: &Scenario, trials: u32, run: &WorstRun) -> String {
 mod tests {
     use super::*;
     use clap::Parser;
+
+    #[test]
+    fn an_out_that_is_no_directory_or_holds_the_scenario_is_refused_before_any_trial() {
+        let error = check_out_dir(Path::new("/dev/null"), "small").unwrap_err();
+        assert_eq!(
+            error.to_string(),
+            "--out /dev/null exists and is not a directory: give a directory (made if missing) \
+             for the tables and pictures"
+        );
+        let dir = std::env::temp_dir().join(format!("pfnav-exp-out-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let scenario = dir.join("table.md");
+        let source = map::scenario::find_builtin("small").unwrap().source;
+        std::fs::write(&scenario, source).unwrap();
+        let error = check_out_dir(&dir, scenario.to_str().unwrap()).unwrap_err();
+        assert!(
+            error
+                .to_string()
+                .contains("is the same file as the scenario"),
+            "{error}"
+        );
+        assert_eq!(std::fs::read_to_string(&scenario).unwrap(), source);
+        let fresh = dir.join("new");
+        check_out_dir(&fresh, "small").unwrap();
+        assert!(fresh.is_dir());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 
     #[derive(Debug, Parser)]
     struct TestCli {

@@ -119,10 +119,13 @@ pub fn run(command: MapCommand) -> anyhow::Result<ExitCode> {
             Ok(ExitCode::SUCCESS)
         }
         MapCommand::Render(args) => {
+            let inputs = super::output::scenario_files(&args.source);
+            let inputs: Vec<(&str, &Path)> =
+                inputs.iter().map(|p| ("the map", p.as_path())).collect();
+            super::output::refuse_inputs("render", &inputs, &[("--svg", &args.svg)])?;
             let loaded = load_source(&args.source)?;
             let picture = render::svg(loaded.layout(), &overlays(&loaded));
-            std::fs::write(&args.svg, picture)
-                .with_context(|| format!("writing {}", args.svg.display()))?;
+            super::output::write(&args.svg, picture.as_bytes())?;
             let layout = loaded.layout();
             println!(
                 "wrote {}: {} landmarks, {} arcs, {} walls",
@@ -139,8 +142,7 @@ pub fn run(command: MapCommand) -> anyhow::Result<ExitCode> {
             match &args.out {
                 None => print!("{}", world.toml),
                 Some(out) => {
-                    std::fs::write(out, &world.toml)
-                        .with_context(|| format!("writing {}", out.display()))?;
+                    super::output::write(out, world.toml.as_bytes())?;
                     println!("wrote {}: {}", out.display(), world.choices);
                 }
             }
@@ -543,6 +545,25 @@ mod tests {
             matches!(cli.command, MapCommand::Render(RenderArgs { svg, .. }) if svg == Path::new("/tmp/x.svg"))
         );
         assert!(TestCli::try_parse_from(["pfnav", "render", "small"]).is_err());
+    }
+
+    #[test]
+    fn render_refuses_to_draw_over_its_own_map() {
+        let dir = std::env::temp_dir().join(format!("pfnav-map-render-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let drawing = dir.join("map.txt");
+        std::fs::write(&drawing, "1>--2\n").unwrap();
+        let args = RenderArgs {
+            source: drawing.to_str().unwrap().to_owned(),
+            svg: dir.join(".").join("map.txt"),
+        };
+        let error = run(MapCommand::Render(args)).unwrap_err();
+        assert!(
+            error.to_string().contains("is the same file as the map"),
+            "{error}"
+        );
+        assert_eq!(std::fs::read_to_string(&drawing).unwrap(), "1>--2\n");
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

@@ -73,6 +73,7 @@
 //! the body's path straight ahead is blocked within [`AvoidConfig::reaction_cm`], or Eq. 16 forbids
 //! the front.
 
+use crate::perception::{EchoMemory, EchoParams, MEMORY_POINTS, Point};
 use crate::{
     AngularProfile, Behaviour, ConfigError, ModuleInput, ResetLatch, increasing, non_negative,
     sanitise,
@@ -491,6 +492,18 @@ impl AvoidConfig {
         self.weight.at(angle_rad).clamp(0.0, 1.0)
     }
 
+    /// What Avoid's echo memory keeps and fuses.
+    pub fn echo_params(&self) -> EchoParams {
+        EchoParams {
+            memory_ticks: self.memory_ticks,
+            memory_range_cm: self.memory_range_cm,
+            max_range_cm: self.max_range(),
+            fuse_depth_cm: self.fuse_depth_cm,
+            fuse_across_cm: self.fuse_across_cm,
+            fuse_max_echoes: self.fuse_max_echoes,
+        }
+    }
+
     /// The PSD range used: the configured maximum when it is a finite number ≥ 0.
     fn max_range(&self) -> f64 {
         if self.max_range_cm.is_finite() {
@@ -670,217 +683,6 @@ pub struct Avoid {
     last_room: Room,
 }
 
-/// A point in the robot's frame: x ahead, y to the right, cm.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-struct Point {
-    x: f64,
-    y: f64,
-}
-
-impl Point {
-    fn at(range_cm: f64, angle_rad: f64) -> Self {
-        Self {
-            x: range_cm * angle_rad.cos(),
-            y: range_cm * angle_rad.sin(),
-        }
-    }
-
-    /// (along, across): the distance ahead along the unit direction `(cos, sin)` and the
-    /// distance to either side of it.
-    fn relative_to(self, (cos, sin): (f64, f64)) -> (f64, f64) {
-        (
-            self.x * cos + self.y * sin,
-            (self.y * cos - self.x * sin).abs(),
-        )
-    }
-}
-
-/// Remembered echoes at most.
-const MEMORY_POINTS: usize = 2048;
-
-/// The echoes of the last ticks, in the current robot frame: each tick they are moved by the
-/// motion the motors report, so an obstacle that has slipped between two rays is still there.
-/// Remembering is not localising: a point is forgotten after [`AvoidConfig::memory_ticks`].
-///
-/// Echoes of one spot are fused: a new echo that lies along its ray within
-/// [`AvoidConfig::fuse_depth_cm`] of a remembered point (and within
-/// [`AvoidConfig::fuse_across_cm`] of the ray) moves that point toward it, the point being the
-/// running mean of its echoes. A PSD's noise is in its range, so the mean of n echoes of a face
-/// the robot approaches or stands before is n^½ times steadier than one echo, and the nearest of
-/// many remembered points no longer reads the noise's worst tail: a gap of 40 cm beside a block
-/// read with σ = 4 cm echoes reads 40 cm, not 30.
-#[derive(Clone, Debug)]
-struct EchoMemory {
-    points: [Point; MEMORY_POINTS],
-    seen: [Tick; MEMORY_POINTS],
-    /// How many echoes each point is the mean of (at most [`AvoidConfig::fuse_max_echoes`]).
-    echoes: [u16; MEMORY_POINTS],
-    count: usize,
-    last_tick: Option<Tick>,
-}
-
-impl EchoMemory {
-    fn new() -> Self {
-        Self {
-            points: [Point::default(); MEMORY_POINTS],
-            seen: [0; MEMORY_POINTS],
-            echoes: [0; MEMORY_POINTS],
-            count: 0,
-            last_tick: None,
-        }
-    }
-
-    fn clear(&mut self) {
-        self.count = 0;
-        self.last_tick = None;
-    }
-
-    fn points(&self) -> &[Point] {
-        &self.points[..self.count]
-    }
-
-    /// The remembered points with how many echoes each is the mean of.
-    fn weighted_points(&self) -> impl Iterator<Item = (&Point, usize)> {
-        self.points()
-            .iter()
-            .zip(self.echoes[..self.count].iter().map(|&n| usize::from(n)))
-    }
-
-    /// Moves the remembered points by the motion since the last tick, forgets the old and the
-    /// far ones, and fuses this tick's echoes into them (or remembers them as new points). Each
-    /// range of an echo fused is replaced by the fused point's distance along its ray, so the
-    /// caller reads the filtered range.
-    ///
-    /// Returns the turn (rad, clockwise-positive) the robot made since the last tick, which
-    /// moves anything else held in the robot's frame the same way.
-    fn update(&mut self, config: &AvoidConfig, input: &ModuleInput<'_>, ranges: &mut [f64]) -> f64 {
-        let sensors = input.sensors;
-        let tick = sensors.header.tick;
-        if self.last_tick.is_some_and(|last| tick <= last) {
-            // Time went backwards (a restarted driver): start afresh.
-            self.clear();
-        }
-        let mut turned = 0.0;
-        if let Some(last) = self.last_tick {
-            let dt = (tick - last) as f64 * TICK_SECONDS;
-            let v = finite_or_zero(sensors.motor_v_cm_s);
-            let omega = finite_or_zero(sensors.motor_omega_rad_s);
-            let turn = omega * dt;
-            turned = turn;
-            let half = turn / 2.0;
-            let chord = if half.abs() < 1e-6 {
-                v * dt
-            } else {
-                v * dt * half.sin() / half
-            };
-            let (shift_x, shift_y) = (chord * half.cos(), chord * half.sin());
-            let (cos, sin) = (turn.cos(), turn.sin());
-            let mut kept = 0;
-            for k in 0..self.count {
-                let old = self.points[k];
-                let (qx, qy) = (old.x - shift_x, old.y - shift_y);
-                let moved = Point {
-                    x: qx * cos + qy * sin,
-                    y: -qx * sin + qy * cos,
-                };
-                let fresh = tick.saturating_sub(self.seen[k]) < config.memory_ticks;
-                if fresh && within(moved, config.memory_range_cm) {
-                    self.points[kept] = moved;
-                    self.seen[kept] = self.seen[k];
-                    self.echoes[kept] = self.echoes[k];
-                    kept += 1;
-                }
-            }
-            self.count = kept;
-        }
-        self.last_tick = Some(tick);
-        if config.memory_ticks == 0 {
-            // No memory: the motion is still followed (a pass's way turns with the motors),
-            // but no echo is kept.
-            self.count = 0;
-            return turned;
-        }
-        let grid = sensors.grid();
-        let max_range = config.max_range();
-        // Only points remembered before this tick take echoes: two rays never fuse into one.
-        let remembered = self.count;
-        for (i, x) in ranges.iter_mut().enumerate() {
-            if *x >= max_range || *x >= config.memory_range_cm {
-                continue;
-            }
-            let angle = grid.angle(i);
-            let direction = (angle.cos(), angle.sin());
-            if let Some(k) = self.nearest_along(config, remembered, *x, direction) {
-                let weight = f64::from(self.echoes[k]);
-                let echo = Point::at(*x, angle);
-                let point = &mut self.points[k];
-                point.x = (point.x * weight + echo.x) / (weight + 1.0);
-                point.y = (point.y * weight + echo.y) / (weight + 1.0);
-                let (along, _) = point.relative_to(direction);
-                *x = along.clamp(0.0, max_range);
-                self.seen[k] = tick;
-                let cap = config.fuse_max_echoes.clamp(1, usize::from(u16::MAX)) as u16;
-                self.echoes[k] = (self.echoes[k] + 1).min(cap);
-                continue;
-            }
-            if self.count == MEMORY_POINTS {
-                // Full: the oldest go first.
-                self.points.copy_within(1.., 0);
-                self.seen.copy_within(1.., 0);
-                self.echoes.copy_within(1.., 0);
-                self.count -= 1;
-            }
-            self.points[self.count] = Point::at(*x, angle);
-            self.seen[self.count] = tick;
-            self.echoes[self.count] = 1;
-            self.count += 1;
-        }
-        turned
-    }
-
-    /// The remembered point (among the first `remembered`) that an echo at `range_cm` along the
-    /// unit `direction` fuses into: within the fusion gates, the nearest along the ray.
-    fn nearest_along(
-        &self,
-        config: &AvoidConfig,
-        remembered: usize,
-        range_cm: f64,
-        direction: (f64, f64),
-    ) -> Option<usize> {
-        if config.fuse_across_cm <= 0.0 {
-            return None;
-        }
-        let mut best = None;
-        let mut best_depth = config.fuse_depth_cm;
-        for (k, point) in self.points[..remembered].iter().enumerate() {
-            let (along, across) = point.relative_to(direction);
-            let depth = (along - range_cm).abs();
-            if across <= config.fuse_across_cm && depth <= best_depth {
-                best = Some(k);
-                best_depth = depth;
-            }
-        }
-        best
-    }
-}
-
-/// Whether `point` lies nearer than `range_cm` to the origin: `point.x.hypot(point.y) <
-/// range_cm`, with `hypot` (a library call: 10 % of an in-process `corridor` run's time under
-/// `perf` when it was made for every remembered point each tick) only for a point within a
-/// relative 1e-12 of the range, where the squared distance could round the other way; the
-/// answer is hypot's everywhere.
-fn within(point: Point, range_cm: f64) -> bool {
-    let squared = point.x * point.x + point.y * point.y;
-    let range_sq = range_cm * range_cm;
-    if squared < range_sq * (1.0 - 1e-12) {
-        true
-    } else if squared > range_sq * (1.0 + 1e-12) {
-        false
-    } else {
-        point.x.hypot(point.y) < range_cm
-    }
-}
-
 /// The median of at most a few hundred values (the middle one of an odd count, the mean of the
 /// two middle ones of an even count); NaN when there are none.
 fn median(values: impl Iterator<Item = f64>) -> f64 {
@@ -945,10 +747,10 @@ impl Readings {
                 x.clamp(0.0, max_range)
             };
         }
-        let dt_s = memory.last_tick.map_or(0.0, |last| {
+        let dt_s = memory.last_tick().map_or(0.0, |last| {
             input.sensors.header.tick.saturating_sub(last) as f64
         }) * TICK_SECONDS;
-        let turned_rad = memory.update(config, input, &mut ranges[..n]);
+        let turned_rad = memory.update(&config.echo_params(), input.sensors, &mut ranges[..n]);
         let mut readings = Self {
             turned_rad,
             dt_s,

@@ -39,6 +39,7 @@
 pub mod avoid;
 pub mod compass;
 pub mod mapnavi;
+pub mod perception;
 mod profile;
 
 use frames::{ModuleControlFrame, ModuleId, PotentialFrame, SensorFrame};

@@ -265,7 +265,7 @@ impl AvoidConfig {
         attract_within_rad: FRAC_PI_2,
         max_range_cm: 80.0,
         robot_radius_cm: 12.0,
-        travel_margin_cm: 3.0,
+        travel_margin_cm: 2.0,
         shadow_jump_cm: 25.0,
         shadow_fraction: 0.5,
         memory_ticks: 200,

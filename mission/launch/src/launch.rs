@@ -742,6 +742,10 @@ impl Launch {
                 }
             }
         }
+        // Avoid is the one module a launch must give itself: the fail-safe rules above are
+        // about its entry. Every other module the scenario declares (MapNavi, which the scenario
+        // loader requires, as much as Compass) that no entry plays gets a process from
+        // `for_scenario`, so a launch without one is not refused here.
         for (role, why) in [
             (Role::Driver, "it is the robot"),
             (Role::Composer, "it commands the robot"),
@@ -749,7 +753,6 @@ impl Launch {
                 Role::Avoid,
                 "it is the fail-safe module: without it nothing stops the robot before a wall",
             ),
-            (Role::Mapnavi, "it leads the mission"),
         ] {
             if !self.process.iter().any(|p| p.role == role) {
                 return Some(Problem::missing(format!(
@@ -1009,9 +1012,11 @@ impl Launch {
     }
 
     /// This launch for a run of a scenario whose modules are `sets`: the scenario says which
-    /// modules run, the launch how. A module the scenario declares that no process plays gets one
-    /// (`pfnav node module --slot N`, named after the module, at the priority of the launch's
-    /// first module process, the default staleness policy: 2 ticks, dropped); a built-in module's
+    /// modules run, the launch how. Every module the scenario declares that no process plays
+    /// gets one, Compass and MapNavi as much as a module of the user's own (`pfnav node module
+    /// --slot N`, named after the module, at the priority of the launch's first module process,
+    /// the default staleness policy: 2 ticks, dropped); Avoid never lacks one, since
+    /// [`Launch::load`] refuses a launch without its fail-safe entry. A built-in module's
     /// process whose module the scenario does not declare (Compass, say) is left out. Refused,
     /// with the entry's line: a `role = "module"` process for a slot the scenario does not
     /// declare, a name already taken, or Avoid not active in a state in which the robot moves.
@@ -1685,7 +1690,8 @@ role = \"composer\"
         let count = |role| launch.process.iter().filter(|p| p.role == role).count();
         prop_assert_eq!(count(Role::Driver), 1);
         prop_assert_eq!(count(Role::Composer), 1);
-        prop_assert!(count(Role::Mapnavi) >= 1);
+        // MapNavi, like Compass, need not be there: `for_scenario` gives it a process.
+        prop_assert!(count(Role::Avoid) >= 1);
         let names: BTreeSet<&str> = launch.names().into_iter().collect();
         prop_assert_eq!(names.len(), launch.process.len());
         for p in &launch.process {
@@ -1848,6 +1854,60 @@ role = \"composer\"
         unsafe_sets.active[MissionState::Lost.index()] = ModuleMask::of(&[ModuleId::MAPNAVI]);
         let error = builtin.for_scenario(&unsafe_sets).unwrap_err().to_string();
         assert!(error.contains("mission state \"Lost\""), "{error}");
+    }
+
+    /// Every module the scenario declares that the launch lacks is filled in, MapNavi as much
+    /// as Compass, each as `pfnav node module --slot N` before the composer; only Avoid, whose
+    /// entry the fail-safe rules are about, must be the launch's own.
+    #[test]
+    fn a_launch_without_mapnavi_or_compass_gets_them_from_the_scenario() {
+        let without = |role: &str| {
+            let source = BASE.replace(
+                &format!("name = \"{role}\"\nrole = \"{role}\"\n"),
+                "name = \"camera\"\nrole = \"module\"\nmodule = 5\n",
+            );
+            Launch::parse_named(&source, "test.toml").unwrap()
+        };
+        let mut sets = ModuleSets::paper();
+        sets.modules.push(map::params::ModuleDecl {
+            name: "camera".to_owned(),
+            slot: ModuleId(5),
+            params: toml::Table::new(),
+            at: None,
+        });
+        // BASE has no Compass; this one has no MapNavi either.
+        let no_mapnavi = without("mapnavi").for_scenario(&sets).unwrap();
+        assert_eq!(
+            no_mapnavi.names(),
+            [
+                "driver", "avoid", "camera", "compass", "mapnavi", "composer"
+            ]
+        );
+        let filled: Vec<(Role, Option<u8>, bool)> = no_mapnavi.process[3..5]
+            .iter()
+            .map(|p| (p.role, p.module, p.command.is_empty()))
+            .collect();
+        assert_eq!(
+            filled,
+            [(Role::Module, Some(1), true), (Role::Module, Some(2), true)]
+        );
+        let slots: Vec<u8> = no_mapnavi
+            .module_policies()
+            .iter()
+            .map(|p| p.module.0)
+            .collect();
+        assert_eq!(slots, [0, 5, 1, 2]);
+        // BASE itself (no Compass) is filled in the same way.
+        let base = Launch::parse_named(BASE, "test.toml").unwrap();
+        assert_eq!(
+            base.for_scenario(&ModuleSets::paper()).unwrap().names(),
+            ["driver", "avoid", "mapnavi", "compass", "composer"]
+        );
+        // Avoid is not filled in: a launch without it is refused before any scenario.
+        check_refused(
+            &BASE.replace("role = \"avoid\"", "role = \"compass\""),
+            "test.toml: no process has role avoid",
+        );
     }
 
     #[test]

@@ -112,7 +112,8 @@ use crate::bounds::{
     OFFSET_CM, START_HEADING_DEG,
 };
 use crate::drawing::{
-    DrawingError, DrawingOptions, MapLayout, NoCell, Obstacle, ObstaclePlace, parse_drawing, quoted,
+    CharName, DrawingError, DrawingOptions, MapLayout, NoCell, Obstacle, ObstaclePlace,
+    parse_drawing, quoted,
 };
 use crate::graph::{GraphMap, MIN_PATH, PathError};
 use crate::obstacle::{self, ObstacleError, ObstacleErrorKind};
@@ -654,18 +655,14 @@ pub(crate) fn from_toml_str(
     origin: &str,
     base_dir: Option<&Path>,
 ) -> Result<Scenario, ScenarioError> {
-    let file: ScenarioFile = toml::from_str(source).map_err(|error| {
-        let (line, column) = error
-            .span()
-            .map(|span| line_and_column(source, span.start))
-            .unwrap_or((1, 1));
-        ScenarioError::Toml {
-            origin: origin.to_owned(),
-            line,
-            column,
-            message: error.message().trim_end().to_owned(),
-        }
-    })?;
+    if let Some(error) = control_character(source, origin) {
+        return Err(error);
+    }
+    if let Some(error) = section_not_a_table(source, origin) {
+        return Err(error);
+    }
+    let file: ScenarioFile =
+        toml::from_str(source).map_err(|error| toml_error(source, origin, &error))?;
     // A value at fault, at the line and column where the file writes it (if it does).
     let invalid = |key: &'static str, message: String| ScenarioError::Invalid {
         origin: origin.to_owned(),
@@ -673,6 +670,28 @@ pub(crate) fn from_toml_str(
         key: key.to_owned(),
         message,
     };
+    // The name and description are printed as they are (summaries, `pfnav scenarios`, the
+    // record): a control character in them (an escape sequence, a NUL, which TOML lets a string
+    // write as `\u001b`) would act on the terminal instead of printing. A description may run
+    // over lines and hold tabs.
+    for (key, text, allowed) in [
+        ("name", file.name.as_deref().unwrap_or(""), &[][..]),
+        ("description", file.description.as_str(), &['\n', '\t'][..]),
+    ] {
+        if let Some(c) = text
+            .chars()
+            .find(|c| c.is_control() && !allowed.contains(c))
+        {
+            return Err(invalid(
+                key,
+                format!(
+                    "{key} holds {}, a control character: it is printed as it is, so it must \
+                     print as itself",
+                    CharName(c)
+                ),
+            ));
+        }
+    }
     let refused = |(key, message): bounds::Refusal| invalid(key, message);
     let bounded = |key: &'static str, bound: Bound, value: f64| {
         bound
@@ -809,7 +828,18 @@ pub(crate) fn from_toml_str(
             };
             let path = base_dir.join(relative);
             drawing_origin = path.display().to_string();
-            read_drawing(&path, &options)?
+            // A file that cannot be read at all is the scenario's fault, at its drawing_file;
+            // a fault inside the drawing file is named at its own line.
+            read_drawing(&path, &options).map_err(|error| match error {
+                ScenarioError::Read { path, error } => invalid(
+                    "drawing_file",
+                    format!("drawing_file: cannot read {path}: {error}"),
+                ),
+                ScenarioError::TooLarge { .. } => {
+                    invalid("drawing_file", format!("drawing_file: {error}"))
+                }
+                other => other,
+            })?
         }
         (Some(_), Some(_)) => {
             return Err(invalid(
@@ -1002,6 +1032,194 @@ pub(crate) fn from_toml_str(
         error,
     })?;
     Ok(scenario)
+}
+
+/// The sections a scenario writes as one table each (`[robot]`), dotted.
+const TABLE_KEYS: [&str; 10] = [
+    "start",
+    "robot",
+    "noise",
+    "modules",
+    "modules.avoid",
+    "modules.compass",
+    "modules.mapnavi",
+    "composer",
+    "mission",
+    "mission.active",
+];
+
+/// The names `composer.mean` takes, for the message of a value of another type (the TOML
+/// deserializer of an enumeration only says "wanted string or table").
+const MEAN_NAMES: &str = "\"linear\" or \"circular\"";
+
+/// A control character TOML allows nowhere in a file, not in a string nor in a comment (every
+/// one but tab, and a carriage return that ends a line), refused at its line and column with
+/// the key whose value holds it. The TOML parser's own message ("invalid multi-line literal
+/// string", "invalid basic string") says neither which character nor which key.
+fn control_character(source: &str, origin: &str) -> Option<ScenarioError> {
+    let bytes = source.as_bytes();
+    let forbidden = |(i, c): &(usize, char)| match *c {
+        '\t' | '\n' => false,
+        '\r' => bytes.get(i + 1) != Some(&b'\n'),
+        c => c < ' ' || c == '\u{7f}',
+    };
+    let (offset, c) = source.char_indices().find(forbidden)?;
+    // Each such character is one byte: with spaces in their place the text keeps its offsets
+    // and parses (if nothing else is wrong), so the key at the offset can be found.
+    let blanked: String = source
+        .char_indices()
+        .map(|ic| if forbidden(&ic) { ' ' } else { ic.1 })
+        .collect();
+    let key = key_at(&blanked, offset).map(|(key, _)| key);
+    let rule = "a control character: TOML allows none in a file but tab, not even in a string \
+                or a comment (delete it)";
+    Some(ScenarioError::Invalid {
+        origin: origin.to_owned(),
+        at: Some(line_and_column(source, offset)),
+        key: key.clone().unwrap_or_default(),
+        message: match key {
+            Some(key) => format!("{key} holds {}, {rule}", CharName(c)),
+            None => format!("{} is {rule}", CharName(c)),
+        },
+    })
+}
+
+/// A section ([`TABLE_KEYS`]) written as something else than one table, at its value. Refused
+/// before the sections are read: serde reads a struct from an array too, field by field in
+/// order (`noise = [1, 2]` would set `psd_sd_cm` and `compass_sd_deg`), and for other values
+/// says only what the first field wanted (`[[robot]]`: "invalid type: map, expected f64").
+fn section_not_a_table(source: &str, origin: &str) -> Option<ScenarioError> {
+    let document = toml::de::DeTable::parse(source).ok()?;
+    TABLE_KEYS.iter().find_map(|&key| {
+        let mut table = document.get_ref();
+        let mut parts = key.split('.').peekable();
+        while let Some(part) = parts.next() {
+            let (_, value) = table
+                .iter()
+                .find(|(name, _)| name.get_ref().as_ref() == part)?;
+            match value.get_ref() {
+                toml::de::DeValue::Table(inner) => table = inner,
+                other if parts.peek().is_none() => {
+                    return Some(ScenarioError::Invalid {
+                        origin: origin.to_owned(),
+                        at: Some(line_and_column(source, value.span().start)),
+                        key: key.to_owned(),
+                        message: format!(
+                            "{key} is {}: it must be one table, written [{key}] with its keys on \
+                             the lines below it",
+                            value_kind(other)
+                        ),
+                    });
+                }
+                // A parent that is not a table is reported as its own key.
+                _ => return None,
+            }
+        }
+        None
+    })
+}
+
+/// A TOML syntax or type error, at its line and column, naming the key it is about when the
+/// text parses far enough to tell: `composer.mean is an integer: expected "linear" or
+/// "circular"`, `modules.avoid.reaction_cm: invalid type: ...`.
+fn toml_error(source: &str, origin: &str, error: &toml::de::Error) -> ScenarioError {
+    let offset = error.span().map(|span| span.start);
+    let (line, column) = offset.map_or((1, 1), |offset| line_and_column(source, offset));
+    let message = error.message().trim_end();
+    let message = match offset.and_then(|offset| key_at(source, offset)) {
+        None => message.to_owned(),
+        Some((key, kind)) => {
+            if message.starts_with("unknown field") {
+                // The key is the stranger; the table it stands in is what the message lists.
+                match key.rsplit_once('.') {
+                    Some((table, _)) => format!("{table}: {message}"),
+                    None => message.to_owned(),
+                }
+            } else if message == "wanted string or table" {
+                let expected = if key == "composer.mean" {
+                    MEAN_NAMES
+                } else {
+                    "a string"
+                };
+                format!("{key} is {kind}: expected {expected}")
+            } else {
+                format!("{key}: {message}")
+            }
+        }
+    };
+    ScenarioError::Toml {
+        origin: origin.to_owned(),
+        line,
+        column,
+        message,
+    }
+}
+
+/// The dotted key (`modules.avoid.reaction_cm`; an array's entries add no index) whose name or
+/// value spans byte `offset` of `source`, the innermost one, and what kind of value it has
+/// (`an integer`, `a table`, ...); `None` when the text does not parse or no key spans it.
+fn key_at(source: &str, offset: usize) -> Option<(String, &'static str)> {
+    let document = toml::de::DeTable::parse(source).ok()?;
+    let mut found = None;
+    find_key(document.get_ref(), offset, "", &mut found);
+    found
+}
+
+/// What kind of value `value` is, as a message says it: `an integer`, `an array of tables`.
+fn value_kind(value: &toml::de::DeValue<'_>) -> &'static str {
+    use toml::de::DeValue;
+    match value {
+        DeValue::String(_) => "a string",
+        DeValue::Integer(_) => "an integer",
+        DeValue::Float(_) => "a float",
+        DeValue::Boolean(_) => "a boolean",
+        DeValue::Datetime(_) => "a date or time",
+        DeValue::Table(_) => "a table",
+        DeValue::Array(items)
+            if !items.is_empty()
+                && items
+                    .iter()
+                    .all(|item| matches!(item.get_ref(), DeValue::Table(_))) =>
+        {
+            "an array of tables"
+        }
+        DeValue::Array(_) => "an array",
+    }
+}
+
+/// [`key_at`] within `table`, whose keys are under `prefix`.
+fn find_key(
+    table: &toml::de::DeTable<'_>,
+    offset: usize,
+    prefix: &str,
+    found: &mut Option<(String, &'static str)>,
+) {
+    use toml::de::DeValue;
+    let spans = |span: std::ops::Range<usize>| {
+        span.start <= offset && offset < span.end.max(span.start + 1)
+    };
+    for (key, value) in table {
+        let name = key.get_ref().as_ref();
+        let dotted = if prefix.is_empty() {
+            name.to_owned()
+        } else {
+            format!("{prefix}.{name}")
+        };
+        if spans(key.span()) || spans(value.span()) {
+            *found = Some((dotted.clone(), value_kind(value.get_ref())));
+        }
+        match value.get_ref() {
+            DeValue::Table(inner) => find_key(inner, offset, &dotted, found),
+            DeValue::Array(items) => {
+                for item in items {
+                    if let DeValue::Table(inner) = item.get_ref() {
+                        find_key(inner, offset, &dotted, found);
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
 }
 
 /// 1-based line and column of the value of `key` (dotted: `noise.psd_sd_cm`) where `source`
@@ -1282,30 +1500,33 @@ drawing = '''
             ),
             (
                 with("[modules.avoid]\nreaktion_cm = 50"),
-                "test.toml: line 9, column 1: unknown field `reaktion_cm`, expected one of",
+                "test.toml: line 9, column 1: modules.avoid: unknown field `reaktion_cm`, expected \
+                 one of",
             ),
             (
                 with("[modules.avoidance]\nreaction_cm = 50"),
-                "test.toml: line 8, column 10: unknown field `avoidance`, expected one of \
+                "test.toml: line 8, column 10: modules: unknown field `avoidance`, expected one of \
                  `avoid`, `compass`, `mapnavi`",
             ),
             (
                 with("[composer]\nmethod = \"sa\""),
-                "test.toml: line 9, column 1: unknown field `method`, expected one of `lambda`, \
-                 `k_v`, `k_omega`, `max_speed_cm_s`, `max_turn_rad_s`, `mean`",
+                "test.toml: line 9, column 1: composer: unknown field `method`, expected one of \
+                 `lambda`, `k_v`, `k_omega`, `max_speed_cm_s`, `max_turn_rad_s`, `mean`",
             ),
             (
                 with("[modules.avoid]\nreaction_cm = \"far\""),
-                "test.toml: line 9, column 15: invalid type: string \"far\", expected f64",
+                "test.toml: line 9, column 15: modules.avoid.reaction_cm: invalid type: string \
+                 \"far\", expected f64",
             ),
             (
                 with("[modules.avoid]\nmemory_ticks = 1.5"),
-                "test.toml: line 9, column 16: invalid type: floating point `1.5`, expected u64",
+                "test.toml: line 9, column 16: modules.avoid.memory_ticks: invalid type: floating \
+                 point `1.5`, expected u64",
             ),
             (
                 with("[composer]\nmean = \"median\""),
-                "test.toml: line 9, column 8: unknown variant `median`, expected `linear` or \
-                 `circular`",
+                "test.toml: line 9, column 8: composer.mean: unknown variant `median`, expected \
+                 `linear` or `circular`",
             ),
             (
                 with("[modules.avoid]\nrotate_enter_front_cm = 4"),
@@ -1478,12 +1699,104 @@ drawing = '''
             ),
             (
                 "max_steps = -3\n".to_owned(),
-                "test.toml: line 1, column 13: invalid value: integer `-3`, expected u64",
+                "test.toml: line 1, column 13: max_steps: invalid value: integer `-3`, expected u64",
+            ),
+            // A control character in the file: TOML's own message ("invalid multi-line literal
+            // string") named neither the character nor the key.
+            (
+                SMALL_BODY.replace("1S---2\n     |", "1S---2\n     |\u{1}"),
+                "test.toml: line 4, column 7: drawing holds U+0001, a control character: TOML \
+                 allows none in a file but tab, not even in a string or a comment (delete it)",
+            ),
+            (
+                with("name = \"a\u{1b}[31mred\""),
+                "test.toml: line 1, column 10: name holds U+001B (escape), a control character: \
+                 TOML allows none in a file but tab, not even in a string or a comment (delete \
+                 it)",
+            ),
+            (
+                with("name = \"a\u{0}b\""),
+                "test.toml: line 1, column 10: name holds U+0000 (null), a control character: \
+                 TOML allows none in a file but tab, not even in a string or a comment (delete \
+                 it)",
+            ),
+            (
+                with("# a comment \u{7}\nname = \"x\""),
+                "test.toml: line 1, column 13: U+0007 (bell) is a control character: TOML allows \
+                 none in a file but tab, not even in a string or a comment (delete it)",
+            ),
+            // ... and one a TOML string writes as an escape: the name is printed as it is.
+            (
+                with("name = \"a\\u001b[31mred\""),
+                "test.toml: line 1, column 8: name holds U+001B (escape), a control character: \
+                 it is printed as it is, so it must print as itself",
+            ),
+            (
+                with("name = \"a\\u0000b\""),
+                "test.toml: line 1, column 8: name holds U+0000 (null), a control character: it \
+                 is printed as it is, so it must print as itself",
+            ),
+            (
+                with("description = \"two\\nlines\\u0085\""),
+                "test.toml: line 1, column 15: description holds U+0085 (next line), a control \
+                 character: it is printed as it is, so it must print as itself",
+            ),
+            // A section of another type than a table: the message named neither the key nor
+            // the type it must have ("invalid type: map, expected f64", "expected struct
+            // ModuleParams").
+            (
+                format!("{SMALL_BODY}[[robot]]\nradius_cm = 10\n"),
+                "test.toml: line 8, column 1: robot is an array of tables: it must be one table, \
+                 written [robot] with its keys on the lines below it",
+            ),
+            (
+                with("modules = 5"),
+                "test.toml: line 1, column 11: modules is an integer: it must be one table, \
+                 written [modules] with its keys on the lines below it",
+            ),
+            (
+                with("noise = [1, 2]"),
+                "test.toml: line 1, column 9: noise is an array: it must be one table, written \
+                 [noise] with its keys on the lines below it",
+            ),
+            // An enumeration given another type: "wanted string or table" alone.
+            (
+                format!("{SMALL_BODY}[composer]\nmean = 7\n"),
+                "test.toml: line 9, column 8: composer.mean is an integer: expected \"linear\" \
+                 or \"circular\"",
+            ),
+            (
+                with("robot = { radius_cm = true }"),
+                "test.toml: line 1, column 23: robot.radius_cm: invalid type: boolean `true`, \
+                 expected f64",
             ),
         ];
         for (source, expected) in cases {
             assert_eq!(refusal(&source), expected, "source:\n{source}");
         }
+        // The names the mean's message lists are the ones it takes.
+        for name in ["linear", "circular"] {
+            assert!(MEAN_NAMES.contains(&format!("\"{name}\"")));
+            let source = format!("{SMALL_BODY}[composer]\nmean = \"{name}\"\n");
+            assert_eq!(refusal(&source), "accepted", "{name}");
+        }
+        assert!(
+            refusal(&format!("{SMALL_BODY}[composer]\nmean = \"x\"\n"))
+                .ends_with("expected `linear` or `circular`")
+        );
+        // A drawing file that cannot be read: at the scenario's drawing_file.
+        let missing = from_toml_str(
+            "path = [\"1\", \"2\"]\ndrawing_file = \"no-such.map\"\n",
+            "test.toml",
+            Some(Path::new("/nonexistent-pfnav-dir")),
+        )
+        .unwrap_err()
+        .to_string();
+        assert_eq!(
+            missing,
+            "test.toml: line 2, column 16: drawing_file: cannot read \
+             /nonexistent-pfnav-dir/no-such.map: No such file or directory (os error 2)"
+        );
     }
 
     /// Every value `pfnav run` refused while `map check` said valid (issue 15), every absurd
@@ -1727,8 +2040,9 @@ drawing = '''
         assert_eq!(
             load(&scenario).unwrap_err().to_string(),
             format!(
-                "{}: the file has 1048577 bytes: a scenario or drawing file is at most 1048576 \
-                 bytes (1 MiB)",
+                "{}: line 2, column 16: drawing_file: {}: the file has 1048577 bytes: a scenario \
+                 or drawing file is at most 1048576 bytes (1 MiB)",
+                scenario,
                 dir.join("big.map").display()
             )
         );
@@ -1991,20 +2305,20 @@ drawing = '''
             ),
             (
                 "[[obstacles]]\nline = 3\ncolumn = 5\nsize_cm = [20, 20, 20]\n",
-                "test.toml: line 8, column 11: invalid length 3, expected a square's side in cm \
+                "test.toml: line 8, column 11: obstacles.size_cm: invalid length 3, expected a square's side in cm \
                  (20) or [width, height] in cm ([30, 20])"
                     .to_owned(),
             ),
             (
                 "[[obstacles]]\nline = 3\ncolumn = 5\nsize_cm = \"big\"\n",
-                "test.toml: line 8, column 11: invalid type: string \"big\", expected a square's \
+                "test.toml: line 8, column 11: obstacles.size_cm: invalid type: string \"big\", expected a square's \
                  side in cm (20) or [width, height] in cm ([30, 20])"
                     .to_owned(),
             ),
             (
                 "[[obstacles]]\nline = 3\ncolumn = 5\ncolour = 1\n",
-                "test.toml: line 8, column 1: unknown field `colour`, expected one of `line`, \
-                 `column`, `at`, `offset_cm`, `size_cm`"
+                "test.toml: line 8, column 1: obstacles: unknown field `colour`, expected one of \
+                 `line`, `column`, `at`, `offset_cm`, `size_cm`"
                     .to_owned(),
             ),
             (
@@ -2334,7 +2648,8 @@ arrival = []
         // An unknown state is the parser's refusal, at its key.
         let unknown = with("[mission.active]\nmoving = [\"avoid\"]\n");
         assert!(
-            unknown.starts_with("test.toml: line 9, column 1: unknown field `moving`"),
+            unknown
+                .starts_with("test.toml: line 9, column 1: mission.active: unknown field `moving`"),
             "{unknown}"
         );
     }

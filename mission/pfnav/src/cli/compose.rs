@@ -21,8 +21,8 @@ pub struct ComposeArgs {
     #[arg(long, value_enum, default_value_t = DefuzzArg::Badd)]
     pub defuzz: DefuzzArg,
 
-    /// BADD's exponent λ (dimensionless, ≥ 0): the larger, the more the maximum of F* dominates.
-    /// The paper uses 20. Ignored by mom.
+    /// BADD's exponent λ (dimensionless, 0 to 100, the bound of a scenario's `composer.lambda`):
+    /// the larger, the more the maximum of F* dominates. The paper uses 20. Ignored by mom.
     #[arg(long, default_value_t = Defuzz::PAPER_LAMBDA, value_name = "λ", allow_negative_numbers = true)]
     pub lambda: f64,
 
@@ -42,8 +42,8 @@ pub struct ComposeArgs {
     )]
     pub pf: Vec<String>,
 
-    /// One module's transform function: N comma-separated safe distances ≥ 0 (cm), grid order
-    /// as for --pf. Give none, or exactly one per --pf. Without --tf there is no speed cap: G*
+    /// One module's transform function: N comma-separated safe distances, 0 to 1000 cm (the
+    /// bound of a scenario's module distances), grid order as for --pf. Give none, or exactly one per --pf. Without --tf there is no speed cap: G*
     /// and φ are reported as none (null in JSON) and v = 0.
     #[arg(long = "tf", value_name = "V,V,...", allow_hyphen_values = true)]
     pub tf: Vec<String>,
@@ -155,17 +155,17 @@ pub enum ComposeArgsError {
         /// The value given.
         value: f64,
     },
-    /// A TF value that is negative, infinite or NaN.
-    #[error(
-        "--tf #{module}, value {position}: {value} is not a finite number ≥ 0 (a TF is a safe distance in cm)"
-    )]
+    /// A TF value outside the bound of a module's distance in a scenario
+    /// ([`map::bounds::PARAM_DISTANCE_CM`], which bounds every `tf_cm` row and so every TF a
+    /// module sends), refused in the scenario loader's form.
+    #[error("--tf #{module}, value {position} {problem}")]
     TfOutOfRange {
         /// Which --tf.
         module: usize,
         /// Which value in its list.
         position: usize,
-        /// The value given.
-        value: f64,
+        /// What is wrong with it, as [`map::bounds::Bound::check`] says it.
+        problem: String,
     },
     /// A list whose length is not a supported grid size.
     #[error("{arg} #{module}: {source}")]
@@ -213,11 +213,12 @@ pub enum ComposeArgsError {
         /// How many modules there are.
         modules: usize,
     },
-    /// A λ that is negative, infinite or NaN.
-    #[error("--lambda {value}: λ must be a finite number ≥ 0")]
+    /// A λ outside the bound a scenario's `composer.lambda` has ([`map::bounds::LAMBDA`]),
+    /// refused in the scenario loader's form: the option, the value, the bound.
+    #[error("--lambda {problem}")]
     Lambda {
-        /// The value given.
-        value: f64,
+        /// What is wrong with it, as [`map::bounds::Bound::check`] says it.
+        problem: String,
     },
 }
 
@@ -238,11 +239,12 @@ pub struct ComposeRequest {
 
 impl ComposeRequest {
     /// Validates `args`: every value a number in range, every list of one supported length,
-    /// one --tf per --pf or none, claims naming modules, λ ≥ 0.
+    /// one --tf per --pf or none, claims naming modules, λ within the bound a scenario's
+    /// `composer.lambda` has (the calculator accepts what a run accepts, and nothing else).
     pub fn from_args(args: &ComposeArgs) -> Result<Self, ComposeArgsError> {
-        if !(args.lambda.is_finite() && args.lambda >= 0.0) {
-            return Err(ComposeArgsError::Lambda { value: args.lambda });
-        }
+        map::bounds::LAMBDA
+            .check(args.lambda)
+            .map_err(|problem| ComposeArgsError::Lambda { problem })?;
         if args.pf.len() > MAX_MODULES {
             return Err(ComposeArgsError::TooManyModules {
                 count: args.pf.len(),
@@ -289,16 +291,14 @@ impl ComposeRequest {
             }
         }
         for (k, list) in tf.iter().enumerate() {
-            if let Some((i, &value)) = list
-                .iter()
-                .enumerate()
-                .find(|(_, v)| !(v.is_finite() && **v >= 0.0))
-            {
-                return Err(ComposeArgsError::TfOutOfRange {
-                    module: k + 1,
-                    position: i + 1,
-                    value,
-                });
+            for (i, &value) in list.iter().enumerate() {
+                map::bounds::PARAM_DISTANCE_CM
+                    .check(value)
+                    .map_err(|problem| ComposeArgsError::TfOutOfRange {
+                        module: k + 1,
+                        position: i + 1,
+                        problem,
+                    })?;
             }
         }
         let mut claims = vec![false; pf.len()];
@@ -715,14 +715,18 @@ mod tests {
     #[test]
     fn bad_input_is_refused_with_a_message_naming_the_argument() {
         // (arguments, the error message)
-        let cases: [(&[&str], &str); 10] = [
+        let cases: [(&[&str], &str); 14] = [
             (
                 &["--pf=0,0,0,0,0,0,0,0", "--pf=0,0,1.5,0,0,0,0,0"],
                 "--pf #2, value 3: 1.5 is outside [-1, 1]",
             ),
             (
                 &["--pf=0,0,0,0,0,0,0,0", "--tf=1,2,3,-4,5,6,7,8"],
-                "--tf #1, value 4: -4 is not a finite number ≥ 0 (a TF is a safe distance in cm)",
+                "--tf #1, value 4 is -4: it must be at least 0 cm",
+            ),
+            (
+                &["--pf=0,0,0,0", "--tf=1,1e300,1,1"],
+                "--tf #1, value 2 is 1e300: it must be at most 1000 cm",
             ),
             (
                 &["--pf=0,0,zero,0,0,0,0,0"],
@@ -755,7 +759,20 @@ mod tests {
             ),
             (
                 &["--pf=0,0,0,0", "--lambda", "-1"],
-                "--lambda -1: λ must be a finite number ≥ 0",
+                "--lambda is -1: it must be at least 0",
+            ),
+            // The bound of a scenario's composer.lambda, in the loader's words.
+            (
+                &["--pf=0,0,0,0", "--lambda", "1e308"],
+                "--lambda is 1e308: it must be at most 100",
+            ),
+            (
+                &["--pf=0,0,0,0", "--lambda", "inf"],
+                "--lambda is inf: it must be a number from 0 to 100",
+            ),
+            (
+                &["--pf=0,0,0,0", "--lambda", "NaN"],
+                "--lambda is NaN: it must be a number from 0 to 100",
             ),
         ];
         for (argv, message) in cases {

@@ -57,8 +57,8 @@ struct EchoArgs {
     /// Print each frame as one JSON object per line.
     #[arg(long)]
     json: bool,
-    /// Stop after N frames.
-    #[arg(long, value_name = "N")]
+    /// Stop after N frames (at least 1).
+    #[arg(long, value_name = "N", value_parser = parse_frames)]
     count: Option<u64>,
 }
 
@@ -72,15 +72,42 @@ struct HzArgs {
     topic: String,
     #[command(flatten)]
     run: RunArg,
-    /// Periods the statistics are taken over (the last N).
-    #[arg(long, value_name = "N", default_value_t = 100)]
+    /// Periods the statistics are taken over (the last N, at least 1).
+    #[arg(long, value_name = "N", default_value_t = 100, value_parser = parse_window)]
     window: usize,
-    /// Stop after N reports (one a second).
-    #[arg(long, value_name = "N")]
+    /// Stop after N reports (one a second, at least 1).
+    #[arg(long, value_name = "N", value_parser = parse_reports)]
     count: Option<u64>,
     /// Print each report as one JSON object per line.
     #[arg(long)]
     json: bool,
+}
+
+/// A count of at least 1 for an option counting `what`. 0 is refused rather than read as 1
+/// (the watch takes a frame before it looks at the count, and a window holds at least one
+/// period), so that what is printed is what was asked for.
+fn positive(text: &str, what: &str) -> Result<u64, String> {
+    match text.parse::<u64>() {
+        Ok(0) => Err(format!("it must be at least 1 (a number of {what})")),
+        Ok(count) => Ok(count),
+        Err(error) => Err(format!("not a number of {what}: {error}")),
+    }
+}
+
+/// Parses `topic echo --count`: frames to print, at least 1.
+fn parse_frames(text: &str) -> Result<u64, String> {
+    positive(text, "frames to print")
+}
+
+/// Parses `topic hz --count`: reports to print, at least 1.
+fn parse_reports(text: &str) -> Result<u64, String> {
+    positive(text, "reports to print")
+}
+
+/// Parses `topic hz --window`: periods the statistics are taken over, at least 1.
+fn parse_window(text: &str) -> Result<usize, String> {
+    let periods = positive(text, "periods")?;
+    usize::try_from(periods).map_err(|error| format!("too many periods: {error}"))
 }
 
 /// Runs `pfnav topic ...`.
@@ -198,4 +225,58 @@ fn hz(args: HzArgs) -> anyhow::Result<ExitCode> {
     })?;
     say_end(end, &run);
     Ok(ExitCode::SUCCESS)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Debug, Parser)]
+    struct TestCli {
+        #[command(flatten)]
+        args: TopicArgs,
+    }
+
+    /// The error clap gives for `argv`, its first line, or `ok` when it parses.
+    fn refusal(argv: &[&str]) -> String {
+        let argv = std::iter::once("topic").chain(argv.iter().copied());
+        match TestCli::try_parse_from(argv) {
+            Ok(_) => "ok".to_owned(),
+            Err(error) => error.to_string().lines().next().unwrap_or("").to_owned(),
+        }
+    }
+
+    /// A count or window of 0 is refused with the option and why, not taken as 1.
+    #[test]
+    fn a_count_or_window_of_zero_is_refused() {
+        let cases: [(&[&str], &str); 7] = [
+            (
+                &["echo", "sensors", "--count", "0"],
+                "error: invalid value '0' for '--count <N>': it must be at least 1 (a number of \
+                 frames to print)",
+            ),
+            (
+                &["hz", "sensors", "--window", "0"],
+                "error: invalid value '0' for '--window <N>': it must be at least 1 (a number of \
+                 periods)",
+            ),
+            (
+                &["hz", "sensors", "--count", "0"],
+                "error: invalid value '0' for '--count <N>': it must be at least 1 (a number of \
+                 reports to print)",
+            ),
+            (
+                &["hz", "sensors", "--window=-3"],
+                "error: invalid value '-3' for '--window <N>': not a number of periods: invalid \
+                 digit found in string",
+            ),
+            (&["echo", "sensors", "--count", "1"], "ok"),
+            (&["hz", "sensors", "--window", "1", "--count", "2"], "ok"),
+            (&["hz", "sensors"], "ok"),
+        ];
+        for (argv, expected) in cases {
+            assert_eq!(refusal(argv), expected, "{argv:?}");
+        }
+    }
 }

@@ -2359,6 +2359,7 @@ mod tests {
         expected.start_unix_ns = 6;
         expected.spin_us = DEFAULT_LOCKSTEP_SPIN_US;
         expected.wait_for_recorder = true;
+        expected.priority = 75;
         assert_eq!(driver, expected);
         let composer = of(Role::Composer, &options, start);
         assert_eq!(composer.modules, launch.module_policies());

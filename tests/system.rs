@@ -308,17 +308,6 @@ fn killed_modules_and_composer_are_restarted_and_the_robot_stays_safe() {
     assert!(shm_files_of(run["run_id"].as_str().unwrap()).is_empty());
 }
 
-fn files_of_runs_starting(prefix: &str) -> usize {
-    let prefix = format!("pfnav.{prefix}");
-    std::fs::read_dir("/dev/shm")
-        .map(|dir| {
-            dir.filter_map(|e| e.ok())
-                .filter(|e| e.file_name().to_string_lossy().starts_with(&prefix))
-                .count()
-        })
-        .unwrap_or(0)
-}
-
 fn wait_until(what: &str, timeout: Duration, mut done: impl FnMut() -> bool) {
     let deadline = Instant::now() + timeout;
     while !done() {
@@ -327,8 +316,10 @@ fn wait_until(what: &str, timeout: Duration, mut done: impl FnMut() -> bool) {
     }
 }
 
+/// A supervisor killed with SIGKILL mid-run takes its children down (their parent-death
+/// signal), and its janitor removes every file of the run within 2 s, without another run.
 #[test]
-fn a_killed_supervisor_takes_its_children_down_and_the_next_run_cleans_up() {
+fn a_killed_supervisor_takes_its_children_down_and_leaves_no_file_behind() {
     let mut guard = pfnav(&["run", "corridor", "--realtime", "--seed", "5"]);
     let supervisor = guard.0.as_ref().unwrap().id();
     // Run ids begin with the supervisor's pid.
@@ -342,24 +333,29 @@ fn a_killed_supervisor_takes_its_children_down_and_the_next_run_cleans_up() {
     wait_until("the five processes run", Duration::from_secs(30), || {
         children() == 5
     });
+    let run_id = procs::node_processes()
+        .into_iter()
+        .find(|n| n.run_id.starts_with(&run_prefix))
+        .unwrap()
+        .run_id;
+    assert!(!shm_files_of(&run_id).is_empty());
     let child = guard.0.as_mut().unwrap();
     child.kill().unwrap();
     child.wait().unwrap();
+    let killed = Instant::now();
     wait_until(
         "the children have died with their supervisor",
         Duration::from_secs(10),
         || children() == 0,
     );
-    assert!(
-        files_of_runs_starting(&run_prefix) > 0,
-        "a SIGKILLed run leaves its shared memory (nobody could clean it)"
-    );
-    let next = run_json(&["run", "small", "--lockstep"]);
-    assert_eq!(next["reached_goal"], true);
-    assert_eq!(
-        files_of_runs_starting(&run_prefix),
-        0,
-        "the next run removes what the crashed one left"
+    // The janitor polls every 50 ms and waits for the children; 2 s is its whole patience, and
+    // a loaded machine gets one more second.
+    wait_until("the run's files are gone", Duration::from_secs(3), || {
+        shm_files_of(&run_id).is_empty()
+    });
+    println!(
+        "the run's files were gone {:?} after the kill",
+        killed.elapsed()
     );
 }
 

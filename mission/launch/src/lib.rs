@@ -12,6 +12,7 @@
 
 pub mod control;
 pub mod introspect;
+pub mod janitor;
 pub mod launch;
 pub mod logs;
 pub mod node;

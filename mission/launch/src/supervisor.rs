@@ -605,6 +605,8 @@ pub fn supervise(
         eprintln!("pfnav: removed the shared memory of {cleaned} earlier run(s) that had crashed");
     }
     let run = RunId::fresh();
+    // First, while the run has no file and this process no descriptor of it.
+    crate::janitor::start(&run);
     let run_log = start_run_log(&run, "");
     tracing::info!(
         run = %run,
@@ -700,6 +702,7 @@ pub fn supervise_host(
     }
     clean_leftovers();
     let run = RunId::fresh();
+    crate::janitor::start(&run);
     let run_log = start_run_log(&run, &format!("host {host}: "));
     tracing::info!(run = %run, host = %host, scenario = %scenario.name, "host's part started");
     let result = supervise_part(&run, &host, scenario, launch, options);

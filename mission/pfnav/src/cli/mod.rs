@@ -76,6 +76,9 @@ enum Command {
     /// Internal: the peer process of a `pfnav bench` measurement.
     #[command(hide = true)]
     BenchPeer(bench::BenchPeerArgs),
+    /// Internal: removes a run's files when its supervisor dies without doing so.
+    #[command(hide = true)]
+    Janitor(launch::janitor::JanitorArgs),
 }
 
 /// Parses the command line, runs the subcommand, and turns an error into a message and exit 2.
@@ -108,6 +111,7 @@ pub fn main_with(registry: mission::registry::Registry) -> ExitCode {
         Command::Inspect(args) => inspect::run(args),
         Command::Export(args) => export::run(args),
         Command::BenchPeer(args) => bench::peer(args),
+        Command::Janitor(args) => launch::janitor::main(args),
     };
     match result {
         Ok(code) => code,

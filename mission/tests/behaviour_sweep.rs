@@ -10,8 +10,8 @@
 
 use map::scenario::{self, Scenario};
 use mission::engine::{Engine, RunMethod, RunOptions, RunSummary};
-use std::sync::Mutex;
-use std::thread;
+
+mod common;
 
 const METHODS: [RunMethod; 4] = [
     RunMethod::Pf,
@@ -82,31 +82,13 @@ fn every_builtin_scenario_arrives_safely_under_every_method_without_a_stall() {
             })
         })
         .collect();
-    let next = Mutex::new(0usize);
-    let results = Mutex::new(Vec::new());
-    let workers = thread::available_parallelism().map_or(2, usize::from);
-    thread::scope(|scope| {
-        for _ in 0..workers {
-            scope.spawn(|| {
-                loop {
-                    let index = {
-                        let mut next = next.lock().unwrap();
-                        let index = *next;
-                        *next += 1;
-                        index
-                    };
-                    let Some((scenario, method, seed)) = jobs.get(index) else {
-                        break;
-                    };
-                    let summary = run(scenario, *method, *seed);
-                    results.lock().unwrap().push((index, summary));
-                }
-            });
-        }
-    });
-    let mut results = results.into_inner().unwrap();
-    results.sort_by_key(|(index, _)| *index);
-    assert_eq!(results.len(), jobs.len());
+    let results: Vec<(usize, RunSummary)> =
+        common::in_parallel(&jobs, |(scenario, method, seed)| {
+            run(scenario, *method, *seed)
+        })
+        .into_iter()
+        .enumerate()
+        .collect();
 
     let mut failures = Vec::new();
     println!(

@@ -10,9 +10,9 @@
 
 use map::scenario::Scenario;
 use mission::engine::{Engine, RunMethod, RunOptions, RunSummary};
-use std::sync::Mutex;
-use std::thread;
 use std::time::Instant;
+
+mod common;
 
 // The least share of the runs, percent, that must reach the goal, clean and noisy: PF 98 %
 // clean and 95 % noisy, PF-MOM 95 %, PMF and SA 80 %. Measured on seeds 1-200 (1,600 runs):
@@ -91,45 +91,27 @@ fn pf_and_the_baselines_cross_random_worlds_without_touching_a_wall() {
     let jobs: Vec<(usize, RunMethod)> = (0..worlds.len())
         .flat_map(|world| METHODS.map(|method| (world, method)))
         .collect();
-    let next = Mutex::new(0usize);
-    let results = Mutex::new(Vec::new());
-    let workers = thread::available_parallelism().map_or(2, usize::from);
-    thread::scope(|scope| {
-        for _ in 0..workers {
-            scope.spawn(|| {
-                loop {
-                    let index = {
-                        let mut next = next.lock().unwrap();
-                        let index = *next;
-                        *next += 1;
-                        index
-                    };
-                    let Some(&(world, method)) = jobs.get(index) else {
-                        break;
-                    };
-                    let (seed, noisy, scenario) = &worlds[world];
-                    let options = RunOptions {
-                        method,
-                        seed: *seed,
-                        keep_trajectory: false,
-                    };
-                    let summary = Engine::new(scenario, options)
-                        .unwrap_or_else(|e| panic!("{} {method}: {e}", scenario.name))
-                        .run_to_end()
-                        .0;
-                    let run = Run {
-                        noisy: *noisy,
-                        method,
-                        summary,
-                    };
-                    results.lock().unwrap().push((index, run));
-                }
-            });
+    let workers = common::workers();
+    let results: Vec<(usize, Run)> = common::in_parallel(&jobs, |&(world, method)| {
+        let (seed, noisy, scenario) = &worlds[world];
+        let options = RunOptions {
+            method,
+            seed: *seed,
+            keep_trajectory: false,
+        };
+        let summary = Engine::new(scenario, options)
+            .unwrap_or_else(|e| panic!("{} {method}: {e}", scenario.name))
+            .run_to_end()
+            .0;
+        Run {
+            noisy: *noisy,
+            method,
+            summary,
         }
-    });
-    let mut results = results.into_inner().unwrap();
-    results.sort_by_key(|(index, _)| *index);
-    assert_eq!(results.len(), jobs.len());
+    })
+    .into_iter()
+    .enumerate()
+    .collect();
     let took = began.elapsed();
 
     let mut failures = Vec::new();

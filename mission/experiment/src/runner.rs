@@ -457,7 +457,8 @@ mod tests {
         let plain = run_trials(&small(), None, &[RunMethod::Pf], 2, 1, 1, |_, _| {}).unwrap();
         let trials = run_trials(&tuned, None, &[RunMethod::Pf], 2, 1, 1, |_, _| {}).unwrap();
         for (plain, tuned_trial) in plain.iter().zip(&trials) {
-            assert_ne!(plain.steps, tuned_trial.steps);
+            // Another trajectory: its length differs (its steps may not, on so short a route).
+            assert_ne!(plain.path_length_cm, tuned_trial.path_length_cm);
             let (engine, _) =
                 engine::run(&tuned, options(RunMethod::Pf, tuned_trial.seed, false)).unwrap();
             assert_eq!(tuned_trial.steps, engine.steps);

@@ -4,6 +4,7 @@
 //! supervisor (and with it, by the parent-death signal, its children) if a test fails midway.
 
 use serde_json::Value;
+use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 mod alloc;
@@ -357,6 +358,46 @@ fn a_killed_supervisor_takes_its_children_down_and_leaves_no_file_behind() {
         "the run's files were gone {:?} after the kill",
         killed.elapsed()
     );
+}
+
+/// `pfnav clean` removes the files of a run whose supervisor is gone (as a crash of the whole
+/// machine leaves them), in `/dev/shm` and in the user's root, and nothing else.
+#[test]
+fn pfnav_clean_removes_a_dead_runs_files_and_no_others() {
+    use std::os::unix::fs::{DirBuilderExt, PermissionsExt};
+    // A pid nobody has: the dead run's supervisor.
+    let dead = (1_000_000..4_000_000)
+        .rev()
+        // SAFETY: kill with signal 0 only asks whether the process exists.
+        .find(|&pid| unsafe { libc::kill(pid, 0) } != 0)
+        .expect("a free pid");
+    let run = format!("{dead}-00000000000000ab");
+    let root = state::ipc_root();
+    std::fs::DirBuilder::new()
+        .recursive(true)
+        .mode(0o700)
+        .create(root.join("nodes"))
+        .unwrap();
+    std::fs::set_permissions(&root, std::fs::Permissions::from_mode(0o700)).unwrap();
+    let shm = Path::new("/dev/shm").join(format!("pfnav.{run}.leftover.connection"));
+    let in_root = root.join(format!("pfnav.{run}.leftover.event"));
+    let other = Path::new("/dev/shm").join("pfnav-clean-test-not-a-run");
+    for file in [&shm, &in_root, &other] {
+        std::fs::write(file, b"").unwrap();
+    }
+    let output = pfnav(&["clean"]).wait_with_timeout(Duration::from_secs(30));
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    let _ = std::fs::remove_file(&other);
+    assert!(
+        output.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    assert!(
+        stdout.contains(&format!("removed run {run}: 2 files")),
+        "{stdout}"
+    );
+    assert!(!shm.exists() && !in_root.exists(), "{stdout}");
 }
 
 /// Runs killed with their whole process group at random moments of their first 400 ms (while

@@ -2258,11 +2258,19 @@ pub fn live_runs() -> Vec<RunId> {
 /// Removes what crashed earlier runs left in shared memory: every run whose supervisor (the pid
 /// its run id begins with) is gone. Returns how many runs were cleaned.
 pub(crate) fn clean_leftovers() -> usize {
+    dead_runs()
+        .iter()
+        .filter(|run| ipc::remove_run_resources(run).is_ok())
+        .count()
+}
+
+/// The runs of this user with files in shared memory whose supervisor is gone (a crash, a
+/// kill -9 of the whole run, the machine's), in id order.
+pub fn dead_runs() -> Vec<RunId> {
     ipc::runs_with_files()
         .into_iter()
         .filter(|run| supervisor_pid(run).is_some_and(|pid| !process_exists(pid)))
-        .filter(|run| ipc::remove_run_resources(run).is_ok())
-        .count()
+        .collect()
 }
 
 /// Sends `signal` to a child that has not been reaped (so its pid is still its own).

@@ -4,6 +4,7 @@ use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
 mod bench;
+mod clean;
 mod compose;
 mod experiment;
 mod export;
@@ -64,6 +65,8 @@ enum Command {
     Logs(logs::LogsArgs),
     /// End a running system as Ctrl-C would, through its supervisor.
     Stop(stop::StopArgs),
+    /// Remove what runs of yours left in shared memory after a crash (runs going are kept).
+    Clean(clean::CleanArgs),
     /// The runs going and their processes: pid, generation, state, ticks, misses, lateness.
     Ps(ps::PsArgs),
     /// A running system's topics: list them, echo their frames, measure their rate.
@@ -103,6 +106,7 @@ pub fn main_with(registry: mission::registry::Registry) -> ExitCode {
         Command::Restart(args) => restart::run(args),
         Command::Logs(args) => logs::run(args),
         Command::Stop(args) => stop::run(args),
+        Command::Clean(args) => clean::run(args),
         Command::Ps(args) => ps::run(args),
         Command::Topic(args) => topic::run(args),
         Command::Top(args) => top::run(args),

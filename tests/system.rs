@@ -387,7 +387,9 @@ fn pfnav_clean_removes_a_dead_runs_files_and_no_others() {
     }
     let output = pfnav(&["clean"]).wait_with_timeout(Duration::from_secs(30));
     let stdout = String::from_utf8_lossy(&output.stdout);
+    let kept = other.exists();
     let _ = std::fs::remove_file(&other);
+    assert!(kept, "pfnav clean removed {other:?}, which is no run's");
     assert!(
         output.status.success(),
         "{stdout}{}",

@@ -1,43 +1,16 @@
-//! The memory a drawing or scenario can make the loader take is bounded, whatever the input
-//! (issue 15): measured with a counting global allocator, in a test binary of its own so that no
-//! other test allocates meanwhile. The bounds are those stated in `map::bounds`.
+//! The memory a drawing or scenario can make the loader take is bounded, whatever the input:
+//! measured as the bytes the loading thread holds at the peak (allocation-counter). The bounds
+//! are those stated in `map::bounds`.
 
 use map::bounds::{MAX_DRAWING_COLUMNS, MAX_DRAWING_ROWS, MAX_FILE_BYTES};
 use map::drawing::{DrawingOptions, parse_drawing};
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
 
-/// The system allocator, counting the bytes held now and the most held since the last reset.
-struct Counting;
-
-static HELD: AtomicUsize = AtomicUsize::new(0);
-static PEAK: AtomicUsize = AtomicUsize::new(0);
-
-// SAFETY: forwards to the system allocator unchanged; only counts.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        let held = HELD.fetch_add(layout.size(), Ordering::Relaxed) + layout.size();
-        PEAK.fetch_max(held, Ordering::Relaxed);
-        // SAFETY: the caller's contract is the system allocator's.
-        unsafe { System.alloc(layout) }
-    }
-
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        HELD.fetch_sub(layout.size(), Ordering::Relaxed);
-        // SAFETY: as above.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
-#[global_allocator]
-static ALLOCATOR: Counting = Counting;
-
-/// The most bytes held beyond what was held before, while `work` ran.
+/// The most bytes held beyond what was held before, while `work` ran: this thread's
+/// allocations, counted by allocation-counter's global allocator.
 fn peak_of<T>(work: impl FnOnce() -> T) -> (T, usize) {
-    let before = HELD.load(Ordering::Relaxed);
-    PEAK.store(before, Ordering::Relaxed);
-    let result = work();
-    (result, PEAK.load(Ordering::Relaxed) - before)
+    let mut result = None;
+    let info = allocation_counter::measure(|| result = Some(work()));
+    (result.expect("work ran"), info.bytes_max as usize)
 }
 
 const MB: usize = 1 << 20;

@@ -1,6 +1,5 @@
 //! The memory a record makes its reader hold is bounded by its largest frame, not by the file:
-//! measured with a counting global allocator (the bytes held at the peak), in a test binary of
-//! its own so that no other test allocates meanwhile.
+//! measured as the bytes this thread holds at the peak (allocation-counter).
 //!
 //! A long real record (the ticks of an in-process run of `small`, written again and again into
 //! one record of 16 MB) is inspected, replayed and exported entry by entry from its file; a
@@ -13,41 +12,14 @@ use mission::engine::{Engine, RunMethod, RunOptions};
 use record::{
     EngineRecording, Inspector, McapExport, Reader, Record, RecordEntry, RecordError, Replayer,
 };
-use std::alloc::{GlobalAlloc, Layout, System};
 use std::path::Path;
-use std::sync::atomic::{AtomicUsize, Ordering};
 
-/// The system allocator, counting the bytes held now and the most held since the last reset.
-struct Counting;
-
-static HELD: AtomicUsize = AtomicUsize::new(0);
-static PEAK: AtomicUsize = AtomicUsize::new(0);
-
-// SAFETY: forwards to the system allocator unchanged; only counts.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        let held = HELD.fetch_add(layout.size(), Ordering::Relaxed) + layout.size();
-        PEAK.fetch_max(held, Ordering::Relaxed);
-        // SAFETY: the caller's contract is the system allocator's.
-        unsafe { System.alloc(layout) }
-    }
-
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        HELD.fetch_sub(layout.size(), Ordering::Relaxed);
-        // SAFETY: as above.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
-#[global_allocator]
-static ALLOCATOR: Counting = Counting;
-
-/// The most bytes held beyond what was held before, while `work` ran.
+/// The most bytes held beyond what was held before, while `work` ran: this thread's
+/// allocations, counted by allocation-counter's global allocator.
 fn peak_of<T>(work: impl FnOnce() -> T) -> (T, usize) {
-    let before = HELD.load(Ordering::Relaxed);
-    PEAK.store(before, Ordering::Relaxed);
-    let result = work();
-    (result, PEAK.load(Ordering::Relaxed).saturating_sub(before))
+    let mut result = None;
+    let info = allocation_counter::measure(|| result = Some(work()));
+    (result.expect("work ran"), info.bytes_max as usize)
 }
 
 const MB: usize = 1 << 20;

@@ -73,7 +73,7 @@
 //! the body's path straight ahead is blocked within [`AvoidConfig::reaction_cm`], or Eq. 16 forbids
 //! the front.
 
-use crate::perception::{EchoMemory, EchoParams, MEMORY_POINTS, Point};
+use crate::perception::{EchoMemory, EchoParams, MEMORY_POINTS, Point, finite_or_zero};
 use crate::{
     AngularProfile, Behaviour, ConfigError, ModuleInput, ResetLatch, increasing, non_negative,
     sanitise,
@@ -701,10 +701,6 @@ fn median(values: impl Iterator<Item = f64>) -> f64 {
         n if n % 2 == 1 => sorted[n / 2],
         n => (sorted[n / 2 - 1] + sorted[n / 2]) / 2.0,
     }
-}
-
-fn finite_or_zero(value: f64) -> f64 {
-    if value.is_finite() { value } else { 0.0 }
 }
 
 /// What Avoid derives from one tick's PSD ranges.

@@ -28,7 +28,8 @@ pub struct EchoParams {
     pub fuse_max_echoes: usize,
 }
 
-fn finite_or_zero(value: f64) -> f64 {
+/// A motor velocity as the memory reads it: a value that is no number moves nothing.
+pub(crate) fn finite_or_zero(value: f64) -> f64 {
     if value.is_finite() { value } else { 0.0 }
 }
 

@@ -449,6 +449,79 @@ fn runs_killed_while_they_start_never_keep_the_next_from_running() {
 }
 
 #[test]
+fn a_soak_under_random_kills_restarts_every_process_and_nothing_unsafe_or_left_grows() {
+    let output = pfnav(&[
+        "soak",
+        "small",
+        "--duration",
+        "20s",
+        "--chaos-every",
+        "1500ms",
+        "--seed",
+        "3",
+        "--json",
+    ])
+    .wait_with_timeout(Duration::from_secs(180));
+    let report: Value = serde_json::from_slice(&output.stdout).unwrap_or_else(|e| {
+        panic!(
+            "pfnav soak printed no report ({e}); status {}, stderr:\n{}",
+            output.status,
+            String::from_utf8_lossy(&output.stderr)
+        )
+    });
+    let count = |key: &str| {
+        report[key]
+            .as_i64()
+            .unwrap_or_else(|| panic!("{key}: {report}"))
+    };
+    let missions = count("missions");
+    assert!(missions >= 1, "{report}");
+    assert_eq!(count("goals"), missions, "{report}");
+    assert_eq!(count("unsafe_commands"), 0, "{report}");
+    assert_eq!(count("collisions"), 0, "{report}");
+    assert_eq!(count("leftover_files"), 0, "{report}");
+    assert!(count("fd_growth") <= 0, "{report}");
+    assert!(
+        report["rss_growth_pct"].as_f64().unwrap() < 10.0,
+        "{report}"
+    );
+    // Kills come every 0.75-2.25 s from 3 s into the soak; one in the last moments of a mission
+    // may find the run ending, so each mission may leave one kill without its restart.
+    let kills = count("kills");
+    assert!(kills >= 5, "{report}");
+    assert!(count("restarts") >= kills - missions, "{report}");
+    let killed: std::collections::BTreeSet<&str> = report["mission_list"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .flat_map(|m| m["kills"].as_object().unwrap().keys())
+        .map(String::as_str)
+        .collect();
+    assert!(killed.len() >= 2, "kills fell on {killed:?} only: {report}");
+    assert!(!killed.contains("driver"), "{report}");
+    let roles: Vec<&str> = report["processes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p["role"].as_str().unwrap())
+        .collect();
+    for role in [
+        "supervisor",
+        "driver",
+        "avoid",
+        "composer",
+        "recorder",
+        "foxglove",
+    ] {
+        assert!(roles.contains(&role), "{role} was never seen: {report}");
+    }
+    // /dev/shm is shared with the tests running beside this one, so its count can move: the
+    // exit status says whether the report met its targets, whatever they were.
+    let expected = if report["targets_met"] == true { 0 } else { 1 };
+    assert_eq!(output.status.code(), Some(expected), "{report}");
+}
+
+#[test]
 fn a_lockstep_run_recorded_through_composer_kills_replays_bit_for_bit() {
     let dir = std::env::temp_dir().join(format!("pfnav-record-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();

@@ -17,6 +17,7 @@ mod ps;
 mod replay;
 pub mod restart;
 mod run;
+mod soak;
 mod stop;
 mod top;
 mod topic;
@@ -65,6 +66,8 @@ enum Command {
     Logs(logs::LogsArgs),
     /// End a running system as Ctrl-C would, through its supervisor.
     Stop(stop::StopArgs),
+    /// Real-time missions back to back under random kills: restarts, safety, goals, growth.
+    Soak(soak::SoakArgs),
     /// Remove what runs of yours left in shared memory after a crash (runs going are kept).
     Clean(clean::CleanArgs),
     /// The runs going and their processes: pid, generation, state, ticks, misses, lateness.
@@ -107,6 +110,7 @@ pub fn main_with(registry: mission::registry::Registry) -> ExitCode {
         Command::Logs(args) => logs::run(args),
         Command::Stop(args) => stop::run(args),
         Command::Clean(args) => clean::run(args),
+        Command::Soak(args) => soak::run(args),
         Command::Ps(args) => ps::run(args),
         Command::Topic(args) => topic::run(args),
         Command::Top(args) => top::run(args),

@@ -6,7 +6,7 @@
 
 use super::entry::{Entry, TickEntry};
 use super::format::{RecordError, RecordWriter};
-use super::reader::{Ending, Record};
+use super::reader::{Ending, Reader};
 use super::wire::{DropRecord, EndRecord, RecordEntry, RecordHeader};
 use composer::TickComposer;
 use crossbeam_queue::ArrayQueue;
@@ -73,18 +73,25 @@ impl Recorder {
     /// after its last whole entry, then appends. A complete record (with its end entry) is
     /// refused. Returns the recorder and the record's header.
     pub fn append(path: &Path, capacity: usize) -> Result<(Self, RecordHeader), RecordError> {
-        let (writer, record) = open_append(path)?;
-        Ok((Self::start(writer, capacity)?, record.header))
+        let (writer, header) = open_append(path, |_| {})?;
+        Ok((Self::start(writer, capacity)?, header))
     }
 }
 
-/// Opens the record at `path` that a killed writer left cut short, to continue it: reads what
-/// it holds (returned, so that the new writer knows what is written), drops the cut tail after
-/// its last whole entry and positions the writer at the end. A complete record (with its end
-/// entry) is refused.
-pub fn open_append(path: &Path) -> Result<(RecordWriter<BufWriter<File>>, Record), RecordError> {
-    let record = Record::read(path)?;
-    let valid = match record.ending {
+/// Opens the record at `path` that a killed writer left cut short, to continue it: reads it
+/// through once as a stream (memory for one entry, whatever its length), showing `visit` every
+/// whole entry (so that the new writer knows what is written), drops the cut tail after its
+/// last whole entry and positions the writer at the end. Returns the writer and the record's
+/// header. A complete record (with its end entry) is refused.
+pub fn open_append(
+    path: &Path,
+    mut visit: impl FnMut(&RecordEntry),
+) -> Result<(RecordWriter<BufWriter<File>>, RecordHeader), RecordError> {
+    let mut reader = Reader::open(path)?;
+    while let Some(entry) = reader.next_entry()? {
+        visit(&entry);
+    }
+    let valid = match reader.ending().expect("set when next_entry returns None") {
         Ending::Cut { valid_bytes, .. } => valid_bytes,
         Ending::Complete => {
             return Err(RecordError::Io(std::io::Error::other(
@@ -92,10 +99,12 @@ pub fn open_append(path: &Path) -> Result<(RecordWriter<BufWriter<File>>, Record
             )));
         }
     };
+    let header = reader.header().clone();
+    drop(reader);
     let mut file = std::fs::OpenOptions::new().write(true).open(path)?;
     file.set_len(valid)?;
     std::io::Seek::seek(&mut file, std::io::SeekFrom::End(0))?;
-    Ok((RecordWriter::resume(BufWriter::new(file), valid), record))
+    Ok((RecordWriter::resume(BufWriter::new(file), valid), header))
 }
 
 impl<W: Write + Send + 'static> Recorder<W> {

@@ -3,7 +3,8 @@
 //!
 //! A long real record (the ticks of an in-process run of `small`, written again and again into
 //! one record of 16 MB) is inspected, replayed and exported entry by entry from its file; a
-//! file of 200 MB that is a short valid record followed by garbage is refused at the garbage.
+//! file of 200 MB that is a short valid record followed by garbage is refused at the garbage;
+//! the long record cut short is continued (as a restarted recorder does) entry by entry.
 //! Read into memory whole ([`Record::read`]), the long record takes more than its size: that is
 //! the contrast the streaming bound is measured against.
 
@@ -139,6 +140,37 @@ fn reading_a_record_holds_a_frame_not_the_file() {
     assert!(replay_peak < MB, "replay held {replay_peak} bytes");
     assert!(export_peak < 8 * MB, "export held {export_peak} bytes");
     assert!(whole_peak > size, "read whole it held {whole_peak} bytes");
+
+    // The long record cut short, as a killed recorder leaves it, and continued by the next:
+    // read through once as a stream to learn what it holds, then appended to.
+    let end = record::Reader::open(&long)
+        .unwrap()
+        .filter_map(Result::ok)
+        .last()
+        .unwrap();
+    let file = std::fs::OpenOptions::new().write(true).open(&long).unwrap();
+    file.set_len(size as u64 - 3).unwrap();
+    drop(file);
+    let mut seen = 0u64;
+    let ((mut writer, _), append_peak) = peak_of(|| {
+        record::open_append(&long, |entry| {
+            if matches!(entry, RecordEntry::Tick(_)) {
+                seen += 1;
+            }
+        })
+        .unwrap()
+    });
+    assert_eq!(seen, ticks);
+    writer.write(&end).unwrap();
+    writer.flush().unwrap();
+    drop(writer);
+    assert_eq!(std::fs::metadata(&long).unwrap().len() as usize, size);
+    assert_eq!(inspection_header(&long), *Reader::open(&long).unwrap().header());
+    eprintln!(
+        "continuing it once cut: {:.2} MB held",
+        append_peak as f64 / MB as f64
+    );
+    assert!(append_peak < MB, "continuing held {append_peak} bytes");
 
     // 200 MB: a short valid record (cut: no end entry), then garbage. Zeros (a sparse file, as
     // /dev/zero would give): refused at the first, which is no frame.

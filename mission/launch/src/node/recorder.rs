@@ -22,7 +22,7 @@ use frames::{
 use ipc::{IpcNode, Publisher, Subscriber, Topic, WaitOutcome, topics};
 use map::scenario::Scenario;
 use record::{
-    DeadlineMissEntry, EndRecord, Entry, EventEntry, ProcessRole, Record, RecordEntry, RecordMode,
+    DeadlineMissEntry, EndRecord, Entry, EventEntry, ProcessRole, RecordEntry, RecordMode,
     RecordWriter, RestartEntry, TickEntry, header_for,
 };
 use std::collections::{BTreeMap, HashSet, VecDeque};
@@ -63,33 +63,33 @@ struct Written {
 }
 
 impl Written {
-    fn of(record: Option<&Record>) -> Self {
-        let mut written = Self {
+    fn new() -> Self {
+        Self {
             newest_command: None,
             newest_tick: None,
             ticks: 0,
             events: HashSet::new(),
             restarts: HashSet::new(),
             misses: BTreeMap::new(),
-        };
-        for entry in record.iter().flat_map(|r| &r.entries) {
-            match entry {
-                RecordEntry::Tick(t) => {
-                    written.newest_command =
-                        Some((t.command.header.generation, t.command.header.sequence));
-                    written.newest_tick =
-                        Some(written.newest_tick.map_or(t.tick, |n| n.max(t.tick)));
-                }
-                RecordEntry::Event(e) => {
-                    written.events.insert((e.tick, e.kind, e.landmark));
-                }
-                RecordEntry::Restart(r) => {
-                    written.restarts.insert((r.process, r.generation));
-                }
-                _ => {}
-            }
         }
-        written
+    }
+
+    /// Notes an entry the record already holds.
+    fn note(&mut self, entry: &RecordEntry) {
+        match entry {
+            RecordEntry::Tick(t) => {
+                self.newest_command =
+                    Some((t.command.header.generation, t.command.header.sequence));
+                self.newest_tick = Some(self.newest_tick.map_or(t.tick, |n| n.max(t.tick)));
+            }
+            RecordEntry::Event(e) => {
+                self.events.insert((e.tick, e.kind, e.landmark));
+            }
+            RecordEntry::Restart(r) => {
+                self.restarts.insert((r.process, r.generation));
+            }
+            _ => {}
+        }
     }
 }
 
@@ -133,12 +133,13 @@ pub(super) fn run(
     let progress = node.publisher::<RecordProgressFrame>(topics::RECORD_PROGRESS)?;
     // The first generation creates the record now, so that an unwritable file fails the run
     // before it starts; a restarted one continues the file.
-    let (writer, existing) = if args.generation == 0 {
-        (None, None)
+    let mut written = Written::new();
+    let writer = if args.generation == 0 {
+        None
     } else {
-        let (writer, record) = record::open_append(&path)
+        let (writer, _) = record::open_append(&path, |entry| written.note(entry))
             .with_context(|| format!("continuing the record {}", path.display()))?;
-        (Some(writer), Some(record))
+        Some(writer)
     };
     let mut writer = match writer {
         Some(writer) => writer,
@@ -179,7 +180,7 @@ pub(super) fn run(
     status.publish(NodeState::Running);
     let mut recording = Recording {
         writer,
-        written: Written::of(existing.as_ref()),
+        written,
         pending: VecDeque::new(),
         sensors: VecDeque::new(),
         poses: VecDeque::new(),

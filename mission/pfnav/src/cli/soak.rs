@@ -11,9 +11,13 @@
 //! own summaries (`--json`) give restarts, unsafe commands, collisions and the goal.
 //!
 //! Growth is judged per process over its own life, on "steady" samples only (every process of
-//! the run up and at least [`STEADY_AGE`] old), from its first steady sample at least
-//! [`WARM_UP`] into its life to its last: a process that lives through a restart of its
-//! neighbours must come out of it with the memory and the descriptors it went in with.
+//! the run up and at least [`STEADY_AGE`] old), as the level at its end against the level at
+//! its start (each the median of a few samples, so that one sample taken while a restart is in
+//! flight is not a change): memory from [`WARM_UP`] into its life, descriptors from once every
+//! role killed while it lived has been restarted once (see [`Growth`]). A process that lives
+//! through its neighbours' restarts must come out of them with what it went in with. Once a
+//! mission ends its processes are judged and their samples let go, so the soak's own memory
+//! stays flat however long it runs.
 
 use anyhow::{Context, bail};
 use launch::launch::{Launch, RestartPolicy};
@@ -156,17 +160,70 @@ impl Life {
     /// than [`MIN_SPAN`] (it lived too briefly to tell).
     pub fn growth(&self) -> Option<Growth> {
         let warm = self.born + WARM_UP;
-        let first = self.steady.iter().find(|s| s.at >= warm)?;
-        let last = self.steady.last()?;
+        let warm_from = self.steady.iter().position(|s| s.at >= warm)?;
         let settled_at = self.first_kill.map_or(warm, |kill| kill.max(warm));
-        let settled = self.steady.iter().find(|s| s.at >= settled_at)?;
-        (last.at.saturating_sub(settled.at) >= MIN_SPAN).then_some(Growth {
-            rss_first_kb: first.rss_kb,
-            rss_last_kb: last.rss_kb,
-            fds_warm: first.fds,
-            fds_settled: settled.fds,
-            fds_last: last.fds,
+        let settled_from = self.steady.iter().position(|s| s.at >= settled_at)?;
+        let (settled, last) = (&self.steady[settled_from], self.steady.last()?);
+        if last.at.saturating_sub(settled.at) < MIN_SPAN {
+            return None;
+        }
+        let warm = &self.steady[warm_from..];
+        let settled = &self.steady[settled_from..];
+        let rss = |s: &Sample| s.rss_kb;
+        let fds = |s: &Sample| s.fds;
+        Some(Growth {
+            rss_first_kb: level(head(warm), rss),
+            rss_last_kb: level(tail(warm), rss),
+            fds_warm: level(head(warm), fds),
+            fds_settled: level(head(settled), fds),
+            fds_last: level(tail(settled), fds),
         })
+    }
+}
+
+/// A level is read from this many samples (2 s) at most, so that a restart in flight at one
+/// sample (the supervisor's descriptors move by two for a moment) does not read as growth.
+const LEVEL_SAMPLES: usize = 8;
+
+/// The first samples of `samples` that make a level: [`LEVEL_SAMPLES`], or half of them when
+/// there are fewer than twice that (the first and the last level never share a sample).
+fn head(samples: &[Sample]) -> &[Sample] {
+    &samples[..(samples.len() / 2).clamp(1, LEVEL_SAMPLES)]
+}
+
+/// The last samples of `samples` that make a level (see [`head`]).
+fn tail(samples: &[Sample]) -> &[Sample] {
+    &samples[samples.len() - (samples.len() / 2).clamp(1, LEVEL_SAMPLES)..]
+}
+
+/// The median of `value` over `samples` (the lower middle of an even count).
+fn level(samples: &[Sample], value: impl Fn(&Sample) -> u64) -> u64 {
+    let mut values = [0u64; LEVEL_SAMPLES];
+    for (slot, sample) in values.iter_mut().zip(samples) {
+        *slot = value(sample);
+    }
+    let values = &mut values[..samples.len().min(LEVEL_SAMPLES)];
+    values.sort_unstable();
+    values[(values.len() - 1) / 2]
+}
+
+/// A process once its life is over: what it was and what its life showed (see
+/// [`Life::growth`]). Its samples are let go, so that the soak's own memory does not grow with
+/// the processes it watches.
+#[derive(Clone, Debug)]
+pub struct Judged {
+    /// As [`Life::role`].
+    pub role: String,
+    /// Its growth, if it lived long enough to tell.
+    pub growth: Option<Growth>,
+}
+
+impl From<&Life> for Judged {
+    fn from(life: &Life) -> Self {
+        Self {
+            role: life.role.clone(),
+            growth: life.growth(),
+        }
     }
 }
 
@@ -192,7 +249,7 @@ pub struct RoleGrowth {
 }
 
 /// Sums lives up by role, in role-name order.
-pub fn by_role(lives: &[Life]) -> Vec<RoleGrowth> {
+pub fn by_role(lives: &[Judged]) -> Vec<RoleGrowth> {
     let mut roles: BTreeMap<&str, RoleGrowth> = BTreeMap::new();
     for life in lives {
         let entry = roles
@@ -208,7 +265,7 @@ pub fn by_role(lives: &[Life]) -> Vec<RoleGrowth> {
                 rss_last_kb: 0,
             });
         entry.processes += 1;
-        let Some(growth) = life.growth() else {
+        let Some(growth) = life.growth else {
             continue;
         };
         if entry.judged == 0 {
@@ -337,15 +394,15 @@ pub fn run(args: SoakArgs) -> anyhow::Result<ExitCode> {
     let start = Instant::now();
     let steal_start = cpu_times();
     let shm_entries_start = shm_entries();
-    let mut lives: Vec<Life> = Vec::new();
+    let mut judged: Vec<Judged> = Vec::new();
     let mut missions = Vec::new();
-    let soak_life = lives.len();
-    lives.push(Life {
+    // The soak's own memory and descriptors, sampled after each mission.
+    let mut soak_life = Life {
         role: "soak".to_owned(),
         born: Duration::ZERO,
         first_kill: None,
         steady: Vec::new(),
-    });
+    };
     let mut next_kill = (!args.chaos_every.is_zero())
         .then(|| start + WARM_UP + next_gap(&mut rng, args.chaos_every));
     let mut index = 0u64;
@@ -392,13 +449,13 @@ pub fn run(args: SoakArgs) -> anyhow::Result<ExitCode> {
         };
         let outcome =
             watch.until_exit(&mut rng, &mut next_kill, args.chaos_every, &never_restarted);
-        lives.extend(watch.lives.into_values());
+        judged.extend(watch.lives.values().map(Judged::from));
         let (status, stdout) = outcome?;
         let mission =
             read_mission(scenario, seed, status, &stdout, watch.kills).with_context(|| {
                 format!(
                     "mission {index} ({scenario}, seed {seed}) gave no summary; its log:\n{}",
-                    tail(&log)
+                    log_tail(&log)
                 )
             })?;
         eprintln!(
@@ -425,14 +482,15 @@ pub fn run(args: SoakArgs) -> anyhow::Result<ExitCode> {
         let _ = std::fs::remove_file(&record);
         let _ = std::fs::remove_file(&log);
         if let Some(sample) = sample_process(std::process::id() as i32, start.elapsed()) {
-            lives[soak_life].steady.push(sample);
+            soak_life.steady.push(sample);
         }
         index += 1;
     }
+    judged.push(Judged::from(&soak_life));
     let report = report(
         start.elapsed(),
         missions,
-        &lives,
+        &judged,
         shm_entries_start,
         shm_entries(),
         steal_pct(steal_start, cpu_times()),
@@ -621,7 +679,7 @@ fn read_mission(
 pub fn report(
     wall: Duration,
     missions: Vec<Mission>,
-    lives: &[Life],
+    lives: &[Judged],
     shm_entries_start: usize,
     shm_entries_end: usize,
     steal_pct: f64,
@@ -866,7 +924,7 @@ fn steal_pct(start: (u64, u64), end: (u64, u64)) -> f64 {
 }
 
 /// The last lines of a mission's log, for an error.
-fn tail(path: &Path) -> String {
+fn log_tail(path: &Path) -> String {
     let text = std::fs::read_to_string(path).unwrap_or_default();
     let lines: Vec<&str> = text.lines().collect();
     lines[lines.len().saturating_sub(20)..].join("\n")
@@ -901,6 +959,10 @@ mod tests {
         }
     }
 
+    fn judge(lives: &[Life]) -> Vec<Judged> {
+        lives.iter().map(Judged::from).collect()
+    }
+
     fn life(role: &str, born_s: f64, samples: &[Sample]) -> Life {
         Life {
             role: role.to_owned(),
@@ -926,6 +988,25 @@ mod tests {
         assert_eq!((growth.rss_first_kb, growth.rss_last_kb), (1000, 1050));
         assert!((growth.rss_pct() - 5.0).abs() < 1e-9);
         assert_eq!(growth.fds(), 0);
+    }
+
+    #[test]
+    fn a_restart_in_flight_at_one_sample_is_no_growth() {
+        // Steady at 175 descriptors, 173 for a moment at the last sample: the levels are
+        // medians of their samples, so neither reads as a change.
+        let mut samples: Vec<Sample> = (0..40)
+            .map(|i| sample(3.0 + f64::from(i) * 0.25, 1000, 175))
+            .collect();
+        samples[39].fds = 173;
+        samples[2].fds = 177;
+        let growth = life("supervisor", 0.0, &samples).growth().unwrap();
+        assert_eq!((growth.fds(), growth.fd_step()), (0, 0));
+        // A real climb still shows: one more every second sample.
+        let climbing: Vec<Sample> = (0..40)
+            .map(|i: u32| sample(3.0 + f64::from(i) * 0.25, 1000, 175 + u64::from(i) / 2))
+            .collect();
+        let growth = life("supervisor", 0.0, &climbing).growth().unwrap();
+        assert!(growth.fds() >= 14, "{growth:?}");
     }
 
     #[test]
@@ -989,7 +1070,7 @@ mod tests {
                 )
             },
         ];
-        let roles = by_role(&lives);
+        let roles = by_role(&judge(&lives));
         assert_eq!(roles.len(), 3);
         let avoid = &roles[0];
         assert_eq!(avoid.role, "avoid");
@@ -1002,8 +1083,8 @@ mod tests {
         assert_eq!(composer.fd_growth, -1);
         let supervisor = &roles[2];
         assert_eq!((supervisor.processes, supervisor.judged), (2, 2));
-        assert_eq!((supervisor.fd_growth, supervisor.fd_step), (3, 2));
-        let step_only = by_role(&lives[4..5]);
+        assert_eq!((supervisor.fd_growth, supervisor.fd_step), (2, 2));
+        let step_only = by_role(&judge(&lives[4..5]));
         assert_eq!((step_only[0].fd_growth, step_only[0].fd_step), (0, 2));
     }
 
@@ -1035,7 +1116,7 @@ mod tests {
         let good = report(
             Duration::from_secs(30),
             vec![mission(true, 0, 0), mission(true, 0, 0)],
-            &steady,
+            &judge(&steady),
             40,
             40,
             0.5,
@@ -1047,11 +1128,11 @@ mod tests {
         );
         assert_eq!(good.fail_safe_ticks, 6);
         let cases = [
-            report(Duration::ZERO, vec![], &steady, 40, 40, 0.0),
+            report(Duration::ZERO, vec![], &judge(&steady), 40, 40, 0.0),
             report(
                 Duration::ZERO,
                 vec![mission(false, 0, 0)],
-                &steady,
+                &judge(&steady),
                 40,
                 40,
                 0.0,
@@ -1059,7 +1140,7 @@ mod tests {
             report(
                 Duration::ZERO,
                 vec![mission(true, 1, 0)],
-                &steady,
+                &judge(&steady),
                 40,
                 40,
                 0.0,
@@ -1067,7 +1148,7 @@ mod tests {
             report(
                 Duration::ZERO,
                 vec![mission(true, 0, 3)],
-                &steady,
+                &judge(&steady),
                 40,
                 40,
                 0.0,
@@ -1075,7 +1156,7 @@ mod tests {
             report(
                 Duration::ZERO,
                 vec![mission(true, 0, 0)],
-                &steady,
+                &judge(&steady),
                 40,
                 41,
                 0.0,
@@ -1083,11 +1164,11 @@ mod tests {
             report(
                 Duration::ZERO,
                 vec![mission(true, 0, 0)],
-                &[life(
+                &judge(&[life(
                     "avoid",
                     0.0,
                     &[sample(3.0, 1000, 9), sample(9.0, 1200, 9)],
-                )],
+                )]),
                 40,
                 40,
                 0.0,
@@ -1095,7 +1176,7 @@ mod tests {
             report(
                 Duration::ZERO,
                 vec![mission(true, 0, 0)],
-                &[life(
+                &judge(&[life(
                     "supervisor",
                     0.0,
                     &[
@@ -1103,7 +1184,7 @@ mod tests {
                         sample(6.0, 1000, 9),
                         sample(9.0, 1000, 10),
                     ],
-                )],
+                )]),
                 40,
                 40,
                 0.0,

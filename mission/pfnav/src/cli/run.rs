@@ -626,7 +626,7 @@ fn trace_run(
     }
     writeln!(
         out,
-        ",compass_deg,landmark,sector,near,theta_deg,phi,v_cm_s,omega_rad_s,admissible,composed,stale,collisions"
+        ",compass_deg,landmark,sector,near,theta_deg,phi,v_cm_s,omega_rad_s,admissible,composed,stale,collisions,clearance_cm"
     )?;
     while !engine.is_done() {
         let tick = engine.tick();
@@ -670,7 +670,8 @@ fn trace_run(
             c.admissible,
             c.composed.0,
             c.stale.0,
-            engine.plant().collisions()
+            engine.plant().collisions(),
+            engine.plant().clearance_cm()
         )?;
     }
     out.flush()

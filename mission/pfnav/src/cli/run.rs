@@ -658,7 +658,7 @@ fn trace_run(
         }
         writeln!(
             out,
-            ",{:.1},{},{},{},{:.1},{:.1},{:.2},{:.3},{},{:b},{:b},{}",
+            ",{:.1},{},{},{},{:.1},{:.1},{:.2},{:.3},{},{:b},{:b},{},{:.2}",
             s.compass_rad.to_degrees(),
             s.landmark.id,
             s.landmark.sector,

@@ -1,4 +1,4 @@
-//! The live view (issue 12): a run with `--foxglove` on a free port, watched by a real
+//! The live view: a run with `--foxglove` on a free port, watched by a real
 //! WebSocket client speaking Foxglove's protocol (`foxglove.sdk.v1`: the server advertises its
 //! channels as JSON, the client subscribes by channel id, messages come as binary frames of
 //! opcode 1, subscription id, log time and the protobuf message). The poses it receives must be
@@ -53,12 +53,12 @@ fn connect(port: u16, timeout: Duration) -> Socket {
 }
 
 #[test]
-fn a_run_with_foxglove_serves_the_pose_of_every_tick_it_shows_to_a_websocket_client_issue_12() {
+fn a_run_with_foxglove_serves_the_pose_of_every_tick_it_shows_to_a_websocket_client() {
     watch_a_run("--realtime");
 }
 
 #[test]
-fn an_in_process_run_with_foxglove_serves_its_poses_too_issue_12() {
+fn an_in_process_run_with_foxglove_serves_its_poses_too() {
     watch_a_run("--in-process");
 }
 

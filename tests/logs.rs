@@ -1,4 +1,4 @@
-//! Issue 13, logs and the status line: every process of a real run logs to its own file in the
+//! Logs and the status line: every process of a real run logs to its own file in the
 //! run's directory, `pfnav logs` prints them, `-v` and `RUST_LOG` change what is logged, the run
 //! id and its log directory are said at the start, and without a terminal the status line
 //! shows the real command and an ETA every 5 s.
@@ -113,7 +113,7 @@ fn mode(path: &Path) -> u32 {
 }
 
 #[test]
-fn every_process_of_a_lockstep_run_logs_to_its_own_private_file_issue_13() {
+fn every_process_of_a_lockstep_run_logs_to_its_own_private_file() {
     let state = StateDir::new("files");
     let run_id = lockstep_run(&state, &[], None);
     let dir = state.run_dir(&run_id);
@@ -181,7 +181,7 @@ type LevelCase = (
 );
 
 #[test]
-fn the_verbosity_flags_and_rust_log_change_what_is_logged_issue_13() {
+fn the_verbosity_flags_and_rust_log_change_what_is_logged() {
     let state = StateDir::new("levels");
     // (flags, RUST_LOG, whether the supervisor logs at debug, avoid at debug, avoid at info):
     // a level on the command line wins over RUST_LOG's, whose targets are kept.
@@ -217,8 +217,7 @@ fn the_verbosity_flags_and_rust_log_change_what_is_logged_issue_13() {
 }
 
 #[test]
-fn a_real_time_run_says_its_id_at_the_start_and_shows_the_real_command_every_five_seconds_issue_13()
-{
+fn a_real_time_run_says_its_id_at_the_start_and_shows_the_real_command_every_five_seconds() {
     let state = StateDir::new("realtime");
     let child = state
         .command(&["run", "small", "--realtime"], None)

@@ -1,4 +1,4 @@
-//! Issue 13, item 6: a scenario's parameters (`[modules.avoid]`, `[modules.compass]`,
+//! A scenario's parameters (`[modules.avoid]`, `[modules.compass]`,
 //! `[modules.mapnavi]`, `[composer]`) reach every process of a lockstep run as they reach the
 //! in-process engine, a record keeps them for replay, `map check` and `run --dry-run` show
 //! them, and a bad one is refused with its file and line before anything starts.

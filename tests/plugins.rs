@@ -1,4 +1,4 @@
-//! A fourth behaviour module from `examples/wall-follow` (issue 17): a module of one file,
+//! A fourth behaviour module from `examples/wall-follow`: a module of one file,
 //! registered beside the built-in ones, named by a scenario (`examples/wall-follow/
 //! wall-follow.toml`: active in Next LM and Lost), run in process and as a process set
 //! (`pfnav-wall-follow`, this package's build of pfnav with it registered). Each process run

@@ -1,4 +1,4 @@
-//! The Python module kit of `examples/python` (issue 17 item 4) against the Rust runtime:
+//! The Python module kit of `examples/python` against the Rust runtime:
 //!
 //! - its ctypes frames have the Rust frames' layouts: every frame's type name, size and
 //!   alignment, and every field's name, offset, size and kind, compared with `size_of` and

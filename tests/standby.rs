@@ -1,4 +1,4 @@
-//! Issue 14, items 3: hot standbys with the same state. A module with `standby = true` has a
+//! Hot standbys with the same state. A module with `standby = true` has a
 //! second process that follows its primary's input log in shadow and takes over when the
 //! primary dies, so a lockstep run whose Avoid, Compass and MapNavi are killed again and again
 //! drives exactly the trajectory of the run without kills; without standbys it does not (a

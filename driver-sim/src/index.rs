@@ -351,8 +351,8 @@ mod tests {
             .reduce(f64::min)
     }
 
-    /// Issue 15: walls 1e300 cm apart (a corridor 1e300 cm wide) overflowed the cell count and
-    /// panicked; the cell grows instead. (Scenarios cannot ask for such a world any more, see
+    /// Walls 1e300 cm apart (a corridor 1e300 cm wide) would overflow the cell count and panic;
+    /// the cell grows instead. (Scenarios cannot ask for such a world any more, see
     /// `map::bounds`; the index must still not panic on one.)
     #[test]
     fn a_world_of_huge_extent_is_indexed_with_larger_cells() {

@@ -650,7 +650,7 @@ mod tests {
     }
 
     /// The plan left as `small`'s mission (1 → 2 → 3) is run, event by event, as a lockstep run
-    /// raises them: what the status line's ETA is measured on (issue 13).
+    /// raises them: what the status line's ETA is measured on.
     #[test]
     fn the_remaining_path_starts_at_the_landmark_the_robot_heads_for() {
         let scenario = map::scenario::load("small").unwrap();

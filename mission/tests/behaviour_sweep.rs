@@ -1,8 +1,8 @@
-//! The behaviour sweep (issue 11): every built-in scenario, under PF, PF-MOM, PMF and SA, on a
+//! The behaviour sweep: every built-in scenario, under PF, PF-MOM, PMF and SA, on a
 //! few seeds, in process. Every run must touch no wall, keep a clearance and never stand still
 //! for long (no deadlock). PF and PF-MOM must reach every goal; the baselines PMF and SA, whose
 //! layered or saturated decisions the paper shows to be worse, must reach at least 90 % of them
-//! (the issue asks 18 of 20 trials on `corridor`), and a miss is printed.
+//! (18 of 20 trials on `corridor`), and a miss is printed.
 //!
 //! The figures of every run are printed (`cargo test -p mission --test behaviour_sweep --
 //! --nocapture` shows them), so a failure says which scenario, method and seed, and how the

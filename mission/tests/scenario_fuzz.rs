@@ -1,4 +1,4 @@
-//! Fuzzing scenario files (issue 15): whatever the TOML says, the loader (`pfnav map check`, and
+//! Fuzzing scenario files: whatever the TOML says, the loader (`pfnav map check`, and
 //! every command that loads a scenario) answers with a scenario or an error, never a panic or a
 //! hang; and a scenario it accepts is one the run accepts: within every bound, its engine (the
 //! plant and the mission) starts and steps. This is the law that makes `map check` the one

@@ -253,8 +253,8 @@ fn when_every_wish_is_vetoed_the_robot_rotates_toward_the_less_restrained_side()
 
 #[test]
 fn a_wish_straight_ahead_with_no_speed_there_turns_the_robot_on_the_spot() {
-    // Issue 11: Avoid in Rotate allows no speed (TF 0) and MapNavi wants straight ahead, so θ
-    // was 0, ω 0 and v 0 for ever. Now the robot turns toward the side holding more F*.
+    // Avoid in Rotate allows no speed (TF 0) and MapNavi wants straight ahead: θ, ω and v
+    // would stay 0 for ever. The robot turns toward the side holding more F* instead.
     let grid = DirectionGrid::paper();
     let mapnavi = [0.0, 0.0, 0.0, 0.3, 1.0, 0.1, 0.0, 0.0];
     let avoid = [0.0, 0.0, 0.2, 0.2, 0.2, 0.0, 0.0, 0.0];

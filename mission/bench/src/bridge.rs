@@ -1,4 +1,4 @@
-//! The bridge hop between hosts beside the local hop, in the same bench run (issue 16).
+//! The bridge hop between hosts beside the local hop, in the same bench run.
 //!
 //! Three runs of their own on this machine: `local`, and two "hosts" `a` and `b`, each a run id
 //! of its own (no shared memory between them), linked by two real bridge processes (`pfnav node

@@ -270,7 +270,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_run_is_the_one_named_or_the_only_one_and_several_are_refused_by_name_issue_15() {
+    fn the_run_is_the_one_named_or_the_only_one_and_several_are_refused_by_name() {
         let a = RunId::new("11-a").unwrap();
         let b = RunId::new("22-b").unwrap();
         assert_eq!(choose_run(None, vec![a.clone()]).unwrap(), a);

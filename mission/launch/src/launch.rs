@@ -1366,7 +1366,7 @@ role = \"composer\"
     }
 
     #[test]
-    fn a_launch_needs_exactly_one_driver_and_one_composer_issue_15() {
+    fn a_launch_needs_exactly_one_driver_and_one_composer() {
         check_refused(
             &format!("{BASE}\n[[process]]\nname = \"driver2\"\nrole = \"driver\"\n"),
             "test.toml:19: process \"driver2\": a second driver: a run has exactly one driver \
@@ -1387,7 +1387,7 @@ role = \"composer\"
     }
 
     #[test]
-    fn a_launch_without_a_fail_safe_avoid_is_refused_issue_15() {
+    fn a_launch_without_a_fail_safe_avoid_is_refused() {
         check_refused(
             &BASE.replace("role = \"avoid\"", "role = \"compass\""),
             "test.toml: no process has role avoid: every run needs one (it is the fail-safe \
@@ -1502,7 +1502,7 @@ role = \"composer\"
 
     /// A user module's command and a process's name, and the exact message for each: the
     /// program must be found as the supervisor will run it, and a character that is not allowed
-    /// is named by its code point when it does not print as itself (issue 15).
+    /// is named by its code point when it does not print as itself.
     #[test]
     fn commands_and_names_are_checked_as_the_supervisor_will_use_them() {
         let module = |command: &str| {
@@ -1716,7 +1716,7 @@ role = \"composer\"
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(512))]
 
-        /// Fuzzing (issue 15): any list of processes with any settings is a description that
+        /// Fuzzing: any list of processes with any settings is a description that
         /// keeps every rule, or a refusal that names the file; never a panic.
         #[test]
         fn any_process_list_is_a_safe_launch_or_a_refusal_naming_the_file(

@@ -275,7 +275,7 @@ mod tests {
     }
 
     #[test]
-    fn the_status_line_shows_the_command_and_the_eta_issue_13() {
+    fn the_status_line_shows_the_command_and_the_eta() {
         let cases = [
             (
                 fields(27.5, -0.31, Some(83.4)),

@@ -2479,7 +2479,7 @@ mod tests {
     }
 
     #[test]
-    fn chaos_must_name_a_process_of_the_launch_that_restarts_issue_15() {
+    fn chaos_must_name_a_process_of_the_launch_that_restarts() {
         let launch = Launch::builtin();
         let chaos = |s: &str| vec![s.parse::<Chaos>().unwrap()];
         check_chaos(&launch, &chaos("kill:avoid:10")).unwrap();

@@ -1460,7 +1460,7 @@ pub(crate) mod tests {
     }
 
     /// Each character that means nothing and how the message shows it: itself when it prints
-    /// as itself, else by code point and name (issue 15).
+    /// as itself, else by code point and name.
     #[test]
     fn an_unknown_character_is_shown_by_its_code_point_when_it_does_not_print_as_itself() {
         let cases = [
@@ -1736,7 +1736,7 @@ pub(crate) mod tests {
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(512))]
 
-        /// Fuzzing (issue 15): any text of up to 40 × 40 characters is a layout or a located
+        /// Fuzzing: any text of up to 40 × 40 characters is a layout or a located
         /// error, never a panic.
         #[test]
         fn any_text_is_a_layout_or_a_located_error(
@@ -1750,7 +1750,7 @@ pub(crate) mod tests {
             }
         }
 
-        /// Fuzzing (issue 15): a built-in scenario's drawing with a few cells changed reaches
+        /// Fuzzing: a built-in scenario's drawing with a few cells changed reaches
         /// the deeper checks (connections, spacing, the graph); still a layout or a located
         /// error.
         #[test]

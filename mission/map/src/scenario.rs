@@ -1799,10 +1799,10 @@ drawing = '''
         );
     }
 
-    /// Every value `pfnav run` refused while `map check` said valid (issue 15), every absurd
+    /// Every value `pfnav run` refused while `map check` said valid, every absurd
     /// value that was accepted, and the exact message each gives now: one line per case.
     #[test]
-    fn every_number_is_bounded_with_the_bound_in_the_message_issue_15() {
+    fn every_number_is_bounded_with_the_bound_in_the_message() {
         let with = |extra: &str| refusal(&format!("{SMALL_BODY}{extra}\n"));
         let cases = [
             (

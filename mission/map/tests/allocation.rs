@@ -26,7 +26,7 @@ fn widest_grid() -> String {
 
 /// One test, so that nothing else allocates while it measures.
 #[test]
-fn no_drawing_or_scenario_makes_the_loader_hold_more_than_its_bound_issue_15() {
+fn no_drawing_or_scenario_makes_the_loader_hold_more_than_its_bound() {
     let options = DrawingOptions::default();
 
     // The largest grid, a million cells, from a 5 KB text: at most 16 MB.

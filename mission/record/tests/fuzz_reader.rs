@@ -1,4 +1,4 @@
-//! Fuzzing run records (issue 15), through the crate's public reader only: whatever the bytes,
+//! Fuzzing run records, through the crate's public reader only: whatever the bytes,
 //! `Record::from_bytes` answers with a record or an error, never a panic, and read as a stream
 //! through any buffer it answers the same; a frame claiming a body longer than itself is refused
 //! where it stands, with its length; and whatever a record

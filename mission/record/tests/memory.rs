@@ -165,7 +165,10 @@ fn reading_a_record_holds_a_frame_not_the_file() {
     writer.flush().unwrap();
     drop(writer);
     assert_eq!(std::fs::metadata(&long).unwrap().len() as usize, size);
-    assert_eq!(inspection_header(&long), *Reader::open(&long).unwrap().header());
+    assert_eq!(
+        inspection_header(&long),
+        *Reader::open(&long).unwrap().header()
+    );
     eprintln!(
         "continuing it once cut: {:.2} MB held",
         append_peak as f64 / MB as f64

@@ -203,7 +203,7 @@ mod tests {
     }
 
     #[test]
-    fn a_timer_joining_a_grid_under_way_aims_at_the_next_grid_point_issue_15() {
+    fn a_timer_joining_a_grid_under_way_aims_at_the_next_grid_point() {
         let start = 1000 * MS;
         // (now, first index aimed at)
         let cases = [

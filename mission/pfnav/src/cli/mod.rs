@@ -133,7 +133,7 @@ pub fn main_with(registry: mission::registry::Registry) -> ExitCode {
 /// An error and its causes on one line, each said once: what was being done, then why. A
 /// cause whose text the line already holds is left out: a library error that shows its cause
 /// in its own message and also returns it as its `source()` (thiserror's `{0}` beside
-/// `#[from]`) would otherwise print it two or three times (issue 15).
+/// `#[from]`) would otherwise print it two or three times.
 pub fn error_text(error: &anyhow::Error) -> String {
     let mut text = String::new();
     for cause in error.chain() {
@@ -168,7 +168,7 @@ mod tests {
 
     /// Each error chain and the one line it prints.
     #[test]
-    fn every_cause_of_an_error_is_printed_once_issue_15() {
+    fn every_cause_of_an_error_is_printed_once() {
         let nested = anyhow::Error::new(Engine(Plant(Grid))).context("starting a run of small");
         let cases = [
             (

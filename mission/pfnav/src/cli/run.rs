@@ -245,8 +245,8 @@ fn refuse_inputs(args: &RunArgs) -> anyhow::Result<()> {
     output::refuse_inputs("run", &inputs, &outputs)
 }
 
-/// Refuses an option given for a mode it does not apply to (issue 15): an option is never
-/// silently ignored. The list is the one `run --help` shows under "Options by mode".
+/// Refuses an option given for a mode it does not apply to: an option is never silently
+/// ignored. The list is the one `run --help` shows under "Options by mode".
 fn check_mode_options(args: &RunArgs) -> anyhow::Result<()> {
     // (flag, given, applies in process, what it does)
     let options = [
@@ -704,7 +704,7 @@ mod tests {
 
     /// Each option given in a mode it does not apply to, and the refusal (`ok` when it applies).
     #[test]
-    fn an_option_given_where_it_does_not_apply_is_refused_issue_15() {
+    fn an_option_given_where_it_does_not_apply_is_refused() {
         use clap::Parser;
         #[derive(Debug, clap::Parser)]
         struct Cli {
@@ -756,7 +756,7 @@ mod tests {
     }
 
     #[test]
-    fn the_exit_code_says_safe_goal_no_goal_or_unsafe_issue_15() {
+    fn the_exit_code_says_safe_goal_no_goal_or_unsafe() {
         // (reached goal, collisions, unsafe commands, exit code)
         let cases = [
             (true, 0, 0, 0),

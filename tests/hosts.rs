@@ -1,4 +1,4 @@
-//! A run over two hosts on one machine (issue 16): two supervisors, `pfnav run --host robot` and
+//! A run over two hosts on one machine: two supervisors, `pfnav run --host robot` and
 //! `pfnav run --host gpu` on one launch description, each with an iceoryx2 root of its own
 //! (`XDG_RUNTIME_DIR`: no shared memory between them; each also has a run id of its own), linked
 //! only by their bridges over Zenoh on 127.0.0.1, at a port of the test's own and without
@@ -151,6 +151,24 @@ fn in_process(args: &[&str]) -> Value {
     json_of(&output, "the in-process run").0
 }
 
+/// The mission tick of the run supervised by `supervisor` on the host whose iceoryx2 root is
+/// `root`, as `pfnav ps` shows it; `None` while the run has not begun to tick (or `ps` cannot
+/// see it yet).
+fn mission_tick(root: &HostDir, supervisor: u32) -> Option<u64> {
+    let output = Command::new(PFNAV)
+        .args(["ps", "--json"])
+        .env("XDG_RUNTIME_DIR", &root.0)
+        .env("PFNAV_STATE_DIR", state_dir())
+        .stdin(Stdio::null())
+        .output()
+        .expect("running pfnav ps");
+    let runs: Value = serde_json::from_slice(&output.stdout).ok()?;
+    runs.as_array()?
+        .iter()
+        .find(|run| run["supervisor_pid"] == supervisor)?["mission"]["tick"]
+        .as_u64()
+}
+
 /// A Zenoh run name of the test's own.
 fn run_name(test: &str) -> String {
     format!("t{}-{test}", std::process::id())
@@ -292,23 +310,25 @@ fn a_real_time_run_over_two_hosts_survives_the_loss_of_the_link() {
     let gpu_pid = gpu.0.as_ref().unwrap().id();
     let robot_pid = robot.0.as_ref().unwrap().id();
 
-    // Once the run drives (the robot's driver is up and MapNavi's host is linked), kill the gpu
-    // host's bridge: the link is lost until its supervisor restarts it.
+    // Once the run drives, kill the gpu host's bridge: the link is lost until its supervisor
+    // restarts it. The robot's run ticks only after every module of the other host has reported
+    // ready through the link; a second of ticks (20), and MapNavi's answers have come through it.
     let deadline = Instant::now() + Duration::from_secs(120);
     let bridge = loop {
-        let robot_up = procs::nodes_of(robot_pid)
-            .iter()
-            .any(|n| n.role == "driver");
+        let driving = mission_tick(&robot_root, robot_pid).is_some_and(|tick| tick >= 20);
         let bridge = procs::nodes_of(gpu_pid)
             .into_iter()
             .find(|n| n.role == "bridge");
-        if robot_up && let Some(bridge) = bridge {
+        if driving && let Some(bridge) = bridge {
             break bridge;
         }
-        assert!(Instant::now() < deadline, "the two hosts did not start");
-        std::thread::sleep(Duration::from_millis(50));
+        assert!(
+            Instant::now() < deadline,
+            "the run over the two hosts did not drive (robot at tick {:?})",
+            mission_tick(&robot_root, robot_pid)
+        );
+        std::thread::sleep(Duration::from_millis(200));
     };
-    std::thread::sleep(Duration::from_secs(4));
     // SAFETY: kill(2) on a process of this test's run (the gpu supervisor's child).
     assert_eq!(unsafe { libc::kill(bridge.pid, libc::SIGKILL) }, 0);
 

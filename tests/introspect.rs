@@ -1,12 +1,17 @@
-//! System tests of the commands that watch and control a running system from outside (issue
-//! 13): `pfnav ps`, `pfnav topic list|echo|hz`, `pfnav top` (under a real terminal, tmux),
+//! System tests of the commands that watch and control a running system from outside:
+//! `pfnav ps`, `pfnav topic list|echo|hz`, `pfnav top` (on a pseudo-terminal),
 //! `pfnav restart --run` and `pfnav stop`. Each test starts its own real-time runs (their own
 //! run ids, hence their own shared memory) and names them: other runs of this user may be going
 //! on the machine at the same time (other tests, other builds), so no test relies on being the
 //! only run. A guard stops every run a test started, whatever happens.
 
 use serde_json::Value;
+use std::fs::File;
+use std::io::{Read, Write};
+use std::os::fd::{AsRawFd, FromRawFd, OwnedFd};
+use std::os::unix::process::CommandExt;
 use std::process::{Child, Command, Output, Stdio};
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 #[path = "state.rs"]
@@ -172,7 +177,7 @@ fn process<'a>(run: &'a Value, name: &str) -> &'a Value {
 }
 
 #[test]
-fn ps_topic_top_restart_and_stop_watch_and_end_a_real_time_run_issue_13() {
+fn ps_topic_top_restart_and_stop_watch_and_end_a_real_time_run() {
     let guard = Run::start("corridor", "5");
     let (run_id, run) = guard.wait_running();
     let supervisor = u64::from(guard.supervisor_pid());
@@ -257,8 +262,8 @@ fn ps_topic_top_restart_and_stop_watch_and_end_a_real_time_run_issue_13() {
     assert!(last["min_s"].as_f64().unwrap() <= last["max_s"].as_f64().unwrap());
     assert!(last["std_dev_s"].as_f64().unwrap() >= 0.0);
 
-    // top, under a real terminal, when tmux is here.
-    top_under_tmux(&run_id);
+    // top, under a real terminal.
+    top_under_a_terminal(&run_id);
 
     // restart through the supervisor, named with --run; ps then shows generation 1.
     let avoid = process(&run, "avoid")["pid"].as_u64().unwrap();
@@ -313,85 +318,225 @@ fn ps_topic_top_restart_and_stop_watch_and_end_a_real_time_run_issue_13() {
     );
 }
 
-/// Runs `pfnav top RUN` in a detached tmux session of its own server, checks what it drew, and
-/// quits it with q. Without tmux it says so and checks nothing (the drawing itself is tested on
-/// ratatui's TestBackend in the pfnav crate).
-fn top_under_tmux(run_id: &str) {
-    if Command::new("tmux").arg("-V").output().is_err() {
-        eprintln!("tmux is not installed: pfnav top is not tried under a real terminal");
-        return;
-    }
-    let socket = format!("pfnav-top-{}", std::process::id());
-    let tmux = |args: &[&str]| {
-        Command::new("tmux")
-            .args(["-L", &socket])
-            .args(args)
-            .output()
-            .expect("running tmux")
+/// Runs `pfnav top RUN` on a pseudo-terminal of the test's own, 120 × 40, its controlling
+/// terminal as a shell would give it; checks what it drew, as a terminal would show it
+/// ([`Screen`]), and quits it with q, after which it must end at once, leave the alternate
+/// screen and give the terminal back in the mode it found it. (The drawing itself is tested
+/// on ratatui's TestBackend in the pfnav crate.)
+fn top_under_a_terminal(run_id: &str) {
+    let (mut master, mut slave) = (-1, -1);
+    let size = libc::winsize {
+        ws_row: 40,
+        ws_col: 120,
+        ws_xpixel: 0,
+        ws_ypixel: 0,
     };
-    struct KillServer<'a>(&'a dyn Fn(&[&str]) -> Output);
-    impl Drop for KillServer<'_> {
-        fn drop(&mut self) {
-            (self.0)(&["kill-server"]);
-        }
+    // SAFETY: openpty writes the two descriptors it opens; no name buffer, the default terminal
+    // settings, and our window size, read only.
+    let made = unsafe {
+        libc::openpty(
+            &mut master,
+            &mut slave,
+            std::ptr::null_mut(),
+            std::ptr::null(),
+            &size,
+        )
+    };
+    assert_eq!(made, 0, "openpty: {}", std::io::Error::last_os_error());
+    // SAFETY: both descriptors were just opened by openpty and belong to nothing else.
+    let (master, slave) = unsafe { (OwnedFd::from_raw_fd(master), OwnedFd::from_raw_fd(slave)) };
+    for fd in [&master, &slave] {
+        // SAFETY: fcntl on a descriptor we own: no child but the one below gets it, and that
+        // one only as its standard streams.
+        assert_eq!(
+            unsafe { libc::fcntl(fd.as_raw_fd(), libc::F_SETFD, libc::FD_CLOEXEC) },
+            0
+        );
     }
-    let _server = KillServer(&tmux);
-    let env: Vec<String> = test_env()
-        .iter()
-        .map(|(key, value)| format!("{key}={}", value.display()))
-        .collect();
-    let command = format!("env {} {PFNAV} top {run_id}; sleep 30", env.join(" "));
-    let started = tmux(&[
-        "new-session",
-        "-d",
-        "-s",
-        "top",
-        "-x",
-        "120",
-        "-y",
-        "40",
-        &command,
-    ]);
-    assert!(started.status.success(), "{started:?}");
+    let stream = || Stdio::from(slave.try_clone().expect("duplicating the terminal"));
+    let mut command = Command::new(PFNAV);
+    command
+        .envs(test_env())
+        .args(["top", run_id])
+        .stdin(stream())
+        .stdout(stream())
+        .stderr(stream());
+    // SAFETY: between fork and exec the closure calls only setsid(2) and ioctl(2), which are
+    // async-signal-safe, and allocates nothing.
+    unsafe {
+        command.pre_exec(|| {
+            // A session of its own, whose controlling terminal is the one on its stdin.
+            if libc::setsid() < 0 || libc::ioctl(0, libc::TIOCSCTTY, 0) < 0 {
+                return Err(std::io::Error::last_os_error());
+            }
+            Ok(())
+        });
+    }
+    let child = command.spawn().expect("starting pfnav top");
+    // Only the child holds the terminal now: when it ends, reading the master ends.
+    drop(command);
+    drop(slave);
+    let mut top = Run(Some(child));
+
+    let drawn = Arc::new(Mutex::new(Vec::new()));
+    let reader = {
+        let drawn = Arc::clone(&drawn);
+        let mut master = File::from(master.try_clone().unwrap());
+        std::thread::spawn(move || {
+            let mut buffer = [0u8; 4096];
+            // EIO once the child has closed the terminal.
+            while let Ok(read @ 1..) = master.read(&mut buffer) {
+                drawn.lock().unwrap().extend_from_slice(&buffer[..read]);
+            }
+        })
+    };
+    let screen = || Screen::of(&drawn.lock().unwrap(), 40, 120).text();
     let deadline = Instant::now() + Duration::from_secs(30);
-    let screen = loop {
-        let captured = tmux(&["capture-pane", "-p", "-t", "top"]);
-        let screen = String::from_utf8_lossy(&captured.stdout).into_owned();
-        if screen.contains("composer") && screen.contains("avoid PF") && screen.contains("█") {
-            break screen;
+    let shown = loop {
+        let shown = screen();
+        if shown.contains("composer") && shown.contains("avoid PF") && shown.contains("█") {
+            break shown;
         }
         assert!(
             Instant::now() < deadline,
-            "pfnav top drew no view:\n{screen}"
+            "pfnav top drew no view:\n{shown}"
         );
         std::thread::sleep(Duration::from_millis(200));
     };
     assert!(
-        screen.contains(&format!("pfnav top: run {run_id}")),
-        "{screen}"
+        shown.contains(&format!("pfnav top: run {run_id}")),
+        "{shown}"
     );
-    assert!(screen.contains("state "), "{screen}");
-    assert!(screen.contains("ticks/s"), "{screen}");
-    // q quits and gives the terminal back: the shell's `sleep` then owns the pane, and the
-    // alternate screen is gone (the view is no longer on it).
-    tmux(&["send-keys", "-t", "top", "q"]);
+    assert!(shown.contains("state "), "{shown}");
+    assert!(shown.contains("ticks/s"), "{shown}");
+
+    // q quits and gives the terminal back.
+    File::from(master.try_clone().unwrap())
+        .write_all(b"q")
+        .expect("typing q");
+    let child = top.0.as_mut().unwrap();
     let deadline = Instant::now() + Duration::from_secs(10);
-    loop {
-        let captured = tmux(&["capture-pane", "-p", "-t", "top"]);
-        let screen = String::from_utf8_lossy(&captured.stdout).into_owned();
-        if !screen.contains("avoid PF") {
-            break;
+    let status = loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            break status;
         }
         assert!(
             Instant::now() < deadline,
-            "q did not end pfnav top:\n{screen}"
+            "q did not end pfnav top:\n{}",
+            screen()
         );
-        std::thread::sleep(Duration::from_millis(100));
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    top.0 = None;
+    assert!(status.success(), "pfnav top after q: {status}");
+    reader.join().unwrap();
+    let written = drawn.lock().unwrap().clone();
+    let after = |sequence: &[u8]| written.windows(sequence.len()).rposition(|w| w == sequence);
+    // It left the alternate screen it had entered.
+    let (entered, left) = (after(b"\x1b[?1049h"), after(b"\x1b[?1049l"));
+    assert!(
+        entered.is_some() && left > entered,
+        "the alternate screen was not entered and left: {entered:?} {left:?}"
+    );
+    // And it left raw mode: the terminal reads lines and echoes again, as it did before.
+    // SAFETY: tcgetattr fills the termios we give it, of the terminal of our own descriptor.
+    let mut mode: libc::termios = unsafe { std::mem::zeroed() };
+    assert_eq!(unsafe { libc::tcgetattr(master.as_raw_fd(), &mut mode) }, 0);
+    assert!(
+        mode.c_lflag & libc::ICANON != 0 && mode.c_lflag & libc::ECHO != 0,
+        "pfnav top left the terminal in raw mode: c_lflag {:#o}",
+        mode.c_lflag
+    );
+}
+
+/// What a terminal shows after a program wrote `bytes`, as far as `pfnav top` needs: printed
+/// characters at the cursor, which `ESC [ row ; col H`, `\r` and `\n` move; `ESC [ 2 J` and
+/// `ESC [ K` clear. Every other escape sequence (colours, modes, the cursor's visibility) changes
+/// nothing shown. Enough for what ratatui's crossterm backend writes: a cell's text and the
+/// moves between the cells it changes.
+struct Screen(Vec<Vec<char>>);
+
+impl Screen {
+    fn of(bytes: &[u8], rows: usize, columns: usize) -> Self {
+        let mut cells = vec![vec![' '; columns]; rows];
+        let (mut row, mut column) = (0usize, 0usize);
+        let text = String::from_utf8_lossy(bytes);
+        let mut chars = text.chars().peekable();
+        while let Some(c) = chars.next() {
+            match c {
+                '\x1b' => match chars.next() {
+                    Some('[') => {
+                        let mut parameters = String::new();
+                        let mut last = None;
+                        for c in chars.by_ref() {
+                            if ('\x40'..='\x7e').contains(&c) {
+                                last = Some(c);
+                                break;
+                            }
+                            parameters.push(c);
+                        }
+                        let number = |at: usize, default: usize| {
+                            parameters
+                                .split(';')
+                                .nth(at)
+                                .and_then(|n| n.parse().ok())
+                                .unwrap_or(default)
+                        };
+                        match last {
+                            Some('H' | 'f') => {
+                                row = number(0, 1).saturating_sub(1);
+                                column = number(1, 1).saturating_sub(1);
+                            }
+                            Some('J') if number(0, 0) >= 2 => {
+                                cells.iter_mut().for_each(|line| line.fill(' '));
+                            }
+                            Some('K') if number(0, 0) == 0 => {
+                                if let Some(line) = cells.get_mut(row) {
+                                    line.iter_mut().skip(column).for_each(|cell| *cell = ' ');
+                                }
+                            }
+                            _ => {}
+                        }
+                    }
+                    // An operating system command, up to BEL or ESC \.
+                    Some(']') => {
+                        while let Some(c) = chars.next() {
+                            if c == '\x07' || (c == '\x1b' && chars.next_if_eq(&'\\').is_some()) {
+                                break;
+                            }
+                        }
+                    }
+                    // ESC, intermediates, final (a character set, a keypad mode).
+                    Some(' '..='/') => {
+                        chars.next();
+                    }
+                    _ => {}
+                },
+                '\r' => column = 0,
+                '\n' => row += 1,
+                c if c.is_control() => {}
+                c => {
+                    if let Some(cell) = cells.get_mut(row).and_then(|line| line.get_mut(column)) {
+                        *cell = c;
+                    }
+                    column += 1;
+                }
+            }
+        }
+        Self(cells)
+    }
+
+    fn text(&self) -> String {
+        self.0
+            .iter()
+            .map(|line| line.iter().collect::<String>().trim_end().to_owned())
+            .collect::<Vec<_>>()
+            .join("\n")
     }
 }
 
 #[test]
-fn commands_refuse_several_runs_unnamed_and_name_unknown_runs_topics_and_processes_issue_13() {
+fn commands_refuse_several_runs_unnamed_and_name_unknown_runs_topics_and_processes() {
     let first = Run::start("corridor", "6");
     let second = Run::start("corridor", "7");
     let (one, _) = first.wait_running();
@@ -466,7 +611,29 @@ fn commands_refuse_several_runs_unnamed_and_name_unknown_runs_topics_and_process
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    std::thread::sleep(Duration::from_secs(2));
+    // Its lines as they come: the run is stopped once it has measured a rate (it reports every
+    // second), so that it is watching, not still starting, when the run ends.
+    let (lines, printed) = std::sync::mpsc::channel();
+    let reader = {
+        let stdout = std::io::BufReader::new(watcher.stdout.take().unwrap());
+        std::thread::spawn(move || {
+            use std::io::BufRead;
+            for line in stdout.lines().map_while(Result::ok) {
+                let _ = lines.send(line);
+            }
+        })
+    };
+    let mut stdout = String::new();
+    let deadline = Instant::now() + START_TIMEOUT;
+    while !stdout.contains("average rate: ") {
+        let left = deadline.saturating_duration_since(Instant::now());
+        match printed.recv_timeout(left) {
+            Ok(line) => stdout.push_str(&format!("{line}\n")),
+            Err(error) => panic!(
+                "pfnav topic hz measured no rate within {START_TIMEOUT:?} ({error}): {stdout}"
+            ),
+        }
+    }
     let (code, _, stderr) = pfnav(&["stop", &two]);
     assert_eq!(code, Some(0), "{stderr}");
     let (_, summary) = second.finish(Duration::from_secs(30));
@@ -481,11 +648,11 @@ fn commands_refuse_several_runs_unnamed_and_name_unknown_runs_topics_and_process
         std::thread::sleep(Duration::from_millis(20));
     }
     let output = watcher.wait_with_output().unwrap();
-    let stdout = String::from_utf8_lossy(&output.stdout);
-    assert!(stdout.contains("average rate: "), "{stdout}");
+    reader.join().unwrap();
+    stdout.extend(printed.try_iter().map(|line| format!("{line}\n")));
     assert!(
         String::from_utf8_lossy(&output.stderr).contains(&format!("run {two} has ended")),
-        "{output:?}"
+        "{output:?}\n{stdout}"
     );
     assert!(
         state::run_files(&two).is_empty(),

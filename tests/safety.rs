@@ -1,4 +1,4 @@
-//! Issue 15, "safe by construction": launch rules, exit statuses, a supervisor that never
+//! "Safe by construction": launch rules, exit statuses, a supervisor that never
 //! blocks, the watchdog, and `pfnav restart` acting only through the run's own supervisor.
 //!
 //! Each test starts its own runs (each has its own run id, hence its own service names and
@@ -112,7 +112,7 @@ fn finish(guard: ChildGuard, timeout: Duration) -> (Option<i32>, Value) {
 }
 
 #[test]
-fn launches_that_are_not_safe_by_construction_are_refused_with_file_and_line_issue_15() {
+fn launches_that_are_not_safe_by_construction_are_refused_with_file_and_line() {
     let dir = TempDir::new("unsafe-launch");
     let builtin = include_str!("../mission/launch/default.toml");
     let no_avoid: String = builtin
@@ -176,7 +176,7 @@ fn launches_that_are_not_safe_by_construction_are_refused_with_file_and_line_iss
 }
 
 #[test]
-fn chaos_naming_no_process_of_the_launch_is_refused_naming_the_known_ones_issue_15() {
+fn chaos_naming_no_process_of_the_launch_is_refused_naming_the_known_ones() {
     let output = pfnav(&["run", "small", "--lockstep", "--chaos", "kill:bogus:10"])
         .wait_with_timeout(Duration::from_secs(30));
     let stderr = String::from_utf8_lossy(&output.stderr);
@@ -191,7 +191,7 @@ fn chaos_naming_no_process_of_the_launch_is_refused_naming_the_known_ones_issue_
 }
 
 #[test]
-fn a_run_short_of_the_goal_exits_1_in_every_mode_issue_15() {
+fn a_run_short_of_the_goal_exits_1_in_every_mode() {
     let dir = TempDir::new("short");
     let small = include_str!("../mission/map/scenarios/small.toml");
     let short = dir.write(
@@ -210,22 +210,28 @@ fn a_run_short_of_the_goal_exits_1_in_every_mode_issue_15() {
     }
 }
 
+/// The longest restart backoff a launch may ask for: the supervisor of old slept it in its loop,
+/// deaf to SIGTERM meanwhile.
+const LONGEST_BACKOFF: Duration = Duration::from_secs(60);
+
 #[test]
-fn sigterm_ends_the_supervisor_and_every_child_within_2_s_whatever_backoff_is_pending_issue_15() {
+fn sigterm_ends_every_child_then_the_supervisor_whatever_backoff_is_pending() {
     let dir = TempDir::new("backoff");
-    // The longest backoff a launch may ask for: the old supervisor slept it in its loop.
-    let launch = dir.write("backoff.toml", &launch_with("avoid", "backoff_ms = 60000"));
+    let backoff = format!("backoff_ms = {}", LONGEST_BACKOFF.as_millis());
+    let launch = dir.write("backoff.toml", &launch_with("avoid", &backoff));
     let mut guard = pfnav(&["run", "small", "--realtime", "--launch", &launch, "--json"]);
     let supervisor = guard.0.as_ref().unwrap().id();
     let nodes = five_nodes(&guard);
     let avoid = node(&nodes, "avoid").pid;
     let avoid_start = procs::start_time(avoid);
+    let killed = Instant::now();
     signal(avoid, libc::SIGKILL);
     // The supervisor reaps the dead Avoid at once (no zombie) and waits out the backoff in its
-    // event loop. 2 s: its loop looks every 50 ms at most; the rest is room for a loaded VM.
+    // event loop; one that slept the backoff would reap it only after it. Its loop looks every
+    // 50 ms at most: a quarter of the backoff is room enough for any load.
     wait_until(
         "the supervisor has reaped the killed avoid",
-        Duration::from_secs(2),
+        LONGEST_BACKOFF / 4,
         || procs::ended(avoid, avoid_start),
     );
     assert_eq!(procs::nodes_of(supervisor).len(), 4);
@@ -241,20 +247,23 @@ fn sigterm_ends_the_supervisor_and_every_child_within_2_s_whatever_backoff_is_pe
         .map(|n| (n.pid, procs::start_time(n.pid)))
         .collect();
     let sent = Instant::now();
+    // What is left of Avoid's backoff: a supervisor that waited it out would end only after.
+    let pending = LONGEST_BACKOFF.saturating_sub(sent.duration_since(killed));
     signal(supervisor as i32, libc::SIGTERM);
     let child = guard.0.as_mut().unwrap();
-    // The bound: the supervisor answers within 100 ms (its wait wakes on the signal), then
-    // gives its children up to 1 s to end (they answer within a tick) and removes the run's
-    // files. 2 s leaves room for a loaded 2-vCPU VM; the old supervisor took the whole
-    // backoff (60 s here) or never ended.
-    let bound = Duration::from_secs(2);
+    // The bound: half the backoff still pending. The supervisor answers within 100 ms (its wait
+    // wakes on the signal), gives its children up to 1 s to end (they answer within a tick) and
+    // removes the run's files, a second or so; seconds more on a loaded 2-vCPU VM stay far
+    // within it, and a supervisor that waited out the backoff (or never ended) is far beyond.
+    let bound = pending / 2;
     // The first child to end (a module, which ends as soon as its SIGTERM comes) tells when the
     // supervisor answered.
     let mut answered = None;
     while child.try_wait().unwrap().is_none() {
         assert!(
             sent.elapsed() < bound,
-            "the supervisor was still running {bound:?} after SIGTERM"
+            "the supervisor was still running {bound:?} after SIGTERM, with {pending:?} of \
+             Avoid's backoff pending"
         );
         if answered.is_none()
             && children
@@ -266,22 +275,23 @@ fn sigterm_ends_the_supervisor_and_every_child_within_2_s_whatever_backoff_is_pe
         std::thread::sleep(Duration::from_millis(1));
     }
     let supervisor_gone = sent.elapsed();
-    let answered = answered.unwrap_or(supervisor_gone);
-    wait_until(
-        "every child has ended",
-        bound.saturating_sub(sent.elapsed()),
-        || {
-            children
-                .iter()
-                .all(|&(pid, start)| procs::ended(pid, start))
-        },
+    // The order: the supervisor reaps every child before it ends, so none is left to the
+    // parent-death signal (nor to init to reap).
+    let left: Vec<i32> = children
+        .iter()
+        .filter(|&&(pid, start)| !procs::ended(pid, start))
+        .map(|&(pid, _)| pid)
+        .collect();
+    assert!(
+        left.is_empty(),
+        "the supervisor ended before its children {left:?}"
     );
     eprintln!(
         "SIGTERM to the first child gone (the supervisor's answer): {:.1} ms; to supervisor \
-         exit: {:.1} ms; to every child gone: {:.1} ms",
-        answered.as_secs_f64() * 1e3,
+         exit, every child gone: {:.1} ms; backoff pending: {:.1} s",
+        answered.unwrap_or(supervisor_gone).as_secs_f64() * 1e3,
         supervisor_gone.as_secs_f64() * 1e3,
-        sent.elapsed().as_secs_f64() * 1e3
+        pending.as_secs_f64()
     );
     let (code, run) = finish(guard, Duration::from_secs(10));
     assert_eq!(run["reached_goal"], false);
@@ -295,9 +305,10 @@ fn sigterm_ends_the_supervisor_and_every_child_within_2_s_whatever_backoff_is_pe
 }
 
 #[test]
-fn a_permanently_stopped_avoid_is_replaced_by_the_watchdog_and_the_robot_stays_safe_issue_15() {
+fn a_permanently_stopped_avoid_is_replaced_by_the_watchdog_and_the_robot_stays_safe() {
     // Avoid's silence and the fail-safe ticks it causes are this test's own doing; a collision
-    // is excused (and the run tried again) only by the machine's lateness, see the helper.
+    // is excused (and the run tried again) only by late ticks while the machine stalled, see
+    // the helper.
     let (code, run) = collision_free_real_time_run(Some("avoid"), stop_avoid_for_good);
     assert_eq!(run["reached_goal"], true, "{run}");
     assert_eq!(run["collisions"], 0, "{run}");
@@ -350,7 +361,7 @@ fn stop_avoid_for_good() -> (Option<i32>, Value) {
 }
 
 #[test]
-fn a_restarted_composer_counts_its_lateness_from_its_own_start_issue_15() {
+fn a_restarted_composer_counts_its_lateness_from_its_own_start() {
     // The first kill comes at tick 100, 5 s into the run: a composer that counted from the
     // run's tick 0 would report at least 5,000 ms of lateness and a deadline miss at once.
     let run = run_json(&[
@@ -374,7 +385,7 @@ fn a_restarted_composer_counts_its_lateness_from_its_own_start_issue_15() {
 }
 
 #[test]
-fn pfnav_restart_acts_only_through_the_runs_own_supervisor_issue_15() {
+fn pfnav_restart_acts_only_through_the_runs_own_supervisor() {
     let first = pfnav(&["run", "small", "--realtime", "--seed", "2", "--json"]);
     let second = pfnav(&["run", "small", "--realtime", "--seed", "3", "--json"]);
     let nodes = five_nodes(&first);

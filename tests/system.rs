@@ -34,7 +34,7 @@ fn pfnav(args: &[&str]) -> ChildGuard {
     ChildGuard(Some(child))
 }
 
-/// The exit status a run's summary calls for (issue 15): 3 for any collision or unsafe
+/// The exit status a run's summary calls for: 3 for any collision or unsafe
 /// command, else 0 at the goal and 1 short of it.
 fn expected_exit_code(run: &Value) -> i32 {
     let count = |key: &str| run[key].as_u64().unwrap_or(0);
@@ -161,44 +161,245 @@ fn late_ticks(run: &Value, silenced: Option<&str>) -> Option<String> {
     (!late.is_empty()).then(|| late.join(", "))
 }
 
+/// A probe wake-up this much later than it asked is the machine's stall: half a tick, above
+/// what a busy CPU here takes to wake a sleeper (tens of µs idle, up to about 20 ms measured
+/// while two real-time runs went on), far below the 90-170 ms this VM loses its vCPU for.
+const MACHINE_STALL: Duration = Duration::from_millis(25);
+
+/// How long each probe thread of [`StallProbe`] sleeps at a time.
+const PROBE_SLEEP: Duration = Duration::from_millis(2);
+
+/// The machine's own stalls over an attempt, seen by the test itself: one thread per CPU the
+/// test may run on, pinned to it, sleeping [`PROBE_SLEEP`] at a time and keeping how much later
+/// than asked it woke. When the hypervisor takes a vCPU away, or other work holds it, that CPU's
+/// probe wakes late by as much. A process of the run that woke a tick late while every probe
+/// woke on time was late of its own doing.
+struct StallProbe {
+    stop: std::sync::Arc<std::sync::atomic::AtomicBool>,
+    threads: Vec<std::thread::JoinHandle<Duration>>,
+}
+
+impl StallProbe {
+    fn start() -> Self {
+        use std::sync::atomic::{AtomicBool, Ordering};
+        let stop = std::sync::Arc::new(AtomicBool::new(false));
+        let cpus = allowed_cpus();
+        let cpus: Vec<Option<usize>> = if cpus.is_empty() {
+            vec![None]
+        } else {
+            cpus.into_iter().map(Some).collect()
+        };
+        let threads = cpus
+            .into_iter()
+            .map(|cpu| {
+                let stop = std::sync::Arc::clone(&stop);
+                std::thread::spawn(move || {
+                    if let Some(cpu) = cpu {
+                        pin_to(cpu);
+                    }
+                    let mut worst = Duration::ZERO;
+                    while !stop.load(Ordering::Relaxed) {
+                        let asked = Instant::now();
+                        std::thread::sleep(PROBE_SLEEP);
+                        worst = worst.max(asked.elapsed().saturating_sub(PROBE_SLEEP));
+                    }
+                    worst
+                })
+            })
+            .collect();
+        Self { stop, threads }
+    }
+
+    /// The longest any probe overslept since [`StallProbe::start`].
+    fn stop(self) -> Duration {
+        self.stop.store(true, std::sync::atomic::Ordering::Relaxed);
+        self.threads
+            .into_iter()
+            .map(|thread| thread.join().expect("a probe thread"))
+            .max()
+            .unwrap_or_default()
+    }
+}
+
+/// The CPUs this process may run on; none when that cannot be read.
+fn allowed_cpus() -> Vec<usize> {
+    // SAFETY: a cpu_set_t is plain bits; sched_getaffinity fills the one we give it, of its size.
+    unsafe {
+        let mut set: libc::cpu_set_t = std::mem::zeroed();
+        if libc::sched_getaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &mut set) != 0 {
+            return Vec::new();
+        }
+        (0..libc::CPU_SETSIZE as usize)
+            .filter(|&cpu| libc::CPU_ISSET(cpu, &set))
+            .collect()
+    }
+}
+
+/// Pins the calling thread to `cpu` (best effort: unpinned, the probe still sees stalls of the
+/// CPU it runs on).
+fn pin_to(cpu: usize) {
+    // SAFETY: a cpu_set_t is plain bits; sched_setaffinity(0) reads it, for the calling thread.
+    unsafe {
+        let mut set: libc::cpu_set_t = std::mem::zeroed();
+        libc::CPU_SET(cpu, &mut set);
+        libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set);
+    }
+}
+
+/// Writes `line` to the test binary's own stderr, past libtest's capture (which takes only
+/// `print!` and `eprint!`): what a passing test must still tell, such as a run it tried again.
+fn tell(line: &str) {
+    use std::io::Write;
+    let _ = writeln!(std::io::stderr().lock(), "{line}");
+}
+
+/// What becomes of a real-time attempt of [`collision_free_real_time_run`].
+#[derive(Debug, PartialEq)]
+enum Verdict {
+    /// No collision and no unsafe command: the run is the test's.
+    Keep,
+    /// A collision the machine may have caused: tried again, saying why.
+    TryAgain(String),
+    /// A failure of the code: the test fails, saying why.
+    Fail(String),
+}
+
+/// The verdict on `run`, during which the machine's longest stall was `stall`
+/// ([`StallProbe`]). An unsafe command fails whatever the timing. A collision is tried again
+/// only when both the run measured late ticks ([`late_ticks`]) and the machine itself stalled
+/// ([`MACHINE_STALL`]) meanwhile; a collision with every tick on time, or late ticks on a
+/// machine that never stalled, is the code's.
+fn verdict(run: &Value, silenced: Option<&str>, stall: Duration) -> Verdict {
+    let unsafe_commands = run["unsafe_commands"].as_u64().unwrap();
+    if unsafe_commands > 0 {
+        return Verdict::Fail(format!(
+            "{unsafe_commands} unsafe commands: forward motion without Avoid"
+        ));
+    }
+    let collisions = run["collisions"].as_u64().unwrap();
+    if collisions == 0 {
+        return Verdict::Keep;
+    }
+    let stalled = format!(
+        "the machine's longest stall {:.1} ms",
+        stall.as_secs_f64() * 1e3
+    );
+    match late_ticks(run, silenced) {
+        None => Verdict::Fail(format!(
+            "{collisions} collisions in a real-time run with every tick on time ({stalled})"
+        )),
+        Some(late) if stall < MACHINE_STALL => Verdict::Fail(format!(
+            "{collisions} collisions with {late}, but {stalled}, under {} ms: the lateness is \
+             the run's own",
+            MACHINE_STALL.as_millis()
+        )),
+        Some(late) => Verdict::TryAgain(format!("{collisions} collisions with {late}, {stalled}")),
+    }
+}
+
 /// Runs a real-time run with `attempt` until it has no collision, at most 3 times, and returns
 /// it. Every run must be safe in what the code guarantees whatever the timing: no forward motion
 /// applied without a fresh Avoid frame (the composer's fail-safe, judged independently by the
 /// driver: `unsafe_commands`; the driver's deadman replaces a command more than 3 ticks old by
-/// a stop). A collision in a run whose every tick was on time is a real safety bug and fails at
-/// once. A collision in a run that measured late ticks ([`late_ticks`]) may be the machine's
-/// (this shared 2-vCPU VM may take a vCPU away for 90-170 ms, and the robot then moved on old
-/// information for more than a tick): the run is tried again, and three such runs in a row fail
-/// too, naming what was late.
+/// a stop). A collision is tried again only when it may be the machine's ([`verdict`]): this
+/// shared 2-vCPU VM may take a vCPU away for 90-170 ms, and the robot then moved on old
+/// information for more than a tick. Anything else fails at once, and three collisions in a row
+/// fail too. Each retry is told on the test binary's stderr, past the capture ([`tell`]), with
+/// the run and why.
 fn collision_free_real_time_run(
     silenced: Option<&str>,
     mut attempt: impl FnMut() -> (Option<i32>, Value),
 ) -> (Option<i32>, Value) {
     const ATTEMPTS: usize = 3;
+    let test = std::thread::current()
+        .name()
+        .unwrap_or("a system test")
+        .to_owned();
     for n in 1..=ATTEMPTS {
+        let probe = StallProbe::start();
         let (code, run) = attempt();
-        assert_eq!(
-            run["unsafe_commands"], 0,
-            "forward motion without Avoid: {run}"
-        );
-        let collisions = run["collisions"].as_u64().unwrap();
-        if collisions == 0 {
-            if let Some(late) = late_ticks(&run, silenced) {
-                eprintln!("attempt {n}: no collision, with {late}");
+        let stall = probe.stop();
+        match verdict(&run, silenced, stall) {
+            Verdict::Keep => {
+                let late =
+                    late_ticks(&run, silenced).unwrap_or_else(|| "every tick on time".into());
+                eprintln!(
+                    "attempt {n}: no collision, with {late}; the machine's longest stall {:.1} ms",
+                    stall.as_secs_f64() * 1e3
+                );
+                if n > 1 {
+                    tell(&format!("{test}: attempt {n} of {ATTEMPTS} kept"));
+                }
+                return (code, run);
             }
-            return (code, run);
+            Verdict::Fail(why) => panic!("attempt {n} of {ATTEMPTS}: {why}: {run}"),
+            Verdict::TryAgain(why) => {
+                assert!(
+                    n < ATTEMPTS,
+                    "a collision in each of {ATTEMPTS} real-time runs, the last: {why}: {run}"
+                );
+                tell(&format!(
+                    "{test}: attempt {n} of {ATTEMPTS} tried again (run {}): {why}",
+                    run["run_id"]
+                ));
+            }
         }
-        let Some(late) = late_ticks(&run, silenced) else {
-            panic!("{collisions} collisions in a real-time run with every tick on time: {run}");
-        };
-        assert!(
-            n < ATTEMPTS,
-            "{collisions} collisions in each of {ATTEMPTS} real-time runs, the last with {late}: \
-             {run}"
-        );
-        eprintln!("attempt {n}: {collisions} collisions with {late}; trying again");
     }
     unreachable!("the last attempt returns or fails")
+}
+
+#[test]
+fn a_collision_is_tried_again_only_when_the_run_was_late_and_the_machine_stalled() {
+    let run = |unsafe_commands: u64, collisions: u64, driver_ms: f64| {
+        serde_json::json!({
+            "unsafe_commands": unsafe_commands,
+            "collisions": collisions,
+            "fail_safe_ticks": 0,
+            "processes": [
+                {"name": "driver", "max_lateness_ms": driver_ms, "stale_episodes": 0},
+            ],
+        })
+    };
+    let ms = Duration::from_millis;
+    // (run, the machine's longest stall, verdict)
+    let cases = [
+        (run(0, 0, 120.0), ms(150), Verdict::Keep),
+        (run(0, 0, 0.0), ms(0), Verdict::Keep),
+        (
+            run(1, 0, 120.0),
+            ms(150),
+            Verdict::Fail("1 unsafe commands: forward motion without Avoid".to_owned()),
+        ),
+        (
+            run(0, 2, 10.0),
+            ms(150),
+            Verdict::Fail(
+                "2 collisions in a real-time run with every tick on time (the machine's longest \
+                 stall 150.0 ms)"
+                    .to_owned(),
+            ),
+        ),
+        (
+            run(0, 2, 120.0),
+            ms(3),
+            Verdict::Fail(
+                "2 collisions with driver woke 120 ms late, but the machine's longest stall 3.0 \
+                 ms, under 25 ms: the lateness is the run's own"
+                    .to_owned(),
+            ),
+        ),
+        (
+            run(0, 2, 120.0),
+            ms(130),
+            Verdict::TryAgain(
+                "2 collisions with driver woke 120 ms late, the machine's longest stall 130.0 ms"
+                    .to_owned(),
+            ),
+        ),
+    ];
+    for (run, stall, expected) in cases {
+        assert_eq!(verdict(&run, None, stall), expected, "{run} {stall:?}");
+    }
 }
 
 #[test]
@@ -575,9 +776,8 @@ fn restarts_by_process(run: &Value) -> std::collections::BTreeMap<String, u64> {
 }
 
 #[test]
-fn a_lockstep_record_through_avoid_and_composer_kills_has_every_tick_every_restart_and_the_goal_issue_12()
- {
-    let dir = std::env::temp_dir().join(format!("pfnav-record-12-{}", std::process::id()));
+fn a_lockstep_record_through_avoid_and_composer_kills_has_every_tick_every_restart_and_the_goal() {
+    let dir = std::env::temp_dir().join(format!("pfnav-record-kills-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let record = dir.join("run.pfrec");
     let record = record.to_str().unwrap();

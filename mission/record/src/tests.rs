@@ -879,10 +879,24 @@ proptest! {
     fn random_bytes_after_a_valid_preamble_never_panic(
         tail in proptest::collection::vec(any::<u8>(), 0..4096),
     ) {
-        let mut bytes = b"PFNAVREC\x01\x00".to_vec();
+        // The current preamble, so that the reader gets past it and reads the tail as a header
+        // frame (and, when that decodes, entries).
+        let mut bytes = format::preamble().to_vec();
         bytes.extend_from_slice(&tail);
-        // Any answer but a panic; a random header is almost always refused.
-        let _ = Record::from_bytes(&bytes);
+        // Any answer but a panic; a random header is almost always refused, but never for its
+        // preamble.
+        let answer = Record::from_bytes(&bytes);
+        prop_assert!(
+            !matches!(
+                answer,
+                Err(RecordError::Foreign
+                    | RecordError::VersionZero
+                    | RecordError::NewerVersion { .. }
+                    | RecordError::OlderVersion { .. })
+            ),
+            "refused for its preamble: {:?}",
+            answer.err()
+        );
     }
 
     #[test]

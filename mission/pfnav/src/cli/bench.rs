@@ -10,6 +10,7 @@ use std::process::ExitCode;
 
 /// Arguments of `pfnav bench`.
 #[derive(Debug, clap::Args)]
+#[command(after_help = "Example: pfnav bench --quick --only end-to-end,restart --out bench/")]
 pub struct BenchArgs {
     /// Fewer samples (about a minute): 2,000 round trips per transport cell, 1,000 sensor
     /// frames every 5 ms, 200 sensor frames end to end per composer setting, 200 composer ticks,

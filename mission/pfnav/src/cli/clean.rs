@@ -7,6 +7,7 @@ use std::process::ExitCode;
 
 /// Arguments of `pfnav clean`.
 #[derive(Debug, clap::Args)]
+#[command(after_help = "Example: pfnav clean --dry-run")]
 pub struct CleanArgs {
     /// List the dead runs and their files without removing anything.
     #[arg(long)]

@@ -12,6 +12,9 @@ use std::process::ExitCode;
 
 /// Arguments of `pfnav export`.
 #[derive(Debug, clap::Args)]
+#[command(
+    after_help = "Example: pfnav export run.pfrec --mcap run.mcap (then open run.mcap in Foxglove)"
+)]
 pub struct ExportArgs {
     /// The record (written by `pfnav run --record FILE`).
     pub file: PathBuf,

@@ -8,6 +8,7 @@ use std::process::ExitCode;
 
 /// Arguments of `pfnav inspect`.
 #[derive(Debug, clap::Args)]
+#[command(after_help = "Example: pfnav inspect run.pfrec --json")]
 pub struct InspectArgs {
     /// The record (written by `pfnav run --record FILE`).
     pub file: PathBuf,

@@ -49,6 +49,7 @@ pub enum MapCommand {
 
 /// Arguments of `pfnav map check`.
 #[derive(Debug, clap::Args)]
+#[command(after_help = "Example: pfnav map check my-world.toml")]
 pub struct CheckArgs {
     /// A built-in scenario name (see `pfnav scenarios`), a scenario file (.toml) or a plain
     /// drawing file (any other name, e.g. .txt or .map; read with the default sizes: 50 cm
@@ -63,6 +64,7 @@ pub struct CheckArgs {
 
 /// Arguments of `pfnav map render`.
 #[derive(Debug, clap::Args)]
+#[command(after_help = "Example: pfnav map render corridor --svg corridor.svg")]
 pub struct RenderArgs {
     /// A built-in scenario name, a scenario file (.toml) or a plain drawing file.
     #[arg(value_name = "SCENARIO_OR_DRAWING")]
@@ -74,6 +76,9 @@ pub struct RenderArgs {
 
 /// Arguments of `pfnav map random`.
 #[derive(Debug, clap::Args)]
+#[command(
+    after_help = "Example: pfnav map random --seed 7 --noisy --out world.toml, then pfnav run world.toml"
+)]
 pub struct RandomArgs {
     /// The seed of the world.
     #[arg(long)]
@@ -88,6 +93,7 @@ pub struct RandomArgs {
 
 /// Arguments of `pfnav scenarios`.
 #[derive(Debug, clap::Args)]
+#[command(after_help = "Example: pfnav scenarios, then pfnav run NAME")]
 pub struct ScenariosArgs {
     /// Print each scenario's drawing under its description.
     #[arg(long)]

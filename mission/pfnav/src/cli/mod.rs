@@ -25,7 +25,23 @@ mod topic;
 /// pfnav: a multi-process robot runtime that composes behaviour modules as potential functions
 /// (Oikawa et al., 2007).
 #[derive(Debug, Parser)]
-#[command(name = "pfnav", version, about, long_about = None)]
+#[command(
+    name = "pfnav",
+    version,
+    about = "pfnav drives a mobile robot through corridors. Each behaviour (Avoid, Compass, \
+             MapNavi) is a process of its own; a real-time composer combines their wishes as \
+             potential functions (Oikawa et al., 2007) into one motor command every 50 ms. Draw \
+             a corridor map as plain text and run the robot in it, record and replay a run, \
+             watch it live, compare the decision methods, measure the runtime.",
+    long_about = None,
+    after_help = "\
+Examples:
+  pfnav run                                the default scenario, as the real process set
+  pfnav run corridor --in-process --svg r.svg   the same in one process, and its picture
+  pfnav map check my-world.toml            check a map you drew (README: Drawing a map)
+  pfnav experiment corridor --trials 20    the paper's comparison of the methods
+  pfnav ps / pfnav top                     watch a run going, from another terminal"
+)]
 struct Cli {
     /// More log: -v debug, -vv trace (default info). A process run logs to its own directory,
     /// one file per process: see `pfnav logs`. RUST_LOG's directives apply too.
@@ -42,8 +58,11 @@ struct Cli {
 enum Command {
     /// Compose module PFs and TFs by hand and show every stage (F, F̄, F*, G*, θ, φ).
     Compose(compose::ComposeArgs),
-    /// Check or render a map drawing or scenario.
-    #[command(subcommand)]
+    /// Check or render a map drawing or scenario, or make a random one.
+    #[command(
+        subcommand,
+        after_help = "Example: pfnav map check my-world.toml; pfnav map render corridor --svg m.svg"
+    )]
     Map(map::MapCommand),
     /// List the built-in scenarios.
     Scenarios(map::ScenariosArgs),

@@ -9,6 +9,8 @@ use std::process::ExitCode;
 /// Arguments of `pfnav ps`.
 #[derive(Debug, clap::Args)]
 #[command(after_help = "\
+Example: pfnav ps --json
+
 Columns: gen is the process's generation (0 at the start, +1 on every restart, so it is also
 its restart count); ticks, misses (deadline misses, real time) and worst late (its worst
 wake-up lateness against the tick grid) count the current generation. A state of `silent`

@@ -16,7 +16,7 @@ use std::process::ExitCode;
 /// Arguments of `pfnav replay`.
 #[derive(Debug, clap::Args)]
 #[command(
-    after_help = "Exit status: 0 when replayed (and, with --verify, every command matched), 1 when \
+    after_help = "Example: pfnav replay run.pfrec --verify --svg run.svg\n\nExit status: 0 when replayed (and, with --verify, every command matched), 1 when \
                   --verify found a mismatch, 2 on an error."
 )]
 pub struct ReplayArgs {

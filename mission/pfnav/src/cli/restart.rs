@@ -8,6 +8,9 @@ use std::process::ExitCode;
 
 /// Arguments of `pfnav restart`.
 #[derive(Debug, clap::Args)]
+#[command(
+    after_help = "Example: pfnav restart avoid (the only run going), pfnav restart composer --run ID"
+)]
 pub struct RestartArgs {
     /// The process to restart, by its launch name (built in: avoid, compass, mapnavi, composer).
     pub process: String,

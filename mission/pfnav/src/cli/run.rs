@@ -20,6 +20,9 @@ use std::process::ExitCode;
 /// Arguments of `pfnav run`.
 #[derive(Debug, clap::Args)]
 #[command(after_help = "\
+Example: pfnav run corridor --in-process --svg run.svg (pfnav run alone: the built-in
+process set on the default scenario, in real time)
+
 Options by mode (an option given where it does not apply is refused):
   every mode              --method, --seed, --record, --json, --dry-run
   --in-process only       --trace, --svg

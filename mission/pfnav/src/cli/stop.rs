@@ -8,6 +8,7 @@ use std::process::ExitCode;
 
 /// Arguments of `pfnav stop`.
 #[derive(Debug, clap::Args)]
+#[command(after_help = "Example: pfnav stop (the only run going), pfnav stop ID")]
 pub struct StopArgs {
     /// The run to stop (as printed by `pfnav run` and `pfnav ps`); needed when several runs are
     /// going.

@@ -21,7 +21,9 @@ use std::time::Duration;
 
 /// Arguments of `pfnav top`.
 #[derive(Debug, clap::Args)]
-#[command(after_help = "Keys: q, Esc or Ctrl-C quits. The view ends by itself when the run ends.")]
+#[command(
+    after_help = "Example: pfnav top (the only run going), pfnav top ID\n\nKeys: q, Esc or Ctrl-C quits. The view ends by itself when the run ends."
+)]
 pub struct TopArgs {
     /// The run to watch (as printed by `pfnav run` and `pfnav ps`); default: the only run going.
     pub run: Option<String>,

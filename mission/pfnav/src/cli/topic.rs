@@ -12,6 +12,7 @@ use std::time::Duration;
 
 /// Arguments of `pfnav topic`.
 #[derive(Debug, clap::Args)]
+#[command(after_help = "Example: pfnav topic list, then pfnav topic echo avoid")]
 pub struct TopicArgs {
     #[command(subcommand)]
     command: TopicCommand,
@@ -46,7 +47,7 @@ struct ListArgs {
 
 #[derive(Debug, clap::Args)]
 #[command(
-    after_help = "TOPIC is a path of `pfnav topic list` (sensors, command, composed, \
+    after_help = "Example: pfnav topic echo avoid --count 3\n\nTOPIC is a path of `pfnav topic list` (sensors, command, composed, \
                         module/avoid/potential, ...) or a module's name (avoid, compass, mapnavi)."
 )]
 struct EchoArgs {
@@ -64,7 +65,7 @@ struct EchoArgs {
 
 #[derive(Debug, clap::Args)]
 #[command(
-    after_help = "TOPIC as for `pfnav topic echo`. Periods are measured between the times \
+    after_help = "Example: pfnav topic hz command\n\nTOPIC as for `pfnav topic echo`. Periods are measured between the times \
                         frames are taken here, as `ros2 topic hz` does."
 )]
 struct HzArgs {

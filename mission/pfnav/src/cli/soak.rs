@@ -20,6 +20,7 @@
 //! stays flat however long it runs.
 
 use anyhow::{Context, bail};
+use bench::steal::{CpuTimes, read_cpu_times};
 use launch::launch::{Launch, RestartPolicy};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -121,7 +122,7 @@ pub struct Life {
 /// descriptors from its first steady sample once every role killed while it lived has been
 /// restarted once (the supervisor holds two more descriptors after the first restart of each
 /// role, and no more after that role's later restarts: measured, 153 → 155 at avoid's first of
-/// seven restarts; a step per role, not a leak, shown as [`Growth::fd_step`]), to its last.
+/// six restarts; a step per role, not a leak, shown as [`Growth::fd_step`]), to its last.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Growth {
     /// RSS at the first and the last sample, kB.
@@ -392,7 +393,7 @@ pub fn run(args: SoakArgs) -> anyhow::Result<ExitCode> {
 
     let mut rng = ChaCha8Rng::seed_from_u64(args.seed);
     let start = Instant::now();
-    let steal_start = cpu_times();
+    let steal_start = read_cpu_times();
     let shm_entries_start = shm_entries();
     let mut judged: Vec<Judged> = Vec::new();
     let mut missions = Vec::new();
@@ -493,7 +494,7 @@ pub fn run(args: SoakArgs) -> anyhow::Result<ExitCode> {
         &judged,
         shm_entries_start,
         shm_entries(),
-        steal_pct(steal_start, cpu_times()),
+        steal_pct(steal_start, read_cpu_times()),
     );
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
@@ -832,24 +833,22 @@ fn children_of(parent: i32) -> Vec<(i32, String)> {
         else {
             continue;
         };
-        let Ok(stat) = std::fs::read_to_string(entry.path().join("stat")) else {
-            continue;
-        };
-        // The name in parentheses may hold anything: the fields follow its last ')'.
-        let Some(ppid) = stat
-            .rsplit_once(')')
-            .and_then(|(_, rest)| rest.split_whitespace().nth(1))
-            .and_then(|p| p.parse::<i32>().ok())
+        let Some(status) = std::fs::read_to_string(entry.path().join("status"))
+            .ok()
+            .and_then(|text| bench::rss::parse_status(&text))
         else {
             continue;
         };
-        if ppid != parent {
+        if status.ppid != parent as u32 {
             continue;
         }
         let cmdline = std::fs::read(entry.path().join("cmdline")).unwrap_or_default();
+        if let Some(role) = bench::rss::node_role(&cmdline) {
+            children.push((pid, role));
+            continue;
+        }
         let args: Vec<&[u8]> = cmdline.split(|&b| b == 0).collect();
         let what = match args.as_slice() {
-            [_, b"node", role, ..] => String::from_utf8_lossy(role).into_owned(),
             // Forked and not yet started its program: it still reads as its parent, `pfnav
             // run` (or, gone already, as nothing).
             [_, b"run", ..] | [] | [b""] => continue,
@@ -865,16 +864,10 @@ fn children_of(parent: i32) -> Vec<(i32, String)> {
 /// A process's resident memory and open descriptors now; `None` when it is gone.
 fn sample_process(pid: i32, at: Duration) -> Option<Sample> {
     let proc_dir = PathBuf::from(format!("/proc/{pid}"));
-    let statm = std::fs::read_to_string(proc_dir.join("statm")).ok()?;
-    let pages: u64 = statm.split_whitespace().nth(1)?.parse().ok()?;
-    // SAFETY: sysconf has no preconditions.
-    let page_kb = (unsafe { libc::sysconf(libc::_SC_PAGESIZE) } as u64) / 1024;
+    let status = std::fs::read_to_string(proc_dir.join("status")).ok()?;
+    let rss_kb = bench::rss::parse_status(&status)?.vm_rss_kib;
     let fds = std::fs::read_dir(proc_dir.join("fd")).ok()?.count() as u64;
-    Some(Sample {
-        at,
-        rss_kb: pages * page_kb,
-        fds,
-    })
+    Some(Sample { at, rss_kb, fds })
 }
 
 /// Entries in /dev/shm and in the user's iceoryx2 roots (recursively).
@@ -899,28 +892,16 @@ fn shm_entries() -> usize {
     total
 }
 
-/// All CPUs' time and their steal, in ticks, from /proc/stat.
-fn cpu_times() -> (u64, u64) {
-    let stat = std::fs::read_to_string("/proc/stat").unwrap_or_default();
-    let Some(cpu) = stat.lines().next() else {
-        return (0, 0);
+/// Steal between two readings of `/proc/stat`, percent of all CPUs' time; 0 without readings.
+fn steal_pct(start: Option<CpuTimes>, end: Option<CpuTimes>) -> f64 {
+    let (Some(start), Some(end)) = (start, end) else {
+        return 0.0;
     };
-    let fields: Vec<u64> = cpu
-        .split_whitespace()
-        .skip(1)
-        .filter_map(|f| f.parse().ok())
-        .collect();
-    // user nice system idle iowait irq softirq steal [guest guest_nice, inside user]
-    let total = fields.iter().take(8).sum();
-    (total, fields.get(7).copied().unwrap_or(0))
-}
-
-fn steal_pct(start: (u64, u64), end: (u64, u64)) -> f64 {
-    let total = end.0.saturating_sub(start.0);
+    let total = end.total_ticks.saturating_sub(start.total_ticks);
     if total == 0 {
         return 0.0;
     }
-    end.1.saturating_sub(start.1) as f64 * 100.0 / total as f64
+    end.steal_ticks.saturating_sub(start.steal_ticks) as f64 * 100.0 / total as f64
 }
 
 /// The last lines of a mission's log, for an error.
@@ -1216,7 +1197,14 @@ mod tests {
 
     #[test]
     fn steal_is_a_share_of_all_cpu_time() {
-        assert_eq!(steal_pct((100, 10), (300, 30)), 10.0);
-        assert_eq!(steal_pct((100, 10), (100, 10)), 0.0);
+        let times = |total_ticks, steal_ticks| {
+            Some(CpuTimes {
+                steal_ticks,
+                total_ticks,
+            })
+        };
+        assert_eq!(steal_pct(times(100, 10), times(300, 30)), 10.0);
+        assert_eq!(steal_pct(times(100, 10), times(100, 10)), 0.0);
+        assert_eq!(steal_pct(None, times(300, 30)), 0.0);
     }
 }

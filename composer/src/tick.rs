@@ -186,6 +186,29 @@ impl TickComposer {
         &self.active
     }
 
+    /// The set that will be in force at `tick`: the newest pending one due by then, else the
+    /// one in force now.
+    fn set_at(&self, tick: Tick) -> &ActiveSetFrame {
+        self.pending
+            .iter()
+            .rev()
+            .flatten()
+            .find(|set| set.effective_tick <= tick)
+            .unwrap_or(&self.active)
+    }
+
+    /// Whether every module that is present and active at `tick` has answered it, so that
+    /// `tick` can be composed before its deadline. False when no module is: there is no answer to
+    /// wait for, and composing early would run ahead of the sensors, tick after tick.
+    pub fn answered_all(&self, tick: Tick) -> bool {
+        let wanted = ModuleMask(self.present.0 & self.set_at(tick).modules.0);
+        !wanted.is_empty()
+            && wanted.iter().all(|module| {
+                self.latest(module.index())
+                    .is_some_and(|frame| frame.header.tick >= tick)
+            })
+    }
+
     /// The latest frame kept for `slot`, if any.
     pub fn latest(&self, slot: usize) -> Option<&PotentialFrame> {
         self.latest.get(slot).and_then(Option::as_ref)
@@ -384,6 +407,44 @@ mod tests {
         assert_eq!(c.counters().old_generation_frames, 1);
         // A new generation is accepted even if it answers an older tick than the last kept.
         assert!(c.offer(&ahead(ModuleId::AVOID, 19, 2)));
+    }
+
+    #[test]
+    fn a_tick_is_answered_once_every_active_module_has_answered_it() {
+        let mut c = composer();
+        c.offer_active_set(&active(&[ModuleId::AVOID, ModuleId::COMPASS], 1, 0));
+        c.offer(&ahead(ModuleId::AVOID, 5, 0));
+        assert!(!c.answered_all(5), "compass has not answered");
+        c.offer(&ahead(ModuleId::COMPASS, 5, 0));
+        assert!(c.answered_all(5));
+        assert!(!c.answered_all(6), "no frame of tick 6 yet");
+        // A set due at tick 6 that adds MapNavi waits for MapNavi's answer too.
+        c.offer_active_set(&active(&[ModuleId::AVOID, ModuleId::MAPNAVI], 2, 6));
+        c.offer(&ahead(ModuleId::AVOID, 6, 0));
+        c.offer(&ahead(ModuleId::COMPASS, 6, 0));
+        assert!(
+            !c.answered_all(6),
+            "mapnavi, active from tick 6, has not answered"
+        );
+        c.offer(&ahead(ModuleId::MAPNAVI, 6, 0));
+        assert!(c.answered_all(6));
+    }
+
+    #[test]
+    fn with_no_active_module_no_tick_counts_as_answered() {
+        // The set in force before any is offered is empty; so is one the mission empties. A
+        // composer that took "all of none answered" as true would compose every tick at once.
+        let mut c = composer();
+        for module in ModuleId::BUILT_IN {
+            c.offer(&ahead(module, 3, 0));
+        }
+        assert!(!c.answered_all(3));
+        c.offer_active_set(&active(&[], 1, 0));
+        assert!(!c.answered_all(3));
+        // An active module that is not present (no process declared for it) is not waited for.
+        c.set_present(ModuleMask::of(&[ModuleId::AVOID]));
+        c.offer_active_set(&active(&[ModuleId::COMPASS], 2, 0));
+        assert!(!c.answered_all(3));
     }
 
     #[test]

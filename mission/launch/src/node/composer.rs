@@ -143,17 +143,6 @@ impl Inputs {
         }
     }
 
-    /// Whether every module that is both present and in the active set in force has answered
-    /// `tick` (real time: the composer then composes without waiting for the deadline).
-    fn all_active_answered(&self, composer: &TickComposer, tick: Tick) -> bool {
-        let wanted = ModuleMask(self.present.0 & composer.active_set().modules.0);
-        wanted.iter().all(|module| {
-            composer
-                .latest(module.index())
-                .is_some_and(|frame| frame.header.tick >= tick)
-        })
-    }
-
     /// The modules whose kept frame answers `tick`, and how many of those frames raise an event.
     fn answered(&self, composer: &TickComposer, tick: Tick) -> (ModuleMask, u64) {
         let mut answered = ModuleMask::EMPTY;
@@ -425,7 +414,7 @@ fn realtime(
         // answer in time is judged by its staleness policy as before.
         loop {
             inputs.drain(composer);
-            if timing.on_answers && inputs.all_active_answered(composer, next) {
+            if timing.on_answers && composer.answered_all(next) {
                 break;
             }
             let now = ipc::monotonic_ns();

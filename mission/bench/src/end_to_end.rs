@@ -10,12 +10,13 @@
 //! 10 ms after it, the default), the latter also with the module processes at SCHED_FIFO 70. A command that does not come within 45 ms is counted
 //! as missing, not as a sample.
 
-use super::harness::{ModuleHarness, SensorScript};
+use super::harness::{MODULE_ROLES, ModuleHarness, SensorScript};
 use super::hog::CpuHog;
 use anyhow::Context as _;
 use frames::{ModuleControlFrame, TICK_PERIOD_NS};
 use launch::node::{DEFAULT_COMPOSE_DEADLINE_MS, FORMER_FIXED_OFFSET_MS};
 use map::scenario::Scenario;
+use std::collections::BTreeMap;
 use std::path::Path;
 
 /// Sensor frames published and discarded before measuring (first connections, page faults).
@@ -75,6 +76,9 @@ pub struct EndToEndSamples {
     pub key: String,
     /// Sensor publish → command in hand, ns.
     pub latency_ns: Vec<u64>,
+    /// CPU time (user + system) of each process of the run over the measured frames, ns, by
+    /// process (`composer`, `avoid`, `compass`, `mapnavi`); one that ended meanwhile is left out.
+    pub cpu_ns: BTreeMap<String, u64>,
     /// Measured frames whose command did not come within [`COMMAND_PATIENCE_NS`].
     pub missing: u64,
     /// Steal the VM reported meanwhile, ms.
@@ -134,12 +138,21 @@ fn measure_setting(
         program,
         scenario_spec,
         first_control,
-        setting.module_priority,
+        Some(setting.module_priority),
     )?;
     // Tick 0 a little ahead, so that the composer is in its loop when the first frame comes.
     let start_ns = ipc::monotonic_ns() + 10 * TICK_PERIOD_NS;
-    let composer = harness.start_composer(setting.compose, setting.deadline_ms, start_ns)?;
-    let window = super::steal::StealWindow::open();
+    let mut active_sent = script.active_at(0);
+    let composer =
+        harness.start_composer(setting.compose, setting.deadline_ms, &active_sent, start_ns)?;
+    let mut processes: Vec<(&str, u32)> = vec![("composer", composer.pid())];
+    for (slot, role) in MODULE_ROLES.iter().enumerate() {
+        if let Some(pid) = harness.pid(slot) {
+            processes.push((role.as_str(), pid));
+        }
+    }
+    let mut window = None;
+    let mut cpu_before = BTreeMap::new();
     let mut samples = EndToEndSamples {
         key: setting.key(),
         ..EndToEndSamples::default()
@@ -151,6 +164,15 @@ fn measure_setting(
             harness.publish_control(control)?;
             control_sent = *control;
         }
+        let active = script.active_at(tick);
+        if active.epoch != active_sent.epoch {
+            composer.publish_active(&active)?;
+            active_sent = active;
+        }
+        if tick as usize == WARMUP_FRAMES {
+            window = Some(super::steal::StealWindow::open());
+            cpu_before = cpu_of(&processes);
+        }
         ipc::sleep_until_ns(start_ns + tick * TICK_PERIOD_NS);
         let sent_ns = harness.publish_sensors(&mut sensors)?;
         let received = composer.command_for(tick, sent_ns + COMMAND_PATIENCE_NS)?;
@@ -161,8 +183,21 @@ fn measure_setting(
             }
         }
     }
-    samples.steal_ms = window.steal_ms();
+    samples.steal_ms = window.and_then(|w| w.steal_ms());
+    let cpu_after = cpu_of(&processes);
+    samples.cpu_ns = cpu_before
+        .iter()
+        .filter_map(|(name, before)| Some((name.clone(), cpu_after.get(name)? - before)))
+        .collect();
     drop(composer);
     drop(harness);
     Ok(samples)
+}
+
+/// Each process's CPU time so far, ns, by name (one that is gone is left out).
+fn cpu_of(processes: &[(&str, u32)]) -> BTreeMap<String, u64> {
+    processes
+        .iter()
+        .filter_map(|&(name, pid)| Some((name.to_owned(), super::cpu::process_cpu_ns(pid)?)))
+        .collect()
 }

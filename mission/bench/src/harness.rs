@@ -12,11 +12,12 @@
 
 use anyhow::{Context as _, bail};
 use frames::{
-    ActiveSetFrame, MAX_MODULES, ModuleControlFrame, ModuleId, ModuleMask, MotorCommand, NodeState,
-    NodeStatusFrame, PotentialFrame, SensorFrame, Tick,
+    ActiveSetFrame, ModuleControlFrame, ModuleId, MotorCommand, NodeState, NodeStatusFrame,
+    PotentialFrame, SensorFrame, Tick,
 };
 use ipc::{IpcNode, Publisher, RunId, Subscriber, Topic, WaitOutcome, Waiter, topics};
-use launch::node::{Compose, Mode, NodeArgs};
+use launch::launch::{Launch, ProcessSpec};
+use launch::node::{Compose, Mode};
 use launch::role::Role;
 use map::scenario::Scenario;
 use mission::engine::{Engine, RunMethod, RunOptions};
@@ -36,11 +37,13 @@ pub const READY_PATIENCE: Duration = Duration::from_secs(10);
 /// The seed of the sensor script's run and of the module processes.
 pub const SEED: u64 = 1;
 
-/// The inputs of an in-process run of a scenario, tick by tick: the sensor frame the plant gave
-/// and the module control in force.
+/// The inputs of an in-process run of a scenario, tick by tick: the sensor frame the plant gave,
+/// the module control and the active module set in force (the mission's, as a supervisor
+/// publishes them).
 #[derive(Clone, Debug)]
 pub struct SensorScript {
     ticks: Vec<(SensorFrame, ModuleControlFrame)>,
+    active: Vec<ActiveSetFrame>,
 }
 
 impl SensorScript {
@@ -54,15 +57,32 @@ impl SensorScript {
         };
         let mut engine = Engine::new(scenario, options).context("starting the in-process run")?;
         let mut recorded = Vec::with_capacity(ticks.min(scenario.max_steps as usize));
+        let mut active = Vec::with_capacity(recorded.capacity());
         while !engine.is_done() && recorded.len() < ticks {
             let control = *engine.mission().control();
+            active.push(*engine.mission().active_set());
             engine.step();
             recorded.push((*engine.last_sensors(), control));
         }
         if recorded.is_empty() {
             bail!("scenario {:?} ran no tick", scenario.name);
         }
-        Ok(Self { ticks: recorded })
+        Ok(Self {
+            ticks: recorded,
+            active,
+        })
+    }
+
+    /// The active set in force at harness tick `tick`: recorded tick `tick mod len`'s, its
+    /// epoch and effective tick moved on by a lap's (a composer takes only a newer epoch).
+    pub fn active_at(&self, tick: Tick) -> ActiveSetFrame {
+        let len = self.active.len() as u64;
+        let lap = tick / len;
+        let mut set = self.active[(tick % len) as usize];
+        let last_epoch = self.active.last().map_or(0, |set| set.epoch);
+        set.epoch += lap * last_epoch;
+        set.effective_tick += lap * len;
+        set
     }
 
     /// Ticks recorded.
@@ -113,10 +133,12 @@ struct Ports {
 #[derive(Debug)]
 pub struct ModuleHarness {
     run: RunId,
+    /// The built-in launch: each process starts with the arguments it gives.
+    launch: Launch,
     program: PathBuf,
     scenario_spec: String,
-    /// The modules' SCHED_FIFO priority, 0 for the normal scheduler.
-    module_priority: i32,
+    /// The modules' SCHED_FIFO priority (0 for the normal scheduler) when not the launch's.
+    module_priority: Option<i32>,
     ports: Option<Ports>,
     /// Slot i runs `MODULE_ROLES[i]`; `None` between a kill and the restart.
     children: [Option<ModuleChild>; 3],
@@ -141,20 +163,21 @@ impl ModuleHarness {
         scenario_spec: &str,
         control: &ModuleControlFrame,
     ) -> anyhow::Result<Self> {
-        Self::start_with_priority(program, scenario_spec, control, 0)
+        Self::start_with_priority(program, scenario_spec, control, None)
     }
 
     /// [`ModuleHarness::start`] with the modules at SCHED_FIFO `priority` where allowed (0:
-    /// the normal scheduler, as the built-in launch runs them).
+    /// the normal scheduler) instead of the built-in launch's priority (`None`).
     pub fn start_with_priority(
         program: &Path,
         scenario_spec: &str,
         control: &ModuleControlFrame,
-        priority: i32,
+        priority: Option<i32>,
     ) -> anyhow::Result<Self> {
         let run = RunId::fresh();
         let mut harness = Self {
             run: run.clone(),
+            launch: Launch::builtin(),
             program: program.to_owned(),
             scenario_spec: scenario_spec.to_owned(),
             module_priority: priority,
@@ -189,14 +212,25 @@ impl ModuleHarness {
         self.ports.as_ref().expect("the ports live until drop")
     }
 
-    /// Starts a real composer process in real time (`pfnav node composer --compose COMPOSE
-    /// --compose-deadline-ms DEADLINE_MS`, SCHED_FIFO 80 where allowed, as the built-in launch
-    /// runs it) on the three modules, waits until it is ready, and gives it the go with tick 0
-    /// at `start_ns` (CLOCK_MONOTONIC). Returns the ports to read its commands from.
+    /// The built-in launch's entry for `role`.
+    fn spec(&self, role: Role) -> anyhow::Result<&ProcessSpec> {
+        self.launch
+            .process
+            .iter()
+            .find(|p| p.role == role)
+            .with_context(|| format!("the built-in launch has no {} process", role.as_str()))
+    }
+
+    /// Starts a real composer process in real time with the arguments the built-in launch gives
+    /// it (its module policies and SCHED_FIFO priority among them) but `--compose COMPOSE
+    /// --compose-deadline-ms DEADLINE_MS`, waits until it is ready, and gives it the go `go` (the
+    /// mission's first active set, as a supervisor sends it) with tick 0 at `start_ns`
+    /// (CLOCK_MONOTONIC). Returns the ports to read its commands from.
     pub fn start_composer(
         &mut self,
         compose: &str,
         deadline_ms: u64,
+        go: &ActiveSetFrame,
         start_ns: u64,
     ) -> anyhow::Result<ComposerLink> {
         let ports = self.ports();
@@ -205,9 +239,13 @@ impl ModuleHarness {
             commands: ports.node.subscriber(topics::COMMAND)?,
             command_waiter: ports.node.waiter(&[Topic::Command])?,
         };
-        let mut args = NodeArgs::new(Role::Composer, self.run.as_str(), &self.scenario_spec);
+        let mut args = self.launch.process_args(
+            self.spec(Role::Composer)?,
+            self.run.as_str(),
+            &self.scenario_spec,
+        );
+        args.seed = SEED;
         args.mode = Mode::Realtime;
-        args.priority = 80;
         args.compose = <Compose as clap::ValueEnum>::from_str(compose, false)
             .map_err(|e| anyhow::anyhow!("--compose {compose:?}: {e}"))?;
         args.compose_deadline_ms = deadline_ms;
@@ -242,24 +280,24 @@ impl ModuleHarness {
                 bail!("interrupted while the composer started");
             }
         }
-        let mut go = ActiveSetFrame {
-            modules: ModuleMask::of(&MODULE_IDS),
-            gains: [1.0; MAX_MODULES],
-            ..ActiveSetFrame::default()
-        };
+        let mut go = *go;
         go.header.stamp_ns = start_ns;
         link.active.publish(&go).context("publishing the go")?;
-        Ok(ComposerLink(link))
+        Ok(ComposerLink { ports: link, pid })
     }
 
     /// Starts slot `slot`'s module with `generation`.
     fn spawn(&mut self, slot: usize, generation: u32) -> anyhow::Result<()> {
         let role = MODULE_ROLES[slot];
-        let mut args = NodeArgs::new(role, self.run.as_str(), &self.scenario_spec);
+        let mut args =
+            self.launch
+                .process_args(self.spec(role)?, self.run.as_str(), &self.scenario_spec);
         args.seed = SEED;
         args.mode = Mode::Realtime;
         args.generation = generation;
-        args.priority = self.module_priority;
+        if let Some(priority) = self.module_priority {
+            args.priority = priority;
+        }
         let child = Command::new(&self.program)
             .arg("node")
             .args(args.to_args())
@@ -414,17 +452,33 @@ impl ModuleHarness {
 
 /// The harness's side of a composer process: see [`ModuleHarness::start_composer`].
 #[derive(Debug)]
-pub struct ComposerLink(ComposerPorts);
+pub struct ComposerLink {
+    ports: ComposerPorts,
+    pid: u32,
+}
 
 impl ComposerLink {
-    /// Waits until the composer's command for `tick` (or a later one) arrives, at most until
+    /// Publishes a new active module set (the mission's next, as a supervisor does).
+    pub fn publish_active(&self, set: &ActiveSetFrame) -> anyhow::Result<()> {
+        self.ports
+            .active
+            .publish(set)
+            .context("publishing the active set")
+    }
+
+    /// The composer process's pid.
+    pub fn pid(&self) -> u32 {
+        self.pid
+    }
+
+    /// Waits until the composer's command for `tick` arrives, at most until
     /// CLOCK_MONOTONIC `until_ns`; returns when it was in hand (CLOCK_MONOTONIC ns), or `None`.
     pub fn command_for(&self, tick: Tick, until_ns: u64) -> anyhow::Result<Option<u64>> {
         loop {
             let mut answered = false;
-            self.0
+            self.ports
                 .commands
-                .drain(|command| answered |= command.header.tick >= tick);
+                .drain(|command| answered |= command.header.tick == tick);
             let now = ipc::monotonic_ns();
             if answered {
                 return Ok(Some(now));
@@ -433,7 +487,7 @@ impl ComposerLink {
                 return Ok(None);
             }
             if let WaitOutcome::TerminationRequested = self
-                .0
+                .ports
                 .command_waiter
                 .wait(Duration::from_nanos(until_ns - now))?
             {

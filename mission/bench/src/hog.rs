@@ -77,25 +77,16 @@ mod tests {
     use std::time::{Duration, Instant};
 
     /// CPU time, ns, of this process's thread named `name`; `None` while no such thread
-    /// exists. From `/proc/self/task/*/schedstat` (ns), else from `stat`'s utime and stime,
-    /// which the kernel charges a whole clock tick at a time to the thread running then.
+    /// exists.
     fn thread_cpu_ns(name: &str) -> Option<u64> {
-        for task in std::fs::read_dir("/proc/self/task").ok()?.flatten() {
-            let comm = std::fs::read_to_string(task.path().join("comm")).unwrap_or_default();
-            if comm.trim_end() != name {
-                continue;
-            }
-            if let Ok(stat) = std::fs::read_to_string(task.path().join("schedstat")) {
-                return stat.split_whitespace().next()?.parse().ok();
-            }
-            let stat = std::fs::read_to_string(task.path().join("stat")).ok()?;
-            // After the `(comm)` field: state is field 3, utime and stime fields 14 and 15.
-            let fields: Vec<&str> = stat.rsplit_once(')')?.1.split_whitespace().collect();
-            let ticks: u64 =
-                fields.get(11)?.parse::<u64>().ok()? + fields.get(12)?.parse::<u64>().ok()?;
-            return Some(ticks * 1_000_000_000 / crate::steal::ticks_per_second());
-        }
-        None
+        std::fs::read_dir("/proc/self/task")
+            .ok()?
+            .flatten()
+            .find(|task| {
+                std::fs::read_to_string(task.path().join("comm"))
+                    .is_ok_and(|comm| comm.trim_end() == name)
+            })
+            .and_then(|task| crate::cpu::task_cpu_ns(&task.path()))
     }
 
     #[test]

@@ -19,6 +19,7 @@
 
 pub mod alloc;
 pub mod bridge;
+mod cpu;
 pub mod end_to_end;
 mod failover;
 mod gap;

@@ -361,6 +361,20 @@ pub struct EndToEndSetting {
     pub latency: MeasuredLatency,
     /// Measured frames without a command within 45 ms.
     pub missing: u64,
+    /// CPU time (user + system) per measured frame of each process, µs, by process: a latency
+    /// bought by a process that spins shows here.
+    pub cpu_per_tick_us: BTreeMap<String, f64>,
+}
+
+impl EndToEndSetting {
+    /// `composer 12.0 µs, avoid 30.1 µs, ...`: the CPU per tick of every process.
+    fn cpu_line(&self) -> String {
+        self.cpu_per_tick_us
+            .iter()
+            .map(|(process, us)| format!("{process} {us:.1} µs"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
 }
 
 /// The `end_to_end` section: sensor frame → command in the driver's hands, through the three
@@ -393,6 +407,13 @@ fn end_to_end_section(run: &EndToEndRun) -> EndToEndSection {
                         steal_ms: s.steal_ms,
                     },
                     missing: s.missing,
+                    cpu_per_tick_us: s
+                        .cpu_ns
+                        .iter()
+                        .map(|(process, ns)| {
+                            (process.clone(), *ns as f64 / run.frames.max(1) as f64 / 1e3)
+                        })
+                        .collect(),
                 },
             ))
         })
@@ -953,6 +974,7 @@ pub fn render_text(report: &BenchReport, data: &BenchData) -> String {
                     &setting.latency.stats,
                     setting.latency.steal_ms,
                 );
+                let _ = writeln!(out, "  CPU per tick: {}", setting.cpu_line());
             }
         }
         None => {
@@ -1380,7 +1402,7 @@ pub fn render_markdown(report: &BenchReport, data: &BenchData, plots: &[PlotFile
     if let Some(section) = &report.end_to_end {
         for (key, setting) in &section.settings {
             md_row(
-                &format!("end to end `{key}`"),
+                &format!("end to end `{key}` (CPU per tick: {})", setting.cpu_line()),
                 &setting.latency.stats,
                 setting.latency.steal_ms,
             );
@@ -1642,12 +1664,18 @@ mod tests {
                         key: "fixed_offset_25ms".to_owned(),
                         latency_ns: vec![25_100_000, 25_200_000, 25_300_000, 26_000_000],
                         missing: 0,
+                        cpu_ns: [
+                            ("composer".to_owned(), 80_000),
+                            ("avoid".to_owned(), 200_000),
+                        ]
+                        .into(),
                         steal_ms: Some(1.0),
                     },
                     EndToEndSamples {
                         key: "on_answers_10ms_modules_fifo70".to_owned(),
                         latency_ns: vec![300_000, 400_000, 500_000, 2_600_000],
                         missing: 1,
+                        cpu_ns: [("composer".to_owned(), 40_000)].into(),
                         steal_ms: Some(1.0),
                     },
                 ],
@@ -1814,6 +1842,10 @@ mod tests {
         assert_eq!(new.latency.stats.p99_us, 2_600.0);
         assert_eq!((old.missing, new.missing), (0, 1));
         assert_eq!(section.p99_ratio, Some(2_600.0 / 26_000.0));
+        // CPU over the 4 measured frames, per frame.
+        assert_eq!(old.cpu_per_tick_us["composer"], 20.0);
+        assert_eq!(old.cpu_per_tick_us["avoid"], 50.0);
+        assert_eq!(new.cpu_per_tick_us["composer"], 10.0);
         let json = serde_json::to_value(&report).unwrap();
         assert_eq!(
             json["end_to_end"]["settings"]["on_answers_10ms_modules_fifo70"]["missing"],
@@ -1825,6 +1857,8 @@ mod tests {
             "end to end fixed offset 25ms",
             "(the former launch) = 0.100",
             "on_answers_10ms_modules_fifo70 1",
+            "CPU per tick: avoid 50.0 µs, composer 20.0 µs",
+            "CPU per tick: composer 10.0 µs",
         ] {
             assert!(text.contains(expected), "{expected:?} missing from\n{text}");
         }

@@ -10,7 +10,9 @@
 //! refusal names the file, the line and what is wrong ([`LaunchError`]). [`Launch::load`] is the
 //! one check, made by `pfnav run --launch` before anything starts.
 
-use crate::node::{AVOID_MAX_AGE_TICKS, Compose, DEADMAN_TICKS, HEARTBEAT_NS, ModulePolicyArg};
+use crate::node::{
+    AVOID_MAX_AGE_TICKS, Compose, DEADMAN_TICKS, HEARTBEAT_NS, ModulePolicyArg, NodeArgs,
+};
 use crate::role::Role;
 use composer::{OnStale, StalenessPolicy};
 use frames::{MAX_MODULES, ModuleId, ModuleMask, PROCESS_NAME_LEN, TICK_PERIOD_NS};
@@ -972,6 +974,30 @@ impl Launch {
             Role::Module => p.module,
             role => role.builtin_module().map(|m| m.0),
         }
+    }
+
+    /// What this launch gives process `spec` in run `run` on `scenario_spec`, whatever the run's
+    /// options: its role, SCHED_FIFO priority, CPUs, module slot and, for the composer, the
+    /// module policies and how it composes. A supervisor adds the run's own (seed, method, mode,
+    /// generation, start, files); a benchmark that measures the product starts its processes
+    /// with these.
+    pub fn process_args(&self, spec: &ProcessSpec, run: &str, scenario_spec: &str) -> NodeArgs {
+        let mut args = NodeArgs::new(spec.role, run, scenario_spec);
+        args.priority = spec.priority;
+        args.cpus.clone_from(&spec.cpus);
+        if spec.role == Role::Module {
+            args.slot = spec.module;
+        }
+        if spec.role == Role::Composer {
+            args.modules = self.module_policies();
+            if let Some(compose) = spec.compose {
+                args.compose = compose;
+            }
+            if let Some(ms) = spec.compose_deadline_ms {
+                args.compose_deadline_ms = ms;
+            }
+        }
+        args
     }
 
     /// The composer's `--module` arguments: every module process's slot and staleness policy.

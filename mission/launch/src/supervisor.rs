@@ -1181,9 +1181,9 @@ struct Start {
     standby: bool,
 }
 
-/// The arguments of `spec`'s process in run `run` (see [`spawn`]): the run's, its launch entry's
-/// and, by role, the composer's module policies and timing, the recorder's file, the bridge's
-/// address and a lockstep driver's wait for the recorder.
+/// The arguments of `spec`'s process in run `run` (see [`spawn`]): its launch entry's
+/// ([`Launch::process_args`]), the run's and, by role, the recorder's file, the bridge's address
+/// and a lockstep driver's wait for the recorder.
 fn node_args(
     run: &RunId,
     spec: &ProcessSpec,
@@ -1191,33 +1191,19 @@ fn node_args(
     options: &SuperviseOptions,
     start: Start,
 ) -> NodeArgs {
-    let mut args = NodeArgs::new(spec.role, run.as_str(), &options.scenario_spec);
+    let mut args = launch.process_args(spec, run.as_str(), &options.scenario_spec);
     args.seed = options.seed;
     args.method = options.method;
     args.mode = options.mode;
     args.generation = start.generation;
-    args.priority = spec.priority;
     args.start_ns = start.start_ns;
     args.start_unix_ns = start.start_unix_ns;
-    args.cpus.clone_from(&spec.cpus);
     args.input_log_fd = start.input_log;
     args.standby = start.input_log.is_some() && start.standby;
     if options.mode == Mode::Lockstep {
         args.spin_us = options.lockstep_spin_us;
     }
-    if spec.role == Role::Module {
-        args.slot = spec.module;
-    }
     match spec.role {
-        Role::Composer => {
-            args.modules = launch.module_policies();
-            if let Some(compose) = spec.compose {
-                args.compose = compose;
-            }
-            if let Some(ms) = spec.compose_deadline_ms {
-                args.compose_deadline_ms = ms;
-            }
-        }
         Role::Recorder => args.record.clone_from(&options.record),
         Role::Foxglove => args.foxglove.clone_from(&options.foxglove),
         Role::Bridge => {
@@ -1228,7 +1214,7 @@ fn node_args(
         Role::Driver => {
             args.wait_for_recorder = options.record.is_some() && options.mode == Mode::Lockstep;
         }
-        Role::Avoid | Role::Compass | Role::Mapnavi | Role::Module => {}
+        Role::Avoid | Role::Compass | Role::Mapnavi | Role::Module | Role::Composer => {}
     }
     args
 }

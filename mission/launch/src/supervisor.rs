@@ -555,6 +555,27 @@ impl Ports {
         })
     }
 
+    /// Brings every port's connections up to date: ports of processes that died are let go,
+    /// those of their successors taken. A port does this by itself only when it sends or
+    /// receives, and some of these do so seldom (control and the active set change with the
+    /// mission's events): without this, each would hold the descriptors of dead peers until
+    /// then. Allocates only when the set of peers changed. A failure (a peer still creating
+    /// its port) is tried again on the next call.
+    fn refresh_connections(&self) {
+        let _ = self.events.update_connections();
+        let _ = self.pose.update_connections();
+        let _ = self.status.update_connections();
+        let _ = self.command.update_connections();
+        let _ = self.control.update_connections();
+        let _ = self.active.update_connections();
+        for (_, potential) in &self.potentials {
+            let _ = potential.update_connections();
+        }
+        let _ = self.restart_requests.update_connections();
+        let _ = self.restart_replies.update_connections();
+        let _ = self.notices.update_connections();
+    }
+
     /// Publishes a notice for the observers (recorder, bridge), numbered in order. A lost one
     /// is the observers' loss only: never an error of the run.
     fn notice(&self, mut notice: RunNoticeFrame, sequence: &mut u64) {
@@ -1530,6 +1551,7 @@ fn follow(
             calm
         };
         let outcome = waiter.wait(next_wait(processes, Instant::now()))?;
+        ports.refresh_connections();
         if let WaitOutcome::TerminationRequested = outcome {
             if options.progress {
                 status_line.println("pfnav: interrupted: stopping every process");

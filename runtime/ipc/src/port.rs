@@ -307,9 +307,15 @@ impl<T: Frame> Publisher<T> {
         })
     }
 
-    /// Connects subscribers that appeared since the last send and hands them the history frame,
-    /// without sending a new one. [`Publisher::publish`] does this implicitly.
+    /// Connects subscribers and listeners that appeared since the last send (handing the
+    /// subscribers the history frame) and lets go of those whose ports are gone, without sending
+    /// a new frame. [`Publisher::publish`] does this implicitly; a port that publishes seldom
+    /// calls this so that it holds no descriptor of a dead peer until its next frame.
     pub fn update_connections(&self) -> Result<(), ConnectionFailure> {
+        self.notifier.update_connections()?;
+        if let Some(answers) = &self.answers {
+            answers.update_connections()?;
+        }
         self.port.update_connections()
     }
 
@@ -377,6 +383,13 @@ impl<T: Frame> Subscriber<T> {
             errors: Cell::new(0),
             last_error: Cell::new(None),
         })
+    }
+
+    /// Connects to publishers that appeared since the last receive and lets go of those whose
+    /// ports are gone, without receiving. Every receive does this implicitly; a port that is
+    /// read seldom calls this so that it holds no data segment of a dead writer meanwhile.
+    pub fn update_connections(&self) -> Result<(), ConnectionFailure> {
+        self.port.update_connections()
     }
 
     /// Drains every frame received since the last call and returns a copy of the newest, or

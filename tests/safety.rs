@@ -38,7 +38,7 @@ impl Drop for TempDir {
 
 /// The built-in launch with `settings` added to process `name`'s entry.
 fn launch_with(name: &str, settings: &str) -> String {
-    let builtin = include_str!("../mission/launch/default.toml");
+    let builtin = include_str!("../runtime/launch/default.toml");
     let entry = format!("name = \"{name}\"\n");
     assert!(
         builtin.contains(&entry),
@@ -114,7 +114,7 @@ fn finish(guard: ChildGuard, timeout: Duration) -> (Option<i32>, Value) {
 #[test]
 fn launches_that_are_not_safe_by_construction_are_refused_with_file_and_line() {
     let dir = TempDir::new("unsafe-launch");
-    let builtin = include_str!("../mission/launch/default.toml");
+    let builtin = include_str!("../runtime/launch/default.toml");
     let no_avoid: String = builtin
         .split_inclusive("[[process]]")
         .map(|chunk| {

@@ -16,7 +16,7 @@ struct StandbyLaunch(PathBuf);
 
 impl StandbyLaunch {
     fn new(name: &str) -> Self {
-        let builtin = include_str!("../mission/launch/default.toml");
+        let builtin = include_str!("../runtime/launch/default.toml");
         let mut text = String::new();
         for line in builtin.lines() {
             text.push_str(line);

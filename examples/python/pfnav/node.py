@@ -1,6 +1,6 @@
 """The node protocol of a pfnav module process, for a behaviour written in Python.
 
-`run_module(behaviour, slot)` does what a Rust module process does (mission/launch/src/node/
+`run_module(behaviour, slot)` does what a Rust module process does (runtime/launch/src/node/
 module.rs and node/mod.rs): it reads the arguments the supervisor appends to a launch `command`,
 joins the run's iceoryx2 services, reports its status (Starting, Ready, Running at least every
 100 ms, Exiting or Failed), waits for the supervisor's module control, answers every sensor
@@ -43,7 +43,7 @@ from .scenario import load_parameters
 HEARTBEAT_NS = 100_000_000
 # How long one wait lasts before the loop looks again (node/mod.rs: POLL).
 POLL_MS = 20
-# The role code of a user's module process in status frames (mission/launch/src/role.rs: USER_MODULE_ROLE).
+# The role code of a user's module process in status frames (runtime/launch/src/role.rs: USER_MODULE_ROLE).
 USER_MODULE_ROLE = 0xFE
 # The built-in modules' names by slot (frames: ModuleId::name).
 BUILT_IN_NAMES = {0: "avoid", 1: "compass", 2: "mapnavi"}
@@ -117,7 +117,7 @@ READY, TIMED_OUT, TERMINATE = "ready", "timed out", "terminate"
 
 def parse_args(argv):
     """The arguments the supervisor appends to a launch `command` (NodeArgs::to_run_args in
-    mission/launch/src/node/mod.rs, as supervisor.rs: node_args sets them for a module)."""
+    runtime/launch/src/node/mod.rs, as supervisor.rs: node_args sets them for a module)."""
     parser = argparse.ArgumentParser(
         description="A pfnav behaviour module in Python: started by the supervisor of a run "
         "(a launch description's `command`), never by hand."
@@ -476,7 +476,7 @@ def run_module(behaviour, slot: int, argv=None) -> int:
 
 
 def loop(node: Node, args, behaviour, slot: int, status: Status) -> None:
-    """The module loop of mission/launch/src/node/module.rs, line for line."""
+    """The module loop of runtime/launch/src/node/module.rs, line for line."""
     sensors = node.subscriber("sensors")
     control_sub = node.subscriber("control")
     potential = node.publisher("potential", slot)

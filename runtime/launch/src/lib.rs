@@ -1,6 +1,6 @@
 //! The process run: the launch description ([`launch`]: which processes a run starts, where, how
 //! the composer treats their late frames, when a dead or silent one restarts; the built-in one is
-//! `mission/launch/default.toml`; a description that is not safe by construction is refused), the
+//! `runtime/launch/default.toml`; a description that is not safe by construction is refused), the
 //! supervisor ([`supervisor`]) that starts, watches, switches and restarts them, its restart
 //! policy ([`restart_policy`]: window, most restarts, backoff, as a pure type), the request to
 //! a running supervisor to restart one of them ([`control`], for `pfnav restart`), and the

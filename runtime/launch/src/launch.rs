@@ -27,7 +27,7 @@ use std::path::Path;
 pub(crate) const DEFAULT_LAUNCH: &str = include_str!("../default.toml");
 
 /// Where the built-in description comes from, as errors name it.
-const BUILTIN_ORIGIN: &str = "mission/launch/default.toml (built in)";
+const BUILTIN_ORIGIN: &str = "runtime/launch/default.toml (built in)";
 
 /// Longest wait before a restart, ms, whatever the doubling: a run that waits longer for a
 /// process is better ended.

@@ -6,7 +6,7 @@
 //! Each run's figures are printed, then the arrival rates (`cargo test -p mission --test
 //! random_worlds -- --nocapture` shows them), so a failure names the world, the method and how
 //! the others did. A world where PF fails can be written out with `pfnav map random --seed N
-//! [--noisy] --out FILE` and kept in `mission/tests/random-worlds/`, whose worlds PF must cross.
+//! [--noisy] --out FILE` and kept in `mission/core/tests/random-worlds/`, whose worlds PF must cross.
 
 use map::scenario::Scenario;
 use mission::engine::{Engine, RunMethod, RunOptions, RunSummary};

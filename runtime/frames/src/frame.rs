@@ -679,6 +679,25 @@ impl NodeState {
         }
     }
 
+    /// Its name in logs, `pfnav ps` and JSON.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::Starting => "starting",
+            Self::Ready => "ready",
+            Self::Running => "running",
+            Self::Exiting => "exiting",
+            Self::Failed => "failed",
+        }
+    }
+
+    /// The name of the state a frame's code stands for, `unknown` for no state.
+    pub const fn name_of(code: u8) -> &'static str {
+        match Self::from_code(code) {
+            Some(state) => state.name(),
+            None => "unknown",
+        }
+    }
+
     /// The state for a code.
     pub const fn from_code(code: u8) -> Option<Self> {
         match code {

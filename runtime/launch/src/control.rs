@@ -4,7 +4,7 @@
 //! reused), and starts the next generation; or it ends the run as on Ctrl-C. Nothing here
 //! signals a process.
 
-use crate::supervisor::live_runs;
+use crate::runs::live_runs;
 use frames::{RestartOutcome, RestartReplyFrame, RestartRequestFrame};
 use ipc::{IpcNode, RunId, Topic, WaitOutcome, topics};
 use std::time::{Duration, Instant};

@@ -2,7 +2,7 @@
 //! are going, what each process says of itself, what a run's topics carry.
 //!
 //! Everything here only reads: runs are found by their live supervisor
-//! ([`crate::supervisor::live_runs`]), processes by iceoryx2's list of the run's live nodes
+//! ([`crate::runs::live_runs`]), processes by iceoryx2's list of the run's live nodes
 //! ([`ipc::live_nodes`]) joined by pid with the status frames the processes publish
 //! (`NodeStatusFrame`, at least every 100 ms), topics by iceoryx2's list of the run's services
 //! ([`ipc::run_services`]). An observer's subscribers have the run's one QoS (latest frame only,
@@ -11,7 +11,7 @@
 
 use crate::control::{RestartError, choose_run};
 use crate::role::{Role, USER_MODULE_ROLE};
-use crate::supervisor::live_runs;
+use crate::runs::live_runs;
 use frames::{
     ActiveSetFrame, ComposedFrame, DirectionGrid, FrameHeader, LandmarkId, LandmarkReading,
     MAX_MODULES, MissionEventFrame, MissionEventKind, ModuleControlFrame, ModuleId, ModuleMask,
@@ -132,19 +132,6 @@ fn role_name(status: &NodeStatusFrame) -> String {
     }
 }
 
-/// The state's name.
-pub(crate) fn state_name(code: u8) -> String {
-    match NodeState::from_code(code) {
-        Some(NodeState::Starting) => "starting",
-        Some(NodeState::Ready) => "ready",
-        Some(NodeState::Running) => "running",
-        Some(NodeState::Exiting) => "exiting",
-        Some(NodeState::Failed) => "failed",
-        None => "unknown",
-    }
-    .to_owned()
-}
-
 /// A node name without its `-<generation>` suffix.
 fn node_base(name: &str) -> &str {
     match name.rsplit_once('-') {
@@ -167,11 +154,6 @@ fn list_or_dash(names: Vec<&str>) -> String {
 
 fn module_names(mask: ModuleMask) -> Vec<&'static str> {
     mask.iter().map(ModuleId::name).collect()
-}
-
-/// The supervisor's pid: run ids begin with it.
-fn supervisor_pid(run: &RunId) -> Option<u32> {
-    run.as_str().split('-').next()?.parse().ok()
 }
 
 /// A run watched from outside: subscribers to its status, composed ticks and module control,
@@ -300,7 +282,7 @@ impl Observer {
                             // A module's hot standby, following its primary in shadow.
                             "standby".to_owned()
                         } else {
-                            state_name(status.state)
+                            NodeState::name_of(status.state).to_owned()
                         },
                         ticks: status.ticks,
                         deadline_misses: status.deadline_misses,
@@ -390,7 +372,7 @@ impl Observer {
         };
         Ok(RunSnapshot {
             run: self.run.to_string(),
-            supervisor_pid: supervisor_pid(&self.run),
+            supervisor_pid: crate::runs::supervisor_pid(&self.run).map(|pid| pid as u32),
             processes,
             mission,
             v_cm_s: v,
@@ -807,7 +789,7 @@ impl Describe for NodeStatusFrame {
             head(&self.header),
             role_name(self),
             self.pid,
-            state_name(self.state),
+            NodeState::name_of(self.state),
             self.ticks,
             self.deadline_misses,
             self.max_lateness_ns as f64 / 1e6,
@@ -839,7 +821,7 @@ impl Describe for NodeStatusFrame {
             "role": role,
             "module": module,
             "pid": pid,
-            "state": state_name(*state),
+            "state": NodeState::name_of(*state),
             "ticks": ticks,
             "deadline_misses": deadline_misses,
             "skipped_periods": skipped_periods,

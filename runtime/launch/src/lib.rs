@@ -18,5 +18,6 @@ pub mod logs;
 pub mod node;
 pub mod restart_policy;
 pub mod role;
+pub mod runs;
 pub mod status;
 pub mod supervisor;

@@ -519,7 +519,7 @@ impl RunLog {
         };
         let (runs, dir) = open_run_dirs(&state_dir(), rule, run.as_str())?;
         let file = dir.open_append(SUPERVISOR_LOG)?;
-        prune_runs(&runs, KEPT_RUNS, &crate::supervisor::live_runs());
+        prune_runs(&runs, KEPT_RUNS, &crate::runs::live_runs());
         let path = dir.path.clone();
         *LIVE_RUN_DIR
             .lock()

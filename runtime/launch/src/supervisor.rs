@@ -500,7 +500,7 @@ impl RemoteProcess {
             host: self.host.clone(),
             generation: status.header.generation,
             state: match self.status {
-                Some(status) => crate::introspect::state_name(status.state),
+                Some(status) => frames::NodeState::name_of(status.state).to_owned(),
                 None => "never heard".to_owned(),
             },
             ticks: status.ticks,
@@ -621,7 +621,7 @@ pub fn supervise(
             fault.name
         );
     }
-    let cleaned = clean_leftovers();
+    let cleaned = crate::runs::clean_leftovers();
     if cleaned > 0 && options.progress {
         eprintln!("pfnav: removed the shared memory of {cleaned} earlier run(s) that had crashed");
     }
@@ -721,7 +721,7 @@ pub fn supervise_host(
             launch.robot_host().unwrap_or_default()
         );
     }
-    clean_leftovers();
+    crate::runs::clean_leftovers();
     let run = RunId::fresh();
     crate::janitor::start(&run);
     let run_log = start_run_log(&run, &format!("host {host}: "));
@@ -2238,49 +2238,6 @@ fn inject_chaos(
     }
 }
 
-/// The pid of the supervisor of `run`: run ids begin with it (see [`RunId::fresh`]).
-fn supervisor_pid(run: &RunId) -> Option<i32> {
-    run.as_str()
-        .split('-')
-        .next()
-        .and_then(|p| p.parse::<i32>().ok())
-        .filter(|&pid| pid > 0)
-}
-
-/// Whether a process `pid` exists (kill with signal 0; EPERM means it exists but is another
-/// user's).
-fn process_exists(pid: i32) -> bool {
-    // SAFETY: kill with signal 0 only asks whether the process exists.
-    let status = unsafe { libc::kill(pid, 0) };
-    status == 0 || std::io::Error::last_os_error().raw_os_error() != Some(libc::ESRCH)
-}
-
-/// The runs of this user whose supervisor is alive, in id order.
-pub fn live_runs() -> Vec<RunId> {
-    ipc::runs_with_files()
-        .into_iter()
-        .filter(|run| supervisor_pid(run).is_some_and(process_exists))
-        .collect()
-}
-
-/// Removes what crashed earlier runs left in shared memory: every run whose supervisor (the pid
-/// its run id begins with) is gone. Returns how many runs were cleaned.
-pub(crate) fn clean_leftovers() -> usize {
-    dead_runs()
-        .iter()
-        .filter(|run| ipc::remove_run_resources(run).is_ok())
-        .count()
-}
-
-/// The runs of this user with files in shared memory whose supervisor is gone (a crash, a
-/// kill -9 of the whole run, the machine's), in id order.
-pub fn dead_runs() -> Vec<RunId> {
-    ipc::runs_with_files()
-        .into_iter()
-        .filter(|run| supervisor_pid(run).is_some_and(|pid| !process_exists(pid)))
-        .collect()
-}
-
 /// Sends `signal` to a child that has not been reaped (so its pid is still its own).
 fn signal_child(child: &Child, signal: libc::c_int) {
     // SAFETY: kill(2) on the pid of our own child, not yet reaped: it cannot name another
@@ -2503,18 +2460,5 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(message.contains("is never restarted"), "{message}");
-    }
-
-    #[test]
-    fn run_ids_name_their_supervisor_and_a_dead_supervisor_is_told_apart() {
-        let own = RunId::fresh();
-        assert_eq!(supervisor_pid(&own), Some(std::process::id() as i32));
-        assert!(process_exists(std::process::id() as i32));
-        assert_eq!(supervisor_pid(&RunId::new("x-1").unwrap()), None);
-        // A child that has ended and been reaped no longer exists.
-        let mut child = Command::new("true").spawn().unwrap();
-        let pid = child.id() as i32;
-        child.wait().unwrap();
-        assert!(!process_exists(pid));
     }
 }

@@ -16,8 +16,8 @@ pub struct CleanArgs {
 
 /// Runs `pfnav clean`.
 pub fn run(args: CleanArgs) -> anyhow::Result<ExitCode> {
-    let dead = launch::supervisor::dead_runs();
-    let live = launch::supervisor::live_runs();
+    let dead = launch::runs::dead_runs();
+    let live = launch::runs::live_runs();
     if dead.is_empty() {
         println!("nothing to clean: no run of yours left files behind");
     }

@@ -61,7 +61,7 @@ pub fn run(args: LogsArgs) -> anyhow::Result<ExitCode> {
 fn show(args: LogsArgs) -> anyhow::Result<ExitCode> {
     let runs_dir = logs::runs_dir();
     let runs = logs::run_dirs_in(&runs_dir);
-    let live: Vec<String> = launch::supervisor::live_runs()
+    let live: Vec<String> = launch::runs::live_runs()
         .iter()
         .map(|r| r.as_str().to_owned())
         .collect();

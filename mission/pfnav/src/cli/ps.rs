@@ -28,7 +28,7 @@ pub struct PsArgs {
 pub fn run(args: PsArgs) -> anyhow::Result<ExitCode> {
     let runs = match &args.run {
         Some(_) => vec![introspect::choose(args.run.as_deref())?],
-        None => launch::supervisor::live_runs(),
+        None => launch::runs::live_runs(),
     };
     let mut snapshots = Vec::new();
     for run in &runs {

@@ -82,7 +82,7 @@ fn watch(terminal: &mut ratatui::DefaultTerminal, observer: &mut Observer) -> an
         }
         if checked.elapsed() >= Duration::from_secs(1) {
             checked = std::time::Instant::now();
-            if !launch::supervisor::live_runs().contains(observer.run()) {
+            if !launch::runs::live_runs().contains(observer.run()) {
                 return Ok(true);
             }
         }

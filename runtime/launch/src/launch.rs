@@ -68,18 +68,8 @@ pub const MOVING_STATES: [MissionState; 3] = [
     MissionState::Lost,
 ];
 
-/// When a dead process is started again.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum RestartPolicy {
-    /// Never: its death ends the run.
-    Never,
-    /// When it did not exit with status 0.
-    #[default]
-    OnFailure,
-    /// Whatever its exit status.
-    Always,
-}
+/// When a dead process is started again (`restart` of a launch entry).
+pub use ::supervisor::RestartPolicy;
 
 /// What the composer does with a stale frame, as written in the file.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]

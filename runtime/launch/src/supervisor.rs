@@ -13,8 +13,14 @@
 
 use crate::launch::{Launch, ProcessSpec, RestartPolicy};
 use crate::node::{HEARTBEAT_NS, Mode, NodeArgs};
-use crate::restart_policy::{RestartDecision, RestartWindow};
 use crate::role::Role;
+use ::supervisor::events::EventGate;
+use ::supervisor::liveness::Liveness;
+use ::supervisor::takeover::{
+    ChaosClock, RestartAnswer, RestartTarget, StandbyView, Takeover, next_generation,
+    on_primary_death, restart_request, standby_may_start,
+};
+use ::supervisor::{Death, EndCause, Exit, KillReason, Kind, RestartWindow, Verdict};
 use anyhow::{Context, bail};
 use frames::{
     ActiveSetFrame, MissionEventFrame, MissionEventKind, ModuleControlFrame, MotorCommand,
@@ -157,20 +163,6 @@ pub fn check_chaos(launch: &Launch, chaos: &[Chaos]) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Why the supervisor killed a process.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum KillReason {
-    /// `--chaos`.
-    Chaos,
-    /// It was alive but silent past its watchdog limit.
-    Watchdog,
-    /// `pfnav restart` asked.
-    Operator,
-    /// A standby whose primary restarted (not promoted: the standby was not ready) above its
-    /// generation: it comes back above the primary's.
-    Overtaken,
-}
-
 /// Counters a process reports, summed over its generations.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 struct Totals {
@@ -228,18 +220,8 @@ pub struct Process {
     restart_due: Option<Instant>,
     /// A `pfnav restart` request to answer once the next generation has started.
     reply_to: Option<(u64, u32)>,
-    /// When the current generation was started.
-    spawned_at: Instant,
-    /// The last report of any generation (the start of the first one before that).
-    last_heard: Instant,
-    /// Whether the current generation has reported.
-    heard: bool,
-    /// Whether it is stale now, and since when.
-    stale_since: Option<Instant>,
-    /// Times it went stale.
-    stale_episodes: u32,
-    /// The longest time without a report, over the run.
-    longest_silence: Duration,
+    /// Its reports: when it was last heard, stale episodes, the longest silence.
+    liveness: Liveness,
     /// A module's hot standby (`standby = true`): it follows the primary in shadow and is
     /// promoted when the primary dies; its record lies right after its primary's.
     pub standby: bool,
@@ -263,29 +245,33 @@ impl Process {
         self.ended.add(&self.status)
     }
 
-    /// Time since its last report (of any generation).
-    fn silence(&self, now: Instant) -> Duration {
-        now.saturating_duration_since(self.last_heard)
-    }
-
-    /// Silent past its staleness limit (alive or not: its output is missing).
-    fn is_stale(&self, now: Instant) -> bool {
-        let limit = TICK * self.spec.staleness_limit_ticks() as u32 + STALE_SLACK;
-        self.silence(now) > limit
+    /// Its staleness limit: silent past it, its output is missing (alive or not).
+    fn stale_limit(&self) -> Duration {
+        TICK * self.spec.staleness_limit_ticks() as u32 + STALE_SLACK
     }
 
     /// Alive, not already being killed, and silent past its watchdog limit (counted from its
     /// start when this generation has not reported yet, with the start-up grace).
     fn watchdog_expired(&self, now: Instant) -> bool {
-        if self.child.is_none() || self.killed.is_some() {
-            return false;
+        self.child.is_some()
+            && self.killed.is_none()
+            && self.liveness.watchdog_expired(
+                now,
+                TICK * self.spec.watchdog_ticks() as u32,
+                STARTUP_GRACE,
+            )
+    }
+
+    /// What it is to the run when it dies.
+    fn kind(&self) -> Kind {
+        match self.spec.role {
+            Role::Driver => Kind::Driver,
+            Role::Recorder => Kind::Recorder,
+            Role::Foxglove | Role::Bridge => Kind::Observer,
+            Role::Avoid | Role::Compass | Role::Mapnavi | Role::Module | Role::Composer => {
+                Kind::Worker
+            }
         }
-        let mut limit = TICK * self.spec.watchdog_ticks() as u32;
-        if !self.heard {
-            limit += STARTUP_GRACE;
-        }
-        let since = self.last_heard.max(self.spawned_at);
-        now.saturating_duration_since(since) > limit
     }
 }
 
@@ -1063,8 +1049,8 @@ fn reports_of(processes: &[Process]) -> Vec<ProcessReport> {
                 loop_allocations: totals
                     .allocations_counted
                     .then_some(totals.loop_allocations),
-                stale_episodes: p.stale_episodes,
-                longest_silence_ms: p.longest_silence.as_secs_f64() * 1e3,
+                stale_episodes: p.liveness.stale_episodes(),
+                longest_silence_ms: p.liveness.longest_silence().as_secs_f64() * 1e3,
             }
         })
         .collect()
@@ -1343,17 +1329,12 @@ impl Process {
             watchdog_restarts: 0,
             status: NodeStatusFrame::default(),
             ended: Totals::default(),
-            recent_restarts: RestartWindow::for_process(spec),
+            recent_restarts: crate::restart_policy::for_process(spec),
             pending: None,
             killed: None,
             restart_due: None,
             reply_to: None,
-            spawned_at: now,
-            last_heard: now,
-            heard: false,
-            stale_since: None,
-            stale_episodes: 0,
-            longest_silence: Duration::ZERO,
+            liveness: Liveness::started(now),
             standby: false,
             failovers: 0,
         }
@@ -1370,8 +1351,7 @@ fn take_status(processes: &mut [Process], ports: &Ports, now: Instant) {
             .find(|p| p.pid == status.pid && p.spec.role.code() == status.role)
         {
             p.status = *status;
-            p.last_heard = now;
-            p.heard = true;
+            p.liveness.heard(now);
         } else if let Some(remote) = ports
             .elsewhere
             .borrow_mut()
@@ -1533,10 +1513,14 @@ fn follow(
 ) -> anyhow::Result<Outcome> {
     let options = ctx.options;
     let start_ns = ctx.start_ns;
-    let mut next_kill: Vec<u64> = options.chaos.iter().map(|c| c.every_ticks).collect();
+    let mut chaos_clocks: Vec<ChaosClock> = options
+        .chaos
+        .iter()
+        .map(|c| ChaosClock::new(c.every_ticks))
+        .collect();
     let mut events = Vec::new();
     let mut mode_checks = Vec::new();
-    let mut last_event_tick: Option<u64> = None;
+    let mut event_gate = EventGate::default();
     let mut pose = PoseFrame::default();
     let mut command = MotorCommand::default();
     let mut last_progress = Instant::now();
@@ -1571,22 +1555,20 @@ fn follow(
             if failure.is_some() || goal {
                 return;
             }
-            if last_event_tick.is_some_and(|t| event.header.tick <= t) {
+            let Some(admitted) = event_gate.admit(event.header.tick) else {
                 // A tick's event once more: MapNavi raises at most one per tick, so this is a
                 // successor (standby or restart, replaying the input log) publishing again what
                 // its dead predecessor had published just before it died (`node::standby`).
                 tracing::debug!(tick = event.header.tick, "a repeated event ignored");
                 return;
-            }
+            };
             // The pose of the event's tick: the driver cannot move on before this is answered.
             ports.pose.latest_into(&mut pose);
             // In lockstep the latest command is the one of the tick before the event's: the
             // composer waits for this event's answer before composing the event's tick.
             // The state was in force then only if it was entered before that tick.
-            let in_force = last_event_tick.is_some_and(|t| t + 1 < event.header.tick);
-            last_event_tick = Some(event.header.tick);
             if options.mode == Mode::Lockstep
-                && in_force
+                && admitted.previous_state_in_force
                 && ports.command.latest_into(&mut command)
                 && command.header.tick + 1 == event.header.tick
             {
@@ -1665,7 +1647,7 @@ fn follow(
         inject_chaos(
             processes,
             &options.chaos,
-            &mut next_kill,
+            &mut chaos_clocks,
             pose.header.tick,
             now,
         );
@@ -1722,8 +1704,14 @@ fn status_fields(
     let watchdog: u32 = processes.iter().map(|p| p.watchdog_restarts).sum();
     let stale: Vec<String> = processes
         .iter()
-        .filter(|p| p.is_stale(now))
-        .map(|p| format!("{} {:.1} s", p.spec.name, p.silence(now).as_secs_f64()))
+        .filter(|p| p.liveness.is_stale(now, p.stale_limit()))
+        .map(|p| {
+            format!(
+                "{} {:.1} s",
+                p.spec.name,
+                p.liveness.silence(now).as_secs_f64()
+            )
+        })
         .collect();
     crate::status::StatusFields {
         tick: pose.header.tick,
@@ -1765,15 +1753,8 @@ fn kill(p: &mut Process, reason: KillReason, now: Instant) {
 /// watchdog limit; notes when processes go stale and come back.
 fn watch(processes: &mut [Process], now: Instant, progress: bool) {
     for p in processes.iter_mut() {
-        p.longest_silence = p.longest_silence.max(p.silence(now));
-        match (p.is_stale(now), p.stale_since) {
-            (true, None) => {
-                p.stale_since = Some(now);
-                p.stale_episodes += 1;
-            }
-            (false, Some(_)) => p.stale_since = None,
-            _ => {}
-        }
+        let limit = p.stale_limit();
+        p.liveness.observe(now, limit);
         if p.watchdog_expired(now) {
             if progress {
                 eprintln!(
@@ -1781,8 +1762,7 @@ fn watch(processes: &mut [Process], now: Instant, progress: bool) {
                      ticks): killing it",
                     p.spec.name,
                     p.pid,
-                    now.saturating_duration_since(p.last_heard.max(p.spawned_at))
-                        .as_secs_f64(),
+                    p.liveness.watched_silence(now).as_secs_f64(),
                     p.spec.watchdog_ticks()
                 );
             }
@@ -1845,20 +1825,21 @@ fn take_over(
     else {
         return;
     };
-    let ready = {
-        let s = &processes[j];
-        s.child.is_some()
-            && s.killed.is_none()
-            && s.status.pid == s.pid
-            && s.status.state == NodeState::Ready.code()
+    let standby = &processes[j];
+    let view = StandbyView {
+        alive: standby.child.is_some(),
+        being_killed: standby.killed.is_some(),
+        ready: standby.status.pid == standby.pid && standby.status.state == NodeState::Ready.code(),
     };
-    if !ready {
-        // The primary restarts as usual (it replays the log, so its state is the same); the
-        // standby, below its generation then, has to come back above it.
-        if processes[j].child.is_some() && processes[j].killed.is_none() {
+    match on_primary_death(view) {
+        Takeover::Promote => {}
+        Takeover::KillOvertakenStandby => {
+            // The primary restarts as usual (it replays the log, so its state is the same);
+            // the standby, below its generation then, has to come back above it.
             kill(&mut processes[j], KillReason::Overtaken, now);
+            return;
         }
-        return;
+        Takeover::PrimaryRestarts => return,
     }
     processes.swap(i, j);
     let (head, tail) = processes.split_at_mut(j);
@@ -1869,8 +1850,7 @@ fn take_over(
     promoted.failovers = dead.failovers + 1;
     promoted.ended = dead.ended;
     promoted.recent_restarts = dead.recent_restarts.clone();
-    promoted.stale_episodes = dead.stale_episodes;
-    promoted.longest_silence = dead.longest_silence;
+    promoted.liveness.carry_record_of(&dead.liveness);
     promoted.pending = dead.pending.take().map(|p| PendingRestart {
         announced: true,
         failover: true,
@@ -1908,101 +1888,90 @@ fn take_over(
     }
 }
 
+/// Judges the death of `p` (`exit`, killed for `reason` if the supervisor killed it) by its
+/// launch policy ([`::supervisor::death::judge`]) and schedules its next generation, or fails
+/// the run with the reason.
 fn schedule_restart(
     p: &mut Process,
     exit: ExitStatus,
     reason: Option<KillReason>,
     now: Instant,
 ) -> anyhow::Result<()> {
+    let death = Death {
+        kind: p.kind(),
+        policy: p.spec.restart,
+        exit: match exit.code() {
+            Some(code) => Exit::code(code),
+            None => Exit::SIGNALLED,
+        },
+        reason,
+        at: now,
+    };
+    let verdict = ::supervisor::death::judge(&death, &mut p.recent_restarts);
     let silent = || {
         format!(
             "it published nothing for more than {} ticks of 50 ms (its watchdog limit)",
             p.spec.watchdog_ticks()
         )
     };
-    if p.spec.role == Role::Driver {
-        let why = match reason {
-            Some(KillReason::Watchdog) => format!("was killed: {}", silent()),
-            _ => format!("ended: {exit}"),
-        };
-        bail!(
-            "the driver (pid {}) {why}. It is the robot: the run ends here",
-            p.pid
-        );
-    }
-    if p.spec.role == Role::Recorder && reason.is_none() && exit.code().is_some() {
-        // It ended by itself, not by a signal: it could not write the record (its message is
-        // in its log). Restarting it would only lose more: the run ends here.
-        bail!(
+    let why = || match reason {
+        Some(KillReason::Watchdog) => format!("was killed: {}", silent()),
+        _ => format!("ended: {exit}"),
+    };
+    let due = match verdict {
+        Verdict::EndRun(EndCause::DriverDied) => bail!(
+            "the driver (pid {}) {}. It is the robot: the run ends here",
+            p.pid,
+            why()
+        ),
+        Verdict::EndRun(EndCause::RecorderFailed) => bail!(
+            // Its message is in its log.
             "the recorder (pid {}) ended: {exit}: the record cannot be written; the run ends here",
             p.pid
-        );
-    }
-    let restart = match (reason, p.spec.restart) {
-        // The Foxglove bridge serves viewers only, the bridge between hosts carries what the
-        // run survives without (the modules elsewhere go stale): whatever their policy, they
-        // come back.
-        _ if matches!(p.spec.role, Role::Foxglove | Role::Bridge) => true,
-        (_, RestartPolicy::Never) => false,
-        (Some(_), _) => true,
-        (None, RestartPolicy::OnFailure) => !exit.success(),
-        (None, RestartPolicy::Always) => true,
-    };
-    if !restart {
-        let why = match reason {
-            Some(KillReason::Watchdog) => format!("was killed: {}", silent()),
-            _ => format!("ended: {exit}"),
-        };
-        bail!(
-            "process {:?} (pid {}) {why}; its restart policy is {:?}",
+        ),
+        Verdict::EndRun(EndCause::NotRestarted) => bail!(
+            "process {:?} (pid {}) {}; its restart policy is {:?}",
             p.spec.name,
             p.pid,
+            why(),
             p.spec.restart
-        );
-    }
+        ),
+        Verdict::EndRun(EndCause::DiedTooOften { deaths }) => bail!(
+            "process {:?} died {deaths} times within {} s: giving up",
+            p.spec.name,
+            p.spec.window_s
+        ),
+        Verdict::RestartAt(due) => Some(due),
+        Verdict::StayDown { deaths } => {
+            // Its restarts never stop the run: it stays down, the robot goes on.
+            eprintln!(
+                "\npfnav: warning: the {} died {deaths} times within {} s: not restarting it \
+                 again; the run goes on without it",
+                match p.spec.role {
+                    Role::Bridge => "bridge to the other hosts",
+                    _ => "Foxglove bridge",
+                },
+                p.spec.window_s
+            );
+            None
+        }
+    };
     p.ended = p.ended.add(&p.status);
     p.status = NodeStatusFrame::default();
-    if p.pending.is_none() {
-        p.pending = Some(PendingRestart {
+    p.restart_due = due;
+    p.pending = match (due, p.pending) {
+        (None, _) => None,
+        (Some(_), Some(pending)) => Some(pending),
+        (Some(_), None) => Some(PendingRestart {
             since: now,
             since_ns: ipc::monotonic_ns(),
             announced: false,
             frame_tick: None,
             frame_ns: None,
             failover: false,
-        });
-    }
-    if reason == Some(KillReason::Operator) {
-        // Asked for by hand: at once, and not a failure counted against the window.
-        p.restart_due = Some(now);
-        return Ok(());
-    }
-    let deaths = match p.recent_restarts.on_death(now) {
-        RestartDecision::RestartAt(due) => {
-            p.restart_due = Some(due);
-            return Ok(());
-        }
-        RestartDecision::GiveUp { deaths } => deaths,
+        }),
     };
-    if matches!(p.spec.role, Role::Foxglove | Role::Bridge) {
-        // Its restarts never stop the run: it stays down, the robot goes on.
-        eprintln!(
-            "\npfnav: warning: the {} died {deaths} times within {} s: not restarting it \
-             again; the run goes on without it",
-            match p.spec.role {
-                Role::Bridge => "bridge to the other hosts",
-                _ => "Foxglove bridge",
-            },
-            p.spec.window_s
-        );
-        p.pending = None;
-        return Ok(());
-    }
-    bail!(
-        "process {:?} died {deaths} times within {} s: giving up",
-        p.spec.name,
-        p.spec.window_s
-    );
+    Ok(())
 }
 
 /// Starts the next generation of every process whose restart is due.
@@ -2017,24 +1986,19 @@ fn start_due(
         if processes[i].restart_due.is_none_or(|due| due > now) {
             continue;
         }
-        if processes[i].standby
-            && processes.iter().any(|q| {
-                q.spec.name == processes[i].spec.name && q.pending.is_some_and(|p| p.failover)
-            })
-        {
-            // Not before the promoted standby's first frame: starting a process (and the
-            // dead-node cleanup after it) would hold this loop while the takeover is timed.
+        let name = &processes[i].spec.name;
+        let failover_pending = processes
+            .iter()
+            .any(|q| &q.spec.name == name && q.pending.is_some_and(|p| p.failover));
+        if processes[i].standby && !standby_may_start(failover_pending) {
             continue;
         }
-        // Above every generation of the module's processes (a primary and its standby):
-        // the composer takes a newer generation's frames, never an older one's after them.
-        let generation = processes
-            .iter()
-            .filter(|q| q.spec.name == processes[i].spec.name)
-            .map(|q| q.generation)
-            .max()
-            .unwrap_or(0)
-            + 1;
+        let generation = next_generation(
+            processes
+                .iter()
+                .filter(|q| &q.spec.name == name)
+                .map(|q| q.generation),
+        );
         let p = &mut processes[i];
         p.restart_due = None;
         let mut next = spawn(
@@ -2055,8 +2019,7 @@ fn start_due(
         p.child = next.child.take();
         p.pid = next.pid;
         p.generation = next.generation;
-        p.spawned_at = next.spawned_at;
-        p.heard = false;
+        p.liveness.restarted(next.liveness.spawned_at());
         if p.standby {
             // A standby publishes nothing: no notice (its generation's notice promotes it).
             continue;
@@ -2114,20 +2077,20 @@ fn answer_restart_requests(
             let _ = ports.restart_replies.publish(&reply);
             return;
         }
-        let outcome = match processes.iter_mut().find(|p| p.spec.name == name) {
-            None => RestartOutcome::UnknownProcess,
-            Some(p) if p.spec.restart == RestartPolicy::Never || p.spec.role == Role::Driver => {
-                RestartOutcome::NotRestartable
-            }
-            Some(p)
-                if p.child.is_none()
-                    || p.killed.is_some()
-                    || p.restart_due.is_some()
-                    || p.reply_to.is_some() =>
-            {
-                RestartOutcome::Busy
-            }
-            Some(p) => {
+        let mut target = processes.iter_mut().find(|p| p.spec.name == name);
+        let answer = restart_request(target.as_deref().map(|p| RestartTarget {
+            restartable: p.spec.restart != RestartPolicy::Never && p.spec.role != Role::Driver,
+            alive: p.child.is_some(),
+            being_killed: p.killed.is_some(),
+            restart_due: p.restart_due.is_some(),
+            replying: p.reply_to.is_some(),
+        }));
+        let outcome = match answer {
+            RestartAnswer::UnknownProcess => RestartOutcome::UnknownProcess,
+            RestartAnswer::NotRestartable => RestartOutcome::NotRestartable,
+            RestartAnswer::Busy => RestartOutcome::Busy,
+            RestartAnswer::Kill => {
+                let p = target.as_mut().expect("a Kill answers a process found");
                 p.reply_to = Some((request.request_id, p.pid));
                 kill(p, KillReason::Operator, now);
                 // Answered by start_due, with the new pid.
@@ -2219,15 +2182,14 @@ fn track_restarts(
 fn inject_chaos(
     processes: &mut [Process],
     chaos: &[Chaos],
-    next_kill: &mut [u64],
+    clocks: &mut [ChaosClock],
     tick: u64,
     now: Instant,
 ) {
-    for (fault, next) in chaos.iter().zip(next_kill.iter_mut()) {
-        if tick < *next {
+    for (fault, clock) in chaos.iter().zip(clocks.iter_mut()) {
+        if !clock.strikes(tick) {
             continue;
         }
-        *next = tick + fault.every_ticks;
         if let Some(p) = processes.iter_mut().find(|p| p.spec.name == fault.name)
             && p.child.is_some()
             && p.killed.is_none()
@@ -2408,7 +2370,7 @@ mod tests {
         bridge.spec.name = "bridge".to_owned();
         bridge.spec.role = Role::Foxglove;
         bridge.spec.max_restarts = 1;
-        bridge.recent_restarts = RestartWindow::for_process(&bridge.spec);
+        bridge.recent_restarts = crate::restart_policy::for_process(&bridge.spec);
         schedule_restart(&mut bridge, killed_by_sigkill(), None, now).unwrap();
         assert_eq!(bridge.restart_due, Some(now));
         bridge.restart_due = None;

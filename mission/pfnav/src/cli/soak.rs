@@ -6,8 +6,9 @@
 //!
 //! Each mission is a child `pfnav run` (this same binary), watched from outside through `/proc`:
 //! every 250 ms the soak lists the supervisor's children, notes each one's resident memory and
-//! open descriptors, and, when the next kill is due, picks one of the processes the launch
-//! restarts (never the driver: its death ends the run by design) and kills it. The missions'
+//! open descriptors, and, when the next kill is due and the run has been steady for
+//! [`KILL_AFTER_STEADY`], picks one of the processes the launch restarts (never the driver: its
+//! death ends the run by design) and kills it. The missions'
 //! own summaries (`--json`) give restarts, unsafe commands, collisions and the goal.
 //!
 //! Growth is judged per process over its own life, on "steady" samples only (every process of
@@ -39,7 +40,9 @@ Example: pfnav soak --duration 10m --chaos-every 5s
 
 Each mission is `pfnav run --realtime SCENARIO --record ... --foxglove 127.0.0.1:0 --json`; the
 scenarios are taken in turn, mission i with seed SEED+i. Processes killed: the modules, the
-composer, the recorder and the Foxglove bridge (whatever the launch restarts; the driver never).
+composer, the recorder and the Foxglove bridge (whatever the launch restarts; the driver never),
+each once its run has been steady for 2 s (every process up for at least 1 s): a process that
+dies while its run starts fails that run, by design.
 
 Reported: kills, restarts, unsafe_commands, collisions, goals reached of missions,
 rss_growth_pct and fd_growth of every process (over its own life, steady samples), shm_growth
@@ -78,6 +81,10 @@ const SAMPLE_EVERY: Duration = Duration::from_millis(250);
 /// A sample counts for growth only when every process of the run is at least this old: a
 /// restart in flight changes the supervisor's descriptors for a moment.
 pub const STEADY_AGE: Duration = Duration::from_secs(1);
+/// A kill falls only on a run that has been steady this long: every process present and past
+/// its start. A process that dies while its run starts fails the run by design (the supervisor
+/// starts nothing it cannot bring up), which is not what the soak measures.
+pub const KILL_AFTER_STEADY: Duration = Duration::from_secs(2);
 /// Growth is counted from the first steady sample this far into a process's life, once it has
 /// mapped its shared memory and filled its buffers.
 pub const WARM_UP: Duration = Duration::from_secs(3);
@@ -537,6 +544,7 @@ impl Watch {
             stdout.read_to_end(&mut bytes).map(|_| bytes)
         });
         let mut forwarded = false;
+        let mut steady_since: Option<Duration> = None;
         let status = loop {
             if let Some(status) = self.child.try_wait().context("waiting for a mission")? {
                 break status;
@@ -559,6 +567,11 @@ impl Watch {
             for (pid, role) in &children {
                 self.observe(*pid, role.clone(), now);
             }
+            steady_since = if steady {
+                steady_since.or(Some(now))
+            } else {
+                None
+            };
             if steady {
                 for pid in std::iter::once(supervisor).chain(children.iter().map(|(p, _)| *p)) {
                     if let (Some(life), Some(sample)) =
@@ -570,6 +583,7 @@ impl Watch {
             }
             if let Some(due) = *next_kill
                 && Instant::now() >= due
+                && steady_since.is_some_and(|since| now.saturating_sub(since) >= KILL_AFTER_STEADY)
             {
                 let victims: Vec<&(i32, String)> = children
                     .iter()

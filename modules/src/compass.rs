@@ -46,37 +46,18 @@ impl Default for CompassConfig {
     }
 }
 
-/// Compass's state code. The paper's module has no states; this records whether the supervisor
-/// has given it a heading.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum State {
-    /// No control frame yet (`control.epoch == 0`): PF 0 everywhere, no claim.
-    NoHeading,
-    /// Steering toward `control.desired_heading_rad`.
-    Steering,
+frames::code_enum! {
+    /// Compass's state code. The paper's module has no states; this records whether the supervisor
+    /// has given it a heading.
+    pub enum State {
+        /// No control frame yet (`control.epoch == 0`): PF 0 everywhere, no claim.
+        NoHeading = 0,
+        /// Steering toward `control.desired_heading_rad`.
+        Steering = 1,
+    }
 }
 
 impl State {
-    /// Every state, in code order.
-    pub const ALL: [Self; 2] = [Self::NoHeading, Self::Steering];
-
-    /// The code written to [`PotentialFrame::state`].
-    pub const fn code(self) -> u8 {
-        match self {
-            Self::NoHeading => 0,
-            Self::Steering => 1,
-        }
-    }
-
-    /// The state for a frame code.
-    pub const fn from_code(code: u8) -> Option<Self> {
-        match code {
-            0 => Some(Self::NoHeading),
-            1 => Some(Self::Steering),
-            _ => None,
-        }
-    }
-
     /// Name for logs and records.
     pub const fn name(self) -> &'static str {
         match self {

@@ -140,79 +140,33 @@ impl Default for MapNaviConfig {
     }
 }
 
-/// MapNavi's states (Fig. 7).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum State {
-    /// Initial settings; decides on the first control frame.
-    Start,
-    /// At a landmark, turning to the next arc's map direction.
-    Arrival,
-    /// Travelling to the next landmark, outside any observable area.
-    NextLm,
-    /// Inside a landmark's observable area, heading for it.
-    Approach,
-    /// In a landmark's near zone, identifying it.
-    Near,
-    /// The landmark was lost while approaching it.
-    Lost,
-    /// Identified the intended landmark.
-    Detect,
-    /// Reached an unintended landmark.
-    Recovery,
-    /// At the destination: the robot stops.
-    Stop,
-    /// No path was given.
-    NoPlan,
+frames::code_enum! {
+    /// MapNavi's states (Fig. 7).
+    pub enum State {
+        /// Initial settings; decides on the first control frame.
+        Start = 0,
+        /// At a landmark, turning to the next arc's map direction.
+        Arrival = 1,
+        /// Travelling to the next landmark, outside any observable area.
+        NextLm = 2,
+        /// Inside a landmark's observable area, heading for it.
+        Approach = 3,
+        /// In a landmark's near zone, identifying it.
+        Near = 4,
+        /// The landmark was lost while approaching it.
+        Lost = 5,
+        /// Identified the intended landmark.
+        Detect = 6,
+        /// Reached an unintended landmark.
+        Recovery = 7,
+        /// At the destination: the robot stops.
+        Stop = 8,
+        /// No path was given.
+        NoPlan = 9,
+    }
 }
 
 impl State {
-    /// Every state, in code order.
-    pub const ALL: [Self; 10] = [
-        Self::Start,
-        Self::Arrival,
-        Self::NextLm,
-        Self::Approach,
-        Self::Near,
-        Self::Lost,
-        Self::Detect,
-        Self::Recovery,
-        Self::Stop,
-        Self::NoPlan,
-    ];
-
-    /// The code written to [`PotentialFrame::state`].
-    pub const fn code(self) -> u8 {
-        match self {
-            Self::Start => 0,
-            Self::Arrival => 1,
-            Self::NextLm => 2,
-            Self::Approach => 3,
-            Self::Near => 4,
-            Self::Lost => 5,
-            Self::Detect => 6,
-            Self::Recovery => 7,
-            Self::Stop => 8,
-            Self::NoPlan => 9,
-        }
-    }
-
-    /// The state for a frame code.
-    pub const fn from_code(code: u8) -> Option<Self> {
-        match code {
-            0 => Some(Self::Start),
-            1 => Some(Self::Arrival),
-            2 => Some(Self::NextLm),
-            3 => Some(Self::Approach),
-            4 => Some(Self::Near),
-            5 => Some(Self::Lost),
-            6 => Some(Self::Detect),
-            7 => Some(Self::Recovery),
-            8 => Some(Self::Stop),
-            9 => Some(Self::NoPlan),
-            _ => None,
-        }
-    }
-
     /// Name for logs and records.
     pub const fn name(self) -> &'static str {
         match self {

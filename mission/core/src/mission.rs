@@ -15,54 +15,23 @@ use frames::{
 };
 use map::graph::{GraphMap, PathError};
 
-/// The supervisor's states (Fig. 9).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum MissionState {
-    /// At a landmark, turning toward the next arc: MapNavi alone.
-    Arrival,
-    /// Travelling the corridor toward the next landmark: Avoid, Compass, MapNavi.
-    NextLm,
-    /// In the next landmark's observable area: Avoid and MapNavi (no corridor to follow).
-    Found,
-    /// Lost the landmark while approaching: Avoid, Compass, MapNavi.
-    Lost,
-    /// At the final landmark: MapNavi alone (it stops the robot).
-    Goal,
+frames::code_enum! {
+    /// The supervisor's states (Fig. 9); code 0 in frames (`mission_state`) is "not started".
+    pub enum MissionState {
+        /// At a landmark, turning toward the next arc: MapNavi alone.
+        Arrival = 1,
+        /// Travelling the corridor toward the next landmark: Avoid, Compass, MapNavi.
+        NextLm = 2,
+        /// In the next landmark's observable area: Avoid and MapNavi (no corridor to follow).
+        Found = 3,
+        /// Lost the landmark while approaching: Avoid, Compass, MapNavi.
+        Lost = 4,
+        /// At the final landmark: MapNavi alone (it stops the robot).
+        Goal = 5,
+    }
 }
 
 impl MissionState {
-    /// Every state, in code order.
-    pub const ALL: [Self; 5] = [
-        Self::Arrival,
-        Self::NextLm,
-        Self::Found,
-        Self::Lost,
-        Self::Goal,
-    ];
-
-    /// The code written to frames (`mission_state` fields); 0 is "not started".
-    pub const fn code(self) -> u8 {
-        match self {
-            Self::Arrival => 1,
-            Self::NextLm => 2,
-            Self::Found => 3,
-            Self::Lost => 4,
-            Self::Goal => 5,
-        }
-    }
-
-    /// The state for a frame code.
-    pub const fn from_code(code: u8) -> Option<Self> {
-        match code {
-            1 => Some(Self::Arrival),
-            2 => Some(Self::NextLm),
-            3 => Some(Self::Found),
-            4 => Some(Self::Lost),
-            5 => Some(Self::Goal),
-            _ => None,
-        }
-    }
-
     /// Name as in the paper's figures.
     pub const fn name(self) -> &'static str {
         match self {

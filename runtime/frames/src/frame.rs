@@ -298,54 +298,24 @@ impl SensorFrame {
     }
 }
 
-/// Events MapNavi raises for the mission supervisor (paper Fig. 7 and Fig. 9).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum MissionEventKind {
-    /// Reached a landmark (or finished a recovery re-plan there): rotate toward the next arc.
-    Arrival,
-    /// Facing the next arc: start travelling to the next landmark.
-    Next,
-    /// Entered the next landmark's observable area.
-    Found,
-    /// Lost the landmark for too long while approaching it.
-    Lost,
-    /// Reached the final landmark.
-    Goal,
+crate::code_enum! {
+    /// Events MapNavi raises for the mission supervisor (paper Fig. 7 and Fig. 9); code 0 is no
+    /// event.
+    pub enum MissionEventKind {
+        /// Reached a landmark (or finished a recovery re-plan there): rotate toward the next arc.
+        Arrival = 1,
+        /// Facing the next arc: start travelling to the next landmark.
+        Next = 2,
+        /// Entered the next landmark's observable area.
+        Found = 3,
+        /// Lost the landmark for too long while approaching it.
+        Lost = 4,
+        /// Reached the final landmark.
+        Goal = 5,
+    }
 }
 
 impl MissionEventKind {
-    /// Every kind, in code order.
-    pub const ALL: [Self; 5] = [
-        Self::Arrival,
-        Self::Next,
-        Self::Found,
-        Self::Lost,
-        Self::Goal,
-    ];
-
-    /// The code stored in frames (0 means "no event").
-    pub const fn code(self) -> u8 {
-        match self {
-            Self::Arrival => 1,
-            Self::Next => 2,
-            Self::Found => 3,
-            Self::Lost => 4,
-            Self::Goal => 5,
-        }
-    }
-
-    /// The kind for a frame code; `None` for 0 and unknown codes.
-    pub const fn from_code(code: u8) -> Option<Self> {
-        match code {
-            1 => Some(Self::Arrival),
-            2 => Some(Self::Next),
-            3 => Some(Self::Found),
-            4 => Some(Self::Lost),
-            5 => Some(Self::Goal),
-            _ => None,
-        }
-    }
-
     /// Upper-case name as in the paper.
     pub const fn name(self) -> &'static str {
         match self {
@@ -652,33 +622,23 @@ pub struct NodeStatusFrame {
     pub reserved: [u8; 7],
 }
 
-/// The state a process reports in its [`NodeStatusFrame`].
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum NodeState {
-    /// Opening its ports.
-    Starting,
-    /// Ports open, initial inputs received: ready to work.
-    Ready,
-    /// Working.
-    Running,
-    /// Ending normally.
-    Exiting,
-    /// Ending on an error.
-    Failed,
+crate::code_enum! {
+    /// The state a process reports in its [`NodeStatusFrame`].
+    pub enum NodeState {
+        /// Opening its ports.
+        Starting = 0,
+        /// Ports open, initial inputs received: ready to work.
+        Ready = 1,
+        /// Working.
+        Running = 2,
+        /// Ending normally.
+        Exiting = 3,
+        /// Ending on an error.
+        Failed = 4,
+    }
 }
 
 impl NodeState {
-    /// The code stored in frames.
-    pub const fn code(self) -> u8 {
-        match self {
-            Self::Starting => 0,
-            Self::Ready => 1,
-            Self::Running => 2,
-            Self::Exiting => 3,
-            Self::Failed => 4,
-        }
-    }
-
     /// Its name in logs, `pfnav ps` and JSON.
     pub const fn name(self) -> &'static str {
         match self {
@@ -695,18 +655,6 @@ impl NodeState {
         match Self::from_code(code) {
             Some(state) => state.name(),
             None => "unknown",
-        }
-    }
-
-    /// The state for a code.
-    pub const fn from_code(code: u8) -> Option<Self> {
-        match code {
-            0 => Some(Self::Starting),
-            1 => Some(Self::Ready),
-            2 => Some(Self::Running),
-            3 => Some(Self::Exiting),
-            4 => Some(Self::Failed),
-            _ => None,
         }
     }
 }
@@ -733,31 +681,13 @@ fn read_text(field: &[u8]) -> String {
     String::from_utf8_lossy(&field[..end]).into_owned()
 }
 
-/// What a [`RestartRequestFrame`] asks of the supervisor.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum RequestAction {
-    /// Restart the named process (`pfnav restart`).
-    Restart,
-    /// End the run as on Ctrl-C (`pfnav stop`); the name is not used.
-    Stop,
-}
-
-impl RequestAction {
-    /// The code stored in frames (0, the default, is a restart: the request of version 1).
-    pub const fn code(self) -> u8 {
-        match self {
-            Self::Restart => 0,
-            Self::Stop => 1,
-        }
-    }
-
-    /// The action for a code.
-    pub const fn from_code(code: u8) -> Option<Self> {
-        match code {
-            0 => Some(Self::Restart),
-            1 => Some(Self::Stop),
-            _ => None,
-        }
+crate::code_enum! {
+    /// What a [`RestartRequestFrame`] asks of the supervisor.
+    pub enum RequestAction {
+        /// Restart the named process (`pfnav restart`).
+        Restart = 0,
+        /// End the run as on Ctrl-C (`pfnav stop`); the name is not used.
+        Stop = 1,
     }
 }
 
@@ -811,43 +741,19 @@ impl RestartRequestFrame {
     }
 }
 
-/// What the supervisor did with a [`RestartRequestFrame`].
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum RestartOutcome {
-    /// It killed the process and started its next generation.
-    Restarted,
-    /// The run has no process of that name.
-    UnknownProcess,
-    /// The process may not be restarted (its restart policy is `never`: the driver).
-    NotRestartable,
-    /// The process is restarting already.
-    Busy,
-    /// The run is ending, as asked by a stop request.
-    Stopping,
-}
-
-impl RestartOutcome {
-    /// The code stored in frames.
-    pub const fn code(self) -> u8 {
-        match self {
-            Self::Restarted => 1,
-            Self::UnknownProcess => 2,
-            Self::NotRestartable => 3,
-            Self::Busy => 4,
-            Self::Stopping => 5,
-        }
-    }
-
-    /// The outcome for a code.
-    pub const fn from_code(code: u8) -> Option<Self> {
-        match code {
-            1 => Some(Self::Restarted),
-            2 => Some(Self::UnknownProcess),
-            3 => Some(Self::NotRestartable),
-            4 => Some(Self::Busy),
-            5 => Some(Self::Stopping),
-            _ => None,
-        }
+crate::code_enum! {
+    /// What the supervisor did with a [`RestartRequestFrame`].
+    pub enum RestartOutcome {
+        /// It killed the process and started its next generation.
+        Restarted = 1,
+        /// The run has no process of that name.
+        UnknownProcess = 2,
+        /// The process may not be restarted (its restart policy is `never`: the driver).
+        NotRestartable = 3,
+        /// The process is restarting already.
+        Busy = 4,
+        /// The run is ending, as asked by a stop request.
+        Stopping = 5,
     }
 }
 
@@ -996,35 +902,15 @@ impl ComposedFrame {
     }
 }
 
-/// What a [`RunNoticeFrame`] tells.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum NoticeKind {
-    /// The supervisor handled a mission event (from and to states, the path after).
-    Event,
-    /// The supervisor started a new generation of a process.
-    Restart,
-    /// The run has ended (goal, steps, collisions, hash).
-    End,
-}
-
-impl NoticeKind {
-    /// The code stored in frames.
-    pub const fn code(self) -> u8 {
-        match self {
-            Self::Event => 1,
-            Self::Restart => 2,
-            Self::End => 3,
-        }
-    }
-
-    /// The kind for a code.
-    pub const fn from_code(code: u8) -> Option<Self> {
-        match code {
-            1 => Some(Self::Event),
-            2 => Some(Self::Restart),
-            3 => Some(Self::End),
-            _ => None,
-        }
+crate::code_enum! {
+    /// What a [`RunNoticeFrame`] tells.
+    pub enum NoticeKind {
+        /// The supervisor handled a mission event (from and to states, the path after).
+        Event = 1,
+        /// The supervisor started a new generation of a process.
+        Restart = 2,
+        /// The run has ended (goal, steps, collisions, hash).
+        End = 3,
     }
 }
 

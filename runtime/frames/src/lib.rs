@@ -23,6 +23,7 @@
 //! assert_eq!(frame.pf()[4], 1.0);
 //! ```
 
+mod code;
 mod frame;
 mod grid;
 mod time;

@@ -2,6 +2,9 @@
 //!
 //! Errors of the hot path ([`PublishError`], [`WaitError`]) are `Copy` and never allocate, so a
 //! periodic loop can count them without building strings.
+//!
+//! [`PrivateRootError`] is defined with the checks of the private root directory that raise it
+//! (module `root_dir`, which must not depend on this one) and gathered here with the others.
 
 use iceoryx2::node::{NodeCreationFailure, NodeListFailure};
 use iceoryx2::port::listener::{ListenerCreateError, ListenerWaitError};
@@ -11,6 +14,8 @@ use iceoryx2::port::subscriber::SubscriberCreateError;
 use iceoryx2::port::{LoanError, SendError};
 use iceoryx2::service::builder::event::EventOpenOrCreateError;
 use iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenOrCreateError;
+
+pub use crate::root_dir::PrivateRootError;
 
 /// Why a node could not be created.
 #[derive(Debug, thiserror::Error)]
@@ -124,81 +129,6 @@ pub enum WaitError {
     /// Draining a listener's notifications failed.
     #[error("cannot drain a listener: {0:?}")]
     Drain(ListenerWaitError),
-}
-
-/// Why the user's private iceoryx2 root directory (see [`crate::private_root`]) cannot be used.
-///
-/// Every message names the directory, its owner and its mode, and what to do about it.
-#[derive(Debug, thiserror::Error)]
-pub enum PrivateRootError {
-    /// The directory belongs to another user: its files are not ours to share or to remove.
-    #[error(
-        "refusing the iceoryx2 root directory {path}: it belongs to {}, mode {mode:04o}, but \
-         pfnav runs as {}; remove it (as its owner or root) or set XDG_RUNTIME_DIR to a \
-         directory of your own",
-        user_label(*owner),
-        user_label(*uid)
-    )]
-    Foreign {
-        /// The directory.
-        path: std::path::PathBuf,
-        /// Its owner's uid.
-        owner: u32,
-        /// Its permission bits.
-        mode: u32,
-        /// The effective uid of this process.
-        uid: u32,
-    },
-    /// The directory is writable by its group or by everyone: others may have planted files in
-    /// it.
-    #[error(
-        "refusing the iceoryx2 root directory {path}: it is writable by {} (owner {}, mode \
-         {mode:04o}); remove it or make it private (chmod 700) if you trust what is in it",
-        if *mode & 0o002 != 0 { "everyone" } else { "its group" },
-        user_label(*owner)
-    )]
-    OpenToOthers {
-        /// The directory.
-        path: std::path::PathBuf,
-        /// Its owner's uid.
-        owner: u32,
-        /// Its permission bits.
-        mode: u32,
-    },
-    /// Something other than a directory (a symbolic link, a file) stands at the path.
-    #[error(
-        "refusing the iceoryx2 root directory {path}: it is not a directory but a {kind} \
-         (owner {}, mode {mode:04o}); remove it",
-        user_label(*owner)
-    )]
-    NotADirectory {
-        /// The path.
-        path: std::path::PathBuf,
-        /// What stands there: "symbolic link", "regular file", ...
-        kind: &'static str,
-        /// Its owner's uid.
-        owner: u32,
-        /// Its permission bits.
-        mode: u32,
-    },
-    /// The directory could not be created, opened or made private.
-    #[error("cannot {action} the iceoryx2 root directory {path}: {source}")]
-    Io {
-        /// What was being done: "create", "open", "make private".
-        action: &'static str,
-        /// The directory.
-        path: std::path::PathBuf,
-        /// The operating system's reason.
-        source: std::io::Error,
-    },
-}
-
-/// `uid 0 (root)`, or `uid 1234` when the user database has no name for it.
-pub(crate) fn user_label(uid: u32) -> String {
-    match crate::root_dir::user_name(uid) {
-        Some(name) => format!("uid {uid} ({name})"),
-        None => format!("uid {uid}"),
-    }
 }
 
 /// Why a run's resources could not be removed.

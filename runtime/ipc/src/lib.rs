@@ -49,6 +49,7 @@ mod alloc_count;
 mod bytes;
 mod cleanup;
 mod error;
+mod frame;
 mod isolation;
 mod listing;
 mod log;
@@ -72,6 +73,7 @@ pub use cleanup::{
     remove_run_resources, run_files, runs_with_files,
 };
 pub use error::{CleanupError, NodeError, OpenError, PrivateRootError, PublishError, WaitError};
+pub use frame::Frame;
 pub use isolation::{resource_prefix, run_config};
 pub use listing::{ListError, LiveNode, RunService, live_nodes, run_services};
 pub use log::set_iceoryx2_log_level;
@@ -79,8 +81,8 @@ pub use names::{EVENT_SUFFIX, SERVICE_PREFIX, ServiceKind, Topic, service_name};
 pub use node::IpcNode;
 pub use pooled_rc::PooledRc;
 pub use port::{
-    COMPOSED_QOS, Frame, PublishStamps, Publisher, QOS, Qos, RECORDED_QOS, RECORDER_BUFFER,
-    Subscriber, answers_service_name, open_data_service, open_event_service, qos_of,
+    COMPOSED_QOS, PublishStamps, Publisher, QOS, Qos, RECORDED_QOS, RECORDER_BUFFER, Subscriber,
+    answers_service_name, open_data_service, open_event_service, qos_of,
 };
 pub use root_dir::{
     FALLBACK_PARENT, LEGACY_FALLBACK_PARENT, ROOT_IN_RUNTIME_DIR, effective_uid,

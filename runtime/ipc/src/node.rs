@@ -1,8 +1,9 @@
 //! A process's iceoryx2 node inside one run, and the factory of its ports.
 
 use crate::error::{NodeError, OpenError};
+use crate::frame::Frame;
 use crate::names::Topic;
-use crate::port::{Frame, Publisher, Subscriber};
+use crate::port::{Publisher, Subscriber};
 use crate::run_id::RunId;
 use crate::service::PrivateIpc;
 use crate::topics::TypedTopic;

@@ -8,6 +8,7 @@
 //! [`Publisher::update_connections`].
 
 use crate::error::{OpenError, PublishError};
+use crate::frame::Frame;
 use crate::names::{EVENT_SUFFIX, SERVICE_PREFIX, ServiceKind, Topic, service_name};
 use crate::run_id::RunId;
 use crate::service::PrivateIpc;
@@ -17,16 +18,10 @@ use iceoryx2::port::ReceiveError;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::update_connections::{ConnectionFailure, UpdateConnections};
-use iceoryx2::prelude::{ServiceName, ZeroCopySend};
+use iceoryx2::prelude::ServiceName;
 use iceoryx2::service::port_factory::{event, publish_subscribe};
 use std::cell::Cell;
 use std::fmt::Debug;
-
-/// What a frame type must be to travel on a topic: a self-contained `Copy` value iceoryx2 may
-/// place in shared memory. Every `frames::*Frame` is one.
-pub trait Frame: ZeroCopySend + Copy + Debug + 'static {}
-
-impl<T: ZeroCopySend + Copy + Debug + 'static> Frame for T {}
 
 /// The QoS every process requests on every topic. Limits only grow the shared-memory segments
 /// slightly; they are generous because dead ports count until cleaned up.

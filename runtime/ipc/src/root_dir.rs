@@ -27,7 +27,6 @@
 //! environment and its uid. Cleanup looks in every root this user may have used
 //! ([`private_roots`]).
 
-use crate::error::PrivateRootError;
 use iceoryx2::config::Config;
 use iceoryx2::prelude::SemanticString;
 use std::ffi::CStr;
@@ -246,8 +245,83 @@ fn remove_group_and_other_bits(path: &Path) {
     }
 }
 
+/// Why the user's private iceoryx2 root directory (see [`crate::private_root`]) cannot be used.
+///
+/// Every message names the directory, its owner and its mode, and what to do about it.
+#[derive(Debug, thiserror::Error)]
+pub enum PrivateRootError {
+    /// The directory belongs to another user: its files are not ours to share or to remove.
+    #[error(
+        "refusing the iceoryx2 root directory {path}: it belongs to {}, mode {mode:04o}, but \
+         pfnav runs as {}; remove it (as its owner or root) or set XDG_RUNTIME_DIR to a \
+         directory of your own",
+        user_label(*owner),
+        user_label(*uid)
+    )]
+    Foreign {
+        /// The directory.
+        path: std::path::PathBuf,
+        /// Its owner's uid.
+        owner: u32,
+        /// Its permission bits.
+        mode: u32,
+        /// The effective uid of this process.
+        uid: u32,
+    },
+    /// The directory is writable by its group or by everyone: others may have planted files in
+    /// it.
+    #[error(
+        "refusing the iceoryx2 root directory {path}: it is writable by {} (owner {}, mode \
+         {mode:04o}); remove it or make it private (chmod 700) if you trust what is in it",
+        if *mode & 0o002 != 0 { "everyone" } else { "its group" },
+        user_label(*owner)
+    )]
+    OpenToOthers {
+        /// The directory.
+        path: std::path::PathBuf,
+        /// Its owner's uid.
+        owner: u32,
+        /// Its permission bits.
+        mode: u32,
+    },
+    /// Something other than a directory (a symbolic link, a file) stands at the path.
+    #[error(
+        "refusing the iceoryx2 root directory {path}: it is not a directory but a {kind} \
+         (owner {}, mode {mode:04o}); remove it",
+        user_label(*owner)
+    )]
+    NotADirectory {
+        /// The path.
+        path: std::path::PathBuf,
+        /// What stands there: "symbolic link", "regular file", ...
+        kind: &'static str,
+        /// Its owner's uid.
+        owner: u32,
+        /// Its permission bits.
+        mode: u32,
+    },
+    /// The directory could not be created, opened or made private.
+    #[error("cannot {action} the iceoryx2 root directory {path}: {source}")]
+    Io {
+        /// What was being done: "create", "open", "make private".
+        action: &'static str,
+        /// The directory.
+        path: std::path::PathBuf,
+        /// The operating system's reason.
+        source: std::io::Error,
+    },
+}
+
+/// `uid 0 (root)`, or `uid 1234` when the user database has no name for it.
+fn user_label(uid: u32) -> String {
+    match user_name(uid) {
+        Some(name) => format!("uid {uid} ({name})"),
+        None => format!("uid {uid}"),
+    }
+}
+
 /// The user database's name of `uid`, for error messages.
-pub(crate) fn user_name(uid: u32) -> Option<String> {
+fn user_name(uid: u32) -> Option<String> {
     let mut buffer = vec![0 as libc::c_char; 1024];
     loop {
         // SAFETY: all-zero is a valid passwd (null pointers, zero ids); getpwuid_r fills it.

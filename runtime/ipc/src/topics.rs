@@ -29,8 +29,8 @@
 //! let _publisher = node.publisher::<MotorCommand>(topics::COMMAND);
 //! ```
 
+use crate::frame::Frame;
 use crate::names::Topic;
-use crate::port::Frame;
 use frames::{
     ActiveSetFrame, ComposedFrame, MissionEventFrame, ModuleControlFrame, ModuleId, MotorCommand,
     NodeStatusFrame, PoseFrame, PotentialFrame, RecordProgressFrame, RestartReplyFrame,

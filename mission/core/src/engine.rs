@@ -443,7 +443,7 @@ impl Engine {
                 .map(ToString::to_string)
                 .collect(),
             replans: self.mission.replans(),
-            trajectory_hash: format!("{:016x}", self.hash.value()),
+            trajectory_hash: self.hash.to_string(),
             events: self.events,
         };
         (summary, self.trajectory)
@@ -533,7 +533,7 @@ mod tests {
         for p in &poses {
             hash.push(p.position.x, p.position.y, p.heading_rad);
         }
-        assert_eq!(summary.trajectory_hash, format!("{:016x}", hash.value()));
+        assert_eq!(summary.trajectory_hash, hash.to_string());
         let path: Vec<String> = scenario.path.iter().map(ToString::to_string).collect();
         assert_eq!(summary.landmarks_visited, path);
     }

@@ -5,34 +5,7 @@ use frames::LandmarkId;
 use map::drawing::Corridor;
 use nalgebra::Point2;
 
-/// A running FNV-1a hash of a pose sequence: two runs with the same hash drove the same
-/// trajectory, bit for bit. Written by hand because it is five lines and must never change
-/// between versions (a hash in a record has to mean the same thing next year).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct TrajectoryHash(u64);
-
-impl Default for TrajectoryHash {
-    fn default() -> Self {
-        Self(0xcbf2_9ce4_8422_2325)
-    }
-}
-
-impl TrajectoryHash {
-    /// Folds one pose (x, y in cm, heading in rad) into the hash.
-    pub fn push(&mut self, x_cm: f64, y_cm: f64, heading_rad: f64) {
-        for value in [x_cm, y_cm, heading_rad] {
-            for byte in value.to_bits().to_le_bytes() {
-                self.0 ^= u64::from(byte);
-                self.0 = self.0.wrapping_mul(0x0100_0000_01b3);
-            }
-        }
-    }
-
-    /// The hash so far.
-    pub fn value(self) -> u64 {
-        self.0
-    }
-}
+pub use frames::TrajectoryHash;
 
 /// Counts entries into corridors that are not the current leg of the path.
 ///

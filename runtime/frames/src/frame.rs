@@ -566,7 +566,7 @@ pub struct PoseFrame {
     pub path_length_cm: f64,
     /// Smallest distance from the robot's boundary to a wall so far, cm.
     pub min_clearance_cm: f64,
-    /// Running hash of the poses of ticks 0..=tick (see the mission crate's `TrajectoryHash`).
+    /// Running hash of the poses of ticks 0..=tick (see [`crate::TrajectoryHash`]).
     pub trajectory_hash: u64,
     /// Entries into corridors off the current leg so far.
     pub wrong_corridor_entries: u32,

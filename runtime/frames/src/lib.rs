@@ -26,10 +26,12 @@
 mod code;
 mod frame;
 mod grid;
+mod hash;
 mod time;
 
 pub use frame::*;
 pub use grid::{
     DEFAULT_DIRECTIONS, DirectionGrid, GridError, MAX_DIRECTIONS, angle_difference, wrap_angle,
 };
+pub use hash::TrajectoryHash;
 pub use time::{TICK_PERIOD_NS, TICK_SECONDS, Tick};

@@ -994,7 +994,7 @@ fn supervise_run(
         longest_stall_ticks: pose.longest_stall_ticks,
         landmarks_visited: mission.visited().iter().map(ToString::to_string).collect(),
         replans: mission.replans(),
-        trajectory_hash: format!("{:016x}", pose.trajectory_hash),
+        trajectory_hash: frames::TrajectoryHash::from(pose.trajectory_hash).to_string(),
         events: outcome.events,
     };
     let reports = reports_of(&processes);

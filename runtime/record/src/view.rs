@@ -378,7 +378,7 @@ impl From<&PoseFrame> for GroundTruth {
             wrong_corridor_entries,
             unsafe_commands,
             longest_stall_ticks,
-            trajectory_hash: format!("{trajectory_hash:016x}"),
+            trajectory_hash: frames::TrajectoryHash::from(trajectory_hash).to_string(),
         }
     }
 }

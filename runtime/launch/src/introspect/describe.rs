@@ -353,7 +353,7 @@ impl Describe for PoseFrame {
             "collisions": collisions,
             "path_length_cm": path_length_cm,
             "min_clearance_cm": min_clearance_cm,
-            "trajectory_hash": format!("{trajectory_hash:016x}"),
+            "trajectory_hash": frames::TrajectoryHash::from(*trajectory_hash).to_string(),
             "wrong_corridor_entries": wrong_corridor_entries,
             "unsafe_commands": unsafe_commands,
             "longest_stall_ticks": longest_stall_ticks,
@@ -555,11 +555,11 @@ impl Describe for RunNoticeFrame {
                 format!("restart {} generation {}", self.name(), self.generation)
             }
             Some(NoticeKind::End) => format!(
-                "end  goal {}  steps {}  collisions {}  hash {:016x}",
+                "end  goal {}  steps {}  collisions {}  hash {}",
                 self.role != 0,
                 self.steps,
                 self.collisions,
-                self.trajectory_hash
+                frames::TrajectoryHash::from(self.trajectory_hash)
             ),
             None => format!("kind {}", self.kind),
         };
@@ -599,7 +599,7 @@ impl Describe for RunNoticeFrame {
             "reached_goal": matches!(self.kind(), Some(NoticeKind::End)) && *role != 0,
             "steps": steps,
             "collisions": collisions,
-            "trajectory_hash": format!("{trajectory_hash:016x}"),
+            "trajectory_hash": frames::TrajectoryHash::from(*trajectory_hash).to_string(),
         })
     }
 }

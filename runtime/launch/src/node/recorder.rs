@@ -415,14 +415,14 @@ impl Recording {
                 reached_goal: n.role != 0,
                 steps: n.steps,
                 collisions: n.collisions,
-                trajectory_hash: format!("{:016x}", n.trajectory_hash),
+                trajectory_hash: frames::TrajectoryHash::from(n.trajectory_hash).to_string(),
                 dropped_entries: 0,
             },
             None => EndRecord {
                 reached_goal: false,
                 steps: self.written.newest_tick.map_or(0, |t| t + 1),
                 collisions: pose.collisions,
-                trajectory_hash: format!("{:016x}", pose.trajectory_hash),
+                trajectory_hash: frames::TrajectoryHash::from(pose.trajectory_hash).to_string(),
                 dropped_entries: 0,
             },
         };

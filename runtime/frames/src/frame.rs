@@ -69,14 +69,13 @@ impl ModuleId {
         self.0 as usize
     }
 
-    /// The built-in module's name, or `module<N>` for others.
+    /// The built-in module's name, `module<N>` for another slot of a run, `module` for an id
+    /// past [`MAX_MODULES`] (no slot).
     pub fn name(self) -> &'static str {
-        match self {
-            Self::AVOID => "avoid",
-            Self::COMPASS => "compass",
-            Self::MAPNAVI => "mapnavi",
-            _ => "module",
-        }
+        const NAMES: [&str; MAX_MODULES] = [
+            "avoid", "compass", "mapnavi", "module3", "module4", "module5", "module6", "module7",
+        ];
+        NAMES.get(self.index()).copied().unwrap_or("module")
     }
 }
 
@@ -1062,6 +1061,17 @@ mod tests {
     fn type_name_of<T: ZeroCopySend>() -> &'static str {
         // SAFETY: type_name only returns the static name the derive attached.
         unsafe { <T as ZeroCopySend>::type_name() }
+    }
+
+    #[test]
+    fn every_slot_has_a_name_of_its_own_and_an_id_past_the_slots_has_none() {
+        let names: Vec<&str> = (0..MAX_MODULES as u8).map(|i| ModuleId(i).name()).collect();
+        assert_eq!(&names[..4], ["avoid", "compass", "mapnavi", "module3"]);
+        assert_eq!(names[MAX_MODULES - 1], format!("module{}", MAX_MODULES - 1));
+        let distinct: std::collections::BTreeSet<&str> = names.iter().copied().collect();
+        assert_eq!(distinct.len(), MAX_MODULES);
+        assert_eq!(ModuleId(MAX_MODULES as u8).name(), "module");
+        assert_eq!(ModuleId(255).name(), "module");
     }
 
     #[test]

@@ -101,7 +101,7 @@ impl Topic {
         match self {
             Self::Sensors => "sensors".to_owned(),
             Self::Potential(module) => match module.name() {
-                // ModuleId::name() gives "module" for every non-built-in id: add the number.
+                // An id past the slots has no name of its own: its number tells it apart.
                 "module" => format!("module/module{}/potential", module.0),
                 name => format!("module/{name}/potential"),
             },

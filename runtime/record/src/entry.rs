@@ -43,11 +43,12 @@ impl ProcessRole {
     }
 }
 
-/// A module's name: the built-in ones by name, others as `module<slot>`.
+/// A module's name: the built-in ones by name, others as `module<slot>` (an id past the slots
+/// too, with its number).
 pub(super) fn module_name(module: ModuleId) -> String {
-    match module {
-        ModuleId::AVOID | ModuleId::COMPASS | ModuleId::MAPNAVI => module.name().to_owned(),
-        other => format!("module{}", other.0),
+    match module.name() {
+        "module" => format!("module{}", module.0),
+        name => name.to_owned(),
     }
 }
 

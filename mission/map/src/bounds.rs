@@ -15,7 +15,8 @@
 //! inside the observable radius, a corridor wider than the robot) are checked by the loader
 //! beside these ([`crate::scenario`]).
 
-use crate::drawing::DrawingOptions;
+pub use crate::format::number;
+use crate::options::DrawingOptions;
 use crate::params::{Parameters, SECTIONS};
 use composer::ComposerParams;
 use driver_sim::{NoiseConfig, RobotConfig};
@@ -82,17 +83,6 @@ impl Bound {
 impl fmt::Display for Bound {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(f, "{} to {}", number(self.min), self.quantity(self.max))
-    }
-}
-
-/// A number for a message: plain decimals for everyday values, an exponent for huge or tiny
-/// ones (`1e300`, not three hundred digits), `NaN` and `inf` as Rust writes them.
-pub fn number(value: f64) -> String {
-    let magnitude = value.abs();
-    if value.is_finite() && value != 0.0 && !(1e-4..1e9).contains(&magnitude) {
-        format!("{value:e}")
-    } else {
-        format!("{value}")
     }
 }
 

@@ -20,8 +20,10 @@
 
 pub mod bounds;
 pub mod drawing;
+mod format;
 pub mod graph;
 pub mod obstacle;
+mod options;
 pub mod params;
 pub mod random;
 pub mod render;

@@ -158,7 +158,7 @@ fn table_of<T: Serialize>(config: &T) -> toml::Table {
 /// A value as a scenario file writes it: `20`, `0.5`, `[1, 0.5, 0.2, 0, 0]`, `"linear"`.
 pub fn value_text(value: &toml::Value) -> String {
     match value {
-        toml::Value::Float(x) => crate::bounds::number(*x),
+        toml::Value::Float(x) => crate::format::number(*x),
         toml::Value::Array(items) => {
             let items: Vec<String> = items.iter().map(value_text).collect();
             format!("[{}]", items.join(", "))

@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Import cycles between the top-level modules of each crate: a module that names `crate::b`
 depends on `b`. Prints every cycle found and exits 1 if there is one. Tests (`tests.rs`, a
-`mod tests` block) are left out: a test may reach anywhere in its crate."""
+`#[cfg(test)] mod tests` block, public or not) are left out: a test may reach anywhere in its
+crate."""
 
 import json
 import os
@@ -26,7 +27,7 @@ for package in meta["packages"]:
             if top in ("lib", "main", "mod"):
                 continue
             text = open(path, encoding="utf-8").read()
-            text = re.split(r"#\[cfg\(test\)\]\s*mod tests", text)[0]
+            text = re.split(r"#\[cfg\(test\)\]\s*(?:pub(?:\([^)]*\))?\s+)?mod tests", text)[0]
             text = "\n".join(line.split("//")[0] for line in text.splitlines())
             used = set(re.findall(r"\bcrate::([a-z_][a-z0-9_]*)", text))
             used |= {m for group in re.findall(r"\bcrate::\{([^}]*)\}", text)

@@ -4,8 +4,12 @@
 //! ticks use a small ray-cast world (`Sim`) in which the robot moves exactly as the motor
 //! velocities it reports say, so that the echo memory sees a consistent world.
 
+use super::passing::PassPlan;
+use super::potential::eq_16;
 use super::*;
-use frames::{ModuleControlFrame, SensorFrame};
+use crate::perception::Point;
+use crate::{AngularProfile, ConfigError};
+use frames::{ModuleControlFrame, SensorFrame, TICK_SECONDS};
 use proptest::prelude::*;
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
 

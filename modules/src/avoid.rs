@@ -103,40 +103,19 @@ use std::f64::consts::{FRAC_PI_2, PI};
 /// Tolerance for comparing grid angles with configured angles.
 const ANGLE_EPSILON: f64 = 1e-9;
 
-/// Avoid's states (Fig. 6).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum State {
-    /// Basic obstacle avoidance.
-    Avoid,
-    /// A wall ahead: turn on the spot toward the more open side.
-    Rotate,
-    /// Walls on both sides: pass straight through.
-    Narrow,
+frames::code_enum! {
+    /// Avoid's states (Fig. 6).
+    pub enum State {
+        /// Basic obstacle avoidance.
+        Avoid = 0,
+        /// A wall ahead: turn on the spot toward the more open side.
+        Rotate = 1,
+        /// Walls on both sides: pass straight through.
+        Narrow = 2,
+    }
 }
 
 impl State {
-    /// Every state, in code order.
-    pub const ALL: [Self; 3] = [Self::Avoid, Self::Rotate, Self::Narrow];
-
-    /// The code written to [`PotentialFrame::state`].
-    pub const fn code(self) -> u8 {
-        match self {
-            Self::Avoid => 0,
-            Self::Rotate => 1,
-            Self::Narrow => 2,
-        }
-    }
-
-    /// The state for a frame code.
-    pub const fn from_code(code: u8) -> Option<Self> {
-        match code {
-            0 => Some(Self::Avoid),
-            1 => Some(Self::Rotate),
-            2 => Some(Self::Narrow),
-            _ => None,
-        }
-    }
-
     /// Name for logs and records.
     pub const fn name(self) -> &'static str {
         match self {

@@ -117,7 +117,7 @@ READY, TIMED_OUT, TERMINATE = "ready", "timed out", "terminate"
 
 def parse_args(argv):
     """The arguments the supervisor appends to a launch `command` (NodeArgs::to_run_args in
-    runtime/launch/src/node/mod.rs, as supervisor.rs: node_args sets them for a module)."""
+    runtime/launch/src/node/mod.rs, as supervisor/process.rs: node_args sets them for a module)."""
     parser = argparse.ArgumentParser(
         description="A pfnav behaviour module in Python: started by the supervisor of a run "
         "(a launch description's `command`), never by hand."

@@ -46,7 +46,7 @@ dies while its run starts fails that run, by design.
 
 Reported: kills, restarts, unsafe_commands, collisions, goals reached of missions,
 rss_growth_pct and fd_growth of every process (over its own life, steady samples), shm_growth
-(entries in /dev/shm and your iceoryx2 roots, end against start) and leftover_files (files a
+(your entries in /dev/shm and your iceoryx2 roots, end against start) and leftover_files (files a
 mission's run left behind), with the CPU time the VM lost to its neighbours (steal).
 
 Exit status: 0 every target met (no unsafe command, no collision, every goal reached, RSS growth
@@ -886,10 +886,15 @@ fn sample_process(pid: i32, at: Duration) -> Option<Sample> {
 
 /// Entries in /dev/shm and in the user's iceoryx2 roots (recursively).
 fn shm_entries() -> usize {
+    /// The entries below `dir` that this user owns: another user's (a root of theirs in
+    /// /dev/shm, their runs) come and go with what they do, not with the soak.
     fn count(dir: &Path) -> usize {
+        use std::os::unix::fs::MetadataExt as _;
+        let uid = ipc::effective_uid();
         std::fs::read_dir(dir).map_or(0, |entries| {
             entries
                 .flatten()
+                .filter(|entry| entry.metadata().is_ok_and(|m| m.uid() == uid))
                 .map(|entry| {
                     let nested = entry.file_type().is_ok_and(|t| t.is_dir());
                     1 + if nested { count(&entry.path()) } else { 0 }

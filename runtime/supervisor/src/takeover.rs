@@ -1,6 +1,6 @@
 //! Decisions about one process among its generations and its hot standby: whether a dead
-//! primary's standby takes over, which generation comes next, whether a standby may start, and
-//! what a `pfnav restart` request or a `--chaos` fault does.
+//! primary's standby takes over, which generation comes next, and what a `pfnav restart`
+//! request or a `--chaos` fault does.
 
 /// A standby as the supervisor sees it when its primary dies.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -41,13 +41,6 @@ pub fn on_primary_death(standby: StandbyView) -> Takeover {
 /// generation's frames and never an older one's after them.
 pub fn next_generation(generations: impl IntoIterator<Item = u32>) -> u32 {
     generations.into_iter().max().unwrap_or(0) + 1
-}
-
-/// Whether a standby may start now: not while its promoted predecessor's first frame is
-/// awaited (`failover_pending`), since starting a process (and the dead-node cleanup after it)
-/// would hold the supervisor's loop while the takeover is timed.
-pub fn standby_may_start(failover_pending: bool) -> bool {
-    !failover_pending
 }
 
 /// The process a `pfnav restart` names, as the supervisor sees it.
@@ -167,12 +160,6 @@ mod tests {
         assert_eq!(next_generation([4, 3]), 5);
         assert_eq!(next_generation([0]), 1);
         assert_eq!(next_generation(std::iter::empty()), 1);
-    }
-
-    #[test]
-    fn a_standby_waits_while_a_takeover_is_timed() {
-        assert!(!standby_may_start(true));
-        assert!(standby_may_start(false));
     }
 
     const RUNNING: RestartTarget = RestartTarget {

@@ -10,7 +10,7 @@ use crate::node::Mode;
 use crate::role::Role;
 use ::supervisor::takeover::{
     ChaosClock, RestartAnswer, RestartTarget, StandbyView, Takeover, next_generation,
-    on_primary_death, restart_request, standby_may_start,
+    on_primary_death, restart_request,
 };
 use ::supervisor::{Death, EndCause, Exit, KillReason, Verdict};
 use anyhow::bail;
@@ -254,10 +254,13 @@ pub(super) fn start_due(
             continue;
         }
         let name = &processes[i].spec.name;
-        let failover_pending = processes
-            .iter()
-            .any(|q| &q.spec.name == name && q.pending.is_some_and(|p| p.failover));
-        if processes[i].standby && !standby_may_start(failover_pending) {
+        if processes[i].standby
+            && processes
+                .iter()
+                .any(|q| &q.spec.name == name && q.pending.is_some_and(|p| p.failover))
+        {
+            // Not before the promoted standby's first frame: starting a process (and the
+            // dead-node cleanup after it) would hold this loop while the takeover is timed.
             continue;
         }
         let generation = next_generation(

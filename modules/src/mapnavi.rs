@@ -56,7 +56,7 @@ use crate::{
 };
 use frames::{
     LandmarkId, LandmarkReading, MissionEventKind, ModuleControlFrame, ModuleId, PotentialFrame,
-    Tick, angle_difference,
+    Tick, angle_difference, wrap_angle,
 };
 use serde::{Deserialize, Serialize};
 
@@ -211,6 +211,8 @@ pub struct MapNavi {
     target: LandmarkId,
     /// The tick Lost was entered.
     lost_since: Tick,
+    /// Where the target was last heard, as a compass heading (rad): Lost heads there.
+    last_heard_heading_rad: Option<f64>,
     /// The control epoch seen when the last event was raised, until a newer one arrives.
     awaiting_newer_than: Option<u64>,
     /// The event raised last, until answered.
@@ -227,6 +229,7 @@ impl MapNavi {
             left: LandmarkId::NONE,
             target: LandmarkId::NONE,
             lost_since: 0,
+            last_heard_heading_rad: None,
             awaiting_newer_than: None,
             pending: None,
             reset_latch: ResetLatch::default(),
@@ -388,16 +391,30 @@ impl MapNavi {
                 }
             }
             State::Approach | State::Near => {
-                let reading = &input.sensors.landmark;
-                if reading.landmark() == self.target.get()
-                    && let Some(bearing) = reading.bearing_rad()
-                {
+                if let Some(bearing) = self.target_bearing(input) {
                     heading_potential(grid, bearing, &c.pf_fall_off, frame.pf_mut());
+                }
+                front_transform(grid, &c.tf_cm, 1.0, frame.tf_mut());
+            }
+            State::Lost => {
+                if let Some(heading) = self.last_heard_heading_rad {
+                    let relative = angle_difference(input.sensors.compass_rad, heading);
+                    heading_potential(grid, relative, &c.pf_fall_off, frame.pf_mut());
                 }
                 front_transform(grid, &c.tf_cm, 1.0, frame.tf_mut());
             }
             _ => front_transform(grid, &c.tf_cm, 1.0, frame.tf_mut()),
         }
+    }
+}
+
+impl MapNavi {
+    /// The bearing of the target this tick (relative to the front), if it is heard.
+    fn target_bearing(&self, input: &ModuleInput<'_>) -> Option<f64> {
+        let reading = &input.sensors.landmark;
+        (reading.landmark() == self.target.get())
+            .then(|| reading.bearing_rad())
+            .flatten()
     }
 }
 
@@ -424,6 +441,14 @@ impl Behaviour for MapNavi {
             self.pending = None;
         }
         let event = self.transition(input);
+        self.last_heard_heading_rad = match self.state {
+            State::Approach | State::Near => self
+                .target_bearing(input)
+                .map(|bearing| wrap_angle(input.sensors.compass_rad + bearing))
+                .or(self.last_heard_heading_rad),
+            State::Lost => self.last_heard_heading_rad,
+            _ => None,
+        };
         let mut frame = PotentialFrame::empty(ModuleId::MAPNAVI, input.sensors.grid());
         frame.header.tick = input.sensors.header.tick;
         if let Some((kind, landmark)) = event {

@@ -9,6 +9,7 @@ use super::passing::PassPhase;
 use super::readings::{Distances, Readings};
 use super::{ANGLE_EPSILON, Avoid, AvoidConfig, Side, State};
 use frames::DirectionGrid;
+use std::f64::consts::FRAC_PI_8;
 
 impl AvoidConfig {
     /// Eq. 16: the potential of a direction whose obstacle distance is `distance_cm`, in [-1, 1].
@@ -267,7 +268,9 @@ impl Avoid {
             if let Some((passing, plan)) = aside {
                 // Moving aside: drive only when facing the line at a workable angle, and stop on
                 // it; otherwise turn on the spot first.
-                cap = if i == grid.front() && self.is_aside(&passing, &plan, angle) {
+                cap = if angle.abs() <= FRAC_PI_8 + ANGLE_EPSILON
+                    && self.is_aside(&passing, &plan, angle)
+                {
                     let to_line = Self::distance_to_line(&passing, &plan, angle);
                     cap.min(c.aside_speed_gain * to_line + c.pass_tolerance_cm)
                 } else {

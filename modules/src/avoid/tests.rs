@@ -1264,6 +1264,54 @@ fn a_pass_carries_its_way_and_line_with_the_motors() {
     );
 }
 
+#[test]
+fn moving_aside_drives_within_the_same_angle_of_the_front_on_every_grid() {
+    let c = AvoidConfig::DEFAULT;
+    // Moving aside onto a line 20 cm to the right of a way 60° to the left: the front meets the
+    // line at 60°, and every direction within 22.5° of it at a workable angle. The speed is given within 22.5° of the front (half the
+    // paper's spacing): on 8 directions the front alone, on 32 its two neighbours as well (so
+    // that a θ between them is not read as a stop), never farther out.
+    for n in [8, 32] {
+        let grid = DirectionGrid::new(n).unwrap();
+        let mut avoid = Avoid::new(c);
+        let plan = PassPlan {
+            shift_cm: 20.0,
+            gap_cm: 50.0,
+        };
+        avoid.passing = Some(Passing {
+            side: Side::Right,
+            way_rad: -PI / 3.0,
+            last_blocked: 1,
+            started: 1,
+            phase_since: 1,
+            shut_ticks: 0,
+            blocked_ticks: 0,
+            plan: Some(plan),
+            last_plan: plan,
+            phase: PassPhase::Aside,
+        });
+        let sensors = moving(n, 1, 0.0, 0.0, open);
+        let input = ModuleInput {
+            sensors: &sensors,
+            control: &ModuleControlFrame::default(),
+        };
+        let readings = Readings::new(&c, &input, &mut avoid.memory);
+        let distances = avoid.distances(&readings, c.lookahead_cm);
+        let mut tf = [0.0; MAX_DIRECTIONS];
+        avoid.write_transform(&readings, &distances, &mut tf[..n]);
+        for i in 0..n {
+            let angle = grid.angle(i);
+            let driven = angle.abs() <= PI / 8.0 + 1e-9;
+            assert_eq!(
+                tf[i] > 0.0,
+                driven,
+                "n = {n}, θ = {angle:.3}: {:?}",
+                &tf[..n]
+            );
+        }
+    }
+}
+
 // ---------------------------------------------------------------------------------------------
 // Reset, grids, states
 // ---------------------------------------------------------------------------------------------

@@ -220,8 +220,7 @@ fn mapnavi_waits_for_newer_control_before_acting_on_it_after_an_event() {
 fn mapnavi_goes_lost_comes_back_silently_and_raises_lost_after_its_timeout() {
     let mut run = approaching_2();
     run.silence();
-    let frame = run.expect(State::Lost, None);
-    assert!(frame.pf().iter().all(|&p| p == 0.0));
+    run.expect(State::Lost, None);
     run.hear(2, 0, false);
     run.expect(State::Approach, None);
 
@@ -236,6 +235,35 @@ fn mapnavi_goes_lost_comes_back_silently_and_raises_lost_after_its_timeout() {
     run.answer(CODES.lost);
     run.hear(2, 5, false);
     run.expect(State::Approach, Some((FOUND, 2)));
+}
+
+#[test]
+fn lost_heads_where_the_target_was_last_heard_as_the_compass_turns() {
+    let mut run = approaching_2();
+    let grid = DirectionGrid::paper();
+    // Heard dead ahead while facing east (π/2): the target lies east.
+    let heard = run.expect(State::Approach, None);
+    assert_eq!(argmax(heard.pf()), grid.front());
+    run.silence();
+    let lost = run.expect(State::Lost, None);
+    assert_eq!(argmax(lost.pf()), grid.front(), "{:?}", lost.pf());
+    // Turned to face north (0), east is a quarter to the right.
+    run.face(0.0);
+    let lost = run.expect(State::Lost, None);
+    assert_eq!(
+        argmax(lost.pf()),
+        grid.nearest(FRAC_PI_2),
+        "{:?}",
+        lost.pf()
+    );
+    assert!(lost.pf()[grid.nearest(-FRAC_PI_2)] <= 0.0);
+    // Once LOST is raised the bearing is forgotten: Next LM wants nothing.
+    for _ in 0..MapNaviConfig::default().lost_ticks {
+        run.step();
+    }
+    assert_eq!(run.navi.state(), State::NextLm);
+    let next = run.expect(State::NextLm, None);
+    assert!(next.pf().iter().all(|&p| p == 0.0));
 }
 
 #[test]

@@ -1,7 +1,7 @@
 //! A fourth behaviour module from `examples/wall-follow`: a module of one file,
 //! registered beside the built-in ones, named by a scenario (`examples/wall-follow/
-//! wall-follow.toml`: active in Next LM and Lost), run in process and as a process set
-//! (`pfnav-wall-follow`, this package's build of pfnav with it registered). Each process run
+//! wall-follow.toml`: active in Next LM and Lost), run in process, as a process set and in an
+//! experiment (`pfnav-wall-follow`, this package's build of pfnav with it registered). Each process run
 //! has its own run id (the supervisor makes one per run); a guard ends the supervisor if a test
 //! fails midway.
 
@@ -154,12 +154,55 @@ fn the_fourth_module_is_composed_in_its_states_and_changes_the_trajectory() {
     assert_ne!(with.trajectory_hash, without.trajectory_hash);
 }
 
+/// `pfnav-wall-follow experiment` runs its trials with the program's own module: every method's
+/// trials reach the goal, and pf's are the in-process runs of the same seeds (with the module).
+#[test]
+fn the_plug_in_program_runs_an_experiment_with_its_own_module() {
+    let output = run(
+        WITH_MODULE,
+        &["experiment", SCENARIO, "--trials", "2", "--json"],
+    );
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert_eq!(
+        output.status.code(),
+        Some(0),
+        "the experiment failed: {stdout}\n{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let report: Value = serde_json::from_str(&stdout).expect("the experiment's JSON report");
+    let methods = report["method_order"].as_array().unwrap();
+    assert_eq!(methods.len(), 4, "{report}");
+    for method in methods {
+        let stats = &report["methods"][method.as_str().unwrap()];
+        assert_eq!(stats["trials"], 2, "{method}: {stats}");
+        assert_eq!(stats["reached"], 2, "{method}: {stats}");
+        assert_eq!(stats["collisions"], 0, "{method}: {stats}");
+    }
+    let steps: Vec<u64> = ["1", "2"]
+        .iter()
+        .map(|seed| {
+            let args = ["run", SCENARIO, "--in-process", "--seed", seed];
+            summary(&args)["steps"].as_u64().unwrap()
+        })
+        .collect();
+    let pf = &report["methods"]["pf"];
+    assert_eq!(
+        [pf["min"].as_u64().unwrap(), pf["max"].as_u64().unwrap()],
+        [*steps.iter().min().unwrap(), *steps.iter().max().unwrap()],
+        "pf's trials are not the in-process runs of seeds 1 and 2: {pf}"
+    );
+}
+
 /// pfnav without the module refuses the scenario before anything starts, at the module's line,
-/// in every mode.
+/// in every mode and in an experiment.
 #[test]
 fn a_program_that_does_not_know_the_module_refuses_the_scenario_at_its_line() {
-    for mode in ["--in-process", "--lockstep", "--dry-run"] {
-        let output = run(PLAIN, &["run", SCENARIO, mode]);
+    let experiment = ["experiment", SCENARIO, "--trials", "1"];
+    for mode in ["--in-process", "--lockstep", "--dry-run", "experiment"] {
+        let output = match mode {
+            "experiment" => run(PLAIN, &experiment),
+            _ => run(PLAIN, &["run", SCENARIO, mode]),
+        };
         assert_eq!(output.status.code(), Some(2), "{mode}");
         let stderr = String::from_utf8_lossy(&output.stderr);
         assert!(

@@ -1,25 +1,24 @@
 //! The Python module kit of `examples/python` against the Rust runtime:
 //!
-//! - its ctypes frames have the Rust frames' layouts: every frame's type name, size and
-//!   alignment, and every field's name, offset, size and kind, compared with `size_of` and
-//!   `offset_of!` of the Rust frames, every difference named;
+//! - its ctypes frames (`pfnav gen python`) have the Rust frames' layouts: every frame's type
+//!   name, size and alignment, and every field's name, offset, size and kind as ctypes makes
+//!   them, compared with `frames::layout` (`size_of` and `offset_of!` of the Rust frames), every
+//!   difference named;
+//! - its node helper takes every flag a module process is given (`pfnav gen python-args`);
 //! - its node helper joins a run as `ipc` does: the config's prefix and root, every topic's
 //!   service names and QoS; its built-in scenario names are `map`'s;
 //! - a lockstep run whose Compass is the Python one (`examples/python/launch.toml`) reaches the
 //!   goal, and drives the very trajectory of the run with pfnav's own Compass (with the default
-//!   parameters and with `[modules.compass]` set); killed, the Python Compass is restarted.
+//!   parameters and with `[modules.compass]` set); killed, the Python Compass is restarted;
+//! - a fifth module in Python in a slot of its own (`examples/python/fifth`: an external module
+//!   of its scenario, started by its launch) reaches the goal in lockstep and moves the robot;
+//!   the in-process engine and a launch without its command refuse it.
 //!
 //! The Python environment comes from `examples/python/install.sh` (`.ci/run` runs it): a virtual
 //! environment in `target/python-venv` with iceoryx2 0.10.0 (`PFNAV_PYTHON` names another
 //! interpreter). Without it these tests fail, saying so; they never skip.
 
-use frames::{
-    ActiveSetFrame, ComposedFrame, FrameHeader, LandmarkId, LandmarkReading, MissionEventFrame,
-    ModuleControlFrame, ModuleId, ModuleMask, MotorCommand, NodeStatusFrame, PoseFrame,
-    PotentialFrame, RecordProgressFrame, RestartReplyFrame, RestartRequestFrame, RunNoticeFrame,
-    SensorFrame,
-};
-use iceoryx2_bb_elementary_traits::zero_copy_send::ZeroCopySend;
+use frames::layout::{CType, StructLayout};
 use serde_json::{Value, json};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -58,70 +57,38 @@ fn python() -> PathBuf {
 // ---------------------------------------------------------------------------------------------
 // Layouts
 
-/// How Rust writes a field's type, as `frames.py`'s `kind_of` writes the ctypes one: the
-/// newtypes over one integer are that integer (their `#[repr(C)]` layout), structures are named.
-trait Kind {
-    fn kind() -> String;
-}
-
-macro_rules! kinds {
-    ($($t:ty => $name:expr),* $(,)?) => {
-        $(impl Kind for $t {
-            fn kind() -> String {
-                $name.to_owned()
-            }
-        })*
-    };
-}
-
-kinds! {
-    u8 => "u8", u32 => "u32", u64 => "u64", f64 => "f64",
-    ModuleId => "u8", ModuleMask => "u32", LandmarkId => "u8",
-    FrameHeader => "FrameHeader", LandmarkReading => "LandmarkReading",
-    ActiveSetFrame => "ActiveSetFrame", MotorCommand => "MotorCommand",
-    PotentialFrame => "PotentialFrame",
-}
-
-impl<T: Kind, const N: usize> Kind for [T; N] {
-    fn kind() -> String {
-        format!("[{}; {N}]", T::kind())
+/// How the Python side writes a field's type (`layout.py`'s `kind_of`): scalars by their Rust
+/// name, a newtype over one integer as that integer (its `#[repr(C)]` layout), arrays as Rust
+/// writes them, structures by name.
+fn kind(c_type: &CType) -> String {
+    match c_type {
+        CType::U8 => "u8".to_owned(),
+        CType::U32 => "u32".to_owned(),
+        CType::U64 => "u64".to_owned(),
+        CType::F64 => "f64".to_owned(),
+        CType::Newtype(_, inner) => kind(inner),
+        CType::Struct(layout) => layout.name.to_owned(),
+        CType::Array(inner, len) => format!("[{}; {len}]", kind(inner)),
     }
 }
 
-/// The size and kind of the field `_field` reaches in a `T`.
-fn field_of<T, F: Kind>(_field: fn(&T) -> &F) -> (usize, String) {
-    (std::mem::size_of::<F>(), F::kind())
-}
-
-/// A Rust structure's layout in the JSON form `frames.py` prints (without `structs`), every
-/// field listed in declaration order. The destructuring pattern names every field without `..`:
-/// a field added to the Rust struct and not here does not compile.
-macro_rules! layout {
-    ($t:ident { $($field:ident),* $(,)? }) => {{
-        #[allow(dead_code)]
-        fn every_field_is_listed(value: $t) {
-            let $t { $($field: _),* } = value;
-        }
-        let fields: Vec<Value> = vec![$({
-            let (size, kind) = field_of(|v: &$t| &v.$field);
+/// A Rust structure's layout (`frames::layout`, made from the struct's declaration with
+/// `size_of` and `offset_of!`) in the JSON form `python3 -m pfnav.layout` prints, without
+/// `structs`.
+fn layout_json(layout: &StructLayout) -> Value {
+    let fields: Vec<Value> = layout
+        .fields
+        .iter()
+        .map(|f| {
             json!({
-                "name": stringify!($field),
-                "offset": std::mem::offset_of!($t, $field),
-                "size": size,
-                "kind": kind,
+                "name": f.name,
+                "offset": f.offset,
+                "size": f.size,
+                "kind": kind(&f.c_type),
             })
-        }),*];
-        json!({
-            "size": std::mem::size_of::<$t>(),
-            "align": std::mem::align_of::<$t>(),
-            "fields": fields,
         })
-    }};
-}
-
-fn type_name_of<T: ZeroCopySend>() -> &'static str {
-    // SAFETY: type_name only returns the static name the derive attached.
-    unsafe { <T as ZeroCopySend>::type_name() }
+        .collect();
+    json!({ "size": layout.size, "align": layout.align, "fields": fields })
 }
 
 /// A Rust frame's type name, struct name and layout.
@@ -129,182 +96,16 @@ type FrameLayout = (&'static str, &'static str, Value);
 
 /// Every Rust frame's layout, and the structures nested in frames by name.
 fn rust_layouts() -> (Vec<FrameLayout>, Vec<(&'static str, Value)>) {
-    macro_rules! frame {
-        ($t:ident { $($field:ident),* $(,)? }) => {
-            (type_name_of::<$t>(), stringify!($t), layout!($t { $($field),* }))
-        };
-    }
-    let frames = vec![
-        frame!(SensorFrame {
-            header,
-            direction_count,
-            reserved,
-            ranges_cm,
-            compass_rad,
-            landmark,
-            motor_v_cm_s,
-            motor_omega_rad_s,
-        }),
-        frame!(PotentialFrame {
-            header,
-            module,
-            state,
-            event,
-            event_landmark,
-            claims_control,
-            reserved,
-            direction_count,
-            pf,
-            tf,
-        }),
-        frame!(MotorCommand {
-            header,
-            v_cm_s,
-            omega_rad_s,
-            theta_rad,
-            phi,
-            composed,
-            stale,
-            active_epoch,
-            admissible,
-            fail_safe,
-            reserved,
-        }),
-        frame!(ActiveSetFrame {
-            header,
-            modules,
-            mission_state,
-            finished,
-            reserved,
-            gains,
-            effective_tick,
-            epoch,
-            events_handled,
-        }),
-        frame!(ModuleControlFrame {
-            header,
-            epoch,
-            desired_heading_rad,
-            next_landmark,
-            next_is_goal,
-            reset,
-            mission_state,
-            path_len,
-            path_index,
-            reserved,
-            path,
-        }),
-        frame!(MissionEventFrame {
-            header,
-            kind,
-            landmark,
-            new_state,
-            reserved,
-        }),
-        frame!(PoseFrame {
-            header,
-            x_cm,
-            y_cm,
-            heading_rad,
-            collisions,
-            path_length_cm,
-            min_clearance_cm,
-            trajectory_hash,
-            wrong_corridor_entries,
-            unsafe_commands,
-            longest_stall_ticks,
-        }),
-        frame!(NodeStatusFrame {
-            header,
-            role,
-            state,
-            module,
-            standby,
-            pid,
-            ticks,
-            deadline_misses,
-            skipped_periods,
-            max_lateness_ns,
-            faults,
-            fail_safe_ticks,
-            loop_ticks,
-            loop_allocations,
-            allocations_counted,
-            reserved,
-        }),
-        frame!(RestartRequestFrame {
-            header,
-            request_id,
-            action,
-            reserved,
-            name,
-        }),
-        frame!(RestartReplyFrame {
-            header,
-            request_id,
-            outcome,
-            reserved,
-            old_pid,
-            new_pid,
-            generation,
-            names,
-        }),
-        frame!(ComposedFrame {
-            header,
-            now_ns,
-            has_now,
-            has_speed_cap,
-            reserved,
-            present,
-            lateness_ns,
-            skipped_periods,
-            active,
-            command,
-            composed,
-            speed_cap,
-            frames,
-        }),
-        frame!(RunNoticeFrame {
-            header,
-            kind,
-            event,
-            landmark,
-            from_state,
-            to_state,
-            path_len,
-            role,
-            module,
-            generation,
-            reserved,
-            path,
-            steps,
-            collisions,
-            trajectory_hash,
-            name,
-        }),
-        frame!(RecordProgressFrame { header, written }),
-    ];
-    let structs = vec![
-        (
-            "FrameHeader",
-            layout!(FrameHeader {
-                tick,
-                sequence,
-                stamp_ns,
-                generation,
-                reserved,
-            }),
-        ),
-        (
-            "LandmarkReading",
-            layout!(LandmarkReading {
-                id,
-                sector,
-                near,
-                reserved,
-            }),
-        ),
-    ];
+    let all = frames::layouts();
+    let frames = all
+        .iter()
+        .filter_map(|l| Some((l.type_name?, l.name, layout_json(l))))
+        .collect();
+    let structs = all
+        .iter()
+        .filter(|l| l.type_name.is_none())
+        .map(|l| (l.name, layout_json(l)))
+        .collect();
     (frames, structs)
 }
 
@@ -360,7 +161,7 @@ fn compare_layout(what: &str, class: &str, rust: &Value, python: &Value, out: &m
     }
 }
 
-/// Every difference between the Rust frames and `python`, the JSON `python3 -m pfnav.frames`
+/// Every difference between the Rust frames and `python`, the JSON `python3 -m pfnav.layout`
 /// prints.
 fn layout_differences(python: &Value) -> Vec<String> {
     let (frames, structs) = rust_layouts();
@@ -376,8 +177,8 @@ fn layout_differences(python: &Value) -> Vec<String> {
                     .find(|k| k.split('.').nth(1) == type_name.split('.').nth(1));
                 out.push(match found {
                     Some(other) => format!(
-                        "{type_name}: Python's class {class} is {other} (bump its TYPE_NAME \
-                         in {PYTHON_FRAMES} with its layout)"
+                        "{type_name}: Python's class {class} is {other} (run `pfnav gen \
+                         python > {PYTHON_FRAMES}`)"
                     ),
                     None => format!("{type_name}: no class in {PYTHON_FRAMES} has this type name"),
                 });
@@ -416,17 +217,17 @@ fn layout_differences(python: &Value) -> Vec<String> {
 
 fn python_layouts() -> Value {
     let output = Command::new(python())
-        .args(["-m", "pfnav.frames"])
+        .args(["-m", "pfnav.layout"])
         .current_dir(workspace_root().join("examples/python"))
         .output()
-        .expect("running python -m pfnav.frames");
+        .expect("running python -m pfnav.layout");
     assert!(
         output.status.success(),
-        "python -m pfnav.frames failed ({}):\n{}",
+        "python -m pfnav.layout failed ({}):\n{}",
         output.status,
         String::from_utf8_lossy(&output.stderr)
     );
-    serde_json::from_slice(&output.stdout).expect("pfnav.frames prints JSON")
+    serde_json::from_slice(&output.stdout).expect("pfnav.layout prints JSON")
 }
 
 #[test]
@@ -435,7 +236,8 @@ fn the_python_frames_have_the_rust_frames_layouts_and_type_names() {
     let differences = layout_differences(&python);
     assert!(
         differences.is_empty(),
-        "the Python frames differ from the Rust frames (runtime/frames/src/frame.rs):\n{}",
+        "the Python frames differ from the Rust frames (runtime/frames/src/frame.rs); run `pfnav \
+         gen python > {PYTHON_FRAMES}`:\n{}",
         differences.join("\n")
     );
     // Every Rust frame was compared, not only the ones Python happens to have.
@@ -455,7 +257,9 @@ fn a_layout_difference_is_named_by_its_frame_and_field() {
         )]
     );
     // The status frame's present version, whichever it is, renamed to an older one.
-    let current = type_name_of::<frames::NodeStatusFrame>();
+    let current = <frames::NodeStatusFrame as frames::layout::HasLayout>::layout()
+        .type_name
+        .unwrap();
     let older = "pfnav.NodeStatusFrame.v0";
     let mut renamed = good.clone();
     let status = renamed.as_object_mut().unwrap().remove(current).unwrap();
@@ -476,6 +280,64 @@ fn a_layout_difference_is_named_by_its_frame_and_field() {
         "{:?}",
         layout_differences(&header)
     );
+}
+
+#[test]
+fn the_python_modules_take_every_flag_a_module_process_is_given() {
+    use launch::node::{Mode, NodeArgs};
+    let mut args = NodeArgs::new(launch::role::Role::Module, "r42", "small");
+    args.seed = 7;
+    args.method = mission::engine::RunMethod::Sa;
+    args.mode = Mode::Realtime;
+    args.generation = 3;
+    args.priority = 70;
+    args.start_ns = 11;
+    args.start_unix_ns = 13;
+    args.cpus = vec![0, 1];
+    args.slot = Some(4);
+    args.spin_us = 200;
+    args.timeout_ms = 500;
+    args.input_log_fd = Some(9);
+    args.standby = true;
+    args.record = Some("/tmp/a b.pfrec".into());
+    args.bridge.connect = vec!["tcp/10.0.0.2:7447".into(), "tcp/10.0.0.3:7447".into()];
+    args.bridge.no_scouting = true;
+    let script = "import json, sys\n\
+        from pfnav import node\n\
+        print(json.dumps(vars(node.parse_args(sys.argv[1:]))))\n";
+    let output = Command::new(python())
+        .args(["-c", script])
+        .args(args.to_run_args())
+        .current_dir(workspace_root().join("examples/python"))
+        .output()
+        .expect("running the Python helper");
+    assert!(
+        output.status.success(),
+        "examples/python/pfnav/node.py: parse_args refused the flags of a module process ({}):\n{}",
+        output.status,
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let python: Value = serde_json::from_slice(&output.stdout).expect("the helper prints JSON");
+    let expected = json!({
+        "run_id": "r42", "scenario": "small", "seed": 7, "method": "sa", "mode": "realtime",
+        "generation": 3, "priority": 70, "start_ns": 11, "start_unix_ns": 13, "cpus": ["0,1"],
+        "slot": 4, "spin_us": 200, "timeout_ms": 500, "input_log_fd": 9, "standby": true,
+        "record": "/tmp/a b.pfrec", "connect": ["tcp/10.0.0.2:7447", "tcp/10.0.0.3:7447"],
+        "no_scouting": true, "foxglove": null, "compose": "on-answers", "export": [],
+        "wait_for_recorder": false,
+    });
+    for (key, value) in expected.as_object().unwrap() {
+        assert_eq!(&python[key], value, "node.parse_args: {key}");
+    }
+    // Every flag of NodeArgs, none else.
+    let mut dests: Vec<String> = NodeArgs::flags()
+        .iter()
+        .map(|f| f.long.replace('-', "_"))
+        .collect();
+    let mut parsed: Vec<String> = python.as_object().unwrap().keys().cloned().collect();
+    dests.sort();
+    parsed.sort();
+    assert_eq!(parsed, dests);
 }
 
 /// What `examples/python/pfnav/node.py` makes of run `run` and the topics with `paths`: its
@@ -784,4 +646,123 @@ fn a_killed_python_compass_is_restarted_and_the_run_goes_on_safely() {
     let run_id = run["run_id"].as_str().unwrap();
     let files = state::run_files(run_id);
     assert!(files.is_empty(), "the run left files behind: {files:?}");
+}
+
+// ---------------------------------------------------------------------------------------------
+// A fifth module in Python, in a slot of its own
+
+const FIFTH: &str = "examples/python/fifth/scenario.toml";
+const FIFTH_LAUNCH: &str = "examples/python/fifth/launch.toml";
+
+#[test]
+fn a_fifth_module_in_python_in_slot_3_reaches_the_goal_in_lockstep_and_moves_the_robot() {
+    let run = run_json(&["run", FIFTH, "--lockstep", "--launch", FIFTH_LAUNCH]);
+    assert_eq!(run["reached_goal"], true, "{run}");
+    assert_eq!(run["collisions"], 0, "{run}");
+    assert_eq!(run["unsafe_commands"], 0, "{run}");
+    // Its process is the Python program of the launch, in slot 3, and answered every tick (the
+    // last one the driver published too, maybe).
+    let fifth = run["processes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|p| p["name"] == "fifth")
+        .unwrap_or_else(|| panic!("no process named fifth: {run}"));
+    assert_eq!(fifth["role"], "module", "{fifth}");
+    assert!(
+        fifth["ticks"].as_u64().unwrap() >= run["steps"].as_u64().unwrap(),
+        "{fifth}"
+    );
+    // The composer took slot 3's frames in Next LM, beside the three built-in modules.
+    let next_lm: Vec<&Value> = run["mode_checks"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|c| c["state"] == "Next LM")
+        .collect();
+    assert!(!next_lm.is_empty(), "{run}");
+    for check in next_lm {
+        assert_eq!(
+            check["commanded"],
+            json!(["avoid", "compass", "mapnavi", "module3"]),
+            "{check}"
+        );
+    }
+    let run_id = run["run_id"].as_str().unwrap();
+    let log = std::fs::read_to_string(state_dir().join("runs").join(run_id).join("fifth.log"))
+        .expect("the fifth process's log");
+    assert!(
+        log.contains("pfnav module fifth: ended after"),
+        "the fifth module did not end normally: {log}"
+    );
+    let files = state::run_files(run_id);
+    assert!(files.is_empty(), "the run left files behind: {files:?}");
+
+    // Its PF moved the robot: never active, the run is `small`'s, which the scenario is.
+    let dir = state_dir().join("python-fifth");
+    std::fs::create_dir_all(&dir).unwrap();
+    let idle = dir.join("idle.toml");
+    let source = std::fs::read_to_string(workspace_root().join(FIFTH)).unwrap();
+    let without = source.replace(", \"fifth\"]", "]");
+    assert_ne!(
+        without, source,
+        "the scenario's active sets name the fifth module"
+    );
+    std::fs::write(&idle, without).unwrap();
+    let idle = idle.to_str().unwrap();
+    let idle_run = run_json(&["run", idle, "--lockstep", "--launch", FIFTH_LAUNCH]);
+    let small = run_json(&["run", "small", "--lockstep"]);
+    same_run(
+        &idle_run,
+        &small,
+        "the fifth scenario with the fifth module idle",
+    );
+    assert_ne!(
+        run["trajectory_hash"], small["trajectory_hash"],
+        "the fifth module, active in Next LM and Lost, changed nothing"
+    );
+}
+
+/// `pfnav ARGS` from the workspace root, which must fail with exit 2; its stderr.
+fn refusal(args: &[&str]) -> String {
+    let child = Command::new(PFNAV)
+        .args(args)
+        .current_dir(workspace_root())
+        .envs(test_env())
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("starting pfnav");
+    let output = ChildGuard(Some(child)).wait_with_timeout(Duration::from_secs(60));
+    assert_eq!(output.status.code(), Some(2), "pfnav {args:?}: {output:?}");
+    String::from_utf8_lossy(&output.stderr).into_owned()
+}
+
+#[test]
+fn an_external_module_is_refused_in_process_and_without_a_command_naming_where() {
+    let in_process = format!(
+        "{FIFTH}: line 28, column 8: module \"fifth\" is external (a program of its own): the \
+         in-process engine cannot run it; run the scenario as a process set (--lockstep, or real \
+         time) with a launch description whose process for slot 3 gives its command"
+    );
+    for args in [
+        &["run", FIFTH, "--in-process"][..],
+        &["run", FIFTH, "--in-process", "--dry-run"],
+        &["experiment", FIFTH, "--trials", "1"],
+    ] {
+        let stderr = refusal(args);
+        assert!(stderr.contains(&in_process), "{args:?}: {stderr}");
+    }
+    // A process run needs the launch's process with its program: the built-in launch has none.
+    let stderr = refusal(&["run", FIFTH, "--lockstep"]);
+    assert!(
+        stderr.contains(
+            "runtime/launch/default.toml (built in): process \"fifth\": the scenario's module \
+             \"fifth\" (slot 3) is external, a program of its own: it needs a process with its \
+             `command` (role = \"module\", module = 3, command = [...]) in a launch description \
+             (--launch)"
+        ),
+        "{stderr}"
+    );
 }

@@ -60,10 +60,10 @@ pub struct ModuleInput<'a> {
 
 /// A behaviour module: a pure state machine stepped once per sensor tick. This is the one way
 /// to write a module: the in-process engine steps it (`mission::engine`), and in a process run
-/// `launch::run_module` does the whole node protocol around it (ports, ready, generation,
+/// `launch::node::run_module` does the whole node protocol around it (ports, ready, generation,
 /// control, status). A module a scenario names (`[[mission.modules]]`) is built by a
-/// `mission::registry::Registry` from the scenario's parameters; see `examples/centring` for a
-/// module of one file.
+/// `mission::registry::Registry` from the scenario's parameters; see `examples/wall-follow` for
+/// a module of one file (a plug-in reaches this trait through the module SDK, `pfnav-sdk`).
 ///
 /// `Send`, so that an engine can run on a worker thread (experiments); `Debug`, so that it shows
 /// in an engine's dump.

@@ -37,16 +37,21 @@ from pathlib import Path
 import iceoryx2 as iox2
 
 from . import frames as f
-from .scenario import load_parameters
+from .args import FLAGS, HEARTBEAT_NS, USER_MODULE_ROLE
+from .scenario import module_parameters
 
-# Every process publishes its status at least this often (node/mod.rs: HEARTBEAT_NS).
-HEARTBEAT_NS = 100_000_000
 # How long one wait lasts before the loop looks again (node/mod.rs: POLL).
 POLL_MS = 20
-# The role code of a user's module process in status frames (runtime/launch/src/role.rs: USER_MODULE_ROLE).
-USER_MODULE_ROLE = 0xFE
-# The built-in modules' names by slot (frames: ModuleId::name).
-BUILT_IN_NAMES = {0: "avoid", 1: "compass", 2: "mapnavi"}
+
+
+def module_name(slot: int) -> str:
+    """The name of the module of `slot` (frames: ModuleId::name)."""
+    return f.MODULE_NAMES[slot] if 0 <= slot < len(f.MODULE_NAMES) else "module"
+
+
+# The built-in modules' slots (ModuleId::AVOID, COMPASS, MAPNAVI) and names: a module in any
+# other slot is named by the scenario entry that declares it.
+BUILT_IN_NAMES = dict(enumerate(f.MODULE_NAMES[:3]))
 
 # runtime/ipc/src/port.rs: the QoS every process requests (QoS given on open are requirements
 # that must agree with the service's). QOS for most topics; RECORDED_QOS for the topics a
@@ -116,27 +121,31 @@ READY, TIMED_OUT, TERMINATE = "ready", "timed out", "terminate"
 
 
 def parse_args(argv):
-    """The arguments the supervisor appends to a launch `command` (NodeArgs::to_run_args in
-    runtime/launch/src/node/mod.rs, as supervisor/process.rs: node_args sets them for a module)."""
+    """The arguments the supervisor appends to a launch `command`: every flag of a pfnav
+    process (`FLAGS`, generated from NodeArgs in runtime/launch/src/node/args.rs), as
+    supervisor/process.rs: node_args sets them for a module. A flag of another role is taken
+    and left unused. `--spin-us` too: this loop always blocks at once (a Python round costs more
+    than the spin would save)."""
     parser = argparse.ArgumentParser(
         description="A pfnav behaviour module in Python: started by the supervisor of a run "
         "(a launch description's `command`), never by hand."
     )
-    parser.add_argument("--run-id", required=True, help="the run's id")
-    parser.add_argument("--scenario", required=True, help="the scenario, as given to pfnav run")
-    parser.add_argument("--seed", type=int, default=1)
-    parser.add_argument("--method", default="pf")
-    parser.add_argument("--mode", choices=["lockstep", "realtime"], default="lockstep")
-    parser.add_argument("--generation", type=int, default=0)
-    parser.add_argument("--priority", type=int, default=0)
-    parser.add_argument("--start-ns", type=int, default=0)
-    parser.add_argument("--start-unix-ns", type=int, default=0)
-    parser.add_argument("--cpus", default="")
-    parser.add_argument("--slot", type=int, default=None,
-                        help="the launch's `module = N`: the slot the module was written for")
-    # Lockstep only: how long a Rust process re-checks its input before it blocks. This loop
-    # always blocks at once (a Python round costs more than the spin would save).
-    parser.add_argument("--spin-us", type=int, default=0)
+    for flag in FLAGS:
+        options = {"help": flag.help.replace("%", "%%")}
+        if flag.kind == "switch":
+            options["action"] = "store_true"
+        else:
+            options["type"] = int if flag.kind == "int" else str
+            if flag.repeated:
+                options["action"] = "append"
+                options["default"] = []
+            else:
+                options["default"] = flag.default
+            if flag.choices:
+                options["choices"] = flag.choices
+            if flag.required:
+                options["required"] = True
+        parser.add_argument(flag.name, **options)
     return parser.parse_args(argv)
 
 
@@ -195,7 +204,7 @@ def run_config(run_id: str, root: Path):
 def topic_path(topic: str, slot: int = 0) -> str:
     """A topic's path below the run (runtime/ipc/src/names.rs: Topic::path)."""
     if topic == "potential":
-        return f"module/{BUILT_IN_NAMES.get(slot, f'module{slot}')}/potential"
+        return f"module/{module_name(slot)}/potential"
     return topic
 
 
@@ -237,11 +246,12 @@ def apply_scheduling(args) -> None:
     """The launch's `cpus` and, in real time, its `priority` (SCHED_FIFO) with locked memory,
     as node/mod.rs applies them; lockstep keeps the normal scheduler, having no deadline. A
     refusal is reported and the module runs on without it."""
-    if args.cpus:
+    cpus = ",".join(args.cpus)
+    if cpus:
         try:
-            os.sched_setaffinity(0, {int(c) for c in args.cpus.split(",")})
+            os.sched_setaffinity(0, {int(c) for c in cpus.split(",")})
         except (OSError, ValueError) as error:
-            print(f"CPU affinity {args.cpus} refused: {error}", file=sys.stderr)
+            print(f"CPU affinity {cpus} refused: {error}", file=sys.stderr)
     if args.priority > 0 and args.mode == "realtime":
         try:
             os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(args.priority))
@@ -449,7 +459,7 @@ def run_module(behaviour, slot: int, argv=None) -> int:
     iox2.set_log_level_from_env_or(iox2.LogLevel.Warn)
     set_parent_death_signal()
     apply_scheduling(args)
-    name = BUILT_IN_NAMES.get(slot, f"module{slot}")
+    name = module_name(slot)
     if args.slot is not None and args.slot != slot:
         print(f"pfnav module {name}: the launch gives it slot {args.slot}, but it is the module "
               f"of slot {slot}", file=sys.stderr)
@@ -462,8 +472,11 @@ def run_module(behaviour, slot: int, argv=None) -> int:
               file=sys.stderr)
         return 2
     try:
+        declared, params = module_parameters(args.scenario, slot, BUILT_IN_NAMES)
+        # The scenario's name from here on (the topics keep the slot's name).
+        name = declared
         if hasattr(behaviour, "configure"):
-            behaviour.configure(load_parameters(args.scenario, name))
+            behaviour.configure(params)
         loop(node, args, behaviour, slot, status)
     except Exception as error:  # noqa: BLE001 - the supervisor learns of it, the log shows it
         status.publish(f.NODE_FAILED)

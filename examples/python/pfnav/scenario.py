@@ -1,4 +1,7 @@
-"""A module's parameters from the run's scenario: its `[modules.<name>]` section.
+"""A module's name and parameters from the run's scenario, by its slot: a built-in module's
+(slots 0-2) are its `[modules.<name>]` section; a module of the user's own (slots 3-7) is the
+`[[mission.modules]]` entry with that slot, its parameters that entry's `params` or its
+`[modules.<name>]` section (the scenario gives them in one place).
 
 The supervisor passes the scenario as `pfnav run` got it: the name of a built-in scenario (the
 pfnav binary compiles in the files of mission/map/scenarios/ that BUILT_IN_SCENARIOS names; a
@@ -41,17 +44,31 @@ def scenario_file(spec: str) -> Path:
     return Path(spec)
 
 
-def load_parameters(spec: str, module: str) -> dict:
-    """The scenario's `[modules.<module>]` section ({} when it has none)."""
+def load_document(spec: str) -> dict:
+    """The scenario `spec` as TOML."""
     path = scenario_file(spec)
     try:
         with open(path, "rb") as file:
-            document = tomllib.load(file)
+            return tomllib.load(file)
     except OSError as error:
         raise ScenarioError(f"scenario {spec!r}: cannot read {path}: {error.strerror}")
     except tomllib.TOMLDecodeError as error:
         raise ScenarioError(f"scenario {path}: {error}")
-    return document.get("modules", {}).get(module, {})
+
+
+def module_parameters(spec: str, slot: int, builtin_names: dict) -> tuple:
+    """The name and parameters of the module in `slot` of scenario `spec`: `builtin_names` names
+    the built-in slots; another slot is the `[[mission.modules]]` entry that declares it."""
+    document = load_document(spec)
+    sections = document.get("modules", {})
+    if slot in builtin_names:
+        name = builtin_names[slot]
+        return name, sections.get(name, {})
+    for entry in document.get("mission", {}).get("modules", []):
+        if entry.get("slot") == slot:
+            name = entry["name"]
+            return name, entry.get("params", sections.get(name, {}))
+    raise ScenarioError(f"scenario {spec!r} declares no module in slot {slot}")
 
 
 if __name__ == "__main__":

@@ -5,7 +5,9 @@
 //! nothing. It sees only its PSD ranges, like Avoid, never a position.
 //!
 //! This file is the whole module: its configuration (a scenario's `params = { ... }` of its
-//! `[[mission.modules]]` entry), its [`Behaviour`], and its [`constructor`]. Registered beside
+//! `[[mission.modules]]` entry, or its `[modules.wall-follow]` section), each number with its
+//! bound, its [`Behaviour`], and its [`constructor`]. It depends on one pfnav crate, the module
+//! SDK (`pfnav_sdk`). Registered beside
 //! the built-in modules ([`registry`]), it runs in process (`pfnav run --in-process`) and as a
 //! process of a process run (`pfnav node module --slot N`, the same loop as the built-in
 //! modules'); `src/main.rs` is `pfnav` with it registered, and `wall-follow.toml` a scenario that
@@ -17,9 +19,10 @@
 //! asks, Avoid forbids). TF: the PSD range of each direction, a free distance (it never lets the
 //! robot go faster than the walls allow, and the composer takes the least of every TF).
 
-use frames::{ModuleId, PotentialFrame, angle_difference};
-use mission::registry::{ModuleContext, Registry};
-use modules::{Behaviour, ModuleInput};
+use pfnav_sdk::{
+    Behaviour, Bound, ModuleContext, ModuleId, ModuleInput, ParamError, PotentialFrame, Registry,
+    angle_difference, bounded,
+};
 use serde::Deserialize;
 use std::f64::consts::FRAC_PI_2;
 
@@ -68,35 +71,33 @@ impl Default for WallFollowConfig {
     }
 }
 
+/// The range held to the wall, cm: at least 1, at most 5 m (beyond any PSD a robot of this kind
+/// has, the module would never see its wall).
+pub const DISTANCE_CM: Bound = Bound::new(1.0, 500.0, "cm");
+/// How far a wall is followed, and the lookahead, cm: 1 cm to 10 m, the longest sensor reach.
+pub const LENGTH_CM: Bound = Bound::new(1.0, 1000.0, "cm");
+/// The steepest turn, rad: more than nothing, at most π/2 (a wall follower drives along the
+/// wall, never away from it).
+pub const MAX_TURN_RAD: Bound = Bound::new(0.01, FRAC_PI_2, "rad");
+/// The PF bump's height: more than nothing, at most 1 (a PF is at most 1).
+pub const GAIN: Bound = Bound::new(0.01, 1.0, "");
+
 impl WallFollowConfig {
-    /// Checks the numbers: positive lengths, a reach beyond the distance, a turn within 90°, a
-    /// gain in (0, 1].
-    pub fn validate(&self) -> Result<(), String> {
-        let positive = [
-            ("distance_cm", self.distance_cm),
-            ("reach_cm", self.reach_cm),
-            ("lookahead_cm", self.lookahead_cm),
-            ("max_turn_rad", self.max_turn_rad),
-            ("gain", self.gain),
-        ];
-        if let Some((key, value)) = positive.iter().find(|(_, v)| !(v.is_finite() && *v > 0.0)) {
-            return Err(format!("{key} is {value}: it must be a finite number > 0"));
-        }
+    /// Checks the numbers against their bounds ([`DISTANCE_CM`], [`LENGTH_CM`],
+    /// [`MAX_TURN_RAD`], [`GAIN`]) and a reach beyond the distance.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        bounded("distance_cm", self.distance_cm, DISTANCE_CM)?;
+        bounded("reach_cm", self.reach_cm, LENGTH_CM)?;
+        bounded("lookahead_cm", self.lookahead_cm, LENGTH_CM)?;
+        bounded("max_turn_rad", self.max_turn_rad, MAX_TURN_RAD)?;
+        bounded("gain", self.gain, GAIN)?;
         if self.reach_cm <= self.distance_cm {
             return Err(format!(
                 "reach_cm ({}) must be more than distance_cm ({}): a wall held at the distance \
                  must be within reach",
                 self.reach_cm, self.distance_cm
-            ));
-        }
-        if self.max_turn_rad > FRAC_PI_2 {
-            return Err(format!(
-                "max_turn_rad is {}: at most π/2 (a wall follower drives along the wall)",
-                self.max_turn_rad
-            ));
-        }
-        if self.gain > 1.0 {
-            return Err(format!("gain is {}: a PF is at most 1", self.gain));
+            )
+            .into());
         }
         Ok(())
     }
@@ -203,14 +204,10 @@ impl Behaviour for WallFollow {
     }
 }
 
-/// Builds the wall follower a scenario declares, from its `params`.
-pub fn constructor(ctx: &ModuleContext<'_>) -> Result<Box<dyn Behaviour>, String> {
-    let config: WallFollowConfig = toml::Value::Table(ctx.decl.params.clone())
-        .try_into()
-        .map_err(|error: toml::de::Error| format!("params: {}", error.message().trim_end()))?;
-    config
-        .validate()
-        .map_err(|problem| format!("params: {problem}"))?;
+/// Builds the wall follower a scenario declares, from its parameters.
+pub fn constructor(ctx: &ModuleContext<'_>) -> Result<Box<dyn Behaviour>, ParamError> {
+    let config: WallFollowConfig = ctx.params()?;
+    config.validate()?;
     Ok(Box::new(WallFollow::new(ctx.decl.slot, config)))
 }
 
@@ -222,7 +219,7 @@ pub fn registry() -> Registry {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use frames::{DirectionGrid, ModuleControlFrame, SensorFrame};
+    use pfnav_sdk::{DirectionGrid, ModuleControlFrame, RegistryError, SensorFrame, scenario};
     use std::f64::consts::FRAC_PI_4;
 
     fn frame_with_right_wall(range_cm: f64) -> PotentialFrame {
@@ -264,26 +261,71 @@ mod tests {
         assert_eq!(far.tf()[DirectionGrid::paper().nearest(FRAC_PI_2)], 60.0);
     }
 
-    #[test]
-    fn bad_params_are_refused_with_the_key() {
-        let source = format!(
+    /// The small built-in scenario with the wall follower in slot 3, its parameters `params`.
+    fn with_params(params: &str) -> String {
+        format!(
             "{}\n[[mission.modules]]\nname = \"avoid\"\n[[mission.modules]]\nname = \
              \"mapnavi\"\n[[mission.modules]]\nname = \"wall-follow\"\nslot = 3\nparams = {{ \
-             distance_cm = 90 }}\n",
-            map::scenario::find_builtin("small").unwrap().source
-        );
-        let scenario = map::scenario::parse(&source, "w.toml").unwrap();
-        let error = registry().build_all(&scenario).unwrap_err().to_string();
+             {params} }}\n",
+            scenario::find_builtin("small").unwrap().source
+        )
+    }
+
+    fn refusal(params: &str) -> RegistryError {
+        let scenario = scenario::parse(&with_params(params), "w.toml").unwrap();
+        registry().build_all(&scenario).unwrap_err()
+    }
+
+    #[test]
+    fn bad_params_are_refused_with_the_key() {
+        let error = refusal("distance_cm = 90").to_string();
         assert!(
             error.ends_with(
-                "module \"wall-follow\": params: reach_cm (65) must be more than distance_cm \
-                 (90): a wall held at the distance must be within reach"
+                "module \"wall-follow\": reach_cm (65) must be more than distance_cm (90): a wall \
+                 held at the distance must be within reach"
             ),
             "{error}"
         );
-        let unknown = source.replace("distance_cm = 90", "colour = 1");
-        let scenario = map::scenario::parse(&unknown, "w.toml").unwrap();
-        let error = registry().build_all(&scenario).unwrap_err().to_string();
+        let error = refusal("colour = 1").to_string();
         assert!(error.contains("params: unknown field `colour`"), "{error}");
+    }
+
+    #[test]
+    fn a_param_out_of_its_bound_is_refused_naming_the_value_and_the_bound() {
+        // Within what the scenario loader allows a `_cm` (1000 cm), beyond this module's bound.
+        let error = refusal("distance_cm = 900, reach_cm = 950");
+        let RegistryError::Refused {
+            problem,
+            at: Some(_),
+            ..
+        } = &error
+        else {
+            panic!("not a refusal at the module's line: {error:?}");
+        };
+        assert_eq!(
+            **problem,
+            ParamError::OutOfBounds {
+                key: "distance_cm".into(),
+                value: 900.0,
+                bound: DISTANCE_CM
+            }
+        );
+        let text = error.to_string();
+        assert!(
+            text.starts_with("w.toml: line ")
+                && text.ends_with(
+                    ", column 8: module \"wall-follow\": distance_cm is 900: it must be at most \
+                     500 cm"
+                ),
+            "{text}"
+        );
+        let gain = refusal("gain = 0").to_string();
+        assert!(
+            gain.ends_with("module \"wall-follow\": gain is 0: it must be at least 0.01"),
+            "{gain}"
+        );
+        // Within every bound: built.
+        let fine = scenario::parse(&with_params("distance_cm = 40, gain = 0.3"), "w.toml").unwrap();
+        assert_eq!(registry().build_all(&fine).unwrap().len(), 3);
     }
 }

@@ -8,5 +8,5 @@
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
-    pfnav::cli::main_with(wall_follow::registry())
+    pfnav_sdk::main_with(wall_follow::registry())
 }

@@ -19,7 +19,8 @@ use driver_sim::Pose;
 use super::noise::{NoiseError, NoiseLevel};
 use super::stats::{TrialResult, counted_steps};
 use map::scenario::Scenario;
-use mission::engine::{self, EngineError, RunMethod, RunOptions, RunSummary};
+use mission::engine::{Engine, EngineError, RunMethod, RunOptions, RunSummary};
+use mission::registry::Registry;
 
 /// Why an experiment could not run.
 #[derive(Debug, thiserror::Error)]
@@ -91,7 +92,8 @@ pub fn default_workers(available: Option<NonZeroUsize>, jobs: usize) -> usize {
     available.map_or(1, NonZeroUsize::get).min(jobs).max(1)
 }
 
-/// Runs `trials` trials of every method in `methods` on `scenario`, trial i with the seed
+/// Runs `trials` trials of every method in `methods` on `scenario`, its modules built by
+/// `registry` (the program's: the built-in modules and its own), trial i with the seed
 /// `base_seed + i`, on `workers` threads (clamped to 1..=jobs). With a `noise` level, each trial
 /// runs on the scenario with that level laid over it ([`NoiseLevel::apply`] with the trial's
 /// seed, so every method of a trial meets the same map rotation); without, on the scenario as
@@ -104,7 +106,9 @@ pub fn default_workers(available: Option<NonZeroUsize>, jobs: usize) -> usize {
 /// The results come in method order, then trial order, whatever the workers. A trial that does
 /// not reach the goal within `scenario.max_steps` is kept, with `reached_goal` false and the
 /// limit as its steps.
+#[allow(clippy::too_many_arguments)]
 pub fn run_trials(
+    registry: &Registry,
     scenario: &Scenario,
     noise: Option<&NoiseLevel>,
     methods: &[RunMethod],
@@ -114,7 +118,7 @@ pub fn run_trials(
     progress: impl Fn(usize, usize) + Sync,
 ) -> Result<Vec<TrialResult>, RunnerError> {
     check_plan(methods, trials, base_seed)?;
-    check_start(scenario, noise, methods, base_seed)?;
+    check_start(registry, scenario, noise, methods, base_seed)?;
     let per_method = trials as usize;
     let total = methods.len() * per_method;
     run_jobs(
@@ -123,7 +127,7 @@ pub fn run_trials(
         |index| {
             let method = methods[index / per_method];
             let trial = (index % per_method) as u32;
-            run_one(scenario, noise, method, trial, base_seed)
+            run_one(registry, scenario, noise, method, trial, base_seed)
         },
         progress,
     )
@@ -147,6 +151,7 @@ pub struct SweepLevel {
 /// The levels come in the order of `fractions`.
 #[allow(clippy::too_many_arguments)]
 pub fn run_sweep(
+    registry: &Registry,
     scenario: &Scenario,
     full: &NoiseLevel,
     fractions: &[f64],
@@ -159,7 +164,7 @@ pub fn run_sweep(
     check_plan(methods, trials, base_seed)?;
     let levels: Vec<NoiseLevel> = fractions.iter().map(|&f| full.scaled(f)).collect();
     for level in &levels {
-        check_start(scenario, Some(level), methods, base_seed)?;
+        check_start(registry, scenario, Some(level), methods, base_seed)?;
     }
     let per_method = trials as usize;
     let per_level = methods.len() * per_method;
@@ -171,7 +176,7 @@ pub fn run_sweep(
             let index = index % per_level;
             let method = methods[index / per_method];
             let trial = (index % per_method) as u32;
-            run_one(scenario, Some(level), method, trial, base_seed)
+            run_one(registry, scenario, Some(level), method, trial, base_seed)
         },
         progress,
     )?;
@@ -191,6 +196,7 @@ pub fn run_sweep(
 /// noise) the engine refuses is refused for every seed, so this reports it once, for the first
 /// method, without running anything.
 fn check_start(
+    registry: &Registry,
     scenario: &Scenario,
     noise: Option<&NoiseLevel>,
     methods: &[RunMethod],
@@ -198,7 +204,7 @@ fn check_start(
 ) -> Result<(), RunnerError> {
     let scenario = trial_scenario(scenario, noise, base_seed)?;
     for &method in methods {
-        engine::Engine::new(&scenario, options(method, base_seed, false))
+        Engine::with_registry(&scenario, options(method, base_seed, false), registry)
             .map_err(|error| RunnerError::Engine { method, error })?;
     }
     Ok(())
@@ -221,6 +227,7 @@ fn trial_scenario<'a>(
 
 /// One run of the experiment: `method` on trial `trial`.
 fn run_one(
+    registry: &Registry,
     scenario: &Scenario,
     noise: Option<&NoiseLevel>,
     method: RunMethod,
@@ -229,8 +236,9 @@ fn run_one(
 ) -> Result<TrialResult, RunnerError> {
     let seed = trial_seed(base_seed, trial);
     let scenario = trial_scenario(scenario, noise, seed)?;
-    let (summary, _) = engine::run(&scenario, options(method, seed, false))
-        .map_err(|error| RunnerError::Engine { method, error })?;
+    let (summary, _) = Engine::with_registry(&scenario, options(method, seed, false), registry)
+        .map_err(|error| RunnerError::Engine { method, error })?
+        .run_to_end();
     Ok(trial_result(&summary, trial))
 }
 
@@ -296,9 +304,10 @@ pub struct WorstRun {
 }
 
 /// The worst run of each method among `results` (as [`run_trials`] returned them), re-run on
-/// `scenario` (with the same `noise`) with its trajectory kept. Methods without results are
+/// `scenario` (with the same `noise` and `registry`) with its trajectory kept. Methods without results are
 /// skipped. Fails if a re-run does not take the recorded number of steps.
 pub fn worst_runs(
+    registry: &Registry,
     scenario: &Scenario,
     noise: Option<&NoiseLevel>,
     methods: &[RunMethod],
@@ -311,8 +320,10 @@ pub fn worst_runs(
             continue;
         };
         let trial_scenario = trial_scenario(scenario, noise, trial.seed)?;
-        let (summary, trajectory) = engine::run(&trial_scenario, options(method, trial.seed, true))
-            .map_err(|error| RunnerError::Engine { method, error })?;
+        let (summary, trajectory) =
+            Engine::with_registry(&trial_scenario, options(method, trial.seed, true), registry)
+                .map_err(|error| RunnerError::Engine { method, error })?
+                .run_to_end();
         if summary.steps != trial.steps || summary.reached_goal != trial.reached_goal {
             return Err(RunnerError::NotReproducible {
                 method,
@@ -395,7 +406,12 @@ mod tests {
     use super::*;
     use crate::noise::{NoiseSpec, SWEEP_FRACTIONS};
     use map::scenario;
+    use mission::engine;
     use std::sync::Mutex;
+
+    fn builtin() -> Registry {
+        Registry::builtin()
+    }
 
     /// The short built-in scenario, so a test runs in well under a second.
     fn small() -> Scenario {
@@ -407,8 +423,8 @@ mod tests {
     #[test]
     fn one_and_two_workers_give_identical_results_in_method_then_trial_order() {
         let scenario = small();
-        let one = run_trials(&scenario, None, &METHODS, 3, 40, 1, |_, _| {}).unwrap();
-        let two = run_trials(&scenario, None, &METHODS, 3, 40, 2, |_, _| {}).unwrap();
+        let one = run_trials(&builtin(), &scenario, None, &METHODS, 3, 40, 1, |_, _| {}).unwrap();
+        let two = run_trials(&builtin(), &scenario, None, &METHODS, 3, 40, 2, |_, _| {}).unwrap();
         assert_eq!(one, two);
         let order: Vec<(&str, u32)> = one.iter().map(|t| (t.method.as_str(), t.trial)).collect();
         assert_eq!(
@@ -429,7 +445,8 @@ mod tests {
 
     #[test]
     fn trial_i_uses_seed_base_plus_i_for_every_method() {
-        let results = run_trials(&small(), None, &METHODS, 4, 100, 2, |_, _| {}).unwrap();
+        let results =
+            run_trials(&builtin(), &small(), None, &METHODS, 4, 100, 2, |_, _| {}).unwrap();
         for trial in &results {
             assert_eq!(trial.seed, 100 + u64::from(trial.trial), "{trial:?}");
         }
@@ -439,7 +456,8 @@ mod tests {
     #[test]
     fn each_result_is_the_engines_own_run_of_that_method_and_seed() {
         let scenario = small();
-        let results = run_trials(&scenario, None, &METHODS, 2, 7, 2, |_, _| {}).unwrap();
+        let results =
+            run_trials(&builtin(), &scenario, None, &METHODS, 2, 7, 2, |_, _| {}).unwrap();
         for trial in &results {
             let method: RunMethod = trial.method.parse().unwrap();
             let (summary, _) = engine::run(&scenario, options(method, trial.seed, false)).unwrap();
@@ -454,8 +472,28 @@ mod tests {
             scenario::find_builtin("small").unwrap().source
         );
         let tuned = scenario::parse(&source, "tuned.toml").unwrap();
-        let plain = run_trials(&small(), None, &[RunMethod::Pf], 2, 1, 1, |_, _| {}).unwrap();
-        let trials = run_trials(&tuned, None, &[RunMethod::Pf], 2, 1, 1, |_, _| {}).unwrap();
+        let plain = run_trials(
+            &builtin(),
+            &small(),
+            None,
+            &[RunMethod::Pf],
+            2,
+            1,
+            1,
+            |_, _| {},
+        )
+        .unwrap();
+        let trials = run_trials(
+            &builtin(),
+            &tuned,
+            None,
+            &[RunMethod::Pf],
+            2,
+            1,
+            1,
+            |_, _| {},
+        )
+        .unwrap();
         for (plain, tuned_trial) in plain.iter().zip(&trials) {
             // Another trajectory: its length differs (its steps may not, on so short a route).
             assert_ne!(plain.path_length_cm, tuned_trial.path_length_cm);
@@ -467,7 +505,17 @@ mod tests {
 
     #[test]
     fn different_seeds_give_different_runs() {
-        let results = run_trials(&small(), None, &[RunMethod::Pf], 3, 1, 1, |_, _| {}).unwrap();
+        let results = run_trials(
+            &builtin(),
+            &small(),
+            None,
+            &[RunMethod::Pf],
+            3,
+            1,
+            1,
+            |_, _| {},
+        )
+        .unwrap();
         let lengths: Vec<f64> = results.iter().map(|t| t.path_length_cm).collect();
         assert!(
             lengths.windows(2).any(|w| w[0] != w[1]),
@@ -478,9 +526,18 @@ mod tests {
     #[test]
     fn progress_reports_every_count_once_and_ends_at_the_total() {
         let seen = Mutex::new(Vec::new());
-        run_trials(&small(), None, &METHODS, 3, 1, 2, |done, total| {
-            seen.lock().unwrap().push((done, total));
-        })
+        run_trials(
+            &builtin(),
+            &small(),
+            None,
+            &METHODS,
+            3,
+            1,
+            2,
+            |done, total| {
+                seen.lock().unwrap().push((done, total));
+            },
+        )
         .unwrap();
         let mut seen = seen.into_inner().unwrap();
         seen.sort_unstable();
@@ -490,7 +547,17 @@ mod tests {
 
     #[test]
     fn more_workers_than_jobs_still_run_each_job_once() {
-        let results = run_trials(&small(), None, &[RunMethod::Pf], 2, 5, 16, |_, _| {}).unwrap();
+        let results = run_trials(
+            &builtin(),
+            &small(),
+            None,
+            &[RunMethod::Pf],
+            2,
+            5,
+            16,
+            |_, _| {},
+        )
+        .unwrap();
         assert_eq!(results.len(), 2);
         assert_eq!(results[0].seed, 5);
         assert_eq!(results[1].seed, 6);
@@ -522,9 +589,18 @@ mod tests {
         ];
         for (methods, trials, base_seed, message) in cases {
             let called = AtomicUsize::new(0);
-            let result = run_trials(&scenario, None, methods, trials, base_seed, 2, |_, _| {
-                called.fetch_add(1, Ordering::Relaxed);
-            });
+            let result = run_trials(
+                &builtin(),
+                &scenario,
+                None,
+                methods,
+                trials,
+                base_seed,
+                2,
+                |_, _| {
+                    called.fetch_add(1, Ordering::Relaxed);
+                },
+            );
             assert_eq!(result.unwrap_err().to_string(), message);
             assert_eq!(called.load(Ordering::Relaxed), 0, "{message}");
         }
@@ -534,7 +610,8 @@ mod tests {
     fn a_scenario_the_engine_refuses_is_an_error_naming_the_method() {
         let mut scenario = small();
         scenario.robot.directions = 5;
-        let error = run_trials(&scenario, None, &METHODS, 2, 1, 2, |_, _| {}).unwrap_err();
+        let error =
+            run_trials(&builtin(), &scenario, None, &METHODS, 2, 1, 2, |_, _| {}).unwrap_err();
         assert!(
             matches!(
                 error,
@@ -581,8 +658,9 @@ mod tests {
     fn worst_runs_re_run_the_worst_trial_with_its_whole_trajectory() {
         let scenario = small();
         let methods = [RunMethod::Pf, RunMethod::Sa];
-        let results = run_trials(&scenario, None, &methods, 3, 11, 2, |_, _| {}).unwrap();
-        let worst = worst_runs(&scenario, None, &methods, &results).unwrap();
+        let results =
+            run_trials(&builtin(), &scenario, None, &methods, 3, 11, 2, |_, _| {}).unwrap();
+        let worst = worst_runs(&builtin(), &scenario, None, &methods, &results).unwrap();
         assert_eq!(worst.len(), 2);
         for run in &worst {
             let recorded = worst_trial(&results, run.method.name(), scenario.max_steps).unwrap();
@@ -600,6 +678,7 @@ mod tests {
     fn without_noise_every_seed_drives_the_same_run_and_with_it_they_differ() {
         let scenario = small();
         let quiet = run_trials(
+            &builtin(),
             &scenario,
             Some(&NoiseLevel::NONE),
             &METHODS,
@@ -618,6 +697,7 @@ mod tests {
             }
         }
         let psd = run_trials(
+            &builtin(),
             &scenario,
             Some(&level("psd=4")),
             &[RunMethod::Pf],
@@ -645,6 +725,7 @@ mod tests {
             pairs.push(text.to_owned());
             let level = level(&pairs.join(","));
             run_trials(
+                &builtin(),
                 &scenario,
                 Some(&level),
                 &[RunMethod::Pf],
@@ -668,8 +749,19 @@ mod tests {
             }
         }
         // The plain run is the scenario's own noise, which is not none.
-        let plain = run_trials(&scenario, None, &[RunMethod::Pf], 2, 1, 1, |_, _| {}).unwrap();
+        let plain = run_trials(
+            &builtin(),
+            &scenario,
+            None,
+            &[RunMethod::Pf],
+            2,
+            1,
+            1,
+            |_, _| {},
+        )
+        .unwrap();
         let own = run_trials(
+            &builtin(),
             &scenario,
             Some(&level("start=3")),
             &[RunMethod::Pf],
@@ -687,14 +779,24 @@ mod tests {
     fn a_noisy_trial_is_the_engines_run_of_the_noisy_scenario() {
         let scenario = small();
         let level = level("psd=3,rotation=10");
-        let results = run_trials(&scenario, Some(&level), &METHODS, 2, 3, 2, |_, _| {}).unwrap();
+        let results = run_trials(
+            &builtin(),
+            &scenario,
+            Some(&level),
+            &METHODS,
+            2,
+            3,
+            2,
+            |_, _| {},
+        )
+        .unwrap();
         for trial in &results {
             let method: RunMethod = trial.method.parse().unwrap();
             let noisy = level.apply(&scenario, trial.seed).unwrap();
             let (summary, _) = engine::run(&noisy, options(method, trial.seed, false)).unwrap();
             assert_eq!(*trial, trial_result(&summary, trial.trial));
         }
-        let worst = worst_runs(&scenario, Some(&level), &METHODS, &results).unwrap();
+        let worst = worst_runs(&builtin(), &scenario, Some(&level), &METHODS, &results).unwrap();
         assert_eq!(worst.len(), METHODS.len());
     }
 
@@ -705,6 +807,7 @@ mod tests {
         let methods = [RunMethod::Pf, RunMethod::Sa];
         let seen = Mutex::new(Vec::new());
         let levels = run_sweep(
+            &builtin(),
             &scenario,
             &full,
             &SWEEP_FRACTIONS,
@@ -727,8 +830,17 @@ mod tests {
             assert_eq!(level.fraction, fraction);
             assert_eq!(level.noise, full.scaled(fraction));
             assert_eq!(level.results.len(), methods.len() * 2);
-            let alone =
-                run_trials(&scenario, Some(&level.noise), &methods, 2, 1, 1, |_, _| {}).unwrap();
+            let alone = run_trials(
+                &builtin(),
+                &scenario,
+                Some(&level.noise),
+                &methods,
+                2,
+                1,
+                1,
+                |_, _| {},
+            )
+            .unwrap();
             assert_eq!(level.results, alone, "level {fraction}");
         }
         assert_eq!(levels[0].noise.noise, NoiseLevel::NONE.noise);

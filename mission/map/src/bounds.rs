@@ -41,7 +41,8 @@ pub struct Bound {
 }
 
 impl Bound {
-    const fn new(min: f64, max: f64, unit: &'static str) -> Self {
+    /// The range `min` to `max` (both allowed) of a quantity in `unit`.
+    pub const fn new(min: f64, max: f64, unit: &'static str) -> Self {
         Self { min, max, unit }
     }
 
@@ -452,36 +453,7 @@ pub struct ParameterRefusal {
 pub fn check_parameters(params: &Parameters, robot: &RobotConfig) -> Result<(), ParameterRefusal> {
     let refuse = |keys: Vec<String>, message: String| ParameterRefusal { keys, message };
     for (section, table) in params.tables(robot).iter().take(3) {
-        for (key, value) in table {
-            let dotted = format!("{section}.{key}");
-            let Some(bound) = module_parameter_bound(key) else {
-                continue;
-            };
-            let number = |value: &toml::Value| match value {
-                toml::Value::Float(x) => Some(*x),
-                toml::Value::Integer(n) => Some(*n as f64),
-                _ => None,
-            };
-            if let toml::Value::Array(items) = value {
-                if let Some(problem) = items
-                    .iter()
-                    .filter_map(number)
-                    .find_map(|x| bound.check(x).err())
-                {
-                    // "is 2: it must be at most 1" → "holds 2: each value must be at most 1".
-                    let (is, rule) = problem.split_once(": it ").unwrap_or((&problem, ""));
-                    let holds = is.replacen("is ", "holds ", 1);
-                    return Err(refuse(
-                        vec![dotted.clone()],
-                        format!("{dotted} {holds}: each value {rule}"),
-                    ));
-                }
-            } else if let Some(x) = number(value) {
-                bound.check(x).map_err(|problem| {
-                    refuse(vec![dotted.clone()], format!("{dotted} {problem}"))
-                })?;
-            }
-        }
+        check_by_unit(section, table)?;
     }
     if params.modules.mapnavi.mission_states != MissionStateCodes::DEFAULT {
         let key = "modules.mapnavi.mission_states".to_owned();
@@ -512,6 +484,45 @@ pub fn check_parameters(params: &Parameters, robot: &RobotConfig) -> Result<(), 
     }
     check_composer(&params.composer, robot)
         .map_err(|(key, message)| refuse(vec![key.into()], message))
+}
+
+/// Whether every number of `table`, the section `section` (`modules.avoid`, `modules.fifth`),
+/// lies within the bound its key's unit gives ([`module_parameter_bound`]; a key without a unit
+/// is not bounded here), alone or as each value of an array. The built-in modules' sections and
+/// those of the modules of the user's own are checked alike.
+pub fn check_by_unit(section: &str, table: &toml::Table) -> Result<(), ParameterRefusal> {
+    let refuse = |keys: Vec<String>, message: String| ParameterRefusal { keys, message };
+    for (key, value) in table {
+        let dotted = format!("{section}.{key}");
+        let Some(bound) = module_parameter_bound(key) else {
+            continue;
+        };
+        let number = |value: &toml::Value| match value {
+            toml::Value::Float(x) => Some(*x),
+            toml::Value::Integer(n) => Some(*n as f64),
+            _ => None,
+        };
+        if let toml::Value::Array(items) = value {
+            if let Some(problem) = items
+                .iter()
+                .filter_map(number)
+                .find_map(|x| bound.check(x).err())
+            {
+                // "is 2: it must be at most 1" → "holds 2: each value must be at most 1".
+                let (is, rule) = problem.split_once(": it ").unwrap_or((&problem, ""));
+                let holds = is.replacen("is ", "holds ", 1);
+                return Err(refuse(
+                    vec![dotted.clone()],
+                    format!("{dotted} {holds}: each value {rule}"),
+                ));
+            }
+        } else if let Some(x) = number(value) {
+            bound
+                .check(x)
+                .map_err(|problem| refuse(vec![dotted.clone()], format!("{dotted} {problem}")))?;
+        }
+    }
+    Ok(())
 }
 
 /// Whether the composer's numbers lie within their bounds and its limits within the robot's.

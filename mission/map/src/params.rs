@@ -209,9 +209,16 @@ pub struct ModuleDecl {
     /// Its slot: its bit in the active sets, its topic, and its SA layer (lower slots are
     /// higher layers). The built-in modules keep theirs (0, 1, 2); others take 3-7.
     pub slot: ModuleId,
-    /// Its own parameters (`params = { ... }`), for a module of the user's own; the built-in
-    /// modules take theirs from `[modules.avoid]`, ... (always empty for them).
+    /// Its own parameters, for a module of the user's own: its `[modules.<name>]` section, or
+    /// (the same, inline) `params = { ... }` in its entry; the built-in modules take theirs from
+    /// `[modules.avoid]`, ... (always empty for them). Every number whose key ends in a unit
+    /// (`_cm`, `_rad`, ...) is within that unit's bound ([`crate::bounds`]); the module's own
+    /// constructor may bound them more.
     pub params: toml::Table,
+    /// Played by a program of its own (`external = true`: Python, or any program a launch
+    /// description's `command` names), not built by a registry: the in-process engine cannot
+    /// run it, a process run starts the launch's process for its slot. Never a built-in module.
+    pub external: bool,
     /// 1-based line and column of its name in the scenario file (none for the default set).
     pub at: Option<(usize, usize)>,
 }
@@ -229,15 +236,24 @@ pub struct ModuleDecl {
 /// name = "centring"             # a module a registry knows
 /// slot = 3                      # 3-7; lower slots are higher SA layers
 /// params = { gain = 0.5 }       # its own parameters, handed to its constructor
+/// [[mission.modules]]
+/// name = "fifth"                # a program of its own (Python, ...): a launch's `command`
+/// slot = 4
+/// external = true
+/// [modules.fifth]               # its parameters as a section (the same as `params`)
+/// reach_cm = 70
 /// [mission.active]              # a state not given takes the paper's set (of the declared)
-/// next_lm = ["avoid", "mapnavi", "centring"]
+/// next_lm = ["avoid", "mapnavi", "centring", "fifth"]
 /// ```
 ///
 /// Checked at load: every name declared once with a slot of its own within
 /// `frames::MAX_MODULES`, Avoid and MapNavi declared, every name in `[mission.active]` declared,
-/// Avoid active in every state in which the robot moves ([`MOVING_STATE_KEYS`]). Whether a name
-/// that is not built in is known is the registry's question (`mission::registry`), asked by the
-/// engine and the process run before anything starts, with the name's line and column.
+/// Avoid active in every state in which the robot moves ([`MOVING_STATE_KEYS`]), a module's
+/// parameters given once (`params` or `[modules.<name>]`) and bounded by their units. Whether a
+/// name that is not built in is known is the registry's question (`mission::registry`), asked
+/// by the engine and the process run before anything starts, with the name's line and column;
+/// an external module is no registry's: a process run needs a launch process with its
+/// `command` in its slot, and the in-process engine refuses it.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ModuleSets {
     /// The modules, in slot order.
@@ -263,6 +279,7 @@ impl ModuleSets {
                     name: name.to_owned(),
                     slot,
                     params: toml::Table::new(),
+                    external: false,
                     at: None,
                 })
                 .collect(),
@@ -321,6 +338,7 @@ struct ModuleEntryFile {
     name: toml::Spanned<String>,
     slot: Option<toml::Spanned<i64>>,
     params: Option<toml::Spanned<toml::Table>>,
+    external: Option<toml::Spanned<bool>>,
 }
 
 /// `[mission.active]` as written: each state's list of module names.
@@ -440,10 +458,27 @@ impl MissionFile {
                         Some(params) => params.into_inner(),
                         None => toml::Table::new(),
                     };
+                    let external = match entry.external {
+                        Some(external) if built_in.is_some() && *external.get_ref() => {
+                            return fail(
+                                Some(external.span().start),
+                                "mission.modules.external",
+                                format!(
+                                    "{name} is built in: a program of your own plays its slot \
+                                     through a launch description's process (role = \"module\", \
+                                     module = {}, command = [...]), not as an external module",
+                                    slot.0
+                                ),
+                            );
+                        }
+                        Some(external) => external.into_inner(),
+                        None => false,
+                    };
                     modules.push(ModuleDecl {
                         name,
                         slot,
                         params,
+                        external,
                         at: Some(at(name_offset)),
                     });
                 }
@@ -526,6 +561,88 @@ impl MissionFile {
             active[i] = mask;
         }
         Ok(ModuleSets { modules, active })
+    }
+}
+
+/// `[modules.*]` as written: the built-in modules' configurations, and the sections of the
+/// modules of the user's own (`[modules.<name>]`, a table handed to the module as it is), each
+/// with its name and where that stands in the file. Read key by key so that a built-in's section
+/// is refused (unknown key, wrong type) at its place, as a struct of its own would be.
+#[derive(Debug, Default)]
+pub(crate) struct ModulesFile {
+    /// `[modules.avoid]`, `[modules.compass]`, `[modules.mapnavi]`.
+    pub(crate) builtin: ModuleParams,
+    /// The other sections, in file order.
+    own: Vec<(toml::Spanned<String>, toml::Table)>,
+}
+
+impl<'de> Deserialize<'de> for ModulesFile {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct Visitor;
+        impl<'de> serde::de::Visitor<'de> for Visitor {
+            type Value = ModulesFile;
+
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a table of module sections ([modules.avoid], [modules.<name>])")
+            }
+
+            fn visit_map<A: serde::de::MapAccess<'de>>(
+                self,
+                mut map: A,
+            ) -> Result<ModulesFile, A::Error> {
+                let mut file = ModulesFile::default();
+                while let Some(name) = map.next_key::<toml::Spanned<String>>()? {
+                    match name.get_ref().as_str() {
+                        "avoid" => file.builtin.avoid = map.next_value()?,
+                        "compass" => file.builtin.compass = map.next_value()?,
+                        "mapnavi" => file.builtin.mapnavi = map.next_value()?,
+                        _ => {
+                            let table = map.next_value()?;
+                            file.own.push((name, table));
+                        }
+                    }
+                }
+                Ok(file)
+            }
+        }
+        deserializer.deserialize_map(Visitor)
+    }
+}
+
+impl ModulesFile {
+    /// Hands each section of a module of the user's own to its declaration in `sets`: refused
+    /// for a name `[[mission.modules]]` does not declare, or a module whose entry has `params`
+    /// too.
+    pub(crate) fn attach(self, sets: &mut ModuleSets) -> Result<(), MissionRefusal> {
+        for (name, table) in self.own {
+            let offset = name.span().start;
+            let name = name.into_inner();
+            let key = format!("modules.{name}");
+            let Some(decl) = sets.modules.iter_mut().find(|m| m.name == name) else {
+                let declared: Vec<&str> = sets
+                    .modules
+                    .iter()
+                    .filter(|m| !BUILT_IN_MODULES.iter().any(|(n, _)| *n == m.name))
+                    .map(|m| m.name.as_str())
+                    .collect();
+                let message = format!(
+                    "{key}: no module {name:?} is declared: [modules.NAME] sets the parameters \
+                     of avoid, compass, mapnavi{}{} (declare others in [[mission.modules]])",
+                    if declared.is_empty() { "" } else { " and " },
+                    declared.join(", ")
+                );
+                return Err((Some(offset), key, message));
+            };
+            if !decl.params.is_empty() {
+                let message = format!(
+                    "{key}: module {name:?} has `params` in its [[mission.modules]] entry \
+                     already: give its parameters in one place"
+                );
+                return Err((Some(offset), key, message));
+            }
+            decl.params = table;
+        }
+        Ok(())
     }
 }
 

@@ -49,7 +49,9 @@
 //! reaction_cm = 50                    #   every key optional [bounded by its unit: _cm 0-1000,
 //!                                     #   _rad 0-π, _ticks 0-72000, fractions 0-1, ...]
 //! [modules.compass]                   # modules::CompassConfig
-//! [modules.mapnavi]                   # modules::MapNaviConfig
+//! [modules.mapnavi]                   # modules::MapNaviConfig; and [modules.NAME] for a
+//!                                     #   module of the user's own ([[mission.modules]]):
+//!                                     #   handed to it as it is, bounded by the units above
 //! [composer]                          # composer::ComposerParams: lambda [0-100], k_v, k_omega
 //!                                     #   [0-20 1/s], max_speed_cm_s, max_turn_rad_s [at most
 //!                                     #   the robot's, their default], mean "linear"|"circular"
@@ -499,8 +501,9 @@ drawing = '''
             ),
             (
                 with("[modules.avoidance]\nreaction_cm = 50"),
-                "test.toml: line 8, column 10: modules: unknown field `avoidance`, expected one of \
-                 `avoid`, `compass`, `mapnavi`",
+                "test.toml: line 8, column 10: modules.avoidance: no module \"avoidance\" is \
+                 declared: [modules.NAME] sets the parameters of avoid, compass, mapnavi (declare \
+                 others in [[mission.modules]])",
             ),
             (
                 with("[composer]\nmethod = \"sa\""),
@@ -1575,6 +1578,54 @@ arrival = []
     }
 
     #[test]
+    fn a_module_of_its_own_takes_its_parameters_inline_or_from_its_section_and_may_be_external() {
+        let declared = format!(
+            "{SMALL_BODY}
+[[mission.modules]]
+name = \"avoid\"
+[[mission.modules]]
+name = \"mapnavi\"
+[[mission.modules]]
+name = \"fifth\"
+slot = 3
+external = true
+[[mission.modules]]
+name = \"sixth\"
+slot = 4
+params = {{ reach_cm = 70, side = \"left\" }}
+"
+        );
+        let section = format!("{declared}[modules.fifth]\nreach_cm = 70\nside = \"left\"\n");
+        let sets = parse(&section).unwrap().module_sets;
+        let (fifth, sixth) = (
+            sets.by_name("fifth").unwrap(),
+            sets.by_name("sixth").unwrap(),
+        );
+        assert!(fifth.external && !sixth.external);
+        assert_eq!(fifth.params, sixth.params);
+        assert_eq!(
+            fifth.params.get("reach_cm"),
+            Some(&toml::Value::Integer(70))
+        );
+        assert!(
+            sets.modules
+                .iter()
+                .filter(|m| m.name != "fifth")
+                .all(|m| !m.external)
+        );
+        // Without a section, no parameters.
+        assert!(
+            parse(&declared)
+                .unwrap()
+                .module_sets
+                .by_name("fifth")
+                .unwrap()
+                .params
+                .is_empty()
+        );
+    }
+
+    #[test]
     fn a_bad_mission_section_is_refused_at_its_line_and_column() {
         let with = |extra: &str| refusal(&format!("{SMALL_BODY}{extra}"));
         let avoid_mapnavi =
@@ -1634,6 +1685,44 @@ arrival = []
                 "[[mission.modules]]\nname = \"avoid\"\nparams = { k = 1 }\n".to_owned(),
                 "test.toml: line 10, column 10: mission.modules.params: avoid is built in: its \
                  parameters are set in [modules.avoid]",
+            ),
+            (
+                "[[mission.modules]]\nname = \"compass\"\nexternal = true\n".to_owned(),
+                "test.toml: line 10, column 12: mission.modules.external: compass is built in: a \
+                 program of your own plays its slot through a launch description's process (role \
+                 = \"module\", module = 1, command = [...]), not as an external module",
+            ),
+            (
+                format!(
+                    "{avoid_mapnavi}[[mission.modules]]\nname = \"x\"\nslot = 3\n\
+                     params = {{ k = 1 }}\n[modules.x]\nk = 2\n"
+                ),
+                "test.toml: line 16, column 10: modules.x: module \"x\" has `params` in its \
+                 [[mission.modules]] entry already: give its parameters in one place",
+            ),
+            (
+                format!(
+                    "{avoid_mapnavi}[[mission.modules]]\nname = \"x\"\nslot = 3\n[modules.y]\n"
+                ),
+                "test.toml: line 15, column 10: modules.y: no module \"y\" is declared: \
+                 [modules.NAME] sets the parameters of avoid, compass, mapnavi and x (declare \
+                 others in [[mission.modules]])",
+            ),
+            (
+                format!(
+                    "{avoid_mapnavi}[[mission.modules]]\nname = \"x\"\nslot = 3\n\
+                     external = true\n[modules.x]\nside = \"left\"\nreach_cm = 5000\n"
+                ),
+                "test.toml: line 18, column 12: modules.x.reach_cm is 5000: it must be at most \
+                 1000 cm",
+            ),
+            (
+                format!(
+                    "{avoid_mapnavi}[[mission.modules]]\nname = \"x\"\nslot = 3\n\
+                     params = {{ turn_rad = [0.5, -1] }}\n"
+                ),
+                "test.toml: line 13, column 8: modules.x.turn_rad holds -1: each value must be at \
+                 least 0 rad",
             ),
         ];
         for (extra, expected) in cases {

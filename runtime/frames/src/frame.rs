@@ -4,6 +4,7 @@
 //! an invalid Rust enum value is undefined behaviour); typed accessors convert them.
 
 use crate::grid::{DirectionGrid, MAX_DIRECTIONS};
+use crate::layout::{CType, HasCType, HasLayout, StructLayout, c_struct};
 use crate::time::Tick;
 use iceoryx2_bb_derive_macros::ZeroCopySend;
 use iceoryx2_bb_elementary_traits::zero_copy_send::ZeroCopySend;
@@ -14,21 +15,23 @@ pub const MAX_MODULES: usize = 8;
 /// Capacity of a landmark path carried in [`ModuleControlFrame`].
 pub const MAX_PATH: usize = 32;
 
-/// Header carried by every frame.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ZeroCopySend)]
-pub struct FrameHeader {
-    /// The tick this frame belongs to (for a module: the sensor tick it answers).
-    pub tick: Tick,
-    /// Frames sent by this writer generation so far, starting at 0.
-    pub sequence: u64,
-    /// Writer's CLOCK_MONOTONIC in ns when it sent the frame; in lockstep runs the tick's nominal
-    /// time, so that records are reproducible.
-    pub stamp_ns: u64,
-    /// Writer generation: 0 for the first start, incremented by the supervisor on every restart.
-    pub generation: u32,
-    /// Reserved, zero.
-    pub reserved: u32,
+c_struct! {
+    /// Header carried by every frame.
+    #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ZeroCopySend)]
+    pub struct FrameHeader {
+        /// The tick this frame belongs to (for a module: the sensor tick it answers).
+        pub tick: Tick,
+        /// Frames sent by this writer generation so far, starting at 0.
+        pub sequence: u64,
+        /// Writer's CLOCK_MONOTONIC in ns when it sent the frame; in lockstep runs the tick's
+        /// nominal time, so that records are reproducible.
+        pub stamp_ns: u64,
+        /// Writer generation: 0 for the first start, incremented by the supervisor on every
+        /// restart.
+        pub generation: u32,
+        /// Reserved, zero.
+        pub reserved: u32,
+    }
 }
 
 impl FrameHeader {
@@ -180,20 +183,34 @@ impl std::fmt::Display for LandmarkId {
     }
 }
 
-/// What the landmark sensor reports: the infrared ID received, from which of its receivers.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ZeroCopySend)]
-pub struct LandmarkReading {
-    /// The ID received, or [`LandmarkId::NONE`] when no landmark is observable.
-    pub id: LandmarkId,
-    /// Horizontal receiver 0..6 that heard it: receiver k faces k·60° clockwise from the front,
-    /// and covers ±30° around that. [`LandmarkReading::SECTOR_ABOVE`] when only the upward
-    /// receiver hears it (the robot is in the near zone, under the landmark).
-    pub sector: u8,
-    /// 1 when the robot is inside the landmark's near zone.
-    pub near: u8,
-    /// Reserved, zero.
-    pub reserved: [u8; 5],
+/// The newtypes over one integer are stored as that integer.
+macro_rules! newtype_c_types {
+    ($($name:ident($inner:ty)),* $(,)?) => {
+        $(impl HasCType for $name {
+            fn c_type() -> CType {
+                CType::Newtype(stringify!($name), Box::new(<$inner as HasCType>::c_type()))
+            }
+        })*
+    };
+}
+
+newtype_c_types!(ModuleId(u8), ModuleMask(u32), LandmarkId(u8));
+
+c_struct! {
+    /// What the landmark sensor reports: the infrared ID received, from which of its receivers.
+    #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ZeroCopySend)]
+    pub struct LandmarkReading {
+        /// The ID received, or [`LandmarkId::NONE`] when no landmark is observable.
+        pub id: LandmarkId,
+        /// Horizontal receiver 0..6 that heard it: receiver k faces k·60° clockwise from the front,
+        /// and covers ±30° around that. [`LandmarkReading::SECTOR_ABOVE`] when only the upward
+        /// receiver hears it (the robot is in the near zone, under the landmark).
+        pub sector: u8,
+        /// 1 when the robot is inside the landmark's near zone.
+        pub near: u8,
+        /// Reserved, zero.
+        pub reserved: [u8; 5],
+    }
 }
 
 impl LandmarkReading {
@@ -232,32 +249,33 @@ impl LandmarkReading {
     }
 }
 
-/// The robot's sensors at one tick, published by the driver (the simulator or real hardware).
-/// There is no odometry: the robot never knows its position. It knows how its own motors moved
-/// over the last step (as a motor controller does), which lets a module carry what it saw a
-/// moment ago along with it.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
-#[type_name("pfnav.SensorFrame.v2")]
-pub struct SensorFrame {
-    /// Tick, sequence, generation, stamp.
-    pub header: FrameHeader,
-    /// Number N of PSDs (= grid directions) in use.
-    pub direction_count: u32,
-    /// Reserved, zero.
-    pub reserved: u32,
-    /// PSD range in cm toward θ_i; the sensor's maximum range when nothing is in reach.
-    pub ranges_cm: [f64; MAX_DIRECTIONS],
-    /// Electronic compass: heading of the robot's front, clockwise from north, in [-π, π).
-    pub compass_rad: f64,
-    /// The landmark sensor.
-    pub landmark: LandmarkReading,
-    /// Forward speed the motors drove at over the step that led to this reading, cm/s (0 before
-    /// the first step). Wheel slip is not in it: it is what the motors were told after their
-    /// limits, not the true motion.
-    pub motor_v_cm_s: f64,
-    /// Turn rate of the motors over that step, rad/s, clockwise-positive.
-    pub motor_omega_rad_s: f64,
+c_struct! {
+    #[type_name("pfnav.SensorFrame.v2")]
+    /// The robot's sensors at one tick, published by the driver (the simulator or real hardware).
+    /// There is no odometry: the robot never knows its position. It knows how its own motors moved
+    /// over the last step (as a motor controller does), which lets a module carry what it saw a
+    /// moment ago along with it.
+    #[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
+    pub struct SensorFrame {
+        /// Tick, sequence, generation, stamp.
+        pub header: FrameHeader,
+        /// Number N of PSDs (= grid directions) in use.
+        pub direction_count: u32,
+        /// Reserved, zero.
+        pub reserved: u32,
+        /// PSD range in cm toward θ_i; the sensor's maximum range when nothing is in reach.
+        pub ranges_cm: [f64; MAX_DIRECTIONS],
+        /// Electronic compass: heading of the robot's front, clockwise from north, in [-π, π).
+        pub compass_rad: f64,
+        /// The landmark sensor.
+        pub landmark: LandmarkReading,
+        /// Forward speed the motors drove at over the step that led to this reading, cm/s (0 before
+        /// the first step). Wheel slip is not in it: it is what the motors were told after their
+        /// limits, not the true motion.
+        pub motor_v_cm_s: f64,
+        /// Turn rate of the motors over that step, rad/s, clockwise-positive.
+        pub motor_omega_rad_s: f64,
+    }
 }
 
 impl SensorFrame {
@@ -327,34 +345,35 @@ impl MissionEventKind {
     }
 }
 
-/// A module's answer to one sensor tick: its potential function (PF) and transform function (TF)
-/// over the direction grid, its state and an optional mission event.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
-#[type_name("pfnav.PotentialFrame.v1")]
-pub struct PotentialFrame {
-    /// `tick` is the sensor tick answered.
-    pub header: FrameHeader,
-    /// Which module wrote this.
-    pub module: ModuleId,
-    /// The module's own state code (see each module's `State` enum).
-    pub state: u8,
-    /// A [`MissionEventKind`] code, or 0.
-    pub event: u8,
-    /// The landmark the event is about, or [`LandmarkId::NONE`].
-    pub event_landmark: LandmarkId,
-    /// 1 when this module claims control under the subsumption architecture (SA): the highest
-    /// active layer that claims decides alone. Ignored by PF and PMF.
-    pub claims_control: u8,
-    /// Reserved, zero.
-    pub reserved: [u8; 3],
-    /// Number N of grid directions in use.
-    pub direction_count: u32,
-    /// f(θ_i) in [-1, 1]: positive is priority (activation), ≤ 0 restraint with ratio 1 - |f|.
-    pub pf: [f64; MAX_DIRECTIONS],
-    /// g(θ_i) ≥ 0: the module's transform function, the free distance it deems safe toward θ_i,
-    /// in cm. The composer takes the minimum over modules (G*) and drives at v = K_v · G*(θ).
-    pub tf: [f64; MAX_DIRECTIONS],
+c_struct! {
+    #[type_name("pfnav.PotentialFrame.v1")]
+    /// A module's answer to one sensor tick: its potential function (PF) and transform function
+    /// (TF) over the direction grid, its state and an optional mission event.
+    #[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
+    pub struct PotentialFrame {
+        /// `tick` is the sensor tick answered.
+        pub header: FrameHeader,
+        /// Which module wrote this.
+        pub module: ModuleId,
+        /// The module's own state code (see each module's `State` enum).
+        pub state: u8,
+        /// A [`MissionEventKind`] code, or 0.
+        pub event: u8,
+        /// The landmark the event is about, or [`LandmarkId::NONE`].
+        pub event_landmark: LandmarkId,
+        /// 1 when this module claims control under the subsumption architecture (SA): the highest
+        /// active layer that claims decides alone. Ignored by PF and PMF.
+        pub claims_control: u8,
+        /// Reserved, zero.
+        pub reserved: [u8; 3],
+        /// Number N of grid directions in use.
+        pub direction_count: u32,
+        /// f(θ_i) in [-1, 1]: positive is priority (activation), ≤ 0 restraint with ratio 1 - |f|.
+        pub pf: [f64; MAX_DIRECTIONS],
+        /// g(θ_i) ≥ 0: the module's transform function, the free distance it deems safe toward θ_i,
+        /// in cm. The composer takes the minimum over modules (G*) and drives at v = K_v · G*(θ).
+        pub tf: [f64; MAX_DIRECTIONS],
+    }
 }
 
 impl PotentialFrame {
@@ -417,91 +436,94 @@ impl PotentialFrame {
     }
 }
 
-/// The composer's decision for one tick, sent to the driver.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
-#[type_name("pfnav.MotorCommand.v1")]
-pub struct MotorCommand {
-    /// `tick` is the tick composed.
-    pub header: FrameHeader,
-    /// Forward speed in cm/s, v = K_v φ clamped to the robot's limits.
-    pub v_cm_s: f64,
-    /// Turning rate in rad/s, clockwise-positive, ω = K_ω θ clamped.
-    pub omega_rad_s: f64,
-    /// Chosen direction θ in radians relative to the front.
-    pub theta_rad: f64,
-    /// φ: the composed transform G* at θ, in the TF's unit (cm).
-    pub phi: f64,
-    /// Modules whose frames were composed this tick.
-    pub composed: ModuleMask,
-    /// Active modules whose frame was missing or too old this tick.
-    pub stale: ModuleMask,
-    /// Epoch of the active set used.
-    pub active_epoch: u64,
-    /// 1 when some direction was admissible (F* > 0 somewhere); 0 means "stop and rotate".
-    pub admissible: u8,
-    /// 1 when the composer forbade forward motion because a fail-safe module (Avoid) was stale.
-    pub fail_safe: u8,
-    /// Reserved, zero.
-    pub reserved: [u8; 6],
+c_struct! {
+    #[type_name("pfnav.MotorCommand.v1")]
+    /// The composer's decision for one tick, sent to the driver.
+    #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+    pub struct MotorCommand {
+        /// `tick` is the tick composed.
+        pub header: FrameHeader,
+        /// Forward speed in cm/s, v = K_v φ clamped to the robot's limits.
+        pub v_cm_s: f64,
+        /// Turning rate in rad/s, clockwise-positive, ω = K_ω θ clamped.
+        pub omega_rad_s: f64,
+        /// Chosen direction θ in radians relative to the front.
+        pub theta_rad: f64,
+        /// φ: the composed transform G* at θ, in the TF's unit (cm).
+        pub phi: f64,
+        /// Modules whose frames were composed this tick.
+        pub composed: ModuleMask,
+        /// Active modules whose frame was missing or too old this tick.
+        pub stale: ModuleMask,
+        /// Epoch of the active set used.
+        pub active_epoch: u64,
+        /// 1 when some direction was admissible (F* > 0 somewhere); 0 means "stop and rotate".
+        pub admissible: u8,
+        /// 1 when the composer forbade forward motion because a fail-safe module (Avoid) was stale.
+        pub fail_safe: u8,
+        /// Reserved, zero.
+        pub reserved: [u8; 6],
+    }
 }
 
-/// Which modules the composer takes, from which tick: published by the supervisor. In real
-/// time its `header.stamp_ns` is the run's tick 0 (CLOCK_MONOTONIC), which the driver and the
-/// composer put their tick grids on; 0 in lockstep.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
-#[type_name("pfnav.ActiveSetFrame.v1")]
-pub struct ActiveSetFrame {
-    /// `tick` is when the supervisor decided.
-    pub header: FrameHeader,
-    /// Modules to compose.
-    pub modules: ModuleMask,
-    /// The mission state that chose this set (the mission crate's state code).
-    pub mission_state: u8,
-    /// 1 when the run has ended (goal reached or stopped): the composer commands a stop.
-    pub finished: u8,
-    /// Reserved, zero.
-    pub reserved: [u8; 2],
-    /// Per-module activation gain (1.0 = as the paper).
-    pub gains: [f64; MAX_MODULES],
-    /// The first tick this set holds for.
-    pub effective_tick: Tick,
-    /// Incremented on every change; the composer reports the epoch it used.
-    pub epoch: u64,
-    /// How many mission events the supervisor had handled when it published this set; lockstep
-    /// uses it to know the supervisor has answered an event before composing the next tick.
-    pub events_handled: u64,
+c_struct! {
+    #[type_name("pfnav.ActiveSetFrame.v1")]
+    /// Which modules the composer takes, from which tick: published by the supervisor. In real
+    /// time its `header.stamp_ns` is the run's tick 0 (CLOCK_MONOTONIC), which the driver and the
+    /// composer put their tick grids on; 0 in lockstep.
+    #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+    pub struct ActiveSetFrame {
+        /// `tick` is when the supervisor decided.
+        pub header: FrameHeader,
+        /// Modules to compose.
+        pub modules: ModuleMask,
+        /// The mission state that chose this set (the mission crate's state code).
+        pub mission_state: u8,
+        /// 1 when the run has ended (goal reached or stopped): the composer commands a stop.
+        pub finished: u8,
+        /// Reserved, zero.
+        pub reserved: [u8; 2],
+        /// Per-module activation gain (1.0 = as the paper).
+        pub gains: [f64; MAX_MODULES],
+        /// The first tick this set holds for.
+        pub effective_tick: Tick,
+        /// Incremented on every change; the composer reports the epoch it used.
+        pub epoch: u64,
+        /// How many mission events the supervisor had handled when it published this set; lockstep
+        /// uses it to know the supervisor has answered an event before composing the next tick.
+        pub events_handled: u64,
+    }
 }
 
-/// What the supervisor tells the modules: the goal of the current leg of the mission.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
-#[type_name("pfnav.ModuleControlFrame.v1")]
-pub struct ModuleControlFrame {
-    /// `tick` is when the supervisor decided.
-    pub header: FrameHeader,
-    /// Incremented on every change.
-    pub epoch: u64,
-    /// Compass bearing (clockwise from north, radians) of the current arc on the map: Compass's
-    /// desired direction, and MapNavi's direction to turn to in Arrival.
-    pub desired_heading_rad: f64,
-    /// The landmark the robot is heading for.
-    pub next_landmark: LandmarkId,
-    /// 1 when `next_landmark` is the final one.
-    pub next_is_goal: u8,
-    /// 1 asks modules to drop their state and start over.
-    pub reset: u8,
-    /// The mission state code.
-    pub mission_state: u8,
-    /// Number of valid entries in `path`.
-    pub path_len: u8,
-    /// Index in `path` of `next_landmark`.
-    pub path_index: u8,
-    /// Reserved, zero.
-    pub reserved: [u8; 2],
-    /// The planned landmark path, start first; lets a restarted module resume.
-    pub path: [LandmarkId; MAX_PATH],
+c_struct! {
+    #[type_name("pfnav.ModuleControlFrame.v1")]
+    /// What the supervisor tells the modules: the goal of the current leg of the mission.
+    #[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
+    pub struct ModuleControlFrame {
+        /// `tick` is when the supervisor decided.
+        pub header: FrameHeader,
+        /// Incremented on every change.
+        pub epoch: u64,
+        /// Compass bearing (clockwise from north, radians) of the current arc on the map: Compass's
+        /// desired direction, and MapNavi's direction to turn to in Arrival.
+        pub desired_heading_rad: f64,
+        /// The landmark the robot is heading for.
+        pub next_landmark: LandmarkId,
+        /// 1 when `next_landmark` is the final one.
+        pub next_is_goal: u8,
+        /// 1 asks modules to drop their state and start over.
+        pub reset: u8,
+        /// The mission state code.
+        pub mission_state: u8,
+        /// Number of valid entries in `path`.
+        pub path_len: u8,
+        /// Index in `path` of `next_landmark`.
+        pub path_index: u8,
+        /// Reserved, zero.
+        pub reserved: [u8; 2],
+        /// The planned landmark path, start first; lets a restarted module resume.
+        pub path: [LandmarkId; MAX_PATH],
+    }
 }
 
 impl Default for ModuleControlFrame {
@@ -529,96 +551,100 @@ impl ModuleControlFrame {
     }
 }
 
-/// A mission event as the supervisor handled it, for observers and records.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ZeroCopySend)]
-#[type_name("pfnav.MissionEventFrame.v1")]
-pub struct MissionEventFrame {
-    /// `tick` is the tick of the module frame that raised the event.
-    pub header: FrameHeader,
-    /// The [`MissionEventKind`] code.
-    pub kind: u8,
-    /// The landmark concerned.
-    pub landmark: LandmarkId,
-    /// The mission state entered.
-    pub new_state: u8,
-    /// Reserved, zero.
-    pub reserved: [u8; 5],
+c_struct! {
+    #[type_name("pfnav.MissionEventFrame.v1")]
+    /// A mission event as the supervisor handled it, for observers and records.
+    #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ZeroCopySend)]
+    pub struct MissionEventFrame {
+        /// `tick` is the tick of the module frame that raised the event.
+        pub header: FrameHeader,
+        /// The [`MissionEventKind`] code.
+        pub kind: u8,
+        /// The landmark concerned.
+        pub landmark: LandmarkId,
+        /// The mission state entered.
+        pub new_state: u8,
+        /// Reserved, zero.
+        pub reserved: [u8; 5],
+    }
 }
 
-/// The simulator's ground truth, for records and viewers only: no module reads it.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
-#[type_name("pfnav.PoseFrame.v2")]
-pub struct PoseFrame {
-    /// `tick` is the tick at whose start this pose held.
-    pub header: FrameHeader,
-    /// World position in cm (x east, y north).
-    pub x_cm: f64,
-    /// World position in cm (x east, y north).
-    pub y_cm: f64,
-    /// True heading, clockwise from north, radians.
-    pub heading_rad: f64,
-    /// Collisions so far.
-    pub collisions: u64,
-    /// True distance travelled so far, cm.
-    pub path_length_cm: f64,
-    /// Smallest distance from the robot's boundary to a wall so far, cm.
-    pub min_clearance_cm: f64,
-    /// Running hash of the poses of ticks 0..=tick (see [`crate::TrajectoryHash`]).
-    pub trajectory_hash: u64,
-    /// Entries into corridors off the current leg so far.
-    pub wrong_corridor_entries: u32,
-    /// Commands so far that asked for forward motion while Avoid's frame was missing or stale,
-    /// as the driver judged them independently of the composer.
-    pub unsafe_commands: u32,
-    /// The longest stretch so far of ticks without motion (under 1 cm and 1°): a deadlock.
-    pub longest_stall_ticks: u64,
+c_struct! {
+    #[type_name("pfnav.PoseFrame.v2")]
+    /// The simulator's ground truth, for records and viewers only: no module reads it.
+    #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+    pub struct PoseFrame {
+        /// `tick` is the tick at whose start this pose held.
+        pub header: FrameHeader,
+        /// World position in cm (x east, y north).
+        pub x_cm: f64,
+        /// World position in cm (x east, y north).
+        pub y_cm: f64,
+        /// True heading, clockwise from north, radians.
+        pub heading_rad: f64,
+        /// Collisions so far.
+        pub collisions: u64,
+        /// True distance travelled so far, cm.
+        pub path_length_cm: f64,
+        /// Smallest distance from the robot's boundary to a wall so far, cm.
+        pub min_clearance_cm: f64,
+        /// Running hash of the poses of ticks 0..=tick (see [`crate::TrajectoryHash`]).
+        pub trajectory_hash: u64,
+        /// Entries into corridors off the current leg so far.
+        pub wrong_corridor_entries: u32,
+        /// Commands so far that asked for forward motion while Avoid's frame was missing or stale,
+        /// as the driver judged them independently of the composer.
+        pub unsafe_commands: u32,
+        /// The longest stretch so far of ticks without motion (under 1 cm and 1°): a deadlock.
+        pub longest_stall_ticks: u64,
+    }
 }
 
-/// What a process of the run is doing; each process publishes its status on start, when ready,
-/// at least every 100 ms while it lives (the supervisor's watchdog takes a long silence for a
-/// hung or stopped process), and when it ends.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ZeroCopySend)]
-#[type_name("pfnav.NodeStatusFrame.v3")]
-pub struct NodeStatusFrame {
-    /// `tick` is the last tick the process worked on.
-    pub header: FrameHeader,
-    /// The process's role code (the mission crate's launch roles).
-    pub role: u8,
-    /// A [`NodeState`] code.
-    pub state: u8,
-    /// For module processes: the module's slot; otherwise 0xFF.
-    pub module: u8,
-    /// 1 for a module's hot standby (it steps in shadow and publishes no frame), else 0.
-    pub standby: u8,
-    /// The process id.
-    pub pid: u32,
-    /// Ticks worked so far.
-    pub ticks: u64,
-    /// Deadline misses so far (composer and driver in real time).
-    pub deadline_misses: u64,
-    /// Periods skipped after overruns so far.
-    pub skipped_periods: u64,
-    /// Worst wake-up lateness against the tick grid so far, ns.
-    pub max_lateness_ns: u64,
-    /// Faults so far (lockstep timeouts, refused frames).
-    pub faults: u64,
-    /// Composer: ticks so far on which it forbade forward motion because a fail-safe module
-    /// (Avoid) was stale; 0 for the other roles.
-    pub fail_safe_ticks: u64,
-    /// Ticks whose loop iteration was counted in `loop_allocations`: every tick after the
-    /// first (whose connections and lazily built state are the start's, not the loop's).
-    pub loop_ticks: u64,
-    /// Heap allocations the process made over those `loop_ticks` loop iterations (from the end
-    /// of its first tick to the end of its last: waits, reads, work, publishes, status reports).
-    pub loop_allocations: u64,
-    /// 1 when the process counts its allocations (the `pfnav` binaries' counting global
-    /// allocator), so that `loop_allocations` means something; 0 otherwise.
-    pub allocations_counted: u8,
-    /// Reserved, zero.
-    pub reserved: [u8; 7],
+c_struct! {
+    #[type_name("pfnav.NodeStatusFrame.v3")]
+    /// What a process of the run is doing; each process publishes its status on start, when ready,
+    /// at least every 100 ms while it lives (the supervisor's watchdog takes a long silence for a
+    /// hung or stopped process), and when it ends.
+    #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ZeroCopySend)]
+    pub struct NodeStatusFrame {
+        /// `tick` is the last tick the process worked on.
+        pub header: FrameHeader,
+        /// The process's role code (the mission crate's launch roles).
+        pub role: u8,
+        /// A [`NodeState`] code.
+        pub state: u8,
+        /// For module processes: the module's slot; otherwise 0xFF.
+        pub module: u8,
+        /// 1 for a module's hot standby (it steps in shadow and publishes no frame), else 0.
+        pub standby: u8,
+        /// The process id.
+        pub pid: u32,
+        /// Ticks worked so far.
+        pub ticks: u64,
+        /// Deadline misses so far (composer and driver in real time).
+        pub deadline_misses: u64,
+        /// Periods skipped after overruns so far.
+        pub skipped_periods: u64,
+        /// Worst wake-up lateness against the tick grid so far, ns.
+        pub max_lateness_ns: u64,
+        /// Faults so far (lockstep timeouts, refused frames).
+        pub faults: u64,
+        /// Composer: ticks so far on which it forbade forward motion because a fail-safe module
+        /// (Avoid) was stale; 0 for the other roles.
+        pub fail_safe_ticks: u64,
+        /// Ticks whose loop iteration was counted in `loop_allocations`: every tick after the
+        /// first (whose connections and lazily built state are the start's, not the loop's).
+        pub loop_ticks: u64,
+        /// Heap allocations the process made over those `loop_ticks` loop iterations (from the end
+        /// of its first tick to the end of its last: waits, reads, work, publishes, status
+        /// reports).
+        pub loop_allocations: u64,
+        /// 1 when the process counts its allocations (the `pfnav` binaries' counting global
+        /// allocator), so that `loop_allocations` means something; 0 otherwise.
+        pub allocations_counted: u8,
+        /// Reserved, zero.
+        pub reserved: [u8; 7],
+    }
 }
 
 crate::code_enum! {
@@ -690,23 +716,24 @@ crate::code_enum! {
     }
 }
 
-/// A request to a run's supervisor (`pfnav restart`, `pfnav stop`): restart one of its
-/// processes, or end the run. Only the supervisor ends and starts processes, and only its own
-/// children.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ZeroCopySend)]
-#[type_name("pfnav.RestartRequestFrame.v2")]
-pub struct RestartRequestFrame {
-    /// Stamp of the request.
-    pub header: FrameHeader,
-    /// Chosen by the requester; the reply carries it back.
-    pub request_id: u64,
-    /// A [`RequestAction`] code.
-    pub action: u8,
-    /// Reserved, zero.
-    pub reserved: [u8; 7],
-    /// The process's launch name, UTF-8, NUL-padded.
-    pub name: [u8; PROCESS_NAME_LEN],
+c_struct! {
+    #[type_name("pfnav.RestartRequestFrame.v2")]
+    /// A request to a run's supervisor (`pfnav restart`, `pfnav stop`): restart one of its
+    /// processes, or end the run. Only the supervisor ends and starts processes, and only its own
+    /// children.
+    #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ZeroCopySend)]
+    pub struct RestartRequestFrame {
+        /// Stamp of the request.
+        pub header: FrameHeader,
+        /// Chosen by the requester; the reply carries it back.
+        pub request_id: u64,
+        /// A [`RequestAction`] code.
+        pub action: u8,
+        /// Reserved, zero.
+        pub reserved: [u8; 7],
+        /// The process's launch name, UTF-8, NUL-padded.
+        pub name: [u8; PROCESS_NAME_LEN],
+    }
 }
 
 impl RestartRequestFrame {
@@ -756,27 +783,28 @@ crate::code_enum! {
     }
 }
 
-/// The supervisor's answer to a [`RestartRequestFrame`].
-#[repr(C)]
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ZeroCopySend)]
-#[type_name("pfnav.RestartReplyFrame.v2")]
-pub struct RestartReplyFrame {
-    /// Stamp of the reply.
-    pub header: FrameHeader,
-    /// The request's id.
-    pub request_id: u64,
-    /// A [`RestartOutcome`] code.
-    pub outcome: u8,
-    /// Reserved, zero.
-    pub reserved: [u8; 3],
-    /// The pid of the generation ended (0 if none).
-    pub old_pid: u32,
-    /// The pid of the generation started (0 if none).
-    pub new_pid: u32,
-    /// The generation started.
-    pub generation: u32,
-    /// The run's process names, comma-separated, NUL-padded (for an unknown name's message).
-    pub names: [u8; PROCESS_NAMES_LEN],
+c_struct! {
+    #[type_name("pfnav.RestartReplyFrame.v2")]
+    /// The supervisor's answer to a [`RestartRequestFrame`].
+    #[derive(Clone, Copy, Debug, PartialEq, Eq, ZeroCopySend)]
+    pub struct RestartReplyFrame {
+        /// Stamp of the reply.
+        pub header: FrameHeader,
+        /// The request's id.
+        pub request_id: u64,
+        /// A [`RestartOutcome`] code.
+        pub outcome: u8,
+        /// Reserved, zero.
+        pub reserved: [u8; 3],
+        /// The pid of the generation ended (0 if none).
+        pub old_pid: u32,
+        /// The pid of the generation started (0 if none).
+        pub new_pid: u32,
+        /// The generation started.
+        pub generation: u32,
+        /// The run's process names, comma-separated, NUL-padded (for an unknown name's message).
+        pub names: [u8; PROCESS_NAMES_LEN],
+    }
 }
 
 impl Default for RestartReplyFrame {
@@ -815,41 +843,42 @@ impl RestartReplyFrame {
     }
 }
 
-/// What the composer composed at one tick, published after the command for observers (the
-/// recorder, the Foxglove bridge): every module frame it held, the active set in force, the
-/// command, F* and G*, and how late it woke. Replay composes the tick again from exactly these
-/// frames and this set. Larger than the other frames (about 10 KiB); the composer fills one it
-/// keeps, so publishing it allocates nothing of ours.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
-#[type_name("pfnav.ComposedFrame.v1")]
-pub struct ComposedFrame {
-    /// `tick` is the tick composed; generation and stamp are the composer's.
-    pub header: FrameHeader,
-    /// The `now_ns` the composer composed with (real time), valid when `has_now` is 1.
-    pub now_ns: u64,
-    /// 1 in real time (`now_ns` is valid), 0 in lockstep.
-    pub has_now: u8,
-    /// 1 when `speed_cap` holds G* (some module gave a TF).
-    pub has_speed_cap: u8,
-    /// Reserved, zero.
-    pub reserved: [u8; 2],
-    /// The slots of `frames` that hold a frame (the composer held one for that module).
-    pub present: ModuleMask,
-    /// Real time: how late the composer woke for this tick, ns (0 in lockstep).
-    pub lateness_ns: u64,
-    /// Real time: periods it skipped to catch up before this tick.
-    pub skipped_periods: u64,
-    /// The active set in force for this tick.
-    pub active: ActiveSetFrame,
-    /// The command as published.
-    pub command: MotorCommand,
-    /// F*(θ_i), the directions in use.
-    pub composed: [f64; MAX_DIRECTIONS],
-    /// G*(θ_i), cm, when `has_speed_cap` is 1.
-    pub speed_cap: [f64; MAX_DIRECTIONS],
-    /// The latest frame the composer held per module slot, where `present` says so.
-    pub frames: [PotentialFrame; MAX_MODULES],
+c_struct! {
+    #[type_name("pfnav.ComposedFrame.v1")]
+    /// What the composer composed at one tick, published after the command for observers (the
+    /// recorder, the Foxglove bridge): every module frame it held, the active set in force, the
+    /// command, F* and G*, and how late it woke. Replay composes the tick again from exactly these
+    /// frames and this set. Larger than the other frames (about 10 KiB); the composer fills one it
+    /// keeps, so publishing it allocates nothing of ours.
+    #[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
+    pub struct ComposedFrame {
+        /// `tick` is the tick composed; generation and stamp are the composer's.
+        pub header: FrameHeader,
+        /// The `now_ns` the composer composed with (real time), valid when `has_now` is 1.
+        pub now_ns: u64,
+        /// 1 in real time (`now_ns` is valid), 0 in lockstep.
+        pub has_now: u8,
+        /// 1 when `speed_cap` holds G* (some module gave a TF).
+        pub has_speed_cap: u8,
+        /// Reserved, zero.
+        pub reserved: [u8; 2],
+        /// The slots of `frames` that hold a frame (the composer held one for that module).
+        pub present: ModuleMask,
+        /// Real time: how late the composer woke for this tick, ns (0 in lockstep).
+        pub lateness_ns: u64,
+        /// Real time: periods it skipped to catch up before this tick.
+        pub skipped_periods: u64,
+        /// The active set in force for this tick.
+        pub active: ActiveSetFrame,
+        /// The command as published.
+        pub command: MotorCommand,
+        /// F*(θ_i), the directions in use.
+        pub composed: [f64; MAX_DIRECTIONS],
+        /// G*(θ_i), cm, when `has_speed_cap` is 1.
+        pub speed_cap: [f64; MAX_DIRECTIONS],
+        /// The latest frame the composer held per module slot, where `present` says so.
+        pub frames: [PotentialFrame; MAX_MODULES],
+    }
 }
 
 impl ComposedFrame {
@@ -913,44 +942,45 @@ crate::code_enum! {
     }
 }
 
-/// What the supervisor did, for observers (the recorder, the Foxglove bridge): events handled,
-/// restarts, the end of the run. `header.sequence` numbers the notices of a run.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ZeroCopySend)]
-#[type_name("pfnav.RunNoticeFrame.v1")]
-pub struct RunNoticeFrame {
-    /// `tick`: the event's tick, the run's tick at a restart, the last tick at the end.
-    pub header: FrameHeader,
-    /// A [`NoticeKind`] code.
-    pub kind: u8,
-    /// Event: the [`MissionEventKind`] code.
-    pub event: u8,
-    /// Event: the landmark.
-    pub landmark: LandmarkId,
-    /// Event: the mission state code before.
-    pub from_state: u8,
-    /// Event: the mission state code after.
-    pub to_state: u8,
-    /// Event: entries of `path` in use.
-    pub path_len: u8,
-    /// Restart: the process's role code (the launch roles); End: 1 when the goal was reached.
-    pub role: u8,
-    /// Restart: the module slot of a module process, else 0xFF.
-    pub module: u8,
-    /// Restart: the new generation.
-    pub generation: u32,
-    /// Reserved, zero.
-    pub reserved: u32,
-    /// Event: the landmark path after it.
-    pub path: [LandmarkId; MAX_PATH],
-    /// End: steps run.
-    pub steps: u64,
-    /// End: collisions.
-    pub collisions: u64,
-    /// End: the trajectory hash.
-    pub trajectory_hash: u64,
-    /// Restart: the process's launch name, UTF-8, NUL-padded.
-    pub name: [u8; PROCESS_NAME_LEN],
+c_struct! {
+    #[type_name("pfnav.RunNoticeFrame.v1")]
+    /// What the supervisor did, for observers (the recorder, the Foxglove bridge): events handled,
+    /// restarts, the end of the run. `header.sequence` numbers the notices of a run.
+    #[derive(Clone, Copy, Debug, PartialEq, Eq, ZeroCopySend)]
+    pub struct RunNoticeFrame {
+        /// `tick`: the event's tick, the run's tick at a restart, the last tick at the end.
+        pub header: FrameHeader,
+        /// A [`NoticeKind`] code.
+        pub kind: u8,
+        /// Event: the [`MissionEventKind`] code.
+        pub event: u8,
+        /// Event: the landmark.
+        pub landmark: LandmarkId,
+        /// Event: the mission state code before.
+        pub from_state: u8,
+        /// Event: the mission state code after.
+        pub to_state: u8,
+        /// Event: entries of `path` in use.
+        pub path_len: u8,
+        /// Restart: the process's role code (the launch roles); End: 1 when the goal was reached.
+        pub role: u8,
+        /// Restart: the module slot of a module process, else 0xFF.
+        pub module: u8,
+        /// Restart: the new generation.
+        pub generation: u32,
+        /// Reserved, zero.
+        pub reserved: u32,
+        /// Event: the landmark path after it.
+        pub path: [LandmarkId; MAX_PATH],
+        /// End: steps run.
+        pub steps: u64,
+        /// End: collisions.
+        pub collisions: u64,
+        /// End: the trajectory hash.
+        pub trajectory_hash: u64,
+        /// Restart: the process's launch name, UTF-8, NUL-padded.
+        pub name: [u8; PROCESS_NAME_LEN],
+    }
 }
 
 impl Default for RunNoticeFrame {
@@ -1006,17 +1036,41 @@ impl RunNoticeFrame {
     }
 }
 
-/// The recorder's progress: `header.tick` is the newest tick written to the record, `written`
-/// how many tick entries this generation wrote. A lockstep driver waits for it so that the run
-/// never gets further ahead of the record than the recorder's buffer holds.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ZeroCopySend)]
-#[type_name("pfnav.RecordProgressFrame.v1")]
-pub struct RecordProgressFrame {
-    /// `tick`: the newest tick written.
-    pub header: FrameHeader,
-    /// Tick entries written by this recorder generation (0: none yet).
-    pub written: u64,
+c_struct! {
+    #[type_name("pfnav.RecordProgressFrame.v1")]
+    /// The recorder's progress: `header.tick` is the newest tick written to the record, `written`
+    /// how many tick entries this generation wrote. A lockstep driver waits for it so that the run
+    /// never gets further ahead of the record than the recorder's buffer holds.
+    #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ZeroCopySend)]
+    pub struct RecordProgressFrame {
+        /// `tick`: the newest tick written.
+        pub header: FrameHeader,
+        /// Tick entries written by this recorder generation (0: none yet).
+        pub written: u64,
+    }
+}
+
+/// Every struct declared with its layout (`c_struct!`), in declaration order, a struct before
+/// the structs that hold it: the header and the landmark reading, then every frame (those with
+/// a type name).
+pub fn layouts() -> Vec<StructLayout> {
+    vec![
+        FrameHeader::layout(),
+        LandmarkReading::layout(),
+        SensorFrame::layout(),
+        PotentialFrame::layout(),
+        MotorCommand::layout(),
+        ActiveSetFrame::layout(),
+        ModuleControlFrame::layout(),
+        MissionEventFrame::layout(),
+        PoseFrame::layout(),
+        NodeStatusFrame::layout(),
+        RestartRequestFrame::layout(),
+        RestartReplyFrame::layout(),
+        ComposedFrame::layout(),
+        RunNoticeFrame::layout(),
+        RecordProgressFrame::layout(),
+    ]
 }
 
 #[cfg(test)]
@@ -1076,23 +1130,20 @@ mod tests {
 
     #[test]
     fn every_frame_has_a_versioned_type_name() {
-        for name in [
-            type_name_of::<SensorFrame>(),
-            type_name_of::<PotentialFrame>(),
-            type_name_of::<MotorCommand>(),
-            type_name_of::<ActiveSetFrame>(),
-            type_name_of::<ModuleControlFrame>(),
-            type_name_of::<MissionEventFrame>(),
-            type_name_of::<PoseFrame>(),
-            type_name_of::<NodeStatusFrame>(),
-            type_name_of::<RestartRequestFrame>(),
-            type_name_of::<RestartReplyFrame>(),
-            type_name_of::<ComposedFrame>(),
-            type_name_of::<RunNoticeFrame>(),
-            type_name_of::<RecordProgressFrame>(),
-        ] {
-            assert!(name.starts_with("pfnav."), "{name}");
-            assert!(name.contains(".v"), "{name} has no version");
+        let layouts = layouts();
+        let frames: Vec<&StructLayout> = layouts.iter().filter(|l| l.type_name.is_some()).collect();
+        let names: std::collections::BTreeSet<&str> =
+            frames.iter().filter_map(|f| f.type_name).collect();
+        assert_eq!(names.len(), frames.len(), "two frames share a type name");
+        assert_eq!(type_name_of::<SensorFrame>(), "pfnav.SensorFrame.v2");
+        for frame in frames {
+            let name = frame.type_name.unwrap();
+            assert!(
+                name.starts_with(&format!("pfnav.{}.v", frame.name)),
+                "{name}"
+            );
+            let version = name.rsplit_once(".v").unwrap().1;
+            assert!(version.parse::<u32>().is_ok(), "{name} has no version");
         }
     }
 

@@ -27,6 +27,7 @@ mod code;
 mod frame;
 mod grid;
 mod hash;
+pub mod layout;
 mod time;
 
 pub use frame::*;

@@ -16,12 +16,14 @@ use crate::node::{
 use crate::role::Role;
 use composer::{OnStale, StalenessPolicy};
 use frames::{MAX_MODULES, ModuleId, ModuleMask, PROCESS_NAME_LEN, TICK_PERIOD_NS};
-use map::params::ModuleSets;
 use mission::mission::MissionState;
 use serde::Deserialize;
 use std::collections::BTreeSet;
 use std::fmt;
 use std::path::Path;
+
+// `Launch::for_scenario`: the launch for a scenario's modules.
+mod scenario;
 
 /// The built-in launch description.
 pub(crate) const DEFAULT_LAUNCH: &str = include_str!("../default.toml");
@@ -1027,101 +1029,6 @@ impl Launch {
         launch
     }
 
-    /// This launch for a run of a scenario whose modules are `sets`: the scenario says which
-    /// modules run, the launch how. Every module the scenario declares that no process plays
-    /// gets one, Compass and MapNavi as much as a module of the user's own (`pfnav node module
-    /// --slot N`, named after the module, at the priority of the launch's first module process,
-    /// the default staleness policy: 2 ticks, dropped); Avoid never lacks one, since
-    /// [`Launch::load`] refuses a launch without its fail-safe entry. A built-in module's
-    /// process whose module the scenario does not declare (Compass, say) is left out. Refused,
-    /// with the entry's line: a `role = "module"` process for a slot the scenario does not
-    /// declare, a name already taken, or Avoid not active in a state in which the robot moves.
-    pub fn for_scenario(&self, sets: &ModuleSets) -> Result<Self, LaunchError> {
-        let refuse = |index: Option<usize>, name: &str, problem: String| LaunchError::Invalid {
-            location: Location {
-                file: self.origin.clone(),
-                line: index.and_then(|i| self.lines.get(i).copied().flatten()),
-            },
-            name: name.to_owned(),
-            problem,
-        };
-        for state in MOVING_STATES {
-            if !sets.active[state.index()].contains(ModuleId::AVOID) {
-                return Err(LaunchError::Missing {
-                    location: Location {
-                        file: self.origin.clone(),
-                        line: None,
-                    },
-                    problem: format!(
-                        "Avoid is the fail-safe module, but the scenario's mission state {:?} (in \
-                         which the robot moves) does not take it",
-                        state.name()
-                    ),
-                });
-            }
-        }
-        let mut launch = self.clone();
-        let mut kept = Vec::new();
-        let mut lines = Vec::new();
-        for (i, p) in self.process.iter().enumerate() {
-            match self.slot(p) {
-                Some(slot) if sets.by_slot(ModuleId(slot)).is_none() => {
-                    if p.role == Role::Module {
-                        return Err(refuse(
-                            Some(i),
-                            &p.name,
-                            format!(
-                                "module slot {slot}: the scenario declares no module in it \
-                                 ([[mission.modules]]), so no mission state would ever take it"
-                            ),
-                        ));
-                    }
-                }
-                _ => {
-                    kept.push(p.clone());
-                    lines.push(self.lines.get(i).copied().flatten());
-                }
-            }
-        }
-        let priority = kept
-            .iter()
-            .find(|p| self.slot(p).is_some())
-            .map_or(0, |p| p.priority);
-        // Before the composer, as the built-in launch starts its modules.
-        let at = kept
-            .iter()
-            .position(|p| p.role == Role::Composer)
-            .unwrap_or(kept.len());
-        let mut added = Vec::new();
-        for decl in &sets.modules {
-            if kept.iter().any(|p| self.slot(p) == Some(decl.slot.0)) {
-                continue;
-            }
-            if let Some(i) = self.process.iter().position(|p| p.name == decl.name) {
-                return Err(refuse(
-                    Some(i),
-                    &decl.name,
-                    format!(
-                        "the scenario's module {:?} (slot {}) needs a process of that name, but \
-                         this one plays another part: give the module's process here \
-                         (role = \"module\", module = {})",
-                        decl.name, decl.slot.0, decl.slot.0
-                    ),
-                ));
-            }
-            let mut spec = ProcessSpec::new(&decl.name, Role::Module);
-            spec.module = Some(decl.slot.0);
-            spec.priority = priority;
-            added.push(spec);
-        }
-        let count = added.len();
-        kept.splice(at..at, added);
-        lines.splice(at..at, std::iter::repeat_n(None, count));
-        launch.process = kept;
-        launch.lines = lines;
-        Ok(launch)
-    }
-
     /// The names of the processes, in launch order.
     pub fn names(&self) -> Vec<&str> {
         self.process.iter().map(|p| p.name.as_str()).collect()
@@ -1246,6 +1153,7 @@ fn entry_offset(source: &str, index: usize, field: Option<&str>) -> Option<usize
 #[cfg(test)]
 mod tests {
     use super::*;
+    use map::params::ModuleSets;
     use proptest::prelude::*;
 
     const BASE: &str = "\
@@ -1795,6 +1703,7 @@ role = \"composer\"
                 name: name.to_owned(),
                 slot: ModuleId(3),
                 params: toml::Table::new(),
+                external: false,
                 at: None,
             });
             sets.active[MissionState::NextLm.index()] =
@@ -1865,6 +1774,26 @@ role = \"composer\"
             error.starts_with("test.toml:10: process \"wall\": the scenario's module \"wall\""),
             "{error}"
         );
+        // An external module: played by a launch process with its command, refused without.
+        let mut external = sets_with(Some("fifth"));
+        external.modules[3].external = true;
+        assert_eq!(
+            builtin.for_scenario(&external).unwrap_err().to_string(),
+            "runtime/launch/default.toml (built in): process \"fifth\": the scenario's module \
+             \"fifth\" (slot 3) is external, a program of its own: it needs a process with its \
+             `command` (role = \"module\", module = 3, command = [...]) in a launch description \
+             (--launch)"
+        );
+        assert_eq!(
+            own.for_scenario(&external).unwrap_err().to_string(),
+            "test.toml:17: process \"w\": the scenario's module \"fifth\" (slot 3) is external, \
+             a program of its own: it needs a process with its `command` (role = \"module\", \
+             module = 3, command = [...]) in a launch description (--launch)"
+        );
+        let with_command =
+            Launch::parse_named(&format!("{source}command = [\"sh\"]\n"), "test.toml").unwrap();
+        let played = with_command.for_scenario(&external).unwrap();
+        assert_eq!(played.process[5].command, ["sh"]);
         // Sets without Avoid in a moving state (the scenario loader refuses them first).
         let mut unsafe_sets = ModuleSets::paper();
         unsafe_sets.active[MissionState::Lost.index()] = ModuleMask::of(&[ModuleId::MAPNAVI]);
@@ -1889,6 +1818,7 @@ role = \"composer\"
             name: "camera".to_owned(),
             slot: ModuleId(5),
             params: toml::Table::new(),
+            external: false,
             at: None,
         });
         // BASE has no Compass; this one has no MapNavi either.

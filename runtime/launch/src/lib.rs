@@ -6,7 +6,7 @@
 //! a running supervisor to restart one of them ([`control`], for `pfnav restart`), and the
 //! process roles ([`node`]) that `pfnav node <role>` runs, each a thin loop over the pure crates
 //! and `ipc`, named once by [`role::Role`] for the launch file, the command line and the status
-//! frames. Only the supervisor starts or stops processes, and only it decides the active set;
+//! frames, and the generated modules of the Python kit ([`python`]). Only the supervisor starts or stops processes, and only it decides the active set;
 //! the composer role's real-time loop does no allocation of its own, no lock, no blocking call
 //! and no logging.
 
@@ -16,6 +16,7 @@ pub mod janitor;
 pub mod launch;
 pub mod logs;
 pub mod node;
+pub mod python;
 pub mod restart_policy;
 pub mod role;
 pub mod runs;

@@ -18,7 +18,7 @@ use crate::drawing::{
 };
 use crate::graph::{GraphMap, MIN_PATH, PathError};
 use crate::obstacle::{self, ObstacleError, ObstacleErrorKind};
-use crate::params::{MissionFile, ModuleParams, Parameters};
+use crate::params::{BUILT_IN_MODULES, MissionFile, ModulesFile, Parameters};
 use composer::ComposerParams;
 use driver_sim::{NoiseConfig, Pose, RobotConfig};
 use frames::{LandmarkId, MAX_PATH, wrap_angle};
@@ -58,7 +58,7 @@ struct ScenarioFile {
     #[serde(default)]
     noise: NoiseConfig,
     #[serde(default)]
-    modules: ModuleParams,
+    modules: ModulesFile,
     #[serde(default)]
     composer: ComposerParams,
     #[serde(default)]
@@ -274,7 +274,7 @@ pub(super) fn from_toml_str(
     // Avoid's body and sensor range are the robot's: a robot drawn bigger, or with shorter PSDs,
     // gets an Avoid that knows it (an Avoid with another radius would steer a body it does not
     // have, and one with a longer range would read "no echo" as an obstacle at the PSD's end).
-    let mut modules = file.modules;
+    let mut modules = file.modules.builtin;
     for (key, set, robot_key, robot_value) in [
         (
             "modules.avoid.robot_radius_cm",
@@ -319,15 +319,37 @@ pub(super) fn from_toml_str(
             message: refusal.message,
         }
     })?;
-    let module_sets = file
-        .mission
-        .resolve(|offset| line_and_column(source, offset))
-        .map_err(|(offset, key, message)| ScenarioError::Invalid {
+    let mission_refused =
+        |(offset, key, message): crate::params::MissionRefusal| ScenarioError::Invalid {
             origin: origin.to_owned(),
             at: offset.map(|offset| line_and_column(source, offset)),
             key,
             message,
+        };
+    let mut module_sets = file
+        .mission
+        .resolve(|offset| line_and_column(source, offset))
+        .map_err(mission_refused)?;
+    file.modules
+        .attach(&mut module_sets)
+        .map_err(mission_refused)?;
+    // The parameters of the modules of the user's own are bounded by their units too, at their
+    // place in `[modules.<name>]`, else at the module's name (inline `params`).
+    for decl in &module_sets.modules {
+        if BUILT_IN_MODULES.iter().any(|(name, _)| *name == decl.name) {
+            continue;
+        }
+        let section = format!("modules.{}", decl.name);
+        bounds::check_by_unit(&section, &decl.params).map_err(|refusal| {
+            let key = refusal.keys.into_iter().next().unwrap_or_default();
+            ScenarioError::Invalid {
+                origin: origin.to_owned(),
+                at: value_position(source, &key).or(decl.at),
+                key,
+                message: refusal.message,
+            }
         })?;
+    }
     let diameter = 2.0 * robot.radius_cm;
     if options.corridor_width_cm <= diameter {
         return Err(invalid(

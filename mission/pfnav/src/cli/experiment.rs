@@ -16,6 +16,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use map::render::{self, Overlays, Trajectory};
 use map::scenario::{self, Scenario};
 use mission::engine::RunMethod;
+use mission::registry::Registry;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -138,19 +139,22 @@ pub fn parse_noise(text: &str) -> Result<NoiseSpec, String> {
     text.parse().map_err(|error| format!("{error}"))
 }
 
-/// Runs `pfnav experiment`.
-pub fn run(args: ExperimentArgs) -> anyhow::Result<ExitCode> {
+/// Runs `pfnav experiment`, the modules built by `registry` (the program's: `main_with`).
+pub fn run(args: ExperimentArgs, registry: &Registry) -> anyhow::Result<ExitCode> {
     // Its errors name the file (or the built-in scenario) themselves.
     let mut scenario = scenario::load(&args.scenario)?;
     if let Some(directions) = args.directions {
         scenario.robot.directions = directions;
     }
+    // Every module the scenario names must be this program's, before anything runs (an
+    // external one cannot run in process: refused with its line).
+    registry.build_all(&scenario)?;
     if let Some(dir) = &args.out {
         // Before any trial runs: an --out that cannot take the files fails now, not after them.
         check_out_dir(dir, &args.scenario)?;
     }
     if args.sweep == Some(Sweep::Noise) {
-        return run_noise_sweep(&args, &scenario);
+        return run_noise_sweep(&args, &scenario, registry);
     }
     let noise = args.noise.map(|spec| spec.over(&scenario));
     let methods = &args.methods.0;
@@ -183,6 +187,7 @@ pub fn run(args: ExperimentArgs) -> anyhow::Result<ExitCode> {
     let bar = progress_bar(jobs, args.json);
     let started = Instant::now();
     let results = runner::run_trials(
+        registry,
         &scenario,
         noise.as_ref(),
         methods,
@@ -221,7 +226,7 @@ pub fn run(args: ExperimentArgs) -> anyhow::Result<ExitCode> {
     }
 
     if let Some(dir) = &args.out {
-        let worst = runner::worst_runs(&scenario, noise.as_ref(), methods, &results)
+        let worst = runner::worst_runs(registry, &scenario, noise.as_ref(), methods, &results)
             .context("re-running the worst trials for their pictures")?;
         let written = write_outputs(dir, &scenario, noise.as_ref(), &args, &report, &worst)?;
         print_written(&written, args.json);
@@ -243,7 +248,11 @@ fn print_written(written: &[PathBuf], json: bool) {
 
 /// Runs `pfnav experiment --sweep noise`: the trials at each of [`SWEEP_FRACTIONS`] of the
 /// `--noise` level (or [`DEFAULT_SWEEP_LEVEL`]) laid over the scenario's noise.
-fn run_noise_sweep(args: &ExperimentArgs, scenario: &Scenario) -> anyhow::Result<ExitCode> {
+fn run_noise_sweep(
+    args: &ExperimentArgs,
+    scenario: &Scenario,
+    registry: &Registry,
+) -> anyhow::Result<ExitCode> {
     let spec = match args.noise {
         Some(spec) => spec,
         None => parse_noise(DEFAULT_SWEEP_LEVEL).map_err(anyhow::Error::msg)?,
@@ -267,6 +276,7 @@ fn run_noise_sweep(args: &ExperimentArgs, scenario: &Scenario) -> anyhow::Result
     let bar = progress_bar(jobs, args.json);
     let started = Instant::now();
     let swept = runner::run_sweep(
+        registry,
         scenario,
         &full,
         &SWEEP_FRACTIONS,
@@ -626,7 +636,7 @@ mod tests {
             "--json",
         ])
         .unwrap();
-        assert_eq!(run(args).unwrap(), ExitCode::SUCCESS);
+        assert_eq!(run(args, &Registry::builtin()).unwrap(), ExitCode::SUCCESS);
         let markdown = std::fs::read_to_string(dir.join("sweep.md")).unwrap();
         let rows = markdown.lines().filter(|l| l.starts_with("| ")).count();
         assert_eq!(rows, 1 + SWEEP_FRACTIONS.len() * 2, "{markdown}");

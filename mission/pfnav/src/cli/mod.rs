@@ -8,6 +8,7 @@ mod clean;
 mod compose;
 mod experiment;
 mod export;
+mod generate;
 mod inspect;
 mod live;
 mod logs;
@@ -40,7 +41,8 @@ Examples:
   pfnav run corridor --in-process --svg r.svg   the same in one process, and its picture
   pfnav map check my-world.toml            check a map you drew (README: Drawing a map)
   pfnav experiment corridor --trials 20    the paper's comparison of the methods
-  pfnav ps / pfnav top                     watch a run going, from another terminal"
+  pfnav ps / pfnav top                     watch a run going, from another terminal
+  pfnav gen python > examples/python/pfnav/frames.py   regenerate the Python kit's frames"
 )]
 struct Cli {
     /// More log: -v debug, -vv trace (default info). A process run logs to its own directory,
@@ -95,6 +97,8 @@ enum Command {
     Topic(topic::TopicArgs),
     /// A live terminal view of a run: processes, mission, command, each module's PF.
     Top(top::TopArgs),
+    /// Print a file generated from the Rust declarations (the Python kit's frames and flags).
+    Gen(generate::GenArgs),
     /// Internal: one process of a run, started by the supervisor.
     #[command(hide = true)]
     Node(launch::node::NodeArgs),
@@ -112,9 +116,10 @@ pub fn main() -> ExitCode {
 }
 
 /// [`main`] for a program that knows more modules than the built-in ones: `registry` builds the
-/// modules a scenario names (`[[mission.modules]]`) in an in-process run (`run --in-process`) and
-/// in the module processes of a process run (every process of a run is this same program). A
-/// new Rust module is one file and one line here: see `examples/centring`.
+/// modules a scenario names (`[[mission.modules]]`) in every subcommand that builds modules: an
+/// in-process run (`run --in-process`), `experiment`, and the module processes of a process run
+/// (every process of a run is this same program). A new Rust module is one file and one line
+/// here (a plug-in reaches it as `pfnav_sdk::main_with`): see `examples/wall-follow`.
 pub fn main_with(registry: mission::registry::Registry) -> ExitCode {
     let cli = Cli::parse();
     launch::logs::init(cli.verbose, cli.quiet);
@@ -123,7 +128,7 @@ pub fn main_with(registry: mission::registry::Registry) -> ExitCode {
         Command::Map(command) => map::run(command),
         Command::Scenarios(args) => map::scenarios(args),
         Command::Run(args) => run::run(args, &registry),
-        Command::Experiment(args) => experiment::run(args),
+        Command::Experiment(args) => experiment::run(args, &registry),
         Command::Node(args) => launch::node::main_with(args, &registry),
         Command::Restart(args) => restart::run(args),
         Command::Logs(args) => logs::run(args),
@@ -133,6 +138,7 @@ pub fn main_with(registry: mission::registry::Registry) -> ExitCode {
         Command::Ps(args) => ps::run(args),
         Command::Topic(args) => topic::run(args),
         Command::Top(args) => top::run(args),
+        Command::Gen(args) => generate::run(args),
         Command::Bench(args) => bench::run(args),
         Command::Replay(args) => replay::run(args),
         Command::Inspect(args) => inspect::run(args),

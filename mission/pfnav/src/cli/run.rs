@@ -120,8 +120,13 @@ pub fn run(args: RunArgs, registry: &Registry) -> anyhow::Result<ExitCode> {
     // Its errors name the file (or the built-in scenario) themselves.
     let scenario = scenario::load(&args.scenario)?;
     // Every module the scenario names must be known here, in every mode, before anything starts
-    // (a process run's module processes are this program and build them the same way).
-    registry.build_all(&scenario)?;
+    // (a process run's module processes are this program and build them the same way); an
+    // external one runs only as a process of a process run, its launch's `command`.
+    if args.in_process {
+        registry.build_all(&scenario)?;
+    } else {
+        registry.build_internal(&scenario)?;
+    }
     refuse_inputs(&args)?;
     if args.dry_run {
         return dry_run(&args, &scenario);

@@ -31,7 +31,6 @@ use super::{Mode, NodeArgs, Status};
 use anyhow::{Context, anyhow};
 use frames::{FrameHeader, NodeState};
 use ipc::{Frame, IpcNode, Publisher, RunId, Subscriber, Topic, TopicVisitor, TypedTopic};
-use std::ffi::OsString;
 use std::sync::mpsc;
 use std::time::Duration;
 use zenoh::Wait;
@@ -58,67 +57,31 @@ pub const LINGER: Duration = Duration::from_millis(200);
 /// Bytes of the attachment after the type name: the sender's clock when it sent the frame.
 const SENT_NS_BYTES: usize = 8;
 
-/// The bridge's part of `pfnav node`'s arguments ([`NodeArgs::bridge`]).
-#[derive(Debug, Clone, Default, PartialEq, Eq, clap::Args)]
-pub struct BridgeArgs {
-    /// Bridge only: the Zenoh name of the run over hosts, the same on every host (the launch's
-    /// `[network] run`): its keys are `pfnav/<NAME>/<topic>`.
-    #[arg(long, value_name = "NAME")]
-    pub bridge_run: Option<String>,
-    /// Bridge only: a topic to carry from this host's shared memory to Zenoh, by its path
-    /// (`sensors`, `control`, `module/mapnavi/potential`, ...); in order.
-    #[arg(long = "export", value_name = "TOPIC")]
-    pub exports: Vec<TopicArg>,
-    /// Bridge only: a topic to carry from Zenoh into this host's shared memory.
-    #[arg(long = "import", value_name = "TOPIC")]
-    pub imports: Vec<TopicArg>,
-    /// Bridge only: a Zenoh endpoint to listen on (`tcp/0.0.0.0:7447`).
-    #[arg(long = "listen", value_name = "ENDPOINT")]
-    pub listen: Vec<String>,
-    /// Bridge only: a Zenoh endpoint to connect to (`tcp/robot.local:7447`); retried until it
-    /// answers.
-    #[arg(long = "connect", value_name = "ENDPOINT")]
-    pub connect: Vec<String>,
-    /// Bridge only: no multicast scouting (find the other hosts by the endpoints only).
-    #[arg(long)]
-    pub no_scouting: bool,
-}
-
-impl BridgeArgs {
-    /// The flags that differ from their defaults (none for another role).
-    pub(super) fn to_args(&self) -> Vec<OsString> {
-        let Self {
-            bridge_run,
-            exports,
-            imports,
-            listen,
-            connect,
-            no_scouting,
-        } = self;
-        let mut args: Vec<OsString> = Vec::new();
-        let mut flag = |name: &str, value: String| {
-            args.push(format!("--{name}").into());
-            args.push(value.into());
-        };
-        if let Some(run) = bridge_run {
-            flag("bridge-run", run.clone());
-        }
-        for topic in exports {
-            flag("export", topic.to_string());
-        }
-        for topic in imports {
-            flag("import", topic.to_string());
-        }
-        for endpoint in listen {
-            flag("listen", endpoint.clone());
-        }
-        for endpoint in connect {
-            flag("connect", endpoint.clone());
-        }
-        if *no_scouting {
-            args.push("--no-scouting".into());
-        }
-        args
+super::args::command_line! {
+    /// The bridge's part of `pfnav node`'s arguments ([`NodeArgs::bridge`]).
+    #[derive(Debug, Clone, Default, PartialEq, Eq, clap::Args)]
+    pub struct BridgeArgs {
+        /// Bridge only: the Zenoh name of the run over hosts, the same on every host (the launch's
+        /// `[network] run`): its keys are `pfnav/<NAME>/<topic>`.
+        #[arg(long, value_name = "NAME")]
+        pub bridge_run: Option<String>,
+        /// Bridge only: a topic to carry from this host's shared memory to Zenoh, by its path
+        /// (`sensors`, `control`, `module/mapnavi/potential`, ...); in order.
+        #[arg(long = "export", value_name = "TOPIC")]
+        pub exports: Vec<TopicArg>,
+        /// Bridge only: a topic to carry from Zenoh into this host's shared memory.
+        #[arg(long = "import", value_name = "TOPIC")]
+        pub imports: Vec<TopicArg>,
+        /// Bridge only: a Zenoh endpoint to listen on (`tcp/0.0.0.0:7447`).
+        #[arg(long = "listen", value_name = "ENDPOINT")]
+        pub listen: Vec<String>,
+        /// Bridge only: a Zenoh endpoint to connect to (`tcp/robot.local:7447`); retried until it
+        /// answers.
+        #[arg(long = "connect", value_name = "ENDPOINT")]
+        pub connect: Vec<String>,
+        /// Bridge only: no multicast scouting (find the other hosts by the endpoints only).
+        #[arg(long)]
+        pub no_scouting: bool,
     }
 }
 

@@ -20,10 +20,11 @@
 //!   about the detected landmark.
 //! - **Recovery**: → Arrival raising ARRIVAL about the unintended landmark; the supervisor knows
 //!   from the id that it was not the intended one and re-plans from there.
-//! - **Lost**: PF toward where the target was last heard (the compass heading of its last bearing
-//!   in Approach or Near; the paper leaves Lost's PF open). Re-heard → Approach *without an event*: the supervisor was never told the
-//!   landmark was lost, so it is still in its Found state. Not heard for
-//!   [`MapNaviConfig::lost_ticks`] ticks → Next LM raising LOST about the lost landmark.
+//! - **Lost**: PF toward where the target was last heard (the compass heading of its last
+//!   bearing in Approach or Near; the paper leaves Lost's PF open). Re-heard → Approach *without
+//!   an event*: the supervisor was never told the landmark was lost, so it is still in its Found
+//!   state. Not heard for [`MapNaviConfig::lost_ticks`] ticks → Next LM raising LOST about the
+//!   lost landmark.
 //! - **Stop**: PF 0, TF 0: the robot stops. Left only by a reset.
 //! - **No Plan**: PF 0; as soon as control carries a path, Start's decision is taken.
 //!

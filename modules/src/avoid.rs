@@ -162,6 +162,8 @@ pub struct Avoid {
     rotate_side: Side,
     /// The tick Rotate was entered.
     rotate_since: Tick,
+    /// The side Rotate turned toward, while Narrow lasts after a Rotate handed over to it.
+    narrow_after_turn: Option<Side>,
     /// The obstacle being passed, if any.
     passing: Option<Passing>,
     memory: Box<EchoMemory>,
@@ -178,6 +180,7 @@ impl Avoid {
             state: State::Avoid,
             rotate_side: Side::Left,
             rotate_since: 0,
+            narrow_after_turn: None,
             passing: None,
             memory: Box::new(EchoMemory::new()),
             reset_latch: ResetLatch::default(),
@@ -280,6 +283,9 @@ impl Avoid {
             self.rotate_since = tick;
             return;
         }
+        if self.state != State::Narrow {
+            self.narrow_after_turn = None;
+        }
         let mut avoid_pf = [0.0; MAX_DIRECTIONS];
         self.avoid_potential(grid, distances, &mut avoid_pf[..n]);
         // Nothing ahead attracts: every direction of the front half is forbidden or restrained.
@@ -309,6 +315,7 @@ impl Avoid {
                 if open || (patient && front_travel >= 2.0 * c.rotate_enter_front_cm) {
                     State::Avoid
                 } else if between_walls && self.narrow_open(distances, front) {
+                    self.narrow_after_turn = Some(self.rotate_side);
                     State::Narrow
                 } else {
                     State::Rotate
@@ -366,6 +373,7 @@ impl Behaviour for Avoid {
         self.state = State::Avoid;
         self.rotate_side = Side::Left;
         self.rotate_since = 0;
+        self.narrow_after_turn = None;
         self.passing = None;
         self.memory.clear();
     }

@@ -225,6 +225,7 @@ impl Avoid {
                 } else {
                     Side::Left
                 };
+                let on_the_spot = readings.motor_v_cm_s.abs() < c.pass_min_speed_cm_s;
                 let axis = self.axis_rad();
                 let along = grid.nearest(axis);
                 let diagonal = grid.nearest(axis + toward.angle_rad() / 2.0);
@@ -241,7 +242,15 @@ impl Avoid {
                     }
                     let touching = distances.path[i] < c.narrow_touch_cm
                         || distances.travel[i] < c.narrow_block_cm;
-                    *p = if touching { -1.0 } else { value };
+                    // After a Rotate, while the robot still turns on the spot, what the turn
+                    // left behind stays shut until it opens: Narrow would turn back into it and
+                    // Rotate away again, on the spot, for ever. Once the robot drives, Narrow
+                    // steers through the gap as ever.
+                    let turned_from = on_the_spot
+                        && self.narrow_after_turn.is_some_and(|side| {
+                            !side.contains(angle) && !self.narrow_open(distances, i)
+                        });
+                    *p = if touching || turned_from { -1.0 } else { value };
                 }
             }
         }

@@ -1312,6 +1312,52 @@ fn moving_aside_drives_within_the_same_angle_of_the_front_on_every_grid() {
     }
 }
 
+#[test]
+fn narrow_after_a_turn_on_the_spot_keeps_shut_what_the_turn_left_behind() {
+    let c = AvoidConfig::DEFAULT;
+    // Something 30 cm away 45° to either side: travel toward it 16 cm, enough for Narrow's
+    // touch rule, short of what ends a Rotate.
+    let grid = DirectionGrid::paper();
+    let near = |angle: f64| {
+        if (angle.abs() - FRAC_PI_4).abs() < 1e-6 {
+            30.0
+        } else {
+            80.0
+        }
+    };
+    let left = grid.nearest(-FRAC_PI_4);
+    let right = grid.nearest(FRAC_PI_4);
+    let mut avoid = Avoid::new(c);
+    avoid.state = State::Narrow;
+    let sensors = moving(8, 1, 0.0, 0.0, near);
+    let input = ModuleInput {
+        sensors: &sensors,
+        control: &ModuleControlFrame::default(),
+    };
+    let readings = Readings::new(&c, &input, &mut avoid.memory);
+    let distances = avoid.distances(&readings, c.narrow_lookahead_cm);
+    assert!(distances.travel[left] > c.narrow_block_cm);
+    assert!(distances.travel[left] < c.rotate_exit_front_cm);
+    let mut pf = [0.0; 8];
+    avoid.write_potential(&readings, &distances, &mut pf);
+    assert!(pf[left] > 0.0 && pf[right] > 0.0, "{pf:?}");
+    // Entered from a Rotate that turned right: the left, which it turned from, stays shut.
+    avoid.narrow_after_turn = Some(Side::Right);
+    avoid.write_potential(&readings, &distances, &mut pf);
+    assert_eq!(pf[left], -1.0, "{pf:?}");
+    assert!(pf[right] > 0.0, "{pf:?}");
+    // Driving through the gap, Narrow steers both ways again.
+    let sensors = moving(8, 2, c.pass_min_speed_cm_s, 0.0, near);
+    let input = ModuleInput {
+        sensors: &sensors,
+        control: &ModuleControlFrame::default(),
+    };
+    let readings = Readings::new(&c, &input, &mut avoid.memory);
+    let distances = avoid.distances(&readings, c.narrow_lookahead_cm);
+    avoid.write_potential(&readings, &distances, &mut pf);
+    assert!(pf[left] > 0.0 && pf[right] > 0.0, "{pf:?}");
+}
+
 // ---------------------------------------------------------------------------------------------
 // Reset, grids, states
 // ---------------------------------------------------------------------------------------------

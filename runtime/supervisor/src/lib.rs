@@ -6,6 +6,9 @@
 //! - [`liveness`]: whether a process is silent past its staleness limit or its watchdog's.
 //! - [`events`]: which mission events are new (a restarted MapNavi repeats its last).
 //! - [`takeover`]: whether a dead primary's standby is promoted.
+//! - [`remote`]: what the reports of another host's module say (ready, gaps).
+//! - [`machine`]: the supervisor as one state machine over all of these: what the shell saw in,
+//!   what to do out (start, kill, promote, reply, publish the mission, end the run).
 //!
 //! Nothing here reads a clock, starts a process or touches shared memory: every time is an
 //! argument (any `Instant` the caller took), so every decision is unit-tested here.
@@ -13,6 +16,8 @@
 pub mod death;
 pub mod events;
 pub mod liveness;
+pub mod machine;
+pub mod remote;
 pub mod restart;
 pub mod takeover;
 

@@ -1,16 +1,13 @@
 //! The event loop of a run: follows MapNavi's events through the mission state machine, takes
-//! the processes' status reports, runs the watchdog, and shows the status line.
+//! the processes' status reports, feeds the supervisor's machine each turn (chaos, the watchdog,
+//! the starts due, the step limit), and shows the status line.
 
 use super::ports::{Ports, publish_mission};
-use super::process::{Process, Totals, kill};
+use super::process::{Children, Totals, reported};
 use super::report::{EndedBy, ModeCheck, module_names};
-use super::restart::{
-    Supervision, answer_restart_requests, inject_chaos, reap, start_due, track_restarts,
-};
+use super::restart::{Supervision, answer_requests, carry_out, reap, track_restarts};
 use crate::node::Mode;
-use ::supervisor::KillReason;
-use ::supervisor::events::EventGate;
-use ::supervisor::takeover::ChaosClock;
+use ::supervisor::machine::{Action, End, Input};
 use anyhow::bail;
 use frames::{MissionEventKind, MotorCommand, NoticeKind, PoseFrame, RunNoticeFrame};
 use ipc::WaitOutcome;
@@ -18,14 +15,6 @@ use map::scenario::Scenario;
 use mission::engine::EventRecord;
 use mission::mission::Mission;
 use std::time::{Duration, Instant};
-
-/// The event loop's longest wait: how often it looks at the watchdog, the chaos schedule and the
-/// progress line when no frame wakes it.
-pub(super) const LOOP_PERIOD: Duration = Duration::from_millis(50);
-
-/// While a killed child has not been reaped yet, the loop looks again this soon (SIGKILL takes
-/// well under a millisecond to end a process; the restart follows the reap).
-pub(super) const REAP_POLL: Duration = Duration::from_millis(2);
 
 pub(super) struct Outcome {
     pub(super) reached_goal: bool,
@@ -36,16 +25,16 @@ pub(super) struct Outcome {
 }
 
 /// Takes every status report into its process's record: a report is a sign of life.
-pub(super) fn take_status(processes: &mut [Process], ports: &Ports, now: Instant) {
+pub(super) fn take_status(children: &mut Children, ports: &Ports, now: Instant) {
     ports.status.drain(|status| {
         // By pid and role: over hosts, a module of another host (its status comes through the
         // bridge) may have the pid of one of ours.
-        if let Some(p) = processes
-            .iter_mut()
-            .find(|p| p.pid == status.pid && p.spec.role.code() == status.role)
-        {
-            p.status = *status;
-            p.liveness.heard(now);
+        if let Some(i) = (0..children.list.len()).find(|&i| {
+            children.pid(i) == status.pid && children.list[i].spec.role.code() == status.role
+        }) {
+            children.list[i].status = *status;
+            let state = reported(status.state);
+            children.on(Input::Heard { member: i, state }, now);
         } else if let Some(remote) = ports
             .elsewhere
             .borrow_mut()
@@ -57,25 +46,8 @@ pub(super) fn take_status(processes: &mut [Process], ports: &Ports, now: Instant
     });
 }
 
-/// How long the loop may wait now: until the next restart is due, soon when a killed child
-/// awaits reaping, and at most [`LOOP_PERIOD`].
-pub(super) fn next_wait(processes: &[Process], now: Instant) -> Duration {
-    processes
-        .iter()
-        .filter_map(|p| {
-            if p.killed.is_some() || (p.standby && p.restart_due.is_some()) {
-                // A fresh standby waits for its promoted predecessor's first frame (which wakes
-                // the loop), at most this long each time.
-                Some(REAP_POLL)
-            } else {
-                p.restart_due.map(|due| due.saturating_duration_since(now))
-            }
-        })
-        .fold(LOOP_PERIOD, Duration::min)
-}
-
 pub(super) fn follow(
-    processes: &mut [Process],
+    children: &mut Children,
     ports: &Ports,
     calm: &ipc::Waiter,
     watchful: &ipc::Waiter,
@@ -85,30 +57,23 @@ pub(super) fn follow(
 ) -> anyhow::Result<Outcome> {
     let options = ctx.options;
     let start_ns = ctx.start_ns;
-    let mut chaos_clocks: Vec<ChaosClock> = options
-        .chaos
-        .iter()
-        .map(|c| ChaosClock::new(c.every_ticks))
-        .collect();
     let mut events = Vec::new();
     let mut mode_checks = Vec::new();
-    let mut event_gate = EventGate::default();
     let mut pose = PoseFrame::default();
     let mut command = MotorCommand::default();
     let mut last_progress = Instant::now();
     let mut status_line = crate::status::StatusLine::new(options.progress);
     loop {
-        let restarting = processes
-            .iter()
-            .any(|p| p.pending.is_some() || p.killed.is_some() || p.restart_due.is_some());
-        let waiter = if restarting || !options.chaos.is_empty() {
+        let waiter = if children.core.restarting() || !options.chaos.is_empty() {
             watchful
         } else {
             calm
         };
-        let outcome = waiter.wait(next_wait(processes, Instant::now()))?;
+        let outcome = waiter.wait(children.core.next_wait(Instant::now()))?;
         ports.refresh_connections();
-        if let WaitOutcome::TerminationRequested = outcome {
+        if let WaitOutcome::TerminationRequested = outcome
+            && children.on(Input::Interrupted, Instant::now()) == [Action::EndRun(End::Interrupted)]
+        {
             if options.progress {
                 status_line.println("pfnav: interrupted: stopping every process");
             }
@@ -123,11 +88,24 @@ pub(super) fn follow(
         }
         let mut goal = false;
         let mut failure = None;
+        let now = Instant::now();
         ports.events.drain(|event| {
             if failure.is_some() || goal {
                 return;
             }
-            let Some(admitted) = event_gate.admit(event.header.tick) else {
+            let answer = children.on(
+                Input::Event {
+                    tick: event.header.tick,
+                    goal: event.kind == MissionEventKind::Goal.code(),
+                },
+                now,
+            );
+            let Some(previous_state_in_force) = answer.iter().find_map(|a| match a {
+                Action::HandleEvent {
+                    previous_state_in_force,
+                } => Some(*previous_state_in_force),
+                _ => None,
+            }) else {
                 // A tick's event once more: MapNavi raises at most one per tick, so this is a
                 // successor (standby or restart, replaying the input log) publishing again what
                 // its dead predecessor had published just before it died (`node::standby`).
@@ -140,7 +118,7 @@ pub(super) fn follow(
             // composer waits for this event's answer before composing the event's tick.
             // The state was in force then only if it was entered before that tick.
             if options.mode == Mode::Lockstep
-                && admitted.previous_state_in_force
+                && previous_state_in_force
                 && ports.command.latest_into(&mut command)
                 && command.header.tick + 1 == event.header.tick
             {
@@ -187,7 +165,7 @@ pub(super) fn follow(
             if let Err(error) = publish_mission(ports, mission, options.mode, start_ns) {
                 failure = Some(error.to_string());
             }
-            goal |= kind == MissionEventKind::Goal;
+            goal |= answer.contains(&Action::EndRun(End::Goal));
         });
         if let Some(failure) = failure {
             bail!(failure);
@@ -202,9 +180,9 @@ pub(super) fn follow(
             });
         }
         let now = Instant::now();
-        take_status(processes, ports, now);
+        take_status(children, ports, now);
         ports.pose.latest_into(&mut pose);
-        if answer_restart_requests(processes, ports, ctx.launch, now) {
+        if answer_requests(children, ports, ctx, now)? {
             if options.progress {
                 eprintln!("\npfnav: stop requested (pfnav stop): stopping every process");
             }
@@ -216,24 +194,15 @@ pub(super) fn follow(
                 mode_checks,
             });
         }
-        inject_chaos(
-            processes,
-            &options.chaos,
-            &mut chaos_clocks,
-            pose.header.tick,
+        reap(children, ports, ctx, now)?;
+        // Chaos, the watchdog, the starts due, the step limit.
+        let turn = children.on(
+            Input::Tick {
+                tick: pose.header.tick,
+            },
             now,
         );
-        watch(processes, now, options.progress);
-        reap(processes, ports, ctx, now)?;
-        start_due(processes, ports, ctx, pose.header.tick)?;
-        ports.command.latest_into(&mut command);
-        track_restarts(processes, ports, mission, &command, ctx)?;
-        // A restarted observer gets the notices it missed (history) once the writer sends or
-        // updates its connections; notices are rare, so update here.
-        let _ = ports.notices.update_connections();
-        // Likewise the module control, for a tool that joins late (`pfnav top` shows the leg).
-        let _ = ports.control.update_connections();
-        if pose.header.tick >= scenario.max_steps {
+        if carry_out(children, ports, ctx, &turn)? == Some(End::StepLimit) {
             return Ok(Outcome {
                 reached_goal: false,
                 ended_by: EndedBy::StepLimit,
@@ -242,6 +211,13 @@ pub(super) fn follow(
                 mode_checks,
             });
         }
+        ports.command.latest_into(&mut command);
+        track_restarts(children, ports, mission, &command, ctx)?;
+        // A restarted observer gets the notices it missed (history) once the writer sends or
+        // updates its connections; notices are rare, so update here.
+        let _ = ports.notices.update_connections();
+        // Likewise the module control, for a tool that joins late (`pfnav top` shows the leg).
+        let _ = ports.control.update_connections();
         if options.progress && last_progress.elapsed() > Duration::from_millis(250) {
             last_progress = Instant::now();
             status_line.travelled(last_progress, pose.path_length_cm);
@@ -252,7 +228,7 @@ pub(super) fn follow(
                 pose.y_cm,
             );
             let eta_s = status_line.eta_s(remaining);
-            let fields = status_fields(processes, mission, &pose, &command, eta_s, last_progress);
+            let fields = status_fields(children, mission, &pose, &command, eta_s, last_progress);
             status_line.show(last_progress, &fields);
         }
     }
@@ -262,7 +238,7 @@ pub(super) fn follow(
 /// misses, fail-safe ticks, watchdog restarts, and the processes stale now with how long they
 /// have been silent.
 fn status_fields(
-    processes: &[Process],
+    children: &Children,
     mission: &Mission,
     pose: &PoseFrame,
     command: &MotorCommand,
@@ -270,18 +246,19 @@ fn status_fields(
     now: Instant,
 ) -> crate::status::StatusFields {
     let (from, to) = mission.leg();
-    let totals: Vec<Totals> = processes.iter().map(Process::totals).collect();
+    let totals: Vec<Totals> = children.list.iter().map(|p| p.totals()).collect();
     let misses: u64 = totals.iter().map(|t| t.deadline_misses).sum();
     let fail_safe: u64 = totals.iter().map(|t| t.fail_safe_ticks).sum();
-    let watchdog: u32 = processes.iter().map(|p| p.watchdog_restarts).sum();
-    let stale: Vec<String> = processes
+    let members = children.core.members();
+    let watchdog: u32 = members.iter().map(|m| m.watchdog_restarts()).sum();
+    let stale: Vec<String> = members
         .iter()
-        .filter(|p| p.liveness.is_stale(now, p.stale_limit()))
-        .map(|p| {
+        .filter(|m| m.liveness().is_stale(now, m.config().stale_limit))
+        .map(|m| {
             format!(
                 "{} {:.1} s",
-                p.spec.name,
-                p.liveness.silence(now).as_secs_f64()
+                m.config().name,
+                m.liveness().silence(now).as_secs_f64()
             )
         })
         .collect();
@@ -296,28 +273,5 @@ fn status_fields(
         fail_safe,
         watchdog,
         stale,
-    }
-}
-
-/// The watchdog and the staleness record: kills a process that is alive but silent past its
-/// watchdog limit; notes when processes go stale and come back.
-pub(super) fn watch(processes: &mut [Process], now: Instant, progress: bool) {
-    for p in processes.iter_mut() {
-        let limit = p.stale_limit();
-        p.liveness.observe(now, limit);
-        if p.watchdog_expired(now) {
-            if progress {
-                eprintln!(
-                    "\npfnav: watchdog: {} (pid {}) has published nothing for {:.1} s (limit {} \
-                     ticks): killing it",
-                    p.spec.name,
-                    p.pid,
-                    p.liveness.watched_silence(now).as_secs_f64(),
-                    p.spec.watchdog_ticks()
-                );
-            }
-            p.watchdog_restarts += 1;
-            kill(p, KillReason::Watchdog, now);
-        }
     }
 }

@@ -10,10 +10,13 @@
 //! is a due time in that loop, a killed child is reaped without waiting for it, and a watchdog
 //! kills and restarts a process that is alive but has published nothing for its watchdog limit.
 //! Every child is reaped, on every path (the process records kill and reap theirs on drop).
+//! What to do about each thing seen (a death, a silence, a request, an event, the time) is the
+//! pure state machine's ([`::supervisor::machine`]); this shell tells it and carries it out.
 //!
 //! This module holds the entry points ([`supervise`], [`supervise_host`], [`check_chaos`]); the
 //! rest lies in its submodules: the options and the reports, the ports, the processes of this
-//! host and of the others, the event loop, restarts, and a whole run from start to end.
+//! host and of the others, the event loop, carrying out the machine's actions, and a whole run
+//! from start to end.
 
 mod follow;
 mod options;
@@ -25,7 +28,6 @@ mod restart;
 mod run;
 
 pub use options::{Chaos, DEFAULT_LOCKSTEP_SPIN_US, SuperviseOptions};
-pub use process::Process;
 pub use remote::RemoteReport;
 pub use report::{
     EndedBy, HostEnd, HostRun, ModeCheck, ProcessReport, ROBOT_SILENCE, RestartFigures,

@@ -1,16 +1,17 @@
-//! One process of the run as the supervisor keeps it ([`Process`]): starting a generation
-//! (its arguments, its log, its death signal), killing and stopping processes, and what each
-//! did over the run.
+//! One process of the run as the shell keeps it ([`Process`]) and all of them with the
+//! supervisor's machine ([`Children`]): starting a generation (its arguments, its log, its death
+//! signal), killing and stopping processes, what the machine is told of each launch entry, and
+//! what each did over the run.
 
 use super::options::SuperviseOptions;
 use super::report::ProcessReport;
 use crate::launch::{Launch, ProcessSpec};
 use crate::node::{HEARTBEAT_NS, Mode, NodeArgs};
 use crate::role::Role;
-use ::supervisor::liveness::Liveness;
-use ::supervisor::{KillReason, Kind, RestartWindow};
+use ::supervisor::machine::{Action, Config, Input, MemberConfig, Reported, Supervisor};
+use ::supervisor::{KillReason, Kind};
 use anyhow::Context;
-use frames::{NodeStatusFrame, TICK_PERIOD_NS};
+use frames::{NodeState, NodeStatusFrame, TICK_PERIOD_NS};
 use ipc::RunId;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
@@ -58,43 +59,24 @@ impl Totals {
     }
 }
 
-/// One process of the run, as the supervisor keeps it.
+/// One process of the run, as the shell keeps it: its child and its reports. What it is to the
+/// supervisor's decisions (its pid, generation, restarts, liveness) is its
+/// [`Member`](::supervisor::machine::Member) of the same index.
 #[derive(Debug)]
-pub struct Process {
+pub(super) struct Process {
     /// Its launch entry.
-    pub spec: ProcessSpec,
+    pub(super) spec: ProcessSpec,
     /// The running child (or its exit, not yet reaped); `None` once reaped.
     pub(super) child: Option<Child>,
-    /// Its pid.
-    pub pid: u32,
-    /// Its generation.
-    pub generation: u32,
-    /// Restarts so far.
-    pub restarts: u32,
-    /// Restarts after the watchdog killed it.
-    pub watchdog_restarts: u32,
     /// The current generation's last status report.
-    pub status: NodeStatusFrame,
+    pub(super) status: NodeStatusFrame,
     /// The counters of its ended generations.
     pub(super) ended: Totals,
-    /// Its restart window, restart count and backoff.
-    pub(super) recent_restarts: RestartWindow,
-    /// A restart under way: when the old generation was killed (or found dead), and whether
-    /// the new one's first frame has been seen (at which tick).
-    pub(super) pending: Option<PendingRestart>,
-    /// Set when the supervisor has killed it and not reaped it yet.
-    pub(super) killed: Option<KillReason>,
-    /// Dead and reaped: when its next generation starts (the backoff is this due time).
-    pub(super) restart_due: Option<Instant>,
-    /// A `pfnav restart` request to answer once the next generation has started.
-    pub(super) reply_to: Option<(u64, u32)>,
-    /// Its reports: when it was last heard, stale episodes, the longest silence.
-    pub(super) liveness: Liveness,
-    /// A module's hot standby (`standby = true`): it follows the primary in shadow and is
-    /// promoted when the primary dies; its record lies right after its primary's.
-    pub standby: bool,
-    /// Times a standby took over from this process's primary.
-    pub failovers: u32,
+    /// The restart under way began then, on CLOCK_MONOTONIC, ns (a real-time frame's stamp is
+    /// its publication on it).
+    pub(super) since_ns: u64,
+    /// The stamp of the new generation's first frame.
+    pub(super) frame_ns: Option<u64>,
 }
 
 impl Drop for Process {
@@ -112,64 +94,135 @@ impl Process {
     pub(super) fn totals(&self) -> Totals {
         self.ended.add(&self.status)
     }
+}
 
-    /// Its staleness limit: silent past it, its output is missing (alive or not).
-    pub(super) fn stale_limit(&self) -> Duration {
-        TICK * self.spec.staleness_limit_ticks() as u32 + STALE_SLACK
-    }
+/// The processes of the run and the supervisor's state machine over them, one record each, of
+/// the same index.
+#[derive(Debug)]
+pub(super) struct Children {
+    pub(super) list: Vec<Process>,
+    pub(super) core: Supervisor,
+}
 
-    /// Alive, not already being killed, and silent past its watchdog limit (counted from its
-    /// start when this generation has not reported yet, with the start-up grace).
-    pub(super) fn watchdog_expired(&self, now: Instant) -> bool {
-        self.child.is_some()
-            && self.killed.is_none()
-            && self.liveness.watchdog_expired(
-                now,
-                TICK * self.spec.watchdog_ticks() as u32,
-                STARTUP_GRACE,
-            )
-    }
-
-    /// What it is to the run when it dies.
-    pub(super) fn kind(&self) -> Kind {
-        match self.spec.role {
-            Role::Driver => Kind::Driver,
-            Role::Recorder => Kind::Recorder,
-            Role::Foxglove | Role::Bridge => Kind::Observer,
-            Role::Avoid | Role::Compass | Role::Mapnavi | Role::Module | Role::Composer => {
-                Kind::Worker
-            }
+impl Children {
+    /// No process yet, for a run of `config`.
+    pub(super) fn new(config: Config) -> Self {
+        Self {
+            list: Vec::new(),
+            core: Supervisor::new(config),
         }
+    }
+
+    /// Tells the machine `input`, seen at `now`: what to do.
+    pub(super) fn on(&mut self, input: Input<'_>, now: Instant) -> Vec<Action> {
+        let mut actions = Vec::new();
+        self.core.on(input, now, &mut actions);
+        actions
+    }
+
+    /// The pid of process `i`'s current (or last) generation.
+    pub(super) fn pid(&self, i: usize) -> u32 {
+        self.core.member(i).pid()
+    }
+
+    /// Starts the first generation `generation` of `spec` (its standby when `standby`).
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn start_first(
+        &mut self,
+        run: &RunId,
+        spec: &ProcessSpec,
+        launch: &Launch,
+        options: &SuperviseOptions,
+        generation: u32,
+        input_log: Option<std::os::fd::RawFd>,
+        standby: bool,
+    ) -> anyhow::Result<()> {
+        let child = spawn(
+            run, spec, launch, options, generation, 0, 0, input_log, standby,
+        )?;
+        let pid = child.id();
+        self.list.push(Process {
+            spec: spec.clone(),
+            child: Some(child),
+            status: NodeStatusFrame::default(),
+            ended: Totals::default(),
+            since_ns: 0,
+            frame_ns: None,
+        });
+        self.core.add(
+            member_config(spec, launch),
+            pid,
+            generation,
+            standby,
+            Instant::now(),
+        );
+        Ok(())
+    }
+
+    /// Kills process `i` with SIGKILL (its death comes back through the reap). SIGKILL also
+    /// ends a stopped process.
+    pub(super) fn kill(&mut self, i: usize, reason: KillReason) {
+        let pid = self.pid(i);
+        let p = &mut self.list[i];
+        let Some(child) = &mut p.child else { return };
+        // A child not reaped yet keeps its pid: the signal cannot reach another process.
+        tracing::info!(process = %p.spec.name, pid, ?reason, "killing");
+        let _ = child.kill();
     }
 }
 
-#[derive(Clone, Copy, Debug)]
-pub(super) struct PendingRestart {
-    pub(super) since: Instant,
-    /// `since` on CLOCK_MONOTONIC, ns: a real-time frame's stamp is its publication on it.
-    pub(super) since_ns: u64,
-    pub(super) announced: bool,
-    pub(super) frame_tick: Option<u64>,
-    /// The first frame's stamp.
-    pub(super) frame_ns: Option<u64>,
-    /// A standby took over: timed to its first frame, as a failover.
-    pub(super) failover: bool,
+/// What the machine needs of `spec`: its kind, policy and window, its staleness and watchdog
+/// limits (in ticks of wall time, with their slack and grace), how its restart is timed.
+pub(super) fn member_config(spec: &ProcessSpec, launch: &Launch) -> MemberConfig {
+    MemberConfig {
+        name: spec.name.clone(),
+        kind: kind_of(spec.role),
+        policy: spec.restart,
+        window: crate::restart_policy::for_process(spec),
+        stale_limit: TICK * spec.staleness_limit_ticks() as u32 + STALE_SLACK,
+        watchdog_limit: TICK * spec.watchdog_ticks() as u32,
+        startup_grace: STARTUP_GRACE,
+        publishes_potentials: launch.slot(spec).is_some(),
+        has_standby: spec.standby,
+    }
+}
+
+/// What a process of `role` is to the run when it dies.
+fn kind_of(role: Role) -> Kind {
+    match role {
+        Role::Driver => Kind::Driver,
+        Role::Recorder => Kind::Recorder,
+        Role::Foxglove | Role::Bridge => Kind::Observer,
+        Role::Avoid | Role::Compass | Role::Mapnavi | Role::Module | Role::Composer => Kind::Worker,
+    }
+}
+
+/// What a status report's state code says, to the machine.
+pub(super) fn reported(state: u8) -> Reported {
+    match state {
+        s if s < NodeState::Ready.code() => Reported::Starting,
+        s if s == NodeState::Ready.code() => Reported::Ready,
+        s if s == NodeState::Running.code() => Reported::Running,
+        _ => Reported::Ending,
+    }
 }
 
 /// What each process (not the standbys) did over the run.
-pub(super) fn reports_of(processes: &[Process]) -> Vec<ProcessReport> {
-    processes
+pub(super) fn reports_of(children: &Children) -> Vec<ProcessReport> {
+    children
+        .list
         .iter()
-        .filter(|p| !p.standby)
-        .map(|p| {
+        .zip(children.core.members())
+        .filter(|(_, m)| !m.standby())
+        .map(|(p, m)| {
             let totals = p.totals();
             ProcessReport {
                 name: p.spec.name.clone(),
                 role: p.spec.role.as_str().to_owned(),
-                pid: p.pid,
-                restarts: p.restarts,
-                watchdog_restarts: p.watchdog_restarts,
-                failovers: p.failovers,
+                pid: m.pid(),
+                restarts: m.restarts(),
+                watchdog_restarts: m.watchdog_restarts(),
+                failovers: m.failovers(),
                 standby: p.spec.standby,
                 ticks: totals.ticks,
                 deadline_misses: totals.deadline_misses,
@@ -180,8 +233,8 @@ pub(super) fn reports_of(processes: &[Process]) -> Vec<ProcessReport> {
                 loop_allocations: totals
                     .allocations_counted
                     .then_some(totals.loop_allocations),
-                stale_episodes: p.liveness.stale_episodes(),
-                longest_silence_ms: p.liveness.longest_silence().as_secs_f64() * 1e3,
+                stale_episodes: m.liveness().stale_episodes(),
+                longest_silence_ms: m.liveness().longest_silence().as_secs_f64() * 1e3,
             }
         })
         .collect()
@@ -272,7 +325,7 @@ pub(super) fn spawn(
     start_unix_ns: u64,
     input_log: Option<std::os::fd::RawFd>,
     standby: bool,
-) -> anyhow::Result<Process> {
+) -> anyhow::Result<Child> {
     let exe = std::env::current_exe().context("finding the pfnav binary")?;
     let args = node_args(
         run,
@@ -333,66 +386,7 @@ pub(super) fn spawn(
         .spawn()
         .with_context(|| format!("starting process {:?}", spec.name))?;
     tracing::info!(process = %spec.name, pid = child.id(), generation, standby, "started");
-    Ok(Process::started(
-        spec,
-        child.id(),
-        Some(child),
-        generation,
-        Instant::now(),
-    ))
-}
-
-impl Process {
-    /// The record of generation `generation` of `spec`, started at `now` as `pid` (its `child`,
-    /// while it is not reaped).
-    pub(super) fn started(
-        spec: &ProcessSpec,
-        pid: u32,
-        child: Option<Child>,
-        generation: u32,
-        now: Instant,
-    ) -> Self {
-        Self {
-            spec: spec.clone(),
-            pid,
-            child,
-            generation,
-            restarts: 0,
-            watchdog_restarts: 0,
-            status: NodeStatusFrame::default(),
-            ended: Totals::default(),
-            recent_restarts: crate::restart_policy::for_process(spec),
-            pending: None,
-            killed: None,
-            restart_due: None,
-            reply_to: None,
-            liveness: Liveness::started(now),
-            standby: false,
-            failovers: 0,
-        }
-    }
-}
-
-/// Kills `p` with SIGKILL (it is reaped by [`reap`](super::restart::reap), which restarts it)
-/// and starts timing its restart. SIGKILL also ends a stopped process.
-pub(super) fn kill(p: &mut Process, reason: KillReason, now: Instant) {
-    let Some(child) = &mut p.child else { return };
-    // A child not reaped yet keeps its pid: the signal cannot reach another process.
-    tracing::info!(process = %p.spec.name, pid = p.pid, ?reason, "killing");
-    let _ = child.kill();
-    p.killed = Some(reason);
-    if p.standby {
-        // A standby's restart is nobody's outage: not timed.
-        return;
-    }
-    p.pending = Some(PendingRestart {
-        since: now,
-        since_ns: ipc::monotonic_ns(),
-        announced: false,
-        frame_tick: None,
-        frame_ns: None,
-        failover: false,
-    });
+    Ok(child)
 }
 
 /// Sends `signal` to a child that has not been reaped (so its pid is still its own).
@@ -432,7 +426,5 @@ pub(super) fn stop_all(processes: &mut [Process]) {
             }
         }
         p.child = None;
-        p.killed = None;
-        p.restart_due = None;
     }
 }

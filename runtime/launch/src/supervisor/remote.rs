@@ -1,9 +1,11 @@
 //! The modules of other hosts, as the robot's supervisor hears of them through the bridges:
 //! their status reports, and what its summary says of each ([`RemoteReport`]).
 
+use super::process::reported;
 use crate::launch::{Launch, ProcessSpec};
-use frames::{NodeState, NodeStatusFrame};
-use std::time::{Duration, Instant};
+use ::supervisor::remote::RemoteHeard;
+use frames::NodeStatusFrame;
+use std::time::Instant;
 
 /// A module of another host, as the robot's supervisor hears of it: its status reports,
 /// through the bridges.
@@ -14,9 +16,7 @@ pub(super) struct RemoteProcess {
     role: u8,
     module: u8,
     status: Option<NodeStatusFrame>,
-    last_heard: Option<Instant>,
-    longest_silence: Duration,
-    reports: u64,
+    heard: RemoteHeard,
 }
 
 impl RemoteProcess {
@@ -27,9 +27,7 @@ impl RemoteProcess {
             role: spec.role.code(),
             module: launch.slot(spec)?,
             status: None,
-            last_heard: None,
-            longest_silence: Duration::ZERO,
-            reports: 0,
+            heard: RemoteHeard::default(),
         })
     }
 
@@ -39,20 +37,12 @@ impl RemoteProcess {
     }
 
     pub(super) fn take(&mut self, status: &NodeStatusFrame, now: Instant) {
-        if let Some(last) = self.last_heard {
-            self.longest_silence = self
-                .longest_silence
-                .max(now.saturating_duration_since(last));
-        }
         self.status = Some(*status);
-        self.last_heard = Some(now);
-        self.reports += 1;
+        self.heard.heard(now, reported(status.state));
     }
 
     pub(super) fn is_ready(&self) -> bool {
-        self.status.is_some_and(|s| {
-            s.state == NodeState::Ready.code() || s.state == NodeState::Running.code()
-        })
+        self.heard.is_ready()
     }
 
     pub(super) fn report(&self) -> RemoteReport {
@@ -67,8 +57,8 @@ impl RemoteProcess {
             },
             ticks: status.ticks,
             faults: status.faults,
-            reports: self.reports,
-            longest_silence_ms: self.longest_silence.as_secs_f64() * 1e3,
+            reports: self.heard.reports(),
+            longest_silence_ms: self.heard.longest_silence().as_secs_f64() * 1e3,
         }
     }
 }

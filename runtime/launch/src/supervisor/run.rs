@@ -2,16 +2,17 @@
 //! (here and on the other hosts), the end (the recorder's last ticks, stopping every process),
 //! and the run's log and files.
 
-use super::follow::{Outcome, follow, next_wait, take_status, watch};
+use super::follow::{Outcome, follow, take_status};
 use super::options::SuperviseOptions;
 use super::ports::{Ports, publish_mission};
-use super::process::{Process, last_words, log_fd, reports_of, spawn, stop_all};
+use super::process::{Children, last_words, log_fd, reports_of, stop_all};
 use super::remote::{RemoteProcess, RemoteReport};
 use super::report::{HostEnd, HostRun, ROBOT_SILENCE, RestartFigures, SupervisedRun};
-use super::restart::{Supervision, reap, start_due};
+use super::restart::{Supervision, carry_out, reap};
 use crate::launch::Launch;
 use crate::node::Mode;
 use crate::role::Role;
+use ::supervisor::machine::{Action, Config, End, Input, Pace, Part};
 use anyhow::{Context, bail};
 use frames::{NodeState, NoticeKind, RunNoticeFrame};
 use ipc::{IpcNode, RunId, Topic, WaitOutcome, topics};
@@ -77,15 +78,21 @@ pub(super) fn supervise_part(
     let notices = node.subscriber(topics::NOTICES)?;
     let sensors = node.subscriber(topics::SENSORS)?;
     let waiter = node.waiter(&[Topic::Status, Topic::Notices, Topic::RestartRequests])?;
-    let mut processes = Vec::new();
+    let mut children = Children::new(Config {
+        pace: pace_of(options.mode),
+        part: Part::Host {
+            robot_silence: ROBOT_SILENCE,
+        },
+        chaos: Vec::new(),
+    });
     let ended_by = (|| -> anyhow::Result<HostEnd> {
         for spec in &launch.processes_on(Some(host)) {
-            processes.push(spawn(run, spec, launch, options, 0, 0, 0, None, false)?);
+            children.start_first(run, spec, launch, options, 0, None, false)?;
         }
-        wait_ready(&mut processes, &ports, &waiter)?;
+        wait_ready(&mut children, &ports, &waiter)?;
         tracing::debug!("every process of this host is ready");
         if options.progress {
-            let names: Vec<&str> = processes.iter().map(|p| p.spec.name.as_str()).collect();
+            let names: Vec<&str> = children.list.iter().map(|p| p.spec.name.as_str()).collect();
             eprintln!(
                 "pfnav: host {host}: {} ready; following the robot's run",
                 names.join(", ")
@@ -103,35 +110,42 @@ pub(super) fn supervise_part(
             notices: 0,
             input_logs: &[],
         };
-        let mut robot_heard: Option<Instant> = None;
-        let mut tick = 0;
         loop {
             if let WaitOutcome::TerminationRequested =
-                waiter.wait(next_wait(&processes, Instant::now()))?
+                waiter.wait(children.core.next_wait(Instant::now()))?
             {
                 return Ok(HostEnd::Interrupted);
             }
             let now = Instant::now();
             let mut ended = false;
             notices.drain(|notice| ended |= notice.kind == NoticeKind::End.code());
-            if ended {
+            if ended
+                && children
+                    .on(Input::RunEndAnnounced, now)
+                    .contains(&Action::EndRun(End::RunEnded))
+            {
                 return Ok(HostEnd::RunEnded);
             }
             if let Some(sensor) = sensors.latest() {
-                robot_heard = Some(now);
-                tick = sensor.header.tick;
+                children.on(
+                    Input::RobotHeard {
+                        tick: sensor.header.tick,
+                    },
+                    now,
+                );
             }
-            if robot_heard.is_some_and(|heard| now.duration_since(heard) > ROBOT_SILENCE) {
+            take_status(&mut children, &ports, now);
+            reap(&mut children, &ports, &mut ctx, now)?;
+            // The robot's silence, the watchdog, the starts due.
+            let tick = children.core.tick();
+            let turn = children.on(Input::Tick { tick }, now);
+            if carry_out(&mut children, &ports, &mut ctx, &turn)? == Some(End::RobotSilent) {
                 return Ok(HostEnd::RobotSilent);
             }
-            take_status(&mut processes, &ports, now);
-            watch(&mut processes, now, options.progress);
-            reap(&mut processes, &ports, &mut ctx, now)?;
-            start_due(&mut processes, &ports, &mut ctx, tick)?;
         }
     })();
-    stop_all(&mut processes);
-    take_status(&mut processes, &ports, Instant::now());
+    stop_all(&mut children.list);
+    take_status(&mut children, &ports, Instant::now());
     drop(ports);
     drop(notices);
     drop(sensors);
@@ -141,15 +155,15 @@ pub(super) fn supervise_part(
     if options.progress {
         eprintln!("pfnav: host {host}: its part ended: {ended_by:?}");
     }
-    let processes = reports_of(&processes);
+    let members = children.core.members();
     Ok(HostRun {
         host: host.to_owned(),
         run_id: run.to_string(),
         wall_s: started.elapsed().as_secs_f64(),
         ended_by,
-        restarts: processes.iter().map(|p| p.restarts).sum(),
-        watchdog_restarts: processes.iter().map(|p| p.watchdog_restarts).sum(),
-        processes,
+        restarts: members.iter().map(|m| m.restarts()).sum(),
+        watchdog_restarts: members.iter().map(|m| m.watchdog_restarts()).sum(),
+        processes: reports_of(&children),
     })
 }
 
@@ -207,19 +221,27 @@ pub(super) fn supervise_run(
                 .with_context(|| format!("creating the input log of {:?}", p.name))
         })
         .collect::<anyhow::Result<Vec<_>>>()?;
-    let mut processes = Vec::new();
+    let mut children = Children::new(Config {
+        pace: pace_of(options.mode),
+        part: Part::Robot {
+            max_steps: scenario.max_steps,
+        },
+        chaos: options
+            .chaos
+            .iter()
+            .map(|c| (c.name.clone(), c.every_ticks))
+            .collect(),
+    });
     let outcome = (|| -> anyhow::Result<(Outcome, Vec<f64>, Vec<f64>)> {
         for spec in &local {
             let log = log_fd(&input_logs, &spec.name);
-            processes.push(spawn(run, spec, launch, options, 0, 0, 0, log, false)?);
+            children.start_first(run, spec, launch, options, 0, log, false)?;
             if spec.standby {
-                let mut standby = spawn(run, spec, launch, options, 1, 0, 0, log, true)?;
-                standby.standby = true;
-                processes.push(standby);
+                children.start_first(run, spec, launch, options, 1, log, true)?;
             }
         }
-        wait_ready(&mut processes, &ports, &waiter)?;
-        wait_elsewhere(&mut processes, &ports, &waiter, options)?;
+        wait_ready(&mut children, &ports, &waiter)?;
+        wait_elsewhere(&mut children, &ports, &waiter, options)?;
         tracing::debug!("every process is ready: go");
         let start_ns = ipc::monotonic_ns() + REALTIME_LEAD_NS;
         // The wall clock of tick 0, for restarted observers (the first ones take the go's).
@@ -241,7 +263,7 @@ pub(super) fn supervise_run(
             input_logs: &input_logs,
         };
         let outcome = follow(
-            &mut processes,
+            &mut children,
             &ports,
             &waiter,
             &watchful,
@@ -261,13 +283,13 @@ pub(super) fn supervise_run(
         end.header.tick = steps.saturating_sub(1);
         ports.notice(end, &mut ctx.notices);
         if options.record.is_some() {
-            wait_for_recorder(run, &mut processes, &ports, options.progress)?;
+            wait_for_recorder(run, &mut children, &ports, options.progress)?;
         }
         Ok((outcome, ctx.restart_ms, ctx.failover_ms))
     })();
-    stop_all(&mut processes);
+    stop_all(&mut children.list);
     // Their last reports (sent as they exited) carry the final counters.
-    take_status(&mut processes, &ports, Instant::now());
+    take_status(&mut children, &ports, Instant::now());
     let elsewhere: Vec<RemoteReport> = ports
         .elsewhere
         .borrow()
@@ -301,7 +323,8 @@ pub(super) fn supervise_run(
         trajectory_hash: frames::TrajectoryHash::from(pose.trajectory_hash).to_string(),
         events: outcome.events,
     };
-    let reports = reports_of(&processes);
+    let reports = reports_of(&children);
+    let members = children.core.members();
     Ok(SupervisedRun {
         summary,
         mode: match options.mode {
@@ -311,8 +334,8 @@ pub(super) fn supervise_run(
         run_id: run.to_string(),
         wall_s: started.elapsed().as_secs_f64(),
         mode_checks: outcome.mode_checks,
-        restarts: processes.iter().map(|p| p.restarts).sum(),
-        watchdog_restarts: processes.iter().map(|p| p.watchdog_restarts).sum(),
+        restarts: members.iter().map(|m| m.restarts()).sum(),
+        watchdog_restarts: members.iter().map(|m| m.watchdog_restarts()).sum(),
         fail_safe_ticks: reports.iter().map(|r| r.fail_safe_ticks).sum(),
         stale_processes: reports
             .iter()
@@ -322,11 +345,19 @@ pub(super) fn supervise_run(
         processes: reports,
         unsafe_commands: pose.unsafe_commands,
         restart_ms: RestartFigures::of(&restart_ms),
-        failovers: processes.iter().map(|p| p.failovers).sum(),
+        failovers: members.iter().map(|m| m.failovers()).sum(),
         failover_ms: RestartFigures::of(&failover_ms),
         ended_by: outcome.ended_by,
         elsewhere,
     })
+}
+
+/// How the run is paced, to the machine.
+fn pace_of(mode: Mode) -> Pace {
+    match mode {
+        Mode::Lockstep => Pace::Lockstep,
+        Mode::Realtime => Pace::Realtime,
+    }
 }
 
 /// The steps a run took: to the goal's tick included, else to the last pose's tick.
@@ -343,13 +374,19 @@ fn steps_of(outcome: &Outcome) -> u64 {
 /// running meanwhile (the mission has ended: the robot stands). An error when it failed.
 fn wait_for_recorder(
     run: &RunId,
-    processes: &mut [Process],
+    children: &mut Children,
     ports: &Ports,
     progress: bool,
 ) -> anyhow::Result<()> {
-    let Some(p) = processes.iter_mut().find(|p| p.spec.role == Role::Recorder) else {
+    let Some(i) = children
+        .list
+        .iter()
+        .position(|p| p.spec.role == Role::Recorder)
+    else {
         return Ok(());
     };
+    let pid = children.pid(i);
+    let p = &mut children.list[i];
     let deadline = Instant::now() + RECORDER_END_GRACE;
     while let Some(child) = &mut p.child {
         if let Some(exit) = child.try_wait()? {
@@ -357,7 +394,7 @@ fn wait_for_recorder(
             if !exit.success() {
                 bail!(
                     "the recorder (pid {}) ended: {exit}: the record could not be finished{}",
-                    p.pid,
+                    pid,
                     last_words(run, &p.spec.name)
                 );
             }
@@ -380,8 +417,10 @@ fn wait_for_recorder(
 }
 
 /// Fails if a process has exited (it is reaped).
-fn check_alive(processes: &mut [Process]) -> anyhow::Result<()> {
-    for p in processes.iter_mut() {
+fn check_alive(children: &mut Children) -> anyhow::Result<()> {
+    for i in 0..children.list.len() {
+        let pid = children.pid(i);
+        let p = &mut children.list[i];
         if let Some(child) = &mut p.child
             && let Some(exit) = child.try_wait()?
         {
@@ -389,30 +428,27 @@ fn check_alive(processes: &mut [Process]) -> anyhow::Result<()> {
             bail!(
                 "process {:?} (pid {}) ended: {exit}; the run cannot go on without it",
                 p.spec.name,
-                p.pid
+                pid
             );
         }
     }
     Ok(())
 }
 
-fn wait_ready(
-    processes: &mut [Process],
-    ports: &Ports,
-    waiter: &ipc::Waiter,
-) -> anyhow::Result<()> {
+fn wait_ready(children: &mut Children, ports: &Ports, waiter: &ipc::Waiter) -> anyhow::Result<()> {
     let deadline = Instant::now() + READY_TIMEOUT;
     loop {
-        take_status(processes, ports, Instant::now());
-        if processes
-            .iter()
-            .all(|p| p.status.state == NodeState::Ready.code() && p.status.pid == p.pid)
-        {
+        take_status(children, ports, Instant::now());
+        if (0..children.list.len()).all(|i| {
+            let status = &children.list[i].status;
+            status.state == NodeState::Ready.code() && status.pid == children.pid(i)
+        }) {
             return Ok(());
         }
-        check_alive(processes)?;
+        check_alive(children)?;
         if Instant::now() > deadline {
-            let late: Vec<&str> = processes
+            let late: Vec<&str> = children
+                .list
                 .iter()
                 .filter(|p| p.status.state != NodeState::Ready.code())
                 .map(|p| p.spec.name.as_str())
@@ -433,7 +469,7 @@ const ELSEWHERE_READY_TIMEOUT: Duration = Duration::from_secs(120);
 /// status comes through the bridges), so that the run starts with every module, as on one
 /// machine. Meanwhile this host's processes' reports are taken as usual.
 fn wait_elsewhere(
-    processes: &mut [Process],
+    children: &mut Children,
     ports: &Ports,
     waiter: &ipc::Waiter,
     options: &SuperviseOptions,
@@ -463,12 +499,12 @@ fn wait_elsewhere(
         // The mission, for the bridge to send on (a subscriber that joined after it was
         // published gets it once the publisher updates its connections).
         let _ = ports.control.update_connections();
-        take_status(processes, ports, Instant::now());
+        take_status(children, ports, Instant::now());
         let late = waiting();
         if late.is_empty() {
             return Ok(());
         }
-        check_alive(processes)?;
+        check_alive(children)?;
         if Instant::now() > deadline {
             bail!(
                 "the modules of the other hosts did not report ready within {} s: {} (is each \

@@ -1,26 +1,102 @@
-//! Tests of the supervisor's shell: process arguments, restart scheduling and `--chaos` checks.
+//! Tests of the supervisor's shell: process arguments, what the machine makes of a launch
+//! entry's restart settings, the messages of a run's end, and `--chaos` checks.
 
-use super::follow::{LOOP_PERIOD, REAP_POLL, next_wait};
-use super::process::{Process, Start, node_args};
-use super::restart::schedule_restart;
+use super::process::{Start, member_config, node_args};
+use super::restart::{death_message, exit_of};
 use super::{Chaos, DEFAULT_LOCKSTEP_SPIN_US, SuperviseOptions, check_chaos};
 use crate::launch::{Launch, ProcessSpec};
 use crate::node::{Mode, NodeArgs};
 use crate::role::Role;
 use ::supervisor::KillReason;
+use ::supervisor::machine::{
+    Action, Config, End, Input, LOOP_PERIOD, Pace, Part, REAP_POLL, Supervisor,
+};
 use ipc::RunId;
 use mission::engine::RunMethod;
 use std::process::ExitStatus;
 use std::time::{Duration, Instant};
 
-/// A record of the built-in launch's process `name` with no child, as the supervisor
-/// keeps it once the child is reaped, under `settings` added to its launch entry.
-fn reaped(name: &str, settings: &str) -> Process {
+/// The built-in launch's process `name` under `settings` added to its launch entry, the only
+/// process of a machine (index 0, pid 1), started at `now`.
+fn machine_of(name: &str, settings: &str, now: Instant) -> (Supervisor, ProcessSpec) {
     let entry = format!("name = \"{name}\"\n");
     let text = include_str!("../../default.toml").replace(&entry, &format!("{entry}{settings}\n"));
     let launch = Launch::parse_named(&text, "test.toml").unwrap();
-    let spec = launch.process.into_iter().find(|p| p.name == name).unwrap();
-    Process::started(&spec, 1, None, 0, Instant::now())
+    let spec = launch
+        .process
+        .iter()
+        .find(|p| p.name == name)
+        .unwrap()
+        .clone();
+    machine_with(&spec, &launch, now)
+}
+
+fn machine_with(spec: &ProcessSpec, launch: &Launch, now: Instant) -> (Supervisor, ProcessSpec) {
+    let mut machine = Supervisor::new(Config {
+        pace: Pace::Lockstep,
+        part: Part::Robot { max_steps: 1_000 },
+        chaos: Vec::new(),
+    });
+    machine.add(member_config(spec, launch), 1, 0, false, now);
+    (machine, spec.clone())
+}
+
+/// Process 0 ended (`exit`, killed for `reason` if the machine killed it) at `at`; its
+/// restart, when due, is carried out at once: the actions of its death.
+fn dies(
+    machine: &mut Supervisor,
+    exit: ExitStatus,
+    reason: Option<KillReason>,
+    at: Instant,
+) -> Vec<Action> {
+    let mut out = Vec::new();
+    match reason {
+        Some(KillReason::Operator) => machine.on(
+            Input::RestartRequested {
+                name: &machine.member(0).config().name.clone(),
+                request_id: 1,
+            },
+            at,
+            &mut out,
+        ),
+        Some(_) => {
+            machine.on(
+                Input::Tick { tick: 0 },
+                at + Duration::from_secs(3_600),
+                &mut out,
+            );
+            assert!(
+                machine.member(0).killed().is_some(),
+                "the watchdog kills it"
+            );
+        }
+        None => {}
+    }
+    out.clear();
+    machine.on(
+        Input::Exited {
+            member: 0,
+            exit: exit_of(exit),
+        },
+        at,
+        &mut out,
+    );
+    out
+}
+
+/// Starts process 0's next generation, as due at `at`.
+fn restarted(machine: &mut Supervisor, at: Instant) {
+    let mut out = Vec::new();
+    machine.on(Input::Tick { tick: 0 }, at, &mut out);
+    assert!(matches!(out[0], Action::Start { member: 0, .. }), "{out:?}");
+    machine.on(Input::Started { member: 0, pid: 2 }, at, &mut out);
+}
+
+fn the_end(actions: &[Action]) -> Option<End> {
+    actions.iter().find_map(|a| match a {
+        Action::EndRun(end) => Some(*end),
+        _ => None,
+    })
 }
 
 fn killed_by_sigkill() -> ExitStatus {
@@ -98,78 +174,148 @@ fn each_process_is_given_the_runs_and_its_roles_arguments() {
 
 #[test]
 fn a_backoff_is_a_due_time_the_event_loop_does_not_wait_for() {
-    let mut p = reaped("compass", "backoff_ms = 60000\nmax_restarts = 3");
     let now = Instant::now();
-    schedule_restart(&mut p, killed_by_sigkill(), Some(KillReason::Chaos), now).unwrap();
-    assert_eq!(p.restart_due, Some(now + Duration::from_secs(60)));
-    assert!(p.pending.is_some());
+    let (mut machine, _) = machine_of("compass", "backoff_ms = 60000\nmax_restarts = 3", now);
+    let out = dies(
+        &mut machine,
+        killed_by_sigkill(),
+        Some(KillReason::Watchdog),
+        now,
+    );
+    assert_eq!(the_end(&out), None);
+    assert_eq!(
+        machine.member(0).restart_due(),
+        Some(now + Duration::from_secs(60))
+    );
+    assert!(machine.member(0).restarting().is_some());
     // The loop still looks every LOOP_PERIOD (watchdog, events, signals) meanwhile ...
-    let mut processes = [p];
-    assert_eq!(next_wait(&processes, now), LOOP_PERIOD);
+    assert_eq!(machine.next_wait(now), LOOP_PERIOD);
     // ... and not at all once the restart is due.
-    let due = processes[0].restart_due.unwrap();
-    assert_eq!(next_wait(&processes, due), Duration::ZERO);
+    let due = machine.member(0).restart_due().unwrap();
+    assert_eq!(machine.next_wait(due), Duration::ZERO);
     // A killed child not reaped yet is looked at again within REAP_POLL.
-    processes[0].killed = Some(KillReason::Watchdog);
-    assert_eq!(next_wait(&processes, now), REAP_POLL);
+    restarted(&mut machine, due);
+    let mut out = Vec::new();
+    machine.on(
+        Input::RestartRequested {
+            name: "compass",
+            request_id: 2,
+        },
+        due,
+        &mut out,
+    );
+    assert_eq!(machine.member(0).killed(), Some(KillReason::Operator));
+    assert_eq!(machine.next_wait(due), REAP_POLL);
 }
 
 #[test]
 fn a_process_dying_too_often_ends_the_run_and_the_bridge_stays_down() {
-    let mut p = reaped("mapnavi", "max_restarts = 2\nwindow_s = 10");
     let now = Instant::now();
+    let (mut machine, spec) = machine_of("mapnavi", "max_restarts = 2\nwindow_s = 10", now);
     for i in 0..2 {
-        p.restart_due = None;
         let died = now + Duration::from_secs(i);
-        schedule_restart(&mut p, killed_by_sigkill(), Some(KillReason::Chaos), died).unwrap();
-        assert_eq!(p.restart_due, Some(died), "restart {i}: default backoff 0");
+        let out = dies(&mut machine, killed_by_sigkill(), None, died);
+        assert_eq!(the_end(&out), None);
+        assert_eq!(
+            machine.member(0).restart_due(),
+            Some(died),
+            "restart {i}: default backoff 0"
+        );
+        restarted(&mut machine, died);
     }
     let died = now + Duration::from_secs(2);
-    let message = schedule_restart(&mut p, killed_by_sigkill(), Some(KillReason::Chaos), died)
-        .unwrap_err()
-        .to_string();
+    let out = dies(&mut machine, killed_by_sigkill(), None, died);
+    let Some(End::Died { cause, reason, .. }) = the_end(&out) else {
+        panic!("the run goes on: {out:?}")
+    };
     assert_eq!(
-        message,
+        death_message(&spec, 2, cause, reason, killed_by_sigkill()),
         "process \"mapnavi\" died 3 times within 10 s: giving up"
     );
     // The bridge serves viewers only: past its limit it stays down and the run goes on.
-    let mut bridge = reaped("composer", "");
-    bridge.spec.name = "bridge".to_owned();
-    bridge.spec.role = Role::Foxglove;
-    bridge.spec.max_restarts = 1;
-    bridge.recent_restarts = crate::restart_policy::for_process(&bridge.spec);
-    schedule_restart(&mut bridge, killed_by_sigkill(), None, now).unwrap();
-    assert_eq!(bridge.restart_due, Some(now));
-    bridge.restart_due = None;
-    schedule_restart(&mut bridge, killed_by_sigkill(), None, now).unwrap();
-    assert_eq!(bridge.restart_due, None);
+    let launch = Launch::builtin();
+    let mut bridge = ProcessSpec::new("bridge", Role::Foxglove);
+    bridge.max_restarts = 1;
+    let (mut machine, _) = machine_with(&bridge, &launch, now);
+    dies(&mut machine, killed_by_sigkill(), None, now);
+    assert_eq!(machine.member(0).restart_due(), Some(now));
+    restarted(&mut machine, now);
+    let out = dies(&mut machine, killed_by_sigkill(), None, now);
+    assert!(out.contains(&Action::StayDown {
+        member: 0,
+        deaths: 2
+    }));
+    assert_eq!(machine.member(0).restart_due(), None);
     assert!(
-        bridge.pending.is_none(),
+        machine.member(0).restarting().is_none(),
         "no restart under way: it stays down"
     );
     // Asked for by hand, a restart is at once and outside the window's count.
-    let mut p = reaped("mapnavi", "max_restarts = 1\nwindow_s = 10");
+    let (mut machine, _) = machine_of("mapnavi", "max_restarts = 1\nwindow_s = 10", now);
     for _ in 0..3 {
-        schedule_restart(&mut p, killed_by_sigkill(), Some(KillReason::Operator), now).unwrap();
-        assert_eq!(p.restart_due, Some(now));
+        let out = dies(
+            &mut machine,
+            killed_by_sigkill(),
+            Some(KillReason::Operator),
+            now,
+        );
+        assert_eq!(the_end(&out), None);
+        assert_eq!(machine.member(0).restart_due(), Some(now));
+        restarted(&mut machine, now);
     }
-    assert_eq!(p.recent_restarts.recent_restarts(), 0);
+    assert_eq!(machine.member(0).config().window.recent_restarts(), 0);
 }
 
 #[test]
 fn a_process_whose_policy_is_never_ends_the_run_when_it_exits() {
     use std::os::unix::process::ExitStatusExt;
-    let mut p = reaped("compass", "restart = \"never\"");
-    let message = schedule_restart(&mut p, ExitStatus::from_raw(0), None, Instant::now())
-        .unwrap_err()
-        .to_string();
+    let now = Instant::now();
+    let (mut machine, spec) = machine_of("compass", "restart = \"never\"", now);
+    let out = dies(&mut machine, ExitStatus::from_raw(0), None, now);
+    let Some(End::Died { cause, reason, .. }) = the_end(&out) else {
+        panic!("the run goes on: {out:?}")
+    };
+    let message = death_message(&spec, 1, cause, reason, ExitStatus::from_raw(0));
     assert!(message.contains("its restart policy is Never"), "{message}");
     // On failure: a clean exit is not restarted, a crash is.
-    let mut p = reaped("compass", "restart = \"on-failure\"");
-    assert!(schedule_restart(&mut p, ExitStatus::from_raw(0), None, Instant::now()).is_err());
-    let mut p = reaped("compass", "restart = \"on-failure\"");
-    schedule_restart(&mut p, ExitStatus::from_raw(1 << 8), None, Instant::now()).unwrap();
-    assert!(p.restart_due.is_some());
+    let (mut machine, _) = machine_of("compass", "restart = \"on-failure\"", now);
+    assert!(the_end(&dies(&mut machine, ExitStatus::from_raw(0), None, now)).is_some());
+    let (mut machine, _) = machine_of("compass", "restart = \"on-failure\"", now);
+    assert!(the_end(&dies(&mut machine, ExitStatus::from_raw(1 << 8), None, now)).is_none());
+    assert!(machine.member(0).restart_due().is_some());
+}
+
+#[test]
+fn the_run_ends_with_a_message_naming_who_died_and_why() {
+    let spec = |role| ProcessSpec::new("p", role);
+    let sigkill = killed_by_sigkill();
+    let driver = death_message(
+        &spec(Role::Driver),
+        7,
+        ::supervisor::EndCause::DriverDied,
+        Some(KillReason::Watchdog),
+        sigkill,
+    );
+    assert!(
+        driver.starts_with("the driver (pid 7) was killed: it published nothing for more than"),
+        "{driver}"
+    );
+    assert!(
+        driver.ends_with("It is the robot: the run ends here"),
+        "{driver}"
+    );
+    let recorder = death_message(
+        &spec(Role::Recorder),
+        8,
+        ::supervisor::EndCause::RecorderFailed,
+        None,
+        sigkill,
+    );
+    assert!(
+        recorder.starts_with("the recorder (pid 8) ended: ")
+            && recorder.ends_with(": the record cannot be written; the run ends here"),
+        "{recorder}"
+    );
 }
 
 #[test]

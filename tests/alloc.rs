@@ -1,41 +1,37 @@
-//! Zero allocations per tick in the process roles' loops, counted inside the
+//! Zero allocations in the process roles' loops, counted inside the
 //! real processes (the `pfnav-system` binary's counting global allocator) and reported in their
 //! status frames, which the supervisor sums into its process reports (`loop_ticks`,
 //! `loop_allocations`). A recorded lockstep run, so that every role of the built-in launch runs.
 //!
-//! The driver's, the modules' and the composer's ticks allocate nothing (publish: `ipc::PooledRc`;
-//! waits: `ipc::Waiter`'s own epoll, `ipc::AnswerListener`). Each is allowed a bounded number of
-//! allocations in a whole run, not per tick: an iceoryx2 port connects to a peer that appeared
-//! after it (the recorder, which starts after the modules and subscribes to their status) at its
-//! next send or receive, which allocates (about 44 for one connection, 0-4 for a port's
-//! bookkeeping as peers come and go: measured over runs of `small`). The recorder too: it makes
-//! every tick into the same record and encodes it in buffers it keeps
-//! (`RecordWriter::write_entry`); it allocates for a mission event's path and while its buffers
-//! grow, and it hears the status of every process, so on a loaded machine, where its loop may
-//! begin before some of them have first reported, it pays several connections in its loop
-//! (248 once in CI, 25-65 usually), and two for each mission event it writes.
+//! The driver's, the modules', the composer's and the recorder's loops allocate nothing at all:
+//! publish through `ipc::PooledRc`, waits in `ipc::Waiter`'s own epoll and `ipc::AnswerListener`,
+//! the recorder's buffers (its queues, its event path, its tick record) at their full size
+//! before its loop or kept from entry to entry. iceoryx2 allocates when a port connects to a peer
+//! that appeared after it (about 44 allocations for one connection); every role connects its
+//! ports before its first tick, after the go, which the supervisor sends once every process has
+//! opened its ports, so no connection is made in a run without restarts (a restart's are, and
+//! `pfnav bench --only allocations` reports them apart).
 //!
-//! The bound does not grow with the ticks, so the run must be long beside it: `corridor`'s
-//! drawing, every mission state of its route, but the route driven out to its last landmark and
-//! back, twice (about 12,000 ticks, a second or two in lockstep). Every process's count must
-//! cover most of them (the recorder's: the ticks in its record), so that an allocation every
-//! [`TICKS_PER_ALLOCATION`] ticks, or more often, in any of the loops fails the test.
+//! What is left comes at the run's end, after the goal: a peer that leaves (the recorder once it
+//! has written the end entry, the others as the supervisor stops them) makes iceoryx2 0.10's
+//! notifiers of the processes still ticking build a `Vec` to update their connections (one per
+//! notifier that had a listener of the peer: the composer's composed ticks, a module's frame
+//! and answers). Measured: 0-2 in a module, 0-4 in the composer (more under load, when more
+//! peers leave while it still ticks); the test allows [`DEPARTURE_ALLOCATIONS`] in any process.
+//!
+//! The run must be long, so that any allocation left in a loop shows: `corridor`'s drawing,
+//! every mission state of its route, but the route driven out to its last landmark and back,
+//! twice (about 12,000 ticks, a second or two in lockstep), with every mission event the route
+//! has. Every process's count must cover most of the run's ticks (the recorder's: the ticks in
+//! its record).
 
 use super::run_json;
 use serde_json::Value;
 
-/// Allocations a process may make in a whole run for its ports' connections to peers that come
-/// later (the recorder here, or, for the recorder, the processes it hears the status of): a
-/// bound that does not grow with the ticks, about eight connections.
-const CONNECTION_ALLOCATIONS: u64 = 400;
-
-/// Allocations the recorder may make for each mission event it writes (its path, its entry):
-/// 2 measured, counted twice.
-const EVENT_ALLOCATIONS: u64 = 4;
-
-/// The sparsest allocation in a loop that the test must still see: the ticks each count covers
-/// are at least this many times the allocations the process is allowed.
-const TICKS_PER_ALLOCATION: u64 = 10;
+/// Allocations a process may make at the run's end, as peers leave (see above): two for each of
+/// the five other processes of the run that may leave before it. A loop that allocated once a
+/// tick would show thousands, a connection made in the loop about 44.
+const DEPARTURE_ALLOCATIONS: u64 = 2 * 5;
 
 /// The processes of a recorded run of the built-in launch, each of which counts its loop's
 /// allocations.
@@ -100,30 +96,27 @@ fn the_driver_modules_composer_and_recorder_loops_allocate_nothing_per_tick() {
     let mut written: Vec<u64> = recorded.ticks().map(|t| t.tick).collect();
     written.dedup();
     let written = written.len() as u64;
+    assert!(events > 10, "the run raised only {events} mission events");
     for p in processes {
         let name = p["name"].as_str().unwrap();
         let allocations = count(p, "loop_allocations")
             .unwrap_or_else(|| panic!("{name} did not count its allocations: {p}"));
-        let (ticks, allowed) = if name == "recorder" {
-            (written, CONNECTION_ALLOCATIONS + EVENT_ALLOCATIONS * events)
+        let ticks = if name == "recorder" {
+            written
         } else {
             // Every tick of the run but the first was counted, but the last report may lag a
             // heartbeat (100 ms) behind the end, up to about a thousand ticks of a lockstep
             // run.
-            (count(p, "loop_ticks").unwrap(), CONNECTION_ALLOCATIONS)
+            count(p, "loop_ticks").unwrap()
         };
         assert!(
             ticks > steps / 2,
             "{name}: only {ticks} of {steps} ticks counted"
         );
         assert!(
-            ticks >= TICKS_PER_ALLOCATION * allowed,
-            "{name}: {ticks} counted ticks are too few to tell an allocation every \
-             {TICKS_PER_ALLOCATION} ticks from the {allowed} allowed"
-        );
-        assert!(
-            allocations <= allowed,
-            "{name}: {allocations} allocations over {ticks} ticks (at most {allowed} allowed)"
+            allocations <= DEPARTURE_ALLOCATIONS,
+            "{name}: {allocations} allocations over {ticks} ticks (at most \
+             {DEPARTURE_ALLOCATIONS} allowed, as peers leave at the end)"
         );
     }
     std::fs::remove_dir_all(&dir).unwrap();

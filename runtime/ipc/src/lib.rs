@@ -81,8 +81,8 @@ pub use names::{EVENT_SUFFIX, SERVICE_PREFIX, ServiceKind, Topic, service_name};
 pub use node::IpcNode;
 pub use pooled_rc::PooledRc;
 pub use port::{
-    COMPOSED_QOS, PublishStamps, Publisher, QOS, Qos, RECORDED_QOS, RECORDER_BUFFER, Subscriber,
-    answers_service_name, open_data_service, open_event_service, qos_of,
+    COMPOSED_QOS, Connect, PublishStamps, Publisher, QOS, Qos, RECORDED_QOS, RECORDER_BUFFER,
+    Subscriber, answers_service_name, connect_all, open_data_service, open_event_service, qos_of,
 };
 pub use root_dir::{
     FALLBACK_PARENT, LEGACY_FALLBACK_PARENT, ROOT_IN_RUNTIME_DIR, effective_uid,

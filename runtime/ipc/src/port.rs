@@ -200,6 +200,37 @@ pub(crate) fn open_listener(
         })
 }
 
+/// A port whose connections to its peers can be brought up to date without sending or
+/// receiving: [`Publisher`] and [`Subscriber`]. iceoryx2 connects a port to a peer that appeared
+/// after it at the port's next send, receive or update, and that allocates (about 44 allocations
+/// for one connection); a loop that must not allocate connects every port before its first
+/// tick, once every peer is known to be there ([`connect_all`]).
+pub trait Connect {
+    /// Connects to the peers that appeared since the last update and lets go of those gone.
+    fn update_connections(&self) -> Result<(), ConnectionFailure>;
+}
+
+impl<T: Frame> Connect for Publisher<T> {
+    fn update_connections(&self) -> Result<(), ConnectionFailure> {
+        Publisher::update_connections(self)
+    }
+}
+
+impl<T: Frame> Connect for Subscriber<T> {
+    fn update_connections(&self) -> Result<(), ConnectionFailure> {
+        Subscriber::update_connections(self)
+    }
+}
+
+/// Brings every port of `ports` up to date with its peers ([`Connect`]); how many failed (a
+/// port that failed connects again at its next send or receive).
+pub fn connect_all(ports: &[&dyn Connect]) -> usize {
+    ports
+        .iter()
+        .filter(|port| port.update_connections().is_err())
+        .count()
+}
+
 /// When each step of a [`Publisher::publish_stamped`] ended, CLOCK_MONOTONIC ns.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct PublishStamps {

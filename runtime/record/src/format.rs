@@ -2,7 +2,9 @@
 //! [`super`]); the synchronous [`RecordWriter`] and the errors of reading and writing.
 
 use super::entry::Entry;
-use super::wire::{EndRecord, RecordEntry, RecordHeader, TickRecord};
+use super::wire::{
+    EndRecord, MissionEventRecord, RecordEntry, RecordHeader, TickRecord, TickSpares,
+};
 use serde::{Deserialize, Serialize};
 use std::io::Write;
 
@@ -61,7 +63,20 @@ struct EncodeBuffers {
     frame: Vec<u8>,
 }
 
+/// The size a writer's encode buffers start at: more than the largest tick entry (every module
+/// slot's frame at every direction, 8 × 2 × 64 values of 8 bytes, and the sensors), so that a
+/// writer's first entries allocate nothing either.
+const WRITER_BUFFER_BYTES: usize = 16 * 1024;
+
 impl EncodeBuffers {
+    /// Buffers of [`WRITER_BUFFER_BYTES`] each.
+    fn for_writer() -> Self {
+        Self {
+            body: vec![0; WRITER_BUFFER_BYTES],
+            frame: vec![0; WRITER_BUFFER_BYTES],
+        }
+    }
+
     /// The bytes of one frame holding `value` (see [`encode_frame`]). [`decode_frame`] refuses
     /// a frame that is not the canonical encoding of its `Sealed`, so a record written this way
     /// and read back checks that `SealedRef` encodes as `Sealed` does.
@@ -315,6 +330,10 @@ pub struct RecordWriter<W: Write> {
     /// The record every tick entry is made into ([`RecordWriter::write_entry`]), its vectors'
     /// memory kept from tick to tick.
     tick_record: Option<Box<TickRecord>>,
+    /// The vectors the tick record has no use for at a tick, kept for a later one.
+    tick_spares: TickSpares,
+    /// The path every event entry is made into, its memory kept from event to event.
+    event_path: Vec<u8>,
 }
 
 impl<W: Write> RecordWriter<W> {
@@ -328,8 +347,11 @@ impl<W: Write> RecordWriter<W> {
             out,
             entries: 0,
             bytes: (PREAMBLE_BYTES + header_frame.len()) as u64,
-            buffers: EncodeBuffers::default(),
-            tick_record: None,
+            buffers: EncodeBuffers::for_writer(),
+            // Made now, at its full size: the first tick written allocates nothing either.
+            tick_record: Some(Box::new(TickRecord::empty())),
+            tick_spares: TickSpares::full(),
+            event_path: Vec::with_capacity(frames::MAX_PATH),
         })
     }
 
@@ -340,8 +362,11 @@ impl<W: Write> RecordWriter<W> {
             out,
             entries: 0,
             bytes,
-            buffers: EncodeBuffers::default(),
-            tick_record: None,
+            buffers: EncodeBuffers::for_writer(),
+            // Made now, at its full size: the first tick written allocates nothing either.
+            tick_record: Some(Box::new(TickRecord::empty())),
+            tick_spares: TickSpares::full(),
+            event_path: Vec::with_capacity(frames::MAX_PATH),
         }
     }
 
@@ -361,16 +386,26 @@ impl<W: Write> RecordWriter<W> {
     /// memory kept), so that a recording loop allocates nothing per tick once its buffers have
     /// grown to the largest tick.
     pub fn write_entry(&mut self, entry: &Entry) -> Result<(), RecordError> {
-        let Entry::Tick(tick) = entry else {
-            return self.write(&RecordEntry::from_entry(entry));
-        };
-        let record = match self.tick_record.take() {
-            Some(mut record) => {
-                record.refill(tick);
-                record
+        let tick = match entry {
+            Entry::Tick(tick) => tick,
+            Entry::Event(event) => {
+                let mut path = std::mem::take(&mut self.event_path);
+                path.clear();
+                path.extend(event.path().iter().map(|id| id.0));
+                let record = RecordEntry::Event(MissionEventRecord::of(event, path));
+                let written = self.write(&record);
+                if let RecordEntry::Event(record) = record {
+                    self.event_path = record.path;
+                }
+                return written;
             }
-            None => Box::new(TickRecord::from(tick)),
+            _ => return self.write(&RecordEntry::from_entry(entry)),
         };
+        let mut record = self
+            .tick_record
+            .take()
+            .unwrap_or_else(|| Box::new(TickRecord::empty()));
+        record.refill_keeping(tick, &mut self.tick_spares);
         let record = RecordEntry::Tick(record);
         let written = self.write(&record);
         if let RecordEntry::Tick(record) = record {

@@ -90,5 +90,5 @@ pub use wire::{
     ActiveSetRecord, CommandRecord, ComposerRecord, DeadlineMissRecord, DefuzzRecord, DropRecord,
     EndRecord, FrameRecord, LandmarkRecord, MeanRecord, MethodRecord, MissionEventRecord,
     ObstacleRecord, PolicyRecord, PoseRecord, RecordEntry, RecordHeader, RecordMode, RestartRecord,
-    ScenarioSourceRecord, SceneRecord, SensorRecord, TickRecord, WallRecord,
+    ScenarioSourceRecord, SceneRecord, SensorRecord, TickRecord, TickSpares, WallRecord,
 };

@@ -1030,6 +1030,13 @@ fn a_refilled_tick_record_is_the_record_made_afresh() {
         record.refill(tick);
         assert_eq!(record, TickRecord::from(tick), "tick {}", tick.tick);
     }
+    // So is one refilled with spares, from empty: what a tick does not use waits for the next.
+    let mut record = TickRecord::empty();
+    let mut spares = TickSpares::full();
+    for tick in ticks.iter().chain(&ticks) {
+        record.refill_keeping(tick, &mut spares);
+        assert_eq!(record, TickRecord::from(tick), "tick {}", tick.tick);
+    }
 }
 
 #[test]
@@ -1038,7 +1045,7 @@ fn a_writer_writes_each_entry_as_encode_frame_encodes_it_whatever_its_size() {
     // in a later one, and the bytes read back as the entries written.
     let record = small_record();
     let mut entries: Vec<RecordEntry> = record.entries.iter().take(20).cloned().collect();
-    // One entry several times the writer's first buffer (4 KiB), and a small one after it.
+    // One entry several times the writer's first buffer (16 KiB), and a small one after it.
     let mut big = TickRecord::from(&synthetic_tick(7, 3, 32, true));
     for frame in &mut big.frames {
         frame.pf = (0..2_000).map(f64::from).collect();

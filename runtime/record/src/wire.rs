@@ -2,7 +2,7 @@
 //! exported (JSON). The frames are `#[repr(C)]` and not serde; these structs mirror them, keep
 //! only the directions in use, and convert back exactly (the reserved fields are zero).
 
-use super::entry::{Entry, ProcessRole, TickEntry};
+use super::entry::{Entry, EventEntry, ProcessRole, TickEntry};
 use composer::{AngleMean, ComposerConfig, Defuzz, Method, OnStale, StalenessPolicy};
 use frames::{
     ActiveSetFrame, FrameHeader, LandmarkId, LandmarkReading, MAX_DIRECTIONS, MAX_MODULES,
@@ -860,6 +860,20 @@ pub struct MissionEventRecord {
     pub path: Vec<u8>,
 }
 
+impl MissionEventRecord {
+    /// The record of `e`, whose path's codes are `path`.
+    pub(crate) fn of(e: &EventEntry, path: Vec<u8>) -> Self {
+        Self {
+            tick: e.tick,
+            kind: e.kind,
+            landmark: e.landmark.0,
+            from_state: e.from_state,
+            to_state: e.to_state,
+            path,
+        }
+    }
+}
+
 /// A restart of a process.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct RestartRecord {
@@ -911,14 +925,10 @@ impl RecordEntry {
     pub fn from_entry(entry: &Entry) -> Self {
         match entry {
             Entry::Tick(tick) => Self::Tick(Box::new(TickRecord::from(tick))),
-            Entry::Event(e) => Self::Event(MissionEventRecord {
-                tick: e.tick,
-                kind: e.kind,
-                landmark: e.landmark.0,
-                from_state: e.from_state,
-                to_state: e.to_state,
-                path: e.path().iter().map(|id| id.0).collect(),
-            }),
+            Entry::Event(e) => Self::Event(MissionEventRecord::of(
+                e,
+                e.path().iter().map(|id| id.0).collect(),
+            )),
             Entry::Restart(r) => Self::Restart(RestartRecord {
                 tick: r.tick,
                 process: r.process,
@@ -936,7 +946,39 @@ impl RecordEntry {
 
 impl From<&TickEntry> for TickRecord {
     fn from(t: &TickEntry) -> Self {
-        Self::reusing(t, Vec::new(), Vec::new())
+        Self::reusing(t, Vec::new(), Vec::new(), None)
+    }
+}
+
+/// The vectors a [`TickRecord`] refilled by [`TickRecord::refill_keeping`] has no use for at a
+/// tick: frame records (a module slot without a frame) and sensor ranges (a tick without
+/// sensors).
+#[derive(Debug)]
+pub struct TickSpares {
+    frames: Vec<FrameRecord>,
+    ranges: Vec<f64>,
+}
+
+impl TickSpares {
+    /// Spares for the largest tick: a frame record for every module slot and ranges for every
+    /// direction, each at its full size.
+    pub fn full() -> Self {
+        let frame = || FrameRecord {
+            module: 0,
+            header: HeaderRecord::default(),
+            age_ticks: 0,
+            state: 0,
+            event: 0,
+            event_landmark: 0,
+            claims_control: 0,
+            direction_count: 0,
+            pf: Vec::with_capacity(frames::MAX_DIRECTIONS),
+            tf: Vec::with_capacity(frames::MAX_DIRECTIONS),
+        };
+        Self {
+            frames: (0..frames::MAX_MODULES).map(|_| frame()).collect(),
+            ranges: Vec::with_capacity(frames::MAX_DIRECTIONS),
+        }
     }
 }
 
@@ -950,12 +992,50 @@ impl TickRecord {
             .take()
             .map(|sensors| sensors.ranges_cm)
             .unwrap_or_default();
-        *self = Self::reusing(t, frames, ranges);
+        *self = Self::reusing(t, frames, ranges, None);
+    }
+
+    /// A record of no tick, with room for a frame of every module slot, to refill
+    /// ([`TickRecord::refill_keeping`]).
+    pub fn empty() -> Self {
+        Self {
+            tick: 0,
+            now_ns: None,
+            frames: Vec::with_capacity(frames::MAX_MODULES),
+            active: ActiveSetRecord::from(&frames::ActiveSetFrame::default()),
+            command: CommandRecord::from(&frames::MotorCommand::default()),
+            sensors: None,
+            pose: None,
+        }
+    }
+
+    /// [`TickRecord::refill`], but the frames and the ranges a tick has no use for are set aside
+    /// in `spares` instead of freed, and taken back from there by a later tick that has: a
+    /// writer whose spares hold the largest tick's vectors allocates nothing for any tick.
+    pub fn refill_keeping(&mut self, t: &TickEntry, spares: &mut TickSpares) {
+        let mut frames = std::mem::take(&mut self.frames);
+        let needed = t.frames.iter().flatten().count();
+        while frames.len() < needed {
+            let Some(frame) = spares.frames.pop() else {
+                break;
+            };
+            frames.push(frame);
+        }
+        let ranges = match self.sensors.take() {
+            Some(sensors) => sensors.ranges_cm,
+            None => std::mem::take(&mut spares.ranges),
+        };
+        *self = Self::reusing(t, frames, ranges, Some(spares));
     }
 
     /// The record of `t` in `frames` (refilled in place, the memory of each frame's vectors
     /// kept) and with the sensors' ranges in `ranges`.
-    fn reusing(t: &TickEntry, mut frames: Vec<FrameRecord>, ranges: Vec<f64>) -> Self {
+    fn reusing(
+        t: &TickEntry,
+        mut frames: Vec<FrameRecord>,
+        ranges: Vec<f64>,
+        mut spares: Option<&mut TickSpares>,
+    ) -> Self {
         let mut count = 0;
         for frame in t.frames.iter().flatten() {
             if let Some(slot) = frames.get_mut(count) {
@@ -967,17 +1047,26 @@ impl TickRecord {
             }
             count += 1;
         }
-        frames.truncate(count);
+        match spares.as_deref_mut() {
+            Some(spares) => spares.frames.extend(frames.drain(count..)),
+            None => frames.truncate(count),
+        }
+        let sensors = match &t.sensors {
+            Some(sensors) => Some(SensorRecord::reusing(sensors, ranges)),
+            None => {
+                if let Some(spares) = spares {
+                    spares.ranges = ranges;
+                }
+                None
+            }
+        };
         Self {
             tick: t.tick,
             now_ns: t.now_ns,
             frames,
             active: ActiveSetRecord::from(&t.active),
             command: CommandRecord::from(&t.command),
-            sensors: t
-                .sensors
-                .as_ref()
-                .map(|sensors| SensorRecord::reusing(sensors, ranges)),
+            sensors,
             pose: t.pose.as_ref().map(PoseRecord::from),
         }
     }

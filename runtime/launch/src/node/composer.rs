@@ -206,6 +206,15 @@ pub(super) fn run(
     inputs.set = go;
     composer.offer_active_set(&go);
     status.publish(NodeState::Running);
+    let mut ports: Vec<&dyn ipc::Connect> = vec![&inputs.active, &commands, &observed.publisher];
+    ports.extend(
+        inputs
+            .potentials
+            .iter()
+            .map(|(_, p)| p as &dyn ipc::Connect),
+    );
+    super::connect_before_the_first_tick(status, &ports);
+    drop(ports);
     match args.mode {
         Mode::Lockstep => lockstep(
             args,

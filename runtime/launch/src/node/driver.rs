@@ -96,6 +96,19 @@ pub(super) fn run(
         return Ok(());
     };
     status.publish(NodeState::Running);
+    let mut ports: Vec<&dyn ipc::Connect> = vec![
+        &active,
+        &driver.sensors,
+        &driver.pose,
+        &driver.commands,
+        &driver.control_sub,
+        &driver.avoid,
+    ];
+    if let Some((progress, _)) = &driver.recorder {
+        ports.push(progress);
+    }
+    super::connect_before_the_first_tick(status, &ports);
+    drop(ports);
     match args.mode {
         Mode::Lockstep => driver.lockstep(args, scenario.max_steps, status),
         Mode::Realtime => driver.realtime(super::start_ns(args, &go), node, status),

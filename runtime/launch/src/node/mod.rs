@@ -271,6 +271,11 @@ impl Status {
         ipc::monotonic_ns().saturating_sub(self.last_publish_ns) > HEARTBEAT_NS
     }
 
+    /// The status port, to connect before the first tick ([`connect_before_the_first_tick`]).
+    pub(crate) fn port(&self) -> &dyn ipc::Connect {
+        &self.publisher
+    }
+
     /// The counters, to update.
     pub(crate) fn counters(&mut self) -> &mut NodeStatusFrame {
         &mut self.frame
@@ -298,6 +303,19 @@ pub(crate) fn wait_for_go(
             return Ok(None);
         }
         status.heartbeat();
+    }
+}
+
+/// Connects every port of a role to every peer before its first tick, once the peers are known to
+/// be there: the supervisor sends the go (the first active set, which reaches the modules as
+/// the driver's first sensor frame) only once every process of the run has opened its ports and
+/// reported ready, so a port connected now makes no connection, and no allocation, in the loop.
+/// Only a process that opens its ports later (a restarted generation, a tool joining the run)
+/// is connected to in the loop, at its peers' next send or receive.
+pub(crate) fn connect_before_the_first_tick(status: &Status, ports: &[&dyn ipc::Connect]) {
+    let failed = ipc::connect_all(ports) + ipc::connect_all(&[status.port()]);
+    if failed > 0 {
+        tracing::warn!(failed, "ports not connected before the first tick");
     }
 }
 

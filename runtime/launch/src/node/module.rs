@@ -59,6 +59,7 @@ pub(super) fn run(
     let mut sensor = SensorFrame::empty(frames::DirectionGrid::paper(), 0.0);
     // Lockstep: the next sensor frame usually comes within the spin (see `ipc::Spin`).
     let mut spin = args.spin();
+    let mut connected = false;
     loop {
         // A round of the spin reads the topics as a wake-up would.
         let outcome = if spin.again() {
@@ -88,6 +89,14 @@ pub(super) fn run(
         let tick = sensor.header.tick;
         if answered.is_some_and(|done| done >= tick) {
             continue;
+        }
+        if !connected {
+            // A sensor frame comes only after the go: every peer is there.
+            super::connect_before_the_first_tick(
+                status,
+                &[&sensors, &control_sub, &potential, &events],
+            );
+            connected = true;
         }
         if let Some(log) = &mut log {
             // Committed before the step: a tick the standby has is one we stepped or were about

@@ -25,13 +25,17 @@ use record::{
     DeadlineMissEntry, EndRecord, Entry, EventEntry, ProcessRole, RecordEntry, RecordMode,
     RecordWriter, RestartEntry, TickEntry, header_for,
 };
-use std::collections::{BTreeMap, HashSet, VecDeque};
+use std::collections::{HashSet, VecDeque};
 use std::fs::File;
 use std::io::BufWriter;
 use std::time::{Duration, Instant};
 
 /// How many sensor and pose frames wait for their composed tick.
 const JOIN_WINDOW: usize = 2 * ipc::RECORDER_BUFFER;
+
+/// Events and restarts the recorder's sets hold without growing: its loop allocates for them
+/// only past this many in one run.
+const NOTED_CAPACITY: usize = 1024;
 
 /// At the end, how long the recorder waits for the last ticks the supervisor names.
 const END_WAIT: Duration = Duration::from_secs(3);
@@ -58,8 +62,9 @@ struct Written {
     events: HashSet<(Tick, u8, u8)>,
     /// Restarts written: (process, generation).
     restarts: HashSet<(ProcessRole, u32)>,
-    /// Deadline misses counted per process pid (from status reports).
-    misses: BTreeMap<u32, u64>,
+    /// Deadline misses counted per driver pid (from status reports): (pid, misses), in room
+    /// made before the loop (a driver restart ends the run: one or two entries).
+    misses: Vec<(u32, u64)>,
 }
 
 impl Written {
@@ -68,9 +73,9 @@ impl Written {
             newest_command: None,
             newest_tick: None,
             ticks: 0,
-            events: HashSet::new(),
-            restarts: HashSet::new(),
-            misses: BTreeMap::new(),
+            events: HashSet::with_capacity(NOTED_CAPACITY),
+            restarts: HashSet::with_capacity(NOTED_CAPACITY),
+            misses: Vec::with_capacity(NOTED_CAPACITY),
         }
     }
 
@@ -102,6 +107,10 @@ struct Recording {
     poses: VecDeque<PoseFrame>,
     newest_sensors: Option<Tick>,
     latest_pose: PoseFrame,
+    /// The notices and the driver's deadline misses of one drain, in memory kept from drain to
+    /// drain.
+    notices: Vec<RunNoticeFrame>,
+    misses: Vec<(Tick, u64, u64)>,
     progress: Publisher<RecordProgressFrame>,
     /// The end, once the supervisor has told it: (reached goal, steps, collisions, hash).
     end: Option<RunNoticeFrame>,
@@ -178,14 +187,29 @@ pub(super) fn run(
         status.publish(NodeState::Ready);
     }
     status.publish(NodeState::Running);
+    super::connect_before_the_first_tick(
+        status,
+        &[
+            &inputs.composed,
+            &inputs.sensors,
+            &inputs.pose,
+            &inputs.notices,
+            &inputs.status,
+            &active,
+            &progress,
+        ],
+    );
     let mut recording = Recording {
         writer,
         written,
-        pending: VecDeque::new(),
-        sensors: VecDeque::new(),
-        poses: VecDeque::new(),
+        // Every buffer of the loop at its full size now: the loop allocates nothing per tick.
+        pending: VecDeque::with_capacity(JOIN_WINDOW),
+        sensors: VecDeque::with_capacity(JOIN_WINDOW),
+        poses: VecDeque::with_capacity(JOIN_WINDOW),
         newest_sensors: None,
         latest_pose: PoseFrame::default(),
+        notices: Vec::with_capacity(NOTED_CAPACITY),
+        misses: Vec::with_capacity(NOTED_CAPACITY),
         progress,
         end: None,
         path,
@@ -218,25 +242,27 @@ pub(super) fn run(
 impl Recording {
     /// Drains every topic into the pending queues; writes notices at once.
     fn take(&mut self, inputs: &Inputs) -> anyhow::Result<()> {
-        let mut notices = Vec::new();
+        let mut notices = std::mem::take(&mut self.notices);
         inputs.notices.drain(|n| notices.push(*n));
-        for notice in notices {
-            self.notice(&notice)?;
-        }
+        let written = notices.iter().try_for_each(|notice| self.notice(notice));
+        notices.clear();
+        self.notices = notices;
+        written?;
+        // The newest JOIN_WINDOW frames of each, in queues that never grow past it.
         inputs.sensors.drain(|s| {
             self.newest_sensors = Some(s.header.tick);
+            if self.sensors.len() == JOIN_WINDOW {
+                self.sensors.pop_front();
+            }
             self.sensors.push_back(*s);
         });
         inputs.pose.drain(|p| {
             self.latest_pose = *p;
+            if self.poses.len() == JOIN_WINDOW {
+                self.poses.pop_front();
+            }
             self.poses.push_back(*p);
         });
-        while self.sensors.len() > JOIN_WINDOW {
-            self.sensors.pop_front();
-        }
-        while self.poses.len() > JOIN_WINDOW {
-            self.poses.pop_front();
-        }
         let newest = self.written.newest_command;
         inputs.composed.drain(|c| {
             let id = (c.command.header.generation, c.command.header.sequence);
@@ -245,28 +271,38 @@ impl Recording {
                 self.pending.push_back(*c);
             }
         });
-        let mut misses = Vec::new();
+        let mut misses = std::mem::take(&mut self.misses);
         inputs.status.drain(|s| {
             // The driver's real-time misses (the composer's come with its ticks, exactly).
             if s.role == Role::Driver.code() {
-                let seen = self.written.misses.entry(s.pid).or_insert(0);
+                let misses_of = &mut self.written.misses;
+                let index = match misses_of.iter().position(|&(pid, _)| pid == s.pid) {
+                    Some(index) => index,
+                    None => {
+                        misses_of.push((s.pid, 0));
+                        misses_of.len() - 1
+                    }
+                };
+                let seen = &mut misses_of[index].1;
                 if s.deadline_misses > *seen {
                     misses.push((s.header.tick, s.deadline_misses - *seen, s.max_lateness_ns));
                     *seen = s.deadline_misses;
                 }
             }
         });
-        for (tick, count, lateness_ns) in misses {
-            for _ in 0..count {
+        let written = misses.iter().try_for_each(|&(tick, count, lateness_ns)| {
+            (0..count).try_for_each(|_| {
                 self.write(&Entry::DeadlineMiss(DeadlineMissEntry {
                     tick,
                     process: ProcessRole::Driver,
                     lateness_ns,
                     skipped_periods: 0,
-                }))?;
-            }
-        }
-        Ok(())
+                }))
+            })
+        });
+        misses.clear();
+        self.misses = misses;
+        written
     }
 
     fn notice(&mut self, n: &RunNoticeFrame) -> anyhow::Result<()> {

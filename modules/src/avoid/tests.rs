@@ -1264,6 +1264,18 @@ fn a_pass_carries_its_way_and_line_with_the_motors() {
     );
 }
 
+/// What `avoid` reads of `sensors` (its memory updated), with the path distance over
+/// `lookahead_cm`: the inputs of its PF and TF, without a step's transitions.
+fn measure(avoid: &mut Avoid, sensors: &SensorFrame, lookahead_cm: f64) -> (Readings, Distances) {
+    let input = ModuleInput {
+        sensors,
+        control: &ModuleControlFrame::default(),
+    };
+    let readings = Readings::new(&avoid.config, &input, &mut avoid.memory);
+    let distances = avoid.distances(&readings, lookahead_cm);
+    (readings, distances)
+}
+
 #[test]
 fn moving_aside_drives_within_the_same_angle_of_the_front_on_every_grid() {
     let c = AvoidConfig::DEFAULT;
@@ -1291,12 +1303,7 @@ fn moving_aside_drives_within_the_same_angle_of_the_front_on_every_grid() {
             phase: PassPhase::Aside,
         });
         let sensors = moving(n, 1, 0.0, 0.0, open);
-        let input = ModuleInput {
-            sensors: &sensors,
-            control: &ModuleControlFrame::default(),
-        };
-        let readings = Readings::new(&c, &input, &mut avoid.memory);
-        let distances = avoid.distances(&readings, c.lookahead_cm);
+        let (readings, distances) = measure(&mut avoid, &sensors, c.lookahead_cm);
         let mut tf = [0.0; MAX_DIRECTIONS];
         avoid.write_transform(&readings, &distances, &mut tf[..n]);
         for i in 0..n {
@@ -1330,12 +1337,7 @@ fn narrow_after_a_turn_on_the_spot_keeps_shut_what_the_turn_left_behind() {
     let mut avoid = Avoid::new(c);
     avoid.state = State::Narrow;
     let sensors = moving(8, 1, 0.0, 0.0, near);
-    let input = ModuleInput {
-        sensors: &sensors,
-        control: &ModuleControlFrame::default(),
-    };
-    let readings = Readings::new(&c, &input, &mut avoid.memory);
-    let distances = avoid.distances(&readings, c.narrow_lookahead_cm);
+    let (readings, distances) = measure(&mut avoid, &sensors, c.narrow_lookahead_cm);
     assert!(distances.travel[left] > c.narrow_block_cm);
     assert!(distances.travel[left] < c.rotate_exit_front_cm);
     let mut pf = [0.0; 8];
@@ -1348,12 +1350,7 @@ fn narrow_after_a_turn_on_the_spot_keeps_shut_what_the_turn_left_behind() {
     assert!(pf[right] > 0.0, "{pf:?}");
     // Driving through the gap, Narrow steers both ways again.
     let sensors = moving(8, 2, c.pass_min_speed_cm_s, 0.0, near);
-    let input = ModuleInput {
-        sensors: &sensors,
-        control: &ModuleControlFrame::default(),
-    };
-    let readings = Readings::new(&c, &input, &mut avoid.memory);
-    let distances = avoid.distances(&readings, c.narrow_lookahead_cm);
+    let (readings, distances) = measure(&mut avoid, &sensors, c.narrow_lookahead_cm);
     avoid.write_potential(&readings, &distances, &mut pf);
     assert!(pf[left] > 0.0 && pf[right] > 0.0, "{pf:?}");
 }

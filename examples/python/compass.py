@@ -15,7 +15,7 @@ import sys
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 from pfnav import frames as f  # noqa: E402
-from pfnav.node import run_module  # noqa: E402
+from pfnav.node import empty_frame, run_module  # noqa: E402
 
 COMPASS_SLOT = 1
 NO_HEADING, STEERING = 0, 1
@@ -86,13 +86,8 @@ class Compass:
         if control.reset != 0 and self.handled_reset_epoch != control.epoch:
             self.handled_reset_epoch = control.epoch
             self.state = NO_HEADING
-        n = sensors.direction_count
-        if not (4 <= n <= f.MAX_DIRECTIONS and n % 2 == 0):
-            n = 8  # a foreign count: the paper's grid, as SensorFrame::grid
-        frame = f.PotentialFrame()
-        frame.module = COMPASS_SLOT
-        frame.event_landmark = f.LANDMARK_NONE
-        frame.direction_count = n
+        frame = empty_frame(sensors, COMPASS_SLOT)
+        n = frame.direction_count
         spacing = 2.0 * PI / n
         self.state = STEERING if control.epoch > 0 else NO_HEADING
         relative = wrap_angle(control.desired_heading_rad - sensors.compass_rad)

@@ -30,7 +30,7 @@ import sys
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 from pfnav import frames as f  # noqa: E402
-from pfnav.node import run_module  # noqa: E402
+from pfnav.node import empty_frame, run_module  # noqa: E402
 
 FIFTH_SLOT = 3
 OPEN = 1
@@ -59,13 +59,8 @@ class OpenWay:
         return value
 
     def step(self, sensors: f.SensorFrame, control: f.ModuleControlFrame) -> f.PotentialFrame:
-        n = sensors.direction_count
-        if not (4 <= n <= f.MAX_DIRECTIONS and n % 2 == 0):
-            n = 8  # a foreign count: the paper's grid, as SensorFrame::grid
-        frame = f.PotentialFrame()
-        frame.module = FIFTH_SLOT
-        frame.event_landmark = f.LANDMARK_NONE
-        frame.direction_count = n
+        frame = empty_frame(sensors, FIFTH_SLOT)
+        n = frame.direction_count
         spacing = 2.0 * PI / n
         for i in range(n):
             angle = -PI + spacing * i  # the grid's θ_i, clockwise-positive, 0 straight ahead

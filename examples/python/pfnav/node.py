@@ -94,6 +94,19 @@ TOPIC_FRAMES = {
 }
 
 
+def empty_frame(sensors: f.SensorFrame, slot: int) -> f.PotentialFrame:
+    """A module's empty PotentialFrame for `sensors`, on their grid (a foreign direction count
+    reads as the paper's 8, as SensorFrame::grid): PF 0 and TF 0 in every direction."""
+    n = sensors.direction_count
+    if not (4 <= n <= f.MAX_DIRECTIONS and n % 2 == 0):
+        n = 8
+    frame = f.PotentialFrame()
+    frame.module = slot
+    frame.event_landmark = f.LANDMARK_NONE
+    frame.direction_count = n
+    return frame
+
+
 def qos_of(topic: str) -> dict:
     """The QoS of the topic with path `topic` (port.rs: qos_of)."""
     if topic == "composed":

@@ -22,24 +22,18 @@ use state::state_dir;
 const PFNAV: &str = env!("CARGO_BIN_EXE_pfnav-system");
 
 /// A host's own iceoryx2 root: a private temporary `XDG_RUNTIME_DIR`, removed on drop.
-struct HostDir(PathBuf);
+struct HostDir(tempfile::TempDir);
 
 impl HostDir {
     fn new(test: &str, host: &str) -> Self {
-        use std::os::unix::fs::PermissionsExt;
-        // Short: iceoryx2's event sockets live under it, and a socket's path is at most 108
-        // bytes.
-        let dir = Path::new("/tmp").join(format!("pfh{}{test}{host}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
-        std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o700)).unwrap();
-        Self(dir)
+        Self(state::private_dir(
+            Path::new("/tmp"),
+            &format!("pfh{test}{host}"),
+        ))
     }
-}
 
-impl Drop for HostDir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
+    fn path(&self) -> &Path {
+        self.0.path()
     }
 }
 
@@ -107,7 +101,7 @@ fn start(root: &HostDir, host: &str, args: &[&str], launch: &Path) -> ChildGuard
         .arg("--launch")
         .arg(launch)
         .args(["--host", host, "--json"])
-        .env("XDG_RUNTIME_DIR", &root.0)
+        .env("XDG_RUNTIME_DIR", root.path())
         .env("PFNAV_STATE_DIR", state_dir())
         .stdin(Stdio::null())
         .stdout(Stdio::piped())
@@ -157,7 +151,7 @@ fn in_process(args: &[&str]) -> Value {
 fn mission_tick(root: &HostDir, supervisor: u32) -> Option<u64> {
     let output = Command::new(PFNAV)
         .args(["ps", "--json"])
-        .env("XDG_RUNTIME_DIR", &root.0)
+        .env("XDG_RUNTIME_DIR", root.path())
         .env("PFNAV_STATE_DIR", state_dir())
         .stdin(Stdio::null())
         .output()
@@ -179,7 +173,7 @@ fn lockstep_over_two_hosts_gives_the_in_process_trajectory_and_refuses_foreign_f
     let (robot_root, gpu_root) = (HostDir::new("l", "r"), HostDir::new("l", "g"));
     let run = run_name("lockstep");
     let port = free_port();
-    let launch = write_launch(&robot_root.0, &run, port, &["compass", "mapnavi"]);
+    let launch = write_launch(robot_root.path(), &run, port, &["compass", "mapnavi"]);
     let reference = in_process(&["corridor", "--seed", "3"]);
     let args = ["corridor", "--lockstep", "--seed", "3"];
 
@@ -303,7 +297,7 @@ fn lockstep_over_two_hosts_gives_the_in_process_trajectory_and_refuses_foreign_f
 fn a_real_time_run_over_two_hosts_survives_the_loss_of_the_link() {
     let (robot_root, gpu_root) = (HostDir::new("t", "r"), HostDir::new("t", "g"));
     let port = free_port();
-    let launch = write_launch(&robot_root.0, &run_name("realtime"), port, &["mapnavi"]);
+    let launch = write_launch(robot_root.path(), &run_name("realtime"), port, &["mapnavi"]);
     let args = ["small", "--realtime", "--seed", "5"];
     let robot = start(&robot_root, "robot", &args, &launch);
     let gpu = start(&gpu_root, "gpu", &args, &launch);
@@ -373,7 +367,7 @@ fn the_python_compass_on_the_second_host_keeps_the_rust_compass_trajectory() {
     );
     let (robot_root, gpu_root) = (HostDir::new("p", "r"), HostDir::new("p", "g"));
     let port = free_port();
-    let launch = write_launch(&robot_root.0, &run_name("python"), port, &[]);
+    let launch = write_launch(robot_root.path(), &run_name("python"), port, &[]);
     let text = std::fs::read_to_string(&launch).unwrap().replace(
         "name = \"compass\"\nrole = \"compass\"\n",
         &format!(

@@ -24,21 +24,21 @@ const PROCESSES: [&str; 6] = [
 ];
 
 /// A state directory of this test's own, removed on drop.
-struct StateDir(PathBuf);
+struct StateDir(tempfile::TempDir);
 
 impl StateDir {
     fn new(name: &str) -> Self {
-        let dir = std::env::temp_dir().join(format!("pfnav-logs-{name}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
-        Self(dir)
+        Self(super::state::private_dir(
+            &std::env::temp_dir(),
+            &format!("pfnav-logs-{name}-"),
+        ))
     }
 
     fn command(&self, args: &[&str], rust_log: Option<&str>) -> Command {
         let mut command = Command::new(PFNAV);
         command
             .args(args)
-            .env("PFNAV_STATE_DIR", &self.0)
+            .env("PFNAV_STATE_DIR", self.0.path())
             .env("XDG_RUNTIME_DIR", super::state::runtime_dir())
             .env_remove("RUST_LOG")
             .stdin(Stdio::null())
@@ -60,13 +60,7 @@ impl StateDir {
     }
 
     fn run_dir(&self, run_id: &str) -> PathBuf {
-        self.0.join("runs").join(run_id)
-    }
-}
-
-impl Drop for StateDir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
+        self.0.path().join("runs").join(run_id)
     }
 }
 
@@ -118,7 +112,7 @@ fn every_process_of_a_lockstep_run_logs_to_its_own_private_file() {
     let run_id = lockstep_run(&state, &[], None);
     let dir = state.run_dir(&run_id);
     assert_eq!(mode(&dir), 0o700, "{}", dir.display());
-    assert_eq!(mode(&state.0.join("runs")), 0o700);
+    assert_eq!(mode(&state.0.path().join("runs")), 0o700);
     for process in PROCESSES {
         let path = dir.join(format!("{process}.log"));
         assert_eq!(mode(&path), 0o600, "{}", path.display());

@@ -9,31 +9,19 @@
 use super::{ChildGuard, collision_free_real_time_run, pfnav, run_json, shm_files_of, wait_until};
 use crate::procs::{self, NodeProcess};
 use serde_json::Value;
-use std::path::PathBuf;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 /// A directory of this test's own, removed on drop.
-struct TempDir(PathBuf);
-
-impl TempDir {
-    fn new(name: &str) -> Self {
-        let dir = std::env::temp_dir().join(format!("pfnav-{name}-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        Self(dir)
-    }
-
-    fn write(&self, file: &str, text: &str) -> String {
-        let path = self.0.join(file);
-        std::fs::write(&path, text).unwrap();
-        path.to_str().unwrap().to_owned()
-    }
+fn scratch(name: &str) -> tempfile::TempDir {
+    crate::state::private_dir(&std::env::temp_dir(), &format!("pfnav-{name}-"))
 }
 
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
+/// Writes `text` to `dir/file` and gives the path.
+fn write(dir: &tempfile::TempDir, file: &str, text: &str) -> String {
+    let path = dir.path().join(file);
+    std::fs::write(&path, text).unwrap();
+    path.to_str().unwrap().to_owned()
 }
 
 /// The built-in launch with `settings` added to process `name`'s entry.
@@ -113,7 +101,7 @@ fn finish(guard: ChildGuard, timeout: Duration) -> (Option<i32>, Value) {
 
 #[test]
 fn launches_that_are_not_safe_by_construction_are_refused_with_file_and_line() {
-    let dir = TempDir::new("unsafe-launch");
+    let dir = scratch("unsafe-launch");
     let builtin = include_str!("../runtime/launch/default.toml");
     let no_avoid: String = builtin
         .split_inclusive("[[process]]")
@@ -136,25 +124,26 @@ fn launches_that_are_not_safe_by_construction_are_refused_with_file_and_line() {
         + 1;
     let cases = [
         (
-            dir.write("no-avoid.toml", &no_avoid),
+            write(&dir, "no-avoid.toml", &no_avoid),
             "no-avoid.toml: no process has role avoid".to_owned(),
         ),
         (
-            dir.write("two-drivers.toml", &two_drivers),
+            write(&dir, "two-drivers.toml", &two_drivers),
             format!(
                 "two-drivers.toml:{second_driver_line}: process \"driver2\": a second driver: a \
                  run has exactly one driver"
             ),
         ),
         (
-            dir.write(
+            write(
+                &dir,
                 "avoid-drops.toml",
                 &launch_with("avoid", "on_stale = \"drop\"").replace("on_stale = \"stop\"\n", ""),
             ),
             "avoid-drops.toml:".to_owned(),
         ),
         (
-            dir.write("backoff.toml", &backoff),
+            write(&dir, "backoff.toml", &backoff),
             format!(
                 "backoff.toml:{backoff_line}: process \"compass\": backoff_ms = 90000 is more \
                  than 60000"
@@ -192,9 +181,10 @@ fn chaos_naming_no_process_of_the_launch_is_refused_naming_the_known_ones() {
 
 #[test]
 fn a_run_short_of_the_goal_exits_1_in_every_mode() {
-    let dir = TempDir::new("short");
+    let dir = scratch("short");
     let small = include_str!("../mission/map/scenarios/small.toml");
-    let short = dir.write(
+    let short = write(
+        &dir,
         "short.toml",
         &small.replace("max_steps = 1500", "max_steps = 20"),
     );
@@ -216,9 +206,9 @@ const LONGEST_BACKOFF: Duration = Duration::from_secs(60);
 
 #[test]
 fn sigterm_ends_every_child_then_the_supervisor_whatever_backoff_is_pending() {
-    let dir = TempDir::new("backoff");
+    let dir = scratch("backoff");
     let backoff = format!("backoff_ms = {}", LONGEST_BACKOFF.as_millis());
-    let launch = dir.write("backoff.toml", &launch_with("avoid", &backoff));
+    let launch = write(&dir, "backoff.toml", &launch_with("avoid", &backoff));
     let mut guard = pfnav(&["run", "small", "--realtime", "--launch", &launch, "--json"]);
     let supervisor = guard.0.as_ref().unwrap().id();
     let nodes = five_nodes(&guard);

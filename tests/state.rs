@@ -11,7 +11,6 @@ use std::cell::OnceCell;
 use std::os::unix::fs::PermissionsExt;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
-use std::sync::atomic::{AtomicU32, Ordering};
 
 /// The state directory, made on first use.
 pub fn state_dir() -> &'static Path {
@@ -43,7 +42,7 @@ pub fn runtime_dir() -> PathBuf {
     thread_local! {
         static DIR: OnceCell<RuntimeDir> = const { OnceCell::new() };
     }
-    DIR.with(|dir| dir.get_or_init(RuntimeDir::new).0.clone())
+    DIR.with(|dir| dir.get_or_init(RuntimeDir::new).0.path().to_path_buf())
 }
 
 /// The test's iceoryx2 root (inside [`runtime_dir`]).
@@ -74,34 +73,31 @@ fn collect(dir: &Path, prefix: &str, recursive: bool, found: &mut Vec<PathBuf>) 
     }
 }
 
-struct RuntimeDir(PathBuf);
+/// A fresh 0700 directory in `parent` named `prefix` and a few random characters, removed on
+/// drop: every test's scratch and runtime directories. Short names: a directory that serves as
+/// an iceoryx2 root's parent must stay under 30 bytes (its event sockets' paths are at most 108).
+pub fn private_dir(parent: &Path, prefix: &str) -> tempfile::TempDir {
+    tempfile::Builder::new()
+        .prefix(prefix)
+        .rand_bytes(6)
+        .permissions(std::fs::Permissions::from_mode(0o700))
+        .tempdir_in(parent)
+        .unwrap_or_else(|e| panic!("making a directory {prefix}* in {parent:?}: {e}"))
+}
+
+struct RuntimeDir(tempfile::TempDir);
 
 impl RuntimeDir {
     fn new() -> Self {
-        static NEXT: AtomicU32 = AtomicU32::new(0);
-        // Short: a root (this and `/iceoryx2`) longer than 30 bytes is refused, since the run's
-        // event sockets live in it and a socket's path is at most 108 bytes.
-        let dir = PathBuf::from(format!(
-            "/dev/shm/pt{}.{}",
-            std::process::id(),
-            NEXT.fetch_add(1, Ordering::Relaxed)
-        ));
-        std::fs::create_dir(&dir).expect("creating the test's runtime directory");
-        std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o700))
-            .expect("making the test's runtime directory private");
+        let dir = private_dir(Path::new("/dev/shm"), "pt");
         assert_eq!(
-            ipc::root_for(Some(&dir), ipc::effective_uid()),
-            dir.join("iceoryx2"),
+            ipc::root_for(Some(dir.path()), ipc::effective_uid()),
+            dir.path().join("iceoryx2"),
             "pfnav would not use {dir:?} as a runtime directory"
         );
-        remove_at_exit(dir.clone());
+        // A thread-local is not dropped on every path out of a test binary.
+        remove_at_exit(dir.path().to_path_buf());
         Self(dir)
-    }
-}
-
-impl Drop for RuntimeDir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
     }
 }
 

@@ -270,7 +270,7 @@ mod tests {
     }
 
     #[test]
-    fn json_has_exactly_the_issue_sections_with_unmeasured_ones_null() {
+    fn json_has_exactly_the_report_sections_with_unmeasured_ones_null() {
         let json = serde_json::to_value(BenchReport::from_data(&data())).unwrap();
         let keys: Vec<&str> = json
             .as_object()

@@ -16,9 +16,16 @@ static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
 
 /// The system allocator, counting every allocation, zeroed allocation and reallocation.
 ///
-/// ```ignore
+/// ```
 /// #[global_allocator]
 /// static GLOBAL: ipc::CountingAllocator = ipc::CountingAllocator;
+///
+/// fn main() {
+///     let before = ipc::allocation_count().unwrap();
+///     let boxed = std::hint::black_box(Box::new(7_u64));
+///     assert!(ipc::allocation_count().unwrap() > before);
+///     drop(boxed);
+/// }
 /// ```
 #[derive(Clone, Copy, Debug, Default)]
 pub struct CountingAllocator;

@@ -357,29 +357,15 @@ mod tests {
     use super::*;
     use std::os::unix::fs::symlink;
 
-    /// A fresh directory of this test process to build cases in, removed on drop.
-    struct Scratch(PathBuf);
-
-    impl Scratch {
-        /// Short (`/tmp/pr<n><pid>.<k>`), so that a root inside it is within [`MAX_ROOT_LEN`].
-        fn new(name: &str) -> Self {
-            static NEXT: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
-            let dir = std::env::temp_dir().join(format!(
-                "pr{}{}.{}",
-                &name[..1],
-                std::process::id(),
-                NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
-            ));
-            let _ = std::fs::remove_dir_all(&dir);
-            std::fs::create_dir(&dir).unwrap();
-            Self(dir)
-        }
-    }
-
-    impl Drop for Scratch {
-        fn drop(&mut self) {
-            let _ = std::fs::remove_dir_all(&self.0);
-        }
+    /// A fresh directory of this test process to build cases in, removed on drop. Short
+    /// (`/tmp/pr<n>` and six random characters), so that a root inside it is within
+    /// [`MAX_ROOT_LEN`].
+    fn scratch(name: &str) -> tempfile::TempDir {
+        tempfile::Builder::new()
+            .prefix(&format!("pr{}", &name[..1]))
+            .rand_bytes(6)
+            .tempdir()
+            .unwrap()
     }
 
     fn mode_of(path: &Path) -> u32 {
@@ -392,8 +378,8 @@ mod tests {
 
     #[test]
     fn a_missing_root_is_made_0700() {
-        let scratch = Scratch::new("missing");
-        let root = scratch.0.join("iceoryx2");
+        let scratch = scratch("missing");
+        let root = scratch.path().join("iceoryx2");
         ensure_private_dir(&root, effective_uid()).unwrap();
         assert_eq!(mode_of(&root), 0o700);
         // Made again: nothing changes, nothing fails.
@@ -403,31 +389,31 @@ mod tests {
 
     #[test]
     fn a_root_of_ours_that_others_can_read_is_made_0700() {
-        let scratch = Scratch::new("readable");
+        let scratch = scratch("readable");
         for mode in [0o755, 0o750, 0o711, 0o2700] {
-            chmod(&scratch.0, mode);
-            ensure_private_dir(&scratch.0, effective_uid()).unwrap();
-            assert_eq!(mode_of(&scratch.0), 0o700, "from {mode:o}");
+            chmod(scratch.path(), mode);
+            ensure_private_dir(scratch.path(), effective_uid()).unwrap();
+            assert_eq!(mode_of(scratch.path()), 0o700, "from {mode:o}");
         }
     }
 
     #[test]
     fn a_world_or_group_writable_root_is_refused_with_path_owner_and_mode() {
-        let scratch = Scratch::new("writable");
+        let scratch = scratch("writable");
         for (mode, who) in [
             (0o777, "everyone"),
             (0o1777, "everyone"),
             (0o770, "its group"),
         ] {
-            chmod(&scratch.0, mode);
-            let error = ensure_private_dir(&scratch.0, effective_uid()).unwrap_err();
+            chmod(scratch.path(), mode);
+            let error = ensure_private_dir(scratch.path(), effective_uid()).unwrap_err();
             assert!(
                 matches!(error, PrivateRootError::OpenToOthers { mode: m, .. } if m == mode),
                 "{error:?}"
             );
             let message = error.to_string();
             assert!(
-                message.contains(&scratch.0.display().to_string()),
+                message.contains(&scratch.path().display().to_string()),
                 "{message}"
             );
             assert!(message.contains(&format!("{mode:04o}")), "{message}");
@@ -437,19 +423,19 @@ mod tests {
             );
             assert!(message.contains(who), "{message}");
             // Refused, not repaired: the mode is left as it was.
-            assert_eq!(mode_of(&scratch.0), mode);
+            assert_eq!(mode_of(scratch.path()), mode);
         }
     }
 
     #[test]
     fn someone_elses_root_is_refused_with_path_owner_and_mode() {
-        let scratch = Scratch::new("foreign");
-        chmod(&scratch.0, 0o700);
+        let scratch = scratch("foreign");
+        chmod(scratch.path(), 0o700);
         let me = effective_uid();
         // The directory is ours; to the check it is foreign when we claim to be another uid
         // (the system test makes a real one: root's root as seen by nobody).
         let other = if me == 0 { 65534 } else { me + 1 };
-        let error = ensure_private_dir(&scratch.0, other).unwrap_err();
+        let error = ensure_private_dir(scratch.path(), other).unwrap_err();
         match &error {
             PrivateRootError::Foreign {
                 path,
@@ -457,13 +443,16 @@ mod tests {
                 mode,
                 uid,
             } => {
-                assert_eq!((path, *owner, *mode, *uid), (&scratch.0, me, 0o700, other));
+                assert_eq!(
+                    (path, *owner, *mode, *uid),
+                    (&scratch.path().to_path_buf(), me, 0o700, other)
+                );
             }
             other => panic!("{other:?}"),
         }
         let message = error.to_string();
         assert!(
-            message.contains(&scratch.0.display().to_string()),
+            message.contains(&scratch.path().display().to_string()),
             "{message}"
         );
         assert!(
@@ -483,11 +472,11 @@ mod tests {
 
     #[test]
     fn a_symbolic_link_or_a_file_is_refused_never_followed() {
-        let scratch = Scratch::new("link");
-        let target = scratch.0.join("target");
+        let scratch = scratch("link");
+        let target = scratch.path().join("target");
         std::fs::create_dir(&target).unwrap();
         chmod(&target, 0o755);
-        let link = scratch.0.join("iceoryx2");
+        let link = scratch.path().join("iceoryx2");
         symlink(&target, &link).unwrap();
         let error = ensure_private_dir(&link, effective_uid()).unwrap_err();
         assert!(
@@ -504,7 +493,7 @@ mod tests {
         // The link's target was not touched.
         assert_eq!(mode_of(&target), 0o755);
 
-        let file = scratch.0.join("file");
+        let file = scratch.path().join("file");
         std::fs::write(&file, b"").unwrap();
         let error = ensure_private_dir(&file, effective_uid()).unwrap_err();
         assert!(
@@ -522,11 +511,11 @@ mod tests {
     #[test]
     fn the_root_is_in_the_runtime_dir_only_when_that_is_the_users_own() {
         let me = effective_uid();
-        let scratch = Scratch::new("xdg");
-        chmod(&scratch.0, 0o700);
+        let scratch = scratch("xdg");
+        chmod(scratch.path(), 0o700);
         assert_eq!(
-            root_for(Some(&scratch.0), me),
-            scratch.0.join("iceoryx2"),
+            root_for(Some(scratch.path()), me),
+            scratch.path().join("iceoryx2"),
             "the user's own 0700 runtime dir"
         );
         assert_eq!(root_for(None, me), fallback_root(me), "unset");
@@ -536,7 +525,7 @@ mod tests {
         );
         let other = if me == 0 { 65534 } else { me + 1 };
         assert_eq!(
-            root_for(Some(&scratch.0), other),
+            root_for(Some(scratch.path()), other),
             fallback_root(other),
             "someone else's runtime dir"
         );
@@ -546,18 +535,18 @@ mod tests {
             "a relative path"
         );
         assert_eq!(
-            root_for(Some(&scratch.0.join("missing")), me),
+            root_for(Some(&scratch.path().join("missing")), me),
             fallback_root(me),
             "a missing directory"
         );
-        chmod(&scratch.0, 0o777);
+        chmod(scratch.path(), 0o777);
         assert_eq!(
-            root_for(Some(&scratch.0), me),
+            root_for(Some(scratch.path()), me),
             fallback_root(me),
             "a world-writable runtime dir"
         );
-        chmod(&scratch.0, 0o700);
-        let long = scratch.0.join("x".repeat(MAX_ROOT_LEN));
+        chmod(scratch.path(), 0o700);
+        let long = scratch.path().join("x".repeat(MAX_ROOT_LEN));
         std::fs::create_dir(&long).unwrap();
         assert_eq!(root_for(Some(&long), me), fallback_root(me), "too long");
     }

@@ -370,25 +370,16 @@ fn another_signal_does_not_end_a_waiter() {
     remove_and_check(&run);
 }
 
-/// A fresh 0700 directory to serve as a child's `XDG_RUNTIME_DIR`, removed on drop.
-struct RuntimeDir(PathBuf);
-
-impl RuntimeDir {
-    /// Short, as a user's runtime directory is: a root longer than 30 bytes is refused (its
-    /// event sockets' paths would pass the 108 bytes of `sun_path`).
-    fn new(name: &str) -> Self {
-        let dir = std::env::temp_dir().join(format!("px{}{}", &name[..1], std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir(&dir).unwrap();
-        std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o700)).unwrap();
-        Self(dir)
-    }
-}
-
-impl Drop for RuntimeDir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
+/// A fresh 0700 directory to serve as a child's `XDG_RUNTIME_DIR`, removed on drop. Short, as a
+/// user's runtime directory is: a root longer than 30 bytes is refused (its event sockets' paths
+/// would pass the 108 bytes of `sun_path`).
+fn runtime_dir(name: &str) -> tempfile::TempDir {
+    tempfile::Builder::new()
+        .prefix(&format!("px{}", &name[..1]))
+        .rand_bytes(6)
+        .permissions(std::fs::Permissions::from_mode(0o700))
+        .tempdir()
+        .unwrap()
 }
 
 /// Runs the `node` role in run `run` with `XDG_RUNTIME_DIR` = `runtime_dir`.
@@ -412,10 +403,10 @@ fn shm_files_of(run: &RunId) -> Vec<String> {
 }
 
 fn a_node_lives_in_the_users_own_runtime_dir() {
-    let runtime_dir = RuntimeDir::new("own");
-    let root = runtime_dir.0.join("iceoryx2");
+    let runtime_dir = runtime_dir("own");
+    let root = runtime_dir.path().join("iceoryx2");
     let run = RunId::fresh();
-    let output = node_child(&run, &runtime_dir.0);
+    let output = node_child(&run, runtime_dir.path());
     let stdout = String::from_utf8_lossy(&output.stdout);
     assert!(
         output.status.success(),
@@ -444,12 +435,12 @@ fn a_node_lives_in_the_users_own_runtime_dir() {
 }
 
 fn a_node_refuses_a_root_that_is_not_private() {
-    let runtime_dir = RuntimeDir::new("refused");
-    let root = runtime_dir.0.join("iceoryx2");
+    let runtime_dir = runtime_dir("refused");
+    let root = runtime_dir.path().join("iceoryx2");
     std::fs::create_dir(&root).unwrap();
     let refusal = |expected: &[&str]| {
         let run = RunId::fresh();
-        let output = node_child(&run, &runtime_dir.0);
+        let output = node_child(&run, runtime_dir.path());
         let stdout = String::from_utf8_lossy(&output.stdout);
         assert_eq!(output.status.code(), Some(1), "{stdout}");
         assert!(stdout.starts_with("refused: "), "{stdout}");
@@ -475,7 +466,7 @@ fn a_node_refuses_a_root_that_is_not_private() {
         // Without root no foreign directory can be made (the unit tests check the rule with
         // another uid); a symbolic link to a directory of ours is refused all the same.
         std::fs::remove_dir(&root).unwrap();
-        let target = runtime_dir.0.join("elsewhere");
+        let target = runtime_dir.path().join("elsewhere");
         std::fs::create_dir(&target).unwrap();
         std::os::unix::fs::symlink(&target, &root).unwrap();
         refusal(&["symbolic link"]);

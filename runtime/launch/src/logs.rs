@@ -833,30 +833,17 @@ mod tests {
     }
 
     /// A fresh directory under the system's temporary directory, removed on drop.
-    struct TempDir(PathBuf);
-
-    impl TempDir {
-        fn new(name: &str) -> Self {
-            let dir = std::env::temp_dir().join(format!(
-                "pfnav-logs-test-{name}-{}-{}",
-                std::process::id(),
-                ipc::monotonic_ns()
-            ));
-            std::fs::create_dir_all(&dir).unwrap();
-            Self(dir)
-        }
-    }
-
-    impl Drop for TempDir {
-        fn drop(&mut self) {
-            let _ = std::fs::remove_dir_all(&self.0);
-        }
+    fn temp_dir(name: &str) -> tempfile::TempDir {
+        tempfile::Builder::new()
+            .prefix(&format!("pfnav-logs-test-{name}-"))
+            .tempdir()
+            .unwrap()
     }
 
     #[test]
     fn old_run_directories_are_removed_but_the_newest_and_live_ones() {
-        let temp = TempDir::new("prune");
-        let runs = temp.0.join("runs");
+        let temp = temp_dir("prune");
+        let runs = temp.path().join("runs");
         let ids: Vec<String> = (1..=6u64).map(|i| format!("77-{:x}", i * 1000)).collect();
         for id in &ids {
             std::fs::create_dir_all(runs.join(id).join("sub")).unwrap();
@@ -865,10 +852,10 @@ mod tests {
         }
         std::fs::create_dir_all(runs.join("not a run")).unwrap();
         // A link named like the oldest run: neither it nor what it points to is removed.
-        let elsewhere = TempDir::new("prune-elsewhere");
-        std::fs::write(elsewhere.0.join("keep.log"), "x\n").unwrap();
-        std::os::unix::fs::symlink(&elsewhere.0, runs.join("77-1")).unwrap();
-        let checked = CheckedDir::open_state(&temp.0, DirRule::Named)
+        let elsewhere = temp_dir("prune-elsewhere");
+        std::fs::write(elsewhere.path().join("keep.log"), "x\n").unwrap();
+        std::os::unix::fs::symlink(elsewhere.path(), runs.join("77-1")).unwrap();
+        let checked = CheckedDir::open_state(temp.path(), DirRule::Named)
             .unwrap()
             .open_child("runs")
             .unwrap();
@@ -881,7 +868,7 @@ mod tests {
             "only run directories are touched"
         );
         assert!(
-            elsewhere.0.join("keep.log").is_file(),
+            elsewhere.path().join("keep.log").is_file(),
             "no link is followed"
         );
         assert_eq!(prune_runs(&checked, 3, &live), 0);
@@ -913,11 +900,11 @@ mod tests {
 
     #[test]
     fn log_directories_are_0700_and_log_files_0600() {
-        let temp = TempDir::new("modes");
+        let temp = temp_dir("modes");
         // A fresh default state directory: everything is made, 0700 and 0600.
-        let state = temp.0.join("a").join("state");
+        let state = temp.path().join("a").join("state");
         let (runs, dir) = open_run_dirs(&state, DirRule::Private, "1-2").unwrap();
-        for path in [&temp.0.join("a"), &state, &runs.path, &dir.path] {
+        for path in [&temp.path().join("a"), &state, &runs.path, &dir.path] {
             assert_eq!(mode(path), 0o700, "{}", path.display());
         }
         assert_eq!(dir.path, state.join("runs").join("1-2"));
@@ -942,7 +929,7 @@ mod tests {
         );
 
         // The state directory the user named keeps its mode, unless others can write it.
-        let named = temp.0.join("named");
+        let named = temp.path().join("named");
         std::fs::create_dir(&named).unwrap();
         std::fs::set_permissions(&named, std::fs::Permissions::from_mode(0o775)).unwrap();
         let error = format!(
@@ -966,9 +953,9 @@ mod tests {
     /// link's target.
     #[test]
     fn a_foreign_world_writable_state_directory_is_refused() {
-        let temp = TempDir::new("foreign-777");
-        let state = temp.0.join("pfnav-0");
-        let target = temp.0.join("target");
+        let temp = temp_dir("foreign-777");
+        let state = temp.path().join("pfnav-0");
+        let target = temp.path().join("target");
         std::fs::create_dir(&state).unwrap();
         std::fs::create_dir(&target).unwrap();
         std::fs::set_permissions(&state, std::fs::Permissions::from_mode(0o777)).unwrap();
@@ -1006,9 +993,9 @@ mod tests {
     /// The state directory is ours, but its `runs` is a link (to a directory of anyone's).
     #[test]
     fn a_symlinked_runs_directory_is_refused() {
-        let temp = TempDir::new("runs-link");
-        let state = temp.0.join("state");
-        let target = temp.0.join("target");
+        let temp = temp_dir("runs-link");
+        let state = temp.path().join("state");
+        let target = temp.path().join("target");
         std::fs::create_dir(&state).unwrap();
         std::fs::create_dir(&target).unwrap();
         let runs = state.join("runs");
@@ -1053,10 +1040,10 @@ mod tests {
     /// `/tmp/pfnav-0` is a link: to a directory, or to nothing yet (which would be made).
     #[test]
     fn a_symlinked_state_directory_is_refused() {
-        let temp = TempDir::new("state-link");
-        let target = temp.0.join("target");
+        let temp = temp_dir("state-link");
+        let target = temp.path().join("target");
         std::fs::create_dir(&target).unwrap();
-        let state = temp.0.join("pfnav-0");
+        let state = temp.path().join("pfnav-0");
         std::os::unix::fs::symlink(&target, &state).unwrap();
         if can_chown() {
             std::os::unix::fs::lchown(&state, Some(OTHER_UID), Some(OTHER_UID)).unwrap();
@@ -1073,8 +1060,8 @@ mod tests {
             );
         }
         assert!(entries(&target).is_empty(), "nothing is made at the target");
-        let dangling = temp.0.join("pfnav-1");
-        let nowhere = temp.0.join("nowhere");
+        let dangling = temp.path().join("pfnav-1");
+        let nowhere = temp.path().join("nowhere");
         std::os::unix::fs::symlink(&nowhere, &dangling).unwrap();
         let error = format!(
             "{:#}",
@@ -1087,8 +1074,8 @@ mod tests {
     /// `/tmp/pfnav-0` is somebody else's, with a mode that looks private.
     #[test]
     fn a_state_directory_of_another_user_is_refused() {
-        let temp = TempDir::new("foreign");
-        let state = temp.0.join("pfnav-0");
+        let temp = temp_dir("foreign");
+        let state = temp.path().join("pfnav-0");
         std::fs::create_dir(&state).unwrap();
         if !can_chown() {
             // Not root: no directory can be given to another user, so a directory that is
@@ -1122,7 +1109,7 @@ mod tests {
             assert!(entries(&state).is_empty(), "nothing is made in it");
         }
         // A foreign `runs` in a state directory of ours, and a foreign run directory.
-        let ours = temp.0.join("ours");
+        let ours = temp.path().join("ours");
         std::fs::create_dir_all(ours.join("runs").join("1-2")).unwrap();
         give_away(&ours.join("runs").join("1-2"));
         let error = format!(
@@ -1155,14 +1142,14 @@ mod tests {
     /// place of a log file is refused.
     #[test]
     fn log_files_are_made_in_the_checked_directory_whatever_its_path_becomes() {
-        let temp = TempDir::new("swap");
-        let target = temp.0.join("target");
+        let temp = temp_dir("swap");
+        let target = temp.path().join("target");
         std::fs::create_dir(&target).unwrap();
-        let state = temp.0.join("state");
+        let state = temp.path().join("state");
         let run = RunId::new("4242-1").unwrap();
         let (_, dir) = open_run_dirs(&state, DirRule::Private, run.as_str()).unwrap();
         let checked = dir.path.clone();
-        let moved = temp.0.join("moved");
+        let moved = temp.path().join("moved");
         std::fs::rename(&checked, &moved).unwrap();
         std::os::unix::fs::symlink(&target, &checked).unwrap();
         *LIVE_RUN_DIR.lock().unwrap() = Some(LiveRunDir {

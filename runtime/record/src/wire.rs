@@ -1071,3 +1071,6 @@ impl TickRecord {
         }
     }
 }
+
+#[cfg(test)]
+mod mirror_tests;

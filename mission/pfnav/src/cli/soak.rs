@@ -640,11 +640,15 @@ impl Watch {
     }
 }
 
+/// Whether the soak kills processes of `role`: every role the supervisor restarts (the driver
+/// ends the run, a bridge stays down), but those the launch never restarts.
 fn is_killable(role: &str, never_restarted: &[&str]) -> bool {
-    matches!(
-        role,
-        "avoid" | "compass" | "mapnavi" | "module" | "composer" | "recorder" | "foxglove"
-    ) && !never_restarted.contains(&role)
+    use launch::role::Role;
+    let restarted = Role::ALL
+        .into_iter()
+        .find(|r| r.as_str() == role)
+        .is_some_and(|r| !matches!(r, Role::Driver | Role::Bridge));
+    restarted && !never_restarted.contains(&role)
 }
 
 /// The mission's summary, from its JSON.

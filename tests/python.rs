@@ -344,15 +344,15 @@ fn the_python_modules_take_every_flag_a_module_process_is_given() {
 /// config prefix and root, service names, QoS and the frame type of each topic.
 fn python_joining(run: &str, paths: &[String]) -> Value {
     let script = "import json, sys\n\
-        from pfnav import node\n\
+        from pfnav import frames, node\n\
         run, paths = sys.argv[1], sys.argv[2:]\n\
-        potential = [node.topic_path('potential', s) for s in range(8)]\n\
+        potential = [node.topic_path('potential', s) for s in range(frames.MAX_MODULES)]\n\
         print(json.dumps({\n\
             'prefix': node.resource_prefix(run),\n\
             'root': str(node.private_root()),\n\
             'answers': node.answers_service_name(run),\n\
             'potential': [[node.service_name(run, 'potential', s),\n\
-                           node.service_name(run, 'potential', s, event=True)] for s in range(8)],\n\
+                           node.service_name(run, 'potential', s, event=True)] for s in range(frames.MAX_MODULES)],\n\
             'names': {p: [node.service_name(run, p), node.service_name(run, p, event=True)]\n\
                       for p in paths},\n\
             'qos': {p: node.qos_of(p) for p in paths + potential},\n\

@@ -15,7 +15,7 @@ import ctypes
 
 # The capacities of the frames' arrays (runtime/frames).
 MAX_DIRECTIONS = 64
-MAX_MODULES = 8
+MAX_MODULES = 32
 MAX_PATH = 32
 PROCESS_NAME_LEN = 32
 PROCESS_NAMES_LEN = 256
@@ -44,6 +44,30 @@ MODULE_NAMES = [
     "module5",
     "module6",
     "module7",
+    "module8",
+    "module9",
+    "module10",
+    "module11",
+    "module12",
+    "module13",
+    "module14",
+    "module15",
+    "module16",
+    "module17",
+    "module18",
+    "module19",
+    "module20",
+    "module21",
+    "module22",
+    "module23",
+    "module24",
+    "module25",
+    "module26",
+    "module27",
+    "module28",
+    "module29",
+    "module30",
+    "module31",
 ]
 
 
@@ -125,7 +149,7 @@ class MotorCommand(Frame):
 
 
 class ActiveSetFrame(Frame):
-    TYPE_NAME = "pfnav.ActiveSetFrame.v1"
+    TYPE_NAME = "pfnav.ActiveSetFrame.v2"
     _fields_ = [
         ("header", FrameHeader),
         ("modules", ModuleMask),
@@ -232,7 +256,7 @@ class RestartReplyFrame(Frame):
 
 
 class ComposedFrame(Frame):
-    TYPE_NAME = "pfnav.ComposedFrame.v1"
+    TYPE_NAME = "pfnav.ComposedFrame.v2"
     _fields_ = [
         ("header", FrameHeader),
         ("now_ns", u64),

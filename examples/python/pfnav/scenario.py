@@ -1,5 +1,5 @@
 """A module's name and parameters from the run's scenario, by its slot: a built-in module's
-(slots 0-2) are its `[modules.<name>]` section; a module of the user's own (slots 3-7) is the
+(slots 0-2) are its `[modules.<name>]` section; a module of the user's own (slots 3-31) is the
 `[[mission.modules]]` entry with that slot, its parameters that entry's `params` or its
 `[modules.<name>]` section (the scenario gives them in one place).
 

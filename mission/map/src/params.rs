@@ -207,7 +207,7 @@ pub struct ModuleDecl {
     /// Its name: a built-in (`avoid`, `compass`, `mapnavi`) or one a registry knows.
     pub name: String,
     /// Its slot: its bit in the active sets, its topic, and its SA layer (lower slots are
-    /// higher layers). The built-in modules keep theirs (0, 1, 2); others take 3-7.
+    /// higher layers). The built-in modules keep theirs (0, 1, 2); others take 3-31.
     pub slot: ModuleId,
     /// Its own parameters, for a module of the user's own: its `[modules.<name>]` section, or
     /// (the same, inline) `params = { ... }` in its entry; the built-in modules take theirs from
@@ -234,7 +234,7 @@ pub struct ModuleDecl {
 /// name = "mapnavi"
 /// [[mission.modules]]
 /// name = "centring"             # a module a registry knows
-/// slot = 3                      # 3-7; lower slots are higher SA layers
+/// slot = 3                      # 3-31; lower slots are higher SA layers
 /// params = { gain = 0.5 }       # its own parameters, handed to its constructor
 /// [[mission.modules]]
 /// name = "fifth"                # a program of its own (Python, ...): a launch's `command`

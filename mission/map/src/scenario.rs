@@ -1642,9 +1642,9 @@ params = {{ reach_cm = 70, side = \"left\" }}
                  state, so Avoid, the fail-safe module, must be active in it",
             ),
             (
-                format!("{avoid_mapnavi}[[mission.modules]]\nname = \"x\"\nslot = 8\n"),
-                "test.toml: line 14, column 8: mission.modules.slot: slot 8 of module \"x\" is \
-                 not 3 to 7: a run has 8 module slots and 0-2 are the built-in modules'",
+                format!("{avoid_mapnavi}[[mission.modules]]\nname = \"x\"\nslot = 32\n"),
+                "test.toml: line 14, column 8: mission.modules.slot: slot 32 of module \"x\" is \
+                 not 3 to 31: a run has 32 module slots and 0-2 are the built-in modules'",
             ),
             (
                 format!(
@@ -1657,7 +1657,7 @@ params = {{ reach_cm = 70, side = \"left\" }}
             (
                 format!("{avoid_mapnavi}[[mission.modules]]\nname = \"x\"\n"),
                 "test.toml: line 13, column 8: mission.modules.slot: module \"x\" needs a \
-                 `slot`, 3 to 7 (0-2 are the built-in modules')",
+                 `slot`, 3 to 31 (0-2 are the built-in modules')",
             ),
             (
                 "[[mission.modules]]\nname = \"compass\"\nslot = 0\n".to_owned(),

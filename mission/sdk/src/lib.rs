@@ -6,7 +6,7 @@
 //! its program `pfnav` with that registry ([`main_with`]): every subcommand then knows the
 //! module (`run --in-process`, `experiment`, and `node module --slot N`, the module's process
 //! in a process run: the Rust counterpart of the Python kit's `run_module`). A scenario names it
-//! in `[[mission.modules]]` with a slot of 3-7 and its parameters in `[modules.<name>]` (or
+//! in `[[mission.modules]]` with a slot of 3-31 and its parameters in `[modules.<name>]` (or
 //! `params = { ... }`).
 //!
 //! A refused parameter is a [`ParamError`]; the registry adds the scenario file and the line

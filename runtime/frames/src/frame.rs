@@ -9,8 +9,10 @@ use crate::time::Tick;
 use iceoryx2_bb_derive_macros::ZeroCopySend;
 use iceoryx2_bb_elementary_traits::zero_copy_send::ZeroCopySend;
 
-/// How many module slots a frame mask and the gain table can hold.
-pub const MAX_MODULES: usize = 8;
+/// How many module slots a run has: what a frame mask (`u32`, one bit per slot) and the gain
+/// table hold. 32 is the mask's width; the cost of a slot is its frame in [`ComposedFrame`] and
+/// in a record's queued tick (about 1.1 KiB each, used or not).
+pub const MAX_MODULES: usize = 32;
 
 /// Capacity of a landmark path carried in [`ModuleControlFrame`].
 pub const MAX_PATH: usize = 32;
@@ -62,9 +64,12 @@ impl ModuleId {
     /// The three built-in modules, in SA layer order (highest priority first).
     pub const BUILT_IN: [Self; 3] = [Self::AVOID, Self::COMPASS, Self::MAPNAVI];
 
-    /// This module's bit in a module mask.
+    /// This module's bit in a module mask; none (0) for an id past the slots.
     pub const fn bit(self) -> u32 {
-        1 << self.0
+        match 1_u32.checked_shl(self.0 as u32) {
+            Some(bit) => bit,
+            None => 0,
+        }
     }
 
     /// Index into per-module tables.
@@ -77,6 +82,10 @@ impl ModuleId {
     pub fn name(self) -> &'static str {
         const NAMES: [&str; MAX_MODULES] = [
             "avoid", "compass", "mapnavi", "module3", "module4", "module5", "module6", "module7",
+            "module8", "module9", "module10", "module11", "module12", "module13", "module14",
+            "module15", "module16", "module17", "module18", "module19", "module20", "module21",
+            "module22", "module23", "module24", "module25", "module26", "module27", "module28",
+            "module29", "module30", "module31",
         ];
         NAMES.get(self.index()).copied().unwrap_or("module")
     }
@@ -467,7 +476,7 @@ c_struct! {
 }
 
 c_struct! {
-    #[type_name("pfnav.ActiveSetFrame.v1")]
+    #[type_name("pfnav.ActiveSetFrame.v2")]
     /// Which modules the composer takes, from which tick: published by the supervisor. In real
     /// time its `header.stamp_ns` is the run's tick 0 (CLOCK_MONOTONIC), which the driver and the
     /// composer put their tick grids on; 0 in lockstep.
@@ -844,7 +853,7 @@ impl RestartReplyFrame {
 }
 
 c_struct! {
-    #[type_name("pfnav.ComposedFrame.v1")]
+    #[type_name("pfnav.ComposedFrame.v2")]
     /// What the composer composed at one tick, published after the command for observers (the
     /// recorder, the Foxglove bridge): every module frame it held, the active set in force, the
     /// command, F* and G*, and how late it woke. Replay composes the tick again from exactly these

@@ -148,7 +148,7 @@ mod tests {
         for topic in Topic::all() {
             assert_eq!(Topic::from_path(&topic.path()), Some(topic));
         }
-        assert_eq!(Topic::from_path("module/module9/potential"), None);
+        assert_eq!(Topic::from_path("module/module32/potential"), None);
         assert_eq!(Topic::from_path("sensors/"), None);
         assert_eq!(Topic::from_path(""), None);
     }

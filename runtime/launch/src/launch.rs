@@ -110,7 +110,7 @@ pub struct ProcessSpec {
     #[serde(default, rename = "on_stale")]
     pub on_stale_name: Option<OnStaleName>,
     /// Modules that are not built in, or a module of the user's own in a built-in's place: the
-    /// slot (1-7, [`USER_MODULE_SLOTS`]) its frames carry, which the scenario's
+    /// slot (1-31, [`USER_MODULE_SLOTS`]) its frames carry, which the scenario's
     /// `[[mission.modules]]` declares (Compass's 1 and MapNavi's 2 by default, in place of that
     /// built-in process); without a `command`, `pfnav node module --slot N` plays it, built by
     /// the program's registry.
@@ -1247,7 +1247,7 @@ role = \"composer\"
                 format!(
                     "{BASE}[[process]]\nname = \"x\"\nrole = \"module\"\nmodule = 0\ncommand = [\"x\"]\n"
                 ),
-                "test.toml:19: process \"x\": a user module needs `module` = 1 to 7 (slot 0 is \
+                "test.toml:19: process \"x\": a user module needs `module` = 1 to 31 (slot 0 is \
                  Avoid's",
             ),
             (

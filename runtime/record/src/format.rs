@@ -20,9 +20,9 @@ pub const MAGIC: [u8; 8] = *b"PFNAVREC";
 pub const FORMAT_VERSION: u16 = 5;
 
 /// The largest entry frame a reader accepts and a writer writes, bytes (1 MiB). The largest
-/// entry is a tick of [`frames::MAX_DIRECTIONS`] (64) directions and [`frames::MAX_MODULES`] (8)
-/// module frames, each with its PF and TF: 9 KiB (9,144 bytes, `tests/streaming.rs`); every
-/// other entry is smaller. A hundred times that is room for any entry this format has, and a
+/// entry is a tick of [`frames::MAX_DIRECTIONS`] (64) directions and [`frames::MAX_MODULES`] (32)
+/// module frames, each with its PF and TF: 34 KiB (34,537 bytes, `tests/streaming.rs`); every
+/// other entry is smaller. Thirty times that is room for any entry this format has, and a
 /// reader holds at most this much of a file at a time whatever the file holds: a frame without
 /// its end within it is corruption, not an entry.
 pub const MAX_FRAME_BYTES: usize = 1 << 20;

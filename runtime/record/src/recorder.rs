@@ -55,8 +55,10 @@ pub struct Recorder<W: Write + Send + 'static = BufWriter<std::fs::File>> {
 }
 
 impl Recorder {
-    /// Entries the queue holds by default: 256 ticks, 12.8 s of a 50 ms loop (about 2.5 MiB).
-    pub const DEFAULT_CAPACITY: usize = 256;
+    /// Entries the queue holds by default: 128 ticks, 6.4 s of a 50 ms loop that the writer
+    /// may stall for. An entry holds a frame for each of the 32 module slots, used or not
+    /// (35 KiB), so the queue is about 4.4 MiB.
+    pub const DEFAULT_CAPACITY: usize = 128;
 
     /// Creates (or truncates) the record file at `path`, writes its header, and starts the
     /// writer thread with a queue of `capacity` entries.

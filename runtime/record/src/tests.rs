@@ -770,10 +770,11 @@ fn a_composer_loop_recorded_with_push_composed_replays_through_restarts_and_drop
 }
 
 #[test]
-fn a_queued_entry_is_a_fixed_size_that_the_default_queue_holds_in_under_3_mib() {
+fn a_queued_entry_is_a_fixed_size_that_the_default_queue_holds_in_under_5_mib() {
     let entry = std::mem::size_of::<Entry>();
-    assert!(entry < 12 * 1024, "{entry} bytes");
-    assert!(entry * Recorder::DEFAULT_CAPACITY < 3 << 20);
+    // A frame per module slot (1.1 KiB each) and the sensors.
+    assert!(entry < 40 * 1024, "{entry} bytes");
+    assert!(entry * Recorder::DEFAULT_CAPACITY < 5 << 20);
 }
 
 /// A writer that holds every write while it is closed: a writer thread stuck on a slow disk.

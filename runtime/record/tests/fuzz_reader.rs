@@ -108,9 +108,9 @@ fn wild() -> impl Strategy<Value = f64> {
     ]
 }
 
-/// A count that is often beyond the limits (64 directions, 8 modules).
+/// A count that is often beyond the limits (64 directions, 32 modules).
 fn wild_count() -> impl Strategy<Value = u32> {
-    prop::sample::select(vec![0, 1, 2, 7, 8, 63, 64, 65, 1000, u32::MAX])
+    prop::sample::select(vec![0, 1, 2, 7, 8, 31, 32, 33, 63, 64, 65, 1000, u32::MAX])
 }
 
 /// One change to a decoded record.

@@ -321,11 +321,11 @@ fn a_header_larger_than_an_entry_reads_back_and_one_beyond_its_limit_is_not_writ
 }
 
 #[test]
-fn the_largest_tick_is_a_hundredth_of_the_entry_limit_and_a_larger_entry_is_not_written() {
+fn the_largest_tick_is_a_thirtieth_of_the_entry_limit_and_a_larger_entry_is_not_written() {
     let largest = RecordEntry::from_entry(&tick(u64::MAX, MAX_MODULES, MAX_DIRECTIONS));
     let bytes = encode_frame(&largest).unwrap().len();
     assert!(
-        bytes * 100 < MAX_FRAME_BYTES,
+        bytes * 30 < MAX_FRAME_BYTES,
         "the largest tick is {bytes} bytes"
     );
     let mut writer = RecordWriter::new(Vec::new(), &RecordHeader::example()).unwrap();

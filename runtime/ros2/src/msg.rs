@@ -15,6 +15,9 @@ pub trait RosMessage: Serialize {
     const TYPE: &'static str;
     /// The `.msg` definition, followed by each nested type's as `MSG: package/Name` sections.
     const DEFINITION: &'static str;
+    /// Its type hash as ROS 2 Jazzy computes it (RIHS01, from the type's description), which a
+    /// bag's metadata and Jazzy's discovery carry.
+    const TYPE_HASH: &'static str;
 }
 
 /// The name of the robot's frame (REP 105).
@@ -148,6 +151,8 @@ pub struct Twist {
 }
 
 impl RosMessage for Twist {
+    const TYPE_HASH: &'static str =
+        "RIHS01_9c45bf16fe0983d80e3cfe750d6835843d265a9a6c46bd2e609fcddde6fb8d2a";
     const TYPE: &'static str = "geometry_msgs/msg/Twist";
     const DEFINITION: &'static str = concat!(
         "Vector3  linear\nVector3  angular\n",
@@ -206,6 +211,8 @@ pub struct LaserScan {
 }
 
 impl RosMessage for LaserScan {
+    const TYPE_HASH: &'static str =
+        "RIHS01_64c191398013af96509d518dac71d5164f9382553fce5c1f8cca5be7924bd828";
     const TYPE: &'static str = "sensor_msgs/msg/LaserScan";
     const DEFINITION: &'static str = concat!(
         "std_msgs/Header header\n",
@@ -353,6 +360,8 @@ pub struct Odometry {
 }
 
 impl RosMessage for Odometry {
+    const TYPE_HASH: &'static str =
+        "RIHS01_3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0";
     const TYPE: &'static str = "nav_msgs/msg/Odometry";
     const DEFINITION: &'static str = concat!(
         "std_msgs/Header header\nstring child_frame_id\n",
@@ -455,6 +464,8 @@ pub struct TfMessage {
 }
 
 impl RosMessage for TfMessage {
+    const TYPE_HASH: &'static str =
+        "RIHS01_e369d0f05a23ae52508854b66f6aa0437f3449d652e8cbf22d5abe85d020f087";
     const TYPE: &'static str = "tf2_msgs/msg/TFMessage";
     const DEFINITION: &'static str = concat!(
         "geometry_msgs/TransformStamped[] transforms\n",
@@ -511,6 +522,8 @@ pub struct StringMsg {
 }
 
 impl RosMessage for StringMsg {
+    const TYPE_HASH: &'static str =
+        "RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18";
     const TYPE: &'static str = "std_msgs/msg/String";
     const DEFINITION: &'static str = "string data\n";
 }
@@ -548,6 +561,8 @@ impl Log {
 }
 
 impl RosMessage for Log {
+    const TYPE_HASH: &'static str =
+        "RIHS01_e28ce254ca8abc06abf92773b74602cdbf116ed34fbaf294fb9f81da9f318eac";
     const TYPE: &'static str = "rcl_interfaces/msg/Log";
     const DEFINITION: &'static str = concat!(
         "byte DEBUG=10\nbyte INFO=20\nbyte WARN=30\nbyte ERROR=40\nbyte FATAL=50\n",

@@ -78,7 +78,7 @@ enum Command {
     Replay(replay::ReplayArgs),
     /// Summarise a run record: scenario, duration, restarts, switches, deadline misses.
     Inspect(inspect::InspectArgs),
-    /// Export a run record for robotics viewers (MCAP for Foxglove).
+    /// Export a run record for robotics viewers (MCAP for Foxglove) or as a ROS 2 bag.
     Export(export::ExportArgs),
     /// Hot-restart one process (avoid, compass, mapnavi, composer) of a running system, through
     /// its supervisor.

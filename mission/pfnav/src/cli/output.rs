@@ -13,6 +13,10 @@
 //! its target, so the link stays a link. What is not a regular file (`/dev/null`, `/dev/stdout`,
 //! a FIFO) is written in place: it has no old contents to keep, and a rename would replace the
 //! device or pipe itself.
+//!
+//! [`OutputDir`] does the same for a directory of files (a ROS 2 bag): written into a temporary
+//! directory beside it and renamed into place once whole; it refuses a destination that is a
+//! directory with files in it rather than replace or merge into it.
 
 use anyhow::{Context, bail};
 use std::fs::File;
@@ -229,6 +233,127 @@ pub fn write(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
     output.commit()
 }
 
+/// A directory being written (a ROS 2 bag): into a temporary directory beside it, renamed into
+/// its place by [`Self::commit`]; dropped without a commit, the temporary directory and what it
+/// holds are removed and nothing is at the destination. The destination must not exist or be an
+/// empty directory: a directory with files in it is refused, never merged into or replaced.
+#[derive(Debug)]
+pub struct OutputDir {
+    /// The path as given, for messages.
+    path: PathBuf,
+    /// The directory the rename makes: the path, or the existing empty directory it names.
+    target: PathBuf,
+    temp: tempfile::TempDir,
+}
+
+impl OutputDir {
+    /// Starts writing the directory at `path`; `flag` (`--rosbag2`) names it in a refusal.
+    pub fn create(flag: &str, path: &Path) -> anyhow::Result<Self> {
+        let existing = std::fs::metadata(path).ok();
+        let mut old_mode = None;
+        if let Some(metadata) = &existing {
+            if !metadata.is_dir() {
+                bail!(
+                    "refusing to export: {flag} {} exists and is not a directory: give a new \
+                     directory",
+                    path.display()
+                );
+            }
+            let mut entries = std::fs::read_dir(path)
+                .with_context(|| format!("reading directory {}", path.display()))?;
+            if entries.next().is_some() {
+                bail!(
+                    "refusing to export: {flag} {} exists and is not empty: give a new or an \
+                     empty directory",
+                    path.display()
+                );
+            }
+            old_mode = Some(metadata.permissions().mode() & 0o7777);
+        }
+        // An existing (empty) directory: the rename replaces what the path resolves to.
+        let target = match existing {
+            Some(_) => std::fs::canonicalize(path)
+                .with_context(|| format!("resolving {}", path.display()))?,
+            None => path.to_owned(),
+        };
+        let name = target
+            .file_name()
+            .with_context(|| format!("{} names no directory", path.display()))?;
+        let dir = match target.parent() {
+            Some(dir) if !dir.as_os_str().is_empty() => dir,
+            _ => Path::new("."),
+        };
+        let temp = tempfile::Builder::new()
+            .prefix(&format!(".{}.", name.to_string_lossy()))
+            .suffix(".partial")
+            // A new directory's mode, as mkdir(2) makes it: 0777 less the umask.
+            .permissions(std::fs::Permissions::from_mode(0o777))
+            .tempdir_in(dir)
+            .with_context(|| {
+                format!(
+                    "creating a directory in {} to write {}",
+                    dir.display(),
+                    path.display()
+                )
+            })?;
+        if let Some(mode) = old_mode {
+            std::fs::set_permissions(temp.path(), std::fs::Permissions::from_mode(mode))
+                .with_context(|| format!("creating {}", path.display()))?;
+        }
+        Ok(Self {
+            path: path.to_owned(),
+            target,
+            temp,
+        })
+    }
+
+    /// The directory's name (the last part of its path, an existing one's resolved).
+    pub fn name(&self) -> String {
+        self.target
+            .file_name()
+            .map_or_else(String::new, |name| name.to_string_lossy().into_owned())
+    }
+
+    /// Where the file `name` of the directory is written until the commit.
+    pub fn write_path(&self, name: &str) -> PathBuf {
+        self.temp.path().join(name)
+    }
+
+    /// Where the file `name` will be once committed, for messages.
+    pub fn final_path(&self, name: &str) -> PathBuf {
+        self.path.join(name)
+    }
+
+    /// Puts the directory in place of the destination: its files and itself synced, then
+    /// renamed (over the empty directory that was there, if one was).
+    pub fn commit(self) -> anyhow::Result<()> {
+        let writing = || format!("writing {}", self.path.display());
+        for entry in std::fs::read_dir(self.temp.path()).with_context(writing)? {
+            File::open(entry.with_context(writing)?.path())
+                .and_then(|file| file.sync_all())
+                .with_context(writing)?;
+        }
+        File::open(self.temp.path())
+            .and_then(|dir| dir.sync_all())
+            .with_context(writing)?;
+        let temp = self.temp.keep();
+        if let Err(error) = std::fs::rename(&temp, &self.target) {
+            let _ = std::fs::remove_dir_all(&temp);
+            return Err(error).with_context(writing);
+        }
+        if let Some(dir) = self.target.parent()
+            && let Ok(dir) = File::open(if dir.as_os_str().is_empty() {
+                Path::new(".")
+            } else {
+                dir
+            })
+        {
+            let _ = dir.sync_all();
+        }
+        Ok(())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -352,6 +477,55 @@ mod tests {
             .map(|e| e.unwrap().file_name())
             .collect();
         assert_eq!(names, ["out.svg"]);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn an_output_directory_appears_only_when_committed_and_refuses_one_with_files() {
+        let dir = scratch("dir");
+        let bag = dir.join("bag");
+        {
+            let output = OutputDir::create("--rosbag2", &bag).unwrap();
+            std::fs::write(output.write_path("half.mcap"), b"half").unwrap();
+            // Dropped without a commit: a failed export.
+        }
+        let names = |dir: &Path| -> Vec<String> {
+            let mut names: Vec<String> = std::fs::read_dir(dir)
+                .unwrap()
+                .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+                .collect();
+            names.sort();
+            names
+        };
+        assert!(names(&dir).is_empty(), "{:?}", names(&dir));
+        let output = OutputDir::create("--rosbag2", &bag).unwrap();
+        assert_eq!(output.name(), "bag");
+        std::fs::write(output.write_path("bag_0.mcap"), b"whole").unwrap();
+        assert!(!bag.exists());
+        output.commit().unwrap();
+        assert_eq!(names(&bag), ["bag_0.mcap"]);
+        let error = OutputDir::create("--rosbag2", &bag)
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            error,
+            format!(
+                "refusing to export: --rosbag2 {} exists and is not empty: give a new or an \
+                 empty directory",
+                bag.display()
+            )
+        );
+        // An empty directory is replaced by the bag, keeping its mode.
+        let empty = dir.join("empty");
+        std::fs::create_dir(&empty).unwrap();
+        std::fs::set_permissions(&empty, std::fs::Permissions::from_mode(0o750)).unwrap();
+        let output = OutputDir::create("--rosbag2", &empty).unwrap();
+        std::fs::write(output.write_path("metadata.yaml"), b"x").unwrap();
+        output.commit().unwrap();
+        assert_eq!(names(&empty), ["metadata.yaml"]);
+        let mode = std::fs::metadata(&empty).unwrap().permissions().mode() & 0o7777;
+        assert_eq!(mode, 0o750);
+        assert_eq!(names(&dir), ["bag", "empty"]);
         std::fs::remove_dir_all(&dir).unwrap();
     }
 

@@ -221,7 +221,7 @@ fn ps_topic_top_restart_and_stop_watch_and_end_a_real_time_run() {
     );
     assert_eq!(
         type_of("composed").as_deref(),
-        Some("pfnav.ComposedFrame.v1")
+        Some("pfnav.ComposedFrame.v2")
     );
 
     // topic echo: decoded frames, one per line, consecutive ticks of a 20 Hz topic.

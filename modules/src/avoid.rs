@@ -283,9 +283,6 @@ impl Avoid {
             self.rotate_since = tick;
             return;
         }
-        if self.state != State::Narrow {
-            self.narrow_after_turn = None;
-        }
         let mut avoid_pf = [0.0; MAX_DIRECTIONS];
         self.avoid_potential(grid, distances, &mut avoid_pf[..n]);
         // Nothing ahead attracts: every direction of the front half is forbidden or restrained.
@@ -353,6 +350,11 @@ impl Behaviour for Avoid {
         let distances = self.distances(&readings, self.config.lookahead_cm);
         self.update_passing(&readings, tick);
         self.transition(&readings, &distances, tick);
+        // What a turn left behind is kept shut only while Narrow follows it, whichever way the
+        // transition went (a pass decides the state on a path of its own).
+        if self.state != State::Narrow {
+            self.narrow_after_turn = None;
+        }
         let distances = if self.state == State::Narrow {
             self.distances(&readings, self.config.narrow_lookahead_cm)
         } else {

@@ -1355,6 +1355,36 @@ fn narrow_after_a_turn_on_the_spot_keeps_shut_what_the_turn_left_behind() {
     assert!(pf[left] > 0.0 && pf[right] > 0.0, "{pf:?}");
 }
 
+#[test]
+fn what_a_turn_left_behind_is_forgotten_once_a_pass_takes_the_robot_out_of_narrow() {
+    let c = AvoidConfig::DEFAULT;
+    let mut avoid = Avoid::new(c);
+    step(&mut avoid, &moving(8, 1, 0.0, 0.0, open));
+    avoid.state = State::Narrow;
+    avoid.narrow_after_turn = Some(Side::Right);
+    // A pass decides the state (here: not Narrow) on a path of its own.
+    let plan = PassPlan {
+        shift_cm: 10.0,
+        gap_cm: 50.0,
+    };
+    avoid.passing = Some(Passing {
+        side: Side::Right,
+        way_rad: 0.0,
+        last_blocked: 1,
+        started: 1,
+        phase_since: 1,
+        shut_ticks: 0,
+        blocked_ticks: 0,
+        plan: Some(plan),
+        last_plan: plan,
+        phase: PassPhase::Aside,
+    });
+    step(&mut avoid, &moving(8, 2, 0.0, 0.0, open));
+    assert!(avoid.passing.is_some(), "the pass goes on");
+    assert_ne!(avoid.state(), State::Narrow);
+    assert_eq!(avoid.narrow_after_turn, None);
+}
+
 // ---------------------------------------------------------------------------------------------
 // Reset, grids, states
 // ---------------------------------------------------------------------------------------------

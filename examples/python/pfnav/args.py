@@ -41,6 +41,7 @@ FLAGS = [
     Flag("--no-scouting", "switch", None, False, False, [], "Bridge only: no multicast scouting (find the other hosts by the endpoints only)"),
     Flag("--standby", "switch", None, False, False, [], "Modules: run as the module's hot standby (follow the primary's input log in shadow, take over when the supervisor promotes this generation); needs `--input-log-fd`"),
     Flag("--wait-for-recorder", "switch", None, False, False, [], "Driver only, lockstep: a recorder records the run; never get more than `driver::RECORDER_WINDOW_TICKS` ahead of what it has written"),
+    Flag("--robot", "text", "sim", False, False, ["sim", "ros2"], "Driver only: the robot it drives: the simulator (`sim`), or a ROS 2 robot (`ros2`: its /scan and /odom in the domain of ROS_DOMAIN_ID, /cmd_vel back; real time only)"),
 ]
 
 # The role code of a module process of the user's own in status frames

@@ -67,6 +67,7 @@ pub fn measure() -> anyhow::Result<Vec<AllocationRun>> {
             chaos: Vec::new(),
             record: Some(dir.join(format!("{spec}-{mode:?}.pfrec"))),
             foxglove: None,
+            ros2: false,
             lockstep_spin_us: launch::supervisor::DEFAULT_LOCKSTEP_SPIN_US,
             host: None,
         };

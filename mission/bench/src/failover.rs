@@ -63,6 +63,7 @@ pub fn measure(scenario_spec: &str, kills: usize) -> anyhow::Result<FailoverRun>
         chaos,
         record: None,
         foxglove: None,
+        ros2: false,
         lockstep_spin_us: launch::supervisor::DEFAULT_LOCKSTEP_SPIN_US,
         host: None,
     };

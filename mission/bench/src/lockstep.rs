@@ -261,6 +261,7 @@ pub fn measure(scenario_spec: &str, runs: u32) -> anyhow::Result<LockstepThrough
                     chaos: Vec::new(),
                     record: None,
                     foxglove: None,
+                    ros2: false,
                     lockstep_spin_us: setting.spin_us(),
                     host: None,
                 };

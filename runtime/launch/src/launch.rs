@@ -11,7 +11,7 @@
 //! one check, made by `pfnav run --launch` before anything starts.
 
 use crate::node::{
-    AVOID_MAX_AGE_TICKS, Compose, DEADMAN_TICKS, HEARTBEAT_NS, ModulePolicyArg, NodeArgs,
+    AVOID_MAX_AGE_TICKS, Compose, DEADMAN_TICKS, HEARTBEAT_NS, ModulePolicyArg, NodeArgs, Robot,
 };
 use crate::role::Role;
 use composer::{OnStale, StalenessPolicy};
@@ -141,6 +141,10 @@ pub struct ProcessSpec {
     /// Composer, real time: the deadline after each sensor frame, ms.
     #[serde(default)]
     pub compose_deadline_ms: Option<u64>,
+    /// Driver: the robot it drives, `sim` (the simulator, by default) or `ros2` (a ROS 2 robot:
+    /// its `/scan` and `/odom`, `/cmd_vel` back; `node::driver_ros2`).
+    #[serde(default)]
+    pub robot: Option<Robot>,
     /// Built-in modules (avoid, compass, mapnavi): run a hot standby beside it, a second process
     /// that steps the same module on the same inputs in shadow and takes over when it dies
     /// (`node::standby`).
@@ -235,6 +239,7 @@ impl ProcessSpec {
             watchdog_ticks_setting: None,
             compose: None,
             compose_deadline_ms: None,
+            robot: None,
             standby: false,
             host: None,
         }
@@ -671,6 +676,9 @@ impl Launch {
                     );
                 }
             }
+            if p.robot.is_some() && p.role != Role::Driver {
+                return at(Some("robot"), "only the driver drives a robot".into());
+            }
             if p.standby && (p.role.builtin_module().is_none() || !p.command.is_empty()) {
                 return at(
                     Some("standby"),
@@ -848,7 +856,7 @@ impl Launch {
         }
         let on_robot = matches!(
             p.role,
-            Role::Driver | Role::Composer | Role::Recorder | Role::Foxglove
+            Role::Driver | Role::Composer | Role::Recorder | Role::Foxglove | Role::Ros2
         );
         if on_robot && host != robot {
             return Some(format!(
@@ -980,6 +988,9 @@ impl Launch {
         if spec.role == Role::Module {
             args.slot = spec.module;
         }
+        if let Some(robot) = spec.robot {
+            args.robot = robot;
+        }
         if spec.role == Role::Composer {
             args.modules = self.module_policies();
             if let Some(compose) = spec.compose {
@@ -1013,12 +1024,17 @@ impl Launch {
     }
 
     /// This launch with its observers for a run: a recorder when `record` (`--record`), a
-    /// Foxglove bridge when `foxglove` (`--foxglove`), each added after the composer with the
-    /// default settings unless the description has one (to pin it, say); one it has is left out
-    /// when the run does not ask for it (it would have no file, or no address).
-    pub fn with_observers(&self, record: bool, foxglove: bool) -> Self {
+    /// Foxglove bridge when `foxglove` (`--foxglove`), a ROS 2 bridge when `ros2` (`--ros2`),
+    /// each added after the composer with the default settings unless the description has one
+    /// (to pin it, say); one it has is left out when the run does not ask for it (it would have
+    /// no file, or no address).
+    pub fn with_observers(&self, record: bool, foxglove: bool, ros2: bool) -> Self {
         let mut launch = self.clone();
-        for (role, wanted) in [(Role::Recorder, record), (Role::Foxglove, foxglove)] {
+        for (role, wanted) in [
+            (Role::Recorder, record),
+            (Role::Foxglove, foxglove),
+            (Role::Ros2, ros2),
+        ] {
             let has = launch.process.iter().any(|p| p.role == role);
             if !wanted {
                 launch.process.retain(|p| p.role != role);
@@ -1227,6 +1243,10 @@ role = \"composer\"
                     "{BASE}[[process]]\nname = \"c\"\nrole = \"compass\"\ncompose = \"on-answers\"\n"
                 ),
                 "test.toml:19: process \"c\": only the composer composes",
+            ),
+            (
+                format!("{BASE}[[process]]\nname = \"c\"\nrole = \"compass\"\nrobot = \"ros2\"\n"),
+                "test.toml:19: process \"c\": only the driver drives a robot",
             ),
             (
                 BASE.replace(

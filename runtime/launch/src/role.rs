@@ -47,11 +47,14 @@ pub enum Role {
     /// other hosts' frames into this host's shared memory (a launch over hosts, `pfnav run
     /// --host`; `node::bridge`).
     Bridge,
+    /// The ROS 2 bridge: publishes the run on ROS 2 topics over DDS (`pfnav run --ros2`;
+    /// `node::ros2_bridge`).
+    Ros2,
 }
 
 impl Role {
     /// Every role, in declaration order.
-    pub const ALL: [Role; 9] = [
+    pub const ALL: [Role; 10] = [
         Self::Driver,
         Self::Avoid,
         Self::Compass,
@@ -61,6 +64,7 @@ impl Role {
         Self::Recorder,
         Self::Foxglove,
         Self::Bridge,
+        Self::Ros2,
     ];
 
     /// The role's code in status frames and notices. The codes are part of the frames'
@@ -75,6 +79,7 @@ impl Role {
             Self::Recorder => 5,
             Self::Foxglove => 6,
             Self::Bridge => 7,
+            Self::Ros2 => 8,
             Self::Module => USER_MODULE_ROLE,
         }
     }
@@ -96,6 +101,7 @@ impl Role {
             Self::Recorder => "recorder",
             Self::Foxglove => "foxglove",
             Self::Bridge => "bridge",
+            Self::Ros2 => "ros2",
         }
     }
 
@@ -111,7 +117,8 @@ impl Role {
             | Self::Module
             | Self::Recorder
             | Self::Foxglove
-            | Self::Bridge => None,
+            | Self::Bridge
+            | Self::Ros2 => None,
         }
     }
 
@@ -120,7 +127,7 @@ impl Role {
     pub const fn is_single(self) -> bool {
         matches!(
             self,
-            Self::Driver | Self::Composer | Self::Recorder | Self::Foxglove
+            Self::Driver | Self::Composer | Self::Recorder | Self::Foxglove | Self::Ros2
         )
     }
 
@@ -133,6 +140,7 @@ impl Role {
             Self::Recorder => ProcessRole::Recorder,
             Self::Foxglove => ProcessRole::Foxglove,
             Self::Bridge => ProcessRole::Bridge,
+            Self::Ros2 => ProcessRole::Ros2,
             Self::Avoid | Self::Compass | Self::Mapnavi | Self::Module => {
                 ProcessRole::Module(module)
             }
@@ -155,12 +163,12 @@ mod tests {
     fn every_role_has_its_code_name_and_slot_once() {
         // The codes of status frames and notices, fixed.
         let codes: Vec<u8> = Role::ALL.iter().map(|r| r.code()).collect();
-        assert_eq!(codes, [0, 1, 2, 3, 4, USER_MODULE_ROLE, 5, 6, 7]);
+        assert_eq!(codes, [0, 1, 2, 3, 4, USER_MODULE_ROLE, 5, 6, 7, 8]);
         for role in Role::ALL {
             assert_eq!(Role::from_code(role.code()), Some(role));
             assert_eq!(role.to_string(), role.as_str());
         }
-        assert_eq!(Role::from_code(8), None);
+        assert_eq!(Role::from_code(9), None);
         assert_eq!(Role::from_code(0xFF), None);
         // ALL lists every variant (clap's list is the declaration's).
         assert_eq!(Role::value_variants(), Role::ALL);
@@ -191,7 +199,7 @@ mod tests {
         assert!(
             refused.to_string().contains(
                 "unknown variant `planner`, expected one of `driver`, `avoid`, `compass`, \
-                 `mapnavi`, `composer`, `module`, `recorder`, `foxglove`, `bridge`"
+                 `mapnavi`, `composer`, `module`, `recorder`, `foxglove`, `bridge`, `ros2`"
             ),
             "{refused}"
         );
@@ -209,6 +217,7 @@ mod tests {
             (Role::Recorder, 0xFF, ProcessRole::Recorder),
             (Role::Foxglove, 0xFF, ProcessRole::Foxglove),
             (Role::Bridge, 0xFF, ProcessRole::Bridge),
+            (Role::Ros2, 0xFF, ProcessRole::Ros2),
         ];
         for (role, module, expected) in cases {
             assert_eq!(role.process_role(module), expected, "{role}");

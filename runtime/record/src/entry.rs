@@ -26,6 +26,8 @@ pub enum ProcessRole {
     Foxglove,
     /// The bridge between hosts (Zenoh).
     Bridge,
+    /// The ROS 2 bridge, which publishes a run over DDS.
+    Ros2,
 }
 
 impl ProcessRole {
@@ -39,6 +41,7 @@ impl ProcessRole {
             Self::Recorder => "recorder".to_owned(),
             Self::Foxglove => "foxglove".to_owned(),
             Self::Bridge => "bridge".to_owned(),
+            Self::Ros2 => "ros2".to_owned(),
         }
     }
 }

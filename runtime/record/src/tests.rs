@@ -340,13 +340,13 @@ fn foreign_newer_and_impossible_files_are_refused_with_clear_messages() {
         (
             "a newer version",
             with_version(FORMAT_VERSION + 1),
-            "record format version 6 is newer than this pfnav reads (up to 5): read it with a \
+            "record format version 7 is newer than this pfnav reads (up to 6): read it with a \
              newer pfnav",
         ),
         (
             "older",
             with_version(FORMAT_VERSION - 1),
-            "record format version 4 is older than this pfnav reads (5): record the run again, \
+            "record format version 5 is older than this pfnav reads (6): record the run again, \
              or read it with the pfnav that wrote it",
         ),
         (
@@ -426,7 +426,7 @@ fn data_after_the_end_entry_is_refused() {
 #[test]
 fn the_preamble_is_the_magic_and_the_little_endian_version() {
     let bytes = &small_run().0;
-    assert_eq!(&bytes[..10], b"PFNAVREC\x05\x00");
+    assert_eq!(&bytes[..10], b"PFNAVREC\x06\x00");
 }
 
 #[test]

@@ -26,7 +26,7 @@ process set on the default scenario, in real time)
 Options by mode (an option given where it does not apply is refused):
   every mode              --method, --seed, --record, --json, --dry-run
   --in-process only       --trace, --svg
-  --lockstep, real time   --launch, --chaos, --host
+  --lockstep, real time   --launch, --chaos, --host, --ros2
 
 Exit status, in every mode (--in-process, --lockstep, real time):
   0  the robot reached the goal safely
@@ -103,6 +103,11 @@ pub struct RunArgs {
         default_missing_value = launch::node::FOXGLOVE_DEFAULT_ADDR
     )]
     pub foxglove: Option<String>,
+    /// Publish the run on ROS 2 topics over DDS, in the domain of ROS_DOMAIN_ID (0 when unset):
+    /// /cmd_vel, /scan, /odom, /tf, /pfnav/events, /rosout. A process run adds a ROS 2 bridge
+    /// process, which only reads the run's topics. Process runs only.
+    #[arg(long)]
+    pub ros2: bool,
     /// Print the summary as one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
@@ -283,6 +288,12 @@ fn check_mode_options(args: &RunArgs) -> anyhow::Result<()> {
             true,
             "runs one host's part of a process run",
         ),
+        (
+            "--ros2",
+            args.ros2,
+            true,
+            "publishes the run on ROS 2 from a bridge process",
+        ),
     ];
     for (flag, given, in_processes, what) in options {
         if given && in_processes == args.in_process {
@@ -340,9 +351,10 @@ fn checked_launch(args: &RunArgs, scenario: &Scenario) -> anyhow::Result<Launch>
                     hosts.join(", ")
                 );
             }
-            if host != robot && (args.record.is_some() || args.foxglove.is_some()) {
+            if host != robot && (args.record.is_some() || args.foxglove.is_some() || args.ros2) {
                 anyhow::bail!(
-                    "--record and --foxglove watch the robot: give them on its host, {robot:?}"
+                    "--record, --foxglove and --ros2 watch the robot: give them on its host, \
+                     {robot:?}"
                 );
             }
         }
@@ -352,8 +364,28 @@ fn checked_launch(args: &RunArgs, scenario: &Scenario) -> anyhow::Result<Launch>
         // Refused here, with the address, rather than by a bridge that cannot start.
         launch::node::parse_foxglove_addr(addr)?;
     }
+    if args.ros2 {
+        // Refused here, with the value, rather than by a bridge that cannot start.
+        launch::node::ros2_domain_id().context("--ros2")?;
+    }
+    if let Some(driver) = launch
+        .process
+        .iter()
+        .find(|p| p.robot == Some(launch::node::Robot::Ros2))
+    {
+        // Likewise for a driver of a ROS 2 robot, which also cannot keep a lockstep.
+        if args.lockstep {
+            anyhow::bail!(
+                "process {:?} drives a ROS 2 robot (robot = \"ros2\"), which runs in real time \
+                 only: its scans come at its own pace (run without --lockstep)",
+                driver.name
+            );
+        }
+        launch::node::ros2_domain_id()
+            .with_context(|| format!("process {:?} drives a ROS 2 robot", driver.name))?;
+    }
     supervisor::check_chaos(
-        &launch.with_observers(args.record.is_some(), args.foxglove.is_some()),
+        &launch.with_observers(args.record.is_some(), args.foxglove.is_some(), args.ros2),
         &args.chaos,
     )?;
     Ok(launch)
@@ -373,7 +405,7 @@ fn dry_run(args: &RunArgs, scenario: &Scenario) -> anyhow::Result<ExitCode> {
         Vec::new()
     } else {
         checked_launch(args, scenario)?
-            .with_observers(args.record.is_some(), args.foxglove.is_some())
+            .with_observers(args.record.is_some(), args.foxglove.is_some(), args.ros2)
             .process
             .iter()
             .map(|p| (p.name.clone(), p.role.as_str()))
@@ -445,6 +477,7 @@ fn run_processes(args: &RunArgs, scenario: &Scenario) -> anyhow::Result<ExitCode
         chaos: args.chaos.clone(),
         record: args.record.clone(),
         foxglove: args.foxglove.clone(),
+        ros2: args.ros2,
         lockstep_spin_us: supervisor::DEFAULT_LOCKSTEP_SPIN_US,
         host: args.host.clone(),
     };
@@ -743,6 +776,13 @@ mod tests {
                 "--in-process --chaos kill:avoid:100",
                 "--chaos kills processes: it needs --lockstep or --realtime, not --in-process",
             ),
+            (
+                "--in-process --ros2",
+                "--ros2 publishes the run on ROS 2 from a bridge process: it needs --lockstep or \
+                 --realtime, not --in-process",
+            ),
+            ("--realtime --ros2", "ok"),
+            ("--lockstep --ros2", "ok"),
             (
                 "--in-process --launch l.toml",
                 "--launch describes the processes of a process run: it needs --lockstep or \

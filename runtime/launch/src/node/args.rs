@@ -7,6 +7,7 @@
 use super::Mode;
 use super::bridge::{self, TopicArg};
 use super::composer::{Compose, DEFAULT_COMPOSE_DEADLINE_MS, ModulePolicyArg};
+use super::driver_ros2::Robot;
 use crate::role::Role;
 use mission::engine::RunMethod;
 use std::ffi::OsString;
@@ -91,7 +92,7 @@ macro_rules! value_enum_text {
     };
 }
 
-value_enum_text!(Role, Mode, Compose);
+value_enum_text!(Role, Mode, Compose, Robot);
 
 impl FlagText for RunMethod {
     const KIND: ValueKind = ValueKind::Text;
@@ -363,6 +364,10 @@ command_line! {
         /// `driver::RECORDER_WINDOW_TICKS` ahead of what it has written.
         #[arg(long)]
         pub wait_for_recorder: bool,
+        /// Driver only: the robot it drives: the simulator (`sim`), or a ROS 2 robot (`ros2`:
+        /// its /scan and /odom in the domain of ROS_DOMAIN_ID, /cmd_vel back; real time only).
+        #[arg(long, value_enum, default_value = "sim")]
+        pub robot: Robot,
     }
 }
 
@@ -471,6 +476,7 @@ mod tests {
             foxglove: Some("127.0.0.1:8765".into()),
             compose: Compose::FixedOffset,
             compose_deadline_ms: 25,
+            robot: Robot::Ros2,
             standby: true,
             input_log_fd: Some(9),
             timeout_ms: 500,
@@ -510,6 +516,7 @@ mod tests {
             foxglove,
             compose,
             compose_deadline_ms,
+            robot,
             standby,
             input_log_fd,
             timeout_ms,
@@ -535,6 +542,7 @@ mod tests {
             *foxglove != defaults.foxglove,
             *compose != defaults.compose,
             *compose_deadline_ms != defaults.compose_deadline_ms,
+            *robot != defaults.robot,
             *standby != defaults.standby,
             *input_log_fd != defaults.input_log_fd,
             *timeout_ms != defaults.timeout_ms,

@@ -23,18 +23,22 @@ mod args;
 pub mod bridge;
 mod composer;
 mod driver;
+mod driver_ros2;
 mod foxglove;
 mod module;
 mod recorder;
+mod ros2_bridge;
 pub mod standby;
 
 pub use args::{FlagSpec, NodeArgs, RUN_ARGUMENTS, ValueKind};
 pub use composer::{Compose, DEFAULT_COMPOSE_DEADLINE_MS, FORMER_FIXED_OFFSET_MS, ModulePolicyArg};
 pub use driver::{AVOID_MAX_AGE_TICKS, DEADMAN_TICKS};
+pub use driver_ros2::{Robot, SCAN_MAX_AGE_TICKS};
 pub use foxglove::{
     DEFAULT_ADDR as FOXGLOVE_DEFAULT_ADDR, parse_addr as parse_foxglove_addr,
     serve as serve_foxglove,
 };
+pub use ros2_dds::domain_id_from_env as ros2_domain_id;
 
 /// Every process publishes its status at least this often while it lives, ns (a heartbeat for
 /// the supervisor's watchdog: a process silent for longer than its watchdog limit is hung or
@@ -71,7 +75,10 @@ pub fn main(args: NodeArgs) -> anyhow::Result<ExitCode> {
 /// its slot (the same registry the program's in-process engine uses: `pfnav::cli::main_with`).
 pub fn main_with(args: NodeArgs, registry: &Registry) -> anyhow::Result<ExitCode> {
     serve(args, |node, args, scenario, status| match args.role {
-        Role::Driver => driver::run(node, args, scenario, status),
+        Role::Driver => match args.robot {
+            Robot::Sim => driver::run(node, args, scenario, status),
+            Robot::Ros2 => driver_ros2::run(node, args, scenario, status),
+        },
         Role::Composer => composer::run(node, args, scenario, status),
         Role::Avoid | Role::Compass | Role::Mapnavi | Role::Module => {
             let behaviour = module_of(args, scenario, registry)?;
@@ -80,6 +87,7 @@ pub fn main_with(args: NodeArgs, registry: &Registry) -> anyhow::Result<ExitCode
         Role::Recorder => recorder::run(node, args, scenario, status),
         Role::Foxglove => foxglove::run(node, args, scenario, status),
         Role::Bridge => bridge::run(node, args, status),
+        Role::Ros2 => ros2_bridge::run(node, args, scenario, status),
     })
 }
 

@@ -481,14 +481,17 @@ mod tests {
     use crate::launch::{Launch, RestartPolicy};
 
     #[test]
-    fn record_and_foxglove_add_their_observers_after_the_composer_and_only_then() {
+    fn record_foxglove_and_ros2_add_their_observers_after_the_composer_and_only_then() {
         let launch = Launch::builtin();
         let roles = |l: &Launch| l.process.iter().map(|p| p.role).collect::<Vec<_>>();
-        assert_eq!(roles(&launch.with_observers(false, false)), roles(&launch));
-        let both = launch.with_observers(true, true);
+        assert_eq!(
+            roles(&launch.with_observers(false, false, false)),
+            roles(&launch)
+        );
+        let both = launch.with_observers(true, true, true);
         assert_eq!(
             roles(&both)[roles(&launch).len()..],
-            [Role::Recorder, Role::Foxglove]
+            [Role::Recorder, Role::Foxglove, Role::Ros2]
         );
         assert!(
             both.process[roles(&launch).len()..]
@@ -496,8 +499,11 @@ mod tests {
                 .all(|p| p.restart == RestartPolicy::OnFailure && launch.slot(p).is_none())
         );
         // Asked for once, they are not added twice; not asked for, they are left out.
-        assert_eq!(both.with_observers(true, true), both);
-        assert_eq!(roles(&both.with_observers(false, false)), roles(&launch));
+        assert_eq!(both.with_observers(true, true, true), both);
+        assert_eq!(
+            roles(&both.with_observers(false, false, false)),
+            roles(&launch)
+        );
     }
 
     #[test]
@@ -509,6 +515,7 @@ mod tests {
             (Role::Composer.code(), 0xFF, Some(ProcessRole::Composer)),
             (Role::Recorder.code(), 0xFF, Some(ProcessRole::Recorder)),
             (Role::Foxglove.code(), 0xFF, Some(ProcessRole::Foxglove)),
+            (Role::Ros2.code(), 0xFF, Some(ProcessRole::Ros2)),
             (
                 crate::role::USER_MODULE_ROLE,
                 5,

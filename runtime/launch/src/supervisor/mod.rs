@@ -77,7 +77,11 @@ pub fn supervise(
     launch: &Launch,
     options: &SuperviseOptions,
 ) -> anyhow::Result<SupervisedRun> {
-    let launch = &launch.with_observers(options.record.is_some(), options.foxglove.is_some());
+    let launch = &launch.with_observers(
+        options.record.is_some(),
+        options.foxglove.is_some(),
+        options.ros2,
+    );
     match (&options.host, launch.robot_host()) {
         (None, Some(_)) => bail!(
             "the launch runs on hosts {}: say which one this is",

@@ -24,6 +24,9 @@ pub struct SuperviseOptions {
     /// Serve the run over Foxglove's WebSocket protocol on this HOST:PORT: a bridge process
     /// of the launch does.
     pub foxglove: Option<String>,
+    /// Publish the run on ROS 2 topics over DDS (in the domain of `ROS_DOMAIN_ID`): a ROS 2
+    /// bridge process of the launch does.
+    pub ros2: bool,
     /// Lockstep: how long each process re-checks its input before blocking, µs
     /// (`pfnav node --spin-us`; 0 blocks at once; [`DEFAULT_LOCKSTEP_SPIN_US`] by default).
     pub lockstep_spin_us: u64,

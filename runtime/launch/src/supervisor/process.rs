@@ -192,7 +192,7 @@ fn kind_of(role: Role) -> Kind {
     match role {
         Role::Driver => Kind::Driver,
         Role::Recorder => Kind::Recorder,
-        Role::Foxglove | Role::Bridge => Kind::Observer,
+        Role::Foxglove | Role::Bridge | Role::Ros2 => Kind::Observer,
         Role::Avoid | Role::Compass | Role::Mapnavi | Role::Module | Role::Composer => Kind::Worker,
     }
 }
@@ -306,7 +306,12 @@ pub(super) fn node_args(
         Role::Driver => {
             args.wait_for_recorder = options.record.is_some() && options.mode == Mode::Lockstep;
         }
-        Role::Avoid | Role::Compass | Role::Mapnavi | Role::Module | Role::Composer => {}
+        Role::Avoid
+        | Role::Compass
+        | Role::Mapnavi
+        | Role::Module
+        | Role::Composer
+        | Role::Ros2 => {}
     }
     args
 }

@@ -152,6 +152,7 @@ pub(super) fn carry_out(
                      it again; the run goes on without it",
                     match spec.role {
                         Role::Bridge => "bridge to the other hosts",
+                        Role::Ros2 => "ROS 2 bridge",
                         _ => "Foxglove bridge",
                     },
                     spec.window_s

@@ -106,7 +106,7 @@ fn killed_by_sigkill() -> ExitStatus {
 
 #[test]
 fn each_process_is_given_the_runs_and_its_roles_arguments() {
-    let launch = Launch::builtin().with_observers(true, true);
+    let launch = Launch::builtin().with_observers(true, true, true);
     let run = RunId::new("r7").unwrap();
     let mut options = SuperviseOptions {
         scenario_spec: "corridor".into(),
@@ -117,6 +117,7 @@ fn each_process_is_given_the_runs_and_its_roles_arguments() {
         chaos: Vec::new(),
         record: Some("/tmp/r7.pfrec".into()),
         foxglove: Some("127.0.0.1:0".into()),
+        ros2: true,
         lockstep_spin_us: DEFAULT_LOCKSTEP_SPIN_US,
         host: None,
     };

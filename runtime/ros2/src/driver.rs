@@ -11,9 +11,18 @@ use std::f64::consts::PI;
 pub struct Resampled {
     /// Rays in the scan.
     pub rays: u32,
-    /// Rays with no reading: NaN, negative, or under the scan's `range_min` (REP 117's invalid
-    /// measurements). Each is taken as nothing in reach.
+    /// Rays with no reading: NaN, a negative number, or a finite range under the scan's
+    /// `range_min` (REP 117's erroneous and invalid measurements). None is taken as free space:
+    /// a direction only they cover reads the nearest valid ray instead.
     pub bad: u32,
+}
+
+impl Resampled {
+    /// Whether the scan said anything: a scan of bad rays only is no scan (the driver then
+    /// stops the robot as for a silent one).
+    pub fn has_reading(self) -> bool {
+        self.bad < self.rays
+    }
 }
 
 /// The clockwise angle from the front of direction `i` of `n`: θ_i = -π + 2πi/N (the frames'
@@ -28,13 +37,15 @@ fn wrap(a: f64) -> f64 {
 }
 
 /// `scan` as the PSD ranges of `out.len()` directions (at most [`MAX_DIRECTIONS`]), cm, each in
-/// [`min_cm`, `max_cm`]: direction i takes the nearest obstacle of the rays in its sector (the
-/// rays nearer θ_i than any other direction: within ±π/N); nothing in reach is `max_cm`. A
-/// sector no ray falls in (a scan of fewer rays than directions, a partial field of view) takes
-/// the ray nearest in angle to θ_i. A ray's angle is counter-clockwise (ROS), the grid's
-/// clockwise. A range of `inf` or beyond `range_max` is nothing in reach; a bad one (see
-/// [`Resampled::bad`]) is no reading, so nothing in reach too. An empty scan leaves every
-/// direction at `max_cm`.
+/// [`min_cm`, `max_cm`]: direction i takes the nearest obstacle of the valid rays in its sector
+/// (the rays nearer θ_i than any other direction: within ±π/N); nothing in reach is `max_cm`. A
+/// sector no valid ray falls in (a scan of fewer rays than directions, a partial field of view,
+/// rays that failed) takes the valid ray nearest in angle to θ_i. A ray's angle is
+/// counter-clockwise (ROS), the grid's clockwise. By REP 117, `+inf` or a range beyond
+/// `range_max` is nothing in reach and `-inf` something too close to measure (`min_cm`); a bad
+/// ray (see [`Resampled::bad`]) is no reading at all. A scan without a valid ray (or without
+/// rays) leaves every direction at `max_cm` and says so ([`Resampled::has_reading`]): the
+/// caller must not take it for open space.
 pub fn resample(scan: &LaserScan, min_cm: f64, max_cm: f64, out: &mut [f64]) -> Resampled {
     let n = out.len().min(MAX_DIRECTIONS);
     let out = &mut out[..n];
@@ -50,6 +61,9 @@ pub fn resample(scan: &LaserScan, min_cm: f64, max_cm: f64, out: &mut [f64]) -> 
     let mut covered = [false; MAX_DIRECTIONS];
     let reading = |r: f32| -> Option<f64> {
         let r = f64::from(r);
+        if r == f64::NEG_INFINITY {
+            return Some(min_cm);
+        }
         if r.is_nan() || r < 0.0 || r < f64::from(scan.range_min) {
             return None;
         }
@@ -62,30 +76,29 @@ pub fn resample(scan: &LaserScan, min_cm: f64, max_cm: f64, out: &mut [f64]) -> 
         |j: usize| -(f64::from(scan.angle_min) + f64::from(scan.angle_increment) * j as f64);
     let step = 2.0 * PI / n as f64;
     for (j, &r) in scan.ranges.iter().enumerate() {
-        let value = match reading(r) {
-            Some(value) => value,
-            None => {
-                found.bad += 1;
-                max_cm
-            }
+        let Some(value) = reading(r) else {
+            found.bad += 1;
+            continue;
         };
         let i = ((wrap(ray_angle(j)) + PI) / step).round() as usize % n;
         covered[i] = true;
         out[i] = out[i].min(value);
     }
-    if scan.ranges.is_empty() {
+    if !found.has_reading() {
         return found;
     }
     for i in (0..n).filter(|&i| !covered[i]) {
         let theta = direction_angle(i, n);
         let nearest = (0..scan.ranges.len())
-            .min_by(|&a, &b| {
+            .filter_map(|j| reading(scan.ranges[j]).map(|value| (j, value)))
+            .min_by(|&(a, _), &(b, _)| {
                 let da = wrap(ray_angle(a) - theta).abs();
                 let db = wrap(ray_angle(b) - theta).abs();
                 da.total_cmp(&db)
-            })
-            .expect("a scan with rays");
-        out[i] = reading(scan.ranges[nearest]).unwrap_or(max_cm);
+            });
+        if let Some((_, value)) = nearest {
+            out[i] = value;
+        }
     }
     found
 }
@@ -146,6 +159,7 @@ mod tests {
         let mut out = [0.0; 8];
         let found = resample(&message, 10.0, 80.0, &mut out);
         assert_eq!(found, Resampled { rays: 360, bad: 2 });
+        assert!(found.has_reading());
         // Direction 4 is the front (θ = 0).
         assert!(close(out[4], 15.0), "{out:?}");
         for (i, r) in out.iter().enumerate().filter(|&(i, _)| i != 4) {
@@ -157,6 +171,28 @@ mod tests {
         let mut out = [0.0; 8];
         resample(&scan(ranges), 10.0, 80.0, &mut out);
         assert_eq!(out, [80.0, 10.0, 10.0, 10.0, 10.0, 10.0, 10.0, 10.0]);
+    }
+
+    #[test]
+    fn failed_rays_never_read_as_open_space_and_too_close_reads_as_an_obstacle() {
+        // 8 rays, one per direction: the front's ray failed (NaN), its neighbours see a wall
+        // 20 cm away; behind is too close to measure (-inf).
+        let mut ranges = vec![f32::INFINITY; 8];
+        ranges[4] = f32::NAN; // entry 4 is direction 4, the front
+        ranges[3] = 0.2;
+        ranges[5] = 0.2;
+        ranges[0] = f32::NEG_INFINITY;
+        let mut out = [0.0; 8];
+        let found = resample(&scan(ranges), 10.0, 80.0, &mut out);
+        assert_eq!(found, Resampled { rays: 8, bad: 1 });
+        // The front takes its nearest valid neighbour (20 cm), not free space.
+        assert!(close(out[4], 20.0), "{out:?}");
+        assert_eq!(out[0], 10.0, "{out:?}");
+        // A scan of failed rays only is no reading.
+        let mut out = [0.0; 8];
+        let found = resample(&scan(vec![f32::NAN; 8]), 10.0, 80.0, &mut out);
+        assert_eq!(found, Resampled { rays: 8, bad: 8 });
+        assert!(!found.has_reading());
     }
 
     #[test]
@@ -177,7 +213,9 @@ mod tests {
         }
         assert_eq!(out[0], 80.0);
         let mut out = [1.0; 8];
-        assert_eq!(resample(&scan(Vec::new()), 10.0, 80.0, &mut out).rays, 0);
+        let found = resample(&scan(Vec::new()), 10.0, 80.0, &mut out);
+        assert_eq!(found.rays, 0);
+        assert!(!found.has_reading());
         assert_eq!(out, [80.0; 8]);
     }
 

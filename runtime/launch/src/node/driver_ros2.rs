@@ -7,8 +7,8 @@
 //!
 //! It fails safe: a scan older than [`SCAN_MAX_AGE_TICKS`], or a command older than the deadman
 //! ([`super::DEADMAN_TICKS`]), sends a zero command; a bad ray (NaN, negative, under
-//! `range_min`) is no reading, and counted (the process's faults, with messages that did not
-//! decode). Real time only: the robot's scans come at its own pace, not the run's. The world is
+//! `range_min`) is no reading, never free space, and counted (the process's faults, with
+//! messages that did not decode); a scan of bad rays only is as none. Real time only: the robot's scans come at its own pace, not the run's. The world is
 //! the robot's: no collision, landmark or ground truth is known here, so the pose frame carries
 //! the odometry alone.
 
@@ -77,6 +77,7 @@ pub(super) fn run(
     );
     let mut timer = PeriodicTimer::starting_at(super::start_ns(args, &go), TICK_PERIOD_NS);
     let mut sensors = SensorFrame::empty(grid, robot.psd_max_range_cm);
+    let mut resampled = [0.0; frames::MAX_DIRECTIONS];
     let mut pose = PoseFrame::default();
     let mut command = MotorCommand::default();
     let mut have_command = false;
@@ -93,15 +94,21 @@ pub(super) fn run(
         let tick = wake.index;
         // What the robot said since the last tick: its newest scan and odometry.
         if let Some(scan) = link.latest_scan() {
+            let ranges = &mut resampled[..sensors.ranges().len()];
             let found = resample(
                 &scan,
                 robot.psd_min_range_cm,
                 robot.psd_max_range_cm,
-                sensors.ranges_mut(),
+                ranges,
             );
             bad_rays += u64::from(found.bad);
             scans += 1;
-            scan_tick = Some(tick);
+            // A scan of failed rays only says nothing: the modules keep the last ranges, and
+            // as for a silent robot the scan goes stale and stops it.
+            if found.has_reading() {
+                sensors.ranges_mut().copy_from_slice(ranges);
+                scan_tick = Some(tick);
+            }
         }
         if let Some(odom) = link.latest_odom() {
             pose.heading_rad = heading_of(&odom);

@@ -58,16 +58,17 @@ BUILT_IN_NAMES = dict(enumerate(f.MODULE_NAMES[:3]))
 # recorder must not miss a frame of (a recorder may buffer 64 and the writer keeps 64 for a late
 # subscriber; our subscribers still ask for the latest only); COMPOSED_QOS for the composed
 # ticks. Event services: max_notifiers, max_listeners and max_nodes of QOS.
+# PORTS_PER_TOPIC = 2 * MAX_MODULES (32).
 QOS = dict(
-    max_publishers=16,
-    max_subscribers=16,
-    max_nodes=32,
+    max_publishers=64,
+    max_subscribers=64,
+    max_nodes=128,
     subscriber_max_buffer_size=1,
     subscriber_max_borrowed_samples=2,
     history_size=1,
     safe_overflow=True,
-    max_notifiers=16,
-    max_listeners=16,
+    max_notifiers=64,
+    max_listeners=64,
 )
 RECORDER_BUFFER = 64
 RECORDED_QOS = dict(QOS, subscriber_max_buffer_size=RECORDER_BUFFER, history_size=RECORDER_BUFFER)

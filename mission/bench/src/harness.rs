@@ -1,7 +1,9 @@
-//! A bench harness that plays the driver (and the supervisor) for the three real module
-//! processes: under a run of its own it starts `pfnav node avoid|compass|mapnavi --mode realtime`,
-//! waits for their `Ready` status, publishes module control and sensor frames, and reads back
-//! every module's `PotentialFrame`. The module-reaction and restart sections use it.
+//! A bench harness that plays the driver (and the supervisor) for the real module processes:
+//! under a run of its own it starts `pfnav node avoid|compass|mapnavi --mode realtime` (or the
+//! first `n` slots: Avoid alone, the three, or the three and copies of Compass in slots 3..n,
+//! each a program of its own, `pfnav bench-peer --role compass-copy`), waits for their `Ready`
+//! status, publishes module control and sensor frames, and reads back every module's
+//! `PotentialFrame`. The module-reaction, restart, end-to-end and scaling sections use it.
 //!
 //! The sensor frames are real ones: [`SensorScript`] records, tick by tick, what
 //! `driver_sim::Plant::sense` gave in an in-process run of the scenario, with the module control
@@ -10,6 +12,7 @@
 //! Whatever happens, the harness leaves nothing behind: dropping it kills (SIGKILL) and reaps
 //! every module process it started, then removes the run's shared memory.
 
+use super::peer::PeerRole;
 use anyhow::{Context as _, bail};
 use frames::{
     ActiveSetFrame, ModuleControlFrame, ModuleId, MotorCommand, NodeState, NodeStatusFrame,
@@ -17,7 +20,7 @@ use frames::{
 };
 use ipc::{IpcNode, Publisher, RunId, Subscriber, Topic, WaitOutcome, Waiter, topics};
 use launch::launch::{Launch, ProcessSpec};
-use launch::node::{Compose, Mode};
+use launch::node::{Compose, Mode, ModulePolicyArg};
 use launch::role::Role;
 use map::scenario::Scenario;
 use mission::engine::{Engine, RunMethod, RunOptions};
@@ -30,6 +33,20 @@ pub const MODULE_ROLES: [Role; 3] = [Role::Avoid, Role::Compass, Role::Mapnavi];
 
 /// The module slot of each of [`MODULE_ROLES`].
 pub const MODULE_IDS: [ModuleId; 3] = [ModuleId::AVOID, ModuleId::COMPASS, ModuleId::MAPNAVI];
+
+/// What plays `slot`: the built-in role of slots 0-2, `None` for a copy of Compass (3 and up).
+pub fn builtin_role(slot: usize) -> Option<Role> {
+    MODULE_ROLES.get(slot).copied()
+}
+
+/// The name of `slot`'s process kind in the figures: `avoid`, `compass`, `mapnavi`, or
+/// `compass_copy` for slots 3 and up.
+pub fn process_kind(slot: usize) -> &'static str {
+    builtin_role(slot).map_or(COMPASS_COPY, Role::as_str)
+}
+
+/// The process kind of a copy of Compass in a slot of its own.
+pub const COMPASS_COPY: &str = "compass_copy";
 
 /// How long the module processes have to report ready.
 pub const READY_PATIENCE: Duration = Duration::from_secs(10);
@@ -120,16 +137,17 @@ struct ModuleChild {
 struct Ports {
     sensors: Publisher<SensorFrame>,
     control: Publisher<ModuleControlFrame>,
-    potentials: [Subscriber<PotentialFrame>; 3],
+    /// Slot i's potential topic.
+    potentials: Vec<Subscriber<PotentialFrame>>,
     status: Subscriber<NodeStatusFrame>,
-    /// Wakes on the three potential topics.
+    /// Wakes on the modules' potential topics.
     potential_waiter: Waiter,
-    /// Wakes on the three potential topics and the status topic.
+    /// Wakes on the modules' potential topics and the status topic.
     any_waiter: Waiter,
     node: IpcNode,
 }
 
-/// The driver's side of a run of the three module processes; see the module doc.
+/// The driver's side of a run of the module processes; see the module doc.
 #[derive(Debug)]
 pub struct ModuleHarness {
     run: RunId,
@@ -140,8 +158,9 @@ pub struct ModuleHarness {
     /// The modules' SCHED_FIFO priority (0 for the normal scheduler) when not the launch's.
     module_priority: Option<i32>,
     ports: Option<Ports>,
-    /// Slot i runs `MODULE_ROLES[i]`; `None` between a kill and the restart.
-    children: [Option<ModuleChild>; 3],
+    /// Slot i runs `MODULE_ROLES[i]` (a copy of Compass from slot 3); `None` between a kill and
+    /// the restart.
+    children: Vec<Option<ModuleChild>>,
     /// A real composer process, when [`ModuleHarness::start_composer`] started one.
     composer: Option<Child>,
 }
@@ -174,6 +193,28 @@ impl ModuleHarness {
         control: &ModuleControlFrame,
         priority: Option<i32>,
     ) -> anyhow::Result<Self> {
+        Self::start_modules(
+            program,
+            scenario_spec,
+            control,
+            priority,
+            MODULE_ROLES.len(),
+        )
+    }
+
+    /// [`ModuleHarness::start_with_priority`] with the modules of slots `0..count` (1 to
+    /// `frames::MAX_MODULES`): Avoid alone, the three built-ins, or the built-ins and copies of
+    /// Compass in slots 3 and up.
+    pub fn start_modules(
+        program: &Path,
+        scenario_spec: &str,
+        control: &ModuleControlFrame,
+        priority: Option<i32>,
+        count: usize,
+    ) -> anyhow::Result<Self> {
+        if !(1..=frames::MAX_MODULES).contains(&count) {
+            bail!("{count} modules: a run has 1 to {}", frames::MAX_MODULES);
+        }
         let run = RunId::fresh();
         let mut harness = Self {
             run: run.clone(),
@@ -182,18 +223,21 @@ impl ModuleHarness {
             scenario_spec: scenario_spec.to_owned(),
             module_priority: priority,
             ports: None,
-            children: [None, None, None],
+            children: (0..count).map(|_| None).collect(),
             composer: None,
         };
         let node = IpcNode::create(&run, "bench-driver").context("creating the harness node")?;
-        let potential = |i: usize| node.subscriber(topics::potential(MODULE_IDS[i]));
-        let mut potential_topics: Vec<Topic> = MODULE_IDS.map(Topic::Potential).to_vec();
+        let slots: Vec<ModuleId> = (0..count as u8).map(ModuleId).collect();
+        let potentials = (slots.iter())
+            .map(|&slot| node.subscriber(topics::potential(slot)))
+            .collect::<Result<Vec<_>, _>>()?;
+        let mut potential_topics: Vec<Topic> = slots.into_iter().map(Topic::Potential).collect();
         let potential_waiter = node.waiter(&potential_topics)?;
         potential_topics.push(Topic::Status);
         let ports = Ports {
             sensors: node.publisher(topics::SENSORS)?,
             control: node.publisher(topics::CONTROL)?,
-            potentials: [potential(0)?, potential(1)?, potential(2)?],
+            potentials,
             status: node.subscriber(topics::STATUS)?,
             potential_waiter,
             any_waiter: node.waiter(&potential_topics)?,
@@ -201,7 +245,7 @@ impl ModuleHarness {
         };
         ports.control.publish(control)?;
         harness.ports = Some(ports);
-        for slot in 0..MODULE_ROLES.len() {
+        for slot in 0..count {
             harness.spawn(slot, 0)?;
         }
         harness.wait_ready()?;
@@ -246,6 +290,7 @@ impl ModuleHarness {
         );
         args.seed = SEED;
         args.mode = Mode::Realtime;
+        args.modules = self.module_policies();
         args.compose = <Compose as clap::ValueEnum>::from_str(compose, false)
             .map_err(|e| anyhow::anyhow!("--compose {compose:?}: {e}"))?;
         args.compose_deadline_ms = deadline_ms;
@@ -254,7 +299,9 @@ impl ModuleHarness {
             .args(args.to_args())
             .stdin(Stdio::null())
             .stdout(Stdio::null())
-            .stderr(Stdio::null())
+            // Its warnings and the error it ends on show on the benchmark's stderr.
+            .env(launch::logs::FILTER_ENV, "warn")
+            .stderr(Stdio::inherit())
             .spawn()
             .context("starting pfnav node composer")?;
         let pid = child.id();
@@ -286,9 +333,28 @@ impl ModuleHarness {
         Ok(ComposerLink { ports: link, pid })
     }
 
-    /// Starts slot `slot`'s module with `generation`.
+    /// The composer's `--module` arguments for the harness's slots: the built-in launch's policy
+    /// of each built-in module, Compass's for its copies.
+    fn module_policies(&self) -> Vec<ModulePolicyArg> {
+        let launch = self.launch.module_policies();
+        let policy_of = |slot: ModuleId| launch.iter().find(|p| p.module == slot).copied();
+        (0..self.children.len())
+            .filter_map(|slot| {
+                let builtin = MODULE_IDS.get(slot).copied();
+                let policy = policy_of(builtin.unwrap_or(ModuleId::COMPASS))?;
+                Some(ModulePolicyArg {
+                    module: ModuleId(slot as u8),
+                    ..policy
+                })
+            })
+            .collect()
+    }
+
+    /// Starts slot `slot`'s module with `generation`: `pfnav node <role>` for a built-in,
+    /// `pfnav bench-peer --role compass-copy -- module --slot N ...` with Compass's launch
+    /// arguments for a copy.
     fn spawn(&mut self, slot: usize, generation: u32) -> anyhow::Result<()> {
-        let role = MODULE_ROLES[slot];
+        let role = builtin_role(slot).unwrap_or(Role::Compass);
         let mut args =
             self.launch
                 .process_args(self.spec(role)?, self.run.as_str(), &self.scenario_spec);
@@ -298,8 +364,17 @@ impl ModuleHarness {
         if let Some(priority) = self.module_priority {
             args.priority = priority;
         }
-        let child = Command::new(&self.program)
-            .arg("node")
+        let mut command = Command::new(&self.program);
+        if builtin_role(slot).is_some() {
+            command.arg("node");
+        } else {
+            args.role = Role::Module;
+            args.slot = Some(slot as u8);
+            command.args(["bench-peer", "--role", PeerRole::CompassCopy.name()]);
+            command.arg(format!("--parent-pid={}", std::process::id()));
+            command.arg("--");
+        }
+        let child = command
             .args(args.to_args())
             .stdin(Stdio::null())
             .stdout(Stdio::null())
@@ -307,7 +382,7 @@ impl ModuleHarness {
             .env(launch::logs::FILTER_ENV, "warn")
             .stderr(Stdio::inherit())
             .spawn()
-            .with_context(|| format!("starting pfnav node {}", role.as_str()))?;
+            .with_context(|| format!("starting the {} of slot {slot}", process_kind(slot)))?;
         self.children[slot] = Some(ModuleChild { child, generation });
         Ok(())
     }
@@ -315,7 +390,7 @@ impl ModuleHarness {
     /// Waits until every started module has reported `Ready` (or a later state) under its pid.
     fn wait_ready(&mut self) -> anyhow::Result<()> {
         let deadline = Instant::now() + READY_PATIENCE;
-        let mut ready = [false; 3];
+        let mut ready = vec![false; self.children.len()];
         loop {
             self.ports().status.drain(|status| {
                 if status.state >= NodeState::Ready.code()
@@ -332,8 +407,8 @@ impl ModuleHarness {
                     && let Some(exit) = module.child.try_wait()?
                 {
                     bail!(
-                        "pfnav node {} ended at start: {exit}",
-                        MODULE_ROLES[slot].as_str()
+                        "the {} of slot {slot} ended at start: {exit}",
+                        process_kind(slot)
                     );
                 }
             }

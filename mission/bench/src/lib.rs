@@ -7,7 +7,8 @@
 //! Sections: the transport floor ([`transport`]: iceoryx2 against a Unix socket, one core, two
 //! cores and unpinned), the real module processes' reaction to sensor frames (`reaction`,
 //! through the driver-side `harness`), sensor frame to command through the module processes and
-//! a composer process, fixed offset against composing on answers ([`end_to_end`]), the composer
+//! a composer process, fixed offset against composing on answers ([`end_to_end`]), the same
+//! against the number of module processes, 1 to 32 ([`scaling`]), the composer
 //! tick under a CPU hog with the machine's own
 //! stalls measured alongside ([`tick`], `gap`, `hog`), lockstep throughput of the full process
 //! set (`lockstep`) beside the in-process engine's (`throughput`), restart after kill -9
@@ -34,6 +35,7 @@ mod reaction;
 pub mod report;
 mod restart;
 pub mod rss;
+pub mod scaling;
 mod stats;
 pub mod steal;
 mod throughput;
@@ -67,6 +69,8 @@ pub struct BenchOptions {
     pub end_to_end_frames: usize,
     /// Paced frames over each hop of the bridge section.
     pub bridge_frames: u64,
+    /// Measured sensor frames (50 ms each) per module count of the scaling section.
+    pub scaling_frames: usize,
 }
 
 impl BenchOptions {
@@ -81,6 +85,7 @@ impl BenchOptions {
         restart_kills: 20,
         end_to_end_frames: 200,
         bridge_frames: 2_000,
+        scaling_frames: 100,
     };
     /// The full benchmark: 2,400 ticks are two minutes of composer loop, and 2,400 sensor frames
     /// at the real 50 ms period two minutes of module reaction.
@@ -94,6 +99,7 @@ impl BenchOptions {
         restart_kills: 50,
         end_to_end_frames: 2_400,
         bridge_frames: 10_000,
+        scaling_frames: 600,
     };
 }
 
@@ -109,6 +115,8 @@ pub enum Section {
     Reaction,
     /// Sensor frame → command in the driver's hands, fixed offset against on answers.
     EndToEnd,
+    /// End to end and CPU per tick against the number of module processes (1, 3, 8, 16, 32).
+    Scaling,
     /// The composer tick under load, with deadline misses.
     Tick,
     /// In-process and lockstep throughput.
@@ -126,11 +134,12 @@ pub enum Section {
 
 impl Section {
     /// Every section, in the order they run.
-    pub const ALL: [Self; 10] = [
+    pub const ALL: [Self; 11] = [
         Self::Transport,
         Self::TransportSize,
         Self::Reaction,
         Self::EndToEnd,
+        Self::Scaling,
         Self::Tick,
         Self::Throughput,
         Self::Restart,
@@ -231,6 +240,19 @@ pub fn run_all(options: BenchOptions, sections: &[Section], program: &Path) -> B
         match end_to_end::measure(program, SCENARIO, scenario, options.end_to_end_frames) {
             Ok(run) => data.end_to_end = Some(run),
             Err(error) => eprintln!("bench: end to end failed: {error:#}"),
+        }
+    }
+    if let Some(scenario) = scenario.as_ref().filter(|_| wanted(Section::Scaling)) {
+        eprintln!(
+            "bench: scaling: {} sensor frames of {SCENARIO} every 50 ms ({:.0} s) per module count \
+             {:?}, on answers, every CPU loaded ...",
+            options.scaling_frames,
+            options.scaling_frames as f64 * 0.05,
+            scaling::MODULE_COUNTS
+        );
+        match scaling::measure(program, SCENARIO, scenario, options.scaling_frames) {
+            Ok(run) => data.scaling = Some(run),
+            Err(error) => eprintln!("bench: scaling failed: {error:#}"),
         }
     }
     if wanted(Section::Tick) {
@@ -413,6 +435,20 @@ pub fn write_out(
                 });
             }
             Err(error) => eprintln!("bench: no lateness plot: {error}"),
+        }
+    }
+    if let Some(section) = &report.scaling {
+        match plot::scaling_svg(section) {
+            Ok(svg) => {
+                let file = "scaling.svg".to_owned();
+                write(&file, &svg)?;
+                plots.push(PlotFile {
+                    title: "End to end p50/p99 and CPU per tick against the module count"
+                        .to_owned(),
+                    file,
+                });
+            }
+            Err(error) => eprintln!("bench: no scaling plot: {error}"),
         }
     }
     write("report.md", &report::render_markdown(report, data, &plots))?;

@@ -23,6 +23,10 @@ pub enum PeerRole {
     /// Answers every Unix-socket byte payload with one of its own
     /// ([`super::transport_size::unix_socket_bytes_pong`]).
     UnixSocketBytesPong,
+    /// A copy of Compass in a module slot of its own, a module process like any program of one's
+    /// own (`launch::node::run_module`), given `pfnav node`'s arguments after `--`
+    /// ([`super::scaling::serve_compass_copy`]).
+    CompassCopy,
 }
 
 impl PeerRole {
@@ -35,6 +39,7 @@ impl PeerRole {
             Self::IceoryxBytesPong => "iceoryx-bytes-pong",
             Self::IceoryxBytesSpinPong => "iceoryx-bytes-spin-pong",
             Self::UnixSocketBytesPong => "unix-socket-bytes-pong",
+            Self::CompassCopy => "compass-copy",
         }
     }
 }

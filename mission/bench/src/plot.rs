@@ -1,9 +1,11 @@
-//! The SVG plots of the `--out` report: a latency histogram per transport cell, and the composer's
-//! wake-up lateness over time with the machine's stalls (from the gap probe) marked.
+//! The SVG plots of the `--out` report: a latency histogram per transport cell, the composer's
+//! wake-up lateness over time with the machine's stalls (from the gap probe) marked, and end to
+//! end and CPU per tick against the number of modules.
 //!
 //! Pure: samples in, SVG text out (plotters' SVG backend; text is laid out by the viewer).
 
 use super::gap::CpuProbe;
+use super::report::{ScalingPointSection, ScalingSection};
 use super::stats::log_histogram;
 use super::tick::{ComposerTickRun, DEADLINE_BUDGET_NS, MissCause};
 use plotters::prelude::*;
@@ -158,6 +160,97 @@ pub fn lateness_svg(run: &ComposerTickRun, composer_cpu: usize) -> Result<String
     Ok(svg)
 }
 
+/// A plotted series: its label, its colour and its points.
+type Series = (&'static str, RGBColor, Vec<(f64, f64)>);
+
+/// End to end p50 and p99 and the total CPU per tick (µs, log) against the module count (log),
+/// a marked point per count and series, with the p99 target as a line.
+pub fn scaling_svg(section: &ScalingSection) -> Result<String, PlotError> {
+    let points = &section.modules;
+    if points.is_empty() {
+        return Err(PlotError::Empty);
+    }
+    let xy = |y: fn(&ScalingPointSection) -> f64| -> Vec<(f64, f64)> {
+        (points.iter())
+            .map(|p| (p.modules as f64, y(p).max(1.0)))
+            .collect()
+    };
+    let series: [Series; 3] = [
+        ("e2e p50", BLUE, xy(|p| p.e2e_p50_us)),
+        ("e2e p99", RED, xy(|p| p.e2e_p99_us)),
+        (
+            "CPU per tick, every process",
+            RGBColor(0, 140, 0),
+            xy(|p| p.cpu_per_tick_us.get("total").copied().unwrap_or(0.0)),
+        ),
+    ];
+    let values = series
+        .iter()
+        .flat_map(|(_, _, xy)| xy.iter().map(|&(_, y)| y));
+    let top = values.fold(section.target_p99_us, f64::max) * 2.0;
+    let bottom = (series
+        .iter()
+        .flat_map(|(_, _, xy)| xy.iter().map(|&(_, y)| y)))
+    .fold(f64::INFINITY, f64::min)
+        / 2.0;
+    let right = points.iter().map(|p| p.modules).max().unwrap_or(1) as f64 * 1.3;
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (720, 420)).into_drawing_area();
+        root.fill(&WHITE).map_err(draw_error)?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(
+                format!(
+                    "End to end and CPU per tick against the module count ({:.0} ms tick)",
+                    section.period_ms
+                ),
+                ("sans-serif", 18),
+            )
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(60)
+            .build_cartesian_2d((0.8..right).log_scale(), (bottom..top).log_scale())
+            .map_err(draw_error)?;
+        chart
+            .configure_mesh()
+            .x_desc("module processes (log)")
+            .y_desc("µs (log)")
+            .draw()
+            .map_err(draw_error)?;
+        let target = section.target_p99_us;
+        chart
+            .draw_series(std::iter::once(PathElement::new(
+                [(0.8, target), (right, target)],
+                BLACK.stroke_width(1),
+            )))
+            .map_err(draw_error)?
+            .label(format!("p99 target {target:.0} µs"))
+            .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], BLACK));
+        for (label, colour, xy) in series {
+            chart
+                .draw_series(std::iter::once(PathElement::new(
+                    xy.clone(),
+                    colour.stroke_width(2),
+                )))
+                .map_err(draw_error)?
+                .label(label)
+                .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], colour));
+            chart
+                .draw_series(xy.iter().map(|&p| Circle::new(p, 3, colour.filled())))
+                .map_err(draw_error)?;
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperLeft)
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()
+            .map_err(draw_error)?;
+        root.present().map_err(draw_error)?;
+    }
+    Ok(svg)
+}
+
 type LatenessChart<'a, 'b> = ChartContext<
     'a,
     SVGBackend<'b>,
@@ -197,6 +290,25 @@ mod tests {
     use super::*;
     use crate::gap::Stall;
     use crate::tick::{LoopRun, TickRecord};
+
+    #[test]
+    fn the_scaling_plot_has_a_point_per_module_count_and_series() {
+        let data = crate::report::BenchData {
+            scaling: Some(crate::report::scaling_tests::run(1_500)),
+            ..Default::default()
+        };
+        let report = crate::report::BenchReport::from_data(&data);
+        let section = report.scaling.as_ref().unwrap();
+        let svg = scaling_svg(section).unwrap();
+        // Three measured counts (1, 8, 32), three series (p50, p99, CPU).
+        assert_eq!(svg.matches("<circle").count(), 3 * 3, "{svg}");
+        for label in ["e2e p50", "e2e p99", "CPU per tick", "p99 target 2000"] {
+            assert!(svg.contains(label), "{label}");
+        }
+        let mut empty = section.clone();
+        empty.modules.clear();
+        assert!(matches!(scaling_svg(&empty), Err(PlotError::Empty)));
+    }
 
     #[test]
     fn a_histogram_is_an_svg_with_its_title() {

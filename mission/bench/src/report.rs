@@ -6,10 +6,14 @@
 
 // The sections of the JSON object and how each is made; the text table; the Markdown report.
 mod markdown;
+mod scaling;
+#[cfg(test)]
+pub(crate) use scaling::tests as scaling_tests;
 mod sections;
 mod text;
 
 pub use markdown::{PlotFile, render_markdown};
+pub use scaling::{ScalingPointSection, ScalingSection};
 pub use sections::{
     AllocationsSection, BridgeRate, BridgeSection, ComposerTickSection, EndToEndSection,
     EndToEndSetting, FLOOR_CELLS, FailoverSection, FloorComparison, LockstepSettingSection,
@@ -85,6 +89,8 @@ pub struct BenchData {
     pub allocations: Option<Vec<AllocationRun>>,
     /// The bridge section's samples.
     pub bridge: Option<super::bridge::BridgeRun>,
+    /// End to end and CPU per tick against the number of module processes, if measured.
+    pub scaling: Option<super::scaling::ScalingRun>,
 }
 
 /// The object `pfnav bench --json` prints.
@@ -118,6 +124,8 @@ pub struct BenchReport {
     pub allocations: Option<AllocationsSection>,
     /// The bridge hop between hosts beside the local hop.
     pub bridge: Option<BridgeSection>,
+    /// End to end and CPU per tick against the number of module processes.
+    pub scaling: Option<ScalingSection>,
 }
 
 impl BenchReport {
@@ -197,6 +205,7 @@ impl BenchReport {
             rss_kib: data.rss.as_ref().map(RssRun::vm_rss_kib),
             allocations: data.allocations.as_deref().map(allocations_section),
             bridge: data.bridge.as_ref().and_then(bridge_section),
+            scaling: data.scaling.as_ref().and_then(scaling::scaling_section),
         }
     }
 }
@@ -293,6 +302,7 @@ mod tests {
             "rss_kib",
             "allocations",
             "bridge",
+            "scaling",
         ];
         expected.sort_unstable();
         let mut keys = keys;
@@ -307,6 +317,7 @@ mod tests {
             "rss_kib",
             "allocations",
             "bridge",
+            "scaling",
         ] {
             assert!(json[unmeasured].is_null(), "{unmeasured}");
         }
@@ -432,6 +443,7 @@ mod tests {
                 period_ns: 5_000_000,
                 steal_ms: None,
             }),
+            scaling: Some(scaling_tests::run(1_500)),
             bridge: Some(crate::bridge::BridgeRun {
                 local_ns: vec![4_000, 5_000, 6_000],
                 local_lost: 0,
@@ -667,6 +679,7 @@ mod tests {
             "p50 2.00 ms, max 4.00 ms, 3 takeovers (1 kills",
             "driver 9000 KiB (anon 3000)",
             "unanswered: avoid 1",
+            "scaling 32 modules",
         ] {
             assert!(text.contains(expected), "{expected:?} missing from\n{text}");
         }

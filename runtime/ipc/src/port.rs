@@ -23,6 +23,11 @@ use iceoryx2::service::port_factory::{event, publish_subscribe};
 use std::cell::Cell;
 use std::fmt::Debug;
 
+/// Ports of one kind on one topic: two per module slot. A run with every slot taken has a
+/// module process per slot on the sensors and control (readers) and on the status and events
+/// (writers), beside the other roles, hot standbys, tools and dead ports not yet cleaned up.
+pub const PORTS_PER_TOPIC: usize = 2 * frames::MAX_MODULES;
+
 /// The QoS every process requests on every topic. Limits only grow the shared-memory segments
 /// slightly; they are generous because dead ports count until cleaned up.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -59,7 +64,7 @@ pub const RECORDER_BUFFER: usize = 64;
 /// ([`Subscriber::open_recording`]); the others ask for one, the latest, as on every topic. The
 /// publisher keeps as many for a subscriber that connects later (a restarted recorder refills
 /// what its predecessor had not written). Each subscriber's buffer is preallocated in the
-/// publisher's segment: 16 × 66 + 64 frames (a sensor frame is 600 bytes: 0.7 MiB).
+/// publisher's segment: 64 × 66 + 64 frames (a sensor frame is 600 bytes: 2.6 MiB).
 pub const RECORDED_QOS: Qos = Qos {
     subscriber_max_buffer_size: RECORDER_BUFFER,
     history_size: RECORDER_BUFFER,
@@ -67,8 +72,9 @@ pub const RECORDED_QOS: Qos = Qos {
 };
 
 /// [`RECORDED_QOS`] for the composed ticks, with fewer subscribers (the recorder, the bridge,
-/// tools, and their dead predecessors until cleaned): a composed frame is 10 KiB, so each
-/// composer's segment holds 8 × 66 + 64 of them, 5.8 MiB.
+/// tools, and their dead predecessors until cleaned): a composed frame holds a module frame per
+/// slot, 35 KiB with 32 slots, so each composer's segment holds 8 × 66 + 64 of them, 20 MiB
+/// (touched only as frames are written into it).
 pub const COMPOSED_QOS: Qos = Qos {
     max_subscribers: 8,
     ..RECORDED_QOS
@@ -86,15 +92,15 @@ pub fn qos_of(topic: Topic) -> Qos {
 
 /// The one QoS of pfnav's topics (but the recorded ones, see [`RECORDED_QOS`]).
 pub const QOS: Qos = Qos {
-    max_publishers: 16,
-    max_subscribers: 16,
-    max_nodes: 32,
+    max_publishers: PORTS_PER_TOPIC,
+    max_subscribers: PORTS_PER_TOPIC,
+    max_nodes: 2 * PORTS_PER_TOPIC,
     subscriber_max_buffer_size: 1,
     subscriber_max_borrowed_samples: 2,
     history_size: 1,
     safe_overflow: true,
-    max_notifiers: 16,
-    max_listeners: 16,
+    max_notifiers: PORTS_PER_TOPIC,
+    max_listeners: PORTS_PER_TOPIC,
 };
 
 fn checked_service_name(name: String) -> Result<ServiceName, OpenError> {

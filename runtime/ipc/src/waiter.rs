@@ -28,8 +28,9 @@ use std::os::fd::{AsRawFd, FromRawFd, OwnedFd};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
-/// Most topics one [`Waiter`] watches (the width of [`ReadySet`]).
-pub const MAX_WAIT_TOPICS: usize = 32;
+/// Most topics one [`Waiter`] watches (the width of [`ReadySet`]): a composer watches the active
+/// set and every module slot's potential topic, 1 + `frames::MAX_MODULES`.
+pub const MAX_WAIT_TOPICS: usize = 64;
 
 /// Set once this process has seen a termination request. iceoryx2 forgets the signal once it has
 /// reported it, so the layer remembers it for every later wait.
@@ -48,12 +49,12 @@ pub(crate) fn note_termination() {
 /// The topics, by their index in the list given to [`crate::IpcNode::waiter`], that were
 /// notified.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct ReadySet(u32);
+pub struct ReadySet(u64);
 
 impl ReadySet {
     /// Whether the topic at `index` was notified.
     pub const fn contains(self, index: usize) -> bool {
-        index < MAX_WAIT_TOPICS && self.0 & (1 << index) != 0
+        index < MAX_WAIT_TOPICS && self.0 & (1u64 << index) != 0
     }
 
     /// Whether no topic was notified.
@@ -67,7 +68,7 @@ impl ReadySet {
     }
 
     fn insert(&mut self, index: usize) {
-        self.0 |= 1 << index;
+        self.0 |= 1u64 << index;
     }
 }
 

@@ -145,6 +145,27 @@ fn a_waiter_reports_which_of_its_topics_were_published() {
 }
 
 #[test]
+fn a_composer_waiter_watches_the_active_set_and_every_module_slot() {
+    in_fresh_run(|run| {
+        let node = IpcNode::create(run, "waiter-every-slot").unwrap();
+        // What a composer of a run with every slot taken waits on: 1 + MAX_MODULES topics.
+        let mut topics = vec![Topic::ActiveSet];
+        topics.extend((0..frames::MAX_MODULES as u8).map(|m| Topic::Potential(ModuleId(m))));
+        assert_eq!(topics.len(), 33);
+        let last = ModuleId(frames::MAX_MODULES as u8 - 1);
+        let publisher = node
+            .publisher::<PotentialFrame>(topics::potential(last))
+            .unwrap();
+        let waiter = node.waiter(&topics).unwrap();
+        publisher.publish(&potential(1)).unwrap();
+        match waiter.wait(PATIENCE).unwrap() {
+            WaitOutcome::Ready(ready) => assert_eq!(ready.iter().collect::<Vec<_>>(), vec![32]),
+            other => panic!("expected a wake, got {other:?}"),
+        }
+    });
+}
+
+#[test]
 fn a_waiter_needs_at_least_one_topic() {
     in_fresh_run(|run| {
         let node = IpcNode::create(run, "waiter-none").unwrap();

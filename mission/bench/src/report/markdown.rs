@@ -80,6 +80,27 @@ pub fn render_markdown(report: &BenchReport, data: &BenchData, plots: &[PlotFile
             );
         }
     }
+    if let Some(section) = &report.scaling {
+        for p in &section.modules {
+            let stats = LatencyStats {
+                samples: p.ticks,
+                p50_us: p.e2e_p50_us,
+                p99_us: p.e2e_p99_us,
+                p999_us: p.e2e_p999_us,
+                max_us: p.e2e_max_us,
+            };
+            md_row(
+                &format!(
+                    "scaling {} modules (CPU per tick: {}; {})",
+                    p.modules,
+                    p.cpu_line(),
+                    p.misses_line()
+                ),
+                &stats,
+                p.steal_ms,
+            );
+        }
+    }
     if let Some(tick) = &report.composer_tick {
         md_row("composer tick work", &tick.work, tick.steal_ms);
         for (phase, stats) in tick.breakdown.iter().flat_map(TickBreakdown::named) {

@@ -127,6 +127,26 @@ pub fn render_text(report: &BenchReport, data: &BenchData) -> String {
             let _ = writeln!(out, "{:<34} {NOT_MEASURED}", "end to end");
         }
     }
+    match &report.scaling {
+        Some(section) => {
+            for point in &section.modules {
+                let name = format!("scaling {} modules", point.modules);
+                let stats = LatencyStats {
+                    samples: point.ticks,
+                    p50_us: point.e2e_p50_us,
+                    p99_us: point.e2e_p99_us,
+                    p999_us: point.e2e_p999_us,
+                    max_us: point.e2e_max_us,
+                };
+                row(&mut out, &name, &stats, point.steal_ms);
+                let _ = writeln!(out, "  CPU per tick: {}", point.cpu_line());
+                let _ = writeln!(out, "  {}", point.misses_line());
+            }
+        }
+        None => {
+            let _ = writeln!(out, "{:<34} {NOT_MEASURED}", "scaling");
+        }
+    }
     match &report.composer_tick {
         Some(tick) => {
             row(&mut out, "composer tick work", &tick.work, tick.steal_ms);
@@ -216,6 +236,9 @@ pub fn render_text(report: &BenchReport, data: &BenchData) -> String {
                 .map_or_else(|| "?".to_owned(), |r| format!("{r:.3}")),
             missing.join(", ")
         );
+    }
+    if let Some(section) = &report.scaling {
+        super::scaling::scaling_trailer(&mut out, section);
     }
     if let Some(section) = &report.module_reaction {
         let missed: Vec<String> = section

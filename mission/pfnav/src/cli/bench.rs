@@ -13,9 +13,10 @@ use std::process::ExitCode;
 #[command(after_help = "Example: pfnav bench --quick --only end-to-end,restart --out bench/")]
 pub struct BenchArgs {
     /// Fewer samples (about a minute): 2,000 round trips per transport cell, 1,000 sensor
-    /// frames every 5 ms, 200 sensor frames end to end per composer setting, 200 composer ticks,
-    /// 3 lockstep runs, 20 kills. The full run takes about ten minutes: 20,000 round trips, 2,400
-    /// sensor frames every 50 ms, 2,400 end to end per setting, 2,400 composer ticks, 5
+    /// frames every 5 ms, 200 sensor frames end to end per composer setting, 100 per module
+    /// count of the scaling section, 200 composer ticks, 3 lockstep runs, 20 kills. The full
+    /// run takes about a quarter of an hour: 20,000 round trips, 2,400 sensor frames every
+    /// 50 ms, 2,400 end to end per setting, 600 per module count, 2,400 composer ticks, 5
     /// lockstep runs, 50 kills.
     #[arg(long)]
     pub quick: bool,
@@ -54,6 +55,17 @@ pub struct BenchPeerArgs {
     /// The benchmark's pid.
     #[arg(long)]
     pub parent_pid: u32,
+    /// `pfnav node`'s arguments, after `--` (the compass-copy role: a module process).
+    #[arg(last = true)]
+    pub node: Vec<std::ffi::OsString>,
+}
+
+/// `pfnav node`'s arguments as a command line of their own, for the compass-copy peer.
+#[derive(Debug, clap::Parser)]
+#[command(name = "node")]
+struct NodeLine {
+    #[command(flatten)]
+    args: launch::node::NodeArgs,
 }
 
 /// Runs `pfnav bench`.
@@ -89,6 +101,13 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
 
 /// Runs the peer side of a measurement.
 pub fn peer(args: BenchPeerArgs) -> anyhow::Result<ExitCode> {
+    if args.role == PeerRole::CompassCopy {
+        // A module process like any other: its scheduling and parent-death signal are the
+        // node's own (`launch::node::run_module`).
+        let argv = std::iter::once("node".into()).chain(args.node);
+        let node = <NodeLine as clap::Parser>::try_parse_from(argv)?.args;
+        return bench::scaling::serve_compass_copy(node);
+    }
     start_peer(args.parent_pid, args.cpu)?;
     let run = || -> anyhow::Result<ipc::RunId> {
         let run = args
@@ -126,6 +145,7 @@ pub fn peer(args: BenchPeerArgs) -> anyhow::Result<ExitCode> {
             let start = args.grid_start_ns.context("--grid-start-ns is required")?;
             tick::module_feed(&run()?, start, keep_going)?;
         }
+        PeerRole::CompassCopy => anyhow::bail!("the compass-copy role is served before this"),
     }
     Ok(ExitCode::SUCCESS)
 }

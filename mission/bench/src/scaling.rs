@@ -1,0 +1,366 @@
+//! Scaling: the runtime's cost against the number of behaviour modules. For each count of
+//! [`MODULE_COUNTS`], in the same run, one after the other, with the hog on every CPU as in
+//! `end_to_end`: the real module processes of slots `0..n` (1: Avoid alone; 3: the built-ins;
+//! more: the built-ins and copies of Compass in slots 3.., each a module process of its own),
+//! every one active, and a real composer process composing on their answers as the built-in
+//! launch runs it (10 ms deadline, the modules at the launch's SCHED_FIFO priority where
+//! allowed). The harness plays the driver every 50 ms as in `end_to_end`; per count: sensor
+//! publish → command in hand, each process's CPU per tick, the composer's own deadline misses
+//! and the commands that did not come.
+//!
+//! A copy of Compass ([`CompassCopy`]) is Compass stepped on the same inputs, answering in its
+//! own slot without events: the work of a real module, not a no-op, and the node protocol of a
+//! module program of one's own (`launch::node::run_module`), as `pfnav bench-peer --role
+//! compass-copy` runs it.
+
+use super::end_to_end::{COMMAND_PATIENCE_NS, WARMUP_FRAMES};
+use super::harness::{ModuleHarness, SensorScript, process_kind};
+use super::hog::CpuHog;
+use anyhow::Context as _;
+use frames::{
+    ActiveSetFrame, ModuleControlFrame, ModuleId, ModuleMask, PotentialFrame, TICK_PERIOD_NS,
+};
+use launch::node::{DEFAULT_COMPOSE_DEADLINE_MS, NodeArgs};
+use map::scenario::Scenario;
+use modules::{Behaviour, Compass, ModuleInput};
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+
+/// The module counts measured, in order.
+pub const MODULE_COUNTS: [usize; 5] = [1, 3, 8, 16, 32];
+
+/// The target: with every slot taken, e2e p99 under this at the 50 ms tick, µs.
+pub const TARGET_P99_US: f64 = 2_000.0;
+
+/// How the composer under test composes (`--compose`), as the built-in launch does.
+pub const COMPOSE: &str = "on-answers";
+
+/// How long after the last tick the harness waits for the composer's status to cover it.
+const STATUS_PATIENCE: Duration = Duration::from_millis(500);
+
+/// The module slots of a run of `count` modules and the kind of process each is, in slot
+/// order: the built-ins first, then copies of Compass.
+pub fn slots(count: usize) -> Vec<(ModuleId, &'static str)> {
+    (0..count.min(frames::MAX_MODULES))
+        .map(|slot| (ModuleId(slot as u8), process_kind(slot)))
+        .collect()
+}
+
+/// The go of a run of `count` modules: `set` (the mission's first, as a supervisor sends it)
+/// with every one of slots `0..count` active, a copy at Compass's gain.
+pub fn go_with_all(set: &ActiveSetFrame, count: usize) -> ActiveSetFrame {
+    let mut go = *set;
+    let slots: Vec<ModuleId> = slots(count).into_iter().map(|(slot, _)| slot).collect();
+    go.modules = ModuleMask::of(&slots);
+    for slot in slots.iter().skip(ModuleId::BUILT_IN.len()) {
+        go.gains[slot.index()] = set.gains[ModuleId::COMPASS.index()];
+    }
+    go
+}
+
+/// One module count's samples.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ScalingPoint {
+    /// Module processes (slots `0..modules`), all active.
+    pub modules: usize,
+    /// Sensor publish → command in hand, ns.
+    pub latency_ns: Vec<u64>,
+    /// CPU time (user + system) over the measured frames, ns, summed by process kind
+    /// (`composer`, `avoid`, `compass`, `mapnavi`, `compass_copy`); a process that ended
+    /// meanwhile is left out.
+    pub cpu_ns: BTreeMap<String, u64>,
+    /// Measured frames whose command did not come within [`COMMAND_PATIENCE_NS`].
+    pub missing: u64,
+    /// Per slot, measured frames the harness saw the module's answer to (it reads the latest
+    /// frame of each after each command: a lower bound).
+    pub answered: Vec<u64>,
+    /// The composer's deadline misses over the measured frames (its status: woke more than 5 ms
+    /// past its deadline); `None` if its status did not cover the window.
+    pub composer_misses: Option<u64>,
+    /// Ticks on which the composer forbade forward motion for a stale Avoid, meanwhile.
+    pub fail_safe_ticks: Option<u64>,
+    /// Steal the VM reported meanwhile, ms.
+    pub steal_ms: Option<f64>,
+}
+
+/// The section's raw figures.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ScalingRun {
+    /// Measured frames per module count.
+    pub frames: usize,
+    /// Whether the CPU hog ran on every CPU meanwhile.
+    pub loaded: bool,
+    /// Per module count, in [`MODULE_COUNTS`] order (a count that failed is left out).
+    pub points: Vec<ScalingPoint>,
+}
+
+/// Measures `frames` sensor frames of `scenario` per count of [`MODULE_COUNTS`], every CPU
+/// loaded by the hog. A count that fails is reported on stderr and left out; the others go on.
+pub fn measure(
+    program: &Path,
+    scenario_spec: &str,
+    scenario: &Scenario,
+    frames: usize,
+) -> anyhow::Result<ScalingRun> {
+    let script = SensorScript::record(scenario, WARMUP_FRAMES + frames)?;
+    let cpus: Vec<usize> =
+        (0..std::thread::available_parallelism().map_or(1, |n| n.get())).collect();
+    let hog = CpuHog::start(&cpus).context("starting the CPU hog")?;
+    let mut points = Vec::new();
+    for count in MODULE_COUNTS {
+        eprintln!("bench: scaling: {count} modules ...");
+        match measure_point(program, scenario_spec, &script, frames, count) {
+            Ok(point) => points.push(point),
+            Err(error) => eprintln!("bench: scaling with {count} modules failed: {error:#}"),
+        }
+    }
+    let loaded = hog.stop().iter().all(|thread| thread.rounds > 0);
+    if points.is_empty() {
+        anyhow::bail!("no module count could be measured");
+    }
+    Ok(ScalingRun {
+        frames,
+        loaded,
+        points,
+    })
+}
+
+/// One module count alone, without the hog: [`measure`]'s measurement of `count` modules on
+/// `scenario`.
+pub fn measure_count(
+    program: &Path,
+    scenario_spec: &str,
+    scenario: &Scenario,
+    frames: usize,
+    count: usize,
+) -> anyhow::Result<ScalingPoint> {
+    let script = SensorScript::record(scenario, WARMUP_FRAMES + frames)?;
+    measure_point(program, scenario_spec, &script, frames, count)
+}
+
+/// One module count: starts the `count` module processes and a composer process under a run
+/// of their own, plays the driver for [`WARMUP_FRAMES`] + `frames` sensor frames of `script`
+/// every 50 ms, and ends them all (the harness removes the run's files).
+fn measure_point(
+    program: &Path,
+    scenario_spec: &str,
+    script: &SensorScript,
+    frames: usize,
+    count: usize,
+) -> anyhow::Result<ScalingPoint> {
+    let (_, first_control) = script.at(0);
+    let mut harness =
+        ModuleHarness::start_modules(program, scenario_spec, first_control, None, count)?;
+    // Tick 0 a little ahead, so that the composer is in its loop when the first frame comes.
+    let start_ns = ipc::monotonic_ns() + 10 * TICK_PERIOD_NS;
+    let go = go_with_all(&script.active_at(0), count);
+    let composer = harness.start_composer(COMPOSE, DEFAULT_COMPOSE_DEADLINE_MS, &go, start_ns)?;
+    let composer_pid = composer.pid();
+    let mut processes: Vec<(&str, u32)> = vec![("composer", composer_pid)];
+    for slot in 0..count {
+        if let Some(pid) = harness.pid(slot) {
+            processes.push((process_kind(slot), pid));
+        }
+    }
+    let mut point = ScalingPoint {
+        modules: count,
+        answered: vec![0; count],
+        ..ScalingPoint::default()
+    };
+    let mut window = None;
+    let mut cpu_before = Vec::new();
+    let mut status_before = None;
+    let mut last_answered: Vec<Option<frames::Tick>> = vec![None; count];
+    let mut control_sent: ModuleControlFrame = *first_control;
+    let last = (WARMUP_FRAMES + frames) as u64;
+    for tick in 0..last {
+        let (mut sensors, control) = script.at(tick);
+        if *control != control_sent {
+            harness.publish_control(control)?;
+            control_sent = *control;
+        }
+        if tick as usize == WARMUP_FRAMES {
+            status_before = composer_counters(&harness, composer_pid, None);
+            window = Some(super::steal::StealWindow::open());
+            cpu_before = cpu_of(&processes);
+        }
+        ipc::sleep_until_ns(start_ns + tick * TICK_PERIOD_NS);
+        let sent_ns = harness.publish_sensors(&mut sensors)?;
+        let received = composer.command_for(tick, sent_ns + COMMAND_PATIENCE_NS)?;
+        if tick as usize >= WARMUP_FRAMES {
+            match received {
+                Some(at_ns) => point.latency_ns.push(at_ns - sent_ns),
+                None => point.missing += 1,
+            }
+        }
+        // Outside the timed path: the latest frame of every module, counted once per tick.
+        harness.drain_potentials(|slot, frame| {
+            let tick = frame.header.tick;
+            if tick >= WARMUP_FRAMES as u64 && last_answered[slot] != Some(tick) {
+                point.answered[slot] += 1;
+                last_answered[slot] = Some(tick);
+            }
+        });
+    }
+    point.steal_ms = window.and_then(|w| w.steal_ms());
+    let cpu_after = cpu_of(&processes);
+    for ((kind, _), (before, after)) in processes.iter().zip(cpu_before.iter().zip(&cpu_after)) {
+        if let (Some(before), Some(after)) = (before, after) {
+            *point.cpu_ns.entry((*kind).to_owned()).or_default() += after - before;
+        }
+    }
+    let status_after = composer_counters(&harness, composer_pid, Some(last - 1));
+    if let (Some(before), Some(after)) = (status_before, status_after) {
+        point.composer_misses = Some(after.0 - before.0);
+        point.fail_safe_ticks = Some(after.1 - before.1);
+    }
+    drop(composer);
+    drop(harness);
+    Ok(point)
+}
+
+/// The composer's (deadline misses, fail-safe ticks) from its latest status report, once one
+/// covers tick `through` (any, when `None`), waiting at most [`STATUS_PATIENCE`] for it.
+fn composer_counters(
+    harness: &ModuleHarness,
+    pid: u32,
+    through: Option<frames::Tick>,
+) -> Option<(u64, u64)> {
+    let deadline = Instant::now() + STATUS_PATIENCE;
+    let mut latest = None;
+    loop {
+        harness.drain_status(|status| {
+            if status.pid == pid && through.is_none_or(|t| status.header.tick >= t) {
+                latest = Some((status.deadline_misses, status.fail_safe_ticks));
+            }
+        });
+        if latest.is_some() || Instant::now() > deadline {
+            return latest;
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
+/// Each process's CPU time so far, ns, in `processes` order (`None` for one that is gone).
+fn cpu_of(processes: &[(&str, u32)]) -> Vec<Option<u64>> {
+    (processes.iter())
+        .map(|&(_, pid)| super::cpu::process_cpu_ns(pid))
+        .collect()
+}
+
+/// Compass answering in another slot: the same steps on the same inputs, its frames carrying
+/// that slot, without events (a copy must not move the mission).
+#[derive(Debug)]
+pub struct CompassCopy {
+    compass: Compass,
+    slot: ModuleId,
+}
+
+impl CompassCopy {
+    /// Compass with `scenario`'s parameters, answering in `slot`.
+    pub fn new(scenario: &Scenario, slot: ModuleId) -> Self {
+        Self {
+            compass: Compass::new(scenario.params.modules.compass),
+            slot,
+        }
+    }
+}
+
+impl Behaviour for CompassCopy {
+    fn id(&self) -> ModuleId {
+        self.slot
+    }
+
+    fn step(&mut self, input: &ModuleInput<'_>) -> PotentialFrame {
+        let mut frame = self.compass.step(input);
+        frame.module = self.slot;
+        frame.event = 0;
+        frame.event_landmark = frames::LandmarkId::NONE;
+        frame
+    }
+
+    fn reset(&mut self) {
+        self.compass.reset();
+    }
+
+    fn state_code(&self) -> u8 {
+        self.compass.state_code()
+    }
+
+    fn state_name(&self) -> &'static str {
+        self.compass.state_name()
+    }
+}
+
+/// `pfnav bench-peer --role compass-copy -- <pfnav node's arguments>`: a module process of
+/// `args`'s `--slot` (3 and up) playing a [`CompassCopy`].
+pub fn serve_compass_copy(args: NodeArgs) -> anyhow::Result<ExitCode> {
+    let slot = args
+        .slot
+        .filter(|&slot| slot as usize >= ModuleId::BUILT_IN.len())
+        .context("a copy of Compass needs --slot 3 or more")?;
+    let scenario = map::scenario::load(&args.scenario)
+        .with_context(|| format!("loading scenario {:?}", args.scenario))?;
+    let copy = CompassCopy::new(&scenario, ModuleId(slot));
+    launch::node::run_module(args, Box::new(copy))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_slots_of_n_modules_are_0_to_n_with_the_built_ins_first() {
+        let kinds = |n| slots(n).into_iter().map(|(_, k)| k).collect::<Vec<_>>();
+        assert_eq!(kinds(1), ["avoid"]);
+        assert_eq!(kinds(3), ["avoid", "compass", "mapnavi"]);
+        let eight = slots(8);
+        let ids: Vec<u8> = eight.iter().map(|(slot, _)| slot.0).collect();
+        assert_eq!(ids, [0, 1, 2, 3, 4, 5, 6, 7]);
+        assert!(eight[3..].iter().all(|(_, kind)| *kind == "compass_copy"));
+        assert_eq!(slots(32).len(), 32);
+        assert_eq!(slots(32).last().unwrap().0, ModuleId(31));
+    }
+
+    #[test]
+    fn the_go_takes_every_module_and_gives_copies_compass_gain() {
+        let mut set = ActiveSetFrame {
+            modules: ModuleMask::of(&[ModuleId::AVOID, ModuleId::MAPNAVI]),
+            epoch: 4,
+            ..ActiveSetFrame::default()
+        };
+        set.gains[ModuleId::COMPASS.index()] = 0.75;
+        let go = go_with_all(&set, 8);
+        assert_eq!(go.modules.iter().count(), 8);
+        assert!((0..8).all(|slot| go.modules.contains(ModuleId(slot))));
+        assert!(!go.modules.contains(ModuleId(8)));
+        assert_eq!(go.gains[7], 0.75);
+        assert_eq!(go.epoch, 4);
+        let alone = go_with_all(&set, 1);
+        assert_eq!(alone.modules, ModuleMask::of(&[ModuleId::AVOID]));
+    }
+
+    #[test]
+    fn a_copy_of_compass_steps_as_compass_in_its_own_slot() {
+        let scenario = map::scenario::load("small").unwrap();
+        let script = SensorScript::record(&scenario, 5).unwrap();
+        let (sensors, control) = script.at(4);
+        let input = ModuleInput {
+            sensors: &sensors,
+            control,
+        };
+        let mut compass = Compass::new(scenario.params.modules.compass);
+        let mut copy = CompassCopy::new(&scenario, ModuleId(9));
+        let original = compass.step(&input);
+        let frame = copy.step(&input);
+        assert_eq!(copy.id(), ModuleId(9));
+        assert_eq!(frame.module, ModuleId(9));
+        assert_eq!(original.module, ModuleId::COMPASS);
+        assert!(original.pf.iter().any(|p| *p != 0.0), "Compass steers");
+        assert_eq!(frame.pf, original.pf);
+        assert_eq!(frame.tf, original.tf);
+        assert_eq!(frame.event, 0);
+    }
+}

@@ -2,7 +2,8 @@
 //! Eclipse Cyclone DDS's Python binding (`runtime/ros2-dds/tests/listen.py`), which declares
 //! the ROS 2 types from their `.msg` files, subscribes to `rt/cmd_vel`, `rt/scan`, `rt/odom`,
 //! `rt/tf`, `rt/pfnav/events`, `rt/rosout` as a ROS 2 node does and prints what it receives. The run must arrive at the tick
-//! rate, in ROS 2's units and frames, and end without leaving a file.
+//! rate, in ROS 2's units and frames, and end without leaving a file. An in-process run with
+//! `--ros2` (a thread of the run, at the robot's pace) is heard likewise, tick for tick.
 //!
 //! Each test has a domain of its own (`ROS_DOMAIN_ID` from the test binary's pid), so parallel
 //! tests do not hear each other. Discovery: Cyclone is set to unicast on localhost
@@ -11,9 +12,11 @@
 //! 127.0.0.1's discovery ports as well as by multicast, so it needs no setting.
 //!
 //! A run whose driver drives a ROS 2 robot (`examples/ros2/launch.toml`) is played against a
-//! robot on Cyclone DDS (`runtime/ros2-dds/tests/robot.py`: /scan and /odom out, /cmd_vel in):
-//! forward on a clear scan, no forward motion within two ticks of a wall 15 cm ahead, a zero
-//! command once /scan goes silent.
+//! robot on Cyclone DDS (`runtime/ros2-dds/tests/robot.py`: /scan, /odom and /pfnav/landmark
+//! out, /cmd_vel in): forward on a clear scan, no forward motion within two ticks of a wall 15 cm
+//! ahead, a zero command once /scan goes silent; the landmark the robot reports is in the run's
+//! sensor frames (its record), MapNavi finds it, and it is gone once the robot falls silent; the
+//! compass is /odom's, or /imu's when the launch entry says `heading = "imu"`.
 //!
 //! The Python environment is `target/ros2-venv` from `runtime/ros2/install.sh` (`.ci/run`
 //! runs it); without it these tests fail, saying so.
@@ -96,6 +99,11 @@ fn listen(domain: u16) -> Heard {
 /// lines go to a file, not a pipe: a pipe nobody reads while the listener runs would fill and
 /// stop it.
 fn listen_for(domain: u16, seconds: f64) -> Heard {
+    listen_until(domain, seconds, false)
+}
+
+/// [`listen_for`], stopping half a second after the run's end event when `until_end`.
+fn listen_until(domain: u16, seconds: f64, until_end: bool) -> Heard {
     let script = workspace_root().join("runtime/ros2-dds/tests/listen.py");
     let out = std::env::temp_dir().join(format!(
         "pfnav-ros2-listen-{}-{domain}.jsonl",
@@ -105,6 +113,7 @@ fn listen_for(domain: u16, seconds: f64) -> Heard {
         .arg(script)
         .arg(domain.to_string())
         .arg(seconds.to_string())
+        .args(until_end.then_some("--until-end"))
         .env("CYCLONEDDS_URI", CYCLONE_LOCALHOST)
         .stdin(Stdio::null())
         .stdout(std::fs::File::create(&out).unwrap())
@@ -359,6 +368,105 @@ fn a_killed_ros2_bridge_is_restarted_and_publishing_resumes() {
     );
 }
 
+#[test]
+fn an_in_process_run_with_ros2_is_heard_tick_for_tick_at_the_robot_s_pace() {
+    let domain = domain(3);
+    let dir = state::private_dir(&std::env::temp_dir(), "pfnav-ros2-in-process-");
+    let record_path = dir.path().join("run.pfrec");
+    let run = pfnav(
+        &[
+            "run",
+            "small",
+            "--in-process",
+            "--ros2",
+            "--record",
+            record_path.to_str().unwrap(),
+            "--json",
+        ],
+        &domain.to_string(),
+    );
+    let heard = listen_until(domain, 120.0, true);
+    let output = run.wait_with_timeout(Duration::from_secs(60));
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(0), "{stderr}");
+    let summary: Value = serde_json::from_slice(&output.stdout).unwrap();
+    let steps = summary["steps"].as_u64().unwrap();
+    // What the run says it handed over and published: every tick, none dropped (at 50 ms a tick
+    // the DDS thread never falls 64 ticks behind), no write refused.
+    let published = stderr
+        .lines()
+        .find(|l| l.starts_with("pfnav: published on ROS 2: "))
+        .unwrap_or_else(|| panic!("no count of what was published: {stderr}"));
+    assert!(
+        published.contains(&format!(
+            ": {steps} of {steps} ticks on /cmd_vel, {steps} on /scan"
+        )) && published.contains("(0 ticks dropped on a full queue, 0 writes refused by DDS)"),
+        "{published}"
+    );
+
+    // What the listener heard: every tick from the moment DDS matched it (discovery takes a
+    // few ticks, 2 s at most allowed), each command the record's at its tick, in order.
+    let record = record::Record::read(&record_path).unwrap();
+    let commands: Vec<(f64, f64)> = record
+        .ticks()
+        .map(|t| (t.command.v_cm_s / 100.0, -t.command.omega_rad_s))
+        .collect();
+    assert_eq!(commands.len() as u64, steps);
+    let cmd_vel: Vec<(f64, f64)> = heard
+        .of("cmd_vel")
+        .iter()
+        .map(|m| (f(&m["linear"]["x"]), f(&m["angular"]["z"])))
+        .collect();
+    let margin = 40;
+    assert!(
+        cmd_vel.len() as u64 + margin >= steps,
+        "{} of {steps} commands heard",
+        cmd_vel.len()
+    );
+    let same = |a: &(f64, f64), b: &(f64, f64)| (a.0 - b.0).abs() + (a.1 - b.1).abs() < 1e-12;
+    let mut at = 0;
+    for c in &cmd_vel {
+        let found = commands[at..].iter().position(|r| same(r, c));
+        at += found.unwrap_or_else(|| panic!("{c:?} is no later command of the record")) + 1;
+    }
+    for topic in ["scan", "odom", "tf"] {
+        let count = heard.of(topic).len() as u64;
+        assert!(count + margin >= steps, "{count} of {steps} on /{topic}");
+    }
+    // The scans' stamps are whole ticks apart on the run's time line, in order.
+    let scans = heard.of("scan");
+    let stamps: Vec<f64> = scans.iter().map(|m| f(&m["stamp"])).collect();
+    for pair in stamps.windows(2) {
+        let ticks = (pair[1] - pair[0]) / 0.05;
+        assert!(
+            ticks > 0.5 && (ticks - ticks.round()).abs() < 1e-3,
+            "scan stamps {pair:?} are not whole ticks apart"
+        );
+    }
+    // The mission's events, the first ARRIVAL among them (kept for late joiners), and the end.
+    let events: Vec<Value> = heard
+        .of("pfnav/events")
+        .iter()
+        .map(|m| serde_json::from_str(m["data"].as_str().unwrap()).unwrap())
+        .collect();
+    assert!(
+        events
+            .iter()
+            .any(|e| e["event"] == "ARRIVAL" && e["tick"] == 0),
+        "{events:?}"
+    );
+    let end = events.iter().find(|e| e["kind"] == "end").unwrap();
+    assert_eq!(
+        (&end["goal"], &end["steps"]),
+        (&Value::Bool(true), &summary["steps"])
+    );
+    eprintln!(
+        "{steps} ticks in process; heard {} commands, {} scans; {published}",
+        cmd_vel.len(),
+        scans.len()
+    );
+}
+
 /// The ROS 2 robot of `runtime/ros2-dds/tests/robot.py` in `domain`: what it printed, one JSON
 /// object a line.
 fn play_robot(domain: u16) -> Vec<Value> {
@@ -398,12 +506,16 @@ fn the_ros2_driver_drives_forward_on_a_clear_scan_stops_at_a_wall_and_when_the_s
     let robot = map::scenario::load("small").unwrap().robot;
     let domain = domain(1);
     let launch = workspace_root().join("examples/ros2/launch.toml");
+    let dir = state::private_dir(&std::env::temp_dir(), "pfnav-ros2-robot-");
+    let record_path = dir.path().join("run.pfrec");
     let run = pfnav(
         &[
             "run",
             "small",
             "--launch",
             launch.to_str().unwrap(),
+            "--record",
+            record_path.to_str().unwrap(),
             "--json",
         ],
         &domain.to_string(),
@@ -479,6 +591,156 @@ fn the_ros2_driver_drives_forward_on_a_clear_scan_stops_at_a_wall_and_when_the_s
         first_stop.0,
         stopped.len()
     );
+
+    // The landmark sensor: the robot reported landmark 2 at the wall, first by horizontal
+    // receiver 1, then from above in its near zone, and nothing before or after. The run's
+    // sensor frames (as recorded) carry exactly those readings, no other.
+    let record = record::Record::read(&record_path).unwrap();
+    let readings: Vec<(u64, u8, u8, u8)> = record
+        .ticks()
+        .filter_map(|t| t.sensors.as_ref())
+        .map(|s| (s.header.tick, s.landmark, s.sector, s.near))
+        .collect();
+    assert!(
+        readings.len() >= 60,
+        "{} sensor frames recorded",
+        readings.len()
+    );
+    let heard = |sector: u8, near: u8| {
+        readings
+            .iter()
+            .filter(|r| (r.1, r.2, r.3) == (2, sector, near))
+            .count()
+    };
+    let (side, above) = (heard(1, 0), heard(6, 1));
+    let none = readings.iter().filter(|r| r.1 == 0xFF).count();
+    assert_eq!(side + above + none, readings.len(), "{readings:?}");
+    // The wall phase is 2 s, 40 ticks: about 20 of each, fewer on a loaded machine.
+    assert!(
+        side >= 8 && above >= 8,
+        "side {side}, above {above}: {readings:?}"
+    );
+    // Nothing before the wall; and once /pfnav/landmark is silent longer than the driver's
+    // limit, no landmark (the silent phase is 1.5 s, 30 ticks, before the run is stopped).
+    assert_eq!(readings[0].1, 0xFF, "{readings:?}");
+    let tail = &readings[readings.len() - 10..];
+    assert!(tail.iter().all(|r| r.1 == 0xFF), "{tail:?}");
+    // MapNavi found it and arrived: FOUND and ARRIVAL about landmark 2, the next on the small
+    // scenario's path.
+    let events: Vec<(u8, u8)> = record
+        .entries
+        .iter()
+        .filter_map(|e| match e {
+            record::RecordEntry::Event(e) => Some((e.kind, e.landmark)),
+            _ => None,
+        })
+        .collect();
+    for kind in [
+        frames::MissionEventKind::Found,
+        frames::MissionEventKind::Arrival,
+    ] {
+        assert!(events.contains(&(kind.code(), 2)), "{events:?}");
+    }
+    eprintln!(
+        "landmark 2 in {side} sensor frames by receiver 1 and {above} from above, none in \
+         {none}; events {events:?}"
+    );
+    // The compass is the odometry's (the default), not the robot's /imu, which is turned.
+    let (odom, imu) = compass_sources(&record);
+    assert!(
+        odom >= 60 && imu == 0,
+        "{odom} frames on /odom's heading, {imu} on /imu's"
+    );
+}
+
+/// How many recorded ticks after the first second have the compass of `/odom` (the pose's
+/// heading, the odometry's) and how many that of robot.py's `/imu`, whose yaw is odometry's
+/// plus 0.1 rad (so its heading is 0.1 rad less).
+fn compass_sources(record: &record::Record) -> (usize, usize) {
+    let mut counts = (0, 0);
+    for t in record.ticks().skip(20) {
+        let (Some(s), Some(p)) = (&t.sensors, &t.pose) else {
+            continue;
+        };
+        let off = (s.compass_rad - p.heading_rad + std::f64::consts::PI)
+            .rem_euclid(2.0 * std::f64::consts::PI)
+            - std::f64::consts::PI;
+        counts.0 += usize::from(off.abs() < 1e-9);
+        counts.1 += usize::from((off + 0.1).abs() < 1e-9);
+    }
+    counts
+}
+
+#[test]
+fn the_ros2_driver_takes_its_compass_from_imu_when_its_launch_entry_says_so() {
+    let domain = domain(4);
+    let dir = state::private_dir(&std::env::temp_dir(), "pfnav-ros2-imu-");
+    let launch = dir.path().join("launch.toml");
+    let text = std::fs::read_to_string(workspace_root().join("examples/ros2/launch.toml"))
+        .unwrap()
+        .replace("heading = \"odom\"", "heading = \"imu\"");
+    assert!(text.contains("heading = \"imu\""));
+    std::fs::write(&launch, text).unwrap();
+    let record_path = dir.path().join("run.pfrec");
+    let run = pfnav(
+        &[
+            "run",
+            "small",
+            "--launch",
+            launch.to_str().unwrap(),
+            "--record",
+            record_path.to_str().unwrap(),
+            "--json",
+        ],
+        &domain.to_string(),
+    );
+    play_robot(domain);
+    sigterm(&run);
+    let output = run.wait_with_timeout(Duration::from_secs(30));
+    let summary: Value = serde_json::from_slice(&output.stdout).unwrap_or_else(|e| {
+        panic!(
+            "no JSON summary ({e}): {}",
+            String::from_utf8_lossy(&output.stderr)
+        )
+    });
+    assert!(state::run_files(summary["run_id"].as_str().unwrap()).is_empty());
+    assert_eq!(summary["unsafe_commands"], 0, "{summary}");
+    // The pose is still the odometry's; the compass is /imu's, 0.1 rad less, on nearly every
+    // tick (a tick may see one robot tick's /odom and the previous one's /imu, when turning).
+    let (odom, imu) = compass_sources(&record::Record::read(&record_path).unwrap());
+    assert!(
+        imu >= 60 && imu >= 9 * odom,
+        "{odom} frames on /odom's heading, {imu} on /imu's"
+    );
+    eprintln!("{imu} sensor frames with /imu's heading, {odom} with /odom's");
+}
+
+#[test]
+fn the_landmark_message_s_type_hash_is_the_one_rosbags_computes_from_its_msg_file() {
+    let msg = workspace_root().join("runtime/ros2/msg/Landmark.msg");
+    let output = Command::new(python())
+        .arg("-c")
+        .arg(
+            "import sys, pathlib\n\
+             from rosbags.typesys import Stores, get_typestore, get_types_from_msg\n\
+             store = get_typestore(Stores.ROS2_JAZZY)\n\
+             store.register(get_types_from_msg(pathlib.Path(sys.argv[1]).read_text(), \
+             'pfnav_msgs/msg/Landmark'))\n\
+             print(store.hash_rihs01('pfnav_msgs/msg/Landmark'))\n",
+        )
+        .arg(&msg)
+        .output()
+        .expect("running rosbags");
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    use ros2::msg::RosMessage;
+    assert_eq!(
+        String::from_utf8_lossy(&output.stdout).trim(),
+        ros2::msg::Landmark::TYPE_HASH
+    );
 }
 
 #[test]
@@ -500,7 +762,7 @@ fn a_ros_domain_id_out_of_0_to_232_is_refused_before_anything_starts() {
 }
 
 #[test]
-fn a_ros2_robot_in_lockstep_or_a_bad_domain_is_refused_before_anything_starts() {
+fn a_ros2_robot_in_lockstep_with_ros2_or_in_a_bad_domain_is_refused_before_anything_starts() {
     let launch = workspace_root().join("examples/ros2/launch.toml");
     let launch = launch.to_str().unwrap();
     let lockstep = pfnav(&["run", "small", "--lockstep", "--launch", launch], "1")
@@ -511,6 +773,16 @@ fn a_ros2_robot_in_lockstep_or_a_bad_domain_is_refused_before_anything_starts() 
         stderr.contains("process \"driver\" drives a ROS 2 robot (robot = \"ros2\"), which runs in real time only"),
         "{stderr}"
     );
+    // The bridge would publish on the robot's own topics.
+    let bridged = pfnav(&["run", "small", "--launch", launch, "--ros2"], "1")
+        .wait_with_timeout(Duration::from_secs(30));
+    let stderr = String::from_utf8_lossy(&bridged.stderr);
+    assert_eq!(bridged.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("--ros2 publishes the run as /cmd_vel, /scan and /odom, and process \"driver\" drives a ROS 2 robot"),
+        "{stderr}"
+    );
+    assert!(!stderr.contains("logs in"), "{stderr}");
     let bad = pfnav(&["run", "small", "--launch", launch], "300")
         .wait_with_timeout(Duration::from_secs(30));
     let stderr = String::from_utf8_lossy(&bad.stderr);

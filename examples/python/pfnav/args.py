@@ -42,6 +42,8 @@ FLAGS = [
     Flag("--standby", "switch", None, False, False, [], "Modules: run as the module's hot standby (follow the primary's input log in shadow, take over when the supervisor promotes this generation); needs `--input-log-fd`"),
     Flag("--wait-for-recorder", "switch", None, False, False, [], "Driver only, lockstep: a recorder records the run; never get more than `driver::RECORDER_WINDOW_TICKS` ahead of what it has written"),
     Flag("--robot", "text", "sim", False, False, ["sim", "ros2"], "Driver only: the robot it drives: the simulator (`sim`), or a ROS 2 robot (`ros2`: its /scan and /odom in the domain of ROS_DOMAIN_ID, /cmd_vel back; real time only)"),
+    Flag("--heading", "text", "odom", False, False, ["odom", "imu"], "Driver of a ROS 2 robot only: where the compass heading comes from, the robot's /odom (`odom`) or /imu (`imu`)"),
+    Flag("--sensor-max-age-ticks", "int", 2, False, False, [], "Driver of a ROS 2 robot only: a /scan or /pfnav/landmark reading older than this many ticks is none (a silent scan stops the robot)"),
 ]
 
 # The role code of a module process of the user's own in status frames

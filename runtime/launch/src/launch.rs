@@ -11,7 +11,8 @@
 //! one check, made by `pfnav run --launch` before anything starts.
 
 use crate::node::{
-    AVOID_MAX_AGE_TICKS, Compose, DEADMAN_TICKS, HEARTBEAT_NS, ModulePolicyArg, NodeArgs, Robot,
+    AVOID_MAX_AGE_TICKS, Compose, DEADMAN_TICKS, HEARTBEAT_NS, Heading, ModulePolicyArg, NodeArgs,
+    Robot, SCAN_MAX_AGE_LIMIT_TICKS,
 };
 use crate::role::Role;
 use composer::{OnStale, StalenessPolicy};
@@ -102,7 +103,9 @@ pub struct ProcessSpec {
     /// SCHED_FIFO priority 1-99, 0 for the normal scheduler.
     #[serde(default)]
     pub priority: i32,
-    /// Modules: how many ticks late its frame may be.
+    /// Modules: how many ticks late its frame may be. The driver of a ROS 2 robot: how old the
+    /// robot's newest /scan and /pfnav/landmark may be (1 to
+    /// [`SCAN_MAX_AGE_LIMIT_TICKS`]; an older scan stops the robot).
     #[serde(default = "default_max_age")]
     pub max_age_ticks: u64,
     /// Modules: what the composer does past that; by default Avoid stops the robot and the
@@ -145,6 +148,10 @@ pub struct ProcessSpec {
     /// its `/scan` and `/odom`, `/cmd_vel` back; `node::driver_ros2`).
     #[serde(default)]
     pub robot: Option<Robot>,
+    /// The driver of a ROS 2 robot: where its compass heading comes from, `odom` (its /odom,
+    /// by default) or `imu` (its /imu).
+    #[serde(default)]
+    pub heading: Option<Heading>,
     /// Built-in modules (avoid, compass, mapnavi): run a hot standby beside it, a second process
     /// that steps the same module on the same inputs in shadow and takes over when it dies
     /// (`node::standby`).
@@ -240,6 +247,7 @@ impl ProcessSpec {
             compose: None,
             compose_deadline_ms: None,
             robot: None,
+            heading: None,
             standby: false,
             host: None,
         }
@@ -679,6 +687,26 @@ impl Launch {
             if p.robot.is_some() && p.role != Role::Driver {
                 return at(Some("robot"), "only the driver drives a robot".into());
             }
+            let ros2_robot = p.robot == Some(Robot::Ros2);
+            if p.heading.is_some() && !ros2_robot {
+                return at(
+                    Some("heading"),
+                    "only the driver of a ROS 2 robot (robot = \"ros2\") takes its heading from \
+                     a topic"
+                        .into(),
+                );
+            }
+            if ros2_robot && !(1..=SCAN_MAX_AGE_LIMIT_TICKS).contains(&p.max_age_ticks) {
+                return at(
+                    Some("max_age_ticks"),
+                    format!(
+                        "max_age_ticks = {} is not 1 to {SCAN_MAX_AGE_LIMIT_TICKS}: a ROS 2 \
+                         robot's driver stops it on a scan older than that, and driving on an \
+                         older one is driving blind",
+                        p.max_age_ticks
+                    ),
+                );
+            }
             if p.standby && (p.role.builtin_module().is_none() || !p.command.is_empty()) {
                 return at(
                     Some("standby"),
@@ -991,6 +1019,10 @@ impl Launch {
         if let Some(robot) = spec.robot {
             args.robot = robot;
         }
+        if args.robot == Robot::Ros2 {
+            args.sensor_max_age_ticks = spec.max_age_ticks;
+            args.heading = spec.heading.unwrap_or_default();
+        }
         if spec.role == Role::Composer {
             args.modules = self.module_policies();
             if let Some(compose) = spec.compose {
@@ -1247,6 +1279,28 @@ role = \"composer\"
             (
                 format!("{BASE}[[process]]\nname = \"c\"\nrole = \"compass\"\nrobot = \"ros2\"\n"),
                 "test.toml:19: process \"c\": only the driver drives a robot",
+            ),
+            (
+                BASE.replace(
+                    "role = \"driver\"\n",
+                    "role = \"driver\"\nheading = \"imu\"\n",
+                ),
+                "test.toml:4: process \"driver\": only the driver of a ROS 2 robot (robot = \
+                 \"ros2\") takes its heading from a topic",
+            ),
+            (
+                BASE.replace(
+                    "role = \"driver\"\n",
+                    "role = \"driver\"\nrobot = \"ros2\"\nmax_age_ticks = 11\n",
+                ),
+                "test.toml:5: process \"driver\": max_age_ticks = 11 is not 1 to 10",
+            ),
+            (
+                BASE.replace(
+                    "role = \"driver\"\n",
+                    "role = \"driver\"\nrobot = \"ros2\"\nmax_age_ticks = 0\n",
+                ),
+                "test.toml:5: process \"driver\": max_age_ticks = 0 is not 1 to 10",
             ),
             (
                 BASE.replace(

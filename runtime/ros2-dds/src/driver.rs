@@ -1,12 +1,13 @@
 //! [`RobotLink`]: pfnav as the brain of a ROS 2 robot: the ROS 2 node `/pfnav/driver` reads the
-//! robot's `/scan` (sensor-data QoS, as a ROS 2 subscriber of scans) and `/odom`, and publishes
-//! `/cmd_vel` (reliable), in place of the simulator. What the messages mean to the modules is
+//! robot's `/scan`, `/imu` and `/pfnav/landmark` (sensor-data QoS, best effort, which a reliable
+//! publisher matches too) and `/odom` (reliable), and publishes `/cmd_vel` (reliable), in place
+//! of the simulator. What the messages mean to the modules is
 //! the pure `ros2::driver`'s; this only carries them.
 
 use crate::Error;
 use crate::bridge::{RELIABLE, SENSOR_DATA, dds, subscription_to, topic};
 use frames::MotorCommand;
-use ros2::msg::{LaserScan, Odometry, Twist};
+use ros2::msg::{Imu, Landmark, LaserScan, Odometry, Twist};
 use ros2_client::dds::{Context, ContextOptions, Node, Publisher, Subscription};
 use ros2_client::{NodeName, NodeOptions};
 
@@ -15,6 +16,8 @@ pub struct RobotLink {
     // The endpoints first: they are dropped before the node and the context they live in.
     scan: Subscription<LaserScan>,
     odom: Subscription<Odometry>,
+    imu: Subscription<Imu>,
+    landmark: Subscription<Landmark>,
     cmd_vel: Publisher<Twist>,
     _node: Node,
     _context: Context,
@@ -47,6 +50,11 @@ impl RobotLink {
             .map_err(dds("creating the ROS 2 node"))?;
         let scan = subscription_to::<LaserScan>(&mut node, "scan", &SENSOR_DATA)?;
         let odom = subscription_to::<Odometry>(&mut node, "odom", &RELIABLE)?;
+        let imu = subscription_to::<Imu>(&mut node, "imu", &SENSOR_DATA)?;
+        let landmark_topic = topic::<Landmark>(&mut node, "/pfnav", "landmark", &SENSOR_DATA)?;
+        let landmark = node
+            .create_subscription(&landmark_topic, None)
+            .map_err(dds("creating a subscription"))?;
         let cmd_vel_topic = topic::<Twist>(&mut node, "/", "cmd_vel", &RELIABLE)?;
         let cmd_vel = node
             .create_publisher(&cmd_vel_topic, None)
@@ -54,6 +62,8 @@ impl RobotLink {
         Ok(Self {
             scan,
             odom,
+            imu,
+            landmark,
             cmd_vel,
             _node: node,
             _context: context,
@@ -69,6 +79,16 @@ impl RobotLink {
     /// The newest odometry that came since the last call, if any.
     pub fn latest_odom(&mut self) -> Option<Odometry> {
         latest(&self.odom, &mut self.undecoded)
+    }
+
+    /// The newest IMU reading that came since the last call, if any.
+    pub fn latest_imu(&mut self) -> Option<Imu> {
+        latest(&self.imu, &mut self.undecoded)
+    }
+
+    /// The newest landmark reading that came since the last call, if any.
+    pub fn latest_landmark(&mut self) -> Option<Landmark> {
+        latest(&self.landmark, &mut self.undecoded)
     }
 
     /// Messages that came but did not decode, so far.

@@ -3,10 +3,11 @@
 `<package>::msg::dds_::<Type>_`, the types declared here from their .msg files), and prints each
 message it receives as one JSON line: {"topic": "cmd_vel", "rx": <monotonic s>, ...fields}.
 
-    listen.py DOMAIN SECONDS
+    listen.py DOMAIN SECONDS [--until-end]
 
 It listens for SECONDS after the first message arrives (or gives up after 60 s without one),
-then prints {"done": true, "counts": {...}} and exits. The domain is DOMAIN; discovery follows
+then prints {"done": true, "counts": {...}} and exits; with --until-end, it stops sooner, half a
+second after the run's end (the "end" event on /pfnav/events). The domain is DOMAIN; discovery follows
 CYCLONEDDS_URI (the test sets unicast localhost, see tests/ros2.rs).
 """
 
@@ -20,6 +21,7 @@ from cyclonedds.core import Policy, Qos
 from cyclonedds.domain import DomainParticipant
 from cyclonedds.idl import IdlStruct
 from cyclonedds.idl.types import array, float32, float64, int32, sequence, uint8, uint32
+from cyclonedds.internal import InvalidSample
 from cyclonedds.sub import DataReader
 from cyclonedds.topic import Topic
 from cyclonedds.util import duration
@@ -194,6 +196,8 @@ def as_json(topic, m):
 
 def main():
     domain, seconds = int(sys.argv[1]), float(sys.argv[2])
+    until_end = "--until-end" in sys.argv[3:]
+    ended = None
     dp = DomainParticipant(domain)
     reliable = Policy.Reliability.Reliable(duration(seconds=1))
     qos = {
@@ -220,14 +224,22 @@ def main():
             break
         if first is not None and now > first + seconds:
             break
+        if ended is not None and now > ended + 0.5:
+            break
         for name, reader in readers.items():
             for m in reader.take(N=100):
+                # A writer that goes away (the run's end) is told as a sample without data.
+                if isinstance(m, InvalidSample):
+                    continue
                 rx = time.monotonic()
                 if first is None:
                     first = rx
                 counts[name] += 1
                 line = {"topic": name, "rx": rx}
                 line.update(as_json(name, m))
+                if (until_end and name == "pfnav/events" and ended is None
+                        and json.loads(m.data).get("kind") == "end"):
+                    ended = rx
                 print(json.dumps(line), flush=True)
         time.sleep(0.002)
     print(json.dumps({"done": True, "counts": counts}), flush=True)

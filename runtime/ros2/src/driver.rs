@@ -1,8 +1,9 @@
-//! The other way round: a ROS 2 robot's `/scan` and `/odom` as what pfnav's driver gives the
-//! modules (PSD ranges on the direction grid, in cm; a compass heading, clockwise from north).
+//! The other way round: a ROS 2 robot's `/scan`, `/odom` (or `/imu`) and `/pfnav/landmark` as
+//! what pfnav's driver gives the modules (PSD ranges on the direction grid, in cm; a compass
+//! heading, clockwise from north; the landmark sensor's reading, `msg::Landmark::to_reading`).
 //! Pure: the ROS 2 driver role (`launch::node::driver_ros2`) calls these on what DDS brought.
 
-use crate::msg::{LaserScan, Odometry};
+use crate::msg::{Imu, LaserScan, Odometry, Quaternion};
 use frames::MAX_DIRECTIONS;
 use std::f64::consts::PI;
 
@@ -106,13 +107,23 @@ pub fn resample(scan: &LaserScan, min_cm: f64, max_cm: f64, out: &mut [f64]) -> 
 /// The heading `odom` gives, as the frames' compass reads it: clockwise from north (the odom
 /// frame's y), in [-π, π); REP 103's yaw is counter-clockwise from x (east).
 pub fn heading_of(odom: &Odometry) -> f64 {
-    wrap(PI / 2.0 - odom.pose.pose.orientation.to_yaw())
+    heading_of_orientation(odom.pose.pose.orientation)
+}
+
+/// The heading an IMU's orientation gives, as [`heading_of`] reads odometry's.
+pub fn heading_of_imu(imu: &Imu) -> f64 {
+    heading_of_orientation(imu.orientation)
+}
+
+/// A REP 103 orientation (yaw counter-clockwise from x, east) as a compass heading.
+fn heading_of_orientation(orientation: Quaternion) -> f64 {
+    wrap(PI / 2.0 - orientation.to_yaw())
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::msg::{Quaternion, yaw_of_heading};
+    use crate::msg::yaw_of_heading;
 
     /// Equal to f32's precision (a scan's ranges are f32 metres).
     fn close(a: f64, b: f64) -> bool {
@@ -220,7 +231,7 @@ mod tests {
     }
 
     #[test]
-    fn the_heading_of_odometry_is_clockwise_from_north() {
+    fn the_heading_of_odometry_or_an_imu_is_clockwise_from_north() {
         for heading in [-3.0, -PI / 2.0, 0.0, 0.4, PI / 2.0, 3.0] {
             let mut odom = Odometry::default();
             odom.pose.pose.orientation = Quaternion::yaw(yaw_of_heading(heading));
@@ -228,5 +239,11 @@ mod tests {
         }
         // Yaw 0 faces east: a compass heading of π/2.
         assert!((heading_of(&Odometry::default()) - PI / 2.0).abs() < 1e-12);
+        // An IMU's orientation likewise.
+        let imu = Imu {
+            orientation: Quaternion::yaw(yaw_of_heading(-1.2)),
+            ..Imu::default()
+        };
+        assert!((heading_of_imu(&imu) + 1.2).abs() < 1e-9);
     }
 }

@@ -4,7 +4,7 @@
 //! ([`RosMessage::DEFINITION`]), which a bag's `ros2msg` schema needs.
 
 use byteorder::LittleEndian;
-use frames::{MotorCommand, PoseFrame, SensorFrame};
+use frames::{LandmarkId, LandmarkReading, MotorCommand, PoseFrame, SensorFrame};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
@@ -512,6 +512,143 @@ impl TfMessage {
             }],
         }
     }
+}
+
+/// `sensor_msgs/msg/Imu`'s hash, as rosbags 0.11.9's Jazzy store has it
+/// (`get_typestore(Stores.ROS2_JAZZY).hash_rihs01("sensor_msgs/msg/Imu")`).
+const IMU_HASH: &str = "RIHS01_7d9a00ff131080897a5ec7e26e315954b8eae3353c3f995c55faf71574000b5b";
+
+/// `pfnav_msgs/msg/Landmark`'s hash: RIHS01 of its type description (fields and types; not
+/// its comments or constants), computed by rosbags 0.11.9 from `runtime/ros2/msg/Landmark.msg`
+/// registered in its Jazzy store (checked by `tests/ros2.rs`).
+const LANDMARK_HASH: &str =
+    "RIHS01_027300e3fc684ffd890555428be2a2343df7e4b5c5eeafd6573264aa162f9b33";
+
+/// `sensor_msgs/msg/Imu`: what a robot's `/imu` carries; its orientation can be the driver's
+/// compass (`heading = "imu"`).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Imu {
+    /// `frame_id` is the IMU's frame.
+    pub header: Header,
+    /// The IMU's orientation (REP 103: yaw counter-clockwise from x).
+    pub orientation: Quaternion,
+    /// Row-major, about x, y, z; -1 in its first element when there is no orientation.
+    pub orientation_covariance: [f64; 9],
+    /// rad/s.
+    pub angular_velocity: Vector3,
+    /// Row-major.
+    pub angular_velocity_covariance: [f64; 9],
+    /// m/s².
+    pub linear_acceleration: Vector3,
+    /// Row-major.
+    pub linear_acceleration_covariance: [f64; 9],
+}
+
+impl RosMessage for Imu {
+    const TYPE_HASH: &'static str = IMU_HASH;
+    const TYPE: &'static str = "sensor_msgs/msg/Imu";
+    const DEFINITION: &'static str = concat!(
+        "std_msgs/Header header\n",
+        "geometry_msgs/Quaternion orientation\nfloat64[9] orientation_covariance\n",
+        "geometry_msgs/Vector3 angular_velocity\nfloat64[9] angular_velocity_covariance\n",
+        "geometry_msgs/Vector3 linear_acceleration\nfloat64[9] linear_acceleration_covariance\n",
+        "================================================================================\n",
+        "MSG: std_msgs/Header\n",
+        "builtin_interfaces/Time stamp\nstring frame_id\n",
+        "================================================================================\n",
+        "MSG: builtin_interfaces/Time\n",
+        "int32 sec\nuint32 nanosec\n",
+        "================================================================================\n",
+        "MSG: geometry_msgs/Quaternion\n",
+        "float64 x 0\nfloat64 y 0\nfloat64 z 0\nfloat64 w 1\n",
+        "================================================================================\n",
+        "MSG: geometry_msgs/Vector3\n",
+        "float64 x\nfloat64 y\nfloat64 z\n",
+    );
+}
+
+/// `pfnav_msgs/msg/Landmark`, pfnav's own message (`runtime/ros2/msg/Landmark.msg`): what the
+/// landmark sensor reports, as [`LandmarkReading`] has it, on `/pfnav/landmark`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Landmark {
+    /// When it was heard; `frame_id` is `base_link`.
+    pub header: Header,
+    /// The landmark heard (0-35: `0`-`9`, `A`-`Z`), [`Landmark::NONE`] when none is.
+    pub id: u8,
+    /// The receiver that heard it: 0-5 horizontal, receiver k facing k·60° clockwise from the
+    /// front; [`Landmark::SECTOR_ABOVE`] the upward one.
+    pub sector: u8,
+    /// In the landmark's near zone.
+    pub near: bool,
+}
+
+impl Landmark {
+    /// `id` when no landmark is heard ([`LandmarkId::NONE`]).
+    pub const NONE: u8 = LandmarkId::NONE.0;
+    /// The upward receiver's sector ([`LandmarkReading::SECTOR_ABOVE`]).
+    pub const SECTOR_ABOVE: u8 = LandmarkReading::SECTOR_ABOVE;
+
+    /// The landmark sensor's `reading` as a message stamped `stamp`, of `base_link`.
+    pub fn of_reading(reading: &LandmarkReading, stamp: Time) -> Self {
+        Self {
+            header: Header {
+                stamp,
+                frame_id: BASE_FRAME.to_owned(),
+            },
+            id: reading.id.0,
+            sector: reading.sector,
+            near: reading.near != 0,
+        }
+    }
+
+    /// The reading this message reports; `None` when it cannot be one (a sector beyond
+    /// [`Landmark::SECTOR_ABOVE`] with a landmark heard). No landmark heard is
+    /// [`LandmarkReading::NOTHING`], whatever its sector and near zone say.
+    pub fn to_reading(&self) -> Option<LandmarkReading> {
+        if self.id == Self::NONE {
+            return Some(LandmarkReading::NOTHING);
+        }
+        (self.sector <= Self::SECTOR_ABOVE).then_some(LandmarkReading {
+            id: LandmarkId(self.id),
+            sector: self.sector,
+            near: u8::from(self.near),
+            ..LandmarkReading::NOTHING
+        })
+    }
+}
+
+impl RosMessage for Landmark {
+    const TYPE_HASH: &'static str = LANDMARK_HASH;
+    const TYPE: &'static str = "pfnav_msgs/msg/Landmark";
+    /// `runtime/ros2/msg/Landmark.msg`, then the types it uses.
+    const DEFINITION: &'static str = concat!(
+        "# pfnav_msgs/msg/Landmark: what pfnav's landmark sensor reports, on /pfnav/landmark. An\n",
+        "# infrared beacon on the ceiling sends its id; the robot hears it with six horizontal receivers\n",
+        "# and one facing up (only the upward one hears a beacon the robot is under).\n",
+        "\n",
+        "# The id when no landmark is heard.\n",
+        "uint8 NONE=255\n",
+        "# The sector of the upward receiver.\n",
+        "uint8 SECTOR_ABOVE=6\n",
+        "\n",
+        "# When the reading was taken; frame_id is the robot's (base_link).\n",
+        "std_msgs/Header header\n",
+        "# The landmark heard: 0-35 are the map's landmarks 0-9, A-Z; NONE when nothing is heard.\n",
+        "uint8 id\n",
+        "# The receiver that heard it: 0-5 are the horizontal ones, receiver k facing k x 60 degrees\n",
+        "# clockwise from the front (seen from above; 1 is 60 degrees to the right, -60 degrees in\n",
+        "# REP 103's counter-clockwise angles) and covering 30 degrees either side; SECTOR_ABOVE is the\n",
+        "# upward one. Ignored when id is NONE.\n",
+        "uint8 sector\n",
+        "# True when the robot is in the landmark's near zone (under it).\n",
+        "bool near\n",
+        "================================================================================\n",
+        "MSG: std_msgs/Header\n",
+        "builtin_interfaces/Time stamp\nstring frame_id\n",
+        "================================================================================\n",
+        "MSG: builtin_interfaces/Time\n",
+        "int32 sec\nuint32 nanosec\n",
+    );
 }
 
 /// `std_msgs/msg/String`: what `/pfnav/events` carries, one JSON object per message.

@@ -11,6 +11,7 @@ mod export;
 mod generate;
 mod inspect;
 mod live;
+mod live_ros2;
 mod logs;
 mod map;
 mod output;

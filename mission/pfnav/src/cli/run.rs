@@ -24,9 +24,9 @@ Example: pfnav run corridor --in-process --svg run.svg (pfnav run alone: the bui
 process set on the default scenario, in real time)
 
 Options by mode (an option given where it does not apply is refused):
-  every mode              --method, --seed, --record, --json, --dry-run
+  every mode              --method, --seed, --record, --foxglove, --ros2, --json, --dry-run
   --in-process only       --trace, --svg
-  --lockstep, real time   --launch, --chaos, --host, --ros2
+  --lockstep, real time   --launch, --chaos, --host
 
 Exit status, in every mode (--in-process, --lockstep, real time):
   0  the robot reached the goal safely
@@ -105,7 +105,8 @@ pub struct RunArgs {
     pub foxglove: Option<String>,
     /// Publish the run on ROS 2 topics over DDS, in the domain of ROS_DOMAIN_ID (0 when unset):
     /// /cmd_vel, /scan, /odom, /tf, /pfnav/events, /rosout. A process run adds a ROS 2 bridge
-    /// process, which only reads the run's topics. Process runs only.
+    /// process, which only reads the run's topics; an in-process run publishes from a thread
+    /// and goes at the robot's pace (50 ms a tick).
     #[arg(long)]
     pub ros2: bool,
     /// Print the summary as one JSON object instead of a table.
@@ -133,6 +134,12 @@ pub fn run(args: RunArgs, registry: &Registry) -> anyhow::Result<ExitCode> {
         registry.build_internal(&scenario)?;
     }
     refuse_inputs(&args)?;
+    // A process run checks the domain with its launch; an in-process run here.
+    let ros2_domain = if args.in_process && args.ros2 {
+        Some(launch::node::ros2_domain_id().context("--ros2")?)
+    } else {
+        None
+    };
     if args.dry_run {
         return dry_run(&args, &scenario);
     }
@@ -148,6 +155,14 @@ pub fn run(args: RunArgs, registry: &Registry) -> anyhow::Result<ExitCode> {
         .with_context(|| format!("starting a run of scenario {:?}", scenario.name))?;
     // The wall clock of tick 0: a record's and a viewer's time line start there.
     let start_unix_ns = ipc::realtime_ns();
+    let mut ros2 = match ros2_domain {
+        Some(domain) => Some(super::live_ros2::LiveRos2::start(
+            domain,
+            scenario.robot.psd_max_range_cm,
+            start_unix_ns,
+        )?),
+        None => None,
+    };
     let mut recording = match &args.record {
         Some(path) => {
             // A write past the file-size limit then fails with a message instead of a signal.
@@ -189,10 +204,16 @@ pub fn run(args: RunArgs, registry: &Registry) -> anyhow::Result<ExitCode> {
             }
         }
     };
-    let mut step = |engine: &mut Engine| -> bool {
+    let mut step_viewed = |engine: &mut Engine| -> bool {
         match live.as_mut() {
             Some(live) => live.step(engine, &mut step_recorded),
             None => step_recorded(engine),
+        }
+    };
+    let mut step = |engine: &mut Engine| -> bool {
+        match ros2.as_mut() {
+            Some(ros2) => ros2.step(engine, &mut step_viewed),
+            None => step_viewed(engine),
         }
     };
     match &args.trace {
@@ -203,6 +224,15 @@ pub fn run(args: RunArgs, registry: &Registry) -> anyhow::Result<ExitCode> {
         live.finish();
     }
     let (summary, trajectory) = engine.finish();
+    if let Some(ros2) = ros2 {
+        let published = ros2.finish(&summary);
+        let c = published.counts;
+        eprintln!(
+            "pfnav: published on ROS 2: {} of {} ticks on /cmd_vel, {} on /scan, {} on /odom and \
+             /tf, {} events ({} ticks dropped on a full queue, {} writes refused by DDS)",
+            c.cmd_vel, published.ticks, c.scan, c.odom, c.events, published.dropped, c.failed
+        );
+    }
     if let (Some((recording, output)), Some(path)) = (recording, &args.record) {
         // A record that cannot be finished is not put in place: an old file stays whole.
         if write_failed {
@@ -288,12 +318,6 @@ fn check_mode_options(args: &RunArgs) -> anyhow::Result<()> {
             true,
             "runs one host's part of a process run",
         ),
-        (
-            "--ros2",
-            args.ros2,
-            true,
-            "publishes the run on ROS 2 from a bridge process",
-        ),
     ];
     for (flag, given, in_processes, what) in options {
         if given && in_processes == args.in_process {
@@ -378,6 +402,16 @@ fn checked_launch(args: &RunArgs, scenario: &Scenario) -> anyhow::Result<Launch>
             anyhow::bail!(
                 "process {:?} drives a ROS 2 robot (robot = \"ros2\"), which runs in real time \
                  only: its scans come at its own pace (run without --lockstep)",
+                driver.name
+            );
+        }
+        // The bridge would publish the run's /cmd_vel, /scan and /odom beside the robot's own,
+        // on the topics the driver reads and the robot obeys.
+        if args.ros2 {
+            anyhow::bail!(
+                "--ros2 publishes the run as /cmd_vel, /scan and /odom, and process {:?} drives a \
+                 ROS 2 robot on those very topics: the robot's are on ROS 2 already (watch them \
+                 with ros2 topic echo /cmd_vel), so run without --ros2",
                 driver.name
             );
         }
@@ -776,11 +810,7 @@ mod tests {
                 "--in-process --chaos kill:avoid:100",
                 "--chaos kills processes: it needs --lockstep or --realtime, not --in-process",
             ),
-            (
-                "--in-process --ros2",
-                "--ros2 publishes the run on ROS 2 from a bridge process: it needs --lockstep or \
-                 --realtime, not --in-process",
-            ),
+            ("--in-process --ros2", "ok"),
             ("--realtime --ros2", "ok"),
             ("--lockstep --ros2", "ok"),
             (

@@ -7,7 +7,7 @@
 use super::Mode;
 use super::bridge::{self, TopicArg};
 use super::composer::{Compose, DEFAULT_COMPOSE_DEADLINE_MS, ModulePolicyArg};
-use super::driver_ros2::Robot;
+use super::driver_ros2::{Heading, Robot};
 use crate::role::Role;
 use mission::engine::RunMethod;
 use std::ffi::OsString;
@@ -92,7 +92,7 @@ macro_rules! value_enum_text {
     };
 }
 
-value_enum_text!(Role, Mode, Compose, Robot);
+value_enum_text!(Role, Mode, Compose, Robot, Heading);
 
 impl FlagText for RunMethod {
     const KIND: ValueKind = ValueKind::Text;
@@ -368,6 +368,15 @@ command_line! {
         /// its /scan and /odom in the domain of ROS_DOMAIN_ID, /cmd_vel back; real time only).
         #[arg(long, value_enum, default_value = "sim")]
         pub robot: Robot,
+        /// Driver of a ROS 2 robot only: where the compass heading comes from, the robot's
+        /// /odom (`odom`) or /imu (`imu`).
+        #[arg(long, value_enum, default_value = "odom")]
+        pub heading: Heading,
+        /// Driver of a ROS 2 robot only: a /scan or /pfnav/landmark reading older than this
+        /// many ticks is none (a silent scan stops the robot).
+        #[arg(long, default_value_t = super::driver_ros2::SCAN_MAX_AGE_TICKS,
+              value_parser = clap::value_parser!(u64).range(1..=super::driver_ros2::SCAN_MAX_AGE_LIMIT_TICKS))]
+        pub sensor_max_age_ticks: u64,
     }
 }
 
@@ -477,6 +486,8 @@ mod tests {
             compose: Compose::FixedOffset,
             compose_deadline_ms: 25,
             robot: Robot::Ros2,
+            heading: Heading::Imu,
+            sensor_max_age_ticks: 6,
             standby: true,
             input_log_fd: Some(9),
             timeout_ms: 500,
@@ -517,6 +528,8 @@ mod tests {
             compose,
             compose_deadline_ms,
             robot,
+            heading,
+            sensor_max_age_ticks,
             standby,
             input_log_fd,
             timeout_ms,
@@ -543,6 +556,8 @@ mod tests {
             *compose != defaults.compose,
             *compose_deadline_ms != defaults.compose_deadline_ms,
             *robot != defaults.robot,
+            *heading != defaults.heading,
+            *sensor_max_age_ticks != defaults.sensor_max_age_ticks,
             *standby != defaults.standby,
             *input_log_fd != defaults.input_log_fd,
             *timeout_ms != defaults.timeout_ms,

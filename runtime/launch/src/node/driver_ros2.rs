@@ -1,31 +1,51 @@
 //! The driver of a ROS 2 robot (`robot = "ros2"` on a launch's driver entry), in the simulator's
 //! place: every 50 ms tick it turns the robot's newest `/scan` into the PSD ranges of the
-//! direction grid (the nearest obstacle per sector, any ray count: `ros2::driver::resample`) and
-//! its `/odom` into the compass heading, publishes them as the tick's sensor frame (and the
-//! odometry as the pose), and sends the composer's newest command on `/cmd_vel`
-//! (`ros2_dds::RobotLink`).
+//! direction grid (the nearest obstacle per sector, any ray count: `ros2::driver::resample`),
+//! its `/odom` (or, with `heading = "imu"`, its `/imu`) into the compass heading and its newest
+//! `/pfnav/landmark` (`pfnav_msgs/msg/Landmark`) into the landmark sensor's reading, publishes
+//! them as the tick's sensor frame (and the odometry as the pose), and sends the composer's
+//! newest command on `/cmd_vel` (`ros2_dds::RobotLink`).
 //!
-//! It fails safe: a scan older than [`SCAN_MAX_AGE_TICKS`], or a command older than the deadman
-//! ([`super::DEADMAN_TICKS`]), sends a zero command; a bad ray (NaN, negative, under
-//! `range_min`) is no reading, never free space, and counted (the process's faults, with
-//! messages that did not decode); a scan of bad rays only is as none. Real time only: the robot's scans come at its own pace, not the run's. The world is
-//! the robot's: no collision, landmark or ground truth is known here, so the pose frame carries
-//! the odometry alone.
+//! It fails safe: a scan older than the entry's `max_age_ticks` ([`SCAN_MAX_AGE_TICKS`] by
+//! default, at most [`SCAN_MAX_AGE_LIMIT_TICKS`]), or a command older than the deadman
+//! ([`super::DEADMAN_TICKS`]), sends a zero command; a landmark reading that old is no landmark;
+//! a bad ray (NaN, negative, under `range_min`) is no reading, never free space, and counted
+//! (the process's faults, with messages that did not decode and landmark readings of no
+//! receiver); a scan of bad rays only is as none. Real time
+//! only: the robot's scans come at its own pace, not the run's. The world is the robot's: no
+//! collision or ground truth is known here, so the pose frame carries the odometry alone (its
+//! heading too, when the compass is the IMU's).
 
 use super::{DEADMAN_TICKS, Mode, NodeArgs, Status};
 use crate::node::driver::{AVOID_MAX_AGE_TICKS, LATE_NS};
 use anyhow::{Context, bail};
 use frames::{
-    ActiveSetFrame, DirectionGrid, FrameHeader, ModuleId, MotorCommand, NodeState, PoseFrame,
-    PotentialFrame, SensorFrame, TICK_PERIOD_NS, Tick,
+    ActiveSetFrame, DirectionGrid, FrameHeader, LandmarkReading, ModuleId, MotorCommand, NodeState,
+    PoseFrame, PotentialFrame, SensorFrame, TICK_PERIOD_NS, Tick,
 };
 use ipc::{IpcNode, PeriodicTimer, Topic, topics};
 use map::scenario::Scenario;
-use ros2::driver::{heading_of, resample};
+use ros2::driver::{heading_of, heading_of_imu, resample};
 use ros2_dds::RobotLink;
 
-/// A scan older than this many ticks stops the robot (the sensors went silent).
+/// By default, a scan older than this many ticks stops the robot (the sensors went silent), and
+/// a landmark reading that old is none.
 pub const SCAN_MAX_AGE_TICKS: u64 = 2;
+
+/// The most a launch may set that age to (0.5 s): driving on an older scan is driving blind.
+pub const SCAN_MAX_AGE_LIMIT_TICKS: u64 = 10;
+
+/// Where a ROS 2 robot's compass heading comes from: a launch entry's `heading`, `pfnav node
+/// driver --heading`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Heading {
+    /// `/odom`'s orientation (`nav_msgs/msg/Odometry`).
+    #[default]
+    Odom,
+    /// `/imu`'s orientation (`sensor_msgs/msg/Imu`).
+    Imu,
+}
 
 /// The robot a driver drives: a launch entry's `robot`, `pfnav node driver --robot`.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum, serde::Deserialize)]
@@ -64,7 +84,9 @@ pub(super) fn run(
     let waiter = node.waiter(&[Topic::ActiveSet])?;
     tracing::info!(
         domain,
-        "driving a ROS 2 robot: /scan, /odom in, /cmd_vel out"
+        heading = ?args.heading,
+        max_age_ticks = args.sensor_max_age_ticks,
+        "driving a ROS 2 robot: /scan, /odom, /imu, /pfnav/landmark in, /cmd_vel out"
     );
     status.publish(NodeState::Ready);
     let Some(go) = super::wait_for_go(&active, &waiter, status)? else {
@@ -84,7 +106,13 @@ pub(super) fn run(
     let mut avoid_frame = PotentialFrame::empty(ModuleId::AVOID, grid);
     let mut avoid_tick: Option<Tick> = None;
     let mut scan_tick: Option<Tick> = None;
+    // The compass, from /odom or /imu; the pose is the odometry's whatever the compass reads.
+    let mut compass = 0.0;
+    let mut landmark = LandmarkReading::NOTHING;
+    let mut landmark_tick: Option<Tick> = None;
+    let max_age = args.sensor_max_age_ticks;
     let (mut scans, mut bad_rays, mut silent_ticks, mut unsafe_commands) = (0u64, 0u64, 0u64, 0u32);
+    let (mut landmarks_heard, mut bad_landmarks) = (0u64, 0u64);
     let mut sequence = 0;
     loop {
         let wake = timer.wait();
@@ -114,8 +142,27 @@ pub(super) fn run(
             pose.heading_rad = heading_of(&odom);
             pose.x_cm = odom.pose.pose.position.x * 100.0;
             pose.y_cm = odom.pose.pose.position.y * 100.0;
+            if args.heading == Heading::Odom {
+                compass = pose.heading_rad;
+            }
         }
-        let scan_fresh = scan_tick.is_some_and(|t| t + SCAN_MAX_AGE_TICKS >= tick);
+        if let Some(imu) = link.latest_imu()
+            && args.heading == Heading::Imu
+        {
+            compass = heading_of_imu(&imu);
+        }
+        if let Some(message) = link.latest_landmark() {
+            match message.to_reading() {
+                Some(reading) => {
+                    landmark = reading;
+                    landmark_tick = Some(tick);
+                    landmarks_heard += u64::from(reading.landmark().is_some());
+                }
+                None => bad_landmarks += 1,
+            }
+        }
+        let scan_fresh = scan_tick.is_some_and(|t| t + max_age >= tick);
+        let landmark_fresh = landmark_tick.is_some_and(|t| t + max_age >= tick);
         silent_ticks += u64::from(!scan_fresh);
         // The composer's newest command, unless it or the scan is too old: then stop.
         have_command |= commands.latest_into(&mut command);
@@ -146,7 +193,12 @@ pub(super) fn run(
         };
         sequence += 1;
         sensors.header = header;
-        sensors.compass_rad = pose.heading_rad;
+        sensors.compass_rad = compass;
+        sensors.landmark = if landmark_fresh {
+            landmark
+        } else {
+            LandmarkReading::NOTHING
+        };
         sensors.motor_v_cm_s = applied.v_cm_s;
         sensors.motor_omega_rad_s = applied.omega_rad_s;
         pose.header = header;
@@ -156,7 +208,7 @@ pub(super) fn run(
             .publish(&sensors)
             .context("publishing the sensors")?;
         let counters = status.counters();
-        counters.faults = bad_rays + link.undecoded();
+        counters.faults = bad_rays + bad_landmarks + link.undecoded();
         counters.skipped_periods += wake.skipped;
         counters.max_lateness_ns = counters.max_lateness_ns.max(wake.lateness_ns);
         if wake.lateness_ns > LATE_NS {
@@ -168,6 +220,8 @@ pub(super) fn run(
         scans,
         bad_rays,
         silent_ticks,
+        landmarks_heard,
+        bad_landmarks,
         undecoded = link.undecoded(),
         unsafe_commands,
         "the ROS 2 robot's run ended"
@@ -198,7 +252,19 @@ mod tests {
                 Robot::Sim
             };
             assert_eq!(args.robot, expected, "{}", p.name);
+            if p.role == Role::Driver {
+                assert_eq!(args.heading, Heading::Odom);
+                assert_eq!(args.sensor_max_age_ticks, SCAN_MAX_AGE_TICKS);
+            }
         }
+        // An entry's heading and max_age_ticks reach the driver of a ROS 2 robot.
+        let text = include_str!("../../../../examples/ros2/launch.toml")
+            .replace("heading = \"odom\"", "heading = \"imu\"")
+            .replace("max_age_ticks = 2        #", "max_age_ticks = 6        #");
+        let launch = Launch::parse_named(&text, "launch.toml").unwrap();
+        let driver = launch.process.iter().find(|p| p.role == Role::Driver);
+        let args = launch.process_args(driver.unwrap(), "r1", "small");
+        assert_eq!((args.heading, args.sensor_max_age_ticks), (Heading::Imu, 6));
         // The simulator by default.
         let builtin = Launch::builtin();
         let driver = builtin.process.iter().find(|p| p.role == Role::Driver);

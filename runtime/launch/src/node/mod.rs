@@ -33,11 +33,12 @@ pub mod standby;
 pub use args::{FlagSpec, NodeArgs, RUN_ARGUMENTS, ValueKind};
 pub use composer::{Compose, DEFAULT_COMPOSE_DEADLINE_MS, FORMER_FIXED_OFFSET_MS, ModulePolicyArg};
 pub use driver::{AVOID_MAX_AGE_TICKS, DEADMAN_TICKS};
-pub use driver_ros2::{Robot, SCAN_MAX_AGE_TICKS};
+pub use driver_ros2::{Heading, Robot, SCAN_MAX_AGE_LIMIT_TICKS, SCAN_MAX_AGE_TICKS};
 pub use foxglove::{
     DEFAULT_ADDR as FOXGLOVE_DEFAULT_ADDR, parse_addr as parse_foxglove_addr,
     serve as serve_foxglove,
 };
+pub use ros2_bridge::publish_notice as publish_ros2_notice;
 pub use ros2_dds::domain_id_from_env as ros2_domain_id;
 
 /// Every process publishes its status at least this often while it lives, ns (a heartbeat for

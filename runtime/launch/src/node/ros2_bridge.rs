@@ -61,20 +61,7 @@ pub(super) fn run(
         });
         sensors.drain(|s| dds.sensors(s, stamp(s.header.tick)));
         pose.drain(|p| dds.pose(p, stamp(p.header.tick)));
-        notices.drain(|n| {
-            if let Some((json, text)) = describe(n) {
-                dds.event(json);
-                dds.log(Log {
-                    stamp: stamp(n.header.tick),
-                    level: Log::INFO,
-                    name: "pfnav".into(),
-                    msg: text,
-                    file: file!().into(),
-                    function: "run".into(),
-                    line: line!(),
-                });
-            }
-        });
+        notices.drain(|n| publish_notice(&mut dds, n, stamp(n.header.tick)));
         // A write RustDDS refused is this process's fault count.
         status.counters().faults = dds.counts().failed;
         if let Some(tick) = last_tick.take() {
@@ -92,6 +79,23 @@ pub(super) fn run(
         "published on ROS 2"
     );
     Ok(())
+}
+
+/// A supervisor's notice `n` on `/pfnav/events` (a JSON object) and `/rosout` (a line of text),
+/// stamped `stamp`: what the bridge process sends, and an in-process run's `--ros2` thread.
+pub fn publish_notice(dds: &mut ros2_dds::Bridge, n: &RunNoticeFrame, stamp: Time) {
+    if let Some((json, text)) = describe(n) {
+        dds.event(json);
+        dds.log(Log {
+            stamp,
+            level: Log::INFO,
+            name: "pfnav".into(),
+            msg: text,
+            file: file!().into(),
+            function: "publish_notice".into(),
+            line: line!(),
+        });
+    }
 }
 
 /// A supervisor's notice as the JSON object of `/pfnav/events` and a line of text for `/rosout`.

@@ -233,6 +233,8 @@ fn every_nested_definition_is_the_one_text_of_its_type_and_each_is_given_once() 
         TfMessage::DEFINITION,
         StringMsg::DEFINITION,
         Log::DEFINITION,
+        Imu::DEFINITION,
+        Landmark::DEFINITION,
     ];
     let mut seen = 0;
     for definition in definitions {
@@ -251,5 +253,101 @@ fn every_nested_definition_is_the_one_text_of_its_type_and_each_is_given_once() 
             seen += 1;
         }
     }
-    assert!(seen >= 15);
+    assert!(seen >= 21);
+}
+
+#[test]
+fn the_landmark_definition_is_its_checked_in_msg_file_then_the_types_it_uses() {
+    let file = include_str!("../../msg/Landmark.msg");
+    let rest = Landmark::DEFINITION
+        .strip_prefix(file)
+        .expect("Landmark::DEFINITION begins with runtime/ros2/msg/Landmark.msg");
+    let sections: Vec<&str> = rest
+        .split("================================================================================\n")
+        .collect();
+    assert_eq!(sections[0], "", "{rest}");
+    assert!(sections[1].starts_with("MSG: std_msgs/Header\n"), "{rest}");
+    assert!(
+        sections[2].starts_with("MSG: builtin_interfaces/Time\n"),
+        "{rest}"
+    );
+    assert_eq!(Landmark::TYPE, "pfnav_msgs/msg/Landmark");
+    // The constants the file declares are the frames'.
+    assert!(file.contains(&format!("uint8 NONE={}\n", LandmarkId::NONE.0)));
+    assert!(file.contains(&format!(
+        "uint8 SECTOR_ABOVE={}\n",
+        LandmarkReading::SECTOR_ABOVE
+    )));
+}
+
+#[test]
+fn a_landmark_message_is_a_header_then_three_bytes_and_gives_back_its_reading() {
+    let stamp = Time::from_ns(1_500_000_000);
+    let reading = LandmarkReading {
+        id: LandmarkId(11),
+        sector: 2,
+        ..LandmarkReading::NOTHING
+    };
+    let message = Landmark::of_reading(&reading, stamp);
+    let bytes = to_cdr(&message);
+    // Time (8), "base_link" with its length and NUL (4 + 10), then id, sector, near.
+    assert_eq!(bytes.len(), 4 + 8 + 4 + 10 + 3);
+    assert_eq!(&bytes[bytes.len() - 3..], &[11, 2, 0]);
+    assert_eq!(from_cdr::<Landmark>(&bytes), Some(message.clone()));
+    assert_eq!(message.to_reading(), Some(reading));
+    // Every receiver, near or not, and nothing heard.
+    for sector in 0..=LandmarkReading::SECTOR_ABOVE {
+        for near in [0, 1] {
+            let reading = LandmarkReading {
+                id: LandmarkId(3),
+                sector,
+                near,
+                ..LandmarkReading::NOTHING
+            };
+            let back = Landmark::of_reading(&reading, stamp).to_reading();
+            assert_eq!(back, Some(reading));
+        }
+    }
+    let nothing = Landmark::of_reading(&LandmarkReading::NOTHING, stamp);
+    assert_eq!(nothing.id, Landmark::NONE);
+    assert_eq!(nothing.to_reading(), Some(LandmarkReading::NOTHING));
+    // No landmark whatever the rest says; a receiver that does not exist is no reading.
+    let odd = Landmark {
+        id: Landmark::NONE,
+        sector: 200,
+        near: true,
+        ..Landmark::default()
+    };
+    assert_eq!(odd.to_reading(), Some(LandmarkReading::NOTHING));
+    let bad = Landmark {
+        id: 4,
+        sector: LandmarkReading::SECTOR_ABOVE + 1,
+        ..Landmark::default()
+    };
+    assert_eq!(bad.to_reading(), None);
+}
+
+#[test]
+fn an_imu_message_reads_back_and_its_covariances_are_nine_doubles_without_a_length() {
+    let imu = Imu {
+        header: Header {
+            stamp: Time::from_ns(42),
+            frame_id: "imu_link".to_owned(),
+        },
+        orientation: Quaternion::yaw(0.7),
+        orientation_covariance: [0.5; 9],
+        angular_velocity: Vector3 {
+            z: 0.1,
+            ..Vector3::default()
+        },
+        linear_acceleration: Vector3 {
+            z: 9.81,
+            ..Vector3::default()
+        },
+        ..Imu::default()
+    };
+    let bytes = to_cdr(&imu);
+    // Time (8) and "imu_link" (4 + 9), padded to 8; then 4 + 3 × 9 + 2 × 3 doubles.
+    assert_eq!(bytes.len(), 4 + 24 + (4 + 27 + 6) * 8);
+    assert_eq!(from_cdr::<Imu>(&bytes), Some(imu));
 }

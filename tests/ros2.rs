@@ -104,36 +104,46 @@ fn listen_for(domain: u16, seconds: f64) -> Heard {
 
 /// [`listen_for`], stopping half a second after the run's end event when `until_end`.
 fn listen_until(domain: u16, seconds: f64, until_end: bool) -> Heard {
-    let script = workspace_root().join("runtime/ros2-dds/tests/listen.py");
+    let mut args = vec![seconds.to_string()];
+    args.extend(until_end.then(|| "--until-end".to_owned()));
+    Heard {
+        lines: run_peer("listen", domain, &args),
+    }
+}
+
+/// Runs the Cyclone DDS peer `runtime/ros2-dds/tests/<name>.py` in `domain` with `args` to its
+/// end, and gives what it printed, one JSON object a line, the last `{"done": true, ...}`.
+fn run_peer(name: &str, domain: u16, args: &[String]) -> Vec<Value> {
+    let script = workspace_root().join(format!("runtime/ros2-dds/tests/{name}.py"));
     let out = std::env::temp_dir().join(format!(
-        "pfnav-ros2-listen-{}-{domain}.jsonl",
+        "pfnav-ros2-{name}-{}-{domain}.jsonl",
         std::process::id()
     ));
     let child = Command::new(python())
         .arg(script)
         .arg(domain.to_string())
-        .arg(seconds.to_string())
-        .args(until_end.then_some("--until-end"))
+        .args(args)
         .env("CYCLONEDDS_URI", CYCLONE_LOCALHOST)
         .stdin(Stdio::null())
         .stdout(std::fs::File::create(&out).unwrap())
         .stderr(Stdio::piped())
         .spawn()
-        .expect("starting the Cyclone DDS listener");
+        .unwrap_or_else(|e| panic!("starting the Cyclone DDS peer {name}.py: {e}"));
     let output = ChildGuard(Some(child)).wait_with_timeout(Duration::from_secs(90));
     let text = std::fs::read_to_string(&out).unwrap();
     std::fs::remove_file(&out).unwrap();
     let stderr = String::from_utf8_lossy(&output.stderr);
-    assert!(output.status.success(), "the listener failed: {stderr}");
+    assert!(output.status.success(), "{name}.py failed: {stderr}");
     let lines: Vec<Value> = text
         .lines()
-        .map(|l| serde_json::from_str(l).expect("the listener prints JSON lines"))
+        .map(|l| serde_json::from_str(l).expect("the peer prints JSON lines"))
         .collect();
-    let done = lines
-        .last()
-        .unwrap_or_else(|| panic!("the listener heard nothing: {stderr}"));
-    assert_eq!(done["done"], true, "{text}\n{stderr}");
-    Heard { lines }
+    assert_eq!(
+        lines.last().map(|l| &l["done"]),
+        Some(&Value::Bool(true)),
+        "{name}.py heard nothing or did not finish: {text}\n{stderr}"
+    );
+    lines
 }
 
 fn f(v: &Value) -> f64 {
@@ -470,35 +480,7 @@ fn an_in_process_run_with_ros2_is_heard_tick_for_tick_at_the_robot_s_pace() {
 /// The ROS 2 robot of `runtime/ros2-dds/tests/robot.py` in `domain`: what it printed, one JSON
 /// object a line.
 fn play_robot(domain: u16) -> Vec<Value> {
-    let script = workspace_root().join("runtime/ros2-dds/tests/robot.py");
-    let out = std::env::temp_dir().join(format!(
-        "pfnav-ros2-robot-{}-{domain}.jsonl",
-        std::process::id()
-    ));
-    let child = Command::new(python())
-        .arg(script)
-        .arg(domain.to_string())
-        .env("CYCLONEDDS_URI", CYCLONE_LOCALHOST)
-        .stdin(Stdio::null())
-        .stdout(std::fs::File::create(&out).unwrap())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("starting the Cyclone DDS robot");
-    let output = ChildGuard(Some(child)).wait_with_timeout(Duration::from_secs(90));
-    let text = std::fs::read_to_string(&out).unwrap();
-    std::fs::remove_file(&out).unwrap();
-    let stderr = String::from_utf8_lossy(&output.stderr);
-    assert!(output.status.success(), "the robot failed: {stderr}");
-    let lines: Vec<Value> = text
-        .lines()
-        .map(|l| serde_json::from_str(l).expect("the robot prints JSON lines"))
-        .collect();
-    assert_eq!(
-        lines.last().map(|l| &l["done"]),
-        Some(&Value::Bool(true)),
-        "{text}\n{stderr}"
-    );
-    lines
+    run_peer("robot", domain, &[])
 }
 
 #[test]

@@ -20,6 +20,88 @@ pub trait RosMessage: Serialize {
     const TYPE_HASH: &'static str;
 }
 
+/// The `.msg` text of each type nested in the messages here, as a `MSG:` section of a
+/// definition (MCAP's `ros2msg` encoding): written once, for every message that uses it.
+macro_rules! nested {
+    ("builtin_interfaces/Time") => {
+        concat!(
+            "================================================================================\n",
+            "MSG: builtin_interfaces/Time\n",
+            "int32 sec\nuint32 nanosec\n"
+        )
+    };
+    ("geometry_msgs/Point") => {
+        concat!(
+            "================================================================================\n",
+            "MSG: geometry_msgs/Point\n",
+            "float64 x\nfloat64 y\nfloat64 z\n"
+        )
+    };
+    ("geometry_msgs/Pose") => {
+        concat!(
+            "================================================================================\n",
+            "MSG: geometry_msgs/Pose\n",
+            "Point position\nQuaternion orientation\n"
+        )
+    };
+    ("geometry_msgs/PoseWithCovariance") => {
+        concat!(
+            "================================================================================\n",
+            "MSG: geometry_msgs/PoseWithCovariance\n",
+            "Pose pose\nfloat64[36] covariance\n"
+        )
+    };
+    ("geometry_msgs/Quaternion") => {
+        concat!(
+            "================================================================================\n",
+            "MSG: geometry_msgs/Quaternion\n",
+            "float64 x 0\nfloat64 y 0\nfloat64 z 0\nfloat64 w 1\n"
+        )
+    };
+    ("geometry_msgs/Transform") => {
+        concat!(
+            "================================================================================\n",
+            "MSG: geometry_msgs/Transform\n",
+            "Vector3 translation\nQuaternion rotation\n"
+        )
+    };
+    ("geometry_msgs/TransformStamped") => {
+        concat!(
+            "================================================================================\n",
+            "MSG: geometry_msgs/TransformStamped\n",
+            "std_msgs/Header header\nstring child_frame_id\nTransform transform\n"
+        )
+    };
+    ("geometry_msgs/Twist") => {
+        concat!(
+            "================================================================================\n",
+            "MSG: geometry_msgs/Twist\n",
+            "Vector3  linear\nVector3  angular\n"
+        )
+    };
+    ("geometry_msgs/TwistWithCovariance") => {
+        concat!(
+            "================================================================================\n",
+            "MSG: geometry_msgs/TwistWithCovariance\n",
+            "Twist twist\nfloat64[36] covariance\n"
+        )
+    };
+    ("geometry_msgs/Vector3") => {
+        concat!(
+            "================================================================================\n",
+            "MSG: geometry_msgs/Vector3\n",
+            "float64 x\nfloat64 y\nfloat64 z\n"
+        )
+    };
+    ("std_msgs/Header") => {
+        concat!(
+            "================================================================================\n",
+            "MSG: std_msgs/Header\n",
+            "builtin_interfaces/Time stamp\nstring frame_id\n"
+        )
+    };
+}
+
 /// The name of the robot's frame (REP 105).
 pub const BASE_FRAME: &str = "base_link";
 /// The name of the odometry frame (REP 105); the simulator's world.
@@ -155,10 +237,9 @@ impl RosMessage for Twist {
         "RIHS01_9c45bf16fe0983d80e3cfe750d6835843d265a9a6c46bd2e609fcddde6fb8d2a";
     const TYPE: &'static str = "geometry_msgs/msg/Twist";
     const DEFINITION: &'static str = concat!(
-        "Vector3  linear\nVector3  angular\n",
-        "================================================================================\n",
-        "MSG: geometry_msgs/Vector3\n",
-        "float64 x\nfloat64 y\nfloat64 z\n",
+        "Vector3  linear\n",
+        "Vector3  angular\n",
+        nested!("geometry_msgs/Vector3"),
     );
 }
 
@@ -216,16 +297,17 @@ impl RosMessage for LaserScan {
     const TYPE: &'static str = "sensor_msgs/msg/LaserScan";
     const DEFINITION: &'static str = concat!(
         "std_msgs/Header header\n",
-        "float32 angle_min\nfloat32 angle_max\nfloat32 angle_increment\n",
-        "float32 time_increment\nfloat32 scan_time\n",
-        "float32 range_min\nfloat32 range_max\n",
-        "float32[] ranges\nfloat32[] intensities\n",
-        "================================================================================\n",
-        "MSG: std_msgs/Header\n",
-        "builtin_interfaces/Time stamp\nstring frame_id\n",
-        "================================================================================\n",
-        "MSG: builtin_interfaces/Time\n",
-        "int32 sec\nuint32 nanosec\n",
+        "float32 angle_min\n",
+        "float32 angle_max\n",
+        "float32 angle_increment\n",
+        "float32 time_increment\n",
+        "float32 scan_time\n",
+        "float32 range_min\n",
+        "float32 range_max\n",
+        "float32[] ranges\n",
+        "float32[] intensities\n",
+        nested!("std_msgs/Header"),
+        nested!("builtin_interfaces/Time"),
     );
 }
 
@@ -364,35 +446,19 @@ impl RosMessage for Odometry {
         "RIHS01_3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0";
     const TYPE: &'static str = "nav_msgs/msg/Odometry";
     const DEFINITION: &'static str = concat!(
-        "std_msgs/Header header\nstring child_frame_id\n",
-        "geometry_msgs/PoseWithCovariance pose\ngeometry_msgs/TwistWithCovariance twist\n",
-        "================================================================================\n",
-        "MSG: std_msgs/Header\n",
-        "builtin_interfaces/Time stamp\nstring frame_id\n",
-        "================================================================================\n",
-        "MSG: builtin_interfaces/Time\n",
-        "int32 sec\nuint32 nanosec\n",
-        "================================================================================\n",
-        "MSG: geometry_msgs/PoseWithCovariance\n",
-        "Pose pose\nfloat64[36] covariance\n",
-        "================================================================================\n",
-        "MSG: geometry_msgs/Pose\n",
-        "Point position\nQuaternion orientation\n",
-        "================================================================================\n",
-        "MSG: geometry_msgs/Point\n",
-        "float64 x\nfloat64 y\nfloat64 z\n",
-        "================================================================================\n",
-        "MSG: geometry_msgs/Quaternion\n",
-        "float64 x 0\nfloat64 y 0\nfloat64 z 0\nfloat64 w 1\n",
-        "================================================================================\n",
-        "MSG: geometry_msgs/TwistWithCovariance\n",
-        "Twist twist\nfloat64[36] covariance\n",
-        "================================================================================\n",
-        "MSG: geometry_msgs/Twist\n",
-        "Vector3  linear\nVector3  angular\n",
-        "================================================================================\n",
-        "MSG: geometry_msgs/Vector3\n",
-        "float64 x\nfloat64 y\nfloat64 z\n",
+        "std_msgs/Header header\n",
+        "string child_frame_id\n",
+        "geometry_msgs/PoseWithCovariance pose\n",
+        "geometry_msgs/TwistWithCovariance twist\n",
+        nested!("std_msgs/Header"),
+        nested!("builtin_interfaces/Time"),
+        nested!("geometry_msgs/PoseWithCovariance"),
+        nested!("geometry_msgs/Pose"),
+        nested!("geometry_msgs/Point"),
+        nested!("geometry_msgs/Quaternion"),
+        nested!("geometry_msgs/TwistWithCovariance"),
+        nested!("geometry_msgs/Twist"),
+        nested!("geometry_msgs/Vector3"),
     );
 }
 
@@ -469,24 +535,12 @@ impl RosMessage for TfMessage {
     const TYPE: &'static str = "tf2_msgs/msg/TFMessage";
     const DEFINITION: &'static str = concat!(
         "geometry_msgs/TransformStamped[] transforms\n",
-        "================================================================================\n",
-        "MSG: geometry_msgs/TransformStamped\n",
-        "std_msgs/Header header\nstring child_frame_id\nTransform transform\n",
-        "================================================================================\n",
-        "MSG: std_msgs/Header\n",
-        "builtin_interfaces/Time stamp\nstring frame_id\n",
-        "================================================================================\n",
-        "MSG: builtin_interfaces/Time\n",
-        "int32 sec\nuint32 nanosec\n",
-        "================================================================================\n",
-        "MSG: geometry_msgs/Transform\n",
-        "Vector3 translation\nQuaternion rotation\n",
-        "================================================================================\n",
-        "MSG: geometry_msgs/Vector3\n",
-        "float64 x\nfloat64 y\nfloat64 z\n",
-        "================================================================================\n",
-        "MSG: geometry_msgs/Quaternion\n",
-        "float64 x 0\nfloat64 y 0\nfloat64 z 0\nfloat64 w 1\n",
+        nested!("geometry_msgs/TransformStamped"),
+        nested!("std_msgs/Header"),
+        nested!("builtin_interfaces/Time"),
+        nested!("geometry_msgs/Transform"),
+        nested!("geometry_msgs/Vector3"),
+        nested!("geometry_msgs/Quaternion"),
     );
 }
 
@@ -549,21 +603,16 @@ impl RosMessage for Imu {
     const TYPE: &'static str = "sensor_msgs/msg/Imu";
     const DEFINITION: &'static str = concat!(
         "std_msgs/Header header\n",
-        "geometry_msgs/Quaternion orientation\nfloat64[9] orientation_covariance\n",
-        "geometry_msgs/Vector3 angular_velocity\nfloat64[9] angular_velocity_covariance\n",
-        "geometry_msgs/Vector3 linear_acceleration\nfloat64[9] linear_acceleration_covariance\n",
-        "================================================================================\n",
-        "MSG: std_msgs/Header\n",
-        "builtin_interfaces/Time stamp\nstring frame_id\n",
-        "================================================================================\n",
-        "MSG: builtin_interfaces/Time\n",
-        "int32 sec\nuint32 nanosec\n",
-        "================================================================================\n",
-        "MSG: geometry_msgs/Quaternion\n",
-        "float64 x 0\nfloat64 y 0\nfloat64 z 0\nfloat64 w 1\n",
-        "================================================================================\n",
-        "MSG: geometry_msgs/Vector3\n",
-        "float64 x\nfloat64 y\nfloat64 z\n",
+        "geometry_msgs/Quaternion orientation\n",
+        "float64[9] orientation_covariance\n",
+        "geometry_msgs/Vector3 angular_velocity\n",
+        "float64[9] angular_velocity_covariance\n",
+        "geometry_msgs/Vector3 linear_acceleration\n",
+        "float64[9] linear_acceleration_covariance\n",
+        nested!("std_msgs/Header"),
+        nested!("builtin_interfaces/Time"),
+        nested!("geometry_msgs/Quaternion"),
+        nested!("geometry_msgs/Vector3"),
     );
 }
 
@@ -642,12 +691,8 @@ impl RosMessage for Landmark {
         "uint8 sector\n",
         "# True when the robot is in the landmark's near zone (under it).\n",
         "bool near\n",
-        "================================================================================\n",
-        "MSG: std_msgs/Header\n",
-        "builtin_interfaces/Time stamp\nstring frame_id\n",
-        "================================================================================\n",
-        "MSG: builtin_interfaces/Time\n",
-        "int32 sec\nuint32 nanosec\n",
+        nested!("std_msgs/Header"),
+        nested!("builtin_interfaces/Time"),
     );
 }
 
@@ -702,12 +747,19 @@ impl RosMessage for Log {
         "RIHS01_e28ce254ca8abc06abf92773b74602cdbf116ed34fbaf294fb9f81da9f318eac";
     const TYPE: &'static str = "rcl_interfaces/msg/Log";
     const DEFINITION: &'static str = concat!(
-        "byte DEBUG=10\nbyte INFO=20\nbyte WARN=30\nbyte ERROR=40\nbyte FATAL=50\n",
-        "builtin_interfaces/Time stamp\nuint8 level\nstring name\nstring msg\n",
-        "string file\nstring function\nuint32 line\n",
-        "================================================================================\n",
-        "MSG: builtin_interfaces/Time\n",
-        "int32 sec\nuint32 nanosec\n",
+        "byte DEBUG=10\n",
+        "byte INFO=20\n",
+        "byte WARN=30\n",
+        "byte ERROR=40\n",
+        "byte FATAL=50\n",
+        "builtin_interfaces/Time stamp\n",
+        "uint8 level\n",
+        "string name\n",
+        "string msg\n",
+        "string file\n",
+        "string function\n",
+        "uint32 line\n",
+        nested!("builtin_interfaces/Time"),
     );
 }
 

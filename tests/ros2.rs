@@ -162,14 +162,7 @@ fn a_realtime_run_with_ros2_publishes_cmd_vel_scan_odom_and_tf_at_20_hz_in_ros_u
     let heard = listen(domain);
     let done = heard.lines.last().unwrap();
     // SIGTERM ends the run (its supervisor stops every process and removes the run's files).
-    sigterm(&run);
-    let output = run.wait_with_timeout(Duration::from_secs(30));
-    let summary: Value = serde_json::from_slice(&output.stdout).unwrap_or_else(|e| {
-        panic!(
-            "no JSON summary ({e}): {}",
-            String::from_utf8_lossy(&output.stderr)
-        )
-    });
+    let summary = end_run(run);
     let run_id = summary["run_id"].as_str().unwrap();
     assert!(
         state::run_files(run_id).is_empty(),
@@ -348,14 +341,7 @@ fn a_killed_ros2_bridge_is_restarted_and_publishing_resumes() {
         &domain.to_string(),
     );
     let heard = listen_for(domain, 5.0);
-    sigterm(&run);
-    let output = run.wait_with_timeout(Duration::from_secs(30));
-    let summary: Value = serde_json::from_slice(&output.stdout).unwrap_or_else(|e| {
-        panic!(
-            "no JSON summary ({e}): {}",
-            String::from_utf8_lossy(&output.stderr)
-        )
-    });
+    let summary = end_run(run);
     assert!(state::run_files(summary["run_id"].as_str().unwrap()).is_empty());
     let ros2 = summary["processes"]
         .as_array()
@@ -489,28 +475,7 @@ fn the_ros2_driver_drives_forward_on_a_clear_scan_stops_at_a_wall_and_when_the_s
     let domain = domain(1);
     let launch = workspace_root().join("examples/ros2/launch.toml");
     let dir = state::private_dir(&std::env::temp_dir(), "pfnav-ros2-robot-");
-    let record_path = dir.path().join("run.pfrec");
-    let run = pfnav(
-        &[
-            "run",
-            "small",
-            "--launch",
-            launch.to_str().unwrap(),
-            "--record",
-            record_path.to_str().unwrap(),
-            "--json",
-        ],
-        &domain.to_string(),
-    );
-    let lines = play_robot(domain);
-    sigterm(&run);
-    let output = run.wait_with_timeout(Duration::from_secs(30));
-    let summary: Value = serde_json::from_slice(&output.stdout).unwrap_or_else(|e| {
-        panic!(
-            "no JSON summary ({e}): {}",
-            String::from_utf8_lossy(&output.stderr)
-        )
-    });
+    let (lines, summary, record) = drive_the_played_robot(&launch, &dir, domain);
     let run_id = summary["run_id"].as_str().unwrap();
     assert!(state::run_files(run_id).is_empty());
     assert_eq!(summary["unsafe_commands"], 0, "{summary}");
@@ -577,7 +542,6 @@ fn the_ros2_driver_drives_forward_on_a_clear_scan_stops_at_a_wall_and_when_the_s
     // The landmark sensor: the robot reported landmark 2 at the wall, first by horizontal
     // receiver 1, then from above in its near zone, and nothing before or after. The run's
     // sensor frames (as recorded) carry exactly those readings, no other.
-    let record = record::Record::read(&record_path).unwrap();
     let readings: Vec<(u64, u8, u8, u8)> = record
         .ticks()
         .filter_map(|t| t.sensors.as_ref())
@@ -663,33 +627,12 @@ fn the_ros2_driver_takes_its_compass_from_imu_when_its_launch_entry_says_so() {
         .replace("heading = \"odom\"", "heading = \"imu\"");
     assert!(text.contains("heading = \"imu\""));
     std::fs::write(&launch, text).unwrap();
-    let record_path = dir.path().join("run.pfrec");
-    let run = pfnav(
-        &[
-            "run",
-            "small",
-            "--launch",
-            launch.to_str().unwrap(),
-            "--record",
-            record_path.to_str().unwrap(),
-            "--json",
-        ],
-        &domain.to_string(),
-    );
-    play_robot(domain);
-    sigterm(&run);
-    let output = run.wait_with_timeout(Duration::from_secs(30));
-    let summary: Value = serde_json::from_slice(&output.stdout).unwrap_or_else(|e| {
-        panic!(
-            "no JSON summary ({e}): {}",
-            String::from_utf8_lossy(&output.stderr)
-        )
-    });
+    let (_, summary, record) = drive_the_played_robot(&launch, &dir, domain);
     assert!(state::run_files(summary["run_id"].as_str().unwrap()).is_empty());
     assert_eq!(summary["unsafe_commands"], 0, "{summary}");
     // The pose is still the odometry's; the compass is /imu's, 0.1 rad less, on nearly every
     // tick (a tick may see one robot tick's /odom and the previous one's /imu, when turning).
-    let (odom, imu) = compass_sources(&record::Record::read(&record_path).unwrap());
+    let (odom, imu) = compass_sources(&record);
     assert!(
         imu >= 60 && imu >= 9 * odom,
         "{odom} frames on /odom's heading, {imu} on /imu's"
@@ -775,6 +718,46 @@ fn a_ros2_robot_in_lockstep_with_ros2_or_in_a_bad_domain_is_refused_before_anyth
 }
 
 /// Sends SIGTERM to the run's supervisor (the guard's child).
+/// Ends `run` as a user does (SIGTERM: its supervisor stops every process and removes the run's
+/// files) and gives its JSON summary.
+fn end_run(run: ChildGuard) -> Value {
+    sigterm(&run);
+    let output = run.wait_with_timeout(Duration::from_secs(30));
+    serde_json::from_slice(&output.stdout).unwrap_or_else(|e| {
+        panic!(
+            "no JSON summary ({e}): {}",
+            String::from_utf8_lossy(&output.stderr)
+        )
+    })
+}
+
+/// A recorded real-time run of `small` with `launch` (a ROS 2 robot's) in `domain`, against the
+/// robot of `robot.py` until it is done: what the robot printed, the run's summary, its record
+/// (written in `dir`).
+fn drive_the_played_robot(
+    launch: &Path,
+    dir: &tempfile::TempDir,
+    domain: u16,
+) -> (Vec<Value>, Value, record::Record) {
+    let record_path = dir.path().join("run.pfrec");
+    let run = pfnav(
+        &[
+            "run",
+            "small",
+            "--launch",
+            launch.to_str().unwrap(),
+            "--record",
+            record_path.to_str().unwrap(),
+            "--json",
+        ],
+        &domain.to_string(),
+    );
+    let lines = play_robot(domain);
+    let summary = end_run(run);
+    let record = record::Record::read(&record_path).unwrap();
+    (lines, summary, record)
+}
+
 fn sigterm(run: &ChildGuard) {
     let pid = run.0.as_ref().unwrap().id();
     // SAFETY: kill(2) on our own child, not reaped yet.

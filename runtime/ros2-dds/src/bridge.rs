@@ -98,6 +98,25 @@ pub(crate) fn dds<E: std::fmt::Debug>(what: &str) -> impl FnOnce(E) -> Error + '
     move |error| Error::Dds(format!("{what}: {error:?}"))
 }
 
+/// Joins DDS domain `domain` as the ROS 2 node `/pfnav/<name>`, with no rosout publisher of
+/// ros2-client's (the bridge has its own, of `ros2::msg::Log`) and no parameter services (nothing
+/// here is a parameter, and they would need a spinner thread).
+pub(crate) fn join(domain: u16, name: &str) -> Result<(Context, Node), Error> {
+    if domain > crate::MAX_DOMAIN_ID {
+        return Err(Error::BadDomain(domain.to_string()));
+    }
+    let context = Context::with_options(ContextOptions::new().domain_id(domain))
+        .map_err(dds("joining the DDS domain"))?;
+    let name = NodeName::new("/pfnav", name).map_err(dds("the node name"))?;
+    let options = NodeOptions::new()
+        .enable_rosout(false)
+        .start_parameter_services(false);
+    let node = context
+        .new_node(name, options)
+        .map_err(dds("creating the ROS 2 node"))?;
+    Ok((context, node))
+}
+
 /// The ros2-client name of `M`'s type (`geometry_msgs/msg/Twist` → package and name).
 fn type_name<M: RosMessage>() -> MessageTypeName {
     let (package, name) = M::TYPE
@@ -144,20 +163,7 @@ impl Bridge {
     /// Joins DDS domain `domain` as the ROS 2 node `/pfnav/bridge` and makes its publishers;
     /// `max_range_cm` is the sensors' reach.
     pub fn open(domain: u16, max_range_cm: f64) -> Result<Self, Error> {
-        if domain > crate::MAX_DOMAIN_ID {
-            return Err(Error::BadDomain(domain.to_string()));
-        }
-        let context = Context::with_options(ContextOptions::new().domain_id(domain))
-            .map_err(dds("joining the DDS domain"))?;
-        let name = NodeName::new("/pfnav", "bridge").map_err(dds("the node name"))?;
-        // rosout through our own publisher of `ros2::msg::Log`; no parameter services (nothing
-        // here is a parameter, and they would need a spinner thread).
-        let options = NodeOptions::new()
-            .enable_rosout(false)
-            .start_parameter_services(false);
-        let mut node = context
-            .new_node(name, options)
-            .map_err(dds("creating the ROS 2 node"))?;
+        let (context, mut node) = join(domain, "bridge")?;
         let rosout_topic = context.get_rosout_topic();
         Ok(Self {
             cmd_vel: publisher(&mut node, "/", "cmd_vel", &RELIABLE)?,

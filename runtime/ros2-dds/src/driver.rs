@@ -5,11 +5,10 @@
 //! the pure `ros2::driver`'s; this only carries them.
 
 use crate::Error;
-use crate::bridge::{RELIABLE, SENSOR_DATA, dds, subscription_to, topic};
+use crate::bridge::{RELIABLE, SENSOR_DATA, dds, join, subscription_to, topic};
 use frames::MotorCommand;
 use ros2::msg::{Imu, Landmark, LaserScan, Odometry, Twist};
-use ros2_client::dds::{Context, ContextOptions, Node, Publisher, Subscription};
-use ros2_client::{NodeName, NodeOptions};
+use ros2_client::dds::{Context, Node, Publisher, Subscription};
 
 /// The ROS 2 node of a driver playing a ROS 2 robot.
 pub struct RobotLink {
@@ -36,18 +35,7 @@ impl std::fmt::Debug for RobotLink {
 impl RobotLink {
     /// Joins DDS domain `domain` as the ROS 2 node `/pfnav/driver`.
     pub fn open(domain: u16) -> Result<Self, Error> {
-        if domain > crate::MAX_DOMAIN_ID {
-            return Err(Error::BadDomain(domain.to_string()));
-        }
-        let context = Context::with_options(ContextOptions::new().domain_id(domain))
-            .map_err(dds("joining the DDS domain"))?;
-        let name = NodeName::new("/pfnav", "driver").map_err(dds("the node name"))?;
-        let options = NodeOptions::new()
-            .enable_rosout(false)
-            .start_parameter_services(false);
-        let mut node = context
-            .new_node(name, options)
-            .map_err(dds("creating the ROS 2 node"))?;
+        let (context, mut node) = join(domain, "driver")?;
         let scan = subscription_to::<LaserScan>(&mut node, "scan", &SENSOR_DATA)?;
         let odom = subscription_to::<Odometry>(&mut node, "odom", &RELIABLE)?;
         let imu = subscription_to::<Imu>(&mut node, "imu", &SENSOR_DATA)?;

@@ -81,10 +81,7 @@ impl LiveView {
     /// Runs one tick of `engine` at the robot's pace, and hands it to the viewer.
     pub fn step(&mut self, engine: &mut Engine, step: &mut dyn FnMut(&mut Engine) -> bool) -> bool {
         let tick = engine.tick();
-        let due = self.started + Duration::from_nanos(frames::TICK_PERIOD_NS) * tick as u32;
-        if let Some(wait) = due.checked_duration_since(Instant::now()) {
-            std::thread::sleep(wait);
-        }
+        at_the_robots_pace(self.started, tick);
         let pose = engine.plant().pose_frame(tick);
         let active = *engine.mission().active_set();
         let from_state = engine.mission().state().code();
@@ -133,6 +130,15 @@ impl LiveView {
         if let Some(server) = self.server.take() {
             server.stop().wait_blocking();
         }
+    }
+}
+
+/// Sleeps until `tick` is due, `started` being tick 0's time: an in-process run that others
+/// watch live goes at the robot's pace (50 ms a tick), not as fast as it can.
+pub(super) fn at_the_robots_pace(started: Instant, tick: Tick) {
+    let due = started + Duration::from_nanos(frames::TICK_PERIOD_NS) * tick as u32;
+    if let Some(wait) = due.checked_duration_since(Instant::now()) {
+        std::thread::sleep(wait);
     }
 }
 

@@ -100,10 +100,7 @@ impl LiveRos2 {
     /// Runs one tick of `engine` at the robot's pace, and hands it to the DDS thread.
     pub fn step(&mut self, engine: &mut Engine, step: &mut dyn FnMut(&mut Engine) -> bool) -> bool {
         let tick = engine.tick();
-        let due = self.started + Duration::from_nanos(frames::TICK_PERIOD_NS) * tick as u32;
-        if let Some(wait) = due.checked_duration_since(Instant::now()) {
-            std::thread::sleep(wait);
-        }
+        super::live::at_the_robots_pace(self.started, tick);
         let pose = engine.plant().pose_frame(tick);
         let from_state = engine.mission().state().code();
         if !step(engine) {

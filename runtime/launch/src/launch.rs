@@ -43,9 +43,9 @@ pub const WINDOW_S: std::ops::RangeInclusive<u64> = 1..=3_600;
 /// Most restarts a window may allow.
 pub const MAX_RESTARTS: u32 = 1_000;
 
-/// The largest launch description read, bytes (64 KiB), checked before it is read: a
-/// description of every process a run can have (ten: a driver, a composer and eight module
-/// slots) is a few KiB.
+/// The largest launch description read, bytes (64 KiB), checked before it is read: the built-in
+/// one is 2.7 KiB for five processes with their comments, so every process a run can have (a
+/// driver, a composer, 32 module slots each with a standby, the observers) is about 40 KiB.
 pub const MAX_LAUNCH_BYTES: u64 = 64 << 10;
 
 /// Most ticks a module's frame may be late before the composer treats it as stale (10 s).

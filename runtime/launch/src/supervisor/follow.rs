@@ -16,6 +16,9 @@ use mission::engine::EventRecord;
 use mission::mission::Mission;
 use std::time::{Duration, Instant};
 
+/// How long a lockstep run that reached the goal waits for the goal's tick to be composed.
+const GOAL_COMPOSE_WAIT: Duration = Duration::from_secs(10);
+
 pub(super) struct Outcome {
     pub(super) reached_goal: bool,
     pub(super) ended_by: EndedBy,
@@ -63,12 +66,18 @@ pub(super) fn follow(
     let mut command = MotorCommand::default();
     let mut last_progress = Instant::now();
     let mut status_line = crate::status::StatusLine::new(options.progress);
+    // In lockstep, the goal's tick and its pose once MapNavi raised GOAL: the run ends when
+    // the composer has composed that tick, which a restart (a chaos kill on that very tick)
+    // can hold back, so that the record has every tick up to the goal's. It waits at most
+    // GOAL_COMPOSE_WAIT for it.
+    let mut goal_pending: Option<(u64, PoseFrame, Instant)> = None;
     loop {
-        let waiter = if children.core.restarting() || !options.chaos.is_empty() {
-            watchful
-        } else {
-            calm
-        };
+        let waiter =
+            if children.core.restarting() || !options.chaos.is_empty() || goal_pending.is_some() {
+                watchful
+            } else {
+                calm
+            };
         let outcome = waiter.wait(children.core.next_wait(Instant::now()))?;
         ports.refresh_connections();
         if let WaitOutcome::TerminationRequested = outcome
@@ -86,11 +95,11 @@ pub(super) fn follow(
                 mode_checks,
             });
         }
-        let mut goal = false;
+        let mut goal = None;
         let mut failure = None;
         let now = Instant::now();
         ports.events.drain(|event| {
-            if failure.is_some() || goal {
+            if failure.is_some() || goal.is_some() || goal_pending.is_some() {
                 return;
             }
             let answer = children.on(
@@ -165,16 +174,35 @@ pub(super) fn follow(
             if let Err(error) = publish_mission(ports, mission, options.mode, start_ns) {
                 failure = Some(error.to_string());
             }
-            goal |= answer.contains(&Action::EndRun(End::Goal));
+            if answer.contains(&Action::EndRun(End::Goal)) {
+                goal = Some(event.header.tick);
+            }
         });
         if let Some(failure) = failure {
             bail!(failure);
         }
-        if goal {
+        if let Some(tick) = goal {
+            goal_pending = Some((tick, pose, now));
+        }
+        if let Some((tick, goal_pose, since)) = goal_pending
+            && (options.mode != Mode::Lockstep || {
+                ports.command.latest_into(&mut command);
+                let composed = command.header.tick >= tick;
+                if !composed && since.elapsed() > GOAL_COMPOSE_WAIT {
+                    tracing::warn!(
+                        tick,
+                        "the goal's tick was never composed: the run ends without it"
+                    );
+                    true
+                } else {
+                    composed
+                }
+            })
+        {
             return Ok(Outcome {
                 reached_goal: true,
                 ended_by: EndedBy::Goal,
-                pose,
+                pose: goal_pose,
                 events,
                 mode_checks,
             });

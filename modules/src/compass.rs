@@ -9,7 +9,11 @@
 //! supervisor sets it on entering Next LM, which is the paper's "initialised to the desired
 //! direction". The module has no behaviour states; its [`State`] only records whether it has a
 //! heading yet.
+//!
+//! The heading it steers by is the compass, or with `[modules.compass.heading] compass_sd_deg`
+//! set, the compass filtered by the motors' turn ([`crate::perception::HeadingFilter`]).
 
+use crate::perception::{HeadingFilter, HeadingParams};
 use crate::{AngularProfile, Behaviour, ConfigError, ModuleInput, ResetLatch, sanitise};
 use frames::{ModuleId, PotentialFrame, angle_difference};
 use serde::{Deserialize, Serialize};
@@ -24,6 +28,8 @@ pub struct CompassConfig {
     pub pf_fall_off: AngularProfile,
     /// TF in cm by angle from the robot's front (fixed, not turned with the heading).
     pub tf_cm: AngularProfile,
+    /// The compass's and the wheels' noise, for the heading filter (off by default).
+    pub heading: HeadingParams,
 }
 
 impl CompassConfig {
@@ -31,12 +37,14 @@ impl CompassConfig {
     pub const DEFAULT: Self = Self {
         pf_fall_off: AngularProfile::HEADING_FALL_OFF,
         tf_cm: AngularProfile([100.0, 75.0, 5.0, 0.0, 0.0]),
+        heading: HeadingParams::DEFAULT,
     };
 
     /// Checks the profiles: PF values in [0, 1], TF values finite and ≥ 0.
     pub fn validate(&self) -> Result<(), ConfigError> {
         self.pf_fall_off.validate("pf_fall_off", 0.0, 1.0)?;
-        self.tf_cm.validate("tf_cm", 0.0, f64::MAX)
+        self.tf_cm.validate("tf_cm", 0.0, f64::MAX)?;
+        self.heading.validate()
     }
 }
 
@@ -72,6 +80,7 @@ impl State {
 pub struct Compass {
     config: CompassConfig,
     state: State,
+    heading: HeadingFilter,
     reset_latch: ResetLatch,
 }
 
@@ -81,6 +90,7 @@ impl Compass {
         Self {
             config,
             state: State::NoHeading,
+            heading: HeadingFilter::new(),
             reset_latch: ResetLatch::default(),
         }
     }
@@ -125,7 +135,7 @@ impl Behaviour for Compass {
         ModuleId::COMPASS
     }
 
-    /// PF toward the desired heading relative to the compass; claims control (SA) whenever it
+    /// PF toward the desired heading relative to the filtered compass; claims control (SA) whenever it
     /// has a heading, i.e. once any control frame has arrived (`epoch > 0`) and the compass reads
     /// a number.
     fn step(&mut self, input: &ModuleInput<'_>) -> PotentialFrame {
@@ -141,7 +151,8 @@ impl Behaviour for Compass {
         } else {
             State::NoHeading
         };
-        let relative = angle_difference(input.sensors.compass_rad, control.desired_heading_rad);
+        let heading = self.heading.update(&self.config.heading, input.sensors);
+        let relative = angle_difference(heading, control.desired_heading_rad);
         let steering = self.state == State::Steering && relative.is_finite();
         if steering {
             heading_potential(grid, relative, &self.config.pf_fall_off, frame.pf_mut());
@@ -155,6 +166,7 @@ impl Behaviour for Compass {
 
     fn reset(&mut self) {
         self.state = State::NoHeading;
+        self.heading.clear();
     }
 
     fn state_code(&self) -> u8 {
@@ -258,6 +270,47 @@ mod tests {
             ..CompassConfig::DEFAULT
         };
         assert!(bad.validate().is_err());
+    }
+
+    #[test]
+    fn one_ticks_compass_jump_the_motors_did_not_report_moves_the_heading_steered_by_a_part_only() {
+        let front_pf = |config: CompassConfig| {
+            let mut compass = Compass::new(config);
+            let control = ModuleControlFrame {
+                epoch: 1,
+                ..ModuleControlFrame::default()
+            };
+            let mut sensors = SensorFrame::empty(DirectionGrid::paper(), 80.0);
+            let mut pf = 0.0;
+            // Three ticks facing the desired heading, then a compass reading 40° off while
+            // the motors report no turn: noise, not motion.
+            for (tick, reading) in [(1, 0.0), (2, 0.0), (3, 0.0), (4, 40f64.to_radians())] {
+                sensors.header.tick = tick;
+                sensors.compass_rad = reading;
+                let frame = compass.step(&ModuleInput {
+                    sensors: &sensors,
+                    control: &control,
+                });
+                pf = frame.pf()[DirectionGrid::paper().len() / 2];
+            }
+            pf
+        };
+        let filtered = front_pf(CompassConfig {
+            heading: HeadingParams {
+                compass_sd_deg: 4.0,
+                ..HeadingParams::DEFAULT
+            },
+            ..CompassConfig::DEFAULT
+        });
+        let raw = front_pf(CompassConfig::default());
+        // Unfiltered the front falls to the profile's value at 40°. Filtered, after three
+        // readings of a robot standing still the jump weighs a quarter: 10°.
+        assert!((raw - AngularProfile::HEADING_FALL_OFF.at(40f64.to_radians())).abs() < 1e-9);
+        let at_10 = AngularProfile::HEADING_FALL_OFF.at(10f64.to_radians());
+        assert!(
+            (filtered - at_10).abs() < 1e-9,
+            "filtered front PF {filtered}, raw {raw}"
+        );
     }
 
     proptest! {

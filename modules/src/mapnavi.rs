@@ -53,6 +53,7 @@
 //! `reset` (once per epoch) drops all state and takes the same decision.
 
 use crate::compass::{front_transform, heading_potential};
+use crate::perception::{HeadingFilter, HeadingParams};
 use crate::{
     AngularProfile, Behaviour, ConfigError, ModuleInput, ResetLatch, non_negative, sanitise,
 };
@@ -114,6 +115,8 @@ pub struct MapNaviConfig {
     pub lost_ticks: u64,
     /// The supervisor's state codes to resume from.
     pub mission_states: MissionStateCodes,
+    /// The compass's and the wheels' noise, for the heading filter (off by default).
+    pub heading: HeadingParams,
 }
 
 impl MapNaviConfig {
@@ -125,6 +128,7 @@ impl MapNaviConfig {
         facing_tolerance_rad: 15.0 * std::f64::consts::PI / 180.0,
         lost_ticks: 40,
         mission_states: MissionStateCodes::DEFAULT,
+        heading: HeadingParams::DEFAULT,
     };
 
     /// Checks the profiles and that the scale and tolerance are finite and ≥ 0.
@@ -132,7 +136,8 @@ impl MapNaviConfig {
         self.pf_fall_off.validate("pf_fall_off", 0.0, 1.0)?;
         self.tf_cm.validate("tf_cm", 0.0, f64::MAX)?;
         non_negative("arrival_tf_scale", self.arrival_tf_scale)?;
-        non_negative("facing_tolerance_rad", self.facing_tolerance_rad)
+        non_negative("facing_tolerance_rad", self.facing_tolerance_rad)?;
+        self.heading.validate()
     }
 }
 
@@ -219,6 +224,10 @@ pub struct MapNavi {
     awaiting_newer_than: Option<u64>,
     /// The event raised last, until answered.
     pending: Option<Event>,
+    /// The heading filter (off by default: the compass as it reads), and what it read this
+    /// tick (a compass bearing, rad): MapNavi faces, heads and remembers by it.
+    heading: HeadingFilter,
+    heading_rad: f64,
     reset_latch: ResetLatch,
 }
 
@@ -234,6 +243,8 @@ impl MapNavi {
             last_heard_heading_rad: None,
             awaiting_newer_than: None,
             pending: None,
+            heading: HeadingFilter::new(),
+            heading_rad: f64::NAN,
             reset_latch: ResetLatch::default(),
         }
     }
@@ -309,7 +320,7 @@ impl MapNavi {
             State::Start => self.begin(control),
             State::NoPlan if free && !control.path().is_empty() => self.begin(control),
             State::Arrival if free => {
-                let error = angle_difference(sensors.compass_rad, control.desired_heading_rad);
+                let error = angle_difference(self.heading_rad, control.desired_heading_rad);
                 if error.abs() <= self.config.facing_tolerance_rad {
                     self.state = State::NextLm;
                     Some((MissionEventKind::Next, control.next_landmark))
@@ -384,10 +395,8 @@ impl MapNavi {
             State::Stop => {}
             State::Arrival => {
                 if self.awaiting_newer_than.is_none() {
-                    let relative = angle_difference(
-                        input.sensors.compass_rad,
-                        input.control.desired_heading_rad,
-                    );
+                    let relative =
+                        angle_difference(self.heading_rad, input.control.desired_heading_rad);
                     heading_potential(grid, relative, &c.pf_fall_off, frame.pf_mut());
                     front_transform(grid, &c.tf_cm, c.arrival_tf_scale, frame.tf_mut());
                 }
@@ -400,7 +409,7 @@ impl MapNavi {
             }
             State::Lost => {
                 if let Some(heading) = self.last_heard_heading_rad {
-                    let relative = angle_difference(input.sensors.compass_rad, heading);
+                    let relative = angle_difference(self.heading_rad, heading);
                     heading_potential(grid, relative, &c.pf_fall_off, frame.pf_mut());
                 }
                 front_transform(grid, &c.tf_cm, 1.0, frame.tf_mut());
@@ -442,11 +451,12 @@ impl Behaviour for MapNavi {
             self.awaiting_newer_than = None;
             self.pending = None;
         }
+        self.heading_rad = self.heading.update(&self.config.heading, input.sensors);
         let event = self.transition(input);
         self.last_heard_heading_rad = match self.state {
             State::Approach | State::Near => self
                 .target_bearing(input)
-                .map(|bearing| wrap_angle(input.sensors.compass_rad + bearing))
+                .map(|bearing| wrap_angle(self.heading_rad + bearing))
                 .or(self.last_heard_heading_rad),
             State::Lost => self.last_heard_heading_rad,
             _ => None,

@@ -7,7 +7,18 @@
 //! the echoes of one spot into their running mean: a PSD's noise is in its range, so echoes that
 //! line up along a ray within [`EchoParams::fuse_depth_cm`] are one spot read again. The mean of
 //! n echoes is n^½ times steadier than one, and the nearest of many remembered points no longer
-//! reads the noise's worst tail. Pure: no clock (the tick is the frame's), no I/O.
+//! reads the noise's worst tail.
+//!
+//! [`HeadingFilter`] does the same for the compass: it fuses each reading with the turn the
+//! motors report, weighed by the two noise models ([`HeadingParams`]), so that a module steers
+//! by a heading a few times steadier than one tick's compass. Compass and MapNavi use it when a
+//! scenario gives the compass's σ (off by default: see [`HeadingParams::DEFAULT`] for why).
+//!
+//! Pure: no clock (the tick is the frame's), no I/O.
+
+mod heading;
+
+pub use heading::{HeadingFilter, HeadingParams};
 
 use frames::{SensorFrame, TICK_SECONDS, Tick};
 

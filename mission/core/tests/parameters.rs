@@ -35,6 +35,8 @@ fn each_section_changes_the_trajectory_and_the_defaults_written_out_do_not() {
     // Every default written out is no change at all.
     let defaults = small_with(
         "[modules.avoid]\nreaction_cm = 60\nstop_margin_cm = 5\n[modules.mapnavi]\nlost_ticks = 40\n\
+         [modules.mapnavi.heading]\ncompass_sd_deg = 0\n[modules.compass.heading]\n\
+         wheel_slip_sd = 0.08\nwheel_base_cm = 20\n\
          [composer]\nlambda = 20\nk_v = 0.5\nk_omega = 1.5\nmax_speed_cm_s = 30\n",
     );
     assert_eq!(hash(&defaults, RunMethod::Pf), reference);
@@ -44,6 +46,8 @@ fn each_section_changes_the_trajectory_and_the_defaults_written_out_do_not() {
         "[composer]\nk_v = 0.6",
         "[composer]\nk_omega = 1.0",
         "[modules.mapnavi]\ntf_cm = [60, 45, 3, 0, 0]",
+        "[modules.compass.heading]\ncompass_sd_deg = 4",
+        "[modules.mapnavi.heading]\ncompass_sd_deg = 4",
     ] {
         assert_ne!(
             hash(&small_with(extra), RunMethod::Pf),

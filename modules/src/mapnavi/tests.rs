@@ -58,7 +58,11 @@ impl Run {
         self.sensors.landmark = LandmarkReading::NOTHING;
     }
 
+    /// The robot turns to `compass_rad` by the next tick, as its motors report: the heading
+    /// filter follows a turn the motors report at once.
     fn face(&mut self, compass_rad: f64) {
+        self.sensors.motor_omega_rad_s =
+            angle_difference(self.sensors.compass_rad, compass_rad) / frames::TICK_SECONDS;
         self.sensors.compass_rad = compass_rad;
     }
 
@@ -69,6 +73,7 @@ impl Run {
         });
         assert_eq!(frame.header.tick, self.sensors.header.tick);
         self.sensors.header.tick += 1;
+        self.sensors.motor_omega_rad_s = 0.0;
         frame
     }
 

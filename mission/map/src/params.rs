@@ -9,6 +9,7 @@
 //! stop_margin_cm = 4
 //! [modules.compass]        # modules::CompassConfig: pf_fall_off, tf_cm (values at 0°, 45°, ... 180°)
 //! [modules.mapnavi]        # modules::MapNaviConfig: pf_fall_off, tf_cm, arrival_tf_scale, ...
+//! [modules.mapnavi.heading] # modules::HeadingParams: compass_sd_deg (0: off), wheel_slip_sd, ...
 //! [composer]               # composer::ComposerParams
 //! lambda = 20              # BADD's exponent (unused with --method pf-mom)
 //! k_v = 0.5                # 1/s: cm/s of speed per cm of safe distance φ

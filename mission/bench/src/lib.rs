@@ -13,10 +13,12 @@
 //! stalls measured alongside ([`tick`], `gap`, `hog`), lockstep throughput of the full process
 //! set (`lockstep`) beside the in-process engine's (`throughput`), restart after kill -9
 //! (`restart`), resident memory per process of a run (`rss`), and the allocations per tick of
-//! every process's loop, counted inside the processes of supervised runs ([`alloc`]).
+//! every process's loop, counted inside the processes of supervised runs ([`alloc`]), and the
+//! ROS 2 bridge's cost: real-time runs without and with `--ros2` ([`ros2`]).
 //!
 //! The benchmark spawns its own binary as every peer: `pfnav bench-peer` ([`peer`]),
-//! `pfnav node <role>` (the harness, the supervisor) and `pfnav run` (the RSS section).
+//! `pfnav node <role>` (the harness, the supervisor) and `pfnav run` (the RSS and ROS 2
+//! sections).
 
 pub mod alloc;
 pub mod bridge;
@@ -34,6 +36,7 @@ mod plot;
 mod reaction;
 pub mod report;
 mod restart;
+pub mod ros2;
 pub mod rss;
 pub mod scaling;
 mod stats;
@@ -71,6 +74,9 @@ pub struct BenchOptions {
     pub bridge_frames: u64,
     /// Measured sensor frames (50 ms each) per module count of the scaling section.
     pub scaling_frames: usize,
+    /// Real-time runs of `small` per setting (without, with the ROS 2 bridge) of the ROS 2
+    /// section.
+    pub ros2_runs: u32,
 }
 
 impl BenchOptions {
@@ -86,6 +92,7 @@ impl BenchOptions {
         end_to_end_frames: 200,
         bridge_frames: 2_000,
         scaling_frames: 100,
+        ros2_runs: 1,
     };
     /// The full benchmark: 2,400 ticks are two minutes of composer loop, and 2,400 sensor frames
     /// at the real 50 ms period two minutes of module reaction.
@@ -100,6 +107,7 @@ impl BenchOptions {
         end_to_end_frames: 2_400,
         bridge_frames: 10_000,
         scaling_frames: 600,
+        ros2_runs: 4,
     };
 }
 
@@ -130,11 +138,14 @@ pub enum Section {
     /// The bridge hop between hosts (iceoryx2 → Zenoh over loopback → iceoryx2) beside the
     /// local hop, and the frames per second the bridge carries.
     Bridge,
+    /// The ROS 2 bridge's cost: real-time runs of `small` without and with `--ros2` (CPU per
+    /// tick, the composer's misses, /cmd_vel latency to a DDS subscriber).
+    Ros2,
 }
 
 impl Section {
     /// Every section, in the order they run.
-    pub const ALL: [Self; 11] = [
+    pub const ALL: [Self; 12] = [
         Self::Transport,
         Self::TransportSize,
         Self::Reaction,
@@ -146,6 +157,7 @@ impl Section {
         Self::Rss,
         Self::Allocations,
         Self::Bridge,
+        Self::Ros2,
     ];
 }
 
@@ -347,6 +359,20 @@ pub fn run_all(options: BenchOptions, sections: &[Section], program: &Path) -> B
         match bridge::measure(program, options.bridge_frames) {
             Ok(run) => data.bridge = Some(run),
             Err(error) => eprintln!("bench: bridge failed: {error:#}"),
+        }
+    }
+    if wanted(Section::Ros2) {
+        eprintln!(
+            "bench: ros2: {} real-time run(s) of {} each without and with --ros2 (ticks {}-{} \
+             measured), /cmd_vel heard over DDS ...",
+            options.ros2_runs,
+            ros2::SCENARIO,
+            ros2::WARMUP_TICKS,
+            ros2::WINDOW_END_TICK
+        );
+        match ros2::measure(program, options.ros2_runs) {
+            Ok(run) => data.ros2 = Some(run),
+            Err(error) => eprintln!("bench: ros2 failed: {error:#}"),
         }
     }
     if let Some(machine) = &mut data.machine {

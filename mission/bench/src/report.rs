@@ -6,6 +6,9 @@
 
 // The sections of the JSON object and how each is made; the text table; the Markdown report.
 mod markdown;
+mod ros2;
+#[cfg(test)]
+pub(crate) use ros2::tests as ros2_tests;
 mod scaling;
 #[cfg(test)]
 pub(crate) use scaling::tests as scaling_tests;
@@ -13,6 +16,7 @@ mod sections;
 mod text;
 
 pub use markdown::{PlotFile, render_markdown};
+pub use ros2::Ros2Section;
 pub use scaling::{ScalingPointSection, ScalingSection};
 pub use sections::{
     AllocationsSection, BridgeRate, BridgeSection, ComposerTickSection, EndToEndSection,
@@ -91,6 +95,8 @@ pub struct BenchData {
     pub bridge: Option<super::bridge::BridgeRun>,
     /// End to end and CPU per tick against the number of module processes, if measured.
     pub scaling: Option<super::scaling::ScalingRun>,
+    /// Real-time runs without and with the ROS 2 bridge, if measured.
+    pub ros2: Option<super::ros2::Ros2Run>,
 }
 
 /// The object `pfnav bench --json` prints.
@@ -126,6 +132,8 @@ pub struct BenchReport {
     pub bridge: Option<BridgeSection>,
     /// End to end and CPU per tick against the number of module processes.
     pub scaling: Option<ScalingSection>,
+    /// The ROS 2 bridge's cost: real-time runs without and with it.
+    pub ros2: Option<Ros2Section>,
 }
 
 impl BenchReport {
@@ -206,6 +214,7 @@ impl BenchReport {
             allocations: data.allocations.as_deref().map(allocations_section),
             bridge: data.bridge.as_ref().and_then(bridge_section),
             scaling: data.scaling.as_ref().and_then(scaling::scaling_section),
+            ros2: data.ros2.as_ref().and_then(ros2::ros2_section),
         }
     }
 }
@@ -303,6 +312,7 @@ mod tests {
             "allocations",
             "bridge",
             "scaling",
+            "ros2",
         ];
         expected.sort_unstable();
         let mut keys = keys;
@@ -318,6 +328,7 @@ mod tests {
             "allocations",
             "bridge",
             "scaling",
+            "ros2",
         ] {
             assert!(json[unmeasured].is_null(), "{unmeasured}");
         }
@@ -444,6 +455,7 @@ mod tests {
                 steal_ms: None,
             }),
             scaling: Some(scaling_tests::run(1_500)),
+            ros2: Some(ros2_tests::run()),
             bridge: Some(crate::bridge::BridgeRun {
                 local_ns: vec![4_000, 5_000, 6_000],
                 local_lost: 0,

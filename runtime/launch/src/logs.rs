@@ -57,6 +57,10 @@ pub const FILTER_ENV: &str = "PFNAV_LOG";
 /// The level logged when neither `-v`/`-q` nor `RUST_LOG` says otherwise.
 pub const DEFAULT_LEVEL: &str = "info";
 
+/// Directives that go with the default level: RustDDS (the ROS 2 bridge's DDS) says at info
+/// what is routine for it, e.g. a line per queued event as a participant leaves its domain.
+const DEFAULT_QUIETER: &str = "rustdds=warn";
+
 /// Run directories kept: each run start removes the older ones.
 pub const KEPT_RUNS: usize = 20;
 
@@ -85,8 +89,8 @@ pub fn filter_spec(verbose: u8, quiet: u8, rust_log: Option<&str>) -> String {
     };
     let rust_log = rust_log.map(str::trim).filter(|s| !s.is_empty());
     match (flag, rust_log) {
-        (None, None) => DEFAULT_LEVEL.to_owned(),
-        (None, Some(env)) => format!("{DEFAULT_LEVEL},{env}"),
+        (None, None) => format!("{DEFAULT_LEVEL},{DEFAULT_QUIETER}"),
+        (None, Some(env)) => format!("{DEFAULT_LEVEL},{DEFAULT_QUIETER},{env}"),
         (Some(level), None) => level.to_owned(),
         (Some(level), Some(env)) => format!("{env},{level}"),
     }
@@ -742,14 +746,14 @@ mod tests {
     fn the_command_line_level_wins_over_a_bare_level_in_rust_log() {
         // (-v count, -q count, RUST_LOG, filter)
         let cases = [
-            (0, 0, None, "info"),
+            (0, 0, None, "info,rustdds=warn"),
             (1, 0, None, "debug"),
             (2, 0, None, "trace"),
             (5, 0, None, "trace"),
             (0, 1, None, "error"),
-            (0, 0, Some("warn"), "info,warn"),
-            (0, 0, Some("  "), "info"),
-            (0, 0, Some("ipc=debug"), "info,ipc=debug"),
+            (0, 0, Some("warn"), "info,rustdds=warn,warn"),
+            (0, 0, Some("  "), "info,rustdds=warn"),
+            (0, 0, Some("ipc=debug"), "info,rustdds=warn,ipc=debug"),
             (1, 0, Some("warn,ipc=trace"), "warn,ipc=trace,debug"),
             (0, 2, Some("debug"), "debug,error"),
         ];
@@ -787,6 +791,27 @@ mod tests {
             [false, false, true]
         );
         assert_eq!(filter(&filter_spec(1, 0, Some("warn"))), [true, true, true]);
+    }
+
+    #[test]
+    fn rustdds_says_only_warnings_by_default_and_what_rust_log_asks_for() {
+        use tracing_subscriber::layer::SubscriberExt;
+        let rustdds_info = |spec: &str| {
+            let subscriber =
+                tracing_subscriber::registry().with(EnvFilter::builder().parse(spec).unwrap());
+            tracing::subscriber::with_default(subscriber, || {
+                [
+                    tracing::enabled!(target: "rustdds::rtps", tracing::Level::INFO),
+                    tracing::enabled!(target: "rustdds::rtps", tracing::Level::WARN),
+                ]
+            })
+        };
+        assert_eq!(rustdds_info(&filter_spec(0, 0, None)), [false, true]);
+        assert_eq!(
+            rustdds_info(&filter_spec(0, 0, Some("rustdds=info"))),
+            [true, true]
+        );
+        assert_eq!(rustdds_info(&filter_spec(1, 0, None)), [true, true]);
     }
 
     #[test]

@@ -2,8 +2,8 @@
 //! names (`/cmd_vel` is the DDS topic `rt/cmd_vel`), types (`geometry_msgs::msg::dds_::Twist_`)
 //! and QoS, so that any ROS 2 tool on the same `ROS_DOMAIN_ID` sees them with no bridge of its
 //! own. The messages are the `ros2` crate's ([`ros2::msg`]); this crate only carries them:
-//! [`Bridge`] publishes a run, [`RobotLink`] drives a ROS 2 robot, through ros2-client on RustDDS
-//! (no ROS install).
+//! [`Bridge`] publishes a run, [`RobotLink`] drives a ROS 2 robot, [`CmdVelListener`] hears
+//! `/cmd_vel` for the benchmark, through ros2-client on RustDDS (no ROS install).
 //!
 //! Not a pure crate: DDS opens UDP sockets and runs RustDDS's event-loop thread, so it lives
 //! apart from `ros2`, which reads no clock and does no I/O.
@@ -16,9 +16,11 @@
 
 pub mod bridge;
 pub mod driver;
+pub mod listen;
 
 pub use bridge::{Bridge, Counts};
 pub use driver::RobotLink;
+pub use listen::{CmdVelListener, HeardTwist};
 
 /// The environment variable that says which DDS domain ROS 2 nodes talk in.
 pub const DOMAIN_VARIABLE: &str = "ROS_DOMAIN_ID";

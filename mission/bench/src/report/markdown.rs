@@ -101,6 +101,18 @@ pub fn render_markdown(report: &BenchReport, data: &BenchData, plots: &[PlotFile
             );
         }
     }
+    if let Some(section) = &report.ros2
+        && let Some(stats) = &section.latency
+    {
+        md_row(
+            &format!(
+                "ros2 /cmd_vel, command → DDS ({})",
+                section.lines().join("; ")
+            ),
+            stats,
+            section.steal_ms_with,
+        );
+    }
     if let Some(tick) = &report.composer_tick {
         md_row("composer tick work", &tick.work, tick.steal_ms);
         for (phase, stats) in tick.breakdown.iter().flat_map(TickBreakdown::named) {

@@ -147,6 +147,24 @@ pub fn render_text(report: &BenchReport, data: &BenchData) -> String {
             let _ = writeln!(out, "{:<34} {NOT_MEASURED}", "scaling");
         }
     }
+    match &report.ros2 {
+        Some(section) => {
+            if let Some(stats) = &section.latency {
+                row(
+                    &mut out,
+                    "ros2 /cmd_vel (command → DDS)",
+                    stats,
+                    section.steal_ms_with,
+                );
+            }
+            for line in section.lines() {
+                let _ = writeln!(out, "  {line}");
+            }
+        }
+        None => {
+            let _ = writeln!(out, "{:<34} {NOT_MEASURED}", "ros2 bridge");
+        }
+    }
     match &report.composer_tick {
         Some(tick) => {
             row(&mut out, "composer tick work", &tick.work, tick.steal_ms);
@@ -239,6 +257,9 @@ pub fn render_text(report: &BenchReport, data: &BenchData) -> String {
     }
     if let Some(section) = &report.scaling {
         super::scaling::scaling_trailer(&mut out, section);
+    }
+    if let Some(section) = &report.ros2 {
+        super::ros2::ros2_trailer(&mut out, section);
     }
     if let Some(section) = &report.module_reaction {
         let missed: Vec<String> = section

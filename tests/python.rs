@@ -351,6 +351,9 @@ fn python_joining(run: &str, paths: &[String]) -> Value {
             'prefix': node.resource_prefix(run),\n\
             'root': str(node.private_root()),\n\
             'answers': node.answers_service_name(run),\n\
+            'answer_ids': [node.answer_event_id(s) for s in range(frames.MAX_MODULES)],\n\
+            'answer_any_slot': node.ANSWER_ANY_SLOT,\n\
+            'answer_event_id_max': node.ANSWER_EVENT_ID_MAX,\n\
             'potential': [[node.service_name(run, 'potential', s),\n\
                            node.service_name(run, 'potential', s, event=True)] for s in range(frames.MAX_MODULES)],\n\
             'names': {p: [node.service_name(run, p), node.service_name(run, p, event=True)]\n\
@@ -399,6 +402,22 @@ fn the_python_modules_join_a_run_with_the_config_names_and_qos_of_ipc() {
         python["answers"],
         ipc::answers_service_name(&run),
         "{at}: answers_service_name"
+    );
+    // Each slot's answers event id, which the composer reads the slot's topic by, and the id
+    // that names none.
+    let ids: Vec<usize> = (0..frames::MAX_MODULES as u8)
+        .map(|slot| ipc::answer_event_id(frames::ModuleId(slot)))
+        .collect();
+    assert_eq!(python["answer_ids"], json!(ids), "{at}: answer_event_id");
+    assert_eq!(
+        python["answer_any_slot"],
+        ipc::ANSWER_ANY_SLOT,
+        "{at}: ANSWER_ANY_SLOT"
+    );
+    assert_eq!(
+        python["answer_event_id_max"],
+        ipc::ANSWER_EVENT_ID_MAX,
+        "{at}: ANSWER_EVENT_ID_MAX"
     );
     for topic in topics {
         let names = match topic {
@@ -451,6 +470,45 @@ fn the_python_modules_join_a_run_with_the_config_names_and_qos_of_ipc() {
         "{at}: TOPIC_FRAMES names a topic ipc does not have: {}",
         python["frames"]
     );
+}
+
+#[test]
+fn a_python_modules_answer_wakes_the_composer_with_its_slot() {
+    // The real-time composer reads only the topics of the slots whose answers woke it: the
+    // Python kit's potential publisher must name its slot, after the frame is sent.
+    let run = ipc::RunId::fresh();
+    {
+        let node = ipc::IpcNode::create(&run, "composer").unwrap();
+        let answers = node.answer_listener().unwrap();
+        let slot = frames::ModuleId(3);
+        let script = "import sys\n\
+            from pfnav import frames, node\n\
+            n = node.Node(sys.argv[1], 'python-module')\n\
+            p = n.publisher('potential', 3)\n\
+            frame = frames.PotentialFrame()\n\
+            frame.module = 3\n\
+            frame.header.tick = 7\n\
+            p.publish(frame)\n";
+        let output = Command::new(python())
+            .args(["-c", script, run.as_str()])
+            .current_dir(workspace_root().join("examples/python"))
+            .output()
+            .expect("running the Python helper");
+        assert!(
+            output.status.success(),
+            "the Python helper failed ({}):\n{}",
+            output.status,
+            String::from_utf8_lossy(&output.stderr)
+        );
+        let woken = answers.try_wait().unwrap();
+        assert_eq!(
+            woken.slots(),
+            frames::ModuleMask::of(&[slot]),
+            "examples/python/pfnav/node.py: Publisher.publish does not name its slot: {woken:?}"
+        );
+        assert!(!woken.any_slot(), "{woken:?}");
+    }
+    ipc::remove_run_resources(&run).unwrap();
 }
 
 #[test]

@@ -201,12 +201,29 @@ impl TickComposer {
     /// `tick` can be composed before its deadline. False when no module is: there is no answer to
     /// wait for, and composing early would run ahead of the sensors, tick after tick.
     pub fn answered_all(&self, tick: Tick) -> bool {
-        let wanted = ModuleMask(self.present.0 & self.set_at(tick).modules.0);
-        !wanted.is_empty()
-            && wanted.iter().all(|module| {
-                self.latest(module.index())
-                    .is_some_and(|frame| frame.header.tick >= tick)
-            })
+        let awaited = self.awaited(tick);
+        !awaited.is_empty() && self.unanswered(tick, awaited).is_empty()
+    }
+
+    /// The modules whose answers `tick` waits for: present and active at `tick`.
+    pub fn awaited(&self, tick: Tick) -> ModuleMask {
+        ModuleMask(self.present.0 & self.set_at(tick).modules.0)
+    }
+
+    /// The modules of `among` awaited at `tick` whose kept frame does not answer it yet. Costs
+    /// the members of `among`, not every slot: a waiting loop asks about the modules it has just
+    /// heard from and keeps the rest of its answer.
+    pub fn unanswered(&self, tick: Tick, among: ModuleMask) -> ModuleMask {
+        let mut unanswered = ModuleMask::EMPTY;
+        for module in ModuleMask(among.0 & self.awaited(tick).0).iter() {
+            let answers = self
+                .latest(module.index())
+                .is_some_and(|frame| frame.header.tick >= tick);
+            if !answers {
+                unanswered = unanswered.with(module);
+            }
+        }
+        unanswered
     }
 
     /// The latest frame kept for `slot`, if any.
@@ -428,6 +445,30 @@ mod tests {
         );
         c.offer(&ahead(ModuleId::MAPNAVI, 6, 0));
         assert!(c.answered_all(6));
+    }
+
+    #[test]
+    fn unanswered_names_the_awaited_modules_of_those_asked_about_that_have_not_answered() {
+        let mut c = composer();
+        let slots = [ModuleId(0), ModuleId(3), ModuleId(17)];
+        c.set_present(ModuleMask::of(&slots));
+        c.offer_active_set(&active(&slots, 1, 0));
+        c.offer(&ahead(ModuleId(3), 5, 0));
+        assert_eq!(c.awaited(5), ModuleMask::of(&slots));
+        let all = ModuleMask(u32::MAX);
+        assert_eq!(
+            c.unanswered(5, all),
+            ModuleMask::of(&[ModuleId(0), ModuleId(17)])
+        );
+        // Only the modules asked about, and only awaited ones (slot 9 is not present).
+        assert_eq!(
+            c.unanswered(5, ModuleMask::of(&[ModuleId(3), ModuleId(17), ModuleId(9)])),
+            ModuleMask::of(&[ModuleId(17)])
+        );
+        c.offer(&ahead(ModuleId(0), 5, 0));
+        c.offer(&ahead(ModuleId(17), 6, 0));
+        assert!(c.unanswered(5, all).is_empty());
+        assert!(c.answered_all(5));
     }
 
     #[test]

@@ -233,6 +233,21 @@ def answers_service_name(run_id: str) -> str:
     return f"pfnav/{run_id}/answers/notify"
 
 
+# port.rs: ANSWER_ANY_SLOT, the answers event id that names no slot (iceoryx2's default, a plain
+# notify()): the composer then reads every module's topic.
+ANSWER_ANY_SLOT = 0
+# port.rs: ANSWER_EVENT_ID_MAX, the answers service's largest event id (the last slot's): each
+# wait of the composer's listener touches a counter per id.
+ANSWER_EVENT_ID_MAX = 32
+
+
+def answer_event_id(slot: int) -> int:
+    """The event id a module's potential publisher notifies the answers service with, its slot
+    plus one (port.rs: answer_event_id): the composer reads only the topics of the slots that
+    answered."""
+    return slot + 1
+
+
 def shm_management_segments(run_id: str):
     """The POSIX shared-memory objects of the run's node-id counter that a Python node uses."""
     prefix = resource_prefix(run_id)
@@ -328,15 +343,17 @@ class Node:
             .open_or_create()
         )
 
-    def _event_service(self, name: str):
-        return (
+    def _event_service(self, name: str, event_id_max: "int | None" = None):
+        builder = (
             self.node.service_builder(iox2.ServiceName.new(name))
             .event()
             .max_notifiers(QOS["max_notifiers"])
             .max_listeners(QOS["max_listeners"])
             .max_nodes(QOS["max_nodes"])
-            .open_or_create()
         )
+        if event_id_max is not None:
+            builder = builder.event_id_max_value(event_id_max)
+        return builder.open_or_create()
 
     def publisher(self, topic: str, slot: int = 0) -> "Publisher":
         """A publisher of the topic's frames (TOPIC_FRAMES)."""
@@ -360,14 +377,16 @@ class Publisher:
         self.notifier = event.notifier_builder().create()
         self.answers = None
         if topic == "potential":
-            answers = node._event_service(answers_service_name(node.run_id))
+            answers = node._event_service(answers_service_name(node.run_id), ANSWER_EVENT_ID_MAX)
             self.answers = answers.notifier_builder().create()
+            self.answer_id = iox2.EventId.new(answer_event_id(slot))
 
     def publish(self, frame) -> None:
+        # The frame first, then its notifications: a composer woken by this slot's id finds it.
         self.port.send_copy(frame)
         self.notifier.notify()
         if self.answers is not None:
-            self.answers.notify()
+            self.answers.notify_with_custom_event_id(self.answer_id)
 
     def update_connections(self) -> None:
         self.port.update_connections()

@@ -115,11 +115,18 @@ impl ModuleMask {
         Self(self.0 | module.bit())
     }
 
-    /// Members in ascending id order (which is SA layer order for the built-in modules).
+    /// Members in ascending id order (which is SA layer order for the built-in modules). Steps
+    /// over the set bits only: a walk costs the members, not the slots.
     pub fn iter(self) -> impl Iterator<Item = ModuleId> {
-        (0..MAX_MODULES as u8)
-            .map(ModuleId)
-            .filter(move |m| self.contains(*m))
+        let mut rest = self.0;
+        std::iter::from_fn(move || {
+            if rest == 0 {
+                return None;
+            }
+            let slot = rest.trailing_zeros();
+            rest &= rest - 1;
+            Some(ModuleId(slot as u8))
+        })
     }
 
     /// Number of members.

@@ -81,8 +81,9 @@ pub use names::{EVENT_SUFFIX, SERVICE_PREFIX, ServiceKind, Topic, service_name};
 pub use node::IpcNode;
 pub use pooled_rc::PooledRc;
 pub use port::{
-    COMPOSED_QOS, Connect, PublishStamps, Publisher, QOS, Qos, RECORDED_QOS, RECORDER_BUFFER,
-    Subscriber, answers_service_name, connect_all, open_data_service, open_event_service, qos_of,
+    ANSWER_ANY_SLOT, ANSWER_EVENT_ID_MAX, COMPOSED_QOS, Connect, PublishStamps, Publisher, QOS,
+    Qos, RECORDED_QOS, RECORDER_BUFFER, Subscriber, answer_event_id, answers_service_name,
+    connect_all, open_data_service, open_event_service, qos_of,
 };
 pub use root_dir::{
     FALLBACK_PARENT, LEGACY_FALLBACK_PARENT, ROOT_IN_RUNTIME_DIR, effective_uid,
@@ -98,7 +99,7 @@ pub use spin::Spin;
 pub use timer::{PeriodicTimer, Wake, first_index_from, grid_step, sleep_until_ns};
 pub use topics::{TopicVisitor, TypedTopic};
 pub use waiter::{
-    AnswerListener, MAX_WAIT_TOPICS, ReadySet, WaitOutcome, Waiter, termination_requested,
+    AnswerListener, Answers, MAX_WAIT_TOPICS, ReadySet, WaitOutcome, Waiter, termination_requested,
 };
 
 /// The iceoryx2 config type, for callers of [`cleanup_dead_nodes`].

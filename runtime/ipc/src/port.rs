@@ -13,8 +13,10 @@ use crate::names::{EVENT_SUFFIX, SERVICE_PREFIX, ServiceKind, Topic, service_nam
 use crate::run_id::RunId;
 use crate::service::PrivateIpc;
 use crate::topics::TypedTopic;
+use frames::ModuleId;
 use iceoryx2::node::Node;
 use iceoryx2::port::ReceiveError;
+use iceoryx2::port::event_id::EventId;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::update_connections::{ConnectionFailure, UpdateConnections};
@@ -142,38 +144,71 @@ pub fn open_event_service(
     open_event_service_named(node, service_name(run, topic, ServiceKind::Event))
 }
 
-/// Opens (or creates) the event service `name`, with [`QOS`].
+/// Opens (or creates) the event service `name`, with [`QOS`] (and iceoryx2's default largest
+/// event id).
 fn open_event_service_named(
     node: &Node<PrivateIpc>,
     name: String,
 ) -> Result<event::PortFactory<PrivateIpc>, OpenError> {
+    open_event_service_with(node, name, None)
+}
+
+/// Opens (or creates) the event service `name`, with [`QOS`] and, when given, its largest event
+/// id (a requirement on open: a service made with a larger one is compatible).
+fn open_event_service_with(
+    node: &Node<PrivateIpc>,
+    name: String,
+    event_id_max: Option<usize>,
+) -> Result<event::PortFactory<PrivateIpc>, OpenError> {
     let service = checked_service_name(name.clone())?;
-    node.service_builder(&service)
+    let mut builder = node
+        .service_builder(&service)
         .event()
         .max_notifiers(QOS.max_notifiers)
         .max_listeners(QOS.max_listeners)
-        .max_nodes(QOS.max_nodes)
-        .open_or_create()
-        .map_err(|source| OpenError::Event {
-            service: name,
-            source,
-        })
+        .max_nodes(QOS.max_nodes);
+    if let Some(max) = event_id_max {
+        builder = builder.event_id_max_value(max);
+    }
+    builder.open_or_create().map_err(|source| OpenError::Event {
+        service: name,
+        source,
+    })
 }
 
 /// The iceoryx2 name of run `run`'s answers event service: every module's potential publisher
-/// notifies it after each frame, besides its own topic's, so that a real-time composer waits for
-/// its modules' answers on one listener (no wait set: iceoryx2 0.10's `WaitSet` allocates on
+/// notifies it after each frame, besides its own topic's, with its slot's id
+/// ([`answer_event_id`]), so that a real-time composer waits for its modules' answers on one
+/// listener (no wait set: iceoryx2 0.10's `WaitSet` allocates on
 /// every wake-up that finds a triggered descriptor).
 pub fn answers_service_name(run: &RunId) -> String {
     format!("{SERVICE_PREFIX}/{run}/answers/{EVENT_SUFFIX}")
 }
+
+/// The event id a module's potential publisher notifies the answers service with: its slot
+/// plus one (1 to [`frames::MAX_MODULES`]), so that the composer reads only the topics of the
+/// modules that answered (see [`crate::Answers`]).
+pub const fn answer_event_id(module: ModuleId) -> usize {
+    module.0 as usize + 1
+}
+
+/// The answers event id that names no slot: "a module answered, which is not known". It is
+/// iceoryx2's default event id, so a writer that notifies the answers service with a plain
+/// `notify()` (an older module kit) still wakes the composer, which then reads every slot. The
+/// listener takes any id above [`frames::MAX_MODULES`] the same way.
+pub const ANSWER_ANY_SLOT: usize = 0;
+
+/// The largest event id of the answers service: the last slot's ([`answer_event_id`]). A
+/// listener's event state keeps a counter per id and each wait swaps every one of them, so
+/// iceoryx2's default (255) would have every wake touch 256 counters for these 33 ids.
+pub const ANSWER_EVENT_ID_MAX: usize = frames::MAX_MODULES;
 
 /// Opens (or creates) run `run`'s answers event service (see [`answers_service_name`]).
 fn open_answers_service(
     node: &Node<PrivateIpc>,
     run: &RunId,
 ) -> Result<event::PortFactory<PrivateIpc>, OpenError> {
-    open_event_service_named(node, answers_service_name(run))
+    open_event_service_with(node, answers_service_name(run), Some(ANSWER_EVENT_ID_MAX))
 }
 
 /// Creates a listener on run `run`'s answers event service.
@@ -253,8 +288,9 @@ pub struct PublishStamps {
 pub struct Publisher<T: Frame> {
     port: iceoryx2::port::publisher::Publisher<PrivateIpc, T, ()>,
     notifier: Notifier<PrivateIpc>,
-    /// A module's potential publisher also notifies the run's answers service.
-    answers: Option<Notifier<PrivateIpc>>,
+    /// A module's potential publisher also notifies the run's answers service, with its slot's
+    /// event id ([`answer_event_id`]).
+    answers: Option<(Notifier<PrivateIpc>, EventId)>,
     topic: Topic,
 }
 
@@ -284,7 +320,7 @@ impl<T: Frame> Publisher<T> {
                     source,
                 })?;
         let answers = match topic {
-            Topic::Potential(_) => Some(
+            Topic::Potential(module) => Some((
                 open_answers_service(node, run)?
                     .notifier_builder()
                     .create()
@@ -292,7 +328,8 @@ impl<T: Frame> Publisher<T> {
                         service: answers_service_name(run),
                         source,
                     })?,
-            ),
+                EventId::new(answer_event_id(module)),
+            )),
             _ => None,
         };
         Ok(Self {
@@ -314,9 +351,7 @@ impl<T: Frame> Publisher<T> {
             .send()
             .map_err(PublishError::Send)?;
         self.notifier.notify().map_err(PublishError::Notify)?;
-        if let Some(answers) = &self.answers {
-            answers.notify().map_err(PublishError::Notify)?;
-        }
+        self.notify_answers()?;
         Ok(())
     }
 
@@ -329,14 +364,23 @@ impl<T: Frame> Publisher<T> {
         sample.send().map_err(PublishError::Send)?;
         let sent_ns = crate::rt::monotonic_ns();
         self.notifier.notify().map_err(PublishError::Notify)?;
-        if let Some(answers) = &self.answers {
-            answers.notify().map_err(PublishError::Notify)?;
-        }
+        self.notify_answers()?;
         Ok(PublishStamps {
             loaned_ns,
             sent_ns,
             notified_ns: crate::rt::monotonic_ns(),
         })
+    }
+
+    /// A module's potential publisher: tells the answers service which slot answered. After the
+    /// send, never before: a composer that sees the id finds the frame on the slot's topic.
+    fn notify_answers(&self) -> Result<(), PublishError> {
+        if let Some((answers, id)) = &self.answers {
+            answers
+                .notify_with_custom_event_id(*id)
+                .map_err(PublishError::Notify)?;
+        }
+        Ok(())
     }
 
     /// Connects subscribers and listeners that appeared since the last send (handing the
@@ -345,7 +389,7 @@ impl<T: Frame> Publisher<T> {
     /// calls this so that it holds no descriptor of a dead peer until its next frame.
     pub fn update_connections(&self) -> Result<(), ConnectionFailure> {
         self.notifier.update_connections()?;
-        if let Some(answers) = &self.answers {
+        if let Some((answers, _)) = &self.answers {
             answers.update_connections()?;
         }
         self.port.update_connections()

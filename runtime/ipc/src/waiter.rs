@@ -20,6 +20,7 @@ use crate::port::{open_answers_listener, open_listener};
 use crate::rt::monotonic_ns;
 use crate::run_id::RunId;
 use crate::service::PrivateIpc;
+use frames::{MAX_MODULES, ModuleId, ModuleMask};
 use iceoryx2::node::Node;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::prelude::FileDescriptorBased;
@@ -210,10 +211,74 @@ impl Waiter {
     }
 }
 
+/// The module slots whose answers woke an [`AnswerListener`] wait: a fixed-size mask over the
+/// slots named by the answers' event ids ([`crate::answer_event_id`]), plus whether some answer
+/// named no slot ([`crate::ANSWER_ANY_SLOT`], or an id out of range), so that every slot must
+/// be read. Many answers of one slot before a wait coalesce into one activation (iceoryx2's
+/// event state is a bit set with counts): the slot is in the mask once, and its topic, read once,
+/// holds the newest frame.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Answers {
+    slots: ModuleMask,
+    any_slot: bool,
+    notifications: u64,
+}
+
+impl Answers {
+    /// The answers of the event ids `ids`, as a wait would collect them.
+    pub fn of_event_ids(ids: impl IntoIterator<Item = usize>) -> Self {
+        let mut answers = Self::default();
+        for id in ids {
+            answers.note(id, 1);
+        }
+        answers
+    }
+
+    fn note(&mut self, id: usize, count: u64) {
+        self.notifications += count;
+        match id.checked_sub(1) {
+            Some(slot) if slot < MAX_MODULES => {
+                self.slots = self.slots.with(ModuleId(slot as u8));
+            }
+            _ => self.any_slot = true,
+        }
+    }
+
+    /// The slots named by the answers that woke the wait.
+    pub const fn slots(self) -> ModuleMask {
+        self.slots
+    }
+
+    /// Whether some answer named no slot: its writer is not known, every slot must be read.
+    pub const fn any_slot(self) -> bool {
+        self.any_slot
+    }
+
+    /// The slots of `present` to read: those named, or all of them when some answer named none.
+    pub const fn to_read(self, present: ModuleMask) -> ModuleMask {
+        if self.any_slot {
+            present
+        } else {
+            ModuleMask(self.slots.0 & present.0)
+        }
+    }
+
+    /// How many notifications were consumed (coalesced ones counted each).
+    pub const fn notifications(self) -> u64 {
+        self.notifications
+    }
+
+    /// Whether no notification came (the timeout passed, or a signal cut the wait short).
+    pub const fn is_empty(self) -> bool {
+        self.notifications == 0
+    }
+}
+
 /// Blocks until any module of the run publishes a potential frame (every module's publisher
-/// notifies the run's answers service too), a timeout passes, or a signal arrives: the real-time
-/// composer's wait for its modules' answers to a sensor frame. One listener, no wait set, so a
-/// wait allocates nothing (see `tests/waiter_alloc.rs`).
+/// notifies the run's answers service too, with its slot's event id), a timeout passes, or a
+/// signal arrives: the real-time composer's wait for its modules' answers to a sensor frame. One
+/// listener, no wait set, and the woken slots are gathered into a mask on the stack, so a wait
+/// allocates nothing (see `tests/waiter_alloc.rs`).
 #[derive(Debug)]
 pub struct AnswerListener {
     listener: Listener<PrivateIpc>,
@@ -227,14 +292,32 @@ impl AnswerListener {
         })
     }
 
-    /// Waits at most `timeout` for answers; consumes every pending notification and returns how
-    /// many there were (0: the timeout passed, or a signal cut the wait short; the caller checks
-    /// its clock and [`termination_requested`] anyway). Notifications sent before the call wake
-    /// it at once.
-    pub fn wait(&self, timeout: Duration) -> Result<u64, WaitError> {
-        match self.listener.timed_wait(|_| {}, timeout) {
-            Ok(count) => Ok(count),
-            Err(iceoryx2::port::listener::ListenerWaitError::InterruptSignal) => Ok(0),
+    /// Waits at most `timeout` for answers; consumes every pending notification and returns
+    /// which slots they named (empty: the timeout passed, or a signal cut the wait short; the
+    /// caller checks its clock and [`termination_requested`] anyway). Notifications sent before
+    /// the call wake it at once. A slot's notification follows its frame's send, so the frame is
+    /// on the slot's topic when the slot is reported.
+    pub fn wait(&self, timeout: Duration) -> Result<Answers, WaitError> {
+        let mut answers = Answers::default();
+        match self.listener.timed_wait(
+            |event| answers.note(event.id.as_value(), event.count),
+            timeout,
+        ) {
+            Ok(_) => Ok(answers),
+            Err(iceoryx2::port::listener::ListenerWaitError::InterruptSignal) => Ok(answers),
+            Err(error) => Err(WaitError::Drain(error)),
+        }
+    }
+
+    /// [`AnswerListener::wait`] without blocking: the answers pending now.
+    pub fn try_wait(&self) -> Result<Answers, WaitError> {
+        let mut answers = Answers::default();
+        match self
+            .listener
+            .try_wait(|event| answers.note(event.id.as_value(), event.count))
+        {
+            Ok(_) => Ok(answers),
+            Err(iceoryx2::port::listener::ListenerWaitError::InterruptSignal) => Ok(answers),
             Err(error) => Err(WaitError::Drain(error)),
         }
     }
@@ -254,5 +337,38 @@ mod tests {
         assert_eq!(ready.iter().collect::<Vec<_>>(), vec![0, 5, 31]);
         assert!(!ready.contains(1));
         assert!(!ready.contains(32));
+    }
+
+    #[test]
+    fn answers_name_the_slots_of_their_event_ids_and_an_unnamed_one_reads_all() {
+        // Slot s notifies with id s + 1.
+        let answers = Answers::of_event_ids([4, 18]);
+        assert_eq!(
+            answers.slots(),
+            ModuleMask::of(&[ModuleId(3), ModuleId(17)])
+        );
+        assert!(!answers.any_slot());
+        assert_eq!(answers.notifications(), 2);
+        let present = ModuleMask::of(&[ModuleId(0), ModuleId(3), ModuleId(17), ModuleId(31)]);
+        assert_eq!(
+            answers.to_read(present),
+            ModuleMask::of(&[ModuleId(3), ModuleId(17)])
+        );
+        // Only slots of the launch are read.
+        assert_eq!(
+            answers.to_read(ModuleMask::of(&[ModuleId(3)])),
+            ModuleMask::of(&[ModuleId(3)])
+        );
+        // Id 0 (a plain notify) and an id past the last slot name no slot: read them all.
+        for unnamed in [crate::ANSWER_ANY_SLOT, MAX_MODULES + 1, 255] {
+            let answers = Answers::of_event_ids([4, unnamed]);
+            assert!(answers.any_slot(), "id {unnamed}");
+            assert_eq!(answers.to_read(present), present, "id {unnamed}");
+        }
+        assert_eq!(
+            Answers::of_event_ids([crate::answer_event_id(ModuleId(31))]).slots(),
+            ModuleMask::of(&[ModuleId(31)])
+        );
+        assert!(Answers::default().is_empty());
     }
 }

@@ -1,14 +1,14 @@
 //! Allocations of the waits, counted per thread by a global allocator of this test binary. A
 //! real-time composer waits for its modules' answers every tick on an [`ipc::AnswerListener`], so
-//! that wait (woken by a frame, or timing out) must allocate nothing, nor must reading the frame
-//! that woke it. Nor may an [`ipc::Waiter`] (the driver and modules every tick, the lockstep
+//! that wait (woken by frames, or timing out) must allocate nothing, nor must reading the topics
+//! of the slots it names. Nor may an [`ipc::Waiter`] (the driver and modules every tick, the lockstep
 //! composer, the recorder, the supervisor): it waits in an epoll of its own, since iceoryx2 0.10's
 //! `WaitSet` collected the triggered descriptors into a fresh `Vec` on every wake-up.
 
 mod common;
 
 use common::{in_fresh_run, potential};
-use frames::{ModuleId, PotentialFrame};
+use frames::{ModuleId, ModuleMask, PotentialFrame};
 use ipc::{IpcNode, Topic, WaitOutcome, topics};
 use std::time::Duration;
 
@@ -22,40 +22,66 @@ fn allocations_of(body: impl FnOnce()) -> u64 {
 fn an_answer_wait_woken_by_a_frame_or_timing_out_allocates_nothing() {
     in_fresh_run(|run| {
         let node = IpcNode::create(run, "answers-alloc").unwrap();
-        let compass = topics::potential(ModuleId::COMPASS);
-        let publisher = node.publisher::<PotentialFrame>(compass).unwrap();
-        let subscriber = node.subscriber::<PotentialFrame>(compass).unwrap();
+        // Two modules answer each tick, as in a run: the wait reports both slots (gathered into a
+        // mask on the stack) and the composer reads the two topics it names.
+        let slots = [ModuleId::COMPASS, ModuleId(17)];
+        let ports: Vec<_> = slots
+            .iter()
+            .map(|slot| {
+                let topic = topics::potential(*slot);
+                (
+                    node.publisher::<PotentialFrame>(topic).unwrap(),
+                    node.subscriber::<PotentialFrame>(topic).unwrap(),
+                )
+            })
+            .collect();
         let answers = node.answer_listener().unwrap();
         let mut frame = potential(0);
+        let publish = |tick| {
+            for (publisher, _) in &ports {
+                publisher.publish(&potential(tick)).unwrap();
+            }
+        };
         // Warm-up: first connections and lazily built state are not the loop's.
         for tick in 0..3 {
-            publisher.publish(&potential(tick)).unwrap();
-            assert!(answers.wait(Duration::from_secs(5)).unwrap() > 0);
-            assert!(subscriber.latest_into(&mut frame));
+            publish(tick);
+            assert!(!answers.wait(Duration::from_secs(5)).unwrap().is_empty());
+            for (_, subscriber) in &ports {
+                assert!(subscriber.latest_into(&mut frame));
+            }
         }
         for tick in 3..20 {
-            publisher.publish(&potential(tick)).unwrap();
-            let mut notified = 0;
+            publish(tick);
+            let mut notified = ipc::Answers::default();
+            let mut read = 0;
             let woken = allocations_of(|| {
                 notified = answers.wait(Duration::from_secs(5)).unwrap();
-                assert!(subscriber.latest_into(&mut frame));
+                for module in notified.to_read(ModuleMask::of(&slots)).iter() {
+                    let (_, subscriber) = &ports[usize::from(module != slots[0])];
+                    read += u32::from(subscriber.latest_into(&mut frame));
+                }
             });
-            assert!(notified > 0, "tick {tick}: the frame did not wake the wait");
+            assert_eq!(
+                notified.slots(),
+                ModuleMask::of(&slots),
+                "tick {tick}: the frames did not wake the wait with their slots"
+            );
+            assert_eq!(read, 2, "tick {tick}");
             assert_eq!(frame.header.tick, tick);
             assert_eq!(
                 woken, 0,
-                "an answer wait woken by tick {tick}'s frame allocated"
+                "an answer wait woken by tick {tick}'s frames allocated"
             );
             let timed_out = allocations_of(|| {
                 notified = answers.wait(Duration::from_micros(200)).unwrap();
             });
-            assert_eq!(notified, 0);
+            assert!(notified.is_empty());
             assert_eq!(timed_out, 0, "an answer wait that timed out allocated");
         }
         // With nothing published the wait blocks for its timeout: it does not return early and
         // leave the composer spinning (at SCHED_FIFO) until its deadline.
         let asked = std::time::Instant::now();
-        assert_eq!(answers.wait(Duration::from_millis(30)).unwrap(), 0);
+        assert!(answers.wait(Duration::from_millis(30)).unwrap().is_empty());
         let waited = asked.elapsed();
         assert!(
             waited >= Duration::from_millis(29),

@@ -2,11 +2,12 @@
 //! locked memory when the launch description asks and the OS allows) which composes tick k with
 //! `composer::TickComposer` as soon as every active module has answered sensor frame k, woken by
 //! their frames, or at the deadline (default 10 ms after the sensor frame), whichever comes
-//! first; a module that has not answered by then is judged by its staleness policy. It
-//! publishes the command at once; no allocation, lock, log line or blocking call but the wait
-//! itself inside the loop. In lockstep: tick k
-//! is composed once every module has answered sensor tick k and the supervisor has answered
-//! every event raised so far (so a switch caused at tick k is known before tick k + 1).
+//! first (a wake reads only the topics of the slots that answered: see `gather`); a module that
+//! has not answered by then is judged by its staleness policy. It publishes the command at once;
+//! no allocation, lock, log line or blocking call but the wait itself inside the loop. In
+//! lockstep: tick k is composed once every module has answered sensor tick k and the supervisor
+//! has answered every event raised so far (so a switch caused at tick k is known before tick
+//! k + 1).
 //!
 //! After each command it publishes what it composed (a `ComposedFrame`: the frames it held, the
 //! set in force, the command, F* and G*) for the recorder and the Foxglove bridge: one more
@@ -123,6 +124,8 @@ impl std::fmt::Display for ModulePolicyArg {
 struct Inputs {
     present: ModuleMask,
     potentials: Vec<(ModuleId, Subscriber<PotentialFrame>)>,
+    /// Per slot, its subscriber's index in `potentials` (meaningful for the present slots).
+    index: [u8; MAX_MODULES],
     active: Subscriber<ActiveSetFrame>,
     frame: PotentialFrame,
     set: ActiveSetFrame,
@@ -130,17 +133,48 @@ struct Inputs {
 }
 
 impl Inputs {
+    fn new(
+        present: ModuleMask,
+        potentials: Vec<(ModuleId, Subscriber<PotentialFrame>)>,
+        active: Subscriber<ActiveSetFrame>,
+        grid: DirectionGrid,
+    ) -> Self {
+        let mut index = [0; MAX_MODULES];
+        for (i, (module, _)) in potentials.iter().enumerate() {
+            index[module.index()] = i as u8;
+        }
+        Self {
+            present,
+            potentials,
+            index,
+            active,
+            frame: PotentialFrame::empty(ModuleId::AVOID, grid),
+            set: ActiveSetFrame::default(),
+            events_handled: 0,
+        }
+    }
+
     /// Offers every new frame and active set to `composer`.
     fn drain(&mut self, composer: &mut TickComposer) {
-        for (_, subscriber) in &self.potentials {
+        self.drain_slots(composer, self.present);
+    }
+
+    /// Offers the new frames of the present modules of `slots`, and a new active set, to
+    /// `composer`: the reads after an answers wake, one per slot that answered. Returns whether
+    /// an active set came.
+    fn drain_slots(&mut self, composer: &mut TickComposer, slots: ModuleMask) -> bool {
+        for module in ModuleMask(slots.0 & self.present.0).iter() {
+            let (_, subscriber) = &self.potentials[usize::from(self.index[module.index()])];
             if subscriber.latest_into(&mut self.frame) {
                 composer.offer(&self.frame);
             }
         }
-        if self.active.latest_into(&mut self.set) {
+        let set = self.active.latest_into(&mut self.set);
+        if set {
             self.events_handled = self.events_handled.max(self.set.events_handled);
             composer.offer_active_set(&self.set);
         }
+        set
     }
 
     /// The modules whose kept frame answers `tick`, and how many of those frames raise an event.
@@ -183,14 +217,12 @@ pub(super) fn run(
         potentials.push((module, node.subscriber(topics::potential(module))?));
         topics.push(Topic::Potential(module));
     }
-    let mut inputs = Inputs {
+    let mut inputs = Inputs::new(
         present,
         potentials,
-        active: node.subscriber(topics::ACTIVE_SET)?,
-        frame: PotentialFrame::empty(ModuleId::AVOID, grid),
-        set: ActiveSetFrame::default(),
-        events_handled: 0,
-    };
+        node.subscriber(topics::ACTIVE_SET)?,
+        grid,
+    );
     let commands = node.publisher::<MotorCommand>(topics::COMMAND)?;
     let mut observed = Observed {
         publisher: node.publisher::<ComposedFrame>(topics::COMPOSED)?,
@@ -372,6 +404,82 @@ fn lockstep(
     Ok(())
 }
 
+/// Real time: gathers the modules' answers to sensor frame `next` into `composer` until every
+/// awaited module has answered it (composing on answers) or `deadline_ns` has come. False when
+/// termination was requested meanwhile.
+///
+/// Linear in the modules: a wake reads only the topics of the slots that woke it
+/// ([`ipc::Answers`]) and asks only about them whether they have answered; every slot is read
+/// only at the deadline, and first when `read_all_first` (a composer's first tick).
+///
+/// Invariant: every frame on a slot's topic is offered to `composer` before the tick is
+/// composed if its notification was consumed by then, and every frame at all if the tick is
+/// composed at its deadline. Why: a module sends its frame, then notifies the answers service
+/// with its slot's id; only this wait consumes those notifications, and after each wait it reads
+/// the topic of every slot reported (every slot when an answer named none). So:
+/// - notifications of one slot coalesce (the listener's event state is a counter per id): the
+///   slot is read once, and its topic yields the newest frame, the one that counts;
+/// - a notification whose frame an earlier read took (sent between a wait and its read) costs
+///   one empty read at the next wait;
+/// - notifications still pending when a tick is composed on answers are consumed by the next
+///   tick's first wait, which reads their slots then;
+/// - frames no notification to this listener covers (sent before it existed: a restarted
+///   composer; a writer whose notify failed after its send) are read by the full reads.
+#[allow(clippy::too_many_arguments)]
+fn gather(
+    timing: ComposeTiming,
+    deadline_ns: u64,
+    next: Tick,
+    read_all_first: bool,
+    node: &IpcNode,
+    composer: &mut TickComposer,
+    inputs: &mut Inputs,
+    answers: &AnswerListener,
+) -> anyhow::Result<bool> {
+    if read_all_first {
+        inputs.drain(composer);
+    } else {
+        // The active set alone: the set awaited at `next` may have come since the last tick.
+        inputs.drain_slots(composer, ModuleMask::EMPTY);
+    }
+    let mut awaited = composer.awaited(next);
+    let mut missing = composer.unanswered(next, awaited);
+    loop {
+        if timing.on_answers && !awaited.is_empty() && missing.is_empty() {
+            return Ok(true);
+        }
+        let now = ipc::monotonic_ns();
+        if now >= deadline_ns {
+            // Whatever came by the deadline counts, notified or not.
+            inputs.drain(composer);
+            return Ok(true);
+        }
+        if timing.on_answers {
+            // The modules' frames wake this wait (one listener, no allocation); a module that
+            // does not answer in time is judged by its staleness policy.
+            let rest = std::time::Duration::from_nanos(deadline_ns - now);
+            let woken = answers
+                .wait(rest)
+                .context("waiting for the modules' answers")?;
+            let read = woken.to_read(inputs.present);
+            if inputs.drain_slots(composer, read) {
+                // The set awaited at `next` may have changed: ask about every module again.
+                awaited = composer.awaited(next);
+                missing = composer.unanswered(next, awaited);
+            } else {
+                // A module read may also have gone back (a restarted one answering an older
+                // tick): the modules read are asked again, the others keep their answer.
+                missing = ModuleMask((missing.0 & !read.0) | composer.unanswered(next, read).0);
+            }
+        } else {
+            ipc::sleep_until_ns(deadline_ns);
+        }
+        if node.termination_requested() {
+            return Ok(false);
+        }
+    }
+}
+
 /// A restarted composer in lockstep: the tick to resume at is the newest tick the modules have
 /// answered (the run stood still at it while the composer was gone).
 fn resume_tick(
@@ -416,35 +524,23 @@ fn realtime(
     let grid_ns = start_ns + timing.deadline_ns;
     let mut next = ipc::first_index_from(grid_ns, TICK_PERIOD_NS, ipc::monotonic_ns());
     let mut publish_errors = 0u64;
+    let mut first = true;
     loop {
         let deadline_ns = grid_ns + next * TICK_PERIOD_NS;
-        // Until every active module has answered sensor frame `next`, or the deadline: the
-        // modules' frames wake this wait (one listener, no allocation); a module that does not
-        // answer in time is judged by its staleness policy as before.
-        loop {
-            inputs.drain(composer);
-            if timing.on_answers && composer.answered_all(next) {
-                break;
-            }
-            let now = ipc::monotonic_ns();
-            if now >= deadline_ns {
-                break;
-            }
-            let rest = std::time::Duration::from_nanos(deadline_ns - now);
-            if timing.on_answers {
-                answers
-                    .wait(rest)
-                    .context("waiting for the modules' answers")?;
-            } else {
-                ipc::sleep_until_ns(deadline_ns);
-            }
-            if node.termination_requested() {
-                return Ok(());
-            }
-        }
-        if node.termination_requested() {
+        if !gather(
+            timing,
+            deadline_ns,
+            next,
+            first,
+            node,
+            composer,
+            inputs,
+            answers,
+        )? || node.termination_requested()
+        {
             return Ok(());
         }
+        first = false;
         // Lateness past the deadline (0 when composed on the answers, before it).
         let wake = ipc::grid_step(grid_ns, TICK_PERIOD_NS, next, ipc::monotonic_ns());
         let tick = wake.index;
@@ -475,5 +571,182 @@ fn realtime(
         }
         status.tick(tick);
         next = tick + 1;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use composer::ComposerConfig;
+
+    const TIMING: ComposeTiming = ComposeTiming {
+        on_answers: true,
+        deadline_ns: 0,
+    };
+
+    /// A composer process's inputs on slots `slots` of a run of its own, every one active, with
+    /// a publisher per slot; `body` gets them, then the run's files are removed.
+    fn with_slots(
+        slots: &[ModuleId],
+        body: impl FnOnce(
+            &IpcNode,
+            &mut TickComposer,
+            &mut Inputs,
+            &AnswerListener,
+            &[Publisher<PotentialFrame>],
+        ),
+    ) {
+        let run = ipc::RunId::fresh();
+        {
+            let node = IpcNode::create(&run, "composer-test").unwrap();
+            let grid = DirectionGrid::paper();
+            let present = ModuleMask::of(slots);
+            let mut composer = TickComposer::new(ComposerConfig::DEFAULT, grid, DEFAULT_POLICIES);
+            composer.set_present(present);
+            let mut set = ActiveSetFrame {
+                modules: present,
+                epoch: 1,
+                ..ActiveSetFrame::default()
+            };
+            set.gains = [1.0; MAX_MODULES];
+            composer.offer_active_set(&set);
+            let potentials = slots
+                .iter()
+                .map(|m| (*m, node.subscriber(topics::potential(*m)).unwrap()))
+                .collect();
+            let active = node.subscriber(topics::ACTIVE_SET).unwrap();
+            let mut inputs = Inputs::new(present, potentials, active, grid);
+            let answers = node.answer_listener().unwrap();
+            let publishers: Vec<_> = slots
+                .iter()
+                .map(|m| node.publisher(topics::potential(*m)).unwrap())
+                .collect();
+            body(&node, &mut composer, &mut inputs, &answers, &publishers);
+        }
+        ipc::remove_run_resources(&run).unwrap();
+    }
+
+    fn answer(module: ModuleId, tick: Tick) -> PotentialFrame {
+        let mut frame = PotentialFrame::empty(module, DirectionGrid::paper());
+        frame.header.tick = tick;
+        frame.header.stamp_ns = ipc::monotonic_ns();
+        frame
+    }
+
+    fn far_deadline() -> u64 {
+        ipc::monotonic_ns() + 5_000_000_000
+    }
+
+    #[test]
+    fn a_tick_is_gathered_from_the_slots_that_answered_long_before_its_deadline() {
+        let slots = [ModuleId(3), ModuleId(17)];
+        with_slots(&slots, |node, composer, inputs, answers, _| {
+            let run = node.run().clone();
+            let deadline = far_deadline();
+            // The tick starts before the answers come: they arrive during the wait, from another
+            // thread's node, as from module processes (which stay: a gone writer's frames go
+            // with it).
+            let (done, gathered) = std::sync::mpsc::channel::<()>();
+            let writer = std::thread::spawn(move || {
+                let node = IpcNode::create(&run, "modules").unwrap();
+                let publishers: Vec<_> = slots
+                    .iter()
+                    .map(|m| node.publisher(topics::potential(*m)).unwrap())
+                    .collect();
+                std::thread::sleep(std::time::Duration::from_millis(20));
+                for (publisher, module) in publishers.iter().zip(slots) {
+                    publisher.publish(&answer(module, 5)).unwrap();
+                }
+                let _ = gathered.recv();
+            });
+            assert!(gather(TIMING, deadline, 5, false, node, composer, inputs, answers).unwrap());
+            done.send(()).unwrap();
+            writer.join().unwrap();
+            assert!(
+                ipc::monotonic_ns() < deadline - 4_000_000_000,
+                "gathered at the deadline, not on the answers"
+            );
+            assert!(composer.answered_all(5));
+        });
+    }
+
+    #[test]
+    fn a_frame_whose_notification_merged_with_an_earlier_ones_is_still_composed() {
+        let slots = [ModuleId(0), ModuleId(3), ModuleId(17)];
+        with_slots(&slots, |node, composer, inputs, answers, publishers| {
+            // Tick 4: every module answers and is read.
+            for (publisher, module) in publishers.iter().zip(slots) {
+                publisher.publish(&answer(module, 4)).unwrap();
+            }
+            assert!(
+                gather(
+                    TIMING,
+                    far_deadline(),
+                    4,
+                    true,
+                    node,
+                    composer,
+                    inputs,
+                    answers
+                )
+                .unwrap()
+            );
+            // Tick 5 starts: slots 0 and 17 answer at once (read by the tick's first read)...
+            publishers[0].publish(&answer(slots[0], 5)).unwrap();
+            publishers[2].publish(&answer(slots[2], 5)).unwrap();
+            inputs.drain(composer);
+            // ... while slot 3 answers tick 5 twice before any wait: its second notification
+            // merges with its first, and the slot, woken once, gives the newest frame.
+            publishers[1].publish(&answer(slots[1], 5)).unwrap();
+            let mut newest = answer(slots[1], 5);
+            newest.pf_mut()[0] = 0.25;
+            publishers[1].publish(&newest).unwrap();
+            assert!(
+                gather(
+                    TIMING,
+                    far_deadline(),
+                    5,
+                    false,
+                    node,
+                    composer,
+                    inputs,
+                    answers
+                )
+                .unwrap()
+            );
+            assert!(composer.answered_all(5));
+            assert_eq!(composer.latest(3).unwrap().pf()[0], 0.25);
+            let command = composer.compose(5, Some(ipc::monotonic_ns()));
+            assert_eq!(command.composed, ModuleMask::of(&slots));
+            // Every notification is consumed: tick 6 waits for its answers, here to its deadline.
+            let deadline = ipc::monotonic_ns() + 30_000_000;
+            assert!(gather(TIMING, deadline, 6, false, node, composer, inputs, answers).unwrap());
+            assert!(ipc::monotonic_ns() >= deadline);
+            assert!(!composer.answered_all(6));
+        });
+    }
+
+    #[test]
+    fn a_frame_whose_notification_was_lost_is_read_at_the_first_tick_or_at_the_deadline() {
+        let slots = [ModuleId(1), ModuleId(9)];
+        with_slots(&slots, |node, composer, inputs, answers, publishers| {
+            // A composer's first tick: frames sent before it listened are read at once.
+            publishers[0].publish(&answer(slots[0], 2)).unwrap();
+            publishers[1].publish(&answer(slots[1], 2)).unwrap();
+            // The notifications are lost (consumed here): only full reads see these frames.
+            answers.try_wait().unwrap();
+            let deadline = far_deadline();
+            assert!(gather(TIMING, deadline, 2, true, node, composer, inputs, answers).unwrap());
+            assert!(ipc::monotonic_ns() < deadline - 4_000_000_000);
+            assert!(composer.answered_all(2));
+            // Later ticks: such a frame waits for the deadline's full read, and counts.
+            publishers[0].publish(&answer(slots[0], 3)).unwrap();
+            publishers[1].publish(&answer(slots[1], 3)).unwrap();
+            answers.try_wait().unwrap();
+            let deadline = ipc::monotonic_ns() + 30_000_000;
+            assert!(gather(TIMING, deadline, 3, false, node, composer, inputs, answers).unwrap());
+            assert!(ipc::monotonic_ns() >= deadline);
+            assert!(composer.answered_all(3));
+        });
     }
 }

@@ -106,6 +106,11 @@ pub struct AvoidConfig {
     pub pass_shut_patience_ticks: u64,
     /// Facing the way takes at most this many ticks; then the pass goes on as it is.
     pub align_patience_ticks: u64,
+    /// Moving aside, a robot within [`AvoidConfig::pass_margin_cm`] of the line that has come
+    /// no nearer to it for this many ticks faces the way from where it is: the line keeps that
+    /// margin beyond the body's reach of the gap's edge, and a line read a few cm off (noise,
+    /// a slanted wall beside) would otherwise hold it creeping at the wall for ever.
+    pub aside_patience_ticks: u64,
     /// A pass ends once its way lies farther than this from the front.
     pub pass_abandon_rad: f64,
     /// A pass ends after this many ticks, whatever it has achieved.
@@ -210,6 +215,7 @@ impl AvoidConfig {
         pass_min_speed_cm_s: 5.0,
         pass_max_turn_rad_s: 0.5,
         align_patience_ticks: 40,
+        aside_patience_ticks: 40,
         pass_shut_patience_ticks: 10,
         pass_abandon_rad: 110.0 * PI / 180.0,
         pass_max_ticks: 300,

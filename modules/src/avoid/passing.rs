@@ -31,6 +31,9 @@ pub(super) struct Passing {
     pub(super) shut_ticks: u64,
     /// Consecutive ticks the way ahead has been blocked (travel below the Rotate threshold).
     pub(super) blocked_ticks: u64,
+    /// Moving aside: the nearest the robot has come to the line (cm, the distance's size), and
+    /// the tick it came that near.
+    pub(super) aside_best: (f64, Tick),
     /// This tick's plan, while the way is blocked: how far to move aside.
     pub(super) plan: Option<PassPlan>,
     /// The last plan seen, kept over a tick or two in which noise hides the gap.
@@ -170,6 +173,15 @@ impl Avoid {
             } else {
                 0
             };
+            // Moving aside and no nearer the line for a while, within the pass margin of it:
+            // the robot faces the way from where it is.
+            let left_cm = passing.last_plan.shift_cm.abs();
+            // Nearer by a step that is no noise of the line's reading.
+            if left_cm < passing.aside_best.0 - c.pass_tolerance_cm / 4.0 {
+                passing.aside_best = (left_cm, tick);
+            }
+            let stalled = left_cm <= c.pass_margin_cm
+                && tick.saturating_sub(passing.aside_best.1) > c.aside_patience_ticks;
             let hopeless = passing.phase == PassPhase::Aside
                 && passing.shut_ticks > c.pass_shut_patience_ticks;
             self.passing = (!lost && !hopeless).then_some(passing);
@@ -177,8 +189,7 @@ impl Avoid {
                 let before = passing.phase;
                 passing.phase = match passing.phase {
                     PassPhase::Aside
-                        if passing.last_plan.shift_cm.abs() <= c.pass_tolerance_cm
-                            || gap == Gap::Open =>
+                        if left_cm <= c.pass_tolerance_cm || stalled || gap == Gap::Open =>
                     {
                         PassPhase::Align
                     }
@@ -228,6 +239,7 @@ impl Avoid {
                 phase_since: tick,
                 shut_ticks: 0,
                 blocked_ticks: 0,
+                aside_best: (plan.shift_cm.abs(), tick),
                 plan: Some(plan),
                 last_plan: plan,
                 phase: if plan.shift_cm.abs() <= c.pass_tolerance_cm {

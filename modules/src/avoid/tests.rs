@@ -1223,6 +1223,48 @@ fn a_pass_begins_only_while_driving_ahead() {
 }
 
 #[test]
+fn moving_aside_a_robot_near_the_line_that_comes_no_nearer_faces_the_way() {
+    let c = AvoidConfig::DEFAULT;
+    // 32 PSDs, as for the pass above: the box reaches 10 cm to one side of the robot's line.
+    let n = 32;
+    // The phase after `ticks` ticks of standing still, with the line held `left_cm` away (the
+    // readings, 20 cm off that, are beyond the line's gate: as a line read off by noise that
+    // the robot no longer moves toward).
+    let phase_after = |left_cm: f64, ticks: u64| {
+        let mut sim = Sim::new(n, blocked_corridor(-10.0, 22.0));
+        sim.look();
+        approach(&mut sim, 20.0, 60).expect("a pass begins");
+        let passing = sim.avoid.passing.as_mut().unwrap();
+        let sign = passing.last_plan.shift_cm.signum();
+        assert!(passing.last_plan.shift_cm.abs() - left_cm > c.line_gate_cm);
+        passing.last_plan.shift_cm = left_cm * sign;
+        for _ in 0..ticks {
+            sim.drive(0.0, 0.0);
+        }
+        sim.avoid.passing().map(|(phase, _, _)| phase)
+    };
+    // 4 cm short of the line, within the pass margin and above the tolerance: it waits its
+    // patience for the last cm, then faces the way from where it is (it faces it already, so
+    // it goes on through).
+    assert!(c.pass_tolerance_cm < 4.0 && 4.0 < c.pass_margin_cm);
+    assert_eq!(
+        phase_after(4.0, c.aside_patience_ticks - 5),
+        Some(PassPhase::Aside)
+    );
+    let after = phase_after(4.0, c.aside_patience_ticks + 5);
+    assert!(
+        matches!(after, Some(PassPhase::Align | PassPhase::Through)),
+        "{after:?}"
+    );
+    // 10 cm short the body would not clear the edge by its reach: it goes on moving aside.
+    assert!(10.0 > c.pass_margin_cm);
+    assert_eq!(
+        phase_after(10.0, 2 * c.aside_patience_ticks),
+        Some(PassPhase::Aside)
+    );
+}
+
+#[test]
 fn a_pass_carries_its_way_and_line_with_the_motors() {
     let c = AvoidConfig::DEFAULT;
     let mut avoid = Avoid::new(c);
@@ -1241,6 +1283,7 @@ fn a_pass_carries_its_way_and_line_with_the_motors() {
         phase_since: 1,
         shut_ticks: 0,
         blocked_ticks: 0,
+        aside_best: (plan.shift_cm.abs(), 1),
         plan: Some(plan),
         last_plan: plan,
         phase: PassPhase::Aside,
@@ -1298,6 +1341,7 @@ fn moving_aside_drives_within_the_same_angle_of_the_front_on_every_grid() {
             phase_since: 1,
             shut_ticks: 0,
             blocked_ticks: 0,
+            aside_best: (plan.shift_cm.abs(), 1),
             plan: Some(plan),
             last_plan: plan,
             phase: PassPhase::Aside,
@@ -1375,6 +1419,7 @@ fn what_a_turn_left_behind_is_forgotten_once_a_pass_takes_the_robot_out_of_narro
         phase_since: 1,
         shut_ticks: 0,
         blocked_ticks: 0,
+        aside_best: (plan.shift_cm.abs(), 1),
         plan: Some(plan),
         last_plan: plan,
         phase: PassPhase::Aside,

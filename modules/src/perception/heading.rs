@@ -38,10 +38,10 @@ impl HeadingParams {
     /// Off, because on the built-in scenarios it did not pay: PF composes broad heading
     /// profiles and the robot's turn acceleration smooths a noisy heading already. Turned on at
     /// a compass σ of 4°, over the nine built-in scenarios (20 trials each) PF's summed steps
-    /// changed by -1.4 % at their own noise and +5.6 % at PSD 4 cm, compass 6°, slip 12 %,
-    /// rotation ±12°, and every other method entered more wrong corridors. It pays where the
-    /// compass is far worse: at σ 20° on `corridor`, PMF's wrong corridors fell from 63 to 20
-    /// in 40 trials (docs/experiments.md, The heading filter).
+    /// changed by -1.1 % at their own noise and +4.4 % at PSD 4 cm, compass 6°, slip 12 %,
+    /// rotation ±12°, and PF-MOM and SA entered more wrong corridors. It pays where the compass
+    /// is far worse: at σ 20° on `corridor`, PMF's wrong corridors fell from 48 to 23 in 40
+    /// trials (docs/experiments.md, The heading filter).
     pub const DEFAULT: Self = Self {
         compass_sd_deg: 0.0,
         wheel_slip_sd: 0.08,

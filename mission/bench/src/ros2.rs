@@ -360,8 +360,11 @@ pub fn check_every_frame(commands: &[SeenCommand]) -> anyhow::Result<()> {
 #[derive(Debug)]
 pub struct Hearing {
     stop: Arc<AtomicBool>,
-    thread: Option<JoinHandle<anyhow::Result<(Vec<Heard>, u64)>>>,
+    thread: Option<JoinHandle<anyhow::Result<Heards>>>,
 }
+
+/// What a [`Hearing`] heard: every Twist, and the samples that did not decode.
+type Heards = (Vec<Heard>, u64);
 
 impl Hearing {
     /// Starts hearing on `listener`.
@@ -389,7 +392,7 @@ impl Hearing {
     }
 
     /// Stops hearing: every Twist heard, and the samples that did not decode.
-    pub fn finish(mut self) -> anyhow::Result<(Vec<Heard>, u64)> {
+    pub fn finish(mut self) -> anyhow::Result<Heards> {
         self.stop.store(true, Ordering::Relaxed);
         let thread = self
             .thread

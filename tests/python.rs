@@ -54,6 +54,28 @@ fn python() -> PathBuf {
     python
 }
 
+/// Runs the Python modules' interpreter with `args` in `examples/python` and returns its
+/// output, once it has succeeded (else fails the test, saying which `what` failed and its
+/// stderr).
+fn run_python<I, S>(args: I, what: &str) -> std::process::Output
+where
+    I: IntoIterator<Item = S>,
+    S: AsRef<std::ffi::OsStr>,
+{
+    let output = Command::new(python())
+        .args(args)
+        .current_dir(workspace_root().join("examples/python"))
+        .output()
+        .unwrap_or_else(|error| panic!("running {what}: {error}"));
+    assert!(
+        output.status.success(),
+        "{what} failed ({}):\n{}",
+        output.status,
+        String::from_utf8_lossy(&output.stderr)
+    );
+    output
+}
+
 // ---------------------------------------------------------------------------------------------
 // Layouts
 
@@ -216,17 +238,7 @@ fn layout_differences(python: &Value) -> Vec<String> {
 }
 
 fn python_layouts() -> Value {
-    let output = Command::new(python())
-        .args(["-m", "pfnav.layout"])
-        .current_dir(workspace_root().join("examples/python"))
-        .output()
-        .expect("running python -m pfnav.layout");
-    assert!(
-        output.status.success(),
-        "python -m pfnav.layout failed ({}):\n{}",
-        output.status,
-        String::from_utf8_lossy(&output.stderr)
-    );
+    let output = run_python(["-m", "pfnav.layout"], "python -m pfnav.layout");
     serde_json::from_slice(&output.stdout).expect("pfnav.layout prints JSON")
 }
 
@@ -305,17 +317,11 @@ fn the_python_modules_take_every_flag_a_module_process_is_given() {
     let script = "import json, sys\n\
         from pfnav import node\n\
         print(json.dumps(vars(node.parse_args(sys.argv[1:]))))\n";
-    let output = Command::new(python())
-        .args(["-c", script])
-        .args(args.to_run_args())
-        .current_dir(workspace_root().join("examples/python"))
-        .output()
-        .expect("running the Python helper");
-    assert!(
-        output.status.success(),
-        "examples/python/pfnav/node.py: parse_args refused the flags of a module process ({}):\n{}",
-        output.status,
-        String::from_utf8_lossy(&output.stderr)
+    let output = run_python(
+        [std::ffi::OsString::from("-c"), script.into()]
+            .into_iter()
+            .chain(args.to_run_args()),
+        "examples/python/pfnav/node.py: parse_args of a module process's flags",
     );
     let python: Value = serde_json::from_slice(&output.stdout).expect("the helper prints JSON");
     let expected = json!({
@@ -361,17 +367,11 @@ fn python_joining(run: &str, paths: &[String]) -> Value {
             'qos': {p: node.qos_of(p) for p in paths + potential},\n\
             'frames': {t: c.TYPE_NAME for t, c in node.TOPIC_FRAMES.items()},\n\
         }))\n";
-    let output = Command::new(python())
-        .args(["-c", script, run])
-        .args(paths)
-        .current_dir(workspace_root().join("examples/python"))
-        .output()
-        .expect("running the Python helper");
-    assert!(
-        output.status.success(),
-        "the Python helper failed ({}):\n{}",
-        output.status,
-        String::from_utf8_lossy(&output.stderr)
+    let output = run_python(
+        ["-c", script, run]
+            .into_iter()
+            .chain(paths.iter().map(String::as_str)),
+        "the Python helper",
     );
     serde_json::from_slice(&output.stdout).expect("the helper prints JSON")
 }
@@ -489,17 +489,7 @@ fn a_python_modules_answer_wakes_the_composer_with_its_slot() {
             frame.module = 3\n\
             frame.header.tick = 7\n\
             p.publish(frame)\n";
-        let output = Command::new(python())
-            .args(["-c", script, run.as_str()])
-            .current_dir(workspace_root().join("examples/python"))
-            .output()
-            .expect("running the Python helper");
-        assert!(
-            output.status.success(),
-            "the Python helper failed ({}):\n{}",
-            output.status,
-            String::from_utf8_lossy(&output.stderr)
-        );
+        run_python(["-c", script, run.as_str()], "the Python helper");
         let woken = answers.try_wait().unwrap();
         assert_eq!(
             woken.slots(),
@@ -513,12 +503,7 @@ fn a_python_modules_answer_wakes_the_composer_with_its_slot() {
 
 #[test]
 fn the_python_modules_know_the_built_in_scenarios_by_the_rust_names() {
-    let output = Command::new(python())
-        .args(["-m", "pfnav.scenario"])
-        .current_dir(workspace_root().join("examples/python"))
-        .output()
-        .expect("running python -m pfnav.scenario");
-    assert!(output.status.success(), "{output:?}");
+    let output = run_python(["-m", "pfnav.scenario"], "python -m pfnav.scenario");
     let python: Vec<String> = serde_json::from_slice(&output.stdout).expect("a JSON list");
     let rust: Vec<&str> = map::scenario::builtin().iter().map(|s| s.name).collect();
     assert_eq!(

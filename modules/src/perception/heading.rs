@@ -155,6 +155,7 @@ impl HeadingFilter {
 
 #[cfg(test)]
 mod tests {
+    use super::super::tests::normal;
     use super::*;
     use frames::DirectionGrid;
     use std::f64::consts::PI;
@@ -172,18 +173,6 @@ mod tests {
         frame.motor_v_cm_s = v;
         frame.motor_omega_rad_s = omega;
         frame
-    }
-
-    /// A standard normal draw from a small xorshift stream (Box-Muller).
-    fn normal(state: &mut u64) -> f64 {
-        let mut uniform = || {
-            *state ^= *state << 13;
-            *state ^= *state >> 7;
-            *state ^= *state << 17;
-            ((*state >> 11) as f64 + 0.5) / (1u64 << 53) as f64
-        };
-        let (u, v) = (uniform(), uniform());
-        (-2.0 * u.ln()).sqrt() * (2.0 * PI * v).cos()
     }
 
     #[test]

@@ -16,8 +16,8 @@ fn sensors(n: usize, range: impl Fn(f64) -> f64) -> SensorFrame {
 }
 
 /// A standard normal draw from a small xorshift stream (Box-Muller), for noisy readings that are
-/// the same on every run.
-fn normal(state: &mut u64) -> f64 {
+/// the same on every run (the heading filter's tests draw from it too).
+pub(super) fn normal(state: &mut u64) -> f64 {
     let mut uniform = || {
         *state ^= *state << 13;
         *state ^= *state >> 7;

@@ -135,9 +135,9 @@ impl Behaviour for Compass {
         ModuleId::COMPASS
     }
 
-    /// PF toward the desired heading relative to the filtered compass; claims control (SA) whenever it
-    /// has a heading, i.e. once any control frame has arrived (`epoch > 0`) and the compass reads
-    /// a number.
+    /// PF toward the desired heading relative to the (filtered) compass; claims control (SA)
+    /// whenever it has a heading, i.e. once any control frame has arrived (`epoch > 0`) and the
+    /// compass reads a number.
     fn step(&mut self, input: &ModuleInput<'_>) -> PotentialFrame {
         let control = input.control;
         if self.reset_latch.take(control) {

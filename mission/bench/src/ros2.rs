@@ -183,36 +183,42 @@ struct RunFigures {
     steal_ms: Option<f64>,
 }
 
+/// A count summed over runs: a run that could not count it makes the sum unknown, except the
+/// first run's, which stands alone.
+fn sum_known<T: std::ops::Add<Output = T>>(
+    sum: Option<T>,
+    run: Option<T>,
+    first: bool,
+) -> Option<T> {
+    match (sum, run) {
+        (Some(a), Some(b)) => Some(a + b),
+        (None, b) if first => b,
+        _ => None,
+    }
+}
+
 impl Ros2Setting {
     fn add(&mut self, run: RunFigures) {
-        let sum = |a: Option<u64>, b: Option<u64>, first: bool| match (a, b) {
-            (Some(a), Some(b)) => Some(a + b),
-            (None, b) if first => b,
-            _ => None,
-        };
         let first = self.runs == 0;
         self.runs += 1;
         self.ticks += run.ticks;
         for (name, ns) in run.cpu_ns {
             *self.cpu_ns.entry(name).or_default() += ns;
         }
-        self.composer_misses = sum(self.composer_misses, run.composer_misses, first);
+        self.composer_misses = sum_known(self.composer_misses, run.composer_misses, first);
         if let Some((ticks, allocations)) = run.bridge_loop {
             self.bridge_loop_ticks += ticks;
-            self.bridge_loop_allocations = sum(self.bridge_loop_allocations, allocations, first);
+            self.bridge_loop_allocations =
+                sum_known(self.bridge_loop_allocations, allocations, first);
         }
-        self.bridge_faults = sum(self.bridge_faults, run.bridge_faults, first);
+        self.bridge_faults = sum_known(self.bridge_faults, run.bridge_faults, first);
         self.restarts += run.restarts;
         self.sent += run.association.sent;
         self.heard += run.association.heard;
         self.unmatched += run.association.unmatched;
         self.cmd_vel_latency_ns.extend(run.association.latency_ns);
         self.bridge_write_ns.extend(run.association.write_ns);
-        self.steal_ms = match (self.steal_ms, run.steal_ms) {
-            (Some(a), Some(b)) => Some(a + b),
-            (None, b) if first => b,
-            _ => None,
-        };
+        self.steal_ms = sum_known(self.steal_ms, run.steal_ms, first);
     }
 }
 

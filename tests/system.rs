@@ -107,6 +107,49 @@ fn lockstep_process_runs_match_in_process_runs_tick_for_tick() {
     }
 }
 
+/// The built-in `small` at a `tick_ms` tick, without its step limit (given in 50 ms steps), as
+/// a scenario file in `dir`.
+fn small_at_tick(dir: &std::path::Path, tick_ms: u64) -> String {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../mission/map/scenarios/small.toml"
+    ))
+    .unwrap();
+    let body: String = (text.lines())
+        .filter(|line| !line.starts_with("max_steps"))
+        .map(|line| format!("{line}\n"))
+        .collect();
+    let path = dir.join(format!("small-{tick_ms}ms.toml"));
+    std::fs::write(&path, format!("{body}\n[timing]\ntick_ms = {tick_ms}\n")).unwrap();
+    path.display().to_string()
+}
+
+#[test]
+fn a_shorter_tick_is_honoured_by_every_process_in_lockstep_and_in_real_time() {
+    let dir = state::private_dir(state::state_dir(), "tick");
+    let scenario = small_at_tick(dir.path(), 10);
+    let reference = run_json(&["run", &scenario, "--in-process"]);
+    assert_eq!(reference["tick_ms"], 10.0);
+    assert_eq!(reference["reached_goal"], true, "{reference}");
+    let lockstep = run_json(&["run", &scenario, "--lockstep"]);
+    for key in ["trajectory_hash", "steps", "reached_goal"] {
+        assert_eq!(lockstep[key], reference[key], "{key}: {lockstep}");
+    }
+    // The robot drives the same route at any tick: about 12 s of robot time, in several times
+    // the steps of the 50 ms tick.
+    let steps = reference["steps"].as_f64().unwrap();
+    assert!(steps > 3.0 * 254.0, "{reference}");
+    let (_, run) =
+        collision_free_real_time_run(None, || (None, run_json(&["run", &scenario, "--realtime"])));
+    assert_eq!(run["reached_goal"], true, "{run}");
+    // Real time took a tick of 10 ms of wall time per step, not 50.
+    let steps = run["steps"].as_f64().unwrap();
+    let wall = run["wall_s"].as_f64().unwrap();
+    assert!(wall >= steps * 0.010 * 0.9, "{wall} s for {steps} steps");
+    assert!(wall < steps * 0.025 + 10.0, "{wall} s for {steps} steps");
+    assert!(shm_files_of(run["run_id"].as_str().unwrap()).is_empty());
+}
+
 #[test]
 fn the_composer_takes_the_modules_of_each_mission_state() {
     let run = run_json(&["run", "corridor", "--lockstep", "--seed", "1"]);

@@ -8,7 +8,7 @@ use crate::compose::{Composition, ModuleInput, compose};
 use crate::config::ComposerConfig;
 use frames::{
     ActiveSetFrame, DirectionGrid, FrameHeader, MAX_MODULES, ModuleMask, MotorCommand,
-    PotentialFrame, TICK_PERIOD_NS, Tick,
+    PotentialFrame, Tick, TickPeriod,
 };
 
 /// What the composer does when an active module's frame is missing or too old.
@@ -88,6 +88,7 @@ pub struct TickComposer {
     composition: Composition,
     sequence: u64,
     counters: TickCounters,
+    tick: TickPeriod,
 }
 
 impl TickComposer {
@@ -109,7 +110,19 @@ impl TickComposer {
             composition: Composition::new(),
             sequence: 0,
             counters: TickCounters::default(),
+            tick: TickPeriod::DEFAULT,
         }
+    }
+
+    /// Sets the run's tick period ([`TickPeriod::DEFAULT`] unless set): a frame is stale in
+    /// time once older than its policy's ticks of it.
+    pub fn set_tick_period(&mut self, tick: TickPeriod) {
+        self.tick = tick;
+    }
+
+    /// The run's tick period.
+    pub fn tick_period(&self) -> TickPeriod {
+        self.tick
     }
 
     /// Sets the modules of the launch (the three built-in ones by default).
@@ -245,7 +258,7 @@ impl TickComposer {
             let policy = self.policies[slot];
             let is_fresh = self.latest[slot]
                 .as_ref()
-                .is_some_and(|frame| is_fresh(&frame.header, tick, now_ns, policy));
+                .is_some_and(|frame| is_fresh(&frame.header, tick, now_ns, policy, self.tick));
             let is_active = active.contains(module);
             if is_fresh && is_active {
                 fresh = fresh.with(module);
@@ -310,10 +323,11 @@ fn is_fresh(
     tick: Tick,
     now_ns: Option<u64>,
     policy: StalenessPolicy,
+    period: TickPeriod,
 ) -> bool {
     let young_in_ticks = header.tick <= tick && tick - header.tick <= policy.max_age_ticks;
     let young_in_time = now_ns.is_none_or(|now| {
-        now.saturating_sub(header.stamp_ns) <= (policy.max_age_ticks + 1) * TICK_PERIOD_NS
+        now.saturating_sub(header.stamp_ns) <= period.stamp_ns(policy.max_age_ticks + 1)
     });
     young_in_ticks && young_in_time
 }
@@ -409,10 +423,20 @@ mod tests {
         let mut frame = ahead(ModuleId::COMPASS, 3, 0);
         frame.header.stamp_ns = 1_000_000_000;
         c.offer(&frame);
-        let young = c.compose(3, Some(1_000_000_000 + TICK_PERIOD_NS));
+        let period = TickPeriod::DEFAULT.ns();
+        let young = c.compose(3, Some(1_000_000_000 + period));
         assert!(young.stale.is_empty());
-        let old = c.compose(3, Some(1_000_000_000 + 10 * TICK_PERIOD_NS));
+        let old = c.compose(3, Some(1_000_000_000 + 10 * period));
         assert_eq!(old.stale, ModuleMask::of(&[ModuleId::COMPASS]));
+
+        // At a 1 ms period the same frame is stale 10 ms later, young 1 ms later.
+        let mut fast = composer();
+        fast.set_tick_period(TickPeriod::from_ms(1).unwrap());
+        fast.offer_active_set(&active(&[ModuleId::COMPASS], 1, 0));
+        fast.offer(&frame);
+        assert!(fast.compose(3, Some(1_001_000_000)).stale.is_empty());
+        let late = fast.compose(3, Some(1_010_000_000));
+        assert_eq!(late.stale, ModuleMask::of(&[ModuleId::COMPASS]));
     }
 
     #[test]

@@ -3,7 +3,7 @@
 //! `cargo bench -p driver-sim`; prints steps per second after about a second of stepping.
 
 use driver_sim::{NoiseConfig, Plant, Pose, RobotConfig, Wall, World};
-use frames::{MotorCommand, TICK_SECONDS};
+use frames::{MotorCommand, TickPeriod};
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
@@ -77,7 +77,7 @@ fn main() {
                     ..MotorCommand::default()
                 }
             };
-            black_box(plant.step(&command, TICK_SECONDS));
+            black_box(plant.step(&command, TickPeriod::DEFAULT.seconds()));
             steps += 1;
         }
     }

@@ -12,7 +12,7 @@
 //!
 //! ```
 //! use driver_sim::{NoiseConfig, Plant, Pose, RobotConfig, Wall, World};
-//! use frames::{MotorCommand, TICK_SECONDS};
+//! use frames::{MotorCommand, TickPeriod};
 //!
 //! // A corridor 100 cm wide running north, robot in the middle facing north.
 //! let world = World {
@@ -36,7 +36,7 @@
 //!
 //! let forward = MotorCommand { v_cm_s: 20.0, ..MotorCommand::default() };
 //! for _ in 0..40 {
-//!     plant.step(&forward, TICK_SECONDS);
+//!     plant.step(&forward, TickPeriod::DEFAULT.seconds());
 //! }
 //! assert!(plant.pose().position.y > 30.0);
 //! assert_eq!(plant.collisions(), 0);

@@ -35,7 +35,7 @@ use crate::noise::{Gaussian, Source};
 use crate::world::{Pose, World};
 use frames::{
     DirectionGrid, FrameHeader, GridError, LandmarkId, LandmarkReading, MotorCommand, PoseFrame,
-    SensorFrame, TICK_PERIOD_NS, Tick, angle_difference, wrap_angle,
+    SensorFrame, Tick, TickPeriod, angle_difference, wrap_angle,
 };
 use nalgebra::Vector2;
 use std::f64::consts::PI;
@@ -160,6 +160,7 @@ pub struct Plant {
     clearance_cm: f64,
     min_clearance_cm: f64,
     stall: StallTracker,
+    tick: TickPeriod,
 }
 
 impl Plant {
@@ -243,7 +244,21 @@ impl Plant {
             clearance_cm,
             min_clearance_cm: clearance_cm,
             stall: StallTracker::new(pose),
+            tick: TickPeriod::DEFAULT,
         })
+    }
+
+    /// The same robot sensing at `tick` periods ([`TickPeriod::DEFAULT`] unless set): its
+    /// frames' stamps and period ([`SensorFrame::tick_us`]). How far a step drives is the
+    /// caller's `dt_s` ([`Plant::step`]).
+    pub fn with_tick_period(mut self, tick: TickPeriod) -> Self {
+        self.tick = tick;
+        self
+    }
+
+    /// The period it senses at.
+    pub fn tick_period(&self) -> TickPeriod {
+        self.tick
     }
 
     /// What the sensors read now, for `tick`: PSD ranges, compass, landmark sensor, and the motor
@@ -253,11 +268,12 @@ impl Plant {
     /// perturbed by N(0, psd_sd_cm²) and then clamped to [psd_min_range_cm, psd_max_range_cm]
     /// (nothing in reach reads the maximum). The compass reads the true heading plus
     /// N(0, compass_sd_deg²), wrapped to [-π, π). The header has `tick` and its nominal time
-    /// tick · 50 ms; a process may overwrite the stamp, sequence and generation.
+    /// tick × the tick period; a process may overwrite the stamp, sequence and generation.
     pub fn sense(&mut self, tick: Tick) -> SensorFrame {
         let robot = &self.robot;
         let mut frame = SensorFrame::empty(self.grid, robot.psd_max_range_cm);
-        frame.header = header_at(tick);
+        frame.header = self.header_at(tick);
+        frame.tick_us = self.tick.us();
         let reach = robot.psd_max_range_cm + PSD_NOISE_REACH_SD * self.noise.psd_sd_cm;
         for (i, range) in frame.ranges_mut().iter_mut().enumerate() {
             let direction = bearing_vector(self.pose.heading_rad + self.grid.angle(i));
@@ -458,11 +474,19 @@ impl Plant {
         self.stall.longest
     }
 
+    /// A header for `tick` stamped with the tick's nominal time.
+    fn header_at(&self, tick: Tick) -> FrameHeader {
+        FrameHeader {
+            stamp_ns: self.tick.stamp_ns(tick),
+            ..FrameHeader::at(tick)
+        }
+    }
+
     /// The ground truth for records and viewers, stamped for `tick`.
     pub fn pose_frame(&self, tick: Tick) -> PoseFrame {
         // The trajectory hash and the corridor metric are the mission's: its adapter fills them.
         PoseFrame {
-            header: header_at(tick),
+            header: self.header_at(tick),
             x_cm: self.pose.position.x,
             y_cm: self.pose.position.y,
             heading_rad: self.pose.heading_rad,
@@ -497,14 +521,6 @@ impl Plant {
     /// The wall index, for geometric queries against the world (line of sight, clearance).
     pub fn walls(&self) -> &WallIndex {
         &self.walls
-    }
-}
-
-/// A header for `tick` stamped with the tick's nominal time.
-fn header_at(tick: Tick) -> FrameHeader {
-    FrameHeader {
-        stamp_ns: tick.saturating_mul(TICK_PERIOD_NS),
-        ..FrameHeader::at(tick)
     }
 }
 

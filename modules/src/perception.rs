@@ -20,7 +20,7 @@ mod heading;
 
 pub use heading::{HeadingFilter, HeadingParams};
 
-use frames::{SensorFrame, TICK_SECONDS, Tick};
+use frames::{SensorFrame, Tick};
 
 /// What an [`EchoMemory`] keeps and fuses.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -152,7 +152,7 @@ impl EchoMemory {
         }
         let mut turned = 0.0;
         if let Some(last) = self.last_tick {
-            let dt = (tick - last) as f64 * TICK_SECONDS;
+            let dt = sensors.tick_period().ticks_seconds(tick - last);
             let v = finite_or_zero(sensors.motor_v_cm_s);
             let omega = finite_or_zero(sensors.motor_omega_rad_s);
             let turn = omega * dt;

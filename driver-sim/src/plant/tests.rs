@@ -2,7 +2,10 @@
 
 use super::*;
 use crate::world::{Landmark, Wall};
-use frames::TICK_SECONDS;
+use frames::TickPeriod;
+
+/// The paper's step, s.
+const TICK_SECONDS: f64 = 0.05;
 use nalgebra::Point2;
 use proptest::prelude::*;
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_4};
@@ -211,12 +214,21 @@ fn sensor_frame_header_carries_the_tick_and_its_nominal_time() {
     let mut plant = quiet_plant(corridor(), RobotConfig::default(), Pose::new(0.0, 0.0, 0.0));
     let frame = plant.sense(7);
     assert_eq!(frame.header.tick, 7);
-    assert_eq!(frame.header.stamp_ns, 7 * TICK_PERIOD_NS);
+    assert_eq!(frame.header.stamp_ns, 7 * 50_000_000);
+    assert_eq!(frame.tick_us, 50_000);
     let pose = plant.pose_frame(7);
     assert_eq!(
         (pose.header.tick, pose.x_cm, pose.y_cm, pose.collisions),
         (7, 0.0, 0.0, 0)
     );
+
+    // At a 2 ms period the same tick is 14 ms into the run, and the frame says its period.
+    let mut fast = quiet_plant(corridor(), RobotConfig::default(), Pose::new(0.0, 0.0, 0.0))
+        .with_tick_period(TickPeriod::from_ms(2).unwrap());
+    let frame = fast.sense(7);
+    assert_eq!(frame.header.stamp_ns, 14_000_000);
+    assert_eq!(frame.tick_period(), TickPeriod::from_ms(2).unwrap());
+    assert_eq!(fast.pose_frame(7).header.stamp_ns, 14_000_000);
 }
 
 #[test]

@@ -106,7 +106,7 @@ class SensorFrame(Frame):
     _fields_ = [
         ("header", FrameHeader),
         ("direction_count", u32),
-        ("reserved", u32),
+        ("tick_us", u32),
         ("ranges_cm", f64 * MAX_DIRECTIONS),
         ("compass_rad", f64),
         ("landmark", LandmarkReading),

@@ -13,7 +13,7 @@
 use super::harness::{MODULE_ROLES, ModuleHarness, SensorScript};
 use super::hog::CpuHog;
 use anyhow::Context as _;
-use frames::{ModuleControlFrame, TICK_PERIOD_NS};
+use frames::{ModuleControlFrame, TickPeriod};
 use launch::node::{DEFAULT_COMPOSE_DEADLINE_MS, FORMER_FIXED_OFFSET_MS};
 use map::scenario::Scenario;
 use std::collections::BTreeMap;
@@ -141,7 +141,7 @@ fn measure_setting(
         Some(setting.module_priority),
     )?;
     // Tick 0 a little ahead, so that the composer is in its loop when the first frame comes.
-    let start_ns = ipc::monotonic_ns() + 10 * TICK_PERIOD_NS;
+    let start_ns = ipc::monotonic_ns() + 10 * TickPeriod::DEFAULT.ns();
     let mut active_sent = script.active_at(0);
     let composer =
         harness.start_composer(setting.compose, setting.deadline_ms, &active_sent, start_ns)?;
@@ -173,7 +173,7 @@ fn measure_setting(
             window = Some(super::steal::StealWindow::open());
             cpu_before = cpu_of(&processes);
         }
-        ipc::sleep_until_ns(start_ns + tick * TICK_PERIOD_NS);
+        ipc::sleep_until_ns(start_ns + TickPeriod::DEFAULT.stamp_ns(tick));
         let sent_ns = harness.publish_sensors(&mut sensors)?;
         let received = composer.command_for(tick, sent_ns + COMMAND_PATIENCE_NS)?;
         if tick as usize >= WARMUP_FRAMES {

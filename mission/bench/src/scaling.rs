@@ -18,7 +18,7 @@ use super::harness::{ModuleHarness, SensorScript, process_kind};
 use super::hog::CpuHog;
 use anyhow::Context as _;
 use frames::{
-    ActiveSetFrame, ModuleControlFrame, ModuleId, ModuleMask, PotentialFrame, TICK_PERIOD_NS,
+    ActiveSetFrame, ModuleControlFrame, ModuleId, ModuleMask, PotentialFrame, TickPeriod,
 };
 use launch::node::{DEFAULT_COMPOSE_DEADLINE_MS, NodeArgs};
 use map::scenario::Scenario;
@@ -154,7 +154,7 @@ fn measure_point(
     let mut harness =
         ModuleHarness::start_modules(program, scenario_spec, first_control, None, count)?;
     // Tick 0 a little ahead, so that the composer is in its loop when the first frame comes.
-    let start_ns = ipc::monotonic_ns() + 10 * TICK_PERIOD_NS;
+    let start_ns = ipc::monotonic_ns() + 10 * TickPeriod::DEFAULT.ns();
     let go = go_with_all(&script.active_at(0), count);
     let composer = harness.start_composer(COMPOSE, DEFAULT_COMPOSE_DEADLINE_MS, &go, start_ns)?;
     let composer_pid = composer.pid();
@@ -186,7 +186,7 @@ fn measure_point(
             window = Some(super::steal::StealWindow::open());
             cpu_before = cpu_of(&processes);
         }
-        ipc::sleep_until_ns(start_ns + tick * TICK_PERIOD_NS);
+        ipc::sleep_until_ns(start_ns + TickPeriod::DEFAULT.stamp_ns(tick));
         let sent_ns = harness.publish_sensors(&mut sensors)?;
         let received = composer.command_for(tick, sent_ns + COMMAND_PATIENCE_NS)?;
         if tick as usize >= WARMUP_FRAMES {

@@ -15,7 +15,7 @@ use super::gap::{STALL_THRESHOLD_NS, Stall};
 use composer::{ComposerConfig, DEFAULT_POLICIES, TickComposer};
 use frames::{
     ActiveSetFrame, DirectionGrid, MAX_MODULES, ModuleId, ModuleMask, MotorCommand, PotentialFrame,
-    TICK_PERIOD_NS, Tick,
+    Tick, TickPeriod,
 };
 use ipc::{IpcNode, OpenError, PublishError, Publisher, Subscriber, topics};
 
@@ -28,7 +28,7 @@ pub const COMPOSER_PRIORITY: i32 = 80;
 pub const COMPOSER_CPU: usize = 0;
 /// The module feed publishes this long after each composer grid point (half a tick), so that
 /// the composer reads frames one tick old, as with real modules answering the driver's tick.
-pub const FEED_OFFSET_NS: u64 = TICK_PERIOD_NS / 2;
+pub const FEED_OFFSET_NS: u64 = TickPeriod::DEFAULT.ns() / 2;
 /// The three module topics read each tick.
 pub const MODULES: [ModuleId; 3] = ModuleId::BUILT_IN;
 
@@ -171,7 +171,8 @@ pub fn module_feed(
         .map(|module| node.publisher::<PotentialFrame>(topics::potential(*module)))
         .collect::<Result<Vec<_>, _>>()?;
     let grid = DirectionGrid::paper();
-    let mut timer = ipc::PeriodicTimer::starting_at(grid_start_ns + FEED_OFFSET_NS, TICK_PERIOD_NS);
+    let mut timer =
+        ipc::PeriodicTimer::starting_at(grid_start_ns + FEED_OFFSET_NS, TickPeriod::DEFAULT.ns());
     let mut published = 0;
     while keep_going() && !node.termination_requested() {
         let wake = timer.wait();
@@ -356,7 +357,7 @@ pub fn run_loop(work: &mut TickWork, grid_start_ns: u64, ticks: u64) -> LoopRun 
     let mut records = Vec::with_capacity(ticks as usize);
     let mut phases = Vec::with_capacity(ticks as usize);
     let mut publish_errors = 0;
-    let mut timer = ipc::PeriodicTimer::starting_at(grid_start_ns, TICK_PERIOD_NS);
+    let mut timer = ipc::PeriodicTimer::starting_at(grid_start_ns, TickPeriod::DEFAULT.ns());
     loop {
         let wake = timer.wait();
         if wake.index >= ticks {

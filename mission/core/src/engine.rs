@@ -23,7 +23,7 @@ use composer::{ComposerConfig, Defuzz, Method, TickComposer};
 use driver_sim::{Plant, PlantError, Pose};
 use frames::{
     LandmarkId, MissionEventKind, ModuleControlFrame, MotorCommand, PotentialFrame, SensorFrame,
-    TICK_SECONDS, Tick,
+    Tick,
 };
 use map::drawing::MapLayout;
 use map::scenario::Scenario;
@@ -157,8 +157,10 @@ pub struct RunSummary {
     pub seed: u64,
     /// Whether MapNavi raised GOAL.
     pub reached_goal: bool,
-    /// Steps of 50 ms until the goal (or until the limit).
+    /// Steps (ticks) until the goal (or until the limit).
     pub steps: u64,
+    /// How long a step lasts, ms (the scenario's `[timing] tick_ms`).
+    pub tick_ms: f64,
     /// Collisions with walls or obstacles.
     pub collisions: u64,
     /// True distance travelled, cm.
@@ -286,6 +288,7 @@ impl Engine {
             composer::DEFAULT_POLICIES,
         );
         composer.set_present(sets.present());
+        composer.set_tick_period(scenario.tick_period);
         let frames = modules
             .modules()
             .iter()
@@ -396,7 +399,8 @@ impl Engine {
         }
         self.tick += 1;
         if !self.reached_goal {
-            self.plant.step(&command, TICK_SECONDS);
+            self.plant
+                .step(&command, self.plant.tick_period().seconds());
             if self.tick == self.max_steps {
                 // The step limit: the run ends on the pose reached, as the driver process ends.
                 self.observe_pose();
@@ -431,6 +435,7 @@ impl Engine {
             seed: self.options.seed,
             reached_goal: self.reached_goal,
             steps: self.tick,
+            tick_ms: self.plant.tick_period().ns() as f64 / 1e6,
             collisions: self.plant.collisions(),
             path_length_cm: self.plant.path_length_cm(),
             wrong_corridor_entries: self.tracker.wrong_entries(),

@@ -4,7 +4,7 @@
 //! plant and the mission) starts and steps. This is the law that makes `map check` the one
 //! validator: nothing `pfnav run` refuses passes it.
 
-use map::bounds::{self, MAP_ROTATION_DEG, MAX_STEPS};
+use map::bounds::{self, MAP_ROTATION_DEG};
 use map::scenario::{self, Scenario, ScenarioError};
 use mission::engine::{Engine, RunMethod, RunOptions};
 use proptest::prelude::*;
@@ -182,7 +182,7 @@ fn check_accepted(scenario: &Scenario, seed: u64, method: RunMethod) -> Result<(
     prop_assert!(bounds::check_robot(&scenario.robot).is_ok());
     prop_assert!(bounds::check_noise(&scenario.noise).is_ok());
     prop_assert!(bounds::check_parameters(&scenario.params, &scenario.robot).is_ok());
-    prop_assert!(MAX_STEPS.contains(&scenario.max_steps));
+    prop_assert!(bounds::max_steps(scenario.tick_period).contains(&scenario.max_steps));
     prop_assert!(
         MAP_ROTATION_DEG
             .check(scenario.map_rotation_rad.to_degrees())

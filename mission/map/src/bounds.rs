@@ -20,7 +20,7 @@ use crate::options::DrawingOptions;
 use crate::params::{Parameters, SECTIONS};
 use composer::ComposerParams;
 use driver_sim::{NoiseConfig, RobotConfig};
-use frames::{MAX_DIRECTIONS, TICK_SECONDS};
+use frames::{MAX_DIRECTIONS, TickPeriod};
 use modules::{ConfigError, MissionStateCodes};
 use std::f64::consts::PI;
 use std::fmt;
@@ -307,9 +307,18 @@ pub const MAP_ROTATION_DEG: Bound = Bound::new(-45.0, 45.0, "°");
 /// The start's compass heading (`start.heading_deg`): one turn either way (it is wrapped).
 pub const START_HEADING_DEG: Bound = Bound::new(-360.0, 360.0, "°");
 
-/// Steps of 50 ms a run may take (`max_steps`): 1 to 72,000, an hour of robot time. A robot
-/// that has not arrived within an hour is stuck, and a run's trace and record grow with it.
-pub const MAX_STEPS: std::ops::RangeInclusive<u64> = 1..=72_000;
+/// The longest run (`max_steps`), s: an hour of robot time. A robot that has not arrived within
+/// an hour is stuck, and a run's trace and record grow with it.
+pub const MAX_RUN_S: u64 = 3_600;
+
+/// Steps a run may take (`max_steps`) at `tick` periods: 1 to an hour of them ([`MAX_RUN_S`];
+/// 72,000 of 50 ms).
+pub fn max_steps(tick: TickPeriod) -> std::ops::RangeInclusive<u64> {
+    1..=MAX_RUN_S * 1_000_000_000 / tick.ns()
+}
+
+/// The tick period (`timing.tick_ms`), ms: 1 (a 1 kHz loop) to 50, the paper's.
+pub const TICK_MS: std::ops::RangeInclusive<u64> = TickPeriod::MIN_MS..=TickPeriod::MAX_MS;
 
 // ---- The robot (driver_sim::RobotConfig) -------------------------------------------------------
 
@@ -376,7 +385,8 @@ pub const PARAM_DISTANCE_CM: Bound = Bound::new(0.0, 1000.0, "cm");
 /// A module's angle from the front (`_rad`), radians: 0 to π, straight behind.
 pub const PARAM_ANGLE_RAD: Bound = Bound::new(0.0, PI, "rad");
 
-/// A module's count of ticks (`_ticks`): 0 to 72,000, an hour, the longest run (`MAX_STEPS`).
+/// A module's count of ticks (`_ticks`): 0 to 72,000, an hour of 50 ms ticks, the longest run
+/// at the paper's period ([`max_steps`]).
 pub const PARAM_TICKS: Bound = Bound::new(0.0, 72_000.0, "ticks");
 
 /// A module's speed (`_cm_s`), cm/s: 0 to 2 m/s, the fastest robot (`MAX_SPEED_CM_S`).
@@ -400,9 +410,10 @@ pub const PARAM_SPEED_GAIN: Bound = Bound::new(0.0, 20.0, "");
 /// Beyond, a direction at 95 % of the best weighs under 0.6 %: BADD is MOM in all but name.
 pub const LAMBDA: Bound = Bound::new(0.0, 100.0, "");
 
-/// K_v and K_ω (`composer.k_v`, `composer.k_omega`), 1/s: 0 to 20, one per tick of 50 ms.
-/// Beyond, the robot would cover more than its safe distance φ, or turn past θ, in one tick.
-pub const GAIN_PER_S: Bound = Bound::new(0.0, 1.0 / TICK_SECONDS, "1/s");
+/// K_v and K_ω (`composer.k_v`, `composer.k_omega`), 1/s: 0 to 20, one per tick of 50 ms (the
+/// longest period). Beyond, the robot would cover more than its safe distance φ, or turn past θ,
+/// in one tick of it.
+pub const GAIN_PER_S: Bound = Bound::new(0.0, 1e9 / TickPeriod::DEFAULT.ns() as f64, "1/s");
 
 /// The bound of a module's key, by the unit its name ends in; `None` for a name this list does
 /// not know (a test checks that no module field is left without one).

@@ -38,7 +38,7 @@
 
 use crate::scenario::{self, ScenarioError};
 use driver_sim::{NoiseConfig, RobotConfig};
-use frames::TICK_SECONDS;
+use frames::TickPeriod;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::collections::BinaryHeap;
@@ -554,9 +554,12 @@ fn draw(rng: &mut ChaCha8Rng, seed: u64, attempt: u32, noisy: bool) -> RandomWor
     let goal_node = goals[rng.random_range(0..farthest)];
     let route_cells = distance[goal_node];
     let route_cm = (route_cells * CELL_CM as usize) as f64;
-    let full_speed_steps = route_cm / RobotConfig::default().max_speed_cm_s / TICK_SECONDS;
-    let max_steps = ((STEPS_SLACK * full_speed_steps / 1000.0).ceil() as u64 * 1000)
-        .clamp(MIN_MAX_STEPS, *crate::bounds::MAX_STEPS.end());
+    let full_speed_steps =
+        route_cm / RobotConfig::default().max_speed_cm_s / TickPeriod::DEFAULT.seconds();
+    let max_steps = ((STEPS_SLACK * full_speed_steps / 1000.0).ceil() as u64 * 1000).clamp(
+        MIN_MAX_STEPS,
+        *crate::bounds::max_steps(TickPeriod::DEFAULT).end(),
+    );
 
     // The map's error and the noise.
     let (map_rotation_deg, noise) = if noisy {

@@ -18,8 +18,8 @@
 //! # goal = "3"                        # plan the shortest path from the landmark nearest the start
 //! map_rotation_deg = 0                # the robot's map is turned by this against the world
 //!                                     #   [-45 to 45]
-//! max_steps = 15000                   # steps of 50 ms before a run gives up (default 15000)
-//!                                     #   [1-72000, an hour]
+//! max_steps = 15000                   # steps before a run gives up (default 750 s of them:
+//!                                     #   15000 of 50 ms) [1 to an hour of them]
 //! drawing = '''
 //! 1>-o--2
 //!       |
@@ -38,6 +38,10 @@
 //! at = "2"                            # or at a landmark's position
 //! offset_cm = [30, -30]               # (not on the landmark itself)
 //!
+//! [timing]
+//! tick_ms = 50                        # one tick, ms: the plant's step and every loop's period
+//!                                     #   (default 50, the paper's) [1-50]; what counts ticks
+//!                                     #   (max_steps, a module's _ticks) counts ticks of it
 //! [start]
 //! heading_deg = 90                    # compass; default: the arrow, else the first arc's bearing
 //!                                     #   [-360 to 360]
@@ -159,8 +163,11 @@ pub struct Scenario {
     pub noise: NoiseConfig,
     /// The modules' and the composer's parameters (`[modules.*]`, `[composer]`), checked.
     pub params: Parameters,
-    /// Steps (of 50 ms) before a run gives up.
+    /// Steps (ticks) before a run gives up.
     pub max_steps: u64,
+    /// How long a tick lasts (`[timing] tick_ms`, 50 ms by default): the plant's step, the
+    /// real-time loops' period, the stamps of frames and records.
+    pub tick_period: frames::TickPeriod,
     /// The modules of a run and each mission state's active set (`[mission]`; the paper's sets
     /// by default), checked.
     pub module_sets: ModuleSets,
@@ -177,6 +184,7 @@ impl Scenario {
             self.start,
             seed,
         )
+        .map(|plant| plant.with_tick_period(self.tick_period))
     }
 }
 
@@ -292,10 +300,11 @@ fn read(path: &Path) -> Result<String, ScenarioError> {
 
 #[cfg(test)]
 mod tests {
-    use super::check::DEFAULT_MAX_STEPS;
+    use super::check::default_max_steps;
     use super::text::MEAN_NAMES;
     use super::*;
     use crate::drawing::ObstaclePlace;
+    use frames::TickPeriod;
     use std::f64::consts::PI;
 
     fn id(c: char) -> LandmarkId {
@@ -381,7 +390,9 @@ drawing = '''
         // At 20 cm/s the route takes well over 1,000 steps of 50 ms.
         assert!(length / 20.0 / 0.05 > 1500.0);
         assert_eq!(scenario.start.heading_rad, PI / 2.0);
-        assert_eq!(scenario.max_steps, DEFAULT_MAX_STEPS);
+        assert_eq!(scenario.max_steps, default_max_steps(TickPeriod::DEFAULT));
+        assert_eq!(scenario.max_steps, 15_000);
+        assert_eq!(scenario.tick_period, TickPeriod::DEFAULT);
     }
 
     #[test]
@@ -427,6 +438,19 @@ drawing = '''
         assert_eq!(scenario.max_steps, 100);
         assert!((scenario.start.heading_rad - PI / 4.0).abs() < 1e-12);
         assert!((scenario.map_rotation_rad + 5f64.to_radians()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_tick_period_is_read_and_the_default_step_limit_is_the_same_robot_time() {
+        let scenario = parse(&format!("{SMALL_BODY}[timing]\ntick_ms = 10\n")).unwrap();
+        assert_eq!(scenario.tick_period, TickPeriod::from_ms(10).unwrap());
+        assert_eq!(scenario.max_steps, 75_000);
+        let plant = scenario.plant(1).unwrap();
+        assert_eq!(plant.tick_period(), scenario.tick_period);
+        // An hour of 1 ms steps is accepted; an hour of 50 ms steps is the default's limit.
+        let fast = format!("{SMALL_BODY}max_steps = 3600000\n[timing]\ntick_ms = 1\n");
+        assert_eq!(parse(&fast).unwrap().max_steps, 3_600_000);
+        assert!(parse(&format!("{SMALL_BODY}max_steps = 3600000\n")).is_err());
     }
 
     #[test]
@@ -583,8 +607,8 @@ drawing = '''
                 "test.toml: line 1, column 1: unknown field `colour`, expected one of `name`, \
                  `description`, `drawing`, `drawing_file`, `cell_cm`, `corridor_width_cm`, \
                  `obstacle_cm`, `landmark_observable_cm`, `landmark_near_cm`, `obstacles`, \
-                 `start`, `path`, `goal`, `map_rotation_deg`, `max_steps`, `robot`, `noise`, \
-                 `modules`, `composer`, `mission`",
+                 `start`, `path`, `goal`, `map_rotation_deg`, `max_steps`, `timing`, `robot`, \
+                 `noise`, `modules`, `composer`, `mission`",
             ),
             (
                 with("corridor_width_cm = -90"),
@@ -617,6 +641,15 @@ drawing = '''
                 with("max_steps = 0"),
                 "test.toml: line 1, column 13: max_steps is 0: it must be 1 to 72000 (an hour of \
                  50 ms steps)",
+            ),
+            (
+                with("timing = { tick_ms = 0 }"),
+                "test.toml: line 1, column 22: timing.tick_ms is 0: it must be 1 to 50 ms",
+            ),
+            (
+                with("timing = { tick_ms = 2 }\nmax_steps = 1800001"),
+                "test.toml: line 2, column 13: max_steps is 1800001: it must be 1 to 1800000 (an \
+                 hour of 2 ms steps)",
             ),
             (
                 "path = [\"1\", \"7\"]\ndrawing = '''\n1S---2\n'''\n".to_owned(),

@@ -10,7 +10,7 @@
 use super::{ANGLE_EPSILON, Avoid, AvoidConfig};
 use crate::ModuleInput;
 use crate::perception::{EchoMemory, Point, finite_or_zero};
-use frames::{DirectionGrid, MAX_DIRECTIONS, TICK_SECONDS, angle_difference};
+use frames::{DirectionGrid, MAX_DIRECTIONS, angle_difference};
 
 /// Echoes and shadow points: at most one echo and two shadow points per direction.
 pub(super) const MAX_POINTS: usize = 3 * MAX_DIRECTIONS;
@@ -60,8 +60,9 @@ impl Readings {
             };
         }
         let dt_s = memory.last_tick().map_or(0.0, |last| {
-            input.sensors.header.tick.saturating_sub(last) as f64
-        }) * TICK_SECONDS;
+            (input.sensors.tick_period())
+                .ticks_seconds(input.sensors.header.tick.saturating_sub(last))
+        });
         let turned_rad = memory.update(&config.echo_params(), input.sensors, &mut ranges[..n]);
         let mut readings = Self {
             turned_rad,

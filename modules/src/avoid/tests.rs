@@ -9,7 +9,7 @@ use super::potential::eq_16;
 use super::*;
 use crate::perception::Point;
 use crate::{AngularProfile, ConfigError};
-use frames::{ModuleControlFrame, SensorFrame, TICK_SECONDS};
+use frames::{ModuleControlFrame, SensorFrame, TickPeriod};
 use proptest::prelude::*;
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
 
@@ -156,12 +156,12 @@ impl Sim {
     /// Drives one tick at `v` cm/s and `omega` rad/s (on the arc the memory assumes), then
     /// steps Avoid on the new reading.
     fn drive(&mut self, v: f64, omega: f64) -> PotentialFrame {
-        let turn = omega * TICK_SECONDS;
+        let turn = omega * TickPeriod::DEFAULT.seconds();
         let half = turn / 2.0;
         let chord = if half.abs() < 1e-9 {
-            v * TICK_SECONDS
+            v * TickPeriod::DEFAULT.seconds()
         } else {
-            v * TICK_SECONDS * half.sin() / half
+            v * TickPeriod::DEFAULT.seconds() * half.sin() / half
         };
         self.x += chord * (self.heading + half).cos();
         self.y += chord * (self.heading + half).sin();
@@ -1069,7 +1069,7 @@ fn a_turn_rotates_the_remembered_echoes() {
         &mut avoid,
         &moving(8, 1, 0.0, 0.0, |a| if a == 0.0 { 40.0 } else { 80.0 }),
     );
-    let omega = FRAC_PI_4 / (5.0 * TICK_SECONDS);
+    let omega = FRAC_PI_4 / (5.0 * TickPeriod::DEFAULT.seconds());
     let mut frame = None;
     for tick in 2..=6 {
         frame = Some(step(&mut avoid, &moving(8, tick, 0.0, omega, open)));
@@ -1292,13 +1292,13 @@ fn a_pass_carries_its_way_and_line_with_the_motors() {
     // 1 rad/s (0.05 rad: the way seems to turn left by as much).
     step(&mut avoid, &moving(8, 2, 20.0, 1.0, open));
     let passing = avoid.passing.expect("the pass goes on");
-    let turn = 1.0 * TICK_SECONDS;
+    let turn = 1.0 * TickPeriod::DEFAULT.seconds();
     assert!(
         (passing.way_rad - (-PI / 6.0 - turn)).abs() < 1e-9,
         "{}",
         passing.way_rad
     );
-    let moved = 20.0 * TICK_SECONDS;
+    let moved = 20.0 * TickPeriod::DEFAULT.seconds();
     let want = 10.0 - moved * (PI / 6.0).sin();
     assert!(
         (passing.last_plan.shift_cm - want).abs() < 1e-9,
@@ -1732,7 +1732,7 @@ fn a_pass_turns_its_way_with_the_motors_even_without_echo_memory() {
             sim.drive(0.0, -1.0);
         }
         let (_, way, _) = sim.avoid.passing().expect("the pass goes on");
-        let want = 4.0 * TICK_SECONDS;
+        let want = 4.0 * TickPeriod::DEFAULT.seconds();
         assert!(
             (way - want).abs() < 1e-9,
             "memory_ticks {}: way {way}, want {want}",

@@ -61,8 +61,8 @@ impl Run {
     /// The robot turns to `compass_rad` by the next tick, as its motors report: the heading
     /// filter follows a turn the motors report at once.
     fn face(&mut self, compass_rad: f64) {
-        self.sensors.motor_omega_rad_s =
-            angle_difference(self.sensors.compass_rad, compass_rad) / frames::TICK_SECONDS;
+        self.sensors.motor_omega_rad_s = angle_difference(self.sensors.compass_rad, compass_rad)
+            / frames::TickPeriod::DEFAULT.seconds();
         self.sensors.compass_rad = compass_rad;
     }
 

@@ -12,7 +12,7 @@
 
 use super::finite_or_zero;
 use crate::ConfigError;
-use frames::{SensorFrame, TICK_SECONDS, Tick, angle_difference};
+use frames::{SensorFrame, Tick, angle_difference};
 use serde::{Deserialize, Serialize};
 
 /// The noise models the heading filter weighs its two sources by.
@@ -109,7 +109,7 @@ impl HeadingFilter {
         let compass_variance = params.compass_sd_deg.to_radians().powi(2);
         let belief = match self.belief {
             Some(last) if tick > last.tick && compass_variance > 0.0 => {
-                let dt = (tick - last.tick) as f64 * TICK_SECONDS;
+                let dt = sensors.tick_period().ticks_seconds(tick - last.tick);
                 let v = finite_or_zero(sensors.motor_v_cm_s);
                 let omega = finite_or_zero(sensors.motor_omega_rad_s);
                 // Each wheel's speed is scaled by (1 + s), s ~ N(0, σ²): the turn is off by
@@ -207,7 +207,7 @@ mod tests {
         let mut truth = PI - 0.2;
         filter.update(&params, &frame(1, truth, 0.0, 0.0));
         for tick in 2..=20 {
-            truth = frames::wrap_angle(truth + omega * TICK_SECONDS);
+            truth = frames::wrap_angle(truth + omega * frames::TickPeriod::DEFAULT.seconds());
             let heading = filter.update(&params, &frame(tick, truth, 0.0, omega));
             assert!(
                 angle_difference(truth, heading).abs() < 1e-9,
@@ -228,7 +228,9 @@ mod tests {
         );
         assert_eq!(filter.update(&params, &frame(2, 0.5, 0.0, 0.0)), 0.5);
         let heading = filter.update(&params, &frame(4, f64::NAN, 0.0, 0.5));
-        assert!((heading - (0.5 + 0.5 * 2.0 * TICK_SECONDS)).abs() < 1e-12);
+        assert!(
+            (heading - (0.5 + 0.5 * 2.0 * frames::TickPeriod::DEFAULT.seconds())).abs() < 1e-12
+        );
     }
 
     #[test]

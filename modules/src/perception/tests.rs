@@ -109,3 +109,36 @@ fn echoes_of_different_rays_or_depths_stay_apart() {
     // 30 cm ahead, 60 cm ahead, 40 cm on the diagonal: three points.
     assert_eq!(memory.points().len(), 3, "{:?}", memory.points());
 }
+
+#[test]
+fn a_remembered_echo_moves_by_the_speed_over_the_frames_own_tick_period() {
+    // One echo 60 cm ahead; the robot then drives 20 cm/s for one tick, with nothing in reach.
+    let config = AvoidConfig::default().echo_params();
+    let moved_over = |tick_us: u32| {
+        let mut memory = EchoMemory::new();
+        let mut first = sensors(8, |angle| if angle == 0.0 { 60.0 } else { 80.0 });
+        first.tick_us = tick_us;
+        let mut ranges = [0.0; 8];
+        ranges.copy_from_slice(first.ranges());
+        memory.update(&config, &first, &mut ranges);
+        let mut next = sensors(8, |_| 80.0);
+        next.tick_us = tick_us;
+        next.header.tick = 1;
+        next.motor_v_cm_s = 20.0;
+        ranges.copy_from_slice(next.ranges());
+        memory.update(&config, &next, &mut ranges);
+        60.0 - memory.points()[0].x
+    };
+    assert!(
+        (moved_over(50_000) - 1.0).abs() < 1e-9,
+        "{}",
+        moved_over(50_000)
+    );
+    assert!(
+        (moved_over(10_000) - 0.2).abs() < 1e-9,
+        "{}",
+        moved_over(10_000)
+    );
+    // A frame of a writer that knows no period reads as the paper's 50 ms.
+    assert!((moved_over(0) - 1.0).abs() < 1e-9, "{}", moved_over(0));
+}

@@ -5,7 +5,7 @@
 
 use crate::grid::{DirectionGrid, MAX_DIRECTIONS};
 use crate::layout::{CType, HasCType, HasLayout, StructLayout, c_struct};
-use crate::time::Tick;
+use crate::time::{Tick, TickPeriod};
 use iceoryx2_bb_derive_macros::ZeroCopySend;
 use iceoryx2_bb_elementary_traits::zero_copy_send::ZeroCopySend;
 
@@ -277,8 +277,9 @@ c_struct! {
         pub header: FrameHeader,
         /// Number N of PSDs (= grid directions) in use.
         pub direction_count: u32,
-        /// Reserved, zero.
-        pub reserved: u32,
+        /// The run's tick period, µs: how long the step that led to this reading lasted, the
+        /// modules' dead-reckoning step. 0 (a writer that predates it) reads as 50 ms.
+        pub tick_us: u32,
         /// PSD range in cm toward θ_i; the sensor's maximum range when nothing is in reach.
         pub ranges_cm: [f64; MAX_DIRECTIONS],
         /// Electronic compass: heading of the robot's front, clockwise from north, in [-π, π).
@@ -300,13 +301,18 @@ impl SensorFrame {
         Self {
             header: FrameHeader::default(),
             direction_count: grid.len() as u32,
-            reserved: 0,
+            tick_us: TickPeriod::DEFAULT.us(),
             ranges_cm: [max_range_cm; MAX_DIRECTIONS],
             compass_rad: 0.0,
             landmark: LandmarkReading::NOTHING,
             motor_v_cm_s: 0.0,
             motor_omega_rad_s: 0.0,
         }
+    }
+
+    /// The tick period the frame was sampled at ([`Self::tick_us`]).
+    pub fn tick_period(&self) -> TickPeriod {
+        TickPeriod::from_frame_us(self.tick_us)
     }
 
     /// The ranges in use, in grid order.

@@ -35,4 +35,4 @@ pub use grid::{
     DEFAULT_DIRECTIONS, DirectionGrid, GridError, MAX_DIRECTIONS, angle_difference, wrap_angle,
 };
 pub use hash::TrajectoryHash;
-pub use time::{TICK_PERIOD_NS, TICK_SECONDS, Tick};
+pub use time::{Tick, TickPeriod};

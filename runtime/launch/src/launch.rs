@@ -16,7 +16,7 @@ use crate::node::{
 };
 use crate::role::Role;
 use composer::{OnStale, StalenessPolicy};
-use frames::{MAX_MODULES, ModuleId, ModuleMask, PROCESS_NAME_LEN, TICK_PERIOD_NS};
+use frames::{MAX_MODULES, ModuleId, ModuleMask, PROCESS_NAME_LEN};
 use mission::mission::MissionState;
 use serde::Deserialize;
 use std::collections::BTreeSet;
@@ -57,10 +57,16 @@ pub const MAX_AGE_TICKS: u64 = 200;
 /// process is never killed.
 pub const WATCHDOG_MARGIN_TICKS: u64 = 20;
 
+/// The tick of a launch's limits (`max_age_ticks` as the supervisor judges a silent process,
+/// `watchdog_ticks`), ns: 50 ms of wall time, whatever the scenario's `[timing] tick_ms`. A
+/// launch runs any scenario, and a process is watched in wall time: at a 1 ms tick, 20 of them
+/// would be shorter than one stall of this VM.
+pub const LIMIT_TICK_NS: u64 = frames::TickPeriod::DEFAULT.ns();
+
 /// The watchdog's bounds, in ticks of 50 ms: at least two status heartbeats plus a tick, at most
 /// a minute.
 pub const WATCHDOG_TICKS: std::ops::RangeInclusive<u64> =
-    (2 * HEARTBEAT_NS / TICK_PERIOD_NS + 1)..=1_200;
+    (2 * HEARTBEAT_NS / LIMIT_TICK_NS + 1)..=1_200;
 
 /// The mission states in which the robot moves forward, where Avoid must be active. In Arrival
 /// MapNavi turns the robot on the spot (its TF is 0 there: `MapNaviConfig::arrival_tf_scale` is
@@ -211,7 +217,8 @@ pub const BRIDGE_START_TICKS: u64 = 60;
 pub const USER_MODULE_SLOTS: std::ops::RangeInclusive<u8> = 1..=(MAX_MODULES as u8 - 1);
 
 /// The composer's deadline after the sensor frame, ms: at least 1, and short of the 50 ms tick
-/// with room for the composition and the driver's next sensor frame.
+/// with room for the composition and the driver's next sensor frame. A scenario with a shorter
+/// tick cuts it to 9/10 of its tick (the composer logs the deadline it keeps).
 pub const COMPOSE_DEADLINE_MS: std::ops::RangeInclusive<u64> = 1..=45;
 
 fn default_max_age() -> u64 {
@@ -719,7 +726,7 @@ impl Launch {
                 return at(
                     Some("compose_deadline_ms"),
                     format!(
-                        "compose_deadline_ms = {ms} is not {} to {} ms (a tick is 50 ms)",
+                        "compose_deadline_ms = {ms} is not {} to {} ms (a tick is at most 50 ms)",
                         COMPOSE_DEADLINE_MS.start(),
                         COMPOSE_DEADLINE_MS.end()
                     ),

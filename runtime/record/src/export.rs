@@ -6,7 +6,7 @@
 //! scenario's TOML and its drawing).
 //!
 //! Every message's log time is its tick on the run's real time line: the wall clock of tick 0
-//! from the record header plus tick × 50 ms. F* and G* are not in the record: the export
+//! from the record header plus tick × the tick period. F* and G* are not in the record: the export
 //! composes every tick again, as replay does, and takes them from the composer.
 
 use super::entry::ProcessRole;
@@ -15,7 +15,7 @@ use super::replay::Recomposer;
 use super::view::{self, DeadlineMiss, FoxgloveView, MissionEvent, Restart, TickView};
 use super::wire::{RecordEntry, RecordHeader, TickRecord};
 use foxglove::{Context, McapAttachment, McapCompression, McapWriteOptions};
-use frames::{LandmarkId, MissionEventKind, PotentialFrame, TICK_PERIOD_NS};
+use frames::{LandmarkId, MissionEventKind, PotentialFrame};
 use mission::mission::MissionState;
 use std::borrow::Cow;
 use std::collections::BTreeMap;
@@ -171,7 +171,7 @@ impl<W: Write + Seek + Send + 'static> McapExport<W> {
                 data: Cow::Borrowed(text.as_bytes()),
             })?;
         }
-        let mut view = FoxgloveView::new(&context, start);
+        let mut view = FoxgloveView::new(&context, start, header.tick_period());
         view.scene(&header.scene, 0);
         Ok(Self {
             context,
@@ -272,7 +272,7 @@ impl<W: Write + Seek + Send + 'static> McapExport<W> {
                             "not reached"
                         },
                         end.steps,
-                        (end.steps * TICK_PERIOD_NS) as f64 / 1e9,
+                        view.tick_period().ticks_seconds(end.steps),
                         end.collisions
                     ),
                     tick,

@@ -17,8 +17,8 @@ pub const MAGIC: [u8; 8] = *b"PFNAVREC";
 /// pose, the path after each event, and the recorder and bridge processes; version 4 the longest
 /// stall to the pose; version 5 the bridge between hosts as a process (`ProcessRole::Bridge`,
 /// the Foxglove bridge now `ProcessRole::Foxglove`); version 6 the ROS 2 bridge as a process
-/// (`ProcessRole::Ros2`).
-pub const FORMAT_VERSION: u16 = 6;
+/// (`ProcessRole::Ros2`); version 7 the tick period to the header (`tick_ns`).
+pub const FORMAT_VERSION: u16 = 7;
 
 /// The largest entry frame a reader accepts and a writer writes, bytes (1 MiB). The largest
 /// entry is a tick of [`frames::MAX_DIRECTIONS`] (64) directions and [`frames::MAX_MODULES`] (32)

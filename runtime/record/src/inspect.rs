@@ -4,7 +4,7 @@
 use super::format::RecordError;
 use super::reader::{Ending, Reader, Record};
 use super::wire::{MissionEventRecord, RecordEntry, RecordHeader};
-use frames::{MissionEventKind, TICK_SECONDS, Tick};
+use frames::{MissionEventKind, Tick, TickPeriod};
 use mission::mission::MissionState;
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -66,11 +66,13 @@ pub struct Inspection {
     pub mode: &'static str,
     /// N, grid directions.
     pub directions: u32,
+    /// The tick period, ms.
+    pub tick_ms: f64,
     /// Tick entries recorded.
     pub ticks: u64,
     /// The first and last tick recorded.
     pub tick_range: Option<(Tick, Tick)>,
-    /// Robot time covered, s: (last - first + 1) ticks of 50 ms.
+    /// Robot time covered, s: (last - first + 1) ticks of the tick period.
     pub duration_s: f64,
     /// Process restarts.
     pub restarts: u64,
@@ -132,6 +134,7 @@ pub fn inspect_reader<R: BufRead>(mut reader: Reader<R>) -> Result<Inspection, R
 #[derive(Debug)]
 pub struct Inspector {
     inspection: Inspection,
+    period: TickPeriod,
     last_epoch: Option<u64>,
     newest: Option<Tick>,
 }
@@ -140,7 +143,9 @@ impl Inspector {
     /// Starts the summary of a record of `format_version` with `header`.
     pub fn new(format_version: u16, header: &RecordHeader) -> Self {
         let h = header;
+        let period = h.tick_period();
         Self {
+            period,
             inspection: Inspection {
                 format_version,
                 pfnav_version: h.pfnav_version.clone(),
@@ -150,6 +155,7 @@ impl Inspector {
                 seed: h.seed,
                 mode: h.mode.name(),
                 directions: h.directions,
+                tick_ms: period.ns() as f64 / 1e6,
                 ticks: 0,
                 tick_range: None,
                 duration_s: 0.0,
@@ -230,7 +236,7 @@ impl Inspector {
     pub fn finish(self, ending: Ending) -> Inspection {
         let mut inspection = self.inspection;
         if let Some((first, last)) = inspection.tick_range {
-            inspection.duration_s = (last - first + 1) as f64 * TICK_SECONDS;
+            inspection.duration_s = self.period.ticks_seconds(last - first + 1);
         }
         let closed = ending.is_complete();
         let no_gaps = inspection.gap_count == 0;

@@ -15,7 +15,7 @@ use super::format::RecordError;
 use super::reader::Record;
 use super::wire::{CommandRecord, RecordEntry, RecordHeader, TickRecord};
 use composer::{ComposerConfig, StalenessPolicy, TickComposer};
-use frames::{DirectionGrid, MAX_MODULES, MotorCommand, Tick};
+use frames::{DirectionGrid, MAX_MODULES, MotorCommand, Tick, TickPeriod};
 use serde::Serialize;
 
 /// The longest run of dropped ticks replay steps over: a day of 50 ms ticks.
@@ -151,11 +151,19 @@ pub fn recompose(
     Ok(recomposer.counts())
 }
 
+/// The composer of `parts` at `period`, as a composer process starts.
+fn fresh_composer((config, grid, policies): ComposerParts, period: TickPeriod) -> TickComposer {
+    let mut composer = TickComposer::new(config, grid, policies);
+    composer.set_tick_period(period);
+    composer
+}
+
 /// [`recompose`] one entry at a time: [`Self::entry`] for each entry of the record, in order.
 #[derive(Debug)]
 pub struct Recomposer {
     /// What a restarted composer is made of (not the header: it may hold megabytes of text).
     parts: ComposerParts,
+    period: TickPeriod,
     composer: TickComposer,
     counts: Recomposed,
 }
@@ -164,10 +172,11 @@ impl Recomposer {
     /// Starts with the composer `header` describes; refused when it cannot be built.
     pub fn new(header: &RecordHeader) -> Result<Self, RecordError> {
         let parts = composer_for(header)?;
-        let (config, grid, policies) = parts;
+        let period = header.tick_period();
         Ok(Self {
             parts,
-            composer: TickComposer::new(config, grid, policies),
+            period,
+            composer: fresh_composer(parts, period),
             counts: Recomposed::default(),
         })
     }
@@ -202,8 +211,7 @@ impl Recomposer {
                 each(tick, composer, &command);
             }
             RecordEntry::Restart(restart) if restart.process == ProcessRole::Composer => {
-                let (config, grid, policies) = self.parts;
-                *composer = TickComposer::new(config, grid, policies);
+                *composer = fresh_composer(self.parts, self.period);
                 self.counts.composer_restarts += 1;
             }
             _ => {}

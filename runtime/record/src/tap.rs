@@ -34,6 +34,7 @@ pub fn header_for(
         directions: scenario.robot.directions as u32,
         mode,
         max_steps: scenario.max_steps,
+        tick_ns: scenario.tick_period.ns(),
         composer: ComposerRecord::from(&method.composer_config(scenario)),
         policies: composer::DEFAULT_POLICIES
             .iter()

@@ -5,9 +5,11 @@
 use super::*;
 use composer::{ComposerConfig, TickComposer};
 use frames::{
-    ActiveSetFrame, DirectionGrid, MAX_MODULES, ModuleId, ModuleMask, PotentialFrame,
-    TICK_PERIOD_NS,
+    ActiveSetFrame, DirectionGrid, MAX_MODULES, ModuleId, ModuleMask, PotentialFrame, TickPeriod,
 };
+
+/// The paper's period, ns: the built-in scenarios' tick.
+const TICK_PERIOD_NS: u64 = TickPeriod::DEFAULT.ns();
 use mission::engine::{Engine, RunMethod, RunOptions, RunSummary};
 use proptest::prelude::*;
 use std::collections::BTreeMap;
@@ -340,13 +342,13 @@ fn foreign_newer_and_impossible_files_are_refused_with_clear_messages() {
         (
             "a newer version",
             with_version(FORMAT_VERSION + 1),
-            "record format version 7 is newer than this pfnav reads (up to 6): read it with a \
+            "record format version 8 is newer than this pfnav reads (up to 7): read it with a \
              newer pfnav",
         ),
         (
             "older",
             with_version(FORMAT_VERSION - 1),
-            "record format version 5 is older than this pfnav reads (6): record the run again, \
+            "record format version 6 is older than this pfnav reads (7): record the run again, \
              or read it with the pfnav that wrote it",
         ),
         (
@@ -426,7 +428,7 @@ fn data_after_the_end_entry_is_refused() {
 #[test]
 fn the_preamble_is_the_magic_and_the_little_endian_version() {
     let bytes = &small_run().0;
-    assert_eq!(&bytes[..10], b"PFNAVREC\x06\x00");
+    assert_eq!(&bytes[..10], b"PFNAVREC\x07\x00");
 }
 
 #[test]
@@ -1072,4 +1074,58 @@ fn a_writer_writes_each_entry_as_encode_frame_encodes_it_whatever_its_size() {
         assert_eq!(&read, entry);
     }
     assert_eq!(frames.next(), None);
+}
+
+#[test]
+fn a_record_of_a_shorter_tick_carries_its_period_and_replays_bit_for_bit() {
+    let builtin = map::scenario::find_builtin("small").unwrap();
+    let text = format!("{}\n[timing]\ntick_ms = 10\n", builtin.source);
+    let scenario = map::scenario::parse(&text, "small-10ms.toml").unwrap();
+    let options = RunOptions {
+        method: RunMethod::Pf,
+        seed: 1,
+        keep_trajectory: false,
+    };
+    let path = temp_path("small-10ms.pfrec");
+    let mut recording = EngineRecording::create(
+        &path,
+        &scenario,
+        "small-10ms.toml",
+        options.method,
+        options.seed,
+        START_UNIX_NS,
+    )
+    .unwrap();
+    let mut engine = Engine::new(&scenario, options).unwrap();
+    for _ in 0..200 {
+        recording.step(&mut engine).unwrap();
+    }
+    let (summary, _) = engine.finish();
+    recording.finish(&summary).unwrap();
+    let bytes = std::fs::read(&path).unwrap();
+    std::fs::remove_file(&path).unwrap();
+    let record = Record::from_bytes(&bytes).unwrap();
+    let ten_ms = TickPeriod::from_ms(10).unwrap();
+    assert_eq!(record.header.tick_period(), ten_ms);
+    let ticks: Vec<&TickRecord> = (record.entries.iter())
+        .filter_map(|entry| match entry {
+            RecordEntry::Tick(tick) => Some(&**tick),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(ticks.len(), 200);
+    for tick in &ticks {
+        let sensors = tick.sensors.as_ref().unwrap().to_frame();
+        assert_eq!(sensors.tick_period(), ten_ms, "tick {}", tick.tick);
+        assert_eq!(sensors.header.stamp_ns, tick.tick * 10_000_000);
+    }
+    let report = crate::replay(&record).unwrap();
+    assert_eq!((report.ticks, report.mismatches), (200, 0));
+    let inspection = crate::inspect(&record);
+    assert_eq!(inspection.tick_ms, 10.0);
+    assert!(
+        (inspection.duration_s - 2.0).abs() < 1e-9,
+        "{}",
+        inspection.duration_s
+    );
 }

@@ -40,7 +40,7 @@ use foxglove::messages::{
 use foxglove::{Channel, Context};
 use frames::{
     ActiveSetFrame, DirectionGrid, FrameHeader, LandmarkId, MAX_MODULES, ModuleId, ModuleMask,
-    MotorCommand, PoseFrame, PotentialFrame, SensorFrame, TICK_PERIOD_NS, Tick,
+    MotorCommand, PoseFrame, PotentialFrame, SensorFrame, Tick, TickPeriod,
 };
 use std::f64::consts::{FRAC_PI_2, PI};
 use std::sync::Arc;
@@ -324,7 +324,7 @@ impl From<&SensorFrame> for Sensors {
         let SensorFrame {
             header,
             direction_count: _,
-            reserved: _,
+            tick_us: _,
             ranges_cm: _,
             compass_rad,
             landmark,
@@ -410,6 +410,7 @@ pub struct TickView<'a> {
 pub struct FoxgloveView {
     context: Arc<Context>,
     start_unix_ns: u64,
+    period: TickPeriod,
     scene: Channel<SceneUpdate>,
     tf: Channel<FrameTransform>,
     pose: Channel<PoseInFrame>,
@@ -431,12 +432,14 @@ pub struct FoxgloveView {
 
 impl FoxgloveView {
     /// Creates every fixed channel on `context` (module channels come with the first frame of
-    /// each module); tick 0 of the run is at `start_unix_ns` (Unix ns).
-    pub fn new(context: &Arc<Context>, start_unix_ns: u64) -> Self {
+    /// each module); tick 0 of the run is at `start_unix_ns` (Unix ns), tick k `period` × k
+    /// later.
+    pub fn new(context: &Arc<Context>, start_unix_ns: u64, period: TickPeriod) -> Self {
         let build = |topic: &str| context.channel_builder(topic);
         Self {
             context: Arc::clone(context),
             start_unix_ns,
+            period,
             scene: build(topics::SCENE).build(),
             tf: build(topics::TF).build(),
             pose: build(topics::POSE).build(),
@@ -457,10 +460,15 @@ impl FoxgloveView {
         }
     }
 
+    /// The run's tick period.
+    pub fn tick_period(&self) -> TickPeriod {
+        self.period
+    }
+
     /// The Unix time of `tick`, ns.
     pub fn time_ns(&self, tick: Tick) -> u64 {
         self.start_unix_ns
-            .saturating_add(tick.saturating_mul(TICK_PERIOD_NS))
+            .saturating_add(self.period.stamp_ns(tick))
     }
 
     /// Logs the static scene (walls, obstacles, landmarks, path, the robot's body) at `tick`.

@@ -6,7 +6,7 @@ use super::entry::{Entry, EventEntry, ProcessRole, TickEntry};
 use composer::{AngleMean, ComposerConfig, Defuzz, Method, OnStale, StalenessPolicy};
 use frames::{
     ActiveSetFrame, FrameHeader, LandmarkId, LandmarkReading, MAX_DIRECTIONS, MAX_MODULES,
-    ModuleId, ModuleMask, MotorCommand, PoseFrame, PotentialFrame, SensorFrame, Tick,
+    ModuleId, ModuleMask, MotorCommand, PoseFrame, PotentialFrame, SensorFrame, Tick, TickPeriod,
 };
 use serde::{Deserialize, Serialize};
 
@@ -192,12 +192,14 @@ pub struct RecordHeader {
     pub mode: RecordMode,
     /// The scenario's step limit.
     pub max_steps: u64,
+    /// The run's tick period, ns (the scenario's `[timing] tick_ms`).
+    pub tick_ns: u64,
     /// The composer's configuration.
     pub composer: ComposerRecord,
     /// The staleness policy of every module slot, slot 0 first ([`MAX_MODULES`] of them).
     pub policies: Vec<PolicyRecord>,
     /// The wall clock (Unix time, ns) of tick 0: a record's messages are placed on the run's
-    /// real time line by it (tick k at `start_unix_ns + k × 50 ms`). Given by the recording
+    /// real time line by it (tick k at `start_unix_ns + k × tick_ns`). Given by the recording
     /// process; 0 when unknown.
     pub start_unix_ns: u64,
     /// The world as the run's simulator had it: walls, obstacles, landmarks, start and path.
@@ -267,6 +269,12 @@ pub struct SceneRecord {
 }
 
 impl RecordHeader {
+    /// The run's tick period; a `tick_ns` out of range (a header written by hand) reads as the
+    /// paper's 50 ms.
+    pub fn tick_period(&self) -> TickPeriod {
+        TickPeriod::from_ns(self.tick_ns).unwrap_or_default()
+    }
+
     /// A header with made-up but valid values, for examples and tests.
     pub fn example() -> Self {
         Self {
@@ -278,6 +286,7 @@ impl RecordHeader {
             directions: 8,
             mode: RecordMode::InProcess,
             max_steps: 6000,
+            tick_ns: frames::TickPeriod::DEFAULT.ns(),
             composer: ComposerRecord::from(&ComposerConfig::DEFAULT),
             policies: composer::DEFAULT_POLICIES
                 .iter()
@@ -683,6 +692,8 @@ impl CommandRecord {
 pub struct SensorRecord {
     /// Tick, sequence, stamp, generation.
     pub header: HeaderRecord,
+    /// The tick period the frame was sampled at, µs (0: unknown, read as 50 ms).
+    pub tick_us: u32,
     /// PSD ranges toward θ_i, cm.
     pub ranges_cm: Vec<f64>,
     /// Compass heading, clockwise from north, rad.
@@ -714,7 +725,7 @@ impl SensorRecord {
         let SensorFrame {
             header,
             direction_count: _,
-            reserved: _,
+            tick_us,
             ranges_cm: _,
             compass_rad,
             landmark:
@@ -729,6 +740,7 @@ impl SensorRecord {
         } = *s;
         Self {
             header: HeaderRecord::from(&header),
+            tick_us,
             ranges_cm: ranges,
             compass_rad,
             landmark: id.0,
@@ -750,7 +762,7 @@ impl SensorRecord {
         SensorFrame {
             header: self.header.to_header(),
             direction_count: self.ranges_cm.len().min(MAX_DIRECTIONS) as u32,
-            reserved: 0,
+            tick_us: self.tick_us,
             ranges_cm,
             compass_rad: self.compass_rad,
             landmark: LandmarkReading {

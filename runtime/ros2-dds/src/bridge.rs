@@ -199,7 +199,7 @@ impl Bridge {
         let scan = LaserScan::of_sensors(
             sensors,
             stamp,
-            frames::TICK_SECONDS as f32,
+            sensors.tick_period().seconds() as f32,
             self.max_range_cm,
         );
         let ok = self.scan.publish(scan).is_ok();

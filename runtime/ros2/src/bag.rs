@@ -12,7 +12,7 @@
 //! 0 plus tick × 50 ms, as the MCAP export has it.
 
 use crate::msg::{LaserScan, Odometry, RosMessage, StringMsg, TfMessage, Time, Twist, to_cdr};
-use frames::{LandmarkId, MissionEventKind, TICK_PERIOD_NS, TICK_SECONDS, Tick};
+use frames::{LandmarkId, MissionEventKind, Tick};
 use mission::mission::MissionState;
 use record::{MissionEventRecord, RecordEntry, RecordHeader, TickRecord};
 use serde::Serialize;
@@ -75,7 +75,7 @@ pub fn mcap_file_name(bag: &str) -> String {
 pub fn time_ns(header: &RecordHeader, tick: Tick) -> u64 {
     header
         .start_unix_ns
-        .saturating_add(tick.saturating_mul(TICK_PERIOD_NS))
+        .saturating_add(header.tick_period().stamp_ns(tick))
 }
 
 /// A topic of a bag and how many messages it has.
@@ -336,7 +336,7 @@ impl<W: Write + Seek> BagExport<W> {
             let scan = LaserScan::of_sensors(
                 &sensors.to_frame(),
                 stamp,
-                TICK_SECONDS as f32,
+                self.header.tick_period().seconds() as f32,
                 self.header.scene.max_range_cm,
             );
             self.write(1, time, &to_cdr(&scan))?;

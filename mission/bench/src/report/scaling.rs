@@ -115,7 +115,7 @@ pub(super) fn scaling_section(run: &ScalingRun) -> Option<ScalingSection> {
         .map(|p| p.e2e_p99_us < TARGET_P99_US);
     Some(ScalingSection {
         frames: run.frames,
-        period_ms: frames::TICK_PERIOD_NS as f64 / 1e6,
+        period_ms: frames::TickPeriod::DEFAULT.ns() as f64 / 1e6,
         compose: format!(
             "{}_{DEFAULT_COMPOSE_DEADLINE_MS}ms",
             COMPOSE.replace('-', "_")

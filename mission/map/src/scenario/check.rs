@@ -10,8 +10,7 @@ use super::text::{
 };
 use super::{Scenario, ScenarioError, read_drawing};
 use crate::bounds::{
-    self, Bound, MAP_ROTATION_DEG, MAX_OBSTACLES, MAX_STEPS, OBSTACLE_CM, OFFSET_CM,
-    START_HEADING_DEG,
+    self, Bound, MAP_ROTATION_DEG, MAX_OBSTACLES, OBSTACLE_CM, OFFSET_CM, START_HEADING_DEG,
 };
 use crate::drawing::{
     CharName, DrawingOptions, MapLayout, NoCell, Obstacle, ObstaclePlace, parse_drawing, quoted,
@@ -21,15 +20,20 @@ use crate::obstacle::{self, ObstacleError, ObstacleErrorKind};
 use crate::params::{BUILT_IN_MODULES, MissionFile, ModulesFile, Parameters};
 use composer::ComposerParams;
 use driver_sim::{NoiseConfig, Pose, RobotConfig};
-use frames::{LandmarkId, MAX_PATH, wrap_angle};
+use frames::{LandmarkId, MAX_PATH, TickPeriod, wrap_angle};
 use nalgebra::Vector2;
 use serde::Deserialize;
 use std::path::Path;
 
-/// Steps (of 50 ms) a run gets when the scenario does not say: 12.5 minutes of robot time,
-/// generous on purpose. A baseline that arrives late is a result to compare (the paper's worst
-/// SA trial took 2.4 times PF's mean); one cut off at the limit only says it was slow.
-pub(super) const DEFAULT_MAX_STEPS: u64 = 15_000;
+/// Robot time a run gets when the scenario does not say, s: 12.5 minutes (15,000 steps of 50
+/// ms), generous on purpose. A baseline that arrives late is a result to compare (the paper's
+/// worst SA trial took 2.4 times PF's mean); one cut off at the limit only says it was slow.
+const DEFAULT_RUN_S: u64 = 750;
+
+/// Steps a run gets at `tick` periods when the scenario does not say ([`DEFAULT_RUN_S`]).
+pub(super) fn default_max_steps(tick: TickPeriod) -> u64 {
+    DEFAULT_RUN_S * 1_000_000_000 / tick.ns()
+}
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -54,6 +58,8 @@ struct ScenarioFile {
     map_rotation_deg: f64,
     max_steps: Option<u64>,
     #[serde(default)]
+    timing: TimingFile,
+    #[serde(default)]
     robot: RobotConfig,
     #[serde(default)]
     noise: NoiseConfig,
@@ -63,6 +69,13 @@ struct ScenarioFile {
     composer: ComposerParams,
     #[serde(default)]
     mission: MissionFile,
+}
+
+/// `[timing]`: the run's clock.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TimingFile {
+    tick_ms: Option<u64>,
 }
 
 #[derive(Debug, Default, Deserialize)]
@@ -369,14 +382,31 @@ pub(super) fn from_toml_str(
         .heading_deg
         .map(|degrees| bounded("start.heading_deg", START_HEADING_DEG, degrees))
         .transpose()?;
-    let max_steps = file.max_steps.unwrap_or(DEFAULT_MAX_STEPS);
-    if !MAX_STEPS.contains(&max_steps) {
+    let tick_ms = file
+        .timing
+        .tick_ms
+        .unwrap_or(TickPeriod::DEFAULT.ns() / 1_000_000);
+    let Some(tick_period) = TickPeriod::from_ms(tick_ms) else {
+        return Err(invalid(
+            "timing.tick_ms",
+            format!(
+                "timing.tick_ms is {tick_ms}: it must be {} to {} ms",
+                bounds::TICK_MS.start(),
+                bounds::TICK_MS.end()
+            ),
+        ));
+    };
+    let max_steps = file
+        .max_steps
+        .unwrap_or_else(|| default_max_steps(tick_period));
+    let steps = bounds::max_steps(tick_period);
+    if !steps.contains(&max_steps) {
         return Err(invalid(
             "max_steps",
             format!(
-                "max_steps is {max_steps}: it must be {} to {} (an hour of 50 ms steps)",
-                MAX_STEPS.start(),
-                MAX_STEPS.end()
+                "max_steps is {max_steps}: it must be {} to {} (an hour of {tick_period} steps)",
+                steps.start(),
+                steps.end()
             ),
         ));
     }
@@ -602,6 +632,7 @@ pub(super) fn from_toml_str(
         noise: file.noise,
         params,
         max_steps,
+        tick_period,
         module_sets,
         layout,
     };

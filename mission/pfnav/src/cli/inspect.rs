@@ -41,6 +41,7 @@ pub fn run(args: InspectArgs) -> anyhow::Result<ExitCode> {
     println!("method              {}", s.method);
     println!("seed                {}", s.seed);
     println!("directions          {}", s.directions);
+    println!("tick                {} ms", s.tick_ms);
     match s.tick_range {
         Some((first, last)) => println!(
             "ticks               {} (ticks {first}..={last}, {:.2} s of robot time)",

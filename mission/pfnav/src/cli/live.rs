@@ -65,9 +65,20 @@ impl LiveView {
         let scene = record::scene_of(scenario);
         let config = method.composer_config(scenario);
         let grid = DirectionGrid::new(scenario.robot.directions).context("robot.directions")?;
+        let period = scenario.tick_period;
         let thread = std::thread::Builder::new()
             .name("pfnav-foxglove".to_owned())
-            .spawn(move || bridge(&context, start_unix_ns, &scene, config, grid, &receiver))
+            .spawn(move || {
+                bridge(
+                    &context,
+                    start_unix_ns,
+                    period,
+                    &scene,
+                    config,
+                    grid,
+                    &receiver,
+                )
+            })
             .context("starting the Foxglove bridge thread")?;
         Ok(Self {
             sender: Some(sender),
@@ -81,7 +92,7 @@ impl LiveView {
     /// Runs one tick of `engine` at the robot's pace, and hands it to the viewer.
     pub fn step(&mut self, engine: &mut Engine, step: &mut dyn FnMut(&mut Engine) -> bool) -> bool {
         let tick = engine.tick();
-        at_the_robots_pace(self.started, tick);
+        at_the_robots_pace(self.started, engine.plant().tick_period(), tick);
         let pose = engine.plant().pose_frame(tick);
         let active = *engine.mission().active_set();
         let from_state = engine.mission().state().code();
@@ -134,9 +145,9 @@ impl LiveView {
 }
 
 /// Sleeps until `tick` is due, `started` being tick 0's time: an in-process run that others
-/// watch live goes at the robot's pace (50 ms a tick), not as fast as it can.
-pub(super) fn at_the_robots_pace(started: Instant, tick: Tick) {
-    let due = started + Duration::from_nanos(frames::TICK_PERIOD_NS) * tick as u32;
+/// watch live goes at the robot's pace (a tick per `period`), not as fast as it can.
+pub(super) fn at_the_robots_pace(started: Instant, period: frames::TickPeriod, tick: Tick) {
+    let due = started + Duration::from_nanos(period.stamp_ns(tick));
     if let Some(wait) = due.checked_duration_since(Instant::now()) {
         std::thread::sleep(wait);
     }
@@ -152,12 +163,13 @@ impl Drop for LiveView {
 fn bridge(
     context: &std::sync::Arc<foxglove::Context>,
     start_unix_ns: u64,
+    period: frames::TickPeriod,
     scene: &record::SceneRecord,
     config: composer::ComposerConfig,
     grid: DirectionGrid,
     receiver: &Receiver<Snapshot>,
 ) {
-    let mut view = FoxgloveView::new(context, start_unix_ns);
+    let mut view = FoxgloveView::new(context, start_unix_ns, period);
     view.scene(scene, 0);
     let mut scene_sent = Instant::now();
     let mut path = scene.path.clone();

@@ -59,8 +59,13 @@ pub struct LiveRos2 {
 
 impl LiveRos2 {
     /// Joins ROS 2 domain `domain` as the node `/pfnav/bridge` on a thread of its own; the
-    /// sensors reach `max_range_cm`; tick 0 is at `start_unix_ns`.
-    pub fn start(domain: u16, max_range_cm: f64, start_unix_ns: u64) -> anyhow::Result<Self> {
+    /// sensors reach `max_range_cm`; tick 0 is at `start_unix_ns`, tick k `period` × k later.
+    pub fn start(
+        domain: u16,
+        max_range_cm: f64,
+        start_unix_ns: u64,
+        period: frames::TickPeriod,
+    ) -> anyhow::Result<Self> {
         let (sender, receiver) = sync_channel(QUEUE);
         let (opened, is_open) = sync_channel(1);
         let thread = std::thread::Builder::new()
@@ -76,7 +81,7 @@ impl LiveRos2 {
                         return Counts::default();
                     }
                 };
-                publish(dds, start_unix_ns, &receiver)
+                publish(dds, start_unix_ns, period, &receiver)
             })
             .context("starting the ROS 2 thread")?;
         match is_open.recv() {
@@ -100,7 +105,7 @@ impl LiveRos2 {
     /// Runs one tick of `engine` at the robot's pace, and hands it to the DDS thread.
     pub fn step(&mut self, engine: &mut Engine, step: &mut dyn FnMut(&mut Engine) -> bool) -> bool {
         let tick = engine.tick();
-        super::live::at_the_robots_pace(self.started, tick);
+        super::live::at_the_robots_pace(self.started, engine.plant().tick_period(), tick);
         let pose = engine.plant().pose_frame(tick);
         let from_state = engine.mission().state().code();
         if !step(engine) {
@@ -192,8 +197,13 @@ fn set_path(n: &mut RunNoticeFrame, path: &[LandmarkId]) {
 }
 
 /// The DDS thread: publishes every snapshot until the engine's side hangs up, then lingers.
-fn publish(mut dds: Bridge, start_unix_ns: u64, receiver: &Receiver<Snapshot>) -> Counts {
-    let stamp = |tick: Tick| Time::from_ns(start_unix_ns + tick * frames::TICK_PERIOD_NS);
+fn publish(
+    mut dds: Bridge,
+    start_unix_ns: u64,
+    period: frames::TickPeriod,
+    receiver: &Receiver<Snapshot>,
+) -> Counts {
+    let stamp = |tick: Tick| Time::from_ns(start_unix_ns + period.stamp_ns(tick));
     while let Ok(s) = receiver.recv() {
         let at = stamp(s.tick);
         match s.notice {

@@ -160,6 +160,7 @@ pub fn run(args: RunArgs, registry: &Registry) -> anyhow::Result<ExitCode> {
             domain,
             scenario.robot.psd_max_range_cm,
             start_unix_ns,
+            scenario.tick_period,
         )?),
         None => None,
     };
@@ -665,7 +666,7 @@ pub fn print_summary(summary: &RunSummary, json: bool, mode: &str) -> anyhow::Re
     println!(
         "steps               {} ({:.1} s of robot time)",
         s.steps,
-        s.steps as f64 * frames::TICK_SECONDS
+        s.steps as f64 * s.tick_ms / 1e3
     );
     println!("collisions          {}", s.collisions);
     println!("path length         {:.2} m", s.path_length_cm / 100.0);
@@ -674,7 +675,7 @@ pub fn print_summary(summary: &RunSummary, json: bool, mode: &str) -> anyhow::Re
     println!(
         "longest stall       {} steps ({:.1} s without moving 1 cm or turning 1°)",
         s.longest_stall_ticks,
-        s.longest_stall_ticks as f64 * frames::TICK_SECONDS
+        s.longest_stall_ticks as f64 * s.tick_ms / 1e3
     );
     println!("landmarks visited   {}", s.landmarks_visited.join(" → "));
     println!("re-plans            {}", s.replans);

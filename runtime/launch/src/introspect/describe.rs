@@ -51,7 +51,7 @@ impl Describe for SensorFrame {
         let Self {
             header,
             direction_count: _,
-            reserved: _,
+            tick_us,
             ranges_cm: _,
             compass_rad,
             landmark,
@@ -66,6 +66,7 @@ impl Describe for SensorFrame {
         } = landmark;
         json!({
             "header": header_json(header),
+            "tick_us": tick_us,
             "ranges_cm": self.ranges(),
             "compass_rad": compass_rad,
             "landmark": landmark_name(*id),

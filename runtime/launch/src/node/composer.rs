@@ -19,7 +19,7 @@ use anyhow::Context;
 use composer::{DEFAULT_POLICIES, OnStale, StalenessPolicy, TickComposer};
 use frames::{
     ActiveSetFrame, ComposedFrame, DirectionGrid, MAX_MODULES, ModuleId, ModuleMask, MotorCommand,
-    NodeState, PotentialFrame, TICK_PERIOD_NS, Tick,
+    NodeState, PotentialFrame, Tick, TickPeriod,
 };
 use ipc::{AnswerListener, IpcNode, Publisher, Subscriber, Topic, WaitOutcome, Waiter, topics};
 use map::scenario::Scenario;
@@ -56,16 +56,22 @@ struct ComposeTiming {
 }
 
 impl ComposeTiming {
-    fn of(args: &NodeArgs) -> Self {
+    /// The timing `args` ask for at `period`: the deadline is cut to 9/10 of a tick shorter
+    /// than `--compose-deadline-ms`, so that a command composed at it, even [`late_ns`] late, is
+    /// out before the next sensor frame.
+    fn of(args: &NodeArgs, period: TickPeriod) -> Self {
         Self {
             on_answers: args.compose == Compose::OnAnswers,
-            deadline_ns: args.compose_deadline_ms * 1_000_000,
+            deadline_ns: (args.compose_deadline_ms * 1_000_000).min(period.ns() / 10 * 9),
         }
     }
 }
 
-/// Real time: a wake-up later than this after its grid point is a deadline miss.
-pub const LATE_NS: u64 = 5_000_000;
+/// Real time: a wake-up later than this after its grid point is a deadline miss: a tenth of
+/// the tick (5 ms of the paper's 50).
+pub const fn late_ns(period: TickPeriod) -> u64 {
+    period.ns() / 10
+}
 
 /// A module of the launch as the composer sees it: `SLOT:MAX_AGE_TICKS:drop|stop`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -211,6 +217,7 @@ pub(super) fn run(
     }
     let mut composer = TickComposer::new(args.method.composer_config(scenario), grid, policies);
     composer.set_present(present);
+    composer.set_tick_period(scenario.tick_period);
     let mut potentials = Vec::new();
     let mut topics = vec![Topic::ActiveSet];
     for module in present.iter() {
@@ -259,13 +266,21 @@ pub(super) fn run(
         ),
         Mode::Realtime => {
             let start_ns = super::start_ns(args, &go);
-            tracing::info!(start_ns, "composing on the real-time grid");
+            let timing = ComposeTiming::of(args, scenario.tick_period);
+            tracing::info!(
+                start_ns,
+                tick = %scenario.tick_period,
+                deadline_us = timing.deadline_ns / 1_000,
+                "composing on the real-time grid"
+            );
             // Nothing is logged from inside the real-time loop, not even by iceoryx2 on a
             // failure there (counted as a fault instead): its thread has no subscriber while it
             // runs, so an event there costs a thread-local look-up and writes nothing.
             let result = tracing::dispatcher::with_default(&tracing::Dispatch::none(), || {
                 realtime(
                     args,
+                    timing,
+                    scenario.tick_period,
                     start_ns,
                     node,
                     &mut composer,
@@ -390,7 +405,7 @@ fn lockstep(
         }
         let mut command = composer.compose(tick, None);
         command.header.generation = args.generation;
-        command.header.stamp_ns = tick * TICK_PERIOD_NS;
+        command.header.stamp_ns = composer.tick_period().stamp_ns(tick);
         // What was composed goes out before the command: a composer killed between the two
         // leaves a tick recorded but not driven, which its successor composes again, never a
         // tick driven but not recorded.
@@ -508,6 +523,8 @@ fn resume_tick(
 #[allow(clippy::too_many_arguments)]
 fn realtime(
     args: &NodeArgs,
+    timing: ComposeTiming,
+    period: TickPeriod,
     start_ns: u64,
     node: &IpcNode,
     composer: &mut TickComposer,
@@ -517,16 +534,15 @@ fn realtime(
     status: &mut Status,
     observed: &mut Observed,
 ) -> anyhow::Result<()> {
-    let timing = ComposeTiming::of(args);
     // Tick k's deadline is a grid point: sensor frame k's time plus the deadline. A restarted
     // composer joins the grid under way: its first deadline is the next grid point, so its
     // lateness counts from its own start, not from the run's tick 0.
     let grid_ns = start_ns + timing.deadline_ns;
-    let mut next = ipc::first_index_from(grid_ns, TICK_PERIOD_NS, ipc::monotonic_ns());
+    let mut next = ipc::first_index_from(grid_ns, period.ns(), ipc::monotonic_ns());
     let mut publish_errors = 0u64;
     let mut first = true;
     loop {
-        let deadline_ns = grid_ns + next * TICK_PERIOD_NS;
+        let deadline_ns = grid_ns + period.stamp_ns(next);
         if !gather(
             timing,
             deadline_ns,
@@ -542,7 +558,7 @@ fn realtime(
         }
         first = false;
         // Lateness past the deadline (0 when composed on the answers, before it).
-        let wake = ipc::grid_step(grid_ns, TICK_PERIOD_NS, next, ipc::monotonic_ns());
+        let wake = ipc::grid_step(grid_ns, period.ns(), next, ipc::monotonic_ns());
         let tick = wake.index;
         if wake.skipped > 0 {
             // The machine stalled past later deadlines: their frames are in, compose the newest.
@@ -566,7 +582,7 @@ fn realtime(
         counters.max_lateness_ns = counters.max_lateness_ns.max(wake.lateness_ns);
         counters.faults = publish_errors;
         counters.fail_safe_ticks = composer.counters().fail_safe_ticks;
-        if wake.lateness_ns > LATE_NS {
+        if wake.lateness_ns > late_ns(period) {
             counters.deadline_misses += 1;
         }
         status.tick(tick);

@@ -6,12 +6,13 @@
 //! The ground-truth metrics (trajectory hash, wrong-corridor entries) are computed here, from the
 //! true pose, exactly as the in-process engine computes them, and travel in the `PoseFrame`.
 
+use super::composer::late_ns;
 use super::{Mode, NodeArgs, POLL, Status};
 use anyhow::Context;
 use driver_sim::Plant;
 use frames::{
     ActiveSetFrame, LandmarkId, ModuleControlFrame, MotorCommand, NodeState, PoseFrame,
-    RecordProgressFrame, SensorFrame, TICK_PERIOD_NS, TICK_SECONDS, Tick,
+    RecordProgressFrame, SensorFrame, Tick,
 };
 use ipc::{IpcNode, PeriodicTimer, Publisher, Subscriber, Topic, WaitOutcome, Waiter, topics};
 use map::scenario::Scenario;
@@ -21,9 +22,6 @@ use std::time::Instant;
 
 /// Real time: with no command newer than this many ticks, the robot stops (deadman).
 pub const DEADMAN_TICKS: u64 = 3;
-
-/// Real time: a wake-up later than this after its grid point is a deadline miss.
-pub const LATE_NS: u64 = 5_000_000;
 
 /// Forward motion with an Avoid frame older than this (ticks) is an unsafe command.
 pub const AVOID_MAX_AGE_TICKS: u64 = 2;
@@ -173,7 +171,7 @@ impl Driver {
             if !self.wait_for_recorder(tick, status)? {
                 return Ok(());
             }
-            self.observe(tick, tick * TICK_PERIOD_NS)?;
+            self.observe(tick, self.plant.tick_period().stamp_ns(tick))?;
             if tick >= max_steps {
                 while !matches!(self.waiter.wait(POLL)?, WaitOutcome::TerminationRequested) {
                     status.heartbeat();
@@ -203,7 +201,7 @@ impl Driver {
                     fault_counted = true;
                 }
             }
-            self.apply(&command, TICK_SECONDS);
+            self.apply(&command, self.plant.tick_period().seconds());
             status.tick(tick);
         }
         Ok(())
@@ -242,7 +240,8 @@ impl Driver {
         node: &IpcNode,
         status: &mut Status,
     ) -> anyhow::Result<()> {
-        let mut timer = PeriodicTimer::starting_at(start_ns, TICK_PERIOD_NS);
+        let period = self.plant.tick_period();
+        let mut timer = PeriodicTimer::starting_at(start_ns, period.ns());
         let mut command = MotorCommand::default();
         let mut have_command = false;
         loop {
@@ -259,14 +258,14 @@ impl Driver {
                 } else {
                     MotorCommand::default()
                 };
-                let dt = (wake.skipped + 1) as f64 * TICK_SECONDS;
+                let dt = period.ticks_seconds(wake.skipped + 1);
                 self.apply(&applied, dt);
             }
             self.observe(tick, ipc::monotonic_ns())?;
             let counters = status.counters();
             counters.skipped_periods += wake.skipped;
             counters.max_lateness_ns = counters.max_lateness_ns.max(wake.lateness_ns);
-            if wake.lateness_ns > LATE_NS {
+            if wake.lateness_ns > late_ns(period) {
                 counters.deadline_misses += 1;
             }
             status.tick(tick);

@@ -17,11 +17,12 @@
 //! heading too, when the compass is the IMU's).
 
 use super::{DEADMAN_TICKS, Mode, NodeArgs, Status};
-use crate::node::driver::{AVOID_MAX_AGE_TICKS, LATE_NS};
+use crate::node::composer::late_ns;
+use crate::node::driver::AVOID_MAX_AGE_TICKS;
 use anyhow::{Context, bail};
 use frames::{
     ActiveSetFrame, DirectionGrid, FrameHeader, LandmarkReading, ModuleId, MotorCommand, NodeState,
-    PoseFrame, PotentialFrame, SensorFrame, TICK_PERIOD_NS, Tick,
+    PoseFrame, PotentialFrame, SensorFrame, Tick,
 };
 use ipc::{IpcNode, PeriodicTimer, Topic, topics};
 use map::scenario::Scenario;
@@ -97,8 +98,10 @@ pub(super) fn run(
         status,
         &[&active, &sensors_out, &pose_out, &commands, &avoid],
     );
-    let mut timer = PeriodicTimer::starting_at(super::start_ns(args, &go), TICK_PERIOD_NS);
+    let period = scenario.tick_period;
+    let mut timer = PeriodicTimer::starting_at(super::start_ns(args, &go), period.ns());
     let mut sensors = SensorFrame::empty(grid, robot.psd_max_range_cm);
+    sensors.tick_us = period.us();
     let mut resampled = [0.0; frames::MAX_DIRECTIONS];
     let mut pose = PoseFrame::default();
     let mut command = MotorCommand::default();
@@ -211,7 +214,7 @@ pub(super) fn run(
         counters.faults = bad_rays + bad_landmarks + link.undecoded();
         counters.skipped_periods += wake.skipped;
         counters.max_lateness_ns = counters.max_lateness_ns.max(wake.lateness_ns);
-        if wake.lateness_ns > LATE_NS {
+        if wake.lateness_ns > late_ns(period) {
             counters.deadline_misses += 1;
         }
         status.tick(tick);

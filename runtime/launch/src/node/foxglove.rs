@@ -85,7 +85,11 @@ pub(super) fn run(
         return Ok(());
     };
     status.publish(NodeState::Running);
-    let mut view = FoxgloveView::new(&context, super::start_unix_ns(args, &go));
+    let mut view = FoxgloveView::new(
+        &context,
+        super::start_unix_ns(args, &go),
+        scenario.tick_period,
+    );
     let scene = record::scene_of(scenario);
     view.scene(&scene, 0);
     let mut scene_sent = Instant::now();

@@ -40,9 +40,6 @@ const NOTED_CAPACITY: usize = 1024;
 /// At the end, how long the recorder waits for the last ticks the supervisor names.
 const END_WAIT: Duration = Duration::from_secs(3);
 
-/// A real-time composer wake-up later than this is a deadline miss (the composer's own limit).
-const LATE_NS: u64 = super::composer::LATE_NS;
-
 struct Inputs {
     composed: Subscriber<ComposedFrame>,
     sensors: Subscriber<SensorFrame>,
@@ -115,6 +112,9 @@ struct Recording {
     /// The end, once the supervisor has told it: (reached goal, steps, collisions, hash).
     end: Option<RunNoticeFrame>,
     path: std::path::PathBuf,
+    /// A real-time composer wake-up later than this is a deadline miss (the composer's own
+    /// limit at the run's tick period).
+    late_ns: u64,
 }
 
 pub(super) fn run(
@@ -213,6 +213,7 @@ pub(super) fn run(
         progress,
         end: None,
         path,
+        late_ns: super::composer::late_ns(scenario.tick_period),
     };
     let mut end_since: Option<Instant> = None;
     loop {
@@ -419,7 +420,7 @@ impl Recording {
             sensors,
             pose,
         }))?;
-        if c.lateness_ns > LATE_NS {
+        if c.lateness_ns > self.late_ns {
             self.write(&Entry::DeadlineMiss(DeadlineMissEntry {
                 tick: c.header.tick,
                 process: ProcessRole::Composer,

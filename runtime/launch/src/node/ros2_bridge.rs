@@ -47,7 +47,8 @@ pub(super) fn run(
     // The stamp of tick k: the wall clock of tick 0 plus k ticks, the time line a record and
     // the Foxglove view use.
     let start_unix_ns = super::start_unix_ns(args, &go);
-    let stamp = |tick: Tick| Time::from_ns(start_unix_ns + tick * frames::TICK_PERIOD_NS);
+    let period = scenario.tick_period;
+    let stamp = |tick: Tick| Time::from_ns(start_unix_ns + period.stamp_ns(tick));
     let mut last_tick: Option<Tick> = None;
     loop {
         if let WaitOutcome::TerminationRequested = waiter.wait(POLL)? {

@@ -11,13 +11,14 @@ use crate::role::Role;
 use ::supervisor::machine::{Action, Config, Input, MemberConfig, Reported, Supervisor};
 use ::supervisor::{KillReason, Kind};
 use anyhow::Context;
-use frames::{NodeState, NodeStatusFrame, TICK_PERIOD_NS};
+use frames::{NodeState, NodeStatusFrame};
 use ipc::RunId;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
-/// One tick of wall time: the unit of the watchdog's and the staleness limits.
-const TICK: Duration = Duration::from_nanos(TICK_PERIOD_NS);
+/// The unit of the watchdog's and the staleness limits: a tick of 50 ms of wall time, whatever
+/// the scenario's period (a launch guards processes in wall time; [`crate::launch::LIMIT_TICK_NS`]).
+const TICK: Duration = Duration::from_nanos(crate::launch::LIMIT_TICK_NS);
 
 /// A new generation's first status may come this much later than its watchdog limit: starting
 /// a process (exec, scenario, iceoryx2 node) on a loaded 2-vCPU machine takes tens of ms, and

@@ -8,6 +8,9 @@ use mission::engine::{Engine, RunMethod, RunOptions};
 use record::{EngineRecording, Record};
 use std::sync::OnceLock;
 
+/// The paper's period, ns: the built-in scenarios' tick.
+const TICK_PERIOD_NS: u64 = frames::TickPeriod::DEFAULT.ns();
+
 /// The wall clock of tick 0 of the test record: 2026-01-01T00:00:00Z.
 const START_UNIX_NS: u64 = 1_767_225_600_000_000_000;
 
@@ -255,7 +258,7 @@ fn the_first_messages_decode_to_the_records_first_tick_in_metres_and_counter_clo
         scan.range_max,
         (record.header.scene.max_range_cm / 100.0) as f32
     );
-    assert_eq!(scan.scan_time, TICK_SECONDS as f32);
+    assert_eq!(scan.scan_time, frames::TickPeriod::DEFAULT.seconds() as f32);
     assert_eq!(scan.header.stamp, Time::from_ns(START_UNIX_NS));
     // Entry N/2 is the PSD straight ahead (the grid's direction 0 is behind).
     let n = sensors.ranges_cm.len();

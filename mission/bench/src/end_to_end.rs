@@ -34,37 +34,52 @@ pub struct ComposeSetting {
     pub deadline_ms: u64,
     /// The module processes' SCHED_FIFO priority (0: the normal scheduler).
     pub module_priority: i32,
+    /// The composer's, when not the built-in launch's (80).
+    pub composer_priority: Option<i32>,
 }
 
 impl ComposeSetting {
     /// The settings compared: the former way first (fixed offset, the modules under the normal
     /// scheduler, as the launch then ran them), then composing on answers with the modules under
     /// the normal scheduler and at SCHED_FIFO 70 (as the built-in launch runs them now), which
-    /// shows how much of the tail is the normal scheduler's wake-up of a module beside the hog.
-    pub const COMPARED: [Self; 3] = [
+    /// shows how much of the tail is the normal scheduler's wake-up of a module beside the hog;
+    /// last every process under the normal scheduler, as a user without the right to SCHED_FIFO
+    /// runs it (the built-in launch falls back to it, saying so, when SCHED_FIFO is refused).
+    pub const COMPARED: [Self; 4] = [
         Self {
             compose: "fixed-offset",
             deadline_ms: FORMER_FIXED_OFFSET_MS,
             module_priority: 0,
+            composer_priority: None,
         },
         Self {
             compose: "on-answers",
             deadline_ms: DEFAULT_COMPOSE_DEADLINE_MS,
             module_priority: 0,
+            composer_priority: None,
         },
         Self {
             compose: "on-answers",
             deadline_ms: DEFAULT_COMPOSE_DEADLINE_MS,
             module_priority: 70,
+            composer_priority: None,
+        },
+        Self {
+            compose: "on-answers",
+            deadline_ms: DEFAULT_COMPOSE_DEADLINE_MS,
+            module_priority: 0,
+            composer_priority: Some(0),
         },
     ];
 
-    /// The key of its figures, e.g. `on_answers_10ms` or `on_answers_10ms_modules_fifo70`.
+    /// The key of its figures, e.g. `on_answers_10ms`, `on_answers_10ms_modules_fifo70` or
+    /// `on_answers_10ms_unprivileged` (every process under the normal scheduler).
     pub fn key(self) -> String {
         let key = format!("{}_{}ms", self.compose.replace('-', "_"), self.deadline_ms);
-        match self.module_priority {
-            0 => key,
-            p => format!("{key}_modules_fifo{p}"),
+        match (self.module_priority, self.composer_priority) {
+            (0, Some(0)) => format!("{key}_unprivileged"),
+            (0, _) => key,
+            (p, _) => format!("{key}_modules_fifo{p}"),
         }
     }
 }
@@ -143,8 +158,13 @@ fn measure_setting(
     // Tick 0 a little ahead, so that the composer is in its loop when the first frame comes.
     let start_ns = ipc::monotonic_ns() + 10 * TickPeriod::DEFAULT.ns();
     let mut active_sent = script.active_at(0);
-    let composer =
-        harness.start_composer(setting.compose, setting.deadline_ms, &active_sent, start_ns)?;
+    let composer = harness.start_composer_at(
+        setting.compose,
+        setting.deadline_ms,
+        setting.composer_priority,
+        &active_sent,
+        start_ns,
+    )?;
     let mut processes: Vec<(&str, u32)> = vec![("composer", composer.pid())];
     for (slot, role) in MODULE_ROLES.iter().enumerate() {
         if let Some(pid) = harness.pid(slot) {

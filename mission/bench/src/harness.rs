@@ -277,6 +277,19 @@ impl ModuleHarness {
         go: &ActiveSetFrame,
         start_ns: u64,
     ) -> anyhow::Result<ComposerLink> {
+        self.start_composer_at(compose, deadline_ms, None, go, start_ns)
+    }
+
+    /// [`ModuleHarness::start_composer`] at SCHED_FIFO `priority` (0: the normal scheduler)
+    /// instead of the launch's, when given.
+    pub fn start_composer_at(
+        &mut self,
+        compose: &str,
+        deadline_ms: u64,
+        priority: Option<i32>,
+        go: &ActiveSetFrame,
+        start_ns: u64,
+    ) -> anyhow::Result<ComposerLink> {
         let ports = self.ports();
         let link = ComposerPorts {
             active: ports.node.publisher(topics::ACTIVE_SET)?,
@@ -294,6 +307,9 @@ impl ModuleHarness {
         args.compose = <Compose as clap::ValueEnum>::from_str(compose, false)
             .map_err(|e| anyhow::anyhow!("--compose {compose:?}: {e}"))?;
         args.compose_deadline_ms = deadline_ms;
+        if let Some(priority) = priority {
+            args.priority = priority;
+        }
         let child = Command::new(&self.program)
             .arg("node")
             .args(args.to_args())

@@ -257,10 +257,11 @@ pub fn run_all(options: BenchOptions, sections: &[Section], program: &Path) -> B
     if let Some(scenario) = scenario.as_ref().filter(|_| wanted(Section::Scaling)) {
         eprintln!(
             "bench: scaling: {} sensor frames of {SCENARIO} every 50 ms ({:.0} s) per module count \
-             {:?}, on answers, every CPU loaded ...",
+             {:?}, then as long at {:?} Hz with three modules, on answers, every CPU loaded ...",
             options.scaling_frames,
             options.scaling_frames as f64 * 0.05,
-            scaling::MODULE_COUNTS
+            scaling::MODULE_COUNTS,
+            scaling::RATES_HZ
         );
         match scaling::measure(program, SCENARIO, scenario, options.scaling_frames) {
             Ok(run) => data.scaling = Some(run),
@@ -475,6 +476,17 @@ pub fn write_out(
                 });
             }
             Err(error) => eprintln!("bench: no scaling plot: {error}"),
+        }
+        match plot::scaling_rate_svg(section) {
+            Ok(svg) => {
+                let file = "scaling-rate.svg".to_owned();
+                write(&file, &svg)?;
+                plots.push(PlotFile {
+                    title: "End to end p50/p99 and CPU per tick against the tick rate".to_owned(),
+                    file,
+                });
+            }
+            Err(error) => eprintln!("bench: no rate plot: {error}"),
         }
     }
     write("report.md", &report::render_markdown(report, data, &plots))?;

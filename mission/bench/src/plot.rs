@@ -5,7 +5,7 @@
 //! Pure: samples in, SVG text out (plotters' SVG backend; text is laid out by the viewer).
 
 use super::gap::CpuProbe;
-use super::report::{ScalingPointSection, ScalingSection};
+use super::report::{RatePointSection, ScalingPointSection, ScalingSection};
 use super::stats::log_histogram;
 use super::tick::{ComposerTickRun, DEADLINE_BUDGET_NS, MissCause};
 use plotters::prelude::*;
@@ -167,60 +167,98 @@ type Series = (&'static str, RGBColor, Vec<(f64, f64)>);
 /// a marked point per count and series, with the p99 target as a line.
 pub fn scaling_svg(section: &ScalingSection) -> Result<String, PlotError> {
     let points = &section.modules;
-    if points.is_empty() {
-        return Err(PlotError::Empty);
-    }
     let xy = |y: fn(&ScalingPointSection) -> f64| -> Vec<(f64, f64)> {
         (points.iter())
             .map(|p| (p.modules as f64, y(p).max(1.0)))
             .collect()
     };
-    let series: [Series; 3] = [
-        ("e2e p50", BLUE, xy(|p| p.e2e_p50_us)),
-        ("e2e p99", RED, xy(|p| p.e2e_p99_us)),
-        (
-            "CPU per tick, every process",
-            RGBColor(0, 140, 0),
-            xy(|p| p.cpu_per_tick_us.get("total").copied().unwrap_or(0.0)),
+    log_log_svg(
+        &format!(
+            "End to end and CPU per tick against the module count ({:.0} ms tick)",
+            section.period_ms
         ),
-    ];
-    let values = series
-        .iter()
-        .flat_map(|(_, _, xy)| xy.iter().map(|&(_, y)| y));
-    let top = values.fold(section.target_p99_us, f64::max) * 2.0;
-    let bottom = (series
-        .iter()
-        .flat_map(|(_, _, xy)| xy.iter().map(|&(_, y)| y)))
-    .fold(f64::INFINITY, f64::min)
-        / 2.0;
-    let right = points.iter().map(|p| p.modules).max().unwrap_or(1) as f64 * 1.3;
+        "module processes (log)",
+        [
+            ("e2e p50", BLUE, xy(|p| p.e2e_p50_us)),
+            ("e2e p99", RED, xy(|p| p.e2e_p99_us)),
+            (
+                "CPU per tick, every process",
+                RGBColor(0, 140, 0),
+                xy(|p| p.cpu_per_tick_us.get("total").copied().unwrap_or(0.0)),
+            ),
+        ],
+        section.target_p99_us,
+    )
+}
+
+/// The same against the tick rate, three modules, with the fastest rate's p99 target.
+pub fn scaling_rate_svg(section: &ScalingSection) -> Result<String, PlotError> {
+    let points = section.rate.as_deref().unwrap_or_default();
+    let xy = |y: fn(&RatePointSection) -> f64| -> Vec<(f64, f64)> {
+        (points.iter())
+            .map(|p| (p.tick_hz as f64, y(p).max(1.0)))
+            .collect()
+    };
+    log_log_svg(
+        "End to end and CPU per tick against the tick rate (three modules)",
+        "ticks per second (log)",
+        [
+            ("e2e p50", BLUE, xy(|p| p.e2e_p50_us)),
+            ("e2e p99", RED, xy(|p| p.e2e_p99_us)),
+            (
+                "CPU per tick, every process",
+                RGBColor(0, 140, 0),
+                xy(|p| p.cpu_per_tick_us.get("total").copied().unwrap_or(0.0)),
+            ),
+        ],
+        section.target_rate_p99_us,
+    )
+}
+
+/// Series of µs (log) against a count or rate (log), a marked point each, with a p99 target.
+fn log_log_svg(
+    caption: &str,
+    x_desc: &str,
+    series: [Series; 3],
+    target: f64,
+) -> Result<String, PlotError> {
+    let xs = || {
+        series
+            .iter()
+            .flat_map(|(_, _, xy)| xy.iter().map(|&(x, _)| x))
+    };
+    if xs().next().is_none() {
+        return Err(PlotError::Empty);
+    }
+    let values = || {
+        series
+            .iter()
+            .flat_map(|(_, _, xy)| xy.iter().map(|&(_, y)| y))
+    };
+    let top = values().fold(target, f64::max) * 2.0;
+    let bottom = values().fold(f64::INFINITY, f64::min) / 2.0;
+    let left = xs().fold(f64::INFINITY, f64::min) * 0.8;
+    let right = xs().fold(1.0, f64::max) * 1.3;
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (720, 420)).into_drawing_area();
         root.fill(&WHITE).map_err(draw_error)?;
         let mut chart = ChartBuilder::on(&root)
-            .caption(
-                format!(
-                    "End to end and CPU per tick against the module count ({:.0} ms tick)",
-                    section.period_ms
-                ),
-                ("sans-serif", 18),
-            )
+            .caption(caption, ("sans-serif", 18))
             .margin(12)
             .x_label_area_size(40)
             .y_label_area_size(60)
-            .build_cartesian_2d((0.8..right).log_scale(), (bottom..top).log_scale())
+            .build_cartesian_2d((left..right).log_scale(), (bottom..top).log_scale())
             .map_err(draw_error)?;
         chart
             .configure_mesh()
-            .x_desc("module processes (log)")
+            .x_desc(x_desc)
             .y_desc("µs (log)")
             .draw()
             .map_err(draw_error)?;
-        let target = section.target_p99_us;
         chart
             .draw_series(std::iter::once(PathElement::new(
-                [(0.8, target), (right, target)],
+                [(left, target), (right, target)],
                 BLACK.stroke_width(1),
             )))
             .map_err(draw_error)?
@@ -308,6 +346,13 @@ mod tests {
         let mut empty = section.clone();
         empty.modules.clear();
         assert!(matches!(scaling_svg(&empty), Err(PlotError::Empty)));
+
+        let svg = scaling_rate_svg(section).unwrap();
+        // Two measured rates (20, 1000 Hz), three series.
+        assert_eq!(svg.matches("<circle").count(), 2 * 3, "{svg}");
+        assert!(svg.contains("p99 target 300"), "{svg}");
+        empty.rate = None;
+        assert!(matches!(scaling_rate_svg(&empty), Err(PlotError::Empty)));
     }
 
     #[test]

@@ -17,7 +17,7 @@ mod text;
 
 pub use markdown::{PlotFile, render_markdown};
 pub use ros2::Ros2Section;
-pub use scaling::{ScalingPointSection, ScalingSection};
+pub use scaling::{RatePointSection, ScalingPointSection, ScalingSection};
 pub use sections::{
     AllocationsSection, BridgeRate, BridgeSection, ComposerTickSection, EndToEndSection,
     EndToEndSetting, FLOOR_CELLS, FailoverSection, FloorComparison, LockstepSettingSection,
@@ -432,6 +432,13 @@ mod tests {
                         cpu_ns: [("composer".to_owned(), 40_000)].into(),
                         steal_ms: Some(1.0),
                     },
+                    EndToEndSamples {
+                        key: "on_answers_10ms_unprivileged".to_owned(),
+                        latency_ns: vec![300_000, 400_000, 500_000, 5_200_000],
+                        missing: 0,
+                        cpu_ns: [("composer".to_owned(), 40_000)].into(),
+                        steal_ms: Some(1.0),
+                    },
                 ],
             }),
             lockstep: Some(LockstepThroughput {
@@ -598,6 +605,9 @@ mod tests {
         assert_eq!(new.latency.stats.p99_us, 2_600.0);
         assert_eq!((old.missing, new.missing), (0, 1));
         assert_eq!(section.p99_ratio, Some(2_600.0 / 26_000.0));
+        // Every process under the normal scheduler, beside the built-in launch's FIFO.
+        assert_eq!(section.unprivileged_over_fifo, Some(2.0));
+        assert_eq!(section.unprivileged_meets_target, Some(false));
         // CPU over the 4 measured frames, per frame.
         assert_eq!(old.cpu_per_tick_us["composer"], 20.0);
         assert_eq!(old.cpu_per_tick_us["avoid"], 50.0);

@@ -8,6 +8,11 @@
 //! publish → command in hand, each process's CPU per tick, the composer's own deadline misses
 //! and the commands that did not come.
 //!
+//! Then, with the three built-ins, the same against the tick rate ([`RATES_HZ`]): the scenario
+//! with `[timing] tick_ms` set, so that every process (and the harness's driver) runs at it, for
+//! as long as the module counts' run (the same robot time, more ticks); a command later than the
+//! next tick is late, and a late tick during a stall the gap probe saw is the machine's.
+//!
 //! A copy of Compass ([`CompassCopy`]) is Compass stepped on the same inputs, answering in its
 //! own slot without events: the work of a real module, not a no-op, and the node protocol of a
 //! module program of one's own (`launch::node::run_module`), as `pfnav bench-peer --role
@@ -33,6 +38,16 @@ pub const MODULE_COUNTS: [usize; 5] = [1, 3, 8, 16, 32];
 
 /// The target: with every slot taken, e2e p99 under this at the 50 ms tick, µs.
 pub const TARGET_P99_US: f64 = 2_000.0;
+
+/// The tick rates measured with the three built-in modules, Hz, in order.
+pub const RATES_HZ: [u64; 4] = [20, 100, 500, 1000];
+
+/// The target at the fastest rate: e2e p99 under this, µs.
+pub const TARGET_RATE_P99_US: f64 = 300.0;
+
+/// The target at the fastest rate: the composer's misses (beyond the ticks the machine's own
+/// stalls took) at most this share of the ticks.
+pub const TARGET_MISS_SHARE: f64 = 0.001;
 
 /// How the composer under test composes (`--compose`), as the built-in launch does.
 pub const COMPOSE: &str = "on-answers";
@@ -85,6 +100,25 @@ pub struct ScalingPoint {
     pub steal_ms: Option<f64>,
 }
 
+/// One tick rate's samples, with the three built-in modules.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RatePoint {
+    /// Ticks per second.
+    pub tick_hz: u64,
+    /// The samples, as a module count's ([`ScalingPoint::modules`] is 3); `missing` counts the
+    /// commands that did not come within the tick.
+    pub point: ScalingPoint,
+    /// Measured ticks.
+    pub ticks: u64,
+    /// Measured ticks whose command came later than the tick or not at all.
+    pub late: u64,
+    /// Of those, the ticks during a stall of the machine the gap probe saw (its vCPU gone for
+    /// more than 2 ms).
+    pub late_in_stalls: u64,
+    /// Measured ticks during such a stall, late or not; `None` without a gap probe.
+    pub stalled_ticks: Option<u64>,
+}
+
 /// The section's raw figures.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct ScalingRun {
@@ -94,6 +128,8 @@ pub struct ScalingRun {
     pub loaded: bool,
     /// Per module count, in [`MODULE_COUNTS`] order (a count that failed is left out).
     pub points: Vec<ScalingPoint>,
+    /// Per tick rate, in [`RATES_HZ`] order (a rate that failed is left out).
+    pub rates: Vec<RatePoint>,
 }
 
 /// Measures `frames` sensor frames of `scenario` per count of [`MODULE_COUNTS`], every CPU
@@ -111,19 +147,94 @@ pub fn measure(
     let mut points = Vec::new();
     for count in MODULE_COUNTS {
         eprintln!("bench: scaling: {count} modules ...");
-        match measure_point(program, scenario_spec, &script, frames, count) {
-            Ok(point) => points.push(point),
+        match measure_point(program, scenario_spec, &script, frames, count, None) {
+            Ok((point, _)) => points.push(point),
             Err(error) => eprintln!("bench: scaling with {count} modules failed: {error:#}"),
         }
     }
+    let mut rates = Vec::new();
+    let dir = tempfile::tempdir().context("a directory for the rates' scenarios")?;
+    for tick_hz in RATES_HZ {
+        eprintln!("bench: scaling: {tick_hz} Hz with the three built-in modules ...");
+        match measure_rate(program, scenario_spec, dir.path(), frames, tick_hz) {
+            Ok(rate) => rates.push(rate),
+            Err(error) => eprintln!("bench: scaling at {tick_hz} Hz failed: {error:#}"),
+        }
+    }
     let loaded = hog.stop().iter().all(|thread| thread.rounds > 0);
-    if points.is_empty() {
-        anyhow::bail!("no module count could be measured");
+    if points.is_empty() && rates.is_empty() {
+        anyhow::bail!("no module count and no rate could be measured");
     }
     Ok(ScalingRun {
         frames,
         loaded,
         points,
+        rates,
+    })
+}
+
+/// `scenario_spec` (a built-in's name or a file) with `[timing] tick_ms = tick_ms`, written
+/// into `dir`; returns the file's path.
+pub fn scenario_at_tick(scenario_spec: &str, dir: &Path, tick_ms: u64) -> anyhow::Result<String> {
+    let text = match map::scenario::find_builtin(scenario_spec) {
+        Some(builtin) => builtin.source.to_owned(),
+        None => std::fs::read_to_string(scenario_spec)
+            .with_context(|| format!("reading scenario {scenario_spec}"))?,
+    };
+    if text
+        .lines()
+        .any(|line| line.trim_start().starts_with("[timing]"))
+    {
+        anyhow::bail!("scenario {scenario_spec} sets its own [timing]");
+    }
+    let path = dir.join(format!("at-{tick_ms}ms.toml"));
+    std::fs::write(&path, format!("{text}\n[timing]\ntick_ms = {tick_ms}\n"))
+        .with_context(|| format!("writing {}", path.display()))?;
+    Ok(path.display().to_string())
+}
+
+/// One tick rate with the three built-in modules: the scenario at `1000 / tick_hz` ms, for the
+/// robot time of `frames` ticks of 50 ms, with a gap probe on every CPU.
+fn measure_rate(
+    program: &Path,
+    scenario_spec: &str,
+    dir: &Path,
+    frames: usize,
+    tick_hz: u64,
+) -> anyhow::Result<RatePoint> {
+    let tick_ms = 1_000 / tick_hz;
+    let spec = scenario_at_tick(scenario_spec, dir, tick_ms)?;
+    let scenario = map::scenario::load(&spec)?;
+    let ticks = frames * (50 / tick_ms as usize);
+    let script = SensorScript::record(&scenario, WARMUP_FRAMES + ticks)?;
+    let cpus: Vec<usize> =
+        (0..std::thread::available_parallelism().map_or(1, |n| n.get())).collect();
+    let probe = super::gap::GapProbe::start(&cpus).ok();
+    let (point, sent) = measure_point(program, &spec, &script, ticks, 3, Some(&scenario))?;
+    let stalls: Option<Vec<super::gap::Stall>> = probe.map(|probe| {
+        let cpus = probe.stop();
+        let fifo = cpus.iter().all(|cpu| cpu.fifo);
+        (cpus.into_iter())
+            .filter(|_| fifo)
+            .flat_map(|cpu| cpu.stalls)
+            .collect()
+    });
+    let period_ns = scenario.tick_period.ns();
+    let in_stall = |(sent_ns, _): &(u64, Option<u64>)| {
+        stalls.as_ref().is_some_and(|stalls| {
+            (stalls.iter()).any(|stall| stall.overlaps(*sent_ns, sent_ns + period_ns))
+        })
+    };
+    let is_late = |(_, latency): &(u64, Option<u64>)| latency.is_none_or(|ns| ns > period_ns);
+    Ok(RatePoint {
+        tick_hz,
+        ticks: sent.len() as u64,
+        late: sent.iter().filter(|s| is_late(s)).count() as u64,
+        late_in_stalls: sent.iter().filter(|s| is_late(s) && in_stall(s)).count() as u64,
+        stalled_ticks: stalls
+            .as_ref()
+            .map(|_| sent.iter().filter(|s| in_stall(s)).count() as u64),
+        point,
     })
 }
 
@@ -137,24 +248,33 @@ pub fn measure_count(
     count: usize,
 ) -> anyhow::Result<ScalingPoint> {
     let script = SensorScript::record(scenario, WARMUP_FRAMES + frames)?;
-    measure_point(program, scenario_spec, &script, frames, count)
+    measure_point(program, scenario_spec, &script, frames, count, None).map(|(point, _)| point)
 }
 
 /// One module count: starts the `count` module processes and a composer process under a run
 /// of their own, plays the driver for [`WARMUP_FRAMES`] + `frames` sensor frames of `script`
-/// every 50 ms, and ends them all (the harness removes the run's files).
+/// every tick (50 ms, or `at_tick`'s period: then a command later than a tick is missing), and
+/// ends them all (the harness removes the run's files). Returns the samples and each measured
+/// tick's (publish time, latency if its command came).
 fn measure_point(
     program: &Path,
     scenario_spec: &str,
     script: &SensorScript,
     frames: usize,
     count: usize,
-) -> anyhow::Result<ScalingPoint> {
+    at_tick: Option<&Scenario>,
+) -> anyhow::Result<(ScalingPoint, Vec<(u64, Option<u64>)>)> {
+    let period = at_tick.map_or(TickPeriod::DEFAULT, |s| s.tick_period);
+    let patience_ns = match at_tick {
+        Some(_) => period.ns(),
+        None => COMMAND_PATIENCE_NS,
+    };
     let (_, first_control) = script.at(0);
     let mut harness =
         ModuleHarness::start_modules(program, scenario_spec, first_control, None, count)?;
     // Tick 0 a little ahead, so that the composer is in its loop when the first frame comes.
-    let start_ns = ipc::monotonic_ns() + 10 * TickPeriod::DEFAULT.ns();
+    let start_ns = ipc::monotonic_ns() + 500_000_000;
+    let mut sent = Vec::with_capacity(frames);
     let go = go_with_all(&script.active_at(0), count);
     let composer = harness.start_composer(COMPOSE, DEFAULT_COMPOSE_DEADLINE_MS, &go, start_ns)?;
     let composer_pid = composer.pid();
@@ -186,14 +306,15 @@ fn measure_point(
             window = Some(super::steal::StealWindow::open());
             cpu_before = cpu_of(&processes);
         }
-        ipc::sleep_until_ns(start_ns + TickPeriod::DEFAULT.stamp_ns(tick));
+        ipc::sleep_until_ns(start_ns + period.stamp_ns(tick));
         let sent_ns = harness.publish_sensors(&mut sensors)?;
-        let received = composer.command_for(tick, sent_ns + COMMAND_PATIENCE_NS)?;
+        let received = composer.command_for(tick, sent_ns + patience_ns)?;
         if tick as usize >= WARMUP_FRAMES {
             match received {
                 Some(at_ns) => point.latency_ns.push(at_ns - sent_ns),
                 None => point.missing += 1,
             }
+            sent.push((sent_ns, received.map(|at_ns| at_ns - sent_ns)));
         }
         // Outside the timed path: the latest frame of every module, counted once per tick.
         harness.drain_potentials(|slot, frame| {
@@ -218,7 +339,7 @@ fn measure_point(
     }
     drop(composer);
     drop(harness);
-    Ok(point)
+    Ok((point, sent))
 }
 
 /// The composer's (deadline misses, fail-safe ticks) from its latest status report, once one

@@ -100,6 +100,18 @@ pub fn render_markdown(report: &BenchReport, data: &BenchData, plots: &[PlotFile
                 p.steal_ms,
             );
         }
+        for rate in section.rate.iter().flatten() {
+            md_row(
+                &format!(
+                    "{} (CPU per tick: {}; {})",
+                    rate.name(),
+                    super::scaling::cpu_line(&rate.cpu_per_tick_us),
+                    rate.misses_line()
+                ),
+                &rate.stats(),
+                rate.steal_ms,
+            );
+        }
     }
     if let Some(section) = &report.ros2
         && let Some(stats) = &section.latency

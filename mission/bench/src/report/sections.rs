@@ -332,13 +332,22 @@ pub struct EndToEndSection {
     /// Whether the CPU hog ran on every CPU meanwhile.
     pub loaded: bool,
     /// Per setting: `fixed_offset_25ms` (the former way), `on_answers_10ms` (the modules under
-    /// the normal scheduler) and `on_answers_10ms_modules_fifo70` (as the built-in launch runs
-    /// them).
+    /// the normal scheduler), `on_answers_10ms_modules_fifo70` (as the built-in launch runs
+    /// them) and `on_answers_10ms_unprivileged` (every process under the normal scheduler).
     pub settings: BTreeMap<String, EndToEndSetting>,
     /// p99 of the built-in launch's way (on answers, modules at SCHED_FIFO 70) over p99 of the
     /// former way (fixed offset, modules under the normal scheduler); lower is better.
     pub p99_ratio: Option<f64>,
+    /// p99 of the unprivileged setting over the built-in launch's, same run.
+    pub unprivileged_over_fifo: Option<f64>,
+    /// The target without privileges: its p99 under this, µs.
+    pub unprivileged_target_p99_us: f64,
+    /// Whether the unprivileged setting's p99 is under it; null if it was not measured.
+    pub unprivileged_meets_target: Option<bool>,
 }
+
+/// The target of every process under the normal scheduler, both CPUs loaded: e2e p99, µs.
+pub const UNPRIVILEGED_TARGET_P99_US: f64 = 1_000.0;
 
 pub(super) fn end_to_end_section(run: &EndToEndRun) -> EndToEndSection {
     let settings: BTreeMap<String, EndToEndSetting> = run
@@ -366,18 +375,21 @@ pub(super) fn end_to_end_section(run: &EndToEndRun) -> EndToEndSection {
         .collect();
     // The former way (fixed offset, modules under the normal scheduler) against the built-in
     // launch's (on answers, modules at SCHED_FIFO 70).
-    let [former, _, default] = ComposeSetting::COMPARED;
+    let [former, _, default, unprivileged] = ComposeSetting::COMPARED;
     let p99 =
         |setting: ComposeSetting| settings.get(&setting.key()).map(|s| s.latency.stats.p99_us);
-    let p99_ratio = match (p99(default), p99(former)) {
+    let ratio = |new: Option<f64>, old: Option<f64>| match (new, old) {
         (Some(new), Some(old)) if old > 0.0 => Some(new / old),
         _ => None,
     };
     EndToEndSection {
         frames: run.frames,
         loaded: run.loaded,
+        p99_ratio: ratio(p99(default), p99(former)),
+        unprivileged_over_fifo: ratio(p99(unprivileged), p99(default)),
+        unprivileged_target_p99_us: UNPRIVILEGED_TARGET_P99_US,
+        unprivileged_meets_target: p99(unprivileged).map(|p99| p99 < UNPRIVILEGED_TARGET_P99_US),
         settings,
-        p99_ratio,
     }
 }
 

@@ -142,6 +142,12 @@ pub fn render_text(report: &BenchReport, data: &BenchData) -> String {
                 let _ = writeln!(out, "  CPU per tick: {}", point.cpu_line());
                 let _ = writeln!(out, "  {}", point.misses_line());
             }
+            for rate in section.rate.iter().flatten() {
+                row(&mut out, &rate.name(), &rate.stats(), rate.steal_ms);
+                let cpu = super::scaling::cpu_line(&rate.cpu_per_tick_us);
+                let _ = writeln!(out, "  CPU per tick: {cpu}");
+                let _ = writeln!(out, "  {}", rate.misses_line());
+            }
         }
         None => {
             let _ = writeln!(out, "{:<34} {NOT_MEASURED}", "scaling");

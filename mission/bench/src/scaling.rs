@@ -220,12 +220,12 @@ fn measure_rate(
             .collect()
     });
     let period_ns = scenario.tick_period.ns();
-    let in_stall = |(sent_ns, _): &(u64, Option<u64>)| {
+    let in_stall = |(sent_ns, _): &SentTick| {
         stalls.as_ref().is_some_and(|stalls| {
             (stalls.iter()).any(|stall| stall.overlaps(*sent_ns, sent_ns + period_ns))
         })
     };
-    let is_late = |(_, latency): &(u64, Option<u64>)| latency.is_none_or(|ns| ns > period_ns);
+    let is_late = |(_, latency): &SentTick| latency.is_none_or(|ns| ns > period_ns);
     Ok(RatePoint {
         tick_hz,
         ticks: sent.len() as u64,
@@ -251,6 +251,10 @@ pub fn measure_count(
     measure_point(program, scenario_spec, &script, frames, count, None).map(|(point, _)| point)
 }
 
+/// A measured tick as the harness sent it: its sensors' publish time (CLOCK_MONOTONIC ns) and
+/// the latency of its command, if it came within the patience.
+type SentTick = (u64, Option<u64>);
+
 /// One module count: starts the `count` module processes and a composer process under a run
 /// of their own, plays the driver for [`WARMUP_FRAMES`] + `frames` sensor frames of `script`
 /// every tick (50 ms, or `at_tick`'s period: then a command later than a tick is missing), and
@@ -263,7 +267,7 @@ fn measure_point(
     frames: usize,
     count: usize,
     at_tick: Option<&Scenario>,
-) -> anyhow::Result<(ScalingPoint, Vec<(u64, Option<u64>)>)> {
+) -> anyhow::Result<(ScalingPoint, Vec<SentTick>)> {
     let period = at_tick.map_or(TickPeriod::DEFAULT, |s| s.tick_period);
     let patience_ns = match at_tick {
         Some(_) => period.ns(),

@@ -90,8 +90,9 @@ pub use root_dir::{
     ensure_private_dir, fallback_root, legacy_fallback_root, private_root, private_roots, root_for,
 };
 pub use rt::{
-    RtError, allowed_cpus, ignore_file_size_signal, lock_memory, monotonic_ns, realtime_ns,
-    set_affinity, set_fifo_priority, set_parent_death_signal,
+    MIN_SLICE_NS, RtError, allowed_cpus, ignore_file_size_signal, lock_memory, monotonic_ns,
+    normal_slice_ns, realtime_ns, set_affinity, set_fifo_priority, set_normal_slice,
+    set_parent_death_signal,
 };
 pub use run_id::{MAX_RUN_ID_LEN, RunId, RunIdError};
 pub use service::PrivateIpc;

@@ -39,6 +39,73 @@ fn refused(call: String) -> RtError {
     }
 }
 
+/// `struct sched_attr` of sched_setattr(2), its first version (48 bytes): libc has no binding.
+#[repr(C)]
+#[derive(Default)]
+struct SchedAttr {
+    size: u32,
+    sched_policy: u32,
+    sched_flags: u64,
+    sched_nice: i32,
+    sched_priority: u32,
+    sched_runtime: u64,
+    sched_deadline: u64,
+    sched_period: u64,
+}
+
+/// The shortest time slice the kernel takes for a normal task, ns (EEVDF's lower clamp).
+pub const MIN_SLICE_NS: u64 = 100_000;
+
+/// Keeps the calling thread under the normal scheduler at its nice value, with a time slice of
+/// `slice_ns` (at least [`MIN_SLICE_NS`]) instead of the default (about 3 ms): sched_setattr(2)
+/// with `sched_runtime`, which EEVDF (Linux 6.12 and later) reads as the task's slice. A shorter
+/// slice is an earlier virtual deadline, so a task that wakes after sleeping preempts a CPU-bound
+/// one at once rather than at its next tick: the latency hint an unprivileged process may set.
+/// An older kernel takes the call and ignores the slice.
+pub fn set_normal_slice(slice_ns: u64) -> Result<(), RtError> {
+    // SAFETY: a query of the caller's own nice value; errno is cleared first, as -1 is a value.
+    let nice = unsafe {
+        *libc::__errno_location() = 0;
+        libc::getpriority(libc::PRIO_PROCESS, 0)
+    };
+    let attr = SchedAttr {
+        size: size_of::<SchedAttr>() as u32,
+        sched_policy: libc::SCHED_OTHER as u32,
+        sched_nice: nice,
+        sched_runtime: slice_ns.max(MIN_SLICE_NS),
+        ..SchedAttr::default()
+    };
+    // SAFETY: `attr` is a valid sched_attr of its declared size that outlives the call; pid 0 is
+    // the calling thread, flags 0.
+    let result = unsafe { libc::syscall(libc::SYS_sched_setattr, 0, &raw const attr, 0) };
+    if result != 0 {
+        return Err(refused(format!(
+            "sched_setattr(SCHED_OTHER, slice {slice_ns} ns)"
+        )));
+    }
+    Ok(())
+}
+
+/// The calling thread's time slice as the kernel keeps it (sched_getattr(2)'s
+/// `sched_runtime`), ns; 0 when the kernel has no custom slice.
+pub fn normal_slice_ns() -> Result<u64, RtError> {
+    let mut attr = SchedAttr::default();
+    // SAFETY: `attr` is writable for its declared size; pid 0 is the calling thread, flags 0.
+    let result = unsafe {
+        libc::syscall(
+            libc::SYS_sched_getattr,
+            0,
+            &raw mut attr,
+            size_of::<SchedAttr>() as u32,
+            0,
+        )
+    };
+    if result != 0 {
+        return Err(refused("sched_getattr".to_owned()));
+    }
+    Ok(attr.sched_runtime)
+}
+
 /// Runs the calling thread (the main thread: the whole process, unless other threads exist) under
 /// SCHED_FIFO at `priority` (1..=99 on Linux).
 pub fn set_fifo_priority(priority: i32) -> Result<(), RtError> {
@@ -171,6 +238,22 @@ mod tests {
                 ..
             })
         ));
+    }
+
+    #[test]
+    fn a_normal_threads_slice_is_set_and_read_back_where_the_kernel_keeps_one() {
+        // In a thread of its own, so that the other tests keep the default slice.
+        std::thread::spawn(|| {
+            set_normal_slice(200_000).unwrap();
+            let slice = normal_slice_ns().unwrap();
+            // A kernel without custom slices (before 6.12) reads 0; one with them, ours.
+            assert!(slice == 0 || slice == 200_000, "{slice}");
+            set_normal_slice(1).unwrap();
+            let clamped = normal_slice_ns().unwrap();
+            assert!(clamped == 0 || clamped == MIN_SLICE_NS, "{clamped}");
+        })
+        .join()
+        .unwrap();
     }
 
     #[test]

@@ -181,20 +181,44 @@ fn apply_scheduling(args: &NodeArgs) {
     }
     // Lockstep has no deadline: a real-time priority there would only take the CPUs from other
     // work (other runs, the tests beside it) without making any tick more punctual.
-    if args.priority > 0 && args.mode == Mode::Realtime {
-        match ipc::set_fifo_priority(args.priority) {
-            Ok(()) => tracing::debug!(priority = args.priority, "SCHED_FIFO"),
-            Err(error) => tracing::warn!(
-                priority = args.priority,
-                %error,
-                "SCHED_FIFO priority refused: running under the normal scheduler"
-            ),
-        }
-        if let Err(error) = ipc::lock_memory() {
-            tracing::warn!(%error, "mlockall refused");
+    if args.mode != Mode::Realtime {
+        return;
+    }
+    let fifo = args.priority > 0
+        && match ipc::set_fifo_priority(args.priority) {
+            Ok(()) => {
+                tracing::debug!(priority = args.priority, "SCHED_FIFO");
+                true
+            }
+            Err(error) => {
+                tracing::warn!(
+                    priority = args.priority,
+                    %error,
+                    slice_us = NORMAL_SLICE_NS / 1_000,
+                    "SCHED_FIFO priority refused: running under the normal scheduler, with a \
+                     short time slice"
+                );
+                false
+            }
+        };
+    if !fifo {
+        match ipc::set_normal_slice(NORMAL_SLICE_NS) {
+            Ok(()) => tracing::debug!(slice_us = NORMAL_SLICE_NS / 1_000, "normal scheduler"),
+            Err(error) => tracing::warn!(%error, "a short time slice refused"),
         }
     }
+    if args.priority > 0
+        && let Err(error) = ipc::lock_memory()
+    {
+        tracing::warn!(%error, "mlockall refused");
+    }
 }
+
+/// Real time under the normal scheduler (a priority of 0, or SCHED_FIFO refused): each process's
+/// time slice, ns. The default slice (about 3 ms) lets a CPU-bound neighbour run on for up to
+/// that long after a module or the composer wakes; a short one lets the woken process preempt
+/// it at once (EEVDF's earlier deadline). Module and composer work per tick is tens of µs.
+pub const NORMAL_SLICE_NS: u64 = 200_000;
 
 /// A process's status reports to the supervisor.
 pub(crate) struct Status {

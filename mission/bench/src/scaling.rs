@@ -110,6 +110,9 @@ pub struct RatePoint {
     pub point: ScalingPoint,
     /// Measured ticks.
     pub ticks: u64,
+    /// Ticks the harness skipped, held up past half a tick before it could publish them (not
+    /// measured).
+    pub skipped: u64,
     /// Measured ticks whose command came later than the tick or not at all.
     pub late: u64,
     /// Of those, the ticks during a stall of the machine the gap probe saw (its vCPU gone for
@@ -229,6 +232,7 @@ fn measure_rate(
     Ok(RatePoint {
         tick_hz,
         ticks: sent.len() as u64,
+        skipped: (ticks - sent.len()) as u64,
         late: sent.iter().filter(|s| is_late(s)).count() as u64,
         late_in_stalls: sent.iter().filter(|s| is_late(s) && in_stall(s)).count() as u64,
         stalled_ticks: stalls
@@ -310,7 +314,14 @@ fn measure_point(
             window = Some(super::steal::StealWindow::open());
             cpu_before = cpu_of(&processes);
         }
-        ipc::sleep_until_ns(start_ns + period.stamp_ns(tick));
+        let due_ns = start_ns + period.stamp_ns(tick);
+        // At a rate, a harness held up past half a tick skips the tick, as a driver's timer
+        // does: waiting on for a command the composer sent before the sensors would hold up
+        // every later tick too.
+        if at_tick.is_some() && ipc::monotonic_ns() > due_ns + period.ns() / 2 {
+            continue;
+        }
+        ipc::sleep_until_ns(due_ns);
         let sent_ns = harness.publish_sensors(&mut sensors)?;
         let received = composer.command_for(tick, sent_ns + patience_ns)?;
         if tick as usize >= WARMUP_FRAMES {

@@ -56,6 +56,8 @@ pub struct RatePointSection {
     pub tick_hz: u64,
     /// Measured ticks.
     pub ticks: u64,
+    /// Ticks the harness (the driver's part) skipped, held up past half a tick.
+    pub skipped: u64,
     /// Sensor publish → command in hand, p50, µs, of the commands that came within the tick.
     pub e2e_p50_us: f64,
     /// p99, µs.
@@ -128,6 +130,7 @@ fn rate_section(r: &RatePoint) -> Option<RatePointSection> {
     Some(RatePointSection {
         tick_hz: r.tick_hz,
         ticks: r.ticks,
+        skipped: r.skipped,
         e2e_p50_us: stats.p50_us,
         e2e_p99_us: stats.p99_us,
         e2e_p999_us: stats.p999_us,
@@ -243,13 +246,14 @@ impl RatePointSection {
         let count = |n: Option<u64>| n.map_or_else(|| "?".to_owned(), |n| n.to_string());
         format!(
             "late {} ({} in stalls), stalled ticks {}, composer misses {} ({} beyond the \
-             stalls), every process {:.2} of a CPU",
+             stalls), skipped by the harness {}, every process {:.2} of a CPU",
             self.late,
             self.late_in_stalls,
             count(self.stalled_ticks),
             count(self.composer_misses),
             self.composer_miss_share
                 .map_or_else(|| "?".to_owned(), |s| format!("{:.3} %", s * 100.0)),
+            self.skipped,
             self.cpu_share
         )
     }
@@ -345,6 +349,7 @@ pub(crate) mod tests {
                 ..ScalingPoint::default()
             },
             ticks: 100,
+            skipped: 0,
             late: 1,
             late_in_stalls: 1,
             stalled_ticks: Some(stalled),

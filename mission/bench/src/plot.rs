@@ -166,53 +166,59 @@ type Series = (&'static str, RGBColor, Vec<(f64, f64)>);
 /// End to end p50 and p99 and the total CPU per tick (µs, log) against the module count (log),
 /// a marked point per count and series, with the p99 target as a line.
 pub fn scaling_svg(section: &ScalingSection) -> Result<String, PlotError> {
-    let points = &section.modules;
-    let xy = |y: fn(&ScalingPointSection) -> f64| -> Vec<(f64, f64)> {
-        (points.iter())
-            .map(|p| (p.modules as f64, y(p).max(1.0)))
-            .collect()
-    };
+    let points = (section.modules.iter()).map(|p: &ScalingPointSection| {
+        (
+            p.modules as f64,
+            p.e2e_p50_us,
+            p.e2e_p99_us,
+            &p.cpu_per_tick_us,
+        )
+    });
     log_log_svg(
         &format!(
             "End to end and CPU per tick against the module count ({:.0} ms tick)",
             section.period_ms
         ),
         "module processes (log)",
-        [
-            ("e2e p50", BLUE, xy(|p| p.e2e_p50_us)),
-            ("e2e p99", RED, xy(|p| p.e2e_p99_us)),
-            (
-                "CPU per tick, every process",
-                RGBColor(0, 140, 0),
-                xy(|p| p.cpu_per_tick_us.get("total").copied().unwrap_or(0.0)),
-            ),
-        ],
+        latency_and_cpu(points),
         section.target_p99_us,
     )
 }
 
 /// The same against the tick rate, three modules, with the fastest rate's p99 target.
 pub fn scaling_rate_svg(section: &ScalingSection) -> Result<String, PlotError> {
-    let points = section.rate.as_deref().unwrap_or_default();
-    let xy = |y: fn(&RatePointSection) -> f64| -> Vec<(f64, f64)> {
-        (points.iter())
-            .map(|p| (p.tick_hz as f64, y(p).max(1.0)))
-            .collect()
-    };
+    let points = (section.rate.iter().flatten()).map(|p: &RatePointSection| {
+        (
+            p.tick_hz as f64,
+            p.e2e_p50_us,
+            p.e2e_p99_us,
+            &p.cpu_per_tick_us,
+        )
+    });
     log_log_svg(
         "End to end and CPU per tick against the tick rate (three modules)",
         "ticks per second (log)",
-        [
-            ("e2e p50", BLUE, xy(|p| p.e2e_p50_us)),
-            ("e2e p99", RED, xy(|p| p.e2e_p99_us)),
-            (
-                "CPU per tick, every process",
-                RGBColor(0, 140, 0),
-                xy(|p| p.cpu_per_tick_us.get("total").copied().unwrap_or(0.0)),
-            ),
-        ],
+        latency_and_cpu(points),
         section.target_rate_p99_us,
     )
+}
+
+/// The series of the scaling plots from (x, e2e p50 µs, e2e p99 µs, CPU per tick by process)
+/// per point: p50, p99 and every process's CPU per tick.
+fn latency_and_cpu<'a>(
+    points: impl Iterator<Item = (f64, f64, f64, &'a std::collections::BTreeMap<String, f64>)>,
+) -> [Series; 3] {
+    let (mut p50, mut p99, mut cpu) = (Vec::new(), Vec::new(), Vec::new());
+    for (x, p50_us, p99_us, cpu_us) in points {
+        p50.push((x, p50_us.max(1.0)));
+        p99.push((x, p99_us.max(1.0)));
+        cpu.push((x, cpu_us.get("total").copied().unwrap_or(0.0).max(1.0)));
+    }
+    [
+        ("e2e p50", BLUE, p50),
+        ("e2e p99", RED, p99),
+        ("CPU per tick, every process", RGBColor(0, 140, 0), cpu),
+    ]
 }
 
 /// Series of µs (log) against a count or rate (log), a marked point each, with a p99 target.

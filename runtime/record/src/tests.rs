@@ -31,33 +31,46 @@ fn small_run() -> &'static (Vec<u8>, RunSummary) {
     static RUN: OnceLock<(Vec<u8>, RunSummary)> = OnceLock::new();
     RUN.get_or_init(|| {
         let scenario = map::scenario::load("small").unwrap();
-        let options = RunOptions {
-            method: RunMethod::Pf,
-            seed: 1,
-            keep_trajectory: false,
-        };
-        let path = temp_path("small.pfrec");
-        let mut recording = EngineRecording::create(
-            &path,
-            &scenario,
-            "small",
-            options.method,
-            options.seed,
-            START_UNIX_NS,
-        )
-        .unwrap();
-        let mut engine = Engine::new(&scenario, options).unwrap();
-        while !engine.is_done() {
-            recording.step(&mut engine).unwrap();
-        }
-        let (summary, _) = engine.finish();
-        let stats = recording.finish(&summary).unwrap();
-        let bytes = std::fs::read(&path).unwrap();
-        std::fs::remove_file(&path).unwrap();
-        assert_eq!(stats.bytes, bytes.len() as u64);
-        assert_eq!(stats.dropped, 0);
-        (bytes, summary)
+        recorded_run(&scenario, "small", u64::MAX)
     })
+}
+
+/// The record of an in-process run of `scenario` (as given by `spec`; pf, seed 1) to its end or
+/// for `steps` steps, and its summary.
+fn recorded_run(
+    scenario: &map::scenario::Scenario,
+    spec: &str,
+    steps: u64,
+) -> (Vec<u8>, RunSummary) {
+    let options = RunOptions {
+        method: RunMethod::Pf,
+        seed: 1,
+        keep_trajectory: false,
+    };
+    let path = temp_path(&format!("{spec}.pfrec"));
+    let mut recording = EngineRecording::create(
+        &path,
+        scenario,
+        spec,
+        options.method,
+        options.seed,
+        START_UNIX_NS,
+    )
+    .unwrap();
+    let mut engine = Engine::new(scenario, options).unwrap();
+    for _ in 0..steps {
+        if engine.is_done() {
+            break;
+        }
+        recording.step(&mut engine).unwrap();
+    }
+    let (summary, _) = engine.finish();
+    let stats = recording.finish(&summary).unwrap();
+    let bytes = std::fs::read(&path).unwrap();
+    std::fs::remove_file(&path).unwrap();
+    assert_eq!(stats.bytes, bytes.len() as u64);
+    assert_eq!(stats.dropped, 0);
+    (bytes, summary)
 }
 
 /// A record of a run with parameters replays with 0 mismatches: the header keeps the composer
@@ -1081,29 +1094,7 @@ fn a_record_of_a_shorter_tick_carries_its_period_and_replays_bit_for_bit() {
     let builtin = map::scenario::find_builtin("small").unwrap();
     let text = format!("{}\n[timing]\ntick_ms = 10\n", builtin.source);
     let scenario = map::scenario::parse(&text, "small-10ms.toml").unwrap();
-    let options = RunOptions {
-        method: RunMethod::Pf,
-        seed: 1,
-        keep_trajectory: false,
-    };
-    let path = temp_path("small-10ms.pfrec");
-    let mut recording = EngineRecording::create(
-        &path,
-        &scenario,
-        "small-10ms.toml",
-        options.method,
-        options.seed,
-        START_UNIX_NS,
-    )
-    .unwrap();
-    let mut engine = Engine::new(&scenario, options).unwrap();
-    for _ in 0..200 {
-        recording.step(&mut engine).unwrap();
-    }
-    let (summary, _) = engine.finish();
-    recording.finish(&summary).unwrap();
-    let bytes = std::fs::read(&path).unwrap();
-    std::fs::remove_file(&path).unwrap();
+    let (bytes, _) = recorded_run(&scenario, "small-10ms.toml", 200);
     let record = Record::from_bytes(&bytes).unwrap();
     let ten_ms = TickPeriod::from_ms(10).unwrap();
     assert_eq!(record.header.tick_period(), ten_ms);

@@ -12,12 +12,10 @@
 //! opened its ports, so no connection is made in a run without restarts (a restart's are, and
 //! `pfnav bench --only allocations` reports them apart).
 //!
-//! What is left comes at the run's end, after the goal: a peer that leaves (the recorder once it
-//! has written the end entry, the others as the supervisor stops them) makes iceoryx2 0.10's
-//! notifiers of the processes still ticking build a `Vec` to update their connections (one per
-//! notifier that had a listener of the peer: the composer's composed ticks, a module's frame
-//! and answers). Measured: 0-2 in a module, 0-4 in the composer (more under load, when more
-//! peers leave while it still ticks); the test allows [`DEPARTURE_ALLOCATIONS`] in any process.
+//! Nor does the run's end: in lockstep the driver stops at the tick the mission finished (the
+//! supervisor's last active set says which), so every process waits, its tick answered, before
+//! any peer leaves. A peer that left while another still ticked made iceoryx2 0.10's ports of
+//! the ticking one update their connections, a `Vec` each (0-4 a process, before).
 //!
 //! The run must be long, so that any allocation left in a loop shows: `corridor`'s drawing,
 //! every mission state of its route, but the route driven out to its last landmark and back,
@@ -27,11 +25,6 @@
 
 use super::run_json;
 use serde_json::Value;
-
-/// Allocations a process may make at the run's end, as peers leave (see above): two for each of
-/// the five other processes of the run that may leave before it. A loop that allocated once a
-/// tick would show thousands, a connection made in the loop about 44.
-const DEPARTURE_ALLOCATIONS: u64 = 2 * 5;
 
 /// The processes of a recorded run of the built-in launch, each of which counts its loop's
 /// allocations.
@@ -113,10 +106,9 @@ fn the_driver_modules_composer_and_recorder_loops_allocate_nothing_per_tick() {
             ticks > steps / 2,
             "{name}: only {ticks} of {steps} ticks counted"
         );
-        assert!(
-            allocations <= DEPARTURE_ALLOCATIONS,
-            "{name}: {allocations} allocations over {ticks} ticks (at most \
-             {DEPARTURE_ALLOCATIONS} allowed, as peers leave at the end)"
+        assert_eq!(
+            allocations, 0,
+            "{name}: {allocations} allocations over {ticks} ticks"
         );
     }
     std::fs::remove_dir_all(&dir).unwrap();

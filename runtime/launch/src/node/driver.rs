@@ -49,6 +49,10 @@ struct Driver {
     sequence: u64,
     /// Lockstep with a recorder: its progress, and the newest tick it has written.
     recorder: Option<(Subscriber<RecordProgressFrame>, Option<Tick>)>,
+    /// The supervisor's active sets: the go, and in lockstep the mission's end.
+    active: Subscriber<ActiveSetFrame>,
+    /// Lockstep: the tick from which the mission has finished (its last set's effective tick).
+    finished_from: Option<Tick>,
 }
 
 pub(super) fn run(
@@ -60,7 +64,6 @@ pub(super) fn run(
     let plant = scenario
         .plant(args.seed)
         .context("building the simulated robot")?;
-    let active = node.subscriber::<ActiveSetFrame>(topics::ACTIVE_SET)?;
     let mut driver = Driver {
         plant,
         tracker: tracker_for(&scenario.layout),
@@ -86,16 +89,18 @@ pub(super) fn run(
         } else {
             None
         },
+        active: node.subscriber(topics::ACTIVE_SET)?,
+        finished_from: None,
     };
     status.publish(NodeState::Ready);
     // The supervisor's first active set is the go: every process is up by then. In real time
     // its stamp is the run's tick 0.
-    let Some(go) = super::wait_for_go(&active, &driver.waiter, status)? else {
+    let Some(go) = super::wait_for_go(&driver.active, &driver.waiter, status)? else {
         return Ok(());
     };
     status.publish(NodeState::Running);
     let mut ports: Vec<&dyn ipc::Connect> = vec![
-        &active,
+        &driver.active,
         &driver.sensors,
         &driver.pose,
         &driver.commands,
@@ -171,6 +176,15 @@ impl Driver {
             if !self.wait_for_recorder(tick, status)? {
                 return Ok(());
             }
+            if self.mission_finished_by(tick) {
+                // The goal's tick was the last: stop at this tick's boundary, every peer
+                // answered, so that no process ticks on while its peers leave (iceoryx2 would
+                // update a ticking one's connections, allocating in its loop).
+                while !matches!(self.waiter.wait(POLL)?, WaitOutcome::TerminationRequested) {
+                    status.heartbeat();
+                }
+                return Ok(());
+            }
             self.observe(tick, self.plant.tick_period().stamp_ns(tick))?;
             if tick >= max_steps {
                 while !matches!(self.waiter.wait(POLL)?, WaitOutcome::TerminationRequested) {
@@ -205,6 +219,18 @@ impl Driver {
             status.tick(tick);
         }
         Ok(())
+    }
+
+    /// Lockstep: whether the mission has finished by `tick` (the supervisor's set that says so
+    /// is in force from its effective tick).
+    fn mission_finished_by(&mut self, tick: Tick) -> bool {
+        let finished_from = &mut self.finished_from;
+        self.active.drain(|set| {
+            if set.finished != 0 {
+                finished_from.get_or_insert(set.effective_tick);
+            }
+        });
+        finished_from.is_some_and(|from| from <= tick)
     }
 
     /// Lockstep with a recorder: waits until it has written tick `tick` -

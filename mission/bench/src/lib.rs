@@ -8,7 +8,8 @@
 //! cores and unpinned), the real module processes' reaction to sensor frames (`reaction`,
 //! through the driver-side `harness`), sensor frame to command through the module processes and
 //! a composer process, fixed offset against composing on answers ([`end_to_end`]), the same
-//! against the number of module processes, 1 to 32 ([`scaling`]), the composer
+//! against the number of module processes, 1 to 32, and the tick rate, 20 to 1000 Hz
+//! ([`scaling`]), the composer
 //! tick under a CPU hog with the machine's own
 //! stalls measured alongside ([`tick`], `gap`, `hog`), lockstep throughput of the full process
 //! set (`lockstep`) beside the in-process engine's (`throughput`), restart after kill -9
@@ -121,9 +122,11 @@ pub enum Section {
     TransportSize,
     /// The module processes' reaction to sensor frames.
     Reaction,
-    /// Sensor frame → command in the driver's hands, fixed offset against on answers.
+    /// Sensor frame → command in the driver's hands, fixed offset against on answers, with the
+    /// modules at FIFO and every process under the normal scheduler.
     EndToEnd,
-    /// End to end and CPU per tick against the number of module processes (1, 3, 8, 16, 32).
+    /// End to end and CPU per tick against the number of module processes (1, 3, 8, 16, 32)
+    /// and against the tick rate (20, 100, 500, 1000 Hz with three modules).
     Scaling,
     /// The composer tick under load, with deadline misses.
     Tick,

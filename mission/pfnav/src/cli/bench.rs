@@ -12,13 +12,14 @@ use std::process::ExitCode;
 #[derive(Debug, clap::Args)]
 #[command(after_help = "Example: pfnav bench --quick --only end-to-end,restart --out bench/")]
 pub struct BenchArgs {
-    /// Fewer samples (about a minute): 2,000 round trips per transport cell, 1,000 sensor
+    /// Fewer samples (a few minutes): 2,000 round trips per transport cell, 1,000 sensor
     /// frames every 5 ms, 200 sensor frames end to end per composer setting, 100 per module
-    /// count of the scaling section, 200 composer ticks, 3 lockstep runs, 20 kills, one
-    /// real-time run of small without and one with the ROS 2 bridge. The full run takes about a
-    /// quarter of an hour: 20,000 round trips, 2,400 sensor frames every 50 ms, 2,400 end to end
-    /// per setting, 600 per module count, 2,400 composer ticks, 5 lockstep runs, 50 kills, 4 runs
-    /// of small without and 4 with the ROS 2 bridge.
+    /// count of the scaling section (and 5 s per tick rate), 200 composer ticks, 3 lockstep
+    /// runs, 20 kills, one real-time run of small without and one with the ROS 2 bridge. The
+    /// full run takes about twenty minutes: 20,000 round trips, 2,400 sensor frames every 50 ms,
+    /// 2,400 end to end per setting, 600 per module count (and 30 s per tick rate), 2,400
+    /// composer ticks, 5 lockstep runs, 50 kills, 4 runs of small without and 4 with the ROS 2
+    /// bridge.
     #[arg(long)]
     pub quick: bool,
     /// Run only these sections (comma-separated); all by default.

@@ -368,7 +368,13 @@ fn check_report(loaded: &Loaded) -> String {
                 scenario.map_rotation_rad.to_degrees()
             );
         }
-        let _ = writeln!(out, "max steps: {}", scenario.max_steps);
+        let _ = writeln!(
+            out,
+            "max steps: {} of {} ({:.0} s of robot time)",
+            scenario.max_steps,
+            scenario.tick_period,
+            scenario.tick_period.ticks_seconds(scenario.max_steps)
+        );
         out.push_str(&parameters_text(scenario));
     }
     out
@@ -497,6 +503,7 @@ fn check_json(loaded: &Loaded) -> serde_json::Value {
         report["path_length_cm"] = json!(graph.path_length(&scenario.path));
         report["map_rotation_deg"] = json!(scenario.map_rotation_rad.to_degrees());
         report["max_steps"] = json!(scenario.max_steps);
+        report["tick_ms"] = json!(scenario.tick_period.ns() as f64 / 1e6);
         report["parameters"] = parameters_json(scenario);
     }
     report
@@ -617,6 +624,10 @@ mod tests {
             "{report}"
         );
         assert!(report.contains("heading 90°"), "{report}");
+        assert!(
+            report.contains("max steps: 1500 of 50 ms (75 s of robot time)"),
+            "{report}"
+        );
     }
 
     #[test]
@@ -629,6 +640,7 @@ mod tests {
         assert_eq!(report["arcs"][0]["from"], "1");
         assert_eq!(report["arcs"][0]["heading_deg"], 90.0);
         assert_eq!(report["map_rotation_deg"], 10.0);
+        assert_eq!(report["tick_ms"], 50.0);
         assert_eq!(report["path"], json!(["1", "2", "3", "5", "6"]));
         assert!(report["walls"].as_u64().unwrap() > 4);
     }

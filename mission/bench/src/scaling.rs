@@ -196,9 +196,9 @@ pub fn scenario_at_tick(scenario_spec: &str, dir: &Path, tick_ms: u64) -> anyhow
     Ok(path.display().to_string())
 }
 
-/// One tick rate with the three built-in modules: the scenario at `1000 / tick_hz` ms, for the
-/// robot time of `frames` ticks of 50 ms, with a gap probe on every CPU.
-fn measure_rate(
+/// One tick rate with the three built-in modules: the scenario at `1000 / tick_hz` ms (written
+/// into `dir`), for the robot time of `frames` ticks of 50 ms, with a gap probe on every CPU.
+pub fn measure_rate(
     program: &Path,
     scenario_spec: &str,
     dir: &Path,

@@ -420,6 +420,18 @@ pub fn write_out(
         written.push(path);
         Ok(())
     };
+    // A plot drawn is written as `file` and listed under `title`; one that cannot be drawn is
+    // told on stderr and left out.
+    let mut keep_plot = |title: String, file: String, svg: Result<String, plot::PlotError>| {
+        match svg {
+            Ok(svg) => {
+                write(&file, &svg)?;
+                plots.push(PlotFile { title, file });
+            }
+            Err(error) => eprintln!("bench: no plot {file}: {error}"),
+        }
+        anyhow::Ok(())
+    };
     for cell in &data.transport {
         let key = report::cell_key(cell);
         let title = format!(
@@ -428,14 +440,8 @@ pub fn write_out(
             cell.placement.name().replace('_', " "),
             transport::FRAME_BYTES
         );
-        match plot::histogram_svg(&title, &cell.one_way_ns) {
-            Ok(svg) => {
-                let file = format!("transport_{key}.svg");
-                write(&file, &svg)?;
-                plots.push(PlotFile { title, file });
-            }
-            Err(error) => eprintln!("bench: no plot for {key}: {error}"),
-        }
+        let svg = plot::histogram_svg(&title, &cell.one_way_ns);
+        keep_plot(title, format!("transport_{key}.svg"), svg)?;
     }
     if let Some(run) = &data.reaction {
         for module in &run.modules {
@@ -444,53 +450,28 @@ pub fn write_out(
                 module.module,
                 run.period_ns / 1_000_000
             );
-            match plot::histogram_svg(&title, &module.received_ns) {
-                Ok(svg) => {
-                    let file = format!("reaction_{}.svg", module.module);
-                    write(&file, &svg)?;
-                    plots.push(PlotFile { title, file });
-                }
-                Err(error) => eprintln!("bench: no plot for {}: {error}", module.module),
-            }
+            let svg = plot::histogram_svg(&title, &module.received_ns);
+            keep_plot(title, format!("reaction_{}.svg", module.module), svg)?;
         }
     }
     if let Some(run) = &data.composer_tick {
-        match plot::lateness_svg(run, tick::COMPOSER_CPU) {
-            Ok(svg) => {
-                let file = "composer_lateness.svg".to_owned();
-                write(&file, &svg)?;
-                plots.push(PlotFile {
-                    title: "Composer wake-up lateness and the machine's stalls".to_owned(),
-                    file,
-                });
-            }
-            Err(error) => eprintln!("bench: no lateness plot: {error}"),
-        }
+        keep_plot(
+            "Composer wake-up lateness and the machine's stalls".to_owned(),
+            "composer_lateness.svg".to_owned(),
+            plot::lateness_svg(run, tick::COMPOSER_CPU),
+        )?;
     }
     if let Some(section) = &report.scaling {
-        match plot::scaling_svg(section) {
-            Ok(svg) => {
-                let file = "scaling.svg".to_owned();
-                write(&file, &svg)?;
-                plots.push(PlotFile {
-                    title: "End to end p50/p99 and CPU per tick against the module count"
-                        .to_owned(),
-                    file,
-                });
-            }
-            Err(error) => eprintln!("bench: no scaling plot: {error}"),
-        }
-        match plot::scaling_rate_svg(section) {
-            Ok(svg) => {
-                let file = "scaling-rate.svg".to_owned();
-                write(&file, &svg)?;
-                plots.push(PlotFile {
-                    title: "End to end p50/p99 and CPU per tick against the tick rate".to_owned(),
-                    file,
-                });
-            }
-            Err(error) => eprintln!("bench: no rate plot: {error}"),
-        }
+        keep_plot(
+            "End to end p50/p99 and CPU per tick against the module count".to_owned(),
+            "scaling.svg".to_owned(),
+            plot::scaling_svg(section),
+        )?;
+        keep_plot(
+            "End to end p50/p99 and CPU per tick against the tick rate".to_owned(),
+            "scaling-rate.svg".to_owned(),
+            plot::scaling_rate_svg(section),
+        )?;
     }
     write("report.md", &report::render_markdown(report, data, &plots))?;
     Ok(written)
@@ -515,5 +496,27 @@ mod tests {
             .map(|e| e.unwrap().file_name())
             .collect();
         assert_eq!(names, ["report.md"]);
+    }
+
+    #[test]
+    fn the_report_lists_the_plots_written_beside_it_and_leaves_out_those_not_drawn() {
+        let data = BenchData {
+            scaling: Some(report::scaling_tests::run(1_500)),
+            ..BenchData::default()
+        };
+        let report = BenchReport::from_data(&data);
+        let dir = tempfile::tempdir().unwrap();
+        let written = write_out(dir.path(), &report, &data).unwrap();
+        let mut names: Vec<String> = (written.iter())
+            .map(|path| path.file_name().unwrap().to_string_lossy().into_owned())
+            .collect();
+        names.sort();
+        // No composer tick, transport or reaction was measured: only the scaling plots.
+        assert_eq!(names, ["report.md", "scaling-rate.svg", "scaling.svg"]);
+        let markdown = std::fs::read_to_string(dir.path().join("report.md")).unwrap();
+        for file in ["scaling.svg", "scaling-rate.svg"] {
+            assert!(markdown.contains(file), "{file} not in\n{markdown}");
+        }
+        assert!(!markdown.contains("composer_lateness.svg"), "{markdown}");
     }
 }

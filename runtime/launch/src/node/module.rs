@@ -12,6 +12,11 @@ use frames::{MissionEventFrame, ModuleControlFrame, NodeState, PotentialFrame, S
 use ipc::{IpcNode, Topic, WaitOutcome, topics};
 use modules::{Behaviour, ModuleInput};
 
+/// Real time: how long a module waits in one call. A sensor frame wakes it every tick; the wait
+/// times out only for its heartbeat ([`super::HEARTBEAT_NS`]) while no frame comes, and a
+/// shorter one costs wake-ups for nothing: at [`POLL`], two more in each 50 ms tick.
+const REALTIME_POLL: std::time::Duration = std::time::Duration::from_nanos(super::HEARTBEAT_NS / 2);
+
 /// Serves `behaviour` (built from the scenario's parameters by the same registry as the
 /// in-process engine's modules: every process of the run loads the same scenario, so every one
 /// has the same values) until the run ends.
@@ -59,13 +64,17 @@ pub(super) fn run(
     let mut sensor = SensorFrame::empty(frames::DirectionGrid::paper(), 0.0);
     // Lockstep: the next sensor frame usually comes within the spin (see `ipc::Spin`).
     let mut spin = args.spin();
+    let poll = match args.mode {
+        super::Mode::Lockstep => POLL,
+        super::Mode::Realtime => REALTIME_POLL,
+    };
     let mut connected = false;
     loop {
         // A round of the spin reads the topics as a wake-up would.
         let outcome = if spin.again() {
             WaitOutcome::Ready(ipc::ReadySet::default())
         } else {
-            waiter.wait(POLL).context("waiting for sensors")?
+            waiter.wait(poll).context("waiting for sensors")?
         };
         match outcome {
             WaitOutcome::TerminationRequested => return Ok(()),

@@ -208,7 +208,7 @@ pub fn measure_rate(
     let tick_ms = 1_000 / tick_hz;
     let spec = scenario_at_tick(scenario_spec, dir, tick_ms)?;
     let scenario = map::scenario::load(&spec)?;
-    let ticks = frames * (50 / tick_ms as usize);
+    let ticks = frames * (TickPeriod::DEFAULT.ns() / scenario.tick_period.ns()) as usize;
     let script = SensorScript::record(&scenario, WARMUP_FRAMES + ticks)?;
     let cpus: Vec<usize> =
         (0..std::thread::available_parallelism().map_or(1, |n| n.get())).collect();

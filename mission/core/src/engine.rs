@@ -435,7 +435,7 @@ impl Engine {
             seed: self.options.seed,
             reached_goal: self.reached_goal,
             steps: self.tick,
-            tick_ms: self.plant.tick_period().ns() as f64 / 1e6,
+            tick_ms: self.plant.tick_period().ms(),
             collisions: self.plant.collisions(),
             path_length_cm: self.plant.path_length_cm(),
             wrong_corridor_entries: self.tracker.wrong_entries(),

@@ -9,6 +9,15 @@ use std::path::Path;
 
 const PFNAV: &str = env!("CARGO_BIN_EXE_pfnav");
 
+/// Asserts that no run but those of `before` has files left.
+fn assert_no_run_left(before: &[ipc::RunId]) {
+    let left: Vec<_> = ipc::runs_with_files()
+        .into_iter()
+        .filter(|run| !before.contains(run))
+        .collect();
+    assert!(left.is_empty(), "runs left files: {left:?}");
+}
+
 /// One measurement at a time: each loads both CPUs.
 static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
@@ -38,11 +47,7 @@ fn every_module_slot_answers_and_the_composer_commands() {
         );
     }
     assert!(point.composer_misses.is_some(), "{point:?}");
-    let left: Vec<_> = ipc::runs_with_files()
-        .into_iter()
-        .filter(|run| !runs_before.contains(run))
-        .collect();
-    assert!(left.is_empty(), "runs left files: {left:?}");
+    assert_no_run_left(&runs_before);
 }
 
 /// The rate axis through the real processes: the three built-in modules and a composer at a
@@ -72,9 +77,5 @@ fn at_a_1_ms_tick_the_modules_and_the_composer_answer_within_the_tick() {
             "{kind}: {rate:?}"
         );
     }
-    let left: Vec<_> = ipc::runs_with_files()
-        .into_iter()
-        .filter(|run| !runs_before.contains(run))
-        .collect();
-    assert!(left.is_empty(), "runs left files: {left:?}");
+    assert_no_run_left(&runs_before);
 }

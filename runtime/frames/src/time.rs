@@ -63,9 +63,9 @@ impl TickPeriod {
         self.ns as f64 * 1e-9
     }
 
-    /// Ticks per second.
-    pub fn hz(self) -> f64 {
-        1e9 / self.ns as f64
+    /// The period in milliseconds, as a scenario and a run's summary say it.
+    pub fn ms(self) -> f64 {
+        self.ns as f64 * 1e-6
     }
 
     /// The nominal time of `tick` from the run's start, ns (saturating).
@@ -106,7 +106,7 @@ mod tests {
         let fast = TickPeriod::from_ms(1).unwrap();
         assert_eq!(fast.ns(), 1_000_000);
         assert_eq!(fast.us(), 1_000);
-        assert_eq!(fast.hz(), 1_000.0);
+        assert_eq!(fast.ms(), 1.0);
         assert_eq!(TickPeriod::from_frame_us(fast.us()), fast);
         assert_eq!(TickPeriod::from_ns(2_500_000).unwrap().us(), 2_500);
         assert_eq!(TickPeriod::from_ns(999_999), None);

@@ -155,7 +155,7 @@ impl Inspector {
                 seed: h.seed,
                 mode: h.mode.name(),
                 directions: h.directions,
-                tick_ms: period.ns() as f64 / 1e6,
+                tick_ms: period.ms(),
                 ticks: 0,
                 tick_range: None,
                 duration_s: 0.0,

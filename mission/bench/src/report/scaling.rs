@@ -207,7 +207,7 @@ pub(super) fn scaling_section(run: &ScalingRun) -> Option<ScalingSection> {
         .map(|p| p.e2e_p99_us < TARGET_P99_US);
     Some(ScalingSection {
         frames: run.frames,
-        period_ms: frames::TickPeriod::DEFAULT.ns() as f64 / 1e6,
+        period_ms: frames::TickPeriod::DEFAULT.ms(),
         compose: format!(
             "{}_{DEFAULT_COMPOSE_DEADLINE_MS}ms",
             COMPOSE.replace('-', "_")

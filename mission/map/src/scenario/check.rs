@@ -382,19 +382,18 @@ pub(super) fn from_toml_str(
         .heading_deg
         .map(|degrees| bounded("start.heading_deg", START_HEADING_DEG, degrees))
         .transpose()?;
-    let tick_ms = file
-        .timing
-        .tick_ms
-        .unwrap_or(TickPeriod::DEFAULT.ns() / 1_000_000);
-    let Some(tick_period) = TickPeriod::from_ms(tick_ms) else {
-        return Err(invalid(
-            "timing.tick_ms",
-            format!(
-                "timing.tick_ms is {tick_ms}: it must be {} to {} ms",
-                bounds::TICK_MS.start(),
-                bounds::TICK_MS.end()
-            ),
-        ));
+    let tick_period = match file.timing.tick_ms {
+        None => TickPeriod::DEFAULT,
+        Some(ms) => TickPeriod::from_ms(ms).ok_or_else(|| {
+            invalid(
+                "timing.tick_ms",
+                format!(
+                    "timing.tick_ms is {ms}: it must be {} to {} ms",
+                    bounds::TICK_MS.start(),
+                    bounds::TICK_MS.end()
+                ),
+            )
+        })?,
     };
     let max_steps = file
         .max_steps

@@ -503,7 +503,7 @@ fn check_json(loaded: &Loaded) -> serde_json::Value {
         report["path_length_cm"] = json!(graph.path_length(&scenario.path));
         report["map_rotation_deg"] = json!(scenario.map_rotation_rad.to_degrees());
         report["max_steps"] = json!(scenario.max_steps);
-        report["tick_ms"] = json!(scenario.tick_period.ns() as f64 / 1e6);
+        report["tick_ms"] = json!(scenario.tick_period.ms());
         report["parameters"] = parameters_json(scenario);
     }
     report

@@ -180,17 +180,11 @@ impl Driver {
                 // The goal's tick was the last: stop at this tick's boundary, every peer
                 // answered, so that no process ticks on while its peers leave (iceoryx2 would
                 // update a ticking one's connections, allocating in its loop).
-                while !matches!(self.waiter.wait(POLL)?, WaitOutcome::TerminationRequested) {
-                    status.heartbeat();
-                }
-                return Ok(());
+                return self.idle_until_stopped(status);
             }
             self.observe(tick, self.plant.tick_period().stamp_ns(tick))?;
             if tick >= max_steps {
-                while !matches!(self.waiter.wait(POLL)?, WaitOutcome::TerminationRequested) {
-                    status.heartbeat();
-                }
-                return Ok(());
+                return self.idle_until_stopped(status);
             }
             let asked = Instant::now();
             let mut fault_counted = false;
@@ -217,6 +211,14 @@ impl Driver {
             }
             self.apply(&command, self.plant.tick_period().seconds());
             status.tick(tick);
+        }
+        Ok(())
+    }
+
+    /// Lockstep, the run over: waits, reporting, until termination is requested.
+    fn idle_until_stopped(&self, status: &mut Status) -> anyhow::Result<()> {
+        while !matches!(self.waiter.wait(POLL)?, WaitOutcome::TerminationRequested) {
+            status.heartbeat();
         }
         Ok(())
     }

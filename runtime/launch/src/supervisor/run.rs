@@ -313,7 +313,7 @@ pub(super) fn supervise_run(
         seed: options.seed,
         reached_goal: outcome.reached_goal,
         steps: steps_of(&outcome),
-        tick_ms: scenario.tick_period.ns() as f64 / 1e6,
+        tick_ms: scenario.tick_period.ms(),
         collisions: pose.collisions,
         path_length_cm: pose.path_length_cm,
         wrong_corridor_entries: pose.wrong_corridor_entries,

@@ -13,8 +13,9 @@
 //!
 //! Two threads, each with its own iceoryx2 node (a port belongs to the thread that opened it):
 //! the export thread waits on the exported topics and puts each new frame, oldest first and in
-//! the order of `--export` (so module control goes out before the sensor frame that follows
-//! it, and a module's event before its frame); the main thread receives the Zenoh samples (one
+//! the order of `--export`, having read them in the reverse order (so module control goes out
+//! before the sensor frame that follows it, and a module's event before its frame: [`pass`]);
+//! the main thread receives the Zenoh samples (one
 //! channel fed by every subscriber's callback, in arrival order) and publishes them, and
 //! reports the status. The state topics (module control, the active set) are put again every
 //! [`RESEND_NS`] while nothing new comes, so a host that joins or reconnects late gets the
@@ -214,15 +215,38 @@ fn bytes_of<T: Frame>(frame: &T) -> &[u8] {
 
 /// One exported topic: its local subscriber and its Zenoh publisher.
 trait Export {
-    /// Puts every frame received since the last call; how many. With `resend`, puts the last
-    /// frame again when nothing new came.
-    fn forward(&mut self, resend: bool) -> anyhow::Result<u64>;
+    /// Takes every frame received since the last call, for [`Export::put_taken`].
+    fn take(&mut self);
+    /// Puts the frames taken; how many. With `resend`, puts the last frame again when none was
+    /// taken.
+    fn put_taken(&mut self, resend: bool) -> anyhow::Result<u64>;
+}
+
+/// One pass over the exported topics: takes their new frames in the reverse of their order,
+/// then puts them in their order. So a frame is never put before one of an earlier topic that
+/// was published before it (module control before the sensor frame that follows it, an event
+/// before its module's frame), however long the pass is held up: whatever a pass takes of a
+/// topic, everything published earlier on the topics before it is there when it reads those.
+/// Taking in their order would not do: a pass that read the control topic just before the
+/// supervisor's new control, and the sensor topic after the next sensor frame, would send the
+/// sensor frame first, and the module across would step it with the old control.
+fn pass(links: &mut [(Box<dyn Export>, bool)], resend: bool) -> anyhow::Result<u64> {
+    for (link, _) in links.iter_mut().rev() {
+        link.take();
+    }
+    let mut sent = 0;
+    for (link, state) in links.iter_mut() {
+        sent += link.put_taken(resend && *state)?;
+    }
+    Ok(sent)
 }
 
 struct ExportLink<T: Frame> {
     subscriber: Subscriber<T>,
     publisher: zenoh::pubsub::Publisher<'static>,
     type_name: &'static str,
+    /// Taken and not put yet, oldest first.
+    taken: Vec<T>,
     last: Option<T>,
 }
 
@@ -237,25 +261,25 @@ impl<T: Frame> ExportLink<T> {
 }
 
 impl<T: Frame> Export for ExportLink<T> {
-    fn forward(&mut self, resend: bool) -> anyhow::Result<u64> {
-        let mut sent = 0;
-        let mut result = Ok(());
-        let mut last = self.last;
-        self.subscriber.drain(|frame| {
-            if result.is_ok() {
-                result = self.put(frame);
-            }
-            last = Some(*frame);
-            sent += 1;
-        });
-        self.last = last;
+    fn take(&mut self) {
+        let taken = &mut self.taken;
+        self.subscriber.drain(|frame| taken.push(*frame));
+    }
+
+    fn put_taken(&mut self, resend: bool) -> anyhow::Result<u64> {
+        let sent = self.taken.len() as u64;
+        if let Some(&last) = self.taken.last() {
+            self.last = Some(last);
+        }
+        let result = self.taken.iter().try_for_each(|frame| self.put(frame));
+        self.taken.clear();
         result?;
         if sent == 0
             && resend
             && let Some(frame) = &self.last
         {
             self.put(frame)?;
-            sent += 1;
+            return Ok(1);
         }
         Ok(sent)
     }
@@ -290,6 +314,7 @@ impl TopicVisitor for OpenExport<'_> {
             subscriber,
             publisher,
             type_name: topic.frame_type_name(),
+            taken: Vec::new(),
             last: None,
         };
         Ok((Box::new(link), is_state(topic.topic())))
@@ -570,9 +595,7 @@ fn export(
         if resend {
             last_resend = now;
         }
-        for (link, state) in &mut links {
-            sent += link.forward(resend && *state)?;
-        }
+        sent += pass(&mut links, resend)?;
         if let ipc::WaitOutcome::TerminationRequested = outcome {
             return Ok(sent);
         }
@@ -590,6 +613,82 @@ mod tests {
         frame.header.stamp_ns = stamp_ns;
         frame.ranges_cm[3] = 17.5;
         frame
+    }
+
+    /// A topic of a made-up timeline: frame `id` is published at `at`; each `take` of any
+    /// topic is one step of the shared clock, and frames published by then are taken.
+    struct Timed {
+        frames: Vec<(f64, usize)>,
+        clock: std::rc::Rc<std::cell::Cell<u64>>,
+        taken: Vec<usize>,
+        put: std::rc::Rc<std::cell::RefCell<Vec<usize>>>,
+    }
+
+    impl Export for Timed {
+        fn take(&mut self) {
+            let now = self.clock.get() as f64;
+            self.clock.set(self.clock.get() + 1);
+            let due = self.frames.iter().take_while(|(at, _)| *at < now).count();
+            self.taken
+                .extend(self.frames.drain(..due).map(|(_, id)| id));
+        }
+
+        fn put_taken(&mut self, _resend: bool) -> anyhow::Result<u64> {
+            let n = self.taken.len() as u64;
+            self.put.borrow_mut().extend(self.taken.drain(..));
+            Ok(n)
+        }
+    }
+
+    proptest::proptest! {
+        /// Whenever passes read the topics, a frame of an earlier topic published before a
+        /// later topic's frame is put before it.
+        #[test]
+        fn a_frame_is_never_put_before_an_earlier_topics_frame_published_before_it(
+            times in proptest::collection::vec(
+                proptest::collection::vec(0.0f64..40.0, 0..6), 2..5),
+        ) {
+            let clock = std::rc::Rc::new(std::cell::Cell::new(0));
+            let put = std::rc::Rc::new(std::cell::RefCell::new(Vec::new()));
+            // Frame ids: (topic, time) by index into `all`.
+            let mut all = Vec::new();
+            let mut links: Vec<(Box<dyn Export>, bool)> = Vec::new();
+            for (topic, at) in times.iter().enumerate() {
+                let mut at = at.clone();
+                at.sort_by(f64::total_cmp);
+                let frames = at
+                    .iter()
+                    .map(|&t| {
+                        all.push((topic, t));
+                        (t, all.len() - 1)
+                    })
+                    .collect();
+                let link = Timed {
+                    frames,
+                    clock: clock.clone(),
+                    taken: Vec::new(),
+                    put: put.clone(),
+                };
+                links.push((Box::new(link), false));
+            }
+            while clock.get() < 60 {
+                pass(&mut links, false).unwrap();
+            }
+            let put = put.borrow();
+            proptest::prop_assert_eq!(put.len(), all.len());
+            let position = |id: usize| put.iter().position(|&p| p == id).unwrap();
+            for (a, &(topic_a, at_a)) in all.iter().enumerate() {
+                for (b, &(topic_b, at_b)) in all.iter().enumerate() {
+                    if topic_a < topic_b && at_a < at_b {
+                        proptest::prop_assert!(
+                            position(a) < position(b),
+                            "{:?} (topic {}) put after {:?} (topic {}): {:?}",
+                            at_a, topic_a, at_b, topic_b, put
+                        );
+                    }
+                }
+            }
+        }
     }
 
     #[test]

@@ -82,24 +82,28 @@ fn watch_a_run(mode: &str) {
     ]);
     let mut socket = connect(port, Duration::from_secs(60));
 
-    // Read until the pose channel is advertised; subscribe to it.
+    // The first advertisement, which the server sends on connection (the client connects as
+    // soon as the server listens, before the run starts), already holds the pose channel: the
+    // channels exist before any client can connect, so none is advertised to a client that
+    // could subscribe before the server has recorded it as the client's. Subscribe to it.
     let deadline = Instant::now() + Duration::from_secs(30);
-    let pose_channel = loop {
-        assert!(Instant::now() < deadline, "/pose was never advertised");
+    let advertised = loop {
+        assert!(Instant::now() < deadline, "no channel was ever advertised");
         let Ok(Message::Text(text)) = socket.read() else {
             continue;
         };
         let message: Value = serde_json::from_str(&text).unwrap();
-        if message["op"] != "advertise" {
-            continue;
-        }
-        let channels = message["channels"].as_array().unwrap();
-        if let Some(channel) = channels.iter().find(|c| c["topic"] == "/pose") {
-            assert_eq!(channel["schemaName"], "foxglove.PoseInFrame");
-            assert_eq!(channel["encoding"], "protobuf");
-            break channel["id"].as_u64().unwrap();
+        if message["op"] == "advertise" {
+            break message["channels"].as_array().unwrap().clone();
         }
     };
+    let channel = advertised
+        .iter()
+        .find(|c| c["topic"] == "/pose")
+        .unwrap_or_else(|| panic!("/pose is not in the first advertisement: {advertised:?}"));
+    assert_eq!(channel["schemaName"], "foxglove.PoseInFrame");
+    assert_eq!(channel["encoding"], "protobuf");
+    let pose_channel = channel["id"].as_u64().unwrap();
     let subscribe = json!({
         "op": "subscribe",
         "subscriptions": [{ "id": 7, "channelId": pose_channel }],
@@ -110,6 +114,8 @@ fn watch_a_run(mode: &str) {
 
     // Poses, with their log times, until the run ends and the server goes.
     let mut poses = Vec::new();
+    let mut why = String::from("the socket stayed open 60 s");
+    let mut statuses = Vec::new();
     let deadline = Instant::now() + Duration::from_secs(60);
     while Instant::now() < deadline {
         match socket.read() {
@@ -122,13 +128,23 @@ fn watch_a_run(mode: &str) {
                         .unwrap();
                 poses.push((log_time, pose));
             }
+            // The server's statuses say why it refused a subscription, if it did.
+            Ok(Message::Text(text)) => {
+                let message: Value = serde_json::from_str(&text).unwrap();
+                if message["op"] == "status" {
+                    statuses.push(message["message"].to_string());
+                }
+            }
             Ok(_) => {}
             Err(tungstenite::Error::Io(e))
                 if matches!(
                     e.kind(),
                     std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut
                 ) => {}
-            Err(_) => break,
+            Err(error) => {
+                why = format!("the socket ended: {error}");
+                break;
+            }
         }
     }
     let output = run.wait_with_timeout(Duration::from_secs(120));
@@ -151,7 +167,13 @@ fn watch_a_run(mode: &str) {
         .ticks()
         .filter_map(|t| t.pose.map(|p| (t.tick, p)))
         .collect();
-    assert!(poses.len() >= 20, "only {} poses received", poses.len());
+    // The run's summary says whether the viewer's process was restarted (which closes the
+    // socket) and how long the run took.
+    assert!(
+        poses.len() >= 20,
+        "only {} poses received ({why}; the server's statuses: {statuses:?}); the run: {summary}",
+        poses.len()
+    );
     let mut matched = 0;
     for (log_time, message) in &poses {
         let tick = (log_time.saturating_sub(start) as f64 / 50e6).round() as u64;

@@ -460,6 +460,18 @@ impl FoxgloveView {
         }
     }
 
+    /// Sets tick 0's Unix time, for a view whose channels were made before the run's start
+    /// was known (a live server's channels must exist before any client connects: see
+    /// `launch::node::serve_foxglove`).
+    pub fn set_start_unix_ns(&mut self, start_unix_ns: u64) {
+        self.start_unix_ns = start_unix_ns;
+    }
+
+    /// The context the channels are on.
+    pub fn context(&self) -> &Arc<Context> {
+        &self.context
+    }
+
     /// The run's tick period.
     pub fn tick_period(&self) -> TickPeriod {
         self.period

@@ -53,8 +53,9 @@ impl LiveView {
         method: RunMethod,
         start_unix_ns: u64,
     ) -> anyhow::Result<Self> {
-        let context = foxglove::Context::new();
-        let server = launch::node::serve_foxglove(&context, addr)?;
+        let period = scenario.tick_period;
+        let view = FoxgloveView::new(&foxglove::Context::new(), start_unix_ns, period);
+        let server = launch::node::serve_foxglove(&view, addr)?;
         let (host, _) = launch::node::parse_foxglove_addr(addr)?;
         eprintln!(
             "pfnav: serving the run to Foxglove on ws://{host}:{} (in Foxglove: Open connection, \
@@ -65,20 +66,9 @@ impl LiveView {
         let scene = record::scene_of(scenario);
         let config = method.composer_config(scenario);
         let grid = DirectionGrid::new(scenario.robot.directions).context("robot.directions")?;
-        let period = scenario.tick_period;
         let thread = std::thread::Builder::new()
             .name("pfnav-foxglove".to_owned())
-            .spawn(move || {
-                bridge(
-                    &context,
-                    start_unix_ns,
-                    period,
-                    &scene,
-                    config,
-                    grid,
-                    &receiver,
-                )
-            })
+            .spawn(move || bridge(view, &scene, config, grid, &receiver))
             .context("starting the Foxglove bridge thread")?;
         Ok(Self {
             sender: Some(sender),
@@ -161,15 +151,12 @@ impl Drop for LiveView {
 
 /// The bridge thread: logs every snapshot until the engine's side hangs up.
 fn bridge(
-    context: &std::sync::Arc<foxglove::Context>,
-    start_unix_ns: u64,
-    period: frames::TickPeriod,
+    mut view: FoxgloveView,
     scene: &record::SceneRecord,
     config: composer::ComposerConfig,
     grid: DirectionGrid,
     receiver: &Receiver<Snapshot>,
 ) {
-    let mut view = FoxgloveView::new(context, start_unix_ns, period);
     view.scene(scene, 0);
     let mut scene_sent = Instant::now();
     let mut path = scene.path.clone();

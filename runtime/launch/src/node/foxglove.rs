@@ -44,16 +44,19 @@ pub fn parse_addr(addr: &str) -> anyhow::Result<(String, u16)> {
     Ok((host.to_owned(), port))
 }
 
-/// Starts the Foxglove WebSocket server for `context` on `addr`.
-pub fn serve(
-    context: &std::sync::Arc<foxglove::Context>,
-    addr: &str,
-) -> anyhow::Result<foxglove::WebSocketServerHandle> {
+/// Starts the Foxglove WebSocket server for `view`'s channels on `addr`.
+///
+/// The view comes first because its fixed channels must exist before any client connects: the
+/// SDK (0.30) sends a new channel's advertisement to connected clients before it records the
+/// channel as theirs, so a client that subscribes at once can be refused ("Unknown channel ID")
+/// and get nothing for the whole run. A client that connects later has every channel advertised
+/// before the server reads its first message.
+pub fn serve(view: &FoxgloveView, addr: &str) -> anyhow::Result<foxglove::WebSocketServerHandle> {
     let (host, port) = parse_addr(addr)?;
     foxglove::WebSocketServer::new()
         .name("pfnav")
         .bind(host, port)
-        .context(context)
+        .context(view.context())
         .start_blocking()
         .with_context(|| format!("serving Foxglove's WebSocket protocol on {addr}"))
 }
@@ -65,8 +68,8 @@ pub(super) fn run(
     status: &mut Status,
 ) -> anyhow::Result<()> {
     let addr = args.foxglove.as_deref().unwrap_or(DEFAULT_ADDR);
-    let context = foxglove::Context::new();
-    let server = serve(&context, addr)?;
+    let mut view = FoxgloveView::new(&foxglove::Context::new(), 0, scenario.tick_period);
+    let server = serve(&view, addr)?;
     let (host, _) = parse_addr(addr)?;
     // Once, before the run starts: where to point Foxglove (the port may have been 0).
     eprintln!(
@@ -85,11 +88,7 @@ pub(super) fn run(
         return Ok(());
     };
     status.publish(NodeState::Running);
-    let mut view = FoxgloveView::new(
-        &context,
-        super::start_unix_ns(args, &go),
-        scenario.tick_period,
-    );
+    view.set_start_unix_ns(super::start_unix_ns(args, &go));
     let scene = record::scene_of(scenario);
     view.scene(&scene, 0);
     let mut scene_sent = Instant::now();

@@ -256,8 +256,7 @@ impl Avoid {
         let n = grid.len();
         let front = grid.front();
         let front_travel = distances.travel[front];
-        let between_walls = distances.room.left_cm < c.narrow_enter_side_cm
-            && distances.room.right_cm < c.narrow_enter_side_cm;
+        let between_walls = distances.room.between_walls(c.narrow_enter_side_cm);
         let blocked = front_travel < c.rotate_enter_front_cm;
         // A pass that has driven into something (the line through the gap was wrong, or the gap
         // closed) and stays blocked is given up: Rotate finds the way, as without a pass.

@@ -102,7 +102,9 @@ pub struct AvoidConfig {
     pub pass_min_speed_cm_s: f64,
     /// ... and turns no faster than this.
     pub pass_max_turn_rad_s: f64,
-    /// Moving aside, a pass is given up once its gap has not shown for this many ticks.
+    /// Moving aside, a pass is given up once its gap has not shown for this many ticks; and,
+    /// farther than [`AvoidConfig::pass_margin_cm`] from the line, a way that reads clear ends
+    /// the move aside only once it has read so for longer than this.
     pub pass_shut_patience_ticks: u64,
     /// Facing the way takes at most this many ticks; then the pass goes on as it is.
     pub align_patience_ticks: u64,

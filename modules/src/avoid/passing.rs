@@ -29,6 +29,8 @@ pub(super) struct Passing {
     pub(super) phase_since: Tick,
     /// Consecutive ticks the gap has not shown (noise hides it now and then).
     pub(super) shut_ticks: u64,
+    /// Consecutive ticks the way has read clear.
+    pub(super) open_ticks: u64,
     /// Consecutive ticks the way ahead has been blocked (travel below the Rotate threshold).
     pub(super) blocked_ticks: u64,
     /// Moving aside: the nearest the robot has come to the line (cm, the distance's size), and
@@ -173,6 +175,11 @@ impl Avoid {
             } else {
                 0
             };
+            passing.open_ticks = if gap == Gap::Open {
+                passing.open_ticks.saturating_add(1)
+            } else {
+                0
+            };
             // Moving aside and no nearer the line for a while, within the pass margin of it:
             // the robot faces the way from where it is.
             let left_cm = passing.last_plan.shift_cm.abs();
@@ -182,15 +189,18 @@ impl Avoid {
             }
             let stalled = left_cm <= c.pass_margin_cm
                 && tick.saturating_sub(passing.aside_best.1) > c.aside_patience_ticks;
+            // The way reads clear once the body's band has moved off the obstacle, just short
+            // of the line; far from the line a clear tick is a misreading (the front ray
+            // slipping off the obstacle's face as the robot turns), unless it lasts.
+            let cleared = gap == Gap::Open
+                && (left_cm <= c.pass_margin_cm || passing.open_ticks > c.pass_shut_patience_ticks);
             let hopeless = passing.phase == PassPhase::Aside
                 && passing.shut_ticks > c.pass_shut_patience_ticks;
             self.passing = (!lost && !hopeless).then_some(passing);
             if let Some(passing) = self.passing.as_mut() {
                 let before = passing.phase;
                 passing.phase = match passing.phase {
-                    PassPhase::Aside
-                        if left_cm <= c.pass_tolerance_cm || stalled || gap == Gap::Open =>
-                    {
+                    PassPhase::Aside if left_cm <= c.pass_tolerance_cm || stalled || cleared => {
                         PassPhase::Align
                     }
                     PassPhase::Align
@@ -213,6 +223,19 @@ impl Avoid {
         if !(readings.motor_v_cm_s >= c.pass_min_speed_cm_s
             && readings.motor_omega_rad_s.abs() <= c.pass_max_turn_rad_s)
         {
+            return;
+        }
+        // Nor inside a gap: with walls close on both sides right beside the robot, Narrow takes
+        // it through. A pass begun there plans the gap beyond the obstacle beside it, or one
+        // whose far wall is a corner ahead, and turns the robot on the spot toward it.
+        let beside = readings.room(
+            &self.memory,
+            0.0,
+            c.robot_radius_cm,
+            c.robot_radius_cm,
+            c.max_range(),
+        );
+        if beside.between_walls(c.narrow_enter_side_cm) {
             return;
         }
         let left = self.gap_beside(readings, 0.0, Side::Left);
@@ -238,6 +261,7 @@ impl Avoid {
                 started: tick,
                 phase_since: tick,
                 shut_ticks: 0,
+                open_ticks: 0,
                 blocked_ticks: 0,
                 aside_best: (plan.shift_cm.abs(), tick),
                 plan: Some(plan),

@@ -174,8 +174,7 @@ impl Avoid {
                     }
                     return;
                 }
-                let between_walls = distances.room.left_cm < c.narrow_enter_side_cm
-                    && distances.room.right_cm < c.narrow_enter_side_cm;
+                let between_walls = distances.room.between_walls(c.narrow_enter_side_cm);
                 let closed = |i: usize| {
                     i == front
                         || if between_walls {

@@ -42,6 +42,13 @@ pub(super) struct Room {
     pub(super) right_cm: f64,
 }
 
+impl Room {
+    /// Whether walls stand nearer than `side_cm` on both sides.
+    pub(super) fn between_walls(&self, side_cm: f64) -> bool {
+        self.left_cm < side_cm && self.right_cm < side_cm
+    }
+}
+
 impl Readings {
     pub(super) fn new(
         config: &AvoidConfig,
@@ -103,7 +110,7 @@ impl Readings {
     /// The room on either side of the heading: the nearest point to the left and to the right
     /// among those beside the robot (within its radius behind the centre) and up to
     /// `window_cm` ahead.
-    fn room(
+    pub(super) fn room(
         &self,
         memory: &EchoMemory,
         axis_rad: f64,

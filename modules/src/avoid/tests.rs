@@ -1187,6 +1187,32 @@ fn an_obstacle_ahead_with_room_beside_is_passed_on_the_side_with_the_smaller_mov
 }
 
 #[test]
+fn no_pass_begins_inside_a_gap_where_one_would_begin_with_room_beside() {
+    let c = AvoidConfig::DEFAULT;
+    // Beside a box (x 90-120, y -30..20) in the 40 cm gap to the wall at y = 60, the robot's
+    // heading turned 25° toward the box: its face is in the body's way, and a pass would plan
+    // a move aside from inside the gap. With the gap's wall there, walls stand within Narrow's
+    // threshold on both sides beside the robot, and no pass begins; without it, one does.
+    assert!(20.0 < c.narrow_enter_side_cm);
+    let pass_begins = |wall_beside: bool| {
+        let mut walls = vec![segment((-300.0, -60.0), (500.0, -60.0))];
+        if wall_beside {
+            walls.push(segment((-300.0, 60.0), (500.0, 60.0)));
+        }
+        walls.extend(block(90.0, -30.0, 120.0, 20.0));
+        let mut sim = Sim::new(32, walls);
+        (sim.x, sim.y, sim.heading) = (95.0, 40.0, -25f64.to_radians());
+        sim.look();
+        (0..10).any(|_| {
+            sim.drive(c.pass_min_speed_cm_s + 1.0, 0.0);
+            sim.avoid.passing().is_some()
+        })
+    };
+    assert!(!pass_begins(true));
+    assert!(pass_begins(false));
+}
+
+#[test]
 fn a_gap_narrower_than_min_gap_starts_no_pass() {
     let c = AvoidConfig::DEFAULT;
     // A box 80 cm wide in the 120 cm corridor: 20 cm either side, less than min_gap_cm.
@@ -1265,6 +1291,43 @@ fn moving_aside_a_robot_near_the_line_that_comes_no_nearer_faces_the_way() {
 }
 
 #[test]
+fn moving_aside_far_from_the_line_a_way_that_reads_clear_for_a_moment_is_not_the_end() {
+    let c = AvoidConfig::DEFAULT;
+    // A pass begins in front of the box; then the box is gone from view (the walls and the
+    // memory without it: the front ray slipping off its face as the robot turns reads so),
+    // with the line held `left_cm` away. The phase after `ticks` ticks of standing still:
+    let phase_after = |left_cm: f64, ticks: u64| {
+        let mut sim = Sim::new(8, blocked_corridor(-10.0, 22.0));
+        sim.look();
+        approach(&mut sim, 20.0, 60).expect("a pass begins");
+        let passing = sim.avoid.passing.as_mut().unwrap();
+        assert_eq!(passing.phase, PassPhase::Aside);
+        passing.last_plan.shift_cm = left_cm * passing.last_plan.shift_cm.signum();
+        passing.aside_best = (left_cm, sim.tick);
+        sim.walls.truncate(2);
+        sim.avoid.memory.clear();
+        for _ in 0..ticks {
+            sim.drive(0.0, 0.0);
+        }
+        sim.avoid.passing().map(|(phase, _, _)| phase)
+    };
+    // 20 cm from the line: a clear way is a misreading until it has lasted.
+    assert!(20.0 > c.pass_margin_cm);
+    assert_eq!(phase_after(20.0, 1), Some(PassPhase::Aside));
+    assert_eq!(
+        phase_after(20.0, c.pass_shut_patience_ticks),
+        Some(PassPhase::Aside)
+    );
+    assert_ne!(
+        phase_after(20.0, c.pass_shut_patience_ticks + 2),
+        Some(PassPhase::Aside)
+    );
+    // Within the pass margin the body's band has left the box: the robot faces the way at once.
+    assert!(4.0 < c.pass_margin_cm);
+    assert_ne!(phase_after(4.0, 1), Some(PassPhase::Aside));
+}
+
+#[test]
 fn a_pass_carries_its_way_and_line_with_the_motors() {
     let c = AvoidConfig::DEFAULT;
     let mut avoid = Avoid::new(c);
@@ -1282,6 +1345,7 @@ fn a_pass_carries_its_way_and_line_with_the_motors() {
         started: 1,
         phase_since: 1,
         shut_ticks: 0,
+        open_ticks: 0,
         blocked_ticks: 0,
         aside_best: (plan.shift_cm.abs(), 1),
         plan: Some(plan),
@@ -1340,6 +1404,7 @@ fn moving_aside_drives_within_the_same_angle_of_the_front_on_every_grid() {
             started: 1,
             phase_since: 1,
             shut_ticks: 0,
+            open_ticks: 0,
             blocked_ticks: 0,
             aside_best: (plan.shift_cm.abs(), 1),
             plan: Some(plan),
@@ -1418,6 +1483,7 @@ fn what_a_turn_left_behind_is_forgotten_once_a_pass_takes_the_robot_out_of_narro
         started: 1,
         phase_since: 1,
         shut_ticks: 0,
+        open_ticks: 0,
         blocked_ticks: 0,
         aside_best: (plan.shift_cm.abs(), 1),
         plan: Some(plan),

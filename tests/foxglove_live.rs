@@ -83,9 +83,10 @@ fn watch_a_run(mode: &str) {
     let mut socket = connect(port, Duration::from_secs(60));
 
     // The first advertisement, which the server sends on connection (the client connects as
-    // soon as the server listens, before the run starts), already holds the pose channel: the
-    // channels exist before any client can connect, so none is advertised to a client that
-    // could subscribe before the server has recorded it as the client's. Subscribe to it.
+    // soon as the server listens, before the run starts), already holds the pose channel and
+    // every module's: the channels exist before any client can connect, so none is advertised
+    // to a client that could subscribe before the server has recorded it as the client's.
+    // Subscribe to the pose and to Avoid.
     let deadline = Instant::now() + Duration::from_secs(30);
     let advertised = loop {
         assert!(Instant::now() < deadline, "no channel was ever advertised");
@@ -104,9 +105,24 @@ fn watch_a_run(mode: &str) {
     assert_eq!(channel["schemaName"], "foxglove.PoseInFrame");
     assert_eq!(channel["encoding"], "protobuf");
     let pose_channel = channel["id"].as_u64().unwrap();
+    let module_channel = |topic: &str| {
+        advertised
+            .iter()
+            .find(|c| c["topic"] == topic)
+            .unwrap_or_else(|| panic!("{topic} is not in the first advertisement: {advertised:?}"))
+            ["id"]
+            .as_u64()
+            .unwrap()
+    };
+    let avoid_channel = module_channel("/modules/avoid");
+    module_channel("/modules/compass");
+    module_channel("/modules/mapnavi");
     let subscribe = json!({
         "op": "subscribe",
-        "subscriptions": [{ "id": 7, "channelId": pose_channel }],
+        "subscriptions": [
+            { "id": 7, "channelId": pose_channel },
+            { "id": 8, "channelId": avoid_channel },
+        ],
     });
     socket
         .send(Message::Text(subscribe.to_string().into()))
@@ -114,6 +130,7 @@ fn watch_a_run(mode: &str) {
 
     // Poses, with their log times, until the run ends and the server goes.
     let mut poses = Vec::new();
+    let mut avoid_frames = 0;
     let mut why = String::from("the socket stayed open 60 s");
     let mut statuses = Vec::new();
     let deadline = Instant::now() + Duration::from_secs(60);
@@ -121,7 +138,12 @@ fn watch_a_run(mode: &str) {
         match socket.read() {
             Ok(Message::Binary(data)) => {
                 assert_eq!(data[0], 1, "opcode 1: message data");
-                assert_eq!(u32::from_le_bytes(data[1..5].try_into().unwrap()), 7);
+                let subscription = u32::from_le_bytes(data[1..5].try_into().unwrap());
+                if subscription == 8 {
+                    avoid_frames += 1;
+                    continue;
+                }
+                assert_eq!(subscription, 7);
                 let log_time = u64::from_le_bytes(data[5..13].try_into().unwrap());
                 let pose =
                     <foxglove::messages::PoseInFrame as foxglove::Decode>::decode(&data[13..])
@@ -173,6 +195,10 @@ fn watch_a_run(mode: &str) {
         poses.len() >= 20,
         "only {} poses received ({why}; the server's statuses: {statuses:?}); the run: {summary}",
         poses.len()
+    );
+    assert!(
+        avoid_frames >= 20,
+        "only {avoid_frames} Avoid frames received ({why}; the server's statuses: {statuses:?})"
     );
     let mut matched = 0;
     for (log_time, message) in &poses {

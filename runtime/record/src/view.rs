@@ -432,7 +432,7 @@ pub struct FoxgloveView {
 
 impl FoxgloveView {
     /// Creates every fixed channel on `context` (module channels come with the first frame of
-    /// each module); tick 0 of the run is at `start_unix_ns` (Unix ns), tick k `period` × k
+    /// each module, or at once: [`FoxgloveView::with_module_channels`]); tick 0 of the run is at `start_unix_ns` (Unix ns), tick k `period` × k
     /// later.
     pub fn new(context: &Arc<Context>, start_unix_ns: u64, period: TickPeriod) -> Self {
         let build = |topic: &str| context.channel_builder(topic);
@@ -458,6 +458,20 @@ impl FoxgloveView {
             unsafe_commands: 0,
             landmarks: Vec::new(),
         }
+    }
+
+    /// Makes the channels of the modules in `modules` now rather than with each one's first
+    /// frame: a live server's channels must all exist before any client connects (see
+    /// `launch::node::serve_foxglove`).
+    pub fn with_module_channels(mut self, modules: ModuleMask) -> Self {
+        for module in modules.iter() {
+            if let Some(slot) = self.modules.get_mut(module.index()) {
+                slot.get_or_insert_with(|| {
+                    self.context.channel_builder(module_topic(module)).build()
+                });
+            }
+        }
+        self
     }
 
     /// Sets tick 0's Unix time, for a view whose channels were made before the run's start

@@ -54,7 +54,8 @@ impl LiveView {
         start_unix_ns: u64,
     ) -> anyhow::Result<Self> {
         let period = scenario.tick_period;
-        let view = FoxgloveView::new(&foxglove::Context::new(), start_unix_ns, period);
+        let view = FoxgloveView::new(&foxglove::Context::new(), start_unix_ns, period)
+            .with_module_channels(scenario.module_sets.present());
         let server = launch::node::serve_foxglove(&view, addr)?;
         let (host, _) = launch::node::parse_foxglove_addr(addr)?;
         eprintln!(

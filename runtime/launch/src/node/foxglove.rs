@@ -46,11 +46,11 @@ pub fn parse_addr(addr: &str) -> anyhow::Result<(String, u16)> {
 
 /// Starts the Foxglove WebSocket server for `view`'s channels on `addr`.
 ///
-/// The view comes first because its fixed channels must exist before any client connects: the
-/// SDK (0.30) sends a new channel's advertisement to connected clients before it records the
-/// channel as theirs, so a client that subscribes at once can be refused ("Unknown channel ID")
-/// and get nothing for the whole run. A client that connects later has every channel advertised
-/// before the server reads its first message.
+/// The view comes first because its channels (the fixed ones and the modules') must exist
+/// before any client connects: the SDK (0.30) sends a new channel's advertisement to connected
+/// clients before it records the channel as theirs, so a client that subscribes at once can be
+/// refused ("Unknown channel ID") and get nothing on it for the whole run. A client that
+/// connects later has every channel advertised before the server reads its first message.
 pub fn serve(view: &FoxgloveView, addr: &str) -> anyhow::Result<foxglove::WebSocketServerHandle> {
     let (host, port) = parse_addr(addr)?;
     foxglove::WebSocketServer::new()
@@ -68,7 +68,8 @@ pub(super) fn run(
     status: &mut Status,
 ) -> anyhow::Result<()> {
     let addr = args.foxglove.as_deref().unwrap_or(DEFAULT_ADDR);
-    let mut view = FoxgloveView::new(&foxglove::Context::new(), 0, scenario.tick_period);
+    let mut view = FoxgloveView::new(&foxglove::Context::new(), 0, scenario.tick_period)
+        .with_module_channels(scenario.module_sets.present());
     let server = serve(&view, addr)?;
     let (host, _) = parse_addr(addr)?;
     // Once, before the run starts: where to point Foxglove (the port may have been 0).

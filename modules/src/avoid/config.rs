@@ -169,10 +169,13 @@ pub struct AvoidConfig {
     pub centre_gain: f64,
     /// The room on either side is measured beside the robot and up to this far ahead.
     pub narrow_window_cm: f64,
-    /// In Narrow, the robot steers toward the middle once it is off it by more than this.
-    pub narrow_centre_deadband_cm: f64,
-    /// ... and steers fully toward the middle when off by the deadband plus this.
-    pub narrow_centre_span_cm: f64,
+    /// In Narrow, the heading wanted (from the axis, toward the middle) is this at most...
+    pub narrow_heading_max_rad: f64,
+    /// ... reached this far off the middle, and in proportion nearer it.
+    pub narrow_heading_span_cm: f64,
+    /// In Narrow, the robot turns only when the heading wanted lies farther than this from its
+    /// front.
+    pub narrow_heading_tolerance_rad: f64,
     /// Forward preference in Narrow by angle from the front, values in [0, 1].
     pub narrow_forward_profile: AngularProfile,
 }
@@ -245,8 +248,9 @@ impl AvoidConfig {
         centre_span_cm: 6.0,
         centre_gain: 0.6,
         narrow_window_cm: 30.0,
-        narrow_centre_deadband_cm: 0.5,
-        narrow_centre_span_cm: 2.0,
+        narrow_heading_max_rad: 15.0 * PI / 180.0,
+        narrow_heading_span_cm: 5.0,
+        narrow_heading_tolerance_rad: 4.0 * PI / 180.0,
         narrow_forward_profile: AngularProfile::HEADING_FALL_OFF,
     };
 
@@ -306,8 +310,12 @@ impl AvoidConfig {
             ("centre_span_cm", self.centre_span_cm),
             ("centre_gain", self.centre_gain),
             ("narrow_window_cm", self.narrow_window_cm),
-            ("narrow_centre_deadband_cm", self.narrow_centre_deadband_cm),
-            ("narrow_centre_span_cm", self.narrow_centre_span_cm),
+            ("narrow_heading_max_rad", self.narrow_heading_max_rad),
+            ("narrow_heading_span_cm", self.narrow_heading_span_cm),
+            (
+                "narrow_heading_tolerance_rad",
+                self.narrow_heading_tolerance_rad,
+            ),
         ] {
             non_negative(field, value)?;
         }

@@ -9,7 +9,7 @@ use super::passing::PassPhase;
 use super::readings::{Distances, Readings};
 use super::{ANGLE_EPSILON, Avoid, AvoidConfig, Side, State};
 use frames::DirectionGrid;
-use std::f64::consts::FRAC_PI_8;
+use std::f64::consts::{FRAC_PI_4, FRAC_PI_8};
 
 impl AvoidConfig {
     /// Eq. 16: the potential of a direction whose obstacle distance is `distance_cm`, in [-1, 1].
@@ -207,37 +207,40 @@ impl Avoid {
                 }
             }
             State::Narrow => {
-                // Off the middle by `offset` (positive: more room on the right): the axis loses
-                // and the diagonal toward the middle gains, so that the composed maximum moves
-                // toward the middle as the offset grows.
+                // Off the middle by `offset` (positive: more room on the right), the heading
+                // wanted leans from the axis toward the middle, the more the farther off, up to
+                // its maximum; centred, it is the axis. The robot turns only while that heading
+                // lies beyond the tolerance from its front: then the front loses, the nearest
+                // direction on that side (one grid step at least, a diagonal at most) gains and
+                // the diagonal on the other side is shut. So a robot already heading toward the
+                // middle drives on without turning farther (a lean on the offset alone would
+                // turn it on until it reached the middle, far across), and one that is centred
+                // but off the axis turns back onto it.
                 let offset = (distances.room.right_cm - distances.room.left_cm) / 2.0;
-                let steer = if c.narrow_centre_span_cm > 0.0 {
-                    ((offset.abs() - c.narrow_centre_deadband_cm) / c.narrow_centre_span_cm)
-                        .clamp(0.0, 1.0)
-                } else if offset.abs() > c.narrow_centre_deadband_cm {
-                    1.0
-                } else {
+                let lean = if c.narrow_heading_span_cm > 0.0 {
+                    (offset / c.narrow_heading_span_cm).clamp(-1.0, 1.0)
+                } else if offset == 0.0 {
                     0.0
-                };
-                let toward = if offset > 0.0 {
-                    Side::Right
                 } else {
-                    Side::Left
+                    offset.signum()
                 };
+                let turn = self.axis_rad() + lean * c.narrow_heading_max_rad;
+                let steer = turn.abs() > c.narrow_heading_tolerance_rad;
+                let spacing = grid.spacing_rad();
+                let toward = grid.nearest(turn.signum() * turn.abs().min(FRAC_PI_4).max(spacing));
+                let away = grid.nearest(-turn.signum() * spacing.max(FRAC_PI_4));
                 let on_the_spot = readings.motor_v_cm_s.abs() < c.pass_min_speed_cm_s;
-                let axis = self.axis_rad();
-                let along = grid.nearest(axis);
-                let diagonal = grid.nearest(axis + toward.angle_rad() / 2.0);
-                let other = grid.nearest(axis - toward.angle_rad() / 2.0);
                 for (i, p) in pf.iter_mut().enumerate() {
                     let angle = grid.angle(i);
-                    let mut value = c.narrow_forward_profile.at(angle - axis);
-                    if i == along {
-                        value *= 1.0 - 0.6 * steer;
-                    } else if i == diagonal {
-                        value += (1.0 - value) * steer;
-                    } else if i == other {
-                        value *= 1.0 - steer;
+                    let mut value = c.narrow_forward_profile.at(angle);
+                    if steer {
+                        if i == front {
+                            value *= 0.4;
+                        } else if i == toward {
+                            value = 1.0;
+                        } else if i == away {
+                            value = 0.0;
+                        }
                     }
                     let touching = distances.path[i] < c.narrow_touch_cm
                         || distances.travel[i] < c.narrow_block_cm;

@@ -808,6 +808,48 @@ fn narrow_steers_toward_the_middle_when_off_centre() {
     }
 }
 
+/// Narrow steers on the heading as well as the offset: going through a gap centred but 20°
+/// off the pass's way, the robot turns back onto the way; steering on the offset alone, it
+/// would drive on along its front (the grid direction nearest the way), 20° off, toward the
+/// gap's side.
+#[test]
+fn narrow_turns_a_centred_robot_back_onto_the_pass_way() {
+    let grid = paper();
+    let (front, right_diagonal) = (grid.front(), 5);
+    // 30 cm into the passage, on its axis, heading 20° left of it (no memory: what the PSDs
+    // see now is all there is).
+    let mut sim = Sim::with_config(8, passage(400.0, false), config_without_memory());
+    sim.x = 30.0;
+    sim.heading = -20f64.to_radians();
+    let plan = PassPlan {
+        shift_cm: 0.0,
+        gap_cm: 44.0,
+    };
+    sim.avoid.passing = Some(Passing {
+        side: Side::Right,
+        way_rad: 20f64.to_radians(),
+        last_blocked: sim.tick,
+        started: sim.tick,
+        phase_since: sim.tick,
+        shut_ticks: 0,
+        open_ticks: 0,
+        blocked_ticks: 0,
+        aside_best: (0.0, sim.tick),
+        plan: Some(plan),
+        last_plan: plan,
+        phase: PassPhase::Through,
+    });
+    let frame = sim.look();
+    assert_eq!(sim.avoid.state(), State::Narrow);
+    let pf = frame.pf();
+    assert_eq!(
+        best(&frame),
+        right_diagonal,
+        "turns right, back onto the way: {pf:?}"
+    );
+    assert!(pf[front] > 0.0, "ahead stays passable: {pf:?}");
+}
+
 #[test]
 fn narrow_forbids_the_directions_that_touch() {
     let c = AvoidConfig::DEFAULT;

@@ -29,13 +29,14 @@
 //!   min(p, 0): open space behind never attracts, a wall behind still restrains (Table 2: 0 at -π
 //!   and 3π/4, -1 at -3π/4).
 //!
-//!   *Passing side.* When the body's path straight ahead is blocked within
+//!   *Passing.* When the body's way straight ahead is blocked within
 //!   [`AvoidConfig::reaction_cm`] (an obstacle genuinely ahead), the two ways around it may look
-//!   alike, and a defuzzifier would average them into the obstacle. Avoid then latches the side
-//!   that is more open (larger sum of path distances; a tie passes left) and multiplies the
-//!   activations on the other side of the front by [`AvoidConfig::other_side_scale`]: a preference,
-//!   not a veto, so the other modules can still choose the other side when they want it enough.
-//!   The latch holds while the front stays blocked and [`AvoidConfig::side_hold_ticks`] after.
+//!   alike, and a defuzzifier would average them into the obstacle. Avoid then passes it on one
+//!   side (`passing.rs`: move aside onto the line through the gap, face the way, go through), and
+//!   while it does the directions on the other side are restrained at least
+//!   [`AvoidConfig::other_side_restraint`]: a preference, not a veto, so the other modules can
+//!   still choose the other side when they want it enough. The pass ends once its way has been
+//!   clear for [`AvoidConfig::side_hold_ticks`].
 //! - **Rotate**: the front and every direction not yet open (path distance below Eq. 16's
 //!   forbidding distance, or travel below [`AvoidConfig::rotate_exit_front_cm`], the same
 //!   thresholds that end the state) are forbidden; the others get a steering potential centred on
@@ -44,8 +45,10 @@
 //! - **Narrow**: the breakpoints shrink to the gap: only directions whose path (over
 //!   [`AvoidConfig::narrow_lookahead_cm`]) comes within [`AvoidConfig::narrow_touch_cm`] are
 //!   forbidden; the others get a forward preference (1 ahead, falling off as a heading potential).
-//!   The side with more room keeps its preference, the other side's is multiplied by
-//!   [`AvoidConfig::other_side_scale`], so the robot drifts toward the middle of the gap.
+//!   The heading wanted leans from the axis (a pass's way, else the front) toward the middle of
+//!   the gap, the more the farther off it, up to [`AvoidConfig::narrow_heading_max_rad`]; while
+//!   it lies beyond [`AvoidConfig::narrow_heading_tolerance_rad`] from the front, the nearest
+//!   direction on its side gains and the front loses, so the robot turns onto it and no farther.
 //!
 //! # TF
 //!

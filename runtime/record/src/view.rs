@@ -432,8 +432,8 @@ pub struct FoxgloveView {
 
 impl FoxgloveView {
     /// Creates every fixed channel on `context` (module channels come with the first frame of
-    /// each module, or at once: [`FoxgloveView::with_module_channels`]); tick 0 of the run is at `start_unix_ns` (Unix ns), tick k `period` × k
-    /// later.
+    /// each module, or at once: [`FoxgloveView::with_module_channels`]); tick 0 of the run is at
+    /// `start_unix_ns` (Unix ns), tick k `period` × k later.
     pub fn new(context: &Arc<Context>, start_unix_ns: u64, period: TickPeriod) -> Self {
         let build = |topic: &str| context.channel_builder(topic);
         Self {
@@ -465,13 +465,17 @@ impl FoxgloveView {
     /// `launch::node::serve_foxglove`).
     pub fn with_module_channels(mut self, modules: ModuleMask) -> Self {
         for module in modules.iter() {
-            if let Some(slot) = self.modules.get_mut(module.index()) {
-                slot.get_or_insert_with(|| {
-                    self.context.channel_builder(module_topic(module)).build()
-                });
-            }
+            self.module_channel(module);
         }
         self
+    }
+
+    /// `module`'s channel, made the first time it is asked for; `None` for a slot beyond
+    /// [`MAX_MODULES`].
+    fn module_channel(&mut self, module: ModuleId) -> Option<&mut Channel<Potentials>> {
+        let context = &self.context;
+        let slot = self.modules.get_mut(module.index())?;
+        Some(slot.get_or_insert_with(|| context.channel_builder(module_topic(module)).build()))
     }
 
     /// Sets tick 0's Unix time, for a view whose channels were made before the run's start
@@ -610,15 +614,9 @@ impl FoxgloveView {
             self.sensors.log_with_time(&Sensors::from(s), time);
         }
         for frame in t.frames {
-            let slot = frame.module.index();
-            let Some(channel) = self.modules.get_mut(slot) else {
+            let Some(channel) = self.module_channel(frame.module) else {
                 continue;
             };
-            let channel = channel.get_or_insert_with(|| {
-                self.context
-                    .channel_builder(module_topic(frame.module))
-                    .build()
-            });
             channel.log_with_time(
                 &Potentials {
                     tick: t.tick,
